@@ -1,0 +1,1 @@
+//! TODO(base_path): being written.

@@ -1,0 +1,1 @@
+//! TODO(convert): being written.

@@ -1,0 +1,1 @@
+//! TODO(diff_ik): being written.

@@ -1,0 +1,29 @@
+//! The crate's top-level error and the process exit codes it maps to.
+//!
+//! Each stage has its own small error enum; this one only gathers them so that the command-line
+//! edge can print the whole chain of causes and pick a documented exit code.
+
+use thiserror::Error;
+
+/// Process exit codes. They are part of the command-line interface: scripts and CI depend on
+/// them, so they never change meaning.
+pub mod exit_code {
+    /// The plan (or check, or verification) succeeded.
+    pub const SUCCESS: u8 = 0;
+    /// A bug: an invariant the code relies on did not hold.
+    pub const INTERNAL: u8 = 1;
+    /// The command line is wrong (unknown flag, value out of range).
+    pub const USAGE: u8 = 2;
+    /// The specimen file cannot be read or describes nothing printable.
+    pub const SPECIMEN: u8 = 3;
+    /// The robot file (TOML or URDF) cannot be read or is inconsistent.
+    pub const ROBOT: u8 = 4;
+    /// The plan is infeasible: a check (limit, reach, IK class, clearance) failed.
+    pub const INFEASIBLE: u8 = 5;
+    /// An output file cannot be written.
+    pub const OUTPUT: u8 = 6;
+}
+
+/// Any failure of the pipeline, tagged by the stage that raised it.
+#[derive(Debug, Error)]
+pub enum Error {}

@@ -1,0 +1,1 @@
+//! TODO(kinematics): being written.

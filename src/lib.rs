@@ -1,0 +1,35 @@
+//! `pwm-plan`: the offline motion-planning compiler for *printing-while-moving*.
+//!
+//! A 6-DoF arm on a holonomic base extrudes while the base drives. This crate turns a
+//! layer-sliced nozzle path into a timed joint-and-base trajectory and proves, before anyone
+//! pours concrete, that the trajectory is feasible.
+//!
+//! The modules follow the pipeline, and data flows one way:
+//!
+//! ```text
+//! specimen ─► nozzle_path ─► base_path ─► timeline ─► diff_ik ─► checks ─► trajectory + report
+//!   (drawing)   (layers at      (a ring that   (one clock)  (joints in one  (limits, class,  (CSV, JSON)
+//!               constant speed)  clears the wall)             IK class)      clearance)
+//! ```
+//!
+//! [`robot`] and [`kinematics`] describe the machine; [`plan`] drives the stages; [`cli`] is the
+//! command-line edge, which the `pwm-plan` binary only calls.
+#![warn(missing_docs)]
+
+pub mod base_path;
+pub mod checks;
+pub mod cli;
+pub mod convert;
+pub mod diff_ik;
+pub mod error;
+pub mod kinematics;
+pub mod nozzle_path;
+pub mod plan;
+pub mod report;
+pub mod robot;
+pub mod simulate;
+pub mod specimen;
+pub mod timeline;
+pub mod trajectory;
+
+pub use error::Error;

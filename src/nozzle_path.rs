@@ -1,0 +1,1 @@
+//! TODO(nozzle_path): being written.

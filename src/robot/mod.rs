@@ -1,0 +1,1 @@
+//! TODO(robot): being written.

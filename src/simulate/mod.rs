@@ -1,0 +1,1 @@
+//! TODO(simulate): being written.

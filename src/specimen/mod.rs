@@ -1,0 +1,1 @@
+//! TODO(specimen): being written.

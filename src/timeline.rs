@@ -1,0 +1,1 @@
+//! TODO(timeline): being written.

@@ -1,0 +1,1 @@
+//! TODO(trajectory): being written.
