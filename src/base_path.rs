@@ -1,1 +1,525 @@
-//! TODO(base_path): being written.
+//! Stage 2: the path of the base centre, and how it keeps pace with the nozzle.
+//!
+//! **Geometry.** The base drives on a *ring* around the wall at lateral distance `offset`, on
+//! the wall's right-hand side, so the wall is on the base's left (+y of `base_link`) where the
+//! arm reaches. Closed contours are printed counter-clockwise, which puts the base outside. The
+//! ring is the boundary of `erode(dilate(S, offset + r), r)` with `S` the wall and `r` the
+//! *corner fillet*: this is the `offset`-dilation of the wall's morphological closing, so it is
+//! at least `offset` from the wall everywhere, its convex corners are arcs of radius `offset`
+//! and its concave corners arcs of radius `r`. Every corner is round, so the heading (the ring's
+//! tangent) is continuous. The polygon offsets come from `geo`'s `Buffer`, not hand-rolled code.
+//!
+//! **Synchronisation.** Every ring point projects onto the contour at some arc length; the
+//! inverse of that projection, `F(s)`, is the ring position abeam of nozzle position `s`. It is
+//! monotone but has jumps at convex corners (the whole arc projects onto the corner) and flats
+//! at concave ones. The base follows `h(s)`, the box-filter average of `F` over `s ± window`:
+//! continuous, monotone, abeam of the nozzle on straight runs, and it spreads each corner's arc
+//! over `2·window` of nozzle travel so the base turns a corner at a bounded speed.
+
+use geo::algorithm::buffer::{Buffer, BufferStyle, LineJoin};
+use geo::{LineString, MultiPolygon, Polygon};
+use nalgebra::{Point2, Vector2};
+use thiserror::Error;
+
+use crate::convert;
+use crate::kinematics::BasePose;
+use crate::nozzle_path::Polyline;
+use crate::specimen::Contour;
+
+/// Spacing of the resampled ring, m. Fine enough that the chord error of the ring's arcs
+/// (spacing² / 8R, about 6 µm at R = 0.5 m) is far below any clearance that matters.
+const RING_SPACING: f64 = 0.005;
+
+/// How much of the contour the ring's projection may miss (its last step), m.
+const COVERAGE_SLACK: f64 = 0.02;
+
+/// Angle per segment of the buffer's round joins, rad.
+const JOIN_ANGLE: f64 = 0.01;
+
+/// How the base path is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BasePathParams {
+    /// Lateral distance from the nozzle path to the base centre, m.
+    pub offset: f64,
+    /// Radius by which concave corners of the ring are rounded, m.
+    pub fillet: f64,
+    /// Half-width of the synchronisation window, m of nozzle travel.
+    pub window: f64,
+}
+
+/// Why no base path could be built.
+#[derive(Debug, Error, PartialEq)]
+pub enum BasePathError {
+    /// The buffer of the wall split into several pieces or vanished.
+    #[error("the base ring at offset {offset:.3} m around the specimen is not one loop ({pieces} pieces)")]
+    NotOneLoop {
+        /// The offset tried.
+        offset: f64,
+        /// How many polygons the offset produced.
+        pieces: usize,
+    },
+    /// The ring does not run once around the contour: the shape has features narrower than the
+    /// base can follow at this offset.
+    #[error(
+        "the base ring at offset {offset:.3} m does not follow the contour once around \
+         (it covers {covered:.3} m of {length:.3} m); the specimen has features too narrow for the base"
+    )]
+    DoesNotFollow {
+        /// The offset tried.
+        offset: f64,
+        /// Contour length covered by the ring's projection.
+        covered: f64,
+        /// Contour length.
+        length: f64,
+    },
+}
+
+/// The base centre path and its synchronisation with the nozzle.
+#[derive(Clone, Debug)]
+pub struct BasePath {
+    /// Resampled ring (closed: first point repeated at the end) or side path (open).
+    points: Vec<Point2<f64>>,
+    /// Cumulative arc length at each point.
+    cum: Vec<f64>,
+    /// Unwrapped heading at each point.
+    heading: Vec<f64>,
+    closed: bool,
+    /// Knots of the inverse projection F: contour arc length, increasing (with repeats).
+    knot_s: Vec<f64>,
+    /// Ring arc length at each knot.
+    knot_sigma: Vec<f64>,
+    /// ∫ F ds from the first knot to each knot.
+    knot_area: Vec<f64>,
+    contour_length: f64,
+    params: BasePathParams,
+}
+
+impl BasePath {
+    /// Builds the ring around `contour` and its synchronisation map.
+    ///
+    /// A closed contour must be counter-clockwise (the base then runs outside it).
+    pub fn new(contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
+        let poly = Polyline::new(contour);
+        let ring = ring_around(contour, params)?;
+        let ring = resample(&ring, RING_SPACING);
+        let (points, s_of_point) = if contour.closed {
+            closed_projection(&poly, ring, params.offset)?
+        } else {
+            open_projection(&poly, ring, params.offset)?
+        };
+        let cum = cumulative(&points);
+        let heading = headings(&points, contour.closed);
+
+        // Knots of F, with one period of extension on each side for a closed contour so the
+        // box filter wraps around; an open contour is extended with unit slope.
+        let p = poly.length();
+        let l = *cum.last().unwrap();
+        let mut knots: Vec<(f64, f64)> = Vec::with_capacity(3 * points.len());
+        if contour.closed {
+            for shift in [-1.0, 0.0, 1.0] {
+                for (s, sigma) in s_of_point.iter().zip(&cum).take(points.len() - 1) {
+                    knots.push((s + shift * p, sigma + shift * l));
+                }
+            }
+        } else {
+            let ext = params.window + 1.0;
+            knots.push((s_of_point[0] - ext, -ext));
+            knots.extend(s_of_point.iter().copied().zip(cum.iter().copied()));
+            knots.push((s_of_point[s_of_point.len() - 1] + ext, l + ext));
+        }
+        let knot_s: Vec<f64> = knots.iter().map(|k| k.0).collect();
+        let knot_sigma: Vec<f64> = knots.iter().map(|k| k.1).collect();
+        let mut knot_area = Vec::with_capacity(knots.len());
+        let mut area = 0.0;
+        knot_area.push(0.0);
+        for w in knots.windows(2) {
+            area += 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1);
+            knot_area.push(area);
+        }
+        Ok(BasePath {
+            points,
+            cum,
+            heading,
+            closed: contour.closed,
+            knot_s,
+            knot_sigma,
+            knot_area,
+            contour_length: p,
+            params,
+        })
+    }
+
+    /// The parameters the path was built with.
+    pub fn params(&self) -> &BasePathParams {
+        &self.params
+    }
+
+    /// Length of the ring (or side path), m.
+    pub fn length(&self) -> f64 {
+        *self.cum.last().unwrap()
+    }
+
+    /// The ring's points, for reports and plots.
+    pub fn points(&self) -> &[Point2<f64>] {
+        &self.points
+    }
+
+    /// `∫ F` from the first knot to `x`.
+    fn area_to(&self, x: f64) -> f64 {
+        let n = self.knot_s.len();
+        let x = x.clamp(self.knot_s[0], self.knot_s[n - 1]);
+        // The last knot with knot_s <= x.
+        let i = self.knot_s.partition_point(|&k| k <= x).clamp(1, n - 1) - 1;
+        let ds = self.knot_s[i + 1] - self.knot_s[i];
+        let dx = x - self.knot_s[i];
+        let slope = if ds > 0.0 {
+            (self.knot_sigma[i + 1] - self.knot_sigma[i]) / ds
+        } else {
+            0.0
+        };
+        self.knot_area[i] + dx * (self.knot_sigma[i] + 0.5 * slope * dx)
+    }
+
+    /// Ring arc length abeam of contour arc length `s`: the box-filtered inverse projection.
+    pub fn sigma_at(&self, s: f64) -> f64 {
+        let w = self.params.window;
+        (self.area_to(s + w) - self.area_to(s - w)) / (2.0 * w)
+    }
+
+    /// The base pose while the nozzle prints contour position `s` of layer `layer`.
+    ///
+    /// On a closed contour each layer is one more lap of the ring, and the heading keeps
+    /// turning (it is not wrapped), so the base never spins back.
+    pub fn pose_at(&self, layer: u32, s: f64) -> BasePose {
+        let l = self.length();
+        let (sigma, laps) = if self.closed {
+            let total = self.sigma_at(s.clamp(0.0, self.contour_length)) + layer as f64 * l;
+            let laps = (total / l).floor();
+            (total - laps * l, laps)
+        } else {
+            (self.sigma_at(s).clamp(0.0, l), 0.0)
+        };
+        let i = self.cum.partition_point(|&c| c <= sigma).clamp(1, self.cum.len() - 1) - 1;
+        let seg = self.cum[i + 1] - self.cum[i];
+        let f = if seg > 0.0 {
+            ((sigma - self.cum[i]) / seg).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let p = self.points[i] + (self.points[i + 1] - self.points[i]) * f;
+        let theta = self.heading[i] + (self.heading[i + 1] - self.heading[i]) * f
+            + laps * std::f64::consts::TAU;
+        BasePose {
+            x: p.x,
+            y: p.y,
+            theta,
+        }
+    }
+}
+
+/// The ring `∂ erode(dilate(S, offset + r), r)` as a closed list of points (no repeat).
+fn ring_around(contour: &Contour, params: BasePathParams) -> Result<Vec<Point2<f64>>, BasePathError> {
+    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Round(JOIN_ANGLE));
+    let line = LineString::from(
+        contour
+            .points
+            .iter()
+            .map(convert::point_to_coord)
+            .collect::<Vec<_>>(),
+    );
+    let dilated: MultiPolygon<f64> = if contour.closed {
+        Polygon::new(line, vec![]).buffer_with_style(style(params.offset + params.fillet))
+    } else {
+        line.buffer_with_style(style(params.offset + params.fillet))
+    };
+    let shape = if params.fillet > 0.0 {
+        let outer = one_polygon(dilated, params.offset)?;
+        Polygon::new(outer.exterior().clone(), vec![]).buffer_with_style(style(-params.fillet))
+    } else {
+        dilated
+    };
+    let shape = one_polygon(shape, params.offset)?;
+    let mut pts: Vec<Point2<f64>> = shape.exterior().coords().map(|c| convert::coord_to_point(*c)).collect();
+    if pts.len() > 1 && pts.first() == pts.last() {
+        pts.pop();
+    }
+    if signed_area(&pts) < 0.0 {
+        pts.reverse();
+    }
+    Ok(pts)
+}
+
+fn one_polygon(mp: MultiPolygon<f64>, offset: f64) -> Result<Polygon<f64>, BasePathError> {
+    let pieces = mp.0.len();
+    match <[Polygon<f64>; 1]>::try_from(mp.0) {
+        Ok([p]) => Ok(p),
+        Err(_) => Err(BasePathError::NotOneLoop { offset, pieces }),
+    }
+}
+
+fn signed_area(pts: &[Point2<f64>]) -> f64 {
+    let n = pts.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Resamples a closed ring at a uniform spacing; the result repeats its first point at the end.
+fn resample(ring: &[Point2<f64>], spacing: f64) -> Vec<Point2<f64>> {
+    let mut closed = ring.to_vec();
+    closed.push(ring[0]);
+    let cum = cumulative(&closed);
+    let total = *cum.last().unwrap();
+    let n = (total / spacing).ceil().max(3.0) as usize;
+    let mut out = Vec::with_capacity(n + 1);
+    let mut seg = 0;
+    for k in 0..n {
+        let sigma = total * k as f64 / n as f64;
+        while cum[seg + 1] < sigma {
+            seg += 1;
+        }
+        let len = cum[seg + 1] - cum[seg];
+        let f = if len > 0.0 { (sigma - cum[seg]) / len } else { 0.0 };
+        out.push(closed[seg] + (closed[seg + 1] - closed[seg]) * f);
+    }
+    out.push(out[0]);
+    out
+}
+
+fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
+    let mut cum = Vec::with_capacity(points.len());
+    let mut acc = 0.0;
+    cum.push(0.0);
+    for w in points.windows(2) {
+        acc += (w[1] - w[0]).norm();
+        cum.push(acc);
+    }
+    cum
+}
+
+/// Unwrapped tangent headings, from central differences.
+fn headings(points: &[Point2<f64>], closed: bool) -> Vec<f64> {
+    let n = points.len();
+    let dir = |i: usize| -> Vector2<f64> {
+        let (prev, next) = if closed {
+            // points[n-1] == points[0]
+            let prev = if i == 0 { n - 2 } else { i - 1 };
+            let next = if i == n - 1 { 1 } else { i + 1 };
+            (prev, next)
+        } else {
+            (i.saturating_sub(1), (i + 1).min(n - 1))
+        };
+        points[next] - points[prev]
+    };
+    let mut out = Vec::with_capacity(n);
+    let mut last = f64::NAN;
+    for i in 0..n {
+        let d = dir(i);
+        let raw = d.y.atan2(d.x);
+        let h = if last.is_nan() {
+            raw
+        } else {
+            last + wrap_angle(raw - last)
+        };
+        out.push(h);
+        last = h;
+    }
+    out
+}
+
+/// Wraps an angle into (-π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI { r - t } else { r }
+}
+
+/// Projects a closed ring onto a closed contour: rotates the ring so that the projections run
+/// from about 0 to about the contour length, monotone.
+fn closed_projection(
+    poly: &Polyline,
+    ring: Vec<Point2<f64>>,
+    offset: f64,
+) -> Result<(Vec<Point2<f64>>, Vec<f64>), BasePathError> {
+    let p = poly.length();
+    let n = ring.len() - 1; // last repeats first
+    let raw: Vec<f64> = ring[..n].iter().map(|q| poly.project(q).0).collect();
+    // Start just after the largest backward jump (the wrap from ~P to ~0).
+    let start = (0..n)
+        .min_by(|&a, &b| {
+            let da = raw[a] - raw[(a + n - 1) % n];
+            let db = raw[b] - raw[(b + n - 1) % n];
+            da.total_cmp(&db)
+        })
+        .unwrap_or(0);
+    let mut points = Vec::with_capacity(n + 1);
+    let mut s = Vec::with_capacity(n + 1);
+    let mut unwrap = 0.0;
+    let mut last = f64::NEG_INFINITY;
+    for k in 0..n {
+        let i = (start + k) % n;
+        let mut v = raw[i] + unwrap;
+        if k > 0 && v < last - 0.5 * p {
+            unwrap += p;
+        } else if k > 0 && v > last + 0.5 * p {
+            unwrap -= p;
+        }
+        v = (raw[i] + unwrap).max(last);
+        last = v;
+        points.push(ring[i]);
+        s.push(v);
+    }
+    points.push(points[0]);
+    s.push(s[0] + p);
+    let covered = s[n - 1] - s[0];
+    // The projection must sweep the whole contour once, with no backward run.
+    if !(covered > p - COVERAGE_SLACK && covered < p + 1e-6) {
+        return Err(BasePathError::DoesNotFollow {
+            offset,
+            covered,
+            length: p,
+        });
+    }
+    Ok((points, s))
+}
+
+/// Keeps the part of the ring on the right-hand side of an open contour, from abeam its start
+/// to abeam its end.
+fn open_projection(
+    poly: &Polyline,
+    ring: Vec<Point2<f64>>,
+    offset: f64,
+) -> Result<(Vec<Point2<f64>>, Vec<f64>), BasePathError> {
+    let len = poly.length();
+    let n = ring.len() - 1;
+    let first = poly.points()[0];
+    let last = *poly.points().last().unwrap();
+    let t0 = poly.tangent_at(0.0);
+    let t1 = poly.tangent_at(len);
+    let keep: Vec<Option<f64>> = ring[..n]
+        .iter()
+        .map(|q| {
+            let (s, _) = poly.project(q);
+            let foot = poly.point_at(s);
+            let t = poly.tangent_at(s);
+            let right = t.perp(&(q - foot)) < 0.0;
+            let within = (q - first).dot(&t0) >= 0.0 && (q - last).dot(&t1) <= 0.0;
+            (right && within).then_some(s)
+        })
+        .collect();
+    // The kept run is contiguous on the ring: start after the first dropped point.
+    let Some(gap) = keep.iter().position(|k| k.is_none()) else {
+        return Err(BasePathError::DoesNotFollow {
+            offset,
+            covered: 0.0,
+            length: len,
+        });
+    };
+    let mut points = Vec::new();
+    let mut s: Vec<f64> = Vec::new();
+    for k in 1..=n {
+        let i = (gap + k) % n;
+        if let Some(v) = keep[i] {
+            points.push(ring[i]);
+            s.push(v.max(s.last().copied().unwrap_or(f64::NEG_INFINITY)));
+        } else if !points.is_empty() {
+            break;
+        }
+    }
+    let covered = match (s.first(), s.last()) {
+        (Some(a), Some(b)) => b - a,
+        _ => 0.0,
+    };
+    if points.len() < 2 || covered < len - COVERAGE_SLACK {
+        return Err(BasePathError::DoesNotFollow {
+            offset,
+            covered,
+            length: len,
+        });
+    }
+    Ok((points, s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rect(w: f64, h: f64) -> Contour {
+        Contour {
+            points: vec![
+                Point2::new(0.0, 0.0),
+                Point2::new(w, 0.0),
+                Point2::new(w, h),
+                Point2::new(0.0, h),
+            ],
+            closed: true,
+        }
+    }
+
+    const PARAMS: BasePathParams = BasePathParams {
+        offset: 0.55,
+        fillet: 0.5,
+        window: 0.25,
+    };
+
+    #[test]
+    fn ring_around_a_rectangle_is_offset_and_rounded() {
+        let path = BasePath::new(&rect(2.1, 0.45), PARAMS).unwrap();
+        // Perimeter of the offset of a convex polygon: P + 2π·offset.
+        let expect = 2.0 * (2.1 + 0.45) + std::f64::consts::TAU * 0.55;
+        assert!((path.length() - expect).abs() < 0.01, "{}", path.length());
+        let poly = Polyline::new(&rect(2.1, 0.45));
+        for p in path.points() {
+            let (_, d) = poly.project(p);
+            assert!((d - 0.55).abs() < 2e-3, "ring point {p} at {d} from the wall");
+        }
+    }
+
+    #[test]
+    fn base_is_abeam_on_straight_runs_and_heads_along_them() {
+        let path = BasePath::new(&rect(2.1, 0.45), PARAMS).unwrap();
+        // Middle of the bottom edge: nozzle at (1.05, 0), base at (1.05, -0.55), heading +x.
+        let pose = path.pose_at(0, 1.05);
+        assert!((pose.x - 1.05).abs() < 2e-3, "{pose:?}");
+        assert!((pose.y + 0.55).abs() < 2e-3, "{pose:?}");
+        assert!(wrap_angle(pose.theta).abs() < 1e-2, "{pose:?}");
+        // A lap later the heading has turned a full turn more, at the same place.
+        let next = path.pose_at(1, 1.05);
+        assert!((next.x - pose.x).abs() < 1e-9);
+        assert!((next.theta - pose.theta - std::f64::consts::TAU).abs() < 1e-9);
+    }
+
+    #[test]
+    fn sync_map_is_monotone_and_continuous_across_layers() {
+        let path = BasePath::new(&rect(2.1, 0.45), PARAMS).unwrap();
+        let p = 2.0 * (2.1 + 0.45);
+        let mut last = f64::NEG_INFINITY;
+        for i in 0..=5000 {
+            let s = p * i as f64 / 5000.0;
+            let sigma = path.sigma_at(s);
+            assert!(sigma >= last - 1e-12);
+            last = sigma;
+        }
+        let end = path.pose_at(0, p);
+        let start = path.pose_at(1, 0.0);
+        assert!((end.x - start.x).abs() < 1e-9 && (end.theta - start.theta).abs() < 1e-9);
+    }
+
+    #[test]
+    fn open_wall_keeps_the_base_on_its_right() {
+        let wall = Contour {
+            points: vec![Point2::new(0.0, 0.0), Point2::new(1.5, 0.0)],
+            closed: false,
+        };
+        let path = BasePath::new(&wall, PARAMS).unwrap();
+        for p in path.points() {
+            assert!(p.y < -0.5, "{p}");
+        }
+        let pose = path.pose_at(0, 0.75);
+        assert!((pose.x - 0.75).abs() < 2e-3 && (pose.y + 0.55).abs() < 2e-3);
+    }
+}

@@ -1,1 +1,498 @@
-//! TODO(checks): being written.
+//! Stage 5: every sample is checked, and the worst margin of each check is kept with its place.
+//!
+//! A check that fails stops the plan with a [`Violation`] naming the check, the joint where one
+//! is involved, the layer, the time and the place. A plan is only a success when every sample
+//! passed every check, so a broken limit can never be reported as a success.
+
+use std::fmt;
+
+use nalgebra::{Point2, Vector3};
+use rstar::RTree;
+use rstar::primitives::Line;
+use serde::Serialize;
+
+use crate::kinematics::{Arm, BasePose, IkClass, Joints};
+use crate::trajectory::Sample;
+
+/// What a check is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CheckKind {
+    /// Arm joint position inside its limits.
+    JointPosition,
+    /// Arm joint speed under its limit.
+    JointVelocity,
+    /// Base speed (x, y in the base frame, and yaw rate) under its limit.
+    BaseVelocity,
+    /// The arm stays in the IK class it started in.
+    IkClass,
+    /// The arm's tip is where the plan says.
+    Tracking,
+    /// The base footprint stays clear of the wall (2D).
+    BaseClearance,
+}
+
+impl fmt::Display for CheckKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            CheckKind::JointPosition => "joint position limit",
+            CheckKind::JointVelocity => "joint velocity limit",
+            CheckKind::BaseVelocity => "base velocity limit",
+            CheckKind::IkClass => "IK class change",
+            CheckKind::Tracking => "IK tracking error",
+            CheckKind::BaseClearance => "base footprint clearance",
+        })
+    }
+}
+
+/// Where something happened.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Location {
+    /// Time, s.
+    pub t: f64,
+    /// Sample index.
+    pub sample: usize,
+    /// Layer, 0-based.
+    pub layer: u32,
+    /// Distance along the contour, m.
+    pub along: f64,
+    /// Nozzle target, world x, m.
+    pub x: f64,
+    /// Nozzle target, world y, m.
+    pub y: f64,
+    /// The joint or axis involved, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub joint: Option<String>,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(j) = &self.joint {
+            write!(f, "{j}, ")?;
+        }
+        write!(
+            f,
+            "layer {}, t = {:.3} s, {:.3} m along the contour, nozzle at ({:.3}, {:.3}) m",
+            self.layer, self.t, self.along, self.x, self.y
+        )
+    }
+}
+
+/// A failed check.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violation {
+    /// Which check.
+    pub kind: CheckKind,
+    /// What was measured against what.
+    pub detail: String,
+    /// Where.
+    pub at: Location,
+}
+
+impl fmt::Display for Violation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {} ({})", self.kind, self.detail, self.at)
+    }
+}
+
+/// The extreme of one measure over the plan, and where it occurred.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Extreme {
+    /// The value, in the measure's unit.
+    pub value: f64,
+    /// Where it occurred.
+    pub at: Location,
+}
+
+/// Worst margins over the whole plan. Fractions are of the limit (1.0 = at the limit).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Margins {
+    /// Smallest distance of any arm joint from a position limit, rad.
+    pub joint_position_margin: Option<Extreme>,
+    /// Largest arm joint speed as a fraction of its limit.
+    pub joint_velocity_fraction: Option<Extreme>,
+    /// Largest base speed component as a fraction of its limit.
+    pub base_velocity_fraction: Option<Extreme>,
+    /// Largest tip position error, m.
+    pub tracking_position_error: Option<Extreme>,
+    /// Largest tilt of the nozzle axis, rad.
+    pub tracking_axis_error: Option<Extreme>,
+    /// Smallest gap between the base footprint and the bead's edge, m.
+    pub base_clearance: Option<Extreme>,
+    /// Smallest manipulability of the 5-DoF task.
+    pub manipulability: Option<Extreme>,
+    /// Smallest |sin q5|: distance from the wrist singularity.
+    pub wrist_singularity: Option<Extreme>,
+    /// Smallest distance of q3 from the stretched elbow, rad.
+    pub elbow_singularity: Option<Extreme>,
+    /// Smallest horizontal distance of the wrist centre from the J1 axis, m.
+    pub shoulder_singularity: Option<Extreme>,
+}
+
+/// Thresholds beyond which a plan fails.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// Largest tip position error, m.
+    pub max_tracking_error: f64,
+    /// Largest nozzle axis tilt, rad.
+    pub max_axis_error: f64,
+    /// Smallest gap between base footprint and bead edge, m.
+    pub min_base_clearance: f64,
+}
+
+/// Everything a sample is checked with, besides the sample itself.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleContext {
+    /// Sample index.
+    pub index: usize,
+    /// Distance along the contour, m.
+    pub along: f64,
+    /// Tip position error, m.
+    pub position_error: f64,
+    /// Nozzle axis tilt, rad.
+    pub axis_error: f64,
+    /// Task manipulability.
+    pub manipulability: f64,
+}
+
+/// Distance from the base footprint to the wall, in the plane.
+pub struct Clearance2d {
+    tree: RTree<Line<[f64; 2]>>,
+    half: [f64; 2],
+    circumradius: f64,
+    bead_half_width: f64,
+}
+
+impl Clearance2d {
+    /// The wall is the contour's polyline with the bead's width; the footprint a rectangle
+    /// `length × width` centred on the base.
+    pub fn new(points: &[Point2<f64>], bead_width: f64, length: f64, width: f64) -> Clearance2d {
+        let lines = points
+            .windows(2)
+            .map(|w| Line::new([w[0].x, w[0].y], [w[1].x, w[1].y]))
+            .collect();
+        let half = [0.5 * length, 0.5 * width];
+        Clearance2d {
+            tree: RTree::bulk_load(lines),
+            half,
+            circumradius: half[0].hypot(half[1]),
+            bead_half_width: 0.5 * bead_width,
+        }
+    }
+
+    /// Gap between the footprint at `pose` and the bead's edge (negative: overlap), and the
+    /// wall point nearest to the base.
+    pub fn clearance(&self, pose: &BasePose) -> (f64, Point2<f64>) {
+        let (s, c) = pose.theta.sin_cos();
+        let to_base = |p: &[f64; 2]| {
+            let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
+            [c * dx + s * dy, -s * dx + c * dy]
+        };
+        let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
+        for (line, d2) in self.tree.nearest_neighbor_iter_with_distance_2(&[pose.x, pose.y]) {
+            if d2.sqrt() - self.circumradius > best.0 {
+                break;
+            }
+            let (a, b) = (to_base(&line.from), to_base(&line.to));
+            let (d, f) = segment_box_distance(a, b, self.half);
+            if d < best.0 {
+                let p = Point2::new(
+                    line.from[0] + f * (line.to[0] - line.from[0]),
+                    line.from[1] + f * (line.to[1] - line.from[1]),
+                );
+                best = (d, p);
+            }
+        }
+        (best.0 - self.bead_half_width, best.1)
+    }
+}
+
+/// Distance from segment `a–b` to the box `|x| ≤ h0, |y| ≤ h1`, and the segment parameter of
+/// the nearest point. Zero when they touch.
+fn segment_box_distance(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> (f64, f64) {
+    // Liang–Barsky: does the segment enter the box?
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let mut inside = true;
+    for k in 0..2 {
+        for (p, q) in [(-d[k], a[k] + h[k]), (d[k], h[k] - a[k])] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    inside = false;
+                }
+            } else {
+                let r = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(r);
+                } else {
+                    t1 = t1.min(r);
+                }
+            }
+        }
+    }
+    if inside && t0 <= t1 {
+        return (0.0, t0);
+    }
+    let point_box = |p: [f64; 2]| {
+        let dx = (p[0].abs() - h[0]).max(0.0);
+        let dy = (p[1].abs() - h[1]).max(0.0);
+        dx.hypot(dy)
+    };
+    let mut best = (point_box(a), 0.0);
+    let db = point_box(b);
+    if db < best.0 {
+        best = (db, 1.0);
+    }
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    if len2 > 0.0 {
+        for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let c = [sx * h[0], sy * h[1]];
+            let f = (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
+            let dist = (a[0] + f * d[0] - c[0]).hypot(a[1] + f * d[1] - c[1]);
+            if dist < best.0 {
+                best = (dist, f);
+            }
+        }
+    }
+    best
+}
+
+/// Checks samples one by one and keeps the worst margins.
+pub struct Checker<'a> {
+    arm: &'a Arm,
+    names: &'a [String; 9],
+    class: IkClass,
+    base_max_velocity: Vector3<f64>,
+    thresholds: Thresholds,
+    clearance: &'a Clearance2d,
+    margins: Margins,
+}
+
+fn keep(slot: &mut Option<Extreme>, value: f64, at: impl FnOnce() -> Location, smaller: bool) {
+    let better = match slot {
+        None => true,
+        Some(e) => {
+            if smaller {
+                value < e.value
+            } else {
+                value > e.value
+            }
+        }
+    };
+    if better {
+        *slot = Some(Extreme { value, at: at() });
+    }
+}
+
+impl<'a> Checker<'a> {
+    /// A checker for a plan that must stay in `class`.
+    pub fn new(
+        arm: &'a Arm,
+        names: &'a [String; 9],
+        class: IkClass,
+        base_max_velocity: Vector3<f64>,
+        thresholds: Thresholds,
+        clearance: &'a Clearance2d,
+    ) -> Checker<'a> {
+        Checker {
+            arm,
+            names,
+            class,
+            base_max_velocity,
+            thresholds,
+            clearance,
+            margins: Margins::default(),
+        }
+    }
+
+    /// The worst margins so far.
+    pub fn margins(&self) -> &Margins {
+        &self.margins
+    }
+
+    /// Consumes the checker, returning the margins.
+    pub fn into_margins(self) -> Margins {
+        self.margins
+    }
+
+    /// Checks one sample.
+    pub fn check(&mut self, s: &Sample, ctx: &SampleContext) -> Result<(), Box<Violation>> {
+        let at = |joint: Option<usize>| Location {
+            t: s.t,
+            sample: ctx.index,
+            layer: s.layer,
+            along: ctx.along,
+            x: s.nozzle.x,
+            y: s.nozzle.y,
+            joint: joint.map(|j| self.names[j].clone()),
+        };
+        let fail = |kind, detail: String, joint| {
+            Err(Box::new(Violation {
+                kind,
+                detail,
+                at: at(joint),
+            }))
+        };
+        let (lo, hi, vmax) = (self.arm.lower(), self.arm.upper(), self.arm.max_velocity());
+
+        // Joint positions.
+        let (jp, pos_margin) = argmin(|i| (s.arm[i] - lo[i]).min(hi[i] - s.arm[i]));
+        keep(&mut self.margins.joint_position_margin, pos_margin, || at(Some(jp + 3)), true);
+        if pos_margin < 0.0 {
+            return fail(
+                CheckKind::JointPosition,
+                format!(
+                    "{:.4} rad is outside [{:.4}, {:.4}]",
+                    s.arm[jp], lo[jp], hi[jp]
+                ),
+                Some(jp + 3),
+            );
+        }
+        // Joint velocities.
+        let (jv, vel_frac) = argmin(|i| -(s.arm_vel[i].abs() / vmax[i]));
+        let vel_frac = -vel_frac;
+        keep(&mut self.margins.joint_velocity_fraction, vel_frac, || at(Some(jv + 3)), false);
+        if vel_frac > 1.0 {
+            return fail(
+                CheckKind::JointVelocity,
+                format!(
+                    "{:.3} rad/s exceeds {:.3} rad/s",
+                    s.arm_vel[jv].abs(),
+                    vmax[jv]
+                ),
+                Some(jv + 3),
+            );
+        }
+        // Base velocity, in the base frame as the Ridgeback limits it.
+        let (sn, cs) = s.base.theta.sin_cos();
+        let local = Vector3::new(
+            cs * s.base_vel.x + sn * s.base_vel.y,
+            -sn * s.base_vel.x + cs * s.base_vel.y,
+            s.base_vel.z,
+        );
+        let fracs = local.abs().component_div(&self.base_max_velocity);
+        let bv = fracs.imax();
+        keep(&mut self.margins.base_velocity_fraction, fracs[bv], || at(Some(bv)), false);
+        if fracs[bv] > 1.0 {
+            return fail(
+                CheckKind::BaseVelocity,
+                format!(
+                    "{:.3} exceeds {:.3} ({} in the base frame)",
+                    local[bv].abs(),
+                    self.base_max_velocity[bv],
+                    ["m/s along x", "m/s along y", "rad/s"][bv]
+                ),
+                Some(bv),
+            );
+        }
+        // IK class and the distance to each singularity.
+        let class = self.arm.class_of(&s.arm);
+        let sing = self.arm.singularity_margins(&s.arm);
+        keep(&mut self.margins.wrist_singularity, sing.wrist, || at(Some(7)), true);
+        keep(&mut self.margins.elbow_singularity, sing.elbow, || at(Some(5)), true);
+        keep(&mut self.margins.shoulder_singularity, sing.shoulder, || at(Some(3)), true);
+        keep(&mut self.margins.manipulability, ctx.manipulability, || at(None), true);
+        if class != self.class {
+            return fail(
+                CheckKind::IkClass,
+                format!("the arm left class {} for {}", self.class, class),
+                None,
+            );
+        }
+        // Tracking.
+        keep(&mut self.margins.tracking_position_error, ctx.position_error, || at(None), false);
+        keep(&mut self.margins.tracking_axis_error, ctx.axis_error, || at(None), false);
+        if ctx.position_error > self.thresholds.max_tracking_error {
+            return fail(
+                CheckKind::Tracking,
+                format!(
+                    "the tip is {:.3} mm from its target (limit {:.3} mm): out of reach",
+                    ctx.position_error * 1e3,
+                    self.thresholds.max_tracking_error * 1e3
+                ),
+                None,
+            );
+        }
+        if ctx.axis_error > self.thresholds.max_axis_error {
+            return fail(
+                CheckKind::Tracking,
+                format!(
+                    "the nozzle axis is tilted {:.4} rad (limit {:.4} rad): out of reach",
+                    ctx.axis_error, self.thresholds.max_axis_error
+                ),
+                None,
+            );
+        }
+        // Base footprint against the wall.
+        let (gap, wall) = self.clearance.clearance(&s.base);
+        keep(&mut self.margins.base_clearance, gap, || at(None), true);
+        if gap < self.thresholds.min_base_clearance {
+            return fail(
+                CheckKind::BaseClearance,
+                format!(
+                    "the base footprint is {:.1} mm from the bead (minimum {:.1} mm), nearest wall \
+                     point ({:.3}, {:.3}) m, base at ({:.3}, {:.3}) m",
+                    gap * 1e3,
+                    self.thresholds.min_base_clearance * 1e3,
+                    wall.x,
+                    wall.y,
+                    s.base.x,
+                    s.base.y
+                ),
+                None,
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Index and value of the smallest `f(i)` over the six arm joints.
+fn argmin(f: impl Fn(usize) -> f64) -> (usize, f64) {
+    (0..6)
+        .map(|i| (i, f(i)))
+        .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b })
+}
+
+/// Central-difference joint velocity at the middle of three samples.
+pub fn joint_velocity(prev: &Joints, next: &Joints, span: f64) -> Joints {
+    (next - prev) / span
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_box_distances() {
+        let h = [1.0, 0.5];
+        // Crossing the box.
+        assert_eq!(segment_box_distance([-2.0, 0.0], [2.0, 0.0], h).0, 0.0);
+        // Parallel above it.
+        let (d, _) = segment_box_distance([-2.0, 1.5], [2.0, 1.5], h);
+        assert!((d - 1.0).abs() < 1e-12);
+        // Diagonal, nearest to a corner.
+        let (d, _) = segment_box_distance([2.0, 0.5], [1.0, 1.5], h);
+        assert!((d - 0.5f64.sqrt()).abs() < 1e-12, "{d}");
+        // Inside entirely.
+        assert_eq!(segment_box_distance([0.1, 0.1], [0.2, 0.2], h).0, 0.0);
+    }
+
+    #[test]
+    fn clearance_of_a_rotated_footprint() {
+        // A wall along x at y = 1; base at the origin rotated 90°: its long side points at it.
+        let wall = [Point2::new(-5.0, 1.0), Point2::new(5.0, 1.0)];
+        let c = Clearance2d::new(&wall, 0.02, 0.96, 0.793);
+        let (gap, _) = c.clearance(&BasePose {
+            x: 0.0,
+            y: 0.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        });
+        assert!((gap - (1.0 - 0.48 - 0.01)).abs() < 1e-12, "{gap}");
+        let (gap, _) = c.clearance(&BasePose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        });
+        assert!((gap - (1.0 - 0.3965 - 0.01)).abs() < 1e-12, "{gap}");
+    }
+}

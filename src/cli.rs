@@ -1,1 +1,271 @@
-//! TODO(cli): being written.
+//! The command-line edge: raw arguments are parsed by clap, checked into a [`PlanJob`], run, and
+//! every error is printed with its chain of causes and mapped to a documented exit code.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Parser;
+
+use crate::checks::Extreme;
+use crate::error::exit_code;
+use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
+use crate::report::Report;
+use crate::robot::Robot;
+use crate::specimen::read_svg_file;
+use crate::trajectory::{AtomicFile, CsvSink, OutputError, same_file};
+
+/// Raw command line, as clap parses it.
+#[derive(Debug, Parser)]
+#[command(
+    name = "pwm-plan",
+    version,
+    about = "Plan a printing-while-moving trajectory: a drawing in, a checked joint-and-base trajectory out.",
+    after_help = "Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
+                  5 infeasible plan, 6 output file."
+)]
+pub struct RawArgs {
+    /// The specimen drawing (SVG). Its single contour is the nozzle path's centreline.
+    pub specimen: PathBuf,
+    /// Number of layers.
+    #[arg(long, default_value_t = 1)]
+    pub layers: u32,
+    /// Layer height, m [default: the robot file's, 0.01].
+    #[arg(long, value_name = "M")]
+    pub layer_height: Option<f64>,
+    /// Nozzle speed while extruding, m/s [default: the robot file's, 0.10].
+    #[arg(long, value_name = "M/S")]
+    pub speed: Option<f64>,
+    /// Output sample rate, Hz [default: the robot file's, 100].
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Lateral distance from the nozzle path to the base centre, m [default: chosen from the
+    /// arm's reach].
+    #[arg(long, value_name = "M")]
+    pub base_offset: Option<f64>,
+    /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
+    #[arg(long, value_name = "FILE.toml")]
+    pub robot: Option<PathBuf>,
+    /// Trajectory CSV to write [default: SPECIMEN-STEM.trajectory.csv].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// JSON report to write [default: SPECIMEN-STEM.report.json].
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Print nothing on success.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// A checked planning job.
+#[derive(Debug)]
+pub struct PlanJob {
+    /// The specimen.
+    pub specimen: PathBuf,
+    /// The robot file, or `None` for the built-in one.
+    pub robot: Option<PathBuf>,
+    /// Trajectory path.
+    pub output: PathBuf,
+    /// Report path.
+    pub report: PathBuf,
+    /// Command-line overrides of the robot's process defaults.
+    pub overrides: RawArgs,
+}
+
+/// An error at the edge: a message with its causes and an exit code.
+#[derive(Debug)]
+pub struct Failure {
+    /// Exit code.
+    pub code: u8,
+    /// Message, causes included.
+    pub message: String,
+}
+
+impl Failure {
+    fn new(code: u8, error: &(dyn std::error::Error + 'static)) -> Failure {
+        let mut message = error.to_string();
+        let mut source = error.source();
+        while let Some(cause) = source {
+            let _ = write!(message, "\n  caused by: {cause}");
+            source = cause.source();
+        }
+        Failure { code, message }
+    }
+}
+
+impl From<crate::Error> for Failure {
+    fn from(e: crate::Error) -> Failure {
+        Failure::new(e.exit_code(), &e)
+    }
+}
+
+impl RawArgs {
+    /// Checks the raw arguments into a job.
+    pub fn into_job(self) -> Result<PlanJob, Failure> {
+        let stem = self
+            .specimen
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "specimen".into());
+        let output = self
+            .output
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{stem}.trajectory.csv")));
+        let report = self
+            .report
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(format!("{stem}.report.json")));
+        let mut inputs = vec![self.specimen.clone()];
+        inputs.extend(self.robot.clone());
+        for out in [&output, &report] {
+            if let Some(input) = inputs.iter().find(|i| same_file(i, out) || *i == out) {
+                let e = OutputError::SameAsInput {
+                    path: input.clone(),
+                };
+                return Err(Failure::new(exit_code::OUTPUT, &e));
+            }
+        }
+        if output == report {
+            return Err(Failure {
+                code: exit_code::USAGE,
+                message: format!(
+                    "the trajectory and the report would both be written to {}",
+                    output.display()
+                ),
+            });
+        }
+        Ok(PlanJob {
+            specimen: self.specimen.clone(),
+            robot: self.robot.clone(),
+            output,
+            report,
+            overrides: self,
+        })
+    }
+}
+
+/// Loads the robot file, or the built-in robot.
+pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
+    Ok(match path {
+        Some(p) => Robot::from_file(p)?,
+        None => Robot::builtin()?,
+    })
+}
+
+impl PlanJob {
+    /// Plans, writes the trajectory and the report atomically, and returns the summary.
+    pub fn run(&self) -> Result<(PlanSummary, PlanOptions, Robot), crate::Error> {
+        let robot = load_robot(self.robot.as_deref())?;
+        let drawing = read_svg_file(&self.specimen)?;
+        let o = &self.overrides;
+        let defaults = PlanOptions::defaults(&robot, o.layers);
+        let options = PlanOptions {
+            layers: o.layers,
+            layer_height: o.layer_height.unwrap_or(defaults.layer_height),
+            speed: o.speed.unwrap_or(defaults.speed),
+            rate: o.rate.unwrap_or(defaults.rate),
+            base_offset: o.base_offset.or(defaults.base_offset),
+        };
+        options.validate().map_err(crate::Error::from)?;
+        let file = AtomicFile::create(&self.output)?;
+        let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
+        // On any error the sink (and its temporary file) is dropped: nothing is left behind.
+        let summary = plan(&drawing, &robot, &options, &mut sink)?;
+        sink.finish()?.commit()?;
+        let specimen = self.specimen.to_string_lossy();
+        let output = self.output.to_string_lossy();
+        let report = Report::new(&specimen, &options, &robot, &summary, Some(&output));
+        AtomicFile::write_all(&self.report, report.to_json().as_bytes())?;
+        Ok((summary, options, robot))
+    }
+}
+
+/// The human summary printed after a successful plan.
+pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "planned {} on {}: {} layers, {:.1} s, {} samples at {} Hz, nozzle {:.4} m/s",
+        job.specimen.display(),
+        robot.name,
+        s.layers.len(),
+        s.duration,
+        s.samples,
+        s.rate,
+        s.speed
+    );
+    let _ = writeln!(
+        out,
+        "  base offset {:.3} m ({}), base path {:.3} m, contour {:.3} m ({}), class {}",
+        s.base_offset,
+        match s.base_offset_source {
+            OffsetSource::Reach => "from the arm's reach",
+            OffsetSource::Given => "given",
+        },
+        s.base_path_length,
+        s.contour_length,
+        if s.contour_closed { "closed" } else { "open" },
+        s.ik_class
+    );
+    let _ = writeln!(out, "  worst margins:");
+    let m = &s.margins;
+    let rows: [(&str, &Option<Extreme>, f64, &str); 10] = [
+        ("joint position margin", &m.joint_position_margin, 1.0, "rad"),
+        ("joint velocity", &m.joint_velocity_fraction, 100.0, "% of limit"),
+        ("base velocity", &m.base_velocity_fraction, 100.0, "% of limit"),
+        ("base clearance", &m.base_clearance, 1e3, "mm"),
+        ("tracking error", &m.tracking_position_error, 1e3, "mm"),
+        ("nozzle tilt", &m.tracking_axis_error, 1.0, "rad"),
+        ("manipulability", &m.manipulability, 1.0, ""),
+        ("wrist |sin q5|", &m.wrist_singularity, 1.0, ""),
+        ("elbow margin", &m.elbow_singularity, 1.0, "rad"),
+        ("shoulder margin", &m.shoulder_singularity, 1.0, "m"),
+    ];
+    for (name, e, scale, unit) in rows {
+        if let Some(e) = e {
+            let _ = writeln!(
+                out,
+                "    {name:<22} {:>10.4} {unit:<11} at {}",
+                e.value * scale,
+                e.at
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  wrote {} and {}",
+        job.output.display(),
+        job.report.display()
+    );
+    out
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> u8 {
+    let raw = match RawArgs::try_parse() {
+        Ok(raw) => raw,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                exit_code::USAGE
+            } else {
+                exit_code::SUCCESS
+            };
+        }
+    };
+    let quiet = raw.quiet;
+    let result = raw
+        .into_job()
+        .and_then(|job| job.run().map(|r| (job, r)).map_err(Failure::from));
+    match result {
+        Ok((job, (summary, _, robot))) => {
+            if !quiet {
+                print!("{}", summary_text(&job, &robot, &summary));
+            }
+            exit_code::SUCCESS
+        }
+        Err(f) => {
+            eprintln!("pwm-plan: error: {}", f.message);
+            f.code
+        }
+    }
+}

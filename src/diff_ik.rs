@@ -1,1 +1,176 @@
-//! TODO(diff_ik): being written.
+//! Stage 4: the arm's joints, by differential IK inside one IK class.
+//!
+//! The task is 5-DoF: the tip position (3) and the nozzle axis pointing straight down (2). The
+//! spin about the axis is free. The base is planar, so "down" is `-Z` in the base frame too, and
+//! a tilt of the axis is an angular velocity about base X or Y: the task Jacobian is simply rows
+//! 0–4 of the geometric Jacobian (linear velocity, then ω_x, ω_y).
+//!
+//! Each sample takes one damped-least-squares step from the current joints to the *next*
+//! target, `Δq = Jᵀ(JJᵀ + λ²I)⁻¹ e`, where `e` is measured from the forward kinematics of the
+//! current joints. Measuring from the true pose rather than integrating velocities is the drift
+//! correction: errors never accumulate. The remaining DoF (the spin) is spent in the null space
+//! on keeping every joint near the middle of its range, which is what keeps the wrist and the
+//! forearm roll away from their limits over a whole print.
+//!
+//! The start configuration comes from closed-form OPW IK in the requested class, choosing the
+//! spin that leaves the largest joint-limit margin.
+
+use nalgebra::{Isometry3, Matrix5, Matrix5x6, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
+use thiserror::Error;
+
+use crate::kinematics::{Arm, IkClass, Joints};
+
+/// Tuning of the differential IK.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkParams {
+    /// Damping λ² of the least-squares step; small, it only matters near singularities.
+    pub damping: f64,
+    /// Rate, 1/s, at which the null-space motion pulls joints toward mid-range.
+    pub centring_rate: f64,
+    /// Sample period, s (the null-space step scales with it, so plans do not depend on rate).
+    pub dt: f64,
+}
+
+/// The outcome of one IK sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IkSample {
+    /// Joints after the step.
+    pub q: Joints,
+    /// Tip position error after the step, m.
+    pub position_error: f64,
+    /// Tilt of the nozzle axis from straight down after the step, rad.
+    pub axis_error: f64,
+    /// Tip position reached, base frame.
+    pub tip: Point3<f64>,
+    /// Yoshikawa manipulability of the 5-DoF task Jacobian.
+    pub manipulability: f64,
+}
+
+/// The start pose cannot be reached in the requested class.
+#[derive(Debug, Error, PartialEq)]
+pub enum IkStartError {
+    /// No spin of the nozzle gives an OPW solution in the class within the joint limits.
+    #[error(
+        "the start point ({x:.3}, {y:.3}, {z:.3}) m in the base frame has no IK solution in class \
+         {class} within the joint limits"
+    )]
+    Unreachable {
+        /// Target, base frame.
+        x: f64,
+        /// Target, base frame.
+        y: f64,
+        /// Target, base frame.
+        z: f64,
+        /// The class asked for.
+        class: IkClass,
+    },
+}
+
+/// Differential IK state: the current joints and their kinematics.
+#[derive(Clone, Debug)]
+pub struct DiffIk<'a> {
+    arm: &'a Arm,
+    params: IkParams,
+    q: Joints,
+    pose: Isometry3<f64>,
+    jacobian: nalgebra::Matrix6<f64>,
+    mid: Joints,
+    inv_half_range_sq: Joints,
+}
+
+/// The nozzle pose in the base frame at `p` with spin `psi`: tip z axis along −Z.
+pub fn nozzle_down(p: &Point3<f64>, psi: f64) -> Isometry3<f64> {
+    let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), psi)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    Isometry3::from_parts(Translation3::from(p.coords), rot)
+}
+
+impl<'a> DiffIk<'a> {
+    /// Starts at `target` (base frame) in `class`, by closed-form IK.
+    pub fn start(
+        arm: &'a Arm,
+        class: IkClass,
+        target: &Point3<f64>,
+        params: IkParams,
+    ) -> Result<DiffIk<'a>, IkStartError> {
+        let mid = (arm.lower() + arm.upper()) * 0.5;
+        let half = (arm.upper() - arm.lower()) * 0.5;
+        let margin = |q: &Joints| -> f64 {
+            (0..6)
+                .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut best: Option<(f64, Joints)> = None;
+        for k in 0..72 {
+            let psi = -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0;
+            if let Some(q) = arm.inverse(&nozzle_down(target, psi))[class.index()] {
+                let m = margin(&q);
+                if best.is_none_or(|(b, _)| m > b) {
+                    best = Some((m, q));
+                }
+            }
+        }
+        let Some((_, q)) = best else {
+            return Err(IkStartError::Unreachable {
+                x: target.x,
+                y: target.y,
+                z: target.z,
+                class,
+            });
+        };
+        let (pose, jacobian) = arm.tip_pose_and_jacobian(&q);
+        Ok(DiffIk {
+            arm,
+            params,
+            q,
+            pose,
+            jacobian,
+            mid,
+            inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
+        })
+    }
+
+    /// The current joints.
+    pub fn joints(&self) -> &Joints {
+        &self.q
+    }
+
+    /// Errors and dexterity of the current joints against `target`.
+    pub fn evaluate(&self, target: &Point3<f64>) -> IkSample {
+        let tip = Point3::from(self.pose.translation.vector);
+        let axis = self.pose.rotation * Vector3::z();
+        let jt: Matrix5x6<f64> = self.jacobian.fixed_rows::<5>(0).into_owned();
+        IkSample {
+            q: self.q,
+            position_error: (target - tip).norm(),
+            axis_error: (-axis.z).clamp(-1.0, 1.0).acos(),
+            tip,
+            manipulability: (jt * jt.transpose()).determinant().max(0.0).sqrt(),
+        }
+    }
+
+    /// Moves the joints to `target` (base frame) in one damped least-squares step.
+    pub fn step(&mut self, target: &Point3<f64>) -> IkSample {
+        let tip = self.pose.translation.vector;
+        let axis = self.pose.rotation * Vector3::z();
+        let tilt = axis.cross(&-Vector3::z());
+        let dp = target.coords - tip;
+        let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
+        let jt: Matrix5x6<f64> = self.jacobian.fixed_rows::<5>(0).into_owned();
+        let jjt = jt * jt.transpose() + Matrix5::identity() * self.params.damping;
+        let Some(chol) = jjt.cholesky() else {
+            // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
+            return self.evaluate(target);
+        };
+        let pinv_e = jt.transpose() * chol.solve(&e);
+        // Null space: pull toward mid-range, projected so the task is not disturbed.
+        let grad = (self.q - self.mid).component_mul(&self.inv_half_range_sq);
+        let z = -grad * (self.params.centring_rate * self.params.dt);
+        let z_task = jt.transpose() * chol.solve(&(jt * z));
+        self.q += pinv_e + (z - z_task);
+        let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
+        self.pose = pose;
+        self.jacobian = jacobian;
+        self.evaluate(target)
+    }
+}

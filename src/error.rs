@@ -26,4 +26,29 @@ pub mod exit_code {
 
 /// Any failure of the pipeline, tagged by the stage that raised it.
 #[derive(Debug, Error)]
-pub enum Error {}
+pub enum Error {
+    /// The specimen drawing.
+    #[error(transparent)]
+    Specimen(#[from] crate::specimen::SpecimenError),
+    /// The robot description.
+    #[error(transparent)]
+    Robot(#[from] crate::robot::RobotError),
+    /// Planning or checking.
+    #[error(transparent)]
+    Plan(#[from] crate::plan::PlanError),
+    /// Writing or reading a trajectory or report file.
+    #[error(transparent)]
+    Output(#[from] crate::trajectory::OutputError),
+}
+
+impl Error {
+    /// The documented exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Specimen(_) => exit_code::SPECIMEN,
+            Error::Robot(_) => exit_code::ROBOT,
+            Error::Plan(e) => e.exit_code(),
+            Error::Output(_) => exit_code::OUTPUT,
+        }
+    }
+}

@@ -1,1 +1,100 @@
-//! TODO(report): being written.
+//! The JSON report written beside a trajectory.
+//!
+//! It holds what was asked, which robot did it, what the plan found (worst margins with their
+//! locations, per-layer timing) and which files were written. It holds no wall-clock time or
+//! host data, so the same inputs give byte-identical reports.
+
+use serde::Serialize;
+
+use crate::plan::{PlanOptions, PlanSummary};
+use crate::robot::Robot;
+
+/// Schema version of the report; bumped on any incompatible change.
+pub const REPORT_VERSION: u32 = 1;
+
+/// The report of one successful plan.
+#[derive(Debug, Serialize)]
+pub struct Report<'a> {
+    /// Report schema version.
+    pub report_version: u32,
+    /// The tool and its version.
+    pub tool: Tool,
+    /// What was asked.
+    pub inputs: Inputs<'a>,
+    /// The robot.
+    pub robot: RobotInfo<'a>,
+    /// What the plan found.
+    pub plan: &'a PlanSummary,
+    /// Files written.
+    pub outputs: Outputs<'a>,
+}
+
+/// The tool that wrote a report.
+#[derive(Debug, Serialize)]
+pub struct Tool {
+    /// Always `pwm-plan`.
+    pub name: &'static str,
+    /// Crate version.
+    pub version: &'static str,
+}
+
+/// What was asked.
+#[derive(Debug, Serialize)]
+pub struct Inputs<'a> {
+    /// The specimen file, as given.
+    pub specimen: &'a str,
+    /// The plan options after defaults were applied.
+    pub options: &'a PlanOptions,
+}
+
+/// The robot used.
+#[derive(Debug, Serialize)]
+pub struct RobotInfo<'a> {
+    /// Robot name.
+    pub name: &'a str,
+    /// `built-in` or the robot file.
+    pub source: &'a str,
+    /// Moving joints, chain order (the trajectory's columns).
+    pub joints: &'a [String; 9],
+}
+
+/// Files written.
+#[derive(Debug, Serialize)]
+pub struct Outputs<'a> {
+    /// The trajectory CSV, if one was written.
+    pub trajectory: Option<&'a str>,
+}
+
+impl<'a> Report<'a> {
+    /// Gathers a report.
+    pub fn new(
+        specimen: &'a str,
+        options: &'a PlanOptions,
+        robot: &'a Robot,
+        plan: &'a PlanSummary,
+        trajectory: Option<&'a str>,
+    ) -> Report<'a> {
+        Report {
+            report_version: REPORT_VERSION,
+            tool: Tool {
+                name: env!("CARGO_PKG_NAME"),
+                version: env!("CARGO_PKG_VERSION"),
+            },
+            inputs: Inputs { specimen, options },
+            robot: RobotInfo {
+                name: &robot.name,
+                source: &robot.source,
+                joints: &robot.joint_names,
+            },
+            plan,
+            outputs: Outputs { trajectory },
+        }
+    }
+
+    /// Pretty JSON with a final newline.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("the report is plain data");
+        s.push('\n');
+        s
+    }
+}

@@ -1,1 +1,104 @@
-//! TODO(trajectory): being written.
+//! The trajectory file: one CSV row per sample, streamed while planning.
+//!
+//! The format is documented for executor writers in `docs/trajectory-format.md`. Floats are
+//! written in their shortest round-trip form (ryu), so a reader gets back the exact values the
+//! planner computed and a rerun gives identical bytes.
+
+mod atomic;
+mod read;
+mod write;
+
+pub use atomic::{AtomicFile, same_file};
+pub use read::{Trajectory, read_trajectory, read_trajectory_from};
+pub use write::CsvSink;
+
+use std::path::PathBuf;
+
+use nalgebra::{Point3, Vector3};
+use thiserror::Error;
+
+use crate::kinematics::{BasePose, Joints};
+
+/// Number of moving joints in a trajectory row: three planar base joints and six arm joints.
+pub const MOVING_JOINTS: usize = 9;
+
+/// One timed sample of the plan, as written to the file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Time since the start of the plan, s.
+    pub t: f64,
+    /// Layer, 0-based.
+    pub layer: u32,
+    /// Whether material flows.
+    pub extruding: bool,
+    /// Base pose in the world.
+    pub base: BasePose,
+    /// Arm joint positions, rad.
+    pub arm: Joints,
+    /// World-frame base velocity: vx, vy (m/s), omega (rad/s).
+    pub base_vel: Vector3<f64>,
+    /// Arm joint velocities, rad/s.
+    pub arm_vel: Joints,
+    /// Planned nozzle tip position in the world, m.
+    pub nozzle: Point3<f64>,
+}
+
+/// Where samples go: a file while planning, nowhere for `check`, memory in tests.
+pub trait SampleSink {
+    /// Takes the next sample, in time order.
+    fn push(&mut self, sample: &Sample) -> Result<(), OutputError>;
+}
+
+/// Samples are discarded (planning only to check).
+impl SampleSink for () {
+    fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
+        Ok(())
+    }
+}
+
+/// Samples are kept in memory.
+impl SampleSink for Vec<Sample> {
+    fn push(&mut self, sample: &Sample) -> Result<(), OutputError> {
+        Vec::push(self, *sample);
+        Ok(())
+    }
+}
+
+/// Writing or reading a trajectory or report file failed.
+#[derive(Debug, Error)]
+pub enum OutputError {
+    /// The operating system refused.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A trajectory file does not follow the format.
+    #[error("{path}: line {line}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number (1 is the header).
+        line: u64,
+        /// What is wrong.
+        message: String,
+    },
+    /// An output would overwrite an input.
+    #[error("{path}: the output path is the same file as an input")]
+    SameAsInput {
+        /// The path.
+        path: PathBuf,
+    },
+}
+
+/// The CSV header for a robot whose moving joints are `joints` (URDF names, chain order).
+pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {
+    let mut h = vec!["t".to_string(), "layer".into(), "extruding".into()];
+    h.extend(joints.iter().cloned());
+    h.extend(joints.iter().map(|j| format!("{j}_vel")));
+    h.extend(["nozzle_x", "nozzle_y", "nozzle_z"].map(String::from));
+    h
+}

@@ -1,0 +1,88 @@
+//! Files that appear whole or not at all.
+
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use tempfile::NamedTempFile;
+
+use super::OutputError;
+
+/// A file written to a temporary sibling and renamed into place on [`AtomicFile::commit`].
+///
+/// Dropping it without committing deletes the temporary, so a failed plan never leaves a
+/// partial file, and an existing file at the destination is untouched until the rename.
+pub struct AtomicFile {
+    dest: PathBuf,
+    writer: BufWriter<NamedTempFile>,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file beside `dest` (same file system, so the rename is atomic).
+    pub fn create(dest: &Path) -> Result<AtomicFile, OutputError> {
+        let dir = match dest.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        let io = |source| OutputError::Io {
+            path: dest.to_path_buf(),
+            source,
+        };
+        let name = dest
+            .file_name()
+            .map(|n| format!(".{}.", n.to_string_lossy()))
+            .unwrap_or_else(|| ".pwm-plan.".into());
+        let temp = tempfile::Builder::new()
+            .prefix(&name)
+            .suffix(".tmp")
+            .tempfile_in(dir)
+            .map_err(io)?;
+        Ok(AtomicFile {
+            dest: dest.to_path_buf(),
+            writer: BufWriter::with_capacity(1 << 16, temp),
+        })
+    }
+
+    /// The final path.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn commit(self) -> Result<(), OutputError> {
+        let io = |source| OutputError::Io {
+            path: self.dest.clone(),
+            source,
+        };
+        let temp = self.writer.into_inner().map_err(|e| io(e.into_error()))?;
+        temp.as_file().sync_all().map_err(io)?;
+        temp.persist(&self.dest).map_err(|e| io(e.error))?;
+        Ok(())
+    }
+
+    /// Writes a whole small file atomically.
+    pub fn write_all(dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+        let mut f = AtomicFile::create(dest)?;
+        f.write_all(bytes).map_err(|source| OutputError::Io {
+            path: dest.to_path_buf(),
+            source,
+        })?;
+        f.commit()
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.writer.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.writer.flush()
+    }
+}
+
+/// Whether two paths name the same existing file (an output must never overwrite an input).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}

@@ -1,0 +1,117 @@
+//! Reading a trajectory file back, for `verify`, plots and the simulator.
+
+use std::io::Read;
+use std::path::Path;
+
+use nalgebra::{Point3, Vector3};
+
+use super::{MOVING_JOINTS, OutputError, Sample, header};
+use crate::kinematics::{BasePose, Joints};
+
+/// A whole trajectory file in memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Moving joint names from the header, chain order.
+    pub joint_names: [String; MOVING_JOINTS],
+    /// The rows.
+    pub samples: Vec<Sample>,
+}
+
+/// Reads a trajectory file.
+pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
+    let file = std::fs::File::open(path).map_err(|source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    read_trajectory_from(std::io::BufReader::new(file), path)
+}
+
+/// Reads a trajectory from any reader; `path` names it in messages.
+pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory, OutputError> {
+    let format = |line: u64, message: String| OutputError::Format {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut csv = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
+    let head: Vec<String> = csv
+        .headers()
+        .map_err(|e| format(1, format!("unreadable header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let width = 3 + 2 * MOVING_JOINTS + 3;
+    if head.len() != width {
+        return Err(format(
+            1,
+            format!("expected {width} columns, found {}", head.len()),
+        ));
+    }
+    let joint_names: [String; MOVING_JOINTS] =
+        std::array::from_fn(|i| head[3 + i].clone());
+    let expected = header(&joint_names);
+    if let Some((got, want)) = head.iter().zip(&expected).find(|(g, w)| g != w) {
+        return Err(format(1, format!("column `{got}` where `{want}` was expected")));
+    }
+    let mut samples = Vec::new();
+    for (row, record) in csv.records().enumerate() {
+        let line = row as u64 + 2;
+        let record = record.map_err(|e| format(line, e.to_string()))?;
+        if record.len() != width {
+            return Err(format(
+                line,
+                format!("expected {width} fields, found {}", record.len()),
+            ));
+        }
+        let num = |i: usize| -> Result<f64, OutputError> {
+            let text = &record[i];
+            let x: f64 = text
+                .trim()
+                .parse()
+                .map_err(|_| format(line, format!("`{}` is not a number: `{text}`", expected[i])))?;
+            if !x.is_finite() {
+                return Err(format(line, format!("`{}` is not finite: `{text}`", expected[i])));
+            }
+            Ok(x)
+        };
+        let layer = record[1]
+            .trim()
+            .parse::<u32>()
+            .map_err(|_| format(line, format!("`layer` is not a whole number: `{}`", &record[1])))?;
+        let extruding = match record[2].trim() {
+            "0" => false,
+            "1" => true,
+            other => return Err(format(line, format!("`extruding` must be 0 or 1, found `{other}`"))),
+        };
+        let j0 = 3;
+        let v0 = 3 + MOVING_JOINTS;
+        let n0 = 3 + 2 * MOVING_JOINTS;
+        let mut arm_q = Joints::zeros();
+        let mut arm_v = Joints::zeros();
+        for i in 0..6 {
+            arm_q[i] = num(j0 + 3 + i)?;
+            arm_v[i] = num(v0 + 3 + i)?;
+        }
+        samples.push(Sample {
+            t: num(0)?,
+            layer,
+            extruding,
+            base: BasePose {
+                x: num(j0)?,
+                y: num(j0 + 1)?,
+                theta: num(j0 + 2)?,
+            },
+            arm: arm_q,
+            base_vel: Vector3::new(num(v0)?, num(v0 + 1)?, num(v0 + 2)?),
+            arm_vel: arm_v,
+            nozzle: Point3::new(num(n0)?, num(n0 + 1)?, num(n0 + 2)?),
+        });
+    }
+    if samples.is_empty() {
+        return Err(format(2, "the trajectory has no samples".into()));
+    }
+    Ok(Trajectory {
+        joint_names,
+        samples,
+    })
+}

@@ -1,0 +1,382 @@
+//! End-to-end plans, checked from the files alone against the drawing and an independent
+//! kinematics library (`k`), never against the planner's own numbers.
+
+mod common;
+
+use common::*;
+
+const H: f64 = 0.01;
+
+/// The paper's specimen: a 2100 × 450 mm centreline rectangle.
+const PAPER: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" width="2300mm" height="650mm" viewBox="0 0 2300 650">
+  <rect x="100" y="100" width="2100" height="450" fill="none" stroke="black"/>
+</svg>"#;
+
+fn paper_polyline() -> Vec<[f64; 2]> {
+    vec![[0.1, -0.1], [2.2, -0.1], [2.2, -0.55], [0.1, -0.55]]
+}
+
+/// What every successful plan must satisfy, checked from the CSV.
+struct Expect<'a> {
+    polyline: &'a [[f64; 2]],
+    closed: bool,
+    layers: u32,
+    speed: f64,
+}
+
+fn check_plan(csv: &Csv, e: &Expect) {
+    let n = csv.len();
+    assert!(n > 100);
+    let (nx, ny, nz) = (csv.col("nozzle_x"), csv.col("nozzle_y"), csv.col("nozzle_z"));
+    let layer = csv.col("layer");
+    let extruding = csv.col("extruding");
+
+    // Replay through the URDF with an independent library: within 0.5 mm, nozzle pointing down.
+    let tips = replay_tip(csv);
+    let mut worst = 0.0f64;
+    for (i, (p, z)) in tips.iter().enumerate() {
+        let d = ((p[0] - nx[i]).powi(2) + (p[1] - ny[i]).powi(2) + (p[2] - nz[i]).powi(2)).sqrt();
+        worst = worst.max(d);
+        assert!(z[2] < -0.9999, "row {i}: nozzle axis {z:?} is not pointing down");
+    }
+    assert!(worst < 5e-4, "replayed tip is {worst} m from the nozzle columns");
+
+    // Nozzle on the drawing's centreline while extruding.
+    for i in 0..n {
+        if extruding[i] == 1.0 {
+            let d = dist_to_polyline([nx[i], ny[i]], e.polyline, e.closed);
+            assert!(d < 1e-3, "row {i}: nozzle {d} m off the centreline");
+        }
+    }
+
+    // Every layer covers its whole contour: every centimetre of the drawing has a nozzle point.
+    let mut probes = Vec::new();
+    let m = e.polyline.len();
+    let segs = if e.closed { m } else { m - 1 };
+    for i in 0..segs {
+        let (a, b) = (e.polyline[i], e.polyline[(i + 1) % m]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let k = (len / 0.01).ceil() as usize;
+        for j in 0..=k {
+            let f = j as f64 / k as f64;
+            probes.push([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]);
+        }
+    }
+    for l in 0..e.layers {
+        let pts: Vec<[f64; 2]> = (0..n)
+            .filter(|&i| layer[i] == l as f64 && extruding[i] == 1.0)
+            .map(|i| [nx[i], ny[i]])
+            .collect();
+        for p in &probes {
+            let d = pts
+                .iter()
+                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 2e-3, "layer {l} misses the contour at {p:?} by {d} m");
+        }
+    }
+
+    // Layers at the documented heights, one layer height apart: the most common z of layer k
+    // is (k + 1)·h.
+    for l in 0..e.layers {
+        let mut zs: Vec<f64> = (0..n).filter(|&i| layer[i] == l as f64).map(|i| nz[i]).collect();
+        zs.sort_by(f64::total_cmp);
+        let median = zs[zs.len() / 2];
+        assert!((median - (l as f64 + 1.0) * H).abs() < 1e-9, "layer {l} at {median}");
+    }
+
+    // Constant nozzle speed while extruding (finite differences of the file's columns).
+    let t = csv.col("t");
+    let errs: Vec<f64> = (1..n)
+        .filter(|&i| extruding[i] == 1.0 && extruding[i - 1] == 1.0)
+        .map(|i| {
+            let d = ((nx[i] - nx[i - 1]).powi(2)
+                + (ny[i] - ny[i - 1]).powi(2)
+                + (nz[i] - nz[i - 1]).powi(2))
+            .sqrt();
+            (d / (t[i] - t[i - 1]) / e.speed - 1.0).abs()
+        })
+        .collect();
+    assert!(p99(errs) < 0.02, "nozzle speed off target");
+
+    // Joint positions inside the URDF's limits.
+    for (name, lo, hi) in joint_limits() {
+        for (i, &q) in csv.col(&name).iter().enumerate() {
+            assert!(q >= lo && q <= hi, "row {i}: {name} = {q} outside [{lo}, {hi}]");
+        }
+    }
+    // Joint speeds under the URDF's velocity limits, from finite differences.
+    let urdf = urdf_rs::read_file(URDF).unwrap();
+    for j in &urdf.joints {
+        if !j.name.starts_with("joint_") {
+            continue;
+        }
+        let q = csv.col(&j.name);
+        for i in 1..n {
+            let v = (q[i] - q[i - 1]) / (t[i] - t[i - 1]);
+            assert!(
+                v.abs() <= j.limit.velocity * 1.0001,
+                "row {i}: {} at {v} rad/s",
+                j.name
+            );
+        }
+    }
+
+    // One IK class throughout: the wrist, elbow and shoulder configuration signs never change.
+    let q3 = csv.col("joint_3");
+    let q5 = csv.col("joint_5");
+    let sign = |x: f64| x > 0.0;
+    // Elbow stretched when the forearm (0.020 offset, 0.430 long) lines up with the upper arm.
+    let stretched = (0.020f64).atan2(0.430);
+    for i in 1..n {
+        assert_eq!(sign(q5[i]), sign(q5[0]), "row {i}: wrist flipped");
+        assert_eq!(
+            sign(q3[i] - stretched),
+            sign(q3[0] - stretched),
+            "row {i}: elbow flipped"
+        );
+        assert!(q5[i].abs() > 0.05, "row {i}: wrist singular");
+    }
+
+    // The base footprint never over the wall: no wall point within half a bead of the
+    // 0.960 × 0.793 m rectangle.
+    let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
+    let mut wall = Vec::new();
+    for i in 0..segs {
+        let (a, b) = (e.polyline[i], e.polyline[(i + 1) % m]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let k = (len / 0.005).ceil() as usize;
+        for j in 0..=k {
+            let f = j as f64 / k as f64;
+            wall.push([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]);
+        }
+    }
+    for i in (0..n).step_by(5) {
+        let (s, c) = bt[i].sin_cos();
+        for p in &wall {
+            let (dx, dy) = (p[0] - bx[i], p[1] - by[i]);
+            let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+            let gx = (lx.abs() - 0.48).max(0.0);
+            let gy = (ly.abs() - 0.3965).max(0.0);
+            assert!(gx.hypot(gy) > 0.015, "row {i}: base footprint over the wall at {p:?}");
+        }
+    }
+}
+
+#[test]
+fn paper_specimen_plans_within_every_measure() {
+    let s = Scratch::new();
+    let svg = s.write("paper.svg", PAPER);
+    let (csv, report) = plan_ok(&s, &svg, &["--layers", "3"]);
+    check_plan(
+        &csv,
+        &Expect {
+            polyline: &paper_polyline(),
+            closed: true,
+            layers: 3,
+            speed: 0.1,
+        },
+    );
+    assert_eq!(report["plan"]["layers"].as_array().unwrap().len(), 3);
+    assert_eq!(report["plan"]["samples"].as_u64().unwrap() as usize, csv.len());
+}
+
+#[test]
+fn circle_in_centimetres() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "circle.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="100cm" height="100cm" viewBox="0 0 100 100">
+             <circle cx="50" cy="50" r="30" fill="none" stroke="black"/></svg>"#,
+    );
+    let (csv, _) = plan_ok(&s, &svg, &["--layers", "2"]);
+    let poly: Vec<[f64; 2]> = (0..2000)
+        .map(|i| {
+            let a = i as f64 / 2000.0 * std::f64::consts::TAU;
+            [0.5 + 0.3 * a.cos(), -0.5 + 0.3 * a.sin()]
+        })
+        .collect();
+    check_plan(
+        &csv,
+        &Expect {
+            polyline: &poly,
+            closed: true,
+            layers: 2,
+            speed: 0.1,
+        },
+    );
+}
+
+#[test]
+fn open_wall_prints_back_and_forth() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "wall.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="2000mm" height="500mm" viewBox="0 0 2000 500">
+             <polyline points="200,250 1700,250" fill="none" stroke="black"/></svg>"#,
+    );
+    let (csv, _) = plan_ok(&s, &svg, &["--layers", "3"]);
+    let poly = [[0.2, -0.25], [1.7, -0.25]];
+    check_plan(
+        &csv,
+        &Expect {
+            polyline: &poly,
+            closed: false,
+            layers: 3,
+            speed: 0.1,
+        },
+    );
+    // Layer 1 runs from the end back to the start.
+    let (x, layer) = (csv.col("nozzle_x"), csv.col("layer"));
+    let l1: Vec<f64> = (0..csv.len()).filter(|&i| layer[i] == 1.0).map(|i| x[i]).collect();
+    assert!(l1.first().unwrap() > l1.last().unwrap());
+}
+
+#[test]
+fn rotated_and_translated_drawing_in_mm() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "rotated.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="3000mm" viewBox="0 0 3000 3000">
+             <g transform="translate(1500 1500)"><g transform="rotate(30)">
+               <rect x="-700" y="-300" width="1400" height="600" fill="none" stroke="black"/>
+             </g></g></svg>"#,
+    );
+    let (csv, _) = plan_ok(&s, &svg, &["--layers", "2", "--speed", "0.08"]);
+    // The corners by hand: rotate by 30° in SVG (y down), translate, then flip y.
+    let (sn, cs) = 30f64.to_radians().sin_cos();
+    let poly: Vec<[f64; 2]> = [(-700.0, -300.0), (700.0, -300.0), (700.0, 300.0), (-700.0, 300.0)]
+        .iter()
+        .map(|&(x, y)| {
+            let (u, v) = (cs * x - sn * y + 1500.0, sn * x + cs * y + 1500.0);
+            [u / 1000.0, -v / 1000.0]
+        })
+        .collect();
+    check_plan(
+        &csv,
+        &Expect {
+            polyline: &poly,
+            closed: true,
+            layers: 2,
+            speed: 0.08,
+        },
+    );
+}
+
+#[test]
+fn polygon_with_a_concave_corner() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "ell.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="2000mm" viewBox="0 0 3000 2000">
+             <polygon points="200,200 2200,200 2200,800 1200,800 1200,1400 200,1400" fill="none" stroke="black"/></svg>"#,
+    );
+    let (csv, _) = plan_ok(&s, &svg, &["--layers", "2"]);
+    let poly: Vec<[f64; 2]> = [
+        (200.0, 200.0),
+        (2200.0, 200.0),
+        (2200.0, 800.0),
+        (1200.0, 800.0),
+        (1200.0, 1400.0),
+        (200.0, 1400.0),
+    ]
+    .iter()
+    .map(|&(x, y)| [x / 1000.0, -y / 1000.0])
+    .collect();
+    check_plan(
+        &csv,
+        &Expect {
+            polyline: &poly,
+            closed: true,
+            layers: 2,
+            speed: 0.1,
+        },
+    );
+}
+
+#[test]
+fn reruns_are_byte_identical() {
+    let s = Scratch::new();
+    let svg = s.write("paper.svg", PAPER);
+    let run = |name: &str| {
+        pwm_plan(s.dir.path())
+            .arg(&svg)
+            .args(["--layers", "1", "-o"])
+            .arg(s.path(&format!("{name}.csv")))
+            .arg("--report")
+            .arg(s.path(&format!("{name}.json")))
+            .assert()
+            .success();
+        (
+            std::fs::read(s.path(&format!("{name}.csv"))).unwrap(),
+            std::fs::read(s.path(&format!("{name}.json"))).unwrap(),
+        )
+    };
+    let (a, b) = (run("a"), run("b"));
+    assert!(a.0 == b.0, "trajectory bytes differ");
+    // The reports differ only in the output name they record.
+    let ra = String::from_utf8(a.1).unwrap().replace("a.csv", "X");
+    let rb = String::from_utf8(b.1).unwrap().replace("b.csv", "X");
+    assert_eq!(ra, rb);
+}
+
+#[test]
+fn a_base_that_runs_over_the_wall_fails_and_writes_nothing() {
+    let s = Scratch::new();
+    let svg = s.write("paper.svg", PAPER);
+    let out = s.path("bad.csv");
+    let assert = pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["--layers", "1", "--base-offset", "0.3", "-o"])
+        .arg(&out)
+        .arg("--report")
+        .arg(s.path("bad.json"))
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(err.contains("base footprint clearance"), "{err}");
+    assert!(err.contains("layer 0") && err.contains("t = "), "{err}");
+    assert!(!out.exists() && !s.path("bad.json").exists());
+    // No temporary file is left behind either.
+    let left: Vec<_> = std::fs::read_dir(s.dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+}
+
+#[test]
+fn several_contours_are_refused_with_the_count() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "two.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="1000mm" viewBox="0 0 3000 1000">
+             <rect x="100" y="100" width="800" height="800"/><rect x="2000" y="100" width="800" height="800"/></svg>"#,
+    );
+    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(3);
+    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(err.contains("2 contours"), "{err}");
+}
+
+#[test]
+fn default_outputs_land_in_the_working_directory() {
+    let s = Scratch::new();
+    let svg = s.write("spec.svg", PAPER);
+    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().success();
+    let out = String::from_utf8_lossy(&assert.get_output().stdout).into_owned();
+    assert!(out.contains("worst margins"), "{out}");
+    assert!(s.path("spec.trajectory.csv").exists());
+    assert!(s.path("spec.report.json").exists());
+}
+
+#[test]
+fn bad_options_are_usage_errors() {
+    let s = Scratch::new();
+    let svg = s.write("spec.svg", PAPER);
+    for args in [
+        &["--layers", "0"][..],
+        &["--speed", "-1"],
+        &["--layer-height", "0"],
+        &["--rate", "0"],
+    ] {
+        pwm_plan(s.dir.path()).arg(&svg).args(args).assert().code(2);
+    }
+    assert!(!s.path("spec.trajectory.csv").exists());
+}
