@@ -1,1 +1,124 @@
-//! TODO(robot): being written.
+//! The robot description: a TOML file (limits the URDF cannot hold, process and planning
+//! parameters, the IK class to print in) that points at a URDF (the kinematic tree).
+//!
+//! Files: `mod.rs` holds [`Robot`] and its loading, `config.rs` the TOML sections,
+//! `urdf_chain.rs` the walk `world` → `nozzle_tip` through the URDF, `error.rs`
+//! [`RobotError`].
+//!
+//! Loading checks everything the planner relies on, so later stages can trust a [`Robot`]:
+//! the base joints by name, type and axis; six revolute arm joints with finite limits; the
+//! OPW parameters against the URDF chain; every TOML number against its range.
+
+mod config;
+mod error;
+mod urdf_chain;
+
+pub use config::{BaseSpec, PlanningParams, ProcessDefaults};
+pub use error::RobotError;
+pub use urdf_chain::{ROOT_LINK, TIP_LINK};
+
+use crate::kinematics::{Arm, IkClass};
+use std::path::Path;
+
+/// The built-in robot file, embedded so the binary works from any directory.
+const BUILTIN_TOML: &str = include_str!("../../robots/ridgeback_vs087.toml");
+/// The built-in URDF.
+const BUILTIN_URDF: &str = include_str!("../../robots/ridgeback_vs087.urdf");
+
+/// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.
+const OPW_TOLERANCE: f64 = 1e-9;
+
+/// A loaded, checked robot.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    /// Display name (TOML `name`).
+    pub name: String,
+    /// `"built-in"` or the TOML path, for reports.
+    pub source: String,
+    /// Moving URDF joints in chain order: `base_x`, `base_y`, `base_theta`, then the six arm
+    /// joints. Trajectory files use these as column names.
+    pub joint_names: [String; 9],
+    /// The mobile base.
+    pub base: BaseSpec,
+    /// The arm on its mount, with the nozzle.
+    pub arm: Arm,
+    /// The IK class to print in.
+    pub ik_class: IkClass,
+    /// Default process parameters (the command line may override them).
+    pub process: ProcessDefaults,
+    /// Planning parameters.
+    pub planning: PlanningParams,
+    /// The parsed URDF, kept for the collision stage (it builds shapes from it).
+    pub urdf: urdf_rs::Robot,
+}
+
+impl Robot {
+    /// The built-in Ridgeback + VS-087 (TOML and URDF embedded at compile time).
+    pub fn builtin() -> Result<Robot, RobotError> {
+        Robot::from_strs(BUILTIN_TOML, BUILTIN_URDF, "built-in")
+    }
+
+    /// Loads a robot TOML; its `urdf` path is taken relative to the TOML file.
+    pub fn from_file(path: &Path) -> Result<Robot, RobotError> {
+        let toml_text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            what: "robot file",
+            path: path.to_owned(),
+            source,
+        })?;
+        let source = path.display().to_string();
+        let raw = config::parse(&toml_text, &source)?;
+        let urdf_path = path
+            .parent()
+            .unwrap_or_else(|| Path::new(""))
+            .join(&raw.urdf);
+        let urdf_text = std::fs::read_to_string(&urdf_path).map_err(|source| RobotError::Io {
+            what: "URDF",
+            path: urdf_path.clone(),
+            source,
+        })?;
+        Robot::build(raw, &urdf_text, &urdf_path.display().to_string(), source)
+    }
+
+    /// Loads a robot from the text of its TOML and URDF; the TOML's `urdf` field is not
+    /// followed. `source` names the robot in errors and reports.
+    pub fn from_strs(toml: &str, urdf: &str, source: &str) -> Result<Robot, RobotError> {
+        let raw = config::parse(toml, source)?;
+        let urdf_name = format!("{source}: {}", raw.urdf);
+        Robot::build(raw, urdf, &urdf_name, source.to_owned())
+    }
+
+    fn build(
+        raw: config::RawRobot,
+        urdf_text: &str,
+        urdf_name: &str,
+        source: String,
+    ) -> Result<Robot, RobotError> {
+        raw.validate(&source)?;
+        let urdf = urdf_rs::read_from_string(urdf_text).map_err(|e| RobotError::Urdf {
+            file: urdf_name.to_owned(),
+            message: e.to_string(),
+        })?;
+        let chain = urdf_chain::extract(&urdf, urdf_name, raw.arm.opw)?;
+        let arm = Arm::new(chain.arm);
+        let check = arm.check_opw();
+        if !(check.position_error <= OPW_TOLERANCE && check.rotation_error <= OPW_TOLERANCE) {
+            return Err(RobotError::OpwMismatch {
+                file: source,
+                position_error: check.position_error,
+                rotation_error: check.rotation_error,
+                at: check.at.into(),
+            });
+        }
+        Ok(Robot {
+            name: raw.name,
+            source,
+            joint_names: chain.joint_names,
+            base: raw.base.into_spec(chain.link_height),
+            arm,
+            ik_class: raw.arm.ik_class,
+            process: raw.process,
+            planning: raw.planning,
+            urdf,
+        })
+    }
+}

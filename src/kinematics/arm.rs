@@ -1,0 +1,154 @@
+//! The [`Arm`] type: the six-joint chain from `base_link` to `nozzle_tip`, and its construction.
+
+use super::Joints;
+use super::opw::OpwParams;
+use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+
+/// Everything needed to build an [`Arm`], as read from a URDF (fixed joints already folded).
+#[derive(Clone, Debug)]
+pub struct ArmSpec {
+    /// `base_link` → `arm_base_link` (the parent link of `joint_1`).
+    pub mount: Isometry3<f64>,
+    /// For joint i: the parent joint's frame (or `arm_base_link`) → joint i's frame at q = 0,
+    /// i.e. the URDF origin with any fixed joints in between folded in.
+    pub origins: [Isometry3<f64>; 6],
+    /// Joint axes in their own joint frame (unit).
+    pub axes: [Unit<Vector3<f64>>; 6],
+    /// Flange (`joint_6`'s child) → `nozzle_tip`.
+    pub tool: Isometry3<f64>,
+    /// Lower position limits (rad).
+    pub lower: Joints,
+    /// Upper position limits (rad).
+    pub upper: Joints,
+    /// Velocity limits (rad/s).
+    pub max_velocity: Joints,
+    /// The closed-form model used for [`Arm::inverse`].
+    pub opw: OpwParams,
+}
+
+/// The arm: a six-revolute chain mounted on `base_link`, ending in the nozzle tip, with an
+/// OPW closed-form model for its inverse kinematics.
+///
+/// Forward kinematics and the Jacobian use the URDF chain itself (origins and axes), so they
+/// are exact for whatever the URDF says; the inverse uses the OPW model, which
+/// [`Arm::check_opw`] compares with the chain.
+#[derive(Clone, Debug)]
+pub struct Arm {
+    pub(super) mount: Isometry3<f64>,
+    pub(super) mount_inv: Isometry3<f64>,
+    pub(super) origins: [Isometry3<f64>; 6],
+    pub(super) axes: [Unit<Vector3<f64>>; 6],
+    pub(super) tool: Isometry3<f64>,
+    pub(super) tool_inv: Isometry3<f64>,
+    pub(super) lower: Joints,
+    pub(super) upper: Joints,
+    pub(super) max_velocity: Joints,
+    pub(super) opw: OpwParams,
+}
+
+/// The worst disagreement found by [`Arm::check_opw`] between the OPW model and the chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpwCheck {
+    /// Largest flange position difference (m).
+    pub position_error: f64,
+    /// Largest flange rotation difference (rad).
+    pub rotation_error: f64,
+    /// The joint vector where the worst difference occurred.
+    pub at: Joints,
+}
+
+impl Arm {
+    /// Builds the arm. Validation of the numbers (limits, OPW consistency) is the caller's
+    /// job: see `crate::robot`, which reports errors with file and field.
+    pub fn new(spec: ArmSpec) -> Arm {
+        Arm {
+            mount_inv: spec.mount.inverse(),
+            mount: spec.mount,
+            origins: spec.origins,
+            axes: spec.axes,
+            tool_inv: spec.tool.inverse(),
+            tool: spec.tool,
+            lower: spec.lower,
+            upper: spec.upper,
+            max_velocity: spec.max_velocity,
+            opw: spec.opw,
+        }
+    }
+
+    /// Compares the closed-form OPW flange pose with the chain's on a fixed set of joint
+    /// vectors (zero, each joint alone, and a few mixed ones) and returns the worst case.
+    pub fn check_opw(&self) -> OpwCheck {
+        let mut configs: Vec<Joints> = vec![Joints::zeros()];
+        for i in 0..6 {
+            let mut q = Joints::zeros();
+            q[i] = 0.7;
+            configs.push(q);
+            q[i] = -1.1;
+            configs.push(q);
+        }
+        configs.push(Joints::new(0.3, 0.5, 0.9, -1.2, 0.8, 2.0));
+        configs.push(Joints::new(-2.0, -0.9, 1.7, 2.5, -1.5, -0.4));
+        configs.push(Joints::new(1.4, 1.9, -1.3, 0.2, 1.9, 3.0));
+        let mut worst = OpwCheck {
+            position_error: 0.0,
+            rotation_error: 0.0,
+            at: Joints::zeros(),
+        };
+        let mut worst_score = -1.0;
+        for q in &configs {
+            let chain = self.flange_in_arm_base(q);
+            let opw = self.opw.forward(q);
+            let dp = (chain.translation.vector - opw.translation.vector).norm();
+            let dr = chain.rotation.angle_to(&opw.rotation);
+            // One metre of position error weighs like one radian.
+            if dp + dr > worst_score {
+                worst_score = dp + dr;
+                worst = OpwCheck {
+                    position_error: dp,
+                    rotation_error: dr,
+                    at: *q,
+                };
+            }
+        }
+        worst
+    }
+
+    /// Lower position limits (rad).
+    pub fn lower(&self) -> &Joints {
+        &self.lower
+    }
+
+    /// Upper position limits (rad).
+    pub fn upper(&self) -> &Joints {
+        &self.upper
+    }
+
+    /// Velocity limits (rad/s).
+    pub fn max_velocity(&self) -> &Joints {
+        &self.max_velocity
+    }
+
+    /// `base_link` → `arm_base_link`.
+    pub fn mount(&self) -> &Isometry3<f64> {
+        &self.mount
+    }
+
+    /// Flange → `nozzle_tip`.
+    pub fn tool(&self) -> &Isometry3<f64> {
+        &self.tool
+    }
+
+    /// The OPW parameters used by [`Arm::inverse`].
+    pub fn opw(&self) -> &OpwParams {
+        &self.opw
+    }
+
+    /// The rotation of joint `i` by angle `a` about its axis.
+    #[inline]
+    pub(super) fn joint_rotation(&self, i: usize, a: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            nalgebra::Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&self.axes[i], a),
+        )
+    }
+}

@@ -1,0 +1,27 @@
+//! The planar pose of the mobile base and its transform into the world.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+/// Pose of `base_link` on the floor: the values of the URDF joints `base_x`, `base_y`
+/// (m, world frame) and `base_theta` (rad, about world Z).
+///
+/// `theta` is not wrapped: it accumulates over closed-contour laps, so that the base heading
+/// stays continuous along a print.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BasePose {
+    /// World x of the base centre (m).
+    pub x: f64,
+    /// World y of the base centre (m).
+    pub y: f64,
+    /// Heading about world Z (rad), accumulated.
+    pub theta: f64,
+}
+
+/// The transform world → `base_link` for a base pose; `link_height` is the height of
+/// `base_link` above the floor (from the URDF, `Robot::base.link_height`).
+pub fn base_transform(pose: &BasePose, link_height: f64) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(pose.x, pose.y, link_height),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.theta),
+    )
+}

@@ -1,0 +1,205 @@
+//! The sections of the robot TOML file, parsed strictly (`deny_unknown_fields`).
+
+use super::error::RobotError;
+use crate::kinematics::{IkClass, OpwParams};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The mobile base.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseSpec {
+    /// Footprint length along base x (m), rectangle centred on `base_link`.
+    pub length: f64,
+    /// Footprint width along base y (m).
+    pub width: f64,
+    /// `[vx, vy, ω]` limits in the base frame (m/s, m/s, rad/s).
+    pub max_velocity: Vector3<f64>,
+    /// `[ax, ay, α]` limits in the base frame (m/s², m/s², rad/s²).
+    pub max_acceleration: Vector3<f64>,
+    /// Height of `base_link` above the floor (m), from the URDF base joints.
+    pub link_height: f64,
+}
+
+/// Default process parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessDefaults {
+    /// Layer height (m).
+    pub layer_height: f64,
+    /// Nozzle speed along the contour (m/s).
+    pub speed: f64,
+    /// Output sample rate (Hz).
+    pub rate: f64,
+    /// Width of the laid bead (m).
+    pub bead_width: f64,
+    /// Length of contour (m) over which the nozzle climbs one layer.
+    pub layer_ramp: f64,
+}
+
+/// Planning parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanningParams {
+    /// Lateral distance base centre ↔ nozzle path (m); `None`: chosen from the arm's reach.
+    #[serde(default)]
+    pub base_offset: Option<f64>,
+    /// Minimum gap between base footprint and the bead's edge (m).
+    pub base_clearance: f64,
+    /// Nozzle travel over which the base turns a corner (m).
+    pub sync_window: f64,
+    /// Radius rounding concave corners of the base ring (m).
+    pub corner_fillet: f64,
+    /// Drift-correction gain per sample (0..1).
+    pub ik_gain: f64,
+    /// Damped-least-squares damping λ².
+    pub ik_damping: f64,
+    /// Largest accepted nozzle position error (m).
+    pub max_tracking_error: f64,
+    /// Largest accepted tool-axis tilt (rad).
+    pub max_orientation_error: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBase {
+    length: f64,
+    width: f64,
+    max_velocity: [f64; 3],
+    max_acceleration: [f64; 3],
+}
+
+impl RawBase {
+    pub(super) fn into_spec(self, link_height: f64) -> BaseSpec {
+        BaseSpec {
+            length: self.length,
+            width: self.width,
+            max_velocity: Vector3::from(self.max_velocity),
+            max_acceleration: Vector3::from(self.max_acceleration),
+            link_height,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawArm {
+    pub ik_class: IkClass,
+    pub opw: OpwParams,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawRobot {
+    pub name: String,
+    pub urdf: String,
+    pub base: RawBase,
+    pub arm: RawArm,
+    pub process: ProcessDefaults,
+    pub planning: PlanningParams,
+}
+
+pub(super) fn parse(text: &str, file: &str) -> Result<RawRobot, RobotError> {
+    toml::from_str(text).map_err(|e| RobotError::Toml {
+        file: file.to_owned(),
+        message: e.to_string(),
+    })
+}
+
+#[derive(Clone, Copy)]
+enum Range {
+    Positive,
+    NonNegative,
+    UnitInterval,
+    Finite,
+}
+
+impl RawRobot {
+    /// Checks every number against its range.
+    pub(super) fn validate(&self, file: &str) -> Result<(), RobotError> {
+        use Range::*;
+        let b = &self.base;
+        let p = &self.process;
+        let g = &self.planning;
+        let o = &self.arm.opw;
+        let mut checks: Vec<(String, f64, Range)> = vec![
+            ("base.length".into(), b.length, Positive),
+            ("base.width".into(), b.width, Positive),
+            ("process.layer_height".into(), p.layer_height, Positive),
+            ("process.speed".into(), p.speed, Positive),
+            ("process.rate".into(), p.rate, Positive),
+            ("process.bead_width".into(), p.bead_width, Positive),
+            ("process.layer_ramp".into(), p.layer_ramp, Positive),
+            (
+                "planning.base_clearance".into(),
+                g.base_clearance,
+                NonNegative,
+            ),
+            ("planning.sync_window".into(), g.sync_window, NonNegative),
+            (
+                "planning.corner_fillet".into(),
+                g.corner_fillet,
+                NonNegative,
+            ),
+            ("planning.ik_gain".into(), g.ik_gain, UnitInterval),
+            ("planning.ik_damping".into(), g.ik_damping, NonNegative),
+            (
+                "planning.max_tracking_error".into(),
+                g.max_tracking_error,
+                Positive,
+            ),
+            (
+                "planning.max_orientation_error".into(),
+                g.max_orientation_error,
+                Positive,
+            ),
+            ("arm.opw.c2".into(), o.c2, Positive),
+            ("arm.opw.c3".into(), o.c3, Positive),
+        ];
+        for (name, v) in [
+            ("a1", o.a1),
+            ("a2", o.a2),
+            ("b", o.b),
+            ("c1", o.c1),
+            ("c4", o.c4),
+        ] {
+            if !v.is_finite() {
+                checks.push((format!("arm.opw.{name}"), v, Finite));
+            }
+        }
+        if let Some(off) = g.base_offset {
+            checks.push(("planning.base_offset".into(), off, Positive));
+        }
+        for i in 0..3 {
+            checks.push((
+                format!("base.max_velocity[{i}]"),
+                b.max_velocity[i],
+                Positive,
+            ));
+            checks.push((
+                format!("base.max_acceleration[{i}]"),
+                b.max_acceleration[i],
+                Positive,
+            ));
+        }
+        for (field, value, range) in checks {
+            let (ok, reason) = match range {
+                Positive => (value.is_finite() && value > 0.0, "must be finite and > 0"),
+                NonNegative => (value.is_finite() && value >= 0.0, "must be finite and >= 0"),
+                UnitInterval => (
+                    value.is_finite() && (0.0..=1.0).contains(&value),
+                    "must be in [0, 1]",
+                ),
+                Finite => (value.is_finite(), "must be finite"),
+            };
+            if !ok {
+                return Err(RobotError::InvalidValue {
+                    file: file.to_owned(),
+                    field,
+                    value,
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+}
