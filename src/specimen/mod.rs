@@ -1,1 +1,179 @@
-//! TODO(specimen): being written.
+//! Read a specimen drawing into world-frame contours.
+//!
+//! The specimen is a 2-D drawing of the wall's **centreline** (not its outline): every subpath of
+//! every drawable SVG shape (`path`, `rect`, `circle`, `ellipse`, `line`, `polyline`,
+//! `polygon`, also through `use`) becomes one [`Contour`]. Paint does not matter: fill-only,
+//! stroke-only and unpainted shapes all count, since only their geometry is the wall. Text is
+//! not read (convert it to paths first); `display="none"` elements are skipped.
+//!
+//! Parsing, units (`mm`, `cm`, `in`, `pt`, `pc`, `px` at 96 dpi), the `viewBox` and every
+//! nested transform are resolved by [`usvg`]; nothing here parses SVG by hand.
+//!
+//! # Frame
+//!
+//! World X = SVG x, world Y = −SVG y, in metres, so the drawing reads the same seen from above.
+//! The origin is the top-left corner of the SVG canvas, i.e. the `viewBox` origin
+//! (`min-x`, `min-y`); with the usual `viewBox="0 0 w h"` it is the user-space origin.
+//!
+//! # Tolerance
+//!
+//! Curves are flattened after the transform, in metres, so that no point of a curve is farther
+//! than [`CHORD_TOLERANCE`] from its chords and no chord point is farther than that from the
+//! curve (see [`flatten`] for the proof). One error source sits upstream: usvg turns elliptical
+//! arcs (and so `circle`, `ellipse` and rounded `rect`) into cubic Béziers with its own error of
+//! at most 0.1 *local user unit*, and at most 2.7·10⁻⁴ × radius. With `px` user units that is
+//! ≤ 26 µm; a drawing whose user unit is 1 mm or more can see up to 0.1 mm there.
+//!
+//! Files: `mod.rs` holds the types and the error, [`flatten`] the curve flattening, `svg.rs`
+//! the usvg reader.
+
+pub mod flatten;
+mod svg;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point2;
+use thiserror::Error;
+
+pub use svg::{read_svg, read_svg_file};
+
+/// Largest allowed distance (m) between a flattened curve and its chords: 0.05 mm.
+///
+/// A concrete bead is 30–50 mm wide and the nozzle tracks to about a millimetre, so 0.05 mm is
+/// invisible in the print while keeping the point count small (a 0.3 m radius circle needs
+/// about 120 chords).
+pub const CHORD_TOLERANCE: f64 = 5e-5;
+
+/// Two points closer than this (m) are the same point: consecutive duplicates are dropped and a
+/// subpath whose end is this close to its start is closed.
+///
+/// 1 µm, not less: usvg stores coordinates as `f32`, whose spacing at 10 m (37 795 px) is about
+/// 1 µm, so two ends equal in the file may come out that far apart. It is still 50 times finer
+/// than [`CHORD_TOLERANCE`].
+pub const SAME_POINT: f64 = 1e-6;
+
+/// Largest allowed coordinate magnitude (m). A larger value is a broken file, not a specimen,
+/// and would make flattening produce absurd numbers of points.
+pub const MAX_COORDINATE: f64 = 1e4;
+
+/// One polyline of the drawing, in world metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contour {
+    /// Vertices in drawing order. A closed contour does not repeat its first point; no two
+    /// consecutive points (nor the last and first of a closed contour) are equal.
+    pub points: Vec<Point2<f64>>,
+    /// Whether the last point joins back to the first.
+    pub closed: bool,
+}
+
+impl Contour {
+    /// Length of the polyline (m), including the closing edge of a closed contour.
+    pub fn length(&self) -> f64 {
+        let open: f64 = self.points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        match (self.closed, self.points.first(), self.points.last()) {
+            (true, Some(first), Some(last)) => open + (first - last).norm(),
+            _ => open,
+        }
+    }
+
+    /// Signed area (m²) by the shoelace formula: positive when counter-clockwise in the world
+    /// frame (Y up). Zero for an open contour.
+    pub fn signed_area(&self) -> f64 {
+        if !self.closed || self.points.len() < 3 {
+            return 0.0;
+        }
+        // Relative to the first point, to keep precision for drawings far from the origin.
+        let o = self.points[0];
+        let twice: f64 = self
+            .points
+            .windows(2)
+            .map(|w| {
+                let (a, b) = (w[0] - o, w[1] - o);
+                a.x * b.y - a.y * b.x
+            })
+            .sum();
+        0.5 * twice
+    }
+
+    /// Whether a closed contour runs counter-clockwise (signed area > 0) in the world frame.
+    /// Always `false` for an open contour.
+    pub fn is_ccw(&self) -> bool {
+        self.closed && self.signed_area() > 0.0
+    }
+}
+
+/// A whole drawing: its contours in document order (subpaths in path order).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Drawing {
+    /// Every contour; never empty in a drawing returned by the readers.
+    pub contours: Vec<Contour>,
+}
+
+/// Why a specimen drawing cannot be read. Every message names the file.
+#[derive(Debug, Error)]
+pub enum SpecimenError {
+    /// The file cannot be read from disk.
+    #[error("{}: cannot read the specimen file: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating-system error.
+        source: std::io::Error,
+    },
+    /// The bytes are not a valid SVG document (not UTF-8, not XML, truncated, invalid size).
+    #[error("{origin}: not a readable SVG drawing: {reason}")]
+    Parse {
+        /// The file name.
+        origin: String,
+        /// usvg's reason.
+        reason: usvg::Error,
+    },
+    /// The document holds no drawable path.
+    #[error("{origin}: no drawable path in the drawing: {detail}")]
+    NoContours {
+        /// The file name.
+        origin: String,
+        /// What the document holds instead, and the likely cause.
+        detail: String,
+    },
+    /// A contour has no extent: zero length, all points equal, or a closed contour with fewer
+    /// than 3 distinct points or about zero area.
+    #[error("{origin}: contour {index}{}: degenerate: {reason}", fmt_id(id))]
+    Degenerate {
+        /// The file name.
+        origin: String,
+        /// Index of the contour in the drawing (document order, from 0).
+        index: usize,
+        /// The SVG element's `id`, when it has one.
+        id: Option<String>,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A coordinate is not finite or is beyond ±[`MAX_COORDINATE`] m.
+    #[error(
+        "{origin}: contour {index}{}: coordinate {value} m is not finite or beyond ±{MAX_COORDINATE} m",
+        fmt_id(id)
+    )]
+    NonFinite {
+        /// The file name.
+        origin: String,
+        /// Index of the contour in the drawing (document order, from 0).
+        index: usize,
+        /// The SVG element's `id`, when it has one.
+        id: Option<String>,
+        /// The offending value (m).
+        value: f64,
+    },
+}
+
+fn fmt_id(id: &Option<String>) -> String {
+    match id {
+        Some(id) => format!(" (element id \"{id}\")"),
+        None => String::new(),
+    }
+}
+
+/// The name used for a file in messages.
+fn origin_of(path: &Path) -> String {
+    path.display().to_string()
+}
