@@ -500,10 +500,58 @@ fn closed_with_two_points_is_degenerate() {
 
 #[test]
 fn nan_coordinate_gives_an_error() {
-    // usvg rejects "NaN" as a number and drops the rect: the error names it.
+    // usvg would read "NaN" as the default 0 and drop the rect: the strict check names it.
     let e = read_err("nan-coordinate.svg");
-    assert!(matches!(e, SpecimenError::NoContours { .. }), "{e:?}");
-    assert!(message(&e).contains(r#"<rect id="r">"#), "{e}");
+    assert!(
+        matches!(&e, SpecimenError::Attribute(bad)
+            if bad.element == "rect" && bad.id.as_deref() == Some("r") && bad.attribute == "x"),
+        "{e:?}"
+    );
+    let m = message(&e);
+    assert!(
+        m.contains("nan-coordinate.svg") && m.contains(r#"x="NaN""#),
+        "{m}"
+    );
+}
+
+fn svg_with(body: &str) -> Vec<u8> {
+    format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">
+        <rect id="ok" x="1" y="1" width="10" height="10"/>{body}</svg>"#
+    )
+    .into_bytes()
+}
+
+/// Invalid attributes that usvg would silently cut, zero or ignore while still drawing the
+/// other (valid) rect: each must fail the read and name the element and attribute.
+#[test]
+fn invalid_geometry_is_not_silently_dropped() {
+    let cases = [
+        (r#"<path id="p" d="M 0 0 L 10 0 L NaN 5"/>"#, "p", "d"),
+        (r#"<path id="p" d="M 0 0 L 1e400 0"/>"#, "p", "d"),
+        (r#"<polyline id="q" points="0,0 10,0 10"/>"#, "q", "points"),
+        (r#"<polygon id="q" points="0,0 10,0 x,3"/>"#, "q", "points"),
+        (r#"<line id="l" x1="0" y1="0" x2="ten" y2="0"/>"#, "l", "x2"),
+        (
+            r#"<g id="g" transform="rotate(30"><rect width="5" height="5"/></g>"#,
+            "g",
+            "transform",
+        ),
+        (r#"<circle id="c" cx="5" cy="5" r="1e999"/>"#, "c", "r"),
+    ];
+    for (body, want_id, want_attribute) in cases {
+        let e = read_svg(&svg_with(body), "bad.svg").unwrap_err();
+        match &e {
+            SpecimenError::Attribute(bad) => {
+                assert_eq!(bad.id.as_deref(), Some(want_id), "{body}: {e}");
+                assert_eq!(bad.attribute, want_attribute, "{body}: {e}");
+            }
+            _ => panic!("{body}: {e:?}"),
+        }
+        assert!(message(&e).starts_with("bad.svg: "), "{e}");
+    }
+    // The valid drawing itself reads.
+    assert_eq!(read_svg(&svg_with(""), "ok.svg").unwrap().contours.len(), 1);
 }
 
 #[test]

@@ -2,33 +2,45 @@
 //!
 //! The specimen is a 2-D drawing of the wall's **centreline** (not its outline): every subpath of
 //! every drawable SVG shape (`path`, `rect`, `circle`, `ellipse`, `line`, `polyline`,
-//! `polygon`, also through `use`) becomes one [`Contour`]. Paint does not matter: fill-only,
-//! stroke-only and unpainted shapes all count, since only their geometry is the wall. Text is
-//! not read (convert it to paths first); `display="none"` elements are skipped.
+//! `polygon`, also through `use`) becomes one [`Contour`], in document order. Paint and
+//! visibility do not matter: fill-only, stroke-only and unpainted shapes all count, since only
+//! their geometry is the wall. Text is not read (convert it to paths first); `display="none"`
+//! elements and the contents of `defs`, `clipPath` and `mask` are not drawn. Markers, which usvg
+//! turns into ordinary paths, would count as contours: do not use them in a specimen.
 //!
 //! Parsing, units (`mm`, `cm`, `in`, `pt`, `pc`, `px` at 96 dpi), the `viewBox` and every
-//! nested transform are resolved by [`usvg`]; nothing here parses SVG by hand.
+//! nested transform are resolved by [`usvg`]; nothing here parses SVG by hand. usvg is lenient
+//! (it cuts path data at its first error, reads an unparsable length as 0, ignores a broken
+//! transform), so every geometry attribute is also checked with `svgtypes`, the parser usvg
+//! uses, and a bad one is an error rather than a silently different wall.
 //!
 //! # Frame
 //!
 //! World X = SVG x, world Y = −SVG y, in metres, so the drawing reads the same seen from above.
 //! The origin is the top-left corner of the SVG canvas, i.e. the `viewBox` origin
-//! (`min-x`, `min-y`); with the usual `viewBox="0 0 w h"` it is the user-space origin.
+//! (`min-x`, `min-y`), as drawing programs show coordinates; with the usual
+//! `viewBox="0 0 w h"` it is the user-space origin. A contour that looks clockwise on screen
+//! looks clockwise from above too; its signed area is positive in SVG coordinates (y down) and
+//! negative in the world, where [`Contour::is_ccw`] measures it.
 //!
 //! # Tolerance
 //!
 //! Curves are flattened after the transform, in metres, so that no point of a curve is farther
 //! than [`CHORD_TOLERANCE`] from its chords and no chord point is farther than that from the
-//! curve (see [`flatten`] for the proof). One error source sits upstream: usvg turns elliptical
-//! arcs (and so `circle`, `ellipse` and rounded `rect`) into cubic Béziers with its own error of
-//! at most 0.1 *local user unit*, and at most 2.7·10⁻⁴ × radius. With `px` user units that is
-//! ≤ 26 µm; a drawing whose user unit is 1 mm or more can see up to 0.1 mm there.
+//! curve (see [`flatten`] for the proof). Two error sources sit upstream, in usvg:
+//!
+//! - elliptical arcs (and so `circle`, `ellipse` and rounded `rect`) become cubic Béziers with
+//!   an error of at most 0.1 *local user unit*, and at most 2.7·10⁻⁴ × radius. With `px` user
+//!   units (no `viewBox`, lengths written as `30cm`) that is ≤ 26 µm; a drawing whose user unit
+//!   is 1 mm or more can see up to 0.1 mm (81 µm for a 0.3 m circle);
+//! - coordinates are `f32`: a relative error of about 10⁻⁷, 1 µm at 10 m.
 //!
 //! Files: `mod.rs` holds the types and the error, [`flatten`] the curve flattening, `svg.rs`
-//! the usvg reader.
+//! the usvg reader, `validate.rs` the strict attribute checks.
 
 pub mod flatten;
 mod svg;
+mod validate;
 
 use std::path::{Path, PathBuf};
 
@@ -40,8 +52,8 @@ pub use svg::{read_svg, read_svg_file};
 /// Largest allowed distance (m) between a flattened curve and its chords: 0.05 mm.
 ///
 /// A concrete bead is 30–50 mm wide and the nozzle tracks to about a millimetre, so 0.05 mm is
-/// invisible in the print while keeping the point count small (a 0.3 m radius circle needs
-/// about 120 chords).
+/// invisible in the print while keeping the point count small (a 0.3 m radius circle becomes
+/// 256 chords).
 pub const CHORD_TOLERANCE: f64 = 5e-5;
 
 /// Two points closer than this (m) are the same point: consecutive duplicates are dropped and a
@@ -128,6 +140,10 @@ pub enum SpecimenError {
         /// usvg's reason.
         reason: usvg::Error,
     },
+    /// A geometry attribute (path data, points, length, transform, viewBox) does not parse or
+    /// holds a non-finite number. usvg would drop or zero it and draw a different wall.
+    #[error("{}: {} attribute {}=\"{}\" is invalid: {}", .0.origin, fmt_tag(&.0.element, &.0.id), .0.attribute, .0.value, .0.reason)]
+    Attribute(Box<InvalidAttribute>),
     /// The document holds no drawable path.
     #[error("{origin}: no drawable path in the drawing: {detail}")]
     NoContours {
@@ -151,7 +167,7 @@ pub enum SpecimenError {
     },
     /// A coordinate is not finite or is beyond ±[`MAX_COORDINATE`] m.
     #[error(
-        "{origin}: contour {index}{}: coordinate {value} m is not finite or beyond ±{MAX_COORDINATE} m",
+        "{origin}: contour {index}{}: coordinate {value:e} m is not finite or beyond ±{MAX_COORDINATE} m",
         fmt_id(id)
     )]
     NonFinite {
@@ -166,10 +182,34 @@ pub enum SpecimenError {
     },
 }
 
+/// Where and why a geometry attribute is invalid (boxed in [`SpecimenError::Attribute`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InvalidAttribute {
+    /// The file name.
+    pub origin: String,
+    /// The element's tag name.
+    pub element: String,
+    /// The element's `id`, when it has one.
+    pub id: Option<String>,
+    /// The attribute's name.
+    pub attribute: String,
+    /// The attribute's value (shortened to 40 characters).
+    pub value: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
 fn fmt_id(id: &Option<String>) -> String {
     match id {
         Some(id) => format!(" (element id \"{id}\")"),
         None => String::new(),
+    }
+}
+
+fn fmt_tag(element: &str, id: &Option<String>) -> String {
+    match id {
+        Some(id) => format!("<{element} id=\"{id}\">"),
+        None => format!("<{element}>"),
     }
 }
 

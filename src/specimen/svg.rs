@@ -6,8 +6,10 @@ use nalgebra::Point2;
 use usvg::tiny_skia_path::PathSegment;
 
 use super::flatten::{flatten_cubic, flatten_quad};
+use super::validate;
 use super::{
-    CHORD_TOLERANCE, Contour, Drawing, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of,
+    CHORD_TOLERANCE, Contour, Drawing, InvalidAttribute, MAX_COORDINATE, SAME_POINT, SpecimenError,
+    origin_of,
 };
 
 /// usvg's user unit after the root `viewBox` transform is the CSS pixel at 96 dpi.
@@ -41,6 +43,19 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
         origin: origin.to_owned(),
         reason,
     })?;
+    let text = document_text(data);
+    if let Some(text) = &text {
+        validate::check(text).map_err(|bad| {
+            SpecimenError::Attribute(Box::new(InvalidAttribute {
+                origin: origin.to_owned(),
+                element: bad.element,
+                id: bad.id,
+                attribute: bad.attribute,
+                value: bad.value,
+                reason: bad.reason,
+            }))
+        })?;
+    }
     let mut reader = Reader {
         origin,
         contours: Vec::new(),
@@ -49,7 +64,10 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
     if reader.contours.is_empty() {
         return Err(SpecimenError::NoContours {
             origin: origin.to_owned(),
-            detail: explain_no_contours(data),
+            detail: text.as_deref().map_or_else(
+                || "the document cannot be read again".to_owned(),
+                explain_no_contours,
+            ),
         });
     }
     Ok(Drawing {
@@ -213,23 +231,19 @@ fn degeneracy(c: &Contour) -> Option<String> {
     None
 }
 
-/// Says why a document that usvg accepted gave no path, by looking at its XML elements.
-fn explain_no_contours(data: &[u8]) -> String {
-    let decompressed;
-    let bytes = if data.starts_with(&[0x1f, 0x8b]) {
-        match usvg::decompress_svgz(data) {
-            Ok(d) => {
-                decompressed = d;
-                &decompressed[..]
-            }
-            Err(_) => return "the compressed data cannot be read".to_owned(),
-        }
+/// The document as text, decompressed if it is gzip; `None` if that fails (usvg has already
+/// accepted the bytes, so it does not).
+fn document_text(data: &[u8]) -> Option<std::borrow::Cow<'_, str>> {
+    if data.starts_with(&[0x1f, 0x8b]) {
+        let bytes = usvg::decompress_svgz(data).ok()?;
+        String::from_utf8(bytes).ok().map(Into::into)
     } else {
-        data
-    };
-    let Ok(text) = std::str::from_utf8(bytes) else {
-        return "the data is not UTF-8".to_owned();
-    };
+        std::str::from_utf8(data).ok().map(Into::into)
+    }
+}
+
+/// Says why a document that usvg accepted gave no path, by looking at its XML elements.
+fn explain_no_contours(text: &str) -> String {
     let options = usvg::roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
@@ -258,7 +272,7 @@ fn explain_no_contours(data: &[u8]) -> String {
         let more = if shapes.len() > 3 { ", …" } else { "" };
         return format!(
             "{} shape element(s) ({}{more}) but none is drawable: zero or negative size, \
-             fewer than 2 points, missing, invalid or non-finite attributes, display=\"none\", \
+             fewer than 2 points, a transform that overflows, display=\"none\", \
              or only inside defs, clipPath or mask",
             shapes.len(),
             named.join(", ")
