@@ -550,6 +550,13 @@ fn invalid_geometry_is_not_silently_dropped() {
         }
         assert!(message(&e).starts_with("bad.svg: "), "{e}");
     }
+    // Foreign attributes and elements are not checked, and a missing xmlns is accepted.
+    let foreign =
+        br#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:i="urn:x" width="10mm" height="10mm"
+        viewBox="0 0 10 10"><rect i:x="bad" width="5" height="5"/><i:rect x="bad"/></svg>"#;
+    assert_eq!(read_svg(foreign, "foreign.svg").unwrap().contours.len(), 1);
+    let bare = br#"<svg width="10mm" height="10mm" viewBox="0 0 10 10"><rect width="5" height="5"/></svg>"#;
+    assert_eq!(read_svg(bare, "bare.svg").unwrap().contours.len(), 1);
     // The valid drawing itself reads.
     assert_eq!(read_svg(&svg_with(""), "ok.svg").unwrap().contours.len(), 1);
 }

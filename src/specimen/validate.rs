@@ -9,6 +9,8 @@ use std::str::FromStr;
 
 use svgtypes::PathSegment;
 
+const SVG_NS: &str = "http://www.w3.org/2000/svg";
+
 /// Attributes holding one length or number of a shape or of the root.
 const LENGTHS: [&str; 13] = [
     "x", "y", "width", "height", "rx", "ry", "cx", "cy", "r", "x1", "y1", "x2", "y2",
@@ -35,9 +37,14 @@ pub(super) fn check(text: &str) -> Result<(), Invalid> {
     let Ok(doc) = usvg::roxmltree::Document::parse_with_options(text, options) else {
         return Ok(()); // usvg accepted it; nothing more to say here.
     };
+    // Foreign elements and attributes (Inkscape's, say) are not SVG geometry.
+    let svg = |ns: Option<&str>| ns.is_none_or(|ns| ns == SVG_NS);
     for node in doc.descendants().filter(|n| n.is_element()) {
+        if !svg(node.tag_name().namespace()) {
+            continue;
+        }
         let tag = node.tag_name().name();
-        for attr in node.attributes() {
+        for attr in node.attributes().filter(|a| a.namespace().is_none()) {
             let (name, value) = (attr.name(), attr.value());
             let outcome = match name {
                 "d" if tag == "path" => check_path(value),
