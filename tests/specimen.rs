@@ -612,3 +612,32 @@ fn base_of_the_mutation_test_reads() {
     let d = read_svg(BASE.as_bytes(), "base.svg").unwrap();
     assert_eq!(d.contours.len(), 5);
 }
+
+#[test]
+fn gzip_compressed_svg_reads() {
+    let d = read("paper-specimen.svgz");
+    assert!((single(&d).length() - 5.1).abs() < 1e-6);
+}
+
+#[test]
+fn use_defs_visibility_and_display() {
+    // defs and clipPath contents are not drawn; each use instantiates; visibility="hidden"
+    // still counts (geometry only); display="none" is skipped.
+    let d = read("defs-use.svg");
+    let starts: Vec<(f64, f64)> = d
+        .contours
+        .iter()
+        .map(|c| (c.points[0].x, c.points[0].y))
+        .collect();
+    let want = [(0.1, -0.2), (0.3, -0.4), (0.0, -0.9), (0.5, -0.5)];
+    assert_eq!(starts.len(), want.len(), "{starts:?}");
+    for (g, w) in starts.iter().zip(want) {
+        assert!(
+            (g.0 - w.0).abs() < 1e-6 && (g.1 - w.1).abs() < 1e-6,
+            "{starts:?}"
+        );
+    }
+    for c in &d.contours {
+        assert!((c.length() - 0.1).abs() < 1e-6);
+    }
+}

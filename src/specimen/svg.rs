@@ -60,7 +60,7 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
         origin,
         contours: Vec::new(),
     };
-    reader.group(tree.root())?;
+    reader.group(tree.root(), usvg::Transform::identity())?;
     if reader.contours.is_empty() {
         return Err(SpecimenError::NoContours {
             origin: origin.to_owned(),
@@ -98,11 +98,18 @@ impl ToWorld {
 }
 
 impl Reader<'_> {
-    fn group(&mut self, group: &usvg::Group) -> Result<(), SpecimenError> {
+    /// Reads `group`, whose parent's absolute transform is `parent`.
+    ///
+    /// The absolute transform is composed here from each group's own transform rather than
+    /// taken from usvg's `abs_transform()`: in usvg 0.45.1 the latter counts the `transform`
+    /// attribute of a `<use>` twice (the test `use_defs_visibility_and_display` catches it).
+    fn group(&mut self, group: &usvg::Group, parent: usvg::Transform) -> Result<(), SpecimenError> {
+        let transform = parent.pre_concat(group.transform());
         for node in group.children() {
             match node {
-                usvg::Node::Group(g) => self.group(g)?,
-                usvg::Node::Path(p) => self.path(p)?,
+                usvg::Node::Group(g) => self.group(g, transform)?,
+                // A path has no transform of its own: its group's is its absolute transform.
+                usvg::Node::Path(p) => self.path(p, transform)?,
                 // Images and (without usvg's text feature) text carry no centreline.
                 usvg::Node::Image(_) | usvg::Node::Text(_) => {}
             }
@@ -110,9 +117,9 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn path(&mut self, path: &usvg::Path) -> Result<(), SpecimenError> {
+    fn path(&mut self, path: &usvg::Path, transform: usvg::Transform) -> Result<(), SpecimenError> {
         let id = (!path.id().is_empty()).then(|| path.id().to_owned());
-        let to_world = ToWorld::new(path.abs_transform());
+        let to_world = ToWorld::new(transform);
         let mut points: Vec<Point2<f64>> = Vec::new();
         // End of the previous segment (the start of the next curve), before de-duplication.
         let mut current = Point2::origin();
