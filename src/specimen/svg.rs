@@ -8,8 +8,7 @@ use usvg::tiny_skia_path::PathSegment;
 use super::flatten::{flatten_cubic, flatten_quad};
 use super::validate;
 use super::{
-    CHORD_TOLERANCE, Contour, Drawing, InvalidAttribute, MAX_COORDINATE, SAME_POINT, SpecimenError,
-    origin_of,
+    CHORD_TOLERANCE, Contour, Drawing, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of,
 };
 
 /// usvg's user unit after the root `viewBox` transform is the CSS pixel at 96 dpi.
@@ -45,16 +44,7 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
     })?;
     let text = document_text(data);
     if let Some(text) = &text {
-        validate::check(text).map_err(|bad| {
-            SpecimenError::Attribute(Box::new(InvalidAttribute {
-                origin: origin.to_owned(),
-                element: bad.element,
-                id: bad.id,
-                attribute: bad.attribute,
-                value: bad.value,
-                reason: bad.reason,
-            }))
-        })?;
+        validate::check(text, origin).map_err(SpecimenError::Attribute)?;
     }
     let mut reader = Reader {
         origin,

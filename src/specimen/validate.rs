@@ -9,6 +9,8 @@ use std::str::FromStr;
 
 use svgtypes::PathSegment;
 
+use super::InvalidAttribute;
+
 const SVG_NS: &str = "http://www.w3.org/2000/svg";
 
 /// Attributes holding one length or number of a shape or of the root.
@@ -19,17 +21,9 @@ const LENGTHS: [&str; 13] = [
 /// Elements whose length attributes are geometry (elsewhere `x`, `width`… mean other things).
 const SHAPED: [&str; 7] = ["svg", "rect", "circle", "ellipse", "line", "use", "symbol"];
 
-/// An attribute that fails the strict check.
-pub(super) struct Invalid {
-    pub element: String,
-    pub id: Option<String>,
-    pub attribute: String,
-    pub value: String,
-    pub reason: String,
-}
-
-/// Checks every geometry attribute of the document; `text` is known to be XML.
-pub(super) fn check(text: &str) -> Result<(), Invalid> {
+/// Checks every geometry attribute of the document; `text` is known to be XML, `origin` names
+/// the file in the error.
+pub(super) fn check(text: &str, origin: &str) -> Result<(), Box<InvalidAttribute>> {
     let options = usvg::roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
@@ -55,13 +49,14 @@ pub(super) fn check(text: &str) -> Result<(), Invalid> {
                 _ => Ok(()),
             };
             if let Err(reason) = outcome {
-                return Err(Invalid {
+                return Err(Box::new(InvalidAttribute {
+                    origin: origin.to_owned(),
                     element: tag.to_owned(),
                     id: node.attribute("id").map(str::to_owned),
                     attribute: name.to_owned(),
                     value: shorten(value),
                     reason,
-                });
+                }));
             }
         }
     }
