@@ -92,7 +92,10 @@ impl Reader<'_> {
     ///
     /// The absolute transform is composed here from each group's own transform rather than
     /// taken from usvg's `abs_transform()`: in usvg 0.45.1 the latter counts the `transform`
-    /// attribute of a `<use>` twice (the test `use_defs_visibility_and_display` catches it).
+    /// attribute of a `<use>` twice (linebender/resvg#1037, fixed upstream after 0.45; the
+    /// test `use_defs_visibility_and_display` catches it). The group chain is what resvg
+    /// renders, so it also carries resvg's own quirks (a `transform` on a nested `<svg>` is
+    /// applied twice, linebender/resvg#1066).
     fn group(&mut self, group: &usvg::Group, parent: usvg::Transform) -> Result<(), SpecimenError> {
         let transform = parent.pre_concat(group.transform());
         for node in group.children() {
