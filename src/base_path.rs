@@ -30,6 +30,11 @@ use crate::specimen::Contour;
 /// (spacing² / 8R, about 6 µm at R = 0.5 m) is far below any clearance that matters.
 const RING_SPACING: f64 = 0.005;
 
+/// Half-width, in ring samples, of the moving average that smooths the ring (±2 cm). The
+/// buffer's arcs are polygons; without it the heading would step at every polygon vertex.
+/// The average moves the ring inward by about w²/6R (0.1 mm at R = 0.5 m).
+const SMOOTHING: usize = 4;
+
 /// How much of the contour the ring's projection may miss (its last step), m.
 const COVERAGE_SLACK: f64 = 0.02;
 
@@ -88,8 +93,10 @@ pub struct BasePath {
     knot_s: Vec<f64>,
     /// Ring arc length at each knot.
     knot_sigma: Vec<f64>,
-    /// ∫ F ds from the first knot to each knot.
+    /// A = ∫ F ds from the first knot to each knot.
     knot_area: Vec<f64>,
+    /// B = ∫ A ds from the first knot to each knot.
+    knot_area2: Vec<f64>,
     contour_length: f64,
     params: BasePathParams,
 }
@@ -101,7 +108,7 @@ impl BasePath {
     pub fn new(contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
         let poly = Polyline::new(contour);
         let ring = ring_around(contour, params)?;
-        let ring = resample(&ring, RING_SPACING);
+        let ring = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
         let (points, s_of_point) = if contour.closed {
             closed_projection(&poly, ring, params.offset)?
         } else {
@@ -130,11 +137,17 @@ impl BasePath {
         let knot_s: Vec<f64> = knots.iter().map(|k| k.0).collect();
         let knot_sigma: Vec<f64> = knots.iter().map(|k| k.1).collect();
         let mut knot_area = Vec::with_capacity(knots.len());
-        let mut area = 0.0;
-        knot_area.push(0.0);
+        let mut knot_area2 = Vec::with_capacity(knots.len());
+        let (mut a, mut b) = (0.0, 0.0);
+        knot_area.push(a);
+        knot_area2.push(b);
         for w in knots.windows(2) {
-            area += 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1);
-            knot_area.push(area);
+            let dx = w[1].0 - w[0].0;
+            let slope = if dx > 0.0 { (w[1].1 - w[0].1) / dx } else { 0.0 };
+            b += dx * (a + dx * (0.5 * w[0].1 + dx * slope / 6.0));
+            a += 0.5 * dx * (w[0].1 + w[1].1);
+            knot_area.push(a);
+            knot_area2.push(b);
         }
         Ok(BasePath {
             points,
@@ -144,6 +157,7 @@ impl BasePath {
             knot_s,
             knot_sigma,
             knot_area,
+            knot_area2,
             contour_length: p,
             params,
         })
@@ -164,26 +178,43 @@ impl BasePath {
         &self.points
     }
 
-    /// `∫ F` from the first knot to `x`.
-    fn area_to(&self, x: f64) -> f64 {
+    /// `B(x) = ∫∫ F`, the second integral of F from the first knot to `x`.
+    fn second_integral(&self, x: f64) -> f64 {
         let n = self.knot_s.len();
-        let x = x.clamp(self.knot_s[0], self.knot_s[n - 1]);
-        // The last knot with knot_s <= x.
+        let lo = self.knot_s[0];
+        let hi = self.knot_s[n - 1];
+        // Beyond the knots F is continued with the slope of its ends (unit slope).
+        let (x, beyond) = if x < lo {
+            (lo, x - lo)
+        } else if x > hi {
+            (hi, x - hi)
+        } else {
+            (x, 0.0)
+        };
         let i = self.knot_s.partition_point(|&k| k <= x).clamp(1, n - 1) - 1;
         let ds = self.knot_s[i + 1] - self.knot_s[i];
         let dx = x - self.knot_s[i];
+        let f0 = self.knot_sigma[i];
         let slope = if ds > 0.0 {
-            (self.knot_sigma[i + 1] - self.knot_sigma[i]) / ds
+            (self.knot_sigma[i + 1] - f0) / ds
         } else {
             0.0
         };
-        self.knot_area[i] + dx * (self.knot_sigma[i] + 0.5 * slope * dx)
+        let a = self.knot_area[i] + dx * (f0 + 0.5 * slope * dx);
+        let b = self.knot_area2[i]
+            + dx * (self.knot_area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
+        let f = f0 + slope * dx;
+        b + beyond * (a + beyond * (0.5 * f + beyond / 6.0))
     }
 
-    /// Ring arc length abeam of contour arc length `s`: the box-filtered inverse projection.
+    /// Ring arc length abeam of contour arc length `s`: the inverse projection F averaged
+    /// with a triangular kernel of half-width `window`. The triangle is the box filter applied
+    /// twice, so the base's progress has a continuous rate: no step in base velocity.
     pub fn sigma_at(&self, s: f64) -> f64 {
         let w = self.params.window;
-        (self.area_to(s + w) - self.area_to(s - w)) / (2.0 * w)
+        (self.second_integral(s + w) - 2.0 * self.second_integral(s)
+            + self.second_integral(s - w))
+            / (w * w)
     }
 
     /// The base pose while the nozzle prints contour position `s` of layer `layer`.
@@ -286,6 +317,21 @@ fn resample(ring: &[Point2<f64>], spacing: f64) -> Vec<Point2<f64>> {
         let f = if len > 0.0 { (sigma - cum[seg]) / len } else { 0.0 };
         out.push(closed[seg] + (closed[seg + 1] - closed[seg]) * f);
     }
+    out.push(out[0]);
+    out
+}
+
+/// Cyclic moving average of a closed resampled ring (first point repeated at the end).
+fn smooth(ring: &[Point2<f64>], k: usize) -> Vec<Point2<f64>> {
+    let n = ring.len() - 1;
+    let mut out: Vec<Point2<f64>> = (0..n)
+        .map(|i| {
+            let sum = (0..=2 * k).fold(Vector2::zeros(), |acc, j| {
+                acc + ring[(i + n + j - k) % n].coords
+            });
+            Point2::from(sum / (2 * k + 1) as f64)
+        })
+        .collect();
     out.push(out[0]);
     out
 }

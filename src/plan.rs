@@ -258,7 +258,7 @@ pub fn plan(
     );
     let params = IkParams {
         damping: robot.planning.ik_damping,
-        centring_rate: robot.planning.ik_centring_rate,
+        centring_rate: robot.planning.ik_gain,
         dt: timeline.dt(),
     };
     let to_base = |sp: &Setpoint| -> Point3<f64> {
