@@ -18,6 +18,8 @@ fn replace_once(s: &str, from: &str, to: &str) -> String {
 }
 
 #[test]
+// The limits are the sourced decimal values (FACTS §2), not π or 2π.
+#[allow(clippy::approx_constant)]
 fn builtin_loads_with_the_expected_values() {
     let r = Robot::builtin().expect("built-in robot");
     assert_eq!(r.source, "built-in");
