@@ -1,7 +1,9 @@
 //! Kinematics hot paths: FK + Jacobian (target ≲ 0.5 µs) and all-branch OPW IK.
 //!
-//! Measured on the shared 2-core machine (release, other builds running): tip_pose_and_jacobian
-//! about 0.2–0.3 µs, tip_pose + inverse (8 branches) about 0.85–1.1 µs.
+//! Measured once on the shared 2-core machine (release, load ≈ 3.5), with a small standalone
+//! harness that compiles `src/kinematics` against nalgebra alone (building this bench needs
+//! the whole release dependency tree): tip_pose_and_jacobian about 0.2–0.3 µs, tip_pose +
+//! inverse (8 branches) about 0.85–1.1 µs.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pwm_plan::kinematics::Joints;

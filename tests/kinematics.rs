@@ -549,3 +549,106 @@ fn printing_band_sweep() {
         }
     }
 }
+
+/// On the wrist singularity (q5 = 0) only q4 + q6 is defined; the solver must still return
+/// solutions that reproduce the pose.
+#[test]
+fn inverse_on_the_wrist_singularity_reproduces_the_pose() {
+    let r = robot();
+    let arm = &r.arm;
+    let q = Joints::new(0.3, 0.5, 0.9, 0.4, 0.0, 0.7);
+    let tip = arm.tip_pose(&q);
+    let sols = arm.inverse(&tip);
+    let mut n = 0;
+    for s in sols.iter().flatten() {
+        n += 1;
+        let (dp, dr) = pose_error(&arm.tip_pose(s), &tip);
+        assert!(
+            dp < 1e-9 && dr < 1e-9,
+            "{s:?} misses by {dp:e} m, {dr:e} rad"
+        );
+    }
+    assert!(n >= 2, "only {n} solutions");
+    let own = sols[arm.class_of(&q).index()].expect("own class solved");
+    let d = own[3] + own[5] - (q[3] + q[5]);
+    assert!(
+        (d - (d / (2.0 * PI)).round() * 2.0 * PI).abs() < 1e-9,
+        "q4 + q6 off by {d}"
+    );
+}
+
+/// The whole tree from `world`: slow FK through base_x, base_y, base_theta (by name) and the
+/// arm, against base_transform(pose, link_height) · tip_pose(q).
+#[test]
+fn world_pose_through_the_base_joints() {
+    let r = robot();
+    let u = urdf();
+    let mut rng = Lcg(5);
+    for _ in 0..100 {
+        let q = rng.joints_within(&r.arm);
+        let pose = BasePose {
+            x: 10.0 * rng.next_f64() - 5.0,
+            y: 10.0 * rng.next_f64() - 5.0,
+            theta: 40.0 * rng.next_f64() - 20.0,
+        };
+        let mut path = Vec::new();
+        let mut link = "nozzle_tip".to_string();
+        while link != "world" {
+            let j = u.joints.iter().find(|j| j.child.link == link).unwrap();
+            path.push(j.clone());
+            link = j.parent.link.clone();
+        }
+        path.reverse();
+        let mut t = ident();
+        for j in &path {
+            t = mul(&t, &origin(j.origin.xyz.0, j.origin.rpy.0));
+            let a = j.axis.xyz.0;
+            let value = match j.name.as_str() {
+                "base_x" => Some(pose.x),
+                "base_y" => Some(pose.y),
+                "base_theta" => Some(pose.theta),
+                n => n
+                    .strip_prefix("joint_")
+                    .map(|i| q[i.parse::<usize>().unwrap() - 1]),
+            };
+            if let Some(v) = value {
+                if j.joint_type == urdf_rs::JointType::Prismatic {
+                    let mut m = ident();
+                    for k in 0..3 {
+                        m[k][3] = a[k] * v;
+                    }
+                    t = mul(&t, &m);
+                } else {
+                    t = mul(&t, &axis_angle(a, v));
+                }
+            }
+        }
+        let fast = base_transform(&pose, r.base.link_height) * r.arm.tip_pose(&q);
+        let d = max_diff(&iso_to_m4(&fast), &t);
+        assert!(d < 1e-12, "world tip differs by {d:e}");
+    }
+}
+
+/// Close to the wrist singularity (|q5| from 1e-9 to 1e-3) q4 and q6 are ill-conditioned
+/// one by one, but every solution must still reproduce the pose.
+#[test]
+fn inverse_near_the_wrist_singularity_reproduces_the_pose() {
+    let r = robot();
+    let arm = &r.arm;
+    let mut rng = Lcg(6);
+    for k in 0..600 {
+        let mut q = rng.joints_within(arm);
+        let mag = 10f64.powf(-9.0 + 6.0 * rng.next_f64());
+        q[4] = if k % 2 == 0 { mag } else { -mag };
+        let tip = arm.tip_pose(&q);
+        let sols = arm.inverse(&tip);
+        assert!(sols[arm.class_of(&q).index()].is_some() || !arm.within_limits(&q));
+        for s in sols.iter().flatten() {
+            let (dp, dr) = pose_error(&arm.tip_pose(s), &tip);
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "q5 = {mag:e}: misses by {dp:e} m, {dr:e} rad"
+            );
+        }
+    }
+}

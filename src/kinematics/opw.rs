@@ -165,26 +165,25 @@ impl OpwParams {
                 let (sn1, cs1) = q1.sin_cos();
                 let (s23, c23) = (q2 + q3).sin_cos();
                 let m = forearm_rotation(sn1, cs1, s23, c23).transpose() * r;
-                // m = Rz(q4) Ry(q5) Rz(q6) (ZYZ Euler angles).
-                let c5 = m[(2, 2)].clamp(-1.0, 1.0);
-                let q5a = c5.acos();
+                // m = Rz(q4) Ry(q5) Rz(q6) (ZYZ Euler angles). sin q5 from the third column
+                // (acos of m33 loses half the digits near q5 = 0).
+                let s5 = m[(0, 2)].hypot(m[(1, 2)]);
+                let q5a = s5.atan2(m[(2, 2)]);
                 for wrist in [Wrist::NoFlip, Wrist::Flip] {
-                    let (q4, q5, q6) = if q5a.sin() < 1e-12 {
-                        // Wrist singular: only q4 ± q6 is defined; put it all on q6.
-                        if c5 > 0.0 {
-                            (0.0, 0.0, m[(1, 0)].atan2(m[(0, 0)]))
-                        } else {
-                            (0.0, PI, -(-m[(1, 0)]).atan2(-m[(0, 0)]))
-                        }
-                    } else if wrist == Wrist::NoFlip {
-                        (m[(1, 2)].atan2(m[(0, 2)]), q5a, m[(2, 1)].atan2(-m[(2, 0)]))
+                    let sign = if wrist == Wrist::NoFlip { 1.0 } else { -1.0 };
+                    // On the wrist singularity only q4 + q6 is defined: put it all on q6.
+                    let q4 = if s5 < 1e-12 {
+                        0.0
                     } else {
-                        (
-                            (-m[(1, 2)]).atan2(-m[(0, 2)]),
-                            -q5a,
-                            (-m[(2, 1)]).atan2(m[(2, 0)]),
-                        )
+                        (sign * m[(1, 2)]).atan2(sign * m[(0, 2)])
                     };
+                    let q5 = sign * q5a;
+                    // q6 from what Rz(q4) Ry(q5) leaves, so the pose is reproduced to rounding
+                    // even where q4 is ill-conditioned (near q5 = 0).
+                    let (sn4, cs4) = q4.sin_cos();
+                    let (sn5, cs5) = q5.sin_cos();
+                    let q6 = (-sn4 * m[(0, 0)] + cs4 * m[(1, 0)])
+                        .atan2(cs5 * (cs4 * m[(0, 0)] + sn4 * m[(1, 0)]) - sn5 * m[(2, 0)]);
                     let class = IkClass {
                         shoulder,
                         elbow,
