@@ -299,3 +299,21 @@ fn tilted_base_is_rejected() {
         "{e:?}"
     );
 }
+
+#[test]
+fn link_frame_names_follow_the_urdf() {
+    let r = Robot::builtin().unwrap();
+    assert_eq!(
+        r.link_frame_names(),
+        [
+            "arm_base_link",
+            "J1",
+            "J2",
+            "J3",
+            "J4",
+            "J5",
+            "J6",
+            "nozzle_tip"
+        ]
+    );
+}

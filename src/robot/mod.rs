@@ -87,6 +87,26 @@ impl Robot {
         Robot::build(raw, urdf, &urdf_name, source.to_owned())
     }
 
+    /// URDF link names of the frames [`Arm::link_frames`] returns, in the same order: the
+    /// parent link of the first arm joint (`arm_base_link`), the child links of the six arm
+    /// joints (`J1` … `J6`), and `nozzle_tip`. Links attached by fixed joints (such as
+    /// `nozzle`, fixed to `J6`) are not listed: fold their joint origin onto these frames.
+    pub fn link_frame_names(&self) -> [&str; 8] {
+        let joint = |name: &str| {
+            self.urdf
+                .joints
+                .iter()
+                .find(|j| j.name == name)
+                .expect("loading checked that every chain joint exists")
+        };
+        let mut out = [TIP_LINK; 8];
+        out[0] = joint(&self.joint_names[3]).parent.link.as_str();
+        for i in 0..6 {
+            out[i + 1] = joint(&self.joint_names[3 + i]).child.link.as_str();
+        }
+        out
+    }
+
     fn build(
         raw: config::RawRobot,
         urdf_text: &str,
