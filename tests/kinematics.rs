@@ -652,3 +652,43 @@ fn inverse_near_the_wrist_singularity_reproduces_the_pose() {
         }
     }
 }
+
+/// The class definitions are geometric (see `kinematics::ik_class`): check `class_of` against
+/// the link positions. Shoulder front ⇔ the wrist centre is on the +x side of the J1 frame;
+/// elbow up ⇔ the elbow lies left of the shoulder → wrist line in the arm plane drawn with the
+/// wrist's side to the right (i.e. above it for a horizontal reach); no-flip ⇔ q5 > 0.
+#[test]
+fn ik_classes_match_their_geometric_definition() {
+    let r = robot();
+    let arm = &r.arm;
+    let mut rng = Lcg(7);
+    let mut seen = [0usize; 8];
+    for _ in 0..3000 {
+        let q = rng.joints_within(arm);
+        if arm.singularity_margins(&q).any_below(1e-6, 1e-6, 1e-6) {
+            continue;
+        }
+        let f = arm.link_frames(&q);
+        let j1 = f[1];
+        let x1 = j1.rotation * Vector3::x();
+        let z = Vector3::z();
+        let w = arm.wrist_centre(&q).coords;
+        let front = (w - j1.translation.vector).dot(&x1) > 0.0;
+        let h = if front { x1 } else { -x1 };
+        let s = f[2].translation.vector; // J2 origin: the shoulder
+        let e = f[3].translation.vector; // J3 origin: the elbow
+        let (wu, ww) = ((w - s).dot(&h), (w - s).dot(&z));
+        let (eu, ew) = ((e - s).dot(&h), (e - s).dot(&z));
+        // Left of the direction S → W (counter-clockwise in the (u, w) plane).
+        let up = wu * ew - ww * eu > 0.0;
+        let c = arm.class_of(&q);
+        assert_eq!(c.shoulder == Shoulder::Front, front, "{q:?}");
+        assert_eq!(c.elbow == Elbow::Up, up, "{q:?}");
+        assert_eq!(c.wrist == Wrist::NoFlip, q[4] > 0.0, "{q:?}");
+        seen[c.index()] += 1;
+    }
+    assert!(
+        seen.iter().all(|n| *n > 0),
+        "not every class sampled: {seen:?}"
+    );
+}
