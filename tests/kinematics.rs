@@ -549,3 +549,146 @@ fn printing_band_sweep() {
         }
     }
 }
+
+/// On the wrist singularity (q5 = 0) only q4 + q6 is defined; the solver must still return
+/// solutions that reproduce the pose.
+#[test]
+fn inverse_on_the_wrist_singularity_reproduces_the_pose() {
+    let r = robot();
+    let arm = &r.arm;
+    let q = Joints::new(0.3, 0.5, 0.9, 0.4, 0.0, 0.7);
+    let tip = arm.tip_pose(&q);
+    let sols = arm.inverse(&tip);
+    let mut n = 0;
+    for s in sols.iter().flatten() {
+        n += 1;
+        let (dp, dr) = pose_error(&arm.tip_pose(s), &tip);
+        assert!(
+            dp < 1e-9 && dr < 1e-9,
+            "{s:?} misses by {dp:e} m, {dr:e} rad"
+        );
+    }
+    assert!(n >= 2, "only {n} solutions");
+    let own = sols[arm.class_of(&q).index()].expect("own class solved");
+    let d = own[3] + own[5] - (q[3] + q[5]);
+    assert!(
+        (d - (d / (2.0 * PI)).round() * 2.0 * PI).abs() < 1e-9,
+        "q4 + q6 off by {d}"
+    );
+}
+
+/// The whole tree from `world`: slow FK through base_x, base_y, base_theta (by name) and the
+/// arm, against base_transform(pose, link_height) · tip_pose(q).
+#[test]
+fn world_pose_through_the_base_joints() {
+    let r = robot();
+    let u = urdf();
+    let mut rng = Lcg(5);
+    for _ in 0..100 {
+        let q = rng.joints_within(&r.arm);
+        let pose = BasePose {
+            x: 10.0 * rng.next_f64() - 5.0,
+            y: 10.0 * rng.next_f64() - 5.0,
+            theta: 40.0 * rng.next_f64() - 20.0,
+        };
+        let mut path = Vec::new();
+        let mut link = "nozzle_tip".to_string();
+        while link != "world" {
+            let j = u.joints.iter().find(|j| j.child.link == link).unwrap();
+            path.push(j.clone());
+            link = j.parent.link.clone();
+        }
+        path.reverse();
+        let mut t = ident();
+        for j in &path {
+            t = mul(&t, &origin(j.origin.xyz.0, j.origin.rpy.0));
+            let a = j.axis.xyz.0;
+            let value = match j.name.as_str() {
+                "base_x" => Some(pose.x),
+                "base_y" => Some(pose.y),
+                "base_theta" => Some(pose.theta),
+                n => n
+                    .strip_prefix("joint_")
+                    .map(|i| q[i.parse::<usize>().unwrap() - 1]),
+            };
+            if let Some(v) = value {
+                if j.joint_type == urdf_rs::JointType::Prismatic {
+                    let mut m = ident();
+                    for k in 0..3 {
+                        m[k][3] = a[k] * v;
+                    }
+                    t = mul(&t, &m);
+                } else {
+                    t = mul(&t, &axis_angle(a, v));
+                }
+            }
+        }
+        let fast = base_transform(&pose, r.base.link_height) * r.arm.tip_pose(&q);
+        let d = max_diff(&iso_to_m4(&fast), &t);
+        assert!(d < 1e-12, "world tip differs by {d:e}");
+    }
+}
+
+/// Close to the wrist singularity (|q5| from 1e-9 to 1e-3) q4 and q6 are ill-conditioned
+/// one by one, but every solution must still reproduce the pose.
+#[test]
+fn inverse_near_the_wrist_singularity_reproduces_the_pose() {
+    let r = robot();
+    let arm = &r.arm;
+    let mut rng = Lcg(6);
+    for k in 0..600 {
+        let mut q = rng.joints_within(arm);
+        let mag = 10f64.powf(-9.0 + 6.0 * rng.next_f64());
+        q[4] = if k % 2 == 0 { mag } else { -mag };
+        let tip = arm.tip_pose(&q);
+        let sols = arm.inverse(&tip);
+        assert!(sols[arm.class_of(&q).index()].is_some() || !arm.within_limits(&q));
+        for s in sols.iter().flatten() {
+            let (dp, dr) = pose_error(&arm.tip_pose(s), &tip);
+            assert!(
+                dp < 1e-9 && dr < 1e-9,
+                "q5 = {mag:e}: misses by {dp:e} m, {dr:e} rad"
+            );
+        }
+    }
+}
+
+/// The class definitions are geometric (see `kinematics::ik_class`): check `class_of` against
+/// the link positions. Shoulder front ⇔ the wrist centre is on the +x side of the J1 frame;
+/// elbow up ⇔ the elbow lies left of the shoulder → wrist line in the arm plane drawn with the
+/// wrist's side to the right (i.e. above it for a horizontal reach); no-flip ⇔ q5 > 0.
+#[test]
+fn ik_classes_match_their_geometric_definition() {
+    let r = robot();
+    let arm = &r.arm;
+    let mut rng = Lcg(7);
+    let mut seen = [0usize; 8];
+    for _ in 0..3000 {
+        let q = rng.joints_within(arm);
+        if arm.singularity_margins(&q).any_below(1e-6, 1e-6, 1e-6) {
+            continue;
+        }
+        let f = arm.link_frames(&q);
+        let j1 = f[1];
+        let x1 = j1.rotation * Vector3::x();
+        let z = Vector3::z();
+        let w = arm.wrist_centre(&q).coords;
+        let front = (w - j1.translation.vector).dot(&x1) > 0.0;
+        let h = if front { x1 } else { -x1 };
+        let s = f[2].translation.vector; // J2 origin: the shoulder
+        let e = f[3].translation.vector; // J3 origin: the elbow
+        let (wu, ww) = ((w - s).dot(&h), (w - s).dot(&z));
+        let (eu, ew) = ((e - s).dot(&h), (e - s).dot(&z));
+        // Left of the direction S → W (counter-clockwise in the (u, w) plane).
+        let up = wu * ew - ww * eu > 0.0;
+        let c = arm.class_of(&q);
+        assert_eq!(c.shoulder == Shoulder::Front, front, "{q:?}");
+        assert_eq!(c.elbow == Elbow::Up, up, "{q:?}");
+        assert_eq!(c.wrist == Wrist::NoFlip, q[4] > 0.0, "{q:?}");
+        seen[c.index()] += 1;
+    }
+    assert!(
+        seen.iter().all(|n| *n > 0),
+        "not every class sampled: {seen:?}"
+    );
+}
