@@ -73,15 +73,21 @@
     </collision>
   </link>
 
-  <!-- Top-plate mount frame: Ridgeback ROS 1 `mid_mount` (ROS 2 `default_mount`),
-       z = 0.280 above base_link, x = y = 0 (FACTS §3: riser bottom 0.220 + riser 0.055 +
-       0.005 plate). The arm sits at the centre of the plate: the brief places it there and
-       it keeps the reach symmetric left/right. -->
+  <!-- Top-plate mount frame: height from Ridgeback ROS 1 `mid_mount` (ROS 2
+       `default_mount`), z = 0.280 above base_link (FACTS §3: riser bottom 0.220 + riser
+       0.055 + 0.005 plate). The arm sits at the FRONT of the plate, x = +0.25, y = 0: that
+       is where Clearpath's integration guide puts the arm mounting holes (FACTS §3; the
+       exact hole position is not in the sources, 0.25 m is our estimate: 0.23 m short of
+       the 0.48 m half-length, room for the arm's base). It also matters for printing: at a
+       concave corner the base must stop short of the wall ahead, and an arm at the front is
+       then 0.25 m closer to the corner it has to print (measured: the centre mount cannot
+       reach an L-shaped wall's inner corner within J2's limit). The planner keeps the
+       arm's J1 axis, not the base centre, abeam of the nozzle. -->
   <link name="arm_mount"/>
   <joint name="mid_mount" type="fixed">
     <parent link="base_link"/>
     <child link="arm_mount"/>
-    <origin xyz="0 0 0.280" rpy="0 0 0"/>
+    <origin xyz="0.25 0 0.280" rpy="0 0 0"/>
   </joint>
 
   <!-- ============================ Denso VS-087 ============================ -->

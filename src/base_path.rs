@@ -16,7 +16,7 @@
 //! continuous, monotone, abeam of the nozzle on straight runs, and it spreads each corner's arc
 //! over `2·window` of nozzle travel so the base turns a corner at a bounded speed.
 
-use geo::algorithm::buffer::{Buffer, BufferStyle, LineJoin};
+use geo::algorithm::buffer::{Buffer, BufferStyle, LineCap, LineJoin};
 use geo::{LineString, MultiPolygon, Polygon};
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
@@ -50,13 +50,18 @@ pub struct BasePathParams {
     pub fillet: f64,
     /// Half-width of the synchronisation window, m of nozzle travel.
     pub window: f64,
+    /// How far ahead of the base centre the arm's J1 axis is, m: the base runs this much
+    /// behind the point abeam of the nozzle, so the arm, not the base centre, is abeam.
+    pub lead: f64,
 }
 
 /// Why no base path could be built.
 #[derive(Debug, Error, PartialEq)]
 pub enum BasePathError {
     /// The buffer of the wall split into several pieces or vanished.
-    #[error("the base ring at offset {offset:.3} m around the specimen is not one loop ({pieces} pieces)")]
+    #[error(
+        "the base ring at offset {offset:.3} m around the specimen is not one loop ({pieces} pieces)"
+    )]
     NotOneLoop {
         /// The offset tried.
         offset: f64,
@@ -143,7 +148,11 @@ impl BasePath {
         knot_area2.push(b);
         for w in knots.windows(2) {
             let dx = w[1].0 - w[0].0;
-            let slope = if dx > 0.0 { (w[1].1 - w[0].1) / dx } else { 0.0 };
+            let slope = if dx > 0.0 {
+                (w[1].1 - w[0].1) / dx
+            } else {
+                0.0
+            };
             b += dx * (a + dx * (0.5 * w[0].1 + dx * slope / 6.0));
             a += 0.5 * dx * (w[0].1 + w[1].1);
             knot_area.push(a);
@@ -201,8 +210,7 @@ impl BasePath {
             0.0
         };
         let a = self.knot_area[i] + dx * (f0 + 0.5 * slope * dx);
-        let b = self.knot_area2[i]
-            + dx * (self.knot_area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
+        let b = self.knot_area2[i] + dx * (self.knot_area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
         let f = f0 + slope * dx;
         b + beyond * (a + beyond * (0.5 * f + beyond / 6.0))
     }
@@ -212,8 +220,7 @@ impl BasePath {
     /// twice, so the base's progress has a continuous rate: no step in base velocity.
     pub fn sigma_at(&self, s: f64) -> f64 {
         let w = self.params.window;
-        (self.second_integral(s + w) - 2.0 * self.second_integral(s)
-            + self.second_integral(s - w))
+        (self.second_integral(s + w) - 2.0 * self.second_integral(s) + self.second_integral(s - w))
             / (w * w)
     }
 
@@ -224,13 +231,18 @@ impl BasePath {
     pub fn pose_at(&self, layer: u32, s: f64) -> BasePose {
         let l = self.length();
         let (sigma, laps) = if self.closed {
-            let total = self.sigma_at(s.clamp(0.0, self.contour_length)) + layer as f64 * l;
+            let total = self.sigma_at(s.clamp(0.0, self.contour_length)) - self.params.lead
+                + layer as f64 * l;
             let laps = (total / l).floor();
             (total - laps * l, laps)
         } else {
-            (self.sigma_at(s).clamp(0.0, l), 0.0)
+            ((self.sigma_at(s) - self.params.lead).clamp(0.0, l), 0.0)
         };
-        let i = self.cum.partition_point(|&c| c <= sigma).clamp(1, self.cum.len() - 1) - 1;
+        let i = self
+            .cum
+            .partition_point(|&c| c <= sigma)
+            .clamp(1, self.cum.len() - 1)
+            - 1;
         let seg = self.cum[i + 1] - self.cum[i];
         let f = if seg > 0.0 {
             ((sigma - self.cum[i]) / seg).clamp(0.0, 1.0)
@@ -238,7 +250,8 @@ impl BasePath {
             0.0
         };
         let p = self.points[i] + (self.points[i + 1] - self.points[i]) * f;
-        let theta = self.heading[i] + (self.heading[i + 1] - self.heading[i]) * f
+        let theta = self.heading[i]
+            + (self.heading[i + 1] - self.heading[i]) * f
             + laps * std::f64::consts::TAU;
         BasePose {
             x: p.x,
@@ -249,8 +262,15 @@ impl BasePath {
 }
 
 /// The ring `∂ erode(dilate(S, offset + r), r)` as a closed list of points (no repeat).
-fn ring_around(contour: &Contour, params: BasePathParams) -> Result<Vec<Point2<f64>>, BasePathError> {
-    let style = |d: f64| BufferStyle::new(d).line_join(LineJoin::Round(JOIN_ANGLE));
+fn ring_around(
+    contour: &Contour,
+    params: BasePathParams,
+) -> Result<Vec<Point2<f64>>, BasePathError> {
+    let style = |d: f64| {
+        BufferStyle::new(d)
+            .line_join(LineJoin::Round(JOIN_ANGLE))
+            .line_cap(LineCap::Round(JOIN_ANGLE))
+    };
     let line = LineString::from(
         contour
             .points
@@ -270,7 +290,11 @@ fn ring_around(contour: &Contour, params: BasePathParams) -> Result<Vec<Point2<f
         dilated
     };
     let shape = one_polygon(shape, params.offset)?;
-    let mut pts: Vec<Point2<f64>> = shape.exterior().coords().map(|c| convert::coord_to_point(*c)).collect();
+    let mut pts: Vec<Point2<f64>> = shape
+        .exterior()
+        .coords()
+        .map(|c| convert::coord_to_point(*c))
+        .collect();
     if pts.len() > 1 && pts.first() == pts.last() {
         pts.pop();
     }
@@ -314,7 +338,11 @@ fn resample(ring: &[Point2<f64>], spacing: f64) -> Vec<Point2<f64>> {
             seg += 1;
         }
         let len = cum[seg + 1] - cum[seg];
-        let f = if len > 0.0 { (sigma - cum[seg]) / len } else { 0.0 };
+        let f = if len > 0.0 {
+            (sigma - cum[seg]) / len
+        } else {
+            0.0
+        };
         out.push(closed[seg] + (closed[seg + 1] - closed[seg]) * f);
     }
     out.push(out[0]);
@@ -384,6 +412,47 @@ pub fn wrap_angle(a: f64) -> f64 {
     if r > std::f64::consts::PI { r - t } else { r }
 }
 
+/// The contour arc length abeam of ring point `i`: where the ring's inward normal (to its
+/// left, the ring being counter-clockwise) first meets the contour, or the closest point if the
+/// normal misses it.
+///
+/// The normal, unlike the closest point, spreads a concave corner's fillet continuously over
+/// the contour on both sides of the corner: the base keeps moving while the nozzle turns the
+/// corner, instead of waiting at the fillet while the arm sweeps the whole corner.
+fn abeam(poly: &Polyline, ring: &[Point2<f64>], i: usize, closed_ring: bool) -> f64 {
+    let n = ring.len() - 1;
+    let (prev, next) = if closed_ring {
+        (ring[(i + n - 1) % n], ring[(i + 1) % n])
+    } else {
+        (ring[i.saturating_sub(1)], ring[(i + 1).min(n)])
+    };
+    let t = next - prev;
+    let normal = Vector2::new(-t.y, t.x);
+    let p = ring[i];
+    let (s_near, d_near) = poly.project(&p);
+    if normal.norm() == 0.0 {
+        return s_near;
+    }
+    let normal = normal.normalize();
+    // Rays longer than twice the nearest distance are not "abeam".
+    let mut best = (2.0 * d_near + 1e-9, s_near);
+    let cum = poly.cumulative();
+    for (k, w) in poly.points().windows(2).enumerate() {
+        let e = w[1] - w[0];
+        let denom = normal.perp(&e);
+        if denom.abs() < 1e-15 {
+            continue;
+        }
+        let ap = w[0] - p;
+        let t_ray = ap.perp(&e) / denom;
+        let f = ap.perp(&normal) / denom;
+        if t_ray >= 0.0 && (0.0..=1.0).contains(&f) && t_ray < best.0 {
+            best = (t_ray, cum[k] + f * (cum[k + 1] - cum[k]));
+        }
+    }
+    best.1
+}
+
 /// Projects a closed ring onto a closed contour: rotates the ring so that the projections run
 /// from about 0 to about the contour length, monotone.
 fn closed_projection(
@@ -393,7 +462,7 @@ fn closed_projection(
 ) -> Result<(Vec<Point2<f64>>, Vec<f64>), BasePathError> {
     let p = poly.length();
     let n = ring.len() - 1; // last repeats first
-    let raw: Vec<f64> = ring[..n].iter().map(|q| poly.project(q).0).collect();
+    let raw: Vec<f64> = (0..n).map(|i| abeam(poly, &ring, i, true)).collect();
     // Start just after the largest backward jump (the wrap from ~P to ~0).
     let start = (0..n)
         .min_by(|&a, &b| {
@@ -415,6 +484,10 @@ fn closed_projection(
             unwrap -= p;
         }
         v = (raw[i] + unwrap).max(last);
+        if k > 0 {
+            // Noise at the closing corner must not count a second lap.
+            v = v.min(s.first().copied().unwrap_or(v) + p);
+        }
         last = v;
         points.push(ring[i]);
         s.push(v);
@@ -423,7 +496,7 @@ fn closed_projection(
     s.push(s[0] + p);
     let covered = s[n - 1] - s[0];
     // The projection must sweep the whole contour once, with no backward run.
-    if !(covered > p - COVERAGE_SLACK && covered < p + 1e-6) {
+    if covered < p - COVERAGE_SLACK {
         return Err(BasePathError::DoesNotFollow {
             offset,
             covered,
@@ -446,15 +519,16 @@ fn open_projection(
     let last = *poly.points().last().unwrap();
     let t0 = poly.tangent_at(0.0);
     let t1 = poly.tangent_at(len);
-    let keep: Vec<Option<f64>> = ring[..n]
-        .iter()
-        .map(|q| {
-            let (s, _) = poly.project(q);
-            let foot = poly.point_at(s);
-            let t = poly.tangent_at(s);
+    let keep: Vec<Option<f64>> = (0..n)
+        .map(|i| {
+            let q = &ring[i];
+            // Which side, and whether abeam, by the closest point; the arc length by the normal.
+            let (near, _) = poly.project(q);
+            let foot = poly.point_at(near);
+            let t = poly.tangent_at(near);
             let right = t.perp(&(q - foot)) < 0.0;
             let within = (q - first).dot(&t0) >= 0.0 && (q - last).dot(&t1) <= 0.0;
-            (right && within).then_some(s)
+            (right && within).then(|| abeam(poly, &ring, i, true).clamp(0.0, len))
         })
         .collect();
     // The kept run is contiguous on the ring: start after the first dropped point.
@@ -510,6 +584,7 @@ mod tests {
         offset: 0.55,
         fillet: 0.5,
         window: 0.25,
+        lead: 0.0,
     };
 
     #[test]
@@ -521,7 +596,10 @@ mod tests {
         let poly = Polyline::new(&rect(2.1, 0.45));
         for p in path.points() {
             let (_, d) = poly.project(p);
-            assert!((d - 0.55).abs() < 2e-3, "ring point {p} at {d} from the wall");
+            assert!(
+                (d - 0.55).abs() < 2e-3,
+                "ring point {p} at {d} from the wall"
+            );
         }
     }
 

@@ -189,7 +189,10 @@ impl Clearance2d {
             [c * dx + s * dy, -s * dx + c * dy]
         };
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
-        for (line, d2) in self.tree.nearest_neighbor_iter_with_distance_2(&[pose.x, pose.y]) {
+        for (line, d2) in self
+            .tree
+            .nearest_neighbor_iter_with_distance_2(&[pose.x, pose.y])
+        {
             if d2.sqrt() - self.circumradius > best.0 {
                 break;
             }
@@ -337,7 +340,12 @@ impl<'a> Checker<'a> {
 
         // Joint positions.
         let (jp, pos_margin) = argmin(|i| (s.arm[i] - lo[i]).min(hi[i] - s.arm[i]));
-        keep(&mut self.margins.joint_position_margin, pos_margin, || at(Some(jp + 3)), true);
+        keep(
+            &mut self.margins.joint_position_margin,
+            pos_margin,
+            || at(Some(jp + 3)),
+            true,
+        );
         if pos_margin < 0.0 {
             return fail(
                 CheckKind::JointPosition,
@@ -351,7 +359,12 @@ impl<'a> Checker<'a> {
         // Joint velocities.
         let (jv, vel_frac) = argmin(|i| -(s.arm_vel[i].abs() / vmax[i]));
         let vel_frac = -vel_frac;
-        keep(&mut self.margins.joint_velocity_fraction, vel_frac, || at(Some(jv + 3)), false);
+        keep(
+            &mut self.margins.joint_velocity_fraction,
+            vel_frac,
+            || at(Some(jv + 3)),
+            false,
+        );
         if vel_frac > 1.0 {
             return fail(
                 CheckKind::JointVelocity,
@@ -372,7 +385,12 @@ impl<'a> Checker<'a> {
         );
         let fracs = local.abs().component_div(&self.base_max_velocity);
         let bv = fracs.imax();
-        keep(&mut self.margins.base_velocity_fraction, fracs[bv], || at(Some(bv)), false);
+        keep(
+            &mut self.margins.base_velocity_fraction,
+            fracs[bv],
+            || at(Some(bv)),
+            false,
+        );
         if fracs[bv] > 1.0 {
             return fail(
                 CheckKind::BaseVelocity,
@@ -388,10 +406,30 @@ impl<'a> Checker<'a> {
         // IK class and the distance to each singularity.
         let class = self.arm.class_of(&s.arm);
         let sing = self.arm.singularity_margins(&s.arm);
-        keep(&mut self.margins.wrist_singularity, sing.wrist, || at(Some(7)), true);
-        keep(&mut self.margins.elbow_singularity, sing.elbow, || at(Some(5)), true);
-        keep(&mut self.margins.shoulder_singularity, sing.shoulder, || at(Some(3)), true);
-        keep(&mut self.margins.manipulability, ctx.manipulability, || at(None), true);
+        keep(
+            &mut self.margins.wrist_singularity,
+            sing.wrist,
+            || at(Some(7)),
+            true,
+        );
+        keep(
+            &mut self.margins.elbow_singularity,
+            sing.elbow,
+            || at(Some(5)),
+            true,
+        );
+        keep(
+            &mut self.margins.shoulder_singularity,
+            sing.shoulder,
+            || at(Some(3)),
+            true,
+        );
+        keep(
+            &mut self.margins.manipulability,
+            ctx.manipulability,
+            || at(None),
+            true,
+        );
         if class != self.class {
             return fail(
                 CheckKind::IkClass,
@@ -400,8 +438,18 @@ impl<'a> Checker<'a> {
             );
         }
         // Tracking.
-        keep(&mut self.margins.tracking_position_error, ctx.position_error, || at(None), false);
-        keep(&mut self.margins.tracking_axis_error, ctx.axis_error, || at(None), false);
+        keep(
+            &mut self.margins.tracking_position_error,
+            ctx.position_error,
+            || at(None),
+            false,
+        );
+        keep(
+            &mut self.margins.tracking_axis_error,
+            ctx.axis_error,
+            || at(None),
+            false,
+        );
         if ctx.position_error > self.thresholds.max_tracking_error {
             return fail(
                 CheckKind::Tracking,

@@ -209,9 +209,24 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
     let _ = writeln!(out, "  worst margins:");
     let m = &s.margins;
     let rows: [(&str, &Option<Extreme>, f64, &str); 10] = [
-        ("joint position margin", &m.joint_position_margin, 1.0, "rad"),
-        ("joint velocity", &m.joint_velocity_fraction, 100.0, "% of limit"),
-        ("base velocity", &m.base_velocity_fraction, 100.0, "% of limit"),
+        (
+            "joint position margin",
+            &m.joint_position_margin,
+            1.0,
+            "rad",
+        ),
+        (
+            "joint velocity",
+            &m.joint_velocity_fraction,
+            100.0,
+            "% of limit",
+        ),
+        (
+            "base velocity",
+            &m.base_velocity_fraction,
+            100.0,
+            "% of limit",
+        ),
         ("base clearance", &m.base_clearance, 1e3, "mm"),
         ("tracking error", &m.tracking_position_error, 1e3, "mm"),
         ("nozzle tilt", &m.tracking_axis_error, 1.0, "rad"),

@@ -15,7 +15,9 @@
 //! The start configuration comes from closed-form OPW IK in the requested class, choosing the
 //! spin that leaves the largest joint-limit margin.
 
-use nalgebra::{Isometry3, Matrix5, Matrix5x6, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
+use nalgebra::{
+    Isometry3, Matrix5, Matrix5x6, Point3, Translation3, UnitQuaternion, Vector3, Vector5,
+};
 use thiserror::Error;
 
 use crate::kinematics::{Arm, IkClass, Joints};

@@ -216,7 +216,10 @@ impl NozzlePath {
         let local = u - self.layer_start[k as usize];
         let (along, z) = if k > 0 && local < self.ramp_3d {
             let f = local / self.ramp_3d;
-            (f * self.ramp, self.layer_z(k - 1) + f * self.plan.layer_height)
+            (
+                f * self.ramp,
+                self.layer_z(k - 1) + f * self.plan.layer_height,
+            )
         } else if k > 0 {
             (self.ramp + (local - self.ramp_3d), self.layer_z(k))
         } else {

@@ -62,7 +62,11 @@ impl PlanOptions {
             return bad("layers", 0.0, "at least one layer is needed");
         }
         if self.layers > 100_000 {
-            return bad("layers", self.layers as f64, "more than 100000 layers is not a print");
+            return bad(
+                "layers",
+                self.layers as f64,
+                "more than 100000 layers is not a print",
+            );
         }
         if !(self.layer_height > 0.0 && self.layer_height <= 0.2) {
             return bad("layer height", self.layer_height, "must be in (0, 0.2] m");
@@ -214,30 +218,70 @@ pub fn plan(
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
     opts.validate()?;
-    let contour = single_contour(drawing)?;
+    let drawn = single_contour(drawing)?;
     let layers = LayerPlan {
         layers: opts.layers,
         layer_height: opts.layer_height,
         speed: opts.speed,
         ramp: robot.process.layer_ramp,
     };
-    let nozzle = NozzlePath::new(&contour, layers);
-    let (offset, source) = match opts.base_offset {
-        Some(d) => (d, OffsetSource::Given),
-        None => (
-            comfortable_offset(robot, nozzle.layer_z(0), nozzle.layer_z(opts.layers - 1))?,
-            OffsetSource::Reach,
-        ),
+    // The base drives on the wall's right. An open wall may be printed from either end, which
+    // puts the base on either side: the drawn direction is tried first.
+    let mut orientations = vec![drawn.clone()];
+    if !drawn.closed {
+        let mut reversed = drawn.clone();
+        reversed.points.reverse();
+        orientations.push(reversed);
+    }
+    let mut first_error = None;
+    let mut chosen = None;
+    for contour in orientations {
+        let nozzle = NozzlePath::new(&contour, layers);
+        match choose_base_path(&contour, &nozzle, robot, opts) {
+            Ok((base, source)) => {
+                chosen = Some((contour, nozzle, base, source));
+                break;
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    let Some((contour, nozzle, base, source)) = chosen else {
+        return Err(first_error.expect("at least one orientation was tried"));
     };
-    let base = BasePath::new(
-        &contour,
-        BasePathParams {
-            offset,
-            fillet: robot.planning.corner_fillet,
-            window: robot.planning.sync_window,
-        },
-    )?;
     let timeline = Timeline::new(nozzle, base, opts.speed, opts.rate);
+    let run = execute(&timeline, robot, sink)?;
+    Ok(PlanSummary {
+        duration: timeline.duration(),
+        samples: timeline.len(),
+        rate: timeline.rate(),
+        speed: timeline.speed(),
+        base_offset: timeline.base_path().params().offset,
+        base_offset_source: source,
+        contour_length: timeline.nozzle_path().contour().length(),
+        contour_closed: contour.closed,
+        base_path_length: timeline.base_path().length(),
+        ik_class: robot.ik_class,
+        start_joints: run.start_joints.into(),
+        layers: run.layers,
+        margins: run.margins,
+    })
+}
+
+/// What running a timeline through IK and the checks produced.
+struct Run {
+    start_joints: Joints,
+    layers: Vec<LayerTiming>,
+    margins: Margins,
+}
+
+/// Runs every sample of `timeline` through IK and the checks, into `sink`.
+fn execute(
+    timeline: &Timeline,
+    robot: &Robot,
+    sink: &mut dyn SampleSink,
+) -> Result<Run, PlanError> {
     let clearance = Clearance2d::new(
         timeline.nozzle_path().contour().points(),
         robot.process.bead_width,
@@ -258,7 +302,7 @@ pub fn plan(
     );
     let params = IkParams {
         damping: robot.planning.ik_damping,
-        centring_rate: robot.planning.ik_gain,
+        centring_rate: robot.planning.ik_centring_rate,
         dt: timeline.dt(),
     };
     let to_base = |sp: &Setpoint| -> Point3<f64> {
@@ -266,26 +310,27 @@ pub fn plan(
     };
 
     let first = timeline.setpoint(0);
-    let mut ik = DiffIk::start(&robot.arm, robot.ik_class, &to_base(&first), params).map_err(
-        |source| PlanError::Start {
-            source,
-            at: Location {
-                t: 0.0,
-                sample: 0,
-                layer: 0,
-                along: first.s,
-                x: first.nozzle.x,
-                y: first.nozzle.y,
-                joint: None,
-            },
-        },
-    )?;
+    let mut ik =
+        DiffIk::start(&robot.arm, robot.ik_class, &to_base(&first), params).map_err(|source| {
+            PlanError::Start {
+                source,
+                at: Location {
+                    t: 0.0,
+                    sample: 0,
+                    layer: 0,
+                    along: first.s,
+                    x: first.nozzle.x,
+                    y: first.nozzle.y,
+                    joint: None,
+                },
+            }
+        })?;
     let start_joints = *ik.joints();
     let n = timeline.len();
     // Window of three (setpoint, IK result): previous, current, next.
     let mut prev = (first, ik.evaluate(&to_base(&first)));
     let mut cur = prev;
-    let mut layer_times: Vec<LayerTiming> = Vec::new();
+    let mut layers: Vec<LayerTiming> = Vec::new();
     for i in 0..n {
         let next = if i + 1 < n {
             let sp = timeline.setpoint(i + 1);
@@ -307,9 +352,9 @@ pub fn plan(
             )
             .map_err(PlanError::Violation)?;
         sink.push(&sample)?;
-        match layer_times.last_mut() {
+        match layers.last_mut() {
             Some(l) if l.layer == sample.layer => l.end = sample.t,
-            _ => layer_times.push(LayerTiming {
+            _ => layers.push(LayerTiming {
                 layer: sample.layer,
                 start: sample.t,
                 end: sample.t,
@@ -319,21 +364,89 @@ pub fn plan(
         prev = cur;
         cur = next;
     }
-    Ok(PlanSummary {
-        duration: timeline.duration(),
-        samples: n,
-        rate: timeline.rate(),
-        speed: timeline.speed(),
-        base_offset: offset,
-        base_offset_source: source,
-        contour_length: timeline.nozzle_path().contour().length(),
-        contour_closed: contour.closed,
-        base_path_length: timeline.base_path().length(),
-        ik_class: robot.ik_class,
-        start_joints: start_joints.into(),
-        layers: layer_times,
+    Ok(Run {
+        start_joints,
+        layers,
         margins: checker.into_margins(),
     })
+}
+
+/// Rate of the dry runs that rank base-path candidates, Hz: 2 mm of nozzle travel per sample
+/// at the default speed, fine enough for the checks, fifty times cheaper than a 1 kHz plan.
+const DRY_RUN_RATE: f64 = 50.0;
+
+/// Fillet radii tried, after the robot file's, for rings with concave corners, m.
+const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
+
+/// Picks the base path: the offset (from the arm's comfort, unless given) and the concave
+/// corner fillet, by dry runs of the whole plan at a coarse rate through every check.
+///
+/// Candidates are tried most comfortable first; the first that passes wins. When none does,
+/// the failure of the candidate that got furthest is reported, so the error says where the
+/// print cannot be done.
+fn choose_base_path(
+    contour: &Contour,
+    nozzle: &NozzlePath,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Result<(BasePath, OffsetSource), PlanError> {
+    let (offsets, source) = match opts.base_offset {
+        Some(d) => (vec![d], OffsetSource::Given),
+        None => (
+            comfortable_offsets(robot, nozzle.layer_z(0), nozzle.layer_z(opts.layers - 1))?,
+            OffsetSource::Reach,
+        ),
+    };
+    let mut fillets = vec![robot.planning.corner_fillet];
+    fillets.extend(
+        FILLETS
+            .iter()
+            .filter(|&&r| r != robot.planning.corner_fillet),
+    );
+    let mut furthest: Option<(f64, PlanError)> = None;
+    for &offset in &offsets {
+        let mut ring_seen: Vec<f64> = Vec::new();
+        for &fillet in &fillets {
+            let params = BasePathParams {
+                offset,
+                fillet,
+                window: robot.planning.sync_window,
+                lead: robot.arm.mount().translation.x,
+            };
+            let base = match BasePath::new(contour, params) {
+                Ok(b) => b,
+                Err(e) => {
+                    furthest.get_or_insert((-1.0, e.into()));
+                    continue;
+                }
+            };
+            // The fillet only changes rings with concave corners: skip a ring seen already.
+            if ring_seen.iter().any(|&l| (l - base.length()).abs() < 1e-6) {
+                continue;
+            }
+            ring_seen.push(base.length());
+            let dry = Timeline::new(nozzle.clone(), base.clone(), opts.speed, DRY_RUN_RATE);
+            match execute(&dry, robot, &mut ()) {
+                Ok(_) => return Ok((base, source)),
+                Err(e) => {
+                    let t = match &e {
+                        PlanError::Violation(v) => v.at.t,
+                        _ => 0.0,
+                    };
+                    if furthest.as_ref().is_none_or(|(best, _)| t > *best) {
+                        furthest = Some((t, e));
+                    }
+                }
+            }
+        }
+    }
+    Err(furthest.map(|(_, e)| e).unwrap_or(PlanError::NoReach {
+        from: 0.0,
+        to: 0.0,
+        class: robot.ik_class,
+        z_low: nozzle.layer_z(0),
+        z_high: nozzle.layer_z(opts.layers - 1),
+    }))
 }
 
 /// The sample at the middle of a window, with central-difference velocities.
@@ -378,21 +491,27 @@ fn single_contour(drawing: &Drawing) -> Result<Contour, PlanError> {
     Ok(contour)
 }
 
-/// The lateral base offset at which the arm is most dexterous over the print's heights.
+/// Lateral base offsets worth trying, most comfortable first.
 ///
 /// Offsets start at the smallest that keeps the footprint clear of the bead (plus a 2 cm
-/// allowance for the corners) and run outward in 1 cm steps, while the arm can still reach.
-/// Each is scored by the smallest manipulability over the lowest and highest layer, with the
-/// nozzle abeam and up to a synchronisation window ahead or behind (where it is at corners),
-/// and the best score wins. The offset therefore follows from the robot's geometry, not from a
-/// constant.
-pub fn comfortable_offset(robot: &Robot, z_low: f64, z_high: f64) -> Result<f64, PlanError> {
+/// allowance for the corners) and run outward in 2 cm steps. Each is scored by the smallest
+/// normalised joint-limit margin over the lowest and highest layer, with the nozzle abeam and a
+/// synchronisation window ahead or behind (where it is at corners); offsets the arm cannot
+/// reach are dropped. The offset therefore follows from the robot's geometry, not a constant.
+pub fn comfortable_offsets(robot: &Robot, z_low: f64, z_high: f64) -> Result<Vec<f64>, PlanError> {
     let from = 0.5 * robot.base.width
         + 0.5 * robot.process.bead_width
         + robot.planning.base_clearance
         + 0.02;
-    let to = from + 1.0;
+    let to = from + 0.6;
     let w = robot.planning.sync_window;
+    let arm = &robot.arm;
+    let half = (arm.upper() - arm.lower()) * 0.5;
+    let margin = |q: &Joints| -> f64 {
+        (0..6)
+            .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
+            .fold(f64::INFINITY, f64::min)
+    };
     let base = base_transform(
         &BasePose {
             x: 0.0,
@@ -405,33 +524,28 @@ pub fn comfortable_offset(robot: &Robot, z_low: f64, z_high: f64) -> Result<f64,
         let mut worst = f64::INFINITY;
         for z in [z_low, z_high] {
             for along in [-w, 0.0, w] {
-                let target = base.inverse_transform_point(&Point3::new(along, d, z));
+                let abeam = robot.arm.mount().translation.x + along;
+                let target = base.inverse_transform_point(&Point3::new(abeam, d, z));
                 let best = (0..36)
                     .filter_map(|k| {
                         let psi = k as f64 * std::f64::consts::TAU / 36.0;
-                        robot.arm.inverse(&nozzle_down(&target, psi))[robot.ik_class.index()]
+                        arm.inverse(&nozzle_down(&target, psi))[robot.ik_class.index()]
                     })
-                    .map(|q| {
-                        let (_, j) = robot.arm.tip_pose_and_jacobian(&q);
-                        let jt = j.fixed_rows::<5>(0).into_owned();
-                        (jt * jt.transpose()).determinant().max(0.0).sqrt()
-                    })
+                    .map(|q| margin(&q))
                     .fold(0.0, f64::max);
                 worst = worst.min(best);
             }
         }
         worst
     };
-    let mut best = (0.0, from);
-    let mut d = from;
-    while d <= to + 1e-9 {
-        let s = score(d);
-        if s > best.0 {
-            best = (s, d);
-        }
-        d += 0.01;
-    }
-    if best.0 <= 0.0 {
+    let mut scored: Vec<(f64, f64)> = (0..=30)
+        .map(|k| {
+            let d = ((from + 0.02 * k as f64) * 1000.0).round() / 1000.0;
+            (score(d), d)
+        })
+        .filter(|(s, d)| *s > 0.0 && *d <= to + 1e-9)
+        .collect();
+    if scored.is_empty() {
         return Err(PlanError::NoReach {
             from,
             to,
@@ -440,5 +554,6 @@ pub fn comfortable_offset(robot: &Robot, z_low: f64, z_high: f64) -> Result<f64,
             z_high,
         });
     }
-    Ok((best.1 * 1000.0).round() / 1000.0)
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+    Ok(scored.into_iter().map(|(_, d)| d).collect())
 }

@@ -294,8 +294,9 @@ fn hand_values_at_zero() {
         (tip - Vector3::new(0.010, 0.0, 1.600)).norm() < 1e-12,
         "{tip}"
     );
-    // Mount: base_link → arm_base_link is the Ridgeback mid_mount, 0.280 up.
-    assert!((r.arm.mount().translation.vector - Vector3::new(0.0, 0.0, 0.280)).norm() < 1e-15);
+    // Mount: base_link → arm_base_link is the Ridgeback mid_mount height, 0.280 up, at the
+    // front of the plate (0.25 m ahead of the base centre).
+    assert!((r.arm.mount().translation.vector - Vector3::new(0.25, 0.0, 0.280)).norm() < 1e-15);
 }
 
 fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
@@ -439,7 +440,7 @@ fn base_transform_places_base_link() {
 }
 
 /// The nominal printing pose of the brief: tip pointing down (tip z = −Z), 0.05 m above the
-/// floor, 0.55 m to the base's left (+y of base_link). Prints every class OPW returns within
+/// floor, 0.55 m to the base's left (+y of base_link), abeam of the arm's J1 axis. Prints every class OPW returns within
 /// the limits, and checks that the TOML's class is the measured best: no near-singularity
 /// (wrist, elbow ≥ 0.2 rad, shoulder ≥ 0.1 m), then the joint-limit margins compared
 /// smallest first (lexicographically on the sorted margins), then manipulability.
@@ -450,7 +451,8 @@ fn printing_class_is_the_measured_best() {
     let z_tip = 0.05 - r.base.link_height;
     // Tip frame: z down; x along base +x (the direction of travel along a wall on the left).
     let rot = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI);
-    let tip = Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.55, z_tip), rot);
+    let x_j1 = arm.mount().translation.x;
+    let tip = Isometry3::from_parts(nalgebra::Translation3::new(x_j1, 0.55, z_tip), rot);
     let mut best: Option<(IkClass, Vec<f64>, f64)> = None;
     for (i, s) in arm.inverse(&tip).iter().enumerate() {
         let c = IkClass::from_index(i);

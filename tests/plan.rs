@@ -27,7 +27,11 @@ struct Expect<'a> {
 fn check_plan(csv: &Csv, e: &Expect) {
     let n = csv.len();
     assert!(n > 100);
-    let (nx, ny, nz) = (csv.col("nozzle_x"), csv.col("nozzle_y"), csv.col("nozzle_z"));
+    let (nx, ny, nz) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
     let layer = csv.col("layer");
     let extruding = csv.col("extruding");
 
@@ -37,9 +41,15 @@ fn check_plan(csv: &Csv, e: &Expect) {
     for (i, (p, z)) in tips.iter().enumerate() {
         let d = ((p[0] - nx[i]).powi(2) + (p[1] - ny[i]).powi(2) + (p[2] - nz[i]).powi(2)).sqrt();
         worst = worst.max(d);
-        assert!(z[2] < -0.9999, "row {i}: nozzle axis {z:?} is not pointing down");
+        assert!(
+            z[2] < -0.9999,
+            "row {i}: nozzle axis {z:?} is not pointing down"
+        );
     }
-    assert!(worst < 5e-4, "replayed tip is {worst} m from the nozzle columns");
+    assert!(
+        worst < 5e-4,
+        "replayed tip is {worst} m from the nozzle columns"
+    );
 
     // Nozzle on the drawing's centreline while extruding.
     for i in 0..n {
@@ -79,10 +89,16 @@ fn check_plan(csv: &Csv, e: &Expect) {
     // Layers at the documented heights, one layer height apart: the most common z of layer k
     // is (k + 1)·h.
     for l in 0..e.layers {
-        let mut zs: Vec<f64> = (0..n).filter(|&i| layer[i] == l as f64).map(|i| nz[i]).collect();
+        let mut zs: Vec<f64> = (0..n)
+            .filter(|&i| layer[i] == l as f64)
+            .map(|i| nz[i])
+            .collect();
         zs.sort_by(f64::total_cmp);
         let median = zs[zs.len() / 2];
-        assert!((median - (l as f64 + 1.0) * H).abs() < 1e-9, "layer {l} at {median}");
+        assert!(
+            (median - (l as f64 + 1.0) * H).abs() < 1e-9,
+            "layer {l} at {median}"
+        );
     }
 
     // Constant nozzle speed while extruding (finite differences of the file's columns).
@@ -102,7 +118,10 @@ fn check_plan(csv: &Csv, e: &Expect) {
     // Joint positions inside the URDF's limits.
     for (name, lo, hi) in joint_limits() {
         for (i, &q) in csv.col(&name).iter().enumerate() {
-            assert!(q >= lo && q <= hi, "row {i}: {name} = {q} outside [{lo}, {hi}]");
+            assert!(
+                q >= lo && q <= hi,
+                "row {i}: {name} = {q} outside [{lo}, {hi}]"
+            );
         }
     }
     // Joint speeds under the URDF's velocity limits, from finite differences.
@@ -158,7 +177,10 @@ fn check_plan(csv: &Csv, e: &Expect) {
             let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
             let gx = (lx.abs() - 0.48).max(0.0);
             let gy = (ly.abs() - 0.3965).max(0.0);
-            assert!(gx.hypot(gy) > 0.015, "row {i}: base footprint over the wall at {p:?}");
+            assert!(
+                gx.hypot(gy) > 0.015,
+                "row {i}: base footprint over the wall at {p:?}"
+            );
         }
     }
 }
@@ -178,7 +200,10 @@ fn paper_specimen_plans_within_every_measure() {
         },
     );
     assert_eq!(report["plan"]["layers"].as_array().unwrap().len(), 3);
-    assert_eq!(report["plan"]["samples"].as_u64().unwrap() as usize, csv.len());
+    assert_eq!(
+        report["plan"]["samples"].as_u64().unwrap() as usize,
+        csv.len()
+    );
 }
 
 #[test]
@@ -228,7 +253,10 @@ fn open_wall_prints_back_and_forth() {
     );
     // Layer 1 runs from the end back to the start.
     let (x, layer) = (csv.col("nozzle_x"), csv.col("layer"));
-    let l1: Vec<f64> = (0..csv.len()).filter(|&i| layer[i] == 1.0).map(|i| x[i]).collect();
+    let l1: Vec<f64> = (0..csv.len())
+        .filter(|&i| layer[i] == 1.0)
+        .map(|i| x[i])
+        .collect();
     assert!(l1.first().unwrap() > l1.last().unwrap());
 }
 
@@ -245,13 +273,18 @@ fn rotated_and_translated_drawing_in_mm() {
     let (csv, _) = plan_ok(&s, &svg, &["--layers", "2", "--speed", "0.08"]);
     // The corners by hand: rotate by 30° in SVG (y down), translate, then flip y.
     let (sn, cs) = 30f64.to_radians().sin_cos();
-    let poly: Vec<[f64; 2]> = [(-700.0, -300.0), (700.0, -300.0), (700.0, 300.0), (-700.0, 300.0)]
-        .iter()
-        .map(|&(x, y)| {
-            let (u, v) = (cs * x - sn * y + 1500.0, sn * x + cs * y + 1500.0);
-            [u / 1000.0, -v / 1000.0]
-        })
-        .collect();
+    let poly: Vec<[f64; 2]> = [
+        (-700.0, -300.0),
+        (700.0, -300.0),
+        (700.0, 300.0),
+        (-700.0, 300.0),
+    ]
+    .iter()
+    .map(|&(x, y)| {
+        let (u, v) = (cs * x - sn * y + 1500.0, sn * x + cs * y + 1500.0);
+        [u / 1000.0, -v / 1000.0]
+    })
+    .collect();
     check_plan(
         &csv,
         &Expect {
@@ -265,20 +298,20 @@ fn rotated_and_translated_drawing_in_mm() {
 
 #[test]
 fn polygon_with_a_concave_corner() {
+    // A chevron: the top edge dips to a concave corner of 136° on the base's side.
     let s = Scratch::new();
     let svg = s.write(
-        "ell.svg",
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="2000mm" viewBox="0 0 3000 2000">
-             <polygon points="200,200 2200,200 2200,800 1200,800 1200,1400 200,1400" fill="none" stroke="black"/></svg>"#,
+        "chevron.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="2400mm" height="1400mm" viewBox="0 0 2400 1400">
+             <polygon points="200,200 1200,600 2200,200 2200,1200 200,1200" fill="none" stroke="black"/></svg>"#,
     );
     let (csv, _) = plan_ok(&s, &svg, &["--layers", "2"]);
     let poly: Vec<[f64; 2]> = [
         (200.0, 200.0),
+        (1200.0, 600.0),
         (2200.0, 200.0),
-        (2200.0, 800.0),
-        (1200.0, 800.0),
-        (1200.0, 1400.0),
-        (200.0, 1400.0),
+        (2200.0, 1200.0),
+        (200.0, 1200.0),
     ]
     .iter()
     .map(|&(x, y)| [x / 1000.0, -y / 1000.0])
@@ -292,6 +325,25 @@ fn polygon_with_a_concave_corner() {
             speed: 0.1,
         },
     );
+}
+
+#[test]
+fn a_right_angled_inner_corner_out_of_reach_is_refused_with_its_place() {
+    // An L whose notch is a 90° inner corner: the base must stay 0.69 m from both walls to
+    // turn there, which puts the corner beyond the arm. The plan must fail, saying where.
+    let s = Scratch::new();
+    let svg = s.write(
+        "ell.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="2000mm" viewBox="0 0 3000 2000">
+             <polygon points="200,200 2200,200 2200,800 1200,800 1200,1400 200,1400" fill="none" stroke="black"/></svg>"#,
+    );
+    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(5);
+    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(
+        err.contains("layer 0") && err.contains("t = ") && err.contains("nozzle at ("),
+        "{err}"
+    );
+    assert!(!s.path("ell.trajectory.csv").exists());
 }
 
 #[test]

@@ -113,12 +113,16 @@ fn missing_urdf_file_is_an_io_error() {
 
 #[test]
 fn unknown_toml_field_is_rejected_by_name() {
-    let toml = replace_once(TOML, "ik_gain = 0.5", "ik_gain = 0.5\nik_gian = 0.5");
+    let toml = replace_once(
+        TOML,
+        "ik_centring_rate = 0.5",
+        "ik_centring_rate = 0.5\nik_centring_rat = 0.5",
+    );
     let e = load(&toml, URDF).unwrap_err();
     assert!(matches!(e, RobotError::Toml { .. }), "{e:?}");
     let msg = e.to_string();
     assert!(
-        msg.contains("test.toml") && msg.contains("ik_gian"),
+        msg.contains("test.toml") && msg.contains("ik_centring_rat`"),
         "{msg}"
     );
 }
@@ -149,12 +153,12 @@ fn invalid_ik_class_is_rejected() {
 
 #[test]
 fn out_of_range_value_names_the_field() {
-    let toml = replace_once(TOML, "ik_gain = 0.5", "ik_gain = 1.5");
+    let toml = replace_once(TOML, "ik_centring_rate = 0.5", "ik_centring_rate = -1.5");
     let e = load(&toml, URDF).unwrap_err();
     match &e {
         RobotError::InvalidValue { field, value, .. } => {
-            assert_eq!(field, "planning.ik_gain");
-            assert_eq!(*value, 1.5);
+            assert_eq!(field, "planning.ik_centring_rate");
+            assert_eq!(*value, -1.5);
         }
         other => panic!("{other:?}"),
     }

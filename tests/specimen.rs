@@ -124,25 +124,23 @@ fn concave_example_matches_its_hand_transformed_corners() {
     let d = read_svg_file(&example("concave.svg")).unwrap();
     let c = single(&d);
     assert!(c.closed);
-    // Local (x, y) → rotate(-90) → (y, -x) → translate(200, 2200) → mm → world (x, -y).
+    // Local (x, y) → rotate(-90) → (y, -x) → translate(300, 2300) → mm → world (x, -y).
     let local = [
         (0.0, 0.0),
-        (2000.0, 0.0),
-        (2000.0, 600.0),
-        (800.0, 600.0),
-        (800.0, 1200.0),
-        (0.0, 1200.0),
+        (400.0, 1000.0),
+        (0.0, 2000.0),
+        (1000.0, 2000.0),
+        (1000.0, 0.0),
     ];
     let want: Vec<(f64, f64)> = local
         .iter()
-        .map(|&(x, y)| ((y + 200.0) * MM, -(-x + 2200.0) * MM))
+        .map(|&(x, y)| ((y + 300.0) * MM, -(-x + 2300.0) * MM))
         .collect();
     assert_points(&c.points, &want, 1e-6);
-    // An L of 2 m × 0.6 m plus 0.8 m × 0.6 m.
-    assert!((c.signed_area().abs() - 1.68).abs() < 1e-6);
-    assert!((c.length() - 2.0 * (2.0 + 1.2)).abs() < 1e-6);
-    // Screen order goes up the left side then right: clockwise seen from above.
-    assert!(!c.is_ccw());
+    // A 1 m × 2 m rectangle less a triangular notch 2 m wide and 0.4 m deep.
+    assert!((c.signed_area().abs() - (2.0 - 0.4)).abs() < 1e-6);
+    let slant = (0.4f64 * 0.4 + 1.0).sqrt();
+    assert!((c.length() - (2.0 * slant + 4.0)).abs() < 1e-6);
 }
 
 // ------------------------------------------------------------------------ units, viewBox

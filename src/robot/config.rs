@@ -49,8 +49,8 @@ pub struct PlanningParams {
     pub sync_window: f64,
     /// Radius rounding concave corners of the base ring (m).
     pub corner_fillet: f64,
-    /// Drift-correction gain per sample (0..1).
-    pub ik_gain: f64,
+    /// Rate (1/s) of the null-space pull toward mid-range joints.
+    pub ik_centring_rate: f64,
     /// Damped-least-squares damping λ².
     pub ik_damping: f64,
     /// Largest accepted nozzle position error (m).
@@ -109,7 +109,6 @@ pub(super) fn parse(text: &str, file: &str) -> Result<RawRobot, RobotError> {
 enum Range {
     Positive,
     NonNegative,
-    UnitInterval,
     Finite,
 }
 
@@ -134,13 +133,17 @@ impl RawRobot {
                 g.base_clearance,
                 NonNegative,
             ),
-            ("planning.sync_window".into(), g.sync_window, NonNegative),
+            ("planning.sync_window".into(), g.sync_window, Positive),
             (
                 "planning.corner_fillet".into(),
                 g.corner_fillet,
                 NonNegative,
             ),
-            ("planning.ik_gain".into(), g.ik_gain, UnitInterval),
+            (
+                "planning.ik_centring_rate".into(),
+                g.ik_centring_rate,
+                NonNegative,
+            ),
             ("planning.ik_damping".into(), g.ik_damping, NonNegative),
             (
                 "planning.max_tracking_error".into(),
@@ -185,10 +188,6 @@ impl RawRobot {
             let (ok, reason) = match range {
                 Positive => (value.is_finite() && value > 0.0, "must be finite and > 0"),
                 NonNegative => (value.is_finite() && value >= 0.0, "must be finite and >= 0"),
-                UnitInterval => (
-                    value.is_finite() && (0.0..=1.0).contains(&value),
-                    "must be in [0, 1]",
-                ),
                 Finite => (value.is_finite(), "must be finite"),
             };
             if !ok {

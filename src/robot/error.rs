@@ -30,7 +30,7 @@ pub enum RobotError {
     InvalidValue {
         /// The TOML file.
         file: String,
-        /// Dotted field name, e.g. `planning.ik_gain`.
+        /// Dotted field name, e.g. `planning.ik_centring_rate`.
         field: String,
         /// The value found.
         value: f64,

@@ -33,7 +33,9 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
         line,
         message,
     };
-    let mut csv = csv::ReaderBuilder::new().has_headers(true).from_reader(reader);
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_reader(reader);
     let head: Vec<String> = csv
         .headers()
         .map_err(|e| format(1, format!("unreadable header: {e}")))?
@@ -47,11 +49,13 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
             format!("expected {width} columns, found {}", head.len()),
         ));
     }
-    let joint_names: [String; MOVING_JOINTS] =
-        std::array::from_fn(|i| head[3 + i].clone());
+    let joint_names: [String; MOVING_JOINTS] = std::array::from_fn(|i| head[3 + i].clone());
     let expected = header(&joint_names);
     if let Some((got, want)) = head.iter().zip(&expected).find(|(g, w)| g != w) {
-        return Err(format(1, format!("column `{got}` where `{want}` was expected")));
+        return Err(format(
+            1,
+            format!("column `{got}` where `{want}` was expected"),
+        ));
     }
     let mut samples = Vec::new();
     for (row, record) in csv.records().enumerate() {
@@ -65,23 +69,32 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
         }
         let num = |i: usize| -> Result<f64, OutputError> {
             let text = &record[i];
-            let x: f64 = text
-                .trim()
-                .parse()
-                .map_err(|_| format(line, format!("`{}` is not a number: `{text}`", expected[i])))?;
+            let x: f64 = text.trim().parse().map_err(|_| {
+                format(line, format!("`{}` is not a number: `{text}`", expected[i]))
+            })?;
             if !x.is_finite() {
-                return Err(format(line, format!("`{}` is not finite: `{text}`", expected[i])));
+                return Err(format(
+                    line,
+                    format!("`{}` is not finite: `{text}`", expected[i]),
+                ));
             }
             Ok(x)
         };
-        let layer = record[1]
-            .trim()
-            .parse::<u32>()
-            .map_err(|_| format(line, format!("`layer` is not a whole number: `{}`", &record[1])))?;
+        let layer = record[1].trim().parse::<u32>().map_err(|_| {
+            format(
+                line,
+                format!("`layer` is not a whole number: `{}`", &record[1]),
+            )
+        })?;
         let extruding = match record[2].trim() {
             "0" => false,
             "1" => true,
-            other => return Err(format(line, format!("`extruding` must be 0 or 1, found `{other}`"))),
+            other => {
+                return Err(format(
+                    line,
+                    format!("`extruding` must be 0 or 1, found `{other}`"),
+                ));
+            }
         };
         let j0 = 3;
         let v0 = 3 + MOVING_JOINTS;

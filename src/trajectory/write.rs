@@ -20,7 +20,8 @@ impl<W: Write> CsvSink<W> {
     ) -> Result<Self, OutputError> {
         let mut csv = csv::WriterBuilder::new().from_writer(inner);
         let path = path.to_path_buf();
-        csv.write_record(header(joints)).map_err(|e| csv_error(&path, e))?;
+        csv.write_record(header(joints))
+            .map_err(|e| csv_error(&path, e))?;
         Ok(CsvSink {
             csv,
             path,

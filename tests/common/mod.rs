@@ -117,7 +117,7 @@ pub fn joint_limits() -> Vec<(String, f64, f64)> {
     chain
         .iter_joints()
         .map(|j| {
-            let l = j.limits.clone().unwrap();
+            let l = j.limits.unwrap();
             (j.name.clone(), l.min, l.max)
         })
         .collect()
