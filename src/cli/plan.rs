@@ -1,11 +1,11 @@
-//! The command-line edge: raw arguments are parsed by clap, checked into a [`PlanJob`], run, and
-//! every error is printed with its chain of causes and mapped to a documented exit code.
+//! `pwm-plan [plan] SPECIMEN`: plan a specimen and write its trajectory and report.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use clap::Parser;
+use clap::Args;
 
+use super::Failure;
 use crate::checks::Extreme;
 use crate::error::exit_code;
 use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
@@ -14,18 +14,12 @@ use crate::robot::Robot;
 use crate::specimen::read_svg_file;
 use crate::trajectory::{AtomicFile, CsvSink, OutputError, same_file};
 
-/// Raw command line, as clap parses it.
-#[derive(Debug, Parser)]
-#[command(
-    name = "pwm-plan",
-    version,
-    about = "Plan a printing-while-moving trajectory: a drawing in, a checked joint-and-base trajectory out.",
-    after_help = "Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
-                  5 infeasible plan, 6 output file."
-)]
+/// Raw arguments of the plan command, as clap parses them.
+#[derive(Debug, Args)]
 pub struct RawArgs {
     /// The specimen drawing (SVG). Its single contour is the nozzle path's centreline.
-    pub specimen: PathBuf,
+    #[arg(required = true)]
+    pub specimen: Option<PathBuf>,
     /// Number of layers.
     #[arg(long, default_value_t = 1)]
     pub layers: u32,
@@ -71,38 +65,16 @@ pub struct PlanJob {
     pub overrides: RawArgs,
 }
 
-/// An error at the edge: a message with its causes and an exit code.
-#[derive(Debug)]
-pub struct Failure {
-    /// Exit code.
-    pub code: u8,
-    /// Message, causes included.
-    pub message: String,
-}
-
-impl Failure {
-    fn new(code: u8, error: &(dyn std::error::Error + 'static)) -> Failure {
-        let mut message = error.to_string();
-        let mut source = error.source();
-        while let Some(cause) = source {
-            let _ = write!(message, "\n  caused by: {cause}");
-            source = cause.source();
-        }
-        Failure { code, message }
-    }
-}
-
-impl From<crate::Error> for Failure {
-    fn from(e: crate::Error) -> Failure {
-        Failure::new(e.exit_code(), &e)
-    }
-}
-
 impl RawArgs {
     /// Checks the raw arguments into a job.
     pub fn into_job(self) -> Result<PlanJob, Failure> {
-        let stem = self
-            .specimen
+        let Some(specimen) = self.specimen.clone() else {
+            return Err(Failure {
+                code: exit_code::USAGE,
+                message: "no specimen given: pwm-plan SPECIMEN.svg [options]".into(),
+            });
+        };
+        let stem = specimen
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "specimen".into());
@@ -114,7 +86,7 @@ impl RawArgs {
             .report
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("{stem}.report.json")));
-        let mut inputs = vec![self.specimen.clone()];
+        let mut inputs = vec![specimen.clone()];
         inputs.extend(self.robot.clone());
         for out in [&output, &report] {
             if let Some(input) = inputs.iter().find(|i| same_file(i, out) || *i == out) {
@@ -134,7 +106,7 @@ impl RawArgs {
             });
         }
         Ok(PlanJob {
-            specimen: self.specimen.clone(),
+            specimen,
             robot: self.robot.clone(),
             output,
             report,
@@ -254,33 +226,13 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
     out
 }
 
-/// Runs the command line; returns the process exit code.
-pub fn main() -> u8 {
-    let raw = match RawArgs::try_parse() {
-        Ok(raw) => raw,
-        Err(e) => {
-            let _ = e.print();
-            return if e.use_stderr() {
-                exit_code::USAGE
-            } else {
-                exit_code::SUCCESS
-            };
-        }
-    };
+/// Runs the plan command; returns the exit code.
+pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
-    let result = raw
-        .into_job()
-        .and_then(|job| job.run().map(|r| (job, r)).map_err(Failure::from));
-    match result {
-        Ok((job, (summary, _, robot))) => {
-            if !quiet {
-                print!("{}", summary_text(&job, &robot, &summary));
-            }
-            exit_code::SUCCESS
-        }
-        Err(f) => {
-            eprintln!("pwm-plan: error: {}", f.message);
-            f.code
-        }
+    let job = raw.into_job()?;
+    let (summary, _, robot) = job.run()?;
+    if !quiet {
+        print!("{}", summary_text(&job, &robot, &summary));
     }
+    Ok(())
 }

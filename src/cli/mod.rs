@@ -1,0 +1,97 @@
+//! The command-line edge, ripgrep-style: clap parses raw arguments, each command checks them
+//! into a job and runs it, and every error is printed once, here, with its chain of causes and
+//! a documented exit code. One file per command.
+
+pub mod plan;
+
+use std::fmt::Write as _;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::exit_code;
+
+/// The whole command line.
+#[derive(Debug, Parser)]
+#[command(
+    name = "pwm-plan",
+    version,
+    about = "Plan a printing-while-moving trajectory: a drawing in, a checked joint-and-base trajectory out.",
+    after_help = "Without a command, `pwm-plan SPECIMEN …` plans (as `pwm-plan plan SPECIMEN …`).\n\n\
+                  Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
+                  5 infeasible plan, 6 output file.",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+pub struct Cli {
+    /// The command; planning when omitted.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Arguments of the default (plan) command.
+    #[command(flatten)]
+    pub plan: plan::RawArgs,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Plan a specimen: write its trajectory and report (the default command).
+    Plan(plan::RawArgs),
+}
+
+/// An error at the edge: a message with its causes and an exit code.
+#[derive(Debug)]
+pub struct Failure {
+    /// Exit code.
+    pub code: u8,
+    /// Message, causes included.
+    pub message: String,
+}
+
+impl Failure {
+    /// A failure from any error, with its chain of causes.
+    pub fn new(code: u8, error: &(dyn std::error::Error + 'static)) -> Failure {
+        let mut message = error.to_string();
+        let mut source = error.source();
+        while let Some(cause) = source {
+            let text = cause.to_string();
+            // thiserror's `transparent` and `#[from]` repeat the inner message: print it once.
+            if !message.contains(&text) {
+                let _ = write!(message, "\n  caused by: {text}");
+            }
+            source = cause.source();
+        }
+        Failure { code, message }
+    }
+}
+
+impl From<crate::Error> for Failure {
+    fn from(e: crate::Error) -> Failure {
+        Failure::new(e.exit_code(), &e)
+    }
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> u8 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                exit_code::USAGE
+            } else {
+                exit_code::SUCCESS
+            };
+        }
+    };
+    let result = match cli.command {
+        None => plan::run(cli.plan),
+        Some(Command::Plan(args)) => plan::run(args),
+    };
+    match result {
+        Ok(()) => exit_code::SUCCESS,
+        Err(f) => {
+            eprintln!("pwm-plan: error: {}", f.message);
+            f.code
+        }
+    }
+}
