@@ -48,8 +48,10 @@ pub struct BasePathParams {
     pub offset: f64,
     /// Radius by which concave corners of the ring are rounded, m.
     pub fillet: f64,
-    /// Half-width of the synchronisation window, m of nozzle travel.
+    /// Half-width of the synchronisation kernel for the base's position, m of nozzle travel.
     pub window: f64,
+    /// Half-width of the kernel for the base's heading, m of nozzle travel.
+    pub heading_window: f64,
     /// How far ahead of the base centre the arm's J1 axis is, m: the base runs this much
     /// behind the point abeam of the nozzle, so the arm, not the base centre, is abeam.
     pub lead: f64,
@@ -84,68 +86,29 @@ pub enum BasePathError {
     },
 }
 
-/// The base centre path and its synchronisation with the nozzle.
+/// A monotone staircase `F(s)` given by knots, and its averages under a triangular kernel.
+///
+/// The triangle is the box filter applied twice, so the average is C¹ even where `F` jumps:
+/// evaluated through the second integral `B = ∫∫F`, `avg(s) = (B(s+w) − 2B(s) + B(s−w)) / w²`.
+/// Beyond the knots `F` continues with slope `end_slope`.
 #[derive(Clone, Debug)]
-pub struct BasePath {
-    /// Resampled ring (closed: first point repeated at the end) or side path (open).
-    points: Vec<Point2<f64>>,
-    /// Cumulative arc length at each point.
-    cum: Vec<f64>,
-    /// Unwrapped heading at each point.
-    heading: Vec<f64>,
-    closed: bool,
-    /// Knots of the inverse projection F: contour arc length, increasing (with repeats).
-    knot_s: Vec<f64>,
-    /// Ring arc length at each knot.
-    knot_sigma: Vec<f64>,
-    /// A = ∫ F ds from the first knot to each knot.
-    knot_area: Vec<f64>,
-    /// B = ∫ A ds from the first knot to each knot.
-    knot_area2: Vec<f64>,
-    contour_length: f64,
-    params: BasePathParams,
+struct Filtered {
+    s: Vec<f64>,
+    value: Vec<f64>,
+    /// A = ∫ F from the first knot to each knot.
+    area: Vec<f64>,
+    /// B = ∫ A from the first knot to each knot.
+    area2: Vec<f64>,
+    end_slope: f64,
 }
 
-impl BasePath {
-    /// Builds the ring around `contour` and its synchronisation map.
-    ///
-    /// A closed contour must be counter-clockwise (the base then runs outside it).
-    pub fn new(contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
-        let poly = Polyline::new(contour);
-        let ring = ring_around(contour, params)?;
-        let ring = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
-        let (points, s_of_point) = if contour.closed {
-            closed_projection(&poly, ring, params.offset)?
-        } else {
-            open_projection(&poly, ring, params.offset)?
-        };
-        let cum = cumulative(&points);
-        let heading = headings(&points, contour.closed);
-
-        // Knots of F, with one period of extension on each side for a closed contour so the
-        // box filter wraps around; an open contour is extended with unit slope.
-        let p = poly.length();
-        let l = *cum.last().unwrap();
-        let mut knots: Vec<(f64, f64)> = Vec::with_capacity(3 * points.len());
-        if contour.closed {
-            for shift in [-1.0, 0.0, 1.0] {
-                for (s, sigma) in s_of_point.iter().zip(&cum).take(points.len() - 1) {
-                    knots.push((s + shift * p, sigma + shift * l));
-                }
-            }
-        } else {
-            let ext = params.window + 1.0;
-            knots.push((s_of_point[0] - ext, -ext));
-            knots.extend(s_of_point.iter().copied().zip(cum.iter().copied()));
-            knots.push((s_of_point[s_of_point.len() - 1] + ext, l + ext));
-        }
-        let knot_s: Vec<f64> = knots.iter().map(|k| k.0).collect();
-        let knot_sigma: Vec<f64> = knots.iter().map(|k| k.1).collect();
-        let mut knot_area = Vec::with_capacity(knots.len());
-        let mut knot_area2 = Vec::with_capacity(knots.len());
+impl Filtered {
+    fn new(knots: &[(f64, f64)], end_slope: f64) -> Filtered {
+        let mut area = Vec::with_capacity(knots.len());
+        let mut area2 = Vec::with_capacity(knots.len());
         let (mut a, mut b) = (0.0, 0.0);
-        knot_area.push(a);
-        knot_area2.push(b);
+        area.push(a);
+        area2.push(b);
         for w in knots.windows(2) {
             let dx = w[1].0 - w[0].0;
             let slope = if dx > 0.0 {
@@ -155,18 +118,154 @@ impl BasePath {
             };
             b += dx * (a + dx * (0.5 * w[0].1 + dx * slope / 6.0));
             a += 0.5 * dx * (w[0].1 + w[1].1);
-            knot_area.push(a);
-            knot_area2.push(b);
+            area.push(a);
+            area2.push(b);
         }
+        Filtered {
+            s: knots.iter().map(|k| k.0).collect(),
+            value: knots.iter().map(|k| k.1).collect(),
+            area,
+            area2,
+            end_slope,
+        }
+    }
+
+    /// `B(x)`, continued beyond the knots.
+    fn second_integral(&self, x: f64) -> f64 {
+        let n = self.s.len();
+        let (lo, hi) = (self.s[0], self.s[n - 1]);
+        let (at, beyond) = if x < lo {
+            (lo, x - lo)
+        } else if x > hi {
+            (hi, x - hi)
+        } else {
+            (x, 0.0)
+        };
+        let i = self.s.partition_point(|&k| k <= at).clamp(1, n - 1) - 1;
+        let ds = self.s[i + 1] - self.s[i];
+        let dx = at - self.s[i];
+        let f0 = self.value[i];
+        let slope = if ds > 0.0 {
+            (self.value[i + 1] - f0) / ds
+        } else {
+            0.0
+        };
+        let a = self.area[i] + dx * (f0 + 0.5 * slope * dx);
+        let b = self.area2[i] + dx * (self.area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
+        let f = f0 + slope * dx;
+        let m = self.end_slope;
+        b + beyond * (a + beyond * (0.5 * f + beyond * m / 6.0))
+    }
+
+    /// The triangular-kernel average of F at `s`, half-width `w`.
+    fn at(&self, s: f64, w: f64) -> f64 {
+        (self.second_integral(s + w) - 2.0 * self.second_integral(s) + self.second_integral(s - w))
+            / (w * w)
+    }
+
+    /// The largest rise of F over any stretch of `span` or less: the size of its jumps.
+    fn largest_jump(&self, span: f64) -> f64 {
+        let mut best = 0.0f64;
+        let mut j = 0;
+        for i in 0..self.s.len() {
+            while self.s[i] - self.s[j] > span {
+                j += 1;
+            }
+            best = best.max((self.value[i] - self.value[j]).abs());
+        }
+        best
+    }
+}
+
+/// The base centre path and its synchronisation with the nozzle.
+#[derive(Clone, Debug)]
+pub struct BasePath {
+    /// Resampled ring (closed: first point repeated at the end) or side path (open, with
+    /// straight extensions at both ends).
+    points: Vec<Point2<f64>>,
+    /// Cumulative arc length at each point (open: zero at the start of the side path).
+    cum: Vec<f64>,
+    closed: bool,
+    /// Ring position abeam of each nozzle position, F(s).
+    sigma: Filtered,
+    /// Base heading abeam of each nozzle position, Θ(s).
+    heading: Filtered,
+    /// Ring (or side path) length.
+    length: f64,
+    contour_length: f64,
+    params: BasePathParams,
+}
+
+/// How far an open side path is continued beyond its ends, m: more than any lead or kernel.
+const EXTENSION: f64 = 2.0;
+
+impl BasePath {
+    /// Builds the ring around `contour` and its synchronisation map.
+    ///
+    /// A closed contour must be counter-clockwise (the base then runs outside it).
+    pub fn new(contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
+        let poly = Polyline::new(contour);
+        let ring = ring_around(contour, params)?;
+        let ring = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
+        let (mut points, s_of_point) = if contour.closed {
+            closed_projection(&poly, ring, params.offset)?
+        } else {
+            open_projection(&poly, ring, params.offset)?
+        };
+        let raw_cum = cumulative(&points);
+        let raw_heading = headings(&points, contour.closed);
+        let length = *raw_cum.last().unwrap();
+        let p = poly.length();
+        // Where the base centre is, and how it is turned, when the nozzle is at each knot:
+        // `lead` behind the abeam ring point, with that point's heading.
+        let heading_at = |sigma: f64| -> f64 {
+            let (i, f) = locate(&raw_cum, sigma, contour.closed);
+            raw_heading[i] + (raw_heading[i + 1] - raw_heading[i]) * f
+        };
+        let m = points.len();
+        let mut sk: Vec<(f64, f64)> = Vec::with_capacity(3 * m);
+        let mut hk: Vec<(f64, f64)> = Vec::with_capacity(3 * m);
+        if contour.closed {
+            for shift in [-1.0, 0.0, 1.0] {
+                for (s, sigma) in s_of_point.iter().zip(&raw_cum).take(m - 1) {
+                    let back = sigma - params.lead;
+                    let turns = (back / length).floor();
+                    let h = heading_at(back - turns * length) + turns * std::f64::consts::TAU;
+                    sk.push((s + shift * p, back + shift * length));
+                    hk.push((s + shift * p, h + shift * std::f64::consts::TAU));
+                }
+            }
+        } else {
+            for (s, sigma) in s_of_point.iter().zip(&raw_cum) {
+                let back = (sigma - params.lead).max(0.0);
+                sk.push((*s, sigma - params.lead));
+                hk.push((*s, heading_at(back)));
+            }
+        }
+        let (cum, closed) = if contour.closed {
+            (raw_cum, true)
+        } else {
+            // Straight extensions, so the base can follow the nozzle's leads past the ends.
+            let t0 = (points[1] - points[0]).normalize();
+            let n = points.len();
+            let t1 = (points[n - 1] - points[n - 2]).normalize();
+            // Sampled like the ring, so the spline's spacing stays even.
+            let k = (EXTENSION / RING_SPACING).round() as usize;
+            let step = EXTENSION / k as f64;
+            let (p0, p1) = (points[0], points[n - 1]);
+            let before = (1..=k).rev().map(|j| p0 - t0 * (step * j as f64));
+            let after = (1..=k).map(|j| p1 + t1 * (step * j as f64));
+            points = before.chain(points.iter().copied()).chain(after).collect();
+            let cum: Vec<f64> = cumulative(&points).iter().map(|c| c - EXTENSION).collect();
+            (cum, false)
+        };
         Ok(BasePath {
             points,
             cum,
-            heading,
-            closed: contour.closed,
-            knot_s,
-            knot_sigma,
-            knot_area,
-            knot_area2,
+            closed,
+            sigma: Filtered::new(&sk, if contour.closed { 0.0 } else { 1.0 }),
+            heading: Filtered::new(&hk, 0.0),
+            length,
             contour_length: p,
             params,
         })
@@ -177,9 +276,26 @@ impl BasePath {
         &self.params
     }
 
+    /// The same path with other kernel half-widths.
+    pub fn with_windows(mut self, window: f64, heading_window: f64) -> BasePath {
+        self.params.window = window;
+        self.params.heading_window = heading_window;
+        self
+    }
+
+    /// The largest jumps of the abeam position (m) and heading (rad): what the kernels must
+    /// spread, at convex corners.
+    pub fn corner_jumps(&self) -> (f64, f64) {
+        let span = 0.01;
+        (
+            self.sigma.largest_jump(span),
+            self.heading.largest_jump(span),
+        )
+    }
+
     /// Length of the ring (or side path), m.
     pub fn length(&self) -> f64 {
-        *self.cum.last().unwrap()
+        self.length
     }
 
     /// The ring's points, for reports and plots.
@@ -187,78 +303,68 @@ impl BasePath {
         &self.points
     }
 
-    /// `B(x) = ∫∫ F`, the second integral of F from the first knot to `x`.
-    fn second_integral(&self, x: f64) -> f64 {
-        let n = self.knot_s.len();
-        let lo = self.knot_s[0];
-        let hi = self.knot_s[n - 1];
-        // Beyond the knots F is continued with the slope of its ends (unit slope).
-        let (x, beyond) = if x < lo {
-            (lo, x - lo)
-        } else if x > hi {
-            (hi, x - hi)
-        } else {
-            (x, 0.0)
-        };
-        let i = self.knot_s.partition_point(|&k| k <= x).clamp(1, n - 1) - 1;
-        let ds = self.knot_s[i + 1] - self.knot_s[i];
-        let dx = x - self.knot_s[i];
-        let f0 = self.knot_sigma[i];
-        let slope = if ds > 0.0 {
-            (self.knot_sigma[i + 1] - f0) / ds
-        } else {
-            0.0
-        };
-        let a = self.knot_area[i] + dx * (f0 + 0.5 * slope * dx);
-        let b = self.knot_area2[i] + dx * (self.knot_area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
-        let f = f0 + slope * dx;
-        b + beyond * (a + beyond * (0.5 * f + beyond / 6.0))
-    }
-
-    /// Ring arc length abeam of contour arc length `s`: the inverse projection F averaged
-    /// with a triangular kernel of half-width `window`. The triangle is the box filter applied
-    /// twice, so the base's progress has a continuous rate: no step in base velocity.
+    /// Ring arc length of the base while the nozzle is at contour position `s`.
     pub fn sigma_at(&self, s: f64) -> f64 {
-        let w = self.params.window;
-        (self.second_integral(s + w) - 2.0 * self.second_integral(s) + self.second_integral(s - w))
-            / (w * w)
+        self.sigma.at(s, self.params.window)
     }
 
-    /// The base pose while the nozzle prints contour position `s` of layer `layer`.
+    /// The base pose while the nozzle prints contour position `s` on lap `lap`.
     ///
-    /// On a closed contour each layer is one more lap of the ring, and the heading keeps
-    /// turning (it is not wrapped), so the base never spins back.
-    pub fn pose_at(&self, layer: u32, s: f64) -> BasePose {
-        let l = self.length();
-        let (sigma, laps) = if self.closed {
-            let total = self.sigma_at(s.clamp(0.0, self.contour_length)) - self.params.lead
-                + layer as f64 * l;
-            let laps = (total / l).floor();
-            (total - laps * l, laps)
+    /// On a closed contour each lap is one more turn of the ring, and the heading keeps
+    /// turning (it is not wrapped), so the base never spins back. The position is a
+    /// Catmull–Rom spline through the ring's points, so the base's velocity is continuous.
+    pub fn pose_at(&self, lap: i64, s: f64) -> BasePose {
+        let (s, sigma, turns) = if self.closed {
+            let s = s.clamp(0.0, self.contour_length);
+            let total = self.sigma_at(s) + lap as f64 * self.length;
+            (s, total.rem_euclid(self.length), lap as f64)
         } else {
-            ((self.sigma_at(s) - self.params.lead).clamp(0.0, l), 0.0)
+            (s, self.sigma_at(s), 0.0)
         };
-        let i = self
-            .cum
-            .partition_point(|&c| c <= sigma)
-            .clamp(1, self.cum.len() - 1)
-            - 1;
-        let seg = self.cum[i + 1] - self.cum[i];
-        let f = if seg > 0.0 {
-            ((sigma - self.cum[i]) / seg).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let p = self.points[i] + (self.points[i + 1] - self.points[i]) * f;
-        let theta = self.heading[i]
-            + (self.heading[i + 1] - self.heading[i]) * f
-            + laps * std::f64::consts::TAU;
+        let p = spline(&self.points, &self.cum, sigma, self.closed);
+        let theta = self.heading.at(s, self.params.heading_window) + turns * std::f64::consts::TAU;
         BasePose {
             x: p.x,
             y: p.y,
             theta,
         }
     }
+}
+
+/// Segment index and fraction of arc length `x` on a cumulative table.
+fn locate(cum: &[f64], x: f64, clamp: bool) -> (usize, f64) {
+    let n = cum.len();
+    let i = cum.partition_point(|&c| c <= x).clamp(1, n - 1) - 1;
+    let seg = cum[i + 1] - cum[i];
+    let f = if seg > 0.0 { (x - cum[i]) / seg } else { 0.0 };
+    (i, if clamp { f.clamp(0.0, 1.0) } else { f })
+}
+
+/// Catmull–Rom interpolation through `points` at arc length `x` (closed: the last point
+/// repeats the first; open: linear beyond the ends).
+fn spline(points: &[Point2<f64>], cum: &[f64], x: f64, closed: bool) -> Point2<f64> {
+    let n = points.len();
+    let (i, f) = locate(cum, x, closed);
+    if !(0.0..=1.0).contains(&f) {
+        return points[i] + (points[i + 1] - points[i]) * f;
+    }
+    let at = |k: isize| -> Point2<f64> {
+        if closed {
+            points[k.rem_euclid(n as isize - 1) as usize]
+        } else {
+            points[k.clamp(0, n as isize - 1) as usize]
+        }
+    };
+    let k = i as isize;
+    let (p0, p1, p2, p3) = (at(k - 1), at(k), at(k + 1), at(k + 2));
+    let (f2, f3) = (f * f, f * f * f);
+    let c = |a: f64, b: f64, c: f64, d: f64| {
+        0.5 * (2.0 * b
+            + (c - a) * f
+            + (2.0 * a - 5.0 * b + 4.0 * c - d) * f2
+            + (3.0 * b - a - 3.0 * c + d) * f3)
+    };
+    Point2::new(c(p0.x, p1.x, p2.x, p3.x), c(p0.y, p1.y, p2.y, p3.y))
 }
 
 /// The ring `∂ erode(dilate(S, offset + r), r)` as a closed list of points (no repeat).
@@ -584,6 +690,7 @@ mod tests {
         offset: 0.55,
         fillet: 0.5,
         window: 0.25,
+        heading_window: 0.25,
         lead: 0.0,
     };
 

@@ -22,8 +22,12 @@ pub enum CheckKind {
     JointPosition,
     /// Arm joint speed under its limit.
     JointVelocity,
+    /// Arm joint acceleration under its limit.
+    JointAcceleration,
     /// Base speed (x, y in the base frame, and yaw rate) under its limit.
     BaseVelocity,
+    /// Base acceleration (x, y in the base frame, and yaw) under its limit.
+    BaseAcceleration,
     /// The arm stays in the IK class it started in.
     IkClass,
     /// The arm's tip is where the plan says.
@@ -37,6 +41,8 @@ impl fmt::Display for CheckKind {
         f.write_str(match self {
             CheckKind::JointPosition => "joint position limit",
             CheckKind::JointVelocity => "joint velocity limit",
+            CheckKind::JointAcceleration => "joint acceleration limit",
+            CheckKind::BaseAcceleration => "base acceleration limit",
             CheckKind::BaseVelocity => "base velocity limit",
             CheckKind::IkClass => "IK class change",
             CheckKind::Tracking => "IK tracking error",
@@ -113,6 +119,16 @@ pub struct Margins {
     pub joint_velocity_fraction: Option<Extreme>,
     /// Largest base speed component as a fraction of its limit.
     pub base_velocity_fraction: Option<Extreme>,
+    /// Largest arm joint acceleration as a fraction of its limit.
+    pub joint_acceleration_fraction: Option<Extreme>,
+    /// Largest base acceleration component as a fraction of its limit.
+    pub base_acceleration_fraction: Option<Extreme>,
+    /// Largest base linear acceleration, m/s² (magnitude, base frame).
+    pub peak_base_acceleration: Option<Extreme>,
+    /// Largest base angular acceleration, rad/s².
+    pub peak_base_angular_acceleration: Option<Extreme>,
+    /// Largest arm joint jerk, rad/s³ (reported, not limited).
+    pub peak_joint_jerk: Option<Extreme>,
     /// Largest tip position error, m.
     pub tracking_position_error: Option<Extreme>,
     /// Largest tilt of the nozzle axis, rad.
@@ -140,6 +156,17 @@ pub struct Thresholds {
     pub min_base_clearance: f64,
 }
 
+/// Second and third derivatives at a sample, by finite differences of the samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dynamics {
+    /// Arm joint accelerations, rad/s².
+    pub arm_acceleration: Joints,
+    /// Arm joint jerks, rad/s³.
+    pub arm_jerk: Joints,
+    /// World-frame base acceleration: ax, ay (m/s²), alpha (rad/s²).
+    pub base_acceleration: Vector3<f64>,
+}
+
 /// Everything a sample is checked with, besides the sample itself.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleContext {
@@ -153,6 +180,8 @@ pub struct SampleContext {
     pub axis_error: f64,
     /// Task manipulability.
     pub manipulability: f64,
+    /// Accelerations and jerks.
+    pub dynamics: Dynamics,
 }
 
 /// Distance from the base footprint to the wall, in the plane.
@@ -166,7 +195,17 @@ pub struct Clearance2d {
 impl Clearance2d {
     /// The wall is the contour's polyline with the bead's width; the footprint a rectangle
     /// `length × width` centred on the base.
-    pub fn new(points: &[Point2<f64>], bead_width: f64, length: f64, width: f64) -> Clearance2d {
+    pub fn new(
+        points: &[Point2<f64>],
+        closed: bool,
+        bead_width: f64,
+        length: f64,
+        width: f64,
+    ) -> Clearance2d {
+        let mut points = points.to_vec();
+        if closed && let Some(&first) = points.first() {
+            points.push(first);
+        }
         let lines = points
             .windows(2)
             .map(|w| Line::new([w[0].x, w[0].y], [w[1].x, w[1].y]))
@@ -265,10 +304,21 @@ pub struct Checker<'a> {
     arm: &'a Arm,
     names: &'a [String; 9],
     class: IkClass,
-    base_max_velocity: Vector3<f64>,
+    limits: Limits,
     thresholds: Thresholds,
     clearance: &'a Clearance2d,
     margins: Margins,
+}
+
+/// Rate limits beyond the URDF's positions and velocities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Base velocity limits in the base frame: vx, vy, omega.
+    pub base_velocity: Vector3<f64>,
+    /// Base acceleration limits in the base frame: ax, ay, alpha.
+    pub base_acceleration: Vector3<f64>,
+    /// Arm joint acceleration limits.
+    pub arm_acceleration: Joints,
 }
 
 fn keep(slot: &mut Option<Extreme>, value: f64, at: impl FnOnce() -> Location, smaller: bool) {
@@ -293,7 +343,7 @@ impl<'a> Checker<'a> {
         arm: &'a Arm,
         names: &'a [String; 9],
         class: IkClass,
-        base_max_velocity: Vector3<f64>,
+        limits: Limits,
         thresholds: Thresholds,
         clearance: &'a Clearance2d,
     ) -> Checker<'a> {
@@ -301,7 +351,7 @@ impl<'a> Checker<'a> {
             arm,
             names,
             class,
-            base_max_velocity,
+            limits,
             thresholds,
             clearance,
             margins: Margins::default(),
@@ -383,7 +433,7 @@ impl<'a> Checker<'a> {
             -sn * s.base_vel.x + cs * s.base_vel.y,
             s.base_vel.z,
         );
-        let fracs = local.abs().component_div(&self.base_max_velocity);
+        let fracs = local.abs().component_div(&self.limits.base_velocity);
         let bv = fracs.imax();
         keep(
             &mut self.margins.base_velocity_fraction,
@@ -397,10 +447,75 @@ impl<'a> Checker<'a> {
                 format!(
                     "{:.3} exceeds {:.3} ({} in the base frame)",
                     local[bv].abs(),
-                    self.base_max_velocity[bv],
+                    self.limits.base_velocity[bv],
                     ["m/s along x", "m/s along y", "rad/s"][bv]
                 ),
                 Some(bv),
+            );
+        }
+        // Accelerations, and the jerk that is only reported.
+        let d = &ctx.dynamics;
+        let amax = &self.limits.arm_acceleration;
+        let (ja, acc_frac) = argmin(|i| -(d.arm_acceleration[i].abs() / amax[i]));
+        let acc_frac = -acc_frac;
+        keep(
+            &mut self.margins.joint_acceleration_fraction,
+            acc_frac,
+            || at(Some(ja + 3)),
+            false,
+        );
+        let (jj, jerk) = argmin(|i| -d.arm_jerk[i].abs());
+        keep(
+            &mut self.margins.peak_joint_jerk,
+            -jerk,
+            || at(Some(jj + 3)),
+            false,
+        );
+        if acc_frac > 1.0 {
+            return fail(
+                CheckKind::JointAcceleration,
+                format!(
+                    "{:.3} rad/s² exceeds {:.3} rad/s²",
+                    d.arm_acceleration[ja].abs(),
+                    amax[ja]
+                ),
+                Some(ja + 3),
+            );
+        }
+        let acc = &d.base_acceleration;
+        let local_acc = Vector3::new(cs * acc.x + sn * acc.y, -sn * acc.x + cs * acc.y, acc.z);
+        keep(
+            &mut self.margins.peak_base_acceleration,
+            local_acc.xy().norm(),
+            || at(None),
+            false,
+        );
+        keep(
+            &mut self.margins.peak_base_angular_acceleration,
+            acc.z.abs(),
+            || at(None),
+            false,
+        );
+        let fracs = local_acc
+            .abs()
+            .component_div(&self.limits.base_acceleration);
+        let ba = fracs.imax();
+        keep(
+            &mut self.margins.base_acceleration_fraction,
+            fracs[ba],
+            || at(Some(ba)),
+            false,
+        );
+        if fracs[ba] > 1.0 {
+            return fail(
+                CheckKind::BaseAcceleration,
+                format!(
+                    "{:.3} exceeds {:.3} ({} in the base frame)",
+                    local_acc[ba].abs(),
+                    self.limits.base_acceleration[ba],
+                    ["m/s² along x", "m/s² along y", "rad/s²"][ba]
+                ),
+                Some(ba),
             );
         }
         // IK class and the distance to each singularity.
@@ -529,7 +644,7 @@ mod tests {
     fn clearance_of_a_rotated_footprint() {
         // A wall along x at y = 1; base at the origin rotated 90°: its long side points at it.
         let wall = [Point2::new(-5.0, 1.0), Point2::new(5.0, 1.0)];
-        let c = Clearance2d::new(&wall, 0.02, 0.96, 0.793);
+        let c = Clearance2d::new(&wall, false, 0.02, 0.96, 0.793);
         let (gap, _) = c.clearance(&BasePose {
             x: 0.0,
             y: 0.0,

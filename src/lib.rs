@@ -22,6 +22,7 @@ pub mod cli;
 pub mod convert;
 pub mod diff_ik;
 pub mod error;
+pub mod joint_move;
 pub mod kinematics;
 pub mod nozzle_path;
 pub mod plan;

@@ -1,16 +1,26 @@
 //! Stage 1: the nozzle path, layer by layer, at constant speed.
 //!
-//! The nozzle's tip rides on top of the bead it lays: layer `k` (0-based) is printed with the
-//! tip at `z = (k + 1)·h`, so the bead of layer `k` fills `k·h ≤ z ≤ (k + 1)·h` and its centre is
-//! at `(k + ½)·h`. Constant 3D speed keeps the material flow constant.
+//! **Corners.** At constant speed a sharp corner of the drawing is a jump in nozzle velocity.
+//! Each corner is blended with a circular arc (`corner_radius`, smaller where the neighbouring
+//! segments are short), so the nozzle's velocity turns instead of jumping; the largest distance
+//! between the blended path and the drawing is reported. Corners of flattened curves, whose
+//! turn is small, take the largest radius that keeps the same deviation, which recovers the
+//! curve. Arcs are evaluated exactly, so finite-difference accelerations do not depend on the
+//! sample rate.
 //!
-//! The pump never stops at a layer change. Layer `k ≥ 1` begins with a *ramp*: over its first
-//! `ramp` metres of contour the tip climbs from the previous layer's height to its own. A closed
-//! contour is therefore one continuous helix-like path; an open wall is printed back and forth,
-//! odd layers running from the end of the contour to its start.
+//! **Heights.** The tip rides on top of the bead it lays: layer `k` (0-based) is printed with
+//! the tip at `z = (k + 1)·h`, so the bead of layer `k` fills `k·h ≤ z ≤ (k + 1)·h`.
 //!
-//! The path is a pure function of time, so samples can be generated one by one and memory does
-//! not grow with the length of the print.
+//! **Passes.** A pass is a stretch of nozzle motion from rest to rest. A closed contour is one
+//! pass: the layers follow each other without stopping the flow, layer `k ≥ 1` climbing from the
+//! previous height over its first `ramp` metres. An open wall is printed back and forth, one
+//! pass per layer: the nozzle runs past the end with the flow off, stops, climbs one layer and
+//! comes back. Every pass starts and ends with a *lead* of `lead` metres, outside the wall or
+//! above it, over which the nozzle accelerates from rest to the print speed (and back): the
+//! flow starts at the right point at the target speed.
+//!
+//! The path is a pure function of (pass, distance), so samples are generated one by one and
+//! memory does not grow with the length of the print.
 
 use nalgebra::{Point2, Point3, Vector2};
 
@@ -32,13 +42,7 @@ impl Polyline {
         if contour.closed {
             points.push(contour.points[0]);
         }
-        let mut cum = Vec::with_capacity(points.len());
-        let mut acc = 0.0;
-        cum.push(0.0);
-        for w in points.windows(2) {
-            acc += (w[1] - w[0]).norm();
-            cum.push(acc);
-        }
+        let cum = cumulative(&points);
         Polyline {
             points,
             cum,
@@ -69,22 +73,21 @@ impl Polyline {
     /// The segment index holding arc length `s` (clamped to the polyline).
     fn segment_at(&self, s: f64) -> usize {
         let n = self.points.len() - 1;
-        match self.cum.binary_search_by(|c| c.total_cmp(&s)) {
-            Ok(i) => i.min(n - 1),
-            Err(i) => i.saturating_sub(1).min(n - 1),
-        }
+        self.cum.partition_point(|&c| c <= s).clamp(1, n) - 1
     }
 
-    /// The point at arc length `s` (clamped to `[0, length]`).
+    /// The point at arc length `s`; beyond the ends of an open polyline, the end segments
+    /// are continued in a straight line.
     pub fn point_at(&self, s: f64) -> Point2<f64> {
         let i = self.segment_at(s);
         let (a, b) = (self.points[i], self.points[i + 1]);
         let len = self.cum[i + 1] - self.cum[i];
         let f = if len > 0.0 {
-            ((s - self.cum[i]) / len).clamp(0.0, 1.0)
+            (s - self.cum[i]) / len
         } else {
             0.0
         };
+        let f = if self.closed { f.clamp(0.0, 1.0) } else { f };
         a + (b - a) * f
     }
 
@@ -115,6 +118,243 @@ impl Polyline {
     }
 }
 
+fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
+    let mut cum = Vec::with_capacity(points.len());
+    let mut acc = 0.0;
+    cum.push(0.0);
+    for w in points.windows(2) {
+        acc += (w[1] - w[0]).norm();
+        cum.push(acc);
+    }
+    cum
+}
+
+/// One piece of a blended contour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Piece {
+    /// A straight segment from `a` in direction `dir` (unit).
+    Line { a: Point2<f64>, dir: Vector2<f64> },
+    /// An arc around `centre` of `radius`, from angle `start`, turning by `sweep` (signed).
+    Arc {
+        centre: Point2<f64>,
+        radius: f64,
+        start: f64,
+        sweep: f64,
+    },
+}
+
+/// A contour made of straight lines and exact arcs: the drawing with its corners blended.
+#[derive(Clone, Debug)]
+pub struct BlendedContour {
+    pieces: Vec<Piece>,
+    /// Arc length at the start of each piece, and the total at the end.
+    cum: Vec<f64>,
+    closed: bool,
+    deviation: f64,
+}
+
+/// Chord tolerance of [`BlendedContour::flatten`], m.
+const FLATTEN_TOLERANCE: f64 = 1e-5;
+
+impl BlendedContour {
+    /// Blends every corner of `contour` with an arc of radius `radius` (or the largest that
+    /// fits between the neighbouring segments' midpoints, or, for small turns, the one that
+    /// keeps the deviation of a right-angle corner).
+    pub fn new(contour: &Contour, radius: f64) -> BlendedContour {
+        let pts = &contour.points;
+        let n = pts.len();
+        let closed = contour.closed;
+        // Deviation budget: what a right-angle corner costs at the nominal radius.
+        let budget = radius * (std::f64::consts::SQRT_2 - 1.0);
+        let seg = |i: usize| pts[(i + 1) % n] - pts[i];
+        // For every corner: tangent points and the arc (or nothing, if straight).
+        struct Corner {
+            enter: Point2<f64>,
+            exit: Point2<f64>,
+            arc: Option<Piece>,
+            dev: f64,
+        }
+        let corner = |i: usize| -> Corner {
+            let (d1, d2) = (seg((i + n - 1) % n), seg(i));
+            let (l1, l2) = (d1.norm(), d2.norm());
+            let (u1, u2) = (d1 / l1, d2 / l2);
+            let turn = u1.perp(&u2).atan2(u1.dot(&u2));
+            let half = 0.5 * turn.abs();
+            if radius <= 0.0 || half < 1e-9 {
+                return Corner {
+                    enter: pts[i],
+                    exit: pts[i],
+                    arc: None,
+                    dev: 0.0,
+                };
+            }
+            let by_budget = budget / (1.0 / half.cos() - 1.0);
+            let fit = 0.5 * l1.min(l2) / half.tan();
+            let r = radius.max(by_budget).min(fit);
+            let t = r * half.tan();
+            let enter = pts[i] - u1 * t;
+            let exit = pts[i] + u2 * t;
+            let side = turn.signum();
+            let normal = Vector2::new(-u1.y, u1.x) * side;
+            let centre = enter + normal * r;
+            let start = (enter - centre).y.atan2((enter - centre).x);
+            Corner {
+                enter,
+                exit,
+                arc: Some(Piece::Arc {
+                    centre,
+                    radius: r,
+                    start,
+                    sweep: turn,
+                }),
+                dev: r * (1.0 / half.cos() - 1.0),
+            }
+        };
+        let corners: Vec<Corner> = (0..n)
+            .map(|i| {
+                if closed || (i > 0 && i + 1 < n) {
+                    corner(i)
+                } else {
+                    Corner {
+                        enter: pts[i],
+                        exit: pts[i],
+                        arc: None,
+                        dev: 0.0,
+                    }
+                }
+            })
+            .collect();
+        let mut pieces = Vec::with_capacity(2 * n);
+        let mut deviation = 0.0f64;
+        let line = |a: Point2<f64>, b: Point2<f64>| Piece::Line {
+            a,
+            dir: (b - a).normalize(),
+        };
+        let segments = if closed { n } else { n - 1 };
+        for i in 0..segments {
+            let j = (i + 1) % n;
+            let (a, b) = (corners[i].exit, corners[j].enter);
+            if (b - a).norm() > 1e-12 {
+                pieces.push(line(a, b));
+            }
+            if let Some(arc) = corners[j].arc
+                && (closed || j + 1 < n)
+            {
+                pieces.push(arc);
+                deviation = deviation.max(corners[j].dev);
+            }
+        }
+        let mut cum = Vec::with_capacity(pieces.len() + 1);
+        let mut acc = 0.0;
+        for (k, p) in pieces.iter().enumerate() {
+            cum.push(acc);
+            acc += match *p {
+                Piece::Line { a, .. } => {
+                    let next = if k + 1 < pieces.len() {
+                        start_of(&pieces[k + 1])
+                    } else if closed {
+                        start_of(&pieces[0])
+                    } else {
+                        corners[n - 1].enter
+                    };
+                    (next - a).norm()
+                }
+                Piece::Arc { radius, sweep, .. } => radius * sweep.abs(),
+            };
+        }
+        cum.push(acc);
+        BlendedContour {
+            pieces,
+            cum,
+            closed,
+            deviation,
+        }
+    }
+
+    /// Total length, m.
+    pub fn length(&self) -> f64 {
+        *self.cum.last().unwrap()
+    }
+
+    /// Whether the contour is a loop.
+    pub fn is_closed(&self) -> bool {
+        self.closed
+    }
+
+    /// Largest distance between the blended path and the drawing's corners, m.
+    pub fn deviation(&self) -> f64 {
+        self.deviation
+    }
+
+    /// Point and unit tangent at arc length `s`. A closed contour wraps; an open one is
+    /// continued in a straight line beyond its ends.
+    pub fn at(&self, s: f64) -> (Point2<f64>, Vector2<f64>) {
+        let len = self.length();
+        let s = if self.closed { s.rem_euclid(len) } else { s };
+        let k = self
+            .cum
+            .partition_point(|&c| c <= s)
+            .clamp(1, self.pieces.len())
+            - 1;
+        let local = s - self.cum[k];
+        match self.pieces[k] {
+            Piece::Line { a, dir } => (a + dir * local, dir),
+            Piece::Arc {
+                centre,
+                radius,
+                start,
+                sweep,
+            } => {
+                let local = local.clamp(0.0, radius * sweep.abs());
+                let ang = start + sweep.signum() * local / radius;
+                let (sn, cs) = ang.sin_cos();
+                let p = centre + Vector2::new(cs, sn) * radius;
+                let t = Vector2::new(-sn, cs) * sweep.signum();
+                (p, t)
+            }
+        }
+    }
+
+    /// The contour flattened with chords within 0.01 mm of the arcs, for geometry that
+    /// works on polygons (base ring, clearance, plots).
+    pub fn flatten(&self) -> Contour {
+        let mut points = Vec::new();
+        for (k, p) in self.pieces.iter().enumerate() {
+            match *p {
+                Piece::Line { a, .. } => points.push(a),
+                Piece::Arc { radius, sweep, .. } => {
+                    let step = 2.0 * (1.0 - FLATTEN_TOLERANCE / radius).clamp(-1.0, 1.0).acos();
+                    let m = ((sweep.abs() / step.max(1e-6)).ceil() as usize).clamp(1, 10_000);
+                    for j in 0..m {
+                        let s = self.cum[k] + (self.cum[k + 1] - self.cum[k]) * j as f64 / m as f64;
+                        points.push(self.at(s).0);
+                    }
+                }
+            }
+        }
+        if !self.closed {
+            points.push(self.at(self.length()).0);
+        }
+        points.dedup_by(|a, b| (*a - *b).norm() < 1e-9);
+        Contour {
+            points,
+            closed: self.closed,
+        }
+    }
+}
+
+fn start_of(p: &Piece) -> Point2<f64> {
+    match *p {
+        Piece::Line { a, .. } => a,
+        Piece::Arc {
+            centre,
+            radius,
+            start,
+            ..
+        } => centre + Vector2::new(start.cos(), start.sin()) * radius,
+    }
+}
+
 /// How the layers are printed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayerPlan {
@@ -124,8 +364,12 @@ pub struct LayerPlan {
     pub layer_height: f64,
     /// Nozzle speed while extruding, m/s.
     pub speed: f64,
-    /// Length of contour over which the nozzle climbs one layer, m.
+    /// Length of contour over which the nozzle climbs one layer on a closed contour, m.
     pub ramp: f64,
+    /// Length of the lead at each end of a pass, m.
+    pub lead: f64,
+    /// Height the nozzle comes down from at the start and rises to at the end, m.
+    pub lift: f64,
 }
 
 /// Where the nozzle is at one instant.
@@ -133,50 +377,74 @@ pub struct LayerPlan {
 pub struct NozzleState {
     /// Layer being printed, 0-based.
     pub layer: u32,
-    /// Arc length along the contour, measured from the contour's first point, m.
+    /// Lap of the base ring (closed contours: −1 during the lead-in), for the base's heading.
+    pub lap: i64,
+    /// Arc length along the blended contour (outside `[0, length]` in an open wall's leads).
     pub s: f64,
     /// The tip position in the world, m.
     pub point: Point3<f64>,
+    /// Whether material flows.
+    pub extruding: bool,
 }
 
-/// The nozzle path of a whole print: every layer of one contour, at constant speed.
+/// A stretch of nozzle motion from rest to rest: `lead` metres of acceleration, `length`
+/// metres at constant speed while extruding, `lead` metres of deceleration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pass {
+    /// Index of the pass.
+    pub index: usize,
+    /// Extruding length, m (3D).
+    pub length: f64,
+    /// Lead at each end, m.
+    pub lead: f64,
+}
+
+/// The nozzle path of a whole print.
 #[derive(Clone, Debug)]
 pub struct NozzlePath {
-    contour: Polyline,
+    contour: BlendedContour,
     plan: LayerPlan,
     /// Contour length used by the ramp (clamped to half the contour).
     ramp: f64,
     /// 3D length of the ramp part.
     ramp_3d: f64,
-    /// Start distance (3D, along the whole print) of each layer; one extra entry for the end.
+    /// Contour distance along the ramp as a function of 3D distance.
+    ramp_table: RampTable,
+    /// Start distance (3D, along a closed print) of each layer; one extra entry for the end.
     layer_start: Vec<f64>,
 }
 
 impl NozzlePath {
-    /// Lays out the layers of `contour`.
-    pub fn new(contour: &Contour, plan: LayerPlan) -> Self {
-        let contour = Polyline::new(contour);
+    /// Lays out the layers of `contour`, corners blended.
+    pub fn new(contour: &BlendedContour, plan: LayerPlan) -> Self {
         let len = contour.length();
         let ramp = plan.ramp.clamp(0.0, 0.5 * len);
-        let ramp_3d = (ramp * ramp + plan.layer_height * plan.layer_height).sqrt();
+        let ramp_table = RampTable::new(ramp, plan.layer_height);
+        let ramp_3d = ramp_table.length();
         let mut layer_start = Vec::with_capacity(plan.layers as usize + 1);
         let mut acc = 0.0;
         for k in 0..plan.layers {
             layer_start.push(acc);
-            acc += if k == 0 { len } else { len - ramp + ramp_3d };
+            acc += if k == 0 || !contour.is_closed() {
+                len
+            } else {
+                len - ramp + ramp_3d
+            };
         }
         layer_start.push(acc);
+        let lead = plan.lead.clamp(0.0, 0.5 * len);
         NozzlePath {
-            contour,
-            plan,
+            contour: contour.clone(),
+            plan: LayerPlan { lead, ..plan },
             ramp,
             ramp_3d,
+            ramp_table,
             layer_start,
         }
     }
 
-    /// The contour this path prints.
-    pub fn contour(&self) -> &Polyline {
+    /// The blended contour this path prints.
+    pub fn contour(&self) -> &BlendedContour {
         &self.contour
     }
 
@@ -185,7 +453,7 @@ impl NozzlePath {
         &self.plan
     }
 
-    /// Total 3D path length of the print, m.
+    /// Total extruding length of the print, m (3D).
     pub fn length(&self) -> f64 {
         *self.layer_start.last().unwrap_or(&0.0)
     }
@@ -195,50 +463,157 @@ impl NozzlePath {
         (k as f64 + 1.0) * self.plan.layer_height
     }
 
-    /// Distance along the whole print at which layer `k` starts.
-    pub fn layer_start(&self, k: u32) -> f64 {
-        self.layer_start[k as usize]
-    }
-
-    /// Whether layer `k` runs the contour backwards (open walls, odd layers).
-    pub fn is_reversed(&self, k: u32) -> bool {
-        !self.contour.is_closed() && k % 2 == 1
-    }
-
-    /// The nozzle state at distance `u` along the whole print (clamped to the print).
-    pub fn at_distance(&self, u: f64) -> NozzleState {
-        let u = u.clamp(0.0, self.length());
-        let k = match self.layer_start.binary_search_by(|c| c.total_cmp(&u)) {
-            Ok(i) => i,
-            Err(i) => i - 1,
+    /// The passes, in order.
+    pub fn passes(&self) -> Vec<Pass> {
+        let lead = self.plan.lead;
+        if self.contour.is_closed() {
+            vec![Pass {
+                index: 0,
+                length: self.length(),
+                lead,
+            }]
+        } else {
+            (0..self.plan.layers as usize)
+                .map(|k| Pass {
+                    index: k,
+                    length: self.contour.length(),
+                    lead,
+                })
+                .collect()
         }
-        .min(self.plan.layers as usize - 1) as u32;
+    }
+
+    /// The nozzle state at distance `a` along pass `pass`: `a < 0` and `a > pass.length` are
+    /// the leads, where no material flows.
+    pub fn at(&self, pass: &Pass, a: f64) -> NozzleState {
+        let lead = self.plan.lead.max(1e-9);
+        let lift = self.plan.lift;
+        let len = self.contour.length();
+        let last = self.plan.layers - 1;
+        let extruding = (0.0..=pass.length).contains(&a);
+        if self.contour.is_closed() {
+            let (layer, lap, s, z) = if a < 0.0 {
+                let z = self.layer_z(0) + lift * smoothstep(-a / lead);
+                (0, -1, len + a, z)
+            } else if a > pass.length {
+                let end = self.closed_state(pass.length);
+                let s = end.1 + (a - pass.length);
+                let (lap, s) = if s >= len {
+                    (last as i64 + 1, s - len)
+                } else {
+                    (last as i64, s)
+                };
+                let z = self.layer_z(last) + lift * smoothstep((a - pass.length) / lead);
+                (last, lap, s, z)
+            } else {
+                let (k, s, z) = self.closed_state(a);
+                (k, k as i64, s, z)
+            };
+            let p = self.contour.at(s).0;
+            NozzleState {
+                layer,
+                lap,
+                s,
+                point: Point3::new(p.x, p.y, z),
+                extruding,
+            }
+        } else {
+            let k = pass.index as u32;
+            let reversed = k % 2 == 1;
+            let z = if a < 0.0 {
+                let f = smoothstep(-a / lead);
+                if k == 0 {
+                    self.layer_z(0) + lift * f
+                } else {
+                    self.layer_z(k) - self.plan.layer_height * f
+                }
+            } else if a > pass.length && k == last {
+                self.layer_z(k) + lift * smoothstep((a - pass.length) / lead)
+            } else {
+                self.layer_z(k)
+            };
+            let s = if reversed { len - a } else { a };
+            let p = self.contour.at(s).0;
+            NozzleState {
+                layer: k,
+                lap: 0,
+                s,
+                point: Point3::new(p.x, p.y, z),
+                extruding,
+            }
+        }
+    }
+
+    /// Layer, contour arc length and height at distance `u` along a closed print.
+    fn closed_state(&self, u: f64) -> (u32, f64, f64) {
+        let u = u.clamp(0.0, self.length());
+        let k = (self.layer_start.partition_point(|&c| c <= u).max(1) - 1)
+            .min(self.plan.layers as usize - 1) as u32;
         let local = u - self.layer_start[k as usize];
         let (along, z) = if k > 0 && local < self.ramp_3d {
-            let f = local / self.ramp_3d;
-            (
-                f * self.ramp,
-                self.layer_z(k - 1) + f * self.plan.layer_height,
-            )
+            let x = self.ramp_table.along(local);
+            let f = smoothstep(x / self.ramp.max(1e-12));
+            (x, self.layer_z(k - 1) + f * self.plan.layer_height)
         } else if k > 0 {
             (self.ramp + (local - self.ramp_3d), self.layer_z(k))
         } else {
             (local, self.layer_z(0))
         };
-        let len = self.contour.length();
-        let along = along.clamp(0.0, len);
-        let s = if self.is_reversed(k) {
-            len - along
-        } else {
-            along
-        };
-        let p = self.contour.point_at(s);
-        NozzleState {
-            layer: k,
-            s,
-            point: Point3::new(p.x, p.y, z),
-        }
+        (k, along.clamp(0.0, self.contour.length()), z)
     }
+}
+
+/// The climb between layers, `z = h·smoothstep(x / ramp)`: it starts and ends level, so the
+/// nozzle's horizontal speed changes smoothly (a linear ramp would step it by a few percent at
+/// both ends, and the base with it). The table maps 3D distance to contour distance, so the 3D
+/// speed stays constant on the climb.
+#[derive(Clone, Debug)]
+struct RampTable {
+    /// 3D distance at `x = ramp·i/N`.
+    length: Vec<f64>,
+    ramp: f64,
+}
+
+impl RampTable {
+    const N: usize = 256;
+
+    fn new(ramp: f64, h: f64) -> RampTable {
+        let mut length = Vec::with_capacity(Self::N + 1);
+        let mut acc = 0.0;
+        length.push(0.0);
+        let z = |x: f64| h * smoothstep(x / ramp.max(1e-12));
+        for i in 0..Self::N {
+            let (x0, x1) = (
+                ramp * i as f64 / Self::N as f64,
+                ramp * (i + 1) as f64 / Self::N as f64,
+            );
+            acc += (x1 - x0).hypot(z(x1) - z(x0));
+            length.push(acc);
+        }
+        RampTable { length, ramp }
+    }
+
+    fn length(&self) -> f64 {
+        *self.length.last().unwrap()
+    }
+
+    /// Contour distance after 3D distance `u` on the ramp.
+    fn along(&self, u: f64) -> f64 {
+        let i = self.length.partition_point(|&c| c <= u).clamp(1, Self::N) - 1;
+        let seg = self.length[i + 1] - self.length[i];
+        let f = if seg > 0.0 {
+            (u - self.length[i]) / seg
+        } else {
+            0.0
+        };
+        self.ramp * (i as f64 + f.clamp(0.0, 1.0)) / Self::N as f64
+    }
+}
+
+/// `3x² − 2x³` on `[0, 1]`, clamped: a step with zero slope at both ends.
+pub fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
 }
 
 #[cfg(test)]
@@ -257,47 +632,74 @@ mod tests {
         }
     }
 
-    #[test]
-    fn layers_climb_by_the_layer_height() {
-        let plan = LayerPlan {
-            layers: 3,
+    fn plan(layers: u32) -> LayerPlan {
+        LayerPlan {
+            layers,
             layer_height: 0.01,
             speed: 0.1,
             ramp: 0.05,
-        };
-        let path = NozzlePath::new(&square(), plan);
-        let ramp_3d = (0.05f64 * 0.05 + 0.01 * 0.01).sqrt();
-        assert!((path.length() - (4.0 + 2.0 * (4.0 - 0.05 + ramp_3d))).abs() < 1e-12);
-        let mid0 = path.at_distance(2.0);
-        assert_eq!(mid0.layer, 0);
-        assert!((mid0.point.z - 0.01).abs() < 1e-15);
-        let mid1 = path.at_distance(4.0 + 2.0);
-        assert_eq!(mid1.layer, 1);
-        assert!((mid1.point.z - 0.02).abs() < 1e-15);
-        // Halfway up the ramp the tip is halfway between the layers.
-        let ramp_mid = path.at_distance(4.0 + 0.5 * ramp_3d);
-        assert!((ramp_mid.point.z - 0.015).abs() < 1e-12);
-        assert!((ramp_mid.s - 0.025).abs() < 1e-12);
+            lead: 0.1,
+            lift: 0.02,
+        }
     }
 
     #[test]
-    fn open_walls_reverse_on_odd_layers() {
+    fn corners_are_blended_with_arcs_of_the_given_radius() {
+        let b = BlendedContour::new(&square(), 0.1);
+        // Each right-angle corner loses 2r of straight and gains a quarter circle.
+        let expect = 4.0 - 8.0 * 0.1 + 4.0 * 0.1 * std::f64::consts::FRAC_PI_2;
+        assert!((b.length() - expect).abs() < 1e-12, "{}", b.length());
+        assert!((b.deviation() - 0.1 * (2f64.sqrt() - 1.0)).abs() < 1e-12);
+        // The point halfway round the first corner (at (1, 0)) is r(√2 − 1) inside it.
+        let mid = 0.8 + 0.1 * std::f64::consts::FRAC_PI_4;
+        let (p, t) = b.at(mid);
+        let inside = 0.1 - 0.1 / 2f64.sqrt();
+        assert!(
+            (p - Point2::new(1.0 - inside, inside)).norm() < 1e-12,
+            "{p}"
+        );
+        assert!((t - Vector2::new(1.0, 1.0).normalize()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn layers_climb_by_the_layer_height() {
+        let b = BlendedContour::new(&square(), 0.0);
+        let path = NozzlePath::new(&b, plan(3));
+        // The smoothstep climb is a little longer than the straight one.
+        let straight = (0.05f64 * 0.05 + 0.01 * 0.01).sqrt();
+        let ramp_3d = path.ramp_3d;
+        assert!(ramp_3d > straight && ramp_3d < straight * 1.02, "{ramp_3d}");
+        assert!((path.length() - (4.0 + 2.0 * (4.0 - 0.05 + ramp_3d))).abs() < 1e-12);
+        let pass = path.passes()[0];
+        let mid0 = path.at(&pass, 2.0);
+        assert_eq!(mid0.layer, 0);
+        assert!((mid0.point.z - 0.01).abs() < 1e-15 && mid0.extruding);
+        let mid1 = path.at(&pass, 6.0);
+        assert!(mid1.layer == 1 && (mid1.point.z - 0.02).abs() < 1e-15);
+        let ramp_mid = path.at(&pass, 4.0 + 0.5 * ramp_3d);
+        assert!((ramp_mid.point.z - 0.015).abs() < 1e-12);
+        // The leads: above the layer, not extruding.
+        let before = path.at(&pass, -0.1);
+        assert!(!before.extruding && (before.point.z - 0.03).abs() < 1e-12);
+        assert_eq!(before.lap, -1);
+    }
+
+    #[test]
+    fn open_walls_are_one_pass_per_layer_reversing() {
         let wall = Contour {
             points: vec![Point2::new(0.0, 0.0), Point2::new(2.0, 0.0)],
             closed: false,
         };
-        let plan = LayerPlan {
-            layers: 2,
-            layer_height: 0.01,
-            speed: 0.1,
-            ramp: 0.05,
-        };
-        let path = NozzlePath::new(&wall, plan);
-        let end0 = path.at_distance(2.0 - 1e-9);
-        assert!((end0.point.x - 2.0).abs() < 1e-6);
-        let late1 = path.at_distance(path.length());
-        assert_eq!(late1.layer, 1);
-        assert!(late1.point.x.abs() < 1e-12);
+        let path = NozzlePath::new(&BlendedContour::new(&wall, 0.002), plan(2));
+        let passes = path.passes();
+        assert_eq!(passes.len(), 2);
+        let end0 = path.at(&passes[0], passes[0].length + 0.1);
+        let start1 = path.at(&passes[1], -0.1);
+        // The overshoot of one pass is where the next starts, at rest.
+        assert!((end0.point - start1.point).norm() < 1e-12);
+        assert!((end0.point.x - 2.1).abs() < 1e-12 && !end0.extruding);
+        let late1 = path.at(&passes[1], passes[1].length);
+        assert!(late1.point.x.abs() < 1e-12 && (late1.point.z - 0.02).abs() < 1e-15);
     }
 
     #[test]

@@ -10,12 +10,14 @@ use thiserror::Error;
 
 use crate::base_path::{BasePath, BasePathError, BasePathParams};
 use crate::checks::{
-    Checker, Clearance2d, Location, Margins, SampleContext, Thresholds, Violation, joint_velocity,
+    Checker, Clearance2d, Dynamics, Limits, Location, Margins, SampleContext, Thresholds,
+    Violation, joint_velocity,
 };
 use crate::diff_ik::{DiffIk, IkParams, IkSample, IkStartError, nozzle_down};
 use crate::error::exit_code;
+use crate::joint_move::JointMove;
 use crate::kinematics::{BasePose, IkClass, Joints, base_transform};
-use crate::nozzle_path::{LayerPlan, NozzlePath};
+use crate::nozzle_path::{BlendedContour, LayerPlan, NozzlePath};
 use crate::robot::Robot;
 use crate::specimen::{Contour, Drawing};
 use crate::timeline::{Setpoint, Timeline, base_velocity};
@@ -35,6 +37,8 @@ pub struct PlanOptions {
     /// Lateral distance from the nozzle path to the base centre, m; `None` chooses it from the
     /// arm's reach.
     pub base_offset: Option<f64>,
+    /// Radius of the blend at the drawing's sharp corners, m (0: sharp).
+    pub corner_radius: f64,
 }
 
 impl PlanOptions {
@@ -46,6 +50,7 @@ impl PlanOptions {
             speed: robot.process.speed,
             rate: robot.process.rate,
             base_offset: robot.planning.base_offset,
+            corner_radius: robot.process.corner_radius,
         }
     }
 
@@ -76,6 +81,9 @@ impl PlanOptions {
         }
         if !(self.rate >= 1.0 && self.rate <= 10_000.0) {
             return bad("rate", self.rate, "must be in [1, 10000] Hz");
+        }
+        if !(self.corner_radius >= 0.0 && self.corner_radius <= 0.5) {
+            return bad("corner radius", self.corner_radius, "must be in [0, 0.5] m");
         }
         if let Some(d) = self.base_offset
             && !(d > 0.0 && d < 5.0)
@@ -187,6 +195,8 @@ pub struct PlanSummary {
     pub rate: f64,
     /// Nozzle speed used, m/s.
     pub speed: f64,
+    /// Largest distance between the nozzle path and the drawing's corners, from blending, m.
+    pub corner_deviation: f64,
     /// Lateral base offset, m.
     pub base_offset: f64,
     /// Where it came from.
@@ -224,6 +234,8 @@ pub fn plan(
         layer_height: opts.layer_height,
         speed: opts.speed,
         ramp: robot.process.layer_ramp,
+        lead: 0.5 * opts.speed * robot.process.lead_time,
+        lift: robot.process.lead_lift,
     };
     // The base drives on the wall's right. An open wall may be printed from either end, which
     // puts the base on either side: the drawn direction is tried first.
@@ -236,27 +248,34 @@ pub fn plan(
     let mut first_error = None;
     let mut chosen = None;
     for contour in orientations {
-        let nozzle = NozzlePath::new(&contour, layers);
-        match choose_base_path(&contour, &nozzle, robot, opts) {
+        let blended = BlendedContour::new(&contour, opts.corner_radius);
+        let nozzle = NozzlePath::new(&blended, layers);
+        match choose_base_path(&blended.flatten(), &nozzle, robot, opts) {
             Ok((base, source)) => {
                 chosen = Some((contour, nozzle, base, source));
                 break;
             }
             Err(e) => {
-                first_error.get_or_insert(e);
+                if first_error
+                    .as_ref()
+                    .is_none_or(|f| reached(&e) > reached(f))
+                {
+                    first_error = Some(e);
+                }
             }
         }
     }
     let Some((contour, nozzle, base, source)) = chosen else {
         return Err(first_error.expect("at least one orientation was tried"));
     };
-    let timeline = Timeline::new(nozzle, base, opts.speed, opts.rate);
+    let timeline = Timeline::new(nozzle, base, opts.speed, opts.rate, robot.process.lead_time);
     let run = execute(&timeline, robot, sink)?;
     Ok(PlanSummary {
-        duration: timeline.duration(),
-        samples: timeline.len(),
+        duration: run.duration,
+        samples: run.samples,
         rate: timeline.rate(),
         speed: timeline.speed(),
+        corner_deviation: timeline.nozzle_path().contour().deviation(),
         base_offset: timeline.base_path().params().offset,
         base_offset_source: source,
         contour_length: timeline.nozzle_path().contour().length(),
@@ -274,16 +293,34 @@ struct Run {
     start_joints: Joints,
     layers: Vec<LayerTiming>,
     margins: Margins,
+    samples: usize,
+    duration: f64,
 }
 
-/// Runs every sample of `timeline` through IK and the checks, into `sink`.
+/// One sample before velocities are known.
+#[derive(Clone, Copy, Debug)]
+struct Raw {
+    t: f64,
+    layer: u32,
+    along: f64,
+    extruding: bool,
+    base: BasePose,
+    nozzle: Point3<f64>,
+    q: Joints,
+    /// IK errors, for printing samples (joint moves have no Cartesian target).
+    ik: Option<IkSample>,
+}
+
+/// Runs the whole plan: the move from park to the start, every sample of `timeline` through
+/// IK, the move back to park; each sample through the checks and into `sink`.
 fn execute(
     timeline: &Timeline,
     robot: &Robot,
     sink: &mut dyn SampleSink,
 ) -> Result<Run, PlanError> {
     let clearance = Clearance2d::new(
-        timeline.nozzle_path().contour().points(),
+        &timeline.nozzle_path().contour().flatten().points,
+        timeline.nozzle_path().contour().is_closed(),
         robot.process.bead_width,
         robot.base.length,
         robot.base.width,
@@ -292,7 +329,11 @@ fn execute(
         &robot.arm,
         &robot.joint_names,
         robot.ik_class,
-        robot.base.max_velocity,
+        Limits {
+            base_velocity: robot.base.max_velocity,
+            base_acceleration: robot.base.max_acceleration,
+            arm_acceleration: robot.motion.max_acceleration,
+        },
         Thresholds {
             max_tracking_error: robot.planning.max_tracking_error,
             max_axis_error: robot.planning.max_orientation_error,
@@ -300,13 +341,17 @@ fn execute(
         },
         &clearance,
     );
+    let dt = timeline.dt();
     let params = IkParams {
         damping: robot.planning.ik_damping,
         centring_rate: robot.planning.ik_centring_rate,
-        dt: timeline.dt(),
+        dt,
     };
-    let to_base = |sp: &Setpoint| -> Point3<f64> {
-        base_transform(&sp.base, robot.base.link_height).inverse_transform_point(&sp.nozzle)
+    let base_tf = |b: &BasePose| base_transform(b, robot.base.link_height);
+    let to_base =
+        |sp: &Setpoint| -> Point3<f64> { base_tf(&sp.base).inverse_transform_point(&sp.nozzle) };
+    let tip_world = |b: &BasePose, q: &Joints| -> Point3<f64> {
+        Point3::from((base_tf(b) * robot.arm.tip_pose(q)).translation.vector)
     };
 
     let first = timeline.setpoint(0);
@@ -326,28 +371,108 @@ fn execute(
             }
         })?;
     let start_joints = *ik.joints();
-    let n = timeline.len();
-    // Window of three (setpoint, IK result): previous, current, next.
-    let mut prev = (first, ik.evaluate(&to_base(&first)));
-    let mut cur = prev;
+    let motion = &robot.motion;
+    let to_start = JointMove::new(
+        motion.park,
+        start_joints,
+        robot.arm.max_velocity(),
+        &motion.max_acceleration,
+        &motion.max_jerk,
+    );
+    let n_in = (to_start.duration() * timeline.rate()).ceil() as usize;
+    let n_print = timeline.len();
+    let rate = timeline.rate();
+    let joint_sample = |i: usize, q: Joints, sp: &Setpoint| Raw {
+        t: i as f64 / rate,
+        layer: sp.layer,
+        along: sp.s,
+        extruding: false,
+        base: sp.base,
+        nozzle: tip_world(&sp.base, &q),
+        q,
+        ik: None,
+    };
+    let last = timeline.setpoint(n_print - 1);
+    // The move back to park starts from wherever IK ends; built when the print is done.
+    let mut to_park: Option<JointMove> = None;
+    let mut n_out = 0usize;
+    let mut produce = |i: usize, ik: &mut DiffIk| -> Option<Raw> {
+        if i < n_in {
+            return Some(joint_sample(i, to_start.at(i as f64 / rate), &first));
+        }
+        let j = i - n_in;
+        if j < n_print {
+            let sp = timeline.setpoint(j);
+            let step = if j == 0 {
+                ik.evaluate(&to_base(&sp))
+            } else {
+                ik.step(&to_base(&sp))
+            };
+            return Some(Raw {
+                t: i as f64 / rate,
+                layer: sp.layer,
+                along: sp.s,
+                extruding: sp.extruding,
+                base: sp.base,
+                nozzle: sp.nozzle,
+                q: step.q,
+                ik: Some(step),
+            });
+        }
+        let m = *to_park.get_or_insert_with(|| {
+            let back = JointMove::new(
+                *ik.joints(),
+                motion.park,
+                robot.arm.max_velocity(),
+                &motion.max_acceleration,
+                &motion.max_jerk,
+            );
+            n_out = (back.duration() * rate).ceil() as usize;
+            back
+        });
+        let k = j - n_print + 1;
+        (k <= n_out).then(|| joint_sample(i, m.at(k as f64 / rate), &last))
+    };
+
     let mut layers: Vec<LayerTiming> = Vec::new();
-    for i in 0..n {
-        let next = if i + 1 < n {
-            let sp = timeline.setpoint(i + 1);
-            (sp, ik.step(&to_base(&sp)))
+    let mut prev = produce(0, &mut ik).expect("a plan has a first sample");
+    let mut cur = prev;
+    let mut next = produce(1, &mut ik);
+    let mut prev_acc = Joints::zeros();
+    let mut i = 0usize;
+    loop {
+        let nxt = next.unwrap_or(cur);
+        let sample = assemble(&prev, &cur, &nxt);
+        let arm_acc = (nxt.q - 2.0 * cur.q + prev.q) / (dt * dt);
+        let base_acc = Vector3::new(
+            nxt.base.x - 2.0 * cur.base.x + prev.base.x,
+            nxt.base.y - 2.0 * cur.base.y + prev.base.y,
+            nxt.base.theta - 2.0 * cur.base.theta + prev.base.theta,
+        ) / (dt * dt);
+        let arm_jerk = if i == 0 {
+            Joints::zeros()
         } else {
-            cur
+            (arm_acc - prev_acc) / dt
         };
-        let sample = assemble(&prev, &cur, &next);
+        prev_acc = arm_acc;
+        let (position_error, axis_error, manipulability) = match cur.ik {
+            Some(k) => (k.position_error, k.axis_error, k.manipulability),
+            None => (0.0, 0.0, f64::INFINITY),
+        };
         checker
             .check(
                 &sample,
                 &SampleContext {
                     index: i,
-                    along: cur.0.s,
-                    position_error: cur.1.position_error,
-                    axis_error: cur.1.axis_error,
-                    manipulability: cur.1.manipulability,
+                    along: cur.along,
+                    position_error,
+                    axis_error,
+                    manipulability,
+                    dynamics: Dynamics {
+                        arm_acceleration: arm_acc,
+                        arm_jerk,
+                        base_acceleration: base_acc,
+                    },
                 },
             )
             .map_err(PlanError::Violation)?;
@@ -361,13 +486,20 @@ fn execute(
                 z: timeline.nozzle_path().layer_z(sample.layer),
             }),
         }
+        if next.is_none() {
+            break;
+        }
+        i += 1;
         prev = cur;
-        cur = next;
+        cur = nxt;
+        next = produce(i + 1, &mut ik);
     }
     Ok(Run {
         start_joints,
         layers,
         margins: checker.into_margins(),
+        samples: i + 1,
+        duration: i as f64 / rate,
     })
 }
 
@@ -411,10 +543,11 @@ fn choose_base_path(
                 offset,
                 fillet,
                 window: robot.planning.sync_window,
+                heading_window: robot.planning.sync_window,
                 lead: robot.arm.mount().translation.x,
             };
             let base = match BasePath::new(contour, params) {
-                Ok(b) => b,
+                Ok(b) => with_limit_windows(b, robot, opts.speed),
                 Err(e) => {
                     furthest.get_or_insert((-1.0, e.into()));
                     continue;
@@ -425,14 +558,17 @@ fn choose_base_path(
                 continue;
             }
             ring_seen.push(base.length());
-            let dry = Timeline::new(nozzle.clone(), base.clone(), opts.speed, DRY_RUN_RATE);
+            let dry = Timeline::new(
+                nozzle.clone(),
+                base.clone(),
+                opts.speed,
+                DRY_RUN_RATE,
+                robot.process.lead_time,
+            );
             match execute(&dry, robot, &mut ()) {
                 Ok(_) => return Ok((base, source)),
                 Err(e) => {
-                    let t = match &e {
-                        PlanError::Violation(v) => v.at.t,
-                        _ => 0.0,
-                    };
+                    let t = reached(&e);
                     if furthest.as_ref().is_none_or(|(best, _)| t > *best) {
                         furthest = Some((t, e));
                     }
@@ -450,30 +586,40 @@ fn choose_base_path(
 }
 
 /// The sample at the middle of a window, with central-difference velocities.
-fn assemble(
-    prev: &(Setpoint, IkSample),
-    cur: &(Setpoint, IkSample),
-    next: &(Setpoint, IkSample),
-) -> Sample {
-    let span = next.0.t - prev.0.t;
+fn assemble(prev: &Raw, cur: &Raw, next: &Raw) -> Sample {
+    let span = next.t - prev.t;
     let (base_vel, arm_vel) = if span > 0.0 {
         (
-            base_velocity(&prev.0.base, &next.0.base, span),
-            joint_velocity(&prev.1.q, &next.1.q, span),
+            base_velocity(&prev.base, &next.base, span),
+            joint_velocity(&prev.q, &next.q, span),
         )
     } else {
         (Vector3::zeros(), Joints::zeros())
     };
     Sample {
-        t: cur.0.t,
-        layer: cur.0.layer,
-        extruding: cur.0.extruding,
-        base: cur.0.base,
-        arm: cur.1.q,
+        t: cur.t,
+        layer: cur.layer,
+        extruding: cur.extruding,
+        base: cur.base,
+        arm: cur.q,
         base_vel,
         arm_vel,
-        nozzle: cur.0.nozzle,
+        nozzle: cur.nozzle,
     }
+}
+
+/// Starts a closed contour in the middle of its longest side: the lead-in then brings the
+/// nozzle and the base up to speed on a straight, where the base is abeam and not turning, and
+/// the flow starts there, away from any corner.
+fn start_mid_longest_side(contour: &mut Contour) {
+    let n = contour.points.len();
+    let side = |i: usize| (contour.points[(i + 1) % n] - contour.points[i]).norm();
+    let Some(i) = (0..n).max_by(|&a, &b| side(a).total_cmp(&side(b))) else {
+        return;
+    };
+    let mid = nalgebra::center(&contour.points[i], &contour.points[(i + 1) % n]);
+    contour.points.rotate_left((i + 1) % n);
+    contour.points.insert(0, mid);
 }
 
 /// The one contour to print, closed contours turned counter-clockwise so the base runs
@@ -485,10 +631,39 @@ fn single_contour(drawing: &Drawing) -> Result<Contour, PlanError> {
         });
     };
     let mut contour = contour.clone();
-    if contour.closed && !contour.is_ccw() {
-        contour.points.reverse();
+    if contour.closed {
+        if !contour.is_ccw() {
+            contour.points.reverse();
+        }
+        start_mid_longest_side(&mut contour);
     }
     Ok(contour)
+}
+
+/// How far into the plan a failure came: the time of a violation, −1 for anything that
+/// failed before the first sample. The furthest failure is the most telling one to report.
+fn reached(e: &PlanError) -> f64 {
+    match e {
+        PlanError::Violation(v) => v.at.t,
+        PlanError::Start { .. } => 0.0,
+        _ => -1.0,
+    }
+}
+
+/// Widens the synchronisation kernels where the base's limits need it.
+///
+/// A convex corner makes the abeam position jump by its arc and the heading by its turn; the
+/// triangular kernel of half-width `w` turns a jump `J` into an acceleration `v²·J/w²`. The
+/// windows are the robot file's `sync_window`, or wider so that this stays within half the
+/// base's acceleration limits (the other half is left to the curvature of the ring).
+fn with_limit_windows(base: BasePath, robot: &Robot, speed: f64) -> BasePath {
+    let (jump, turn) = base.corner_jumps();
+    let a = &robot.base.max_acceleration;
+    let linear = a.x.min(a.y);
+    let w = robot.planning.sync_window;
+    let window = w.max(speed * (2.0 * jump / linear).sqrt());
+    let heading_window = w.max(speed * (2.0 * turn / a.z).sqrt());
+    base.with_windows(window, heading_window)
 }
 
 /// Lateral base offsets worth trying, most comfortable first.

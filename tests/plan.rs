@@ -41,8 +41,9 @@ fn check_plan(csv: &Csv, e: &Expect) {
     for (i, (p, z)) in tips.iter().enumerate() {
         let d = ((p[0] - nx[i]).powi(2) + (p[1] - ny[i]).powi(2) + (p[2] - nz[i]).powi(2)).sqrt();
         worst = worst.max(d);
+        // Away from the print (the moves to and from park) the nozzle may point anywhere.
         assert!(
-            z[2] < -0.9999,
+            extruding[i] == 0.0 || z[2] < -0.9999,
             "row {i}: nozzle axis {z:?} is not pointing down"
         );
     }

@@ -36,6 +36,10 @@ pub struct RawArgs {
     /// arm's reach].
     #[arg(long, value_name = "M")]
     pub base_offset: Option<f64>,
+    /// Radius of the blend at the drawing's sharp corners, m; 0 keeps them sharp [default:
+    /// the robot file's, 0.002].
+    #[arg(long, value_name = "M")]
+    pub corner_radius: Option<f64>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -136,6 +140,7 @@ impl PlanJob {
             speed: o.speed.unwrap_or(defaults.speed),
             rate: o.rate.unwrap_or(defaults.rate),
             base_offset: o.base_offset.or(defaults.base_offset),
+            corner_radius: o.corner_radius.unwrap_or(defaults.corner_radius),
         };
         options.validate().map_err(crate::Error::from)?;
         let file = AtomicFile::create(&self.output)?;
@@ -167,7 +172,8 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
     );
     let _ = writeln!(
         out,
-        "  base offset {:.3} m ({}), base path {:.3} m, contour {:.3} m ({}), class {}",
+        "  base offset {:.3} m ({}), base path {:.3} m, contour {:.3} m ({}), class {}, corner \
+         deviation {:.2} mm",
         s.base_offset,
         match s.base_offset_source {
             OffsetSource::Reach => "from the arm's reach",
@@ -176,11 +182,12 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.base_path_length,
         s.contour_length,
         if s.contour_closed { "closed" } else { "open" },
-        s.ik_class
+        s.ik_class,
+        s.corner_deviation * 1e3
     );
     let _ = writeln!(out, "  worst margins:");
     let m = &s.margins;
-    let rows: [(&str, &Option<Extreme>, f64, &str); 10] = [
+    let rows: [(&str, &Option<Extreme>, f64, &str); 15] = [
         (
             "joint position margin",
             &m.joint_position_margin,
@@ -194,16 +201,36 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
             "% of limit",
         ),
         (
+            "joint acceleration",
+            &m.joint_acceleration_fraction,
+            100.0,
+            "% of limit",
+        ),
+        ("joint jerk (peak)", &m.peak_joint_jerk, 1.0, "rad/s³"),
+        (
             "base velocity",
             &m.base_velocity_fraction,
             100.0,
             "% of limit",
         ),
+        (
+            "base acceleration",
+            &m.base_acceleration_fraction,
+            100.0,
+            "% of limit",
+        ),
+        ("base accel. (peak)", &m.peak_base_acceleration, 1.0, "m/s²"),
+        (
+            "base ang. accel.",
+            &m.peak_base_angular_acceleration,
+            1.0,
+            "rad/s²",
+        ),
         ("base clearance", &m.base_clearance, 1e3, "mm"),
         ("tracking error", &m.tracking_position_error, 1e3, "mm"),
         ("nozzle tilt", &m.tracking_axis_error, 1.0, "rad"),
         ("manipulability", &m.manipulability, 1.0, ""),
-        ("wrist |sin q5|", &m.wrist_singularity, 1.0, ""),
+        ("wrist |q5| margin", &m.wrist_singularity, 1.0, "rad"),
         ("elbow margin", &m.elbow_singularity, 1.0, "rad"),
         ("shoulder margin", &m.shoulder_singularity, 1.0, "m"),
     ];

@@ -34,6 +34,24 @@ pub struct ProcessDefaults {
     pub bead_width: f64,
     /// Length of contour (m) over which the nozzle climbs one layer.
     pub layer_ramp: f64,
+    /// Radius (m) by which sharp corners of the drawing are blended at the nozzle.
+    pub corner_radius: f64,
+    /// Duration (s) of the lead-in from rest to the print speed, and of the lead-out.
+    pub lead_time: f64,
+    /// Height (m) above the layer from which the nozzle descends during the lead-in and to
+    /// which it rises during the lead-out.
+    pub lead_lift: f64,
+}
+
+/// How fast the arm may change its motion, and where it rests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ArmMotion {
+    /// Joint acceleration limits (rad/s²).
+    pub max_acceleration: crate::kinematics::Joints,
+    /// Joint jerk limits (rad/s³), used for the moves to and from the park configuration.
+    pub max_jerk: crate::kinematics::Joints,
+    /// The park configuration the plan starts and ends in, at rest (rad).
+    pub park: crate::kinematics::Joints,
 }
 
 /// Planning parameters.
@@ -85,6 +103,19 @@ impl RawBase {
 pub(super) struct RawArm {
     pub ik_class: IkClass,
     pub opw: OpwParams,
+    pub max_acceleration: [f64; 6],
+    pub max_jerk: [f64; 6],
+    pub park: [f64; 6],
+}
+
+impl RawArm {
+    pub(super) fn motion(&self) -> ArmMotion {
+        ArmMotion {
+            max_acceleration: self.max_acceleration.into(),
+            max_jerk: self.max_jerk.into(),
+            park: self.park.into(),
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -128,6 +159,9 @@ impl RawRobot {
             ("process.rate".into(), p.rate, Positive),
             ("process.bead_width".into(), p.bead_width, Positive),
             ("process.layer_ramp".into(), p.layer_ramp, Positive),
+            ("process.corner_radius".into(), p.corner_radius, NonNegative),
+            ("process.lead_time".into(), p.lead_time, Positive),
+            ("process.lead_lift".into(), p.lead_lift, NonNegative),
             (
                 "planning.base_clearance".into(),
                 g.base_clearance,
@@ -171,6 +205,16 @@ impl RawRobot {
         }
         if let Some(off) = g.base_offset {
             checks.push(("planning.base_offset".into(), off, Positive));
+        }
+        for i in 0..6 {
+            let a = &self.arm;
+            checks.push((
+                format!("arm.max_acceleration[{i}]"),
+                a.max_acceleration[i],
+                Positive,
+            ));
+            checks.push((format!("arm.max_jerk[{i}]"), a.max_jerk[i], Positive));
+            checks.push((format!("arm.park[{i}]"), a.park[i], Finite));
         }
         for i in 0..3 {
             checks.push((

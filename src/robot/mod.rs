@@ -13,7 +13,7 @@ mod config;
 mod error;
 mod urdf_chain;
 
-pub use config::{BaseSpec, PlanningParams, ProcessDefaults};
+pub use config::{ArmMotion, BaseSpec, PlanningParams, ProcessDefaults};
 pub use error::RobotError;
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
 
@@ -44,6 +44,8 @@ pub struct Robot {
     pub arm: Arm,
     /// The IK class to print in.
     pub ik_class: IkClass,
+    /// Joint acceleration and jerk limits, and the park configuration.
+    pub motion: ArmMotion,
     /// Default process parameters (the command line may override them).
     pub process: ProcessDefaults,
     /// Planning parameters.
@@ -120,6 +122,23 @@ impl Robot {
         })?;
         let chain = urdf_chain::extract(&urdf, urdf_name, raw.arm.opw)?;
         let arm = Arm::new(chain.arm);
+        let motion = raw.arm.motion();
+        if !arm.within_limits(&motion.park) {
+            return Err(RobotError::InvalidValue {
+                file: source,
+                field: "arm.park".into(),
+                value: f64::NAN,
+                reason: "the park configuration is outside the joint limits",
+            });
+        }
+        if arm.class_of(&motion.park) != raw.arm.ik_class {
+            return Err(RobotError::InvalidValue {
+                file: source,
+                field: "arm.park".into(),
+                value: f64::NAN,
+                reason: "the park configuration is not in the printing IK class",
+            });
+        }
         let check = arm.check_opw();
         if !(check.position_error <= OPW_TOLERANCE && check.rotation_error <= OPW_TOLERANCE) {
             return Err(RobotError::OpwMismatch {
@@ -136,6 +155,7 @@ impl Robot {
             base: raw.base.into_spec(chain.link_height),
             arm,
             ik_class: raw.arm.ik_class,
+            motion,
             process: raw.process,
             planning: raw.planning,
             urdf,
