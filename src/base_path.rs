@@ -193,6 +193,9 @@ pub struct BasePath {
     /// Ring (or side path) length.
     length: f64,
     contour_length: f64,
+    /// Contour length as the caller measures it (exact arcs, where this path was built from
+    /// their chords): `s` is rescaled so a lap of the caller's is exactly a lap of the ring.
+    caller_length: f64,
     params: BasePathParams,
 }
 
@@ -267,6 +270,7 @@ impl BasePath {
             heading: Filtered::new(&hk, 0.0),
             length,
             contour_length: p,
+            caller_length: p,
             params,
         })
     }
@@ -274,6 +278,13 @@ impl BasePath {
     /// The parameters the path was built with.
     pub fn params(&self) -> &BasePathParams {
         &self.params
+    }
+
+    /// The same path, for a caller whose contour measures `length` (the flattened contour
+    /// this path was built from is a few micrometres shorter than its exact arcs).
+    pub fn with_contour_length(mut self, length: f64) -> BasePath {
+        self.caller_length = length;
+        self
     }
 
     /// The same path with other kernel half-widths.
@@ -314,6 +325,7 @@ impl BasePath {
     /// turning (it is not wrapped), so the base never spins back. The position is a
     /// Catmull–Rom spline through the ring's points, so the base's velocity is continuous.
     pub fn pose_at(&self, lap: i64, s: f64) -> BasePose {
+        let s = s * (self.contour_length / self.caller_length);
         let (s, sigma, turns) = if self.closed {
             let s = s.clamp(0.0, self.contour_length);
             let total = self.sigma_at(s) + lap as f64 * self.length;

@@ -152,7 +152,11 @@ impl<'a> DiffIk<'a> {
     }
 
     /// Moves the joints to `target` (base frame) in one damped least-squares step.
-    pub fn step(&mut self, target: &Point3<f64>) -> IkSample {
+    ///
+    /// `effort` (0–1) scales the null-space pull: the caller passes the nozzle's speed as a
+    /// fraction of the print speed, so the pull fades in and out with the motion instead of
+    /// starting as a step in joint velocity when the nozzle sets off.
+    pub fn step(&mut self, target: &Point3<f64>, effort: f64) -> IkSample {
         let tip = self.pose.translation.vector;
         let axis = self.pose.rotation * Vector3::z();
         let tilt = axis.cross(&-Vector3::z());
@@ -167,7 +171,7 @@ impl<'a> DiffIk<'a> {
         let pinv_e = jt.transpose() * chol.solve(&e);
         // Null space: pull toward mid-range, projected so the task is not disturbed.
         let grad = (self.q - self.mid).component_mul(&self.inv_half_range_sq);
-        let z = -grad * (self.params.centring_rate * self.params.dt);
+        let z = -grad * (self.params.centring_rate * self.params.dt * effort.clamp(0.0, 1.0));
         let z_task = jt.transpose() * chol.solve(&(jt * z));
         self.q += pinv_e + (z - z_task);
         let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);

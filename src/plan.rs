@@ -406,7 +406,9 @@ fn execute(
             let step = if j == 0 {
                 ik.evaluate(&to_base(&sp))
             } else {
-                ik.step(&to_base(&sp))
+                let before = timeline.setpoint(j - 1).nozzle;
+                let effort = (sp.nozzle - before).norm() / (timeline.speed() * dt);
+                ik.step(&to_base(&sp), effort)
             };
             return Some(Raw {
                 t: i as f64 / rate,
@@ -547,7 +549,8 @@ fn choose_base_path(
                 lead: robot.arm.mount().translation.x,
             };
             let base = match BasePath::new(contour, params) {
-                Ok(b) => with_limit_windows(b, robot, opts.speed),
+                Ok(b) => with_limit_windows(b, robot, opts.speed)
+                    .with_contour_length(nozzle.contour().length()),
                 Err(e) => {
                     furthest.get_or_insert((-1.0, e.into()));
                     continue;
