@@ -1,11 +1,33 @@
 //! Speed of the execution simulator on the paper's 10-layer print (≈ 490 s of motion at
-//! 100 Hz). The target is ≥ 100× faster than real time. Run with
-//! `cargo bench --bench simulate`.
+//! 100 Hz); the target is ≥ 100× faster than real time. Run with
+//! `cargo bench --bench simulate`. With `PWM_SIM_SWEEP=1` it also prints the paper's 15-lap
+//! air-print metrics for a few noise settings (the table in `docs/simulator.md`).
 
 use std::time::Instant;
 
 use pwm_plan::simulate::synthetic::RectanglePlan;
-use pwm_plan::simulate::{SimConfig, auto_markers, simulate};
+use pwm_plan::simulate::{Metrics, SimConfig, auto_markers, simulate};
+
+fn summary(m: &Metrics) -> String {
+    format!(
+        "precision e_max {:5.2} mm, e_rms {:4.2} mm, accuracy {:5.2} mm | nozzle max {:5.2} rms {:4.2} mm \
+         (compensated max {:5.2} rms {:4.2}) | layer offset {:5.2} mm at {:.1} s | estimator rms {:4.2} max {:5.2} mm \
+         | tracking max {:5.1} mm | blind {}",
+        m.precision.e_max * 1e3,
+        m.precision.e_rms * 1e3,
+        m.precision.accuracy * 1e3,
+        m.compensation.uncompensated.max * 1e3,
+        m.compensation.uncompensated.rms * 1e3,
+        m.compensation.compensated.max * 1e3,
+        m.compensation.compensated.rms * 1e3,
+        m.nozzle.layer_offset_max * 1e3,
+        m.nozzle.layer_offset_at,
+        m.estimator.position.rms * 1e3,
+        m.estimator.position.max * 1e3,
+        m.tracking.position.max * 1e3,
+        m.visibility.blind_stretches
+    )
+}
 
 fn main() {
     let plan = RectanglePlan::default().samples();
@@ -33,15 +55,95 @@ fn main() {
         markers.len(),
         placing
     );
-    println!(
-        "  precision e_max {:.2} mm, e_rms {:.2} mm, accuracy {:.2} mm, nozzle max {:.2} mm, \
-         layer offset {:.2} mm, estimator rms {:.2} mm, blind stretches {}",
-        m.precision.e_max * 1e3,
-        m.precision.e_rms * 1e3,
-        m.precision.accuracy * 1e3,
-        m.nozzle.error.max * 1e3,
-        m.nozzle.layer_offset_max * 1e3,
-        m.estimator.position.rms * 1e3,
-        m.visibility.blind_stretches
-    );
+    println!("  10 layers, defaults: {}", summary(m));
+
+    if std::env::var_os("PWM_SIM_SWEEP").is_none() {
+        return;
+    }
+    let lap = RectanglePlan {
+        layers: 1,
+        ..RectanglePlan::default()
+    }
+    .samples();
+    let base = SimConfig {
+        laps: 15,
+        ..SimConfig::default()
+    };
+    let markers = auto_markers(&lap, &base);
+    let quiet = SimConfig {
+        measurement_sigma: [0.0; 3],
+        marker_pose_sigma: [0.0; 3],
+        velocity_noise_sigma: [0.0; 3],
+        slip: 0.0,
+        vibration_gain_camera: 0.0,
+        vibration_gain_nozzle: 0.0,
+        ..base.clone()
+    };
+    let cases: Vec<(&str, SimConfig)> = vec![
+        ("defaults", base.clone()),
+        ("no noise (lag only)", quiet.clone()),
+        (
+            "no delay compensation",
+            SimConfig {
+                delay_compensation: false,
+                ..base.clone()
+            },
+        ),
+        (
+            "meas 1 mm/1 mrad",
+            SimConfig {
+                measurement_sigma: [0.001; 3],
+                ..base.clone()
+            },
+        ),
+        (
+            "meas 4 mm/4 mrad",
+            SimConfig {
+                measurement_sigma: [0.004; 3],
+                ekf_measurement_sigma: [0.004; 3],
+                ..base.clone()
+            },
+        ),
+        (
+            "marker survey 3 mm",
+            SimConfig {
+                marker_pose_sigma: [0.003, 0.003, 0.003],
+                ..base.clone()
+            },
+        ),
+        (
+            "camera shake x3",
+            SimConfig {
+                vibration_gain_camera: 0.006,
+                ..base.clone()
+            },
+        ),
+        (
+            "velocity noise x3",
+            SimConfig {
+                velocity_noise_sigma: [0.006, 0.006, 0.012],
+                ..base.clone()
+            },
+        ),
+        (
+            "paper-like",
+            SimConfig {
+                measurement_sigma: [0.003, 0.003, 0.003],
+                ekf_measurement_sigma: [0.003, 0.003, 0.003],
+                marker_pose_sigma: [0.003, 0.003, 0.003],
+                vibration_gain_camera: 0.004,
+                ..base.clone()
+            },
+        ),
+    ];
+    let mut cases = cases;
+    // Extra settings to try without rebuilding: PWM_SIM_CONFIG='delay = 0.03 ...' (TOML).
+    if let Ok(text) = std::env::var("PWM_SIM_CONFIG") {
+        let cfg: SimConfig = toml::from_str(&format!("laps = 15\n{text}")).expect("valid TOML");
+        cases = vec![("PWM_SIM_CONFIG", cfg)];
+    }
+    for (name, cfg) in cases {
+        let out = simulate(&lap, &markers, &cfg).expect("simulation runs");
+        println!("  15 laps, {name:<22}: {}", summary(&out.metrics));
+    }
 }

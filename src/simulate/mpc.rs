@@ -126,6 +126,10 @@ impl Mpc {
             presolve_enable: false,
             input_sparse_dropzeros: false,
             max_iter: 100,
+            // Commands need µm/s, not 1e-8: looser tolerances save interior-point iterations.
+            tol_gap_abs: 1e-7,
+            tol_gap_rel: 1e-7,
+            tol_feas: 1e-7,
             ..DefaultSettings::default()
         };
         let cones = [NonnegativeConeT(m)];
