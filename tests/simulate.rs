@@ -214,6 +214,32 @@ fn mpc_respects_velocity_and_acceleration_limits() {
 }
 
 #[test]
+fn paper_form_mpc_with_one_step_prediction_tracks_a_line() {
+    // mpc_step = 1 is the paper's Δ_m = Δ (a QP every 10 ms).
+    let plan = straight(0.1, 3.0);
+    let cfg = SimConfig {
+        mpc_step: 1,
+        horizon: 10,
+        initial_pose_error: [0.01, 0.0, 0.0],
+        ..quiet()
+    };
+    let out = simulate(&plan, &auto_markers(&plan, &cfg), &cfg).unwrap();
+    let s = &out.samples[out.samples.len() - 50];
+    let track = (s.truth[0] - s.planned[0]).hypot(s.truth[1] - s.planned[1]);
+    assert!(track < 1e-3, "tracking error {track}");
+    assert_eq!(out.metrics.mpc.qp_failures, 0);
+}
+
+#[test]
+fn a_single_sample_plan_runs() {
+    let plan = straight(0.0, 0.0);
+    assert_eq!(plan.len(), 1);
+    let out = simulate(&plan, &[], &SimConfig::default()).unwrap();
+    assert_eq!(out.samples.len(), 1);
+    assert!(out.metrics.precision.segments.is_empty());
+}
+
+#[test]
 fn same_seed_gives_identical_files_and_another_seed_does_not() {
     let plan = small_rectangle(1);
     let cfg = SimConfig {

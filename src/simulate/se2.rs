@@ -41,3 +41,22 @@ pub(crate) fn wrap(a: f64) -> f64 {
         w
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compose_inverse_apply_agree() {
+        let a = Vector3::new(1.0, -2.0, 0.7);
+        let b = Vector3::new(0.3, 0.4, -1.1);
+        let id = compose(&a, &inverse(&a));
+        assert!(id.norm() < 1e-12);
+        let p = Vector2::new(0.25, -0.5);
+        let q = apply(&compose(&a, &b), &p);
+        assert!((q - apply(&a, &apply(&b, &p))).norm() < 1e-12);
+        assert!((apply_inverse(&a, &apply(&a, &p)) - p).norm() < 1e-12);
+        assert!((wrap(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
+        assert!((wrap(-0.5) + 0.5).abs() < 1e-15);
+    }
+}
