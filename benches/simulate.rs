@@ -56,6 +56,11 @@ fn main() {
         placing
     );
     println!("  10 layers, defaults: {}", summary(m));
+    let factor = m.duration / best;
+    println!(
+        "  target >= 100x real time: {}",
+        if factor >= 100.0 { "met" } else { "NOT met" }
+    );
 
     if std::env::var_os("PWM_SIM_SWEEP").is_none() {
         return;
@@ -126,12 +131,26 @@ fn main() {
             },
         ),
         (
-            "paper-like",
+            "survey 5 mm/5 mrad",
             SimConfig {
-                measurement_sigma: [0.003, 0.003, 0.003],
-                ekf_measurement_sigma: [0.003, 0.003, 0.003],
-                marker_pose_sigma: [0.003, 0.003, 0.003],
-                vibration_gain_camera: 0.004,
+                marker_pose_sigma: [0.005; 3],
+                ..base.clone()
+            },
+        ),
+        (
+            "survey 7 mm/3 mrad s1",
+            SimConfig {
+                marker_pose_sigma: [0.007, 0.007, 0.003],
+                seed: 1,
+                ..base.clone()
+            },
+        ),
+        (
+            "survey 6/4, meas 3/3",
+            SimConfig {
+                marker_pose_sigma: [0.006, 0.006, 0.004],
+                measurement_sigma: [0.003; 3],
+                ekf_measurement_sigma: [0.003; 3],
                 ..base.clone()
             },
         ),
