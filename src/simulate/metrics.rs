@@ -149,10 +149,12 @@ pub fn straight_runs(planned: &[[f64; 2]], min_len: f64) -> Vec<(usize, usize)> 
     runs
 }
 
-/// Precision and accuracy of `actual` against the straight stretches of `planned` (same
-/// length, one point per sample). Runs on the same line (within 1 mm, same axis) are pooled,
-/// which is what "all the data points of this segment across the laps" means.
+/// Precision and accuracy of `actual` against the straight stretches of `planned` (one point
+/// per sample; a longer slice is cut to the shorter). Runs on the same line (within 1 mm, same
+/// axis) are pooled, which is what "all the data points of this segment across the laps" means.
 pub fn precision(planned: &[[f64; 2]], actual: &[[f64; 2]], min_len: f64) -> Precision {
+    let n = planned.len().min(actual.len());
+    let (planned, actual) = (&planned[..n], &actual[..n]);
     struct Group {
         u: [f64; 2],
         c: f64,
@@ -275,7 +277,7 @@ const MATCH_WINDOW: usize = 200;
 const MATCH_TOL: f64 = 0.02;
 
 /// Nozzle metrics from per-sample pass index, planned and deposited xy, time, and extrusion
-/// flag (all the same length).
+/// flag (one entry per sample; longer slices are cut to the shortest).
 pub fn nozzle_metrics(
     pass: &[u32],
     t: &[f64],
@@ -292,7 +294,13 @@ pub fn nozzle_metrics(
     };
     // Contiguous index ranges of each pass, extruding samples only.
     let mut passes: Vec<(u32, Vec<usize>)> = Vec::new();
-    for k in 0..pass.len() {
+    let n = pass
+        .len()
+        .min(t.len())
+        .min(extruding.len())
+        .min(planned.len())
+        .min(deposited.len());
+    for k in 0..n {
         if !extruding[k] {
             continue;
         }
