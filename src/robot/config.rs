@@ -127,6 +127,8 @@ pub(super) struct RawRobot {
     pub arm: RawArm,
     pub process: ProcessDefaults,
     pub planning: PlanningParams,
+    #[serde(default)]
+    pub simulation: crate::simulate::SimConfig,
 }
 
 pub(super) fn parse(text: &str, file: &str) -> Result<RawRobot, RobotError> {

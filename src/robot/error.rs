@@ -37,6 +37,14 @@ pub enum RobotError {
         /// What it should be.
         reason: &'static str,
     },
+    /// The `[simulation]` table is inconsistent.
+    #[error("robot file `{file}`: [simulation]: {message}")]
+    Simulation {
+        /// The TOML file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The URDF is not valid XML / URDF.
     #[error("URDF `{file}`: {message}")]
     Urdf {

@@ -46,6 +46,8 @@ pub struct Robot {
     pub ik_class: IkClass,
     /// Joint acceleration and jerk limits, and the park configuration.
     pub motion: ArmMotion,
+    /// The execution simulator's camera, noise and controller settings.
+    pub simulation: crate::simulate::SimConfig,
     /// Default process parameters (the command line may override them).
     pub process: ProcessDefaults,
     /// Planning parameters.
@@ -123,6 +125,12 @@ impl Robot {
         let chain = urdf_chain::extract(&urdf, urdf_name, raw.arm.opw)?;
         let arm = Arm::new(chain.arm);
         let motion = raw.arm.motion();
+        raw.simulation
+            .validate()
+            .map_err(|e| RobotError::Simulation {
+                file: source.clone(),
+                message: e.to_string(),
+            })?;
         if !arm.within_limits(&motion.park) {
             return Err(RobotError::InvalidValue {
                 file: source,
@@ -156,6 +164,7 @@ impl Robot {
             arm,
             ik_class: raw.arm.ik_class,
             motion,
+            simulation: raw.simulation,
             process: raw.process,
             planning: raw.planning,
             urdf,

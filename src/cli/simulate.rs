@@ -1,0 +1,170 @@
+//! `pwm-plan simulate TRAJECTORY.csv`: runs the plan through the execution simulator and
+//! writes the simulated poses and the paper's precision metrics.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::Failure;
+use super::plan::load_robot;
+use crate::error::exit_code;
+use crate::simulate::{self, PlannedSample};
+use crate::trajectory::{AtomicFile, read_trajectory, same_file};
+
+/// Raw arguments of `simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// The trajectory to execute (a `pwm-plan` CSV).
+    pub trajectory: PathBuf,
+    /// Robot file (TOML) whose `[simulation]` table sets the camera, noise and controller
+    /// [default: the built-in robot].
+    #[arg(long, value_name = "FILE.toml")]
+    pub robot: Option<PathBuf>,
+    /// Marker poses (CSV `id,x,y,theta`, docs/simulator.md) [default: placed along the base path].
+    #[arg(long, value_name = "FILE")]
+    pub markers: Option<PathBuf>,
+    /// Seed of every noise source; the same seed gives the same bytes.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Repeat the first layer this many times, like the paper's 15-lap air print.
+    #[arg(long, value_name = "N")]
+    pub laps: Option<u32>,
+    /// Let the arm correct the nozzle for the estimated base error (the paper's future work).
+    #[arg(long)]
+    pub compensate: bool,
+    /// Image-processing delay, s [default: the robot file's, 0.05].
+    #[arg(long, value_name = "S")]
+    pub delay: Option<f64>,
+    /// Simulated poses CSV [default: TRAJECTORY-STEM.sim.csv].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Metrics JSON [default: TRAJECTORY-STEM.sim.json].
+    #[arg(long, value_name = "FILE")]
+    pub metrics: Option<PathBuf>,
+    /// Print nothing on success.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Runs `simulate`.
+pub fn run(args: SimulateArgs) -> Result<(), Failure> {
+    let robot = load_robot(args.robot.as_deref())?;
+    let traj = read_trajectory(&args.trajectory).map_err(crate::Error::from)?;
+    let stem = args
+        .trajectory
+        .file_stem()
+        .map(|s| {
+            s.to_string_lossy()
+                .trim_end_matches(".trajectory")
+                .to_owned()
+        })
+        .unwrap_or_else(|| "trajectory".into());
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.sim.csv")));
+    let metrics_path = args
+        .metrics
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{stem}.sim.json")));
+    for out in [&output, &metrics_path] {
+        if same_file(out, &args.trajectory) {
+            return Err(Failure {
+                code: exit_code::OUTPUT,
+                message: format!(
+                    "{}: the output would overwrite the trajectory",
+                    out.display()
+                ),
+            });
+        }
+    }
+    let mut cfg = robot.simulation.clone();
+    cfg.seed = args.seed;
+    cfg.compensate = args.compensate;
+    cfg.max_velocity = robot.base.max_velocity.into();
+    cfg.max_acceleration = robot.base.max_acceleration.into();
+    if let Some(l) = args.laps {
+        cfg.laps = l;
+    }
+    if let Some(d) = args.delay {
+        cfg.delay = d;
+    }
+    let sim_error = |e: simulate::SimError| Failure {
+        code: exit_code::USAGE,
+        message: format!("{}: {e}", args.trajectory.display()),
+    };
+    cfg.validate().map_err(sim_error)?;
+    let plan: Vec<PlannedSample> = traj
+        .samples
+        .iter()
+        .map(|s| PlannedSample {
+            t: s.t,
+            layer: s.layer,
+            extruding: s.extruding,
+            base: [s.base.x, s.base.y, s.base.theta],
+            base_vel: s.base_vel.into(),
+            nozzle: s.nozzle.coords.into(),
+        })
+        .collect();
+    let markers = match &args.markers {
+        Some(p) => simulate::read_markers(p).map_err(|e| Failure {
+            code: exit_code::SPECIMEN,
+            message: e.to_string(),
+        })?,
+        None => simulate::auto_markers(&plan, &cfg),
+    };
+    let outcome = simulate::simulate(&plan, &markers, &cfg).map_err(sim_error)?;
+    let write = |path: &PathBuf, bytes: Vec<u8>| -> Result<(), Failure> {
+        AtomicFile::write_all(path, &bytes).map_err(|e| Failure::from(crate::Error::from(e)))
+    };
+    let mut csv = Vec::new();
+    simulate::write_csv(&outcome, &mut csv).map_err(sim_error)?;
+    let mut json = Vec::new();
+    simulate::write_metrics_json(&outcome.metrics, &mut json).map_err(sim_error)?;
+    write(&output, csv)?;
+    write(&metrics_path, json)?;
+    if !args.quiet {
+        let m = &outcome.metrics;
+        println!(
+            "simulated {} ({} markers, {} lap(s), seed {}, compensation {}):",
+            args.trajectory.display(),
+            markers.len(),
+            m.laps,
+            cfg.seed,
+            if cfg.compensate { "on" } else { "off" }
+        );
+        println!(
+            "  precision: e_max {:.1} mm, RMS {:.1} mm (paper: 9.9, 2.2); accuracy {:.1} mm (paper: 9.8)",
+            m.precision.e_max * 1e3,
+            m.precision.e_rms * 1e3,
+            m.precision.accuracy * 1e3
+        );
+        println!(
+            "  nozzle deposition error: max {:.1} mm, RMS {:.1} mm; largest layer offset {:.1} mm \
+             (collapse threshold {:.0} mm)",
+            m.nozzle.error.max * 1e3,
+            m.nozzle.error.rms * 1e3,
+            m.nozzle.layer_offset_max * 1e3,
+            m.collapse_threshold * 1e3
+        );
+        println!(
+            "  estimator error: RMS {:.1} mm, max {:.1} mm; arm compensation would cut the nozzle RMS by {:.0} %",
+            m.estimator.position.rms * 1e3,
+            m.estimator.position.max * 1e3,
+            m.compensation.rms_reduction * 100.0
+        );
+        if outcome.blind_stretches.is_empty() {
+            println!("  a marker was in view at every instant");
+        } else {
+            for (a, b) in &outcome.blind_stretches {
+                println!("  no marker in view from t = {a:.2} s to {b:.2} s");
+            }
+        }
+        println!(
+            "  wrote {} and {}",
+            output.display(),
+            metrics_path.display()
+        );
+    }
+    Ok(())
+}

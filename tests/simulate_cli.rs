@@ -1,0 +1,63 @@
+//! `pwm-plan simulate` on a planned trajectory: files, determinism under `--seed`, errors.
+
+mod common;
+
+use common::*;
+
+fn planned(s: &Scratch) -> std::path::PathBuf {
+    let svg = s.write(
+        "box.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="1600mm" height="900mm" viewBox="0 0 1600 900">
+             <rect x="100" y="100" width="1400" height="700" fill="none" stroke="black"/></svg>"#,
+    );
+    let out = s.path("box.trajectory.csv");
+    pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["-q", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    out
+}
+
+#[test]
+fn simulation_is_deterministic_under_its_seed() {
+    let s = Scratch::new();
+    let traj = planned(&s);
+    let run = |seed: &str, name: &str| {
+        pwm_plan(s.dir.path())
+            .args(["simulate", "-q", "--seed", seed, "-o"])
+            .arg(s.path(&format!("{name}.csv")))
+            .arg("--metrics")
+            .arg(s.path(&format!("{name}.json")))
+            .arg(&traj)
+            .assert()
+            .success();
+        (
+            std::fs::read(s.path(&format!("{name}.csv"))).unwrap(),
+            std::fs::read(s.path(&format!("{name}.json"))).unwrap(),
+        )
+    };
+    let (a, b, c) = (run("7", "a"), run("7", "b"), run("8", "c"));
+    assert!(a == b, "same seed, different bytes");
+    assert!(a.0 != c.0, "the seed changes nothing");
+    let m: serde_json::Value = serde_json::from_slice(&a.1).unwrap();
+    for key in ["e_max", "e_rms", "accuracy"] {
+        let v = m["precision"][key].as_f64().unwrap();
+        assert!(v.is_finite() && v >= 0.0 && v < 0.05, "{key} = {v}");
+    }
+    assert!(m["nozzle"]["layer_offset_max"].as_f64().unwrap() < 0.01);
+}
+
+#[test]
+fn a_broken_trajectory_is_refused() {
+    let s = Scratch::new();
+    let bad = s.write("bad.csv", "t,layer\n0,0\n");
+    let out = pwm_plan(s.dir.path())
+        .args(["simulate"])
+        .arg(&bad)
+        .assert()
+        .code(6);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("bad.csv") && err.contains("columns"), "{err}");
+}
