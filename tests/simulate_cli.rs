@@ -44,7 +44,7 @@ fn simulation_is_deterministic_under_its_seed() {
     let m: serde_json::Value = serde_json::from_slice(&a.1).unwrap();
     for key in ["e_max", "e_rms", "accuracy"] {
         let v = m["precision"][key].as_f64().unwrap();
-        assert!(v.is_finite() && v >= 0.0 && v < 0.05, "{key} = {v}");
+        assert!((0.0..0.05).contains(&v), "{key} = {v}");
     }
     assert!(m["nozzle"]["layer_offset_max"].as_f64().unwrap() < 0.01);
 }
