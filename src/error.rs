@@ -22,6 +22,13 @@ pub mod exit_code {
     pub const INFEASIBLE: u8 = 5;
     /// An output file cannot be written.
     pub const OUTPUT: u8 = 6;
+    /// `verify`: the trajectory file breaks a check (limit, continuity, class, speed, FK,
+    /// clearance).
+    pub const VERIFY_FAILED: u8 = 7;
+    /// `verify`: the trajectory file cannot be read or does not follow the format.
+    pub const TRAJECTORY: u8 = 8;
+    /// `batch`: at least one specimen failed (each one's own code is in the summary).
+    pub const BATCH_FAILED: u8 = 9;
 }
 
 /// Any failure of the pipeline, tagged by the stage that raised it.

@@ -31,5 +31,6 @@ pub mod simulate;
 pub mod specimen;
 pub mod timeline;
 pub mod trajectory;
+pub mod verify;
 
 pub use error::Error;

@@ -3,6 +3,7 @@
 //! a documented exit code. One file per command.
 
 pub mod plan;
+pub mod verify;
 
 use std::fmt::Write as _;
 
@@ -18,7 +19,8 @@ use crate::error::exit_code;
     about = "Plan a printing-while-moving trajectory: a drawing in, a checked joint-and-base trajectory out.",
     after_help = "Without a command, `pwm-plan SPECIMEN …` plans (as `pwm-plan plan SPECIMEN …`).\n\n\
                   Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
-                  5 infeasible plan, 6 output file.",
+                  5 infeasible plan, 6 output file, 7 trajectory fails verification, \
+                  8 trajectory file unreadable, 9 batch with a failed specimen.",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true
 )]
@@ -36,6 +38,8 @@ pub struct Cli {
 pub enum Command {
     /// Plan a specimen: write its trajectory and report (the default command).
     Plan(plan::RawArgs),
+    /// Re-check an existing trajectory file from the file alone.
+    Verify(verify::RawArgs),
 }
 
 /// An error at the edge: a message with its causes and an exit code.
@@ -86,6 +90,7 @@ pub fn main() -> u8 {
     let result = match cli.command {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
+        Some(Command::Verify(args)) => verify::run(args),
     };
     match result {
         Ok(()) => exit_code::SUCCESS,

@@ -1,0 +1,112 @@
+//! `pwm-plan verify TRAJECTORY.csv`: re-check a trajectory file from the file alone.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::Failure;
+use super::plan::load_robot;
+use crate::error::exit_code;
+use crate::specimen::read_svg_file;
+use crate::trajectory::{AtomicFile, read_trajectory};
+use crate::verify::{Verification, verify};
+
+/// Raw arguments of the verify command.
+#[derive(Debug, Args)]
+pub struct RawArgs {
+    /// The trajectory CSV to check.
+    pub trajectory: PathBuf,
+    /// Robot file (TOML) the trajectory was planned for [default: the built-in robot].
+    #[arg(long, value_name = "FILE.toml")]
+    pub robot: Option<PathBuf>,
+    /// The specimen drawing, to check the base clearance (skipped without it).
+    #[arg(long, value_name = "FILE.svg")]
+    pub specimen: Option<PathBuf>,
+    /// Also write the verification as JSON to this file.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Print nothing when the file passes.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The human summary of a verification.
+pub fn summary_text(path: &std::path::Path, v: &Verification) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{} {}: {} rows at {:.3} Hz, {:.3} s",
+        if v.passed() { "verified" } else { "REJECTED" },
+        path.display(),
+        v.samples,
+        1.0 / v.period,
+        v.duration
+    );
+    for c in &v.checks {
+        let _ = writeln!(out, "  {c}");
+    }
+    out
+}
+
+/// Runs the verify command.
+pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    if let Some(json) = &raw.json
+        && [
+            Some(&raw.trajectory),
+            raw.robot.as_ref(),
+            raw.specimen.as_ref(),
+        ]
+        .into_iter()
+        .flatten()
+        .any(|i| i == json || crate::trajectory::same_file(i, json))
+    {
+        return Err(Failure {
+            code: exit_code::OUTPUT,
+            message: format!("{}: the output path is an input", json.display()),
+        });
+    }
+    let robot = load_robot(raw.robot.as_deref()).map_err(Failure::from)?;
+    let contour = match &raw.specimen {
+        None => None,
+        Some(p) => {
+            let drawing = read_svg_file(p).map_err(|e| Failure::from(crate::Error::from(e)))?;
+            let [c] = <[_; 1]>::try_from(drawing.contours).map_err(|cs: Vec<_>| Failure {
+                code: exit_code::SPECIMEN,
+                message: format!(
+                    "{}: the drawing has {} contours; a plan prints exactly one",
+                    p.display(),
+                    cs.len()
+                ),
+            })?;
+            Some(c)
+        }
+    };
+    let trajectory =
+        read_trajectory(&raw.trajectory).map_err(|e| Failure::new(exit_code::TRAJECTORY, &e))?;
+    let v = verify(&trajectory, &robot, contour.as_ref()).map_err(|e| Failure {
+        code: exit_code::TRAJECTORY,
+        message: format!("{}: {e}", raw.trajectory.display()),
+    })?;
+    if let Some(json) = &raw.json {
+        let mut text = serde_json::to_string_pretty(&v).map_err(|e| Failure {
+            code: exit_code::INTERNAL,
+            message: format!("verification to JSON: {e}"),
+        })?;
+        text.push('\n');
+        AtomicFile::write_all(json, text.as_bytes())
+            .map_err(|e| Failure::new(exit_code::OUTPUT, &e))?;
+    }
+    let text = summary_text(&raw.trajectory, &v);
+    if v.passed() {
+        if !raw.quiet {
+            print!("{text}");
+        }
+        Ok(())
+    } else {
+        Err(Failure {
+            code: exit_code::VERIFY_FAILED,
+            message: text.trim_end().to_owned(),
+        })
+    }
+}

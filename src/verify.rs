@@ -1,0 +1,707 @@
+//! Re-checking a trajectory file from the file alone, for files from another version of the
+//! planner or edited by hand.
+//!
+//! The planner's own checks ([`crate::checks`]) see the IK solver's internals; these see only
+//! the CSV columns and the robot, so they must rebuild every quantity from them:
+//!
+//! - **period**: row `i` is at `t = i · dt`, one fixed `dt` (a dropped row shows here);
+//! - **joint position** and **joint velocity** limits (the URDF's), **base velocity** limits
+//!   (the robot file's, in the base frame);
+//! - **continuity**: no joint or base axis moves further in one period than its velocity limit
+//!   allows, and the layer never goes back or skips;
+//! - **velocity columns**: they are the central differences of the positions, as the format
+//!   says (a value edited by hand breaks this at its neighbours);
+//! - **IK class**: [`Arm::class_of`](crate::kinematics::Arm::class_of) at every row is the
+//!   robot's printing class;
+//! - **nozzle speed**: while extruding the nozzle covers the same 3D distance every period on
+//!   straight stretches and never more anywhere (a chord is never longer than its arc);
+//! - **tip position**: the nine joint columns replayed through the kinematics put the tip on
+//!   the `nozzle_*` columns within the robot's tracking tolerance, nozzle pointing down;
+//! - **base clearance**: needs the specimen drawing; without one it is reported as not
+//!   checked, never as passed.
+//!
+//! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
+//! them in turn: a new check (collisions, when they land) is one more call there.
+
+use std::fmt;
+
+use nalgebra::{Point2, Vector3};
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::checks::{Clearance2d, Extreme, Location};
+use crate::kinematics::{BasePose, base_transform};
+use crate::nozzle_path::Polyline;
+use crate::robot::Robot;
+use crate::specimen::Contour;
+use crate::trajectory::{Sample, Trajectory};
+
+/// Relative tolerance on the period: the writer puts row `i` at `i / rate` exactly, so only
+/// rounding separates it from `i · dt`.
+const PERIOD_TOLERANCE: f64 = 1e-6;
+
+/// Relative tolerance on quantities the file must reproduce exactly up to rounding (the
+/// velocity columns, the per-period nozzle travel).
+const EXACT_TOLERANCE: f64 = 1e-6;
+
+/// Largest turn (rad) between consecutive nozzle steps for a stretch to count as straight.
+const STRAIGHT: f64 = 1e-6;
+
+/// Why a trajectory cannot be verified at all (as opposed to failing a check).
+#[derive(Debug, Error)]
+pub enum VerifyError {
+    /// The file's joint columns are not the robot's joints.
+    #[error(
+        "the trajectory's joint columns {found:?} are not the robot's joints {expected:?}: \
+         verify it with the robot that planned it (--robot)"
+    )]
+    JointNames {
+        /// The robot's moving joints.
+        expected: Vec<String>,
+        /// The file's.
+        found: Vec<String>,
+    },
+    /// A trajectory needs two rows to have a period.
+    #[error("the trajectory has {0} row(s); at least 2 are needed to verify it")]
+    TooShort(usize),
+}
+
+/// The result of one check.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Status {
+    /// Every row passed.
+    Passed,
+    /// At least one row failed; the first failure is kept.
+    Failed {
+        /// How many rows failed.
+        rows: usize,
+        /// What the first failing row measured against what.
+        detail: String,
+        /// Where.
+        at: Location,
+    },
+    /// The check could not be run from what was given.
+    NotChecked {
+        /// Why, and what would allow it.
+        reason: String,
+    },
+}
+
+/// One check over the whole file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CheckOutcome {
+    /// The check's name.
+    pub check: &'static str,
+    /// Its result.
+    #[serde(flatten)]
+    pub status: Status,
+    /// The worst value of its measure over the file, and where.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst: Option<Extreme>,
+    /// Unit of `worst`.
+    pub unit: &'static str,
+}
+
+/// The verification of one trajectory file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Verification {
+    /// Number of rows.
+    pub samples: usize,
+    /// The period found, s.
+    pub period: f64,
+    /// Duration, s.
+    pub duration: f64,
+    /// Every check, in the order run.
+    pub checks: Vec<CheckOutcome>,
+}
+
+impl Verification {
+    /// True when no check failed (checks not run do not fail, and are listed).
+    pub fn passed(&self) -> bool {
+        !self
+            .checks
+            .iter()
+            .any(|c| matches!(c.status, Status::Failed { .. }))
+    }
+
+    /// The checks that failed.
+    pub fn failures(&self) -> impl Iterator<Item = &CheckOutcome> {
+        self.checks
+            .iter()
+            .filter(|c| matches!(c.status, Status::Failed { .. }))
+    }
+}
+
+impl fmt::Display for CheckOutcome {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.status {
+            Status::Passed => write!(f, "ok      {}", self.check)?,
+            Status::Failed { rows, detail, at } => write!(
+                f,
+                "FAILED  {}: {detail} ({at}); {rows} row(s) fail",
+                self.check
+            )?,
+            Status::NotChecked { reason } => {
+                write!(f, "skipped {}: {reason}", self.check)?;
+            }
+        }
+        if let (Some(w), Status::Passed) = (&self.worst, &self.status) {
+            write!(f, " (worst {:.6} {} at {})", w.value, self.unit, w.at)?;
+        }
+        Ok(())
+    }
+}
+
+/// What every check reads: the rows, the robot, the period and where each row is.
+pub struct Context<'a> {
+    /// The rows.
+    pub samples: &'a [Sample],
+    /// Column names of the moving joints.
+    pub names: &'a [String; 9],
+    /// The robot.
+    pub robot: &'a Robot,
+    /// The period, s (median of the row intervals).
+    pub dt: f64,
+    /// Distance along the contour of each row's nozzle, m: projected on the specimen when one
+    /// is given, else the nozzle's planar travel since its layer began.
+    pub along: Vec<f64>,
+    /// The specimen contour, when given.
+    pub contour: Option<Polyline>,
+}
+
+impl Context<'_> {
+    /// The location of row `i`, naming `joint` (an index into the moving joints) if given.
+    pub fn at(&self, i: usize, joint: Option<usize>) -> Location {
+        let s = &self.samples[i];
+        Location {
+            t: s.t,
+            sample: i,
+            layer: s.layer,
+            along: self.along[i],
+            x: s.nozzle.x,
+            y: s.nozzle.y,
+            joint: joint.map(|j| self.names[j].clone()),
+        }
+    }
+}
+
+/// Accumulates one check's failures and its worst value.
+struct Tally {
+    check: &'static str,
+    unit: &'static str,
+    rows: usize,
+    first: Option<(String, Location)>,
+    worst: Option<Extreme>,
+    /// Whether larger values are worse.
+    larger_is_worse: bool,
+}
+
+impl Tally {
+    fn new(check: &'static str, unit: &'static str, larger_is_worse: bool) -> Tally {
+        Tally {
+            check,
+            unit,
+            rows: 0,
+            first: None,
+            worst: None,
+            larger_is_worse,
+        }
+    }
+
+    fn measure(&mut self, value: f64, at: impl FnOnce() -> Location) {
+        let worse = match &self.worst {
+            None => true,
+            Some(w) if self.larger_is_worse => value > w.value,
+            Some(w) => value < w.value,
+        };
+        if worse {
+            self.worst = Some(Extreme { value, at: at() });
+        }
+    }
+
+    fn fail(&mut self, detail: impl FnOnce() -> String, at: impl FnOnce() -> Location) {
+        self.rows += 1;
+        if self.first.is_none() {
+            self.first = Some((detail(), at()));
+        }
+    }
+
+    fn outcome(self) -> CheckOutcome {
+        let status = match self.first {
+            None => Status::Passed,
+            Some((detail, at)) => Status::Failed {
+                rows: self.rows,
+                detail,
+                at,
+            },
+        };
+        CheckOutcome {
+            check: self.check,
+            status,
+            worst: self.worst,
+            unit: self.unit,
+        }
+    }
+}
+
+/// Verifies `trajectory` on `robot`; `specimen` (the drawing's single contour) enables the base
+/// clearance check.
+pub fn verify(
+    trajectory: &Trajectory,
+    robot: &Robot,
+    specimen: Option<&Contour>,
+) -> Result<Verification, VerifyError> {
+    if trajectory.joint_names != robot.joint_names {
+        return Err(VerifyError::JointNames {
+            expected: robot.joint_names.to_vec(),
+            found: trajectory.joint_names.to_vec(),
+        });
+    }
+    let samples = &trajectory.samples;
+    if samples.len() < 2 {
+        return Err(VerifyError::TooShort(samples.len()));
+    }
+    let mut steps: Vec<f64> = samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+    steps.sort_by(f64::total_cmp);
+    let dt = steps[steps.len() / 2];
+    // The planner measures distance along a closed contour run counter-clockwise.
+    let contour = specimen.map(|c| {
+        let mut c = c.clone();
+        if c.closed && !c.is_ccw() {
+            c.points.reverse();
+        }
+        Polyline::new(&c)
+    });
+    let along = along_contour(samples, contour.as_ref());
+    let ctx = Context {
+        samples,
+        names: &trajectory.joint_names,
+        robot,
+        dt,
+        along,
+        contour,
+    };
+    let checks = vec![
+        check_period(&ctx),
+        check_joint_positions(&ctx),
+        check_joint_velocities(&ctx),
+        check_base_velocity(&ctx),
+        check_continuity(&ctx),
+        check_velocity_columns(&ctx),
+        check_ik_class(&ctx),
+        check_nozzle_speed(&ctx),
+        check_tip_position(&ctx),
+        check_base_clearance(&ctx),
+        CheckOutcome {
+            check: "collisions",
+            status: Status::NotChecked {
+                reason: "this version of pwm-plan has no collision model".into(),
+            },
+            worst: None,
+            unit: "",
+        },
+    ];
+    Ok(Verification {
+        samples: samples.len(),
+        period: dt,
+        duration: samples[samples.len() - 1].t - samples[0].t,
+        checks,
+    })
+}
+
+/// Distance along the contour of each row (see [`Context::along`]).
+fn along_contour(samples: &[Sample], contour: Option<&Polyline>) -> Vec<f64> {
+    let planar = |s: &Sample| Point2::new(s.nozzle.x, s.nozzle.y);
+    match contour {
+        Some(c) => samples.iter().map(|s| c.project(&planar(s)).0).collect(),
+        None => {
+            let mut out = Vec::with_capacity(samples.len());
+            let mut acc = 0.0;
+            for (i, s) in samples.iter().enumerate() {
+                if i > 0 {
+                    if s.layer != samples[i - 1].layer {
+                        acc = 0.0;
+                    } else {
+                        acc += (planar(s) - planar(&samples[i - 1])).norm();
+                    }
+                }
+                out.push(acc);
+            }
+            out
+        }
+    }
+}
+
+fn check_period(ctx: &Context) -> CheckOutcome {
+    let mut t = Tally::new("period", "s", true);
+    let s = ctx.samples;
+    if s[0].t != 0.0 {
+        t.fail(
+            || format!("the first row is at t = {} s, not 0", s[0].t),
+            || ctx.at(0, None),
+        );
+    }
+    for i in 1..s.len() {
+        let step = s[i].t - s[i - 1].t;
+        let off = (step - ctx.dt).abs();
+        t.measure(off, || ctx.at(i, None));
+        if off > PERIOD_TOLERANCE * ctx.dt {
+            t.fail(
+                || {
+                    format!(
+                        "{step:.6} s since the previous row where the period is {:.6} s \
+                         (row missing, repeated or out of order)",
+                        ctx.dt
+                    )
+                },
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}
+
+fn check_joint_positions(ctx: &Context) -> CheckOutcome {
+    let arm = &ctx.robot.arm;
+    let (lo, hi) = (arm.lower(), arm.upper());
+    let mut t = Tally::new("joint position limits", "rad of margin", false);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        for j in 0..6 {
+            let margin = (s.arm[j] - lo[j]).min(hi[j] - s.arm[j]);
+            t.measure(margin, || ctx.at(i, Some(j + 3)));
+            if margin < 0.0 {
+                t.fail(
+                    || {
+                        format!(
+                            "{:.4} rad is outside [{:.4}, {:.4}]",
+                            s.arm[j], lo[j], hi[j]
+                        )
+                    },
+                    || ctx.at(i, Some(j + 3)),
+                );
+            }
+        }
+    }
+    t.outcome()
+}
+
+fn check_joint_velocities(ctx: &Context) -> CheckOutcome {
+    let vmax = ctx.robot.arm.max_velocity();
+    let mut t = Tally::new("joint velocity limits", "of the limit", true);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        for j in 0..6 {
+            let frac = s.arm_vel[j].abs() / vmax[j];
+            t.measure(frac, || ctx.at(i, Some(j + 3)));
+            if frac > 1.0 {
+                t.fail(
+                    || {
+                        format!(
+                            "{:.3} rad/s exceeds {:.3} rad/s",
+                            s.arm_vel[j].abs(),
+                            vmax[j]
+                        )
+                    },
+                    || ctx.at(i, Some(j + 3)),
+                );
+            }
+        }
+    }
+    t.outcome()
+}
+
+/// A world-frame planar vector `(x, y, ω)` in the frame of a base at heading `theta`.
+fn in_base_frame(v: &Vector3<f64>, theta: f64) -> Vector3<f64> {
+    let (sn, cs) = theta.sin_cos();
+    Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
+}
+
+const BASE_UNITS: [&str; 3] = ["m/s along x", "m/s along y", "rad/s"];
+
+fn check_base_velocity(ctx: &Context) -> CheckOutcome {
+    let vmax = ctx.robot.base.max_velocity;
+    let mut t = Tally::new("base velocity limits", "of the limit", true);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        let local = in_base_frame(&s.base_vel, s.base.theta);
+        for a in 0..3 {
+            let frac = local[a].abs() / vmax[a];
+            t.measure(frac, || ctx.at(i, Some(a)));
+            if frac > 1.0 {
+                t.fail(
+                    || {
+                        format!(
+                            "{:.3} exceeds {:.3} ({} in the base frame)",
+                            local[a].abs(),
+                            vmax[a],
+                            BASE_UNITS[a]
+                        )
+                    },
+                    || ctx.at(i, Some(a)),
+                );
+            }
+        }
+    }
+    t.outcome()
+}
+
+fn check_continuity(ctx: &Context) -> CheckOutcome {
+    let arm_max = ctx.robot.arm.max_velocity();
+    let base_max = ctx.robot.base.max_velocity;
+    // The limit over one period, with rounding room.
+    let allowed = |limit: f64| limit * ctx.dt * (1.0 + EXACT_TOLERANCE);
+    let mut t = Tally::new("continuity", "of the one-period limit", true);
+    for i in 1..ctx.samples.len() {
+        let (a, b) = (&ctx.samples[i - 1], &ctx.samples[i]);
+        if b.layer < a.layer || b.layer > a.layer + 1 {
+            t.fail(
+                || format!("the layer goes from {} to {}", a.layer, b.layer),
+                || ctx.at(i, None),
+            );
+        }
+        for j in 0..6 {
+            let jump = (b.arm[j] - a.arm[j]).abs();
+            t.measure(jump / (arm_max[j] * ctx.dt), || ctx.at(i, Some(j + 3)));
+            if jump > allowed(arm_max[j]) {
+                t.fail(
+                    || {
+                        format!(
+                            "jumps {jump:.4} rad in one period; its velocity limit allows {:.4}",
+                            arm_max[j] * ctx.dt
+                        )
+                    },
+                    || ctx.at(i, Some(j + 3)),
+                );
+            }
+        }
+        let moved = Vector3::new(
+            b.base.x - a.base.x,
+            b.base.y - a.base.y,
+            b.base.theta - a.base.theta,
+        );
+        let local = in_base_frame(&moved, 0.5 * (a.base.theta + b.base.theta));
+        for k in 0..3 {
+            let jump = local[k].abs();
+            t.measure(jump / (base_max[k] * ctx.dt), || ctx.at(i, Some(k)));
+            if jump > allowed(base_max[k]) {
+                t.fail(
+                    || {
+                        format!(
+                            "the base jumps {jump:.4} ({}) in one period; its limit allows {:.4}",
+                            ["m along x", "m along y", "rad"][k],
+                            base_max[k] * ctx.dt
+                        )
+                    },
+                    || ctx.at(i, Some(k)),
+                );
+            }
+        }
+    }
+    t.outcome()
+}
+
+fn check_velocity_columns(ctx: &Context) -> CheckOutcome {
+    let s = ctx.samples;
+    let n = s.len();
+    let mut t = Tally::new("velocity columns", "abs. difference", true);
+    for i in 0..n {
+        // The format: central differences, one-sided at the first and last rows.
+        let (p, q) = (&s[i.saturating_sub(1)], &s[(i + 1).min(n - 1)]);
+        let span = q.t - p.t;
+        if span <= 0.0 {
+            continue; // the period check reports this row
+        }
+        let pos = |r: &Sample| -> [f64; 9] {
+            let mut v = [
+                r.base.x,
+                r.base.y,
+                r.base.theta,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            v[3..].copy_from_slice(r.arm.as_slice());
+            v
+        };
+        let vel = |r: &Sample| -> [f64; 9] {
+            let mut v = [0.0; 9];
+            v[..3].copy_from_slice(r.base_vel.as_slice());
+            v[3..].copy_from_slice(r.arm_vel.as_slice());
+            v
+        };
+        let (pp, pq, given) = (pos(p), pos(q), vel(&s[i]));
+        for j in 0..9 {
+            let expected = (pq[j] - pp[j]) / span;
+            let diff = (given[j] - expected).abs();
+            t.measure(diff, || ctx.at(i, Some(j)));
+            if diff > EXACT_TOLERANCE * expected.abs().max(1.0) {
+                t.fail(
+                    || {
+                        format!(
+                            "{}_vel is {:.6} but the positions around it give {expected:.6}: \
+                             a position or velocity was changed",
+                            ctx.names[j], given[j]
+                        )
+                    },
+                    || ctx.at(i, Some(j)),
+                );
+            }
+        }
+    }
+    t.outcome()
+}
+
+fn check_ik_class(ctx: &Context) -> CheckOutcome {
+    let arm = &ctx.robot.arm;
+    let class = ctx.robot.ik_class;
+    let mut t = Tally::new("IK class", "wrist |q5| margin, rad", false);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        t.measure(arm.singularity_margins(&s.arm).wrist, || ctx.at(i, Some(7)));
+        let found = arm.class_of(&s.arm);
+        if found != class {
+            t.fail(
+                || format!("the arm is in class {found}, not the printing class {class}"),
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}
+
+fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
+    let s = ctx.samples;
+    let step = |i: usize| s[i + 1].nozzle - s[i].nozzle;
+    let turn = |i: usize| {
+        let (a, b) = (step(i - 1), step(i));
+        a.angle(&b)
+    };
+    // Step i (row i → i+1) is straight when the steps before and after it go the same way.
+    let extruding = |i: usize| s[i].extruding && s[i + 1].extruding;
+    let straight: Vec<usize> = (1..s.len().saturating_sub(2))
+        .filter(|&i| extruding(i) && turn(i) < STRAIGHT && turn(i + 1) < STRAIGHT)
+        .collect();
+    let mut t = Tally::new("nozzle speed", "m/s", true);
+    if straight.is_empty() {
+        return CheckOutcome {
+            check: "nozzle speed",
+            status: Status::NotChecked {
+                reason: "no straight extruding stretch of three periods to measure it on".into(),
+            },
+            worst: None,
+            unit: "m/s",
+        };
+    }
+    let mut speeds: Vec<f64> = straight.iter().map(|&i| step(i).norm() / ctx.dt).collect();
+    speeds.sort_by(f64::total_cmp);
+    let v = speeds[speeds.len() / 2];
+    let tol = EXACT_TOLERANCE * v;
+    let mut on_straight = vec![false; s.len()];
+    for &i in &straight {
+        on_straight[i] = true;
+    }
+    for (i, &straight) in on_straight.iter().enumerate().take(s.len() - 1) {
+        if !extruding(i) {
+            continue;
+        }
+        let speed = step(i).norm() / ctx.dt;
+        // On a turn the chord is shorter than the path: only too fast is wrong there.
+        let bad = speed > v + tol || (straight && speed < v - tol);
+        if straight || speed > v {
+            t.measure((speed - v).abs(), || ctx.at(i + 1, None));
+        }
+        if bad {
+            t.fail(
+                || {
+                    format!(
+                        "the nozzle moves at {speed:.6} m/s while extruding; the print speed \
+                         is {v:.6} m/s"
+                    )
+                },
+                || ctx.at(i + 1, None),
+            );
+        }
+    }
+    let mut out = t.outcome();
+    out.unit = "m/s off the print speed";
+    out
+}
+
+fn check_tip_position(ctx: &Context) -> CheckOutcome {
+    let r = ctx.robot;
+    let tol = r.planning.max_tracking_error;
+    let tilt_tol = r.planning.max_orientation_error;
+    let mut t = Tally::new("tip position (forward kinematics)", "m", true);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        let tip = base_transform(&s.base, r.base.link_height) * r.arm.tip_pose(&s.arm);
+        let err = (tip.translation.vector - s.nozzle.coords).norm();
+        let axis = tip.rotation * Vector3::z();
+        let tilt = axis.angle(&-Vector3::z());
+        t.measure(err, || ctx.at(i, None));
+        if err > tol {
+            t.fail(
+                || {
+                    format!(
+                        "the joints put the tip {:.3} mm from the nozzle columns (tolerance \
+                         {:.3} mm)",
+                        err * 1e3,
+                        tol * 1e3
+                    )
+                },
+                || ctx.at(i, None),
+            );
+        } else if tilt > tilt_tol {
+            t.fail(
+                || format!("the nozzle axis is tilted {tilt:.4} rad from down (limit {tilt_tol:.4} rad)"),
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}
+
+fn check_base_clearance(ctx: &Context) -> CheckOutcome {
+    let Some(contour) = &ctx.contour else {
+        return CheckOutcome {
+            check: "base clearance",
+            status: Status::NotChecked {
+                reason: "needs the specimen drawing (--specimen FILE.svg)".into(),
+            },
+            worst: None,
+            unit: "m",
+        };
+    };
+    let r = ctx.robot;
+    let clearance = Clearance2d::new(
+        contour.points(),
+        r.process.bead_width,
+        r.base.length,
+        r.base.width,
+    );
+    let min = r.planning.base_clearance;
+    let mut t = Tally::new("base clearance", "m", false);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        let (gap, wall) = clearance.clearance(&s.base);
+        t.measure(gap, || ctx.at(i, None));
+        if gap < min {
+            let base: BasePose = s.base;
+            t.fail(
+                || {
+                    format!(
+                        "the base footprint is {:.1} mm from the bead (minimum {:.1} mm), \
+                         nearest wall point ({:.3}, {:.3}) m, base at ({:.3}, {:.3}) m",
+                        gap * 1e3,
+                        min * 1e3,
+                        wall.x,
+                        wall.y,
+                        base.x,
+                        base.y
+                    )
+                },
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}

@@ -1,0 +1,185 @@
+//! `pwm-plan verify`: a planned file passes; a file changed by hand in one value, or missing one
+//! row, is rejected with the check and the place.
+
+mod common;
+
+use common::{Scratch, pwm_plan};
+
+const PAPER: &str = include_str!("../examples/paper-specimen.svg");
+
+/// Plans the paper specimen (one layer) into `plan.csv`; returns its text.
+fn planned(s: &Scratch) -> String {
+    let svg = s.write("paper.svg", PAPER);
+    pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args([
+            "--layers",
+            "1",
+            "-q",
+            "-o",
+            "plan.csv",
+            "--report",
+            "plan.json",
+        ])
+        .assert()
+        .success();
+    std::fs::read_to_string(s.path("plan.csv")).unwrap()
+}
+
+/// Column index of `name` in the header of `csv`.
+fn column(csv: &str, name: &str) -> usize {
+    csv.lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == name)
+        .unwrap()
+}
+
+/// `csv` with field `col` of data row `row` (0-based) replaced by `f(old)`.
+fn edit(csv: &str, row: usize, col: usize, f: impl Fn(f64) -> f64) -> String {
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let mut fields: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
+    fields[col] = f(fields[col].parse().unwrap()).to_string();
+    lines[row + 1] = fields.join(",");
+    lines.join("\n") + "\n"
+}
+
+/// Runs verify on `text` written to `name`; returns (exit code, stdout + stderr).
+fn verify(s: &Scratch, name: &str, text: &str, extra: &[&str]) -> (i32, String) {
+    let p = s.write(name, text);
+    let out = pwm_plan(s.dir.path())
+        .arg("verify")
+        .arg(&p)
+        .args(extra)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code().unwrap(), text)
+}
+
+#[test]
+fn a_planned_file_verifies_and_says_what_it_did_not_check() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let (code, out) = verify(&s, "ok.csv", &csv, &[]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("verified"), "{out}");
+    assert!(out.contains("skipped base clearance"), "{out}");
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--specimen", "paper.svg"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("ok      base clearance"), "{out}");
+}
+
+#[test]
+fn one_joint_value_changed_by_hand_is_rejected_at_its_row() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // A tenth of a milliradian: well inside every limit, so only consistency can catch it.
+    let bad = edit(&csv, 1234, column(&csv, "joint_3"), |q| q + 1e-4);
+    let (code, out) = verify(&s, "edited.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("REJECTED"), "{out}");
+    assert!(
+        out.contains("FAILED  velocity columns") && out.contains("joint_3_vel"),
+        "{out}"
+    );
+    assert!(
+        out.contains("t = 12.330 s"),
+        "the row before the edit: {out}"
+    );
+    // A milliradian moves the tip beyond the tracking tolerance too.
+    let bad = edit(&csv, 1234, column(&csv, "joint_3"), |q| q + 1e-3);
+    let (code, out) = verify(&s, "edited.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  tip position"), "{out}");
+    assert!(out.contains("t = 12.340 s"), "{out}");
+}
+
+#[test]
+fn one_row_dropped_is_rejected_at_the_gap() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let mut lines: Vec<&str> = csv.lines().collect();
+    lines.remove(2001); // data row 2000, t = 20.00 s
+    let (code, out) = verify(&s, "dropped.csv", &(lines.join("\n") + "\n"), &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  period"), "{out}");
+    assert!(out.contains("t = 20.010 s"), "{out}");
+    assert!(out.contains("row missing"), "{out}");
+}
+
+#[test]
+fn a_changed_velocity_or_nozzle_column_is_rejected() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let bad = edit(&csv, 300, column(&csv, "base_theta_vel"), |v| v + 0.01);
+    let (code, out) = verify(&s, "vel.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("base_theta_vel"), "{out}");
+    let bad = edit(&csv, 300, column(&csv, "nozzle_y"), |y| y + 1e-3);
+    let (code, out) = verify(&s, "nozzle.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  tip position"), "{out}");
+    assert!(out.contains("FAILED  nozzle speed"), "{out}");
+}
+
+#[test]
+fn a_joint_over_its_limit_is_named() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let col = column(&csv, "joint_2");
+    let mut bad = csv.clone();
+    for row in 0..5 {
+        bad = edit(&bad, 100 + row, col, |_| 2.5);
+    }
+    let (code, out) = verify(&s, "limit.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(
+        out.contains("FAILED  joint position limits: 2.5000 rad is outside"),
+        "{out}"
+    );
+    assert!(out.contains("joint_2, layer 0, t = 1.000 s"), "{out}");
+    assert!(out.contains("FAILED  continuity"), "{out}");
+}
+
+#[test]
+fn base_clearance_is_checked_against_the_given_specimen() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // The same wall moved 0.5 m down: it runs under the base.
+    let shifted = PAPER.replace(
+        "<rect id=\"wall\" x=\"100\" y=\"100\"",
+        "<rect id=\"wall\" x=\"100\" y=\"600\"",
+    );
+    assert_ne!(shifted, PAPER);
+    s.write("shifted.svg", &shifted);
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--specimen", "shifted.svg"]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  base clearance"), "{out}");
+    assert!(out.contains("ok      tip position"), "{out}");
+}
+
+#[test]
+fn unreadable_or_foreign_files_are_trajectory_errors() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let (code, out) = verify(&s, "empty.csv", "", &[]);
+    assert_eq!(code, 8, "{out}");
+    let (code, out) = verify(&s, "header.csv", csv.lines().next().unwrap(), &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("no samples"), "{out}");
+    let renamed =
+        csv.replacen("joint_1,", "shoulder,", 1)
+            .replacen("joint_1_vel", "shoulder_vel", 1);
+    let (code, out) = verify(&s, "renamed.csv", &renamed, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("--robot"), "{out}");
+    let text = edit(&csv, 10, 0, |_| f64::NAN);
+    let (code, out) = verify(&s, "nan.csv", &text, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("line 12"), "{out}");
+    let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
+    assert_eq!(code, 6);
+}
