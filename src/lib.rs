@@ -17,9 +17,11 @@
 #![warn(missing_docs)]
 
 pub mod base_path;
+pub mod batch;
 pub mod checks;
 pub mod cli;
 pub mod convert;
+pub mod diagnose;
 pub mod diff_ik;
 pub mod error;
 pub mod kinematics;

@@ -2,6 +2,8 @@
 //! into a job and runs it, and every error is printed once, here, with its chain of causes and
 //! a documented exit code. One file per command.
 
+pub mod batch;
+pub mod check;
 pub mod plan;
 pub mod verify;
 
@@ -38,8 +40,12 @@ pub struct Cli {
 pub enum Command {
     /// Plan a specimen: write its trajectory and report (the default command).
     Plan(plan::RawArgs),
+    /// Plan and run every check, write nothing: a summary, or the cause, place and hints.
+    Check(check::RawArgs),
     /// Re-check an existing trajectory file from the file alone.
     Verify(verify::RawArgs),
+    /// Plan many specimens in parallel: a table, a JSON summary and JUnit XML.
+    Batch(batch::RawArgs),
 }
 
 /// An error at the edge: a message with its causes and an exit code.
@@ -90,7 +96,9 @@ pub fn main() -> u8 {
     let result = match cli.command {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
+        Some(Command::Check(args)) => check::run(args),
         Some(Command::Verify(args)) => verify::run(args),
+        Some(Command::Batch(args)) => batch::run(args),
     };
     match result {
         Ok(()) => exit_code::SUCCESS,

@@ -1,0 +1,131 @@
+//! `pwm-plan batch PATH…`: plan many specimens in parallel; a table, a JSON summary and a
+//! JUnit XML file; non-zero exit if any fails.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::Failure;
+use super::check::ProcessArgs;
+use crate::batch::{BatchOptions, Outcome, Shard, check_outputs, expand, run_batch, shard};
+use crate::error::exit_code;
+use crate::trajectory::{AtomicFile, same_file};
+
+/// Raw arguments of the batch command.
+#[derive(Debug, Args)]
+pub struct RawArgs {
+    /// Specimen files, folders (every .svg/.svgz inside, recursively) or globs (`*`, `?`, `**`).
+    #[arg(required = true, value_name = "PATH")]
+    pub paths: Vec<String>,
+    /// Process options and robot, the same for every specimen.
+    #[command(flatten)]
+    pub process: ProcessArgs,
+    /// Parallel jobs [default: one per core].
+    #[arg(short, long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Plan only the K-th of N deterministic shares of the sorted list (1-based), as
+    /// `cargo nextest --partition count:K/N` does.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// JSON summary to write.
+    #[arg(long, value_name = "FILE", default_value = "pwm-plan-batch.json")]
+    pub json: PathBuf,
+    /// JUnit XML to write.
+    #[arg(long, value_name = "FILE", default_value = "pwm-plan-batch.junit.xml")]
+    pub junit: PathBuf,
+    /// Also write each specimen's trajectory and report into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Search for hints on each infeasible specimen (re-plans several times each).
+    #[arg(long)]
+    pub hints: bool,
+    /// Print nothing but failures.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn usage(message: String) -> Failure {
+    Failure {
+        code: exit_code::USAGE,
+        message,
+    }
+}
+
+/// Runs the batch command.
+pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    if raw.jobs == Some(0) {
+        return Err(usage("--jobs must be at least 1".into()));
+    }
+    let shard_of = match &raw.shard {
+        Some(s) => Some(s.parse::<Shard>().map_err(|e| usage(e.to_string()))?),
+        None => None,
+    };
+    let all = expand(&raw.paths).map_err(|e| usage(e.to_string()))?;
+    let paths = match shard_of {
+        Some(s) => shard(&all, s),
+        None => all,
+    };
+    if raw.json == raw.junit {
+        return Err(usage(format!(
+            "the JSON summary and the JUnit XML would both be written to {}",
+            raw.json.display()
+        )));
+    }
+    for out in [&raw.json, &raw.junit] {
+        if let Some(p) = paths.iter().find(|p| *p == out || same_file(p, out)) {
+            return Err(Failure {
+                code: exit_code::OUTPUT,
+                message: format!("{}: the output path is an input", p.display()),
+            });
+        }
+    }
+    if let Some(dir) = &raw.out_dir {
+        if !dir.is_dir() {
+            return Err(Failure {
+                code: exit_code::OUTPUT,
+                message: format!("{}: --out-dir is not a folder", dir.display()),
+            });
+        }
+        check_outputs(&paths, dir).map_err(|e| usage(e.to_string()))?;
+    }
+    let (robot, options) = raw.process.resolve()?;
+    let opts = BatchOptions {
+        jobs: raw.jobs.unwrap_or(0),
+        hints: raw.hints,
+        out_dir: raw.out_dir.clone(),
+    };
+    let results = run_batch(&paths, &robot, &options, &opts).map_err(|e| Failure {
+        code: exit_code::INTERNAL,
+        message: format!("cannot start the worker threads: {e}"),
+    })?;
+    let write = |path: &PathBuf, text: String| {
+        AtomicFile::write_all(path, text.as_bytes())
+            .map_err(|e| Failure::new(exit_code::OUTPUT, &e))
+    };
+    write(&raw.json, crate::batch::to_json(&results, shard_of))?;
+    write(&raw.junit, crate::batch::to_junit(&results))?;
+    let failed: Vec<_> = results
+        .iter()
+        .filter(|r| r.outcome != Outcome::Passed)
+        .collect();
+    if !raw.quiet || !failed.is_empty() {
+        print!("{}", crate::batch::table(&results));
+    }
+    if failed.is_empty() {
+        return Ok(());
+    }
+    let mut message = format!("{} of {} specimen(s) failed:", failed.len(), results.len());
+    for r in failed {
+        let text = r.message.as_deref().unwrap_or("failed");
+        let name = r.specimen.display().to_string();
+        if text.starts_with(&name) {
+            message.push_str(&format!("\n{text}"));
+        } else {
+            message.push_str(&format!("\n{name}: {text}"));
+        }
+    }
+    Err(Failure {
+        code: exit_code::BATCH_FAILED,
+        message,
+    })
+}

@@ -1,0 +1,131 @@
+//! `pwm-plan check SPECIMEN`: plan and run every check, write nothing; on failure, say why,
+//! where, and what would work.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::Failure;
+use super::plan::load_robot;
+use crate::diagnose::diagnose;
+use crate::plan::{PlanOptions, PlanSummary, plan};
+use crate::robot::Robot;
+use crate::specimen::{Drawing, read_svg_file};
+
+/// The process options and robot, shared by `check` and `batch` (`plan` has its own, with the
+/// same names and defaults).
+#[derive(Clone, Debug, Args)]
+pub struct ProcessArgs {
+    /// Number of layers.
+    #[arg(long, default_value_t = 1)]
+    pub layers: u32,
+    /// Layer height, m [default: the robot file's, 0.01].
+    #[arg(long, value_name = "M")]
+    pub layer_height: Option<f64>,
+    /// Nozzle speed while extruding, m/s [default: the robot file's, 0.10].
+    #[arg(long, value_name = "M/S")]
+    pub speed: Option<f64>,
+    /// Output sample rate, Hz [default: the robot file's, 100].
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Lateral distance from the nozzle path to the base centre, m [default: chosen from the
+    /// arm's reach].
+    #[arg(long, value_name = "M")]
+    pub base_offset: Option<f64>,
+    /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
+    #[arg(long, value_name = "FILE.toml")]
+    pub robot: Option<PathBuf>,
+}
+
+impl ProcessArgs {
+    /// Loads the robot and applies the overrides to its defaults; refuses bad values before any
+    /// specimen is read.
+    pub fn resolve(&self) -> Result<(Robot, PlanOptions), Failure> {
+        let robot = load_robot(self.robot.as_deref()).map_err(Failure::from)?;
+        let d = PlanOptions::defaults(&robot, self.layers);
+        let options = PlanOptions {
+            layers: self.layers,
+            layer_height: self.layer_height.unwrap_or(d.layer_height),
+            speed: self.speed.unwrap_or(d.speed),
+            rate: self.rate.unwrap_or(d.rate),
+            base_offset: self.base_offset.or(d.base_offset),
+        };
+        options
+            .validate()
+            .map_err(|e| Failure::from(crate::Error::from(e)))?;
+        Ok((robot, options))
+    }
+}
+
+/// Raw arguments of the check command.
+#[derive(Debug, Args)]
+pub struct RawArgs {
+    /// The specimen drawing (SVG).
+    pub specimen: PathBuf,
+    /// Process options and robot.
+    #[command(flatten)]
+    pub process: ProcessArgs,
+    /// Do not search for hints on failure (the searches re-plan several times).
+    #[arg(long)]
+    pub no_hints: bool,
+    /// Print nothing on success.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Reads `specimen` and plans it without writing anything. On an infeasible plan the message
+/// carries the diagnosis (with hints, searched by re-planning, when `hints`).
+pub fn check_specimen(
+    specimen: &Path,
+    robot: &Robot,
+    options: &PlanOptions,
+    hints: bool,
+) -> Result<PlanSummary, Failure> {
+    let drawing: Drawing =
+        read_svg_file(specimen).map_err(|e| Failure::from(crate::Error::from(e)))?;
+    plan(&drawing, robot, options, &mut ()).map_err(|e| {
+        let code = e.exit_code();
+        let message = if hints {
+            diagnose(&e, &drawing, robot, options).to_string()
+        } else {
+            let (cause, _) = crate::diagnose::cause_of(&e);
+            format!("{e}\n  cause: {cause}")
+        };
+        Failure {
+            code,
+            message: format!("{}: {message}", specimen.display()),
+        }
+    })
+}
+
+/// The human summary of a successful check.
+pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "ok {} on {}: {} layers, {:.1} s, {} samples at {} Hz, nozzle {:.4} m/s, base offset {:.3} m",
+        specimen.display(),
+        robot.name,
+        s.layers.len(),
+        s.duration,
+        s.samples,
+        s.rate,
+        s.speed,
+        s.base_offset
+    );
+    if let Some(w) = crate::batch::worst_margin(s, robot) {
+        let _ = writeln!(out, "  worst margin: {w}");
+    }
+    out
+}
+
+/// Runs the check command.
+pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    let (robot, options) = raw.process.resolve()?;
+    let summary = check_specimen(&raw.specimen, &robot, &options, !raw.no_hints)?;
+    if !raw.quiet {
+        print!("{}", summary_text(&raw.specimen, &robot, &summary));
+    }
+    Ok(())
+}

@@ -1,0 +1,430 @@
+//! Diagnostics for a failed plan: what the cause is, where, and a hint where one can be
+//! computed.
+//!
+//! The planner stops at the first broken check with a [`PlanError`] that already carries the
+//! place (layer, time, distance along the contour, world x/y). This module names the cause in
+//! the terms a user acts on ([`Cause`]) and searches for a way out by running the planner
+//! again without writing anything:
+//!
+//! - a speed limit (joint or base) → the highest nozzle speed that plans, by bisection over
+//!   dry runs ([`max_feasible_speed`]);
+//! - a base that hits the wall or cannot reach, with a given base offset → the offset the
+//!   planner would choose itself, if that one plans ([`working_offset`]);
+//! - a base that cannot follow the contour → the narrowest gap the base would have to drive
+//!   through, with its place ([`narrowest_gap`]): a notch narrower than the base.
+
+use std::fmt;
+
+use nalgebra::{Point2, Vector2};
+use serde::Serialize;
+
+use crate::checks::{CheckKind, Location};
+use crate::plan::{PlanError, PlanOptions, plan};
+use crate::robot::Robot;
+use crate::specimen::{Contour, Drawing};
+
+/// Rate of the dry runs of the searches, Hz: coarse, as the planner's own base-path search.
+const SEARCH_RATE: f64 = 50.0;
+
+/// Bisection steps of the speed search: the speed is found to 1/2⁷ of the failing one.
+const SPEED_STEPS: usize = 7;
+
+/// Spacing of the points from which [`narrowest_gap`] measures, m (or less for short
+/// contours: at most [`GAP_PROBES`] probes).
+const GAP_SPACING: f64 = 0.01;
+
+/// Largest number of probe points of [`narrowest_gap`] (its cost is probes × segments).
+const GAP_PROBES: usize = 4000;
+
+/// Which singularity an IK class change crossed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Singularity {
+    /// q5 through 0: the wrist flipped.
+    Wrist,
+    /// The elbow stretched out.
+    Elbow,
+    /// The wrist centre crossed the J1 axis.
+    Shoulder,
+}
+
+/// Why a plan failed, in the terms a user acts on.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "cause", rename_all = "snake_case")]
+pub enum Cause {
+    /// The nozzle is beyond the arm's reach (tracking error, no IK solution, no offset).
+    OutOfReach,
+    /// An arm joint reached a position limit.
+    JointLimit {
+        /// The joint.
+        joint: String,
+    },
+    /// An arm joint exceeded its velocity limit.
+    JointSpeedLimit {
+        /// The joint.
+        joint: String,
+    },
+    /// The base exceeded a velocity limit.
+    BaseSpeedLimit {
+        /// The axis (`base_x`, `base_y` or `base_theta`, base frame).
+        axis: String,
+    },
+    /// The arm would cross a singularity and change IK class.
+    Singularity {
+        /// Which one (none when the class names could not be told apart).
+        kind: Option<Singularity>,
+    },
+    /// The base footprint does not fit beside the wall (clearance, a ring that cannot follow
+    /// the contour).
+    BaseDoesNotFit,
+    /// Something other than feasibility (a bad option, the drawing, an output file).
+    Input,
+}
+
+impl fmt::Display for Cause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Cause::OutOfReach => f.write_str("out of reach"),
+            Cause::JointLimit { joint } => write!(f, "joint limit ({joint})"),
+            Cause::JointSpeedLimit { joint } => write!(f, "joint speed limit ({joint})"),
+            Cause::BaseSpeedLimit { axis } => write!(f, "base speed limit ({axis})"),
+            Cause::Singularity { kind: Some(k) } => write!(
+                f,
+                "{} singularity",
+                match k {
+                    Singularity::Wrist => "wrist",
+                    Singularity::Elbow => "elbow",
+                    Singularity::Shoulder => "shoulder",
+                }
+            ),
+            Cause::Singularity { kind: None } => f.write_str("singularity"),
+            Cause::BaseDoesNotFit => f.write_str("base does not fit"),
+            Cause::Input => f.write_str("input"),
+        }
+    }
+}
+
+/// The place where the base would have to pass between two walls closer than it needs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NarrowGap {
+    /// Width of the gap between the walls' centrelines, m.
+    pub width: f64,
+    /// The width the base needs: footprint width, bead width and twice the clearance, m.
+    pub needed: f64,
+    /// Distance along the contour of the wall point the gap is measured from, m.
+    pub along: f64,
+    /// That wall point, world x/y, m.
+    pub from: [f64; 2],
+    /// The facing wall point, world x/y, m.
+    pub to: [f64; 2],
+}
+
+impl fmt::Display for NarrowGap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "a gap {:.3} m wide between ({:.3}, {:.3}) and ({:.3}, {:.3}) m, {:.3} m along the \
+             contour, where the base needs {:.3} m",
+            self.width, self.from[0], self.from[1], self.to[0], self.to[1], self.along, self.needed
+        )
+    }
+}
+
+/// A failed plan, explained.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Diagnosis {
+    /// The cause.
+    #[serde(flatten)]
+    pub cause: Cause,
+    /// Where, when the planner got that far.
+    pub at: Option<Location>,
+    /// The planner's message.
+    pub message: String,
+    /// The narrowest gap on the base's side, when it is narrower than the base.
+    pub narrow: Option<NarrowGap>,
+    /// What would work, when a search found it.
+    pub hints: Vec<String>,
+}
+
+impl fmt::Display for Diagnosis {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}\n  cause: {}", self.message, self.cause)?;
+        if let Some(n) = &self.narrow {
+            write!(f, "\n  narrow place: {n}")?;
+        }
+        for h in &self.hints {
+            write!(f, "\n  hint: {h}")?;
+        }
+        Ok(())
+    }
+}
+
+/// The cause of a plan error, and its place if it has one.
+pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
+    match e {
+        PlanError::Violation(v) => {
+            let joint = || v.at.joint.clone().unwrap_or_else(|| "?".into());
+            let cause = match v.kind {
+                CheckKind::JointPosition => Cause::JointLimit { joint: joint() },
+                CheckKind::JointVelocity => Cause::JointSpeedLimit { joint: joint() },
+                CheckKind::BaseVelocity => Cause::BaseSpeedLimit { axis: joint() },
+                CheckKind::IkClass => Cause::Singularity {
+                    kind: crossed(&v.detail),
+                },
+                CheckKind::Tracking => Cause::OutOfReach,
+                CheckKind::BaseClearance => Cause::BaseDoesNotFit,
+            };
+            (cause, Some(v.at.clone()))
+        }
+        PlanError::Start { at, .. } => (Cause::OutOfReach, Some(at.clone())),
+        PlanError::NoReach { .. } => (Cause::OutOfReach, None),
+        PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
+        PlanError::InvalidOption { .. } | PlanError::ContourCount { .. } | PlanError::Output(_) => {
+            (Cause::Input, None)
+        }
+    }
+}
+
+/// Which part of the class differs in a "left class A for B" message (the checker's wording;
+/// classes print as "shoulder …, elbow …, wrist …").
+fn crossed(detail: &str) -> Option<Singularity> {
+    let (from, to) = detail.split_once(" for ")?;
+    let part = |text: &str, name: &str| -> Option<String> {
+        let rest = &text[text.find(name)? + name.len()..];
+        rest.split([',', ' '])
+            .find(|w| !w.is_empty())
+            .map(String::from)
+    };
+    [
+        ("wrist", Singularity::Wrist),
+        ("elbow", Singularity::Elbow),
+        ("shoulder", Singularity::Shoulder),
+    ]
+    .into_iter()
+    .find(|(name, _)| part(from, name) != part(to, name))
+    .map(|(_, s)| s)
+}
+
+/// Whether `opts` plans `drawing` (a dry run: nothing is written).
+fn plans(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Result<f64, PlanError> {
+    plan(drawing, robot, opts, &mut ()).map(|s| s.base_path_length)
+}
+
+/// The highest nozzle speed below `opts.speed` that plans, to within 1/128 of it, rounded down
+/// to 0.1 mm/s and checked at the requested rate; `None` when even the lowest tried fails.
+pub fn max_feasible_speed(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+    let at = |speed: f64, rate: f64| PlanOptions {
+        speed,
+        rate,
+        ..*opts
+    };
+    let search_rate = opts.rate.min(SEARCH_RATE);
+    let (mut lo, mut hi) = (opts.speed / 2f64.powi(SPEED_STEPS as i32), opts.speed);
+    if plans(drawing, robot, &at(lo, search_rate)).is_err() {
+        return None;
+    }
+    for _ in 0..SPEED_STEPS {
+        let mid = 0.5 * (lo + hi);
+        if plans(drawing, robot, &at(mid, search_rate)).is_ok() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // The search ran coarse: step down until the real rate agrees, on a 0.1 mm/s grid so the
+    // speed printed is the speed checked.
+    let step = opts.speed / 2f64.powi(SPEED_STEPS as i32);
+    lo = (lo * 1e4).floor() / 1e4;
+    while lo > 0.0 {
+        if plans(drawing, robot, &at(lo, opts.rate)).is_ok() {
+            return Some(lo);
+        }
+        lo = ((lo - step) * 1e4).floor() / 1e4;
+    }
+    None
+}
+
+/// A base offset that plans, when the failing plan had one given: the one the planner picks
+/// from the arm's reach. `None` if the offset was not given or the planner's own fails too.
+pub fn working_offset(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+    opts.base_offset?;
+    let auto = PlanOptions {
+        base_offset: None,
+        ..*opts
+    };
+    plan(drawing, robot, &auto, &mut ())
+        .ok()
+        .map(|s| s.base_offset)
+}
+
+/// The narrowest gap, on the side the base drives, between two parts of `contour`, when it is
+/// narrower than the base needs (footprint width + bead width + twice the clearance).
+///
+/// From points spaced along the contour, a ray goes out along the normal on the base's side
+/// (outside a closed contour; either side of an open one, which may be printed from either
+/// end) to the first other wall it meets; the shortest such ray is the gap.
+pub fn narrowest_gap(contour: &Contour, robot: &Robot) -> Option<NarrowGap> {
+    let needed = robot.base.width + robot.process.bead_width + 2.0 * robot.planning.base_clearance;
+    let mut c = contour.clone();
+    if c.closed && !c.is_ccw() {
+        c.points.reverse();
+    }
+    let mut pts = c.points.clone();
+    if c.closed {
+        pts.push(pts[0]);
+    }
+    let segs: Vec<(Point2<f64>, Point2<f64>)> = pts.windows(2).map(|w| (w[0], w[1])).collect();
+    let length: f64 = segs.iter().map(|(a, b)| (b - a).norm()).sum();
+    if segs.is_empty() || length <= 0.0 {
+        return None;
+    }
+    let spacing = GAP_SPACING.max(length / GAP_PROBES as f64);
+    let sides: &[f64] = if c.closed { &[1.0] } else { &[1.0, -1.0] };
+    let mut best: Option<NarrowGap> = None;
+    let mut along0 = 0.0;
+    for (k, (a, b)) in segs.iter().enumerate() {
+        let d = b - a;
+        let len = d.norm();
+        if len <= 0.0 {
+            continue;
+        }
+        let t = d / len;
+        // Right of the direction of travel: outside a counter-clockwise loop.
+        let right = Vector2::new(t.y, -t.x);
+        let probes = (len / spacing).ceil() as usize;
+        for p in 0..probes {
+            let f = (p as f64 + 0.5) / probes as f64;
+            let origin = a + d * f;
+            for &side in sides {
+                let dir = right * side;
+                let hit = segs
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != k)
+                    .filter_map(|(_, (c0, c1))| ray_segment(&origin, &dir, c0, c1))
+                    .fold(f64::INFINITY, f64::min);
+                if hit < needed && best.as_ref().is_none_or(|g| hit < g.width) {
+                    let to = origin + dir * hit;
+                    best = Some(NarrowGap {
+                        width: hit,
+                        needed,
+                        along: along0 + f * len,
+                        from: [origin.x, origin.y],
+                        to: [to.x, to.y],
+                    });
+                }
+            }
+        }
+        along0 += len;
+    }
+    best
+}
+
+/// Distance along the ray `o + s·dir` (s > 0, `dir` unit) to segment `a–b`, if it meets it.
+fn ray_segment(
+    o: &Point2<f64>,
+    dir: &Vector2<f64>,
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+) -> Option<f64> {
+    let e = b - a;
+    let denom = dir.x * e.y - dir.y * e.x;
+    if denom.abs() < 1e-12 {
+        return None;
+    }
+    let w = a - o;
+    let s = (w.x * e.y - w.y * e.x) / denom;
+    let u = (w.x * dir.y - w.y * dir.x) / denom;
+    (s > 1e-9 && (0.0..=1.0).contains(&u)).then_some(s)
+}
+
+/// Explains `error`, the failure of planning `drawing` with `opts`, and searches for hints.
+///
+/// The searches re-plan (dry runs only), so this costs several plans: call it once per
+/// failure, not in a loop.
+pub fn diagnose(
+    error: &PlanError,
+    drawing: &Drawing,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Diagnosis {
+    let (cause, at) = cause_of(error);
+    let mut hints = Vec::new();
+    let contour = match drawing.contours.as_slice() {
+        [c] => Some(c),
+        _ => None,
+    };
+    let narrow = match (&cause, contour) {
+        (Cause::BaseDoesNotFit | Cause::OutOfReach | Cause::JointLimit { .. }, Some(c)) => {
+            narrowest_gap(c, robot)
+        }
+        _ => None,
+    };
+    if let Some(n) = &narrow {
+        hints.push(format!(
+            "widen the gap at ({:.3}, {:.3}) m to at least {:.3} m, or print that part \
+             separately",
+            0.5 * (n.from[0] + n.to[0]),
+            0.5 * (n.from[1] + n.to[1]),
+            n.needed
+        ));
+    }
+    match &cause {
+        Cause::JointSpeedLimit { .. } | Cause::BaseSpeedLimit { .. } => {
+            match max_feasible_speed(drawing, robot, opts) {
+                Some(v) => hints.push(format!(
+                    "the highest nozzle speed that plans is about {v:.4} m/s (--speed {v:.4})"
+                )),
+                None => hints.push(format!(
+                    "no nozzle speed down to {:.4} m/s plans",
+                    opts.speed / 2f64.powi(SPEED_STEPS as i32)
+                )),
+            }
+        }
+        Cause::BaseDoesNotFit
+        | Cause::OutOfReach
+        | Cause::JointLimit { .. }
+        | Cause::Singularity { .. } => {
+            if let Some(d) = working_offset(drawing, robot, opts) {
+                hints.push(format!(
+                    "base offset {d:.3} m plans (--base-offset {d:.3}, or leave it out to let \
+                     the planner choose)"
+                ));
+            }
+        }
+        Cause::Input => {}
+    }
+    Diagnosis {
+        cause,
+        at,
+        message: error.to_string(),
+        narrow,
+        hints,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossed_singularity_from_the_class_names() {
+        let d = "the arm left class shoulder back, elbow up, wrist flip for shoulder back, elbow up, wrist no-flip";
+        assert_eq!(crossed(d), Some(Singularity::Wrist));
+        let d = "the arm left class shoulder back, elbow up, wrist flip for shoulder front, elbow up, wrist flip";
+        assert_eq!(crossed(d), Some(Singularity::Shoulder));
+        assert_eq!(crossed("something else"), None);
+    }
+
+    #[test]
+    fn ray_meets_segment() {
+        let o = Point2::new(0.0, 0.0);
+        let dir = Vector2::new(1.0, 0.0);
+        let hit = ray_segment(&o, &dir, &Point2::new(2.0, -1.0), &Point2::new(2.0, 1.0));
+        assert_eq!(hit, Some(2.0));
+        assert_eq!(
+            ray_segment(&o, &dir, &Point2::new(-2.0, -1.0), &Point2::new(-2.0, 1.0)),
+            None
+        );
+    }
+}

@@ -1,0 +1,122 @@
+//! `pwm-plan check`: plans and checks, writes nothing, and on failure names the cause, the
+//! place and a hint.
+
+mod common;
+
+use common::{Scratch, pwm_plan};
+
+const PAPER: &str = include_str!("../examples/paper-specimen.svg");
+const NOTCH: &str = include_str!("../examples/notch.svg");
+
+fn run(s: &Scratch, args: &[&str]) -> (i32, String, String) {
+    let out = pwm_plan(s.dir.path()).args(args).output().unwrap();
+    (
+        out.status.code().unwrap(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Files in the scratch folder other than `keep`.
+fn left(s: &Scratch, keep: &[&str]) -> Vec<String> {
+    std::fs::read_dir(s.dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !keep.contains(&n.as_str()))
+        .collect()
+}
+
+#[test]
+fn check_passes_with_the_worst_margin_and_writes_nothing() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    let (code, out, err) = run(&s, &["check", "paper.svg", "--layers", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("ok paper.svg"), "{out}");
+    assert!(out.contains("worst margin: joint position margin"), "{out}");
+    assert!(left(&s, &["paper.svg"]).is_empty());
+}
+
+#[test]
+fn a_notch_narrower_than_the_base_is_refused_with_its_place() {
+    let s = Scratch::new();
+    s.write("notch.svg", NOTCH);
+    let (code, _, err) = run(&s, &["check", "notch.svg"]);
+    assert_eq!(code, 5, "{err}");
+    // The notch is 0.5 m wide, x = 1.05 … 1.55 m, its mouth at y = -0.1 m.
+    assert!(err.contains("narrow place: a gap 0.500 m wide"), "{err}");
+    assert!(
+        err.contains("(1.550, -0.105)") && err.contains("(1.050, -0.105)"),
+        "{err}"
+    );
+    assert!(err.contains("where the base needs 0.923 m"), "{err}");
+    assert!(
+        err.contains("hint: widen the gap at (1.300, -0.105) m"),
+        "{err}"
+    );
+    // And the planner's own place of failure: on the notch's wall.
+    assert!(err.contains("nozzle at (1.550,"), "{err}");
+    assert!(left(&s, &["notch.svg"]).is_empty());
+}
+
+#[test]
+fn a_speed_limit_gets_the_highest_speed_that_plans() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--speed", "1.5"]);
+    assert_eq!(code, 5, "{err}");
+    assert!(
+        err.contains("cause: base speed limit (base_theta)"),
+        "{err}"
+    );
+    let hint = err
+        .lines()
+        .find(|l| l.contains("hint: the highest nozzle speed that plans"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let speed: f64 = hint
+        .split("--speed ")
+        .nth(1)
+        .unwrap()
+        .trim_end_matches(')')
+        .parse()
+        .unwrap();
+    assert!(speed > 0.1 && speed < 1.5, "{speed}");
+    // The hint is true: that speed plans, and a little more does not.
+    let v = format!("{speed}");
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--speed", &v]);
+    assert_eq!(code, 0, "{err}");
+    // The search resolves 1/128 of the failing speed: two steps more does not plan.
+    let v = format!("{}", speed + 2.0 * 1.5 / 128.0);
+    let (code, _, _) = run(&s, &["check", "paper.svg", "--speed", &v, "--no-hints"]);
+    assert_eq!(code, 5);
+}
+
+#[test]
+fn a_given_base_offset_that_hits_the_wall_gets_one_that_works() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--base-offset", "0.3"]);
+    assert_eq!(code, 5, "{err}");
+    assert!(err.contains("cause: base does not fit"), "{err}");
+    let hint = err
+        .lines()
+        .find(|l| l.contains("hint: base offset"))
+        .unwrap_or_else(|| panic!("{err}"));
+    let d = hint.split("--base-offset ").nth(1).unwrap();
+    let d = d.split(',').next().unwrap();
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--base-offset", d]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn check_uses_the_same_exit_codes_as_plan() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    assert_eq!(run(&s, &["check", "missing.svg"]).0, 3);
+    assert_eq!(run(&s, &["check", "paper.svg", "--layers", "0"]).0, 2);
+    assert_eq!(
+        run(&s, &["check", "paper.svg", "--robot", "none.toml"]).0,
+        4
+    );
+    assert_eq!(run(&s, &["check"]).0, 2);
+}
