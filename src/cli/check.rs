@@ -18,20 +18,20 @@ use crate::specimen::{Drawing, read_svg_file};
 #[derive(Clone, Debug, Args)]
 pub struct ProcessArgs {
     /// Number of layers.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub layers: u32,
     /// Layer height, m [default: the robot file's, 0.01].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub layer_height: Option<f64>,
     /// Nozzle speed while extruding, m/s [default: the robot file's, 0.10].
-    #[arg(long, value_name = "M/S")]
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
     pub speed: Option<f64>,
     /// Output sample rate, Hz [default: the robot file's, 100].
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Lateral distance from the nozzle path to the base centre, m [default: chosen from the
     /// arm's reach].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub base_offset: Option<f64>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]

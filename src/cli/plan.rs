@@ -21,20 +21,20 @@ pub struct RawArgs {
     #[arg(required = true)]
     pub specimen: Option<PathBuf>,
     /// Number of layers.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub layers: u32,
     /// Layer height, m [default: the robot file's, 0.01].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub layer_height: Option<f64>,
     /// Nozzle speed while extruding, m/s [default: the robot file's, 0.10].
-    #[arg(long, value_name = "M/S")]
+    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
     pub speed: Option<f64>,
     /// Output sample rate, Hz [default: the robot file's, 100].
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Lateral distance from the nozzle path to the base centre, m [default: chosen from the
     /// arm's reach].
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub base_offset: Option<f64>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
@@ -138,15 +138,40 @@ impl PlanJob {
             base_offset: o.base_offset.or(defaults.base_offset),
         };
         options.validate().map_err(crate::Error::from)?;
+        for path in [&self.output, &self.report] {
+            if path.is_dir() {
+                return Err(OutputError::Io {
+                    path: path.clone(),
+                    source: std::io::Error::new(
+                        std::io::ErrorKind::IsADirectory,
+                        "is a folder, not a file",
+                    ),
+                }
+                .into());
+            }
+        }
+        // Both temporary files exist before planning starts, so an unwritable report cannot
+        // leave a trajectory without its report.
         let file = AtomicFile::create(&self.output)?;
+        let mut report_file = AtomicFile::create(&self.report)?;
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = plan(&drawing, &robot, &options, &mut sink)?;
-        sink.finish()?.commit()?;
         let specimen = self.specimen.to_string_lossy();
         let output = self.output.to_string_lossy();
         let report = Report::new(&specimen, &options, &robot, &summary, Some(&output));
-        AtomicFile::write_all(&self.report, report.to_json().as_bytes())?;
+        std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
+            |source| OutputError::Io {
+                path: self.report.clone(),
+                source,
+            },
+        )?;
+        sink.finish()?.commit()?;
+        if let Err(e) = report_file.commit() {
+            // The trajectory is already in place: take it back rather than leave half a plan.
+            let _ = std::fs::remove_file(&self.output);
+            return Err(e.into());
+        }
         Ok((summary, options, robot))
     }
 }
@@ -230,7 +255,17 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
-    let (summary, _, robot) = job.run()?;
+    let (summary, _, robot) = job.run().map_err(|e| {
+        let infeasible = e.exit_code() == exit_code::INFEASIBLE;
+        let mut f = Failure::from(e);
+        if infeasible {
+            f.message.push_str(
+                "\n  hint: `pwm-plan check SPECIMEN` with the same process options names the cause and searches \
+                 for a speed or base offset that works",
+            );
+        }
+        f
+    })?;
     if !quiet {
         print!("{}", summary_text(&job, &robot, &summary));
     }

@@ -1,0 +1,232 @@
+//! A fast deterministic mutator for the stable fuzz harness (`fuzz/readers.rs`) and the short
+//! run in the test suite: no nightly, no dependency, the same inputs for the same seed.
+#![allow(dead_code)]
+
+/// xorshift64*: fast and good enough to pick mutations.
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed (any value; 0 is remapped).
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// The next 64 random bits.
+    pub fn next(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 12;
+        x ^= x << 25;
+        x ^= x >> 27;
+        self.0 = x;
+        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    /// Uniform in `0..n` (n > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+/// Tokens that reach the readers' edge cases: numbers at the edges of f64, units, XML syntax,
+/// SVG shapes and transforms, TOML and URDF syntax.
+pub const TOKENS: &[&str] = &[
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "0",
+    "-0",
+    "-1",
+    "1e30",
+    "1e-30",
+    "4294967296",
+    "18446744073709551616",
+    "0.0000001",
+    "999999999",
+    "mm",
+    "cm",
+    "in",
+    "pt",
+    "pc",
+    "px",
+    "%",
+    "em",
+    "furlong",
+    "<",
+    ">",
+    "/>",
+    "</",
+    "<!--",
+    "-->",
+    "<![CDATA[",
+    "]]>",
+    "&amp;",
+    "&#0;",
+    "&#x10FFFF;",
+    "\"",
+    "'",
+    "=",
+    " ",
+    "\n",
+    "\0",
+    "\u{FEFF}",
+    "é",
+    "<svg>",
+    "</svg>",
+    "<g>",
+    "</g>",
+    "<defs>",
+    "<use href=\"#wall\"/>",
+    " transform=\"scale(1e30)\"",
+    " transform=\"rotate(90)\"",
+    " transform=\"matrix(0 0 0 0 0 0)\"",
+    " viewBox=\"0 0 0 0\"",
+    " width=\"0\"",
+    " height=\"-1\"",
+    "<rect width=\"1\" height=\"1\"/>",
+    "<path d=\"M0 0 L1e9 1e9 Z\"/>",
+    "<circle r=\"1e-9\"/>",
+    "<polygon points=\"0,0 1,1\"/>",
+    "<text>x</text>",
+    " d=\"M 0 0 A 1 1 0 0 1 NaN 1\"",
+    "M",
+    "L",
+    "C",
+    "Q",
+    "A",
+    "Z",
+    "z",
+    "H",
+    "V",
+    ",",
+    "[",
+    "]",
+    "{",
+    "}",
+    "[base]",
+    "[arm]",
+    "[process]",
+    "[planning]",
+    "max_velocity = [0, 0, 0]",
+    "layer_height = -1",
+    "rate = 1e308",
+    "urdf = \"\"",
+    "ik_class = { shoulder = \"front\", elbow = \"down\", wrist = \"flip\" }",
+    "<joint",
+    "<link name=\"nozzle_tip\"/>",
+    "type=\"fixed\"",
+    "type=\"continuous\"",
+    "type=\"prismatic\"",
+    "<limit lower=\"1\" upper=\"-1\" effort=\"1\" velocity=\"0\"/>",
+    "<axis xyz=\"0 0 0\"/>",
+    "<origin xyz=\"NaN 0 0\" rpy=\"0 0 0\"/>",
+    "xyz=\"1e308 1e308 1e308\"",
+];
+
+/// One random mutation of `data`, in place; `seeds` are other inputs to splice from.
+pub fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]]) {
+    let len = data.len();
+    match rng.below(10) {
+        // Flip a bit.
+        0 if len > 0 => {
+            let i = rng.below(len);
+            data[i] ^= 1 << rng.below(8);
+        }
+        // Set a random byte.
+        1 if len > 0 => {
+            let i = rng.below(len);
+            data[i] = rng.next() as u8;
+        }
+        // Delete a range.
+        2 if len > 0 => {
+            let i = rng.below(len);
+            let n = 1 + rng.below((len - i).min(64));
+            data.drain(i..i + n);
+        }
+        // Duplicate a range.
+        3 if len > 0 => {
+            let i = rng.below(len);
+            let n = 1 + rng.below((len - i).min(64));
+            let chunk = data[i..i + n].to_vec();
+            let at = rng.below(data.len() + 1);
+            data.splice(at..at, chunk);
+        }
+        // Truncate.
+        4 if len > 0 => data.truncate(rng.below(len)),
+        // Splice a piece of another seed.
+        5 if !seeds.is_empty() => {
+            let other = seeds[rng.below(seeds.len())];
+            if !other.is_empty() {
+                let i = rng.below(other.len());
+                let n = 1 + rng.below((other.len() - i).min(256));
+                let at = rng.below(data.len() + 1);
+                data.splice(at..at, other[i..i + n].iter().copied());
+            }
+        }
+        // Replace a number with an edge value.
+        6 => {
+            let digits: Vec<usize> = (0..len).filter(|&i| data[i].is_ascii_digit()).collect();
+            if !digits.is_empty() {
+                let i = digits[rng.below(digits.len())];
+                let mut j = i;
+                while j < data.len() && (data[j].is_ascii_digit() || data[j] == b'.') {
+                    j += 1;
+                }
+                let t = TOKENS[rng.below(15)];
+                data.splice(i..j, t.bytes());
+            }
+        }
+        // Insert random bytes.
+        7 => {
+            let n = 1 + rng.below(16);
+            let at = rng.below(len + 1);
+            let bytes: Vec<u8> = (0..n).map(|_| rng.next() as u8).collect();
+            data.splice(at..at, bytes);
+        }
+        // Insert a token.
+        _ => {
+            let t = TOKENS[rng.below(TOKENS.len())];
+            let at = rng.below(len + 1);
+            data.splice(at..at, t.bytes());
+        }
+    }
+}
+
+/// A new input: a seed with one mutation, or (one time in four) 2–8 stacked.
+pub fn input(rng: &mut Rng, seeds: &[&[u8]]) -> Vec<u8> {
+    let mut data = seeds[rng.below(seeds.len())].to_vec();
+    // Mostly one mutation, so many inputs stay valid enough to reach deep; sometimes a stack.
+    let n = if rng.below(4) == 0 {
+        2 + rng.below(7)
+    } else {
+        1
+    };
+    for _ in 0..n {
+        mutate(rng, &mut data, seeds);
+    }
+    data
+}
+
+/// SVG seeds: the examples and the reader's test files.
+pub const SVG_SEEDS: &[&[u8]] = &[
+    include_bytes!("../examples/paper-specimen.svg"),
+    include_bytes!("../examples/circle.svg"),
+    include_bytes!("../examples/concave.svg"),
+    include_bytes!("../examples/open-wall.svg"),
+    include_bytes!("../examples/notch.svg"),
+    include_bytes!("../tests/data/svg/curves.svg"),
+    include_bytes!("../tests/data/svg/defs-use.svg"),
+    include_bytes!("../tests/data/svg/nested-transform.svg"),
+    include_bytes!("../tests/data/svg/units-cm-viewbox.svg"),
+    include_bytes!("../tests/data/svg/units-in.svg"),
+    include_bytes!("../tests/data/svg/viewbox-offset.svg"),
+    include_bytes!("../tests/data/svg/text-only.svg"),
+    include_bytes!("../tests/data/svg/zero-rect.svg"),
+    include_bytes!("../tests/data/svg/paper-specimen.svgz"),
+];
+
+/// The built-in robot files.
+pub const TOML: &str = include_str!("../robots/ridgeback_vs087.toml");
+/// The built-in URDF.
+pub const URDF: &str = include_str!("../robots/ridgeback_vs087.urdf");

@@ -1,0 +1,128 @@
+//! Stable fuzz harness over the input readers: the specimen reader (SVG bytes), the robot
+//! reader (TOML and URDF text) and the trajectory reader with `verify` behind it.
+//!
+//! ```text
+//! cargo run --example fuzz_readers -- [INPUTS] [SEED]
+//! ```
+//!
+//! Inputs are seeds from the repository mutated by `fuzz/mutate.rs` (deterministic for a
+//! seed). Every 100th drawing the specimen reader accepts is also planned (one layer, 10 Hz, no
+//! output), so the geometry stages see the odd shapes too. Every input runs under `catch_unwind`; the first panic saves the input to
+//! `fuzz/crashes/` and exits 1. cargo-fuzz would need a nightly toolchain; this needs none.
+
+#[path = "mutate.rs"]
+mod mutate;
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+use std::time::Instant;
+
+use mutate::{Rng, SVG_SEEDS, TOML, URDF, input};
+use pwm_plan::plan::{PlanOptions, plan};
+use pwm_plan::robot::Robot;
+use pwm_plan::specimen::read_svg;
+use pwm_plan::trajectory::{CsvSink, Sample, read_trajectory_from};
+
+/// A short real trajectory (the circle example, one layer, 10 Hz) as CSV, to mutate.
+fn trajectory_seed(robot: &Robot) -> Vec<u8> {
+    let drawing = read_svg(SVG_SEEDS[1], "circle.svg").expect("the example reads");
+    let mut opts = PlanOptions::defaults(robot, 1);
+    opts.rate = 10.0;
+    let mut samples: Vec<Sample> = Vec::new();
+    plan(&drawing, robot, &opts, &mut samples).expect("the example plans");
+    let mut sink = CsvSink::new(Vec::new(), &robot.joint_names, Path::new("seed.csv")).unwrap();
+    for s in &samples {
+        pwm_plan::trajectory::SampleSink::push(&mut sink, s).unwrap();
+    }
+    sink.finish().unwrap()
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let total: u64 = args.next().map_or(100_000, |a| a.parse().expect("INPUTS"));
+    let seed: u64 = args.next().map_or(1, |a| a.parse().expect("SEED"));
+    let robot = Robot::builtin().expect("the built-in robot loads");
+    let traj_seed = trajectory_seed(&robot);
+    let toml_seeds: Vec<&[u8]> = vec![TOML.as_bytes()];
+    let urdf_seeds: Vec<&[u8]> = vec![URDF.as_bytes()];
+    let traj_seeds: Vec<&[u8]> = vec![&traj_seed];
+    let mut rng = Rng::new(seed);
+    // Targets: [svg, toml, urdf, trajectory]; counts of (accepted, refused).
+    let mut counts = [[0u64; 2]; 4];
+    let names = [
+        "specimen SVG",
+        "robot TOML",
+        "robot URDF",
+        "trajectory CSV + verify",
+    ];
+    let start = Instant::now();
+    let mut accepted_svg = 0u64;
+    // Plans of accepted drawings: (planned, refused).
+    let mut planned = [0u64; 2];
+    // Half the inputs go to the specimen reader, the rest are shared by the other three.
+    for n in 0..total {
+        let target = if n % 2 == 0 {
+            0
+        } else {
+            1 + (n / 2 % 3) as usize
+        };
+        let data = match target {
+            0 => input(&mut rng, SVG_SEEDS),
+            1 => input(&mut rng, &toml_seeds),
+            2 => input(&mut rng, &urdf_seeds),
+            _ => input(&mut rng, &traj_seeds),
+        };
+        let outcome = catch_unwind(AssertUnwindSafe(|| match target {
+            0 => match read_svg(&data, "fuzz.svg") {
+                Ok(drawing) => {
+                    accepted_svg += 1;
+                    if accepted_svg % 100 == 0 {
+                        let mut opts = PlanOptions::defaults(&robot, 1);
+                        opts.rate = 10.0;
+                        planned[usize::from(plan(&drawing, &robot, &opts, &mut ()).is_err())] += 1;
+                    }
+                    true
+                }
+                Err(_) => false,
+            },
+            1 => Robot::from_strs(&String::from_utf8_lossy(&data), URDF, "fuzz.toml").is_ok(),
+            2 => Robot::from_strs(TOML, &String::from_utf8_lossy(&data), "fuzz").is_ok(),
+            _ => match read_trajectory_from(&data[..], Path::new("fuzz.csv")) {
+                Ok(t) => {
+                    let _ = pwm_plan::verify::verify(&t, &robot, None);
+                    true
+                }
+                Err(_) => false,
+            },
+        }));
+        match outcome {
+            Ok(ok) => counts[target][usize::from(!ok)] += 1,
+            Err(_) => {
+                let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/crashes");
+                let _ = std::fs::create_dir_all(&dir);
+                let file = dir.join(format!("{}-seed{seed}-input{n}", target));
+                let _ = std::fs::write(&file, &data);
+                eprintln!(
+                    "PANIC on input {n} ({}), saved to {}",
+                    names[target],
+                    file.display()
+                );
+                std::process::exit(1);
+            }
+        }
+        if (n + 1) % 100_000 == 0 {
+            eprintln!("{} inputs, {:.0} s", n + 1, start.elapsed().as_secs_f64());
+        }
+    }
+    println!(
+        "{total} inputs (seed {seed}) in {:.1} s, no panic",
+        start.elapsed().as_secs_f64()
+    );
+    for (name, [ok, refused]) in names.iter().zip(counts) {
+        println!("  {name:<24} {ok:>9} accepted {refused:>9} refused");
+    }
+    println!(
+        "  {:<24} {:>9} planned  {:>9} infeasible or refused",
+        "plan (every 100th drawing)", planned[0], planned[1]
+    );
+}

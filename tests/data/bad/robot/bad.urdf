@@ -1,0 +1,1 @@
+<robot name="x"><link name="world"/><joint name="base_x" type="prismatic">
