@@ -416,6 +416,92 @@ mod tests {
         assert_eq!(crossed("something else"), None);
     }
 
+    fn violation(kind: CheckKind, joint: Option<&str>, detail: &str) -> PlanError {
+        PlanError::Violation(Box::new(crate::checks::Violation {
+            kind,
+            detail: detail.into(),
+            at: Location {
+                t: 1.5,
+                sample: 150,
+                layer: 2,
+                along: 0.7,
+                x: 1.0,
+                y: -0.5,
+                joint: joint.map(String::from),
+            },
+        }))
+    }
+
+    #[test]
+    fn every_check_maps_to_a_cause_with_its_place() {
+        let cases = [
+            (
+                CheckKind::JointPosition,
+                Some("joint_2"),
+                "joint limit (joint_2)",
+            ),
+            (
+                CheckKind::JointVelocity,
+                Some("joint_4"),
+                "joint speed limit (joint_4)",
+            ),
+            (
+                CheckKind::BaseVelocity,
+                Some("base_theta"),
+                "base speed limit (base_theta)",
+            ),
+            (CheckKind::Tracking, None, "out of reach"),
+            (CheckKind::BaseClearance, None, "base does not fit"),
+        ];
+        for (kind, joint, text) in cases {
+            let (cause, at) = cause_of(&violation(kind, joint, "x"));
+            assert_eq!(cause.to_string(), text);
+            assert_eq!(at.unwrap().layer, 2);
+        }
+        let e = violation(
+            CheckKind::IkClass,
+            None,
+            "the arm left class shoulder back, elbow up, wrist flip for shoulder back, elbow down, wrist flip",
+        );
+        assert_eq!(cause_of(&e).0.to_string(), "elbow singularity");
+    }
+
+    #[test]
+    fn the_narrowest_gap_is_the_notch_and_a_plain_wall_has_none() {
+        let robot = Robot::builtin().unwrap();
+        let rect = Contour {
+            points: [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (0.0, 1.0)]
+                .map(|(x, y)| Point2::new(x, y))
+                .to_vec(),
+            closed: true,
+        };
+        assert_eq!(narrowest_gap(&rect, &robot), None);
+        // A 0.3 m notch, 0.4 m deep, in the top edge (drawn clockwise: the reader's order
+        // does not matter).
+        let notch = Contour {
+            points: [
+                (0.0, 0.0),
+                (0.0, 1.0),
+                (0.85, 1.0),
+                (0.85, 0.6),
+                (1.15, 0.6),
+                (1.15, 1.0),
+                (2.0, 1.0),
+                (2.0, 0.0),
+            ]
+            .map(|(x, y)| Point2::new(x, y))
+            .to_vec(),
+            closed: true,
+        };
+        let g = narrowest_gap(&notch, &robot).unwrap();
+        assert!((g.width - 0.3).abs() < 1e-9, "{g}");
+        let mid_x = 0.5 * (g.from[0] + g.to[0]);
+        assert!(
+            (mid_x - 1.0).abs() < 1e-9 && g.from[1] > 0.6 && g.from[1] < 1.0,
+            "{g}"
+        );
+    }
+
     #[test]
     fn ray_meets_segment() {
         let o = Point2::new(0.0, 0.0);

@@ -183,3 +183,69 @@ fn unreadable_or_foreign_files_are_trajectory_errors() {
     let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
     assert_eq!(code, 6);
 }
+
+#[test]
+fn every_example_verifies_at_an_odd_rate_over_several_layers() {
+    let s = Scratch::new();
+    for name in ["circle", "concave", "open-wall", "notch"] {
+        let text = std::fs::read_to_string(format!(
+            "{}/examples/{name}.svg",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let svg = s.write(&format!("{name}.svg"), &text);
+        let ok = pwm_plan(s.dir.path())
+            .arg(&svg)
+            .args([
+                "--layers", "2", "--rate", "37", "-q", "-o", "x.csv", "--report", "x.json",
+            ])
+            .output()
+            .unwrap();
+        if name == "notch" {
+            assert_eq!(ok.status.code(), Some(5), "the notch does not plan");
+            continue;
+        }
+        assert!(ok.status.success(), "{name}");
+        let csv = std::fs::read_to_string(s.path("x.csv")).unwrap();
+        let spec = format!("{name}.svg");
+        let (code, out) = verify(&s, "x.csv", &csv, &["--specimen", &spec]);
+        assert_eq!(code, 0, "{name}: {out}");
+    }
+}
+
+#[test]
+fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let urdf = std::fs::read_to_string(common::URDF).unwrap();
+    // joint_1's velocity limit, 3.14159 rad/s, cut to 0.2: the plan reaches 0.40.
+    let slow = urdf.replacen(
+        r#"<limit lower="-2.96706" upper="2.96706" effort="1" velocity="3.14159"/>"#,
+        r#"<limit lower="-2.96706" upper="2.96706" effort="1" velocity="0.2"/>"#,
+        1,
+    );
+    assert_ne!(slow, urdf);
+    s.write("slow.urdf", &slow);
+    let toml = std::fs::read_to_string(format!(
+        "{}/robots/ridgeback_vs087.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let toml: String = toml
+        .lines()
+        .map(|l| {
+            if l.starts_with("urdf =") {
+                "urdf = \"slow.urdf\""
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    s.write("slow.toml", &toml);
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--robot", "slow.toml"]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  joint velocity limits"), "{out}");
+    assert!(out.contains("exceeds 0.200 rad/s (joint_1"), "{out}");
+    assert!(out.contains("FAILED  continuity"), "{out}");
+}
