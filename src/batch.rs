@@ -470,10 +470,11 @@ fn plan_inner(
             );
         }
     };
-    let planned = match &opts.out_dir {
-        None => plan(&drawing, robot, options, &mut ()),
-        Some(dir) => write_plan(specimen, dir, &drawing, robot, options),
-    };
+    let planned =
+        crate::diagnose::check_size(&drawing, options).and_then(|()| match &opts.out_dir {
+            None => plan(&drawing, robot, options, &mut ()),
+            Some(dir) => write_plan(specimen, dir, &drawing, robot, options),
+        });
     match planned {
         Ok(summary) => SpecimenResult {
             specimen: specimen.to_path_buf(),

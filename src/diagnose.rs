@@ -36,6 +36,26 @@ const GAP_SPACING: f64 = 0.01;
 /// Largest number of probe points of [`narrowest_gap`] (its cost is probes × segments).
 const GAP_PROBES: usize = 4000;
 
+/// Largest number of samples a plan may have: 10⁹ is 116 days of printing at 100 Hz, so more
+/// is a mistake in the options (layers, rate, speed) or the drawing's units, not a print, and
+/// refusing it up front beats planning for days.
+pub const MAX_SAMPLES: f64 = 1e9;
+
+/// Refuses a job whose plan would have more than [`MAX_SAMPLES`] samples, before planning it.
+pub fn check_size(drawing: &Drawing, opts: &PlanOptions) -> Result<(), PlanError> {
+    let length: f64 = drawing.contours.iter().map(Contour::length).sum();
+    let samples = length * f64::from(opts.layers) / opts.speed * opts.rate;
+    if samples > MAX_SAMPLES {
+        return Err(PlanError::InvalidOption {
+            name: "job size (samples)",
+            value: samples.round(),
+            reason: "more than 10^9 samples (116 days at 100 Hz) is not a print: check --layers, \
+                     --rate, --speed and the drawing's units",
+        });
+    }
+    Ok(())
+}
+
 /// Which singularity an IK class change crossed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -124,6 +124,11 @@ fn bad_options_are_exit_2_and_name_the_option() {
         (&["--rate", "0"], "invalid rate 0"),
         (&["--base-offset", "-1"], "invalid base offset"),
         (&["--frobnicate"], "--frobnicate"),
+        // Each value in range, together 5·10¹⁰ samples: refused before planning.
+        (
+            &["--layers", "100000", "--rate", "10000"],
+            "more than 10^9 samples",
+        ),
     ];
     for (args, needle) in cases {
         let mut all = vec!["paper.svg"];

@@ -67,9 +67,20 @@ fn a_planned_file_verifies_and_says_what_it_did_not_check() {
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("verified"), "{out}");
     assert!(out.contains("skipped base clearance"), "{out}");
-    let (code, out) = verify(&s, "ok.csv", &csv, &["--specimen", "paper.svg"]);
+    let (code, out) = verify(
+        &s,
+        "ok.csv",
+        &csv,
+        &["--specimen", "paper.svg", "--json", "v.json"],
+    );
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("ok      base clearance"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("v.json")).unwrap()).unwrap();
+    assert_eq!(v["samples"], 5101);
+    let checks = v["checks"].as_array().unwrap();
+    assert!(checks.iter().all(|c| c["status"] != "failed"), "{v}");
+    assert_eq!(checks.last().unwrap()["status"], "not_checked");
 }
 
 #[test]

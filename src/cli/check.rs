@@ -84,6 +84,8 @@ pub fn check_specimen(
 ) -> Result<PlanSummary, Failure> {
     let drawing: Drawing =
         read_svg_file(specimen).map_err(|e| Failure::from(crate::Error::from(e)))?;
+    crate::diagnose::check_size(&drawing, options)
+        .map_err(|e| Failure::from(crate::Error::from(e)))?;
     plan(&drawing, robot, options, &mut ()).map_err(|e| {
         let code = e.exit_code();
         let message = if hints {

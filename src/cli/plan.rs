@@ -138,6 +138,7 @@ impl PlanJob {
             base_offset: o.base_offset.or(defaults.base_offset),
         };
         options.validate().map_err(crate::Error::from)?;
+        crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
             if path.is_dir() {
                 return Err(OutputError::Io {
