@@ -200,3 +200,19 @@ fn out_dir_writes_each_passing_plan_and_nothing_for_failures() {
         6
     );
 }
+
+#[test]
+fn an_unwritable_summary_is_exit_6_after_the_table_and_writes_neither() {
+    let s = folder();
+    let (code, out, err) = run(
+        &s,
+        &["batch", "specimens/a-paper.svg", "--junit", "missing/x.xml"],
+    );
+    assert_eq!(code, 6, "{err}");
+    assert!(out.contains("1 specimen(s): 1 passed"), "{out}");
+    assert!(err.contains("missing/x.xml"), "{err}");
+    assert!(
+        !s.path("pwm-plan-batch.json").exists(),
+        "both summaries or neither"
+    );
+}

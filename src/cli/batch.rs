@@ -1,6 +1,7 @@
 //! `pwm-plan batch PATH…`: plan many specimens in parallel; a table, a JSON summary and a
 //! JUnit XML file; non-zero exit if any fails.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -98,19 +99,35 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         code: exit_code::INTERNAL,
         message: format!("cannot start the worker threads: {e}"),
     })?;
-    let write = |path: &PathBuf, text: String| {
-        AtomicFile::write_all(path, text.as_bytes())
-            .map_err(|e| Failure::new(exit_code::OUTPUT, &e))
-    };
-    write(&raw.json, crate::batch::to_json(&results, shard_of))?;
-    write(&raw.junit, crate::batch::to_junit(&results))?;
     let failed: Vec<_> = results
         .iter()
         .filter(|r| r.outcome != Outcome::Passed)
         .collect();
+    // The table first: the results are not lost if a summary file cannot be written.
     if !raw.quiet || !failed.is_empty() {
         print!("{}", crate::batch::table(&results));
     }
+    // Both summaries or neither.
+    let out = |e: crate::trajectory::OutputError| Failure::new(exit_code::OUTPUT, &e);
+    let mut json = AtomicFile::create(&raw.json).map_err(out)?;
+    let mut junit = AtomicFile::create(&raw.junit).map_err(out)?;
+    for (file, path, text) in [
+        (
+            &mut json,
+            &raw.json,
+            crate::batch::to_json(&results, shard_of),
+        ),
+        (&mut junit, &raw.junit, crate::batch::to_junit(&results)),
+    ] {
+        file.write_all(text.as_bytes()).map_err(|source| {
+            out(crate::trajectory::OutputError::Io {
+                path: path.clone(),
+                source,
+            })
+        })?;
+    }
+    json.commit().map_err(out)?;
+    junit.commit().map_err(out)?;
     if failed.is_empty() {
         return Ok(());
     }
