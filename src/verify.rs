@@ -561,9 +561,22 @@ fn check_ik_class(ctx: &Context) -> CheckOutcome {
         t.measure(arm.singularity_margins(&s.arm).wrist, || ctx.at(i, Some(7)));
         let found = arm.class_of(&s.arm);
         if found != class {
+            // Name the singularity crossed, and the joint that crossed it.
+            let (what, joint) = if found.wrist != class.wrist {
+                ("wrist", 7)
+            } else if found.elbow != class.elbow {
+                ("elbow", 5)
+            } else {
+                ("shoulder", 3)
+            };
             t.fail(
-                || format!("the arm is in class {found}, not the printing class {class}"),
-                || ctx.at(i, None),
+                || {
+                    format!(
+                        "the arm is in class {found}, not the printing class {class}: it crossed \
+                         the {what} singularity"
+                    )
+                },
+                || ctx.at(i, Some(joint)),
             );
         }
     }

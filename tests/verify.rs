@@ -260,3 +260,18 @@ fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
     assert!(out.contains("exceeds 0.200 rad/s (joint_1"), "{out}");
     assert!(out.contains("FAILED  continuity"), "{out}");
 }
+
+#[test]
+fn a_flipped_wrist_is_an_ik_class_failure_naming_the_singularity() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Negate q5 on one row: the wrist flips (and the tip moves).
+    let bad = edit(&csv, 2500, column(&csv, "joint_5"), |q| -q);
+    let (code, out) = verify(&s, "flip.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  IK class"), "{out}");
+    assert!(
+        out.contains("crossed the wrist singularity (joint_5, layer 0, t = 25.000 s"),
+        "{out}"
+    );
+}
