@@ -216,3 +216,19 @@ fn an_unwritable_summary_is_exit_6_after_the_table_and_writes_neither() {
         "both summaries or neither"
     );
 }
+
+#[test]
+fn hints_are_searched_on_request_and_land_in_the_json() {
+    let s = folder();
+    let (code, _, _) = run(&s, &["batch", "specimens/c-notch.svg", "--hints", "-q"]);
+    assert_eq!(code, 9);
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("pwm-plan-batch.json")).unwrap())
+            .unwrap();
+    let message = v["results"][0]["message"].as_str().unwrap();
+    assert!(
+        message.contains("narrow place: a gap 0.500 m wide"),
+        "{message}"
+    );
+    assert!(message.contains("hint: widen the gap"), "{message}");
+}
