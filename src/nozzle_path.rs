@@ -180,7 +180,9 @@ impl BlendedContour {
             let (u1, u2) = (d1 / l1, d2 / l2);
             let turn = u1.perp(&u2).atan2(u1.dot(&u2));
             let half = 0.5 * turn.abs();
-            if radius <= 0.0 || half < 1e-9 {
+            // A turn this small is a straight for any purpose (a 0.02 m/s² kink at 1 kHz),
+            // and its blend would be an arc of kilometres whose evaluation loses precision.
+            if radius <= 0.0 || half < 1e-4 {
                 return Corner {
                     enter: pts[i],
                     exit: pts[i],
@@ -575,7 +577,7 @@ struct RampTable {
 }
 
 impl RampTable {
-    const N: usize = 256;
+    const N: usize = 4096;
 
     fn new(ramp: f64, h: f64) -> RampTable {
         let mut length = Vec::with_capacity(Self::N + 1);

@@ -2,8 +2,11 @@
 //! into a job and runs it, and every error is printed once, here, with its chain of causes and
 //! a documented exit code. One file per command.
 
+pub mod batch;
+pub mod check;
 pub mod plan;
 pub mod simulate;
+pub mod verify;
 
 use std::fmt::Write as _;
 
@@ -19,7 +22,8 @@ use crate::error::exit_code;
     about = "Plan a printing-while-moving trajectory: a drawing in, a checked joint-and-base trajectory out.",
     after_help = "Without a command, `pwm-plan SPECIMEN …` plans (as `pwm-plan plan SPECIMEN …`).\n\n\
                   Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
-                  5 infeasible plan, 6 output file.",
+                  5 infeasible plan, 6 output file, 7 trajectory fails verification, \
+                  8 trajectory file unreadable, 9 batch with a failed specimen.",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true
 )]
@@ -39,6 +43,12 @@ pub enum Command {
     Plan(plan::RawArgs),
     /// Simulate the execution of a trajectory: localisation, EKF, MPC, and the paper's metrics.
     Simulate(simulate::SimulateArgs),
+    /// Plan and run every check, write nothing: a summary, or the cause, place and hints.
+    Check(check::RawArgs),
+    /// Re-check an existing trajectory file from the file alone.
+    Verify(verify::RawArgs),
+    /// Plan many specimens in parallel: a table, a JSON summary and JUnit XML.
+    Batch(batch::RawArgs),
 }
 
 /// An error at the edge: a message with its causes and an exit code.
@@ -90,6 +100,9 @@ pub fn main() -> u8 {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Check(args)) => check::run(args),
+        Some(Command::Verify(args)) => verify::run(args),
+        Some(Command::Batch(args)) => batch::run(args),
     };
     match result {
         Ok(()) => exit_code::SUCCESS,
