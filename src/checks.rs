@@ -308,6 +308,9 @@ pub struct Checker<'a> {
     thresholds: Thresholds,
     clearance: &'a Clearance2d,
     margins: Margins,
+    /// A lower bound on the current base clearance, and the pose it was last updated at.
+    gap_bound: f64,
+    last_pose: Option<BasePose>,
 }
 
 /// Rate limits beyond the URDF's positions and velocities.
@@ -355,6 +358,8 @@ impl<'a> Checker<'a> {
             thresholds,
             clearance,
             margins: Margins::default(),
+            gap_bound: f64::NEG_INFINITY,
+            last_pose: None,
         }
     }
 
@@ -586,8 +591,26 @@ impl<'a> Checker<'a> {
                 None,
             );
         }
-        // Base footprint against the wall.
+        // Base footprint against the wall. The exact query is skipped while a bound shows
+        // the gap cannot be the smallest yet nor below the threshold: no footprint point moves
+        // further per sample than the centre's step plus the heading step times the
+        // footprint's circumradius.
+        let moved = self.last_pose.map_or(f64::INFINITY, |p: BasePose| {
+            (s.base.x - p.x).hypot(s.base.y - p.y)
+                + (s.base.theta - p.theta).abs() * self.clearance.circumradius
+        });
+        self.last_pose = Some(s.base);
+        self.gap_bound -= moved;
+        let smallest = self
+            .margins
+            .base_clearance
+            .as_ref()
+            .map_or(f64::INFINITY, |e| e.value);
+        if self.gap_bound > smallest && self.gap_bound > self.thresholds.min_base_clearance {
+            return Ok(());
+        }
         let (gap, wall) = self.clearance.clearance(&s.base);
+        self.gap_bound = gap;
         keep(&mut self.margins.base_clearance, gap, || at(None), true);
         if gap < self.thresholds.min_base_clearance {
             return fail(

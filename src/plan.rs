@@ -396,6 +396,7 @@ fn execute(
     // The move back to park starts from wherever IK ends; built when the print is done.
     let mut to_park: Option<JointMove> = None;
     let mut n_out = 0usize;
+    let mut last_nozzle = first.nozzle;
     let mut produce = |i: usize, ik: &mut DiffIk| -> Option<Raw> {
         if i < n_in {
             return Some(joint_sample(i, to_start.at(i as f64 / rate), &first));
@@ -406,10 +407,10 @@ fn execute(
             let step = if j == 0 {
                 ik.evaluate(&to_base(&sp))
             } else {
-                let before = timeline.setpoint(j - 1).nozzle;
-                let effort = (sp.nozzle - before).norm() / (timeline.speed() * dt);
+                let effort = (sp.nozzle - last_nozzle).norm() / (timeline.speed() * dt);
                 ik.step(&to_base(&sp), effort)
             };
+            last_nozzle = sp.nozzle;
             return Some(Raw {
                 t: i as f64 / rate,
                 layer: sp.layer,

@@ -1,13 +1,19 @@
 //! Streaming CSV writer.
+//!
+//! The header goes through the `csv` crate, which quotes any joint name that needs it. Rows hold
+//! only numbers, which never need quoting, so they are formatted straight into a line buffer
+//! (ryu for floats, itoa for integers): formatting is most of the cost of writing a plan.
 
 use std::io::Write;
+use std::path::{Path, PathBuf};
 
 use super::{MOVING_JOINTS, OutputError, Sample, SampleSink, header};
 
 /// Writes samples as CSV rows to any writer, one row per [`SampleSink::push`].
 pub struct CsvSink<W: Write> {
-    csv: csv::Writer<W>,
-    path: std::path::PathBuf,
+    inner: W,
+    path: PathBuf,
+    line: Vec<u8>,
     floats: ryu::Buffer,
 }
 
@@ -16,75 +22,78 @@ impl<W: Write> CsvSink<W> {
     pub fn new(
         inner: W,
         joints: &[String; MOVING_JOINTS],
-        path: &std::path::Path,
+        path: &Path,
     ) -> Result<Self, OutputError> {
-        let mut csv = csv::WriterBuilder::new().from_writer(inner);
-        let path = path.to_path_buf();
+        let io = |source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut csv = csv::Writer::from_writer(inner);
         csv.write_record(header(joints))
-            .map_err(|e| csv_error(&path, e))?;
+            .map_err(|e| io(csv_io(e)))?;
+        let inner = csv.into_inner().map_err(|e| io(e.into_error()))?;
         Ok(CsvSink {
-            csv,
-            path,
+            inner,
+            path: path.to_path_buf(),
+            line: Vec::with_capacity(512),
             floats: ryu::Buffer::new(),
         })
     }
 
     /// Flushes and returns the inner writer.
-    pub fn finish(self) -> Result<W, OutputError> {
-        let path = self.path;
-        self.csv.into_inner().map_err(|e| OutputError::Io {
-            path,
-            source: e.into_error(),
-        })
+    pub fn finish(mut self) -> Result<W, OutputError> {
+        self.inner.flush().map_err(|source| OutputError::Io {
+            path: self.path.clone(),
+            source,
+        })?;
+        Ok(self.inner)
     }
 
-    fn float(&mut self, x: f64) -> Result<(), OutputError> {
-        let text = self.floats.format(x);
-        self.csv
-            .write_field(text)
-            .map_err(|e| csv_error(&self.path, e))
+    fn float(&mut self, x: f64) {
+        self.line.push(b',');
+        self.line
+            .extend_from_slice(self.floats.format(x).as_bytes());
     }
 }
 
 impl<W: Write> SampleSink for CsvSink<W> {
     fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
-        self.float(s.t)?;
-        let mut int = itoa::Buffer::new();
-        let layer = int.format(s.layer);
-        self.csv
-            .write_field(layer)
-            .map_err(|e| csv_error(&self.path, e))?;
-        self.csv
-            .write_field(if s.extruding { "1" } else { "0" })
-            .map_err(|e| csv_error(&self.path, e))?;
+        self.line.clear();
+        self.line
+            .extend_from_slice(self.floats.format(s.t).as_bytes());
+        self.line.push(b',');
+        self.line
+            .extend_from_slice(itoa::Buffer::new().format(s.layer).as_bytes());
+        self.line
+            .extend_from_slice(if s.extruding { b",1" } else { b",0" });
         for x in [s.base.x, s.base.y, s.base.theta] {
-            self.float(x)?;
+            self.float(x);
         }
-        for &q in s.arm.iter() {
-            self.float(q)?;
+        for i in 0..6 {
+            self.float(s.arm[i]);
         }
-        for &v in s.base_vel.iter() {
-            self.float(v)?;
+        for i in 0..3 {
+            self.float(s.base_vel[i]);
         }
-        for &v in s.arm_vel.iter() {
-            self.float(v)?;
+        for i in 0..6 {
+            self.float(s.arm_vel[i]);
         }
-        for &x in s.nozzle.coords.iter() {
-            self.float(x)?;
+        for i in 0..3 {
+            self.float(s.nozzle[i]);
         }
-        self.csv
-            .write_record(None::<&[u8]>)
-            .map_err(|e| csv_error(&self.path, e))
+        self.line.push(b'\n');
+        self.inner
+            .write_all(&self.line)
+            .map_err(|source| OutputError::Io {
+                path: self.path.clone(),
+                source,
+            })
     }
 }
 
-fn csv_error(path: &std::path::Path, e: csv::Error) -> OutputError {
-    let source = match e.into_kind() {
+fn csv_io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
         csv::ErrorKind::Io(io) => io,
         other => std::io::Error::other(format!("{other:?}")),
-    };
-    OutputError::Io {
-        path: path.to_path_buf(),
-        source,
     }
 }
