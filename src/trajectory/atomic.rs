@@ -31,11 +31,16 @@ impl AtomicFile {
             .file_name()
             .map(|n| format!(".{}.", n.to_string_lossy()))
             .unwrap_or_else(|| ".pwm-plan.".into());
-        let temp = tempfile::Builder::new()
-            .prefix(&name)
-            .suffix(".tmp")
-            .tempfile_in(dir)
-            .map_err(io)?;
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&name).suffix(".tmp");
+        // A temporary file is private (0600); the result is an ordinary file, readable by the
+        // executor and by CI artifact collectors.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o644));
+        }
+        let temp = builder.tempfile_in(dir).map_err(io)?;
         Ok(AtomicFile {
             dest: dest.to_path_buf(),
             writer: BufWriter::with_capacity(1 << 16, temp),
