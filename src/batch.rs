@@ -519,7 +519,15 @@ fn write_plan(
     let summary = plan(drawing, robot, options, &mut sink)?;
     let specimen_name = specimen.to_string_lossy();
     let csv_name = csv.to_string_lossy();
-    let json = Report::new(&specimen_name, options, robot, &summary, Some(&csv_name)).to_json();
+    let json = Report::new(
+        &specimen_name,
+        options,
+        robot,
+        &summary,
+        None,
+        Some(&csv_name),
+    )
+    .to_json();
     std::io::Write::write_all(&mut report_file, json.as_bytes()).map_err(|source| {
         OutputError::Io {
             path: report.clone(),

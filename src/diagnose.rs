@@ -280,6 +280,80 @@ pub fn max_feasible_speed(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) 
     None
 }
 
+/// How much faster a feasible plan could print.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpeedHeadroom {
+    /// The highest nozzle speed found that meets every limit, m/s (checked at the plan's rate).
+    pub speed: f64,
+    /// The limit that binds just above it, if the search found one below [`MAX_SPEED`].
+    pub binding: Option<String>,
+    /// Where that limit binds.
+    pub at: Option<Location>,
+}
+
+/// The fastest nozzle speed the speed search tries, m/s.
+pub const MAX_SPEED: f64 = 2.0;
+
+/// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
+/// every limit, by doubling then bisection on dry runs at a coarse rate (to 1/64 of the
+/// bracket), confirmed at the plan's own rate; and which limit binds above it.
+pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> SpeedHeadroom {
+    let at = |speed: f64, rate: f64| PlanOptions {
+        speed,
+        rate,
+        ..*opts
+    };
+    let search_rate = opts.rate.min(SEARCH_RATE);
+    let mut lo = opts.speed;
+    let mut hi = None;
+    let mut first_failure: Option<PlanError> = None;
+    let mut v = lo;
+    while v < MAX_SPEED {
+        v = (v * 2.0).min(MAX_SPEED);
+        match plans(drawing, robot, &at(v, search_rate)) {
+            Ok(_) => lo = v,
+            Err(e) => {
+                hi = Some(v);
+                first_failure = Some(e);
+                break;
+            }
+        }
+    }
+    if let Some(mut h) = hi {
+        for _ in 0..6 {
+            let mid = 0.5 * (lo + h);
+            match plans(drawing, robot, &at(mid, search_rate)) {
+                Ok(_) => lo = mid,
+                Err(e) => {
+                    h = mid;
+                    first_failure = Some(e);
+                }
+            }
+        }
+    }
+    // Confirm at the real rate, stepping down on a 0.1 mm/s grid if the coarse run was kind.
+    let step = ((lo - opts.speed) / 64.0).max(1e-4);
+    let mut speed = (lo * 1e4).floor() / 1e4;
+    while speed > opts.speed {
+        match plans(drawing, robot, &at(speed, opts.rate)) {
+            Ok(_) => break,
+            Err(e) => {
+                first_failure = Some(e);
+                speed = ((speed - step) * 1e4).floor() / 1e4;
+            }
+        }
+    }
+    let speed = speed.max(opts.speed);
+    let (binding, at) = match &first_failure {
+        Some(e) => {
+            let (cause, place) = cause_of(e);
+            (Some(cause.to_string()), place)
+        }
+        None => (None, None),
+    };
+    SpeedHeadroom { speed, binding, at }
+}
+
 /// A base offset that plans, when the failing plan had one given: the one the planner picks
 /// from the arm's reach. `None` if the offset was not given or the planner's own fails too.
 pub fn working_offset(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Option<f64> {

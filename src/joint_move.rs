@@ -16,8 +16,9 @@ const PEAK_ACCELERATION: f64 = 5.773_502_691_896_258;
 /// Peak of |s'''|.
 const PEAK_JERK: f64 = 60.0;
 
-/// Margin on every limit: the move uses at most 90 % of each.
-const MARGIN: f64 = 0.9;
+/// Margin on every limit: the move uses at most half of each. Nothing is printed during it,
+/// so there is no reason to hurry the arm near people and the hose.
+const MARGIN: f64 = 0.5;
 
 /// A synchronised rest-to-rest joint move.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,7 +29,7 @@ pub struct JointMove {
 }
 
 impl JointMove {
-    /// The shortest quintic move from `from` to `to` within 90 % of the limits.
+    /// The shortest quintic move from `from` to `to` within half the limits.
     pub fn new(from: Joints, to: Joints, vmax: &Joints, amax: &Joints, jmax: &Joints) -> JointMove {
         let mut duration = 0.0f64;
         for i in 0..6 {

@@ -6,6 +6,7 @@
 
 use serde::Serialize;
 
+use crate::diagnose::SpeedHeadroom;
 use crate::plan::{PlanOptions, PlanSummary};
 use crate::robot::Robot;
 
@@ -25,6 +26,9 @@ pub struct Report<'a> {
     pub robot: RobotInfo<'a>,
     /// What the plan found.
     pub plan: &'a PlanSummary,
+    /// The highest nozzle speed that still meets every limit, and what binds above it (absent
+    /// when the search was not run).
+    pub speed_headroom: Option<&'a SpeedHeadroom>,
     /// Files written.
     pub outputs: Outputs<'a>,
 }
@@ -72,6 +76,7 @@ impl<'a> Report<'a> {
         options: &'a PlanOptions,
         robot: &'a Robot,
         plan: &'a PlanSummary,
+        speed_headroom: Option<&'a SpeedHeadroom>,
         trajectory: Option<&'a str>,
     ) -> Report<'a> {
         Report {
@@ -87,6 +92,7 @@ impl<'a> Report<'a> {
                 joints: &robot.joint_names,
             },
             plan,
+            speed_headroom,
             outputs: Outputs { trajectory },
         }
     }

@@ -179,3 +179,49 @@ fn sharp_corners_report_their_accelerations() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(err.contains("acceleration limit"), "{err}");
 }
+
+#[test]
+fn the_highest_feasible_speed_is_true_and_names_what_binds() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "paper.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="2300mm" height="650mm" viewBox="0 0 2300 650">
+             <rect x="100" y="100" width="2100" height="450" fill="none" stroke="black"/></svg>"#,
+    );
+    let out = pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["-o", "a.csv", "--report", "a.json"])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(text.contains("highest feasible nozzle speed"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("a.json")).unwrap()).unwrap();
+    let h = &report["speed_headroom"];
+    let v = h["speed"].as_f64().unwrap();
+    assert!(v > 0.1 && v < 2.0, "{v}");
+    let binding = h["binding"].as_str().unwrap();
+    assert!(binding.contains("limit"), "{binding}");
+    // True: that speed plans, and a tenth faster does not, failing on what was named.
+    let at = |speed: f64| {
+        pwm_plan(s.dir.path())
+            .arg(&svg)
+            .args([
+                "--no-speed-search",
+                "-o",
+                "b.csv",
+                "--report",
+                "b.json",
+                "--speed",
+            ])
+            .arg(format!("{speed}"))
+            .output()
+            .unwrap()
+    };
+    assert!(at(v).status.success());
+    let faster = at(v * 1.1);
+    assert_eq!(faster.status.code(), Some(5));
+    let err = String::from_utf8_lossy(&faster.stderr).into_owned();
+    let kind = binding.split(" (").next().unwrap();
+    assert!(err.contains(kind), "{kind} not in {err}");
+}

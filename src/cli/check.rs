@@ -133,6 +133,13 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let summary = check_specimen(&raw.specimen, &robot, &options, !raw.no_hints)?;
     if !raw.quiet {
         print!("{}", summary_text(&raw.specimen, &robot, &summary));
+        if !raw.no_hints {
+            // The specimen was read and planned once already: reading it again cannot fail.
+            if let Ok(drawing) = read_svg_file(&raw.specimen) {
+                let h = crate::diagnose::speed_headroom(&drawing, &robot, &options);
+                print!("{}", super::plan::headroom_text(&h));
+            }
+        }
     }
     Ok(())
 }

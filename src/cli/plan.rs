@@ -49,6 +49,10 @@ pub struct RawArgs {
     /// JSON report to write [default: SPECIMEN-STEM.report.json].
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Skip the search for the highest feasible nozzle speed (it re-plans a dozen times at a
+    /// coarse rate).
+    #[arg(long)]
+    pub no_speed_search: bool,
     /// Print nothing on success.
     #[arg(short, long)]
     pub quiet: bool,
@@ -129,7 +133,7 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
 
 impl PlanJob {
     /// Plans, writes the trajectory and the report atomically, and returns the summary.
-    pub fn run(&self) -> Result<(PlanSummary, PlanOptions, Robot), crate::Error> {
+    pub fn run(&self) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
         let drawing = read_svg_file(&self.specimen)?;
         let o = &self.overrides;
@@ -163,9 +167,18 @@ impl PlanJob {
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = plan(&drawing, &robot, &options, &mut sink)?;
+        let headroom = (!self.overrides.no_speed_search)
+            .then(|| crate::diagnose::speed_headroom(&drawing, &robot, &options));
         let specimen = self.specimen.to_string_lossy();
         let output = self.output.to_string_lossy();
-        let report = Report::new(&specimen, &options, &robot, &summary, Some(&output));
+        let report = Report::new(
+            &specimen,
+            &options,
+            &robot,
+            &summary,
+            headroom.as_ref(),
+            Some(&output),
+        );
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
                 path: self.report.clone(),
@@ -178,7 +191,40 @@ impl PlanJob {
             let _ = std::fs::remove_file(&self.output);
             return Err(e.into());
         }
-        Ok((summary, options, robot))
+        Ok(Planned {
+            summary,
+            robot,
+            headroom,
+        })
+    }
+}
+
+/// A successful plan.
+#[derive(Debug)]
+pub struct Planned {
+    /// What the plan found.
+    pub summary: PlanSummary,
+    /// The robot it was planned for.
+    pub robot: Robot,
+    /// The speed search, unless skipped.
+    pub headroom: Option<crate::diagnose::SpeedHeadroom>,
+}
+
+/// One line on the speed search.
+pub fn headroom_text(h: &crate::diagnose::SpeedHeadroom) -> String {
+    match (&h.binding, &h.at) {
+        (Some(b), Some(at)) => format!(
+            "  highest feasible nozzle speed {:.4} m/s; above it the {b} binds ({at})\n",
+            h.speed
+        ),
+        (Some(b), None) => format!(
+            "  highest feasible nozzle speed {:.4} m/s; above it: {b}\n",
+            h.speed
+        ),
+        (None, _) => format!(
+            "  every limit holds up to {:.1} m/s, the fastest speed searched\n",
+            h.speed
+        ),
     }
 }
 
@@ -283,7 +329,7 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
-    let (summary, _, robot) = job.run().map_err(|e| {
+    let planned = job.run().map_err(|e| {
         let infeasible = e.exit_code() == exit_code::INFEASIBLE;
         let mut f = Failure::from(e);
         if infeasible {
@@ -295,7 +341,10 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         f
     })?;
     if !quiet {
-        print!("{}", summary_text(&job, &robot, &summary));
+        print!("{}", summary_text(&job, &planned.robot, &planned.summary));
+        if let Some(h) = &planned.headroom {
+            print!("{}", headroom_text(h));
+        }
     }
     Ok(())
 }

@@ -73,6 +73,7 @@ pub fn plan_ok(s: &Scratch, specimen: &Path, args: &[&str]) -> (Csv, serde_json:
     let assert = pwm_plan(s.dir.path())
         .arg(specimen)
         .args(args)
+        .arg("--no-speed-search")
         .arg("-o")
         .arg(&out)
         .arg("--report")
