@@ -30,6 +30,9 @@ pub enum CheckKind {
     Tracking,
     /// The base footprint stays clear of the wall (2D).
     BaseClearance,
+    /// A 3D clearance (self, arm–base, arm–specimen, base–specimen, nozzle–layer, floor)
+    /// below its threshold, at a sample or between two samples.
+    Collision,
 }
 
 impl fmt::Display for CheckKind {
@@ -41,6 +44,7 @@ impl fmt::Display for CheckKind {
             CheckKind::IkClass => "IK class change",
             CheckKind::Tracking => "IK tracking error",
             CheckKind::BaseClearance => "base footprint clearance",
+            CheckKind::Collision => "collision clearance",
         })
     }
 }

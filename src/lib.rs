@@ -19,6 +19,7 @@
 pub mod base_path;
 pub mod checks;
 pub mod cli;
+pub mod collision;
 pub mod convert;
 pub mod diff_ik;
 pub mod error;

@@ -12,6 +12,7 @@ use crate::base_path::{BasePath, BasePathError, BasePathParams};
 use crate::checks::{
     Checker, Clearance2d, Location, Margins, SampleContext, Thresholds, Violation, joint_velocity,
 };
+use crate::collision::{Clearances, CollisionChecker};
 use crate::diff_ik::{DiffIk, IkParams, IkSample, IkStartError, nozzle_down};
 use crate::error::exit_code;
 use crate::kinematics::{BasePose, IkClass, Joints, base_transform};
@@ -205,6 +206,8 @@ pub struct PlanSummary {
     pub layers: Vec<LayerTiming>,
     /// Worst margins.
     pub margins: Margins,
+    /// Minimum 3D clearance of each pair class, with where it occurred.
+    pub clearances: Clearances,
 }
 
 /// Plans `drawing` on `robot`, streaming every checked sample into `sink`.
@@ -266,6 +269,7 @@ pub fn plan(
         start_joints: run.start_joints.into(),
         layers: run.layers,
         margins: run.margins,
+        clearances: run.clearances,
     })
 }
 
@@ -274,6 +278,7 @@ struct Run {
     start_joints: Joints,
     layers: Vec<LayerTiming>,
     margins: Margins,
+    clearances: Clearances,
 }
 
 /// Runs every sample of `timeline` through IK and the checks, into `sink`.
@@ -299,6 +304,13 @@ fn execute(
             min_base_clearance: robot.planning.base_clearance,
         },
         &clearance,
+    );
+    let mut collisions = CollisionChecker::new(
+        &robot.collision,
+        &robot.arm,
+        robot.base.link_height,
+        robot.process.bead_width,
+        timeline.nozzle_path().layer_plan().layer_height,
     );
     let params = IkParams {
         damping: robot.planning.ik_damping,
@@ -351,6 +363,9 @@ fn execute(
                 },
             )
             .map_err(PlanError::Violation)?;
+        collisions
+            .check(&sample, i, cur.0.s)
+            .map_err(PlanError::Violation)?;
         sink.push(&sample)?;
         match layers.last_mut() {
             Some(l) if l.layer == sample.layer => l.end = sample.t,
@@ -368,6 +383,7 @@ fn execute(
         start_joints,
         layers,
         margins: checker.into_margins(),
+        clearances: collisions.into_clearances(),
     })
 }
 

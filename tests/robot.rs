@@ -78,6 +78,11 @@ fn from_file_resolves_the_urdf_next_to_the_toml() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("r.toml"), TOML).unwrap();
     std::fs::write(dir.path().join("ridgeback_vs087.urdf"), URDF).unwrap();
+    std::fs::write(
+        dir.path().join("ridgeback_vs087.collision.toml"),
+        include_str!("../robots/ridgeback_vs087.collision.toml"),
+    )
+    .unwrap();
     Robot::from_file(&dir.path().join("r.toml")).expect("copied robot loads");
 }
 

@@ -1,6 +1,7 @@
 //! The sections of the robot TOML file, parsed strictly (`deny_unknown_fields`).
 
 use super::error::RobotError;
+use crate::collision::CollisionParams;
 use crate::kinematics::{IkClass, OpwParams};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -87,6 +88,43 @@ pub(super) struct RawArm {
     pub opw: OpwParams,
 }
 
+/// The `[collision]` table: the allowed-pairs file and the thresholds, each optional (the
+/// defaults of [`CollisionParams`]).
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawCollision {
+    /// The allowed-pairs file, relative to the TOML file.
+    pub allowed_pairs: Option<String>,
+    self_clearance: Option<f64>,
+    arm_base_clearance: Option<f64>,
+    arm_specimen_clearance: Option<f64>,
+    base_specimen_clearance: Option<f64>,
+    nozzle_layer_clearance: Option<f64>,
+    floor_clearance: Option<f64>,
+    fresh_bead_length: Option<f64>,
+}
+
+impl RawCollision {
+    pub(super) fn params(&self) -> CollisionParams {
+        let d = CollisionParams::default();
+        CollisionParams {
+            self_clearance: self.self_clearance.unwrap_or(d.self_clearance),
+            arm_base_clearance: self.arm_base_clearance.unwrap_or(d.arm_base_clearance),
+            arm_specimen_clearance: self
+                .arm_specimen_clearance
+                .unwrap_or(d.arm_specimen_clearance),
+            base_specimen_clearance: self
+                .base_specimen_clearance
+                .unwrap_or(d.base_specimen_clearance),
+            nozzle_layer_clearance: self
+                .nozzle_layer_clearance
+                .unwrap_or(d.nozzle_layer_clearance),
+            floor_clearance: self.floor_clearance.unwrap_or(d.floor_clearance),
+            fresh_bead_length: self.fresh_bead_length.unwrap_or(d.fresh_bead_length),
+        }
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawRobot {
@@ -96,6 +134,8 @@ pub(super) struct RawRobot {
     pub arm: RawArm,
     pub process: ProcessDefaults,
     pub planning: PlanningParams,
+    #[serde(default)]
+    pub collision: RawCollision,
 }
 
 pub(super) fn parse(text: &str, file: &str) -> Result<RawRobot, RobotError> {
@@ -168,6 +208,9 @@ impl RawRobot {
             if !v.is_finite() {
                 checks.push((format!("arm.opw.{name}"), v, Finite));
             }
+        }
+        for (name, v) in self.collision.params().fields() {
+            checks.push((name.into(), v, NonNegative));
         }
         if let Some(off) = g.base_offset {
             checks.push(("planning.base_offset".into(), off, Positive));

@@ -149,4 +149,15 @@ pub enum RobotError {
         /// Where (joint vector, rad).
         at: [f64; 6],
     },
+    /// The collision description (the URDF's `<collision>` elements, the allowed-pairs file or
+    /// the `[collision]` table) is unusable.
+    #[error("{file}: {field}: {reason}")]
+    Collision {
+        /// The file at fault.
+        file: String,
+        /// The element or field.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
 }

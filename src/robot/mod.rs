@@ -17,6 +17,7 @@ pub use config::{BaseSpec, PlanningParams, ProcessDefaults};
 pub use error::RobotError;
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
 
+use crate::collision::{CollisionModel, FRAMES, parse_allowed_pairs};
 use crate::kinematics::{Arm, IkClass};
 use std::path::Path;
 
@@ -24,6 +25,8 @@ use std::path::Path;
 const BUILTIN_TOML: &str = include_str!("../../robots/ridgeback_vs087.toml");
 /// The built-in URDF.
 const BUILTIN_URDF: &str = include_str!("../../robots/ridgeback_vs087.urdf");
+/// The built-in allowed-pairs file (the URDF link pairs the collision check skips).
+const BUILTIN_PAIRS: &str = include_str!("../../robots/ridgeback_vs087.collision.toml");
 
 /// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.
 const OPW_TOLERANCE: f64 = 1e-9;
@@ -50,12 +53,14 @@ pub struct Robot {
     pub planning: PlanningParams,
     /// The parsed URDF, kept for the collision stage (it builds shapes from it).
     pub urdf: urdf_rs::Robot,
+    /// Collision bodies, checked pairs and thresholds.
+    pub collision: CollisionModel,
 }
 
 impl Robot {
     /// The built-in Ridgeback + VS-087 (TOML and URDF embedded at compile time).
     pub fn builtin() -> Result<Robot, RobotError> {
-        Robot::from_strs(BUILTIN_TOML, BUILTIN_URDF, "built-in")
+        Robot::from_strs_with_pairs(BUILTIN_TOML, BUILTIN_URDF, Some(BUILTIN_PAIRS), "built-in")
     }
 
     /// Loads a robot TOML; its `urdf` path is taken relative to the TOML file.
@@ -76,15 +81,64 @@ impl Robot {
             path: urdf_path.clone(),
             source,
         })?;
-        Robot::build(raw, &urdf_text, &urdf_path.display().to_string(), source)
+        let pairs = match &raw.collision.allowed_pairs {
+            Some(p) => {
+                let pairs_path = path.parent().unwrap_or_else(|| Path::new("")).join(p);
+                let text =
+                    std::fs::read_to_string(&pairs_path).map_err(|source| RobotError::Io {
+                        what: "allowed-pairs file",
+                        path: pairs_path.clone(),
+                        source,
+                    })?;
+                Some((text, pairs_path.display().to_string()))
+            }
+            None => None,
+        };
+        let pairs = pairs.as_ref().map(|(t, n)| (t.as_str(), n.as_str()));
+        Robot::build(
+            raw,
+            &urdf_text,
+            &urdf_path.display().to_string(),
+            pairs,
+            source,
+        )
     }
 
-    /// Loads a robot from the text of its TOML and URDF; the TOML's `urdf` field is not
-    /// followed. `source` names the robot in errors and reports.
+    /// Loads a robot from the text of its TOML and URDF; the TOML's `urdf` and
+    /// `collision.allowed_pairs` fields are not followed. When the TOML names an
+    /// allowed-pairs file, the built-in robot's list is used (it names the built-in URDF's
+    /// links); [`Robot::from_strs_with_pairs`] gives another. `source` names the robot in
+    /// errors and reports.
     pub fn from_strs(toml: &str, urdf: &str, source: &str) -> Result<Robot, RobotError> {
         let raw = config::parse(toml, source)?;
+        let pairs = raw.collision.allowed_pairs.as_ref().map(|_| BUILTIN_PAIRS);
+        Robot::from_strs_with_pairs(toml, urdf, pairs, source)
+    }
+
+    /// Loads a robot from the text of its TOML, URDF and allowed-pairs file (`None`: every
+    /// pair of bodies on different links is checked).
+    pub fn from_strs_with_pairs(
+        toml: &str,
+        urdf: &str,
+        pairs: Option<&str>,
+        source: &str,
+    ) -> Result<Robot, RobotError> {
+        let raw = config::parse(toml, source)?;
         let urdf_name = format!("{source}: {}", raw.urdf);
-        Robot::build(raw, urdf, &urdf_name, source.to_owned())
+        let pairs_name = format!(
+            "{source}: {}",
+            raw.collision
+                .allowed_pairs
+                .as_deref()
+                .unwrap_or("allowed pairs")
+        );
+        Robot::build(
+            raw,
+            urdf,
+            &urdf_name,
+            pairs.map(|p| (p, pairs_name.as_str())),
+            source.to_owned(),
+        )
     }
 
     /// URDF link names of the frames [`Arm::link_frames`] returns, in the same order: the
@@ -111,6 +165,7 @@ impl Robot {
         raw: config::RawRobot,
         urdf_text: &str,
         urdf_name: &str,
+        pairs: Option<(&str, &str)>,
         source: String,
     ) -> Result<Robot, RobotError> {
         raw.validate(&source)?;
@@ -129,7 +184,37 @@ impl Robot {
                 at: check.at.into(),
             });
         }
+        let allowed = match pairs {
+            Some((text, name)) => parse_allowed_pairs(text, name)?,
+            None => Vec::new(),
+        };
+        let frame_links = {
+            let joint = |name: &str| urdf.joints.iter().find(|j| j.name == name);
+            let mut out = [""; FRAMES];
+            if let Some(j) = joint(&chain.joint_names[2]) {
+                out[0] = j.child.link.as_str();
+            }
+            if let Some(j) = joint(&chain.joint_names[3]) {
+                out[1] = j.parent.link.as_str();
+            }
+            for i in 0..6 {
+                if let Some(j) = joint(&chain.joint_names[3 + i]) {
+                    out[2 + i] = j.child.link.as_str();
+                }
+            }
+            out
+        };
+        let collision = CollisionModel::build(
+            &urdf,
+            &arm,
+            frame_links,
+            allowed,
+            raw.collision.params(),
+            urdf_name,
+            pairs.map_or("allowed pairs", |(_, n)| n),
+        )?;
         Ok(Robot {
+            collision,
             name: raw.name,
             source,
             joint_names: chain.joint_names,

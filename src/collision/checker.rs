@@ -1,0 +1,556 @@
+//! [`CollisionChecker`]: every sample, every checked pair, and the motion between samples.
+//!
+//! Per sample, each query (a body pair, a body and the floor, a body and the specimen) keeps a
+//! lower bound on its distance: the previous one less the motion bound of the interval
+//! (temporal coherence), or the bounding-sphere gap. An exact parry query runs only when that
+//! bound is below the threshold plus the motion bound (the interval may not be certified) or
+//! below the class minimum so far (the report must stay exact). The interval between two
+//! samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both bodies' motion
+//! bounds; otherwise it is halved until it is, or a clearance below the threshold is found.
+//! The argument is written out in `docs/collision.md`.
+
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Pose;
+use parry3d_f64::query;
+use parry3d_f64::shape::Shape;
+
+use super::model::{Body, CollisionModel, FRAMES, Pair, Side};
+use super::specimen::Specimen;
+use super::{ClearanceClass, ClearanceExtreme, Clearances};
+use crate::checks::{CheckKind, Location, Violation};
+use crate::convert::iso_to_pose;
+use crate::kinematics::{Arm, BasePose, Joints, base_transform};
+use crate::trajectory::Sample;
+
+/// Halving stops when the motion bound of a sub-interval is below this, m: the interval is then
+/// reported as not certified (the clearance is within this of the threshold).
+const MIN_MOTION: f64 = 1e-5;
+/// How much further than the current cutoff an exact query looks, m: a distance learnt up to
+/// this far stays a useful lower bound for many samples (it shrinks by the motion bound).
+const SLACK: f64 = 0.05;
+/// Deepest halving of one interval.
+const MAX_DEPTH: u32 = 40;
+
+/// A robot configuration: base pose and arm joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// Base pose.
+    pub base: BasePose,
+    /// Arm joints.
+    pub arm: Joints,
+}
+
+impl Config {
+    /// Linear interpolation, as an executor replays the trajectory between samples.
+    pub fn lerp(&self, other: &Config, f: f64) -> Config {
+        let l = |a: f64, b: f64| a + (b - a) * f;
+        Config {
+            base: BasePose {
+                x: l(self.base.x, other.base.x),
+                y: l(self.base.y, other.base.y),
+                theta: l(self.base.theta, other.base.theta),
+            },
+            arm: self.arm + (other.arm - self.arm) * f,
+        }
+    }
+}
+
+/// Upper bound on how far any point of `body` moves while the configuration goes linearly
+/// from `a` to `b`: base translation, plus each joint step times the body's reach from that
+/// joint's axis.
+pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
+    let mut m = (b.base.x - a.base.x).hypot(b.base.y - a.base.y)
+        + (b.base.theta - a.base.theta).abs() * body.reach[0];
+    for j in 0..6 {
+        m += (b.arm[j] - a.arm[j]).abs() * body.reach[1 + j];
+    }
+    m
+}
+
+/// Upper bound on how far any point of `pair.b` moves relative to `pair.a`'s frame between
+/// `a` and `b`: only the joints between the two bodies count.
+pub fn pair_motion_bound(model: &CollisionModel, pair: &Pair, a: &Config, b: &Config) -> f64 {
+    let body = &model.bodies[pair.b];
+    (pair.joints.0..pair.joints.1)
+        .map(|j| (b.arm[j] - a.arm[j]).abs() * body.reach[1 + j])
+        .sum()
+}
+
+/// What one query measures.
+#[derive(Clone, Copy, Debug)]
+enum Query {
+    Pair(usize),
+    Floor(usize),
+    Specimen(usize),
+}
+
+/// One measured clearance: value, world point and what the second body is.
+#[derive(Clone, Copy, Debug)]
+struct Hit {
+    d: f64,
+    point: [f64; 3],
+    layers: Option<(u32, u32)>,
+}
+
+/// The world poses, AABBs and sphere centres of every body at one configuration.
+#[derive(Clone, Debug)]
+struct Placed {
+    poses: Vec<Pose>,
+    aabbs: Vec<Aabb>,
+    centres: Vec<Vector3<f64>>,
+}
+
+/// Where a sample is, for messages.
+#[derive(Clone, Copy, Debug)]
+struct Here {
+    t: f64,
+    index: usize,
+    layer: u32,
+    along: f64,
+    x: f64,
+    y: f64,
+}
+
+/// Checks samples in time order against every collision pair, the floor and the growing
+/// specimen, and keeps the minimum clearance of each class.
+pub struct CollisionChecker<'a> {
+    model: &'a CollisionModel,
+    arm: &'a Arm,
+    link_height: f64,
+    specimen: Specimen,
+    cur: Placed,
+    prev: Placed,
+    scratch: Placed,
+    prev_cfg: Option<(Config, f64)>,
+    motion: Vec<f64>,
+    pair_lb: Vec<f64>,
+    spec_lb: Vec<f64>,
+    mins: [f64; 6],
+    clearances: Clearances,
+    /// The nozzle is held above beads of layers below this one.
+    layer: u32,
+    layer_height: f64,
+}
+
+fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
+    let g = (a.mins - b.maxs)
+        .max(b.mins - a.maxs)
+        .max(parry3d_f64::math::Vector::ZERO);
+    g.length()
+}
+
+fn spec_class(side: Side) -> ClearanceClass {
+    match side {
+        Side::Base => ClearanceClass::BaseSpecimen,
+        Side::Arm => ClearanceClass::ArmSpecimen,
+        Side::Nozzle => ClearanceClass::NozzleLayer,
+    }
+}
+
+impl<'a> CollisionChecker<'a> {
+    /// A checker for `model` on `arm` (base_link `link_height` above the floor), for beads
+    /// `bead_width` wide and `layer_height` tall.
+    pub fn new(
+        model: &'a CollisionModel,
+        arm: &'a Arm,
+        link_height: f64,
+        bead_width: f64,
+        layer_height: f64,
+    ) -> CollisionChecker<'a> {
+        let n = model.bodies.len();
+        let placed = Placed {
+            poses: vec![Pose::IDENTITY; n],
+            aabbs: vec![Aabb::new_invalid(); n],
+            centres: vec![Vector3::zeros(); n],
+        };
+        CollisionChecker {
+            model,
+            arm,
+            link_height,
+            specimen: Specimen::new(bead_width, layer_height, model.params.fresh_bead_length),
+            cur: placed.clone(),
+            prev: placed.clone(),
+            scratch: placed,
+            prev_cfg: None,
+            motion: vec![0.0; n],
+            pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
+            spec_lb: vec![f64::NEG_INFINITY; n],
+            mins: [f64::INFINITY; 6],
+            clearances: Clearances::default(),
+            layer: 0,
+            layer_height,
+        }
+    }
+
+    /// The printed specimen so far.
+    pub fn specimen(&self) -> &Specimen {
+        &self.specimen
+    }
+
+    /// The minimum clearances so far.
+    pub fn clearances(&self) -> &Clearances {
+        &self.clearances
+    }
+
+    /// Consumes the checker, returning the minimum clearances.
+    pub fn into_clearances(self) -> Clearances {
+        self.clearances
+    }
+
+    /// Checks the configuration of sample `s` (index `index`, `along` metres along the
+    /// contour) and the motion from the previous sample to it.
+    pub fn check(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
+        let cfg = Config {
+            base: s.base,
+            arm: s.arm,
+        };
+        let changed = self.specimen.push(&s.nozzle, s.extruding, s.layer);
+        // The layers the nozzle is held above: those under its own, and on the ramp that
+        // starts a layer also not the one it climbs out of (the ramp's bead is a wedge laid on
+        // it, so the nozzle starts the ramp touching it: that layer is the bead being laid).
+        let on_ramp = s.nozzle.z < (s.layer as f64 + 1.0) * self.layer_height - 1e-7;
+        let below = if on_ramp {
+            s.layer.saturating_sub(1)
+        } else {
+            s.layer
+        };
+        if below != self.layer {
+            // The set of beads the nozzle sees changed: its lower bound is stale.
+            for (b, body) in self.model.bodies.iter().enumerate() {
+                if body.side == Side::Nozzle {
+                    self.spec_lb[b] = f64::NEG_INFINITY;
+                }
+            }
+        }
+        self.layer = below;
+        std::mem::swap(&mut self.cur, &mut self.prev);
+        place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
+        let prev_cfg = self.prev_cfg.map(|(c, _)| c);
+        for (i, b) in self.model.bodies.iter().enumerate() {
+            self.motion[i] = prev_cfg.map_or(0.0, |p| motion_bound(b, &p, &cfg));
+        }
+        let here = Here {
+            t: s.t,
+            index,
+            layer: s.layer,
+            along,
+            x: s.nozzle.x,
+            y: s.nozzle.y,
+        };
+        for k in 0..self.model.pairs.len() {
+            let p = self.model.pairs[k];
+            let c = &self.cur;
+            let (ra, rb) = (
+                self.model.bodies[p.a].sphere.1,
+                self.model.bodies[p.b].sphere.1,
+            );
+            let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
+            let m = prev_cfg.map_or(0.0, |pc| pair_motion_bound(self.model, &p, &pc, &cfg));
+            let lb = sphere.max(self.pair_lb[k] - m);
+            self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
+        }
+        for b in 0..self.model.bodies.len() {
+            let m = self.motion[b];
+            let z = self.cur.aabbs[b].mins.z;
+            self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &cfg, &here)?;
+        }
+        for b in 0..self.model.bodies.len() {
+            let m = self.motion[b];
+            let mut lb = self.spec_lb[b] - m;
+            if let Some(ch) = &changed {
+                lb = lb.min(aabb_gap(&self.cur.aabbs[b], ch));
+            }
+            let class = spec_class(self.model.bodies[b].side);
+            self.spec_lb[b] = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
+        }
+        self.prev_cfg = Some((cfg, s.t));
+        Ok(())
+    }
+
+    /// Exact query of `q` on the bodies placed in `at`, up to `cutoff`: `None` when the
+    /// distance is above it.
+    fn exact(&mut self, q: Query, at: Which, cutoff: f64) -> Option<Hit> {
+        self.clearances.exact_queries += 1;
+        let placed = match at {
+            Which::Cur => &self.cur,
+            Which::Prev => &self.prev,
+            Which::Scratch => &self.scratch,
+        };
+        let bodies = &self.model.bodies;
+        let contact = |pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape| {
+            match query::contact(pa, sa, pb, sb, cutoff) {
+                Ok(Some(c)) => Some(Hit {
+                    d: c.dist,
+                    point: {
+                        let m = (c.point1 + c.point2) * 0.5;
+                        [m.x, m.y, m.z]
+                    },
+                    layers: None,
+                }),
+                Ok(None) => None,
+                // Every shape built is convex and supported; never let an unsupported pair
+                // pass silently.
+                Err(_) => Some(Hit {
+                    d: f64::NEG_INFINITY,
+                    point: [pa.translation.x, pa.translation.y, pa.translation.z],
+                    layers: None,
+                }),
+            }
+        };
+        match q {
+            Query::Pair(k) => {
+                let p = self.model.pairs[k];
+                contact(
+                    &placed.poses[p.a],
+                    bodies[p.a].shape.as_ref(),
+                    &placed.poses[p.b],
+                    bodies[p.b].shape.as_ref(),
+                )
+            }
+            Query::Floor(b) => {
+                self.clearances.exact_queries -= 1; // analytic, not a parry query
+                let a = &placed.aabbs[b];
+                let c = a.center();
+                Some(Hit {
+                    d: a.mins.z,
+                    point: [c.x, c.y, 0.0],
+                    layers: None,
+                })
+                .filter(|h| h.d <= cutoff)
+            }
+            Query::Specimen(b) => {
+                let region = {
+                    let a = &placed.aabbs[b];
+                    let e = parry3d_f64::math::Vector::splat(cutoff.max(0.0));
+                    Aabb::new(a.mins - e, a.maxs + e)
+                };
+                let mut best: Option<Hit> = None;
+                let nozzle = bodies[b].side == Side::Nozzle;
+                for bead in self.specimen.near(&region) {
+                    // The nozzle is held off the layers under its own; it rides on its own.
+                    let bead = if nozzle {
+                        match bead.below(self.layer) {
+                            Some(b) => b,
+                            None => continue,
+                        }
+                    } else {
+                        std::borrow::Cow::Borrowed(bead)
+                    };
+                    if let Some(mut h) = contact(
+                        &placed.poses[b],
+                        bodies[b].shape.as_ref(),
+                        &bead.pose,
+                        &bead.shape,
+                    ) && best.is_none_or(|x| h.d < x.d)
+                    {
+                        h.layers = Some(bead.layers);
+                        best = Some(h);
+                    }
+                }
+                best
+            }
+        }
+    }
+
+    /// From a lower bound `lb` on the query at the current sample, runs the exact query where
+    /// needed, keeps the class minimum, certifies the interval from the previous sample and
+    /// returns the new lower bound.
+    fn settle(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        lb: f64,
+        m: f64,
+        cfg: &Config,
+        here: &Here,
+    ) -> Result<f64, Box<Violation>> {
+        let thr = self.model.params.threshold(class);
+        let need = thr + m;
+        let cutoff = need.max(self.mins[class.index()]);
+        if lb >= cutoff {
+            return Ok(lb);
+        }
+        // Look further than needed, so the bound learnt lasts many samples.
+        let reach = cutoff + SLACK;
+        let Some(hit) = self.exact(q, Which::Cur, reach) else {
+            return Ok(reach);
+        };
+        self.record(q, class, &hit, here.t, here);
+        if hit.d < thr {
+            return Err(self.violation(q, class, &hit, here, None));
+        }
+        if hit.d < need
+            && let Some((pcfg, pt)) = self.prev_cfg
+        {
+            // The one-sided bound d₁ − M does not clear the threshold: use both ends, then halve.
+            let d0 = self
+                .exact(q, Which::Prev, thr + m)
+                .map_or(thr + m, |h| h.d.max(thr));
+            self.clearances.subdivided_intervals += 1;
+            self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
+        }
+        Ok(hit.d)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn certify(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        a: (Config, f64, f64),
+        b: (Config, f64, f64),
+        m: f64,
+        here: &Here,
+        depth: u32,
+    ) -> Result<(), Box<Violation>> {
+        let thr = self.model.params.threshold(class);
+        if 0.5 * (a.2 + b.2 - m) >= thr {
+            return Ok(());
+        }
+        let mid = a.0.lerp(&b.0, 0.5);
+        let tm = 0.5 * (a.1 + b.1);
+        if m <= MIN_MOTION || depth >= MAX_DEPTH {
+            let hit = Hit {
+                d: 0.5 * (a.2 + b.2 - m),
+                point: [f64::NAN; 3],
+                layers: None,
+            };
+            let v = self.violation(q, class, &hit, here, Some((tm, true)));
+            return Err(v);
+        }
+        place(
+            self.model,
+            self.arm,
+            self.link_height,
+            &mid,
+            &mut self.scratch,
+        );
+        let dm = match self.exact(q, Which::Scratch, thr + m) {
+            Some(h) => {
+                self.record(q, class, &h, tm, here);
+                if h.d < thr {
+                    return Err(self.violation(q, class, &h, here, Some((tm, false))));
+                }
+                h.d
+            }
+            None => thr + m,
+        };
+        self.certify(q, class, a, (mid, tm, dm), 0.5 * m, here, depth + 1)?;
+        self.certify(q, class, (mid, tm, dm), b, 0.5 * m, here, depth + 1)
+    }
+
+    fn names(&self, q: Query, hit: &Hit) -> [String; 2] {
+        let bodies = &self.model.bodies;
+        match q {
+            Query::Pair(k) => {
+                let p = self.model.pairs[k];
+                [bodies[p.a].name.clone(), bodies[p.b].name.clone()]
+            }
+            Query::Floor(b) => [bodies[b].name.clone(), "floor".into()],
+            Query::Specimen(b) => [
+                bodies[b].name.clone(),
+                match hit.layers {
+                    Some((l0, l1)) if l0 == l1 => format!("specimen layer {l0}"),
+                    Some((l0, l1)) => format!("specimen layers {l0}–{l1}"),
+                    None => "specimen".into(),
+                },
+            ],
+        }
+    }
+
+    fn record(&mut self, q: Query, class: ClearanceClass, hit: &Hit, t: f64, here: &Here) {
+        let i = class.index();
+        if hit.d < self.mins[i] {
+            self.mins[i] = hit.d;
+            let bodies = self.names(q, hit);
+            *self.clearances.get_mut(class) = Some(ClearanceExtreme {
+                value: hit.d,
+                threshold: self.model.params.threshold(class),
+                t,
+                sample: here.index,
+                layer: here.layer,
+                bodies,
+                point: hit.point,
+            });
+        }
+    }
+
+    fn violation(
+        &self,
+        q: Query,
+        class: ClearanceClass,
+        hit: &Hit,
+        here: &Here,
+        between: Option<(f64, bool)>,
+    ) -> Box<Violation> {
+        let [a, b] = self.names(q, hit);
+        let thr = self.model.params.threshold(class);
+        let gap = if hit.d < 0.0 {
+            format!("overlap by {:.1} mm", -hit.d * 1e3)
+        } else {
+            format!("are {:.1} mm apart", hit.d * 1e3)
+        };
+        let mut detail = match between {
+            Some((_, true)) => format!(
+                "{class}: {a} and {b} cannot be shown {:.1} mm apart between samples {} and {} \
+                 (lower bound {:.2} mm)",
+                thr * 1e3,
+                here.index.saturating_sub(1),
+                here.index,
+                hit.d * 1e3
+            ),
+            _ => format!(
+                "{class}: {a} and {b} {gap} (minimum {:.1} mm) at world ({:.3}, {:.3}, {:.3}) m",
+                thr * 1e3,
+                hit.point[0],
+                hit.point[1],
+                hit.point[2]
+            ),
+        };
+        if let Some((_, false)) = between {
+            detail.push_str(&format!(
+                ", between samples {} and {}",
+                here.index.saturating_sub(1),
+                here.index
+            ));
+        }
+        Box::new(Violation {
+            kind: CheckKind::Collision,
+            detail,
+            at: Location {
+                t: between.map_or(here.t, |(t, _)| t),
+                sample: here.index,
+                layer: here.layer,
+                along: here.along,
+                x: here.x,
+                y: here.y,
+                joint: None,
+            },
+        })
+    }
+}
+
+/// Places every body of `model` at `cfg` into `out`.
+fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out: &mut Placed) {
+    let base = base_transform(&cfg.base, link_height);
+    let lf = arm.link_frames(&cfg.arm);
+    let mut frames = [base; FRAMES];
+    for f in 1..FRAMES {
+        frames[f] = base * lf[f - 1];
+    }
+    let poses = frames.map(|f| iso_to_pose(&f));
+    for (i, b) in model.bodies.iter().enumerate() {
+        let p = poses[b.frame] * b.local;
+        out.poses[i] = p;
+        out.aabbs[i] = b.shape.compute_aabb(&p);
+        out.centres[i] = (frames[b.frame] * Point3::from(b.sphere.0)).coords;
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Which {
+    Cur,
+    Prev,
+    Scratch,
+}

@@ -1,0 +1,393 @@
+//! The collision model: one [`Body`] per URDF `<collision>` element, attached to the frame that
+//! moves it, and the list of body pairs to check, built from the allowed-pairs file.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
+use serde::Deserialize;
+
+use super::{ClearanceClass, CollisionParams};
+use crate::convert::{iso_to_pose, vec_to_point};
+use crate::kinematics::Arm;
+use crate::robot::{RobotError, TIP_LINK};
+
+/// Which moving frame carries a body: `base_link` (0), `arm_base_link` (1) or the child link of
+/// arm joint `i` (`2 + i`, J1 … J6).
+pub type FrameIndex = usize;
+
+/// Number of frames a body can hang on.
+pub const FRAMES: usize = 8;
+
+/// What part of the robot a body belongs to; it decides the body's pair classes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The base and the mount (frames 0 and 1): they never move relative to each other.
+    Base,
+    /// An arm link, J1 … J6.
+    Arm,
+    /// The nozzle: the body nearest to `nozzle_tip` up the chain. It is held to the layer
+    /// clearance, not the arm–specimen one, because it must touch the bead it lays.
+    Nozzle,
+}
+
+/// One convex collision shape on one frame.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// `link` or `link[k]` when a link has several `<collision>` elements.
+    pub name: String,
+    /// The frame it moves with.
+    pub frame: FrameIndex,
+    /// Frame → shape pose, in parry's types (the shape's own axes).
+    pub local: Pose,
+    /// The shape (box, cylinder, sphere or capsule), convex.
+    pub shape: SharedShape,
+    /// Bounding sphere centre in the frame, and radius: a cheap lower bound on distances.
+    pub sphere: (Vector3<f64>, f64),
+    /// Upper bound on the distance of any point of the body from the base yaw axis (`[0]`) and
+    /// from each arm joint axis (`[1 + j]`, zero for joints that do not move it), whatever the
+    /// configuration. A joint step `Δq_j` moves no point of the body further than
+    /// `|Δq_j|·reach[1 + j]`: the between-samples bound (see `docs/collision.md`).
+    pub reach: [f64; 7],
+    /// Its part of the robot.
+    pub side: Side,
+}
+
+/// A body pair that is checked, and its class.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pair {
+    /// First body (index into [`CollisionModel::bodies`]), the one nearer the base.
+    pub a: usize,
+    /// Second body, on the same frame as `a` or further down the chain.
+    pub b: usize,
+    /// Its class.
+    pub class: ClearanceClass,
+    /// The arm joints `joints.0 .. joints.1` move `b` relative to `a`'s frame; the base and
+    /// the joints before move both rigidly and leave their distance unchanged.
+    pub joints: (usize, usize),
+}
+
+/// A pair of links that is not checked, with the reason (SRDF's `disable_collisions`).
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllowedPair {
+    /// The two URDF link names.
+    pub links: [String; 2],
+    /// Why the pair may touch or can never come close.
+    pub reason: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PairFile {
+    #[serde(default)]
+    allowed: Vec<AllowedPair>,
+}
+
+/// Parses an allowed-pairs file (`[[allowed]] links = ["a", "b"], reason = "…"`).
+pub fn parse_allowed_pairs(text: &str, file: &str) -> Result<Vec<AllowedPair>, RobotError> {
+    let parsed: PairFile = toml::from_str(text).map_err(|e| RobotError::Toml {
+        file: file.to_owned(),
+        message: e.to_string(),
+    })?;
+    for (i, p) in parsed.allowed.iter().enumerate() {
+        if p.reason.trim().is_empty() {
+            return Err(RobotError::Collision {
+                file: file.to_owned(),
+                field: format!("allowed[{i}].reason"),
+                reason: "every allowed pair needs its reason".into(),
+            });
+        }
+        if p.links[0] == p.links[1] {
+            return Err(RobotError::Collision {
+                file: file.to_owned(),
+                field: format!("allowed[{i}].links"),
+                reason: format!("`{}` is paired with itself", p.links[0]),
+            });
+        }
+    }
+    Ok(parsed.allowed)
+}
+
+/// The robot's collision bodies, the pairs to check and the thresholds.
+#[derive(Clone, Debug)]
+pub struct CollisionModel {
+    /// Every body.
+    pub bodies: Vec<Body>,
+    /// The body pairs that are checked against each other.
+    pub pairs: Vec<Pair>,
+    /// The allowed pairs, as read (kept for the report and the docs).
+    pub allowed: Vec<AllowedPair>,
+    /// Thresholds and the fresh-bead window.
+    pub params: CollisionParams,
+}
+
+fn origin(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
+    )
+}
+
+impl CollisionModel {
+    /// Builds the model from the URDF's `<collision>` elements.
+    ///
+    /// `frame_links` names the links of the eight frames (`base_link`, `arm_base_link`,
+    /// J1 … J6); a body on any other link is carried to its frame through fixed joints.
+    /// `urdf_file` and `pairs_file` name the files in errors.
+    pub fn build(
+        urdf: &urdf_rs::Robot,
+        arm: &Arm,
+        frame_links: [&str; FRAMES],
+        allowed: Vec<AllowedPair>,
+        params: CollisionParams,
+        urdf_file: &str,
+        pairs_file: &str,
+    ) -> Result<CollisionModel, RobotError> {
+        let err = |file: &str, field: String, reason: String| RobotError::Collision {
+            file: file.to_owned(),
+            field,
+            reason,
+        };
+        let frame_of: HashMap<&str, usize> = frame_links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (*l, i))
+            .collect();
+        let parent_fixed: HashMap<&str, &urdf_rs::Joint> = urdf
+            .joints
+            .iter()
+            .filter(|j| j.joint_type == urdf_rs::JointType::Fixed)
+            .map(|j| (j.child.link.as_str(), j))
+            .collect();
+        // The nozzle: the first link with collision geometry from the tip up.
+        let mut nozzle_link = None;
+        let mut l = TIP_LINK;
+        loop {
+            if urdf
+                .links
+                .iter()
+                .any(|k| k.name == l && !k.collision.is_empty())
+            {
+                nozzle_link = Some(l.to_owned());
+                break;
+            }
+            match parent_fixed.get(l) {
+                Some(j) if !frame_of.contains_key(l) => l = j.parent.link.as_str(),
+                _ => break,
+            }
+        }
+
+        // Origin-to-origin lengths along the chain: invariant under the joints, so they bound
+        // distances from the axes in every configuration.
+        let zero = arm.link_frames(&crate::kinematics::Joints::zeros());
+        let mut hop = [0.0; FRAMES]; // hop[f]: |origin(f) - origin(f-1)|
+        hop[1] = arm.mount().translation.vector.norm();
+        for f in 2..FRAMES {
+            hop[f] = (zero[f - 1].translation.vector - zero[f - 2].translation.vector).norm();
+        }
+
+        // Each arm joint's axis in its child frame.
+        let mut axes = [Vector3::z(); 6];
+        for (f, link) in frame_links.iter().enumerate().skip(2) {
+            if let Some(j) = urdf.joints.iter().find(|j| j.child.link == *link) {
+                let a = Vector3::from(j.axis.xyz.0);
+                if a.norm() > 0.0 {
+                    axes[f - 2] = a.normalize();
+                }
+            }
+        }
+        let mut bodies = Vec::new();
+        for link in &urdf.links {
+            if link.collision.is_empty() {
+                continue;
+            }
+            // Carry the link to its frame through fixed joints.
+            let mut to_frame = Isometry3::identity();
+            let mut cur = link.name.as_str();
+            let frame = loop {
+                if let Some(&f) = frame_of.get(cur) {
+                    break f;
+                }
+                match parent_fixed.get(cur) {
+                    Some(j) => {
+                        to_frame = origin(&j.origin) * to_frame;
+                        cur = j.parent.link.as_str();
+                    }
+                    None => {
+                        return Err(err(
+                            urdf_file,
+                            format!("link `{}` <collision>", link.name),
+                            "the link is not fixed to base_link, arm_base_link or an arm link, \
+                             so it cannot be placed"
+                                .into(),
+                        ));
+                    }
+                }
+            };
+            let several = link.collision.len() > 1;
+            for (k, c) in link.collision.iter().enumerate() {
+                let field = format!("link `{}` <collision> #{k}", link.name);
+                let (shape, axis_fix) = shape_of(&c.geometry)
+                    .map_err(|reason| err(urdf_file, field.clone(), reason))?;
+                let iso = to_frame * origin(&c.origin) * axis_fix;
+                let local = iso_to_pose(&iso);
+                let bs = shape.compute_local_bounding_sphere();
+                let centre = iso * vec_to_point(bs.center);
+                let radius = bs.radius;
+                // Farthest point of the body from its frame origin.
+                let extent = centre.coords.norm() + radius;
+                // Joint j's axis passes through frame (j + 2)'s origin, so a point of a body on
+                // frame f >= j + 2 is at most the chain length from there, plus the extent.
+                let mut reach = [0.0; 7];
+                for j in 0..6 {
+                    if frame >= j + 2 {
+                        reach[1 + j] = extent + hop[j + 3..=frame].iter().sum::<f64>();
+                    }
+                }
+                reach[0] = extent + hop[1..=frame].iter().sum::<f64>();
+                if frame >= 2 {
+                    // The body's own joint axis is fixed in its frame: the farthest corner of
+                    // the body's box in the frame is a tighter bound than the chain length.
+                    let axis = axes[frame - 2];
+                    let aabb = shape.compute_aabb(&local);
+                    let mut far: f64 = 0.0;
+                    for k in 0..8 {
+                        let c = Vector3::new(
+                            if k & 1 == 0 { aabb.mins.x } else { aabb.maxs.x },
+                            if k & 2 == 0 { aabb.mins.y } else { aabb.maxs.y },
+                            if k & 4 == 0 { aabb.mins.z } else { aabb.maxs.z },
+                        );
+                        far = far.max((c - axis * c.dot(&axis)).norm());
+                    }
+                    reach[frame - 1] = reach[frame - 1].min(far);
+                }
+                let side = if frame <= 1 {
+                    Side::Base
+                } else if nozzle_link.as_deref() == Some(link.name.as_str()) {
+                    Side::Nozzle
+                } else {
+                    Side::Arm
+                };
+                bodies.push(Body {
+                    name: if several {
+                        format!("{}[{k}]", link.name)
+                    } else {
+                        link.name.clone()
+                    },
+                    frame,
+                    local,
+                    shape,
+                    sphere: (centre.coords, radius),
+                    reach,
+                    side,
+                });
+            }
+        }
+        let link_of = |b: &Body| b.name.split('[').next().unwrap_or("").to_owned();
+        for (i, p) in allowed.iter().enumerate() {
+            for l in &p.links {
+                if !urdf.links.iter().any(|k| &k.name == l) {
+                    return Err(err(
+                        pairs_file,
+                        format!("allowed[{i}].links"),
+                        format!("no link named `{l}` in the URDF"),
+                    ));
+                }
+            }
+        }
+        let is_allowed = |a: &str, b: &str| {
+            allowed.iter().any(|p| {
+                (p.links[0] == a && p.links[1] == b) || (p.links[0] == b && p.links[1] == a)
+            })
+        };
+        let mut pairs = Vec::new();
+        for a in 0..bodies.len() {
+            for b in a + 1..bodies.len() {
+                let (la, lb) = (link_of(&bodies[a]), link_of(&bodies[b]));
+                if la == lb || bodies[a].frame == bodies[b].frame || is_allowed(&la, &lb) {
+                    // Bodies on one frame never move relative to each other.
+                    continue;
+                }
+                let class = match (bodies[a].side, bodies[b].side) {
+                    (Side::Base, _) | (_, Side::Base) => ClearanceClass::ArmBase,
+                    _ => ClearanceClass::SelfCollision,
+                };
+                let (a, b) = if bodies[a].frame <= bodies[b].frame {
+                    (a, b)
+                } else {
+                    (b, a)
+                };
+                let joints = (
+                    bodies[a].frame.saturating_sub(1),
+                    bodies[b].frame.saturating_sub(1),
+                );
+                pairs.push(Pair {
+                    a,
+                    b,
+                    class,
+                    joints,
+                });
+            }
+        }
+        Ok(CollisionModel {
+            bodies,
+            pairs,
+            allowed,
+            params,
+        })
+    }
+
+    /// Index of the body named `name`.
+    pub fn body(&self, name: &str) -> Option<usize> {
+        self.bodies.iter().position(|b| b.name == name)
+    }
+}
+
+/// The parry shape of a URDF geometry, and the rotation from the URDF's axis convention to
+/// parry's (URDF cylinders and capsules run along z, parry's cylinders along y).
+fn shape_of(g: &urdf_rs::Geometry) -> Result<(SharedShape, Isometry3<f64>), String> {
+    let pos = |v: f64, what: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("{what} {v} must be finite and > 0"))
+        }
+    };
+    let y_to_z = Isometry3::rotation(Vector3::x() * std::f64::consts::FRAC_PI_2);
+    Ok(match g {
+        urdf_rs::Geometry::Box { size } => {
+            let h = Vector::new(
+                pos(size[0], "box size x")? * 0.5,
+                pos(size[1], "box size y")? * 0.5,
+                pos(size[2], "box size z")? * 0.5,
+            );
+            (SharedShape::new(Cuboid::new(h)), Isometry3::identity())
+        }
+        urdf_rs::Geometry::Cylinder { radius, length } => (
+            SharedShape::new(Cylinder::new(
+                pos(*length, "cylinder length")? * 0.5,
+                pos(*radius, "cylinder radius")?,
+            )),
+            y_to_z,
+        ),
+        urdf_rs::Geometry::Capsule { radius, length } => (
+            SharedShape::new(Capsule::new_z(
+                pos(*length, "capsule length")? * 0.5,
+                pos(*radius, "capsule radius")?,
+            )),
+            Isometry3::identity(),
+        ),
+        urdf_rs::Geometry::Sphere { radius } => (
+            SharedShape::new(Ball::new(pos(*radius, "sphere radius")?)),
+            Isometry3::identity(),
+        ),
+        urdf_rs::Geometry::Mesh { filename, .. } => {
+            return Err(format!(
+                "mesh `{filename}`: mesh collision geometry is not read yet; bound the link \
+                 with a box, cylinder, sphere or capsule"
+            ));
+        }
+    })
+}
