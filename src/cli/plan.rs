@@ -7,6 +7,7 @@ use clap::Args;
 
 use super::Failure;
 use crate::checks::Extreme;
+use crate::collision::ClearanceClass;
 use crate::error::exit_code;
 use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
 use crate::report::Report;
@@ -214,6 +215,25 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
                 "    {name:<22} {:>10.4} {unit:<11} at {}",
                 e.value * scale,
                 e.at
+            );
+        }
+    }
+    let _ = writeln!(out, "  minimum clearances (threshold):");
+    for class in ClearanceClass::ALL {
+        if let Some(c) = s.clearances.get(class) {
+            let _ = writeln!(
+                out,
+                "    {:<22} {:>10.1} mm ({:>4.1})  {} – {}, layer {}, t = {:.3} s, at ({:.3}, {:.3}, {:.3}) m",
+                class.to_string(),
+                c.value * 1e3,
+                c.threshold * 1e3,
+                c.bodies[0],
+                c.bodies[1],
+                c.layer,
+                c.t,
+                c.point[0],
+                c.point[1],
+                c.point[2]
             );
         }
     }

@@ -15,7 +15,7 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query;
 use parry3d_f64::shape::Shape;
 
-use super::model::{Body, CollisionModel, FRAMES, Pair, Side};
+use super::model::{Body, CollisionModel, FRAMES, Side};
 use super::specimen::Specimen;
 use super::{ClearanceClass, ClearanceExtreme, Clearances};
 use crate::checks::{CheckKind, Location, Violation};
@@ -57,8 +57,8 @@ impl Config {
 }
 
 /// Upper bound on how far any point of `body` moves while the configuration goes linearly
-/// from `a` to `b`: base translation, plus each joint step times the body's reach from that
-/// joint's axis.
+/// from `a` to `b`, from the chain lengths alone: base translation, plus each joint step times
+/// the body's reach from that joint's axis in any configuration.
 pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
     let mut m = (b.base.x - a.base.x).hypot(b.base.y - a.base.y)
         + (b.base.theta - a.base.theta).abs() * body.reach[0];
@@ -68,13 +68,43 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
     m
 }
 
-/// Upper bound on how far any point of `pair.b` moves relative to `pair.a`'s frame between
-/// `a` and `b`: only the joints between the two bodies count.
-pub fn pair_motion_bound(model: &CollisionModel, pair: &Pair, a: &Config, b: &Config) -> f64 {
-    let body = &model.bodies[pair.b];
-    (pair.joints.0..pair.joints.1)
-        .map(|j| (b.arm[j] - a.arm[j]).abs() * body.reach[1 + j])
-        .sum()
+/// The tighter bound the checker uses: the distance of the body from each joint axis is
+/// taken at the end configuration `b` (its bounding sphere, placed in `at`) plus how far the
+/// joints after that one can change it over the interval, never more than the chain bound.
+/// `joints` restricts the sum to the joints that move the body relative to another one (a
+/// pair), with no base term; `None` counts the base and every joint (world motion).
+fn tight_motion(
+    body: &Body,
+    centre: &Vector3<f64>,
+    axes: &[(Vector3<f64>, Vector3<f64>); 7],
+    a: &Config,
+    b: &Config,
+    joints: Option<(usize, usize)>,
+) -> f64 {
+    let (lo, hi) = joints.unwrap_or((0, 6));
+    let r = body.sphere.1;
+    let dist = |k: usize| {
+        let (o, d) = &axes[k];
+        let v = centre - o;
+        (v - d * v.dot(d)).norm() + r
+    };
+    let mut tail = 0.0;
+    let mut m = 0.0;
+    for j in (lo..hi).rev() {
+        let dq = (b.arm[j] - a.arm[j]).abs();
+        if dq > 0.0 && body.reach[1 + j] > 0.0 {
+            m += dq * (dist(1 + j) + tail).min(body.reach[1 + j]);
+        }
+        tail += dq * body.reach[1 + j];
+    }
+    if joints.is_none() {
+        let dth = (b.base.theta - a.base.theta).abs();
+        m += (b.base.x - a.base.x).hypot(b.base.y - a.base.y);
+        if dth > 0.0 {
+            m += dth * (dist(0) + tail).min(body.reach[0]);
+        }
+    }
+    m
 }
 
 /// What one query measures.
@@ -96,6 +126,8 @@ struct Hit {
 /// The world poses, AABBs and sphere centres of every body at one configuration.
 #[derive(Clone, Debug)]
 struct Placed {
+    /// Base yaw axis, then each arm joint's axis: a point on it and its unit direction.
+    axes: [(Vector3<f64>, Vector3<f64>); 7],
     poses: Vec<Pose>,
     aabbs: Vec<Aabb>,
     centres: Vec<Vector3<f64>>,
@@ -160,6 +192,7 @@ impl<'a> CollisionChecker<'a> {
     ) -> CollisionChecker<'a> {
         let n = model.bodies.len();
         let placed = Placed {
+            axes: [(Vector3::zeros(), Vector3::z()); 7],
             poses: vec![Pose::IDENTITY; n],
             aabbs: vec![Aabb::new_invalid(); n],
             centres: vec![Vector3::zeros(); n],
@@ -181,6 +214,18 @@ impl<'a> CollisionChecker<'a> {
             layer: 0,
             layer_height,
         }
+    }
+
+    /// Adds beads printed before the trajectory starts (a specimen being continued, or a
+    /// fixture): each `(nozzle tip, layer, flowing)` in order, a bead laid between two
+    /// consecutive flowing points. They are obstacles at once, fresh-bead window or not.
+    pub fn preload(&mut self, points: &[(Point3<f64>, u32, bool)]) {
+        for (p, layer, flowing) in points {
+            self.specimen.push(p, *flowing, *layer);
+        }
+        self.specimen.push_gap();
+        self.specimen.flush();
+        self.spec_lb.iter_mut().for_each(|l| *l = f64::NEG_INFINITY);
     }
 
     /// The printed specimen so far.
@@ -228,7 +273,9 @@ impl<'a> CollisionChecker<'a> {
         place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
         let prev_cfg = self.prev_cfg.map(|(c, _)| c);
         for (i, b) in self.model.bodies.iter().enumerate() {
-            self.motion[i] = prev_cfg.map_or(0.0, |p| motion_bound(b, &p, &cfg));
+            self.motion[i] = prev_cfg.map_or(0.0, |p| {
+                tight_motion(b, &self.cur.centres[i], &self.cur.axes, &p, &cfg, None)
+            });
         }
         let here = Here {
             t: s.t,
@@ -246,7 +293,10 @@ impl<'a> CollisionChecker<'a> {
                 self.model.bodies[p.b].sphere.1,
             );
             let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
-            let m = prev_cfg.map_or(0.0, |pc| pair_motion_bound(self.model, &p, &pc, &cfg));
+            let m = prev_cfg.map_or(0.0, |pc| {
+                let body = &self.model.bodies[p.b];
+                tight_motion(body, &c.centres[p.b], &c.axes, &pc, &cfg, Some(p.joints))
+            });
             let lb = sphere.max(self.pair_lb[k] - m);
             self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
         }
@@ -538,6 +588,11 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
     let mut frames = [base; FRAMES];
     for f in 1..FRAMES {
         frames[f] = base * lf[f - 1];
+    }
+    out.axes[0] = (base.translation.vector, Vector3::z());
+    for j in 0..6 {
+        let f = &frames[j + 2];
+        out.axes[1 + j] = (f.translation.vector, f.rotation * model.axes[j]);
     }
     let poses = frames.map(|f| iso_to_pose(&f));
     for (i, b) in model.bodies.iter().enumerate() {

@@ -16,7 +16,7 @@ mod checker;
 mod model;
 mod specimen;
 
-pub use checker::{CollisionChecker, Config};
+pub use checker::{CollisionChecker, Config, motion_bound};
 pub use model::{
     AllowedPair, Body, CollisionModel, FRAMES, FrameIndex, Pair, Side, parse_allowed_pairs,
 };

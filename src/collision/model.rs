@@ -121,6 +121,8 @@ pub struct CollisionModel {
     pub allowed: Vec<AllowedPair>,
     /// Thresholds and the fresh-bead window.
     pub params: CollisionParams,
+    /// Each arm joint's axis (unit) in its child frame.
+    pub axes: [Vector3<f64>; 6],
 }
 
 fn origin(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -336,6 +338,7 @@ impl CollisionModel {
             pairs,
             allowed,
             params,
+            axes,
         })
     }
 

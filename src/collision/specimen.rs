@@ -202,6 +202,16 @@ impl Specimen {
         self.changed
     }
 
+    /// Breaks the bead: the next point starts a new one (no bead is laid up to it).
+    pub fn push_gap(&mut self) {
+        if let Some(l) = self.last.as_mut() {
+            l.flowing = false;
+        }
+        if let Some(d) = self.pending.back_mut() {
+            d.flowing = false;
+        }
+    }
+
     /// Makes every pending bead an obstacle (the end of the print); returns what changed.
     pub fn flush(&mut self) -> Option<Aabb> {
         self.changed = None;

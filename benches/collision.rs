@@ -1,0 +1,60 @@
+//! Collision checking alone on the paper specimen (10 layers of the 2.10 × 0.45 m wall) at the
+//! default rate (100 Hz, about 51,000 samples). Target: at most 5 µs per sample on average.
+//!
+//! `cargo bench --bench collision` — the samples are planned once, then every iteration runs
+//! a fresh [`CollisionChecker`] over all of them (the growing specimen included).
+
+use std::time::Instant;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use pwm_plan::collision::CollisionChecker;
+use pwm_plan::plan::{PlanOptions, plan};
+use pwm_plan::robot::Robot;
+use pwm_plan::specimen::read_svg_file;
+use pwm_plan::trajectory::Sample;
+
+fn bench(c: &mut Criterion) {
+    let robot = Robot::builtin().unwrap();
+    let drawing = read_svg_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/paper-specimen.svg"
+    )))
+    .unwrap();
+    let opts = PlanOptions::defaults(&robot, 10);
+    let mut samples: Vec<Sample> = Vec::new();
+    plan(&drawing, &robot, &opts, &mut samples).unwrap();
+    let run = || {
+        let mut checker = CollisionChecker::new(
+            &robot.collision,
+            &robot.arm,
+            robot.base.link_height,
+            robot.process.bead_width,
+            opts.layer_height,
+        );
+        for (i, s) in samples.iter().enumerate() {
+            checker.check(s, i, 0.0).unwrap();
+        }
+        checker.into_clearances()
+    };
+    // One timed pass, printed per sample, beside criterion's own figures.
+    let t0 = Instant::now();
+    let cl = run();
+    let per = t0.elapsed().as_secs_f64() / samples.len() as f64;
+    eprintln!(
+        "collision checks: {} samples, {:.2} µs per sample, {} exact queries ({:.2} per sample), \
+         {} intervals subdivided",
+        samples.len(),
+        per * 1e6,
+        cl.exact_queries,
+        cl.exact_queries as f64 / samples.len() as f64,
+        cl.subdivided_intervals
+    );
+    let mut g = c.benchmark_group("paper specimen, 10 layers, 100 Hz");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(samples.len() as u64));
+    g.bench_function("collision checks", |b| b.iter(run));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,411 @@
+//! Collision checking: constructed cases that must collide (each caught, with the bodies
+//! named), cases that must pass with their margins asserted, and distances computed by hand
+//! from the URDF's numbers.
+
+mod common;
+
+use common::*;
+use nalgebra::{Point3, Vector3};
+use pwm_plan::checks::CheckKind;
+use pwm_plan::collision::{
+    ClearanceClass, CollisionChecker, CollisionModel, Config, motion_bound, parse_allowed_pairs,
+};
+use pwm_plan::diff_ik::nozzle_down;
+use pwm_plan::kinematics::{BasePose, Joints, base_transform};
+use pwm_plan::plan::{PlanOptions, plan};
+use pwm_plan::robot::{Robot, RobotError};
+use pwm_plan::specimen::read_svg_file;
+use pwm_plan::trajectory::Sample;
+
+/// A straight 1.5 m wall along world x at y = -0.2.
+const LINE: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" width="1700mm" height="400mm" viewBox="0 0 1700 400"><line x1="100" y1="200" x2="1600" y2="200" stroke="black"/></svg>"#;
+
+fn robot() -> Robot {
+    Robot::builtin().unwrap()
+}
+
+fn sample(t: f64, base: BasePose, arm: Joints, nozzle: Point3<f64>, layer: u32) -> Sample {
+    Sample {
+        t,
+        layer,
+        extruding: false,
+        base,
+        arm,
+        base_vel: Vector3::zeros(),
+        arm_vel: Joints::zeros(),
+        nozzle,
+    }
+}
+
+fn origin() -> BasePose {
+    BasePose {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    }
+}
+
+fn checker<'a>(r: &'a Robot, model: &'a CollisionModel) -> CollisionChecker<'a> {
+    CollisionChecker::new(
+        model,
+        &r.arm,
+        r.base.link_height,
+        r.process.bead_width,
+        r.process.layer_height,
+    )
+}
+
+/// Plans `svg` with `layers` layers and returns the samples.
+fn planned(svg: &str, layers: u32) -> (Robot, Vec<Sample>) {
+    let s = Scratch::new();
+    let path = s.write("w.svg", svg);
+    let r = robot();
+    let drawing = read_svg_file(&path).unwrap();
+    let mut samples: Vec<Sample> = Vec::new();
+    plan(
+        &drawing,
+        &r,
+        &PlanOptions::defaults(&r, layers),
+        &mut samples,
+    )
+    .unwrap();
+    (r, samples)
+}
+
+/// Runs a fresh checker over `samples`; the first violation, if any.
+fn run(
+    r: &Robot,
+    model: &CollisionModel,
+    preload: &[(Point3<f64>, u32, bool)],
+    samples: &[Sample],
+) -> Result<pwm_plan::collision::Clearances, Box<pwm_plan::checks::Violation>> {
+    let mut c = checker(r, model);
+    c.preload(preload);
+    for (i, s) in samples.iter().enumerate() {
+        c.check(s, i, 0.0)?;
+    }
+    Ok(c.into_clearances())
+}
+
+#[test]
+fn arm_straight_up_clearances_match_the_urdf_by_hand() {
+    // q = 0: the arm stands straight up. From the URDF (arm_base_link frame, z up):
+    // J4 frame at 0.1975 + 0.1975 + 0.445 + 0.287 = 1.127, its box top 1.127 + 0.195 = 1.322;
+    // the nozzle starts at the flange, 1.127 + 0.143 + 0.080 = 1.350: self gap 0.028.
+    // arm_base_link box top 0.200, J2 box bottom 0.395 - 0.085 = 0.310: arm–base gap 0.110.
+    // Chassis box bottom: 0.0259 - 0.0079 = 0.018 above the floor.
+    let r = robot();
+    let s = sample(
+        0.0,
+        origin(),
+        Joints::zeros(),
+        Point3::new(5.0, 5.0, 0.0),
+        0,
+    );
+    let cl = run(&r, &r.collision, &[], &[s]).unwrap();
+    let self_c = cl.get(ClearanceClass::SelfCollision).clone().unwrap();
+    assert!((self_c.value - 0.028).abs() < 1e-6, "{self_c:?}");
+    assert_eq!(self_c.bodies, ["J4".to_string(), "nozzle".to_string()]);
+    let ab = cl.get(ClearanceClass::ArmBase).clone().unwrap();
+    assert!((ab.value - 0.110).abs() < 1e-6, "{ab:?}");
+    assert_eq!(ab.bodies, ["arm_base_link".to_string(), "J2".to_string()]);
+    let fl = cl.get(ClearanceClass::Floor).clone().unwrap();
+    assert!((fl.value - 0.018).abs() < 1e-9, "{fl:?}");
+    assert_eq!(fl.bodies[0], "base_link");
+    // No specimen: no specimen classes.
+    assert!(cl.get(ClearanceClass::ArmSpecimen).is_none());
+}
+
+#[test]
+fn folded_wrist_is_caught() {
+    // Elbow folded to 149° (q3 = 2.6, limit 2.618): the forearm lies back along the upper
+    // arm, and the wrist bent to 115° (q5 = 2.0) points the nozzle back into the shoulder.
+    let r = robot();
+    let q = Joints::new(0.0, 0.0, 2.6, 0.0, 2.0, 0.0);
+    // Independent check: some point of the nozzle's axis lies inside J1's box (J1 frame:
+    // x ±0.115, y ±0.120, z -0.030..0.280, from the URDF).
+    let f = r.arm.link_frames(&q);
+    let (j1, flange) = (f[1], f[6]);
+    let inside = (0..=50).any(|k| {
+        let p = flange * Point3::new(0.0, 0.0, 0.25 * k as f64 / 50.0);
+        let l = j1.inverse_transform_point(&p);
+        l.x.abs() < 0.115 && l.y.abs() < 0.120 && l.z > -0.030 && l.z < 0.280
+    });
+    assert!(inside, "the nozzle axis misses J1's box");
+    let s = sample(0.0, origin(), q, Point3::new(5.0, 5.0, 0.0), 0);
+    let e = run(&r, &r.collision, &[], &[s]).unwrap_err();
+    assert_eq!(e.kind, CheckKind::Collision);
+    assert!(
+        e.detail.starts_with("self: J1 and nozzle overlap by"),
+        "{}",
+        e.detail
+    );
+    // Straightened (q5 = 0), the same elbow is clear.
+    let q = Joints::new(0.0, 0.0, 2.6, 0.0, 0.0, 0.0);
+    let s = sample(0.0, origin(), q, Point3::new(5.0, 5.0, 0.0), 0);
+    let cl = run(&r, &r.collision, &[], &[s]).unwrap();
+    assert!(cl.get(ClearanceClass::SelfCollision).clone().unwrap().value > 0.002);
+}
+
+#[test]
+fn base_offset_too_small_runs_over_the_wall() {
+    // From the command line, the plan fails (exit 5) with the base on the wall.
+    let s = Scratch::new();
+    let svg = s.write("line.svg", LINE);
+    let out = pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["--base-offset", "0.40"])
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("base"), "{err}");
+
+    // The 3D check alone catches it too: the planned trajectory with every base pose moved
+    // 0.082 m toward the wall (centre 0.400 m from the centreline). Hand-computed: the
+    // chassis box's near side is then 0.400 - 0.3965 = 3.5 mm from the centreline, inside the
+    // bead's 15 mm half-width.
+    let (r, mut samples) = planned(LINE, 1);
+    let side = (samples[0].base.y + 0.2).signum();
+    for s in &mut samples {
+        s.base.y = -0.2 + side * 0.40;
+    }
+    let e = run(&r, &r.collision, &[], &samples).unwrap_err();
+    assert!(
+        e.detail
+            .starts_with("base–specimen: base_link and specimen layer 0 "),
+        "{}",
+        e.detail
+    );
+    // It fails as soon as the printed bead reaches under the chassis, not before.
+    assert!(e.at.t > 0.0);
+}
+
+#[test]
+fn tall_specimen_forearm_sweeps_the_top_layers() {
+    // The robot prints layer 0 of the line beside a 0.6 m wall (60 layers) already standing on
+    // the same line: the wrist, 0.25-0.41 m above the tip, runs through the wall's top layers.
+    let (r, samples) = planned(LINE, 1);
+    let mut wall = Vec::new();
+    for k in 0..60u32 {
+        let z = (k + 1) as f64 * 0.01;
+        wall.push((Point3::new(0.1, -0.2, z), k, false));
+        wall.push((Point3::new(0.1, -0.2, z), k, true));
+        wall.push((Point3::new(1.6, -0.2, z), k, true));
+    }
+    // Independent check: the J6 flange centre at the first sample is inside the wall.
+    let s0 = &samples[0];
+    let world = base_transform(&s0.base, r.base.link_height);
+    let flange = world * r.arm.link_frames(&s0.arm)[6];
+    let p = flange.translation.vector;
+    assert!(p.z < 0.6 && (p.y + 0.2).abs() < 0.015, "flange at {p:?}");
+    let e = run(&r, &r.collision, &wall, &samples).unwrap_err();
+    assert!(e.detail.starts_with("arm–specimen: J"), "{}", e.detail);
+    assert!(e.detail.contains("and specimen layers"), "{}", e.detail);
+    assert_eq!(e.at.sample, 0);
+    // Without the wall, the same trajectory is clear.
+    run(&r, &r.collision, &[], &samples).unwrap();
+}
+
+#[test]
+fn collision_between_two_samples_is_caught() {
+    // A thin wall (3 cm wide, 5 cm tall) along x at y = 0.55 beside a base at the origin;
+    // the nozzle tip, 2 cm above the floor, jumps in one sample from y = 0.48 to y = 0.62.
+    // Both samples are 3.5 cm clear of the wall; the motion between them crosses it.
+    let r = robot();
+    let mut model = r.collision.clone();
+    model.params.fresh_bead_length = 0.0;
+    let ik = |y: f64| {
+        let target = base_transform(&origin(), r.base.link_height)
+            .inverse_transform_point(&Point3::new(0.25, y, 0.02));
+        r.arm.inverse(&nozzle_down(&target, 0.0))[r.ik_class.index()].expect("reachable")
+    };
+    let (qa, qb) = (ik(0.48), ik(0.62));
+    let mut wall = Vec::new();
+    for k in 0..5u32 {
+        let z = (k + 1) as f64 * 0.01;
+        wall.push((Point3::new(-0.2, 0.55, z), k, false));
+        wall.push((Point3::new(-0.2, 0.55, z), k, true));
+        wall.push((Point3::new(0.7, 0.55, z), k, true));
+    }
+    // Independent check: halfway, the tip (FK of the interpolated joints) is inside the wall.
+    let mid = Config {
+        base: origin(),
+        arm: qa,
+    }
+    .lerp(
+        &Config {
+            base: origin(),
+            arm: qb,
+        },
+        0.5,
+    );
+    let tip = base_transform(&origin(), r.base.link_height) * r.arm.tip_pose(&mid.arm);
+    let p = tip.translation.vector;
+    assert!(
+        (p.y - 0.55).abs() < 0.035 && p.z < 0.05,
+        "tip halfway at {p:?}"
+    );
+
+    let far = Point3::new(5.0, 5.0, 0.0);
+    let a = sample(0.0, origin(), qa, far, 10);
+    let b = sample(0.01, origin(), qb, far, 10);
+    // Each configuration alone is clear ...
+    for s in [a, b] {
+        let cl = run(&r, &model, &wall, &[s]).unwrap();
+        let n = cl.get(ClearanceClass::NozzleLayer).clone().unwrap();
+        // 0.07 m from the wall's centreline, less the 20 mm nozzle radius and the 15 mm
+        // bead half-width.
+        assert!((n.value - 0.035).abs() < 1e-3, "{n:?}");
+    }
+    // ... the motion is not.
+    let e = run(&r, &model, &wall, &[a, b]).unwrap_err();
+    assert!(
+        e.detail.starts_with("nozzle–layer: nozzle and "),
+        "{}",
+        e.detail
+    );
+    assert!(e.detail.contains("between samples 0 and 1"), "{}", e.detail);
+    assert!(e.at.t > 0.0 && e.at.t < 0.01, "{:?}", e.at);
+}
+
+#[test]
+fn motion_bound_holds_along_the_interpolation() {
+    // The bound on how far any body point moves must exceed the real motion of the corners of
+    // every body's box, sampled finely along a large joint step.
+    let r = robot();
+    let a = Config {
+        base: BasePose {
+            x: 0.1,
+            y: -0.2,
+            theta: 0.3,
+        },
+        arm: Joints::new(0.2, -0.4, 1.0, 0.3, 0.8, -1.0),
+    };
+    let b = Config {
+        base: BasePose {
+            x: 0.15,
+            y: -0.1,
+            theta: 0.5,
+        },
+        arm: Joints::new(0.5, -0.1, 1.4, -0.2, 0.2, 0.5),
+    };
+    let world = |c: &Config| {
+        let base = base_transform(&c.base, r.base.link_height);
+        let f = r.arm.link_frames(&c.arm);
+        let mut out = vec![base];
+        out.extend(f[..7].iter().map(|x| base * x));
+        out
+    };
+    for body in &r.collision.bodies {
+        let bound = motion_bound(body, &a, &b);
+        let (c, rad) = body.sphere;
+        let probes: Vec<Vector3<f64>> = (0..6)
+            .map(|k| {
+                let mut v = Vector3::zeros();
+                v[k / 2] = if k % 2 == 0 { rad } else { -rad };
+                c + v
+            })
+            .collect();
+        for p in probes {
+            let mut path = 0.0;
+            let mut last: Option<Point3<f64>> = None;
+            for i in 0..=200 {
+                let cfg = a.lerp(&b, i as f64 / 200.0);
+                let w = world(&cfg)[body.frame] * Point3::from(p);
+                if let Some(l) = last {
+                    path += (w - l).norm();
+                }
+                last = Some(w);
+            }
+            assert!(
+                path <= bound + 1e-9,
+                "{}: moved {path} > bound {bound}",
+                body.name
+            );
+        }
+    }
+}
+
+#[test]
+fn paper_specimen_passes_with_its_margins() {
+    let (r, samples) = planned(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/paper-specimen.svg"
+        ))
+        .unwrap(),
+        10,
+    );
+    let cl = run(&r, &r.collision, &[], &samples).unwrap();
+    let get = |c| cl.get(c).clone().unwrap();
+    // Floor: the nozzle on layer 0, its tip one layer height (10 mm) above the floor.
+    let fl = get(ClearanceClass::Floor);
+    assert!((fl.value - 0.010).abs() < 1e-6, "{fl:?}");
+    assert_eq!(fl.bodies[0], "nozzle");
+    // Nozzle over the layer below: one layer height, less at most the ramp's slope under the
+    // nozzle's 20 mm radius (1:5 → 4 mm) and the boxes' 0.5 mm rise tolerance.
+    let nl = get(ClearanceClass::NozzleLayer);
+    assert!(nl.value > 0.0055 && nl.value <= 0.010 + 1e-6, "{nl:?}");
+    // Arm over the printed wall: the flange face is 0.25 m above the tip, and so above the top
+    // of the wall it has just printed.
+    let asp = get(ClearanceClass::ArmSpecimen);
+    assert!((asp.value - 0.25).abs() < 1e-3, "{asp:?}");
+    assert_eq!(asp.bodies[0], "J6");
+    // Base over the wall: at least the threshold, and no more than the 2D footprint clearance
+    // the plan reported (70.2 mm; the 3D boxes square the bead's corners).
+    let bs = get(ClearanceClass::BaseSpecimen);
+    assert!(bs.value >= 0.03 && bs.value < 0.0703, "{bs:?}");
+    assert_eq!(bs.bodies[0], "base_link");
+    for c in [ClearanceClass::SelfCollision, ClearanceClass::ArmBase] {
+        let e = get(c);
+        assert!(e.value >= e.threshold && e.value < 0.05, "{c}: {e:?}");
+    }
+}
+
+#[test]
+fn bad_allowed_pairs_files_name_the_file_and_field() {
+    let e = parse_allowed_pairs(
+        "[[allowed]]\nlinks = [\"J1\", \"J2\"]\nreason = \" \"\n",
+        "p.toml",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, RobotError::Collision { file, field, .. } if file == "p.toml" && field == "allowed[0].reason"),
+        "{e:?}"
+    );
+    let e = parse_allowed_pairs("[[allowed]]\nlinks = [\"J1\"]\nreason = \"x\"\n", "p.toml")
+        .unwrap_err();
+    assert!(matches!(e, RobotError::Toml { .. }), "{e:?}");
+    // An unknown link is refused when the robot is built.
+    let toml = include_str!("../robots/ridgeback_vs087.toml");
+    let urdf = include_str!("../robots/ridgeback_vs087.urdf");
+    let e = Robot::from_strs_with_pairs(
+        toml,
+        urdf,
+        Some("[[allowed]]\nlinks = [\"J1\", \"J9\"]\nreason = \"x\"\n"),
+        "t.toml",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, RobotError::Collision { field, reason, .. } if field == "allowed[0].links" && reason.contains("J9")),
+        "{e:?}"
+    );
+    // A negative threshold is refused with its field.
+    let bad = toml.replace("floor_clearance = 0.005", "floor_clearance = -0.005");
+    let e = Robot::from_strs(&bad, urdf, "t.toml").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::InvalidValue { field, .. } if field == "collision.floor_clearance"),
+        "{e:?}"
+    );
+    // Without the allowed pairs, the built-in robot collides with itself at once.
+    let r = Robot::from_strs_with_pairs(toml, urdf, None, "t.toml").unwrap();
+    let s = sample(
+        0.0,
+        origin(),
+        Joints::zeros(),
+        Point3::new(5.0, 5.0, 0.0),
+        0,
+    );
+    let e = run(&r, &r.collision, &[], &[s]).unwrap_err();
+    assert!(e.detail.contains("overlap"), "{}", e.detail);
+}
