@@ -123,6 +123,16 @@ struct Hit {
     layers: Option<(u32, u32)>,
 }
 
+/// The smallest clearance of a class so far, kept without allocating.
+#[derive(Clone, Copy, Debug)]
+struct Best {
+    q: Query,
+    hit: Hit,
+    t: f64,
+    sample: usize,
+    layer: u32,
+}
+
 /// The world poses, AABBs and sphere centres of every body at one configuration.
 #[derive(Clone, Debug)]
 struct Placed {
@@ -159,6 +169,7 @@ pub struct CollisionChecker<'a> {
     pair_lb: Vec<f64>,
     spec_lb: Vec<f64>,
     mins: [f64; 6],
+    best: [Option<Best>; 6],
     clearances: Clearances,
     /// The nozzle is held above beads of layers below this one.
     layer: u32,
@@ -210,6 +221,7 @@ impl<'a> CollisionChecker<'a> {
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
             mins: [f64::INFINITY; 6],
+            best: [None; 6],
             clearances: Clearances::default(),
             layer: 0,
             layer_height,
@@ -234,13 +246,27 @@ impl<'a> CollisionChecker<'a> {
     }
 
     /// The minimum clearances so far.
-    pub fn clearances(&self) -> &Clearances {
-        &self.clearances
+    pub fn clearances(&self) -> Clearances {
+        let mut out = self.clearances.clone();
+        for class in ClearanceClass::ALL {
+            if let Some(m) = &self.best[class.index()] {
+                *out.get_mut(class) = Some(ClearanceExtreme {
+                    value: m.hit.d,
+                    threshold: self.model.params.threshold(class),
+                    t: m.t,
+                    sample: m.sample,
+                    layer: m.layer,
+                    bodies: self.names(m.q, &m.hit),
+                    point: m.hit.point,
+                });
+            }
+        }
+        out
     }
 
     /// Consumes the checker, returning the minimum clearances.
     pub fn into_clearances(self) -> Clearances {
-        self.clearances
+        self.clearances()
     }
 
     /// Checks the configuration of sample `s` (index `index`, `along` metres along the
@@ -434,9 +460,7 @@ impl<'a> CollisionChecker<'a> {
             && let Some((pcfg, pt)) = self.prev_cfg
         {
             // The one-sided bound d₁ − M does not clear the threshold: use both ends, then halve.
-            let d0 = self
-                .exact(q, Which::Prev, thr + m)
-                .map_or(thr + m, |h| h.d.max(thr));
+            let d0 = self.exact(q, Which::Prev, thr + m).map_or(thr + m, |h| h.d);
             self.clearances.subdivided_intervals += 1;
             self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
         }
@@ -509,19 +533,18 @@ impl<'a> CollisionChecker<'a> {
         }
     }
 
+    /// Keeps `hit` if it is the class's smallest so far (no allocation: names are made when
+    /// the clearances are read).
     fn record(&mut self, q: Query, class: ClearanceClass, hit: &Hit, t: f64, here: &Here) {
         let i = class.index();
         if hit.d < self.mins[i] {
             self.mins[i] = hit.d;
-            let bodies = self.names(q, hit);
-            *self.clearances.get_mut(class) = Some(ClearanceExtreme {
-                value: hit.d,
-                threshold: self.model.params.threshold(class),
+            self.best[i] = Some(Best {
+                q,
+                hit: *hit,
                 t,
                 sample: here.index,
                 layer: here.layer,
-                bodies,
-                point: hit.point,
             });
         }
     }

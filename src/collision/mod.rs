@@ -201,7 +201,7 @@ impl Clearances {
         }
     }
 
-    fn get_mut(&mut self, class: ClearanceClass) -> &mut Option<ClearanceExtreme> {
+    pub(crate) fn get_mut(&mut self, class: ClearanceClass) -> &mut Option<ClearanceExtreme> {
         match class {
             ClearanceClass::SelfCollision => &mut self.self_collision,
             ClearanceClass::ArmBase => &mut self.arm_base,
