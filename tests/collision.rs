@@ -296,14 +296,32 @@ fn motion_bound_holds_along_the_interpolation() {
         out.extend(f[..7].iter().map(|x| base * x));
         out
     };
-    for body in &r.collision.bodies {
+    // The checker's own, configuration-dependent bound, for the same interval.
+    let mut c = checker(&r, &r.collision);
+    let far = Point3::new(5.0, 5.0, 0.0);
+    let _ = c.check(&sample(0.0, a.base, a.arm, far, 0), 0, 0.0);
+    let _ = c.check(&sample(0.01, b.base, b.arm, far, 0), 1, 0.0);
+    let tight = c.last_motion().to_vec();
+    for (k, body) in r.collision.bodies.iter().enumerate() {
         let bound = motion_bound(body, &a, &b);
-        let (c, rad) = body.sphere;
-        let probes: Vec<Vector3<f64>> = (0..6)
+        assert!(
+            tight[k] <= bound + 1e-12,
+            "{}: {} > {bound}",
+            body.name,
+            tight[k]
+        );
+        let bound = tight[k];
+        // The corners of the body's shape box, in its frame.
+        let la = body.shape.compute_local_aabb();
+        let probes: Vec<Vector3<f64>> = (0..8)
             .map(|k| {
-                let mut v = Vector3::zeros();
-                v[k / 2] = if k % 2 == 0 { rad } else { -rad };
-                c + v
+                let c = parry3d_f64::math::Vector::new(
+                    if k & 1 == 0 { la.mins.x } else { la.maxs.x },
+                    if k & 2 == 0 { la.mins.y } else { la.maxs.y },
+                    if k & 4 == 0 { la.mins.z } else { la.maxs.z },
+                );
+                let p = body.local * c;
+                Vector3::new(p.x, p.y, p.z)
             })
             .collect();
         for p in probes {

@@ -73,35 +73,61 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
 /// joints after that one can change it over the interval, never more than the chain bound.
 /// `joints` restricts the sum to the joints that move the body relative to another one (a
 /// pair), with no base term; `None` counts the base and every joint (world motion).
+#[allow(clippy::too_many_arguments)]
 fn tight_motion(
     body: &Body,
-    centre: &Vector3<f64>,
-    axes: &[(Vector3<f64>, Vector3<f64>); 7],
+    yaw_j1: Option<f64>,
+    placed: &Placed,
+    i: usize,
     a: &Config,
     b: &Config,
     joints: Option<(usize, usize)>,
 ) -> f64 {
     let (lo, hi) = joints.unwrap_or((0, 6));
-    let r = body.sphere.1;
+    let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
+    let from_axis = |k: usize, p: &Vector3<f64>| {
+        let (o, d) = &placed.axes[k];
+        let v = p - o;
+        (v - d * v.dot(d)).norm()
+    };
+    // Farthest body point from axis k: sphere or capsule bound, whichever is smaller (the
+    // distance from a line is convex along the capsule's segment: largest at an end).
     let dist = |k: usize| {
-        let (o, d) = &axes[k];
-        let v = centre - o;
-        (v - d * v.dot(d)).norm() + r
+        (from_axis(k, centre) + body.sphere.1)
+            .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2)
     };
     let mut tail = 0.0;
     let mut m = 0.0;
+    // Per-radian bound of joint 0 (J1), kept to combine it with the base yaw below.
+    let mut j1 = (0.0, 0.0);
     for j in (lo..hi).rev() {
         let dq = (b.arm[j] - a.arm[j]).abs();
         if dq > 0.0 && body.reach[1 + j] > 0.0 {
-            m += dq * (dist(1 + j) + tail).min(body.reach[1 + j]);
+            let per = (dist(1 + j) + tail).min(body.reach[1 + j]);
+            m += dq * per;
+            if j == 0 {
+                j1 = (dq, per);
+            }
         }
         tail += dq * body.reach[1 + j];
     }
     if joints.is_none() {
-        let dth = (b.base.theta - a.base.theta).abs();
+        let dth = b.base.theta - a.base.theta;
         m += (b.base.x - a.base.x).hypot(b.base.y - a.base.y);
-        if dth > 0.0 {
-            m += dth * (dist(0) + tail).min(body.reach[0]);
+        if dth != 0.0 {
+            let separate = dth.abs() * (dist(0) + tail).min(body.reach[0]);
+            // J1 turns about a vertical axis, parallel to the base yaw, and while printing
+            // it turns against the base: the two rotations compose into one by their sum
+            // about J1's axis plus the yaw carrying that axis round the base centre. Taken
+            // apart, their bounds would add up instead of cancelling.
+            let combined = match yaw_j1 {
+                Some(offset) if j1.0 > 0.0 => {
+                    let dq1 = b.arm[0] - a.arm[0];
+                    (dth + dq1).abs() * j1.1 + dth.abs() * offset - j1.0 * j1.1
+                }
+                _ => f64::INFINITY,
+            };
+            m += separate.min(combined);
         }
     }
     m
@@ -141,6 +167,8 @@ struct Placed {
     poses: Vec<Pose>,
     aabbs: Vec<Aabb>,
     centres: Vec<Vector3<f64>>,
+    /// World ends of each body's bounding-capsule segment.
+    cores: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// Where a sample is, for messages.
@@ -207,6 +235,7 @@ impl<'a> CollisionChecker<'a> {
             poses: vec![Pose::IDENTITY; n],
             aabbs: vec![Aabb::new_invalid(); n],
             centres: vec![Vector3::zeros(); n],
+            cores: vec![(Vector3::zeros(), Vector3::zeros()); n],
         };
         CollisionChecker {
             model,
@@ -238,6 +267,12 @@ impl<'a> CollisionChecker<'a> {
         self.specimen.push_gap();
         self.specimen.flush();
         self.spec_lb.iter_mut().for_each(|l| *l = f64::NEG_INFINITY);
+    }
+
+    /// The motion bound of every body (in [`CollisionModel::bodies`] order) over the last
+    /// interval checked, m: no point of the body moved further.
+    pub fn last_motion(&self) -> &[f64] {
+        &self.motion
     }
 
     /// The printed specimen so far.
@@ -272,6 +307,19 @@ impl<'a> CollisionChecker<'a> {
     /// Checks the configuration of sample `s` (index `index`, `along` metres along the
     /// contour) and the motion from the previous sample to it.
     pub fn check(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
+        let result = self.check_inner(s, index, along);
+        // The next interval starts here, whether or not this sample passed.
+        self.prev_cfg = Some((
+            Config {
+                base: s.base,
+                arm: s.arm,
+            },
+            s.t,
+        ));
+        result
+    }
+
+    fn check_inner(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
         let cfg = Config {
             base: s.base,
             arm: s.arm,
@@ -300,7 +348,7 @@ impl<'a> CollisionChecker<'a> {
         let prev_cfg = self.prev_cfg.map(|(c, _)| c);
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.motion[i] = prev_cfg.map_or(0.0, |p| {
-                tight_motion(b, &self.cur.centres[i], &self.cur.axes, &p, &cfg, None)
+                tight_motion(b, self.model.yaw_j1, &self.cur, i, &p, &cfg, None)
             });
         }
         let here = Here {
@@ -321,7 +369,7 @@ impl<'a> CollisionChecker<'a> {
             let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
             let m = prev_cfg.map_or(0.0, |pc| {
                 let body = &self.model.bodies[p.b];
-                tight_motion(body, &c.centres[p.b], &c.axes, &pc, &cfg, Some(p.joints))
+                tight_motion(body, None, c, p.b, &pc, &cfg, Some(p.joints))
             });
             let lb = sphere.max(self.pair_lb[k] - m);
             self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
@@ -340,7 +388,6 @@ impl<'a> CollisionChecker<'a> {
             let class = spec_class(self.model.bodies[b].side);
             self.spec_lb[b] = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
         }
-        self.prev_cfg = Some((cfg, s.t));
         Ok(())
     }
 
@@ -623,6 +670,10 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
         out.poses[i] = p;
         out.aabbs[i] = b.shape.compute_aabb(&p);
         out.centres[i] = (frames[b.frame] * Point3::from(b.sphere.0)).coords;
+        out.cores[i] = (
+            (frames[b.frame] * Point3::from(b.core.0)).coords,
+            (frames[b.frame] * Point3::from(b.core.1)).coords,
+        );
     }
 }
 

@@ -45,6 +45,10 @@ pub struct Body {
     pub shape: SharedShape,
     /// Bounding sphere centre in the frame, and radius: a cheap lower bound on distances.
     pub sphere: (Vector3<f64>, f64),
+    /// A bounding capsule in the frame: the ends of its segment (along the longest side of
+    /// the shape's box) and its radius. It bounds a long body's distance from an axis much
+    /// more tightly than the sphere (the nozzle: 0.028 m instead of 0.127 m).
+    pub core: (Vector3<f64>, Vector3<f64>, f64),
     /// Upper bound on the distance of any point of the body from the base yaw axis (`[0]`) and
     /// from each arm joint axis (`[1 + j]`, zero for joints that do not move it), whatever the
     /// configuration. A joint step `Δq_j` moves no point of the body further than
@@ -123,6 +127,9 @@ pub struct CollisionModel {
     pub params: CollisionParams,
     /// Each arm joint's axis (unit) in its child frame.
     pub axes: [Vector3<f64>; 6],
+    /// When J1's axis is vertical (parallel to the base yaw axis): the horizontal distance
+    /// between the two axes, m. The motion bound then composes the two rotations.
+    pub yaw_j1: Option<f64>,
 }
 
 fn origin(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -242,6 +249,22 @@ impl CollisionModel {
                 let extent = centre.coords.norm() + radius;
                 // Joint j's axis passes through frame (j + 2)'s origin, so a point of a body on
                 // frame f >= j + 2 is at most the chain length from there, plus the extent.
+                let core = {
+                    let la = shape.compute_local_aabb();
+                    let (c, h) = (la.center(), la.half_extents());
+                    let h = [h.x, h.y, h.z];
+                    let i = (0..3).fold(0, |b, k| if h[k] > h[b] { k } else { b });
+                    let mut e = [0.0; 3];
+                    e[i] = h[i];
+                    let e = Vector3::from(e);
+                    let c = Vector3::new(c.x, c.y, c.z);
+                    let r = ((0..3).filter(|&k| k != i).map(|k| h[k] * h[k]).sum::<f64>()).sqrt();
+                    (
+                        (iso * nalgebra::Point3::from(c - e)).coords,
+                        (iso * nalgebra::Point3::from(c + e)).coords,
+                        r,
+                    )
+                };
                 let mut reach = [0.0; 7];
                 for j in 0..6 {
                     if frame >= j + 2 {
@@ -282,6 +305,7 @@ impl CollisionModel {
                     local,
                     shape,
                     sphere: (centre.coords, radius),
+                    core,
                     reach,
                     side,
                 });
@@ -333,12 +357,16 @@ impl CollisionModel {
                 });
             }
         }
+        let j1_axis = zero[1].rotation * axes[0];
+        let yaw_j1 = ((j1_axis - Vector3::z()).norm() < 1e-9)
+            .then(|| zero[1].translation.vector.xy().norm());
         Ok(CollisionModel {
             bodies,
             pairs,
             allowed,
             params,
             axes,
+            yaw_j1,
         })
     }
 
