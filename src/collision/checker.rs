@@ -29,6 +29,8 @@ const MIN_MOTION: f64 = 1e-5;
 /// How much further than the current cutoff an exact query looks, m: a distance learnt up to
 /// this far stays a useful lower bound for many samples (it shrinks by the motion bound).
 const SLACK: f64 = 0.05;
+/// The same for specimen queries, smaller: the region searched grows with it.
+const SPECIMEN_SLACK: f64 = 0.01;
 /// Deepest halving of one interval.
 const MAX_DEPTH: u32 = 40;
 
@@ -77,25 +79,13 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
 fn tight_motion(
     body: &Body,
     yaw_j1: Option<f64>,
-    placed: &Placed,
-    i: usize,
+    axis_dist: &[f64; 7],
     a: &Config,
     b: &Config,
     joints: Option<(usize, usize)>,
 ) -> f64 {
     let (lo, hi) = joints.unwrap_or((0, 6));
-    let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
-    let from_axis = |k: usize, p: &Vector3<f64>| {
-        let (o, d) = &placed.axes[k];
-        let v = p - o;
-        (v - d * v.dot(d)).norm()
-    };
-    // Farthest body point from axis k: sphere or capsule bound, whichever is smaller (the
-    // distance from a line is convex along the capsule's segment: largest at an end).
-    let dist = |k: usize| {
-        (from_axis(k, centre) + body.sphere.1)
-            .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2)
-    };
+    let dist = |k: usize| axis_dist[k];
     let mut tail = 0.0;
     let mut m = 0.0;
     // Per-radian bound of joint 0 (J1), kept to combine it with the base yaw below.
@@ -131,6 +121,26 @@ fn tight_motion(
         }
     }
     m
+}
+
+/// Farthest point of body `i` from each axis (base yaw, J1 … J6) as placed: the bounding
+/// sphere or the bounding capsule, whichever gives less (distance from a line is convex along
+/// the capsule's segment, so it is largest at an end).
+fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
+    let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
+    let from_axis = |k: usize, p: &Vector3<f64>| {
+        let (o, d) = &placed.axes[k];
+        let v = p - o;
+        (v - d * v.dot(d)).norm()
+    };
+    let mut out = [0.0; 7];
+    for (k, o) in out.iter_mut().enumerate() {
+        if body.reach[k] > 0.0 {
+            *o = (from_axis(k, centre) + body.sphere.1)
+                .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2);
+        }
+    }
+    out
 }
 
 /// What one query measures.
@@ -194,6 +204,7 @@ pub struct CollisionChecker<'a> {
     scratch: Placed,
     prev_cfg: Option<(Config, f64)>,
     motion: Vec<f64>,
+    axis_dist: Vec<[f64; 7]>,
     pair_lb: Vec<f64>,
     spec_lb: Vec<f64>,
     mins: [f64; 6],
@@ -247,6 +258,7 @@ impl<'a> CollisionChecker<'a> {
             scratch: placed,
             prev_cfg: None,
             motion: vec![0.0; n],
+            axis_dist: vec![[0.0; 7]; n],
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
             mins: [f64::INFINITY; 6],
@@ -347,8 +359,9 @@ impl<'a> CollisionChecker<'a> {
         place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
         let prev_cfg = self.prev_cfg.map(|(c, _)| c);
         for (i, b) in self.model.bodies.iter().enumerate() {
+            self.axis_dist[i] = axis_distances(b, &self.cur, i);
             self.motion[i] = prev_cfg.map_or(0.0, |p| {
-                tight_motion(b, self.model.yaw_j1, &self.cur, i, &p, &cfg, None)
+                tight_motion(b, self.model.yaw_j1, &self.axis_dist[i], &p, &cfg, None)
             });
         }
         let here = Here {
@@ -369,9 +382,11 @@ impl<'a> CollisionChecker<'a> {
             let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
             let m = prev_cfg.map_or(0.0, |pc| {
                 let body = &self.model.bodies[p.b];
-                tight_motion(body, None, c, p.b, &pc, &cfg, Some(p.joints))
+                tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
             });
-            let lb = sphere.max(self.pair_lb[k] - m);
+            // Three lower bounds: spheres, AABBs, and the last one less the motion.
+            let boxes = aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]);
+            let lb = sphere.max(boxes).max(self.pair_lb[k] - m);
             self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
         }
         for b in 0..self.model.bodies.len() {
@@ -393,7 +408,10 @@ impl<'a> CollisionChecker<'a> {
 
     /// Exact query of `q` on the bodies placed in `at`, up to `cutoff`: `None` when the
     /// distance is above it.
-    fn exact(&mut self, q: Query, at: Which, cutoff: f64) -> Option<Hit> {
+    /// Exact query of `q` on the bodies placed in `at`, looking up to `cutoff`. `Ok` is the
+    /// exact clearance; `Err(lb)` a lower bound when it is at least `must` (no need to know
+    /// better): specimen boxes whose AABB gap already clears `must` are not measured.
+    fn exact(&mut self, q: Query, at: Which, cutoff: f64, must: f64) -> Result<Hit, f64> {
         self.clearances.exact_queries += 1;
         let placed = match at {
             Which::Cur => &self.cur,
@@ -401,7 +419,7 @@ impl<'a> CollisionChecker<'a> {
             Which::Scratch => &self.scratch,
         };
         let bodies = &self.model.bodies;
-        let contact = |pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape| {
+        let contact = |pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape, cutoff: f64| {
             match query::contact(pa, sa, pb, sb, cutoff) {
                 Ok(Some(c)) => Some(Hit {
                     d: c.dist,
@@ -429,7 +447,9 @@ impl<'a> CollisionChecker<'a> {
                     bodies[p.a].shape.as_ref(),
                     &placed.poses[p.b],
                     bodies[p.b].shape.as_ref(),
+                    cutoff,
                 )
+                .ok_or(cutoff)
             }
             Query::Floor(b) => {
                 self.clearances.exact_queries -= 1; // analytic, not a parry query
@@ -441,6 +461,7 @@ impl<'a> CollisionChecker<'a> {
                     layers: None,
                 })
                 .filter(|h| h.d <= cutoff)
+                .ok_or(cutoff)
             }
             Query::Specimen(b) => {
                 let region = {
@@ -449,6 +470,8 @@ impl<'a> CollisionChecker<'a> {
                     Aabb::new(a.mins - e, a.maxs + e)
                 };
                 let mut best: Option<Hit> = None;
+                // Lower bound from the boxes not measured (their AABB gap).
+                let mut rest = cutoff;
                 let nozzle = bodies[b].side == Side::Nozzle;
                 for bead in self.specimen.near(&region) {
                     // The nozzle is held off the layers under its own; it rides on its own.
@@ -460,18 +483,34 @@ impl<'a> CollisionChecker<'a> {
                     } else {
                         std::borrow::Cow::Borrowed(bead)
                     };
+                    // Only a box that may be nearer than the nearest so far, and nearer than
+                    // what must be known, is measured.
+                    let within = best.map_or(cutoff, |x| x.d.min(cutoff));
+                    let gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
+                    if gap > within {
+                        continue;
+                    }
+                    if gap >= must {
+                        rest = rest.min(gap);
+                        continue;
+                    }
                     if let Some(mut h) = contact(
                         &placed.poses[b],
                         bodies[b].shape.as_ref(),
                         &bead.pose,
                         &bead.shape,
+                        within,
                     ) && best.is_none_or(|x| h.d < x.d)
                     {
                         h.layers = Some(bead.layers);
                         best = Some(h);
                     }
                 }
-                best
+                match best {
+                    Some(h) if h.d <= rest => Ok(h),
+                    Some(h) => Err(h.d.min(rest)),
+                    None => Err(rest),
+                }
             }
         }
     }
@@ -495,9 +534,14 @@ impl<'a> CollisionChecker<'a> {
             return Ok(lb);
         }
         // Look further than needed, so the bound learnt lasts many samples.
-        let reach = cutoff + SLACK;
-        let Some(hit) = self.exact(q, Which::Cur, reach) else {
-            return Ok(reach);
+        let reach = cutoff
+            + match q {
+                Query::Specimen(_) => SPECIMEN_SLACK,
+                _ => SLACK,
+            };
+        let hit = match self.exact(q, Which::Cur, reach, cutoff) {
+            Ok(h) => h,
+            Err(lb) => return Ok(lb),
         };
         self.record(q, class, &hit, here.t, here);
         if hit.d < thr {
@@ -507,7 +551,10 @@ impl<'a> CollisionChecker<'a> {
             && let Some((pcfg, pt)) = self.prev_cfg
         {
             // The one-sided bound d₁ − M does not clear the threshold: use both ends, then halve.
-            let d0 = self.exact(q, Which::Prev, thr + m).map_or(thr + m, |h| h.d);
+            let d0 = match self.exact(q, Which::Prev, thr + m, thr + m) {
+                Ok(h) => h.d,
+                Err(lb) => lb,
+            };
             self.clearances.subdivided_intervals += 1;
             self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
         }
@@ -547,15 +594,15 @@ impl<'a> CollisionChecker<'a> {
             &mid,
             &mut self.scratch,
         );
-        let dm = match self.exact(q, Which::Scratch, thr + m) {
-            Some(h) => {
+        let dm = match self.exact(q, Which::Scratch, thr + m, thr + m) {
+            Ok(h) => {
                 self.record(q, class, &h, tm, here);
                 if h.d < thr {
                     return Err(self.violation(q, class, &h, here, Some((tm, false))));
                 }
                 h.d
             }
-            None => thr + m,
+            Err(lb) => lb,
         };
         self.certify(q, class, a, (mid, tm, dm), 0.5 * m, here, depth + 1)?;
         self.certify(q, class, (mid, tm, dm), b, 0.5 * m, here, depth + 1)
