@@ -11,7 +11,7 @@
 
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::math::Pose;
+use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::Shape;
 
@@ -205,6 +205,8 @@ pub struct CollisionChecker<'a> {
     prev_cfg: Option<(Config, f64)>,
     motion: Vec<f64>,
     axis_dist: Vec<[f64; 7]>,
+    /// Half extents of each body's local box (the shapes are centred on their pose).
+    halves: Vec<Vector>,
     pair_lb: Vec<f64>,
     spec_lb: Vec<f64>,
     mins: [f64; 6],
@@ -220,6 +222,31 @@ fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
         .max(b.mins - a.maxs)
         .max(parry3d_f64::math::Vector::ZERO);
     g.length()
+}
+
+/// A lower bound on the distance between two oriented boxes (centre pose, half extents):
+/// the largest gap between their projections on the six face normals. Any separating gap on
+/// an axis is no more than the distance; shapes inside the boxes are at least as far apart.
+fn obb_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> f64 {
+    let ea = [
+        pa.rotation * Vector::X,
+        pa.rotation * Vector::Y,
+        pa.rotation * Vector::Z,
+    ];
+    let eb = [
+        pb.rotation * Vector::X,
+        pb.rotation * Vector::Y,
+        pb.rotation * Vector::Z,
+    ];
+    let d = pb.translation - pa.translation;
+    let radius = |n: Vector, e: &[Vector; 3], h: Vector| {
+        h.x * n.dot(e[0]).abs() + h.y * n.dot(e[1]).abs() + h.z * n.dot(e[2]).abs()
+    };
+    let mut best = f64::NEG_INFINITY;
+    for n in ea.iter().chain(eb.iter()) {
+        best = best.max(n.dot(d).abs() - radius(*n, &ea, ha) - radius(*n, &eb, hb));
+    }
+    best
 }
 
 fn spec_class(side: Side) -> ClearanceClass {
@@ -259,6 +286,11 @@ impl<'a> CollisionChecker<'a> {
             prev_cfg: None,
             motion: vec![0.0; n],
             axis_dist: vec![[0.0; 7]; n],
+            halves: model
+                .bodies
+                .iter()
+                .map(|b| b.shape.compute_local_aabb().half_extents())
+                .collect(),
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
             mins: [f64::INFINITY; 6],
@@ -385,7 +417,12 @@ impl<'a> CollisionChecker<'a> {
                 tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
             });
             // Three lower bounds: spheres, AABBs, and the last one less the motion.
-            let boxes = aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]);
+            let boxes = aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]).max(obb_gap(
+                &c.poses[p.a],
+                self.halves[p.a],
+                &c.poses[p.b],
+                self.halves[p.b],
+            ));
             let lb = sphere.max(boxes).max(self.pair_lb[k] - m);
             self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
         }
@@ -486,7 +523,12 @@ impl<'a> CollisionChecker<'a> {
                     // Only a box that may be nearer than the nearest so far, and nearer than
                     // what must be known, is measured.
                     let within = best.map_or(cutoff, |x| x.d.min(cutoff));
-                    let gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
+                    let gap = aabb_gap(&placed.aabbs[b], &bead.aabb).max(obb_gap(
+                        &placed.poses[b],
+                        self.halves[b],
+                        &bead.pose,
+                        bead.shape.half_extents,
+                    ));
                     if gap > within {
                         continue;
                     }
