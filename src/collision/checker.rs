@@ -417,13 +417,19 @@ impl<'a> CollisionChecker<'a> {
                 tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
             });
             // Three lower bounds: spheres, AABBs, and the last one less the motion.
-            let boxes = aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]).max(obb_gap(
-                &c.poses[p.a],
-                self.halves[p.a],
-                &c.poses[p.b],
-                self.halves[p.b],
-            ));
-            let lb = sphere.max(boxes).max(self.pair_lb[k] - m);
+            let mut lb = sphere
+                .max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]))
+                .max(self.pair_lb[k] - m);
+            let cutoff = (self.model.params.threshold(p.class) + m).max(self.mins[p.class.index()]);
+            if lb < cutoff {
+                // The oriented boxes, dearer, only when the cheap bounds do not suffice.
+                lb = lb.max(obb_gap(
+                    &c.poses[p.a],
+                    self.halves[p.a],
+                    &c.poses[p.b],
+                    self.halves[p.b],
+                ));
+            }
             self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
         }
         for b in 0..self.model.bodies.len() {
@@ -523,14 +529,20 @@ impl<'a> CollisionChecker<'a> {
                     // Only a box that may be nearer than the nearest so far, and nearer than
                     // what must be known, is measured.
                     let within = best.map_or(cutoff, |x| x.d.min(cutoff));
-                    let gap = aabb_gap(&placed.aabbs[b], &bead.aabb).max(obb_gap(
-                        &placed.poses[b],
-                        self.halves[b],
-                        &bead.pose,
-                        bead.shape.half_extents,
-                    ));
+                    let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
                     if gap > within {
                         continue;
+                    }
+                    if gap < must {
+                        gap = gap.max(obb_gap(
+                            &placed.poses[b],
+                            self.halves[b],
+                            &bead.pose,
+                            bead.shape.half_extents,
+                        ));
+                        if gap > within {
+                            continue;
+                        }
                     }
                     if gap >= must {
                         rest = rest.min(gap);
