@@ -784,3 +784,51 @@ enum Which {
     Prev,
     Scratch,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Rotation;
+    use parry3d_f64::shape::Cuboid;
+
+    #[test]
+    fn oriented_box_gap_never_exceeds_the_distance() {
+        // A fixed pseudo-random sweep of box pairs: the bound must stay below parry's distance.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..500 {
+            let mut pose = || {
+                Pose::from_parts(
+                    Vector::new(next() - 0.5, next() - 0.5, next() - 0.5),
+                    Rotation::from_euler(
+                        glamx::EulerRot::XYZ,
+                        next() * 6.3,
+                        next() * 6.3,
+                        next() * 6.3,
+                    ),
+                )
+            };
+            let (pa, pb) = (pose(), pose());
+            let ha = Vector::new(
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+            );
+            let hb = Vector::new(
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+            );
+            let d = query::distance(&pa, &Cuboid::new(ha), &pb, &Cuboid::new(hb))
+                .unwrap()
+                .distance;
+            let g = obb_gap(&pa, ha, &pb, hb);
+            assert!(g <= d + 1e-9, "bound {g} > distance {d}");
+        }
+    }
+}
