@@ -84,6 +84,11 @@ pub enum Cause {
         /// The joint.
         joint: String,
     },
+    /// Two bodies come closer than their clearance (or touch).
+    Collision {
+        /// The pair class and the two bodies, as the checker names them.
+        bodies: String,
+    },
     /// An arm joint exceeded its acceleration limit.
     JointAccelerationLimit {
         /// The joint.
@@ -118,6 +123,7 @@ impl fmt::Display for Cause {
             Cause::JointLimit { joint } => write!(f, "joint limit ({joint})"),
             Cause::JointSpeedLimit { joint } => write!(f, "joint speed limit ({joint})"),
             Cause::BaseSpeedLimit { axis } => write!(f, "base speed limit ({axis})"),
+            Cause::Collision { bodies } => write!(f, "collision ({bodies})"),
             Cause::JointAccelerationLimit { joint } => {
                 write!(f, "joint acceleration limit ({joint})")
             }
@@ -203,6 +209,9 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
                 CheckKind::JointVelocity => Cause::JointSpeedLimit { joint: joint() },
                 CheckKind::BaseVelocity => Cause::BaseSpeedLimit { axis: joint() },
                 CheckKind::JointAcceleration => Cause::JointAccelerationLimit { joint: joint() },
+                CheckKind::Collision => Cause::Collision {
+                    bodies: collision_bodies(&v.detail),
+                },
                 CheckKind::BaseAcceleration => Cause::BaseAccelerationLimit { axis: joint() },
                 CheckKind::IkClass => Cause::Singularity {
                     kind: crossed(&v.detail),
@@ -219,6 +228,17 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
             (Cause::Input, None)
         }
     }
+}
+
+/// "class: A and B" from a collision violation's detail ("class: A and B are 1.0 mm apart …",
+/// "… overlap by …", "… cannot be shown …").
+fn collision_bodies(detail: &str) -> String {
+    let end = [" are ", " overlap ", " cannot "]
+        .iter()
+        .filter_map(|m| detail.find(m))
+        .min()
+        .unwrap_or(detail.len());
+    detail[..end].to_string()
 }
 
 /// Which part of the class differs in a "left class A for B" message (the checker's wording;
@@ -493,6 +513,7 @@ pub fn diagnose(
             )),
         },
         Cause::BaseDoesNotFit
+        | Cause::Collision { .. }
         | Cause::OutOfReach
         | Cause::JointLimit { .. }
         | Cause::Singularity { .. } => {

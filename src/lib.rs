@@ -20,6 +20,7 @@ pub mod base_path;
 pub mod batch;
 pub mod checks;
 pub mod cli;
+pub mod collision;
 pub mod convert;
 pub mod diagnose;
 pub mod diff_ik;

@@ -13,6 +13,7 @@ use crate::checks::{
     Checker, Clearance2d, Dynamics, Limits, Location, Margins, SampleContext, Thresholds,
     Violation, joint_velocity,
 };
+use crate::collision::{Clearances, CollisionChecker};
 use crate::diff_ik::{DiffIk, IkParams, IkSample, IkStartError, nozzle_down};
 use crate::error::exit_code;
 use crate::joint_move::JointMove;
@@ -215,6 +216,8 @@ pub struct PlanSummary {
     pub layers: Vec<LayerTiming>,
     /// Worst margins.
     pub margins: Margins,
+    /// Minimum 3D clearance of each pair class, with where it occurred.
+    pub clearances: Clearances,
 }
 
 /// Plans `drawing` on `robot`, streaming every checked sample into `sink`.
@@ -285,6 +288,7 @@ pub fn plan(
         start_joints: run.start_joints.into(),
         layers: run.layers,
         margins: run.margins,
+        clearances: run.clearances,
     })
 }
 
@@ -295,6 +299,7 @@ struct Run {
     margins: Margins,
     samples: usize,
     duration: f64,
+    clearances: Clearances,
 }
 
 /// One sample before velocities are known.
@@ -342,6 +347,13 @@ fn execute(
         &clearance,
     );
     let dt = timeline.dt();
+    let mut collisions = CollisionChecker::new(
+        &robot.collision,
+        &robot.arm,
+        robot.base.link_height,
+        robot.process.bead_width,
+        timeline.nozzle_path().layer_plan().layer_height,
+    );
     let params = IkParams {
         damping: robot.planning.ik_damping,
         centring_rate: robot.planning.ik_centring_rate,
@@ -479,6 +491,9 @@ fn execute(
                 },
             )
             .map_err(PlanError::Violation)?;
+        collisions
+            .check(&sample, i, cur.along)
+            .map_err(PlanError::Violation)?;
         sink.push(&sample)?;
         match layers.last_mut() {
             Some(l) if l.layer == sample.layer => l.end = sample.t,
@@ -503,6 +518,7 @@ fn execute(
         margins: checker.into_margins(),
         samples: i + 1,
         duration: i as f64 / rate,
+        clearances: collisions.into_clearances(),
     })
 }
 

@@ -1,0 +1,834 @@
+//! [`CollisionChecker`]: every sample, every checked pair, and the motion between samples.
+//!
+//! Per sample, each query (a body pair, a body and the floor, a body and the specimen) keeps a
+//! lower bound on its distance: the previous one less the motion bound of the interval
+//! (temporal coherence), or the bounding-sphere gap. An exact parry query runs only when that
+//! bound is below the threshold plus the motion bound (the interval may not be certified) or
+//! below the class minimum so far (the report must stay exact). The interval between two
+//! samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both bodies' motion
+//! bounds; otherwise it is halved until it is, or a clearance below the threshold is found.
+//! The argument is written out in `docs/collision.md`.
+
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query;
+use parry3d_f64::shape::Shape;
+
+use super::model::{Body, CollisionModel, FRAMES, Side};
+use super::specimen::Specimen;
+use super::{ClearanceClass, ClearanceExtreme, Clearances};
+use crate::checks::{CheckKind, Location, Violation};
+use crate::convert::iso_to_pose;
+use crate::kinematics::{Arm, BasePose, Joints, base_transform};
+use crate::trajectory::Sample;
+
+/// Halving stops when the motion bound of a sub-interval is below this, m: the interval is then
+/// reported as not certified (the clearance is within this of the threshold).
+const MIN_MOTION: f64 = 1e-5;
+/// How much further than the current cutoff an exact query looks, m: a distance learnt up to
+/// this far stays a useful lower bound for many samples (it shrinks by the motion bound).
+const SLACK: f64 = 0.05;
+/// The same for specimen queries, smaller: the region searched grows with it.
+const SPECIMEN_SLACK: f64 = 0.01;
+/// Deepest halving of one interval.
+const MAX_DEPTH: u32 = 40;
+
+/// A robot configuration: base pose and arm joints.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config {
+    /// Base pose.
+    pub base: BasePose,
+    /// Arm joints.
+    pub arm: Joints,
+}
+
+impl Config {
+    /// Linear interpolation, as an executor replays the trajectory between samples.
+    pub fn lerp(&self, other: &Config, f: f64) -> Config {
+        let l = |a: f64, b: f64| a + (b - a) * f;
+        Config {
+            base: BasePose {
+                x: l(self.base.x, other.base.x),
+                y: l(self.base.y, other.base.y),
+                theta: l(self.base.theta, other.base.theta),
+            },
+            arm: self.arm + (other.arm - self.arm) * f,
+        }
+    }
+}
+
+/// Upper bound on how far any point of `body` moves while the configuration goes linearly
+/// from `a` to `b`, from the chain lengths alone: base translation, plus each joint step times
+/// the body's reach from that joint's axis in any configuration.
+pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
+    let mut m = (b.base.x - a.base.x).hypot(b.base.y - a.base.y)
+        + (b.base.theta - a.base.theta).abs() * body.reach[0];
+    for j in 0..6 {
+        m += (b.arm[j] - a.arm[j]).abs() * body.reach[1 + j];
+    }
+    m
+}
+
+/// The tighter bound the checker uses: the distance of the body from each joint axis is
+/// taken at the end configuration `b` (its bounding sphere, placed in `at`) plus how far the
+/// joints after that one can change it over the interval, never more than the chain bound.
+/// `joints` restricts the sum to the joints that move the body relative to another one (a
+/// pair), with no base term; `None` counts the base and every joint (world motion).
+#[allow(clippy::too_many_arguments)]
+fn tight_motion(
+    body: &Body,
+    yaw_j1: Option<f64>,
+    axis_dist: &[f64; 7],
+    a: &Config,
+    b: &Config,
+    joints: Option<(usize, usize)>,
+) -> f64 {
+    let (lo, hi) = joints.unwrap_or((0, 6));
+    let dist = |k: usize| axis_dist[k];
+    let mut tail = 0.0;
+    let mut m = 0.0;
+    // Per-radian bound of joint 0 (J1), kept to combine it with the base yaw below.
+    let mut j1 = (0.0, 0.0);
+    for j in (lo..hi).rev() {
+        let dq = (b.arm[j] - a.arm[j]).abs();
+        if dq > 0.0 && body.reach[1 + j] > 0.0 {
+            let per = (dist(1 + j) + tail).min(body.reach[1 + j]);
+            m += dq * per;
+            if j == 0 {
+                j1 = (dq, per);
+            }
+        }
+        tail += dq * body.reach[1 + j];
+    }
+    if joints.is_none() {
+        let dth = b.base.theta - a.base.theta;
+        m += (b.base.x - a.base.x).hypot(b.base.y - a.base.y);
+        if dth != 0.0 {
+            let separate = dth.abs() * (dist(0) + tail).min(body.reach[0]);
+            // J1 turns about a vertical axis, parallel to the base yaw, and while printing
+            // it turns against the base: the two rotations compose into one by their sum
+            // about J1's axis plus the yaw carrying that axis round the base centre. Taken
+            // apart, their bounds would add up instead of cancelling.
+            let combined = match yaw_j1 {
+                Some(offset) if j1.0 > 0.0 => {
+                    let dq1 = b.arm[0] - a.arm[0];
+                    (dth + dq1).abs() * j1.1 + dth.abs() * offset - j1.0 * j1.1
+                }
+                _ => f64::INFINITY,
+            };
+            m += separate.min(combined);
+        }
+    }
+    m
+}
+
+/// Farthest point of body `i` from each axis (base yaw, J1 … J6) as placed: the bounding
+/// sphere or the bounding capsule, whichever gives less (distance from a line is convex along
+/// the capsule's segment, so it is largest at an end).
+fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
+    let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
+    let from_axis = |k: usize, p: &Vector3<f64>| {
+        let (o, d) = &placed.axes[k];
+        let v = p - o;
+        (v - d * v.dot(d)).norm()
+    };
+    let mut out = [0.0; 7];
+    for (k, o) in out.iter_mut().enumerate() {
+        if body.reach[k] > 0.0 {
+            *o = (from_axis(k, centre) + body.sphere.1)
+                .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2);
+        }
+    }
+    out
+}
+
+/// What one query measures.
+#[derive(Clone, Copy, Debug)]
+enum Query {
+    Pair(usize),
+    Floor(usize),
+    Specimen(usize),
+}
+
+/// One measured clearance: value, world point and what the second body is.
+#[derive(Clone, Copy, Debug)]
+struct Hit {
+    d: f64,
+    point: [f64; 3],
+    layers: Option<(u32, u32)>,
+}
+
+/// The smallest clearance of a class so far, kept without allocating.
+#[derive(Clone, Copy, Debug)]
+struct Best {
+    q: Query,
+    hit: Hit,
+    t: f64,
+    sample: usize,
+    layer: u32,
+}
+
+/// The world poses, AABBs and sphere centres of every body at one configuration.
+#[derive(Clone, Debug)]
+struct Placed {
+    /// Base yaw axis, then each arm joint's axis: a point on it and its unit direction.
+    axes: [(Vector3<f64>, Vector3<f64>); 7],
+    poses: Vec<Pose>,
+    aabbs: Vec<Aabb>,
+    centres: Vec<Vector3<f64>>,
+    /// World ends of each body's bounding-capsule segment.
+    cores: Vec<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// Where a sample is, for messages.
+#[derive(Clone, Copy, Debug)]
+struct Here {
+    t: f64,
+    index: usize,
+    layer: u32,
+    along: f64,
+    x: f64,
+    y: f64,
+}
+
+/// Checks samples in time order against every collision pair, the floor and the growing
+/// specimen, and keeps the minimum clearance of each class.
+pub struct CollisionChecker<'a> {
+    model: &'a CollisionModel,
+    arm: &'a Arm,
+    link_height: f64,
+    specimen: Specimen,
+    cur: Placed,
+    prev: Placed,
+    scratch: Placed,
+    prev_cfg: Option<(Config, f64)>,
+    motion: Vec<f64>,
+    axis_dist: Vec<[f64; 7]>,
+    /// Half extents of each body's local box (the shapes are centred on their pose).
+    halves: Vec<Vector>,
+    pair_lb: Vec<f64>,
+    spec_lb: Vec<f64>,
+    mins: [f64; 6],
+    best: [Option<Best>; 6],
+    clearances: Clearances,
+    /// The nozzle is held above beads of layers below this one.
+    layer: u32,
+    layer_height: f64,
+}
+
+fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
+    let g = (a.mins - b.maxs)
+        .max(b.mins - a.maxs)
+        .max(parry3d_f64::math::Vector::ZERO);
+    g.length()
+}
+
+/// A lower bound on the distance between two oriented boxes (centre pose, half extents):
+/// the largest gap between their projections on the six face normals. Any separating gap on
+/// an axis is no more than the distance; shapes inside the boxes are at least as far apart.
+fn obb_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> f64 {
+    let ea = [
+        pa.rotation * Vector::X,
+        pa.rotation * Vector::Y,
+        pa.rotation * Vector::Z,
+    ];
+    let eb = [
+        pb.rotation * Vector::X,
+        pb.rotation * Vector::Y,
+        pb.rotation * Vector::Z,
+    ];
+    let d = pb.translation - pa.translation;
+    let radius = |n: Vector, e: &[Vector; 3], h: Vector| {
+        h.x * n.dot(e[0]).abs() + h.y * n.dot(e[1]).abs() + h.z * n.dot(e[2]).abs()
+    };
+    let mut best = f64::NEG_INFINITY;
+    for n in ea.iter().chain(eb.iter()) {
+        best = best.max(n.dot(d).abs() - radius(*n, &ea, ha) - radius(*n, &eb, hb));
+    }
+    best
+}
+
+fn spec_class(side: Side) -> ClearanceClass {
+    match side {
+        Side::Base => ClearanceClass::BaseSpecimen,
+        Side::Arm => ClearanceClass::ArmSpecimen,
+        Side::Nozzle => ClearanceClass::NozzleLayer,
+    }
+}
+
+impl<'a> CollisionChecker<'a> {
+    /// A checker for `model` on `arm` (base_link `link_height` above the floor), for beads
+    /// `bead_width` wide and `layer_height` tall.
+    pub fn new(
+        model: &'a CollisionModel,
+        arm: &'a Arm,
+        link_height: f64,
+        bead_width: f64,
+        layer_height: f64,
+    ) -> CollisionChecker<'a> {
+        let n = model.bodies.len();
+        let placed = Placed {
+            axes: [(Vector3::zeros(), Vector3::z()); 7],
+            poses: vec![Pose::IDENTITY; n],
+            aabbs: vec![Aabb::new_invalid(); n],
+            centres: vec![Vector3::zeros(); n],
+            cores: vec![(Vector3::zeros(), Vector3::zeros()); n],
+        };
+        CollisionChecker {
+            model,
+            arm,
+            link_height,
+            specimen: Specimen::new(bead_width, layer_height, model.params.fresh_bead_length),
+            cur: placed.clone(),
+            prev: placed.clone(),
+            scratch: placed,
+            prev_cfg: None,
+            motion: vec![0.0; n],
+            axis_dist: vec![[0.0; 7]; n],
+            halves: model
+                .bodies
+                .iter()
+                .map(|b| b.shape.compute_local_aabb().half_extents())
+                .collect(),
+            pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
+            spec_lb: vec![f64::NEG_INFINITY; n],
+            mins: [f64::INFINITY; 6],
+            best: [None; 6],
+            clearances: Clearances::default(),
+            layer: 0,
+            layer_height,
+        }
+    }
+
+    /// Adds beads printed before the trajectory starts (a specimen being continued, or a
+    /// fixture): each `(nozzle tip, layer, flowing)` in order, a bead laid between two
+    /// consecutive flowing points. They are obstacles at once, fresh-bead window or not.
+    pub fn preload(&mut self, points: &[(Point3<f64>, u32, bool)]) {
+        for (p, layer, flowing) in points {
+            self.specimen.push(p, *flowing, *layer);
+        }
+        self.specimen.push_gap();
+        self.specimen.flush();
+        self.spec_lb.iter_mut().for_each(|l| *l = f64::NEG_INFINITY);
+    }
+
+    /// The motion bound of every body (in [`CollisionModel::bodies`] order) over the last
+    /// interval checked, m: no point of the body moved further.
+    pub fn last_motion(&self) -> &[f64] {
+        &self.motion
+    }
+
+    /// The printed specimen so far.
+    pub fn specimen(&self) -> &Specimen {
+        &self.specimen
+    }
+
+    /// The minimum clearances so far.
+    pub fn clearances(&self) -> Clearances {
+        let mut out = self.clearances.clone();
+        for class in ClearanceClass::ALL {
+            if let Some(m) = &self.best[class.index()] {
+                *out.get_mut(class) = Some(ClearanceExtreme {
+                    value: m.hit.d,
+                    threshold: self.model.params.threshold(class),
+                    t: m.t,
+                    sample: m.sample,
+                    layer: m.layer,
+                    bodies: self.names(m.q, &m.hit),
+                    point: m.hit.point,
+                });
+            }
+        }
+        out
+    }
+
+    /// Consumes the checker, returning the minimum clearances.
+    pub fn into_clearances(self) -> Clearances {
+        self.clearances()
+    }
+
+    /// Checks the configuration of sample `s` (index `index`, `along` metres along the
+    /// contour) and the motion from the previous sample to it.
+    pub fn check(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
+        let result = self.check_inner(s, index, along);
+        // The next interval starts here, whether or not this sample passed.
+        self.prev_cfg = Some((
+            Config {
+                base: s.base,
+                arm: s.arm,
+            },
+            s.t,
+        ));
+        result
+    }
+
+    fn check_inner(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
+        let cfg = Config {
+            base: s.base,
+            arm: s.arm,
+        };
+        let changed = self.specimen.push(&s.nozzle, s.extruding, s.layer);
+        // The layers the nozzle is held above: those under its own, and on the ramp that
+        // starts a layer also not the one it climbs out of (the ramp's bead is a wedge laid on
+        // it, so the nozzle starts the ramp touching it: that layer is the bead being laid).
+        let on_ramp = s.nozzle.z < (s.layer as f64 + 1.0) * self.layer_height - 1e-7;
+        let below = if on_ramp {
+            s.layer.saturating_sub(1)
+        } else {
+            s.layer
+        };
+        if below != self.layer {
+            // The set of beads the nozzle sees changed: its lower bound is stale.
+            for (b, body) in self.model.bodies.iter().enumerate() {
+                if body.side == Side::Nozzle {
+                    self.spec_lb[b] = f64::NEG_INFINITY;
+                }
+            }
+        }
+        self.layer = below;
+        std::mem::swap(&mut self.cur, &mut self.prev);
+        place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
+        let prev_cfg = self.prev_cfg.map(|(c, _)| c);
+        for (i, b) in self.model.bodies.iter().enumerate() {
+            self.axis_dist[i] = axis_distances(b, &self.cur, i);
+            self.motion[i] = prev_cfg.map_or(0.0, |p| {
+                tight_motion(b, self.model.yaw_j1, &self.axis_dist[i], &p, &cfg, None)
+            });
+        }
+        let here = Here {
+            t: s.t,
+            index,
+            layer: s.layer,
+            along,
+            x: s.nozzle.x,
+            y: s.nozzle.y,
+        };
+        for k in 0..self.model.pairs.len() {
+            let p = self.model.pairs[k];
+            let c = &self.cur;
+            let (ra, rb) = (
+                self.model.bodies[p.a].sphere.1,
+                self.model.bodies[p.b].sphere.1,
+            );
+            let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
+            let m = prev_cfg.map_or(0.0, |pc| {
+                let body = &self.model.bodies[p.b];
+                tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
+            });
+            // Three lower bounds: spheres, AABBs, and the last one less the motion.
+            let mut lb = sphere
+                .max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]))
+                .max(self.pair_lb[k] - m);
+            let cutoff = (self.model.params.threshold(p.class) + m).max(self.mins[p.class.index()]);
+            if lb < cutoff {
+                // The oriented boxes, dearer, only when the cheap bounds do not suffice.
+                lb = lb.max(obb_gap(
+                    &c.poses[p.a],
+                    self.halves[p.a],
+                    &c.poses[p.b],
+                    self.halves[p.b],
+                ));
+            }
+            self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
+        }
+        for b in 0..self.model.bodies.len() {
+            let m = self.motion[b];
+            let z = self.cur.aabbs[b].mins.z;
+            self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &cfg, &here)?;
+        }
+        for b in 0..self.model.bodies.len() {
+            let m = self.motion[b];
+            let mut lb = self.spec_lb[b] - m;
+            if let Some(ch) = &changed {
+                lb = lb.min(aabb_gap(&self.cur.aabbs[b], ch));
+            }
+            let class = spec_class(self.model.bodies[b].side);
+            self.spec_lb[b] = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
+        }
+        Ok(())
+    }
+
+    /// Exact query of `q` on the bodies placed in `at`, up to `cutoff`: `None` when the
+    /// distance is above it.
+    /// Exact query of `q` on the bodies placed in `at`, looking up to `cutoff`. `Ok` is the
+    /// exact clearance; `Err(lb)` a lower bound when it is at least `must` (no need to know
+    /// better): specimen boxes whose AABB gap already clears `must` are not measured.
+    fn exact(&mut self, q: Query, at: Which, cutoff: f64, must: f64) -> Result<Hit, f64> {
+        self.clearances.exact_queries += 1;
+        let placed = match at {
+            Which::Cur => &self.cur,
+            Which::Prev => &self.prev,
+            Which::Scratch => &self.scratch,
+        };
+        let bodies = &self.model.bodies;
+        let contact = |pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape, cutoff: f64| {
+            match query::contact(pa, sa, pb, sb, cutoff) {
+                Ok(Some(c)) => Some(Hit {
+                    d: c.dist,
+                    point: {
+                        let m = (c.point1 + c.point2) * 0.5;
+                        [m.x, m.y, m.z]
+                    },
+                    layers: None,
+                }),
+                Ok(None) => None,
+                // Every shape built is convex and supported; never let an unsupported pair
+                // pass silently.
+                Err(_) => Some(Hit {
+                    d: f64::NEG_INFINITY,
+                    point: [pa.translation.x, pa.translation.y, pa.translation.z],
+                    layers: None,
+                }),
+            }
+        };
+        match q {
+            Query::Pair(k) => {
+                let p = self.model.pairs[k];
+                contact(
+                    &placed.poses[p.a],
+                    bodies[p.a].shape.as_ref(),
+                    &placed.poses[p.b],
+                    bodies[p.b].shape.as_ref(),
+                    cutoff,
+                )
+                .ok_or(cutoff)
+            }
+            Query::Floor(b) => {
+                self.clearances.exact_queries -= 1; // analytic, not a parry query
+                let a = &placed.aabbs[b];
+                let c = a.center();
+                Some(Hit {
+                    d: a.mins.z,
+                    point: [c.x, c.y, 0.0],
+                    layers: None,
+                })
+                .filter(|h| h.d <= cutoff)
+                .ok_or(cutoff)
+            }
+            Query::Specimen(b) => {
+                let region = {
+                    let a = &placed.aabbs[b];
+                    let e = parry3d_f64::math::Vector::splat(cutoff.max(0.0));
+                    Aabb::new(a.mins - e, a.maxs + e)
+                };
+                let mut best: Option<Hit> = None;
+                // Lower bound from the boxes not measured (their AABB gap).
+                let mut rest = cutoff;
+                let nozzle = bodies[b].side == Side::Nozzle;
+                for bead in self.specimen.near(&region) {
+                    // The nozzle is held off the layers under its own; it rides on its own.
+                    let bead = if nozzle {
+                        match bead.below(self.layer) {
+                            Some(b) => b,
+                            None => continue,
+                        }
+                    } else {
+                        std::borrow::Cow::Borrowed(bead)
+                    };
+                    // Only a box that may be nearer than the nearest so far, and nearer than
+                    // what must be known, is measured.
+                    let within = best.map_or(cutoff, |x| x.d.min(cutoff));
+                    let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
+                    if gap > within {
+                        continue;
+                    }
+                    if gap < must {
+                        gap = gap.max(obb_gap(
+                            &placed.poses[b],
+                            self.halves[b],
+                            &bead.pose,
+                            bead.shape.half_extents,
+                        ));
+                        if gap > within {
+                            continue;
+                        }
+                    }
+                    if gap >= must {
+                        rest = rest.min(gap);
+                        continue;
+                    }
+                    if let Some(mut h) = contact(
+                        &placed.poses[b],
+                        bodies[b].shape.as_ref(),
+                        &bead.pose,
+                        &bead.shape,
+                        within,
+                    ) && best.is_none_or(|x| h.d < x.d)
+                    {
+                        h.layers = Some(bead.layers);
+                        best = Some(h);
+                    }
+                }
+                match best {
+                    Some(h) if h.d <= rest => Ok(h),
+                    Some(h) => Err(h.d.min(rest)),
+                    None => Err(rest),
+                }
+            }
+        }
+    }
+
+    /// From a lower bound `lb` on the query at the current sample, runs the exact query where
+    /// needed, keeps the class minimum, certifies the interval from the previous sample and
+    /// returns the new lower bound.
+    fn settle(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        lb: f64,
+        m: f64,
+        cfg: &Config,
+        here: &Here,
+    ) -> Result<f64, Box<Violation>> {
+        let thr = self.model.params.threshold(class);
+        let need = thr + m;
+        let cutoff = need.max(self.mins[class.index()]);
+        if lb >= cutoff {
+            return Ok(lb);
+        }
+        // Look further than needed, so the bound learnt lasts many samples.
+        let reach = cutoff
+            + match q {
+                Query::Specimen(_) => SPECIMEN_SLACK,
+                _ => SLACK,
+            };
+        let hit = match self.exact(q, Which::Cur, reach, cutoff) {
+            Ok(h) => h,
+            Err(lb) => return Ok(lb),
+        };
+        self.record(q, class, &hit, here.t, here);
+        if hit.d < thr {
+            return Err(self.violation(q, class, &hit, here, None));
+        }
+        if hit.d < need
+            && let Some((pcfg, pt)) = self.prev_cfg
+        {
+            // The one-sided bound d₁ − M does not clear the threshold: use both ends, then halve.
+            let d0 = match self.exact(q, Which::Prev, thr + m, thr + m) {
+                Ok(h) => h.d,
+                Err(lb) => lb,
+            };
+            self.clearances.subdivided_intervals += 1;
+            self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
+        }
+        Ok(hit.d)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn certify(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        a: (Config, f64, f64),
+        b: (Config, f64, f64),
+        m: f64,
+        here: &Here,
+        depth: u32,
+    ) -> Result<(), Box<Violation>> {
+        let thr = self.model.params.threshold(class);
+        if 0.5 * (a.2 + b.2 - m) >= thr {
+            return Ok(());
+        }
+        let mid = a.0.lerp(&b.0, 0.5);
+        let tm = 0.5 * (a.1 + b.1);
+        if m <= MIN_MOTION || depth >= MAX_DEPTH {
+            let hit = Hit {
+                d: 0.5 * (a.2 + b.2 - m),
+                point: [f64::NAN; 3],
+                layers: None,
+            };
+            let v = self.violation(q, class, &hit, here, Some((tm, true)));
+            return Err(v);
+        }
+        place(
+            self.model,
+            self.arm,
+            self.link_height,
+            &mid,
+            &mut self.scratch,
+        );
+        let dm = match self.exact(q, Which::Scratch, thr + m, thr + m) {
+            Ok(h) => {
+                self.record(q, class, &h, tm, here);
+                if h.d < thr {
+                    return Err(self.violation(q, class, &h, here, Some((tm, false))));
+                }
+                h.d
+            }
+            Err(lb) => lb,
+        };
+        self.certify(q, class, a, (mid, tm, dm), 0.5 * m, here, depth + 1)?;
+        self.certify(q, class, (mid, tm, dm), b, 0.5 * m, here, depth + 1)
+    }
+
+    fn names(&self, q: Query, hit: &Hit) -> [String; 2] {
+        let bodies = &self.model.bodies;
+        match q {
+            Query::Pair(k) => {
+                let p = self.model.pairs[k];
+                [bodies[p.a].name.clone(), bodies[p.b].name.clone()]
+            }
+            Query::Floor(b) => [bodies[b].name.clone(), "floor".into()],
+            Query::Specimen(b) => [
+                bodies[b].name.clone(),
+                match hit.layers {
+                    Some((l0, l1)) if l0 == l1 => format!("specimen layer {l0}"),
+                    Some((l0, l1)) => format!("specimen layers {l0}–{l1}"),
+                    None => "specimen".into(),
+                },
+            ],
+        }
+    }
+
+    /// Keeps `hit` if it is the class's smallest so far (no allocation: names are made when
+    /// the clearances are read).
+    fn record(&mut self, q: Query, class: ClearanceClass, hit: &Hit, t: f64, here: &Here) {
+        let i = class.index();
+        if hit.d < self.mins[i] {
+            self.mins[i] = hit.d;
+            self.best[i] = Some(Best {
+                q,
+                hit: *hit,
+                t,
+                sample: here.index,
+                layer: here.layer,
+            });
+        }
+    }
+
+    fn violation(
+        &self,
+        q: Query,
+        class: ClearanceClass,
+        hit: &Hit,
+        here: &Here,
+        between: Option<(f64, bool)>,
+    ) -> Box<Violation> {
+        let [a, b] = self.names(q, hit);
+        let thr = self.model.params.threshold(class);
+        let gap = if hit.d < 0.0 {
+            format!("overlap by {:.1} mm", -hit.d * 1e3)
+        } else {
+            format!("are {:.1} mm apart", hit.d * 1e3)
+        };
+        let mut detail = match between {
+            Some((_, true)) => format!(
+                "{class}: {a} and {b} cannot be shown {:.1} mm apart between samples {} and {} \
+                 (lower bound {:.2} mm)",
+                thr * 1e3,
+                here.index.saturating_sub(1),
+                here.index,
+                hit.d * 1e3
+            ),
+            _ => format!(
+                "{class}: {a} and {b} {gap} (minimum {:.1} mm) at world ({:.3}, {:.3}, {:.3}) m",
+                thr * 1e3,
+                hit.point[0],
+                hit.point[1],
+                hit.point[2]
+            ),
+        };
+        if let Some((_, false)) = between {
+            detail.push_str(&format!(
+                ", between samples {} and {}",
+                here.index.saturating_sub(1),
+                here.index
+            ));
+        }
+        Box::new(Violation {
+            kind: CheckKind::Collision,
+            detail,
+            at: Location {
+                t: between.map_or(here.t, |(t, _)| t),
+                sample: here.index,
+                layer: here.layer,
+                along: here.along,
+                x: here.x,
+                y: here.y,
+                joint: None,
+            },
+        })
+    }
+}
+
+/// Places every body of `model` at `cfg` into `out`.
+fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out: &mut Placed) {
+    let base = base_transform(&cfg.base, link_height);
+    let lf = arm.link_frames(&cfg.arm);
+    let mut frames = [base; FRAMES];
+    for f in 1..FRAMES {
+        frames[f] = base * lf[f - 1];
+    }
+    out.axes[0] = (base.translation.vector, Vector3::z());
+    for j in 0..6 {
+        let f = &frames[j + 2];
+        out.axes[1 + j] = (f.translation.vector, f.rotation * model.axes[j]);
+    }
+    let poses = frames.map(|f| iso_to_pose(&f));
+    for (i, b) in model.bodies.iter().enumerate() {
+        let p = poses[b.frame] * b.local;
+        out.poses[i] = p;
+        out.aabbs[i] = b.shape.compute_aabb(&p);
+        out.centres[i] = (frames[b.frame] * Point3::from(b.sphere.0)).coords;
+        out.cores[i] = (
+            (frames[b.frame] * Point3::from(b.core.0)).coords,
+            (frames[b.frame] * Point3::from(b.core.1)).coords,
+        );
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Which {
+    Cur,
+    Prev,
+    Scratch,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Rotation;
+    use parry3d_f64::shape::Cuboid;
+
+    #[test]
+    fn oriented_box_gap_never_exceeds_the_distance() {
+        // A fixed pseudo-random sweep of box pairs: the bound must stay below parry's distance.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..500 {
+            let mut pose = || {
+                Pose::from_parts(
+                    Vector::new(next() - 0.5, next() - 0.5, next() - 0.5),
+                    Rotation::from_euler(
+                        glamx::EulerRot::XYZ,
+                        next() * 6.3,
+                        next() * 6.3,
+                        next() * 6.3,
+                    ),
+                )
+            };
+            let (pa, pb) = (pose(), pose());
+            let ha = Vector::new(
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+            );
+            let hb = Vector::new(
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+                0.05 + next() * 0.2,
+            );
+            let d = query::distance(&pa, &Cuboid::new(ha), &pb, &Cuboid::new(hb))
+                .unwrap()
+                .distance;
+            let g = obb_gap(&pa, ha, &pb, hb);
+            assert!(g <= d + 1e-9, "bound {g} > distance {d}");
+        }
+    }
+}
