@@ -485,9 +485,13 @@ pub fn diagnose(
         _ => None,
     };
     let narrow = match (&cause, contour) {
-        (Cause::BaseDoesNotFit | Cause::OutOfReach | Cause::JointLimit { .. }, Some(c)) => {
-            narrowest_gap(c, robot)
-        }
+        (
+            Cause::BaseDoesNotFit
+            | Cause::OutOfReach
+            | Cause::JointLimit { .. }
+            | Cause::Collision { .. },
+            Some(c),
+        ) => narrowest_gap(c, robot),
         _ => None,
     };
     if let Some(n) = &narrow {
