@@ -80,7 +80,7 @@ fn a_folder_plans_every_specimen_and_reports_each() {
     );
     assert!(junit.contains(r#"name="specimens/c-notch.svg""#), "{junit}");
     assert!(
-        junit.contains("<failure type=\"joint limit (joint_2)\""),
+        junit.contains("<failure type=\"collision (self: "),
         "{junit}"
     );
     assert!(junit.contains("<error type=\"specimen file\""), "{junit}");
