@@ -192,8 +192,10 @@ fn tall_specimen_forearm_sweeps_the_top_layers() {
         wall.push((Point3::new(0.1, -0.2, z), k, true));
         wall.push((Point3::new(1.6, -0.2, z), k, true));
     }
-    // Independent check: the J6 flange centre at the first sample is inside the wall.
-    let s0 = &samples[0];
+    // Independent check: the J6 flange centre at the first printing sample is inside the
+    // wall (the samples before it are the move from park and the lead-in).
+    let i0 = samples.iter().position(|s| s.extruding).unwrap();
+    let s0 = &samples[i0];
     let world = base_transform(&s0.base, r.base.link_height);
     let flange = world * r.arm.link_frames(&s0.arm)[6];
     let p = flange.translation.vector;
@@ -201,7 +203,8 @@ fn tall_specimen_forearm_sweeps_the_top_layers() {
     let e = run(&r, &r.collision, &wall, &samples).unwrap_err();
     assert!(e.detail.starts_with("arm–specimen: J"), "{}", e.detail);
     assert!(e.detail.contains("and specimen layers"), "{}", e.detail);
-    assert_eq!(e.at.sample, 0);
+    // Caught on the way in, at the latest where printing starts.
+    assert!(e.at.sample <= i0, "{}", e.at.sample);
     // Without the wall, the same trajectory is clear.
     run(&r, &r.collision, &[], &samples).unwrap();
 }
