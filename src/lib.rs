@@ -25,6 +25,8 @@ pub mod error;
 pub mod kinematics;
 pub mod nozzle_path;
 pub mod plan;
+pub mod plot;
+pub mod progress;
 pub mod report;
 pub mod robot;
 pub mod simulate;

@@ -3,6 +3,7 @@
 //! a documented exit code. One file per command.
 
 pub mod plan;
+pub mod plot;
 
 use std::fmt::Write as _;
 
@@ -36,6 +37,8 @@ pub struct Cli {
 pub enum Command {
     /// Plan a specimen: write its trajectory and report (the default command).
     Plan(plan::RawArgs),
+    /// Draw a trajectory's plots: top view, joint and base motion, margins (SVG and PNG).
+    Plot(plot::RawArgs),
 }
 
 /// An error at the edge: a message with its causes and an exit code.
@@ -86,6 +89,7 @@ pub fn main() -> u8 {
     let result = match cli.command {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
+        Some(Command::Plot(args)) => plot::run(args),
     };
     match result {
         Ok(()) => exit_code::SUCCESS,

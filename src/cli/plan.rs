@@ -9,10 +9,12 @@ use super::Failure;
 use crate::checks::Extreme;
 use crate::error::exit_code;
 use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
+use crate::plot::{PlotContext, Recording, Tee, recorder, worst_points, write_plots};
+use crate::progress::{Counted, Progress};
 use crate::report::Report;
 use crate::robot::Robot;
-use crate::specimen::read_svg_file;
-use crate::trajectory::{AtomicFile, CsvSink, OutputError, same_file};
+use crate::specimen::{Contour, read_svg_file};
+use crate::trajectory::{AtomicFile, CsvSink, OutputError, SampleSink, same_file};
 
 /// Raw arguments of the plan command, as clap parses them.
 #[derive(Debug, Args)]
@@ -45,7 +47,10 @@ pub struct RawArgs {
     /// JSON report to write [default: SPECIMEN-STEM.report.json].
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
-    /// Print nothing on success.
+    /// Also draw the plan's plots (SVG and PNG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print nothing on success, and show no progress bar.
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -123,9 +128,30 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
     })
 }
 
+/// What a plan run produced.
+pub struct Planned {
+    /// The plan's summary.
+    pub summary: PlanSummary,
+    /// The options after defaults.
+    pub options: PlanOptions,
+    /// The robot.
+    pub robot: Robot,
+    /// The specimen's contour, when it has exactly one.
+    pub contour: Option<Contour>,
+    /// What the plots need, when asked for.
+    pub recording: Option<Recording>,
+}
+
 impl PlanJob {
     /// Plans, writes the trajectory and the report atomically, and returns the summary.
     pub fn run(&self) -> Result<(PlanSummary, PlanOptions, Robot), crate::Error> {
+        let p = self.run_with(true, false)?;
+        Ok((p.summary, p.options, p.robot))
+    }
+
+    /// As [`PlanJob::run`], with a progress bar on stderr unless `quiet` (or stderr is no
+    /// terminal), and with a recording for the plots if `record`.
+    pub fn run_with(&self, quiet: bool, record: bool) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
         let drawing = read_svg_file(&self.specimen)?;
         let o = &self.overrides;
@@ -140,14 +166,43 @@ impl PlanJob {
         options.validate().map_err(crate::Error::from)?;
         let file = AtomicFile::create(&self.output)?;
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
+        let contour = match drawing.contours.as_slice() {
+            [c] => Some(c.clone()),
+            _ => None,
+        };
+        // The bar's length is estimated before planning: the nozzle travels the contour once
+        // per layer at the nozzle speed (the planner adjusts it by less than a sample).
+        let travel: f64 = drawing.contours.iter().map(Contour::length).sum();
+        let expected = (travel * options.layers as f64 / options.speed * options.rate) as u64 + 1;
+        let progress = Progress::new(expected, "planning", quiet);
+        let mut rec = record.then(|| recorder(&robot, contour.as_ref()));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
-        let summary = plan(&drawing, &robot, &options, &mut sink)?;
+        let summary = {
+            let mut tee;
+            let inner: &mut dyn SampleSink = match rec.as_mut() {
+                Some(r) => {
+                    tee = Tee(&mut sink, r);
+                    &mut tee
+                }
+                None => &mut sink,
+            };
+            let mut counted = Counted::new(inner, &progress);
+            plan(&drawing, &robot, &options, &mut counted)?
+        };
+        progress.finish();
+        let recording = rec.and_then(|r| r.finish());
         sink.finish()?.commit()?;
         let specimen = self.specimen.to_string_lossy();
         let output = self.output.to_string_lossy();
         let report = Report::new(&specimen, &options, &robot, &summary, Some(&output));
         AtomicFile::write_all(&self.report, report.to_json().as_bytes())?;
-        Ok((summary, options, robot))
+        Ok(Planned {
+            summary,
+            options,
+            robot,
+            contour,
+            recording,
+        })
     }
 }
 
@@ -230,9 +285,37 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
-    let (summary, _, robot) = job.run()?;
+    let plot_dir = job.overrides.plot.clone();
+    let planned = job.run_with(quiet, plot_dir.is_some())?;
+    let mut text = summary_text(&job, &planned.robot, &planned.summary);
+    if let (Some(dir), Some(rec)) = (&plot_dir, &planned.recording) {
+        let margins =
+            serde_json::to_value(&planned.summary.margins).expect("the margins are plain data");
+        let ctx = PlotContext {
+            robot: &planned.robot,
+            joint_names: &planned.robot.joint_names,
+            specimen: specimen_name(&job.specimen),
+            contour: planned.contour.as_ref(),
+            worst: worst_points(&margins),
+            markers: Vec::new(),
+        };
+        let files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit_code::OUTPUT, &e))?;
+        let _ = writeln!(
+            text,
+            "  plotted {} figures (SVG and PNG) into {}",
+            files.len() / 2,
+            dir.display()
+        );
+    }
     if !quiet {
-        print!("{}", summary_text(&job, &robot, &summary));
+        print!("{text}");
     }
     Ok(())
+}
+
+/// A specimen's name for plot titles: its file name.
+pub fn specimen_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
 }

@@ -1,0 +1,135 @@
+//! `pwm-plan plot TRAJECTORY.csv`: draw a trajectory file's plots (SVG and PNG).
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::Failure;
+use super::plan::{load_robot, specimen_name};
+use crate::error::exit_code;
+use crate::plot::{PlotContext, PlotError, read_report_worst, recorder, write_plots};
+use crate::progress::{Counted, Progress};
+use crate::specimen::read_svg_file;
+use crate::trajectory::{SampleSink, read_trajectory};
+
+/// Raw arguments of the plot command.
+#[derive(Debug, Args)]
+pub struct RawArgs {
+    /// The trajectory CSV written by `pwm-plan plan`.
+    pub trajectory: PathBuf,
+    /// Robot file (TOML) the trajectory was planned with [default: the built-in one].
+    #[arg(long, value_name = "FILE.toml")]
+    pub robot: Option<PathBuf>,
+    /// The specimen drawing (SVG): drawn in the top view, and the base clearance is plotted.
+    #[arg(long, value_name = "SVG")]
+    pub specimen: Option<PathBuf>,
+    /// The plan's JSON report: marks where each margin is worst.
+    #[arg(long, value_name = "JSON")]
+    pub report: Option<PathBuf>,
+    /// Directory for the figures [default: TRAJECTORY-STEM.plots].
+    #[arg(short, long, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Print nothing on success, and show no progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// The default output directory: beside the trajectory, named after it.
+fn default_dir(trajectory: &Path) -> PathBuf {
+    let name = trajectory
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "trajectory".into());
+    let stem = name.strip_suffix(".csv").unwrap_or(&name);
+    let stem = stem.strip_suffix(".trajectory").unwrap_or(stem);
+    trajectory.with_file_name(format!("{stem}.plots"))
+}
+
+fn output_failure(e: &PlotError) -> Failure {
+    Failure::new(exit_code::OUTPUT, e)
+}
+
+/// Runs the plot command.
+pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    let robot = load_robot(raw.robot.as_deref())?;
+    let drawing = match &raw.specimen {
+        Some(p) => Some(read_svg_file(p).map_err(crate::Error::from)?),
+        None => None,
+    };
+    let contour = match drawing.as_ref().map(|d| d.contours.as_slice()) {
+        Some([c]) => Some(c),
+        Some(cs) => {
+            return Err(Failure {
+                code: exit_code::SPECIMEN,
+                message: format!(
+                    "{}: the drawing has {} contours; a plan prints exactly one",
+                    raw.specimen.as_ref().expect("a drawing was read").display(),
+                    cs.len()
+                ),
+            });
+        }
+        None => None,
+    };
+    let (worst, report) = match &raw.report {
+        Some(p) => {
+            let (w, r) = read_report_worst(p).map_err(|e| output_failure(&e))?;
+            (w, Some(r))
+        }
+        None => (Vec::new(), None),
+    };
+    let trajectory = read_trajectory(&raw.trajectory).map_err(crate::Error::from)?;
+    if trajectory.joint_names != robot.joint_names {
+        return Err(output_failure(&PlotError::Robot {
+            path: raw.trajectory.clone(),
+            found: trajectory.joint_names.join(", "),
+            expected: robot.joint_names.join(", "),
+        }));
+    }
+    let specimen = match (&raw.specimen, &report) {
+        (Some(p), _) => specimen_name(p),
+        (None, Some(r)) => match r.pointer("/inputs/specimen").and_then(|v| v.as_str()) {
+            Some(s) => specimen_name(Path::new(s)),
+            None => specimen_name(&raw.trajectory),
+        },
+        (None, None) => specimen_name(&raw.trajectory),
+    };
+
+    let progress = Progress::new(trajectory.samples.len() as u64, "recording", raw.quiet);
+    let mut rec = recorder(&robot, contour);
+    {
+        let mut counted = Counted::new(&mut rec, &progress);
+        for s in &trajectory.samples {
+            counted.push(s).map_err(crate::Error::from)?;
+        }
+    }
+    progress.finish();
+    let recording = rec
+        .finish()
+        .expect("read_trajectory refuses a file without samples");
+    let ctx = PlotContext {
+        robot: &robot,
+        joint_names: &trajectory.joint_names,
+        specimen,
+        contour,
+        worst,
+        markers: Vec::new(),
+    };
+    let dir = raw
+        .output
+        .clone()
+        .unwrap_or_else(|| default_dir(&raw.trajectory));
+    let files = write_plots(&recording, &ctx, &dir).map_err(|e| output_failure(&e))?;
+    if !raw.quiet {
+        println!(
+            "plotted {} ({} samples, {:.1} s) into {}:",
+            raw.trajectory.display(),
+            recording.samples,
+            recording.duration,
+            dir.display()
+        );
+        for f in &files {
+            println!("  {}", f.display());
+        }
+    }
+    Ok(())
+}

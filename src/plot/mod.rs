@@ -1,0 +1,245 @@
+//! Pictures of a plan: a top view like the paper's Fig. 3, joint and base motion against their
+//! limits, and margins over time, each as an SVG and a PNG.
+//!
+//! A [`Recorder`] takes the samples (while planning, or read back from a trajectory file) and
+//! keeps what the charts need in bounded memory; [`write_plots`] draws the recording with
+//! plotters. Text uses DejaVu Sans, shipped in `assets/fonts`, so nothing depends on the
+//! system's fonts.
+//!
+//! # Files
+//!
+//! - `record.rs`: the [`Recorder`] sink and its [`Recording`];
+//! - `figure.rs`: rendering to SVG and PNG, the shared time-series panel;
+//! - `top_view.rs`: the top view;
+//! - `charts.rs`: the charts over time.
+
+mod charts;
+mod figure;
+mod record;
+mod top_view;
+
+pub use record::{BUCKETS, Channel, PathPoint, Recorder, Recording, Tee};
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use thiserror::Error;
+
+use crate::checks::Clearance2d;
+use crate::robot::Robot;
+use crate::specimen::Contour;
+use crate::trajectory::OutputError;
+
+/// Why plots could not be made.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// Drawing a figure failed.
+    #[error("{path}: drawing failed: {message}")]
+    Draw {
+        /// The figure file.
+        path: PathBuf,
+        /// plotters' message.
+        message: String,
+    },
+    /// The report file is unreadable or not a pwm-plan report.
+    #[error("{path}: {message}")]
+    Report {
+        /// The report file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The trajectory was not planned for this robot.
+    #[error(
+        "{path}: the trajectory's joints ({found}) are not the robot's ({expected}); pass the \
+         robot file it was planned with (--robot)"
+    )]
+    Robot {
+        /// The trajectory file.
+        path: PathBuf,
+        /// The trajectory's moving joints.
+        found: String,
+        /// The robot's.
+        expected: String,
+    },
+    /// The output directory or a file in it cannot be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Where one margin is worst, as the report gives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorstPoint {
+    /// What and how much, e.g. `joint velocity 12.3 % (joint_3, 41.2 s)`.
+    pub label: String,
+    /// Nozzle position then, world m.
+    pub x: f64,
+    /// Nozzle position then, world m.
+    pub y: f64,
+}
+
+/// A fiducial marker on the floor, world m (from the simulator's marker layout).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MarkerPoint {
+    /// World x, m.
+    pub x: f64,
+    /// World y, m.
+    pub y: f64,
+}
+
+/// Everything drawn besides the recording.
+pub struct PlotContext<'a> {
+    /// The robot the plan is for (limits, footprint).
+    pub robot: &'a Robot,
+    /// The moving joints' names, chain order (the trajectory's columns).
+    pub joint_names: &'a [String; 9],
+    /// The specimen's name, for titles.
+    pub specimen: String,
+    /// The specimen's contour, drawn in the top view when known.
+    pub contour: Option<&'a Contour>,
+    /// Where each margin is worst.
+    pub worst: Vec<WorstPoint>,
+    /// Fiducial markers, if any.
+    pub markers: Vec<MarkerPoint>,
+}
+
+impl PlotContext<'_> {
+    /// A figure title naming the specimen and the robot.
+    fn title(&self, what: &str) -> String {
+        format!("{}, {}: {what}", self.specimen, self.robot.name)
+    }
+}
+
+/// A recorder for a plan of `robot`; with the specimen's contour, the base footprint's
+/// clearance to the bead is measured as the planner does.
+pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a> {
+    let clearance = contour.map(|c| {
+        let mut points = c.points.clone();
+        if c.closed {
+            points.push(c.points[0]);
+        }
+        Clearance2d::new(
+            &points,
+            robot.process.bead_width,
+            robot.base.length,
+            robot.base.width,
+        )
+    });
+    Recorder::new(&robot.arm, clearance, robot.base.length)
+}
+
+/// File stems of the figures, in the order they are written.
+pub const FIGURES: [&str; 5] = [
+    "top-view",
+    "joint-positions",
+    "joint-velocities",
+    "base-motion",
+    "margins",
+];
+
+/// Writes every figure into `dir` (created if missing) as SVG and PNG; returns the files.
+pub fn write_plots(
+    rec: &Recording,
+    ctx: &PlotContext,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut files = Vec::new();
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[0],
+        &top_view::TopView { rec, ctx },
+    )?);
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[1],
+        &charts::joint_positions(rec, ctx),
+    )?);
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[2],
+        &charts::joint_velocities(rec, ctx),
+    )?);
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[3],
+        &charts::base_motion(rec, ctx),
+    )?);
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[4],
+        &charts::margins(rec, ctx),
+    )?);
+    Ok(files)
+}
+
+/// How a margin of the report is shown: name, display scale and unit.
+fn margin_display(key: &str) -> (String, f64, &'static str) {
+    let (name, scale, unit) = match key {
+        "joint_position_margin" => ("joint position margin", 1.0, "rad"),
+        "joint_velocity_fraction" => ("joint velocity", 100.0, "% of limit"),
+        "base_velocity_fraction" => ("base velocity", 100.0, "% of limit"),
+        "tracking_position_error" => ("tracking error", 1e3, "mm"),
+        "tracking_axis_error" => ("nozzle tilt", 1e3, "mrad"),
+        "base_clearance" => ("base clearance", 1e3, "mm"),
+        "manipulability" => ("manipulability", 1.0, ""),
+        "wrist_singularity" => ("wrist margin", 1.0, "rad"),
+        "elbow_singularity" => ("elbow margin", 1.0, "rad"),
+        "shoulder_singularity" => ("shoulder margin", 1.0, "m"),
+        // A margin added later (a collision pair class, say) is shown by its key, in SI.
+        other => return (other.replace('_', " "), 1.0, ""),
+    };
+    (name.to_string(), scale, unit)
+}
+
+/// The worst places from a report's (or a serialised `PlanSummary`'s) `margins` object: one
+/// per margin that has a location, whatever margins the report holds.
+pub fn worst_points(margins: &Value) -> Vec<WorstPoint> {
+    let Some(map) = margins.as_object() else {
+        return Vec::new();
+    };
+    map.iter()
+        .filter_map(|(key, e)| {
+            let value = e.get("value")?.as_f64()?;
+            let at = e.get("at")?;
+            let (x, y, t) = (
+                at.get("x")?.as_f64()?,
+                at.get("y")?.as_f64()?,
+                at.get("t")?.as_f64()?,
+            );
+            let (name, scale, unit) = margin_display(key);
+            let joint = at
+                .get("joint")
+                .and_then(Value::as_str)
+                .map(|j| format!("{j}, "))
+                .unwrap_or_default();
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            Some(WorstPoint {
+                label: format!("{name} {:.3}{unit} ({joint}{t:.1} s)", value * scale),
+                x,
+                y,
+            })
+        })
+        .collect()
+}
+
+/// The worst places from a report file written by `pwm-plan plan --report`.
+pub fn read_report_worst(path: &Path) -> Result<(Vec<WorstPoint>, Value), PlotError> {
+    let fail = |message: String| PlotError::Report {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+    let report: Value = serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
+    let margins = report
+        .pointer("/plan/margins")
+        .ok_or_else(|| fail("not a pwm-plan report: no `plan.margins`".into()))?;
+    Ok((worst_points(margins), report))
+}

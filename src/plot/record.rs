@@ -1,0 +1,347 @@
+//! Recording a trajectory for plotting, in bounded memory.
+//!
+//! A print at 1 kHz has half a million samples, far more than a chart has pixels. The
+//! [`Recorder`] keeps, for every quantity plotted over time, the minimum and the maximum in
+//! each of at most [`BUCKETS`] time buckets (doubling the bucket width whenever they fill), so
+//! a peak that lasts one sample still shows; and it keeps every k-th pose for the top view.
+//! It is a [`SampleSink`], so it can record while the planner streams, or from a file.
+
+use nalgebra::Point2;
+
+use crate::checks::Clearance2d;
+use crate::kinematics::{Arm, BasePose};
+use crate::trajectory::{OutputError, Sample, SampleSink};
+
+/// Most time buckets kept per quantity: a little more than a wide chart's pixels.
+pub const BUCKETS: usize = 2048;
+
+/// Most poses kept for the top view.
+const PATH_POINTS: usize = 16384;
+
+/// A quantity recorded over time, by its index in a recording.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Channel {
+    /// Arm joint position `i` (0-based), rad.
+    Joint(usize),
+    /// Arm joint velocity `i`, rad/s.
+    JointVelocity(usize),
+    /// Base velocity in the base frame: 0 = x, 1 = y (m/s), 2 = yaw rate (rad/s).
+    BaseVelocity(usize),
+    /// Base acceleration in the base frame: 0 = x, 1 = y (m/s²), 2 = yaw (rad/s²).
+    BaseAcceleration(usize),
+    /// Manipulability of the 5-DoF printing task (as the planner's check measures it).
+    Manipulability,
+    /// Distance of q5 from the wrist singularity, rad.
+    Wrist,
+    /// Distance of q3 from the stretched elbow, rad.
+    Elbow,
+    /// Horizontal distance of the wrist centre from the J1 axis, m.
+    Shoulder,
+    /// Gap between the base footprint and the bead's edge, m (only with a specimen).
+    BaseClearance,
+}
+
+/// Number of channels.
+pub const CHANNELS: usize = 23;
+
+impl Channel {
+    /// Index into a bucket's arrays.
+    pub fn index(self) -> usize {
+        match self {
+            Channel::Joint(i) => i,
+            Channel::JointVelocity(i) => 6 + i,
+            Channel::BaseVelocity(i) => 12 + i,
+            Channel::BaseAcceleration(i) => 15 + i,
+            Channel::Manipulability => 18,
+            Channel::Wrist => 19,
+            Channel::Elbow => 20,
+            Channel::Shoulder => 21,
+            Channel::BaseClearance => 22,
+        }
+    }
+}
+
+/// Minimum and maximum of every channel over a span of time, with when they occurred.
+#[derive(Clone, Copy, Debug)]
+struct Bucket {
+    min: [f64; CHANNELS],
+    min_t: [f64; CHANNELS],
+    max: [f64; CHANNELS],
+    max_t: [f64; CHANNELS],
+}
+
+impl Bucket {
+    fn new(t: f64, v: &[f64; CHANNELS]) -> Bucket {
+        Bucket {
+            min: *v,
+            min_t: [t; CHANNELS],
+            max: *v,
+            max_t: [t; CHANNELS],
+        }
+    }
+
+    fn absorb(&mut self, other: &Bucket) {
+        for c in 0..CHANNELS {
+            if other.min[c] < self.min[c] {
+                self.min[c] = other.min[c];
+                self.min_t[c] = other.min_t[c];
+            }
+            if other.max[c] > self.max[c] {
+                self.max[c] = other.max[c];
+                self.max_t[c] = other.max_t[c];
+            }
+        }
+    }
+}
+
+/// One pose of the top view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathPoint {
+    /// Time, s.
+    pub t: f64,
+    /// Layer, 0-based.
+    pub layer: u32,
+    /// Nozzle position in the world plane, m.
+    pub nozzle: Point2<f64>,
+    /// Base pose.
+    pub base: BasePose,
+}
+
+/// What a recording holds once finished.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    buckets: Vec<Bucket>,
+    /// Poses for the top view, every k-th sample, first and last included.
+    pub path: Vec<PathPoint>,
+    /// Base poses at regular distances along the first layer, where footprints are drawn.
+    pub footprints: Vec<BasePose>,
+    /// The first sample: where nozzle and base are synchronised.
+    pub first: PathPoint,
+    /// Time of the last sample, s.
+    pub duration: f64,
+    /// Number of samples recorded.
+    pub samples: usize,
+    /// Whether [`Channel::BaseClearance`] was measured (a specimen was given).
+    pub has_clearance: bool,
+}
+
+impl Recording {
+    /// The channel as a polyline of (t, value): per bucket its minimum and maximum, in the
+    /// order they occurred. Drawn at chart resolution it looks like every sample drawn.
+    pub fn series(&self, channel: Channel) -> Vec<(f64, f64)> {
+        let c = channel.index();
+        let mut out = Vec::with_capacity(2 * self.buckets.len());
+        for b in &self.buckets {
+            let (lo, hi) = ((b.min_t[c], b.min[c]), (b.max_t[c], b.max[c]));
+            match lo.0.total_cmp(&hi.0) {
+                std::cmp::Ordering::Less => out.extend([lo, hi]),
+                std::cmp::Ordering::Greater => out.extend([hi, lo]),
+                std::cmp::Ordering::Equal => out.push(lo),
+            }
+        }
+        out
+    }
+
+    /// Smallest and largest value of a channel over the whole recording.
+    pub fn range(&self, channel: Channel) -> (f64, f64) {
+        let c = channel.index();
+        self.buckets
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), b| {
+                (lo.min(b.min[c]), hi.max(b.max[c]))
+            })
+    }
+
+    /// The largest magnitude of a channel, and when it occurred.
+    pub fn peak(&self, channel: Channel) -> (f64, f64) {
+        let c = channel.index();
+        let mut best = (0.0, 0.0);
+        for b in &self.buckets {
+            for (v, t) in [(b.min[c], b.min_t[c]), (b.max[c], b.max_t[c])] {
+                if v.abs() > best.0 {
+                    best = (v.abs(), t);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// A [`SampleSink`] that records what the plots need. Memory is bounded whatever the length
+/// of the print.
+pub struct Recorder<'a> {
+    arm: &'a Arm,
+    clearance: Option<Clearance2d>,
+    footprint_spacing: f64,
+    buckets: Vec<Bucket>,
+    /// Samples per bucket (a power of two).
+    width: usize,
+    open: Option<Bucket>,
+    in_open: usize,
+    path: Vec<PathPoint>,
+    stride: usize,
+    footprints: Vec<BasePose>,
+    travelled: f64,
+    first: Option<PathPoint>,
+    last: Option<(Sample, PathPoint)>,
+    samples: usize,
+}
+
+impl<'a> Recorder<'a> {
+    /// A recorder for a plan of `arm`. With `clearance` (the specimen's wall), the base
+    /// footprint's clearance is measured too. Footprints are kept every `footprint_spacing`
+    /// metres of base travel in the first layer.
+    pub fn new(arm: &'a Arm, clearance: Option<Clearance2d>, footprint_spacing: f64) -> Self {
+        Recorder {
+            arm,
+            clearance,
+            footprint_spacing,
+            buckets: Vec::with_capacity(BUCKETS),
+            width: 1,
+            open: None,
+            in_open: 0,
+            path: Vec::new(),
+            stride: 1,
+            footprints: Vec::new(),
+            travelled: 0.0,
+            first: None,
+            last: None,
+            samples: 0,
+        }
+    }
+
+    /// The recording. `None` if no sample was recorded.
+    pub fn finish(mut self) -> Option<Recording> {
+        let first = self.first?;
+        if let Some(b) = self.open.take() {
+            self.buckets.push(b);
+        }
+        let (last_sample, last_point) = self.last.expect("a first sample implies a last");
+        if self.path.last().is_none_or(|p| p.t < last_point.t) {
+            self.path.push(last_point);
+        }
+        Some(Recording {
+            buckets: self.buckets,
+            path: self.path,
+            footprints: self.footprints,
+            first,
+            duration: last_sample.t,
+            samples: self.samples,
+            has_clearance: self.clearance.is_some(),
+        })
+    }
+
+    fn values(&self, s: &Sample, prev: Option<&Sample>) -> [f64; CHANNELS] {
+        let mut v = [0.0; CHANNELS];
+        for i in 0..6 {
+            v[Channel::Joint(i).index()] = s.arm[i];
+            v[Channel::JointVelocity(i).index()] = s.arm_vel[i];
+        }
+        let (sn, cs) = s.base.theta.sin_cos();
+        let local = |w: [f64; 3]| [cs * w[0] + sn * w[1], -sn * w[0] + cs * w[1], w[2]];
+        let vel = local([s.base_vel.x, s.base_vel.y, s.base_vel.z]);
+        // Backward differences of the file's velocities, rotated into the base frame as the
+        // Ridgeback's limits are given; zero at the first sample.
+        let acc = match prev {
+            Some(p) if s.t > p.t => {
+                let dv = (s.base_vel - p.base_vel) / (s.t - p.t);
+                local([dv.x, dv.y, dv.z])
+            }
+            _ => [0.0; 3],
+        };
+        for k in 0..3 {
+            v[Channel::BaseVelocity(k).index()] = vel[k];
+            v[Channel::BaseAcceleration(k).index()] = acc[k];
+        }
+        // The same 5-DoF task manipulability the planner checks: position rows and the two
+        // tilt rows of the tip Jacobian (the spin about the nozzle axis is free).
+        let (_, j) = self.arm.tip_pose_and_jacobian(&s.arm);
+        let jt = j.fixed_rows::<5>(0);
+        v[Channel::Manipulability.index()] = (jt * jt.transpose()).determinant().max(0.0).sqrt();
+        let sing = self.arm.singularity_margins(&s.arm);
+        v[Channel::Wrist.index()] = sing.wrist;
+        v[Channel::Elbow.index()] = sing.elbow;
+        v[Channel::Shoulder.index()] = sing.shoulder;
+        v[Channel::BaseClearance.index()] = match &self.clearance {
+            Some(c) => c.clearance(&s.base).0,
+            None => f64::NAN,
+        };
+        v
+    }
+
+    fn push_bucket(&mut self, b: Bucket) {
+        self.buckets.push(b);
+        if self.buckets.len() == BUCKETS {
+            // Full: merge neighbours, so each bucket spans twice the samples.
+            let merged = self
+                .buckets
+                .chunks(2)
+                .map(|pair| {
+                    let mut m = pair[0];
+                    if let Some(b) = pair.get(1) {
+                        m.absorb(b);
+                    }
+                    m
+                })
+                .collect();
+            self.buckets = merged;
+            self.width *= 2;
+        }
+    }
+}
+
+impl SampleSink for Recorder<'_> {
+    fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
+        let prev = self.last.as_ref().map(|(p, _)| *p);
+        let v = self.values(s, prev.as_ref());
+        let bucket = Bucket::new(s.t, &v);
+        match &mut self.open {
+            Some(b) => b.absorb(&bucket),
+            None => self.open = Some(bucket),
+        }
+        self.in_open += 1;
+        if self.in_open >= self.width {
+            let b = self.open.take().expect("just filled");
+            self.in_open = 0;
+            self.push_bucket(b);
+        }
+
+        let point = PathPoint {
+            t: s.t,
+            layer: s.layer,
+            nozzle: Point2::new(s.nozzle.x, s.nozzle.y),
+            base: s.base,
+        };
+        if self.samples % self.stride == 0 {
+            self.path.push(point);
+            if self.path.len() == PATH_POINTS {
+                let kept = self.path.iter().step_by(2).copied().collect();
+                self.path = kept;
+                self.stride *= 2;
+            }
+        }
+        if s.layer == 0 {
+            if let Some(p) = &prev {
+                self.travelled += (s.base.x - p.base.x).hypot(s.base.y - p.base.y);
+            }
+            if self.footprints.is_empty() || self.travelled >= self.footprint_spacing {
+                self.footprints.push(s.base);
+                self.travelled = 0.0;
+            }
+        }
+        self.first.get_or_insert(point);
+        self.last = Some((*s, point));
+        self.samples += 1;
+        Ok(())
+    }
+}
+
+/// A sink that hands every sample to two sinks: the trajectory file and a [`Recorder`], say.
+pub struct Tee<'a>(pub &'a mut dyn SampleSink, pub &'a mut dyn SampleSink);
+
+impl SampleSink for Tee<'_> {
+    fn push(&mut self, sample: &Sample) -> Result<(), OutputError> {
+        self.0.push(sample)?;
+        self.1.push(sample)
+    }
+}

@@ -1,0 +1,256 @@
+//! The top view, as in the paper's Fig. 3: specimen, nozzle path (red), base path (cyan), the
+//! base footprint at regular intervals, the dashed synchronisation line at the start, where
+//! each margin is worst, and the fiducial markers. Metric axes with equal aspect.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::PlotContext;
+use super::figure::{
+    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, font, polyline, thin, tick, titled,
+};
+use super::record::Recording;
+
+/// The top view figure.
+pub(super) struct TopView<'a> {
+    /// What was recorded.
+    pub rec: &'a Recording,
+    /// Names, robot, specimen and worst places.
+    pub ctx: &'a PlotContext<'a>,
+}
+
+/// Space kept right of the drawing for the legend, px.
+const LEGEND_WIDTH: f64 = 470.0;
+
+impl TopView<'_> {
+    /// Corners of the base footprint at `pose`, closed.
+    fn footprint(&self, pose: &crate::kinematics::BasePose) -> Vec<(f64, f64)> {
+        let (hl, hw) = (
+            0.5 * self.ctx.robot.base.length,
+            0.5 * self.ctx.robot.base.width,
+        );
+        let (s, c) = pose.theta.sin_cos();
+        [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw), (hl, hw)]
+            .into_iter()
+            .map(|(x, y)| (pose.x + c * x - s * y, pose.y + s * x + c * y))
+            .collect()
+    }
+
+    /// Bounds of everything drawn, m.
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let mut b = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let mut add = |x: f64, y: f64| {
+            b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+        };
+        for p in &self.rec.path {
+            add(p.nozzle.x, p.nozzle.y);
+            add(p.base.x, p.base.y);
+        }
+        for f in &self.rec.footprints {
+            for (x, y) in self.footprint(f) {
+                add(x, y);
+            }
+        }
+        if let Some(c) = self.ctx.contour {
+            for p in &c.points {
+                add(p.x, p.y);
+            }
+        }
+        for m in &self.ctx.markers {
+            add(m.x, m.y);
+        }
+        b
+    }
+}
+
+impl Figure for TopView<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1800, 1100)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        medium: Medium,
+    ) -> Result<(), String> {
+        let body = titled(root, &self.ctx.title("top view"))?;
+        fn builder<'a, 'b, DB: DrawingBackend>(
+            area: &'a DrawingArea<DB, Shift>,
+        ) -> ChartBuilder<'a, 'b, DB> {
+            let mut b = ChartBuilder::on(area);
+            b.margin(16)
+                .margin_right(24)
+                .x_label_area_size(52)
+                .y_label_area_size(80);
+            b
+        }
+        // Equal aspect: measure the plotting area, then widen one axis range to match it.
+        let (w, h) = builder(&body)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+            .drawn()?
+            .plotting_area()
+            .dim_in_pixel();
+        let (x0, x1, y0, y1) = self.bounds();
+        let pad = 0.08 * (x1 - x0).max(y1 - y0).max(0.1);
+        let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+        let drawing_w = (w as f64 - LEGEND_WIDTH).max(0.4 * w as f64);
+        let scale = (drawing_w / (x1 - x0)).min(h as f64 / (y1 - y0));
+        let xr = (x0, x0 + w as f64 / scale);
+        let yc = 0.5 * (y0 + y1);
+        let yr = (yc - 0.5 * h as f64 / scale, yc + 0.5 * h as f64 / scale);
+        let mut chart = builder(&body)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .drawn()?;
+        chart
+            .configure_mesh()
+            .x_desc("world x (m)")
+            .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
+            .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
+            .y_desc("world y (m)")
+            .axis_desc_style(font(AXIS))
+            .label_style(font(LABEL))
+            .light_line_style(RGBColor(238, 238, 238))
+            .bold_line_style(RGBColor(205, 205, 205))
+            .draw()
+            .drawn()?;
+
+        let legend_line = |color: RGBColor, width: u32| {
+            move |(x, y): (i32, i32)| {
+                PathElement::new([(x, y), (x + 22, y)], color.stroke_width(width))
+            }
+        };
+        // Footprints first, so the paths are drawn over them.
+        let grey = RGBColor(110, 110, 140);
+        let footprints: Vec<_> = self
+            .rec
+            .footprints
+            .iter()
+            .map(|f| PathElement::new(self.footprint(f), grey.mix(0.8).stroke_width(1)))
+            .collect();
+        if !footprints.is_empty() {
+            chart
+                .draw_series(footprints)
+                .drawn()?
+                .label(format!(
+                    "base footprint {:.3} × {:.3} m, every {:.2} m of layer 0",
+                    self.ctx.robot.base.length,
+                    self.ctx.robot.base.width,
+                    self.ctx.robot.base.length
+                ))
+                .legend(legend_line(grey, 2));
+        }
+        if let Some(c) = self.ctx.contour {
+            let mut pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.x, p.y)).collect();
+            if c.closed {
+                pts.push(pts[0]);
+            }
+            let bead = RGBColor(200, 200, 200);
+            // Drawn at the bead's width, to scale.
+            let bead_width = self.ctx.robot.process.bead_width;
+            let px = ((bead_width * scale).round() as u32).max(3);
+            chart
+                .draw_series(polyline(pts, bead.stroke_width(px), medium))
+                .drawn()?
+                .label(format!(
+                    "specimen, {:.0} mm bead to scale",
+                    bead_width * 1e3
+                ))
+                .legend(legend_line(bead, px.min(12)));
+        }
+        let red = RGBColor(220, 30, 30);
+        chart
+            .draw_series(polyline(
+                thin(
+                    self.rec.path.iter().map(|p| (p.nozzle.x, p.nozzle.y)),
+                    scale,
+                    scale,
+                ),
+                red.stroke_width(3),
+                medium,
+            ))
+            .drawn()?
+            .label("nozzle path")
+            .legend(legend_line(red, 3));
+        let cyan = RGBColor(0, 170, 200);
+        chart
+            .draw_series(polyline(
+                thin(
+                    self.rec.path.iter().map(|p| (p.base.x, p.base.y)),
+                    scale,
+                    scale,
+                ),
+                cyan.stroke_width(3),
+                medium,
+            ))
+            .drawn()?
+            .label("base path (base_link centre)")
+            .legend(legend_line(cyan, 3));
+        let first = &self.rec.first;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [
+                    (first.nozzle.x, first.nozzle.y),
+                    (first.base.x, first.base.y),
+                ],
+                10,
+                6,
+                BLACK.stroke_width(2),
+            ))
+            .drawn()?
+            .label("synchronisation at the start")
+            .legend(|(x, y)| {
+                plotters::element::DashedPathElement::new(
+                    [(x, y), (x + 22, y)],
+                    7,
+                    4,
+                    BLACK.stroke_width(2),
+                )
+            });
+        chart
+            .draw_series([
+                Circle::new((first.nozzle.x, first.nozzle.y), 6, BLACK.filled()),
+                Circle::new((first.base.x, first.base.y), 6, BLACK.filled()),
+            ])
+            .drawn()?
+            .label("start (t = 0)")
+            .legend(|(x, y)| Circle::new((x + 11, y), 5, BLACK.filled()));
+        if !self.ctx.markers.is_empty() {
+            let purple = RGBColor(120, 40, 160);
+            chart
+                .draw_series(self.ctx.markers.iter().map(|m| {
+                    Rectangle::new(
+                        [(m.x - 0.04, m.y - 0.04), (m.x + 0.04, m.y + 0.04)],
+                        purple.filled(),
+                    )
+                }))
+                .drawn()?
+                .label("fiducial markers")
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x + 5, y - 6), (x + 17, y + 6)], purple.filled())
+                });
+        }
+        for (k, w) in self.ctx.worst.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            chart
+                .draw_series([TriangleMarker::new((w.x, w.y), 11, color.filled())])
+                .drawn()?
+                .label(format!("worst {}", w.label))
+                .legend(move |(x, y)| TriangleMarker::new((x + 11, y), 8, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .label_font(font(LABEL))
+            .legend_area_size(30)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.5))
+            .draw()
+            .drawn()?;
+        Ok(())
+    }
+}
