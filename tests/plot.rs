@@ -1,0 +1,265 @@
+//! Plots: `plan --plot` and `plot` write every figure as valid SVG and PNG with the expected
+//! series, a broken trajectory is refused with a clear message, and the recorder keeps peaks
+//! in bounded memory.
+
+mod common;
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use common::Scratch;
+use nalgebra::{Point3, Vector3};
+use pwm_plan::kinematics::{BasePose, Joints};
+use pwm_plan::plot::{BUCKETS, Channel, FIGURES, recorder};
+use pwm_plan::robot::Robot;
+use pwm_plan::trajectory::{Sample, SampleSink};
+
+const CIRCLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/circle.svg");
+
+fn bin() -> Command {
+    Command::cargo_bin("pwm-plan").unwrap()
+}
+
+/// Every `<text>` of an SVG file, which must parse as XML with an `<svg>` root.
+fn svg_texts(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text)
+        .unwrap_or_else(|e| panic!("{}: not valid SVG: {e}", path.display()));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(str::to_string))
+        .collect()
+}
+
+/// Decodes a PNG fully; returns its size and whether it has more than one colour.
+fn png_info(path: &Path) -> (u32, u32, bool) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let data = &buf[..info.buffer_size()];
+    let drawn = data.chunks(3).any(|px| px != &data[..3]);
+    (info.width, info.height, drawn)
+}
+
+/// Plans the circle with `--plot`; returns the scratch dir.
+fn plan_circle(s: &Scratch) {
+    bin()
+        .arg(CIRCLE)
+        .arg("-o")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(s.path("c.json"))
+        .arg("--plot")
+        .arg(s.path("plots"))
+        .assert()
+        .success()
+        // stderr is not a terminal here: no progress bar.
+        .stderr("");
+}
+
+#[test]
+fn plan_plot_writes_every_figure_as_valid_svg_and_png() {
+    let s = Scratch::new();
+    plan_circle(&s);
+    for stem in FIGURES {
+        let svg = s.path(&format!("plots/{stem}.svg"));
+        let texts = svg_texts(&svg);
+        let title = texts
+            .iter()
+            .find(|t| t.contains("circle.svg") && t.contains("Denso VS-087"))
+            .unwrap_or_else(|| panic!("{stem}: no title naming specimen and robot: {texts:?}"));
+        assert!(!title.is_empty());
+        let (w, h, drawn) = png_info(&s.path(&format!("plots/{stem}.png")));
+        assert!(w >= 1600 && h >= 1000, "{stem}: {w}x{h}");
+        assert!(drawn, "{stem}: the PNG is blank");
+    }
+}
+
+#[test]
+fn figures_hold_the_expected_series() {
+    let s = Scratch::new();
+    plan_circle(&s);
+    let has = |stem: &str, wanted: &[&str]| {
+        let texts = svg_texts(&s.path(&format!("plots/{stem}.svg")));
+        for w in wanted {
+            assert!(
+                texts.iter().any(|t| t.contains(w)),
+                "{stem}: no `{w}` among {texts:?}"
+            );
+        }
+    };
+    has(
+        "top-view",
+        &[
+            "nozzle path",
+            "base path",
+            "base footprint 0.960 × 0.793 m",
+            "synchronisation at the start",
+            "specimen",
+            "worst joint velocity",
+            "worst wrist margin",
+            "world x (m)",
+            "world y (m)",
+        ],
+    );
+    has(
+        "joint-positions",
+        &[
+            "joint_1",
+            "joint_6",
+            "beyond the limits",
+            "position (rad)",
+            "time (s)",
+        ],
+    );
+    has(
+        "joint-velocities",
+        &["joint_3 velocity", "rad/s", "% of the"],
+    );
+    has(
+        "base-motion",
+        &["base x velocity", "base yaw acceleration", "m/s²", "rad/s²"],
+    );
+    has(
+        "margins",
+        &[
+            "manipulability",
+            "wrist",
+            "elbow",
+            "shoulder",
+            "base clearance",
+        ],
+    );
+}
+
+#[test]
+fn plot_command_draws_a_trajectory_file() {
+    let s = Scratch::new();
+    plan_circle(&s);
+    let out = s.path("again");
+    bin()
+        .arg("plot")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(s.path("c.json"))
+        .arg("--specimen")
+        .arg(CIRCLE)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr("");
+    for stem in FIGURES {
+        svg_texts(&out.join(format!("{stem}.svg")));
+        png_info(&out.join(format!("{stem}.png")));
+    }
+    // Without a specimen, no clearance series; without a report, no worst places.
+    let bare = s.path("bare");
+    bin()
+        .args(["plot", "-q"])
+        .arg(s.path("c.csv"))
+        .arg("-o")
+        .arg(&bare)
+        .assert()
+        .success()
+        .stdout("");
+    let top = svg_texts(&bare.join("top-view.svg"));
+    assert!(top.iter().any(|t| t.contains("nozzle path")));
+    assert!(!top.iter().any(|t| t.contains("worst")));
+    let margins = svg_texts(&bare.join("margins.svg"));
+    assert!(!margins.iter().any(|t| t.contains("base clearance")));
+}
+
+#[test]
+fn broken_trajectory_is_refused_with_a_clear_error() {
+    let s = Scratch::new();
+    plan_circle(&s);
+    let good = std::fs::read_to_string(s.path("c.csv")).unwrap();
+    // Cut in the middle of a row.
+    let cut = s.write("cut.csv", &good[..good.len() / 2]);
+    // A number spoiled on line 5.
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    lines[4] = lines[4].replacen(',', ",x", 4);
+    let spoiled = s.write("spoiled.csv", &(lines.join("\n") + "\n"));
+    let header_only = s.write("empty.csv", &format!("{}\n", good.lines().next().unwrap()));
+    let cases = [
+        (cut, "fields"),
+        (spoiled, "line 5"),
+        (header_only, "no samples"),
+        (s.path("missing.csv"), "missing.csv"),
+    ];
+    for (path, says) in cases {
+        let out = s.path("never");
+        let assert = bin()
+            .arg("plot")
+            .arg(&path)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .failure()
+            .code(6);
+        let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+        assert!(
+            stderr.contains(says) && stderr.contains("error"),
+            "{}: {stderr}",
+            path.display()
+        );
+        assert!(!out.exists(), "a figure was written for {}", path.display());
+    }
+    // A report that is not one.
+    let bad = s.write("bad.json", "{\"plan\": 1}");
+    let assert = bin()
+        .arg("plot")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(&bad)
+        .assert()
+        .failure();
+    let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
+    assert!(stderr.contains("not a pwm-plan report"), "{stderr}");
+}
+
+/// A sample at rest except for joint 2's velocity.
+fn sample(i: usize, q2_vel: f64) -> Sample {
+    Sample {
+        t: i as f64 * 0.01,
+        layer: 0,
+        extruding: true,
+        base: BasePose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        },
+        arm: Joints::new(-1.57, -1.38, -1.38, 0.0, -0.39, 1.57),
+        base_vel: Vector3::zeros(),
+        arm_vel: Joints::new(0.0, q2_vel, 0.0, 0.0, 0.0, 0.0),
+        nozzle: Point3::new(0.0, 0.5, 0.05),
+    }
+}
+
+#[test]
+fn recorder_keeps_a_one_sample_peak_in_bounded_memory() {
+    let robot = Robot::builtin().unwrap();
+    let mut rec = recorder(&robot, None);
+    let n = 100_003;
+    for i in 0..n {
+        let v = if i == 77_777 { 2.5 } else { 0.01 };
+        rec.push(&sample(i, v)).unwrap();
+    }
+    let r = rec.finish().unwrap();
+    assert_eq!(r.samples, n);
+    let series = r.series(Channel::JointVelocity(1));
+    assert!(series.len() <= 2 * BUCKETS, "{} points", series.len());
+    let (peak, at) = r.peak(Channel::JointVelocity(1));
+    assert_eq!(peak, 2.5);
+    assert!((at - 777.77).abs() < 1e-9, "peak at {at}");
+    assert!(series.iter().any(|&(t, v)| v == 2.5 && t == at));
+    assert_eq!(r.range(Channel::JointVelocity(1)), (0.01, 2.5));
+    // The top view keeps the last sample and a bounded number of poses.
+    assert_eq!(r.path.last().unwrap().t, (n - 1) as f64 * 0.01);
+    assert!(r.path.len() <= 16_384);
+}
