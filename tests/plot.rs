@@ -99,6 +99,7 @@ fn figures_hold_the_expected_series() {
             "base path",
             "base footprint 0.960 × 0.793 m",
             "synchronisation at the start",
+            "start of printing",
             "specimen",
             "worst joint velocity",
             "worst wrist margin",
@@ -120,6 +121,7 @@ fn figures_hold_the_expected_series() {
         "joint-velocities",
         &["joint_3 velocity", "rad/s", "% of the"],
     );
+    has("joint-accelerations", &["joint_2 acceleration", "rad/s²"]);
     has(
         "base-motion",
         &["base x velocity", "base yaw acceleration", "m/s²", "rad/s²"],

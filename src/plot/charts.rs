@@ -143,6 +143,29 @@ pub(super) fn joint_velocities(rec: &Recording, ctx: &PlotContext) -> Grid {
     }
 }
 
+/// Joint accelerations against their limits.
+pub(super) fn joint_accelerations(rec: &Recording, ctx: &PlotContext) -> Grid {
+    let amax = &ctx.robot.motion.max_acceleration;
+    let panels = (0..6)
+        .map(|i| {
+            rate_panel(
+                rec,
+                Channel::JointAcceleration(i),
+                &format!("{} acceleration", ctx.joint_names[3 + i]),
+                "rad/s²",
+                amax[i],
+                PALETTE[i],
+            )
+        })
+        .collect();
+    Grid {
+        title: ctx.title("joint accelerations"),
+        panels,
+        columns: 2,
+        t_range: t_range(rec),
+    }
+}
+
 /// Base velocity (left) and acceleration (right) in the base frame, against their limits.
 pub(super) fn base_motion(rec: &Recording, ctx: &PlotContext) -> Grid {
     let base = &ctx.robot.base;

@@ -114,12 +114,9 @@ impl PlotContext<'_> {
 /// clearance to the bead is measured as the planner does.
 pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a> {
     let clearance = contour.map(|c| {
-        let mut points = c.points.clone();
-        if c.closed {
-            points.push(c.points[0]);
-        }
         Clearance2d::new(
-            &points,
+            &c.points,
+            c.closed,
             robot.process.bead_width,
             robot.base.length,
             robot.base.width,
@@ -129,10 +126,11 @@ pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a>
 }
 
 /// File stems of the figures, in the order they are written.
-pub const FIGURES: [&str; 5] = [
+pub const FIGURES: [&str; 6] = [
     "top-view",
     "joint-positions",
     "joint-velocities",
+    "joint-accelerations",
     "base-motion",
     "margins",
 ];
@@ -166,11 +164,16 @@ pub fn write_plots(
     files.extend(figure::write_figure(
         dir,
         FIGURES[3],
-        &charts::base_motion(rec, ctx),
+        &charts::joint_accelerations(rec, ctx),
     )?);
     files.extend(figure::write_figure(
         dir,
         FIGURES[4],
+        &charts::base_motion(rec, ctx),
+    )?);
+    files.extend(figure::write_figure(
+        dir,
+        FIGURES[5],
         &charts::margins(rec, ctx),
     )?);
     Ok(files)
@@ -181,7 +184,12 @@ fn margin_display(key: &str) -> (String, f64, &'static str) {
     let (name, scale, unit) = match key {
         "joint_position_margin" => ("joint position margin", 1.0, "rad"),
         "joint_velocity_fraction" => ("joint velocity", 100.0, "% of limit"),
+        "joint_acceleration_fraction" => ("joint acceleration", 100.0, "% of limit"),
+        "peak_joint_jerk" => ("joint jerk", 1.0, "rad/s³"),
         "base_velocity_fraction" => ("base velocity", 100.0, "% of limit"),
+        "base_acceleration_fraction" => ("base acceleration", 100.0, "% of limit"),
+        "peak_base_acceleration" => ("base linear acceleration", 1.0, "m/s²"),
+        "peak_base_angular_acceleration" => ("base angular acceleration", 1.0, "rad/s²"),
         "tracking_position_error" => ("tracking error", 1e3, "mm"),
         "tracking_axis_error" => ("nozzle tilt", 1e3, "mrad"),
         "base_clearance" => ("base clearance", 1e3, "mm"),

@@ -29,6 +29,8 @@ pub enum Channel {
     BaseVelocity(usize),
     /// Base acceleration in the base frame: 0 = x, 1 = y (m/s²), 2 = yaw (rad/s²).
     BaseAcceleration(usize),
+    /// Arm joint acceleration `i`, rad/s².
+    JointAcceleration(usize),
     /// Manipulability of the 5-DoF printing task (as the planner's check measures it).
     Manipulability,
     /// Distance of q5 from the wrist singularity, rad.
@@ -42,7 +44,7 @@ pub enum Channel {
 }
 
 /// Number of channels.
-pub const CHANNELS: usize = 23;
+pub const CHANNELS: usize = 29;
 
 impl Channel {
     /// Index into a bucket's arrays.
@@ -57,6 +59,7 @@ impl Channel {
             Channel::Elbow => 20,
             Channel::Shoulder => 21,
             Channel::BaseClearance => 22,
+            Channel::JointAcceleration(i) => 23 + i,
         }
     }
 }
@@ -115,7 +118,8 @@ pub struct Recording {
     pub path: Vec<PathPoint>,
     /// Base poses at regular distances along the first layer, where footprints are drawn.
     pub footprints: Vec<BasePose>,
-    /// The first sample: where nozzle and base are synchronised.
+    /// The first extruding sample (the first sample if none extrudes): where the nozzle and
+    /// base paths are synchronised at the start of the print.
     pub first: PathPoint,
     /// Time of the last sample, s.
     pub duration: f64,
@@ -183,7 +187,11 @@ pub struct Recorder<'a> {
     footprints: Vec<BasePose>,
     travelled: f64,
     first: Option<PathPoint>,
-    last: Option<(Sample, PathPoint)>,
+    /// The sample before `current`, and the current one: a sample's accelerations are
+    /// central differences, so it is recorded once the next one arrives.
+    before: Option<Sample>,
+    current: Option<Sample>,
+    last: Option<PathPoint>,
     samples: usize,
 }
 
@@ -205,6 +213,8 @@ impl<'a> Recorder<'a> {
             footprints: Vec::new(),
             travelled: 0.0,
             first: None,
+            before: None,
+            current: None,
             last: None,
             samples: 0,
         }
@@ -212,11 +222,15 @@ impl<'a> Recorder<'a> {
 
     /// The recording. `None` if no sample was recorded.
     pub fn finish(mut self) -> Option<Recording> {
-        let first = self.first?;
+        let cur = self.current.take()?;
+        // The path always keeps the very first sample.
+        let first = self.first.or(self.path.first().copied())?;
+        // The last sample has no next one: it stands in for it, as in the planner's checks.
+        self.record(&cur, &cur);
         if let Some(b) = self.open.take() {
             self.buckets.push(b);
         }
-        let (last_sample, last_point) = self.last.expect("a first sample implies a last");
+        let last_point = self.last.expect("a first sample implies a last");
         if self.path.last().is_none_or(|p| p.t < last_point.t) {
             self.path.push(last_point);
         }
@@ -225,30 +239,45 @@ impl<'a> Recorder<'a> {
             path: self.path,
             footprints: self.footprints,
             first,
-            duration: last_sample.t,
+            duration: cur.t,
             samples: self.samples,
             has_clearance: self.clearance.is_some(),
         })
     }
 
-    fn values(&self, s: &Sample, prev: Option<&Sample>) -> [f64; CHANNELS] {
+    /// The channels of `s`, with `prev` and `next` its neighbours (or itself at either end).
+    fn values(&self, prev: &Sample, s: &Sample, next: &Sample) -> [f64; CHANNELS] {
         let mut v = [0.0; CHANNELS];
+        // Accelerations are central second differences of the positions, as the planner
+        // checks them, at the file's sample period.
+        // At either end a neighbour is the sample itself, and the other's gap is the period.
+        let span = next.t - prev.t;
+        let dt = if prev.t < s.t && s.t < next.t {
+            0.5 * span
+        } else {
+            span
+        };
+        let second = |a: f64, b: f64, c: f64| {
+            if dt > 0.0 {
+                (a - 2.0 * b + c) / (dt * dt)
+            } else {
+                0.0
+            }
+        };
         for i in 0..6 {
             v[Channel::Joint(i).index()] = s.arm[i];
             v[Channel::JointVelocity(i).index()] = s.arm_vel[i];
+            v[Channel::JointAcceleration(i).index()] = second(prev.arm[i], s.arm[i], next.arm[i]);
         }
+        // Rotated into the base frame, where the Ridgeback's limits are given.
         let (sn, cs) = s.base.theta.sin_cos();
         let local = |w: [f64; 3]| [cs * w[0] + sn * w[1], -sn * w[0] + cs * w[1], w[2]];
         let vel = local([s.base_vel.x, s.base_vel.y, s.base_vel.z]);
-        // Backward differences of the file's velocities, rotated into the base frame as the
-        // Ridgeback's limits are given; zero at the first sample.
-        let acc = match prev {
-            Some(p) if s.t > p.t => {
-                let dv = (s.base_vel - p.base_vel) / (s.t - p.t);
-                local([dv.x, dv.y, dv.z])
-            }
-            _ => [0.0; 3],
-        };
+        let acc = local([
+            second(prev.base.x, s.base.x, next.base.x),
+            second(prev.base.y, s.base.y, next.base.y),
+            second(prev.base.theta, s.base.theta, next.base.theta),
+        ]);
         for k in 0..3 {
             v[Channel::BaseVelocity(k).index()] = vel[k];
             v[Channel::BaseAcceleration(k).index()] = acc[k];
@@ -288,13 +317,12 @@ impl<'a> Recorder<'a> {
             self.width *= 2;
         }
     }
-}
 
-impl SampleSink for Recorder<'_> {
-    fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
-        let prev = self.last.as_ref().map(|(p, _)| *p);
-        let v = self.values(s, prev.as_ref());
-        let bucket = Bucket::new(s.t, &v);
+    /// Records the channels of the current sample, now that its successor `next` is known.
+    fn record(&mut self, cur: &Sample, next: &Sample) {
+        let prev = self.before.unwrap_or(*cur);
+        let v = self.values(&prev, cur, next);
+        let bucket = Bucket::new(cur.t, &v);
         match &mut self.open {
             Some(b) => b.absorb(&bucket),
             None => self.open = Some(bucket),
@@ -305,7 +333,17 @@ impl SampleSink for Recorder<'_> {
             self.in_open = 0;
             self.push_bucket(b);
         }
+    }
+}
 
+impl SampleSink for Recorder<'_> {
+    fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
+        if let Some(cur) = self.current {
+            self.record(&cur, s);
+            self.before = Some(cur);
+        }
+        self.current = Some(*s);
+        let prev = self.last;
         let point = PathPoint {
             t: s.t,
             layer: s.layer,
@@ -329,8 +367,10 @@ impl SampleSink for Recorder<'_> {
                 self.travelled = 0.0;
             }
         }
-        self.first.get_or_insert(point);
-        self.last = Some((*s, point));
+        if s.extruding {
+            self.first.get_or_insert(point);
+        }
+        self.last = Some(point);
         self.samples += 1;
         Ok(())
     }

@@ -217,7 +217,7 @@ impl Figure for TopView<'_> {
                 Circle::new((first.base.x, first.base.y), 6, BLACK.filled()),
             ])
             .drawn()?
-            .label("start (t = 0)")
+            .label(format!("start of printing (t = {:.1} s)", first.t))
             .legend(|(x, y)| Circle::new((x + 11, y), 5, BLACK.filled()));
         if !self.ctx.markers.is_empty() {
             let purple = RGBColor(120, 40, 160);
@@ -234,13 +234,23 @@ impl Figure for TopView<'_> {
                     Rectangle::new([(x + 5, y - 6), (x + 17, y + 6)], purple.filled())
                 });
         }
+        // Triangles in ten colours, then crosses: more than ten margins stay distinct.
         for (k, w) in self.ctx.worst.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
-            chart
-                .draw_series([TriangleMarker::new((w.x, w.y), 11, color.filled())])
-                .drawn()?
-                .label(format!("worst {}", w.label))
-                .legend(move |(x, y)| TriangleMarker::new((x + 11, y), 8, color.filled()));
+            let label = format!("worst {}", w.label);
+            if k < PALETTE.len() {
+                chart
+                    .draw_series([TriangleMarker::new((w.x, w.y), 11, color.filled())])
+                    .drawn()?
+                    .label(label)
+                    .legend(move |(x, y)| TriangleMarker::new((x + 11, y), 8, color.filled()));
+            } else {
+                chart
+                    .draw_series([Cross::new((w.x, w.y), 9, color.stroke_width(3))])
+                    .drawn()?
+                    .label(label)
+                    .legend(move |(x, y)| Cross::new((x + 11, y), 6, color.stroke_width(3)));
+            }
         }
         chart
             .configure_series_labels()
