@@ -26,7 +26,7 @@ impl Progress {
         let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
         bar.set_style(
             ProgressStyle::with_template(
-                "{msg:>10} [{elapsed_precise}] {wide_bar} {pos:>9}/{len:9} {per_sec:>12} eta {eta}",
+                "{msg:>10} [{elapsed_precise}] {wide_bar} {human_pos}/{human_len} samples, eta {eta}",
             )
             .expect("the template is valid"),
         );

@@ -176,9 +176,11 @@ impl PlanJob {
             _ => None,
         };
         // The bar's length is estimated before planning: the nozzle travels the contour once
-        // per layer at the nozzle speed (the planner adjusts it by less than a sample).
+        // per layer at the nozzle speed, plus the lead-in and lead-out (the moves from and to
+        // park are short and not counted).
         let travel: f64 = drawing.contours.iter().map(Contour::length).sum();
-        let expected = (travel * options.layers as f64 / options.speed * options.rate) as u64 + 1;
+        let time = travel * options.layers as f64 / options.speed + 2.0 * robot.process.lead_time;
+        let expected = (time * options.rate) as u64 + 1;
         let progress = Progress::new(expected, "planning", quiet);
         let mut rec = record.then(|| recorder(&robot, contour.as_ref()));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
@@ -240,7 +242,11 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.ik_class,
         s.corner_deviation * 1e3
     );
-    let _ = writeln!(out, "  worst margins:");
+    let _ = writeln!(
+        out,
+        "  {:<24} {:>10} {:<11} where (nozzle position)",
+        "worst margins", "value", "unit"
+    );
     let m = &s.margins;
     let rows: [(&str, &Option<Extreme>, f64, &str); 15] = [
         (
@@ -291,11 +297,20 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
     ];
     for (name, e, scale, unit) in rows {
         if let Some(e) = e {
+            let at = &e.at;
+            let joint = at
+                .joint
+                .as_ref()
+                .map(|j| format!("{j}, "))
+                .unwrap_or_default();
             let _ = writeln!(
                 out,
-                "    {name:<22} {:>10.4} {unit:<11} at {}",
+                "    {name:<22} {:>10.4} {unit:<11} {joint}layer {}, t = {:.2} s, ({:.3}, {:.3}) m",
                 e.value * scale,
-                e.at
+                at.layer,
+                at.t,
+                at.x,
+                at.y
             );
         }
     }
