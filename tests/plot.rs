@@ -26,6 +26,9 @@ fn svg_texts(path: &Path) -> Vec<String> {
     let doc = roxmltree::Document::parse(&text)
         .unwrap_or_else(|e| panic!("{}: not valid SVG: {e}", path.display()));
     assert_eq!(doc.root_element().tag_name().name(), "svg");
+    // And an SVG renderer takes it.
+    usvg::Tree::from_str(&text, &usvg::Options::default())
+        .unwrap_or_else(|e| panic!("{}: usvg refuses it: {e}", path.display()));
     doc.descendants()
         .filter(|n| n.has_tag_name("text"))
         .filter_map(|n| n.text().map(str::to_string))
