@@ -268,3 +268,60 @@ fn recorder_keeps_a_one_sample_peak_in_bounded_memory() {
     assert_eq!(r.path.last().unwrap().t, (n - 1) as f64 * 0.01);
     assert!(r.path.len() <= 16_384);
 }
+
+#[test]
+fn simulation_plots_show_true_and_planned_paths_fits_and_deposition_per_layer() {
+    use pwm_plan::plot::{PlotContext, SIM_FIGURES, write_simulation_plots};
+    use pwm_plan::simulate::synthetic::RectanglePlan;
+    use pwm_plan::simulate::{SimConfig, auto_markers, simulate};
+
+    let plan = RectanglePlan {
+        length: 1.0,
+        width: 0.4,
+        speed: 0.2,
+        layers: 2,
+        ..RectanglePlan::default()
+    }
+    .samples();
+    let cfg = SimConfig::default();
+    let markers = auto_markers(&plan, &cfg);
+    let outcome = simulate(&plan, &markers, &cfg).unwrap();
+    let robot = Robot::builtin().unwrap();
+    let ctx = PlotContext {
+        robot: &robot,
+        joint_names: &robot.joint_names,
+        specimen: "small rectangle".into(),
+        contour: None,
+        worst: Vec::new(),
+        markers: Vec::new(),
+    };
+    let s = Scratch::new();
+    let files = write_simulation_plots(&outcome, &markers, &ctx, &s.path("sim")).unwrap();
+    assert_eq!(files.len(), 2 * SIM_FIGURES.len());
+    let paths = svg_texts(&s.path("sim/sim-paths.svg"));
+    for want in [
+        "small rectangle",
+        "base, true path, 2 passes",
+        "base, planned path",
+        "nozzle as deposited",
+        "lines fitted to the true base",
+        "fiducial markers",
+        "accuracy",
+    ] {
+        assert!(
+            paths.iter().any(|t| t.contains(want)),
+            "no `{want}`: {paths:?}"
+        );
+    }
+    let deposition = svg_texts(&s.path("sim/sim-deposition.svg"));
+    for want in ["layer 0: max", "layer 1: max", "deposition error (mm)"] {
+        assert!(
+            deposition.iter().any(|t| t.contains(want)),
+            "no `{want}`: {deposition:?}"
+        );
+    }
+    for stem in SIM_FIGURES {
+        let (_, _, drawn) = png_info(&s.path(&format!("sim/{stem}.png")));
+        assert!(drawn);
+    }
+}

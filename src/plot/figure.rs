@@ -165,6 +165,28 @@ pub(super) fn write_figure(
     Ok(vec![svg_path, png_path])
 }
 
+/// Axis ranges with equal scale on both axes for a plotting area of `px` pixels that shows
+/// `bounds` (x0, x1, y0, y1, m) with a margin and keeps `legend` pixels free on the right;
+/// also returns the scale, px/m.
+pub(super) fn equal_aspect(
+    px: (u32, u32),
+    bounds: (f64, f64, f64, f64),
+    legend: f64,
+) -> ((f64, f64), (f64, f64), f64) {
+    let (w, h) = (px.0 as f64, px.1 as f64);
+    let (x0, x1, y0, y1) = bounds;
+    let pad = 0.08 * (x1 - x0).max(y1 - y0).max(0.1);
+    let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let drawing_w = (w - legend).max(0.4 * w);
+    let scale = (drawing_w / (x1 - x0)).min(h / (y1 - y0));
+    let yc = 0.5 * (y0 + y1);
+    (
+        (x0, x0 + w / scale),
+        (yc - 0.5 * h / scale, yc + 0.5 * h / scale),
+        scale,
+    )
+}
+
 /// A text style of the shipped font.
 pub(super) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().into()

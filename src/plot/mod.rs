@@ -11,14 +11,17 @@
 //! - `record.rs`: the [`Recorder`] sink and its [`Recording`];
 //! - `figure.rs`: rendering to SVG and PNG, the shared time-series panel;
 //! - `top_view.rs`: the top view;
-//! - `charts.rs`: the charts over time.
+//! - `charts.rs`: the charts over time;
+//! - `simulation.rs`: a simulated execution (true against planned paths, deposition error).
 
 mod charts;
 mod figure;
 mod record;
+mod simulation;
 mod top_view;
 
 pub use record::{BUCKETS, Channel, PathPoint, Recorder, Recording, Tee};
+pub use simulation::{SIM_FIGURES, write_simulation_plots};
 
 use std::path::{Path, PathBuf};
 

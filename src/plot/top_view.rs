@@ -7,9 +7,21 @@ use plotters::prelude::*;
 
 use super::PlotContext;
 use super::figure::{
-    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, font, polyline, thin, tick, titled,
+    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, equal_aspect, font, polyline, thin, tick, titled,
 };
 use super::record::Recording;
+
+/// The chart builder of a plan view (the top view, the simulated paths).
+pub(super) fn builder<'a, 'b, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+) -> ChartBuilder<'a, 'b, DB> {
+    let mut b = ChartBuilder::on(area);
+    b.margin(16)
+        .margin_right(24)
+        .x_label_area_size(52)
+        .y_label_area_size(80);
+    b
+}
 
 /// The top view figure.
 pub(super) struct TopView<'a> {
@@ -20,7 +32,7 @@ pub(super) struct TopView<'a> {
 }
 
 /// Space kept right of the drawing for the legend, px.
-const LEGEND_WIDTH: f64 = 470.0;
+pub(super) const LEGEND_WIDTH: f64 = 470.0;
 
 impl TopView<'_> {
     /// Corners of the base footprint at `pose`, closed.
@@ -79,30 +91,13 @@ impl Figure for TopView<'_> {
         medium: Medium,
     ) -> Result<(), String> {
         let body = titled(root, &self.ctx.title("top view"))?;
-        fn builder<'a, 'b, DB: DrawingBackend>(
-            area: &'a DrawingArea<DB, Shift>,
-        ) -> ChartBuilder<'a, 'b, DB> {
-            let mut b = ChartBuilder::on(area);
-            b.margin(16)
-                .margin_right(24)
-                .x_label_area_size(52)
-                .y_label_area_size(80);
-            b
-        }
         // Equal aspect: measure the plotting area, then widen one axis range to match it.
         let (w, h) = builder(&body)
             .build_cartesian_2d(0.0..1.0, 0.0..1.0)
             .drawn()?
             .plotting_area()
             .dim_in_pixel();
-        let (x0, x1, y0, y1) = self.bounds();
-        let pad = 0.08 * (x1 - x0).max(y1 - y0).max(0.1);
-        let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-        let drawing_w = (w as f64 - LEGEND_WIDTH).max(0.4 * w as f64);
-        let scale = (drawing_w / (x1 - x0)).min(h as f64 / (y1 - y0));
-        let xr = (x0, x0 + w as f64 / scale);
-        let yc = 0.5 * (y0 + y1);
-        let yr = (yc - 0.5 * h as f64 / scale, yc + 0.5 * h as f64 / scale);
+        let (xr, yr, scale) = equal_aspect((w, h), self.bounds(), LEGEND_WIDTH);
         let mut chart = builder(&body)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .drawn()?;
