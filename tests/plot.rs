@@ -146,6 +146,10 @@ fn plot_command_draws_a_trajectory_file() {
     let s = Scratch::new();
     plan_circle(&s);
     let out = s.path("again");
+    let markers = s.write(
+        "markers.csv",
+        "id,x,y,theta\n0,1.5,-1.5,0\n1,-0.8,0.5,0.3\n",
+    );
     bin()
         .arg("plot")
         .arg(s.path("c.csv"))
@@ -153,6 +157,8 @@ fn plot_command_draws_a_trajectory_file() {
         .arg(s.path("c.json"))
         .arg("--specimen")
         .arg(CIRCLE)
+        .arg("--markers")
+        .arg(&markers)
         .arg("-o")
         .arg(&out)
         .assert()
@@ -162,6 +168,11 @@ fn plot_command_draws_a_trajectory_file() {
         svg_texts(&out.join(format!("{stem}.svg")));
         png_info(&out.join(format!("{stem}.png")));
     }
+    let top = svg_texts(&out.join("top-view.svg"));
+    assert!(
+        top.iter().any(|t| t.contains("fiducial markers")),
+        "{top:?}"
+    );
     // Without a specimen, no clearance series; without a report, no worst places.
     let bare = s.path("bare");
     bin()

@@ -9,6 +9,7 @@ use super::plan::{load_robot, specimen_name};
 use crate::error::exit_code;
 use crate::plot::{PlotContext, PlotError, read_report_worst, recorder, write_plots};
 use crate::progress::{Counted, Progress};
+use crate::simulate::read_markers;
 use crate::specimen::read_svg_file;
 use crate::trajectory::{SampleSink, read_trajectory};
 
@@ -26,6 +27,10 @@ pub struct RawArgs {
     /// The plan's JSON report: marks where each margin is worst.
     #[arg(long, value_name = "JSON")]
     pub report: Option<PathBuf>,
+    /// Fiducial marker layout (CSV `id,x,y,theta`, as the simulator reads it): drawn in the
+    /// top view.
+    #[arg(long, value_name = "CSV")]
+    pub markers: Option<PathBuf>,
     /// Directory for the figures [default: TRAJECTORY-STEM.plots].
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
@@ -77,6 +82,10 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         }
         None => (Vec::new(), None),
     };
+    let markers = match &raw.markers {
+        Some(p) => read_markers(p).map_err(|e| Failure::new(exit_code::USAGE, &e))?,
+        None => Vec::new(),
+    };
     let trajectory = read_trajectory(&raw.trajectory).map_err(crate::Error::from)?;
     if trajectory.joint_names != robot.joint_names {
         return Err(output_failure(&PlotError::Robot {
@@ -112,7 +121,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         specimen,
         contour,
         worst,
-        markers: Vec::new(),
+        markers,
     };
     let dir = raw
         .output

@@ -81,15 +81,6 @@ pub struct WorstPoint {
     pub y: f64,
 }
 
-/// A fiducial marker on the floor, world m (from the simulator's marker layout).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MarkerPoint {
-    /// World x, m.
-    pub x: f64,
-    /// World y, m.
-    pub y: f64,
-}
-
 /// Everything drawn besides the recording.
 pub struct PlotContext<'a> {
     /// The robot the plan is for (limits, footprint).
@@ -102,8 +93,8 @@ pub struct PlotContext<'a> {
     pub contour: Option<&'a Contour>,
     /// Where each margin is worst.
     pub worst: Vec<WorstPoint>,
-    /// Fiducial markers, if any.
-    pub markers: Vec<MarkerPoint>,
+    /// Fiducial markers on the floor (the simulator's marker layout), if any.
+    pub markers: Vec<crate::simulate::Marker>,
 }
 
 impl PlotContext<'_> {

@@ -20,7 +20,7 @@ use crate::simulate::{Marker, SimOutcome, SimSample};
 pub const SIM_FIGURES: [&str; 2] = ["sim-paths", "sim-deposition"];
 
 /// Writes the simulation figures into `dir` (created if missing) as SVG and PNG; returns the
-/// files. `ctx` names the specimen and robot; its `markers` are not used, `markers` are.
+/// files. `ctx` names the specimen and robot; `markers` is the layout the run used.
 pub fn write_simulation_plots(
     outcome: &SimOutcome,
     markers: &[Marker],
