@@ -4,6 +4,7 @@
 
 pub mod plan;
 pub mod plot;
+pub mod simulate;
 
 use std::fmt::Write as _;
 
@@ -39,6 +40,8 @@ pub enum Command {
     Plan(plan::RawArgs),
     /// Draw a trajectory's plots: top view, joint and base motion, margins (SVG and PNG).
     Plot(plot::RawArgs),
+    /// Simulate the execution of a trajectory: localisation, EKF, MPC, and the paper's metrics.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// An error at the edge: a message with its causes and an exit code.
@@ -90,6 +93,7 @@ pub fn main() -> u8 {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
         Some(Command::Plot(args)) => plot::run(args),
+        Some(Command::Simulate(args)) => simulate::run(args),
     };
     match result {
         Ok(()) => exit_code::SUCCESS,
