@@ -36,6 +36,22 @@ impl Progress {
         Progress { bar: Some(bar) }
     }
 
+    /// A spinner with the elapsed time, for work whose length is not known in advance (a
+    /// simulation); shown under the same conditions as a bar.
+    pub fn spinner(what: &str, quiet: bool) -> Progress {
+        if quiet || !std::io::stderr().is_terminal() {
+            return Progress::hidden();
+        }
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} {msg} [{elapsed_precise}]")
+                .expect("the template is valid"),
+        );
+        bar.set_message(what.to_string());
+        bar.enable_steady_tick(Duration::from_millis(100));
+        Progress { bar: Some(bar) }
+    }
+
     /// A bar that never shows.
     pub fn hidden() -> Progress {
         Progress { bar: None }

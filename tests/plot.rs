@@ -336,3 +336,33 @@ fn simulation_plots_show_true_and_planned_paths_fits_and_deposition_per_layer() 
         assert!(drawn);
     }
 }
+
+#[test]
+fn simulate_plot_draws_the_simulated_execution() {
+    let s = Scratch::new();
+    plan_circle(&s);
+    let dir = s.path("sim");
+    bin()
+        .args(["simulate", "-q"])
+        .arg(s.path("c.csv"))
+        .arg("-o")
+        .arg(s.path("c.sim.csv"))
+        .arg("--metrics")
+        .arg(s.path("c.sim.json"))
+        .arg("--plot")
+        .arg(&dir)
+        .assert()
+        .success()
+        .stderr("");
+    let paths = svg_texts(&dir.join("sim-paths.svg"));
+    assert!(
+        paths
+            .iter()
+            .any(|t| t.contains("c.csv") && t.contains("simulated execution"))
+    );
+    assert!(paths.iter().any(|t| t.contains("base, true path")));
+    let deposition = svg_texts(&dir.join("sim-deposition.svg"));
+    assert!(deposition.iter().any(|t| t.contains("layer 0: max")));
+    png_info(&dir.join("sim-paths.png"));
+    png_info(&dir.join("sim-deposition.png"));
+}

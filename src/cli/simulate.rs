@@ -6,8 +6,10 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::Failure;
-use super::plan::load_robot;
+use super::plan::{load_robot, specimen_name};
 use crate::error::exit_code;
+use crate::plot::{PlotContext, write_simulation_plots};
+use crate::progress::Progress;
 use crate::simulate::{self, PlannedSample};
 use crate::trajectory::{AtomicFile, read_trajectory, same_file};
 
@@ -41,7 +43,10 @@ pub struct SimulateArgs {
     /// Metrics JSON [default: TRAJECTORY-STEM.sim.json].
     #[arg(long, value_name = "FILE")]
     pub metrics: Option<PathBuf>,
-    /// Print nothing on success.
+    /// Also draw the simulation's plots (SVG and PNG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Print nothing on success, and show no progress.
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -113,7 +118,9 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         })?,
         None => simulate::auto_markers(&plan, &cfg),
     };
+    let progress = Progress::spinner("simulating", args.quiet);
     let outcome = simulate::simulate(&plan, &markers, &cfg).map_err(sim_error)?;
+    progress.finish();
     let write = |path: &PathBuf, bytes: Vec<u8>| -> Result<(), Failure> {
         AtomicFile::write_all(path, &bytes).map_err(|e| Failure::from(crate::Error::from(e)))
     };
@@ -123,6 +130,18 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     simulate::write_metrics_json(&outcome.metrics, &mut json).map_err(sim_error)?;
     write(&output, csv)?;
     write(&metrics_path, json)?;
+    if let Some(dir) = &args.plot {
+        let ctx = PlotContext {
+            robot: &robot,
+            joint_names: &traj.joint_names,
+            specimen: specimen_name(&args.trajectory),
+            contour: None,
+            worst: Vec::new(),
+            markers: Vec::new(),
+        };
+        write_simulation_plots(&outcome, &markers, &ctx, dir)
+            .map_err(|e| Failure::new(exit_code::OUTPUT, &e))?;
+    }
     if !args.quiet {
         let m = &outcome.metrics;
         println!(

@@ -139,6 +139,27 @@ impl Figure for SimPaths<'_> {
                 PathElement::new([(x, y), (x + 22, y)], color.stroke_width(width))
             }
         };
+        // The plan first, so the true path (millimetres off it) is drawn over it.
+        let red = RGBColor(220, 30, 30);
+        chart
+            .draw_series(polyline(
+                thin(
+                    self.outcome
+                        .samples
+                        .iter()
+                        .map(|s| (s.planned[0], s.planned[1])),
+                    scale,
+                    scale,
+                ),
+                red.stroke_width(2),
+                medium,
+            ))
+            .drawn()?
+            .label(format!(
+                "base, planned path: {:.1} mm from the fits (accuracy)",
+                m.precision.accuracy * 1e3
+            ))
+            .legend(line(red, 3));
         let passes = passes(self.outcome);
         // One element list per pass: plotters fills each bitmap line on its own.
         let traces = [
@@ -167,26 +188,6 @@ impl Figure for SimPaths<'_> {
                 .label(format!("{label}, {} passes", passes.len()))
                 .legend(line(color, 3));
         }
-        let red = RGBColor(220, 30, 30);
-        chart
-            .draw_series(polyline(
-                thin(
-                    self.outcome
-                        .samples
-                        .iter()
-                        .map(|s| (s.planned[0], s.planned[1])),
-                    scale,
-                    scale,
-                ),
-                red.stroke_width(2),
-                medium,
-            ))
-            .drawn()?
-            .label(format!(
-                "base, planned path: {:.1} mm from the fits (accuracy)",
-                m.precision.accuracy * 1e3
-            ))
-            .legend(line(red, 3));
         let green = RGBColor(0, 150, 60);
         let fits: Vec<_> = m
             .precision
