@@ -17,9 +17,11 @@
 #![warn(missing_docs)]
 
 pub mod base_path;
+pub mod batch;
 pub mod checks;
 pub mod cli;
 pub mod convert;
+pub mod diagnose;
 pub mod diff_ik;
 pub mod error;
 pub mod joint_move;
@@ -34,5 +36,6 @@ pub mod simulate;
 pub mod specimen;
 pub mod timeline;
 pub mod trajectory;
+pub mod verify;
 
 pub use error::Error;
