@@ -95,10 +95,16 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         hints: raw.hints,
         out_dir: raw.out_dir.clone(),
     };
+    // `run_batch` has no per-specimen hook yet: a spinner with the elapsed time on a terminal.
+    let progress = crate::progress::Progress::spinner(
+        &format!("planning {} specimens", paths.len()),
+        raw.quiet,
+    );
     let results = run_batch(&paths, &robot, &options, &opts).map_err(|e| Failure {
         code: exit_code::INTERNAL,
         message: format!("cannot start the worker threads: {e}"),
     })?;
+    progress.finish();
     let failed: Vec<_> = results
         .iter()
         .filter(|r| r.outcome != Outcome::Passed)
