@@ -54,6 +54,10 @@ pub struct RawArgs {
     /// Also draw the plan's plots (SVG and PNG) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Skip the search for the highest feasible nozzle speed (it re-plans a dozen times at a
+    /// coarse rate).
+    #[arg(long)]
+    pub no_speed_search: bool,
     /// Print nothing on success, and show no progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -132,25 +136,10 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
     })
 }
 
-/// What a plan run produced.
-pub struct Planned {
-    /// The plan's summary.
-    pub summary: PlanSummary,
-    /// The options after defaults.
-    pub options: PlanOptions,
-    /// The robot.
-    pub robot: Robot,
-    /// The specimen's contour, when it has exactly one.
-    pub contour: Option<Contour>,
-    /// What the plots need, when asked for.
-    pub recording: Option<Recording>,
-}
-
 impl PlanJob {
     /// Plans, writes the trajectory and the report atomically, and returns the summary.
-    pub fn run(&self) -> Result<(PlanSummary, PlanOptions, Robot), crate::Error> {
-        let p = self.run_with(true, false)?;
-        Ok((p.summary, p.options, p.robot))
+    pub fn run(&self) -> Result<Planned, crate::Error> {
+        self.run_with(true, false)
     }
 
     /// As [`PlanJob::run`], with a progress bar on stderr unless `quiet` (or stderr is no
@@ -214,9 +203,18 @@ impl PlanJob {
         };
         progress.finish();
         let recording = rec.and_then(|r| r.finish());
+        let headroom = (!self.overrides.no_speed_search)
+            .then(|| crate::diagnose::speed_headroom(&drawing, &robot, &options));
         let specimen = self.specimen.to_string_lossy();
         let output = self.output.to_string_lossy();
-        let report = Report::new(&specimen, &options, &robot, &summary, Some(&output));
+        let report = Report::new(
+            &specimen,
+            &options,
+            &robot,
+            &summary,
+            headroom.as_ref(),
+            Some(&output),
+        );
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
                 path: self.report.clone(),
@@ -231,11 +229,44 @@ impl PlanJob {
         }
         Ok(Planned {
             summary,
-            options,
             robot,
+            headroom,
             contour,
             recording,
         })
+    }
+}
+
+/// A successful plan.
+#[derive(Debug)]
+pub struct Planned {
+    /// What the plan found.
+    pub summary: PlanSummary,
+    /// The robot it was planned for.
+    pub robot: Robot,
+    /// The speed search, unless skipped.
+    pub headroom: Option<crate::diagnose::SpeedHeadroom>,
+    /// The specimen's contour, when it has exactly one.
+    pub contour: Option<Contour>,
+    /// What the plots need, when asked for.
+    pub recording: Option<Recording>,
+}
+
+/// One line on the speed search.
+pub fn headroom_text(h: &crate::diagnose::SpeedHeadroom) -> String {
+    match (&h.binding, &h.at) {
+        (Some(b), Some(at)) => format!(
+            "  highest feasible nozzle speed {:.4} m/s; above it the {b} binds ({at})\n",
+            h.speed
+        ),
+        (Some(b), None) => format!(
+            "  highest feasible nozzle speed {:.4} m/s; above it: {b}\n",
+            h.speed
+        ),
+        (None, _) => format!(
+            "  every limit holds up to {:.1} m/s, the fastest speed searched\n",
+            h.speed
+        ),
     }
 }
 
@@ -366,6 +397,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         f
     })?;
     let mut text = summary_text(&job, &planned.robot, &planned.summary);
+    if let Some(h) = &planned.headroom {
+        text.push_str(&headroom_text(h));
+    }
     if let (Some(dir), Some(rec)) = (&plot_dir, &planned.recording) {
         let margins =
             serde_json::to_value(&planned.summary.margins).expect("the margins are plain data");
