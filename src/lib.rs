@@ -29,6 +29,8 @@ pub mod joint_move;
 pub mod kinematics;
 pub mod nozzle_path;
 pub mod plan;
+pub mod plot;
+pub mod progress;
 pub mod report;
 pub mod robot;
 pub mod simulate;

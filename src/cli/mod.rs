@@ -5,6 +5,7 @@
 pub mod batch;
 pub mod check;
 pub mod plan;
+pub mod plot;
 pub mod simulate;
 pub mod verify;
 
@@ -41,6 +42,8 @@ pub struct Cli {
 pub enum Command {
     /// Plan a specimen: write its trajectory and report (the default command).
     Plan(plan::RawArgs),
+    /// Draw a trajectory's plots: top view, joint and base motion, margins (SVG and PNG).
+    Plot(plot::RawArgs),
     /// Simulate the execution of a trajectory: localisation, EKF, MPC, and the paper's metrics.
     Simulate(simulate::SimulateArgs),
     /// Plan and run every check, write nothing: a summary, or the cause, place and hints.
@@ -99,6 +102,7 @@ pub fn main() -> u8 {
     let result = match cli.command {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),
+        Some(Command::Plot(args)) => plot::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Verify(args)) => verify::run(args),

@@ -10,10 +10,12 @@ use crate::checks::Extreme;
 use crate::collision::ClearanceClass;
 use crate::error::exit_code;
 use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
+use crate::plot::{PlotContext, Recording, Tee, recorder, worst_points, write_plots};
+use crate::progress::{Counted, Progress};
 use crate::report::Report;
 use crate::robot::Robot;
-use crate::specimen::read_svg_file;
-use crate::trajectory::{AtomicFile, CsvSink, OutputError, same_file};
+use crate::specimen::{Contour, read_svg_file};
+use crate::trajectory::{AtomicFile, CsvSink, OutputError, SampleSink, same_file};
 
 /// Raw arguments of the plan command, as clap parses them.
 #[derive(Debug, Args)]
@@ -50,11 +52,14 @@ pub struct RawArgs {
     /// JSON report to write [default: SPECIMEN-STEM.report.json].
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Also draw the plan's plots (SVG and PNG) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Skip the search for the highest feasible nozzle speed (it re-plans a dozen times at a
     /// coarse rate).
     #[arg(long)]
     pub no_speed_search: bool,
-    /// Print nothing on success.
+    /// Print nothing on success, and show no progress bar.
     #[arg(short, long)]
     pub quiet: bool,
 }
@@ -135,6 +140,12 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
 impl PlanJob {
     /// Plans, writes the trajectory and the report atomically, and returns the summary.
     pub fn run(&self) -> Result<Planned, crate::Error> {
+        self.run_with(true, false)
+    }
+
+    /// As [`PlanJob::run`], with a progress bar on stderr unless `quiet` (or stderr is no
+    /// terminal), and with a recording for the plots if `record`.
+    pub fn run_with(&self, quiet: bool, record: bool) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
         let drawing = read_svg_file(&self.specimen)?;
         let o = &self.overrides;
@@ -166,8 +177,33 @@ impl PlanJob {
         let file = AtomicFile::create(&self.output)?;
         let mut report_file = AtomicFile::create(&self.report)?;
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
+        let contour = match drawing.contours.as_slice() {
+            [c] => Some(c.clone()),
+            _ => None,
+        };
+        // The bar's length is estimated before planning: the nozzle travels the contour once
+        // per layer at the nozzle speed, plus the lead-in and lead-out (the moves from and to
+        // park are short and not counted).
+        let travel: f64 = drawing.contours.iter().map(Contour::length).sum();
+        let time = travel * options.layers as f64 / options.speed + 2.0 * robot.process.lead_time;
+        let expected = (time * options.rate) as u64 + 1;
+        let progress = Progress::new(expected, "planning", quiet);
+        let mut rec = record.then(|| recorder(&robot, contour.as_ref()));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
-        let summary = plan(&drawing, &robot, &options, &mut sink)?;
+        let summary = {
+            let mut tee;
+            let inner: &mut dyn SampleSink = match rec.as_mut() {
+                Some(r) => {
+                    tee = Tee(&mut sink, r);
+                    &mut tee
+                }
+                None => &mut sink,
+            };
+            let mut counted = Counted::new(inner, &progress);
+            plan(&drawing, &robot, &options, &mut counted)?
+        };
+        progress.finish();
+        let recording = rec.and_then(|r| r.finish());
         let headroom = (!self.overrides.no_speed_search)
             .then(|| crate::diagnose::speed_headroom(&drawing, &robot, &options));
         let specimen = self.specimen.to_string_lossy();
@@ -196,6 +232,8 @@ impl PlanJob {
             summary,
             robot,
             headroom,
+            contour,
+            recording,
         })
     }
 }
@@ -209,6 +247,10 @@ pub struct Planned {
     pub robot: Robot,
     /// The speed search, unless skipped.
     pub headroom: Option<crate::diagnose::SpeedHeadroom>,
+    /// The specimen's contour, when it has exactly one.
+    pub contour: Option<Contour>,
+    /// What the plots need, when asked for.
+    pub recording: Option<Recording>,
 }
 
 /// One line on the speed search.
@@ -258,7 +300,11 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.ik_class,
         s.corner_deviation * 1e3
     );
-    let _ = writeln!(out, "  worst margins:");
+    let _ = writeln!(
+        out,
+        "  {:<24} {:>10} {:<11} where (nozzle position)",
+        "worst margins", "value", "unit"
+    );
     let m = &s.margins;
     let rows: [(&str, &Option<Extreme>, f64, &str); 15] = [
         (
@@ -309,11 +355,20 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
     ];
     for (name, e, scale, unit) in rows {
         if let Some(e) = e {
+            let at = &e.at;
+            let joint = at
+                .joint
+                .as_ref()
+                .map(|j| format!("{j}, "))
+                .unwrap_or_default();
             let _ = writeln!(
                 out,
-                "    {name:<22} {:>10.4} {unit:<11} at {}",
+                "    {name:<22} {:>10.4} {unit:<11} {joint}layer {}, t = {:.2} s, ({:.3}, {:.3}) m",
                 e.value * scale,
-                e.at
+                at.layer,
+                at.t,
+                at.x,
+                at.y
             );
         }
     }
@@ -349,7 +404,8 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
-    let planned = job.run().map_err(|e| {
+    let plot_dir = job.overrides.plot.clone();
+    let planned = job.run_with(quiet, plot_dir.is_some()).map_err(|e| {
         let infeasible = e.exit_code() == exit_code::INFEASIBLE;
         let mut f = Failure::from(e);
         if infeasible {
@@ -360,11 +416,38 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         }
         f
     })?;
+    let mut text = summary_text(&job, &planned.robot, &planned.summary);
+    if let Some(h) = &planned.headroom {
+        text.push_str(&headroom_text(h));
+    }
+    if let (Some(dir), Some(rec)) = (&plot_dir, &planned.recording) {
+        let margins =
+            serde_json::to_value(&planned.summary.margins).expect("the margins are plain data");
+        let ctx = PlotContext {
+            robot: &planned.robot,
+            joint_names: &planned.robot.joint_names,
+            specimen: specimen_name(&job.specimen),
+            contour: planned.contour.as_ref(),
+            worst: worst_points(&margins),
+            markers: Vec::new(),
+        };
+        let files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit_code::OUTPUT, &e))?;
+        let _ = writeln!(
+            text,
+            "  plotted {} figures (SVG and PNG) into {}",
+            files.len() / 2,
+            dir.display()
+        );
+    }
     if !quiet {
-        print!("{}", summary_text(&job, &planned.robot, &planned.summary));
-        if let Some(h) = &planned.headroom {
-            print!("{}", headroom_text(h));
-        }
+        print!("{text}");
     }
     Ok(())
+}
+
+/// A specimen's name for plot titles: its file name.
+pub fn specimen_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| path.display().to_string())
 }
