@@ -255,6 +255,12 @@ fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
         .collect::<Vec<_>>()
         .join("\n");
     s.write("slow.toml", &toml);
+    let pairs = std::fs::read_to_string(format!(
+        "{}/robots/ridgeback_vs087.collision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    s.write("ridgeback_vs087.collision.toml", &pairs);
     let (code, out) = verify(&s, "ok.csv", &csv, &["--robot", "slow.toml"]);
     assert_eq!(code, 7, "{out}");
     assert!(out.contains("FAILED  joint velocity limits"), "{out}");
