@@ -217,7 +217,7 @@ fn broken_trajectory_is_refused_with_a_clear_error() {
             .arg(&out)
             .assert()
             .failure()
-            .code(6);
+            .code(8);
         let stderr = String::from_utf8(assert.get_output().stderr.clone()).unwrap();
         assert!(
             stderr.contains(says) && stderr.contains("error"),

@@ -57,7 +57,7 @@ fn a_broken_trajectory_is_refused() {
         .args(["simulate"])
         .arg(&bad)
         .assert()
-        .code(6);
+        .code(8);
     let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(err.contains("bad.csv") && err.contains("columns"), "{err}");
 }

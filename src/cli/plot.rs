@@ -86,7 +86,8 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         Some(p) => read_markers(p).map_err(|e| Failure::new(exit_code::USAGE, &e))?,
         None => Vec::new(),
     };
-    let trajectory = read_trajectory(&raw.trajectory).map_err(crate::Error::from)?;
+    let trajectory = read_trajectory(&raw.trajectory)
+        .map_err(|e| Failure::new(crate::error::exit_code::TRAJECTORY, &e))?;
     if trajectory.joint_names != robot.joint_names {
         return Err(output_failure(&PlotError::Robot {
             path: raw.trajectory.clone(),

@@ -54,7 +54,8 @@ pub struct SimulateArgs {
 /// Runs `simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let robot = load_robot(args.robot.as_deref())?;
-    let traj = read_trajectory(&args.trajectory).map_err(crate::Error::from)?;
+    let traj =
+        read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit_code::TRAJECTORY, &e))?;
     let stem = args
         .trajectory
         .file_stem()
