@@ -23,7 +23,7 @@ use thiserror::Error;
 
 use crate::convert;
 use crate::kinematics::BasePose;
-use crate::nozzle_path::Polyline;
+use crate::nozzle_path::{Polyline, cumulative};
 use crate::specimen::Contour;
 
 /// Spacing of the resampled ring, m. Fine enough that the chord error of the ring's arcs
@@ -480,17 +480,6 @@ fn smooth(ring: &[Point2<f64>], k: usize) -> Vec<Point2<f64>> {
         .collect();
     out.push(out[0]);
     out
-}
-
-fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
-    let mut cum = Vec::with_capacity(points.len());
-    let mut acc = 0.0;
-    cum.push(0.0);
-    for w in points.windows(2) {
-        acc += (w[1] - w[0]).norm();
-        cum.push(acc);
-    }
-    cum
 }
 
 /// Unwrapped tangent headings, from central differences.

@@ -118,7 +118,8 @@ impl Polyline {
     }
 }
 
-fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
+/// Cumulative arc length at each point of a polyline.
+pub(crate) fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
     let mut cum = Vec::with_capacity(points.len());
     let mut acc = 0.0;
     cum.push(0.0);

@@ -13,8 +13,7 @@ use crate::plan::{PlanOptions, PlanSummary, plan};
 use crate::robot::Robot;
 use crate::specimen::{Drawing, read_svg_file};
 
-/// The process options and robot, shared by `check` and `batch` (`plan` has its own, with the
-/// same names and defaults).
+/// The process options and robot, shared by `plan`, `check` and `batch`.
 #[derive(Clone, Debug, Args)]
 pub struct ProcessArgs {
     /// Number of layers.
@@ -43,19 +42,24 @@ pub struct ProcessArgs {
 }
 
 impl ProcessArgs {
-    /// Loads the robot and applies the overrides to its defaults; refuses bad values before any
-    /// specimen is read.
-    pub fn resolve(&self) -> Result<(Robot, PlanOptions), Failure> {
-        let robot = load_robot(self.robot.as_deref()).map_err(Failure::from)?;
-        let d = PlanOptions::defaults(&robot, self.layers);
-        let options = PlanOptions {
+    /// The robot's process defaults with these overrides (not yet validated).
+    pub fn options(&self, robot: &Robot) -> PlanOptions {
+        let d = PlanOptions::defaults(robot, self.layers);
+        PlanOptions {
             layers: self.layers,
             layer_height: self.layer_height.unwrap_or(d.layer_height),
             speed: self.speed.unwrap_or(d.speed),
             rate: self.rate.unwrap_or(d.rate),
             base_offset: self.base_offset.or(d.base_offset),
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
-        };
+        }
+    }
+
+    /// Loads the robot and applies the overrides to its defaults; refuses bad values before any
+    /// specimen is read.
+    pub fn resolve(&self) -> Result<(Robot, PlanOptions), Failure> {
+        let robot = load_robot(self.robot.as_deref()).map_err(Failure::from)?;
+        let options = self.options(&robot);
         options
             .validate()
             .map_err(|e| Failure::from(crate::Error::from(e)))?;

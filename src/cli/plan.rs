@@ -9,7 +9,7 @@ use super::Failure;
 use crate::checks::Extreme;
 use crate::collision::ClearanceClass;
 use crate::error::exit_code;
-use crate::plan::{OffsetSource, PlanOptions, PlanSummary, plan};
+use crate::plan::{OffsetSource, PlanSummary, plan};
 use crate::plot::{PlotContext, Recording, Tee, recorder, worst_points, write_plots};
 use crate::progress::{Counted, Progress};
 use crate::report::Report;
@@ -23,29 +23,9 @@ pub struct RawArgs {
     /// The specimen drawing (SVG). Its single contour is the nozzle path's centreline.
     #[arg(required = true)]
     pub specimen: Option<PathBuf>,
-    /// Number of layers.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
-    pub layers: u32,
-    /// Layer height, m [default: the robot file's, 0.01].
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub layer_height: Option<f64>,
-    /// Nozzle speed while extruding, m/s [default: the robot file's, 0.10].
-    #[arg(long, value_name = "M/S", allow_negative_numbers = true)]
-    pub speed: Option<f64>,
-    /// Output sample rate, Hz [default: the robot file's, 100].
-    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
-    pub rate: Option<f64>,
-    /// Lateral distance from the nozzle path to the base centre, m [default: chosen from the
-    /// arm's reach].
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub base_offset: Option<f64>,
-    /// Radius of the blend at the drawing's sharp corners, m; 0 keeps them sharp [default:
-    /// the robot file's, 0.002].
-    #[arg(long, value_name = "M")]
-    pub corner_radius: Option<f64>,
-    /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
-    #[arg(long, value_name = "FILE.toml")]
-    pub robot: Option<PathBuf>,
+    /// Process options and robot.
+    #[command(flatten)]
+    pub process: super::check::ProcessArgs,
     /// Trajectory CSV to write [default: SPECIMEN-STEM.trajectory.csv].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -101,7 +81,7 @@ impl RawArgs {
             .clone()
             .unwrap_or_else(|| PathBuf::from(format!("{stem}.report.json")));
         let mut inputs = vec![specimen.clone()];
-        inputs.extend(self.robot.clone());
+        inputs.extend(self.process.robot.clone());
         for out in [&output, &report] {
             if let Some(input) = inputs.iter().find(|i| same_file(i, out) || *i == out) {
                 let e = OutputError::SameAsInput {
@@ -121,7 +101,7 @@ impl RawArgs {
         }
         Ok(PlanJob {
             specimen,
-            robot: self.robot.clone(),
+            robot: self.process.robot.clone(),
             output,
             report,
             overrides: self,
@@ -148,16 +128,7 @@ impl PlanJob {
     pub fn run_with(&self, quiet: bool, record: bool) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
         let drawing = read_svg_file(&self.specimen)?;
-        let o = &self.overrides;
-        let defaults = PlanOptions::defaults(&robot, o.layers);
-        let options = PlanOptions {
-            layers: o.layers,
-            layer_height: o.layer_height.unwrap_or(defaults.layer_height),
-            speed: o.speed.unwrap_or(defaults.speed),
-            rate: o.rate.unwrap_or(defaults.rate),
-            base_offset: o.base_offset.or(defaults.base_offset),
-            corner_radius: o.corner_radius.unwrap_or(defaults.corner_radius),
-        };
+        let options = self.overrides.process.options(&robot);
         options.validate().map_err(crate::Error::from)?;
         crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
