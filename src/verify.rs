@@ -21,7 +21,7 @@
 //!   checked, never as passed.
 //!
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
-//! them in turn: a new check (collisions, when they land) is one more call there.
+//! them in turn; collisions are replayed with the planner's own checker.
 
 use std::fmt;
 
@@ -30,6 +30,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::checks::{Clearance2d, Extreme, Location};
+use crate::collision::{ClearanceClass, CollisionChecker};
 use crate::kinematics::{BasePose, base_transform};
 use crate::nozzle_path::Polyline;
 use crate::robot::Robot;
@@ -293,14 +294,7 @@ pub fn verify(
         check_nozzle_speed(&ctx),
         check_tip_position(&ctx),
         check_base_clearance(&ctx),
-        CheckOutcome {
-            check: "collisions",
-            status: Status::NotChecked {
-                reason: "this version of pwm-plan has no collision model".into(),
-            },
-            worst: None,
-            unit: "",
-        },
+        check_collisions(&ctx),
     ];
     Ok(Verification {
         samples: samples.len(),
@@ -676,6 +670,48 @@ fn check_tip_position(ctx: &Context) -> CheckOutcome {
                 || format!("the nozzle axis is tilted {tilt:.4} rad from down (limit {tilt_tol:.4} rad)"),
                 || ctx.at(i, None),
             );
+        }
+    }
+    t.outcome()
+}
+
+/// The collision checks of planning, replayed on the file's rows: arm, base, floor and the
+/// specimen as the file's own extruding rows lay it. The layer height is read off the file
+/// (layer 0's extruding tip height), since a bead's height is not a column.
+fn check_collisions(ctx: &Context) -> CheckOutcome {
+    let r = ctx.robot;
+    let mut z0: Vec<f64> = ctx
+        .samples
+        .iter()
+        .filter(|s| s.extruding && s.layer == 0)
+        .map(|s| s.nozzle.z)
+        .collect();
+    z0.sort_by(f64::total_cmp);
+    let layer_height = z0
+        .get(z0.len() / 2)
+        .copied()
+        .unwrap_or(r.process.layer_height);
+    let mut checker = CollisionChecker::new(
+        &r.collision,
+        &r.arm,
+        r.base.link_height,
+        r.process.bead_width,
+        layer_height,
+    );
+    let mut t = Tally::new("collisions", "m of clearance", false);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        if let Err(v) = checker.check(s, i, ctx.along[i]) {
+            // The checker's state is not defined past a collision: report the first.
+            t.fail(|| v.detail.clone(), || v.at.clone());
+            break;
+        }
+    }
+    let clearances = checker.clearances();
+    for class in ClearanceClass::ALL {
+        if let Some(e) = clearances.get(class) {
+            t.measure(e.value, || {
+                ctx.at(e.sample.min(ctx.samples.len() - 1), None)
+            });
         }
     }
     t.outcome()

@@ -79,8 +79,8 @@ fn a_planned_file_verifies_and_says_what_it_did_not_check() {
         serde_json::from_str(&std::fs::read_to_string(s.path("v.json")).unwrap()).unwrap();
     assert_eq!(v["samples"], csv.lines().count() as u64 - 1);
     let checks = v["checks"].as_array().unwrap();
-    assert!(checks.iter().all(|c| c["status"] != "failed"), "{v}");
-    assert_eq!(checks.last().unwrap()["status"], "not_checked");
+    // With the specimen given, every check runs, collisions included.
+    assert!(checks.iter().all(|c| c["status"] == "passed"), "{v}");
 }
 
 #[test]
@@ -281,4 +281,29 @@ fn a_flipped_wrist_is_an_ik_class_failure_naming_the_singularity() {
         out.contains("crossed the wrist singularity (joint_5, layer 0, t = 25.000 s"),
         "{out}"
     );
+}
+
+#[test]
+fn a_base_moved_onto_the_wall_is_a_collision() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Every base pose 0.2 m toward the wall's centre: the chassis then stands on the beads
+    // (the plan's base clearance is about 50 mm), with the joints unchanged.
+    let (cx, cy) = (1.15, -0.325);
+    let (ix, iy) = (column(&csv, "base_x"), column(&csv, "base_y"));
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    for line in lines.iter_mut().skip(1) {
+        let mut f: Vec<String> = line.split(',').map(String::from).collect();
+        let (x, y): (f64, f64) = (f[ix].parse().unwrap(), f[iy].parse().unwrap());
+        let (dx, dy) = (cx - x, cy - y);
+        let d = dx.hypot(dy);
+        f[ix] = (x + 0.2 * dx / d).to_string();
+        f[iy] = (y + 0.2 * dy / d).to_string();
+        *line = f.join(",");
+    }
+    let moved = lines.join("\n") + "\n";
+    let (code, out) = verify(&s, "moved.csv", &moved, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  collisions"), "{out}");
+    assert!(out.contains("base_link"), "{out}");
 }
