@@ -61,3 +61,56 @@ fn a_broken_trajectory_is_refused() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(err.contains("bad.csv") && err.contains("columns"), "{err}");
 }
+
+#[test]
+fn check_fails_when_the_marker_layout_leaves_the_camera_blind() {
+    use pwm_plan::plan::{PlanOptions, plan};
+    use pwm_plan::robot::Robot;
+    use pwm_plan::simulate::{PlannedSample, auto_markers};
+    let s = Scratch::new();
+    let svg = s.write(
+        "box.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="1600mm" height="900mm" viewBox="0 0 1600 900">
+             <rect x="100" y="100" width="1400" height="700" fill="none" stroke="black"/></svg>"#,
+    );
+    // A layout placed along this very plan keeps a marker in view: check passes.
+    let robot = Robot::builtin().unwrap();
+    let drawing = pwm_plan::specimen::read_svg_file(&svg).unwrap();
+    let mut samples = Vec::new();
+    plan(
+        &drawing,
+        &robot,
+        &PlanOptions::defaults(&robot, 1),
+        &mut samples,
+    )
+    .unwrap();
+    let planned: Vec<PlannedSample> = samples.iter().map(PlannedSample::from).collect();
+    let markers = auto_markers(&planned, &robot.simulation);
+    let mut good = String::from("id,x,y,theta\n");
+    for m in &markers {
+        good.push_str(&format!("{},{},{},{}\n", m.id, m.x, m.y, m.theta));
+    }
+    s.write("good.csv", &good);
+    pwm_plan(s.dir.path())
+        .args([
+            "check",
+            "box.svg",
+            "--no-hints",
+            "-q",
+            "--markers",
+            "good.csv",
+        ])
+        .assert()
+        .success();
+    // One marker far away: blind from the start, refused with the stretch.
+    s.write("far.csv", "id,x,y,theta\n0,30.0,30.0,0.0\n");
+    let out = pwm_plan(s.dir.path())
+        .args(["check", "box.svg", "--no-hints", "--markers", "far.csv"])
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.contains("sees none") && err.contains("t = 0.00 s to"),
+        "{err}"
+    );
+}

@@ -78,6 +78,10 @@ pub struct RawArgs {
     /// Do not search for hints on failure (the searches re-plan several times).
     #[arg(long)]
     pub no_hints: bool,
+    /// A marker layout (CSV `id,x,y,theta`, docs/simulator.md): fail if at any instant no
+    /// marker lies wholly in the camera's view at the planned base poses.
+    #[arg(long, value_name = "FILE.csv")]
+    pub markers: Option<PathBuf>,
     /// Print nothing on success.
     #[arg(short, long)]
     pub quiet: bool,
@@ -110,6 +114,42 @@ pub fn check_specimen(
     })
 }
 
+/// Fails when the planned base poses leave the camera without a marker in view.
+fn check_markers(
+    specimen: &Path,
+    path: &Path,
+    robot: &Robot,
+    options: &PlanOptions,
+) -> Result<(), Failure> {
+    use crate::simulate::{PlannedSample, nominal_blind_stretches, read_markers};
+    let markers = read_markers(path).map_err(|e| Failure {
+        code: crate::error::exit_code::SPECIMEN,
+        message: e.to_string(),
+    })?;
+    let drawing = read_svg_file(specimen).map_err(|e| Failure::from(crate::Error::from(e)))?;
+    let mut samples: Vec<crate::trajectory::Sample> = Vec::new();
+    plan(&drawing, robot, options, &mut samples)
+        .map_err(|e| Failure::from(crate::Error::from(e)))?;
+    let planned: Vec<PlannedSample> = samples.iter().map(PlannedSample::from).collect();
+    let blind = nominal_blind_stretches(&planned, &markers, &robot.simulation);
+    if blind.is_empty() {
+        return Ok(());
+    }
+    let mut message = format!(
+        "{}: with the markers of {}, the camera sees none during {} stretch(es):",
+        specimen.display(),
+        path.display(),
+        blind.len()
+    );
+    for (a, b) in blind.iter().take(10) {
+        let _ = write!(message, "\n  t = {a:.2} s to {b:.2} s");
+    }
+    Err(Failure {
+        code: crate::error::exit_code::INFEASIBLE,
+        message,
+    })
+}
+
 /// The human summary of a successful check.
 pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
     let mut out = String::new();
@@ -135,6 +175,9 @@ pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let (robot, options) = raw.process.resolve()?;
     let summary = check_specimen(&raw.specimen, &robot, &options, !raw.no_hints)?;
+    if let Some(path) = &raw.markers {
+        check_markers(&raw.specimen, path, &robot, &options)?;
+    }
     if !raw.quiet {
         print!("{}", summary_text(&raw.specimen, &robot, &summary));
         if !raw.no_hints {

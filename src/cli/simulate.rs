@@ -100,18 +100,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         message: format!("{}: {e}", args.trajectory.display()),
     };
     cfg.validate().map_err(sim_error)?;
-    let plan: Vec<PlannedSample> = traj
-        .samples
-        .iter()
-        .map(|s| PlannedSample {
-            t: s.t,
-            layer: s.layer,
-            extruding: s.extruding,
-            base: [s.base.x, s.base.y, s.base.theta],
-            base_vel: s.base_vel.into(),
-            nozzle: s.nozzle.coords.into(),
-        })
-        .collect();
+    let plan: Vec<PlannedSample> = traj.samples.iter().map(PlannedSample::from).collect();
     let markers = match &args.markers {
         Some(p) => simulate::read_markers(p).map_err(|e| Failure {
             code: exit_code::SPECIMEN,

@@ -167,3 +167,36 @@ pub fn parse_markers(text: &str) -> Result<Vec<Marker>, (usize, String)> {
     }
     Ok(markers)
 }
+
+/// Every stretch of time `(start, end)` in which no marker of `markers` lies wholly in the
+/// camera's view at the planned (nominal) base poses: the paper's requirement of one visible
+/// marker at every instant, checked before anything is simulated.
+pub fn nominal_blind_stretches(
+    plan: &[PlannedSample],
+    markers: &[Marker],
+    cfg: &SimConfig,
+) -> Vec<(f64, f64)> {
+    let cam = Camera::new(cfg);
+    let zero = Vector2::zeros();
+    let mut stretches = Vec::new();
+    let mut since: Option<f64> = None;
+    for s in plan {
+        let pose = Vector3::from(s.base);
+        let cam_xy = cam.world_xy(&pose, &zero);
+        let seen = markers
+            .iter()
+            .any(|m| cam.sees(&pose, &cam_xy, m, cfg.marker_size));
+        match (seen, since) {
+            (false, None) => since = Some(s.t),
+            (true, Some(t0)) => {
+                stretches.push((t0, s.t));
+                since = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(t0), Some(last)) = (since, plan.last()) {
+        stretches.push((t0, last.t));
+    }
+    stretches
+}

@@ -38,7 +38,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 pub use config::SimConfig;
-pub use markers::{auto_markers, parse_markers, read_markers};
+pub use markers::{auto_markers, nominal_blind_stretches, parse_markers, read_markers};
 pub use metrics::{ErrorStats, LineFit, NozzleMetrics, PassError, Precision, SegmentMetrics};
 pub use output::{write_csv, write_metrics_json};
 
@@ -62,6 +62,20 @@ pub struct PlannedSample {
     pub base_vel: [f64; 3],
     /// Nozzle tip position in the world.
     pub nozzle: [f64; 3],
+}
+
+impl From<&crate::trajectory::Sample> for PlannedSample {
+    /// A row of a planned trajectory, as the simulator executes it.
+    fn from(s: &crate::trajectory::Sample) -> PlannedSample {
+        PlannedSample {
+            t: s.t,
+            layer: s.layer,
+            extruding: s.extruding,
+            base: [s.base.x, s.base.y, s.base.theta],
+            base_vel: s.base_vel.into(),
+            nozzle: s.nozzle.coords.into(),
+        }
+    }
 }
 
 /// A square fiducial marker lying on the floor, at its surveyed pose.
