@@ -100,7 +100,12 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         message: format!("{}: {e}", args.trajectory.display()),
     };
     cfg.validate().map_err(sim_error)?;
-    let plan: Vec<PlannedSample> = traj.samples.iter().map(PlannedSample::from).collect();
+    let laps = cfg.laps;
+    let mut plan: Vec<PlannedSample> = traj.samples.iter().map(PlannedSample::from).collect();
+    if cfg.laps > 1 {
+        plan = laps_of_first_layer(&plan, cfg.laps);
+        cfg.laps = 1;
+    }
     let markers = match &args.markers {
         Some(p) => simulate::read_markers(p).map_err(|e| Failure {
             code: exit_code::SPECIMEN,
@@ -138,7 +143,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             "simulated {} ({} markers, {} lap(s), seed {}, compensation {}):",
             args.trajectory.display(),
             markers.len(),
-            m.laps,
+            laps,
             cfg.seed,
             if cfg.compensate { "on" } else { "off" }
         );
@@ -176,4 +181,40 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// The paper's air print: the plan's approach (park and lead-in, flow off) once, then the first
+/// layer's printing stretch `laps` times, each lap numbered as a layer so the metrics pool them.
+///
+/// A plan starts and ends at rest, off the print; repeating its whole first layer would jump
+/// from the end of a lap back to the park pose. The printing stretch of a closed contour ends
+/// where it starts (heading one turn on), so laps join without a jump.
+fn laps_of_first_layer(plan: &[PlannedSample], laps: u32) -> Vec<PlannedSample> {
+    let first = plan.iter().position(|s| s.extruding).unwrap_or(0);
+    let lap: Vec<PlannedSample> = plan[first..]
+        .iter()
+        .take_while(|s| s.layer == 0 && s.extruding)
+        .copied()
+        .collect();
+    let mut out: Vec<PlannedSample> = plan[..first].to_vec();
+    let (Some(a), Some(b)) = (lap.first(), lap.last()) else {
+        return plan.to_vec();
+    };
+    let dt = if lap.len() > 1 {
+        lap[1].t - lap[0].t
+    } else {
+        0.0
+    };
+    let period = b.t - a.t + dt;
+    let turn = b.base[2] - a.base[2] + dt * b.base_vel[2];
+    for k in 0..laps {
+        for s in &lap {
+            let mut s = *s;
+            s.t += k as f64 * period;
+            s.base[2] += k as f64 * turn;
+            s.layer = k;
+            out.push(s);
+        }
+    }
+    out
 }
