@@ -114,3 +114,31 @@ fn check_fails_when_the_marker_layout_leaves_the_camera_blind() {
         "{err}"
     );
 }
+
+#[test]
+fn laps_repeat_the_printing_stretch_without_a_jump() {
+    let s = Scratch::new();
+    let traj = planned(&s);
+    pwm_plan(s.dir.path())
+        .args([
+            "simulate",
+            "-q",
+            "--laps",
+            "3",
+            "-o",
+            "l.csv",
+            "--metrics",
+            "l.json",
+        ])
+        .arg(&traj)
+        .assert()
+        .success();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("l.json")).unwrap()).unwrap();
+    // Three laps of the same layer: a jump back to park between laps would show as an offset
+    // of decimetres between consecutive laps.
+    let offset = m["nozzle"]["layer_offset_max"].as_f64().unwrap();
+    assert!(offset < 0.01, "consecutive laps {offset} m apart");
+    let passes = m["nozzle"]["per_pass"].as_array().unwrap().len();
+    assert!(passes >= 3, "{passes} passes");
+}
