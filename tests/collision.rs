@@ -430,3 +430,70 @@ fn bad_allowed_pairs_files_name_the_file_and_field() {
     let e = run(&r, &r.collision, &[], &[s]).unwrap_err();
     assert!(e.detail.contains("overlap"), "{}", e.detail);
 }
+
+#[test]
+fn a_mesh_collision_element_becomes_its_convex_hull() {
+    // The nozzle's cylinder replaced by an ASCII STL box, 4 × 6 × 250 mm, scaled by 2 in x.
+    let s = Scratch::new();
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/robots");
+    let urdf = std::fs::read_to_string(format!("{dir}/ridgeback_vs087.urdf")).unwrap();
+    let urdf = urdf.replacen(
+        r#"<geometry><cylinder radius="0.020" length="0.250"/></geometry>"#,
+        r#"<geometry><mesh filename="nozzle.stl" scale="2 1 1"/></geometry>"#,
+        1,
+    );
+    assert!(urdf.contains("nozzle.stl"));
+    let (hx, hy, hz) = (0.002, 0.003, 0.125);
+    let c = |i: u32| {
+        [
+            if i & 1 == 0 { -hx } else { hx },
+            if i & 2 == 0 { -hy } else { hy },
+            if i & 4 == 0 { -hz } else { hz },
+        ]
+    };
+    let mut stl = String::from("solid box\n");
+    for tri in [
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 7, 5],
+        [4, 6, 7],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+    ] {
+        stl.push_str("facet normal 0 0 0\nouter loop\n");
+        for v in tri {
+            let p = c(v);
+            stl.push_str(&format!("vertex {} {} {}\n", p[0], p[1], p[2]));
+        }
+        stl.push_str("endloop\nendfacet\n");
+    }
+    stl.push_str("endsolid box\n");
+    s.write("nozzle.stl", &stl);
+    s.write("robot.urdf", &urdf);
+    let toml = std::fs::read_to_string(format!("{dir}/ridgeback_vs087.toml"))
+        .unwrap()
+        .replacen(
+            "urdf = \"ridgeback_vs087.urdf\"",
+            "urdf = \"robot.urdf\"",
+            1,
+        );
+    s.write("robot.toml", &toml);
+    let pairs = std::fs::read_to_string(format!("{dir}/ridgeback_vs087.collision.toml")).unwrap();
+    s.write("ridgeback_vs087.collision.toml", &pairs);
+    let robot = pwm_plan::robot::Robot::from_file(&s.path("robot.toml")).unwrap();
+    let body = &robot.collision.bodies[robot.collision.body("nozzle").unwrap()];
+    let aabb = body.shape.compute_local_aabb();
+    let half = (aabb.maxs - aabb.mins) * 0.5;
+    // The hull of the box's vertices is the box, scaled: half extents 4 × 3 × 125 mm.
+    assert!((half.x - 2.0 * hx).abs() < 1e-9, "{half:?}");
+    assert!(
+        (half.y - hy).abs() < 1e-9 && (half.z - hz).abs() < 1e-9,
+        "{half:?}"
+    );
+    // A mesh that is not there is a robot-file error naming it.
+    std::fs::remove_file(s.path("nozzle.stl")).unwrap();
+    let e = pwm_plan::robot::Robot::from_file(&s.path("robot.toml")).unwrap_err();
+    assert!(e.to_string().contains("nozzle.stl"), "{e}");
+}

@@ -13,6 +13,7 @@
 //! `docs/collision.md`.
 
 mod checker;
+mod mesh;
 mod model;
 mod specimen;
 

@@ -7,6 +7,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
 use serde::Deserialize;
+use std::path::Path;
 
 use super::{ClearanceClass, CollisionParams};
 use crate::convert::{iso_to_pose, vec_to_point};
@@ -41,7 +42,7 @@ pub struct Body {
     pub frame: FrameIndex,
     /// Frame → shape pose, in parry's types (the shape's own axes).
     pub local: Pose,
-    /// The shape (box, cylinder, sphere or capsule), convex.
+    /// The shape (box, cylinder, sphere, capsule, or a mesh's convex hull), convex.
     pub shape: SharedShape,
     /// Bounding sphere centre in the frame, and radius: a cheap lower bound on distances.
     pub sphere: (Vector3<f64>, f64),
@@ -238,7 +239,8 @@ impl CollisionModel {
             let several = link.collision.len() > 1;
             for (k, c) in link.collision.iter().enumerate() {
                 let field = format!("link `{}` <collision> #{k}", link.name);
-                let (shape, axis_fix) = shape_of(&c.geometry)
+                let folder = Path::new(urdf_file).parent().unwrap_or(Path::new(""));
+                let (shape, axis_fix) = shape_of(&c.geometry, folder)
                     .map_err(|reason| err(urdf_file, field.clone(), reason))?;
                 let iso = to_frame * origin(&c.origin) * axis_fix;
                 let local = iso_to_pose(&iso);
@@ -378,7 +380,7 @@ impl CollisionModel {
 
 /// The parry shape of a URDF geometry, and the rotation from the URDF's axis convention to
 /// parry's (URDF cylinders and capsules run along z, parry's cylinders along y).
-fn shape_of(g: &urdf_rs::Geometry) -> Result<(SharedShape, Isometry3<f64>), String> {
+fn shape_of(g: &urdf_rs::Geometry, folder: &Path) -> Result<(SharedShape, Isometry3<f64>), String> {
     let pos = |v: f64, what: &str| {
         if v.is_finite() && v > 0.0 {
             Ok(v)
@@ -414,11 +416,9 @@ fn shape_of(g: &urdf_rs::Geometry) -> Result<(SharedShape, Isometry3<f64>), Stri
             SharedShape::new(Ball::new(pos(*radius, "sphere radius")?)),
             Isometry3::identity(),
         ),
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            return Err(format!(
-                "mesh `{filename}`: mesh collision geometry is not read yet; bound the link \
-                 with a box, cylinder, sphere or capsule"
-            ));
-        }
+        urdf_rs::Geometry::Mesh { filename, scale } => (
+            super::mesh::hull(filename, scale.as_ref().map_or([1.0; 3], |s| **s), folder)?,
+            Isometry3::identity(),
+        ),
     })
 }
