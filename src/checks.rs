@@ -436,31 +436,16 @@ impl<'a> Checker<'a> {
             );
         }
         // Base velocity, in the base frame as the Ridgeback limits it.
-        let (sn, cs) = s.base.theta.sin_cos();
-        let local = Vector3::new(
-            cs * s.base_vel.x + sn * s.base_vel.y,
-            -sn * s.base_vel.x + cs * s.base_vel.y,
-            s.base_vel.z,
-        );
-        let fracs = local.abs().component_div(&self.limits.base_velocity);
-        let bv = fracs.imax();
+        let local = to_base_frame(&s.base_vel, s.base.theta);
+        let (bv, frac, detail) = worst_axis(&local, &self.limits.base_velocity, VELOCITY_UNITS);
         keep(
             &mut self.margins.base_velocity_fraction,
-            fracs[bv],
+            frac,
             || at(Some(bv)),
             false,
         );
-        if fracs[bv] > 1.0 {
-            return fail(
-                CheckKind::BaseVelocity,
-                format!(
-                    "{:.3} exceeds {:.3} ({} in the base frame)",
-                    local[bv].abs(),
-                    self.limits.base_velocity[bv],
-                    ["m/s along x", "m/s along y", "rad/s"][bv]
-                ),
-                Some(bv),
-            );
+        if frac > 1.0 {
+            return fail(CheckKind::BaseVelocity, detail, Some(bv));
         }
         // Accelerations, and the jerk that is only reported.
         let d = &ctx.dynamics;
@@ -492,7 +477,7 @@ impl<'a> Checker<'a> {
             );
         }
         let acc = &d.base_acceleration;
-        let local_acc = Vector3::new(cs * acc.x + sn * acc.y, -sn * acc.x + cs * acc.y, acc.z);
+        let local_acc = to_base_frame(acc, s.base.theta);
         keep(
             &mut self.margins.peak_base_acceleration,
             local_acc.xy().norm(),
@@ -505,27 +490,19 @@ impl<'a> Checker<'a> {
             || at(None),
             false,
         );
-        let fracs = local_acc
-            .abs()
-            .component_div(&self.limits.base_acceleration);
-        let ba = fracs.imax();
+        let (ba, frac, detail) = worst_axis(
+            &local_acc,
+            &self.limits.base_acceleration,
+            ACCELERATION_UNITS,
+        );
         keep(
             &mut self.margins.base_acceleration_fraction,
-            fracs[ba],
+            frac,
             || at(Some(ba)),
             false,
         );
-        if fracs[ba] > 1.0 {
-            return fail(
-                CheckKind::BaseAcceleration,
-                format!(
-                    "{:.3} exceeds {:.3} ({} in the base frame)",
-                    local_acc[ba].abs(),
-                    self.limits.base_acceleration[ba],
-                    ["m/s² along x", "m/s² along y", "rad/s²"][ba]
-                ),
-                Some(ba),
-            );
+        if frac > 1.0 {
+            return fail(CheckKind::BaseAcceleration, detail, Some(ba));
         }
         // IK class and the distance to each singularity.
         let class = self.arm.class_of(&s.arm);
@@ -634,6 +611,33 @@ impl<'a> Checker<'a> {
         }
         Ok(())
     }
+}
+
+const VELOCITY_UNITS: [&str; 3] = ["m/s along x", "m/s along y", "rad/s"];
+const ACCELERATION_UNITS: [&str; 3] = ["m/s² along x", "m/s² along y", "rad/s²"];
+
+/// A world-frame planar rate (x, y, yaw) in the frame of a base heading `theta`: the Ridgeback
+/// limits its axes in its own frame.
+fn to_base_frame(v: &Vector3<f64>, theta: f64) -> Vector3<f64> {
+    let (sn, cs) = theta.sin_cos();
+    Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
+}
+
+/// The base axis using most of its limit, that fraction, and what to say if it is over.
+fn worst_axis(
+    local: &Vector3<f64>,
+    limit: &Vector3<f64>,
+    units: [&str; 3],
+) -> (usize, f64, String) {
+    let fracs = local.abs().component_div(limit);
+    let i = fracs.imax();
+    let detail = format!(
+        "{:.3} exceeds {:.3} ({} in the base frame)",
+        local[i].abs(),
+        limit[i],
+        units[i]
+    );
+    (i, fracs[i], detail)
 }
 
 /// Index and value of the smallest `f(i)` over the six arm joints.
