@@ -83,7 +83,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         None => (Vec::new(), None),
     };
     let markers = match &raw.markers {
-        Some(p) => read_markers(p).map_err(|e| Failure::new(exit_code::USAGE, &e))?,
+        Some(p) => read_markers(p).map_err(|e| Failure::new(exit_code::SPECIMEN, &e))?,
         None => Vec::new(),
     };
     let trajectory = read_trajectory(&raw.trajectory)
