@@ -115,6 +115,25 @@ impl<T, E: std::error::Error + Send + Sync> Drawn<T> for Result<T, DrawingAreaEr
     }
 }
 
+/// The legend every figure draws: upper right, over translucent white. Figures whose keys are
+/// markers and boxes rather than short lines (`wide_keys`) give them a wider key area.
+pub(super) fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    wide_keys: bool,
+) -> Result<(), String> {
+    let mut style = chart.configure_series_labels();
+    style
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(font(LABEL))
+        .border_style(BLACK.mix(0.5));
+    if wide_keys {
+        style.legend_area_size(30).background_style(WHITE.mix(0.9));
+    } else {
+        style.background_style(WHITE.mix(0.85));
+    }
+    style.draw().drawn()
+}
+
 /// Writes `dir/stem.svg` and `dir/stem.png`, each atomically; returns their paths.
 pub(super) fn write_figure(
     dir: &Path,
@@ -331,14 +350,7 @@ impl Panel {
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(font(LABEL))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.5))
-            .draw()
-            .drawn()?;
+        draw_legend(&mut chart, false)?;
         Ok(())
     }
 }

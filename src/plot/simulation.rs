@@ -9,8 +9,8 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::figure::{
-    AXIS, CAPTION, Drawn, Figure, LABEL, Medium, PALETTE, equal_aspect, font, polyline, thin, tick,
-    titled, write_figure,
+    AXIS, CAPTION, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, equal_aspect, font,
+    polyline, thin, tick, titled, write_figure,
 };
 use super::top_view::{LEGEND_WIDTH, builder};
 use super::{PlotContext, PlotError};
@@ -240,15 +240,7 @@ impl Figure for SimPaths<'_> {
                     Rectangle::new([(x + 5, y - 6), (x + 17, y + 6)], purple.filled())
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(font(LABEL))
-            .legend_area_size(30)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.5))
-            .draw()
-            .drawn()?;
+        draw_legend(&mut chart, true)?;
         Ok(())
     }
 }
@@ -350,14 +342,7 @@ impl Figure for Deposition<'_> {
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(font(LABEL))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.5))
-            .draw()
-            .drawn()?;
+        draw_legend(&mut chart, false)?;
         Ok(())
     }
 }

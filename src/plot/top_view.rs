@@ -7,7 +7,8 @@ use plotters::prelude::*;
 
 use super::PlotContext;
 use super::figure::{
-    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, equal_aspect, font, polyline, thin, tick, titled,
+    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, equal_aspect, font, polyline, thin,
+    tick, titled,
 };
 use super::record::Recording;
 
@@ -247,15 +248,7 @@ impl Figure for TopView<'_> {
                     .legend(move |(x, y)| Cross::new((x + 11, y), 6, color.stroke_width(3)));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(font(LABEL))
-            .legend_area_size(30)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.5))
-            .draw()
-            .drawn()?;
+        draw_legend(&mut chart, true)?;
         Ok(())
     }
 }
