@@ -10,16 +10,18 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pwm_plan::collision::CollisionChecker;
 use pwm_plan::plan::{PlanOptions, plan};
 use pwm_plan::robot::Robot;
-use pwm_plan::specimen::read_svg_file;
+use pwm_plan::specimen::{Specimen, read_svg_file};
 use pwm_plan::trajectory::Sample;
 
 fn bench(c: &mut Criterion) {
     let robot = Robot::builtin().unwrap();
-    let drawing = read_svg_file(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/paper-specimen.svg"
-    )))
-    .unwrap();
+    let drawing = Specimen::from(
+        read_svg_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/paper-specimen.svg"
+        )))
+        .unwrap(),
+    );
     let opts = PlanOptions::defaults(&robot, 10);
     let mut samples: Vec<Sample> = Vec::new();
     plan(&drawing, &robot, &opts, &mut samples).unwrap();

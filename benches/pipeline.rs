@@ -7,16 +7,18 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use pwm_plan::plan::{PlanOptions, plan};
 use pwm_plan::robot::Robot;
-use pwm_plan::specimen::read_svg_file;
+use pwm_plan::specimen::{Specimen, read_svg_file};
 use pwm_plan::trajectory::CsvSink;
 
 fn bench(c: &mut Criterion) {
     let robot = Robot::builtin().unwrap();
-    let drawing = read_svg_file(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/examples/paper-specimen.svg"
-    )))
-    .unwrap();
+    let drawing = Specimen::from(
+        read_svg_file(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/paper-specimen.svg"
+        )))
+        .unwrap(),
+    );
     let opts = PlanOptions {
         rate: 1000.0,
         ..PlanOptions::defaults(&robot, 10)

@@ -29,7 +29,7 @@ fn trajectory_seed(robot: &Robot) -> Vec<u8> {
     let mut opts = PlanOptions::defaults(robot, 1);
     opts.rate = 10.0;
     let mut samples: Vec<Sample> = Vec::new();
-    plan(&drawing, robot, &opts, &mut samples).expect("the example plans");
+    plan(&drawing.into(), robot, &opts, &mut samples).expect("the example plans");
     let mut sink = CsvSink::new(Vec::new(), &robot.joint_names, Path::new("seed.csv")).unwrap();
     for s in &samples {
         pwm_plan::trajectory::SampleSink::push(&mut sink, s).unwrap();
@@ -79,7 +79,7 @@ fn main() {
                     if accepted_svg % 100 == 0 {
                         let mut opts = PlanOptions::defaults(&robot, 1);
                         opts.rate = 10.0;
-                        planned[usize::from(plan(&drawing, &robot, &opts, &mut ()).is_err())] += 1;
+                        planned[usize::from(plan(&drawing.into(), &robot, &opts, &mut ()).is_err())] += 1;
                     }
                     true
                 }

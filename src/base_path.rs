@@ -17,7 +17,7 @@
 //! over `2·window` of nozzle travel so the base turns a corner at a bounded speed.
 
 use geo::algorithm::buffer::{Buffer, BufferStyle, LineCap, LineJoin};
-use geo::{LineString, MultiPolygon, Polygon};
+use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
 
@@ -60,6 +60,14 @@ pub struct BasePathParams {
 /// Why no base path could be built.
 #[derive(Debug, Error, PartialEq)]
 pub enum BasePathError {
+    /// The ring around a specimen of several contours does not serve one of them.
+    #[error("{name}: {source}")]
+    Contour {
+        /// Which contour, as the user knows it ("contour 1 of layer 0, line 57").
+        name: String,
+        /// What is wrong.
+        source: Box<BasePathError>,
+    },
     /// The buffer of the wall split into several pieces or vanished.
     #[error(
         "the base ring at offset {offset:.3} m around the specimen is not one loop ({pieces} pieces)"
@@ -203,13 +211,22 @@ pub struct BasePath {
 const EXTENSION: f64 = 2.0;
 
 impl BasePath {
-    /// Builds the ring around `contour` and its synchronisation map.
+    /// Builds the ring around `contour` alone and its synchronisation map.
     ///
     /// A closed contour must be counter-clockwise (the base then runs outside it).
     pub fn new(contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
+        Ring::around(std::slice::from_ref(contour), params)?.follow(contour, params)
+    }
+
+    /// The synchronisation map of `contour` on `ring`, which runs around it (and maybe around
+    /// other contours too).
+    fn on_ring(
+        contour: &Contour,
+        ring: &Ring,
+        params: BasePathParams,
+    ) -> Result<BasePath, BasePathError> {
         let poly = Polyline::new(contour);
-        let ring = ring_around(contour, params)?;
-        let ring = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
+        let ring = ring.points.clone();
         let (mut points, s_of_point) = if contour.closed {
             closed_projection(&poly, ring, params.offset)?
         } else {
@@ -343,6 +360,206 @@ impl BasePath {
     }
 }
 
+/// The closed path the base drives on, around the whole specimen: every contour's base path
+/// is a part of it, and travel moves between contours run along it.
+#[derive(Clone, Debug)]
+pub struct Ring {
+    /// Resampled, smoothed, counter-clockwise; the first point repeated at the end.
+    points: Vec<Point2<f64>>,
+    cum: Vec<f64>,
+    /// Unwrapped tangent heading over three laps (from −1 to 2), averaged over
+    /// ±[`TRAVEL_HEADING_WINDOW`] so that travel moves turn into the ring's corners gradually.
+    heading: Filtered,
+}
+
+/// Half-width of the average of the ring's heading that travel moves follow, m. At a convex
+/// corner of the ring (radius `offset`, 0.5 m) the tangent's rate of turn steps from 0 to
+/// v/R; spread over 2 × 0.25 m, the yaw acceleration at the travel moves' top base speed
+/// (half the limit, 0.55 m/s) stays near 0.6 rad/s², within half its limit.
+const TRAVEL_HEADING_WINDOW: f64 = 0.25;
+
+impl Ring {
+    /// The ring at `params.offset` around all of `contours` (see the module doc): one loop
+    /// around their union, or an error if the offset splits it.
+    pub fn around(contours: &[Contour], params: BasePathParams) -> Result<Ring, BasePathError> {
+        let ring = ring_around(contours, params)?;
+        let points = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
+        let cum = cumulative(&points);
+        let raw = headings(&points, true);
+        let (len, tau) = (*cum.last().unwrap(), std::f64::consts::TAU);
+        let knots: Vec<(f64, f64)> = [-1.0, 0.0, 1.0]
+            .iter()
+            .flat_map(|lap| {
+                cum.iter()
+                    .zip(&raw)
+                    .take(cum.len() - 1)
+                    .map(move |(c, h)| (c + lap * len, h + lap * tau))
+            })
+            .collect();
+        Ok(Ring {
+            points,
+            cum,
+            heading: Filtered::new(&knots, 0.0),
+        })
+    }
+
+    /// The base path and synchronisation map of one of the contours the ring runs around.
+    pub fn follow(&self, contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
+        BasePath::on_ring(contour, self, params)
+    }
+
+    /// Length of the loop, m.
+    pub fn length(&self) -> f64 {
+        *self.cum.last().unwrap()
+    }
+
+    /// The ring's points (the first repeated at the end), for reports and plots.
+    pub fn points(&self) -> &[Point2<f64>] {
+        &self.points
+    }
+
+    /// Ring arc length of the ring point nearest to `p`.
+    fn project(&self, p: &Point2<f64>) -> f64 {
+        let mut best = (f64::INFINITY, 0.0);
+        for (i, w) in self.points.windows(2).enumerate() {
+            let ab = w[1] - w[0];
+            let len2 = ab.norm_squared();
+            let f = if len2 > 0.0 {
+                ((p - w[0]).dot(&ab) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let d = (w[0] + ab * f - p).norm_squared();
+            if d < best.0 {
+                best = (d, self.cum[i] + f * (self.cum[i + 1] - self.cum[i]));
+            }
+        }
+        best.1
+    }
+
+    /// The point at unwrapped arc length `sigma`.
+    fn point(&self, sigma: f64) -> Point2<f64> {
+        spline(&self.points, &self.cum, sigma.rem_euclid(self.length()), true)
+    }
+
+    /// The (averaged) tangent heading at unwrapped arc length `sigma`, unwrapped: 2π more
+    /// per lap.
+    fn heading(&self, sigma: f64) -> f64 {
+        let len = self.length();
+        let laps = (sigma / len).floor();
+        self.heading.at(sigma - laps * len, TRAVEL_HEADING_WINDOW)
+            + laps * std::f64::consts::TAU
+    }
+
+    /// The move from pose `a` to pose `b` the short way round the ring.
+    ///
+    /// The base slides along the ring, heading along its tangent, while the offsets of `a`
+    /// and `b` from the ring in position and heading (the base stands beside the ring where a
+    /// path leaves it, at the end of an open wall, and turns ahead of the tangent near
+    /// corners) fade from one to the other. So it turns with the ring, and its footprint stays
+    /// as clear of the specimen as on the ring. The whole number of turns in `b`'s heading
+    /// that keeps the heading's offset from the tangent continuous is [`BaseTravel::turns`],
+    /// which the caller adds to every pose after the move, so the heading never spins a
+    /// full turn back.
+    pub fn travel(&self, a: &BasePose, b: &BasePose) -> BaseTravel {
+        let len = self.length();
+        let (pa, pb) = (Point2::new(a.x, a.y), Point2::new(b.x, b.y));
+        let (sa, sb) = (self.project(&pa), self.project(&pb));
+        let mut ds = (sb - sa).rem_euclid(len);
+        if ds > 0.5 * len {
+            ds -= len;
+        }
+        let tau = std::f64::consts::TAU;
+        let off_a = a.theta - self.heading(sa);
+        let turns = ((off_a - (b.theta - self.heading(sa + ds))) / tau).round();
+        BaseTravel {
+            sigma: sa,
+            dsigma: ds,
+            from: pa - self.point(sa),
+            to: pb - self.point(sa + ds),
+            theta: (off_a, b.theta + turns * tau - self.heading(sa + ds)),
+            ring_turn: self.heading(sa + ds) - self.heading(sa),
+            turns: turns as i64,
+        }
+    }
+
+    /// The pose on `travel` at fraction `f` (0 at its start, 1 at its end).
+    pub fn travel_pose(&self, travel: &BaseTravel, f: f64) -> BasePose {
+        let sigma = travel.sigma + f * travel.dsigma;
+        let p = self.point(sigma) + travel.from * (1.0 - f) + travel.to * f;
+        BasePose {
+            x: p.x,
+            y: p.y,
+            theta: self.heading(sigma) + travel.theta.0 * (1.0 - f) + travel.theta.1 * f,
+        }
+    }
+}
+
+/// A base move along the ring between two poses (see [`Ring::travel`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseTravel {
+    sigma: f64,
+    dsigma: f64,
+    /// Offsets from the ring at both ends: position, and heading from the tangent.
+    from: Vector2<f64>,
+    to: Vector2<f64>,
+    theta: (f64, f64),
+    /// The tangent's turn along the move, rad.
+    ring_turn: f64,
+    /// Whole turns to add to the heading of the pose the move ends at (and to every pose
+    /// after it).
+    pub turns: i64,
+}
+
+impl BaseTravel {
+    /// How far the base drives, m (along the ring, plus the change of its offset from it).
+    pub fn distance(&self) -> f64 {
+        self.dsigma.abs() + (self.to - self.from).norm()
+    }
+
+    /// How far the base turns, rad.
+    pub fn turn(&self) -> f64 {
+        (self.ring_turn + self.theta.1 - self.theta.0).abs()
+    }
+}
+
+/// The base paths of a whole print: one ring, and each contour's synchronisation on it.
+#[derive(Clone, Debug)]
+pub struct BasePlan {
+    ring: Ring,
+    paths: Vec<BasePath>,
+}
+
+impl BasePlan {
+    /// The plan of `paths`, each built on `ring`.
+    pub fn new(ring: Ring, paths: Vec<BasePath>) -> BasePlan {
+        BasePlan { ring, paths }
+    }
+
+    /// The ring.
+    pub fn ring(&self) -> &Ring {
+        &self.ring
+    }
+
+    /// The base path of contour `path`.
+    pub fn path(&self, path: usize) -> &BasePath {
+        &self.paths[path]
+    }
+
+    /// Every contour's base path.
+    pub fn paths(&self) -> &[BasePath] {
+        &self.paths
+    }
+
+    /// The same plan with every path changed by `f`.
+    pub fn map(self, f: impl FnMut(BasePath) -> BasePath) -> BasePlan {
+        BasePlan {
+            ring: self.ring,
+            paths: self.paths.into_iter().map(f).collect(),
+        }
+    }
+}
+
 /// Segment index and fraction of arc length `x` on a cumulative table.
 fn locate(cum: &[f64], x: f64, clamp: bool) -> (usize, f64) {
     let n = cum.len();
@@ -379,9 +596,10 @@ fn spline(points: &[Point2<f64>], cum: &[f64], x: f64, closed: bool) -> Point2<f
     Point2::new(c(p0.x, p1.x, p2.x, p3.x), c(p0.y, p1.y, p2.y, p3.y))
 }
 
-/// The ring `∂ erode(dilate(S, offset + r), r)` as a closed list of points (no repeat).
+/// The ring `∂ erode(dilate(S, offset + r), r)` as a closed list of points (no repeat), `S`
+/// the union of every contour (closed contours filled).
 fn ring_around(
-    contour: &Contour,
+    contours: &[Contour],
     params: BasePathParams,
 ) -> Result<Vec<Point2<f64>>, BasePathError> {
     let style = |d: f64| {
@@ -389,18 +607,28 @@ fn ring_around(
             .line_join(LineJoin::Round(JOIN_ANGLE))
             .line_cap(LineCap::Round(JOIN_ANGLE))
     };
-    let line = LineString::from(
-        contour
-            .points
-            .iter()
-            .map(convert::point_to_coord)
-            .collect::<Vec<_>>(),
-    );
-    let dilated: MultiPolygon<f64> = if contour.closed {
-        Polygon::new(line, vec![]).buffer_with_style(style(params.offset + params.fillet))
-    } else {
-        line.buffer_with_style(style(params.offset + params.fillet))
+    let dilate = |contour: &Contour| -> MultiPolygon<f64> {
+        let line = LineString::from(
+            contour
+                .points
+                .iter()
+                .map(convert::point_to_coord)
+                .collect::<Vec<_>>(),
+        );
+        if contour.closed {
+            Polygon::new(line, vec![]).buffer_with_style(style(params.offset + params.fillet))
+        } else {
+            line.buffer_with_style(style(params.offset + params.fillet))
+        }
     };
+    let mut dilated = MultiPolygon::<f64>::new(vec![]);
+    for (i, c) in contours.iter().enumerate() {
+        dilated = if i == 0 {
+            dilate(c)
+        } else {
+            dilated.union(&dilate(c))
+        };
+    }
     let shape = if params.fillet > 0.0 {
         let outer = one_polygon(dilated, params.offset)?;
         Polygon::new(outer.exterior().clone(), vec![]).buffer_with_style(style(-params.fillet))

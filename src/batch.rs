@@ -20,7 +20,7 @@ use crate::error::exit_code;
 use crate::plan::{PlanError, PlanOptions, PlanSummary, plan};
 use crate::report::Report;
 use crate::robot::Robot;
-use crate::specimen::read_svg_file;
+use crate::specimen::Specimen;
 use crate::trajectory::{AtomicFile, CsvSink, OutputError};
 
 /// File extensions taken from a folder.
@@ -458,8 +458,11 @@ fn plan_inner(
     options: &PlanOptions,
     opts: &BatchOptions,
 ) -> SpecimenResult {
-    let drawing = match read_svg_file(specimen) {
-        Ok(d) => d,
+    let (drawing, options) = match Specimen::read_file(specimen) {
+        Ok(d) => {
+            let o = options.for_specimen(&d);
+            (d, o)
+        }
         Err(e) => {
             return failed(
                 specimen,
@@ -470,8 +473,11 @@ fn plan_inner(
             );
         }
     };
-    let planned =
-        crate::diagnose::check_size(&drawing, options).and_then(|()| match &opts.out_dir {
+    let options = &options;
+    let planned = options
+        .validate()
+        .and_then(|()| crate::diagnose::check_size(&drawing, options))
+        .and_then(|()| match &opts.out_dir {
             None => plan(&drawing, robot, options, &mut ()),
             Some(dir) => write_plan(specimen, dir, &drawing, robot, options),
         });
@@ -491,7 +497,7 @@ fn plan_inner(
             let cause = match (&e, cause) {
                 (PlanError::Output(_), _) => "output file".to_string(),
                 (PlanError::InvalidOption { .. }, _) => "option".to_string(),
-                (PlanError::ContourCount { .. }, _) => "specimen file".to_string(),
+                (PlanError::Empty { .. }, _) => "specimen file".to_string(),
                 (_, c) => c.to_string(),
             };
             let message = if opts.hints && e.exit_code() == exit_code::INFEASIBLE {
@@ -508,7 +514,7 @@ fn plan_inner(
 fn write_plan(
     specimen: &Path,
     dir: &Path,
-    drawing: &crate::specimen::Drawing,
+    drawing: &Specimen,
     robot: &Robot,
     options: &PlanOptions,
 ) -> Result<PlanSummary, PlanError> {

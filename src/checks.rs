@@ -12,6 +12,7 @@ use rstar::primitives::Line;
 use serde::Serialize;
 
 use crate::kinematics::{Arm, BasePose, IkClass, Joints};
+use crate::specimen::Contour;
 use crate::trajectory::Sample;
 
 /// What a check is about.
@@ -73,12 +74,19 @@ pub struct Location {
     /// The joint or axis involved, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub joint: Option<String>,
+    /// What the print was doing, when it has several contours: "contour 1 of layer 2" or
+    /// "travel from contour 0 of layer 2 to contour 1 of layer 2".
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub during: Option<String>,
 }
 
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some(j) = &self.joint {
             write!(f, "{j}, ")?;
+        }
+        if let Some(d) = &self.during {
+            write!(f, "{d}, ")?;
         }
         write!(
             f,
@@ -197,23 +205,21 @@ pub struct Clearance2d {
 }
 
 impl Clearance2d {
-    /// The wall is the contour's polyline with the bead's width; the footprint a rectangle
-    /// `length × width` centred on the base.
-    pub fn new(
-        points: &[Point2<f64>],
-        closed: bool,
-        bead_width: f64,
-        length: f64,
-        width: f64,
-    ) -> Clearance2d {
-        let mut points = points.to_vec();
-        if closed && let Some(&first) = points.first() {
-            points.push(first);
+    /// The walls are the contours' polylines with the bead's width; the footprint a
+    /// rectangle `length × width` centred on the base.
+    pub fn new(contours: &[Contour], bead_width: f64, length: f64, width: f64) -> Clearance2d {
+        let mut lines = Vec::new();
+        for c in contours {
+            let mut points = c.points.clone();
+            if c.closed && let Some(&first) = points.first() {
+                points.push(first);
+            }
+            lines.extend(
+                points
+                    .windows(2)
+                    .map(|w| Line::new([w[0].x, w[0].y], [w[1].x, w[1].y])),
+            );
         }
-        let lines = points
-            .windows(2)
-            .map(|w| Line::new([w[0].x, w[0].y], [w[1].x, w[1].y]))
-            .collect();
         let half = [0.5 * length, 0.5 * width];
         Clearance2d {
             tree: RTree::bulk_load(lines),
@@ -387,6 +393,7 @@ impl<'a> Checker<'a> {
             x: s.nozzle.x,
             y: s.nozzle.y,
             joint: joint.map(|j| self.names[j].clone()),
+            during: None,
         };
         let fail = |kind, detail: String, joint| {
             Err(Box::new(Violation {
@@ -674,8 +681,11 @@ mod tests {
     #[test]
     fn clearance_of_a_rotated_footprint() {
         // A wall along x at y = 1; base at the origin rotated 90°: its long side points at it.
-        let wall = [Point2::new(-5.0, 1.0), Point2::new(5.0, 1.0)];
-        let c = Clearance2d::new(&wall, false, 0.02, 0.96, 0.793);
+        let wall = Contour {
+            points: vec![Point2::new(-5.0, 1.0), Point2::new(5.0, 1.0)],
+            closed: false,
+        };
+        let c = Clearance2d::new(&[wall], 0.02, 0.96, 0.793);
         let (gap, _) = c.clearance(&BasePose {
             x: 0.0,
             y: 0.0,

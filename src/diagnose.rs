@@ -21,7 +21,7 @@ use serde::Serialize;
 use crate::checks::{CheckKind, Location};
 use crate::plan::{PlanError, PlanOptions, plan};
 use crate::robot::Robot;
-use crate::specimen::{Contour, Drawing};
+use crate::specimen::{Contour, Specimen};
 
 /// Rate of the dry runs of the searches, Hz: coarse, as the planner's own base-path search.
 const SEARCH_RATE: f64 = 50.0;
@@ -42,9 +42,14 @@ const GAP_PROBES: usize = 4000;
 pub const MAX_SAMPLES: f64 = 1e9;
 
 /// Refuses a job whose plan would have more than [`MAX_SAMPLES`] samples, before planning it.
-pub fn check_size(drawing: &Drawing, opts: &PlanOptions) -> Result<(), PlanError> {
-    let length: f64 = drawing.contours.iter().map(Contour::length).sum();
-    let samples = length * f64::from(opts.layers) / opts.speed * opts.rate;
+pub fn check_size(specimen: &Specimen, opts: &PlanOptions) -> Result<(), PlanError> {
+    let length = match specimen {
+        Specimen::Drawing(d) => {
+            d.contours.iter().map(Contour::length).sum::<f64>() * f64::from(opts.layers)
+        }
+        Specimen::Sliced(s) => s.length(),
+    };
+    let samples = length / opts.speed * opts.rate;
     if samples > MAX_SAMPLES {
         return Err(PlanError::InvalidOption {
             name: "job size (samples)",
@@ -224,7 +229,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::Start { at, .. } => (Cause::OutOfReach, Some(at.clone())),
         PlanError::NoReach { .. } => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
-        PlanError::InvalidOption { .. } | PlanError::ContourCount { .. } | PlanError::Output(_) => {
+        PlanError::InvalidOption { .. } | PlanError::Empty { .. } | PlanError::Output(_) => {
             (Cause::Input, None)
         }
     }
@@ -261,14 +266,14 @@ fn crossed(detail: &str) -> Option<Singularity> {
     .map(|(_, s)| s)
 }
 
-/// Whether `opts` plans `drawing` (a dry run: nothing is written).
-fn plans(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Result<f64, PlanError> {
-    plan(drawing, robot, opts, &mut ()).map(|s| s.base_path_length)
+/// Whether `opts` plans `specimen` (a dry run: nothing is written).
+fn plans(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<f64, PlanError> {
+    plan(specimen, robot, opts, &mut ()).map(|s| s.base_path_length)
 }
 
 /// The highest nozzle speed below `opts.speed` that plans, to within 1/128 of it, rounded down
 /// to 0.1 mm/s and checked at the requested rate; `None` when even the lowest tried fails.
-pub fn max_feasible_speed(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
     let at = |speed: f64, rate: f64| PlanOptions {
         speed,
         rate,
@@ -276,12 +281,12 @@ pub fn max_feasible_speed(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) 
     };
     let search_rate = opts.rate.min(SEARCH_RATE);
     let (mut lo, mut hi) = (opts.speed / 2f64.powi(SPEED_STEPS as i32), opts.speed);
-    if plans(drawing, robot, &at(lo, search_rate)).is_err() {
+    if plans(specimen, robot, &at(lo, search_rate)).is_err() {
         return None;
     }
     for _ in 0..SPEED_STEPS {
         let mid = 0.5 * (lo + hi);
-        if plans(drawing, robot, &at(mid, search_rate)).is_ok() {
+        if plans(specimen, robot, &at(mid, search_rate)).is_ok() {
             lo = mid;
         } else {
             hi = mid;
@@ -292,7 +297,7 @@ pub fn max_feasible_speed(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) 
     let step = opts.speed / 2f64.powi(SPEED_STEPS as i32);
     lo = (lo * 1e4).floor() / 1e4;
     while lo > 0.0 {
-        if plans(drawing, robot, &at(lo, opts.rate)).is_ok() {
+        if plans(specimen, robot, &at(lo, opts.rate)).is_ok() {
             return Some(lo);
         }
         lo = ((lo - step) * 1e4).floor() / 1e4;
@@ -317,7 +322,7 @@ pub const MAX_SPEED: f64 = 2.0;
 /// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
 /// every limit, by doubling then bisection on dry runs at a coarse rate (to 1/64 of the
 /// bracket), confirmed at the plan's own rate; and which limit binds above it.
-pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> SpeedHeadroom {
+pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> SpeedHeadroom {
     let at = |speed: f64, rate: f64| PlanOptions {
         speed,
         rate,
@@ -330,7 +335,7 @@ pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> S
     let mut v = lo;
     while v < MAX_SPEED {
         v = (v * 2.0).min(MAX_SPEED);
-        match plans(drawing, robot, &at(v, search_rate)) {
+        match plans(specimen, robot, &at(v, search_rate)) {
             Ok(_) => lo = v,
             Err(e) => {
                 hi = Some(v);
@@ -342,7 +347,7 @@ pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> S
     if let Some(mut h) = hi {
         for _ in 0..6 {
             let mid = 0.5 * (lo + h);
-            match plans(drawing, robot, &at(mid, search_rate)) {
+            match plans(specimen, robot, &at(mid, search_rate)) {
                 Ok(_) => lo = mid,
                 Err(e) => {
                     h = mid;
@@ -355,7 +360,7 @@ pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> S
     let step = ((lo - opts.speed) / 64.0).max(1e-4);
     let mut speed = (lo * 1e4).floor() / 1e4;
     while speed > opts.speed {
-        match plans(drawing, robot, &at(speed, opts.rate)) {
+        match plans(specimen, robot, &at(speed, opts.rate)) {
             Ok(_) => break,
             Err(e) => {
                 first_failure = Some(e);
@@ -376,13 +381,13 @@ pub fn speed_headroom(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> S
 
 /// A base offset that plans, when the failing plan had one given: the one the planner picks
 /// from the arm's reach. `None` if the offset was not given or the planner's own fails too.
-pub fn working_offset(drawing: &Drawing, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+pub fn working_offset(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
     opts.base_offset?;
     let auto = PlanOptions {
         base_offset: None,
         ..*opts
     };
-    plan(drawing, robot, &auto, &mut ())
+    plan(specimen, robot, &auto, &mut ())
         .ok()
         .map(|s| s.base_offset)
 }
@@ -468,19 +473,20 @@ fn ray_segment(
     (s > 1e-9 && (0.0..=1.0).contains(&u)).then_some(s)
 }
 
-/// Explains `error`, the failure of planning `drawing` with `opts`, and searches for hints.
+/// Explains `error`, the failure of planning `specimen` with `opts`, and searches for hints.
 ///
 /// The searches re-plan (dry runs only), so this costs several plans: call it once per
 /// failure, not in a loop.
 pub fn diagnose(
     error: &PlanError,
-    drawing: &Drawing,
+    specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Diagnosis {
     let (cause, at) = cause_of(error);
     let mut hints = Vec::new();
-    let contour = match drawing.contours.as_slice() {
+    let footprint = specimen.footprint();
+    let contour = match footprint.as_slice() {
         [c] => Some(c),
         _ => None,
     };
@@ -507,7 +513,7 @@ pub fn diagnose(
         Cause::JointSpeedLimit { .. }
         | Cause::BaseSpeedLimit { .. }
         | Cause::JointAccelerationLimit { .. }
-        | Cause::BaseAccelerationLimit { .. } => match max_feasible_speed(drawing, robot, opts) {
+        | Cause::BaseAccelerationLimit { .. } => match max_feasible_speed(specimen, robot, opts) {
             Some(v) => hints.push(format!(
                 "the highest nozzle speed that plans is about {v:.4} m/s (--speed {v:.4})"
             )),
@@ -521,7 +527,7 @@ pub fn diagnose(
         | Cause::OutOfReach
         | Cause::JointLimit { .. }
         | Cause::Singularity { .. } => {
-            if let Some(d) = working_offset(drawing, robot, opts) {
+            if let Some(d) = working_offset(specimen, robot, opts) {
                 hints.push(format!(
                     "base offset {d:.3} m plans (--base-offset {d:.3}, or leave it out to let \
                      the planner choose)"
@@ -564,6 +570,7 @@ mod tests {
                 x: 1.0,
                 y: -0.5,
                 joint: joint.map(String::from),
+                during: None,
             },
         }))
     }

@@ -361,18 +361,33 @@ fn start_of(p: &Piece) -> Point2<f64> {
 /// How the layers are printed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayerPlan {
-    /// Number of layers, at least 1.
-    pub layers: u32,
-    /// Layer height h, m.
-    pub layer_height: f64,
     /// Nozzle speed while extruding, m/s.
     pub speed: f64,
     /// Length of contour over which the nozzle climbs one layer on a closed contour, m.
     pub ramp: f64,
     /// Length of the lead at each end of a pass, m.
     pub lead: f64,
-    /// Height the nozzle comes down from at the start and rises to at the end, m.
+    /// Height the nozzle comes down from at the start of a pass and rises to at its end, m:
+    /// the hop over the print during travel moves.
     pub lift: f64,
+}
+
+/// One contour on one layer, as the input lists it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Placed {
+    /// Index of the (distinct) contour in [`NozzlePath::contours`].
+    pub path: usize,
+    /// The contour's index within its layer in the input: the trajectory's `contour` column.
+    pub label: u32,
+}
+
+/// One layer of the print, as the input lists it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    /// Tip height, m.
+    pub z: f64,
+    /// The contours, in input order (the nozzle path picks the printing order).
+    pub contours: Vec<Placed>,
 }
 
 /// Where the nozzle is at one instant.
@@ -380,6 +395,8 @@ pub struct LayerPlan {
 pub struct NozzleState {
     /// Layer being printed, 0-based.
     pub layer: u32,
+    /// The contour being printed: index into [`NozzlePath::contours`].
+    pub path: usize,
     /// Lap of the base ring (closed contours: −1 during the lead-in), for the base's heading.
     pub lap: i64,
     /// Arc length along the blended contour (outside `[0, length]` in an open wall's leads).
@@ -400,55 +417,190 @@ pub struct Pass {
     pub length: f64,
     /// Lead at each end, m.
     pub lead: f64,
+    /// The contour printed: index into [`NozzlePath::contours`].
+    pub path: usize,
+    /// Its `contour` label (index within its layer in the input).
+    pub label: u32,
+    /// Layer printed (the first layer, for the spiral of a lone closed contour).
+    pub layer: u32,
+}
+
+/// How one pass runs along its contour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    /// The only contour, closed, on every layer: all layers in one pass, climbing over `ramp`.
+    Spiral,
+    /// A closed contour on one layer, from its start round to its start.
+    Loop,
+    /// An open contour on one layer, forwards or backwards.
+    Wall { reversed: bool },
+}
+
+/// A pass and how it joins its neighbours.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Spec {
+    pass: Pass,
+    kind: Kind,
+    /// Tip height at the start of the lead-in and at the end of the lead-out, m.
+    from_z: f64,
+    to_z: f64,
 }
 
 /// The nozzle path of a whole print.
 #[derive(Clone, Debug)]
 pub struct NozzlePath {
-    contour: BlendedContour,
+    contours: Vec<BlendedContour>,
+    layers: Vec<Layer>,
     plan: LayerPlan,
-    /// Contour length used by the ramp (clamped to half the contour).
+    specs: Vec<Spec>,
+    /// For a spiral: contour length of the ramp (clamped to half the contour), its 3D length,
+    /// the table between them and the start (3D) of each layer, with the end appended.
     ramp: f64,
-    /// 3D length of the ramp part.
     ramp_3d: f64,
-    /// Contour distance along the ramp as a function of 3D distance.
     ramp_table: RampTable,
-    /// Start distance (3D, along a closed print) of each layer; one extra entry for the end.
     layer_start: Vec<f64>,
 }
 
 impl NozzlePath {
-    /// Lays out the layers of `contour`, corners blended.
-    pub fn new(contour: &BlendedContour, plan: LayerPlan) -> Self {
-        let len = contour.length();
-        let ramp = plan.ramp.clamp(0.0, 0.5 * len);
-        let ramp_table = RampTable::new(ramp, plan.layer_height);
+    /// Lays out `layers` of the blended `contours`: the printing order on each layer, and the
+    /// passes.
+    ///
+    /// A lone closed contour on every layer, evenly stacked, is one pass over all layers: the
+    /// flow never stops. Otherwise every contour on every layer is a pass of its own; each
+    /// layer's contours are printed nearest-first from where the nozzle stands (the first
+    /// layer starts with the first contour), an open wall from its nearer end. An open wall
+    /// printed again right after itself on the next layer comes back from where it stopped,
+    /// climbing in the lead-in; any other change of contour is a travel move (see
+    /// [`crate::timeline`]), for which the nozzle rises by `lift` at the end of a pass and
+    /// comes down by it at the start of the next.
+    pub fn new(contours: Vec<BlendedContour>, layers: Vec<Layer>, plan: LayerPlan) -> Self {
+        let spiral = spiral_height(&contours, &layers);
+        let first_len = layers
+            .first()
+            .and_then(|l| l.contours.first())
+            .map_or(0.0, |p| contours[p.path].length());
+        let lead_cap = contours
+            .iter()
+            .map(BlendedContour::length)
+            .fold(f64::INFINITY, f64::min);
+        let plan = LayerPlan {
+            lead: plan.lead.clamp(0.0, 0.5 * lead_cap),
+            ..plan
+        };
+        let ramp = plan.ramp.clamp(0.0, 0.5 * first_len);
+        let ramp_table = RampTable::new(ramp, spiral.unwrap_or(0.0));
         let ramp_3d = ramp_table.length();
-        let mut layer_start = Vec::with_capacity(plan.layers as usize + 1);
-        let mut acc = 0.0;
-        for k in 0..plan.layers {
-            layer_start.push(acc);
-            acc += if k == 0 || !contour.is_closed() {
-                len
-            } else {
-                len - ramp + ramp_3d
-            };
-        }
-        layer_start.push(acc);
-        let lead = plan.lead.clamp(0.0, 0.5 * len);
-        NozzlePath {
-            contour: contour.clone(),
-            plan: LayerPlan { lead, ..plan },
+        let mut path = NozzlePath {
+            contours,
+            layers,
+            plan,
+            specs: Vec::new(),
             ramp,
             ramp_3d,
             ramp_table,
-            layer_start,
+            layer_start: Vec::new(),
+        };
+        if spiral.is_some() {
+            let mut acc = 0.0;
+            for k in 0..path.layers.len() {
+                path.layer_start.push(acc);
+                acc += if k == 0 {
+                    first_len
+                } else {
+                    first_len - ramp + ramp_3d
+                };
+            }
+            path.layer_start.push(acc);
+            let first = path.layers[0].contours[0];
+            let pass = Pass {
+                index: 0,
+                length: acc,
+                lead: plan.lead,
+                path: first.path,
+                label: first.label,
+                layer: 0,
+            };
+            let (z0, z1) = (path.layer_z(0), path.layer_z(path.last_layer()));
+            path.specs.push(Spec {
+                pass,
+                kind: Kind::Spiral,
+                from_z: z0 + plan.lift,
+                to_z: z1 + plan.lift,
+            });
+        } else {
+            path.specs = path.order();
         }
+        path
     }
 
-    /// The blended contour this path prints.
-    pub fn contour(&self) -> &BlendedContour {
-        &self.contour
+    /// Every pass in printing order, joined: heights at the ends of each lead.
+    fn order(&self) -> Vec<Spec> {
+        let mut specs: Vec<Spec> = Vec::new();
+        let mut at: Option<Point2<f64>> = None;
+        for (k, layer) in self.layers.iter().enumerate() {
+            let mut left: Vec<Placed> = layer.contours.clone();
+            while !left.is_empty() {
+                // Nearest entry first; ties (and the very first pass) keep the input order.
+                let mut best: Option<(f64, usize, bool)> = None;
+                for (i, p) in left.iter().enumerate() {
+                    let c = &self.contours[p.path];
+                    let ends = if c.is_closed() {
+                        vec![(c.at(0.0).0, false)]
+                    } else {
+                        vec![(c.at(0.0).0, false), (c.at(c.length()).0, true)]
+                    };
+                    for (point, reversed) in ends {
+                        let d = at.map_or(0.0, |a| (point - a).norm());
+                        if best.is_none_or(|(bd, _, _)| d < bd - 1e-9) {
+                            best = Some((d, i, reversed));
+                        }
+                    }
+                }
+                let (_, i, reversed) = best.expect("a layer with contours left has an entry");
+                let p = left.remove(i);
+                let c = &self.contours[p.path];
+                let kind = if c.is_closed() {
+                    Kind::Loop
+                } else {
+                    Kind::Wall { reversed }
+                };
+                let end = match kind {
+                    Kind::Wall { reversed: false } => c.length(),
+                    _ => 0.0,
+                };
+                at = Some(c.at(end).0);
+                specs.push(Spec {
+                    pass: Pass {
+                        index: specs.len(),
+                        length: c.length(),
+                        lead: self.plan.lead,
+                        path: p.path,
+                        label: p.label,
+                        layer: k as u32,
+                    },
+                    kind,
+                    from_z: 0.0,
+                    to_z: 0.0,
+                });
+            }
+        }
+        for i in 0..specs.len() {
+            let z = self.layer_z(specs[i].pass.layer);
+            let joined_before = i > 0 && joined(&specs[i - 1], &specs[i]);
+            let joined_after = i + 1 < specs.len() && joined(&specs[i], &specs[i + 1]);
+            specs[i].from_z = if joined_before {
+                self.layer_z(specs[i - 1].pass.layer)
+            } else {
+                z + self.plan.lift
+            };
+            specs[i].to_z = if joined_after { z } else { z + self.plan.lift };
+        }
+        specs
+    }
+
+    /// The blended contours, by path index.
+    pub fn contours(&self) -> &[BlendedContour] {
+        &self.contours
     }
 
     /// The layer plan.
@@ -456,114 +608,143 @@ impl NozzlePath {
         &self.plan
     }
 
+    /// Number of layers.
+    pub fn layer_count(&self) -> u32 {
+        self.layers.len() as u32
+    }
+
+    fn last_layer(&self) -> u32 {
+        self.layer_count() - 1
+    }
+
     /// Total extruding length of the print, m (3D).
     pub fn length(&self) -> f64 {
-        *self.layer_start.last().unwrap_or(&0.0)
+        self.specs.iter().map(|s| s.pass.length).sum()
     }
 
     /// Tip height of layer `k`.
     pub fn layer_z(&self, k: u32) -> f64 {
-        (k as f64 + 1.0) * self.plan.layer_height
+        self.layers[k as usize].z
     }
 
     /// The passes, in order.
     pub fn passes(&self) -> Vec<Pass> {
-        let lead = self.plan.lead;
-        if self.contour.is_closed() {
-            vec![Pass {
-                index: 0,
-                length: self.length(),
-                lead,
-            }]
-        } else {
-            (0..self.plan.layers as usize)
-                .map(|k| Pass {
-                    index: k,
-                    length: self.contour.length(),
-                    lead,
-                })
-                .collect()
-        }
+        self.specs.iter().map(|s| s.pass).collect()
+    }
+
+    /// Whether pass `i + 1` starts where pass `i` stops, so no travel move joins them.
+    pub fn joined_to_next(&self, i: usize) -> bool {
+        i + 1 < self.specs.len() && joined(&self.specs[i], &self.specs[i + 1])
     }
 
     /// The nozzle state at distance `a` along pass `pass`: `a < 0` and `a > pass.length` are
     /// the leads, where no material flows.
     pub fn at(&self, pass: &Pass, a: f64) -> NozzleState {
+        let spec = &self.specs[pass.index];
         let lead = self.plan.lead.max(1e-9);
-        let lift = self.plan.lift;
-        let len = self.contour.length();
-        let last = self.plan.layers - 1;
+        let c = &self.contours[pass.path];
+        let len = c.length();
         let extruding = (0.0..=pass.length).contains(&a);
-        if self.contour.is_closed() {
-            let (layer, lap, s, z) = if a < 0.0 {
-                let z = self.layer_z(0) + lift * smoothstep(-a / lead);
-                (0, -1, len + a, z)
+        let z_at = |z: f64| {
+            if a < 0.0 {
+                z + (spec.from_z - z) * smoothstep(-a / lead)
             } else if a > pass.length {
-                let end = self.closed_state(pass.length);
-                let s = end.1 + (a - pass.length);
-                let (lap, s) = if s >= len {
-                    (last as i64 + 1, s - len)
-                } else {
-                    (last as i64, s)
-                };
-                let z = self.layer_z(last) + lift * smoothstep((a - pass.length) / lead);
-                (last, lap, s, z)
+                z + (spec.to_z - z) * smoothstep((a - pass.length) / lead)
             } else {
-                let (k, s, z) = self.closed_state(a);
-                (k, k as i64, s, z)
-            };
-            let p = self.contour.at(s).0;
-            NozzleState {
-                layer,
-                lap,
-                s,
-                point: Point3::new(p.x, p.y, z),
-                extruding,
+                z
             }
-        } else {
-            let k = pass.index as u32;
-            let reversed = k % 2 == 1;
-            let z = if a < 0.0 {
-                let f = smoothstep(-a / lead);
-                if k == 0 {
-                    self.layer_z(0) + lift * f
+        };
+        let (layer, lap, s, z) = match spec.kind {
+            Kind::Spiral => {
+                let last = self.last_layer();
+                if a < 0.0 {
+                    (0, -1, len + a, z_at(self.layer_z(0)))
+                } else if a > pass.length {
+                    let end = self.spiral_state(pass.length);
+                    let s = end.1 + (a - pass.length);
+                    let (lap, s) = if s >= len {
+                        (last as i64 + 1, s - len)
+                    } else {
+                        (last as i64, s)
+                    };
+                    (last, lap, s, z_at(self.layer_z(last)))
                 } else {
-                    self.layer_z(k) - self.plan.layer_height * f
+                    let (k, s, z) = self.spiral_state(a);
+                    (k, k as i64, s, z)
                 }
-            } else if a > pass.length && k == last {
-                self.layer_z(k) + lift * smoothstep((a - pass.length) / lead)
-            } else {
-                self.layer_z(k)
-            };
-            let s = if reversed { len - a } else { a };
-            let p = self.contour.at(s).0;
-            NozzleState {
-                layer: k,
-                lap: 0,
-                s,
-                point: Point3::new(p.x, p.y, z),
-                extruding,
             }
+            Kind::Loop => {
+                let (lap, s) = if a < 0.0 {
+                    (-1, len + a)
+                } else if a > len {
+                    (1, a - len)
+                } else {
+                    (0, a)
+                };
+                (pass.layer, lap, s, z_at(self.layer_z(pass.layer)))
+            }
+            Kind::Wall { reversed } => {
+                let s = if reversed { len - a } else { a };
+                (pass.layer, 0, s, z_at(self.layer_z(pass.layer)))
+            }
+        };
+        let p = c.at(s).0;
+        NozzleState {
+            layer,
+            path: pass.path,
+            lap,
+            s,
+            point: Point3::new(p.x, p.y, z),
+            extruding,
         }
     }
 
-    /// Layer, contour arc length and height at distance `u` along a closed print.
-    fn closed_state(&self, u: f64) -> (u32, f64, f64) {
+    /// Layer, contour arc length and height at distance `u` along a spiral.
+    fn spiral_state(&self, u: f64) -> (u32, f64, f64) {
         let u = u.clamp(0.0, self.length());
         let k = (self.layer_start.partition_point(|&c| c <= u).max(1) - 1)
-            .min(self.plan.layers as usize - 1) as u32;
+            .min(self.layers.len() - 1) as u32;
         let local = u - self.layer_start[k as usize];
         let (along, z) = if k > 0 && local < self.ramp_3d {
             let x = self.ramp_table.along(local);
             let f = smoothstep(x / self.ramp.max(1e-12));
-            (x, self.layer_z(k - 1) + f * self.plan.layer_height)
+            let (below, here) = (self.layer_z(k - 1), self.layer_z(k));
+            (x, below + f * (here - below))
         } else if k > 0 {
             (self.ramp + (local - self.ramp_3d), self.layer_z(k))
         } else {
             (local, self.layer_z(0))
         };
-        (k, along.clamp(0.0, self.contour.length()), z)
+        let len = self.contours[self.specs[0].pass.path].length();
+        (k, along.clamp(0.0, len), z)
     }
+}
+
+/// Whether `b` starts where `a` stops: the same open wall, back the other way, one layer up.
+fn joined(a: &Spec, b: &Spec) -> bool {
+    match (a.kind, b.kind) {
+        (Kind::Wall { reversed: ra }, Kind::Wall { reversed: rb }) => {
+            a.pass.path == b.pass.path && b.pass.layer == a.pass.layer + 1 && ra != rb
+        }
+        _ => false,
+    }
+}
+
+/// The layer height, when the print is a spiral: one closed contour on every layer, the same
+/// one, layers evenly spaced.
+fn spiral_height(contours: &[BlendedContour], layers: &[Layer]) -> Option<f64> {
+    let first = layers.first()?.contours.first()?.path;
+    let lone = layers
+        .iter()
+        .all(|l| l.contours.len() == 1 && l.contours[0].path == first);
+    if !lone || !contours[first].is_closed() {
+        return None;
+    }
+    let h = layers.get(1).map_or(0.0, |l| l.z - layers[0].z);
+    let even = layers
+        .windows(2)
+        .all(|w| ((w[1].z - w[0].z) - h).abs() <= 1e-9 * h.abs().max(1.0));
+    (even && (layers.len() == 1 || h > 0.0)).then_some(h)
 }
 
 /// The climb between layers, `z = h·smoothstep(x / ramp)`: it starts and ends level, so the
@@ -635,15 +816,27 @@ mod tests {
         }
     }
 
-    fn plan(layers: u32) -> LayerPlan {
-        LayerPlan {
-            layers,
-            layer_height: 0.01,
-            speed: 0.1,
-            ramp: 0.05,
-            lead: 0.1,
-            lift: 0.02,
-        }
+    const PLAN: LayerPlan = LayerPlan {
+        speed: 0.1,
+        ramp: 0.05,
+        lead: 0.1,
+        lift: 0.02,
+    };
+
+    /// `contours` on each of `layers` layers 1 cm apart.
+    fn stacked(contours: &[BlendedContour], layers: u32) -> NozzlePath {
+        let layers = (0..layers)
+            .map(|k| Layer {
+                z: 0.01 * (k + 1) as f64,
+                contours: (0..contours.len())
+                    .map(|i| Placed {
+                        path: i,
+                        label: i as u32,
+                    })
+                    .collect(),
+            })
+            .collect();
+        NozzlePath::new(contours.to_vec(), layers, PLAN)
     }
 
     #[test]
@@ -667,7 +860,7 @@ mod tests {
     #[test]
     fn layers_climb_by_the_layer_height() {
         let b = BlendedContour::new(&square(), 0.0);
-        let path = NozzlePath::new(&b, plan(3));
+        let path = stacked(&[b], 3);
         // The smoothstep climb is a little longer than the straight one.
         let straight = (0.05f64 * 0.05 + 0.01 * 0.01).sqrt();
         let ramp_3d = path.ramp_3d;
@@ -693,7 +886,7 @@ mod tests {
             points: vec![Point2::new(0.0, 0.0), Point2::new(2.0, 0.0)],
             closed: false,
         };
-        let path = NozzlePath::new(&BlendedContour::new(&wall, 0.002), plan(2));
+        let path = stacked(&[BlendedContour::new(&wall, 0.002)], 2);
         let passes = path.passes();
         assert_eq!(passes.len(), 2);
         let end0 = path.at(&passes[0], passes[0].length + 0.1);

@@ -8,7 +8,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::base_path::{BasePath, BasePathError, BasePathParams};
+use crate::base_path::{BasePath, BasePathError, BasePathParams, BasePlan, Ring};
 use crate::checks::{
     Checker, Clearance2d, Dynamics, Limits, Location, Margins, SampleContext, Thresholds,
     Violation, joint_velocity,
@@ -18,10 +18,10 @@ use crate::diff_ik::{DiffIk, IkParams, IkSample, IkStartError, nozzle_down};
 use crate::error::exit_code;
 use crate::joint_move::JointMove;
 use crate::kinematics::{BasePose, IkClass, Joints, base_transform};
-use crate::nozzle_path::{BlendedContour, LayerPlan, NozzlePath};
+use crate::nozzle_path::{BlendedContour, Layer, LayerPlan, NozzlePath, Placed};
 use crate::robot::Robot;
-use crate::specimen::{Contour, Drawing};
-use crate::timeline::{Setpoint, Timeline, base_velocity};
+use crate::specimen::{Contour, Sliced, Specimen};
+use crate::timeline::{Setpoint, Timeline, TravelLimits, TravelSummary, base_velocity};
 use crate::trajectory::{OutputError, Sample, SampleSink};
 
 /// What to plan. Every field has a default in the robot file's `[process]` table.
@@ -40,6 +40,20 @@ pub struct PlanOptions {
     pub base_offset: Option<f64>,
     /// Radius of the blend at the drawing's sharp corners, m (0: sharp).
     pub corner_radius: f64,
+    /// Where the speed came from.
+    pub speed_source: SpeedSource,
+}
+
+/// Where the nozzle speed came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedSource {
+    /// The robot file's process default.
+    Robot,
+    /// The command line (`--speed`).
+    Option,
+    /// The slicer's extrusion feed rate in the specimen file.
+    File,
 }
 
 impl PlanOptions {
@@ -52,6 +66,27 @@ impl PlanOptions {
             rate: robot.process.rate,
             base_offset: robot.planning.base_offset,
             corner_radius: robot.process.corner_radius,
+            speed_source: SpeedSource::Robot,
+        }
+    }
+
+    /// The options for `specimen`: a sliced path brings its own layers (and its tallest
+    /// layer's height, for the bead model) and, unless the speed was set
+    /// (`speed_source` is not [`SpeedSource::Robot`]), its extrusion feed rate.
+    pub fn for_specimen(&self, specimen: &Specimen) -> PlanOptions {
+        let Specimen::Sliced(s) = specimen else {
+            return *self;
+        };
+        let (speed, speed_source) = match (self.speed_source, s.feed_rate) {
+            (SpeedSource::Robot, Some(f)) => (f, SpeedSource::File),
+            _ => (self.speed, self.speed_source),
+        };
+        PlanOptions {
+            layers: s.layers.len().min(u32::MAX as usize) as u32,
+            layer_height: s.layer_height(),
+            speed,
+            speed_source,
+            ..*self
         }
     }
 
@@ -108,11 +143,11 @@ pub enum PlanError {
         /// Why it is refused.
         reason: &'static str,
     },
-    /// The planner prints exactly one contour.
-    #[error("the drawing has {count} contours; this planner prints exactly one")]
-    ContourCount {
-        /// How many there are.
-        count: usize,
+    /// The sliced path has no layer, or a layer without contours.
+    #[error("the sliced path has nothing to print: {reason}")]
+    Empty {
+        /// What is missing.
+        reason: String,
     },
     /// No base path clears the specimen.
     #[error("base path: {0}")]
@@ -155,7 +190,7 @@ impl PlanError {
     pub fn exit_code(&self) -> u8 {
         match self {
             PlanError::InvalidOption { .. } => exit_code::USAGE,
-            PlanError::ContourCount { .. } => exit_code::SPECIMEN,
+            PlanError::Empty { .. } => exit_code::SPECIMEN,
             PlanError::Output(_) => exit_code::OUTPUT,
             _ => exit_code::INFEASIBLE,
         }
@@ -202,12 +237,19 @@ pub struct PlanSummary {
     pub base_offset: f64,
     /// Where it came from.
     pub base_offset_source: OffsetSource,
-    /// Contour length, m.
+    /// Length of the distinct contours, m (on one layer, for a drawing).
     pub contour_length: f64,
-    /// Whether the contour is closed.
+    /// Whether every contour is closed.
     pub contour_closed: bool,
-    /// Length of the base ring or side path, m.
+    /// Number of distinct contours (over all layers, for a sliced path).
+    pub contours: usize,
+    /// Length of the base ring (one contour: of its ring or side path), m.
     pub base_path_length: f64,
+    /// The travel moves between contours.
+    pub travel: TravelSummary,
+    /// Time with the flow off between the first and the last extruding sample, s: the leads
+    /// and travel moves between contours (and between the passes of an open wall).
+    pub extrusion_off_time: f64,
     /// The IK class printed in.
     pub ik_class: IkClass,
     /// Arm joints at the first sample, rad.
@@ -220,42 +262,40 @@ pub struct PlanSummary {
     pub clearances: Clearances,
 }
 
-/// Plans `drawing` on `robot`, streaming every checked sample into `sink`.
+/// Plans `specimen` on `robot`, streaming every checked sample into `sink`.
 ///
 /// Nothing is reported as a success unless every sample passed every check; on error the
 /// sink has received a prefix of the samples and must be discarded.
 pub fn plan(
-    drawing: &Drawing,
+    specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
     opts.validate()?;
-    let drawn = single_contour(drawing)?;
+    let job = Job::new(
+        &specimen.sliced(opts.layers, opts.layer_height),
+        matches!(specimen, Specimen::Drawing(_)),
+    )?;
     let layers = LayerPlan {
-        layers: opts.layers,
-        layer_height: opts.layer_height,
         speed: opts.speed,
         ramp: robot.process.layer_ramp,
         lead: 0.5 * opts.speed * robot.process.lead_time,
         lift: robot.process.lead_lift,
     };
-    // The base drives on the wall's right. An open wall may be printed from either end, which
-    // puts the base on either side: the drawn direction is tried first.
-    let mut orientations = vec![drawn.clone()];
-    if !drawn.closed {
-        let mut reversed = drawn.clone();
-        reversed.points.reverse();
-        orientations.push(reversed);
+    // The base drives on an open wall's right. A lone open wall may be printed from either
+    // end, which puts the base on either side: the drawn direction is tried first. (With
+    // several contours each open wall takes the side the ring serves; see `choose_base_path`.)
+    let mut jobs = vec![job.clone()];
+    if job.contours.len() == 1 && !job.contours[0].closed {
+        jobs.push(job.reversed(0));
     }
     let mut first_error = None;
     let mut chosen = None;
-    for contour in orientations {
-        let blended = BlendedContour::new(&contour, opts.corner_radius);
-        let nozzle = NozzlePath::new(&blended, layers);
-        match choose_base_path(&blended.flatten(), &nozzle, robot, opts) {
-            Ok((base, source)) => {
-                chosen = Some((contour, nozzle, base, source));
+    for job in &jobs {
+        match choose_base_path(job, layers, robot, opts) {
+            Ok(found) => {
+                chosen = Some(found);
                 break;
             }
             Err(e) => {
@@ -268,22 +308,41 @@ pub fn plan(
             }
         }
     }
-    let Some((contour, nozzle, base, source)) = chosen else {
+    let Some((nozzle, base, source)) = chosen else {
         return Err(first_error.expect("at least one orientation was tried"));
     };
-    let timeline = Timeline::new(nozzle, base, opts.speed, opts.rate, robot.process.lead_time);
-    let run = execute(&timeline, robot, sink)?;
+    let timeline = Timeline::new(
+        nozzle,
+        base,
+        opts.speed,
+        opts.rate,
+        robot.process.lead_time,
+        &travel_limits(robot, opts.speed),
+    );
+    let footprint = job.footprint(opts.corner_radius);
+    let run = execute(&timeline, &footprint, job.layer_height, robot, sink)?;
+    let contours = timeline.nozzle_path().contours();
+    let base = timeline.base_plan();
     Ok(PlanSummary {
         duration: run.duration,
         samples: run.samples,
         rate: timeline.rate(),
         speed: timeline.speed(),
-        corner_deviation: timeline.nozzle_path().contour().deviation(),
-        base_offset: timeline.base_path().params().offset,
+        corner_deviation: contours
+            .iter()
+            .map(BlendedContour::deviation)
+            .fold(0.0, f64::max),
+        base_offset: base.paths()[0].params().offset,
         base_offset_source: source,
-        contour_length: timeline.nozzle_path().contour().length(),
-        contour_closed: contour.closed,
-        base_path_length: timeline.base_path().length(),
+        contour_length: contours.iter().map(BlendedContour::length).sum(),
+        contour_closed: contours.iter().all(BlendedContour::is_closed),
+        contours: contours.len(),
+        base_path_length: match base.paths() {
+            [one] => one.length(),
+            _ => base.ring().length(),
+        },
+        travel: timeline.travel_summary(),
+        extrusion_off_time: run.extrusion_off_time,
         ik_class: robot.ik_class,
         start_joints: run.start_joints.into(),
         layers: run.layers,
@@ -292,9 +351,124 @@ pub fn plan(
     })
 }
 
+/// A print in terms of its distinct contours: each oriented for the base, and the layers
+/// that place them.
+#[derive(Clone, Debug)]
+struct Job {
+    /// Distinct contours: closed ones counter-clockwise (the base runs outside).
+    contours: Vec<Contour>,
+    /// How each is named in messages.
+    names: Vec<String>,
+    layers: Vec<Layer>,
+    /// The bead height of the collision model, m.
+    layer_height: f64,
+}
+
+impl Job {
+    /// The distinct contours of `sliced` and where they go. A drawing's closed contours start
+    /// in the middle of their longest side; a slicer's keep the slicer's seam.
+    fn new(sliced: &Sliced, drawing: bool) -> Result<Job, PlanError> {
+        if sliced.layers.is_empty() {
+            return Err(PlanError::Empty {
+                reason: "no layers".into(),
+            });
+        }
+        let mut raw: Vec<&Contour> = Vec::new();
+        let mut job = Job {
+            contours: Vec::new(),
+            names: Vec::new(),
+            layers: Vec::new(),
+            layer_height: sliced.layer_height(),
+        };
+        for (k, layer) in sliced.layers.iter().enumerate() {
+            if layer.contours.is_empty() {
+                return Err(PlanError::Empty {
+                    reason: format!("layer {k} has no contour"),
+                });
+            }
+            let mut placed = Vec::with_capacity(layer.contours.len());
+            for (i, c) in layer.contours.iter().enumerate() {
+                let path = match raw.iter().position(|r| *r == c) {
+                    Some(p) => p,
+                    None => {
+                        raw.push(c);
+                        job.contours.push(oriented(c, drawing));
+                        job.names.push(match layer.lines.get(i) {
+                            Some(&line) if line > 0 => {
+                                format!("contour {i} of layer {k} (line {line})")
+                            }
+                            _ if drawing => format!("contour {i}"),
+                            _ => format!("contour {i} of layer {k}"),
+                        });
+                        raw.len() - 1
+                    }
+                };
+                placed.push(Placed {
+                    path,
+                    label: i as u32,
+                });
+            }
+            job.layers.push(Layer {
+                z: layer.z,
+                contours: placed,
+            });
+        }
+        Ok(job)
+    }
+
+    /// The same job with open contour `i` drawn the other way.
+    fn reversed(&self, i: usize) -> Job {
+        let mut job = self.clone();
+        job.contours[i].points.reverse();
+        job
+    }
+
+    /// The contours with their corners blended.
+    fn blended(&self, radius: f64) -> Vec<BlendedContour> {
+        self.contours
+            .iter()
+            .map(|c| BlendedContour::new(c, radius))
+            .collect()
+    }
+
+    /// The blended contours as polylines: the walls the base must keep clear of.
+    fn footprint(&self, radius: f64) -> Vec<Contour> {
+        self.blended(radius).iter().map(BlendedContour::flatten).collect()
+    }
+}
+
+/// A contour turned for the base: counter-clockwise if closed, starting mid-side for a
+/// drawing (a slicer's seam is kept, its point first).
+fn oriented(c: &Contour, drawing: bool) -> Contour {
+    let mut c = c.clone();
+    if c.closed {
+        if !c.is_ccw() {
+            c.points.reverse();
+            c.points.rotate_right(1);
+        }
+        if drawing {
+            start_mid_longest_side(&mut c);
+        }
+    }
+    c
+}
+
+/// What travel moves keep within: the nozzle at the print speed, the base within half of its
+/// limits (as the joint moves to and from park).
+fn travel_limits(robot: &Robot, speed: f64) -> TravelLimits {
+    let v = &robot.base.max_velocity;
+    let a = &robot.base.max_acceleration;
+    TravelLimits {
+        speed,
+        base_velocity: (v.x.min(v.y), v.z),
+        base_acceleration: (a.x.min(a.y), a.z),
+    }
+}
+
 /// What running a timeline through IK and the checks produced.
 struct Run {
     start_joints: Joints,
+    extrusion_off_time: f64,
     layers: Vec<LayerTiming>,
     margins: Margins,
     samples: usize,
@@ -307,6 +481,7 @@ struct Run {
 struct Raw {
     t: f64,
     layer: u32,
+    contour: u32,
     along: f64,
     extruding: bool,
     base: BasePose,
@@ -320,12 +495,13 @@ struct Raw {
 /// IK, the move back to park; each sample through the checks and into `sink`.
 fn execute(
     timeline: &Timeline,
+    footprint: &[Contour],
+    layer_height: f64,
     robot: &Robot,
     sink: &mut dyn SampleSink,
 ) -> Result<Run, PlanError> {
     let clearance = Clearance2d::new(
-        &timeline.nozzle_path().contour().flatten().points,
-        timeline.nozzle_path().contour().is_closed(),
+        footprint,
         robot.process.bead_width,
         robot.base.length,
         robot.base.width,
@@ -352,7 +528,7 @@ fn execute(
         &robot.arm,
         robot.base.link_height,
         robot.process.bead_width,
-        timeline.nozzle_path().layer_plan().layer_height,
+        layer_height,
     );
     let params = IkParams {
         damping: robot.planning.ik_damping,
@@ -379,6 +555,7 @@ fn execute(
                     x: first.nozzle.x,
                     y: first.nozzle.y,
                     joint: None,
+                    during: None,
                 },
             }
         })?;
@@ -397,6 +574,7 @@ fn execute(
     let joint_sample = |i: usize, q: Joints, sp: &Setpoint| Raw {
         t: i as f64 / rate,
         layer: sp.layer,
+        contour: sp.contour,
         along: sp.s,
         extruding: false,
         base: sp.base,
@@ -426,6 +604,7 @@ fn execute(
             return Some(Raw {
                 t: i as f64 / rate,
                 layer: sp.layer,
+                contour: sp.contour,
                 along: sp.s,
                 extruding: sp.extruding,
                 base: sp.base,
@@ -455,6 +634,8 @@ fn execute(
     let mut next = produce(1, &mut ik);
     let mut prev_acc = Joints::zeros();
     let mut i = 0usize;
+    let t_in = n_in as f64 / rate;
+    let (mut first_flow, mut last_flow, mut flowing) = (None, 0.0, 0usize);
     loop {
         let nxt = next.unwrap_or(cur);
         let sample = assemble(&prev, &cur, &nxt);
@@ -490,10 +671,16 @@ fn execute(
                     },
                 },
             )
-            .map_err(PlanError::Violation)?;
-        collisions
-            .check(&sample, i, cur.along)
-            .map_err(PlanError::Violation)?;
+            .and_then(|()| collisions.check(&sample, i, cur.along))
+            .map_err(|mut v| {
+                v.at.during = timeline.describe(sample.t - t_in);
+                PlanError::Violation(v)
+            })?;
+        if sample.extruding {
+            first_flow.get_or_insert(sample.t);
+            last_flow = sample.t;
+            flowing += 1;
+        }
         sink.push(&sample)?;
         match layers.last_mut() {
             Some(l) if l.layer == sample.layer => l.end = sample.t,
@@ -512,8 +699,12 @@ fn execute(
         cur = nxt;
         next = produce(i + 1, &mut ik);
     }
+    let extrusion_off_time = first_flow.map_or(0.0, |first| {
+        (last_flow - first + dt - flowing as f64 * dt).max(0.0)
+    });
     Ok(Run {
         start_joints,
+        extrusion_off_time,
         layers,
         margins: checker.into_margins(),
         samples: i + 1,
@@ -530,21 +721,28 @@ const DRY_RUN_RATE: f64 = 50.0;
 const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
 
 /// Picks the base path: the offset (from the arm's comfort, unless given) and the concave
-/// corner fillet, by dry runs of the whole plan at a coarse rate through every check.
+/// corner fillet, by dry runs of the whole plan at a coarse rate through every check; and,
+/// with several contours, the side each open wall is printed from (the one the ring serves).
 ///
 /// Candidates are tried most comfortable first; the first that passes wins. When none does,
 /// the failure of the candidate that got furthest is reported, so the error says where the
 /// print cannot be done.
 fn choose_base_path(
-    contour: &Contour,
-    nozzle: &NozzlePath,
+    job: &Job,
+    layers: LayerPlan,
     robot: &Robot,
     opts: &PlanOptions,
-) -> Result<(BasePath, OffsetSource), PlanError> {
+) -> Result<(NozzlePath, BasePlan, OffsetSource), PlanError> {
+    let (z_low, z_high) = job
+        .layers
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+            (lo.min(l.z), hi.max(l.z))
+        });
     let (offsets, source) = match opts.base_offset {
         Some(d) => (vec![d], OffsetSource::Given),
         None => (
-            comfortable_offsets(robot, nozzle.layer_z(0), nozzle.layer_z(opts.layers - 1))?,
+            comfortable_offsets(robot, z_low, z_high)?,
             OffsetSource::Reach,
         ),
     };
@@ -554,6 +752,7 @@ fn choose_base_path(
             .iter()
             .filter(|&&r| r != robot.planning.corner_fillet),
     );
+    let footprint = job.footprint(opts.corner_radius);
     let mut furthest: Option<(f64, PlanError)> = None;
     for &offset in &offsets {
         let mut ring_seen: Vec<f64> = Vec::new();
@@ -565,28 +764,30 @@ fn choose_base_path(
                 heading_window: robot.planning.sync_window,
                 lead: robot.arm.mount().translation.x,
             };
-            let base = match BasePath::new(contour, params) {
-                Ok(b) => with_limit_windows(b, robot, opts.speed)
-                    .with_contour_length(nozzle.contour().length()),
+            let (job, base) = match base_plan(job, &footprint, params, robot, opts) {
+                Ok(found) => found,
                 Err(e) => {
                     furthest.get_or_insert((-1.0, e.into()));
                     continue;
                 }
             };
             // The fillet only changes rings with concave corners: skip a ring seen already.
-            if ring_seen.iter().any(|&l| (l - base.length()).abs() < 1e-6) {
+            let length = base.ring().length();
+            if ring_seen.iter().any(|&l| (l - length).abs() < 1e-6) {
                 continue;
             }
-            ring_seen.push(base.length());
+            ring_seen.push(length);
+            let nozzle = NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
             let dry = Timeline::new(
                 nozzle.clone(),
                 base.clone(),
                 opts.speed,
                 DRY_RUN_RATE,
                 robot.process.lead_time,
+                &travel_limits(robot, opts.speed),
             );
-            match execute(&dry, robot, &mut ()) {
-                Ok(_) => return Ok((base, source)),
+            match execute(&dry, &footprint, job.layer_height, robot, &mut ()) {
+                Ok(_) => return Ok((nozzle, base, source)),
                 Err(e) => {
                     let t = reached(&e);
                     if furthest.as_ref().is_none_or(|(best, _)| t > *best) {
@@ -600,9 +801,58 @@ fn choose_base_path(
         from: 0.0,
         to: 0.0,
         class: robot.ik_class,
-        z_low: nozzle.layer_z(0),
-        z_high: nozzle.layer_z(opts.layers - 1),
+        z_low,
+        z_high,
     }))
+}
+
+/// The ring around every contour and each contour's base path on it, its kernels widened
+/// for the base's limits. With several contours, an open wall the ring does not serve on its
+/// right is turned round (the job returned says which way each is printed); a contour the
+/// ring serves on neither side is an error that names it.
+fn base_plan(
+    job: &Job,
+    footprint: &[Contour],
+    params: BasePathParams,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Result<(Job, BasePlan), BasePathError> {
+    let ring = Ring::around(footprint, params)?;
+    let mut job = job.clone();
+    let mut paths = Vec::with_capacity(footprint.len());
+    for (i, flat) in footprint.iter().enumerate() {
+        let follow = |flat: &Contour| ring.follow(flat, params);
+        let path = match follow(flat) {
+            Ok(p) => p,
+            Err(e) if flat.closed || footprint.len() == 1 => return Err(named(e, &job, i)),
+            Err(e) => {
+                let mut back = flat.clone();
+                back.points.reverse();
+                match follow(&back) {
+                    Ok(p) => {
+                        job = job.reversed(i);
+                        p
+                    }
+                    Err(_) => return Err(named(e, &job, i)),
+                }
+            }
+        };
+        let length = BlendedContour::new(&job.contours[i], opts.corner_radius).length();
+        paths.push(with_limit_windows(path, robot, opts.speed).with_contour_length(length));
+    }
+    Ok((job, BasePlan::new(ring, paths)))
+}
+
+/// A base-path error of contour `i`, named when the job has several.
+fn named(e: BasePathError, job: &Job, i: usize) -> BasePathError {
+    if job.contours.len() == 1 {
+        e
+    } else {
+        BasePathError::Contour {
+            name: job.names[i].clone(),
+            source: Box::new(e),
+        }
+    }
 }
 
 /// The sample at the middle of a window, with central-difference velocities.
@@ -619,6 +869,7 @@ fn assemble(prev: &Raw, cur: &Raw, next: &Raw) -> Sample {
     Sample {
         t: cur.t,
         layer: cur.layer,
+        contour: cur.contour,
         extruding: cur.extruding,
         base: cur.base,
         arm: cur.q,
@@ -640,24 +891,6 @@ fn start_mid_longest_side(contour: &mut Contour) {
     let mid = nalgebra::center(&contour.points[i], &contour.points[(i + 1) % n]);
     contour.points.rotate_left((i + 1) % n);
     contour.points.insert(0, mid);
-}
-
-/// The one contour to print, closed contours turned counter-clockwise so the base runs
-/// outside them.
-fn single_contour(drawing: &Drawing) -> Result<Contour, PlanError> {
-    let [contour] = drawing.contours.as_slice() else {
-        return Err(PlanError::ContourCount {
-            count: drawing.contours.len(),
-        });
-    };
-    let mut contour = contour.clone();
-    if contour.closed {
-        if !contour.is_ccw() {
-            contour.points.reverse();
-        }
-        start_mid_longest_side(&mut contour);
-    }
-    Ok(contour)
 }
 
 /// How far into the plan a failure came: the time of a violation, −1 for anything that

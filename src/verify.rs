@@ -167,8 +167,9 @@ pub struct Context<'a> {
     /// Distance along the contour of each row's nozzle, m: projected on the specimen when one
     /// is given, else the nozzle's planar travel since its layer began.
     pub along: Vec<f64>,
-    /// The specimen contour, when given.
-    pub contour: Option<Polyline>,
+    /// The specimen's contours, when given.
+    pub contours: Option<Vec<Contour>>,
+
 }
 
 impl Context<'_> {
@@ -183,6 +184,7 @@ impl Context<'_> {
             x: s.nozzle.x,
             y: s.nozzle.y,
             joint: joint.map(|j| self.names[j].clone()),
+            during: None,
         }
     }
 }
@@ -246,12 +248,12 @@ impl Tally {
     }
 }
 
-/// Verifies `trajectory` on `robot`; `specimen` (the drawing's single contour) enables the base
+/// Verifies `trajectory` on `robot`; `specimen` (the drawing's contours) enables the base
 /// clearance check.
 pub fn verify(
     trajectory: &Trajectory,
     robot: &Robot,
-    specimen: Option<&Contour>,
+    specimen: Option<&[Contour]>,
 ) -> Result<Verification, VerifyError> {
     if trajectory.joint_names != robot.joint_names {
         return Err(VerifyError::JointNames {
@@ -267,21 +269,25 @@ pub fn verify(
     steps.sort_by(f64::total_cmp);
     let dt = steps[steps.len() / 2];
     // The planner measures distance along a closed contour run counter-clockwise.
-    let contour = specimen.map(|c| {
-        let mut c = c.clone();
-        if c.closed && !c.is_ccw() {
-            c.points.reverse();
-        }
-        Polyline::new(&c)
+    let polylines = specimen.map(|cs| {
+        cs.iter()
+            .map(|c| {
+                let mut c = c.clone();
+                if c.closed && !c.is_ccw() {
+                    c.points.reverse();
+                }
+                Polyline::new(&c)
+            })
+            .collect::<Vec<_>>()
     });
-    let along = along_contour(samples, contour.as_ref());
+    let along = along_contour(samples, polylines.as_deref());
     let ctx = Context {
         samples,
         names: &trajectory.joint_names,
         robot,
         dt,
         along,
-        contour,
+        contours: specimen.map(<[Contour]>::to_vec),
     };
     let checks = vec![
         check_period(&ctx),
@@ -305,10 +311,19 @@ pub fn verify(
 }
 
 /// Distance along the contour of each row (see [`Context::along`]).
-fn along_contour(samples: &[Sample], contour: Option<&Polyline>) -> Vec<f64> {
+fn along_contour(samples: &[Sample], contours: Option<&[Polyline]>) -> Vec<f64> {
     let planar = |s: &Sample| Point2::new(s.nozzle.x, s.nozzle.y);
-    match contour {
-        Some(c) => samples.iter().map(|s| c.project(&planar(s)).0).collect(),
+    match contours {
+        // On the nearest contour.
+        Some(cs) => samples
+            .iter()
+            .map(|s| {
+                cs.iter()
+                    .map(|c| c.project(&planar(s)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map_or(0.0, |(along, _)| along)
+            })
+            .collect(),
         None => {
             let mut out = Vec::with_capacity(samples.len());
             let mut acc = 0.0;
@@ -718,7 +733,7 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
 }
 
 fn check_base_clearance(ctx: &Context) -> CheckOutcome {
-    let Some(contour) = &ctx.contour else {
+    let Some(contours) = &ctx.contours else {
         return CheckOutcome {
             check: "base clearance",
             status: Status::NotChecked {
@@ -730,8 +745,7 @@ fn check_base_clearance(ctx: &Context) -> CheckOutcome {
     };
     let r = ctx.robot;
     let clearance = Clearance2d::new(
-        contour.points(),
-        false,
+        contours,
         r.process.bead_width,
         r.base.length,
         r.base.width,

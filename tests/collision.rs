@@ -29,6 +29,7 @@ fn sample(t: f64, base: BasePose, arm: Joints, nozzle: Point3<f64>, layer: u32) 
         t,
         layer,
         extruding: false,
+        contour: 0,
         base,
         arm,
         base_vel: Vector3::zeros(),
@@ -60,7 +61,7 @@ fn planned(svg: &str, layers: u32) -> (Robot, Vec<Sample>) {
     let s = Scratch::new();
     let path = s.write("w.svg", svg);
     let r = robot();
-    let drawing = read_svg_file(&path).unwrap();
+    let drawing = read_svg_file(&path).unwrap().into();
     let mut samples: Vec<Sample> = Vec::new();
     plan(
         &drawing,

@@ -245,6 +245,7 @@ fn sample(i: usize, q2_vel: f64) -> Sample {
         t: i as f64 * 0.01,
         layer: 0,
         extruding: true,
+        contour: 0,
         base: BasePose {
             x: 0.0,
             y: 0.0,
@@ -302,7 +303,7 @@ fn simulation_plots_show_true_and_planned_paths_fits_and_deposition_per_layer() 
         robot: &robot,
         joint_names: &robot.joint_names,
         specimen: "small rectangle".into(),
-        contour: None,
+        contours: &[],
         worst: Vec::new(),
         markers: Vec::new(),
     };

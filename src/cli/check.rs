@@ -9,16 +9,16 @@ use clap::Args;
 use super::Failure;
 use super::plan::load_robot;
 use crate::diagnose::diagnose;
-use crate::plan::{PlanOptions, PlanSummary, plan};
+use crate::plan::{PlanError, PlanOptions, PlanSummary, SpeedSource, plan};
 use crate::robot::Robot;
-use crate::specimen::{Drawing, read_svg_file};
+use crate::specimen::Specimen;
 
 /// The process options and robot, shared by `plan`, `check` and `batch`.
 #[derive(Clone, Debug, Args)]
 pub struct ProcessArgs {
-    /// Number of layers.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
-    pub layers: u32,
+    /// Number of layers of a drawing [default: 1]; a G-code file brings its own.
+    #[arg(long, allow_negative_numbers = true)]
+    pub layers: Option<u32>,
     /// Layer height, m [default: the robot file's, 0.01].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub layer_height: Option<f64>,
@@ -44,11 +44,16 @@ pub struct ProcessArgs {
 impl ProcessArgs {
     /// The robot's process defaults with these overrides (not yet validated).
     pub fn options(&self, robot: &Robot) -> PlanOptions {
-        let d = PlanOptions::defaults(robot, self.layers);
+        let d = PlanOptions::defaults(robot, self.layers.unwrap_or(1));
         PlanOptions {
-            layers: self.layers,
+            layers: d.layers,
             layer_height: self.layer_height.unwrap_or(d.layer_height),
             speed: self.speed.unwrap_or(d.speed),
+            speed_source: if self.speed.is_some() {
+                SpeedSource::Option
+            } else {
+                SpeedSource::Robot
+            },
             rate: self.rate.unwrap_or(d.rate),
             base_offset: self.base_offset.or(d.base_offset),
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
@@ -67,10 +72,46 @@ impl ProcessArgs {
     }
 }
 
+impl ProcessArgs {
+    /// Reads the specimen at `path` and the options it is planned with: a G-code file
+    /// brings its layers (so `--layers` and `--layer-height` are refused with it) and its
+    /// feed rate, unless `--speed` is given. The reader's warnings go to stderr unless `quiet`.
+    pub fn load(
+        &self,
+        path: &Path,
+        options: &PlanOptions,
+        quiet: bool,
+    ) -> Result<(Specimen, PlanOptions), crate::Error> {
+        let specimen = Specimen::read_file(path)?;
+        if let Specimen::Sliced(s) = &specimen {
+            let given = [
+                ("layers", self.layers.map(f64::from)),
+                ("layer height", self.layer_height),
+            ];
+            if let Some((name, Some(value))) = given.into_iter().find(|(_, v)| v.is_some()) {
+                return Err(PlanError::InvalidOption {
+                    name,
+                    value,
+                    reason: "a G-code file brings its own layers: leave the option out",
+                }
+                .into());
+            }
+            if !quiet {
+                for w in &s.warnings {
+                    eprintln!("warning: {}: {w}", path.display());
+                }
+            }
+        }
+        let options = options.for_specimen(&specimen);
+        options.validate()?;
+        Ok((specimen, options))
+    }
+}
+
 /// Raw arguments of the check command.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// The specimen drawing (SVG).
+    /// The specimen: an SVG drawing, or G-code (`.gcode`, `.gco`, `.g`, `.nc`).
     pub specimen: PathBuf,
     /// Process options and robot.
     #[command(flatten)]
@@ -87,36 +128,36 @@ pub struct RawArgs {
     pub quiet: bool,
 }
 
-/// Reads `specimen` and plans it without writing anything. On an infeasible plan the message
-/// carries the diagnosis (with hints, searched by re-planning, when `hints`).
+/// Plans `specimen` (read from `path`) without writing anything. On an infeasible plan the
+/// message carries the diagnosis (with hints, searched by re-planning, when `hints`).
 pub fn check_specimen(
-    specimen: &Path,
+    path: &Path,
+    specimen: &Specimen,
     robot: &Robot,
     options: &PlanOptions,
     hints: bool,
 ) -> Result<PlanSummary, Failure> {
-    let drawing: Drawing =
-        read_svg_file(specimen).map_err(|e| Failure::from(crate::Error::from(e)))?;
-    crate::diagnose::check_size(&drawing, options)
+    crate::diagnose::check_size(specimen, options)
         .map_err(|e| Failure::from(crate::Error::from(e)))?;
-    plan(&drawing, robot, options, &mut ()).map_err(|e| {
+    plan(specimen, robot, options, &mut ()).map_err(|e| {
         let code = e.exit_code();
         let message = if hints {
-            diagnose(&e, &drawing, robot, options).to_string()
+            diagnose(&e, specimen, robot, options).to_string()
         } else {
             let (cause, _) = crate::diagnose::cause_of(&e);
             format!("{e}\n  cause: {cause}")
         };
         Failure {
             code,
-            message: format!("{}: {message}", specimen.display()),
+            message: format!("{}: {message}", path.display()),
         }
     })
 }
 
 /// Fails when the planned base poses leave the camera without a marker in view.
 fn check_markers(
-    specimen: &Path,
+    specimen_path: &Path,
+    specimen: &Specimen,
     path: &Path,
     robot: &Robot,
     options: &PlanOptions,
@@ -126,9 +167,8 @@ fn check_markers(
         code: crate::error::exit_code::SPECIMEN,
         message: e.to_string(),
     })?;
-    let drawing = read_svg_file(specimen).map_err(|e| Failure::from(crate::Error::from(e)))?;
     let mut samples: Vec<crate::trajectory::Sample> = Vec::new();
-    plan(&drawing, robot, options, &mut samples)
+    plan(specimen, robot, options, &mut samples)
         .map_err(|e| Failure::from(crate::Error::from(e)))?;
     let planned: Vec<PlannedSample> = samples.iter().map(PlannedSample::from).collect();
     let blind = nominal_blind_stretches(&planned, &markers, &robot.simulation);
@@ -137,7 +177,7 @@ fn check_markers(
     }
     let mut message = format!(
         "{}: with the markers of {}, the camera sees none during {} stretch(es):",
-        specimen.display(),
+        specimen_path.display(),
         path.display(),
         blind.len()
     );
@@ -174,18 +214,19 @@ pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
 /// Runs the check command.
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let (robot, options) = raw.process.resolve()?;
-    let summary = check_specimen(&raw.specimen, &robot, &options, !raw.no_hints)?;
+    let (specimen, options) = raw
+        .process
+        .load(&raw.specimen, &options, raw.quiet)
+        .map_err(Failure::from)?;
+    let summary = check_specimen(&raw.specimen, &specimen, &robot, &options, !raw.no_hints)?;
     if let Some(path) = &raw.markers {
-        check_markers(&raw.specimen, path, &robot, &options)?;
+        check_markers(&raw.specimen, &specimen, path, &robot, &options)?;
     }
     if !raw.quiet {
         print!("{}", summary_text(&raw.specimen, &robot, &summary));
         if !raw.no_hints {
-            // The specimen was read and planned once already: reading it again cannot fail.
-            if let Ok(drawing) = read_svg_file(&raw.specimen) {
-                let h = crate::diagnose::speed_headroom(&drawing, &robot, &options);
-                print!("{}", super::plan::headroom_text(&h));
-            }
+            let h = crate::diagnose::speed_headroom(&specimen, &robot, &options);
+            print!("{}", super::plan::headroom_text(&h));
         }
     }
     Ok(())

@@ -14,7 +14,7 @@ use crate::plot::{PlotContext, Recording, Tee, recorder, worst_points, write_plo
 use crate::progress::{Counted, Progress};
 use crate::report::Report;
 use crate::robot::Robot;
-use crate::specimen::{Contour, read_svg_file};
+use crate::specimen::Contour;
 use crate::trajectory::{AtomicFile, CsvSink, OutputError, SampleSink, same_file};
 
 /// Raw arguments of the plan command, as clap parses them.
@@ -127,9 +127,9 @@ impl PlanJob {
     /// terminal), and with a recording for the plots if `record`.
     pub fn run_with(&self, quiet: bool, record: bool) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
-        let drawing = read_svg_file(&self.specimen)?;
         let options = self.overrides.process.options(&robot);
         options.validate().map_err(crate::Error::from)?;
+        let (drawing, options) = self.overrides.process.load(&self.specimen, &options, quiet)?;
         crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
             if path.is_dir() {
@@ -148,18 +148,22 @@ impl PlanJob {
         let file = AtomicFile::create(&self.output)?;
         let mut report_file = AtomicFile::create(&self.report)?;
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
-        let contour = match drawing.contours.as_slice() {
-            [c] => Some(c.clone()),
-            _ => None,
+        let footprint = drawing.footprint();
+        // The bar's length is estimated before planning: the nozzle travels every contour at
+        // the nozzle speed, plus a lead-in and lead-out per pass (the moves from and to park
+        // and the travel moves are short and not counted).
+        let sliced = drawing.sliced(options.layers, options.layer_height);
+        let passes = sliced.layers.iter().map(|l| l.contours.len()).sum::<usize>();
+        let passes = if footprint.len() == 1 && footprint[0].closed {
+            1
+        } else {
+            passes
         };
-        // The bar's length is estimated before planning: the nozzle travels the contour once
-        // per layer at the nozzle speed, plus the lead-in and lead-out (the moves from and to
-        // park are short and not counted).
-        let travel: f64 = drawing.contours.iter().map(Contour::length).sum();
-        let time = travel * options.layers as f64 / options.speed + 2.0 * robot.process.lead_time;
+        let time = sliced.length() / options.speed
+            + 2.0 * passes as f64 * robot.process.lead_time;
         let expected = (time * options.rate) as u64 + 1;
         let progress = Progress::new(expected, "planning", quiet);
-        let mut rec = record.then(|| recorder(&robot, contour.as_ref()));
+        let mut rec = record.then(|| recorder(&robot, Some(&footprint)));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = {
             let mut tee;
@@ -203,7 +207,7 @@ impl PlanJob {
             summary,
             robot,
             headroom,
-            contour,
+            footprint,
             recording,
         })
     }
@@ -218,8 +222,8 @@ pub struct Planned {
     pub robot: Robot,
     /// The speed search, unless skipped.
     pub headroom: Option<crate::diagnose::SpeedHeadroom>,
-    /// The specimen's contour, when it has exactly one.
-    pub contour: Option<Contour>,
+    /// The specimen's distinct contours.
+    pub footprint: Vec<Contour>,
     /// What the plots need, when asked for.
     pub recording: Option<Recording>,
 }
@@ -398,7 +402,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             robot: &planned.robot,
             joint_names: &planned.robot.joint_names,
             specimen: specimen_name(&job.specimen),
-            contour: planned.contour.as_ref(),
+            contours: &planned.footprint,
             worst: worst_points(&margins),
             markers: Vec::new(),
         };

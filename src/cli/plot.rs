@@ -10,7 +10,7 @@ use crate::error::exit_code;
 use crate::plot::{PlotContext, PlotError, read_report_worst, recorder, write_plots};
 use crate::progress::{Counted, Progress};
 use crate::simulate::read_markers;
-use crate::specimen::read_svg_file;
+use crate::specimen::Specimen;
 use crate::trajectory::{SampleSink, read_trajectory};
 
 /// Raw arguments of the plot command.
@@ -57,22 +57,8 @@ fn output_failure(e: &PlotError) -> Failure {
 /// Runs the plot command.
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let robot = load_robot(raw.robot.as_deref())?;
-    let drawing = match &raw.specimen {
-        Some(p) => Some(read_svg_file(p).map_err(crate::Error::from)?),
-        None => None,
-    };
-    let contour = match drawing.as_ref().map(|d| d.contours.as_slice()) {
-        Some([c]) => Some(c),
-        Some(cs) => {
-            return Err(Failure {
-                code: exit_code::SPECIMEN,
-                message: format!(
-                    "{}: the drawing has {} contours; a plan prints exactly one",
-                    raw.specimen.as_ref().expect("a drawing was read").display(),
-                    cs.len()
-                ),
-            });
-        }
+    let footprint = match &raw.specimen {
+        Some(p) => Some(Specimen::read_file(p).map_err(crate::Error::from)?.footprint()),
         None => None,
     };
     let (worst, report) = match &raw.report {
@@ -105,7 +91,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     };
 
     let progress = Progress::new(trajectory.samples.len() as u64, "recording", raw.quiet);
-    let mut rec = recorder(&robot, contour);
+    let mut rec = recorder(&robot, footprint.as_deref());
     {
         let mut counted = Counted::new(&mut rec, &progress);
         for s in &trajectory.samples {
@@ -120,7 +106,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         robot: &robot,
         joint_names: &trajectory.joint_names,
         specimen,
-        contour,
+        contours: footprint.as_deref().unwrap_or_default(),
         worst,
         markers,
     };

@@ -130,7 +130,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             robot: &robot,
             joint_names: &traj.joint_names,
             specimen: specimen_name(&args.trajectory),
-            contour: None,
+            contours: &[],
             worst: Vec::new(),
             markers: Vec::new(),
         };

@@ -8,7 +8,7 @@ use clap::Args;
 use super::Failure;
 use super::plan::load_robot;
 use crate::error::exit_code;
-use crate::specimen::read_svg_file;
+use crate::specimen::Specimen;
 use crate::trajectory::{AtomicFile, read_trajectory};
 use crate::verify::{Verification, verify};
 
@@ -67,24 +67,17 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         });
     }
     let robot = load_robot(raw.robot.as_deref()).map_err(Failure::from)?;
-    let contour = match &raw.specimen {
+    let footprint = match &raw.specimen {
         None => None,
-        Some(p) => {
-            let drawing = read_svg_file(p).map_err(|e| Failure::from(crate::Error::from(e)))?;
-            let [c] = <[_; 1]>::try_from(drawing.contours).map_err(|cs: Vec<_>| Failure {
-                code: exit_code::SPECIMEN,
-                message: format!(
-                    "{}: the drawing has {} contours; a plan prints exactly one",
-                    p.display(),
-                    cs.len()
-                ),
-            })?;
-            Some(c)
-        }
+        Some(p) => Some(
+            Specimen::read_file(p)
+                .map_err(|e| Failure::from(crate::Error::from(e)))?
+                .footprint(),
+        ),
     };
     let trajectory =
         read_trajectory(&raw.trajectory).map_err(|e| Failure::new(exit_code::TRAJECTORY, &e))?;
-    let v = verify(&trajectory, &robot, contour.as_ref()).map_err(|e| Failure {
+    let v = verify(&trajectory, &robot, footprint.as_deref()).map_err(|e| Failure {
         code: exit_code::TRAJECTORY,
         message: format!("{}: {e}", raw.trajectory.display()),
     })?;

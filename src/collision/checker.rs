@@ -747,6 +747,7 @@ impl<'a> CollisionChecker<'a> {
                 x: here.x,
                 y: here.y,
                 joint: None,
+                during: None,
             },
         })
     }

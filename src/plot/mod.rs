@@ -89,8 +89,8 @@ pub struct PlotContext<'a> {
     pub joint_names: &'a [String; 9],
     /// The specimen's name, for titles.
     pub specimen: String,
-    /// The specimen's contour, drawn in the top view when known.
-    pub contour: Option<&'a Contour>,
+    /// The specimen's contours, drawn in the top view (none when unknown).
+    pub contours: &'a [Contour],
     /// Where each margin is worst.
     pub worst: Vec<WorstPoint>,
     /// Fiducial markers on the floor (the simulator's marker layout), if any.
@@ -104,13 +104,12 @@ impl PlotContext<'_> {
     }
 }
 
-/// A recorder for a plan of `robot`; with the specimen's contour, the base footprint's
+/// A recorder for a plan of `robot`; with the specimen's contours, the base footprint's
 /// clearance to the bead is measured as the planner does.
-pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a> {
-    let clearance = contour.map(|c| {
+pub fn recorder<'a>(robot: &'a Robot, contours: Option<&[Contour]>) -> Recorder<'a> {
+    let clearance = contours.map(|c| {
         Clearance2d::new(
-            &c.points,
-            c.closed,
+            c,
             robot.process.bead_width,
             robot.base.length,
             robot.base.width,

@@ -69,10 +69,8 @@ impl TopView<'_> {
                 add(x, y);
             }
         }
-        if let Some(c) = self.ctx.contour {
-            for p in &c.points {
-                add(p.x, p.y);
-            }
+        for p in self.ctx.contours.iter().flat_map(|c| &c.points) {
+            add(p.x, p.y);
         }
         for m in &self.ctx.markers {
             add(m.x, m.y);
@@ -140,7 +138,7 @@ impl Figure for TopView<'_> {
                 ))
                 .legend(legend_line(grey, 2));
         }
-        if let Some(c) = self.ctx.contour {
+        for (i, c) in self.ctx.contours.iter().enumerate() {
             let mut pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.x, p.y)).collect();
             if c.closed {
                 pts.push(pts[0]);
@@ -149,14 +147,17 @@ impl Figure for TopView<'_> {
             // Drawn at the bead's width, to scale.
             let bead_width = self.ctx.robot.process.bead_width;
             let px = ((bead_width * scale).round() as u32).max(3);
-            chart
+            let series = chart
                 .draw_series(polyline(pts, bead.stroke_width(px), medium))
-                .drawn()?
-                .label(format!(
-                    "specimen, {:.0} mm bead to scale",
-                    bead_width * 1e3
-                ))
-                .legend(legend_line(bead, px.min(12)));
+                .drawn()?;
+            if i == 0 {
+                series
+                    .label(format!(
+                        "specimen, {:.0} mm bead to scale",
+                        bead_width * 1e3
+                    ))
+                    .legend(legend_line(bead, px.min(12)));
+            }
         }
         let red = RGBColor(220, 30, 30);
         chart

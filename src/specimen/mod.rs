@@ -39,6 +39,7 @@
 //! the usvg reader, `validate.rs` the strict attribute checks.
 
 pub mod flatten;
+mod sliced;
 mod svg;
 mod validate;
 
@@ -47,6 +48,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point2;
 use thiserror::Error;
 
+pub use sliced::{Sliced, SlicedLayer, Specimen, is_gcode};
 pub use svg::{read_svg, read_svg_file};
 
 /// Largest allowed distance (m) between a flattened curve and its chords: 0.05 mm.

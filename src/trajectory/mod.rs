@@ -31,6 +31,8 @@ pub struct Sample {
     pub layer: u32,
     /// Whether material flows.
     pub extruding: bool,
+    /// The contour printed (or travelled to): its index within the layer in the input.
+    pub contour: u32,
     /// Base pose in the world.
     pub base: BasePose,
     /// Arm joint positions, rad.
@@ -96,7 +98,12 @@ pub enum OutputError {
 
 /// The CSV header for a robot whose moving joints are `joints` (URDF names, chain order).
 pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {
-    let mut h = vec!["t".to_string(), "layer".into(), "extruding".into()];
+    let mut h = vec![
+        "t".to_string(),
+        "layer".into(),
+        "extruding".into(),
+        "contour".into(),
+    ];
     h.extend(joints.iter().cloned());
     h.extend(joints.iter().map(|j| format!("{j}_vel")));
     h.extend(["nozzle_x", "nozzle_y", "nozzle_z"].map(String::from));

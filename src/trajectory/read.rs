@@ -8,6 +8,9 @@ use nalgebra::{Point3, Vector3};
 use super::{MOVING_JOINTS, OutputError, Sample, header};
 use crate::kinematics::{BasePose, Joints};
 
+/// Columns before the joints: `t`, `layer`, `extruding`, `contour`.
+const PREFIX: usize = 4;
+
 /// A whole trajectory file in memory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
@@ -42,14 +45,14 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
         .iter()
         .map(str::to_string)
         .collect();
-    let width = 3 + 2 * MOVING_JOINTS + 3;
+    let width = PREFIX + 2 * MOVING_JOINTS + 3;
     if head.len() != width {
         return Err(format(
             1,
             format!("expected {width} columns, found {}", head.len()),
         ));
     }
-    let joint_names: [String; MOVING_JOINTS] = std::array::from_fn(|i| head[3 + i].clone());
+    let joint_names: [String; MOVING_JOINTS] = std::array::from_fn(|i| head[PREFIX + i].clone());
     let expected = header(&joint_names);
     if let Some((got, want)) = head.iter().zip(&expected).find(|(g, w)| g != w) {
         return Err(format(
@@ -96,9 +99,15 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
                 ));
             }
         };
-        let j0 = 3;
-        let v0 = 3 + MOVING_JOINTS;
-        let n0 = 3 + 2 * MOVING_JOINTS;
+        let contour = record[3].trim().parse::<u32>().map_err(|_| {
+            format(
+                line,
+                format!("`contour` is not a whole number: `{}`", &record[3]),
+            )
+        })?;
+        let j0 = PREFIX;
+        let v0 = PREFIX + MOVING_JOINTS;
+        let n0 = PREFIX + 2 * MOVING_JOINTS;
         let mut arm_q = Joints::zeros();
         let mut arm_v = Joints::zeros();
         for i in 0..6 {
@@ -109,6 +118,7 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
             t: num(0)?,
             layer,
             extruding,
+            contour,
             base: BasePose {
                 x: num(j0)?,
                 y: num(j0 + 1)?,

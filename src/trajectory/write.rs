@@ -65,7 +65,9 @@ impl<W: Write> SampleSink for CsvSink<W> {
         self.line
             .extend_from_slice(itoa::Buffer::new().format(s.layer).as_bytes());
         self.line
-            .extend_from_slice(if s.extruding { b",1" } else { b",0" });
+            .extend_from_slice(if s.extruding { b",1," } else { b",0," });
+        self.line
+            .extend_from_slice(itoa::Buffer::new().format(s.contour).as_bytes());
         for x in [s.base.x, s.base.y, s.base.theta] {
             self.float(x);
         }
