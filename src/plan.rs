@@ -42,6 +42,9 @@ pub struct PlanOptions {
     pub corner_radius: f64,
     /// Where the speed came from.
     pub speed_source: SpeedSource,
+    /// How far the nozzle rises above the layer to travel between contours (and comes down
+    /// from at the start of the print and rises to at its end), m.
+    pub hop: f64,
 }
 
 /// Where the nozzle speed came from.
@@ -67,6 +70,7 @@ impl PlanOptions {
             base_offset: robot.planning.base_offset,
             corner_radius: robot.process.corner_radius,
             speed_source: SpeedSource::Robot,
+            hop: robot.process.lead_lift,
         }
     }
 
@@ -120,6 +124,9 @@ impl PlanOptions {
         }
         if !(self.corner_radius >= 0.0 && self.corner_radius <= 0.5) {
             return bad("corner radius", self.corner_radius, "must be in [0, 0.5] m");
+        }
+        if !(self.hop >= 0.0 && self.hop <= 0.5) {
+            return bad("hop", self.hop, "must be in [0, 0.5] m");
         }
         if let Some(d) = self.base_offset
             && !(d > 0.0 && d < 5.0)
@@ -281,7 +288,7 @@ pub fn plan(
         speed: opts.speed,
         ramp: robot.process.layer_ramp,
         lead: 0.5 * opts.speed * robot.process.lead_time,
-        lift: robot.process.lead_lift,
+        lift: opts.hop,
     };
     // The base drives on an open wall's right. A lone open wall may be printed from either
     // end, which puts the base on either side: the drawn direction is tried first. (With

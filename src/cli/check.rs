@@ -36,6 +36,10 @@ pub struct ProcessArgs {
     /// the robot file's, 0.002].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub corner_radius: Option<f64>,
+    /// How far the nozzle rises above the layer to travel between contours, m [default: the
+    /// robot file's `lead_lift`, 0.02].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub hop: Option<f64>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -57,6 +61,7 @@ impl ProcessArgs {
             rate: self.rate.unwrap_or(d.rate),
             base_offset: self.base_offset.or(d.base_offset),
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
+            hop: self.hop.unwrap_or(d.hop),
         }
     }
 

@@ -260,21 +260,32 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.rate,
         s.speed
     );
+    let contours = match (s.contours, s.contour_closed) {
+        (1, true) => format!("contour {:.3} m (closed)", s.contour_length),
+        (1, false) => format!("contour {:.3} m (open)", s.contour_length),
+        (n, _) => format!("{n} contours {:.3} m", s.contour_length),
+    };
     let _ = writeln!(
         out,
-        "  base offset {:.3} m ({}), base path {:.3} m, contour {:.3} m ({}), class {}, corner \
-         deviation {:.2} mm",
+        "  base offset {:.3} m ({}), base path {:.3} m, {contours}, class {}, corner deviation \
+         {:.2} mm",
         s.base_offset,
         match s.base_offset_source {
             OffsetSource::Reach => "from the arm's reach",
             OffsetSource::Given => "given",
         },
         s.base_path_length,
-        s.contour_length,
-        if s.contour_closed { "closed" } else { "open" },
         s.ik_class,
         s.corner_deviation * 1e3
     );
+    if s.travel.moves > 0 {
+        let _ = writeln!(
+            out,
+            "  {} travel moves, {:.3} m in {:.1} s; flow off for {:.1} s between the first and \
+             last bead",
+            s.travel.moves, s.travel.distance, s.travel.time, s.extrusion_off_time
+        );
+    }
     let _ = writeln!(
         out,
         "  {:<24} {:>10} {:<11} where (nozzle position)",
