@@ -675,22 +675,24 @@ fn check_tip_position(ctx: &Context) -> CheckOutcome {
     t.outcome()
 }
 
-/// The collision checks of planning, replayed on the file's rows: arm, base, floor and the
-/// specimen as the file's own extruding rows lay it. The layer height is read off the file
-/// (layer 0's extruding tip height), since a bead's height is not a column.
-fn check_collisions(ctx: &Context) -> CheckOutcome {
-    let r = ctx.robot;
-    let mut z0: Vec<f64> = ctx
-        .samples
+/// The layer height a trajectory was planned with, read off its rows (a bead's height is not a
+/// column): the median nozzle height of layer 0's extruding rows, `fallback` if none extrudes.
+pub fn layer_height_of(samples: &[Sample], fallback: f64) -> f64 {
+    let mut z0: Vec<f64> = samples
         .iter()
         .filter(|s| s.extruding && s.layer == 0)
         .map(|s| s.nozzle.z)
         .collect();
     z0.sort_by(f64::total_cmp);
-    let layer_height = z0
-        .get(z0.len() / 2)
-        .copied()
-        .unwrap_or(r.process.layer_height);
+    z0.get(z0.len() / 2).copied().unwrap_or(fallback)
+}
+
+/// The collision checks of planning, replayed on the file's rows: arm, base, floor and the
+/// specimen as the file's own extruding rows lay it. The layer height is read off the file
+/// (layer 0's extruding tip height), since a bead's height is not a column.
+fn check_collisions(ctx: &Context) -> CheckOutcome {
+    let r = ctx.robot;
+    let layer_height = layer_height_of(ctx.samples, r.process.layer_height);
     let mut checker = CollisionChecker::new(
         &r.collision,
         &r.arm,

@@ -211,6 +211,9 @@ pub struct CollisionChecker<'a> {
     spec_lb: Vec<f64>,
     mins: [f64; 6],
     best: [Option<Best>; 6],
+    /// Per class, the smallest clearance known at the last sample checked (see
+    /// [`CollisionChecker::sample_clearances`]).
+    sample_mins: [f64; 6],
     clearances: Clearances,
     /// The nozzle is held above beads of layers below this one.
     layer: u32,
@@ -295,6 +298,7 @@ impl<'a> CollisionChecker<'a> {
             spec_lb: vec![f64::NEG_INFINITY; n],
             mins: [f64::INFINITY; 6],
             best: [None; 6],
+            sample_mins: [f64::INFINITY; 6],
             clearances: Clearances::default(),
             layer: 0,
             layer_height,
@@ -343,6 +347,22 @@ impl<'a> CollisionChecker<'a> {
         out
     }
 
+    /// Per class (in [`ClearanceClass::ALL`] order), the smallest clearance known at the last
+    /// sample checked and on the interval before it, m: for plots of the clearance over time.
+    ///
+    /// Where the checker ran an exact query it is the exact distance (a point found by halving
+    /// the interval from the previous sample included). Where a motion bound proved a query far
+    /// enough that the exact query was skipped, it is that lower bound instead: never more than
+    /// the true clearance, so the value is conservative, but it may be well below it (a body
+    /// half a metre away can show as a few centimetres past the threshold). The smallest value
+    /// over the samples is the class minimum of [`CollisionChecker::clearances`], which is exact.
+    ///
+    /// `f64::INFINITY` for a class with no query (no pair of it is checked). After a sample
+    /// that failed its check only the queries run before the failure are counted.
+    pub fn sample_clearances(&self) -> [f64; 6] {
+        self.sample_mins
+    }
+
     /// Consumes the checker, returning the minimum clearances.
     pub fn into_clearances(self) -> Clearances {
         self.clearances()
@@ -387,6 +407,7 @@ impl<'a> CollisionChecker<'a> {
             }
         }
         self.layer = below;
+        self.sample_mins = [f64::INFINITY; 6];
         std::mem::swap(&mut self.cur, &mut self.prev);
         place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
         let prev_cfg = self.prev_cfg.map(|(c, _)| c);
@@ -430,12 +451,15 @@ impl<'a> CollisionChecker<'a> {
                     self.halves[p.b],
                 ));
             }
-            self.pair_lb[k] = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
+            let d = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
+            self.pair_lb[k] = d;
+            self.note(p.class, d);
         }
         for b in 0..self.model.bodies.len() {
             let m = self.motion[b];
             let z = self.cur.aabbs[b].mins.z;
-            self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &cfg, &here)?;
+            let d = self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &cfg, &here)?;
+            self.note(ClearanceClass::Floor, d);
         }
         for b in 0..self.model.bodies.len() {
             let m = self.motion[b];
@@ -444,9 +468,19 @@ impl<'a> CollisionChecker<'a> {
                 lb = lb.min(aabb_gap(&self.cur.aabbs[b], ch));
             }
             let class = spec_class(self.model.bodies[b].side);
-            self.spec_lb[b] = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
+            let d = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
+            self.spec_lb[b] = d;
+            self.note(class, d);
         }
         Ok(())
+    }
+
+    /// Counts `d`, a clearance of `class` at the current sample (exact or a lower bound), in
+    /// [`CollisionChecker::sample_clearances`].
+    #[inline]
+    fn note(&mut self, class: ClearanceClass, d: f64) {
+        let m = &mut self.sample_mins[class.index()];
+        *m = m.min(d);
     }
 
     /// Exact query of `q` on the bodies placed in `at`, up to `cutoff`: `None` when the
@@ -685,6 +719,7 @@ impl<'a> CollisionChecker<'a> {
     /// the clearances are read).
     fn record(&mut self, q: Query, class: ClearanceClass, hit: &Hit, t: f64, here: &Here) {
         let i = class.index();
+        self.sample_mins[i] = self.sample_mins[i].min(hit.d);
         if hit.d < self.mins[i] {
             self.mins[i] = hit.d;
             self.best[i] = Some(Best {
