@@ -137,7 +137,120 @@ fn figures_hold_the_expected_series() {
             "elbow",
             "shoulder",
             "base clearance",
+            // A series and a threshold line per collision pair class, units on the axis.
+            "self (exact, or a lower bound)",
+            "arm–base (exact, or a lower bound)",
+            "arm–specimen (exact, or a lower bound)",
+            "base–specimen (exact, or a lower bound)",
+            "nozzle–layer (exact, or a lower bound)",
+            "floor (exact, or a lower bound)",
+            "self threshold 2.0 mm",
+            "arm–specimen threshold 20.0 mm",
+            "floor threshold 5.0 mm",
+            "clearance (mm)",
         ],
+    );
+}
+
+/// The report's clearance of a class, mm (`None` when the report has none).
+fn report_clearance(report: &serde_json::Value, key: &str) -> Option<f64> {
+    report
+        .pointer(&format!("/plan/clearances/{key}/value"))
+        .and_then(serde_json::Value::as_f64)
+        .map(|v| v * 1e3)
+}
+
+#[test]
+fn margins_show_each_pair_class_clearance_as_the_report_gives_it() {
+    // Two layers: the nozzle rides 10 mm over the layer below (nozzle–layer, threshold 3 mm)
+    // and 10 mm over the floor on layer 0 (floor, threshold 5 mm).
+    let s = Scratch::new();
+    bin()
+        .arg(CIRCLE)
+        .args(["--layers", "2", "--no-speed-search", "-q"])
+        .arg("-o")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(s.path("c.json"))
+        .arg("--plot")
+        .arg(s.path("plots"))
+        .assert()
+        .success();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("c.json")).unwrap()).unwrap();
+    let nozzle = report_clearance(&report, "nozzle_layer").unwrap();
+    let floor = report_clearance(&report, "floor").unwrap();
+    assert!(nozzle > 3.0 && nozzle < 12.0, "nozzle–layer {nozzle} mm");
+    assert!((floor - 10.0).abs() < 0.1, "floor {floor} mm");
+    // `plan --plot` records while planning; `plot` rebuilds the collision world from the file.
+    bin()
+        .args(["plot", "-q"])
+        .arg(s.path("c.csv"))
+        .arg("-o")
+        .arg(s.path("again"))
+        .assert()
+        .success();
+    for dir in ["plots", "again"] {
+        let texts = svg_texts(&s.path(&format!("{dir}/margins.svg")));
+        for (class, key) in [
+            ("self", "self"),
+            ("arm–base", "arm_base"),
+            ("arm–specimen", "arm_specimen"),
+            ("base–specimen", "base_specimen"),
+            ("nozzle–layer", "nozzle_layer"),
+            ("floor", "floor"),
+        ] {
+            let want = format!(
+                "{class} clearance: smallest {:.1} mm",
+                report_clearance(&report, key).unwrap()
+            );
+            assert!(
+                texts.iter().any(|t| t.trim().starts_with(&want)),
+                "{dir}: no `{want}` among {texts:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn recorded_clearance_minimum_is_the_plans_and_lower_bounds_elsewhere() {
+    use pwm_plan::collision::ClearanceClass;
+    use pwm_plan::plan::{PlanOptions, plan};
+    use pwm_plan::plot::Tee;
+
+    let robot = Robot::builtin().unwrap();
+    let drawing = pwm_plan::specimen::read_svg_file(Path::new(CIRCLE)).unwrap();
+    let opts = PlanOptions::defaults(&robot, 2);
+    let mut rec = recorder(&robot, None, Some(opts.layer_height));
+    let mut samples: Vec<Sample> = Vec::new();
+    let summary = plan(&drawing, &robot, &opts, &mut Tee(&mut samples, &mut rec)).unwrap();
+    let r = rec.finish().unwrap();
+    assert!(r.collision.is_none());
+    for class in ClearanceClass::ALL {
+        let want = summary.clearances.get(class).as_ref().unwrap().value;
+        let (lo, _) = r.range(Channel::Clearance(class));
+        // The smallest value of the series is the plan's (exact) minimum: every other sample's
+        // value is exact or a lower bound above it.
+        assert!(
+            (lo - want).abs() < 1e-12,
+            "{class}: series {lo}, plan {want}"
+        );
+        assert_eq!(
+            r.clearances.as_ref().unwrap().get(class),
+            summary.clearances.get(class)
+        );
+    }
+    // Without collisions replayed, no clearance series.
+    let mut bare = recorder(&robot, None, None);
+    for s in &samples {
+        bare.push(s).unwrap();
+    }
+    let bare = bare.finish().unwrap();
+    assert!(bare.clearances.is_none());
+    assert!(
+        bare.range(Channel::Clearance(ClearanceClass::Floor))
+            .0
+            .is_infinite()
     );
 }
 
@@ -187,7 +300,13 @@ fn plot_command_draws_a_trajectory_file() {
     assert!(top.iter().any(|t| t.contains("nozzle path")));
     assert!(!top.iter().any(|t| t.contains("worst")));
     let margins = svg_texts(&bare.join("margins.svg"));
-    assert!(!margins.iter().any(|t| t.contains("base clearance")));
+    assert!(!margins.iter().any(|t| t.contains("base footprint")));
+    // The collision clearances need no drawing: the file's extruding rows lay the specimen.
+    assert!(
+        margins
+            .iter()
+            .any(|t| t.contains("base–specimen clearance: smallest"))
+    );
 }
 
 #[test]
@@ -260,7 +379,7 @@ fn sample(i: usize, q2_vel: f64) -> Sample {
 #[test]
 fn recorder_keeps_a_one_sample_peak_in_bounded_memory() {
     let robot = Robot::builtin().unwrap();
-    let mut rec = recorder(&robot, None);
+    let mut rec = recorder(&robot, None, None);
     let n = 100_003;
     for i in 0..n {
         let v = if i == 77_777 { 2.5 } else { 0.01 };
@@ -365,4 +484,73 @@ fn simulate_plot_draws_the_simulated_execution() {
     assert!(deposition.iter().any(|t| t.contains("layer 0: max")));
     png_info(&dir.join("sim-paths.png"));
     png_info(&dir.join("sim-deposition.png"));
+}
+
+#[test]
+fn a_collision_stops_the_clearance_series_and_is_named_in_the_margins_title() {
+    use pwm_plan::collision::{ClearanceClass, CollisionChecker};
+    use pwm_plan::plan::{PlanOptions, plan};
+    use pwm_plan::plot::{PlotContext, write_plots};
+
+    // A straight 1.5 m wall printed beside a 0.6 m wall already standing on the same line:
+    // the wrist runs through the standing wall's top layers (as in tests/collision.rs).
+    let s = Scratch::new();
+    let svg = s.write(
+        "line.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="1700mm" height="400mm" viewBox="0 0 1700 400"><line x1="100" y1="200" x2="1600" y2="200" stroke="black"/></svg>"#,
+    );
+    let robot = Robot::builtin().unwrap();
+    let opts = PlanOptions::defaults(&robot, 1);
+    let mut samples: Vec<Sample> = Vec::new();
+    plan(
+        &pwm_plan::specimen::read_svg_file(&svg).unwrap(),
+        &robot,
+        &opts,
+        &mut samples,
+    )
+    .unwrap();
+    let mut wall = Vec::new();
+    for k in 0..60u32 {
+        let z = (k + 1) as f64 * 0.01;
+        wall.push((Point3::new(0.1, -0.2, z), k, false));
+        wall.push((Point3::new(0.1, -0.2, z), k, true));
+        wall.push((Point3::new(1.6, -0.2, z), k, true));
+    }
+    let mut checker = CollisionChecker::new(
+        &robot.collision,
+        &robot.arm,
+        robot.base.link_height,
+        robot.process.bead_width,
+        opts.layer_height,
+    );
+    checker.preload(&wall);
+    let mut rec = recorder(&robot, None, None).with_collisions(checker);
+    for x in &samples {
+        rec.push(x).unwrap();
+    }
+    let r = rec.finish().unwrap();
+    let hit = r.collision.clone().expect("the wall is hit");
+    assert!(hit.detail.starts_with("arm–specimen"), "{}", hit.detail);
+    let series = r.series(Channel::Clearance(ClearanceClass::ArmSpecimen));
+    assert!(series.iter().any(|(t, v)| *t <= hit.t && v.is_finite()));
+    // Nothing after the collision: the checker's bounds are not defined past it.
+    for class in ClearanceClass::ALL {
+        let late = r.series(Channel::Clearance(class));
+        assert!(
+            late.iter().all(|(t, v)| *t <= hit.t + 0.02 || v.is_nan()),
+            "{class}"
+        );
+    }
+    let ctx = PlotContext {
+        robot: &robot,
+        joint_names: &robot.joint_names,
+        specimen: "line".into(),
+        contour: None,
+        worst: Vec::new(),
+        markers: Vec::new(),
+    };
+    write_plots(&r, &ctx, &s.path("plots")).unwrap();
+    let texts = svg_texts(&s.path("plots/margins.svg"));
+    let want = format!("collision at {:.2} s", hit.t);
+    assert!(texts.iter().any(|t| t.contains(&want)), "{texts:?}");
 }

@@ -159,7 +159,10 @@ impl PlanJob {
         let time = travel * options.layers as f64 / options.speed + 2.0 * robot.process.lead_time;
         let expected = (time * options.rate) as u64 + 1;
         let progress = Progress::new(expected, "planning", quiet);
-        let mut rec = record.then(|| recorder(&robot, contour.as_ref()));
+        // The recorder replays the collision checks to plot each pair class's clearance (the
+        // planner's own checker is internal to `plan`).
+        let mut rec =
+            record.then(|| recorder(&robot, contour.as_ref(), Some(options.layer_height)));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = {
             let mut tee;

@@ -12,6 +12,7 @@ use crate::progress::{Counted, Progress};
 use crate::simulate::read_markers;
 use crate::specimen::read_svg_file;
 use crate::trajectory::{SampleSink, read_trajectory};
+use crate::verify::layer_height_of;
 
 /// Raw arguments of the plot command.
 #[derive(Debug, Args)]
@@ -105,7 +106,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     };
 
     let progress = Progress::new(trajectory.samples.len() as u64, "recording", raw.quiet);
-    let mut rec = recorder(&robot, contour);
+    // The collision checks are replayed as `verify` does, the layer height read off the file.
+    let layer_height = layer_height_of(&trajectory.samples, robot.process.layer_height);
+    let mut rec = recorder(&robot, contour, Some(layer_height));
     {
         let mut counted = Counted::new(&mut rec, &progress);
         for s in &trajectory.samples {

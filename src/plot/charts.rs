@@ -7,6 +7,7 @@ use plotters::prelude::*;
 use super::PlotContext;
 use super::figure::{Figure, Line, Medium, PALETTE, Panel, titled};
 use super::record::{Channel, Recording};
+use crate::collision::ClearanceClass;
 
 /// A grid of panels under one title.
 pub(super) struct Grid {
@@ -46,7 +47,7 @@ fn t_range(rec: &Recording) -> (f64, f64) {
     (0.0, rec.duration.max(1e-3))
 }
 
-/// One quantity's line, in a panel's unit.
+/// One quantity's line, in a panel's unit; samples where it was not measured are left out.
 fn line(rec: &Recording, channel: Channel, label: String, color: RGBColor, scale: f64) -> Line {
     Line {
         label,
@@ -54,6 +55,7 @@ fn line(rec: &Recording, channel: Channel, label: String, color: RGBColor, scale
         points: rec
             .series(channel)
             .into_iter()
+            .filter(|(_, v)| v.is_finite())
             .map(|(t, v)| (t, v * scale))
             .collect(),
     }
@@ -82,6 +84,7 @@ pub(super) fn joint_positions(rec: &Recording, ctx: &PlotContext) -> Grid {
                 )],
                 allowed: (lo, hi),
                 forbidden_label: "beyond the limits",
+                threshold: None,
                 y_range: Panel::fit(data, &[lo, hi]),
             }
         })
@@ -116,6 +119,7 @@ fn rate_panel(
         lines: vec![line(rec, channel, name.to_string(), color, 1.0)],
         allowed: (-limit, limit),
         forbidden_label: "beyond the limit",
+        threshold: None,
         y_range: Panel::fit((-half, half), &[]),
     }
 }
@@ -265,9 +269,57 @@ fn margin_specs(rec: &Recording, ctx: &PlotContext) -> Vec<MarginSpec> {
     specs
 }
 
-/// Margins over time: manipulability, the distance to each singularity and the clearances.
+/// One collision pair class's clearance over time, in mm, with its threshold from the robot
+/// file's `[collision]` table as a dashed line and the region below it shaded.
+fn clearance_panel(rec: &Recording, ctx: &PlotContext, class: ClearanceClass, k: usize) -> Panel {
+    let threshold = ctx.robot.collision.params.threshold(class);
+    let channel = Channel::Clearance(class);
+    let extreme = rec.clearances.as_ref().and_then(|c| c.get(class).as_ref());
+    let (lo, hi) = rec.range(channel);
+    let caption = match extreme {
+        Some(e) => format!(
+            "{class} clearance: smallest {:.1} mm ({} – {}, {:.1} s)",
+            e.value * 1e3,
+            e.bodies[0],
+            e.bodies[1],
+            e.t
+        ),
+        None => format!("{class} clearance: none measured (no such pair, or none in reach)"),
+    };
+    // Room at the top for the three-line legend; with no data, the threshold and below.
+    let (lo, hi) = if lo.is_finite() {
+        (lo.min(threshold) * 1e3, hi.max(threshold) * 1e3)
+    } else {
+        (0.0, 2e3 * threshold)
+    };
+    let span = (hi - lo).max(1e-6);
+    Panel {
+        caption,
+        y_label: "clearance (mm)".into(),
+        lines: vec![line(
+            rec,
+            channel,
+            format!("{class} (exact, or a lower bound)"),
+            // Not the last colour: it is the threshold's red.
+            PALETTE[k % (PALETTE.len() - 1)],
+            1e3,
+        )],
+        allowed: (threshold * 1e3, f64::INFINITY),
+        forbidden_label: "below the threshold",
+        threshold: Some((
+            threshold * 1e3,
+            format!("{class} threshold {:.1} mm", threshold * 1e3),
+        )),
+        y_range: (lo - 0.06 * span, hi + 0.5 * span),
+    }
+}
+
+/// Margins over time: manipulability, the distance to each singularity and the clearances
+/// (the base footprint's to the bead; with collisions replayed, each pair class's).
 pub(super) fn margins(rec: &Recording, ctx: &PlotContext) -> Grid {
-    let panels = margin_specs(rec, ctx)
+    let specs = margin_specs(rec, ctx);
+    let first = specs.len();
+    let mut panels: Vec<Panel> = specs
         .into_iter()
         .enumerate()
         .map(|(k, m)| {
@@ -300,12 +352,25 @@ pub(super) fn margins(rec: &Recording, ctx: &PlotContext) -> Grid {
                 } else {
                     "singular"
                 },
+                threshold: None,
                 y_range: Panel::fit((lo * m.scale, hi * m.scale), &[floor * m.scale]),
             }
         })
         .collect();
+    if rec.clearances.is_some() {
+        for (k, class) in ClearanceClass::ALL.into_iter().enumerate() {
+            panels.push(clearance_panel(rec, ctx, class, first + k));
+        }
+    }
+    let title = match &rec.collision {
+        Some(c) => format!(
+            "margins (collision at {:.2} s: no clearance drawn after it)",
+            c.t
+        ),
+        None => "margins".into(),
+    };
     Grid {
-        title: ctx.title("margins"),
+        title: ctx.title(&title),
         panels,
         columns: 2,
         t_range: t_range(rec),

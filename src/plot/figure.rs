@@ -242,6 +242,9 @@ pub(super) struct Panel {
     pub allowed: (f64, f64),
     /// Legend text of the shaded region.
     pub forbidden_label: &'static str,
+    /// A threshold drawn as a dashed line across the chart, in the panel's unit, with its
+    /// legend text.
+    pub threshold: Option<(f64, String)>,
     /// Y range shown.
     pub y_range: (f64, f64),
 }
@@ -334,6 +337,27 @@ impl Panel {
                 .label(self.forbidden_label)
                 .legend(|(x, y)| {
                     Rectangle::new([(x, y - 6), (x + 20, y + 6)], FORBIDDEN.mix(0.3).filled())
+                });
+        }
+        if let Some((v, label)) = &self.threshold
+            && (y0..=y1).contains(v)
+        {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(t_range.0, *v), (t_range.1, *v)],
+                    10,
+                    6,
+                    FORBIDDEN.stroke_width(2),
+                ))
+                .drawn()?
+                .label(label)
+                .legend(|(x, y)| {
+                    plotters::element::DashedPathElement::new(
+                        [(x, y), (x + 20, y)],
+                        7,
+                        4,
+                        FORBIDDEN.stroke_width(2),
+                    )
                 });
         }
         for line in &self.lines {

@@ -20,7 +20,7 @@ mod record;
 mod simulation;
 mod top_view;
 
-pub use record::{BUCKETS, Channel, PathPoint, Recorder, Recording, Tee};
+pub use record::{BUCKETS, Channel, CollisionNote, PathPoint, Recorder, Recording, Tee};
 pub use simulation::{SIM_FIGURES, write_simulation_plots};
 
 use std::path::{Path, PathBuf};
@@ -29,6 +29,7 @@ use serde_json::Value;
 use thiserror::Error;
 
 use crate::checks::Clearance2d;
+use crate::collision::CollisionChecker;
 use crate::robot::Robot;
 use crate::specimen::Contour;
 use crate::trajectory::OutputError;
@@ -105,8 +106,14 @@ impl PlotContext<'_> {
 }
 
 /// A recorder for a plan of `robot`; with the specimen's contour, the base footprint's
-/// clearance to the bead is measured as the planner does.
-pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a> {
+/// clearance to the bead is measured as the planner does. With the plan's `layer_height`, the
+/// collision clearance of every pair class is recorded too: the planner's collision checks are
+/// replayed on the samples (arm, base, floor, and the specimen as the extruding samples lay it).
+pub fn recorder<'a>(
+    robot: &'a Robot,
+    contour: Option<&Contour>,
+    layer_height: Option<f64>,
+) -> Recorder<'a> {
     let clearance = contour.map(|c| {
         Clearance2d::new(
             &c.points,
@@ -116,7 +123,17 @@ pub fn recorder<'a>(robot: &'a Robot, contour: Option<&Contour>) -> Recorder<'a>
             robot.base.width,
         )
     });
-    Recorder::new(&robot.arm, clearance, robot.base.length)
+    let rec = Recorder::new(&robot.arm, clearance, robot.base.length);
+    match layer_height {
+        Some(h) => rec.with_collisions(CollisionChecker::new(
+            &robot.collision,
+            &robot.arm,
+            robot.base.link_height,
+            robot.process.bead_width,
+            h,
+        )),
+        None => rec,
+    }
 }
 
 /// File stems of the figures, in the order they are written.

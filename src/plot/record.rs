@@ -9,6 +9,7 @@
 use nalgebra::Point2;
 
 use crate::checks::Clearance2d;
+use crate::collision::{ClearanceClass, Clearances, CollisionChecker};
 use crate::kinematics::{Arm, BasePose};
 use crate::trajectory::{OutputError, Sample, SampleSink};
 
@@ -41,10 +42,14 @@ pub enum Channel {
     Shoulder,
     /// Gap between the base footprint and the bead's edge, m (only with a specimen).
     BaseClearance,
+    /// Smallest collision clearance of a pair class, m (only with collisions replayed; see
+    /// [`Recorder::with_collisions`]). Exact where the checker measured it, elsewhere the
+    /// checker's lower bound: conservative, never above the true clearance.
+    Clearance(ClearanceClass),
 }
 
 /// Number of channels.
-pub const CHANNELS: usize = 29;
+pub const CHANNELS: usize = 35;
 
 impl Channel {
     /// Index into a bucket's arrays.
@@ -60,6 +65,7 @@ impl Channel {
             Channel::Shoulder => 21,
             Channel::BaseClearance => 22,
             Channel::JointAcceleration(i) => 23 + i,
+            Channel::Clearance(c) => 29 + c.index(),
         }
     }
 }
@@ -85,11 +91,12 @@ impl Bucket {
 
     fn absorb(&mut self, other: &Bucket) {
         for c in 0..CHANNELS {
-            if other.min[c] < self.min[c] {
+            // A channel missing (NaN) where the bucket starts takes the other's values.
+            if other.min[c] < self.min[c] || self.min[c].is_nan() {
                 self.min[c] = other.min[c];
                 self.min_t[c] = other.min_t[c];
             }
-            if other.max[c] > self.max[c] {
+            if other.max[c] > self.max[c] || self.max[c].is_nan() {
                 self.max[c] = other.max[c];
                 self.max_t[c] = other.max_t[c];
             }
@@ -127,6 +134,21 @@ pub struct Recording {
     pub samples: usize,
     /// Whether [`Channel::BaseClearance`] was measured (a specimen was given).
     pub has_clearance: bool,
+    /// The collision replay's class minima (exact, as the planner reports them), when
+    /// collisions were replayed: the [`Channel::Clearance`] channels were measured.
+    pub clearances: Option<Clearances>,
+    /// The first collision the replay found, when it found one: the clearances are not
+    /// recorded after it (the checker's bounds are not defined past a collision).
+    pub collision: Option<CollisionNote>,
+}
+
+/// A collision found while recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CollisionNote {
+    /// When, s.
+    pub t: f64,
+    /// The checker's message.
+    pub detail: String,
 }
 
 impl Recording {
@@ -176,6 +198,10 @@ impl Recording {
 pub struct Recorder<'a> {
     arm: &'a Arm,
     clearance: Option<Clearance2d>,
+    collisions: Option<CollisionChecker<'a>>,
+    /// The collision clearances of `current` (NaN where not measured).
+    current_clear: [f64; 6],
+    collision: Option<CollisionNote>,
     footprint_spacing: f64,
     buckets: Vec<Bucket>,
     /// Samples per bucket (a power of two).
@@ -203,6 +229,9 @@ impl<'a> Recorder<'a> {
         Recorder {
             arm,
             clearance,
+            collisions: None,
+            current_clear: [f64::NAN; 6],
+            collision: None,
             footprint_spacing,
             buckets: Vec::with_capacity(BUCKETS),
             width: 1,
@@ -218,6 +247,15 @@ impl<'a> Recorder<'a> {
             last: None,
             samples: 0,
         }
+    }
+
+    /// Also records the minimum clearance of each collision pair class over time, by running
+    /// `checker` (a fresh one, for the plan's robot, bead and layer height) on every sample, as
+    /// `verify` replays collisions. A skipped exact query counts with the checker's lower
+    /// bound (see [`CollisionChecker::sample_clearances`]), so the series is conservative.
+    pub fn with_collisions(mut self, checker: CollisionChecker<'a>) -> Self {
+        self.collisions = Some(checker);
+        self
     }
 
     /// The recording. `None` if no sample was recorded.
@@ -242,6 +280,8 @@ impl<'a> Recorder<'a> {
             duration: cur.t,
             samples: self.samples,
             has_clearance: self.clearance.is_some(),
+            clearances: self.collisions.as_ref().map(CollisionChecker::clearances),
+            collision: self.collision,
         })
     }
 
@@ -295,6 +335,9 @@ impl<'a> Recorder<'a> {
             Some(c) => c.clearance(&s.base).0,
             None => f64::NAN,
         };
+        for class in ClearanceClass::ALL {
+            v[Channel::Clearance(class).index()] = self.current_clear[class.index()];
+        }
         v
     }
 
@@ -343,6 +386,23 @@ impl SampleSink for Recorder<'_> {
             self.before = Some(cur);
         }
         self.current = Some(*s);
+        if self.collision.is_none()
+            && let Some(checker) = &mut self.collisions
+        {
+            let result = checker.check(s, self.samples, 0.0);
+            // A class with no query (infinite) has no series.
+            self.current_clear = checker
+                .sample_clearances()
+                .map(|d| if d.is_finite() { d } else { f64::NAN });
+            if let Err(v) = result {
+                self.collision = Some(CollisionNote {
+                    t: v.at.t,
+                    detail: v.detail,
+                });
+            }
+        } else {
+            self.current_clear = [f64::NAN; 6];
+        }
         let prev = self.last;
         let point = PathPoint {
             t: s.t,
