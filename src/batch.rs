@@ -546,13 +546,29 @@ pub fn run_batch(
     options: &PlanOptions,
     opts: &BatchOptions,
 ) -> Result<Vec<SpecimenResult>, rayon::ThreadPoolBuildError> {
+    run_batch_with(paths, robot, options, opts, &|_| {})
+}
+
+/// As [`run_batch`], calling `done` on the worker thread as each specimen finishes (passed,
+/// failed or panicked), in whatever order they finish: for a progress bar.
+pub fn run_batch_with(
+    paths: &[PathBuf],
+    robot: &Robot,
+    options: &PlanOptions,
+    opts: &BatchOptions,
+    done: &(dyn Fn(&SpecimenResult) + Sync),
+) -> Result<Vec<SpecimenResult>, rayon::ThreadPoolBuildError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs)
         .build()?;
     Ok(pool.install(|| {
         paths
             .par_iter()
-            .map(|p| plan_one(p, robot, options, opts))
+            .map(|p| {
+                let r = plan_one(p, robot, options, opts);
+                done(&r);
+                r
+            })
             .collect()
     }))
 }

@@ -554,3 +554,73 @@ fn a_collision_stops_the_clearance_series_and_is_named_in_the_margins_title() {
     let want = format!("collision at {:.2} s", hit.t);
     assert!(texts.iter().any(|t| t.contains(&want)), "{texts:?}");
 }
+
+// Progress: the bars of batches and simulations are ticked by the work itself; here they are
+// hidden (no terminal), and only the counts are checked.
+
+#[test]
+fn batch_ticks_its_bar_once_per_specimen_from_the_workers() {
+    use pwm_plan::batch::{BatchOptions, run_batch_with};
+    use pwm_plan::plan::PlanOptions;
+    use pwm_plan::progress::Progress;
+
+    let s = Scratch::new();
+    // Unreadable specimens fail fast, and still count as done.
+    let paths: Vec<_> = (0..5)
+        .map(|i| s.write(&format!("bad{i}.svg"), "not an svg"))
+        .collect();
+    let robot = Robot::builtin().unwrap();
+    let progress = Progress::counting(paths.len() as u64, "planning", "specimens", true);
+    assert!(!progress.is_visible());
+    let tick = |_: &pwm_plan::batch::SpecimenResult| progress.inc(1);
+    let opts = BatchOptions {
+        jobs: 2,
+        hints: false,
+        out_dir: None,
+    };
+    let results = run_batch_with(
+        &paths,
+        &robot,
+        &PlanOptions::defaults(&robot, 1),
+        &opts,
+        &tick,
+    )
+    .unwrap();
+    assert_eq!(results.len(), 5);
+    assert_eq!((progress.position(), progress.length()), (5, 5));
+}
+
+#[test]
+fn simulation_reports_every_step_and_is_unchanged_by_it() {
+    use pwm_plan::simulate::synthetic::RectanglePlan;
+    use pwm_plan::simulate::{SimConfig, auto_markers, simulate, simulate_with};
+
+    let plan = RectanglePlan {
+        length: 0.6,
+        width: 0.3,
+        speed: 0.2,
+        layers: 1,
+        ..RectanglePlan::default()
+    }
+    .samples();
+    let cfg = SimConfig::default();
+    let markers = auto_markers(&plan, &cfg);
+    let mut calls = 0usize;
+    let mut last = (0, 0);
+    let out = simulate_with(&plan, &markers, &cfg, &mut |done, total| {
+        calls += 1;
+        assert_eq!(done, calls);
+        last = (done, total);
+    })
+    .unwrap();
+    assert!(calls > 0);
+    assert_eq!(last, (calls, calls));
+    // About the plan's span at the simulator's step.
+    let span = plan.last().unwrap().t - plan[0].t;
+    assert!(
+        (calls as f64 * cfg.dt() - span).abs() <= 0.05 * span + 2.0 * cfg.dt(),
+        "{calls} steps for {span} s"
+    );
+    let plain = simulate(&plan, &markers, &cfg).unwrap();
+    assert_eq!(out.metrics, plain.metrics);
+}

@@ -8,7 +8,7 @@ use clap::Args;
 
 use super::Failure;
 use super::check::ProcessArgs;
-use crate::batch::{BatchOptions, Outcome, Shard, check_outputs, expand, run_batch, shard};
+use crate::batch::{BatchOptions, Outcome, Shard, check_outputs, expand, run_batch_with, shard};
 use crate::error::exit_code;
 use crate::trajectory::{AtomicFile, same_file};
 
@@ -95,12 +95,11 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         hints: raw.hints,
         out_dir: raw.out_dir.clone(),
     };
-    // `run_batch` has no per-specimen hook yet: a spinner with the elapsed time on a terminal.
-    let progress = crate::progress::Progress::spinner(
-        &format!("planning {} specimens", paths.len()),
-        raw.quiet,
-    );
-    let results = run_batch(&paths, &robot, &options, &opts).map_err(|e| Failure {
+    // One step per specimen, ticked by the worker that finished it.
+    let progress =
+        crate::progress::Progress::counting(paths.len() as u64, "planning", "specimens", raw.quiet);
+    let tick = |_: &crate::batch::SpecimenResult| progress.inc(1);
+    let results = run_batch_with(&paths, &robot, &options, &opts, &tick).map_err(|e| Failure {
         code: exit_code::INTERNAL,
         message: format!("cannot start the worker threads: {e}"),
     })?;

@@ -113,8 +113,30 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         })?,
         None => simulate::auto_markers(&plan, &cfg),
     };
-    let progress = Progress::spinner("simulating", args.quiet);
-    let outcome = simulate::simulate(&plan, &markers, &cfg).map_err(sim_error)?;
+    // A bar over simulated time: its length, estimated from the plan's span, is set exactly
+    // by the first step.
+    let span = match (plan.first(), plan.last()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    let progress = Progress::simulated_time(
+        (span / cfg.dt()).max(0.0) as u64 + 1,
+        cfg.dt(),
+        "simulating",
+        args.quiet,
+    );
+    let mut last = 0;
+    let mut step = |done: usize, total: usize| {
+        if done == 1 {
+            progress.set_length(total as u64);
+        }
+        // The bar is cheap, but a simulator step is cheaper still at high rates: every 64th.
+        if done % 64 == 0 || done == total {
+            progress.inc((done - last) as u64);
+            last = done;
+        }
+    };
+    let outcome = simulate::simulate_with(&plan, &markers, &cfg, &mut step).map_err(sim_error)?;
     progress.finish();
     let write = |path: &PathBuf, bytes: Vec<u8>| -> Result<(), Failure> {
         AtomicFile::write_all(path, &bytes).map_err(|e| Failure::from(crate::Error::from(e)))

@@ -459,6 +459,17 @@ pub fn simulate(
     markers: &[Marker],
     cfg: &SimConfig,
 ) -> Result<SimOutcome, SimError> {
+    simulate_with(plan, markers, cfg, &mut |_, _| {})
+}
+
+/// As [`simulate`], calling `step(done, total)` after each simulator step (of
+/// [`SimConfig::dt`]), for a progress bar. The result does not depend on it.
+pub fn simulate_with(
+    plan: &[PlannedSample],
+    markers: &[Marker],
+    cfg: &SimConfig,
+    step: &mut dyn FnMut(usize, usize),
+) -> Result<SimOutcome, SimError> {
     cfg.validate()?;
     check_plan(plan)?;
     if let Some(m) = markers
@@ -677,6 +688,7 @@ pub fn simulate(
         ekf.predict(&u, dt);
         sum_u.push(sum_u[k] + u * dt);
         u_prev = u;
+        step(k + 1, steps);
     }
     if let Some(s) = blind_since {
         blind.push((s, rf.t[steps - 1]));
