@@ -163,7 +163,10 @@ impl PlanJob {
             + 2.0 * passes as f64 * robot.process.lead_time;
         let expected = (time * options.rate) as u64 + 1;
         let progress = Progress::new(expected, "planning", quiet);
-        let mut rec = record.then(|| recorder(&robot, Some(&footprint)));
+        // The recorder replays the collision checks to plot each pair class's clearance (the
+        // planner's own checker is internal to `plan`).
+        let mut rec = record
+            .then(|| recorder(&robot, Some(&footprint), Some(options.layer_height)));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = {
             let mut tee;
