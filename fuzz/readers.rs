@@ -79,7 +79,9 @@ fn main() {
                     if accepted_svg % 100 == 0 {
                         let mut opts = PlanOptions::defaults(&robot, 1);
                         opts.rate = 10.0;
-                        planned[usize::from(plan(&drawing.into(), &robot, &opts, &mut ()).is_err())] += 1;
+                        planned[usize::from(
+                            plan(&drawing.into(), &robot, &opts, &mut ()).is_err(),
+                        )] += 1;
                     }
                     true
                 }

@@ -404,7 +404,11 @@ impl Ring {
     }
 
     /// The base path and synchronisation map of one of the contours the ring runs around.
-    pub fn follow(&self, contour: &Contour, params: BasePathParams) -> Result<BasePath, BasePathError> {
+    pub fn follow(
+        &self,
+        contour: &Contour,
+        params: BasePathParams,
+    ) -> Result<BasePath, BasePathError> {
         BasePath::on_ring(contour, self, params)
     }
 
@@ -439,7 +443,12 @@ impl Ring {
 
     /// The point at unwrapped arc length `sigma`.
     fn point(&self, sigma: f64) -> Point2<f64> {
-        spline(&self.points, &self.cum, sigma.rem_euclid(self.length()), true)
+        spline(
+            &self.points,
+            &self.cum,
+            sigma.rem_euclid(self.length()),
+            true,
+        )
     }
 
     /// The (averaged) tangent heading at unwrapped arc length `sigma`, unwrapped: 2π more
@@ -447,8 +456,7 @@ impl Ring {
     fn heading(&self, sigma: f64) -> f64 {
         let len = self.length();
         let laps = (sigma / len).floor();
-        self.heading.at(sigma - laps * len, TRAVEL_HEADING_WINDOW)
-            + laps * std::f64::consts::TAU
+        self.heading.at(sigma - laps * len, TRAVEL_HEADING_WINDOW) + laps * std::f64::consts::TAU
     }
 
     /// The move from pose `a` to pose `b` the short way round the ring.

@@ -211,7 +211,9 @@ impl Clearance2d {
         let mut lines = Vec::new();
         for c in contours {
             let mut points = c.points.clone();
-            if c.closed && let Some(&first) = points.first() {
+            if c.closed
+                && let Some(&first) = points.first()
+            {
                 points.push(first);
             }
             lines.extend(

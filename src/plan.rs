@@ -440,7 +440,10 @@ impl Job {
 
     /// The blended contours as polylines: the walls the base must keep clear of.
     fn footprint(&self, radius: f64) -> Vec<Contour> {
-        self.blended(radius).iter().map(BlendedContour::flatten).collect()
+        self.blended(radius)
+            .iter()
+            .map(BlendedContour::flatten)
+            .collect()
     }
 }
 
@@ -784,7 +787,8 @@ fn choose_base_path(
                 continue;
             }
             ring_seen.push(length);
-            let nozzle = NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
+            let nozzle =
+                NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
             let dry = Timeline::new(
                 nozzle.clone(),
                 base.clone(),

@@ -169,7 +169,6 @@ pub struct Context<'a> {
     pub along: Vec<f64>,
     /// The specimen's contours, when given.
     pub contours: Option<Vec<Contour>>,
-
 }
 
 impl Context<'_> {
@@ -746,12 +745,7 @@ fn check_base_clearance(ctx: &Context) -> CheckOutcome {
         };
     };
     let r = ctx.robot;
-    let clearance = Clearance2d::new(
-        contours,
-        r.process.bead_width,
-        r.base.length,
-        r.base.width,
-    );
+    let clearance = Clearance2d::new(contours, r.process.bead_width, r.base.length, r.base.width);
     let min = r.planning.base_clearance;
     let mut t = Tally::new("base clearance", "m", false);
     for (i, s) in ctx.samples.iter().enumerate() {

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use std::path::Path;
 
 const H: f64 = 0.01;
 
@@ -18,8 +19,8 @@ fn paper_polyline() -> Vec<[f64; 2]> {
 
 /// What every successful plan must satisfy, checked from the CSV.
 struct Expect<'a> {
-    polyline: &'a [[f64; 2]],
-    closed: bool,
+    /// The drawing's contours (points, closed), in the order of the `contour` column.
+    walls: &'a [(&'a [[f64; 2]], bool)],
     layers: u32,
     speed: f64,
 }
@@ -52,38 +53,32 @@ fn check_plan(csv: &Csv, e: &Expect) {
         "replayed tip is {worst} m from the nozzle columns"
     );
 
-    // Nozzle on the drawing's centreline while extruding.
+    // Nozzle on the centreline of the drawing's contour the row names, while extruding.
+    let contour = csv.col("contour");
     for i in 0..n {
         if extruding[i] == 1.0 {
-            let d = dist_to_polyline([nx[i], ny[i]], e.polyline, e.closed);
+            let (poly, closed) = e.walls[contour[i] as usize];
+            let d = dist_to_polyline([nx[i], ny[i]], poly, closed);
             assert!(d < 1e-3, "row {i}: nozzle {d} m off the centreline");
         }
     }
 
-    // Every layer covers its whole contour: every centimetre of the drawing has a nozzle point.
-    let mut probes = Vec::new();
-    let m = e.polyline.len();
-    let segs = if e.closed { m } else { m - 1 };
-    for i in 0..segs {
-        let (a, b) = (e.polyline[i], e.polyline[(i + 1) % m]);
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let k = (len / 0.01).ceil() as usize;
-        for j in 0..=k {
-            let f = j as f64 / k as f64;
-            probes.push([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]);
-        }
-    }
-    for l in 0..e.layers {
-        let pts: Vec<[f64; 2]> = (0..n)
-            .filter(|&i| layer[i] == l as f64 && extruding[i] == 1.0)
-            .map(|i| [nx[i], ny[i]])
-            .collect();
-        for p in &probes {
-            let d = pts
-                .iter()
-                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
-                .fold(f64::INFINITY, f64::min);
-            assert!(d < 2e-3, "layer {l} misses the contour at {p:?} by {d} m");
+    // Every layer covers each whole contour: every centimetre of it has a nozzle point.
+    for (c, &(poly, closed)) in e.walls.iter().enumerate() {
+        let probes = sample_polyline(poly, closed, 0.01);
+        for l in 0..e.layers {
+            let pts: Vec<[f64; 2]> = (0..n)
+                .filter(|&i| layer[i] == l as f64 && extruding[i] == 1.0)
+                .filter(|&i| contour[i] == c as f64)
+                .map(|i| [nx[i], ny[i]])
+                .collect();
+            for p in &probes {
+                let d = pts
+                    .iter()
+                    .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d < 2e-3, "layer {l} misses contour {c} at {p:?} by {d} m");
+            }
         }
     }
 
@@ -161,16 +156,11 @@ fn check_plan(csv: &Csv, e: &Expect) {
     // The base footprint never over the wall: no wall point within half a bead of the
     // 0.960 × 0.793 m rectangle.
     let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
-    let mut wall = Vec::new();
-    for i in 0..segs {
-        let (a, b) = (e.polyline[i], e.polyline[(i + 1) % m]);
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        let k = (len / 0.005).ceil() as usize;
-        for j in 0..=k {
-            let f = j as f64 / k as f64;
-            wall.push([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]);
-        }
-    }
+    let wall: Vec<[f64; 2]> = e
+        .walls
+        .iter()
+        .flat_map(|&(poly, closed)| sample_polyline(poly, closed, 0.005))
+        .collect();
     for i in (0..n).step_by(5) {
         let (s, c) = bt[i].sin_cos();
         for p in &wall {
@@ -186,6 +176,23 @@ fn check_plan(csv: &Csv, e: &Expect) {
     }
 }
 
+/// Points along a polyline at most `step` apart, its vertices included.
+fn sample_polyline(poly: &[[f64; 2]], closed: bool, step: f64) -> Vec<[f64; 2]> {
+    let m = poly.len();
+    let segs = if closed { m } else { m - 1 };
+    let mut out = Vec::new();
+    for i in 0..segs {
+        let (a, b) = (poly[i], poly[(i + 1) % m]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        let k = (len / step).ceil() as usize;
+        for j in 0..=k {
+            let f = j as f64 / k as f64;
+            out.push([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]);
+        }
+    }
+    out
+}
+
 #[test]
 fn paper_specimen_plans_within_every_measure() {
     let s = Scratch::new();
@@ -194,8 +201,7 @@ fn paper_specimen_plans_within_every_measure() {
     check_plan(
         &csv,
         &Expect {
-            polyline: &paper_polyline(),
-            closed: true,
+            walls: &[(&paper_polyline(), true)],
             layers: 3,
             speed: 0.1,
         },
@@ -225,8 +231,7 @@ fn circle_in_centimetres() {
     check_plan(
         &csv,
         &Expect {
-            polyline: &poly,
-            closed: true,
+            walls: &[(&poly, true)],
             layers: 2,
             speed: 0.1,
         },
@@ -246,8 +251,7 @@ fn open_wall_prints_back_and_forth() {
     check_plan(
         &csv,
         &Expect {
-            polyline: &poly,
-            closed: false,
+            walls: &[(&poly, false)],
             layers: 3,
             speed: 0.1,
         },
@@ -289,8 +293,7 @@ fn rotated_and_translated_drawing_in_mm() {
     check_plan(
         &csv,
         &Expect {
-            polyline: &poly,
-            closed: true,
+            walls: &[(&poly, true)],
             layers: 2,
             speed: 0.08,
         },
@@ -320,8 +323,7 @@ fn polygon_with_a_concave_corner() {
     check_plan(
         &csv,
         &Expect {
-            polyline: &poly,
-            closed: true,
+            walls: &[(&poly, true)],
             layers: 2,
             speed: 0.1,
         },
@@ -396,16 +398,16 @@ fn a_base_that_runs_over_the_wall_fails_and_writes_nothing() {
 }
 
 #[test]
-fn several_contours_are_refused_with_the_count() {
+fn contours_too_far_apart_for_one_base_ring_are_refused() {
     let s = Scratch::new();
     let svg = s.write(
         "two.svg",
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="1000mm" viewBox="0 0 3000 1000">
-             <rect x="100" y="100" width="800" height="800"/><rect x="2000" y="100" width="800" height="800"/></svg>"#,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="6000mm" height="1000mm" viewBox="0 0 6000 1000">
+             <rect x="100" y="100" width="800" height="800"/><rect x="5000" y="100" width="800" height="800"/></svg>"#,
     );
-    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(3);
+    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(5);
     let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
-    assert!(err.contains("2 contours"), "{err}");
+    assert!(err.contains("not one loop (2 pieces)"), "{err}");
 }
 
 #[test]
@@ -432,4 +434,86 @@ fn bad_options_are_usage_errors() {
         pwm_plan(s.dir.path()).arg(&svg).args(args).assert().code(2);
     }
     assert!(!s.path("spec.trajectory.csv").exists());
+}
+
+#[test]
+fn an_outer_wall_and_a_partition_are_both_printed_on_every_layer() {
+    let s = Scratch::new();
+    let svg = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/two-wall.svg"
+    ));
+    let (csv, report) = plan_ok(&s, svg, &["--layers", "3"]);
+    let outer = [[0.1, -0.1], [2.2, -0.1], [2.2, -0.35], [0.1, -0.35]];
+    let partition = [[0.4, -0.225], [1.9, -0.225]];
+    check_plan(
+        &csv,
+        &Expect {
+            walls: &[(&outer, true), (&partition, false)],
+            layers: 3,
+            speed: 0.1,
+        },
+    );
+    // Between contours the flow is off and the tip stays above every bead printed so far:
+    // the top of the highest layer printed is (layer + 1)·h.
+    let (nz, layer, extruding, contour) = (
+        csv.col("nozzle_z"),
+        csv.col("layer"),
+        csv.col("extruding"),
+        csv.col("contour"),
+    );
+    let mut last: Option<(f64, f64)> = None;
+    let mut changes = 0;
+    for i in 0..csv.len() {
+        if extruding[i] == 1.0 {
+            if let Some((c, _)) = last
+                && c != contour[i]
+            {
+                changes += 1;
+            }
+            last = Some((contour[i], layer[i]));
+        } else if let Some((c, l)) = last
+            && c != contour[i]
+        {
+            let top = (l + 1.0) * H;
+            assert!(
+                nz[i] >= top - 1e-9,
+                "row {i}: tip at {} under the bead top {top}",
+                nz[i]
+            );
+        }
+    }
+    // Nearest first: each layer starts with the contour the last one ended on (outer,
+    // partition | partition, outer | outer, partition), so the contour changes 3 times, not 5.
+    assert_eq!(changes, 3, "contour changes");
+    let plan = &report["plan"];
+    assert_eq!(plan["contours"].as_u64(), Some(2));
+    let travel = &plan["travel"];
+    // The partition is joined to itself across layers 0–1 (it comes back from where it
+    // stopped); every other change of pass is a travel move, the outer loop's too, from where
+    // its lead-out stops back to where its next lead-in starts.
+    assert_eq!(travel["moves"].as_u64(), Some(4), "{travel}");
+    assert!(travel["time"].as_f64().unwrap() > 0.0 && travel["distance"].as_f64().unwrap() > 0.0);
+    assert!(plan["extrusion_off_time"].as_f64().unwrap() >= travel["time"].as_f64().unwrap());
+    // The file verifies on its own, base clearance against both walls included.
+    pwm_plan(s.dir.path())
+        .args(["verify", "plan.csv", "--specimen"])
+        .arg(svg)
+        .assert()
+        .success();
+}
+
+#[test]
+fn a_partition_beyond_the_arms_reach_is_refused_naming_it() {
+    let s = Scratch::new();
+    // The paper's wall, 45 cm wide, with a partition along its middle: 0.75 m from the base.
+    let svg = s.write(
+        "wide.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="2300mm" height="650mm" viewBox="0 0 2300 650">
+             <rect x="100" y="100" width="2100" height="450" fill="none" stroke="black"/>
+             <line x1="400" y1="325" x2="1900" y2="325" stroke="black"/></svg>"#,
+    );
+    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(5);
+    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(err.contains("contour 1 of layer 0"), "{err}");
 }

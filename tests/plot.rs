@@ -219,7 +219,9 @@ fn recorded_clearance_minimum_is_the_plans_and_lower_bounds_elsewhere() {
     use pwm_plan::plot::Tee;
 
     let robot = Robot::builtin().unwrap();
-    let drawing = pwm_plan::specimen::read_svg_file(Path::new(CIRCLE)).unwrap().into();
+    let drawing = pwm_plan::specimen::read_svg_file(Path::new(CIRCLE))
+        .unwrap()
+        .into();
     let opts = PlanOptions::defaults(&robot, 2);
     let mut rec = recorder(&robot, None, Some(opts.layer_height));
     let mut samples: Vec<Sample> = Vec::new();

@@ -129,7 +129,10 @@ impl PlanJob {
         let robot = load_robot(self.robot.as_deref())?;
         let options = self.overrides.process.options(&robot);
         options.validate().map_err(crate::Error::from)?;
-        let (drawing, options) = self.overrides.process.load(&self.specimen, &options, quiet)?;
+        let (drawing, options) = self
+            .overrides
+            .process
+            .load(&self.specimen, &options, quiet)?;
         crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
             if path.is_dir() {
@@ -153,20 +156,23 @@ impl PlanJob {
         // the nozzle speed, plus a lead-in and lead-out per pass (the moves from and to park
         // and the travel moves are short and not counted).
         let sliced = drawing.sliced(options.layers, options.layer_height);
-        let passes = sliced.layers.iter().map(|l| l.contours.len()).sum::<usize>();
+        let passes = sliced
+            .layers
+            .iter()
+            .map(|l| l.contours.len())
+            .sum::<usize>();
         let passes = if footprint.len() == 1 && footprint[0].closed {
             1
         } else {
             passes
         };
-        let time = sliced.length() / options.speed
-            + 2.0 * passes as f64 * robot.process.lead_time;
+        let time = sliced.length() / options.speed + 2.0 * passes as f64 * robot.process.lead_time;
         let expected = (time * options.rate) as u64 + 1;
         let progress = Progress::new(expected, "planning", quiet);
         // The recorder replays the collision checks to plot each pair class's clearance (the
         // planner's own checker is internal to `plan`).
-        let mut rec = record
-            .then(|| recorder(&robot, Some(&footprint), Some(options.layer_height)));
+        let mut rec =
+            record.then(|| recorder(&robot, Some(&footprint), Some(options.layer_height)));
         // On any error the sink (and its temporary file) is dropped: nothing is left behind.
         let summary = {
             let mut tee;

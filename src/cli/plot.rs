@@ -59,7 +59,11 @@ fn output_failure(e: &PlotError) -> Failure {
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let robot = load_robot(raw.robot.as_deref())?;
     let footprint = match &raw.specimen {
-        Some(p) => Some(Specimen::read_file(p).map_err(crate::Error::from)?.footprint()),
+        Some(p) => Some(
+            Specimen::read_file(p)
+                .map_err(crate::Error::from)?
+                .footprint(),
+        ),
         None => None,
     };
     let (worst, report) = match &raw.report {
