@@ -3,7 +3,9 @@
 //! **Geometry.** The base drives on a *ring* around the wall at lateral distance `offset`, on
 //! the wall's right-hand side, so the wall is on the base's left (+y of `base_link`) where the
 //! arm reaches. Closed contours are printed counter-clockwise, which puts the base outside. The
-//! ring is the boundary of `erode(dilate(S, offset + r), r)` with `S` the wall and `r` the
+//! ring ([`Ring`]) is the boundary of `erode(dilate(S, offset + r), r)` with `S` the union of
+//! every wall of the print (closed contours filled), so one ring runs around a specimen of
+//! several contours and every contour's base path is a part of it; `r` is the
 //! *corner fillet*: this is the `offset`-dilation of the wall's morphological closing, so it is
 //! at least `offset` from the wall everywhere, its convex corners are arcs of radius `offset`
 //! and its concave corners arcs of radius `r`. Every corner is round, so the heading (the ring's

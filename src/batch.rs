@@ -23,8 +23,8 @@ use crate::robot::Robot;
 use crate::specimen::Specimen;
 use crate::trajectory::{AtomicFile, CsvSink, OutputError};
 
-/// File extensions taken from a folder.
-const SPECIMEN_EXTENSIONS: [&str; 2] = ["svg", "svgz"];
+/// File extensions taken from a folder: drawings and G-code (see [`crate::specimen::is_gcode`]).
+const SPECIMEN_EXTENSIONS: [&str; 6] = ["svg", "svgz", "gcode", "gco", "g", "nc"];
 
 /// Why the list of specimens cannot be made.
 #[derive(Debug, Error)]

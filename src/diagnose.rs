@@ -226,7 +226,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
             };
             (cause, Some(v.at.clone()))
         }
-        PlanError::Start { at, .. } => (Cause::OutOfReach, Some(at.clone())),
+        PlanError::Start { at, .. } => (Cause::OutOfReach, Some((**at).clone())),
         PlanError::NoReach { .. } => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
         PlanError::InvalidOption { .. } | PlanError::Empty { .. } | PlanError::Output(_) => {

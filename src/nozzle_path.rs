@@ -8,16 +8,22 @@
 //! curve. Arcs are evaluated exactly, so finite-difference accelerations do not depend on the
 //! sample rate.
 //!
-//! **Heights.** The tip rides on top of the bead it lays: layer `k` (0-based) is printed with
-//! the tip at `z = (k + 1)·h`, so the bead of layer `k` fills `k·h ≤ z ≤ (k + 1)·h`.
+//! **Heights.** The tip rides on top of the bead it lays, at the layer's height: a drawing's
+//! layer `k` (0-based) is printed with the tip at `z = (k + 1)·h`, so its bead fills
+//! `k·h ≤ z ≤ (k + 1)·h`; a slicer's layers come at the heights its file gives.
 //!
-//! **Passes.** A pass is a stretch of nozzle motion from rest to rest. A closed contour is one
-//! pass: the layers follow each other without stopping the flow, layer `k ≥ 1` climbing from the
-//! previous height over its first `ramp` metres. An open wall is printed back and forth, one
-//! pass per layer: the nozzle runs past the end with the flow off, stops, climbs one layer and
-//! comes back. Every pass starts and ends with a *lead* of `lead` metres, outside the wall or
-//! above it, over which the nozzle accelerates from rest to the print speed (and back): the
-//! flow starts at the right point at the target speed.
+//! **Passes.** A pass is a stretch of nozzle motion from rest to rest. A lone closed contour,
+//! the same on every layer, is one pass: the layers follow each other without stopping the
+//! flow, layer `k ≥ 1` climbing from the previous height over its first `ramp` metres.
+//! Otherwise every contour of every layer is a pass of its own, in an order that keeps travel
+//! short (see [`NozzlePath::new`]): a closed contour once round from its start, an open wall
+//! from either end, running past its end with the flow off. An open wall printed again on the
+//! next layer right after itself comes back from where it stopped, climbing one layer on the
+//! way (back and forth); any other change of pass is a travel move
+//! ([`crate::timeline`]), before which the nozzle rises by `lift` and after which it comes down.
+//! Every pass starts and ends with a *lead* of `lead` metres, outside the wall or above it,
+//! over which the nozzle accelerates from rest to the print speed (and back): the flow starts
+//! at the right point at the target speed.
 //!
 //! The path is a pure function of (pass, distance), so samples are generated one by one and
 //! memory does not grow with the length of the print.

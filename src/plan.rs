@@ -182,7 +182,7 @@ pub enum PlanError {
         /// The IK failure.
         source: IkStartError,
         /// Where.
-        at: Location,
+        at: Box<Location>,
     },
     /// A check failed.
     #[error("{0}")]
@@ -557,7 +557,7 @@ fn execute(
         DiffIk::start(&robot.arm, robot.ik_class, &to_base(&first), params).map_err(|source| {
             PlanError::Start {
                 source,
-                at: Location {
+                at: Box::new(Location {
                     t: 0.0,
                     sample: 0,
                     layer: 0,
@@ -566,7 +566,7 @@ fn execute(
                     y: first.nozzle.y,
                     joint: None,
                     during: None,
-                },
+                }),
             }
         })?;
     let start_joints = *ik.joints();

@@ -317,7 +317,9 @@ fn broken_trajectory_is_refused_with_a_clear_error() {
     plan_circle(&s);
     let good = std::fs::read_to_string(s.path("c.csv")).unwrap();
     // Cut in the middle of a row.
-    let cut = s.write("cut.csv", &good[..good.len() / 2]);
+    // Cut after the first field of a row halfway down: a row with one field.
+    let row = good.len() / 2 + good[good.len() / 2..].find('\n').unwrap() + 1;
+    let cut = s.write("cut.csv", &good[..row + good[row..].find(',').unwrap()]);
     // A number spoiled on line 5.
     let mut lines: Vec<String> = good.lines().map(String::from).collect();
     lines[4] = lines[4].replacen(',', ",x", 4);
