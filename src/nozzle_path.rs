@@ -905,6 +905,38 @@ mod tests {
     }
 
     #[test]
+    fn contours_are_printed_nearest_first_from_their_nearer_end() {
+        let wall = |y: f64| {
+            BlendedContour::new(
+                &Contour {
+                    points: vec![Point2::new(0.0, y), Point2::new(1.0, y)],
+                    closed: false,
+                },
+                0.0,
+            )
+        };
+        // Input order: y = 0, y = 1, y = 0.5. From the end of the first, (1, 0), the middle
+        // wall's right end is nearest; from its left end the last wall starts at (0, 1).
+        let path = stacked(&[wall(0.0), wall(1.0), wall(0.5)], 2);
+        let passes = path.passes();
+        let labels: Vec<u32> = passes.iter().map(|p| p.label).collect();
+        // Layer 1 starts with the wall layer 0 ended on, coming back along it.
+        assert_eq!(labels, [0, 2, 1, 1, 2, 0]);
+        let start = |i: usize| path.at(&passes[i], 0.0).point;
+        assert!((start(1) - Point3::new(1.0, 0.5, 0.01)).norm() < 1e-12);
+        assert!((start(2) - Point3::new(0.0, 1.0, 0.01)).norm() < 1e-12);
+        assert!((start(3) - Point3::new(1.0, 1.0, 0.02)).norm() < 1e-12);
+        // Only the wall that comes straight back is joined; every other change travels.
+        let joined: Vec<bool> = (0..passes.len()).map(|i| path.joined_to_next(i)).collect();
+        assert_eq!(joined, [false, false, true, false, false, false]);
+        // A travel starts and ends `lift` above the layer; a joined pass climbs from the layer
+        // below without rising.
+        let end = |i: usize| path.at(&passes[i], passes[i].length + passes[i].lead).point;
+        assert!((end(0).z - 0.03).abs() < 1e-12 && (end(2).z - 0.01).abs() < 1e-12);
+        assert!((path.at(&passes[3], -passes[3].lead).point.z - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
     fn projection_finds_the_nearest_segment() {
         let poly = Polyline::new(&square());
         let (s, d) = poly.project(&Point2::new(1.5, 0.5));
