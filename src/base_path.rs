@@ -980,6 +980,47 @@ mod tests {
     }
 
     #[test]
+    fn a_travel_slides_along_the_ring_without_spinning_round() {
+        let ring = Ring::around(&[rect(2.1, 0.45)], PARAMS).unwrap();
+        let len = ring.length();
+        // Just before and just after the ring's start, heading along it; `b`'s heading a
+        // whole turn off, as the heading of a later lap would be.
+        let pose = |sigma: f64, extra: f64| {
+            let p = ring.point(sigma);
+            BasePose {
+                x: p.x,
+                y: p.y,
+                theta: ring.heading(sigma) + extra,
+            }
+        };
+        let (a, b) = (pose(len - 0.3, 0.0), pose(0.2, -std::f64::consts::TAU));
+        let t = ring.travel(&a, &b);
+        // The short way: forwards over the start, 0.5 m.
+        assert!((t.distance() - 0.5).abs() < 1e-6, "{}", t.distance());
+        let (start, end) = (ring.travel_pose(&t, 0.0), ring.travel_pose(&t, 1.0));
+        assert!((start.x - a.x).hypot(start.y - a.y) < 1e-9);
+        assert!((start.theta - a.theta).abs() < 1e-9);
+        assert!((end.x - b.x).hypot(end.y - b.y) < 1e-9);
+        // It ends at `b`'s heading plus the turns that keep it continuous: no spin.
+        let tau = std::f64::consts::TAU;
+        assert!((end.theta - (b.theta + t.turns as f64 * tau)).abs() < 1e-9);
+        // Both ends head along the ring, so the base turns by just the ring's turn between them.
+        let ring_turn = ring.heading(0.2 + len) - ring.heading(len - 0.3);
+        assert!(ring_turn.abs() < 1.0, "{ring_turn}");
+        assert!(
+            (end.theta - start.theta - ring_turn).abs() < 1e-9,
+            "{start:?} {end:?}"
+        );
+        // Every point on the way stays `offset` from the wall.
+        let poly = Polyline::new(&rect(2.1, 0.45));
+        for k in 0..=20 {
+            let p = ring.travel_pose(&t, k as f64 / 20.0);
+            let (_, d) = poly.project(&Point2::new(p.x, p.y));
+            assert!((d - 0.55).abs() < 3e-3, "{k}: {d}");
+        }
+    }
+
+    #[test]
     fn open_wall_keeps_the_base_on_its_right() {
         let wall = Contour {
             points: vec![Point2::new(0.0, 0.0), Point2::new(1.5, 0.0)],
