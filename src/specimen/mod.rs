@@ -36,9 +36,11 @@
 //! - coordinates are `f32`: a relative error of about 10⁻⁷, 1 µm at 10 m.
 //!
 //! Files: `mod.rs` holds the types and the error, [`flatten`] the curve flattening, `svg.rs`
-//! the usvg reader, `validate.rs` the strict attribute checks.
+//! the usvg reader, `validate.rs` the strict attribute checks, [`gcode`] the G-code reader
+//! (already-sliced nozzle paths, read into [`Sliced`] layers rather than a [`Drawing`]).
 
 pub mod flatten;
+pub mod gcode;
 mod svg;
 mod validate;
 
@@ -47,6 +49,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point2;
 use thiserror::Error;
 
+pub use gcode::{Sliced, SlicedLayer, read_gcode, read_gcode_file};
 pub use svg::{read_svg, read_svg_file};
 
 /// Largest allowed distance (m) between a flattened curve and its chords: 0.05 mm.
@@ -121,7 +124,8 @@ pub struct Drawing {
     pub contours: Vec<Contour>,
 }
 
-/// Why a specimen drawing cannot be read. Every message names the file.
+/// Why a specimen drawing or G-code file cannot be read. Every message names the file, and
+/// every G-code message the 1-based line.
 #[derive(Debug, Error)]
 pub enum SpecimenError {
     /// The file cannot be read from disk.
@@ -179,6 +183,52 @@ pub enum SpecimenError {
         id: Option<String>,
         /// The offending value (m).
         value: f64,
+    },
+    /// A G-code line cannot be split into words: a malformed number, a word without a
+    /// number, an unclosed comment, an unexpected character.
+    #[error("{origin}: line {line}: cannot read the G-code: {reason}")]
+    GcodeSyntax {
+        /// The file name.
+        origin: String,
+        /// The 1-based line.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A G-code command would change the path in a way the reader does not follow (a plane
+    /// change, work offsets, a helical arc, spiral mode, ...).
+    #[error("{origin}: line {line}: {command} is not supported: {reason}")]
+    GcodeUnsupported {
+        /// The file name.
+        origin: String,
+        /// The 1-based line.
+        line: usize,
+        /// The command, as `G18`.
+        command: String,
+        /// Why it cannot be read.
+        reason: String,
+    },
+    /// A supported G-code command cannot be printed as written: a coordinate out of range,
+    /// a broken arc, extrusion from an unknown position, below the floor or below the previous
+    /// layer.
+    #[error("{origin}: line {line}: {command}: {reason}")]
+    GcodeInvalid {
+        /// The file name.
+        origin: String,
+        /// The 1-based line.
+        line: usize,
+        /// The command, as `G2`.
+        command: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The G-code file extrudes nothing that can be printed.
+    #[error("{origin}: no extruding moves: {detail}")]
+    NoExtrusion {
+        /// The file name.
+        origin: String,
+        /// What the file holds instead.
+        detail: String,
     },
 }
 
