@@ -106,9 +106,30 @@ pub const MIN_CONTOUR_LENGTH: f64 = 1e-3;
 /// centre offsets to 3 decimals; a larger difference is a broken arc, not rounding.
 pub const ARC_RADIUS_TOLERANCE: f64 = 1e-4;
 
-/// Metres per unit after `G21` and after `G20`.
-const MM: f64 = 1e-3;
-const INCH: f64 = 0.0254;
+/// Length units: `G21` millimetres (the default) or `G20` inches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Unit {
+    Mm,
+    Inch,
+}
+
+impl Unit {
+    /// A length in these units, in metres. Millimetres divide, so that a round number of
+    /// millimetres gives the nearest double (6000 mm/min is exactly `0.1` m/s).
+    fn to_m(self, v: f64) -> f64 {
+        match self {
+            Unit::Mm => v / 1000.0,
+            Unit::Inch => v * 0.0254,
+        }
+    }
+}
+
+/// A length (m) in millimetres for messages: at most 3 decimals, no trailing zeros.
+fn mm(v: f64) -> String {
+    let t = format!("{:.3}", v * 1e3);
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" { "0".to_owned() } else { t.to_owned() }
+}
 
 /// A layer-sliced nozzle path read from a slicer's file: what the planner prints.
 #[derive(Debug, Clone, PartialEq)]
@@ -187,10 +208,14 @@ pub fn read_gcode(text: &str, origin: &str) -> Result<Sliced, SpecimenError> {
 // ---------- Words ----------
 
 /// One word of a line: an upper-case letter and its number, if it has one.
-#[derive(Debug, Clone, Copy)]
+///
+/// A number that does not parse is kept as `bad` (the reason) and is an error only where the
+/// word is used: `M115 U3.13.0` (a firmware version) is harmless, `G1 X1.2.3` is not.
+#[derive(Debug, Clone)]
 struct Word {
     letter: u8,
     value: Option<f64>,
+    bad: Option<String>,
 }
 
 #[derive(Debug, Clone)]
@@ -260,26 +285,20 @@ fn tokenize(line: &str) -> Result<Vec<Token>, String> {
                     i += 1;
                 }
                 let number = &line[start..i];
-                let value = if number.is_empty() {
-                    None
-                } else {
-                    match number.parse::<f64>() {
-                        Ok(v) if v.is_finite() => Some(v),
-                        Ok(_) => {
-                            return Err(format!(
-                                "the number of {}{number} is too large",
-                                letter as char
-                            ));
-                        }
-                        Err(_) => {
-                            return Err(format!(
-                                "malformed number in {}{number}",
-                                letter as char
-                            ));
-                        }
+                let shown = || {
+                    let mut t: String = number.chars().take(24).collect();
+                    if number.len() > 24 {
+                        t.push('…');
                     }
+                    format!("{}{t}", letter as char)
                 };
-                words.push(Token::Word(Word { letter, value }));
+                let (value, bad) = match number.parse::<f64>() {
+                    _ if number.is_empty() => (None, None),
+                    Ok(v) if v.is_finite() => (Some(v), None),
+                    Ok(_) => (None, Some(format!("the number of {} is too large", shown()))),
+                    Err(_) => (None, Some(format!("malformed number in {}", shown()))),
+                };
+                words.push(Token::Word(Word { letter, value, bad }));
                 if letter == b'M' && value.is_some_and(|v| TEXT_M_CODES.contains(&v)) {
                     break;
                 }
@@ -310,6 +329,7 @@ fn code(letter: u8, value: f64) -> Option<(u8, u32)> {
 fn known_m(n: u32) -> Option<&'static str> {
     Some(match n / 10 {
         _ if n % 10 != 0 && n / 10 != 862 => return None,
+        2 | 30 => "program end (M30 also deletes an SD file in Marlin)",
         0 | 1 | 17 | 18 | 84 | 226 | 400 | 600 | 601 | 602 => "pause, stepper or wait",
         104 | 109 | 140 | 190 | 141 | 191 | 105 | 108 | 155 | 303 | 306 => "temperature",
         106 | 107 | 710 => "fan",
@@ -355,8 +375,7 @@ struct Polyline {
 struct Reader<'a> {
     origin: &'a str,
     uses_e: bool,
-    /// Metres per file unit.
-    unit: f64,
+    unit: Unit,
     abs_xyz: bool,
     abs_e: bool,
     abs_ij: bool,
@@ -393,7 +412,7 @@ impl<'a> Reader<'a> {
         Reader {
             origin,
             uses_e,
-            unit: MM,
+            unit: Unit::Mm,
             abs_xyz: true,
             abs_e: true,
             abs_ij: false,
@@ -453,7 +472,7 @@ impl<'a> Reader<'a> {
         let mut commands: Vec<(Option<(u8, f64)>, Vec<Word>)> = Vec::new();
         for token in tokens {
             let w = match token {
-                Token::Word(w) => *w,
+                Token::Word(w) => w.clone(),
                 Token::Macro(name) => {
                     self.end_polyline();
                     self.ignore(
@@ -464,9 +483,20 @@ impl<'a> Reader<'a> {
                     continue;
                 }
             };
+            // T after a G or M code is its parameter (`M104 S200 T0`, `M204 T1250`), not a
+            // tool change.
+            let after_command = matches!(commands.last(), Some((Some(_), _)));
             match w.letter {
                 b'N' => {}
+                b'T' if after_command => {
+                    if let Some((_, params)) = commands.last_mut() {
+                        params.push(w);
+                    }
+                }
                 b'G' | b'M' | b'T' => {
+                    if let Some(reason) = w.bad {
+                        return Err(self.syntax(line, reason));
+                    }
                     let Some(v) = w.value else {
                         return Err(self.syntax(
                             line,
@@ -540,8 +570,8 @@ impl<'a> Reader<'a> {
                 match n {
                     900 => (self.abs_xyz, self.abs_e) = (true, true),
                     910 => (self.abs_xyz, self.abs_e) = (false, false),
-                    200 => self.unit = INCH,
-                    210 => self.unit = MM,
+                    200 => self.unit = Unit::Inch,
+                    210 => self.unit = Unit::Mm,
                     901 => self.abs_ij = true,
                     911 => self.abs_ij = false,
                     // G80 ends canned cycles in RS-274 but is mesh probing in Prusa firmware,
@@ -575,7 +605,7 @@ impl<'a> Reader<'a> {
                     ));
                 }
                 if let Some(e) = self.param(line, params, b'E')? {
-                    self.e = e * self.unit;
+                    self.e = self.unit.to_m(e);
                 }
             }
             (b'G', 40) => self.ignore(name, "dwell", line),
@@ -640,6 +670,9 @@ impl<'a> Reader<'a> {
         if found.next().is_some() {
             return Err(self.syntax(line, format!("the word {} is given twice", letter as char)));
         }
+        if let Some(reason) = &w.bad {
+            return Err(self.syntax(line, reason.clone()));
+        }
         match w.value {
             Some(v) => Ok(Some(v)),
             None => Err(self.syntax(
@@ -658,7 +691,7 @@ impl<'a> Reader<'a> {
         letter: u8,
     ) -> Result<Option<f64>, SpecimenError> {
         match self.param(line, params, letter)? {
-            Some(v) => Ok(Some(self.in_range(line, name, letter, v * self.unit)?)),
+            Some(v) => Ok(Some(self.in_range(line, name, letter, self.unit.to_m(v))?)),
             None => Ok(None),
         }
     }
@@ -703,7 +736,7 @@ impl<'a> Reader<'a> {
             ));
         }
         if let Some(f) = self.param(line, params, b'F')? {
-            let feed = f * self.unit / 60.0;
+            let feed = self.unit.to_m(f) / 60.0;
             if !(feed.is_finite() && feed > 0.0) {
                 return Err(self.invalid(
                     line,
@@ -713,10 +746,16 @@ impl<'a> Reader<'a> {
             }
             self.feed = Some(feed);
         }
-        // Target X, Y, Z.
+        // Target X, Y, Z, and which axes move (a relative move of an unknown axis moves too).
         let mut target = self.pos;
+        let mut moved = [false; 3];
         for (a, letter) in [b'X', b'Y', b'Z'].into_iter().enumerate() {
             if let Some(v) = self.length(line, name, params, letter)? {
+                moved[a] = if self.abs_xyz {
+                    Some(v) != self.pos[a]
+                } else {
+                    v != 0.0
+                };
                 target[a] = if self.abs_xyz {
                     Some(v)
                 } else {
@@ -729,7 +768,7 @@ impl<'a> Reader<'a> {
         }
         let new_e = match self.param(line, params, b'E')? {
             Some(v) => {
-                let v = v * self.unit;
+                let v = self.unit.to_m(v);
                 let e = if self.abs_e { v } else { self.e + v };
                 if !e.is_finite() {
                     return Err(self.invalid(line, name, "E is not finite".to_owned()));
@@ -738,8 +777,8 @@ impl<'a> Reader<'a> {
             }
             None => self.e,
         };
-        let moves_xy = target[0] != self.pos[0] || target[1] != self.pos[1];
-        let z_changes = target[2] != self.pos[2];
+        let moves_xy = moved[0] || moved[1];
+        let z_changes = moved[2];
         if arc && z_changes {
             return Err(self.unsupported(
                 line,
@@ -795,8 +834,8 @@ impl<'a> Reader<'a> {
                 format!(
                     "Z changes during an extruding move ({} → {} mm): spiral (vase) mode \
                      is not supported",
-                    z0 * 1e3,
-                    z1 * 1e3
+                    mm(z0),
+                    mm(z1)
                 ),
             ));
         }
@@ -811,7 +850,7 @@ impl<'a> Reader<'a> {
                 return Err(self.invalid(
                     line,
                     name,
-                    format!("extrusion at Z = {} mm, at or below the floor", z0 * 1e3),
+                    format!("extrusion at Z = {} mm, at or below the floor", mm(z0)),
                 ));
             }
             if let Some((prev, prev_line)) = self.last_z {
@@ -822,8 +861,8 @@ impl<'a> Reader<'a> {
                         format!(
                             "extrusion at Z = {} mm, below the previous layer's Z = {} mm \
                              (line {prev_line}): layers must rise",
-                            z0 * 1e3,
-                            prev * 1e3
+                            mm(z0),
+                            mm(prev)
                         ),
                     ));
                 }
@@ -911,8 +950,8 @@ impl<'a> Reader<'a> {
                 if d / 2.0 > r.abs() + ARC_RADIUS_TOLERANCE {
                     return Err(bad(format!(
                         "R = {} mm is less than half the distance to the end ({} mm)",
-                        r * 1e3,
-                        d * 5e2
+                        mm(r),
+                        mm(d / 2.0)
                     )));
                 }
                 let h = (r * r - d * d / 4.0).max(0.0).sqrt();
@@ -942,9 +981,9 @@ impl<'a> Reader<'a> {
         }
         if (r1 - r0).abs() > ARC_RADIUS_TOLERANCE {
             return Err(bad(format!(
-                "the end is {:.3} mm off the circle of radius {:.3} mm through the start",
-                (r1 - r0).abs() * 1e3,
-                r0 * 1e3
+                "the end is {} mm off the circle of radius {} mm through the start",
+                mm((r1 - r0).abs()),
+                mm(r0)
             )));
         }
         let a0 = (start.y - centre.y).atan2(start.x - centre.x);
@@ -1110,6 +1149,16 @@ mod tests {
             .collect()
     }
 
+    /// The reason the one bad word of `line` gives.
+    fn bad(line: &str) -> String {
+        let tokens = tokenize(line).unwrap();
+        let mut bad = tokens.iter().filter_map(|t| match t {
+            Token::Word(w) => w.bad.clone(),
+            Token::Macro(_) => None,
+        });
+        bad.next().unwrap_or_default()
+    }
+
     #[test]
     fn words_comments_checksums_and_case() {
         assert_eq!(
@@ -1131,9 +1180,12 @@ mod tests {
 
     #[test]
     fn malformed_words_are_refused() {
+        assert_eq!(bad("G1 X1.2.3"), "malformed number in X1.2.3");
+        assert_eq!(bad("G1 X-"), "malformed number in X-");
+        assert_eq!(bad("M115 U3.13.0"), "malformed number in U3.13.0");
+        let huge = format!("G1 X1{}", "0".repeat(400));
+        assert_eq!(bad(&huge), format!("the number of X1{}… is too large", "0".repeat(23)));
         for (line, needle) in [
-            ("G1 X1.2.3", "malformed number in X1.2.3"),
-            ("G1 X-", "malformed number in X-"),
             ("G1 X1 (open", "not closed"),
             ("G1 X1 *", "checksum"),
             ("G1 X1 *12 Y", "after the checksum"),
@@ -1143,8 +1195,14 @@ mod tests {
             let e = tokenize(line).unwrap_err();
             assert!(e.contains(needle), "{line}: {e}");
         }
-        let huge = format!("G1 X1{}", "0".repeat(400));
-        assert!(tokenize(&huge).unwrap_err().contains("too large"));
+    }
+
+    #[test]
+    fn millimetres_in_messages() {
+        assert_eq!(mm(0.015), "15");
+        assert_eq!(mm(0.0102), "10.2");
+        assert_eq!(mm(-1e-9), "0");
+        assert_eq!(Unit::Mm.to_m(6000.0) / 60.0, 0.1);
     }
 
     #[test]
