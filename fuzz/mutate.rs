@@ -124,8 +124,107 @@ pub const TOKENS: &[&str] = &[
     "xyz=\"1e308 1e308 1e308\"",
 ];
 
+/// Tokens for the G-code reader: the number edges of [`TOKENS`] first (the number mutation
+/// picks among the first 15), then G-code words, modes and comment syntax. Kept apart from
+/// [`TOKENS`] so that the other readers' inputs stay those of the recorded runs.
+pub const GCODE_TOKENS: &[&str] = &[
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "0",
+    "-0",
+    "-1",
+    "1e30",
+    "1e-30",
+    "4294967296",
+    "18446744073709551616",
+    "0.0000001",
+    "\n",
+    " ",
+    ";",
+    "(",
+    ")",
+    "*",
+    "*12",
+    "N",
+    "N7 ",
+    "\"",
+    "%",
+    "é",
+    "\0",
+    "G0 ",
+    "G1 ",
+    "G2 ",
+    "G3 ",
+    "G4 ",
+    "G17\n",
+    "G18\n",
+    "G20\n",
+    "G21\n",
+    "G28\n",
+    "G28 X\n",
+    "G29\n",
+    "G80\n",
+    "G90\n",
+    "G91\n",
+    "G90.1\n",
+    "G92 E0\n",
+    "G92 X0\n",
+    "M3\n",
+    "M5\n",
+    "M82\n",
+    "M83\n",
+    "M101\n",
+    "M103\n",
+    "M117 hi;\n",
+    "T0\n",
+    "START_PRINT\n",
+    "X",
+    "Y",
+    "Z",
+    "E",
+    "F",
+    "I",
+    "J",
+    "R",
+    "P",
+    "K",
+    "A",
+    "S",
+    "X0 ",
+    "Y0 ",
+    "Z0 ",
+    "Z10 ",
+    "E-1 ",
+    "E1 ",
+    "F0 ",
+    "F6000 ",
+    "I-50 ",
+    "J50 ",
+    "R-50 ",
+    "R0 ",
+    "X1e4",
+    "X99999999",
+    "1.2.3",
+    "--1",
+    "+",
+    ".",
+    "G1 X0 Y0 E0\n",
+    "G2 X0 Y0 I1 J0 E1\n",
+    "G3 X1 Y1 R1 E1\n",
+];
+
 /// One random mutation of `data`, in place; `seeds` are other inputs to splice from.
 pub fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]]) {
+    mutate_with(rng, data, seeds, TOKENS);
+}
+
+/// [`mutate`] with another token list (at least 15 tokens, numbers first).
+pub fn mutate_with(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]], tokens: &[&str]) {
     let len = data.len();
     match rng.below(10) {
         // Flip a bit.
@@ -173,7 +272,7 @@ pub fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]]) {
                 while j < data.len() && (data[j].is_ascii_digit() || data[j] == b'.') {
                     j += 1;
                 }
-                let t = TOKENS[rng.below(15)];
+                let t = tokens[rng.below(15)];
                 data.splice(i..j, t.bytes());
             }
         }
@@ -186,7 +285,7 @@ pub fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]]) {
         }
         // Insert a token.
         _ => {
-            let t = TOKENS[rng.below(TOKENS.len())];
+            let t = tokens[rng.below(tokens.len())];
             let at = rng.below(len + 1);
             data.splice(at..at, t.bytes());
         }
@@ -195,6 +294,11 @@ pub fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[&[u8]]) {
 
 /// A new input: a seed with one mutation, or (one time in four) 2–8 stacked.
 pub fn input(rng: &mut Rng, seeds: &[&[u8]]) -> Vec<u8> {
+    input_with(rng, seeds, TOKENS)
+}
+
+/// [`input`] with another token list, as [`mutate_with`].
+pub fn input_with(rng: &mut Rng, seeds: &[&[u8]], tokens: &[&str]) -> Vec<u8> {
     let mut data = seeds[rng.below(seeds.len())].to_vec();
     // Mostly one mutation, so many inputs stay valid enough to reach deep; sometimes a stack.
     let n = if rng.below(4) == 0 {
@@ -203,7 +307,7 @@ pub fn input(rng: &mut Rng, seeds: &[&[u8]]) -> Vec<u8> {
         1
     };
     for _ in 0..n {
-        mutate(rng, &mut data, seeds);
+        mutate_with(rng, &mut data, seeds, tokens);
     }
     data
 }
@@ -224,6 +328,16 @@ pub const SVG_SEEDS: &[&[u8]] = &[
     include_bytes!("../tests/data/svg/text-only.svg"),
     include_bytes!("../tests/data/svg/zero-rect.svg"),
     include_bytes!("../tests/data/svg/paper-specimen.svgz"),
+];
+
+/// G-code seeds: the example and the reader's test files.
+pub const GCODE_SEEDS: &[&[u8]] = &[
+    include_bytes!("../examples/small-specimen.gcode"),
+    include_bytes!("../tests/data/gcode/prusa-square.gcode"),
+    include_bytes!("../tests/data/gcode/cura-arcs.gcode"),
+    include_bytes!("../tests/data/gcode/relative-g91.gcode"),
+    include_bytes!("../tests/data/gcode/inches.gcode"),
+    include_bytes!("../tests/data/gcode/pump-m3.gcode"),
 ];
 
 /// The built-in robot files.

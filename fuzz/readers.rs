@@ -1,5 +1,5 @@
-//! Stable fuzz harness over the input readers: the specimen reader (SVG bytes), the robot
-//! reader (TOML and URDF text) and the trajectory reader with `verify` behind it.
+//! Stable fuzz harness over the input readers: the specimen readers (SVG bytes, G-code text),
+//! the robot reader (TOML and URDF text) and the trajectory reader with `verify` behind it.
 //!
 //! ```text
 //! cargo run --example fuzz_readers -- [INPUTS] [SEED]
@@ -7,8 +7,11 @@
 //!
 //! Inputs are seeds from the repository mutated by `fuzz/mutate.rs` (deterministic for a
 //! seed). Every 100th drawing the specimen reader accepts is also planned (one layer, 10 Hz, no
-//! output), so the geometry stages see the odd shapes too. Every input runs under `catch_unwind`; the first panic saves the input to
-//! `fuzz/crashes/` and exits 1. cargo-fuzz would need a nightly toolchain; this needs none.
+//! output), so the geometry stages see the odd shapes too. After the INPUTS, INPUTS / 4 more go
+//! to the G-code reader from their own generator (so the first four readers see the same inputs
+//! as before it was added). Every input runs under `catch_unwind`; the first panic saves the
+//! input to `fuzz/crashes/` and exits 1. cargo-fuzz would need a nightly toolchain; this needs
+//! none.
 
 #[path = "mutate.rs"]
 mod mutate;
@@ -17,10 +20,10 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::time::Instant;
 
-use mutate::{Rng, SVG_SEEDS, TOML, URDF, input};
+use mutate::{GCODE_SEEDS, GCODE_TOKENS, Rng, SVG_SEEDS, TOML, URDF, input, input_with};
 use pwm_plan::plan::{PlanOptions, plan};
 use pwm_plan::robot::Robot;
-use pwm_plan::specimen::read_svg;
+use pwm_plan::specimen::{read_gcode, read_svg};
 use pwm_plan::trajectory::{CsvSink, Sample, read_trajectory_from};
 
 /// A short real trajectory (the circle example, one layer, 10 Hz) as CSV, to mutate.
@@ -114,8 +117,29 @@ fn main() {
             eprintln!("{} inputs, {:.0} s", n + 1, start.elapsed().as_secs_f64());
         }
     }
+    // The G-code reader, from its own generator.
+    let mut rng = Rng::new(seed ^ 0x6c0d_e000);
+    let mut gcode = [0u64; 2];
+    for n in 0..total / 4 {
+        let data = input_with(&mut rng, GCODE_SEEDS, GCODE_TOKENS);
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            read_gcode(&String::from_utf8_lossy(&data), "fuzz.gcode").is_ok()
+        }));
+        match outcome {
+            Ok(ok) => gcode[usize::from(!ok)] += 1,
+            Err(_) => {
+                let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/crashes");
+                let _ = std::fs::create_dir_all(&dir);
+                let file = dir.join(format!("gcode-seed{seed}-input{n}"));
+                let _ = std::fs::write(&file, &data);
+                eprintln!("PANIC on G-code input {n}, saved to {}", file.display());
+                std::process::exit(1);
+            }
+        }
+    }
     println!(
-        "{total} inputs (seed {seed}) in {:.1} s, no panic",
+        "{} inputs (seed {seed}) in {:.1} s, no panic",
+        total + total / 4,
         start.elapsed().as_secs_f64()
     );
     for (name, [ok, refused]) in names.iter().zip(counts) {
@@ -124,5 +148,9 @@ fn main() {
     println!(
         "  {:<24} {:>9} planned  {:>9} infeasible or refused",
         "plan (every 100th drawing)", planned[0], planned[1]
+    );
+    println!(
+        "  {:<24} {:>9} accepted {:>9} refused",
+        "specimen G-code", gcode[0], gcode[1]
     );
 }

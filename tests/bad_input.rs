@@ -242,6 +242,7 @@ fn infeasible_plans_are_exit_5_with_cause_place_and_a_pointer_to_check() {
 fn read_all(data: &[u8]) {
     let _ = pwm_plan::specimen::read_svg(data, "prop.svg");
     let text = String::from_utf8_lossy(data);
+    let _ = pwm_plan::specimen::read_gcode(&text, "prop.gcode");
     let _ = pwm_plan::robot::Robot::from_strs(&text, mutate::URDF, "prop.toml");
     let _ = pwm_plan::robot::Robot::from_strs(mutate::TOML, &text, "prop");
     let _ = pwm_plan::trajectory::read_trajectory_from(data, Path::new("prop.csv"));
@@ -262,6 +263,53 @@ fn the_fuzz_mutator_finds_no_panic_in_a_short_run() {
         let u = mutate::input(&mut rng, urdf);
         let _ = pwm_plan::robot::Robot::from_strs(mutate::TOML, &String::from_utf8_lossy(&u), "f");
     }
+    // The G-code reader from its own generator, as in the harness; what it accepts is sound.
+    let mut rng = mutate::Rng::new(2024 ^ 0x6c0d_e000);
+    let mut accepted = 0;
+    for _ in 0..300 {
+        let g = mutate::input_with(&mut rng, mutate::GCODE_SEEDS, mutate::GCODE_TOKENS);
+        if let Ok(s) = pwm_plan::specimen::read_gcode(&String::from_utf8_lossy(&g), "fuzz.gcode") {
+            check_sliced(&s);
+            accepted += 1;
+        }
+    }
+    assert!(
+        accepted > 30,
+        "the mutator should keep many inputs readable: {accepted}"
+    );
+}
+
+/// What every accepted G-code file satisfies: layers rise, each has contours and their lines,
+/// coordinates are finite and in range, no two consecutive points are the same.
+fn check_sliced(s: &pwm_plan::specimen::Sliced) {
+    use pwm_plan::specimen::{MAX_COORDINATE, SAME_POINT};
+    assert!(!s.layers.is_empty());
+    for w in s.layers.windows(2) {
+        assert!(w[1].z > w[0].z + SAME_POINT, "{} then {}", w[0].z, w[1].z);
+    }
+    for layer in &s.layers {
+        assert!(layer.z > 0.0 && layer.z <= MAX_COORDINATE);
+        assert!(!layer.contours.is_empty());
+        assert_eq!(layer.contours.len(), layer.lines.len());
+        for c in &layer.contours {
+            assert!(c.points.len() >= if c.closed { 3 } else { 2 });
+            for p in &c.points {
+                assert!(
+                    p.x.abs() <= MAX_COORDINATE && p.y.abs() <= MAX_COORDINATE,
+                    "{p}"
+                );
+            }
+            for w in c.points.windows(2) {
+                assert!((w[1] - w[0]).norm() > SAME_POINT);
+            }
+            if c.closed {
+                assert!((c.points[c.points.len() - 1] - c.points[0]).norm() > SAME_POINT);
+            }
+        }
+    }
+    if let Some(f) = s.feed_rate {
+        assert!(f.is_finite() && f > 0.0);
+    }
 }
 
 proptest! {
@@ -273,6 +321,45 @@ proptest! {
     #[test]
     fn arbitrary_bytes_never_panic_a_reader(data in proptest::collection::vec(any::<u8>(), 0..512)) {
         read_all(&data);
+    }
+
+    #[test]
+    fn gcode_shaped_text_never_panics_the_gcode_reader(
+        lines in proptest::collection::vec(
+            (
+                prop_oneof![
+                    Just("G0"), Just("G1"), Just("G2"), Just("G3"), Just("G91"), Just("G90"),
+                    Just("G20"), Just("G28"), Just("G92"), Just("M3"), Just("M5"), Just("M83"),
+                    Just("M104"), Just(""),
+                ],
+                proptest::collection::vec(
+                    (
+                        prop_oneof![
+                            Just('X'), Just('Y'), Just('Z'), Just('E'), Just('F'), Just('I'),
+                            Just('J'), Just('R'),
+                        ],
+                        prop_oneof![
+                            any::<f64>().prop_map(|v| v.to_string()),
+                            (-1e3f64..1e3).prop_map(|v| format!("{v:.3}")),
+                            (0i32..20).prop_map(|v| v.to_string()),
+                        ],
+                    ),
+                    0..5,
+                ),
+            ),
+            1..40,
+        ),
+    ) {
+        let text: String = lines
+            .iter()
+            .map(|(cmd, words)| {
+                let words: Vec<String> = words.iter().map(|(l, v)| format!("{l}{v}")).collect();
+                format!("{cmd} {}\n", words.join(" "))
+            })
+            .collect();
+        if let Ok(s) = pwm_plan::specimen::read_gcode(&text, "prop.gcode") {
+            check_sliced(&s);
+        }
     }
 
     #[test]

@@ -124,8 +124,11 @@ fn prusaslicer_square_two_layers() {
             .any(|w| w.starts_with(&format!("M862.3 (line {m862}): ignored")))
     );
     let crumb = line_of(name, "<crumb>");
-    assert!(s.warnings.iter().any(|w| w.contains("shorter than 1 mm")
-        && w.contains(&format!("(line {crumb})"))));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("shorter than 1 mm") && w.contains(&format!("(line {crumb})")))
+    );
     for w in &s.warnings {
         assert!(!w.starts_with("G"), "no G code is ignored here: {w}");
         assert!(!w.contains("feed rates"), "{w}");
@@ -135,7 +138,9 @@ fn prusaslicer_square_two_layers() {
 /// The smallest number of equal chords for an arc of `sweep` radians and radius `r` whose
 /// sagitta r·(1 − cos(θ/2)) is within the tolerance.
 fn chords_needed(r: f64, sweep: f64) -> usize {
-    (1..).find(|&n| r * (1.0 - (sweep / n as f64 / 2.0).cos()) <= CHORD_TOLERANCE).unwrap()
+    (1..)
+        .find(|&n| r * (1.0 - (sweep / n as f64 / 2.0).cos()) <= CHORD_TOLERANCE)
+        .unwrap()
 }
 
 /// Largest distance from the circle (centre `c`, radius `r`) to the chords of `pts`
@@ -183,7 +188,10 @@ fn cura_arcs_full_circles_ij_and_r() {
             assert!(((q - c).norm() - r).abs() < 1e-12);
         }
         let sag = max_sagitta(&circle.points, true, c, r);
-        assert!(sag <= CHORD_TOLERANCE && sag > 0.9 * CHORD_TOLERANCE, "{sag}");
+        assert!(
+            sag <= CHORD_TOLERANCE && sag > 0.9 * CHORD_TOLERANCE,
+            "{sag}"
+        );
     }
 
     // The rounded rectangle x 400..550, y 100..300 mm, corners at x = 550 rounded (r 50 mm)
@@ -194,7 +202,7 @@ fn cura_arcs_full_circles_ij_and_r() {
     let exact = (150. * 200. - 2. * (2500. - PI * 2500. / 4.)) * MM * MM;
     let deficit = exact - rounded.signed_area();
     assert!(
-        deficit >= 0.0 && deficit <= 2. / 3. * CHORD_TOLERANCE * PI * 0.05,
+        (0.0..=2. / 3. * CHORD_TOLERANCE * PI * 0.05).contains(&deficit),
         "{deficit}"
     );
     let corner1 = p(500., 150.);
@@ -222,16 +230,27 @@ fn cura_arcs_full_circles_ij_and_r() {
 
     // F3000 (0.05 m/s) everywhere but 100 mm at F1500 (0.025 m/s).
     assert_eq!(s.feed_rate, Some(0.05));
-    let total: f64 = s.layers.iter().flat_map(|l| &l.contours).map(|c| c.length()).sum();
+    let total: f64 = s
+        .layers
+        .iter()
+        .flat_map(|l| &l.contours)
+        .map(|c| c.length())
+        .sum();
     let share = format!("{:.0}%", 100.0 * (total - 0.1) / total);
     assert!(
-        s.warnings.iter().any(|w| w.contains("from 0.0250 to 0.0500 m/s")
-            && w.contains("taking 0.0500 m/s")
-            && w.contains(&share)),
+        s.warnings
+            .iter()
+            .any(|w| w.contains("from 0.0250 to 0.0500 m/s")
+                && w.contains("taking 0.0500 m/s")
+                && w.contains(&share)),
         "{share}: {:#?}",
         s.warnings
     );
-    assert!(s.warnings.iter().any(|w| w.starts_with("M140 (line 10, and 1 more)")));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.starts_with("M140 (line 10, and 1 more)"))
+    );
     assert!(s.warnings.iter().any(|w| w.starts_with("M84 (line ")));
 }
 
@@ -249,8 +268,14 @@ fn relative_moves_with_g91() {
             &[p(0., 0.), p(100., 0.), p(100., 100.), p(0., 100.)],
         );
     }
-    assert_eq!(s.layers[0].lines, vec![line_of("relative-g91.gcode", "<first>")]);
-    assert_eq!(s.layers[1].lines, vec![line_of("relative-g91.gcode", "<second>")]);
+    assert_eq!(
+        s.layers[0].lines,
+        vec![line_of("relative-g91.gcode", "<first>")]
+    );
+    assert_eq!(
+        s.layers[1].lines,
+        vec![line_of("relative-g91.gcode", "<second>")]
+    );
     assert!(close_to(s.feed_rate.unwrap(), 0.02), "F1200 mm/min");
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
 }
@@ -333,14 +358,22 @@ fn closed_only_within_close_gap() {
 fn duplicate_points_are_merged_and_crumbs_dropped() {
     let s = ok("G0 X0 Y0 Z10\nG1 X10 E1\nG1 X10.0000001 E2\nG1 X20 E3\nG0 X50\nG1 X50.5 E4\n");
     assert_eq!(s.layers[0].contours.len(), 1);
-    assert_points(&s.layers[0].contours[0], &[p(0., 0.), p(10., 0.), p(20., 0.)]);
+    assert_points(
+        &s.layers[0].contours[0],
+        &[p(0., 0.), p(10., 0.), p(20., 0.)],
+    );
     assert_eq!(MIN_CONTOUR_LENGTH, 1e-3);
-    assert!(s.warnings.iter().any(|w| w.contains("1 extruded path(s) shorter than 1 mm dropped (line 6)")));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("1 extruded path(s) shorter than 1 mm dropped (line 6)"))
+    );
 }
 
 #[test]
 fn layers_by_extrusion_z_and_z_hops_make_none() {
-    let s = ok("G0 X0 Y0 Z10\nG1 X100 E1\nG1 Z10.4\nG0 X0 Y50\nG1 Z10\nG1 X100 E2\nG0 Z30\nG1 X0 E3\n");
+    let s =
+        ok("G0 X0 Y0 Z10\nG1 X100 E1\nG1 Z10.4\nG0 X0 Y50\nG1 Z10\nG1 X100 E2\nG0 Z30\nG1 X0 E3\n");
     assert_eq!(s.layers.len(), 2);
     assert_eq!(s.layers[0].contours.len(), 2);
     assert_eq!(s.layers[0].lines, vec![2, 6]);
@@ -370,7 +403,10 @@ fn g28_then_absolute_moves_is_fine() {
 #[test]
 fn modal_coordinates_repeat_the_last_move() {
     let s = ok("G0 X0 Y0 Z10\nG1 X10 E1\nX20 E2\nY10 E3\n");
-    assert_points(&s.layers[0].contours[0], &[p(0., 0.), p(10., 0.), p(20., 0.), p(20., 10.)]);
+    assert_points(
+        &s.layers[0].contours[0],
+        &[p(0., 0.), p(10., 0.), p(20., 0.), p(20., 10.)],
+    );
 }
 
 #[test]
@@ -378,8 +414,10 @@ fn feed_rate_by_extruded_length() {
     // 10 mm at F600 then 30 mm at F1200: 0.02 m/s covers 75 %.
     let s = ok("G0 X0 Y0 Z10 F9000\nG1 X10 E1 F600\nG1 X40 E2 F1200\n");
     assert!(close_to(s.feed_rate.unwrap(), 0.02));
-    assert!(s.warnings.iter().any(|w| w.contains("2 extrusion feed rates from 0.0100 to 0.0200 m/s")
-        && w.contains("covers 75%")));
+    assert!(s.warnings.iter().any(
+        |w| w.contains("2 extrusion feed rates from 0.0100 to 0.0200 m/s")
+            && w.contains("covers 75%")
+    ));
     // The travel's F9000 does not count.
     let s = ok("G0 X0 Y0 Z10 F9000\nG1 X10 E1\n");
     assert_eq!(s.feed_rate, Some(0.15));
@@ -388,7 +426,9 @@ fn feed_rate_by_extruded_length() {
 
 #[test]
 fn ignored_commands_are_named_once_with_their_lines() {
-    let s = ok("M104 S200 T0\nT0\nG4 P100\nM9999\nSTART_PRINT BED=60\nM104 S210\nM104 S0\nG0 X0 Y0 Z10\nG1 X10 E1\n");
+    let s = ok(
+        "M104 S200 T0\nT0\nG4 P100\nM9999\nSTART_PRINT BED=60\nM104 S210\nM104 S0\nG0 X0 Y0 Z10\nG1 X10 E1\n",
+    );
     assert_eq!(s.warnings.len(), 5, "{:#?}", s.warnings);
     assert!(s.warnings[0].starts_with("M104 (line 1, and 2 more): ignored"));
     assert!(s.warnings[1].starts_with("T0 (line 2): ignored"));
@@ -400,8 +440,14 @@ fn ignored_commands_are_named_once_with_their_lines() {
 #[test]
 fn syntax_errors_name_the_line() {
     let cases: &[(&str, &[&str])] = &[
-        ("G0 X0\nG1 X1.2.3 E1\n", &["t.gcode: line 2:", "malformed number in X1.2.3"]),
-        ("G0 X0\n\nG1 X Y5 E1\n", &["t.gcode: line 3:", "the word X has no number"]),
+        (
+            "G0 X0\nG1 X1.2.3 E1\n",
+            &["t.gcode: line 2:", "malformed number in X1.2.3"],
+        ),
+        (
+            "G0 X0\n\nG1 X Y5 E1\n",
+            &["t.gcode: line 3:", "the word X has no number"],
+        ),
         ("G\n", &["t.gcode: line 1:", "the word G has no number"]),
         ("G1 X1 X2\n", &["line 1:", "the word X is given twice"]),
         ("G1 X1 (open\n", &["line 1:", "not closed"]),
@@ -410,7 +456,10 @@ fn syntax_errors_name_the_line() {
         ("G1 X1 *\n", &["line 1:", "checksum"]),
     ];
     for (text, needles) in cases {
-        assert!(matches!(err(text, needles), SpecimenError::GcodeSyntax { .. }));
+        assert!(matches!(
+            err(text, needles),
+            SpecimenError::GcodeSyntax { .. }
+        ));
     }
     let huge = format!("G0 X0\nG1 X1{}\n", "0".repeat(400));
     err(&huge, &["line 2:", "too large"]);
@@ -418,27 +467,48 @@ fn syntax_errors_name_the_line() {
 
 #[test]
 fn coordinates_out_of_range() {
-    err("G0 X0 Y0 Z10\nG1 X20000000 E1\n", &["t.gcode: line 2: G1:", "X = 2e4 m", "beyond ±10000 m"]);
+    err(
+        "G0 X0 Y0 Z10\nG1 X20000000 E1\n",
+        &["t.gcode: line 2: G1:", "X = 2e4 m", "beyond ±10000 m"],
+    );
     err(
         "G0 X0 Y0 Z10\nG91\nG1 X9000000\nG1 X9000000\n",
         &["line 4: G1:", "X = 1.8e4 m"],
     );
-    err("G0 X0 Y0 Z10\nG2 X1 Y0 I-20000000 J0 E1\n", &["line 2: G2:", "I = "]);
-    err("G0 X0 Y0 Z10\nG1 X10 E1 F0\n", &["line 2: G1:", "F0 is not positive"]);
+    err(
+        "G0 X0 Y0 Z10\nG2 X1 Y0 I-20000000 J0 E1\n",
+        &["line 2: G2:", "I = "],
+    );
+    err(
+        "G0 X0 Y0 Z10\nG1 X10 E1 F0\n",
+        &["line 2: G1:", "F0 is not positive"],
+    );
 }
 
 #[test]
 fn arc_errors() {
     let start = "G0 X0 Y0 Z10\n";
     let cases: &[(&str, &[&str])] = &[
-        ("G2 X10 Y0 Z11 I5 J0 E1\n", &["line 2: G2 is not supported:", "helical"]),
+        (
+            "G2 X10 Y0 Z11 I5 J0 E1\n",
+            &["line 2: G2 is not supported:", "helical"],
+        ),
         ("G3 X0 Y0 R5 E1\n", &["line 2: G3:", "ends where it starts"]),
-        ("G2 X10 Y0 R4 E1\n", &["line 2: G2:", "R = 4 mm is less than half"]),
+        (
+            "G2 X10 Y0 R4 E1\n",
+            &["line 2: G2:", "R = 4 mm is less than half"],
+        ),
         ("G2 X10 Y0 I4 J0 E1\n", &["line 2: G2:", "off the circle"]),
         ("G2 X10 Y0 I5 R5 E1\n", &["line 2: G2:", "not both"]),
         ("G2 X10 Y0 E1\n", &["line 2: G2:", "needs I/J or R"]),
-        ("G2 X10 Y0 I5 P2 E1\n", &["line 2: G2 is not supported:", "P2"]),
-        ("G2 X10 Y0 I5 K1 E1\n", &["line 2: G2 is not supported:", "K"]),
+        (
+            "G2 X10 Y0 I5 P2 E1\n",
+            &["line 2: G2 is not supported:", "P2"],
+        ),
+        (
+            "G2 X10 Y0 I5 K1 E1\n",
+            &["line 2: G2 is not supported:", "K"],
+        ),
         ("G2 X0 Y0 I0 J0 E1\n", &["line 2: G2:", "radius is zero"]),
     ];
     for (arc, needles) in cases {
@@ -468,7 +538,10 @@ fn path_changing_commands_are_refused() {
         let name = command.split(' ').next().unwrap();
         let e = err(
             &format!("G0 X0 Y0 Z10\nG1 X10 E1\n{command}\nG1 X20 E2\n"),
-            &[&format!("t.gcode: line 3: {name} is not supported:"), needle],
+            &[
+                &format!("t.gcode: line 3: {name} is not supported:"),
+                needle,
+            ],
         );
         assert!(matches!(e, SpecimenError::GcodeUnsupported { line: 3, .. }));
     }
@@ -480,9 +553,16 @@ fn path_changing_commands_are_refused() {
 fn homing_then_relative_moves_fails_at_the_extrusion() {
     err(
         "G0 X0 Y0 Z10\nG28\nG91\nG1 X10 Y10\nG1 X10 E1\n",
-        &["t.gcode: line 5: G1:", "X unknown", "homing or probing at line 2"],
+        &[
+            "t.gcode: line 5: G1:",
+            "X unknown",
+            "homing or probing at line 2",
+        ],
     );
-    err("G1 X10 Y10 E1\n", &["line 1: G1:", "X unknown", "since the start of the file"]);
+    err(
+        "G1 X10 Y10 E1\n",
+        &["line 1: G1:", "X unknown", "since the start of the file"],
+    );
     err("G0 X0 Y0\nG1 X10 E1\n", &["line 2: G1:", "Z unknown"]);
 }
 
@@ -490,13 +570,23 @@ fn homing_then_relative_moves_fails_at_the_extrusion() {
 fn layers_must_rise_and_z_must_not_change_while_extruding() {
     err(
         "G0 X0 Y0 Z10\nG1 X10 E1\nG0 Z20\nG1 X0 E2\nG0 Z15\nG1 X10 E3\n",
-        &["t.gcode: line 6: G1:", "Z = 15 mm", "previous layer's Z = 20 mm (line 4)"],
+        &[
+            "t.gcode: line 6: G1:",
+            "Z = 15 mm",
+            "previous layer's Z = 20 mm (line 4)",
+        ],
     );
     err(
         "G0 X0 Y0 Z10\nG1 X10 Z10.2 E1\n",
-        &["t.gcode: line 2: G1 is not supported:", "spiral (vase) mode"],
+        &[
+            "t.gcode: line 2: G1 is not supported:",
+            "spiral (vase) mode",
+        ],
     );
-    err("G0 X0 Y0 Z0\nG1 X10 E1\n", &["line 2: G1:", "at or below the floor"]);
+    err(
+        "G0 X0 Y0 Z0\nG1 X10 E1\n",
+        &["line 2: G1:", "at or below the floor"],
+    );
 }
 
 #[test]
@@ -507,7 +597,10 @@ fn files_without_extrusion() {
         ("; only\n(comments)\n", "only comments"),
         ("G0 X0 Y0 Z10\nG1 X10 E-1\nG1 E0\n", "E increases"),
         ("G0 X0 Y0 Z10\nG1 X10 F100\n", "pump is on"),
-        ("G0 X0 Y0 Z10\nG1 X0.5 E1\n", "all 1 extruded paths are shorter than 1 mm"),
+        (
+            "G0 X0 Y0 Z10\nG1 X0.5 E1\n",
+            "all 1 extruded paths are shorter than 1 mm",
+        ),
     ] {
         let e = err(text, &["t.gcode: no extruding moves:", needle]);
         assert!(matches!(e, SpecimenError::NoExtrusion { .. }));
@@ -547,7 +640,11 @@ fn the_small_specimen_example() {
         assert_eq!(layer.contours.len(), 1);
         let c = &layer.contours[0];
         assert!(c.closed && c.is_ccw());
-        assert!((c.length() - perimeter).abs() < 1e-9, "{} {perimeter}", c.length());
+        assert!(
+            (c.length() - perimeter).abs() < 1e-9,
+            "{} {perimeter}",
+            c.length()
+        );
         assert!(c.length() < 2.2 + 0.6 + 2.0 * PI * 0.05);
         let (xs, ys): (Vec<f64>, Vec<f64>) = c.points.iter().map(|q| (q.x, q.y)).unzip();
         let fold = |v: &[f64], f: fn(f64, f64) -> f64, s: f64| v.iter().copied().fold(s, f);
@@ -558,4 +655,3 @@ fn the_small_specimen_example() {
     }
     assert_eq!(s.feed_rate, Some(0.1));
 }
-

@@ -87,9 +87,7 @@ use std::path::Path;
 
 use nalgebra::{Point2, Vector2};
 
-use super::{
-    CHORD_TOLERANCE, Contour, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of,
-};
+use super::{CHORD_TOLERANCE, Contour, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of};
 
 /// Largest gap (m) between the end and the start of a polyline that still closes it: 1 mm.
 ///
@@ -128,7 +126,11 @@ impl Unit {
 fn mm(v: f64) -> String {
     let t = format!("{:.3}", v * 1e3);
     let t = t.trim_end_matches('0').trim_end_matches('.');
-    if t == "-0" { "0".to_owned() } else { t.to_owned() }
+    if t == "-0" {
+        "0".to_owned()
+    } else {
+        t.to_owned()
+    }
 }
 
 /// A layer-sliced nozzle path read from a slicer's file: what the planner prints.
@@ -242,7 +244,8 @@ fn tokenize(line: &str) -> Result<Vec<Token>, String> {
         return Ok(Vec::new());
     }
     if b.get(i).is_some_and(u8::is_ascii_alphabetic)
-        && b.get(i + 1).is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_')
+        && b.get(i + 1)
+            .is_some_and(|c| c.is_ascii_alphabetic() || *c == b'_')
     {
         let start = i;
         while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
@@ -295,7 +298,10 @@ fn tokenize(line: &str) -> Result<Vec<Token>, String> {
                 let (value, bad) = match number.parse::<f64>() {
                     _ if number.is_empty() => (None, None),
                     Ok(v) if v.is_finite() => (Some(v), None),
-                    Ok(_) => (None, Some(format!("the number of {} is too large", shown()))),
+                    Ok(_) => (
+                        None,
+                        Some(format!("the number of {} is too large", shown())),
+                    ),
                     Err(_) => (None, Some(format!("malformed number in {}", shown()))),
                 };
                 words.push(Token::Word(Word { letter, value, bad }));
@@ -320,7 +326,7 @@ fn command_name(letter: u8, value: f64) -> String {
 /// The supported and known commands, by letter and number (tenths: G90.1 is `(b'G', 901)`).
 fn code(letter: u8, value: f64) -> Option<(u8, u32)> {
     let tenths = value * 10.0;
-    (value >= 0.0 && value < 1e5 && (tenths - tenths.round()).abs() < 1e-6)
+    ((0.0..1e5).contains(&value) && (tenths - tenths.round()).abs() < 1e-6)
         .then(|| (letter, tenths.round() as u32))
 }
 
@@ -407,6 +413,9 @@ struct Reader<'a> {
 /// The words of one command: letter and value, in line order.
 type Params<'p> = &'p [Word];
 
+/// A command word: its letter (`G`, `M`, `T`) and number.
+type Command = (u8, f64);
+
 impl<'a> Reader<'a> {
     fn new(origin: &'a str, uses_e: bool) -> Self {
         Reader {
@@ -468,8 +477,8 @@ impl<'a> Reader<'a> {
 
     /// Splits a line into commands and runs them left to right.
     fn block(&mut self, line: usize, tokens: &[Token]) -> Result<(), SpecimenError> {
-        // (letter, number, params); a leading command of `None` holds words before any command.
-        let mut commands: Vec<(Option<(u8, f64)>, Vec<Word>)> = Vec::new();
+        // A leading command of `None` holds the words before any command.
+        let mut commands: Vec<(Option<Command>, Vec<Word>)> = Vec::new();
         for token in tokens {
             let w = match token {
                 Token::Word(w) => w.clone(),
@@ -498,10 +507,8 @@ impl<'a> Reader<'a> {
                         return Err(self.syntax(line, reason));
                     }
                     let Some(v) = w.value else {
-                        return Err(self.syntax(
-                            line,
-                            format!("the word {} has no number", w.letter as char),
-                        ));
+                        return Err(self
+                            .syntax(line, format!("the word {} has no number", w.letter as char)));
                     };
                     commands.push((Some((w.letter, v)), Vec::new()));
                 }
@@ -519,8 +526,7 @@ impl<'a> Reader<'a> {
                     None => {
                         return Err(self.syntax(
                             line,
-                            "coordinates without a command (no G0/G1/G2/G3 before them)"
-                                .to_owned(),
+                            "coordinates without a command (no G0/G1/G2/G3 before them)".to_owned(),
                         ));
                     }
                 },
@@ -675,10 +681,7 @@ impl<'a> Reader<'a> {
         }
         match w.value {
             Some(v) => Ok(Some(v)),
-            None => Err(self.syntax(
-                line,
-                format!("the word {} has no number", letter as char),
-            )),
+            None => Err(self.syntax(line, format!("the word {} has no number", letter as char))),
         }
     }
 
@@ -691,7 +694,12 @@ impl<'a> Reader<'a> {
         letter: u8,
     ) -> Result<Option<f64>, SpecimenError> {
         match self.param(line, params, letter)? {
-            Some(v) => Ok(Some(self.in_range(line, name, letter, self.unit.to_m(v))?)),
+            Some(v) => Ok(Some(self.in_range(
+                line,
+                name,
+                letter,
+                self.unit.to_m(v),
+            )?)),
             None => Ok(None),
         }
     }
@@ -727,7 +735,10 @@ impl<'a> Reader<'a> {
                 name,
                 match w.letter {
                     b'A' | b'B' | b'C' | b'U' | b'V' | b'W' => {
-                        format!("axis {} would turn or move the nozzle off XYZ", w.letter as char)
+                        format!(
+                            "axis {} would turn or move the nozzle off XYZ",
+                            w.letter as char
+                        )
                     }
                     b'K' => "K is a Z offset, which has no meaning for an arc in the XY plane"
                         .to_owned(),
@@ -786,7 +797,10 @@ impl<'a> Reader<'a> {
                 "a helical arc (Z changes during the arc)".to_owned(),
             ));
         }
-        let arc_given = arc && params.iter().any(|w| matches!(w.letter, b'I' | b'J' | b'R'));
+        let arc_given = arc
+            && params
+                .iter()
+                .any(|w| matches!(w.letter, b'I' | b'J' | b'R'));
         if arc && !arc_given {
             return Err(self.invalid(line, name, "an arc needs I/J or R".to_owned()));
         }
@@ -1081,7 +1095,12 @@ impl<'a> Reader<'a> {
             })
             .collect();
         if !self.crumbs.is_empty() {
-            let lines: Vec<String> = self.crumbs.iter().take(5).map(|(l, _)| l.to_string()).collect();
+            let lines: Vec<String> = self
+                .crumbs
+                .iter()
+                .take(5)
+                .map(|(l, _)| l.to_string())
+                .collect();
             let more = if self.crumbs.len() > 5 { ", …" } else { "" };
             warnings.push(format!(
                 "{} extruded path(s) shorter than {} mm dropped (line {}{more})",
@@ -1173,7 +1192,10 @@ mod tests {
         );
         assert_eq!(words("G1X10Y5E.4"), words("G1 X10 Y5 E0.4"));
         assert_eq!(words("M117 Printing; X1"), vec![('M', Some(117.0))]);
-        assert_eq!(words("M862.3 P \"MK3S\""), vec![('M', Some(862.3)), ('P', None)]);
+        assert_eq!(
+            words("M862.3 P \"MK3S\""),
+            vec![('M', Some(862.3)), ('P', None)]
+        );
         assert!(words("   ; only a comment").is_empty());
         assert!(words("%").is_empty());
     }
@@ -1184,7 +1206,10 @@ mod tests {
         assert_eq!(bad("G1 X-"), "malformed number in X-");
         assert_eq!(bad("M115 U3.13.0"), "malformed number in U3.13.0");
         let huge = format!("G1 X1{}", "0".repeat(400));
-        assert_eq!(bad(&huge), format!("the number of X1{}… is too large", "0".repeat(23)));
+        assert_eq!(
+            bad(&huge),
+            format!("the number of X1{}… is too large", "0".repeat(23))
+        );
         for (line, needle) in [
             ("G1 X1 (open", "not closed"),
             ("G1 X1 *", "checksum"),
@@ -1219,7 +1244,13 @@ mod tests {
     fn close_needs_a_gap_within_close_gap_and_an_area() {
         let p = |x: f64, y: f64| Point2::new(x, y);
         let square = |gap: f64| Contour {
-            points: vec![p(0.0, 0.0), p(0.1, 0.0), p(0.1, 0.1), p(0.0, 0.1), p(0.0, gap)],
+            points: vec![
+                p(0.0, 0.0),
+                p(0.1, 0.0),
+                p(0.1, 0.1),
+                p(0.0, 0.1),
+                p(0.0, gap),
+            ],
             closed: false,
         };
         let c = close(square(0.0));
