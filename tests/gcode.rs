@@ -655,3 +655,22 @@ fn the_small_specimen_example() {
     }
     assert_eq!(s.feed_rate, Some(0.1));
 }
+
+#[test]
+fn absolute_arc_centres_with_g90_1_and_commands_left_to_right() {
+    // G90.1: I/J are the centre itself, here (200, 200) mm as in the Cura fixture's circle.
+    let s = ok("G90.1\nG0 X250 Y200 Z10\nG2 X250 Y200 I200 J200 E1\n");
+    let circle = &s.layers[0].contours[0];
+    assert!(circle.closed && !circle.is_ccw());
+    assert_eq!(circle.points.len(), chords_needed(0.05, 2.0 * PI));
+    for q in &circle.points {
+        assert!(((q - p(200., 200.)).norm() - 0.05).abs() < 1e-12);
+    }
+    // G91 then G1 on one line: the move is relative; G90 G0 then returns.
+    let s = ok("G0 X10 Y10 Z10\nG91 G1 X10 E1\nG90 G0 X0 Y0\nG1 X0 Y20 E2\n");
+    assert_points(&s.layers[0].contours[0], &[p(10., 10.), p(20., 10.)]);
+    assert_points(&s.layers[0].contours[1], &[p(0., 0.), p(0., 20.)]);
+    // An arc while travelling is checked but extrudes nothing.
+    let s = ok("G0 X0 Y0 Z10\nG2 X10 Y0 I5 J0\nG1 X20 E1\n");
+    assert_points(&s.layers[0].contours[0], &[p(10., 0.), p(20., 0.)]);
+}
