@@ -533,6 +533,7 @@ fn write_plan(
         None,
         Some(&csv_name),
     )
+    .with_warnings(drawing.warnings())
     .to_json();
     std::io::Write::write_all(&mut report_file, json.as_bytes()).map_err(|source| {
         OutputError::Io {

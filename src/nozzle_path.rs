@@ -385,6 +385,8 @@ pub struct Placed {
     pub path: usize,
     /// The contour's index within its layer in the input: the trajectory's `contour` column.
     pub label: u32,
+    /// Line of its file where it starts (0: none), for messages.
+    pub line: usize,
 }
 
 /// One layer of the print, as the input lists it.
@@ -427,6 +429,8 @@ pub struct Pass {
     pub path: usize,
     /// Its `contour` label (index within its layer in the input).
     pub label: u32,
+    /// Line of its file where it starts (0: none).
+    pub line: usize,
     /// Layer printed (the first layer, for the spiral of a lone closed contour).
     pub layer: u32,
 }
@@ -524,6 +528,7 @@ impl NozzlePath {
                 lead: plan.lead,
                 path: first.path,
                 label: first.label,
+                line: first.line,
                 layer: 0,
             };
             let (z0, z1) = (path.layer_z(0), path.layer_z(path.last_layer()));
@@ -582,6 +587,7 @@ impl NozzlePath {
                         lead: self.plan.lead,
                         path: p.path,
                         label: p.label,
+                        line: p.line,
                         layer: k as u32,
                     },
                     kind,
@@ -838,6 +844,7 @@ mod tests {
                     .map(|i| Placed {
                         path: i,
                         label: i as u32,
+                        line: 0,
                     })
                     .collect(),
             })

@@ -413,6 +413,7 @@ impl Job {
                 placed.push(Placed {
                     path,
                     label: i as u32,
+                    line: layer.lines.get(i).copied().unwrap_or(0),
                 });
             }
             job.layers.push(Layer {

@@ -49,6 +49,9 @@ pub struct Inputs<'a> {
     pub specimen: &'a str,
     /// The plan options after defaults were applied.
     pub options: &'a PlanOptions,
+    /// What the specimen's reader passed over (G-code commands that do not change the path).
+    #[serde(skip_serializing_if = "<[String]>::is_empty")]
+    pub warnings: &'a [String],
 }
 
 /// The robot used.
@@ -85,7 +88,11 @@ impl<'a> Report<'a> {
                 name: env!("CARGO_PKG_NAME"),
                 version: env!("CARGO_PKG_VERSION"),
             },
-            inputs: Inputs { specimen, options },
+            inputs: Inputs {
+                specimen,
+                options,
+                warnings: &[],
+            },
             robot: RobotInfo {
                 name: &robot.name,
                 source: &robot.source,
@@ -95,6 +102,12 @@ impl<'a> Report<'a> {
             speed_headroom,
             outputs: Outputs { trajectory },
         }
+    }
+
+    /// The same report with the specimen reader's warnings.
+    pub fn with_warnings(mut self, warnings: &'a [String]) -> Report<'a> {
+        self.inputs.warnings = warnings;
+        self
     }
 
     /// Pretty JSON with a final newline.

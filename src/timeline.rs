@@ -305,7 +305,10 @@ impl Timeline {
         if !several {
             return None;
         }
-        let name = |p: &Pass| format!("contour {} of layer {}", p.label, p.layer);
+        let name = |p: &Pass| match p.line {
+            0 => format!("contour {} of layer {}", p.label, p.layer),
+            line => format!("contour {} of layer {} (line {line})", p.label, p.layer),
+        };
         Some(match self.pieces[self.piece_at(t)] {
             Piece::Pass(i) => name(&self.passes[i]),
             Piece::Travel(j) => {

@@ -738,7 +738,7 @@ fn check_base_clearance(ctx: &Context) -> CheckOutcome {
         return CheckOutcome {
             check: "base clearance",
             status: Status::NotChecked {
-                reason: "needs the specimen drawing (--specimen FILE.svg)".into(),
+                reason: "needs the specimen (--specimen FILE.svg or FILE.gcode)".into(),
             },
             worst: None,
             unit: "m",

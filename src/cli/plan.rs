@@ -20,7 +20,8 @@ use crate::trajectory::{AtomicFile, CsvSink, OutputError, SampleSink, same_file}
 /// Raw arguments of the plan command, as clap parses them.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// The specimen drawing (SVG). Its single contour is the nozzle path's centreline.
+    /// The specimen: an SVG drawing of the walls' centrelines, or a slicer's G-code (`.gcode`,
+    /// `.gco`, `.g`, `.nc`), whose layers and feed rate it brings.
     #[arg(required = true)]
     pub specimen: Option<PathBuf>,
     /// Process options and robot.
@@ -199,7 +200,8 @@ impl PlanJob {
             &summary,
             headroom.as_ref(),
             Some(&output),
-        );
+        )
+        .with_warnings(drawing.warnings());
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
                 path: self.report.clone(),

@@ -22,8 +22,8 @@ pub struct RawArgs {
     /// Robot file (TOML) the trajectory was planned with [default: the built-in one].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
-    /// The specimen drawing (SVG): drawn in the top view, and the base clearance is plotted.
-    #[arg(long, value_name = "SVG")]
+    /// The specimen (SVG or G-code): drawn in the top view, and the base clearance is plotted.
+    #[arg(long, value_name = "FILE")]
     pub specimen: Option<PathBuf>,
     /// The plan's JSON report: marks where each margin is worst.
     #[arg(long, value_name = "JSON")]

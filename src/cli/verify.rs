@@ -20,8 +20,8 @@ pub struct RawArgs {
     /// Robot file (TOML) the trajectory was planned for [default: the built-in robot].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
-    /// The specimen drawing, to check the base clearance (skipped without it).
-    #[arg(long, value_name = "FILE.svg")]
+    /// The specimen (SVG or G-code), to check the base clearance (skipped without it).
+    #[arg(long, value_name = "FILE")]
     pub specimen: Option<PathBuf>,
     /// Also write the verification as JSON to this file.
     #[arg(long, value_name = "FILE.json")]

@@ -13,20 +13,24 @@ use super::{Contour, Drawing, SpecimenError};
 pub struct Sliced {
     /// Layers bottom-up, each with at least one contour.
     pub layers: Vec<SlicedLayer>,
-    /// The extrusion feed rate the file asks for, m/s, if it gives one.
+    /// The extrusion feed rate the file asks for, m/s, if it gives one: the one covering the
+    /// most extruded length.
     pub feed_rate: Option<f64>,
-    /// Commands that were ignored because they do not change the path, one message each.
+    /// What the reader passed over: commands ignored because they do not change the path (one
+    /// message per command word, with its lines), dropped crumbs, mixed feed rates.
     pub warnings: Vec<String>,
 }
 
 /// One layer of a [`Sliced`] path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlicedLayer {
-    /// Nozzle tip height of the layer in the world, m.
+    /// Nozzle tip height of the layer in the world, m (a G-code file's Z, converted).
     pub z: f64,
-    /// The extruded paths of the layer in input order; world metres.
+    /// The extruded paths of the layer in input order; world metres (G-code X/Y as in the
+    /// file, already Y-up).
     pub contours: Vec<Contour>,
-    /// 1-based line number of each contour's first move in its file (0 for a drawing).
+    /// 1-based line number of each contour's first extrusion move in its file (0 for a
+    /// drawing), for messages.
     pub lines: Vec<usize>,
 }
 
@@ -117,7 +121,11 @@ impl Specimen {
     /// Reads a specimen by its extension: `.gcode`, `.gco`, `.g` and `.nc` are G-code,
     /// anything else is an SVG drawing.
     pub fn read_file(path: &Path) -> Result<Specimen, SpecimenError> {
-        super::read_svg_file(path).map(Specimen::Drawing)
+        if is_gcode(path) {
+            super::read_gcode_file(path).map(Specimen::Sliced)
+        } else {
+            super::read_svg_file(path).map(Specimen::Drawing)
+        }
     }
 
     /// The layered path: a drawing is stacked `layers` times, `layer_height` apart; a sliced
@@ -132,6 +140,14 @@ impl Specimen {
     /// Whether the layers come from the file rather than the options.
     pub fn has_layers(&self) -> bool {
         matches!(self, Specimen::Sliced(_))
+    }
+
+    /// What the reader passed over (empty for a drawing).
+    pub fn warnings(&self) -> &[String] {
+        match self {
+            Specimen::Drawing(_) => &[],
+            Specimen::Sliced(s) => &s.warnings,
+        }
     }
 
     /// Every distinct contour, for clearance checks and plots.
