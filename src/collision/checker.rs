@@ -33,6 +33,11 @@ const SLACK: f64 = 0.05;
 const SPECIMEN_SLACK: f64 = 0.01;
 /// Deepest halving of one interval.
 const MAX_DEPTH: u32 = 40;
+/// Most exact queries spent certifying one interval between samples. An interval whose
+/// clearance stays within a hair of the threshold along a long motion needs about
+/// motion / (clearance − threshold) of them; past this budget it is reported as not
+/// certified, so such a stretch costs milliseconds and a failure rather than minutes.
+const CERTIFY_BUDGET: u32 = 16_384;
 
 /// A robot configuration: base pose and arm joints.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -218,6 +223,8 @@ pub struct CollisionChecker<'a> {
     /// The nozzle is held above beads of layers below this one.
     layer: u32,
     layer_height: f64,
+    /// Exact queries left for the interval being certified.
+    budget: u32,
 }
 
 fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
@@ -302,6 +309,7 @@ impl<'a> CollisionChecker<'a> {
             clearances: Clearances::default(),
             layer: 0,
             layer_height,
+            budget: CERTIFY_BUDGET,
         }
     }
 
@@ -644,6 +652,7 @@ impl<'a> CollisionChecker<'a> {
                 Err(lb) => lb,
             };
             self.clearances.subdivided_intervals += 1;
+            self.budget = CERTIFY_BUDGET;
             self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
         }
         Ok(hit.d)
@@ -666,7 +675,7 @@ impl<'a> CollisionChecker<'a> {
         }
         let mid = a.0.lerp(&b.0, 0.5);
         let tm = 0.5 * (a.1 + b.1);
-        if m <= MIN_MOTION || depth >= MAX_DEPTH {
+        if m <= MIN_MOTION || depth >= MAX_DEPTH || self.budget == 0 {
             let hit = Hit {
                 d: 0.5 * (a.2 + b.2 - m),
                 point: [f64::NAN; 3],
@@ -675,6 +684,7 @@ impl<'a> CollisionChecker<'a> {
             let v = self.violation(q, class, &hit, here, Some((tm, true)));
             return Err(v);
         }
+        self.budget -= 1;
         place(
             self.model,
             self.arm,
