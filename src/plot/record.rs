@@ -113,6 +113,8 @@ pub struct PathPoint {
     pub layer: u32,
     /// Nozzle position in the world plane, m.
     pub nozzle: Point2<f64>,
+    /// Whether material flows.
+    pub extruding: bool,
     /// Base pose.
     pub base: BasePose,
 }
@@ -408,6 +410,7 @@ impl SampleSink for Recorder<'_> {
             t: s.t,
             layer: s.layer,
             nozzle: Point2::new(s.nozzle.x, s.nozzle.y),
+            extruding: s.extruding,
             base: s.base,
         };
         if self.samples % self.stride == 0 {

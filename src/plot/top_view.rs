@@ -159,7 +159,8 @@ impl Figure for TopView<'_> {
                     .legend(legend_line(bead, px.min(12)));
             }
         }
-        let red = RGBColor(220, 30, 30);
+        // The whole nozzle path pale (leads, travel moves), the extruding runs over it in red.
+        let pale = RGBColor(240, 150, 150);
         chart
             .draw_series(polyline(
                 thin(
@@ -167,12 +168,28 @@ impl Figure for TopView<'_> {
                     scale,
                     scale,
                 ),
-                red.stroke_width(3),
+                pale.stroke_width(2),
                 medium,
             ))
             .drawn()?
-            .label("nozzle path")
-            .legend(legend_line(red, 3));
+            .label("nozzle, flow off (leads, travel)")
+            .legend(legend_line(pale, 2));
+        let red = RGBColor(220, 30, 30);
+        let runs = self.rec.path.chunk_by(|a, b| a.extruding == b.extruding);
+        for (i, run) in runs.filter(|r| r[0].extruding).enumerate() {
+            let series = chart
+                .draw_series(polyline(
+                    thin(run.iter().map(|p| (p.nozzle.x, p.nozzle.y)), scale, scale),
+                    red.stroke_width(3),
+                    medium,
+                ))
+                .drawn()?;
+            if i == 0 {
+                series
+                    .label("nozzle path, extruding")
+                    .legend(legend_line(red, 3));
+            }
+        }
         let cyan = RGBColor(0, 170, 200);
         chart
             .draw_series(polyline(
