@@ -230,3 +230,29 @@ fn hints_are_searched_on_request_and_land_in_the_json() {
     );
     assert!(message.contains("hint: widen the gap"), "{message}");
 }
+
+#[test]
+fn a_folder_of_drawings_and_gcode_plans_each_with_its_own_layers() {
+    let s = Scratch::new();
+    std::fs::create_dir(s.path("mixed")).unwrap();
+    std::fs::create_dir(s.path("plans")).unwrap();
+    s.write("mixed/a-circle.svg", CIRCLE);
+    s.write(
+        "mixed/b-small.gcode",
+        include_str!("../examples/small-specimen.gcode"),
+    );
+    let (code, out, err) = run(
+        &s,
+        &["batch", "mixed", "--layers", "2", "--out-dir", "plans"],
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("2 specimen(s): 2 passed, 0 failed"), "{out}");
+    // `--layers` stacks the drawing; the G-code file keeps its three layers.
+    let layers = |name: &str| {
+        let text = std::fs::read_to_string(s.path(&format!("plans/{name}"))).unwrap();
+        let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+        r["plan"]["layers"].as_array().unwrap().len()
+    };
+    assert_eq!(layers("a-circle.report.json"), 2);
+    assert_eq!(layers("b-small.report.json"), 3);
+}
