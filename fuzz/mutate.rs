@@ -25,24 +25,20 @@ impl Rng {
     }
 }
 
+/// A token list that starts with the number edges the number mutation picks from (the first
+/// 15: the edges of f64, signed zero, integer overflow, a tiny fraction).
+macro_rules! with_numbers {
+    ($($t:expr),* $(,)?) => {
+        [
+            "NaN", "nan", "inf", "-inf", "1e308", "-1e308", "1e-308", "0", "-0", "-1", "1e30",
+            "1e-30", "4294967296", "18446744073709551616", "0.0000001", $($t),*
+        ]
+    };
+}
+
 /// Tokens that reach the readers' edge cases: numbers at the edges of f64, units, XML syntax,
 /// SVG shapes and transforms, TOML and URDF syntax.
-pub const TOKENS: &[&str] = &[
-    "NaN",
-    "nan",
-    "inf",
-    "-inf",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "0",
-    "-0",
-    "-1",
-    "1e30",
-    "1e-30",
-    "4294967296",
-    "18446744073709551616",
-    "0.0000001",
+pub const TOKENS: &[&str] = &with_numbers![
     "999999999",
     "mm",
     "cm",
@@ -127,22 +123,7 @@ pub const TOKENS: &[&str] = &[
 /// Tokens for the G-code reader: the number edges of [`TOKENS`] first (the number mutation
 /// picks among the first 15), then G-code words, modes and comment syntax. Kept apart from
 /// [`TOKENS`] so that the other readers' inputs stay those of the recorded runs.
-pub const GCODE_TOKENS: &[&str] = &[
-    "NaN",
-    "nan",
-    "inf",
-    "-inf",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "0",
-    "-0",
-    "-1",
-    "1e30",
-    "1e-30",
-    "4294967296",
-    "18446744073709551616",
-    "0.0000001",
+pub const GCODE_TOKENS: &[&str] = &with_numbers![
     "\n",
     " ",
     ";",

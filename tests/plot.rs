@@ -404,22 +404,36 @@ fn recorder_keeps_a_one_sample_peak_in_bounded_memory() {
     assert!(r.path.len() <= 16_384);
 }
 
-#[test]
-fn simulation_plots_show_true_and_planned_paths_fits_and_deposition_per_layer() {
-    use pwm_plan::plot::{PlotContext, SIM_FIGURES, write_simulation_plots};
+/// The simulator's synthetic rectangle plan at 0.2 m/s, its markers and the default config.
+fn rectangle(
+    length: f64,
+    width: f64,
+    layers: u32,
+) -> (
+    Vec<pwm_plan::simulate::PlannedSample>,
+    Vec<pwm_plan::simulate::Marker>,
+    pwm_plan::simulate::SimConfig,
+) {
     use pwm_plan::simulate::synthetic::RectanglePlan;
-    use pwm_plan::simulate::{SimConfig, auto_markers, simulate};
-
     let plan = RectanglePlan {
-        length: 1.0,
-        width: 0.4,
+        length,
+        width,
         speed: 0.2,
-        layers: 2,
+        layers,
         ..RectanglePlan::default()
     }
     .samples();
-    let cfg = SimConfig::default();
-    let markers = auto_markers(&plan, &cfg);
+    let cfg = pwm_plan::simulate::SimConfig::default();
+    let markers = pwm_plan::simulate::auto_markers(&plan, &cfg);
+    (plan, markers, cfg)
+}
+
+#[test]
+fn simulation_plots_show_true_and_planned_paths_fits_and_deposition_per_layer() {
+    use pwm_plan::plot::{PlotContext, SIM_FIGURES, write_simulation_plots};
+    use pwm_plan::simulate::simulate;
+
+    let (plan, markers, cfg) = rectangle(1.0, 0.4, 2);
     let outcome = simulate(&plan, &markers, &cfg).unwrap();
     let robot = Robot::builtin().unwrap();
     let ctx = PlotContext {
@@ -597,19 +611,9 @@ fn batch_ticks_its_bar_once_per_specimen_from_the_workers() {
 
 #[test]
 fn simulation_reports_every_step_and_is_unchanged_by_it() {
-    use pwm_plan::simulate::synthetic::RectanglePlan;
-    use pwm_plan::simulate::{SimConfig, auto_markers, simulate, simulate_with};
+    use pwm_plan::simulate::{simulate, simulate_with};
 
-    let plan = RectanglePlan {
-        length: 0.6,
-        width: 0.3,
-        speed: 0.2,
-        layers: 1,
-        ..RectanglePlan::default()
-    }
-    .samples();
-    let cfg = SimConfig::default();
-    let markers = auto_markers(&plan, &cfg);
+    let (plan, markers, cfg) = rectangle(0.6, 0.3, 1);
     let mut calls = 0usize;
     let mut last = (0, 0);
     let out = simulate_with(&plan, &markers, &cfg, &mut |done, total| {
