@@ -192,6 +192,12 @@ fn unreadable_or_foreign_files_are_trajectory_errors() {
     let (code, out) = verify(&s, "nan.csv", &text, &[]);
     assert_eq!(code, 8, "{out}");
     assert!(out.contains("line 12"), "{out}");
+    // A finite but absurd coordinate (found by fuzzing: it overflowed the collision geometry
+    // of the bead it stands for) is refused as a broken file, where it is.
+    let text = edit(&csv, 20, column(&csv, "nozzle_z"), |_| -1e308);
+    let (code, out) = verify(&s, "huge.csv", &text, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("line 22") && out.contains("`nozzle_z` is beyond"), "{out}");
     let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
     assert_eq!(code, 6);
 }

@@ -11,6 +11,14 @@ use crate::kinematics::{BasePose, Joints};
 /// Columns before the joints: `t`, `layer`, `extruding`, `contour`.
 const PREFIX: usize = 4;
 
+/// Largest magnitude of a position, angle or rate in a trajectory (m, rad, m/s, rad/s): far
+/// beyond any print (an unwrapped heading of 10⁶ rad is 160,000 laps), and small enough that
+/// the geometry of the checks stays finite. A larger value is a broken file.
+const MAX_VALUE: f64 = 1e6;
+
+/// Largest time in a trajectory, s: 10⁹ samples at 10 Hz.
+const MAX_TIME: f64 = 1e8;
+
 /// A whole trajectory file in memory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
@@ -79,6 +87,13 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
                 return Err(format(
                     line,
                     format!("`{}` is not finite: `{text}`", expected[i]),
+                ));
+            }
+            let limit = if i == 0 { MAX_TIME } else { MAX_VALUE };
+            if x.abs() > limit {
+                return Err(format(
+                    line,
+                    format!("`{}` is beyond ±{limit:e}: `{text}`", expected[i]),
                 ));
             }
             Ok(x)
