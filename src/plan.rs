@@ -775,7 +775,7 @@ fn choose_base_path(
                 heading_window: robot.planning.sync_window,
                 lead: robot.arm.mount().translation.x,
             };
-            let (job, base) = match base_plan(job, &footprint, params, robot, opts) {
+            let (job, base) = match base_plan(job, &footprint, params, layers, robot, opts) {
                 Ok(found) => found,
                 Err(e) => {
                     furthest.get_or_insert((-1.0, e.into()));
@@ -819,41 +819,102 @@ fn choose_base_path(
 }
 
 /// The ring around every contour and each contour's base path on it, its kernels widened
-/// for the base's limits. With several contours, an open wall the ring does not serve on its
-/// right is turned round (the job returned says which way each is printed); a contour the
-/// ring serves on neither side is an error that names it.
+/// for the base's limits. With several contours, an open wall may be printed from either
+/// side the ring serves: of the ways round that work, the one whose travel moves take least
+/// time is taken (the drawn direction on a tie; the first way of each wall beyond
+/// [`MAX_SIDE_CHOICES`] combinations), and the job returned says which. A contour the ring
+/// serves on neither side is an error that names it.
 fn base_plan(
     job: &Job,
     footprint: &[Contour],
     params: BasePathParams,
+    layers: LayerPlan,
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Result<(Job, BasePlan), BasePathError> {
     let ring = Ring::around(footprint, params)?;
-    let mut job = job.clone();
-    let mut paths = Vec::with_capacity(footprint.len());
+    // Each contour's base path, drawn way first, then the other way for an open wall.
+    let mut ways: Vec<Vec<(bool, BasePath)>> = Vec::with_capacity(footprint.len());
     for (i, flat) in footprint.iter().enumerate() {
-        let follow = |flat: &Contour| ring.follow(flat, params);
-        let path = match follow(flat) {
-            Ok(p) => p,
-            Err(e) if flat.closed || footprint.len() == 1 => return Err(named(e, &job, i)),
-            Err(e) => {
-                let mut back = flat.clone();
-                back.points.reverse();
-                match follow(&back) {
-                    Ok(p) => {
-                        job = job.reversed(i);
-                        p
-                    }
-                    Err(_) => return Err(named(e, &job, i)),
+        let mut found = Vec::new();
+        let mut first_error = None;
+        let both = !flat.closed && footprint.len() > 1;
+        for reversed in [false, true].into_iter().take(if both { 2 } else { 1 }) {
+            let (mut flat, mut contour) = (flat.clone(), job.contours[i].clone());
+            if reversed {
+                flat.points.reverse();
+                contour.points.reverse();
+            }
+            match ring.follow(&flat, params) {
+                Ok(p) => {
+                    let length = BlendedContour::new(&contour, opts.corner_radius).length();
+                    let p = with_limit_windows(p, robot, opts.speed).with_contour_length(length);
+                    found.push((reversed, p));
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
                 }
             }
-        };
-        let length = BlendedContour::new(&job.contours[i], opts.corner_radius).length();
-        paths.push(with_limit_windows(path, robot, opts.speed).with_contour_length(length));
+        }
+        if found.is_empty() {
+            let e = first_error.expect("a way that failed left its error");
+            return Err(named(e, job, i));
+        }
+        ways.push(found);
     }
-    Ok((job, BasePlan::new(ring, paths)))
+    let take = |choice: &[usize]| -> (Job, BasePlan) {
+        let mut chosen = job.clone();
+        let mut paths = Vec::with_capacity(ways.len());
+        for (i, &c) in choice.iter().enumerate() {
+            let (reversed, path) = &ways[i][c];
+            if *reversed {
+                chosen = chosen.reversed(i);
+            }
+            paths.push(path.clone());
+        }
+        (chosen, BasePlan::new(ring.clone(), paths))
+    };
+    let combinations: usize = ways.iter().map(Vec::len).product();
+    if combinations == 1 || combinations > MAX_SIDE_CHOICES {
+        return Ok(take(&vec![0; ways.len()]));
+    }
+    let mut best: Option<(f64, (Job, BasePlan))> = None;
+    for k in 0..combinations {
+        // Digit i of `k` in the mixed radix of the ways counts picks contour i's way.
+        let mut rest = k;
+        let choice: Vec<usize> = ways
+            .iter()
+            .map(|w| {
+                let c = rest % w.len();
+                rest /= w.len();
+                c
+            })
+            .collect();
+        let (chosen, plan) = take(&choice);
+        let nozzle = NozzlePath::new(
+            chosen.blended(opts.corner_radius),
+            chosen.layers.clone(),
+            layers,
+        );
+        let time = Timeline::new(
+            nozzle,
+            plan.clone(),
+            opts.speed,
+            DRY_RUN_RATE,
+            robot.process.lead_time,
+            &travel_limits(robot, opts.speed),
+        )
+        .travel_summary()
+        .time;
+        if best.as_ref().is_none_or(|(t, _)| time < *t - 1e-9) {
+            best = Some((time, (chosen, plan)));
+        }
+    }
+    Ok(best.expect("at least one combination").1)
 }
+
+/// Most combinations of open walls' sides compared by their travel time (4 open walls).
+const MAX_SIDE_CHOICES: usize = 16;
 
 /// A base-path error of contour `i`, named when the job has several.
 fn named(e: BasePathError, job: &Job, i: usize) -> BasePathError {

@@ -494,6 +494,23 @@ fn an_outer_wall_and_a_partition_are_both_printed_on_every_layer() {
     // its lead-out stops back to where its next lead-in starts.
     assert_eq!(travel["moves"].as_u64(), Some(4), "{travel}");
     assert!(travel["time"].as_f64().unwrap() > 0.0 && travel["distance"].as_f64().unwrap() > 0.0);
+    // The partition is printed from the side of the ring nearest the outer wall's seam: a
+    // move round to the far side would take the base 4 m and about 17 s each.
+    let (bx, by) = (csv.col("base_x"), csv.col("base_y"));
+    let mut between = 0.0;
+    let mut last = None;
+    for i in 1..csv.len() {
+        if extruding[i] == 1.0 {
+            last = Some(contour[i]);
+        } else if last.is_some_and(|c| c != contour[i]) {
+            between += (bx[i] - bx[i - 1]).hypot(by[i] - by[i - 1]);
+        }
+    }
+    assert!(
+        between < 4.0,
+        "the base drives {between} m between contours"
+    );
+    assert!(travel["time"].as_f64().unwrap() < 4.0 * 10.0, "{travel}");
     assert!(plan["extrusion_off_time"].as_f64().unwrap() >= travel["time"].as_f64().unwrap());
     // The file verifies on its own, base clearance against both walls included.
     pwm_plan(s.dir.path())

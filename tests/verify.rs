@@ -197,7 +197,10 @@ fn unreadable_or_foreign_files_are_trajectory_errors() {
     let text = edit(&csv, 20, column(&csv, "nozzle_z"), |_| -1e308);
     let (code, out) = verify(&s, "huge.csv", &text, &[]);
     assert_eq!(code, 8, "{out}");
-    assert!(out.contains("line 22") && out.contains("`nozzle_z` is beyond"), "{out}");
+    assert!(
+        out.contains("line 22") && out.contains("`nozzle_z` is beyond"),
+        "{out}"
+    );
     let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
     assert_eq!(code, 6);
 }
