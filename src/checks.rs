@@ -446,7 +446,7 @@ impl<'a> Checker<'a> {
         }
         // Base velocity, in the base frame as the Ridgeback limits it.
         let local = to_base_frame(&s.base_vel, s.base.theta);
-        let (bv, frac, detail) = worst_axis(&local, &self.limits.base_velocity, VELOCITY_UNITS);
+        let (bv, frac) = worst_axis(&local, &self.limits.base_velocity);
         keep(
             &mut self.margins.base_velocity_fraction,
             frac,
@@ -454,6 +454,7 @@ impl<'a> Checker<'a> {
             false,
         );
         if frac > 1.0 {
+            let detail = axis_detail(&local, &self.limits.base_velocity, VELOCITY_UNITS, bv);
             return fail(CheckKind::BaseVelocity, detail, Some(bv));
         }
         // Accelerations, and the jerk that is only reported.
@@ -499,11 +500,7 @@ impl<'a> Checker<'a> {
             || at(None),
             false,
         );
-        let (ba, frac, detail) = worst_axis(
-            &local_acc,
-            &self.limits.base_acceleration,
-            ACCELERATION_UNITS,
-        );
+        let (ba, frac) = worst_axis(&local_acc, &self.limits.base_acceleration);
         keep(
             &mut self.margins.base_acceleration_fraction,
             frac,
@@ -511,6 +508,8 @@ impl<'a> Checker<'a> {
             false,
         );
         if frac > 1.0 {
+            let limit = &self.limits.base_acceleration;
+            let detail = axis_detail(&local_acc, limit, ACCELERATION_UNITS, ba);
             return fail(CheckKind::BaseAcceleration, detail, Some(ba));
         }
         // IK class and the distance to each singularity.
@@ -632,21 +631,21 @@ fn to_base_frame(v: &Vector3<f64>, theta: f64) -> Vector3<f64> {
     Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
 }
 
-/// The base axis using most of its limit, that fraction, and what to say if it is over.
-fn worst_axis(
-    local: &Vector3<f64>,
-    limit: &Vector3<f64>,
-    units: [&str; 3],
-) -> (usize, f64, String) {
+/// The base axis using most of its limit, and that fraction.
+fn worst_axis(local: &Vector3<f64>, limit: &Vector3<f64>) -> (usize, f64) {
     let fracs = local.abs().component_div(limit);
     let i = fracs.imax();
-    let detail = format!(
+    (i, fracs[i])
+}
+
+/// What to say when axis `i` is over its limit (formatted only then: it runs per sample).
+fn axis_detail(local: &Vector3<f64>, limit: &Vector3<f64>, units: [&str; 3], i: usize) -> String {
+    format!(
         "{:.3} exceeds {:.3} ({} in the base frame)",
         local[i].abs(),
         limit[i],
         units[i]
-    );
-    (i, fracs[i], detail)
+    )
 }
 
 /// Index and value of the smallest `f(i)` over the six arm joints.

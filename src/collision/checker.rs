@@ -465,7 +465,12 @@ impl<'a> CollisionChecker<'a> {
             let m = self.motion[b];
             let mut lb = self.spec_lb[b] - m;
             if let Some(ch) = &changed {
-                lb = lb.min(aabb_gap(&self.cur.aabbs[b], ch));
+                // The nozzle does not see boxes of its own layer and above (see `exact`).
+                let seen =
+                    self.model.bodies[b].side != Side::Nozzle || ch.lowest_layer < self.layer;
+                if seen {
+                    lb = lb.min(aabb_gap(&self.cur.aabbs[b], &ch.aabb));
+                }
             }
             let class = spec_class(self.model.bodies[b].side);
             let d = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;

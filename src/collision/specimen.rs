@@ -72,6 +72,17 @@ struct Run {
     layers: (u32, u32),
 }
 
+/// What became an obstacle at one push: the AABB of every box that was added or grew, and
+/// the lowest layer any of them holds (the nozzle only sees layers below its own, so a change
+/// confined to its layer and above does not concern it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Change {
+    /// AABB of the boxes that changed.
+    pub aabb: Aabb,
+    /// Lowest layer held by any of them.
+    pub lowest_layer: u32,
+}
+
 /// The growing set of printed beads.
 #[derive(Clone, Debug)]
 pub struct Specimen {
@@ -86,7 +97,7 @@ pub struct Specimen {
     travel: f64,
     run: Option<Run>,
     open: Option<BeadBox>,
-    changed: Option<Aabb>,
+    changed: Option<Change>,
 }
 
 fn box_from(
@@ -147,10 +158,16 @@ fn slab_aabb(
     )
 }
 
-fn merge_aabb(a: Option<Aabb>, b: Aabb) -> Option<Aabb> {
+fn merge_change(a: Option<Change>, aabb: Aabb, layers: (u32, u32)) -> Option<Change> {
     Some(match a {
-        Some(a) => Aabb::new(a.mins.min(b.mins), a.maxs.max(b.maxs)),
-        None => b,
+        Some(a) => Change {
+            aabb: Aabb::new(a.aabb.mins.min(aabb.mins), a.aabb.maxs.max(aabb.maxs)),
+            lowest_layer: a.lowest_layer.min(layers.0),
+        },
+        None => Change {
+            aabb,
+            lowest_layer: layers.0,
+        },
     })
 }
 
@@ -175,9 +192,9 @@ impl Specimen {
     }
 
     /// Takes the nozzle at the next sample. `extruding` says whether the segment from the
-    /// previous sample carries bead. Returns the AABB of everything that became an obstacle,
-    /// or `None` if the obstacle set did not change.
-    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) -> Option<Aabb> {
+    /// previous sample carries bead. Returns what became an obstacle, or `None` if the
+    /// obstacle set did not change.
+    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) -> Option<Change> {
         if let Some(l) = &self.last {
             self.travel += (nozzle - l.p).norm();
         }
@@ -213,7 +230,7 @@ impl Specimen {
     }
 
     /// Makes every pending bead an obstacle (the end of the print); returns what changed.
-    pub fn flush(&mut self) -> Option<Aabb> {
+    pub fn flush(&mut self) -> Option<Change> {
         self.changed = None;
         while let Some(f) = self.pending.pop_front() {
             self.feed(f);
@@ -296,7 +313,7 @@ impl Specimen {
             ),
             _ => open.aabb,
         };
-        self.changed = merge_aabb(self.changed, grown);
+        self.changed = merge_change(self.changed, grown, run.layers);
         self.open = Some(open);
         true
     }
@@ -358,7 +375,7 @@ impl Specimen {
                 &self.boxes[i]
             }
         };
-        self.changed = merge_aabb(self.changed, b.aabb);
+        self.changed = merge_change(self.changed, b.aabb, b.layers);
     }
 
     /// Every obstacle box whose AABB meets `aabb`: the BVH's and the open run's.
