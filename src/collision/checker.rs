@@ -10,13 +10,14 @@
 //! The argument is written out in `docs/collision.md`.
 
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::Shape;
 
 use super::model::{Body, CollisionModel, FRAMES, Side};
-use super::specimen::Specimen;
+use super::near::{Entry, Near};
+use super::specimen::{BeadBox, Specimen};
 use super::{ClearanceClass, ClearanceExtreme, Clearances};
 use crate::checks::{CheckKind, Location, Violation};
 use crate::convert::iso_to_pose;
@@ -209,6 +210,9 @@ pub struct CollisionChecker<'a> {
     halves: Vec<Vector>,
     pair_lb: Vec<f64>,
     spec_lb: Vec<f64>,
+    /// Per body, the closed bead boxes near it (unused for the nozzle, whose view of the
+    /// specimen changes with its layer).
+    near: Vec<Near>,
     mins: [f64; 6],
     best: [Option<Best>; 6],
     /// Per class, the smallest clearance known at the last sample checked (see
@@ -296,6 +300,7 @@ impl<'a> CollisionChecker<'a> {
                 .collect(),
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
+            near: vec![Near::default(); n],
             mins: [f64::INFINITY; 6],
             best: [None; 6],
             sample_mins: [f64::INFINITY; 6],
@@ -416,6 +421,7 @@ impl<'a> CollisionChecker<'a> {
             self.motion[i] = prev_cfg.map_or(0.0, |p| {
                 tight_motion(b, self.model.yaw_j1, &self.axis_dist[i], &p, &cfg, None)
             });
+            self.near[i].travel += self.motion[i];
         }
         let here = Here {
             t: s.t,
@@ -554,23 +560,14 @@ impl<'a> CollisionChecker<'a> {
                 let mut best: Option<Hit> = None;
                 // Lower bound from the boxes not measured (their AABB gap).
                 let mut rest = cutoff;
-                let nozzle = bodies[b].side == Side::Nozzle;
-                for bead in self.specimen.near(&region) {
-                    // The nozzle is held off the layers under its own; it rides on its own.
-                    let bead = if nozzle {
-                        match bead.below(self.layer) {
-                            Some(b) => b,
-                            None => continue,
-                        }
-                    } else {
-                        std::borrow::Cow::Borrowed(bead)
-                    };
-                    // Only a box that may be nearer than the nearest so far, and nearer than
-                    // what must be known, is measured.
-                    let within = best.map_or(cutoff, |x| x.d.min(cutoff));
+                let within = |best: &Option<Hit>| best.map_or(cutoff, |x| x.d.min(cutoff));
+                // One box: measured only when it may be nearer than the nearest so far, and
+                // nearer than what must be known. Returns a lower bound on its distance.
+                let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
+                    let within = within(best);
                     let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
                     if gap > within {
-                        continue;
+                        return gap;
                     }
                     if gap < must {
                         gap = gap.max(obb_gap(
@@ -580,23 +577,78 @@ impl<'a> CollisionChecker<'a> {
                             bead.shape.half_extents,
                         ));
                         if gap > within {
-                            continue;
+                            return gap;
                         }
                     }
                     if gap >= must {
-                        rest = rest.min(gap);
-                        continue;
+                        *rest = rest.min(gap);
+                        return gap;
                     }
-                    if let Some(mut h) = contact(
+                    match contact(
                         &placed.poses[b],
                         bodies[b].shape.as_ref(),
                         &bead.pose,
                         &bead.shape,
                         within,
-                    ) && best.is_none_or(|x| h.d < x.d)
+                    ) {
+                        Some(mut h) => {
+                            let d = h.d;
+                            if best.is_none_or(|x| h.d < x.d) {
+                                h.layers = Some(bead.layers);
+                                *best = Some(h);
+                            }
+                            d
+                        }
+                        // Farther than it looked.
+                        None => within,
+                    }
+                };
+                if bodies[b].side == Side::Nozzle || !matches!(at, Which::Cur) {
+                    let nozzle = bodies[b].side == Side::Nozzle;
+                    for bead in self.specimen.near(&region) {
+                        // The nozzle is held off the layers under its own; it rides on its own.
+                        let bead = if nozzle {
+                            match bead.below(self.layer) {
+                                Some(b) => b,
+                                None => continue,
+                            }
+                        } else {
+                            std::borrow::Cow::Borrowed(bead)
+                        };
+                        measure(&bead, &mut best, &mut rest);
+                    }
+                } else {
+                    // The closed boxes from the body's list, measured again only where their
+                    // bound no longer clears what must be known; then the open run's box.
+                    let near = &mut self.near[b];
+                    let body_aabb = &placed.aabbs[b];
+                    near.prepare(&self.specimen, body_aabb, cutoff, |a| {
+                        aabb_gap(body_aabb, a)
+                    });
+                    let travel = near.travel;
+                    let mut due = std::mem::take(&mut near.due);
+                    while let Some(e) = near.entries.peek()
+                        && e.key - travel < must
                     {
-                        h.layers = Some(bead.layers);
-                        best = Some(h);
+                        due.push(*e);
+                        near.entries.pop();
+                    }
+                    // Every box left clears what must be known.
+                    if let Some(e) = near.entries.peek() {
+                        rest = rest.min(e.key - travel);
+                    }
+                    for e in due.drain(..) {
+                        let bound = e.key - travel;
+                        let fresh = measure(self.specimen.closed(e.index), &mut best, &mut rest);
+                        near.entries.push(Entry {
+                            key: fresh.max(bound) + travel,
+                            index: e.index,
+                        });
+                    }
+                    near.due = due;
+                    if let Some(open) = self.specimen.open().filter(|o| o.aabb.intersects(&region))
+                    {
+                        measure(open, &mut best, &mut rest);
                     }
                 }
                 match best {

@@ -15,6 +15,7 @@
 mod checker;
 mod mesh;
 mod model;
+mod near;
 mod specimen;
 
 pub use checker::{CollisionChecker, Config, motion_bound};

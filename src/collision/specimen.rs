@@ -98,6 +98,9 @@ pub struct Specimen {
     run: Option<Run>,
     open: Option<BeadBox>,
     changed: Option<Change>,
+    /// The index of every closed box as it is added or grows, in order: a reader that has
+    /// seen the first `n` entries learns from the rest which boxes changed since.
+    log: Vec<u32>,
 }
 
 fn box_from(
@@ -188,6 +191,7 @@ impl Specimen {
             run: None,
             open: None,
             changed: None,
+            log: Vec::new(),
         }
     }
 
@@ -366,16 +370,38 @@ impl Specimen {
                 self.boxes[i] = b;
                 // Grows the leaf (the merged AABB contains the old one) and its ancestors.
                 self.bvh.insert(self.boxes[i].aabb, i as u32);
+                self.log.push(i as u32);
                 &self.boxes[i]
             }
             None => {
                 let i = self.boxes.len();
                 self.bvh.insert(new.aabb, i as u32);
                 self.boxes.push(new);
+                self.log.push(i as u32);
                 &self.boxes[i]
             }
         };
         self.changed = merge_change(self.changed, b.aabb, b.layers);
+    }
+
+    /// The indices of the closed boxes whose AABB meets `aabb`.
+    pub fn closed_near<'a>(&'a self, aabb: &'a Aabb) -> impl Iterator<Item = u32> + 'a {
+        self.bvh.intersect_aabb(aabb)
+    }
+
+    /// Closed box `i`.
+    pub fn closed(&self, i: u32) -> &BeadBox {
+        &self.boxes[i as usize]
+    }
+
+    /// The box of the run being laid, if any: it grows at every sample, outside the BVH.
+    pub fn open(&self) -> Option<&BeadBox> {
+        self.open.as_ref()
+    }
+
+    /// Closed boxes added or grown, in order, since the specimen was made (see `log`).
+    pub fn log(&self) -> &[u32] {
+        &self.log
     }
 
     /// Every obstacle box whose AABB meets `aabb`: the BVH's and the open run's.

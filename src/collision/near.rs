@@ -1,0 +1,121 @@
+//! [`Near`]: for one body, the closed bead boxes near it, each with a lower bound on its
+//! distance that stays valid while the body moves (temporal coherence per box).
+//!
+//! A specimen query must know every box that may be nearer than what it looks for. Walking
+//! the BVH and measuring each box again at every query is most of the cost of a plan: the base
+//! runs a few centimetres beside the wall for the whole print, so its query runs at most
+//! samples, and its region holds every small box of a blended corner. The list here is built
+//! once for a larger region and then only read: a box's bound, taken at some sample, less the
+//! sum of the body's motion bounds since, is still a bound; only the boxes whose bound has
+//! fallen below what must be known are measured again.
+//!
+//! Soundness: a closed box that is not listed had its AABB outside the body's AABB loosened by
+//! `radius` when the list was built (boxes that grew or appeared since are read from the
+//! specimen's log and listed if they reach the region), so it was more than `radius` from the
+//! body then, and is more than `radius` less the body's motion since.
+
+use std::collections::BinaryHeap;
+
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::math::Vector;
+
+use super::specimen::Specimen;
+
+/// How much further than the current query a list reaches, m: the body may move this far
+/// before the list is built again.
+const MARGIN: f64 = 0.1;
+
+/// A listed box: its index and a key, a lower bound on its distance plus the body's `travel`
+/// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Entry {
+    pub key: f64,
+    pub index: u32,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Entry {}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        // Reversed: `BinaryHeap` is a max-heap, and the smallest bound comes first.
+        other
+            .key
+            .total_cmp(&self.key)
+            .then(other.index.cmp(&self.index))
+    }
+}
+
+/// The closed boxes near one body; see the module doc.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Near {
+    /// Sum of the body's motion bounds over every interval so far, m.
+    pub travel: f64,
+    /// `travel` when the list was built, and its radius: `None` before the first build.
+    built: Option<(f64, f64)>,
+    /// The body's AABB at the build, loosened by the radius.
+    region: Option<Aabb>,
+    /// The listed boxes, smallest bound first. A box that grew is pushed again with no bound;
+    /// its older entry stays, harmless (it only ever gets measured again).
+    pub entries: BinaryHeap<Entry>,
+    /// The entries taken out to be measured, kept to reuse their memory.
+    pub due: Vec<Entry>,
+    /// How much of the specimen's log has been read.
+    log_read: usize,
+}
+
+impl Near {
+    /// Makes the list valid for a query looking up to `reach` from a body whose AABB is now
+    /// `aabb`: reads the boxes changed since, or builds it again when the body has moved too
+    /// far for the unlisted boxes to be beyond `reach`. `gap` is a cheap lower bound on the
+    /// distance to a box, for a fresh list.
+    pub fn prepare(
+        &mut self,
+        specimen: &Specimen,
+        aabb: &Aabb,
+        reach: f64,
+        gap: impl Fn(&Aabb) -> f64,
+    ) {
+        let covers = self
+            .built
+            .is_some_and(|(t0, r)| r - (self.travel - t0) >= reach);
+        if !covers {
+            let radius = reach.max(0.0) + MARGIN;
+            let e = Vector::splat(radius);
+            let region = Aabb::new(aabb.mins - e, aabb.maxs + e);
+            let mut entries = std::mem::take(&mut self.entries).into_vec();
+            entries.clear();
+            entries.extend(specimen.closed_near(&region).map(|index| Entry {
+                key: gap(&specimen.closed(index).aabb) + self.travel,
+                index,
+            }));
+            self.entries = BinaryHeap::from(entries);
+            self.built = Some((self.travel, radius));
+            self.region = Some(region);
+            self.log_read = specimen.log().len();
+            return;
+        }
+        let region = self.region.expect("a built list has its region");
+        for &index in &specimen.log()[self.log_read..] {
+            // Its old bound is for a smaller box (or it is new): to be measured.
+            if specimen.closed(index).aabb.intersects(&region) {
+                self.entries.push(Entry {
+                    key: f64::NEG_INFINITY,
+                    index,
+                });
+            }
+        }
+        self.log_read = specimen.log().len();
+    }
+}
