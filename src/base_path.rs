@@ -20,6 +20,8 @@
 
 use geo::algorithm::buffer::{Buffer, BufferStyle, LineCap, LineJoin};
 use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
 
@@ -96,6 +98,44 @@ pub enum BasePathError {
     },
 }
 
+/// Where the last search of a sorted table ended. Samples come in time order, so the next
+/// search nearly always ends at the same entry or the next one: it looks there first. It is
+/// only a hint: [`Cursor::upper`] returns what `partition_point` does, whatever the hint (an
+/// atomic, so a shared path stays `Sync`; relaxed, since any value is a valid hint).
+#[derive(Debug, Default)]
+struct Cursor(AtomicUsize);
+
+impl Clone for Cursor {
+    fn clone(&self) -> Cursor {
+        Cursor(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
+    }
+}
+
+impl Cursor {
+    /// `table.partition_point(|&c| c <= x)`, for a `table` in ascending order.
+    fn upper(&self, table: &[f64], x: f64) -> usize {
+        let n = table.len();
+        // The partition point of a sorted table is the one `p` with every entry before it
+        // `<= x` and none from it on.
+        let fits = |p: usize| (p == 0 || table[p - 1] <= x) && (p == n || table[p] > x);
+        let h = self.0.load(Ordering::Relaxed).min(n);
+        let p = if fits(h) {
+            h
+        } else if h < n && fits(h + 1) {
+            h + 1
+        } else {
+            table.partition_point(|&c| c <= x)
+        };
+        self.0.store(p, Ordering::Relaxed);
+        p
+    }
+}
+
+/// True if `table` is in ascending order (the cursors are only used on such tables).
+fn ascending(table: &[f64]) -> bool {
+    table.windows(2).all(|w| w[0] <= w[1])
+}
+
 /// A monotone staircase `F(s)` given by knots, and its averages under a triangular kernel.
 ///
 /// The triangle is the box filter applied twice, so the average is C¹ even where `F` jumps:
@@ -110,6 +150,9 @@ struct Filtered {
     /// B = ∫ A from the first knot to each knot.
     area2: Vec<f64>,
     end_slope: f64,
+    /// One cursor for each of the three points a kernel average reads; `None` if the knots
+    /// are not in ascending order.
+    cursors: Option<[Cursor; 3]>,
 }
 
 impl Filtered {
@@ -131,8 +174,10 @@ impl Filtered {
             area.push(a);
             area2.push(b);
         }
+        let s: Vec<f64> = knots.iter().map(|k| k.0).collect();
         Filtered {
-            s: knots.iter().map(|k| k.0).collect(),
+            cursors: ascending(&s).then(Default::default),
+            s,
             value: knots.iter().map(|k| k.1).collect(),
             area,
             area2,
@@ -140,8 +185,8 @@ impl Filtered {
         }
     }
 
-    /// `B(x)`, continued beyond the knots.
-    fn second_integral(&self, x: f64) -> f64 {
+    /// `B(x)`, continued beyond the knots; `k` names the cursor to search with.
+    fn second_integral(&self, x: f64, k: usize) -> f64 {
         let n = self.s.len();
         let (lo, hi) = (self.s[0], self.s[n - 1]);
         let (at, beyond) = if x < lo {
@@ -151,7 +196,11 @@ impl Filtered {
         } else {
             (x, 0.0)
         };
-        let i = self.s.partition_point(|&k| k <= at).clamp(1, n - 1) - 1;
+        let p = match &self.cursors {
+            Some(c) => c[k].upper(&self.s, at),
+            None => self.s.partition_point(|&k| k <= at),
+        };
+        let i = p.clamp(1, n - 1) - 1;
         let ds = self.s[i + 1] - self.s[i];
         let dx = at - self.s[i];
         let f0 = self.value[i];
@@ -169,7 +218,8 @@ impl Filtered {
 
     /// The triangular-kernel average of F at `s`, half-width `w`.
     fn at(&self, s: f64, w: f64) -> f64 {
-        (self.second_integral(s + w) - 2.0 * self.second_integral(s) + self.second_integral(s - w))
+        (self.second_integral(s + w, 0) - 2.0 * self.second_integral(s, 1)
+            + self.second_integral(s - w, 2))
             / (w * w)
     }
 
@@ -195,6 +245,8 @@ pub struct BasePath {
     points: Vec<Point2<f64>>,
     /// Cumulative arc length at each point (open: zero at the start of the side path).
     cum: Vec<f64>,
+    /// For the spline's search of `cum`.
+    cursor: Cursor,
     closed: bool,
     /// Ring position abeam of each nozzle position, F(s).
     sigma: Filtered,
@@ -240,8 +292,9 @@ impl BasePath {
         let p = poly.length();
         // Where the base centre is, and how it is turned, when the nozzle is at each knot:
         // `lead` behind the abeam ring point, with that point's heading.
+        let cursor = Cursor::default();
         let heading_at = |sigma: f64| -> f64 {
-            let (i, f) = locate(&raw_cum, sigma, contour.closed);
+            let (i, f) = locate(&raw_cum, sigma, contour.closed, &cursor);
             raw_heading[i] + (raw_heading[i + 1] - raw_heading[i]) * f
         };
         let m = points.len();
@@ -283,6 +336,7 @@ impl BasePath {
         };
         Ok(BasePath {
             points,
+            cursor: Cursor::default(),
             cum,
             closed,
             sigma: Filtered::new(&sk, if contour.closed { 0.0 } else { 1.0 }),
@@ -352,7 +406,7 @@ impl BasePath {
         } else {
             (s, self.sigma_at(s), 0.0)
         };
-        let p = spline(&self.points, &self.cum, sigma, self.closed);
+        let p = spline(&self.points, &self.cum, sigma, self.closed, &self.cursor);
         let theta = self.heading.at(s, self.params.heading_window) + turns * std::f64::consts::TAU;
         BasePose {
             x: p.x,
@@ -369,6 +423,8 @@ pub struct Ring {
     /// Resampled, smoothed, counter-clockwise; the first point repeated at the end.
     points: Vec<Point2<f64>>,
     cum: Vec<f64>,
+    /// For the spline's search of `cum`.
+    cursor: Cursor,
     /// Unwrapped tangent heading over three laps (from −1 to 2), averaged over
     /// ±[`TRAVEL_HEADING_WINDOW`] so that travel moves turn into the ring's corners gradually.
     heading: Filtered,
@@ -400,6 +456,7 @@ impl Ring {
             .collect();
         Ok(Ring {
             points,
+            cursor: Cursor::default(),
             cum,
             heading: Filtered::new(&knots, 0.0),
         })
@@ -450,6 +507,7 @@ impl Ring {
             &self.cum,
             sigma.rem_euclid(self.length()),
             true,
+            &self.cursor,
         )
     }
 
@@ -570,10 +628,10 @@ impl BasePlan {
     }
 }
 
-/// Segment index and fraction of arc length `x` on a cumulative table.
-fn locate(cum: &[f64], x: f64, clamp: bool) -> (usize, f64) {
+/// Segment index and fraction of arc length `x` on a cumulative table (ascending).
+fn locate(cum: &[f64], x: f64, clamp: bool, cursor: &Cursor) -> (usize, f64) {
     let n = cum.len();
-    let i = cum.partition_point(|&c| c <= x).clamp(1, n - 1) - 1;
+    let i = cursor.upper(cum, x).clamp(1, n - 1) - 1;
     let seg = cum[i + 1] - cum[i];
     let f = if seg > 0.0 { (x - cum[i]) / seg } else { 0.0 };
     (i, if clamp { f.clamp(0.0, 1.0) } else { f })
@@ -581,9 +639,15 @@ fn locate(cum: &[f64], x: f64, clamp: bool) -> (usize, f64) {
 
 /// Catmull–Rom interpolation through `points` at arc length `x` (closed: the last point
 /// repeats the first; open: linear beyond the ends).
-fn spline(points: &[Point2<f64>], cum: &[f64], x: f64, closed: bool) -> Point2<f64> {
+fn spline(
+    points: &[Point2<f64>],
+    cum: &[f64],
+    x: f64,
+    closed: bool,
+    cursor: &Cursor,
+) -> Point2<f64> {
     let n = points.len();
-    let (i, f) = locate(cum, x, closed);
+    let (i, f) = locate(cum, x, closed, cursor);
     if !(0.0..=1.0).contains(&f) {
         return points[i] + (points[i + 1] - points[i]) * f;
     }
