@@ -129,16 +129,17 @@ fn tight_motion(
 /// the capsule's segment, so it is largest at an end).
 fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
     let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
-    let from_axis = |k: usize, p: &Vector3<f64>| {
+    let from_axis_sq = |k: usize, p: &Vector3<f64>| {
         let (o, d) = &placed.axes[k];
         let v = p - o;
-        (v - d * v.dot(d)).norm()
+        (v - d * v.dot(d)).norm_squared()
     };
     let mut out = [0.0; 7];
     for (k, o) in out.iter_mut().enumerate() {
         if body.reach[k] > 0.0 {
-            *o = (from_axis(k, centre) + body.sphere.1)
-                .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2);
+            // One root for both capsule ends: the root is monotone (and correctly rounded).
+            let ends = from_axis_sq(k, e0).max(from_axis_sq(k, e1)).sqrt();
+            *o = (from_axis_sq(k, centre).sqrt() + body.sphere.1).min(ends + body.core.2);
         }
     }
     out
@@ -434,22 +435,23 @@ impl<'a> CollisionChecker<'a> {
         for k in 0..self.model.pairs.len() {
             let p = self.model.pairs[k];
             let c = &self.cur;
-            let (ra, rb) = (
-                self.model.bodies[p.a].sphere.1,
-                self.model.bodies[p.b].sphere.1,
-            );
-            let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
             let m = prev_cfg.map_or(0.0, |pc| {
                 let body = &self.model.bodies[p.b];
                 tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
             });
-            // Three lower bounds: spheres, AABBs, and the last one less the motion.
-            let mut lb = sphere
-                .max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]))
-                .max(self.pair_lb[k] - m);
             let cutoff = (self.model.params.threshold(p.class) + m).max(self.mins[p.class.index()]);
+            // The last bound less the motion; when it does not suffice, the spheres and the
+            // AABBs, and then the oriented boxes, dearer.
+            let mut lb = self.pair_lb[k] - m;
             if lb < cutoff {
-                // The oriented boxes, dearer, only when the cheap bounds do not suffice.
+                let (ra, rb) = (
+                    self.model.bodies[p.a].sphere.1,
+                    self.model.bodies[p.b].sphere.1,
+                );
+                let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
+                lb = sphere.max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b])).max(lb);
+            }
+            if lb < cutoff {
                 lb = lb.max(obb_gap(
                     &c.poses[p.a],
                     self.halves[p.a],
