@@ -327,7 +327,7 @@ pub fn plan(
         &travel_limits(robot, opts.speed),
     );
     let footprint = job.footprint(opts.corner_radius);
-    let run = execute(&timeline, &footprint, job.layer_height, robot, sink)?;
+    let run = execute(&timeline, &footprint, job.layer_height, robot, sink, false)?;
     let contours = timeline.nozzle_path().contours();
     let base = timeline.base_plan();
     Ok(PlanSummary {
@@ -503,12 +503,16 @@ struct Raw {
 
 /// Runs the whole plan: the move from park to the start, every sample of `timeline` through
 /// IK, the move back to park; each sample through the checks and into `sink`.
+///
+/// A `dry` run only asks whether the plan passes: its collision minima are not kept exact,
+/// which spares most exact queries (the violations found are the same).
 fn execute(
     timeline: &Timeline,
     footprint: &[Contour],
     layer_height: f64,
     robot: &Robot,
     sink: &mut dyn SampleSink,
+    dry: bool,
 ) -> Result<Run, PlanError> {
     let clearance = Clearance2d::new(
         footprint,
@@ -540,6 +544,9 @@ fn execute(
         robot.process.bead_width,
         layer_height,
     );
+    if dry {
+        collisions = collisions.violations_only();
+    }
     let params = IkParams {
         damping: robot.planning.ik_damping,
         centring_rate: robot.planning.ik_centring_rate,
@@ -797,7 +804,7 @@ fn choose_base_path(
                 robot.process.lead_time,
                 &travel_limits(robot, opts.speed),
             );
-            match execute(&dry, &footprint, job.layer_height, robot, &mut ()) {
+            match execute(&dry, &footprint, job.layer_height, robot, &mut (), true) {
                 Ok(_) => return Ok((nozzle, base, source)),
                 Err(e) => {
                     let t = reached(&e);

@@ -222,6 +222,8 @@ pub struct CollisionChecker<'a> {
     clearances: Clearances,
     /// The nozzle is held above beads of layers below this one.
     layer: u32,
+    /// Whether the class minima must be exact (see [`CollisionChecker::violations_only`]).
+    exact_minima: bool,
     layer_height: f64,
 }
 
@@ -308,6 +310,27 @@ impl<'a> CollisionChecker<'a> {
             clearances: Clearances::default(),
             layer: 0,
             layer_height,
+            exact_minima: true,
+        }
+    }
+
+    /// Makes the checker look for violations only, for a dry run that just asks whether a plan
+    /// passes: an exact query then runs only where a clearance may be below its threshold, and
+    /// not also wherever it may be below the smallest of its class so far. The violations found
+    /// are the same (every sample whose clearance is within the threshold plus the motion bound
+    /// is still measured exactly, and its interval certified the same way); the minima of
+    /// [`CollisionChecker::clearances`] are then only upper bounds of the true ones.
+    pub fn violations_only(mut self) -> Self {
+        self.exact_minima = false;
+        self
+    }
+
+    /// Below what a query must be measured so that the minimum of `class` stays exact.
+    fn must_beat(&self, class: ClearanceClass) -> f64 {
+        if self.exact_minima {
+            self.mins[class.index()]
+        } else {
+            f64::NEG_INFINITY
         }
     }
 
@@ -439,7 +462,7 @@ impl<'a> CollisionChecker<'a> {
                 let body = &self.model.bodies[p.b];
                 tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
             });
-            let cutoff = (self.model.params.threshold(p.class) + m).max(self.mins[p.class.index()]);
+            let cutoff = (self.model.params.threshold(p.class) + m).max(self.must_beat(p.class));
             // The last bound less the motion; when it does not suffice, the spheres and the
             // AABBs, and then the oriented boxes, dearer.
             let mut lb = self.pair_lb[k] - m;
@@ -676,7 +699,7 @@ impl<'a> CollisionChecker<'a> {
     ) -> Result<f64, Box<Violation>> {
         let thr = self.model.params.threshold(class);
         let need = thr + m;
-        let cutoff = need.max(self.mins[class.index()]);
+        let cutoff = need.max(self.must_beat(class));
         if lb >= cutoff {
             return Ok(lb);
         }
