@@ -76,6 +76,10 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
 /// joints after that one can change it over the interval, never more than the chain bound.
 /// `joints` restricts the sum to the joints that move the body relative to another one (a
 /// pair), with no base term; `None` counts the base and every joint (world motion).
+///
+/// `partial[j]`, when given, receives the sum over the joints from `j` on, before any base
+/// term: the pair bound for joints `j..` (the joints past the body's frame add nothing, and
+/// the sum runs in the same order), so the pairs of a body need no loop of their own.
 #[allow(clippy::too_many_arguments)]
 fn tight_motion(
     body: &Body,
@@ -84,6 +88,7 @@ fn tight_motion(
     a: &Config,
     b: &Config,
     joints: Option<(usize, usize)>,
+    mut partial: Option<&mut [f64; 7]>,
 ) -> f64 {
     let (lo, hi) = joints.unwrap_or((0, 6));
     let dist = |k: usize| axis_dist[k];
@@ -101,6 +106,9 @@ fn tight_motion(
             }
         }
         tail += dq * body.reach[1 + j];
+        if let Some(p) = partial.as_deref_mut() {
+            p[j] = m;
+        }
     }
     if joints.is_none() {
         let dth = b.base.theta - a.base.theta;
@@ -206,6 +214,8 @@ pub struct CollisionChecker<'a> {
     scratch: Placed,
     prev_cfg: Option<(Config, f64)>,
     motion: Vec<f64>,
+    /// Per body, the motion bound relative to each joint's parent frame (see `tight_motion`).
+    pair_motion: Vec<[f64; 7]>,
     axis_dist: Vec<[f64; 7]>,
     /// Half extents of each body's local box (the shapes are centred on their pose).
     halves: Vec<Vector>,
@@ -295,6 +305,7 @@ impl<'a> CollisionChecker<'a> {
             scratch: placed,
             prev_cfg: None,
             motion: vec![0.0; n],
+            pair_motion: vec![[0.0; 7]; n],
             axis_dist: vec![[0.0; 7]; n],
             halves: model
                 .bodies
@@ -443,7 +454,16 @@ impl<'a> CollisionChecker<'a> {
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.axis_dist[i] = axis_distances(b, &self.cur, i);
             self.motion[i] = prev_cfg.map_or(0.0, |p| {
-                tight_motion(b, self.model.yaw_j1, &self.axis_dist[i], &p, &cfg, None)
+                let partial = Some(&mut self.pair_motion[i]);
+                tight_motion(
+                    b,
+                    self.model.yaw_j1,
+                    &self.axis_dist[i],
+                    &p,
+                    &cfg,
+                    None,
+                    partial,
+                )
             });
             self.near[i].travel += self.motion[i];
         }
@@ -458,10 +478,8 @@ impl<'a> CollisionChecker<'a> {
         for k in 0..self.model.pairs.len() {
             let p = self.model.pairs[k];
             let c = &self.cur;
-            let m = prev_cfg.map_or(0.0, |pc| {
-                let body = &self.model.bodies[p.b];
-                tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
-            });
+            // `tight_motion(b, None, .., Some(p.joints))`, kept from the world bound of `b`.
+            let m = prev_cfg.map_or(0.0, |_| self.pair_motion[p.b][p.joints.0]);
             let cutoff = (self.model.params.threshold(p.class) + m).max(self.must_beat(p.class));
             // The last bound less the motion; when it does not suffice, the spheres and the
             // AABBs, and then the oriented boxes, dearer.
@@ -908,6 +926,49 @@ mod tests {
     use super::*;
     use parry3d_f64::math::Rotation;
     use parry3d_f64::shape::Cuboid;
+
+    #[test]
+    fn pair_motion_from_the_world_bound_is_the_pair_bound_bit_for_bit() {
+        let robot = crate::robot::Robot::builtin().unwrap();
+        let model = &robot.collision;
+        let n = model.bodies.len();
+        let mut placed = Placed {
+            axes: [(Vector3::zeros(), Vector3::z()); 7],
+            poses: vec![Pose::IDENTITY; n],
+            aabbs: vec![Aabb::new_invalid(); n],
+            centres: vec![Vector3::zeros(); n],
+            cores: vec![(Vector3::zeros(), Vector3::zeros()); n],
+        };
+        let config = |k: f64| Config {
+            base: BasePose {
+                x: 0.1 * k,
+                y: -0.05 * k,
+                theta: 0.3 * k,
+            },
+            arm: Joints::new(0.2, -0.4, 1.1, 0.3, -0.9, 0.5) + Joints::repeat(0.07 * k),
+        };
+        for k in 0..20 {
+            let (a, b) = (config(k as f64), config(k as f64 + 0.37));
+            place(model, &robot.arm, robot.base.link_height, &b, &mut placed);
+            let mut partial = vec![[0.0; 7]; n];
+            let dist: Vec<[f64; 7]> = (0..n)
+                .map(|i| axis_distances(&model.bodies[i], &placed, i))
+                .collect();
+            for (i, body) in model.bodies.iter().enumerate() {
+                let yaw = model.yaw_j1;
+                tight_motion(body, yaw, &dist[i], &a, &b, None, Some(&mut partial[i]));
+            }
+            for p in &model.pairs {
+                let body = &model.bodies[p.b];
+                let direct = tight_motion(body, None, &dist[p.b], &a, &b, Some(p.joints), None);
+                assert_eq!(
+                    direct.to_bits(),
+                    partial[p.b][p.joints.0].to_bits(),
+                    "{p:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn oriented_box_gap_never_exceeds_the_distance() {
