@@ -269,6 +269,71 @@ fn obb_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> f64 {
     best
 }
 
+/// Slack taken off [`upright_box_gap`] so that it stays below parry's distance, m: the two
+/// agree to rounding, and parry's result is only measured where the bound does not clear.
+const UPRIGHT_SLACK: f64 = 1e-9;
+
+/// The distance between two boxes (centre pose, half extents) whose z axes are vertical (up or
+/// down), as a lower bound: the distance of their rectangles in the plane combined with the
+/// gap between their heights. The base and the beads are such boxes, and the nozzle's wrist
+/// while printing; where the face normals of [`obb_gap`] miss a corner-to-corner gap, this
+/// does not, so far fewer exact queries are needed. `None` when a box is tilted or the boxes
+/// meet.
+fn upright_box_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> Option<f64> {
+    let upright = |p: &Pose| (p.rotation * Vector::Z).z.abs() > 1.0 - 1e-12;
+    if !upright(pa) || !upright(pb) {
+        return None;
+    }
+    let dz = ((pa.translation.z - pb.translation.z).abs() - ha.z - hb.z).max(0.0);
+    let corners = |p: &Pose, h: Vector| {
+        let (u, v) = (p.rotation * Vector::X, p.rotation * Vector::Y);
+        let c = [p.translation.x, p.translation.y];
+        [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].map(|(a, b)| {
+            [
+                c[0] + a * h.x * u.x + b * h.y * v.x,
+                c[1] + a * h.x * u.y + b * h.y * v.y,
+            ]
+        })
+    };
+    let (ca, cb) = (corners(pa, ha), corners(pb, hb));
+    // Separated in the plane when the corners of one lie beyond an edge line of the other, on
+    // the side away from its own opposite corner (either winding: a box may be upside down).
+    let separated = |p: &[[f64; 2]; 4], q: &[[f64; 2]; 4]| {
+        (0..4).any(|i| {
+            let (a, b) = (p[i], p[(i + 1) % 4]);
+            let n = [b[1] - a[1], a[0] - b[0]];
+            let side = |c: &[f64; 2]| (c[0] - a[0]) * n[0] + (c[1] - a[1]) * n[1];
+            let inner = side(&p[(i + 2) % 4]);
+            q.iter().all(|c| side(c) * inner < 0.0)
+        })
+    };
+    let planar = if separated(&ca, &cb) || separated(&cb, &ca) {
+        // Two convex polygons apart are nearest between a corner of one and an edge of the other.
+        let point_segment = |c: &[f64; 2], a: &[f64; 2], b: &[f64; 2]| {
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len2 = d[0] * d[0] + d[1] * d[1];
+            let f = if len2 > 0.0 {
+                (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (a[0] + f * d[0] - c[0]).hypot(a[1] + f * d[1] - c[1])
+        };
+        let mut best = f64::INFINITY;
+        for (p, q) in [(&ca, &cb), (&cb, &ca)] {
+            for c in p {
+                for i in 0..4 {
+                    best = best.min(point_segment(c, &q[i], &q[(i + 1) % 4]));
+                }
+            }
+        }
+        best
+    } else {
+        0.0
+    };
+    (planar > 0.0 || dz > 0.0).then(|| planar.hypot(dz) - UPRIGHT_SLACK)
+}
+
 fn spec_class(side: Side) -> ClearanceClass {
     match side {
         Side::Base => ClearanceClass::BaseSpecimen,
@@ -613,12 +678,14 @@ impl<'a> CollisionChecker<'a> {
                         return gap;
                     }
                     if gap < must {
-                        gap = gap.max(obb_gap(
-                            &placed.poses[b],
-                            self.halves[b],
-                            &bead.pose,
-                            bead.shape.half_extents,
-                        ));
+                        let (pa, ha) = (&placed.poses[b], self.halves[b]);
+                        let (pb, hb) = (&bead.pose, bead.shape.half_extents);
+                        gap = gap.max(obb_gap(pa, ha, pb, hb));
+                        if gap < must
+                            && let Some(g) = upright_box_gap(pa, ha, pb, hb)
+                        {
+                            gap = gap.max(g);
+                        }
                         if gap > within {
                             return gap;
                         }
@@ -968,6 +1035,50 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn upright_box_gap_matches_the_distance() {
+        // Boxes turned about z, some upside down, at random: the bound is parry's clearance
+        // within the slack (and never above it) wherever the boxes are apart.
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut apart = 0;
+        for _ in 0..2000 {
+            let mut pose = || {
+                let flip = if next() < 0.5 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+                Pose::from_parts(
+                    Vector::new(next() - 0.5, next() - 0.5, 0.3 * (next() - 0.5)),
+                    Rotation::from_rotation_z(next() * 6.3) * Rotation::from_rotation_x(flip),
+                )
+            };
+            let (pa, pb) = (pose(), pose());
+            let mut half = || Vector::new(0.02 + next() * 0.2, 0.02 + next() * 0.2, 0.05);
+            let (ha, hb) = (half(), half());
+            // `contact`, as the checker measures (parry's `distance` of two boxes is the looser
+            // of the two in some corner-to-face cases).
+            let d = query::contact(&pa, &Cuboid::new(ha), &pb, &Cuboid::new(hb), 10.0)
+                .unwrap()
+                .map_or(f64::INFINITY, |c| c.dist);
+            match upright_box_gap(&pa, ha, &pb, hb) {
+                Some(g) => {
+                    apart += 1;
+                    assert!(g <= d, "bound {g} > distance {d}");
+                    assert!(d - g < 1e-8, "bound {g} far below distance {d}");
+                }
+                None => assert!(d < 1e-9, "boxes {d} apart not seen apart"),
+            }
+        }
+        assert!(apart > 500, "{apart}");
     }
 
     #[test]
