@@ -10,13 +10,14 @@
 //! The argument is written out in `docs/collision.md`.
 
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::Shape;
 
 use super::model::{Body, CollisionModel, FRAMES, Side};
-use super::specimen::Specimen;
+use super::near::{Entry, Near};
+use super::specimen::{BeadBox, Specimen};
 use super::{ClearanceClass, ClearanceExtreme, Clearances};
 use crate::checks::{CheckKind, Location, Violation};
 use crate::convert::iso_to_pose;
@@ -80,6 +81,10 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
 /// joints after that one can change it over the interval, never more than the chain bound.
 /// `joints` restricts the sum to the joints that move the body relative to another one (a
 /// pair), with no base term; `None` counts the base and every joint (world motion).
+///
+/// `partial[j]`, when given, receives the sum over the joints from `j` on, before any base
+/// term: the pair bound for joints `j..` (the joints past the body's frame add nothing, and
+/// the sum runs in the same order), so the pairs of a body need no loop of their own.
 #[allow(clippy::too_many_arguments)]
 fn tight_motion(
     body: &Body,
@@ -88,6 +93,7 @@ fn tight_motion(
     a: &Config,
     b: &Config,
     joints: Option<(usize, usize)>,
+    mut partial: Option<&mut [f64; 7]>,
 ) -> f64 {
     let (lo, hi) = joints.unwrap_or((0, 6));
     let dist = |k: usize| axis_dist[k];
@@ -105,6 +111,9 @@ fn tight_motion(
             }
         }
         tail += dq * body.reach[1 + j];
+        if let Some(p) = partial.as_deref_mut() {
+            p[j] = m;
+        }
     }
     if joints.is_none() {
         let dth = b.base.theta - a.base.theta;
@@ -133,16 +142,17 @@ fn tight_motion(
 /// the capsule's segment, so it is largest at an end).
 fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
     let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
-    let from_axis = |k: usize, p: &Vector3<f64>| {
+    let from_axis_sq = |k: usize, p: &Vector3<f64>| {
         let (o, d) = &placed.axes[k];
         let v = p - o;
-        (v - d * v.dot(d)).norm()
+        (v - d * v.dot(d)).norm_squared()
     };
     let mut out = [0.0; 7];
     for (k, o) in out.iter_mut().enumerate() {
         if body.reach[k] > 0.0 {
-            *o = (from_axis(k, centre) + body.sphere.1)
-                .min(from_axis(k, e0).max(from_axis(k, e1)) + body.core.2);
+            // One root for both capsule ends: the root is monotone (and correctly rounded).
+            let ends = from_axis_sq(k, e0).max(from_axis_sq(k, e1)).sqrt();
+            *o = (from_axis_sq(k, centre).sqrt() + body.sphere.1).min(ends + body.core.2);
         }
     }
     out
@@ -209,11 +219,16 @@ pub struct CollisionChecker<'a> {
     scratch: Placed,
     prev_cfg: Option<(Config, f64)>,
     motion: Vec<f64>,
+    /// Per body, the motion bound relative to each joint's parent frame (see `tight_motion`).
+    pair_motion: Vec<[f64; 7]>,
     axis_dist: Vec<[f64; 7]>,
     /// Half extents of each body's local box (the shapes are centred on their pose).
     halves: Vec<Vector>,
     pair_lb: Vec<f64>,
     spec_lb: Vec<f64>,
+    /// Per body, the closed bead boxes near it (unused for the nozzle, whose view of the
+    /// specimen changes with its layer).
+    near: Vec<Near>,
     mins: [f64; 6],
     best: [Option<Best>; 6],
     /// Per class, the smallest clearance known at the last sample checked (see
@@ -222,6 +237,8 @@ pub struct CollisionChecker<'a> {
     clearances: Clearances,
     /// The nozzle is held above beads of layers below this one.
     layer: u32,
+    /// Whether the class minima must be exact (see [`CollisionChecker::violations_only`]).
+    exact_minima: bool,
     layer_height: f64,
     /// Exact queries left for the interval being certified.
     budget: u32,
@@ -257,6 +274,71 @@ fn obb_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> f64 {
         best = best.max(n.dot(d).abs() - radius(*n, &ea, ha) - radius(*n, &eb, hb));
     }
     best
+}
+
+/// Slack taken off [`upright_box_gap`] so that it stays below parry's distance, m: the two
+/// agree to rounding, and parry's result is only measured where the bound does not clear.
+const UPRIGHT_SLACK: f64 = 1e-9;
+
+/// The distance between two boxes (centre pose, half extents) whose z axes are vertical (up or
+/// down), as a lower bound: the distance of their rectangles in the plane combined with the
+/// gap between their heights. The base and the beads are such boxes, and the nozzle's wrist
+/// while printing; where the face normals of [`obb_gap`] miss a corner-to-corner gap, this
+/// does not, so far fewer exact queries are needed. `None` when a box is tilted or the boxes
+/// meet.
+fn upright_box_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> Option<f64> {
+    let upright = |p: &Pose| (p.rotation * Vector::Z).z.abs() > 1.0 - 1e-12;
+    if !upright(pa) || !upright(pb) {
+        return None;
+    }
+    let dz = ((pa.translation.z - pb.translation.z).abs() - ha.z - hb.z).max(0.0);
+    let corners = |p: &Pose, h: Vector| {
+        let (u, v) = (p.rotation * Vector::X, p.rotation * Vector::Y);
+        let c = [p.translation.x, p.translation.y];
+        [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].map(|(a, b)| {
+            [
+                c[0] + a * h.x * u.x + b * h.y * v.x,
+                c[1] + a * h.x * u.y + b * h.y * v.y,
+            ]
+        })
+    };
+    let (ca, cb) = (corners(pa, ha), corners(pb, hb));
+    // Separated in the plane when the corners of one lie beyond an edge line of the other, on
+    // the side away from its own opposite corner (either winding: a box may be upside down).
+    let separated = |p: &[[f64; 2]; 4], q: &[[f64; 2]; 4]| {
+        (0..4).any(|i| {
+            let (a, b) = (p[i], p[(i + 1) % 4]);
+            let n = [b[1] - a[1], a[0] - b[0]];
+            let side = |c: &[f64; 2]| (c[0] - a[0]) * n[0] + (c[1] - a[1]) * n[1];
+            let inner = side(&p[(i + 2) % 4]);
+            q.iter().all(|c| side(c) * inner < 0.0)
+        })
+    };
+    let planar = if separated(&ca, &cb) || separated(&cb, &ca) {
+        // Two convex polygons apart are nearest between a corner of one and an edge of the other.
+        let point_segment = |c: &[f64; 2], a: &[f64; 2], b: &[f64; 2]| {
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let len2 = d[0] * d[0] + d[1] * d[1];
+            let f = if len2 > 0.0 {
+                (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (a[0] + f * d[0] - c[0]).hypot(a[1] + f * d[1] - c[1])
+        };
+        let mut best = f64::INFINITY;
+        for (p, q) in [(&ca, &cb), (&cb, &ca)] {
+            for c in p {
+                for i in 0..4 {
+                    best = best.min(point_segment(c, &q[i], &q[(i + 1) % 4]));
+                }
+            }
+        }
+        best
+    } else {
+        0.0
+    };
+    (planar > 0.0 || dz > 0.0).then(|| planar.hypot(dz) - UPRIGHT_SLACK)
 }
 
 fn spec_class(side: Side) -> ClearanceClass {
@@ -295,6 +377,7 @@ impl<'a> CollisionChecker<'a> {
             scratch: placed,
             prev_cfg: None,
             motion: vec![0.0; n],
+            pair_motion: vec![[0.0; 7]; n],
             axis_dist: vec![[0.0; 7]; n],
             halves: model
                 .bodies
@@ -303,6 +386,7 @@ impl<'a> CollisionChecker<'a> {
                 .collect(),
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
+            near: vec![Near::default(); n],
             mins: [f64::INFINITY; 6],
             best: [None; 6],
             sample_mins: [f64::INFINITY; 6],
@@ -310,6 +394,27 @@ impl<'a> CollisionChecker<'a> {
             layer: 0,
             layer_height,
             budget: CERTIFY_BUDGET,
+            exact_minima: true,
+        }
+    }
+
+    /// Makes the checker look for violations only, for a dry run that just asks whether a plan
+    /// passes: an exact query then runs only where a clearance may be below its threshold, and
+    /// not also wherever it may be below the smallest of its class so far. The violations found
+    /// are the same (every sample whose clearance is within the threshold plus the motion bound
+    /// is still measured exactly, and its interval certified the same way); the minima of
+    /// [`CollisionChecker::clearances`] are then only upper bounds of the true ones.
+    pub fn violations_only(mut self) -> Self {
+        self.exact_minima = false;
+        self
+    }
+
+    /// Below what a query must be measured so that the minimum of `class` stays exact.
+    fn must_beat(&self, class: ClearanceClass) -> f64 {
+        if self.exact_minima {
+            self.mins[class.index()]
+        } else {
+            f64::NEG_INFINITY
         }
     }
 
@@ -422,8 +527,18 @@ impl<'a> CollisionChecker<'a> {
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.axis_dist[i] = axis_distances(b, &self.cur, i);
             self.motion[i] = prev_cfg.map_or(0.0, |p| {
-                tight_motion(b, self.model.yaw_j1, &self.axis_dist[i], &p, &cfg, None)
+                let partial = Some(&mut self.pair_motion[i]);
+                tight_motion(
+                    b,
+                    self.model.yaw_j1,
+                    &self.axis_dist[i],
+                    &p,
+                    &cfg,
+                    None,
+                    partial,
+                )
             });
+            self.near[i].travel += self.motion[i];
         }
         let here = Here {
             t: s.t,
@@ -436,22 +551,21 @@ impl<'a> CollisionChecker<'a> {
         for k in 0..self.model.pairs.len() {
             let p = self.model.pairs[k];
             let c = &self.cur;
-            let (ra, rb) = (
-                self.model.bodies[p.a].sphere.1,
-                self.model.bodies[p.b].sphere.1,
-            );
-            let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
-            let m = prev_cfg.map_or(0.0, |pc| {
-                let body = &self.model.bodies[p.b];
-                tight_motion(body, None, &self.axis_dist[p.b], &pc, &cfg, Some(p.joints))
-            });
-            // Three lower bounds: spheres, AABBs, and the last one less the motion.
-            let mut lb = sphere
-                .max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b]))
-                .max(self.pair_lb[k] - m);
-            let cutoff = (self.model.params.threshold(p.class) + m).max(self.mins[p.class.index()]);
+            // `tight_motion(b, None, .., Some(p.joints))`, kept from the world bound of `b`.
+            let m = prev_cfg.map_or(0.0, |_| self.pair_motion[p.b][p.joints.0]);
+            let cutoff = (self.model.params.threshold(p.class) + m).max(self.must_beat(p.class));
+            // The last bound less the motion; when it does not suffice, the spheres and the
+            // AABBs, and then the oriented boxes, dearer.
+            let mut lb = self.pair_lb[k] - m;
             if lb < cutoff {
-                // The oriented boxes, dearer, only when the cheap bounds do not suffice.
+                let (ra, rb) = (
+                    self.model.bodies[p.a].sphere.1,
+                    self.model.bodies[p.b].sphere.1,
+                );
+                let sphere = (c.centres[p.a] - c.centres[p.b]).norm() - ra - rb;
+                lb = sphere.max(aabb_gap(&c.aabbs[p.a], &c.aabbs[p.b])).max(lb);
+            }
+            if lb < cutoff {
                 lb = lb.max(obb_gap(
                     &c.poses[p.a],
                     self.halves[p.a],
@@ -473,7 +587,12 @@ impl<'a> CollisionChecker<'a> {
             let m = self.motion[b];
             let mut lb = self.spec_lb[b] - m;
             if let Some(ch) = &changed {
-                lb = lb.min(aabb_gap(&self.cur.aabbs[b], ch));
+                // The nozzle does not see boxes of its own layer and above (see `exact`).
+                let seen =
+                    self.model.bodies[b].side != Side::Nozzle || ch.lowest_layer < self.layer;
+                if seen {
+                    lb = lb.min(aabb_gap(&self.cur.aabbs[b], &ch.aabb));
+                }
             }
             let class = spec_class(self.model.bodies[b].side);
             let d = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
@@ -557,49 +676,97 @@ impl<'a> CollisionChecker<'a> {
                 let mut best: Option<Hit> = None;
                 // Lower bound from the boxes not measured (their AABB gap).
                 let mut rest = cutoff;
-                let nozzle = bodies[b].side == Side::Nozzle;
-                for bead in self.specimen.near(&region) {
-                    // The nozzle is held off the layers under its own; it rides on its own.
-                    let bead = if nozzle {
-                        match bead.below(self.layer) {
-                            Some(b) => b,
-                            None => continue,
-                        }
-                    } else {
-                        std::borrow::Cow::Borrowed(bead)
-                    };
-                    // Only a box that may be nearer than the nearest so far, and nearer than
-                    // what must be known, is measured.
-                    let within = best.map_or(cutoff, |x| x.d.min(cutoff));
+                let within = |best: &Option<Hit>| best.map_or(cutoff, |x| x.d.min(cutoff));
+                // One box: measured only when it may be nearer than the nearest so far, and
+                // nearer than what must be known. Returns a lower bound on its distance.
+                let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
+                    let within = within(best);
                     let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
                     if gap > within {
-                        continue;
+                        return gap;
                     }
                     if gap < must {
-                        gap = gap.max(obb_gap(
-                            &placed.poses[b],
-                            self.halves[b],
-                            &bead.pose,
-                            bead.shape.half_extents,
-                        ));
+                        let (pa, ha) = (&placed.poses[b], self.halves[b]);
+                        let (pb, hb) = (&bead.pose, bead.shape.half_extents);
+                        gap = gap.max(obb_gap(pa, ha, pb, hb));
+                        if gap < must
+                            && let Some(g) = upright_box_gap(pa, ha, pb, hb)
+                        {
+                            gap = gap.max(g);
+                        }
                         if gap > within {
-                            continue;
+                            return gap;
                         }
                     }
                     if gap >= must {
-                        rest = rest.min(gap);
-                        continue;
+                        *rest = rest.min(gap);
+                        return gap;
                     }
-                    if let Some(mut h) = contact(
+                    match contact(
                         &placed.poses[b],
                         bodies[b].shape.as_ref(),
                         &bead.pose,
                         &bead.shape,
                         within,
-                    ) && best.is_none_or(|x| h.d < x.d)
+                    ) {
+                        Some(mut h) => {
+                            let d = h.d;
+                            if best.is_none_or(|x| h.d < x.d) {
+                                h.layers = Some(bead.layers);
+                                *best = Some(h);
+                            }
+                            d
+                        }
+                        // Farther than it looked.
+                        None => within,
+                    }
+                };
+                if bodies[b].side == Side::Nozzle || !matches!(at, Which::Cur) {
+                    let nozzle = bodies[b].side == Side::Nozzle;
+                    for bead in self.specimen.near(&region) {
+                        // The nozzle is held off the layers under its own; it rides on its own.
+                        let bead = if nozzle {
+                            match bead.below(self.layer) {
+                                Some(b) => b,
+                                None => continue,
+                            }
+                        } else {
+                            std::borrow::Cow::Borrowed(bead)
+                        };
+                        measure(&bead, &mut best, &mut rest);
+                    }
+                } else {
+                    // The closed boxes from the body's list, measured again only where their
+                    // bound no longer clears what must be known; then the open run's box.
+                    let near = &mut self.near[b];
+                    let body_aabb = &placed.aabbs[b];
+                    near.prepare(&self.specimen, body_aabb, cutoff, |a| {
+                        aabb_gap(body_aabb, a)
+                    });
+                    let travel = near.travel;
+                    let mut due = std::mem::take(&mut near.due);
+                    while let Some(e) = near.entries.peek()
+                        && e.key - travel < must
                     {
-                        h.layers = Some(bead.layers);
-                        best = Some(h);
+                        due.push(*e);
+                        near.entries.pop();
+                    }
+                    // Every box left clears what must be known.
+                    if let Some(e) = near.entries.peek() {
+                        rest = rest.min(e.key - travel);
+                    }
+                    for e in due.drain(..) {
+                        let bound = e.key - travel;
+                        let fresh = measure(self.specimen.closed(e.index), &mut best, &mut rest);
+                        near.entries.push(Entry {
+                            key: fresh.max(bound) + travel,
+                            index: e.index,
+                        });
+                    }
+                    near.due = due;
+                    if let Some(open) = self.specimen.open().filter(|o| o.aabb.intersects(&region))
+                    {
+                        measure(open, &mut best, &mut rest);
                     }
                 }
                 match best {
@@ -625,7 +792,7 @@ impl<'a> CollisionChecker<'a> {
     ) -> Result<f64, Box<Violation>> {
         let thr = self.model.params.threshold(class);
         let need = thr + m;
-        let cutoff = need.max(self.mins[class.index()]);
+        let cutoff = need.max(self.must_beat(class));
         if lb >= cutoff {
             return Ok(lb);
         }
@@ -836,6 +1003,93 @@ mod tests {
     use super::*;
     use parry3d_f64::math::Rotation;
     use parry3d_f64::shape::Cuboid;
+
+    #[test]
+    fn pair_motion_from_the_world_bound_is_the_pair_bound_bit_for_bit() {
+        let robot = crate::robot::Robot::builtin().unwrap();
+        let model = &robot.collision;
+        let n = model.bodies.len();
+        let mut placed = Placed {
+            axes: [(Vector3::zeros(), Vector3::z()); 7],
+            poses: vec![Pose::IDENTITY; n],
+            aabbs: vec![Aabb::new_invalid(); n],
+            centres: vec![Vector3::zeros(); n],
+            cores: vec![(Vector3::zeros(), Vector3::zeros()); n],
+        };
+        let config = |k: f64| Config {
+            base: BasePose {
+                x: 0.1 * k,
+                y: -0.05 * k,
+                theta: 0.3 * k,
+            },
+            arm: Joints::new(0.2, -0.4, 1.1, 0.3, -0.9, 0.5) + Joints::repeat(0.07 * k),
+        };
+        for k in 0..20 {
+            let (a, b) = (config(k as f64), config(k as f64 + 0.37));
+            place(model, &robot.arm, robot.base.link_height, &b, &mut placed);
+            let mut partial = vec![[0.0; 7]; n];
+            let dist: Vec<[f64; 7]> = (0..n)
+                .map(|i| axis_distances(&model.bodies[i], &placed, i))
+                .collect();
+            for (i, body) in model.bodies.iter().enumerate() {
+                let yaw = model.yaw_j1;
+                tight_motion(body, yaw, &dist[i], &a, &b, None, Some(&mut partial[i]));
+            }
+            for p in &model.pairs {
+                let body = &model.bodies[p.b];
+                let direct = tight_motion(body, None, &dist[p.b], &a, &b, Some(p.joints), None);
+                assert_eq!(
+                    direct.to_bits(),
+                    partial[p.b][p.joints.0].to_bits(),
+                    "{p:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn upright_box_gap_matches_the_distance() {
+        // Boxes turned about z, some upside down, at random: the bound is parry's clearance
+        // within the slack (and never above it) wherever the boxes are apart.
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut apart = 0;
+        for _ in 0..2000 {
+            let mut pose = || {
+                let flip = if next() < 0.5 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+                Pose::from_parts(
+                    Vector::new(next() - 0.5, next() - 0.5, 0.3 * (next() - 0.5)),
+                    Rotation::from_rotation_z(next() * 6.3) * Rotation::from_rotation_x(flip),
+                )
+            };
+            let (pa, pb) = (pose(), pose());
+            let mut half = || Vector::new(0.02 + next() * 0.2, 0.02 + next() * 0.2, 0.05);
+            let (ha, hb) = (half(), half());
+            // `contact`, as the checker measures (parry's `distance` of two boxes is the looser
+            // of the two in some corner-to-face cases).
+            let d = query::contact(&pa, &Cuboid::new(ha), &pb, &Cuboid::new(hb), 10.0)
+                .unwrap()
+                .map_or(f64::INFINITY, |c| c.dist);
+            match upright_box_gap(&pa, ha, &pb, hb) {
+                Some(g) => {
+                    apart += 1;
+                    assert!(g <= d, "bound {g} > distance {d}");
+                    assert!(d - g < 1e-8, "bound {g} far below distance {d}");
+                }
+                None => assert!(d < 1e-9, "boxes {d} apart not seen apart"),
+            }
+        }
+        assert!(apart > 500, "{apart}");
+    }
 
     #[test]
     fn oriented_box_gap_never_exceeds_the_distance() {

@@ -72,6 +72,17 @@ struct Run {
     layers: (u32, u32),
 }
 
+/// What became an obstacle at one push: the AABB of every box that was added or grew, and
+/// the lowest layer any of them holds (the nozzle only sees layers below its own, so a change
+/// confined to its layer and above does not concern it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Change {
+    /// AABB of the boxes that changed.
+    pub aabb: Aabb,
+    /// Lowest layer held by any of them.
+    pub lowest_layer: u32,
+}
+
 /// The growing set of printed beads.
 #[derive(Clone, Debug)]
 pub struct Specimen {
@@ -86,7 +97,10 @@ pub struct Specimen {
     travel: f64,
     run: Option<Run>,
     open: Option<BeadBox>,
-    changed: Option<Aabb>,
+    changed: Option<Change>,
+    /// The index of every closed box as it is added or grows, in order: a reader that has
+    /// seen the first `n` entries learns from the rest which boxes changed since.
+    log: Vec<u32>,
 }
 
 fn box_from(
@@ -147,10 +161,16 @@ fn slab_aabb(
     )
 }
 
-fn merge_aabb(a: Option<Aabb>, b: Aabb) -> Option<Aabb> {
+fn merge_change(a: Option<Change>, aabb: Aabb, layers: (u32, u32)) -> Option<Change> {
     Some(match a {
-        Some(a) => Aabb::new(a.mins.min(b.mins), a.maxs.max(b.maxs)),
-        None => b,
+        Some(a) => Change {
+            aabb: Aabb::new(a.aabb.mins.min(aabb.mins), a.aabb.maxs.max(aabb.maxs)),
+            lowest_layer: a.lowest_layer.min(layers.0),
+        },
+        None => Change {
+            aabb,
+            lowest_layer: layers.0,
+        },
     })
 }
 
@@ -171,13 +191,14 @@ impl Specimen {
             run: None,
             open: None,
             changed: None,
+            log: Vec::new(),
         }
     }
 
     /// Takes the nozzle at the next sample. `extruding` says whether the segment from the
-    /// previous sample carries bead. Returns the AABB of everything that became an obstacle,
-    /// or `None` if the obstacle set did not change.
-    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) -> Option<Aabb> {
+    /// previous sample carries bead. Returns what became an obstacle, or `None` if the
+    /// obstacle set did not change.
+    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) -> Option<Change> {
         if let Some(l) = &self.last {
             self.travel += (nozzle - l.p).norm();
         }
@@ -213,7 +234,7 @@ impl Specimen {
     }
 
     /// Makes every pending bead an obstacle (the end of the print); returns what changed.
-    pub fn flush(&mut self) -> Option<Aabb> {
+    pub fn flush(&mut self) -> Option<Change> {
         self.changed = None;
         while let Some(f) = self.pending.pop_front() {
             self.feed(f);
@@ -296,7 +317,7 @@ impl Specimen {
             ),
             _ => open.aabb,
         };
-        self.changed = merge_aabb(self.changed, grown);
+        self.changed = merge_change(self.changed, grown, run.layers);
         self.open = Some(open);
         true
     }
@@ -349,16 +370,38 @@ impl Specimen {
                 self.boxes[i] = b;
                 // Grows the leaf (the merged AABB contains the old one) and its ancestors.
                 self.bvh.insert(self.boxes[i].aabb, i as u32);
+                self.log.push(i as u32);
                 &self.boxes[i]
             }
             None => {
                 let i = self.boxes.len();
                 self.bvh.insert(new.aabb, i as u32);
                 self.boxes.push(new);
+                self.log.push(i as u32);
                 &self.boxes[i]
             }
         };
-        self.changed = merge_aabb(self.changed, b.aabb);
+        self.changed = merge_change(self.changed, b.aabb, b.layers);
+    }
+
+    /// The indices of the closed boxes whose AABB meets `aabb`.
+    pub fn closed_near<'a>(&'a self, aabb: &'a Aabb) -> impl Iterator<Item = u32> + 'a {
+        self.bvh.intersect_aabb(aabb)
+    }
+
+    /// Closed box `i`.
+    pub fn closed(&self, i: u32) -> &BeadBox {
+        &self.boxes[i as usize]
+    }
+
+    /// The box of the run being laid, if any: it grows at every sample, outside the BVH.
+    pub fn open(&self) -> Option<&BeadBox> {
+        self.open.as_ref()
+    }
+
+    /// Closed boxes added or grown, in order, since the specimen was made (see `log`).
+    pub fn log(&self) -> &[u32] {
+        &self.log
     }
 
     /// Every obstacle box whose AABB meets `aabb`: the BVH's and the open run's.
