@@ -292,7 +292,8 @@ pub fn plan(
     };
     // The base drives on an open wall's right. A lone open wall may be printed from either
     // end, which puts the base on either side: the drawn direction is tried first. (With
-    // several contours each open wall takes the side the ring serves; see `choose_base_path`.)
+    // several contours each open wall takes the side with the shortest travel; see
+    // `base_plan`.)
     let mut jobs = vec![job.clone()];
     if job.contours.len() == 1 && !job.contours[0].closed {
         jobs.push(job.reversed(0));
