@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -113,6 +114,34 @@ impl<T, E: std::error::Error + Send + Sync> Drawn<T> for Result<T, DrawingAreaEr
     fn drawn(self) -> Result<T, String> {
         self.map_err(|e| e.to_string())
     }
+}
+
+/// A legend key for a line series: a short stroke of `color`, `width` pixels wide.
+pub(super) fn legend_line(
+    color: RGBColor,
+    width: u32,
+) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new([(x, y), (x + 22, y)], color.stroke_width(width))
+}
+
+/// The mesh of a top view: both axes in world metres, ticks sized to the spans.
+pub(super) fn world_mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    xr: (f64, f64),
+    yr: (f64, f64),
+) -> Result<(), String> {
+    chart
+        .configure_mesh()
+        .x_desc("world x (m)")
+        .y_desc("world y (m)")
+        .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
+        .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
+        .axis_desc_style(font(AXIS))
+        .label_style(font(LABEL))
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(205, 205, 205))
+        .draw()
+        .drawn()
 }
 
 /// The legend every figure draws: upper right, over translucent white. Figures whose keys are

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::figure::{
     AXIS, CAPTION, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, equal_aspect, font,
-    polyline, thin, tick, titled, write_figure,
+    legend_line, polyline, thin, tick, titled, world_mesh, write_figure,
 };
 use super::top_view::{LEGEND_WIDTH, builder};
 use super::{PlotContext, PlotError};
@@ -122,23 +122,7 @@ impl Figure for SimPaths<'_> {
         let mut chart = builder(&body)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .drawn()?;
-        chart
-            .configure_mesh()
-            .x_desc("world x (m)")
-            .y_desc("world y (m)")
-            .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
-            .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
-            .axis_desc_style(font(AXIS))
-            .label_style(font(LABEL))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()
-            .drawn()?;
-        let line = |color: RGBColor, width: u32| {
-            move |(x, y): (i32, i32)| {
-                PathElement::new([(x, y), (x + 22, y)], color.stroke_width(width))
-            }
-        };
+        world_mesh(&mut chart, xr, yr)?;
         // The plan first, so the true path (millimetres off it) is drawn over it.
         let red = RGBColor(220, 30, 30);
         chart
@@ -159,7 +143,7 @@ impl Figure for SimPaths<'_> {
                 "base, planned path: {:.1} mm from the fits (accuracy)",
                 m.precision.accuracy * 1e3
             ))
-            .legend(line(red, 3));
+            .legend(legend_line(red, 3));
         let passes = passes(self.outcome);
         // One element list per pass: plotters fills each bitmap line on its own.
         let traces = [
@@ -186,7 +170,7 @@ impl Figure for SimPaths<'_> {
                 .draw_series(elements)
                 .drawn()?
                 .label(format!("{label}, {} passes", passes.len()))
-                .legend(line(color, 3));
+                .legend(legend_line(color, 3));
         }
         let green = RGBColor(0, 150, 60);
         let fits: Vec<_> = m

@@ -7,8 +7,8 @@ use plotters::prelude::*;
 
 use super::PlotContext;
 use super::figure::{
-    AXIS, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, equal_aspect, font, polyline, thin,
-    tick, titled,
+    Drawn, Figure, Medium, PALETTE, draw_legend, equal_aspect, legend_line, polyline, thin, titled,
+    world_mesh,
 };
 use super::record::Recording;
 
@@ -100,24 +100,8 @@ impl Figure for TopView<'_> {
         let mut chart = builder(&body)
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
             .drawn()?;
-        chart
-            .configure_mesh()
-            .x_desc("world x (m)")
-            .x_label_formatter(&|v| tick(*v, xr.1 - xr.0))
-            .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
-            .y_desc("world y (m)")
-            .axis_desc_style(font(AXIS))
-            .label_style(font(LABEL))
-            .light_line_style(RGBColor(238, 238, 238))
-            .bold_line_style(RGBColor(205, 205, 205))
-            .draw()
-            .drawn()?;
+        world_mesh(&mut chart, xr, yr)?;
 
-        let legend_line = |color: RGBColor, width: u32| {
-            move |(x, y): (i32, i32)| {
-                PathElement::new([(x, y), (x + 22, y)], color.stroke_width(width))
-            }
-        };
         // Footprints first, so the paths are drawn over them.
         let grey = RGBColor(110, 110, 140);
         let footprints: Vec<_> = self
