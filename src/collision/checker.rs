@@ -982,12 +982,29 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
     for (i, b) in model.bodies.iter().enumerate() {
         let p = poses[b.frame] * b.local;
         out.poses[i] = p;
-        out.aabbs[i] = b.shape.compute_aabb(&p);
+        out.aabbs[i] = world_aabb(b.shape.as_ref(), &p);
         out.centres[i] = (frames[b.frame] * Point3::from(b.sphere.0)).coords;
         out.cores[i] = (
             (frames[b.frame] * Point3::from(b.core.0)).coords,
             (frames[b.frame] * Point3::from(b.core.1)).coords,
         );
+    }
+}
+
+/// The world AABB of `shape` at `pose`. A cylinder's is written out: parry finds it from six
+/// support points, which made it the dearest step of placing the bodies.
+fn world_aabb(shape: &dyn Shape, pose: &Pose) -> Aabb {
+    match shape.as_cylinder() {
+        Some(c) => {
+            // Along each world axis the cylinder reaches half its height times the axis'
+            // share of its own (parry's cylinders stand on y) and its radius times the rest.
+            let a = pose.rotation * Vector::Y;
+            let reach =
+                |ai: f64| c.half_height * ai.abs() + c.radius * (1.0 - ai * ai).max(0.0).sqrt();
+            let e = Vector::new(reach(a.x), reach(a.y), reach(a.z));
+            Aabb::new(pose.translation - e, pose.translation + e)
+        }
+        None => shape.compute_aabb(pose),
     }
 }
 
@@ -1129,6 +1146,53 @@ mod tests {
                 .distance;
             let g = obb_gap(&pa, ha, &pb, hb);
             assert!(g <= d + 1e-9, "bound {g} > distance {d}");
+        }
+    }
+
+    #[test]
+    fn cylinder_aabb_holds_its_rim_and_matches_the_support_points() {
+        // Against points on both rims (an independent sampling) and against parry's own
+        // support-point AABB, on a fixed pseudo-random sweep of poses.
+        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let c = parry3d_f64::shape::Cylinder::new(0.02 + next() * 0.3, 0.01 + next() * 0.1);
+            let pose = Pose::from_parts(
+                Vector::new(next() - 0.5, next() - 0.5, next()),
+                Rotation::from_euler(
+                    glamx::EulerRot::XYZ,
+                    next() * 6.3,
+                    next() * 6.3,
+                    next() * 6.3,
+                ),
+            );
+            let a = world_aabb(&c, &pose);
+            let support = c.compute_aabb(&pose);
+            assert!((a.mins - support.mins).abs().max_element() < 1e-12);
+            assert!((a.maxs - support.maxs).abs().max_element() < 1e-12);
+            let mut reached = Vector::ZERO;
+            for k in 0..720 {
+                let phi = k as f64 * std::f64::consts::TAU / 720.0;
+                for y in [-c.half_height, c.half_height] {
+                    let local = Vector::new(c.radius * phi.cos(), y, c.radius * phi.sin());
+                    let p = pose * local;
+                    assert!(
+                        a.contains_local_point(p.into()) || {
+                            let e = (p - a.center()).abs() - a.half_extents();
+                            e.max_element() < 1e-12
+                        }
+                    );
+                    reached = reached.max((p - a.center()).abs());
+                }
+            }
+            // Tight: the rim reaches the box faces to within the sampling step.
+            let slack = a.half_extents() - reached;
+            assert!(slack.max_element() < c.radius * 1e-4 + 1e-12, "{slack:?}");
         }
     }
 }
