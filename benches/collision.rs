@@ -36,6 +36,7 @@ fn bench(c: &mut Criterion) {
         for (i, s) in samples.iter().enumerate() {
             checker.check(s, i, 0.0).unwrap();
         }
+        checker.finish().unwrap();
         checker.into_clearances()
     };
     // One timed pass, printed per sample, beside criterion's own figures.

@@ -654,6 +654,12 @@ fn execute(
     let mut prev_acc = Joints::zeros();
     let mut i = 0usize;
     let t_in = n_in as f64 / rate;
+    // A violation says what the plan was doing then (the collision checker may report one a
+    // few samples back).
+    let located = |mut v: Box<Violation>| {
+        v.at.during = timeline.describe(v.at.t - t_in);
+        PlanError::Violation(v)
+    };
     let (mut first_flow, mut last_flow, mut flowing) = (None, 0.0, 0usize);
     loop {
         let nxt = next.unwrap_or(cur);
@@ -691,10 +697,7 @@ fn execute(
                 },
             )
             .and_then(|()| collisions.check(&sample, i, cur.along))
-            .map_err(|mut v| {
-                v.at.during = timeline.describe(sample.t - t_in);
-                PlanError::Violation(v)
-            })?;
+            .map_err(located)?;
         if sample.extruding {
             first_flow.get_or_insert(sample.t);
             last_flow = sample.t;
@@ -718,6 +721,7 @@ fn execute(
         cur = nxt;
         next = produce(i + 1, &mut ik);
     }
+    collisions.finish().map_err(located)?;
     let extrusion_off_time = first_flow.map_or(0.0, |first| {
         (last_flow - first + dt - flowing as f64 * dt).max(0.0)
     });

@@ -715,12 +715,15 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
         layer_height,
     );
     let mut t = Tally::new("collisions", "m of clearance", false);
-    for (i, s) in ctx.samples.iter().enumerate() {
-        if let Err(v) = checker.check(s, i, ctx.along[i]) {
-            // The checker's state is not defined past a collision: report the first.
-            t.fail(|| v.detail.clone(), || v.at.clone());
-            break;
-        }
+    let run = ctx
+        .samples
+        .iter()
+        .enumerate()
+        .try_for_each(|(i, s)| checker.check(s, i, ctx.along[i]))
+        .and_then(|()| checker.finish());
+    if let Err(v) = run {
+        // The checker's state is not defined past a collision: report the first.
+        t.fail(|| v.detail.clone(), || v.at.clone());
     }
     let clearances = checker.clearances();
     for class in ClearanceClass::ALL {

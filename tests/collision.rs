@@ -85,6 +85,7 @@ fn run(
     for (i, s) in samples.iter().enumerate() {
         c.check(s, i, 0.0)?;
     }
+    c.finish()?;
     Ok(c.into_clearances())
 }
 
@@ -270,6 +271,191 @@ fn collision_between_two_samples_is_caught() {
     );
     assert!(e.detail.contains("between samples 0 and 1"), "{}", e.detail);
     assert!(e.at.t > 0.0 && e.at.t < 0.01, "{:?}", e.at);
+}
+
+#[test]
+fn collision_at_a_sample_between_measured_ones_is_caught() {
+    // The wall of the test above, and a trajectory at 1 kHz that goes from the clear side
+    // through the wall to the other side and back within 10 ms. The checker measures the
+    // first and the last sample only (both the same clear configuration): the samples in
+    // between are certified along the path they make, not along the chord, which stays put.
+    let r = robot();
+    let mut model = r.collision.clone();
+    model.params.fresh_bead_length = 0.0;
+    let ik = |y: f64| {
+        let target = base_transform(&origin(), r.base.link_height)
+            .inverse_transform_point(&Point3::new(0.25, y, 0.02));
+        r.arm.inverse(&nozzle_down(&target, 0.0))[r.ik_class.index()].expect("reachable")
+    };
+    let (qa, qb) = (ik(0.48), ik(0.62));
+    let mut wall = Vec::new();
+    for k in 0..5u32 {
+        let z = (k + 1) as f64 * 0.01;
+        wall.push((Point3::new(-0.2, 0.55, z), k, false));
+        wall.push((Point3::new(-0.2, 0.55, z), k, true));
+        wall.push((Point3::new(0.7, 0.55, z), k, true));
+    }
+    let far = Point3::new(5.0, 5.0, 0.0);
+    let there_and_back: Vec<Sample> = (0..=10)
+        .map(|k| {
+            let f = if k <= 5 { k as f64 } else { (10 - k) as f64 } / 5.0;
+            sample(k as f64 * 1e-3, origin(), qa + (qb - qa) * f, far, 10)
+        })
+        .collect();
+    let e = run(&r, &model, &wall, &there_and_back).unwrap_err();
+    assert!(
+        e.detail.starts_with("nozzle–layer: nozzle and "),
+        "{}",
+        e.detail
+    );
+    assert!(
+        (1..10).contains(&e.at.sample) && e.at.t > 0.0 && e.at.t < 0.01,
+        "{:?}",
+        e.at
+    );
+    // Independent check: FK puts the tip of that sample within the wall's reach.
+    let tip = base_transform(&origin(), r.base.link_height)
+        * r.arm.tip_pose(&there_and_back[e.at.sample].arm);
+    assert!(
+        (tip.translation.vector.y - 0.55).abs() < 0.035 + 1e-3,
+        "{:?}",
+        tip.translation
+    );
+    // The two measured samples alone are clear, and so is the path without the wall.
+    run(&r, &model, &wall, &[there_and_back[0], there_and_back[10]]).unwrap();
+    run(&r, &model, &[], &there_and_back).unwrap();
+}
+
+#[test]
+fn motion_bound_holds_along_a_path_through_several_samples() {
+    // Three samples 4 ms apart are one interval: the bound the checker takes for it must
+    // exceed the real motion of every body's box corners along the path a → c → b, which
+    // turns back on itself (so its total variation is more than the change from a to b).
+    let r = robot();
+    let a = Config {
+        base: BasePose {
+            x: 0.1,
+            y: -0.2,
+            theta: 0.3,
+        },
+        arm: Joints::new(0.2, -0.4, 1.0, 0.3, 0.8, -1.0),
+    };
+    let c = Config {
+        base: BasePose {
+            x: 0.2,
+            y: -0.15,
+            theta: 0.1,
+        },
+        arm: Joints::new(0.6, -0.3, 1.5, -0.4, 0.1, 0.9),
+    };
+    let b = Config {
+        base: BasePose {
+            x: 0.15,
+            y: -0.1,
+            theta: 0.5,
+        },
+        arm: Joints::new(0.5, -0.1, 1.4, -0.2, 0.2, 0.5),
+    };
+    let world = |cfg: &Config| {
+        let base = base_transform(&cfg.base, r.base.link_height);
+        let f = r.arm.link_frames(&cfg.arm);
+        let mut out = vec![base];
+        out.extend(f[..7].iter().map(|x| base * x));
+        out
+    };
+    let mut checker = checker(&r, &r.collision);
+    let far = Point3::new(5.0, 5.0, 0.0);
+    for (k, cfg) in [a, c, b].iter().enumerate() {
+        let _ = checker.check(&sample(k as f64 * 0.004, cfg.base, cfg.arm, far, 0), k, 0.0);
+    }
+    let _ = checker.finish();
+    let tight = checker.last_motion().to_vec();
+    for (k, body) in r.collision.bodies.iter().enumerate() {
+        // Never above the chain bound of the two steps ...
+        let chain = motion_bound(body, &a, &c) + motion_bound(body, &c, &b);
+        assert!(
+            tight[k] <= chain + 1e-12,
+            "{}: {} > {chain}",
+            body.name,
+            tight[k]
+        );
+        // ... and more than a single step from a to b would allow, when the path turns back.
+        let la = body.shape.compute_local_aabb();
+        for corner in 0..8 {
+            let p = body.local
+                * parry3d_f64::math::Vector::new(
+                    if corner & 1 == 0 {
+                        la.mins.x
+                    } else {
+                        la.maxs.x
+                    },
+                    if corner & 2 == 0 {
+                        la.mins.y
+                    } else {
+                        la.maxs.y
+                    },
+                    if corner & 4 == 0 {
+                        la.mins.z
+                    } else {
+                        la.maxs.z
+                    },
+                );
+            let p = Point3::new(p.x, p.y, p.z);
+            let mut path = 0.0;
+            let mut last: Option<Point3<f64>> = None;
+            for (from, to) in [(a, c), (c, b)] {
+                for i in 0..=200 {
+                    let w = world(&from.lerp(&to, i as f64 / 200.0))[body.frame] * p;
+                    if let Some(l) = last {
+                        path += (w - l).norm();
+                    }
+                    last = Some(w);
+                }
+            }
+            assert!(
+                path <= tight[k] + 1e-9,
+                "{}: moved {path} > bound {}",
+                body.name,
+                tight[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn a_plan_at_1_khz_replays_to_the_same_minima() {
+    // At 1 kHz the checker measures every tenth sample and certifies the path through the
+    // others. A replay of the planned samples (as `verify` and `plot` do) must find the same
+    // minima at the same samples; and the floor minimum, the nozzle tip on layer 0, must be
+    // the lowest tip height of any sample (an independent reading off the samples).
+    let r = robot();
+    let drawing = read_svg_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/circle.svg"
+    )))
+    .unwrap()
+    .into();
+    let opts = PlanOptions {
+        rate: 1000.0,
+        ..PlanOptions::defaults(&r, 1)
+    };
+    let mut samples: Vec<Sample> = Vec::new();
+    let summary = plan(&drawing, &r, &opts, &mut samples).unwrap();
+    let replay = run(&r, &r.collision, &[], &samples).unwrap();
+    for class in ClearanceClass::ALL {
+        assert_eq!(summary.clearances.get(class), replay.get(class), "{class}");
+    }
+    let floor = replay.get(ClearanceClass::Floor).clone().unwrap();
+    assert_eq!(floor.bodies[0], "nozzle");
+    let lowest = samples
+        .iter()
+        .map(|s| s.nozzle.z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        (floor.value - lowest).abs() < 1e-5,
+        "{floor:?} vs tip {lowest}"
+    );
+    assert!(replay.exact_queries > 0);
 }
 
 #[test]

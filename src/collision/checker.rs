@@ -1,12 +1,14 @@
 //! [`CollisionChecker`]: every sample, every checked pair, and the motion between samples.
 //!
-//! Per sample, each query (a body pair, a body and the floor, a body and the specimen) keeps a
+//! Samples are measured at least [`CHECK_PERIOD`] apart; the samples between are corners of
+//! the path the interval is certified along. Per measured sample, each query (a body pair, a body and the floor, a body and the specimen) keeps a
 //! lower bound on its distance: the previous one less the motion bound of the interval
 //! (temporal coherence), or the bounding-sphere gap. An exact parry query runs only when that
 //! bound is below the threshold plus the motion bound (the interval may not be certified) or
 //! below the class minimum so far (the report must stay exact). The interval between two
-//! samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both bodies' motion
-//! bounds; otherwise it is halved until it is, or a clearance below the threshold is found.
+//! measured samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both bodies' motion
+//! bounds along the path; otherwise it is split at its samples, then halved, until it is, or a
+//! clearance below the threshold is found.
 //! The argument is written out in `docs/collision.md`.
 
 use nalgebra::{Point3, Vector3};
@@ -16,14 +18,22 @@ use parry3d_f64::query;
 use parry3d_f64::shape::Shape;
 
 use super::model::{Body, CollisionModel, FRAMES, Side};
-use super::near::{Entry, Near};
-use super::specimen::{BeadBox, Specimen};
+use super::near::Near;
+use super::specimen::{BeadBox, Change, Specimen};
 use super::{ClearanceClass, ClearanceExtreme, Clearances};
 use crate::checks::{CheckKind, Location, Violation};
 use crate::convert::iso_to_pose;
 use crate::kinematics::{Arm, BasePose, Joints, base_transform};
 use crate::trajectory::Sample;
 
+/// Clearances are measured at samples at least this far apart in time, s (every sample up to
+/// 100 Hz): at a higher rate the samples between are joined into one interval, certified along
+/// the path through them. The motion bounds are sums over the steps of that path, so the
+/// certification is the same as sample by sample; what is measured less often is the exact
+/// clearance, which the report's minima are taken from.
+pub const CHECK_PERIOD: f64 = 0.01;
+/// Sample times are `index / rate`: a period of one sample at 100 Hz may round below 10 ms.
+const PERIOD_ROUNDING: f64 = 1e-9;
 /// Halving stops when the motion bound of a sub-interval is below this, m: the interval is then
 /// reported as not certified (the clearance is within this of the threshold).
 const MIN_MOTION: f64 = 1e-5;
@@ -76,11 +86,52 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
     m
 }
 
-/// The tighter bound the checker uses: the distance of the body from each joint axis is
-/// taken at the end configuration `b` (its bounding sphere, placed in `at`) plus how far the
-/// joints after that one can change it over the interval, never more than the chain bound.
-/// `joints` restricts the sum to the joints that move the body relative to another one (a
-/// pair), with no base term; `None` counts the base and every joint (world motion).
+/// How far each coordinate of a configuration moves along a path: for one linear step the
+/// absolute change, for a path of steps the sum of theirs (the total variation). The motion
+/// bounds are linear in these, so they hold for a path through several samples as for one
+/// step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Steps {
+    /// Base translation in the plane, m.
+    pub xy: f64,
+    /// Base yaw, rad.
+    pub yaw: f64,
+    /// Base yaw plus J1 (two rotations about parallel vertical axes), rad.
+    pub yaw_j1: f64,
+    /// Each arm joint, rad.
+    pub arm: [f64; 6],
+}
+
+impl Steps {
+    /// The step from `a` to `b`, moved linearly.
+    pub fn between(a: &Config, b: &Config) -> Steps {
+        let dth = b.base.theta - a.base.theta;
+        Steps {
+            xy: (b.base.x - a.base.x).hypot(b.base.y - a.base.y),
+            yaw: dth.abs(),
+            yaw_j1: (dth + (b.arm[0] - a.arm[0])).abs(),
+            arm: std::array::from_fn(|j| (b.arm[j] - a.arm[j]).abs()),
+        }
+    }
+
+    /// Appends `other` to the path.
+    pub fn add(&mut self, other: &Steps) {
+        self.xy += other.xy;
+        self.yaw += other.yaw;
+        self.yaw_j1 += other.yaw_j1;
+        for j in 0..6 {
+            self.arm[j] += other.arm[j];
+        }
+    }
+}
+
+/// The tighter bound the checker uses, for `step`, one linear step of a path whose steps sum
+/// to `whole` and that ends at the configuration where the body was placed (`at`): the
+/// distance of the body from each joint axis is taken there (its bounding sphere) plus how far
+/// the joints after that one can change it along the whole path, never more than the chain
+/// bound. `joints` restricts the sum to the joints that move the body relative to another one
+/// (a pair), with no base term; `None` counts the base and every joint (world motion). For a
+/// path of one step, `whole` is `step`.
 ///
 /// `partial[j]`, when given, receives the sum over the joints from `j` on, before any base
 /// term: the pair bound for joints `j..` (the joints past the body's frame add nothing, and
@@ -90,8 +141,8 @@ fn tight_motion(
     body: &Body,
     yaw_j1: Option<f64>,
     axis_dist: &[f64; 7],
-    a: &Config,
-    b: &Config,
+    whole: &Steps,
+    step: &Steps,
     joints: Option<(usize, usize)>,
     mut partial: Option<&mut [f64; 7]>,
 ) -> f64 {
@@ -102,7 +153,7 @@ fn tight_motion(
     // Per-radian bound of joint 0 (J1), kept to combine it with the base yaw below.
     let mut j1 = (0.0, 0.0);
     for j in (lo..hi).rev() {
-        let dq = (b.arm[j] - a.arm[j]).abs();
+        let dq = step.arm[j];
         if dq > 0.0 && body.reach[1 + j] > 0.0 {
             let per = (dist(1 + j) + tail).min(body.reach[1 + j]);
             m += dq * per;
@@ -110,25 +161,21 @@ fn tight_motion(
                 j1 = (dq, per);
             }
         }
-        tail += dq * body.reach[1 + j];
+        tail += whole.arm[j] * body.reach[1 + j];
         if let Some(p) = partial.as_deref_mut() {
             p[j] = m;
         }
     }
     if joints.is_none() {
-        let dth = b.base.theta - a.base.theta;
-        m += (b.base.x - a.base.x).hypot(b.base.y - a.base.y);
-        if dth != 0.0 {
-            let separate = dth.abs() * (dist(0) + tail).min(body.reach[0]);
+        m += step.xy;
+        if step.yaw != 0.0 {
+            let separate = step.yaw * (dist(0) + tail).min(body.reach[0]);
             // J1 turns about a vertical axis, parallel to the base yaw, and while printing
             // it turns against the base: the two rotations compose into one by their sum
             // about J1's axis plus the yaw carrying that axis round the base centre. Taken
             // apart, their bounds would add up instead of cancelling.
             let combined = match yaw_j1 {
-                Some(offset) if j1.0 > 0.0 => {
-                    let dq1 = b.arm[0] - a.arm[0];
-                    (dth + dq1).abs() * j1.1 + dth.abs() * offset - j1.0 * j1.1
-                }
+                Some(offset) if j1.0 > 0.0 => step.yaw_j1 * j1.1 + step.yaw * offset - j1.0 * j1.1,
                 _ => f64::INFINITY,
             };
             m += separate.min(combined);
@@ -196,6 +243,14 @@ struct Placed {
     cores: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
+/// A sample taken: its configuration, where it is, and the layers the nozzle is held above.
+#[derive(Clone, Copy, Debug)]
+struct Knot {
+    cfg: Config,
+    here: Here,
+    below: u32,
+}
+
 /// Where a sample is, for messages.
 #[derive(Clone, Copy, Debug)]
 struct Here {
@@ -217,7 +272,18 @@ pub struct CollisionChecker<'a> {
     cur: Placed,
     prev: Placed,
     scratch: Placed,
-    prev_cfg: Option<(Config, f64)>,
+    /// The last sample measured.
+    last: Option<Knot>,
+    /// The samples taken since, oldest first; the last is the next to be measured.
+    pending: Vec<Knot>,
+    /// What the specimen gained over the pending samples.
+    changed: Option<Change>,
+    /// The steps of the interval being measured, from the last measured sample through the
+    /// pending ones.
+    steps: Vec<Steps>,
+    /// Per step and body (`step * bodies + body`), the motion bound's partial sums (see
+    /// `tight_motion`) and the world bound, for certifying part of the interval.
+    step_motion: Vec<([f64; 7], f64)>,
     motion: Vec<f64>,
     /// Per body, the motion bound relative to each joint's parent frame (see `tight_motion`).
     pair_motion: Vec<[f64; 7]>,
@@ -375,7 +441,11 @@ impl<'a> CollisionChecker<'a> {
             cur: placed.clone(),
             prev: placed.clone(),
             scratch: placed,
-            prev_cfg: None,
+            last: None,
+            pending: Vec::new(),
+            changed: None,
+            steps: Vec::new(),
+            step_motion: Vec::new(),
             motion: vec![0.0; n],
             pair_motion: vec![[0.0; 7]; n],
             axis_dist: vec![[0.0; 7]; n],
@@ -481,27 +551,12 @@ impl<'a> CollisionChecker<'a> {
         self.clearances()
     }
 
-    /// Checks the configuration of sample `s` (index `index`, `along` metres along the
-    /// contour) and the motion from the previous sample to it.
+    /// Takes sample `s` (index `index`, `along` metres along the contour). Clearances are
+    /// measured at samples at least [`CHECK_PERIOD`] apart, and at the first; the motion from
+    /// the last measured sample is certified along the path through the samples in between.
+    /// [`CollisionChecker::finish`] measures the last sample if it is still pending.
     pub fn check(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
-        let result = self.check_inner(s, index, along);
-        // The next interval starts here, whether or not this sample passed.
-        self.prev_cfg = Some((
-            Config {
-                base: s.base,
-                arm: s.arm,
-            },
-            s.t,
-        ));
-        result
-    }
-
-    fn check_inner(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {
-        let cfg = Config {
-            base: s.base,
-            arm: s.arm,
-        };
-        let changed = self.specimen.push(&s.nozzle, s.extruding, s.layer);
+        self.sample_mins = [f64::INFINITY; 6];
         // The layers the nozzle is held above: those under its own, and on the ramp that
         // starts a layer also not the one it climbs out of (the ramp's bead is a wedge laid on
         // it, so the nozzle starts the ramp touching it: that layer is the bead being laid).
@@ -511,6 +566,60 @@ impl<'a> CollisionChecker<'a> {
         } else {
             s.layer
         };
+        // An interval is measured with the nozzle's view of its last sample: where that view
+        // changes, the interval ends at the sample before.
+        if self.pending.last().is_some_and(|k| k.below != below) {
+            self.measure()?;
+        }
+        let changed = self.specimen.push(&s.nozzle, s.extruding, s.layer);
+        self.changed = match (self.changed, changed) {
+            (Some(a), Some(b)) => Some(a.merge(&b)),
+            (a, b) => a.or(b),
+        };
+        let cfg = Config {
+            base: s.base,
+            arm: s.arm,
+        };
+        let here = Here {
+            t: s.t,
+            index,
+            layer: s.layer,
+            along,
+            x: s.nozzle.x,
+            y: s.nozzle.y,
+        };
+        self.pending.push(Knot { cfg, here, below });
+        match self.last {
+            Some(k) if s.t - k.here.t < CHECK_PERIOD - PERIOD_ROUNDING => Ok(()),
+            _ => self.measure(),
+        }
+    }
+
+    /// Measures the last sample taken, if it is still pending (see
+    /// [`CollisionChecker::check`]): call it after the last sample, before reading the
+    /// clearances.
+    pub fn finish(&mut self) -> Result<(), Box<Violation>> {
+        if self.pending.is_empty() {
+            Ok(())
+        } else {
+            self.measure()
+        }
+    }
+
+    /// Measures the last pending sample and the path to it from the last one measured.
+    fn measure(&mut self) -> Result<(), Box<Violation>> {
+        let end = *self.pending.last().expect("a sample to measure");
+        let result = self.measure_inner(&end);
+        // The next interval starts here, whether or not this sample passed.
+        self.last = Some(end);
+        self.pending.clear();
+        self.changed = None;
+        result
+    }
+
+    fn measure_inner(&mut self, end: &Knot) -> Result<(), Box<Violation>> {
+        let (cfg, here, below) = (end.cfg, end.here, end.below);
+        let changed = self.changed;
         if below != self.layer {
             // The set of beads the nozzle sees changed: its lower bound is stale.
             for (b, body) in self.model.bodies.iter().enumerate() {
@@ -520,34 +629,48 @@ impl<'a> CollisionChecker<'a> {
             }
         }
         self.layer = below;
-        self.sample_mins = [f64::INFINITY; 6];
         std::mem::swap(&mut self.cur, &mut self.prev);
         place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
-        let prev_cfg = self.prev_cfg.map(|(c, _)| c);
+        let prev_cfg = self.last.map(|k| k.cfg);
+        // The steps of the path from the last measured sample through the pending ones.
+        self.steps.clear();
+        let mut whole = Steps::default();
+        if let Some(p) = prev_cfg {
+            let mut from = p;
+            for k in &self.pending {
+                let step = Steps::between(&from, &k.cfg);
+                whole.add(&step);
+                self.steps.push(step);
+                from = k.cfg;
+            }
+        }
+        let n = self.model.bodies.len();
+        self.step_motion.clear();
+        self.step_motion
+            .resize(self.steps.len() * n, ([0.0; 7], 0.0));
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.axis_dist[i] = axis_distances(b, &self.cur, i);
-            self.motion[i] = prev_cfg.map_or(0.0, |p| {
-                let partial = Some(&mut self.pair_motion[i]);
-                tight_motion(
+            let (mut world, mut pair) = (0.0, [0.0; 7]);
+            for (k, step) in self.steps.iter().enumerate() {
+                let (partial, m) = &mut self.step_motion[k * n + i];
+                *m = tight_motion(
                     b,
                     self.model.yaw_j1,
                     &self.axis_dist[i],
-                    &p,
-                    &cfg,
+                    &whole,
+                    step,
                     None,
-                    partial,
-                )
-            });
-            self.near[i].travel += self.motion[i];
+                    Some(partial),
+                );
+                world += *m;
+                for j in 0..7 {
+                    pair[j] += partial[j];
+                }
+            }
+            self.motion[i] = world;
+            self.pair_motion[i] = pair;
+            self.near[i].travel += world;
         }
-        let here = Here {
-            t: s.t,
-            index,
-            layer: s.layer,
-            along,
-            x: s.nozzle.x,
-            y: s.nozzle.y,
-        };
         for k in 0..self.model.pairs.len() {
             let p = self.model.pairs[k];
             let c = &self.cur;
@@ -573,14 +696,14 @@ impl<'a> CollisionChecker<'a> {
                     self.halves[p.b],
                 ));
             }
-            let d = self.settle(Query::Pair(k), p.class, lb, m, &cfg, &here)?;
+            let d = self.settle(Query::Pair(k), p.class, lb, m, &here)?;
             self.pair_lb[k] = d;
             self.note(p.class, d);
         }
         for b in 0..self.model.bodies.len() {
             let m = self.motion[b];
             let z = self.cur.aabbs[b].mins.z;
-            let d = self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &cfg, &here)?;
+            let d = self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &here)?;
             self.note(ClearanceClass::Floor, d);
         }
         for b in 0..self.model.bodies.len() {
@@ -595,7 +718,7 @@ impl<'a> CollisionChecker<'a> {
                 }
             }
             let class = spec_class(self.model.bodies[b].side);
-            let d = self.settle(Query::Specimen(b), class, lb, m, &cfg, &here)?;
+            let d = self.settle(Query::Specimen(b), class, lb, m, &here)?;
             self.spec_lb[b] = d;
             self.note(class, d);
         }
@@ -682,9 +805,9 @@ impl<'a> CollisionChecker<'a> {
                 let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
                     let within = within(best);
                     let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
-                    if gap > within {
-                        return gap;
-                    }
+                    // The boxes' bound is tightened before leaving a box farther than the
+                    // nearest: a listed box keeps the bound returned, and one left at its AABB
+                    // gap below what must be known would be due again at the next query.
                     if gap < must {
                         let (pa, ha) = (&placed.poses[b], self.halves[b]);
                         let (pb, hb) = (&bead.pose, bead.shape.half_extents);
@@ -743,27 +866,15 @@ impl<'a> CollisionChecker<'a> {
                     near.prepare(&self.specimen, body_aabb, cutoff, |a| {
                         aabb_gap(body_aabb, a)
                     });
-                    let travel = near.travel;
-                    let mut due = std::mem::take(&mut near.due);
-                    while let Some(e) = near.entries.peek()
-                        && e.key - travel < must
-                    {
-                        due.push(*e);
-                        near.entries.pop();
-                    }
+                    let (mut due, left) = near.take_due(must);
                     // Every box left clears what must be known.
-                    if let Some(e) = near.entries.peek() {
-                        rest = rest.min(e.key - travel);
-                    }
+                    rest = rest.min(left);
                     for e in due.drain(..) {
-                        let bound = e.key - travel;
+                        let bound = e.key - near.travel;
                         let fresh = measure(self.specimen.closed(e.index), &mut best, &mut rest);
-                        near.entries.push(Entry {
-                            key: fresh.max(bound) + travel,
-                            index: e.index,
-                        });
+                        near.put_back(e.index, fresh.max(bound), must);
                     }
-                    near.due = due;
+                    near.return_due(due);
                     if let Some(open) = self.specimen.open().filter(|o| o.aabb.intersects(&region))
                     {
                         measure(open, &mut best, &mut rest);
@@ -787,7 +898,6 @@ impl<'a> CollisionChecker<'a> {
         class: ClearanceClass,
         lb: f64,
         m: f64,
-        cfg: &Config,
         here: &Here,
     ) -> Result<f64, Box<Violation>> {
         let thr = self.model.params.threshold(class);
@@ -810,9 +920,7 @@ impl<'a> CollisionChecker<'a> {
         if hit.d < thr {
             return Err(self.violation(q, class, &hit, here, None));
         }
-        if hit.d < need
-            && let Some((pcfg, pt)) = self.prev_cfg
-        {
+        if hit.d < need && self.last.is_some() {
             // The one-sided bound d₁ − M does not clear the threshold: use both ends, then halve.
             let d0 = match self.exact(q, Which::Prev, thr + m, thr + m) {
                 Ok(h) => h.d,
@@ -820,9 +928,92 @@ impl<'a> CollisionChecker<'a> {
             };
             self.clearances.subdivided_intervals += 1;
             self.budget = CERTIFY_BUDGET;
-            self.certify(q, class, (pcfg, pt, d0), (*cfg, here.t, hit.d), m, here, 0)?;
+            self.certify_path(q, class, (0, d0), (self.steps.len(), hit.d), 0)?;
         }
         Ok(hit.d)
+    }
+
+    /// The motion bound of query `q` over steps `from..to` of the interval being measured.
+    fn path_motion(&self, q: Query, from: usize, to: usize) -> f64 {
+        let n = self.model.bodies.len();
+        let (body, joint) = match q {
+            Query::Pair(k) => {
+                let p = self.model.pairs[k];
+                (p.b, Some(p.joints.0))
+            }
+            Query::Floor(b) | Query::Specimen(b) => (b, None),
+        };
+        let mut m = 0.0;
+        for k in from..to {
+            let (partial, world) = &self.step_motion[k * n + body];
+            m += joint.map_or(*world, |j| partial[j]);
+        }
+        m
+    }
+
+    /// Sample `i` of the interval being measured (0 is the last one measured).
+    fn knot(&self, i: usize) -> Knot {
+        match i {
+            0 => self.last.expect("an interval starts at a measured sample"),
+            _ => self.pending[i - 1],
+        }
+    }
+
+    /// Certifies samples `a.0` to `b.0` of the interval being measured, their clearances
+    /// `a.1` and `b.1`, along the path through the samples between: with both ends' bound,
+    /// else by measuring the sample in the middle and certifying each half, down to single
+    /// steps, which [`CollisionChecker::certify`] halves.
+    fn certify_path(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        a: (usize, f64),
+        b: (usize, f64),
+        depth: u32,
+    ) -> Result<(), Box<Violation>> {
+        let m = self.path_motion(q, a.0, b.0);
+        let end = self.pending[b.0 - 1].here;
+        let start = self.knot(a.0);
+        let (ca, ta) = (start.cfg, start.here.t);
+        if b.0 - a.0 == 1 {
+            let cb = self.pending[b.0 - 1].cfg;
+            return self.certify(q, class, (ca, ta, a.1), (cb, end.t, b.1), m, &end, depth);
+        }
+        let thr = self.model.params.threshold(class);
+        if 0.5 * (a.1 + b.1 - m) >= thr {
+            return Ok(());
+        }
+        if self.budget == 0 {
+            let hit = Hit {
+                d: 0.5 * (a.1 + b.1 - m),
+                point: [f64::NAN; 3],
+                layers: None,
+            };
+            let between = Some((0.5 * (ta + end.t), true, start.here.index));
+            return Err(self.violation(q, class, &hit, &end, between));
+        }
+        self.budget -= 1;
+        let mid = (a.0 + b.0) / 2;
+        let knot = self.pending[mid - 1];
+        place(
+            self.model,
+            self.arm,
+            self.link_height,
+            &knot.cfg,
+            &mut self.scratch,
+        );
+        let dm = match self.exact(q, Which::Scratch, thr + m, thr + m) {
+            Ok(h) => {
+                self.record(q, class, &h, knot.here.t, &knot.here);
+                if h.d < thr {
+                    return Err(self.violation(q, class, &h, &knot.here, None));
+                }
+                h.d
+            }
+            Err(lb) => lb,
+        };
+        self.certify_path(q, class, a, (mid, dm), depth + 1)?;
+        self.certify_path(q, class, (mid, dm), b, depth + 1)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -848,7 +1039,13 @@ impl<'a> CollisionChecker<'a> {
                 point: [f64::NAN; 3],
                 layers: None,
             };
-            let v = self.violation(q, class, &hit, here, Some((tm, true)));
+            let v = self.violation(
+                q,
+                class,
+                &hit,
+                here,
+                Some((tm, true, here.index.saturating_sub(1))),
+            );
             return Err(v);
         }
         self.budget -= 1;
@@ -863,7 +1060,13 @@ impl<'a> CollisionChecker<'a> {
             Ok(h) => {
                 self.record(q, class, &h, tm, here);
                 if h.d < thr {
-                    return Err(self.violation(q, class, &h, here, Some((tm, false))));
+                    return Err(self.violation(
+                        q,
+                        class,
+                        &h,
+                        here,
+                        Some((tm, false, here.index.saturating_sub(1))),
+                    ));
                 }
                 h.d
             }
@@ -915,7 +1118,7 @@ impl<'a> CollisionChecker<'a> {
         class: ClearanceClass,
         hit: &Hit,
         here: &Here,
-        between: Option<(f64, bool)>,
+        between: Option<(f64, bool, usize)>,
     ) -> Box<Violation> {
         let [a, b] = self.names(q, hit);
         let thr = self.model.params.threshold(class);
@@ -925,11 +1128,11 @@ impl<'a> CollisionChecker<'a> {
             format!("are {:.1} mm apart", hit.d * 1e3)
         };
         let mut detail = match between {
-            Some((_, true)) => format!(
+            Some((_, true, from)) => format!(
                 "{class}: {a} and {b} cannot be shown {:.1} mm apart between samples {} and {} \
                  (lower bound {:.2} mm)",
                 thr * 1e3,
-                here.index.saturating_sub(1),
+                from,
                 here.index,
                 hit.d * 1e3
             ),
@@ -941,18 +1144,14 @@ impl<'a> CollisionChecker<'a> {
                 hit.point[2]
             ),
         };
-        if let Some((_, false)) = between {
-            detail.push_str(&format!(
-                ", between samples {} and {}",
-                here.index.saturating_sub(1),
-                here.index
-            ));
+        if let Some((_, false, from)) = between {
+            detail.push_str(&format!(", between samples {} and {}", from, here.index));
         }
         Box::new(Violation {
             kind: CheckKind::Collision,
             detail,
             at: Location {
-                t: between.map_or(here.t, |(t, _)| t),
+                t: between.map_or(here.t, |(t, _, _)| t),
                 sample: here.index,
                 layer: here.layer,
                 along: here.along,
@@ -1050,11 +1249,22 @@ mod tests {
                 .collect();
             for (i, body) in model.bodies.iter().enumerate() {
                 let yaw = model.yaw_j1;
-                tight_motion(body, yaw, &dist[i], &a, &b, None, Some(&mut partial[i]));
+                let step = Steps::between(&a, &b);
+                tight_motion(
+                    body,
+                    yaw,
+                    &dist[i],
+                    &step,
+                    &step,
+                    None,
+                    Some(&mut partial[i]),
+                );
             }
             for p in &model.pairs {
                 let body = &model.bodies[p.b];
-                let direct = tight_motion(body, None, &dist[p.b], &a, &b, Some(p.joints), None);
+                let step = Steps::between(&a, &b);
+                let direct =
+                    tight_motion(body, None, &dist[p.b], &step, &step, Some(p.joints), None);
                 assert_eq!(
                     direct.to_bits(),
                     partial[p.b][p.joints.0].to_bits(),
@@ -1182,7 +1392,7 @@ mod tests {
                     let local = Vector::new(c.radius * phi.cos(), y, c.radius * phi.sin());
                     let p = pose * local;
                     assert!(
-                        a.contains_local_point(p.into()) || {
+                        a.contains_local_point(p) || {
                             let e = (p - a.center()).abs() - a.half_extents();
                             e.max_element() < 1e-12
                         }

@@ -24,6 +24,11 @@ use super::specimen::Specimen;
 /// How much further than the current query a list reaches, m: the body may move this far
 /// before the list is built again.
 const MARGIN: f64 = 0.1;
+/// Boxes whose bound is within this of what must be known, m, are kept out of the heap: a
+/// body that holds a class minimum (the wrist over the top layer, the base beside the wall)
+/// has its nearest boxes due at nearly every query, and sifting them through the heap each
+/// time cost more than measuring them.
+const HOT_BAND: f64 = 0.02;
 
 /// A listed box: its index and a key, a lower bound on its distance plus the body's `travel`
 /// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first.
@@ -66,11 +71,14 @@ pub(super) struct Near {
     built: Option<(f64, f64)>,
     /// The body's AABB at the build, loosened by the radius.
     region: Option<Aabb>,
-    /// The listed boxes, smallest bound first. A box that grew is pushed again with no bound;
-    /// its older entry stays, harmless (it only ever gets measured again).
-    pub entries: BinaryHeap<Entry>,
+    /// The listed boxes, smallest bound first, but for the hot ones. A box that grew is pushed
+    /// again with no bound; its older entry stays, harmless (it only ever gets measured again).
+    entries: BinaryHeap<Entry>,
+    /// The listed boxes whose bound was last within [`HOT_BAND`] of what must be known, in
+    /// no order.
+    hot: Vec<Entry>,
     /// The entries taken out to be measured, kept to reuse their memory.
-    pub due: Vec<Entry>,
+    due: Vec<Entry>,
     /// How much of the specimen's log has been read.
     log_read: usize,
 }
@@ -101,6 +109,7 @@ impl Near {
                 index,
             }));
             self.entries = BinaryHeap::from(entries);
+            self.hot.clear();
             self.built = Some((self.travel, radius));
             self.region = Some(region);
             self.log_read = specimen.log().len();
@@ -117,5 +126,60 @@ impl Near {
             }
         }
         self.log_read = specimen.log().len();
+    }
+
+    /// Takes out the entries whose bound is below `must` (to be measured, then put back with
+    /// [`Near::put_back`]), in the order the heap alone would give them: smallest bound
+    /// first. Also returns a lower bound on the distance of every box left, `INFINITY` when
+    /// none is.
+    pub fn take_due(&mut self, must: f64) -> (Vec<Entry>, f64) {
+        let travel = self.travel;
+        let mut due = std::mem::take(&mut self.due);
+        let mut rest = f64::INFINITY;
+        let entries = &mut self.entries;
+        self.hot.retain(|e| {
+            let bound = e.key - travel;
+            if bound < must {
+                due.push(*e);
+                false
+            } else if bound >= must + 2.0 * HOT_BAND {
+                entries.push(*e);
+                false
+            } else {
+                rest = rest.min(bound);
+                true
+            }
+        });
+        while let Some(e) = self.entries.peek()
+            && e.key - travel < must
+        {
+            due.push(*e);
+            self.entries.pop();
+        }
+        if let Some(e) = self.entries.peek() {
+            rest = rest.min(e.key - travel);
+        }
+        // `Entry`'s order is reversed (for the max-heap): largest first is smallest first.
+        due.sort_unstable_by(|a, b| b.cmp(a));
+        (due, rest)
+    }
+
+    /// Lists box `index` again, with `bound` a lower bound on its distance now.
+    pub fn put_back(&mut self, index: u32, bound: f64, must: f64) {
+        let e = Entry {
+            key: bound + self.travel,
+            index,
+        };
+        if bound < must + HOT_BAND {
+            self.hot.push(e);
+        } else {
+            self.entries.push(e);
+        }
+    }
+
+    /// Gives back the vector [`Near::take_due`] returned, emptied, to keep its memory.
+    pub fn return_due(&mut self, due: Vec<Entry>) {
+        debug_assert!(due.is_empty());
+        self.due = due;
     }
 }

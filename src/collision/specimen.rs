@@ -83,6 +83,16 @@ pub struct Change {
     pub lowest_layer: u32,
 }
 
+impl Change {
+    /// Both changes as one.
+    pub fn merge(&self, other: &Change) -> Change {
+        Change {
+            aabb: self.aabb.merged(&other.aabb),
+            lowest_layer: self.lowest_layer.min(other.lowest_layer),
+        }
+    }
+}
+
 /// The growing set of printed beads.
 #[derive(Clone, Debug)]
 pub struct Specimen {

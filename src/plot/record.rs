@@ -8,7 +8,7 @@
 
 use nalgebra::Point2;
 
-use crate::checks::Clearance2d;
+use crate::checks::{Clearance2d, Violation};
 use crate::collision::{ClearanceClass, Clearances, CollisionChecker};
 use crate::kinematics::{Arm, BasePose};
 use crate::trajectory::{OutputError, Sample, SampleSink};
@@ -265,6 +265,8 @@ impl<'a> Recorder<'a> {
         let cur = self.current.take()?;
         // The path always keeps the very first sample.
         let first = self.first.or(self.path.first().copied())?;
+        // The checker may hold the last sample back (it measures every 10 ms or so).
+        self.replay(CollisionChecker::finish);
         // The last sample has no next one: it stands in for it, as in the planner's checks.
         self.record(&cur, &cur);
         if let Some(b) = self.open.take() {
@@ -285,6 +287,30 @@ impl<'a> Recorder<'a> {
             clearances: self.collisions.as_ref().map(CollisionChecker::clearances),
             collision: self.collision,
         })
+    }
+
+    /// Runs `step` on the collision checker, unless there is none or it found a collision
+    /// already, and keeps the clearances it knows at the current sample.
+    fn replay(
+        &mut self,
+        step: impl FnOnce(&mut CollisionChecker<'a>) -> Result<(), Box<Violation>>,
+    ) {
+        if self.collision.is_none()
+            && let Some(checker) = &mut self.collisions
+        {
+            let result = step(checker);
+            // A class with no query (infinite) has no series; nor has a sample the checker
+            // did not measure.
+            self.current_clear = checker
+                .sample_clearances()
+                .map(|d| if d.is_finite() { d } else { f64::NAN });
+            if let Err(v) = result {
+                self.collision = Some(CollisionNote {
+                    t: v.at.t,
+                    detail: v.detail,
+                });
+            }
+        }
     }
 
     /// The channels of `s`, with `prev` and `next` its neighbours (or itself at either end).
@@ -388,23 +414,9 @@ impl SampleSink for Recorder<'_> {
             self.before = Some(cur);
         }
         self.current = Some(*s);
-        if self.collision.is_none()
-            && let Some(checker) = &mut self.collisions
-        {
-            let result = checker.check(s, self.samples, 0.0);
-            // A class with no query (infinite) has no series.
-            self.current_clear = checker
-                .sample_clearances()
-                .map(|d| if d.is_finite() { d } else { f64::NAN });
-            if let Err(v) = result {
-                self.collision = Some(CollisionNote {
-                    t: v.at.t,
-                    detail: v.detail,
-                });
-            }
-        } else {
-            self.current_clear = [f64::NAN; 6];
-        }
+        self.current_clear = [f64::NAN; 6];
+        let index = self.samples;
+        self.replay(|c| c.check(s, index, 0.0));
         let prev = self.last;
         let point = PathPoint {
             t: s.t,
