@@ -278,12 +278,9 @@ pub struct CollisionChecker<'a> {
     pending: Vec<Knot>,
     /// What the specimen gained over the pending samples.
     changed: Option<Change>,
-    /// The steps of the interval being measured, from the last measured sample through the
+    /// The path of the interval being measured, from the last measured sample through the
     /// pending ones.
-    steps: Vec<Steps>,
-    /// Per step and body (`step * bodies + body`), the motion bound's partial sums (see
-    /// `tight_motion`) and the world bound, for certifying part of the interval.
-    step_motion: Vec<([f64; 7], f64)>,
+    whole: Steps,
     motion: Vec<f64>,
     /// Per body, the motion bound relative to each joint's parent frame (see `tight_motion`).
     pair_motion: Vec<[f64; 7]>,
@@ -444,8 +441,7 @@ impl<'a> CollisionChecker<'a> {
             last: None,
             pending: Vec::new(),
             changed: None,
-            steps: Vec::new(),
-            step_motion: Vec::new(),
+            whole: Steps::default(),
             motion: vec![0.0; n],
             pair_motion: vec![[0.0; 7]; n],
             axis_dist: vec![[0.0; 7]; n],
@@ -632,44 +628,24 @@ impl<'a> CollisionChecker<'a> {
         std::mem::swap(&mut self.cur, &mut self.prev);
         place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
         let prev_cfg = self.last.map(|k| k.cfg);
-        // The steps of the path from the last measured sample through the pending ones.
-        self.steps.clear();
+        // The path from the last measured sample through the pending ones.
         let mut whole = Steps::default();
         if let Some(p) = prev_cfg {
             let mut from = p;
             for k in &self.pending {
-                let step = Steps::between(&from, &k.cfg);
-                whole.add(&step);
-                self.steps.push(step);
+                whole.add(&Steps::between(&from, &k.cfg));
                 from = k.cfg;
             }
         }
-        let n = self.model.bodies.len();
-        self.step_motion.clear();
-        self.step_motion
-            .resize(self.steps.len() * n, ([0.0; 7], 0.0));
+        self.whole = whole;
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.axis_dist[i] = axis_distances(b, &self.cur, i);
-            let (mut world, mut pair) = (0.0, [0.0; 7]);
-            for (k, step) in self.steps.iter().enumerate() {
-                let (partial, m) = &mut self.step_motion[k * n + i];
-                *m = tight_motion(
-                    b,
-                    self.model.yaw_j1,
-                    &self.axis_dist[i],
-                    &whole,
-                    step,
-                    None,
-                    Some(partial),
-                );
-                world += *m;
-                for j in 0..7 {
-                    pair[j] += partial[j];
-                }
-            }
-            self.motion[i] = world;
-            self.pair_motion[i] = pair;
-            self.near[i].travel += world;
+            self.motion[i] = prev_cfg.map_or(0.0, |_| {
+                let partial = Some(&mut self.pair_motion[i]);
+                let yaw = self.model.yaw_j1;
+                tight_motion(b, yaw, &self.axis_dist[i], &whole, &whole, None, partial)
+            });
+            self.near[i].travel += self.motion[i];
         }
         for k in 0..self.model.pairs.len() {
             let p = self.model.pairs[k];
@@ -928,14 +904,15 @@ impl<'a> CollisionChecker<'a> {
             };
             self.clearances.subdivided_intervals += 1;
             self.budget = CERTIFY_BUDGET;
-            self.certify_path(q, class, (0, d0), (self.steps.len(), hit.d), 0)?;
+            self.certify_path(q, class, (0, d0), (self.pending.len(), hit.d), 0)?;
         }
         Ok(hit.d)
     }
 
-    /// The motion bound of query `q` over steps `from..to` of the interval being measured.
+    /// The motion bound of query `q` from sample `from` to sample `to` of the interval being
+    /// measured: for the whole interval the one taken when it was measured, for a part the
+    /// sum over its steps (each within the whole path's axis distances).
     fn path_motion(&self, q: Query, from: usize, to: usize) -> f64 {
-        let n = self.model.bodies.len();
         let (body, joint) = match q {
             Query::Pair(k) => {
                 let p = self.model.pairs[k];
@@ -943,10 +920,23 @@ impl<'a> CollisionChecker<'a> {
             }
             Query::Floor(b) | Query::Specimen(b) => (b, None),
         };
+        if (from, to) == (0, self.pending.len()) {
+            return joint.map_or(self.motion[body], |j| self.pair_motion[body][j]);
+        }
         let mut m = 0.0;
         for k in from..to {
-            let (partial, world) = &self.step_motion[k * n + body];
-            m += joint.map_or(*world, |j| partial[j]);
+            let step = Steps::between(&self.knot(k).cfg, &self.knot(k + 1).cfg);
+            let mut partial = [0.0; 7];
+            let world = tight_motion(
+                &self.model.bodies[body],
+                self.model.yaw_j1,
+                &self.axis_dist[body],
+                &self.whole,
+                &step,
+                None,
+                Some(&mut partial),
+            );
+            m += joint.map_or(world, |j| partial[j]);
         }
         m
     }
