@@ -75,7 +75,10 @@ pub struct DiffIk<'a> {
     params: IkParams,
     q: Joints,
     pose: Isometry3<f64>,
-    jacobian: nalgebra::Matrix6<f64>,
+    /// The position and tilt rows of the Jacobian at `q` (the spin about the nozzle is free).
+    jt: Matrix5x6<f64>,
+    /// `jt · jtᵀ`, for the step and the manipulability.
+    jjt: Matrix5<f64>,
     mid: Joints,
     inv_half_range_sq: Joints,
 }
@@ -121,12 +124,14 @@ impl<'a> DiffIk<'a> {
             });
         };
         let (pose, jacobian) = arm.tip_pose_and_jacobian(&q);
+        let jt: Matrix5x6<f64> = jacobian.fixed_rows::<5>(0).into_owned();
         Ok(DiffIk {
             arm,
             params,
             q,
             pose,
-            jacobian,
+            jt,
+            jjt: jt * jt.transpose(),
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
         })
@@ -141,13 +146,18 @@ impl<'a> DiffIk<'a> {
     pub fn evaluate(&self, target: &Point3<f64>) -> IkSample {
         let tip = Point3::from(self.pose.translation.vector);
         let axis = self.pose.rotation * Vector3::z();
-        let jt: Matrix5x6<f64> = self.jacobian.fixed_rows::<5>(0).into_owned();
+        // √det(JJᵀ) is the product of the Cholesky factor's diagonal; a factor that fails
+        // means JJᵀ is singular to rounding.
+        let manipulability = self
+            .jjt
+            .cholesky()
+            .map_or(0.0, |c| c.l_dirty().diagonal().product());
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
             axis_error: (-axis.z).clamp(-1.0, 1.0).acos(),
             tip,
-            manipulability: (jt * jt.transpose()).determinant().max(0.0).sqrt(),
+            manipulability,
         }
     }
 
@@ -162,8 +172,8 @@ impl<'a> DiffIk<'a> {
         let tilt = axis.cross(&-Vector3::z());
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
-        let jt: Matrix5x6<f64> = self.jacobian.fixed_rows::<5>(0).into_owned();
-        let jjt = jt * jt.transpose() + Matrix5::identity() * self.params.damping;
+        let jt = &self.jt;
+        let jjt = self.jjt + Matrix5::identity() * self.params.damping;
         let Some(chol) = jjt.cholesky() else {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
@@ -176,7 +186,8 @@ impl<'a> DiffIk<'a> {
         self.q += pinv_e + (z - z_task);
         let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
         self.pose = pose;
-        self.jacobian = jacobian;
+        self.jt = jacobian.fixed_rows::<5>(0).into_owned();
+        self.jjt = self.jt * self.jt.transpose();
         self.evaluate(target)
     }
 }
