@@ -1,14 +1,15 @@
 //! [`CollisionChecker`]: every sample, every checked pair, and the motion between samples.
 //!
 //! Samples are measured at least [`CHECK_PERIOD`] apart; the samples between are corners of
-//! the path the interval is certified along. Per measured sample, each query (a body pair, a body and the floor, a body and the specimen) keeps a
-//! lower bound on its distance: the previous one less the motion bound of the interval
-//! (temporal coherence), or the bounding-sphere gap. An exact parry query runs only when that
+//! the path the interval is certified along. Per measured sample, each query (a body pair, a
+//! body and the floor, a body and the specimen) keeps a lower bound on its distance: the
+//! previous one less the motion bound of the interval (temporal coherence), or the
+//! bounding-sphere gap. An exact parry query runs only when that
 //! bound is below the threshold plus the motion bound (the interval may not be certified) or
 //! below the class minimum so far (the report must stay exact). The interval between two
-//! measured samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both bodies' motion
-//! bounds along the path; otherwise it is split at its samples, then halved, until it is, or a
-//! clearance below the threshold is found.
+//! measured samples is certified when `(d₀ + d₁ − M)/2 ≥ threshold`, `M` the sum of both
+//! bodies' motion bounds along the path; otherwise it is split at its samples, then halved,
+//! until it is, or a clearance below the threshold is found.
 //! The argument is written out in `docs/collision.md`.
 
 use nalgebra::{Point3, Vector3};
@@ -28,9 +29,9 @@ use crate::trajectory::Sample;
 
 /// Clearances are measured at samples at least this far apart in time, s (every sample up to
 /// 100 Hz): at a higher rate the samples between are joined into one interval, certified along
-/// the path through them. The motion bounds are sums over the steps of that path, so the
-/// certification is the same as sample by sample; what is measured less often is the exact
-/// clearance, which the report's minima are taken from.
+/// the path through them. The motion bounds take each coordinate's total variation along that
+/// path, so the certification holds as sample by sample; what is measured less often is the
+/// exact clearance, which the report's minima are taken from.
 pub const CHECK_PERIOD: f64 = 0.01;
 /// Sample times are `index / rate`: a period of one sample at 100 Hz may round below 10 ms.
 const PERIOD_ROUNDING: f64 = 1e-9;
@@ -91,20 +92,20 @@ pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
 /// bounds are linear in these, so they hold for a path through several samples as for one
 /// step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Steps {
+struct Steps {
     /// Base translation in the plane, m.
-    pub xy: f64,
+    xy: f64,
     /// Base yaw, rad.
-    pub yaw: f64,
+    yaw: f64,
     /// Base yaw plus J1 (two rotations about parallel vertical axes), rad.
-    pub yaw_j1: f64,
+    yaw_j1: f64,
     /// Each arm joint, rad.
-    pub arm: [f64; 6],
+    arm: [f64; 6],
 }
 
 impl Steps {
     /// The step from `a` to `b`, moved linearly.
-    pub fn between(a: &Config, b: &Config) -> Steps {
+    fn between(a: &Config, b: &Config) -> Steps {
         let dth = b.base.theta - a.base.theta;
         Steps {
             xy: (b.base.x - a.base.x).hypot(b.base.y - a.base.y),
@@ -115,7 +116,7 @@ impl Steps {
     }
 
     /// Appends `other` to the path.
-    pub fn add(&mut self, other: &Steps) {
+    fn add(&mut self, other: &Steps) {
         self.xy += other.xy;
         self.yaw += other.yaw;
         self.yaw_j1 += other.yaw_j1;
@@ -126,7 +127,7 @@ impl Steps {
 }
 
 /// The tighter bound the checker uses, for `step`, one linear step of a path whose steps sum
-/// to `whole` and that ends at the configuration where the body was placed (`at`): the
+/// to `whole` and that ends at the configuration where the body was placed: the
 /// distance of the body from each joint axis is taken there (its bounding sphere) plus how far
 /// the joints after that one can change it along the whole path, never more than the chain
 /// bound. `joints` restricts the sum to the joints that move the body relative to another one
@@ -781,9 +782,9 @@ impl<'a> CollisionChecker<'a> {
                 let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
                     let within = within(best);
                     let mut gap = aabb_gap(&placed.aabbs[b], &bead.aabb);
-                    // The boxes' bound is tightened before leaving a box farther than the
-                    // nearest: a listed box keeps the bound returned, and one left at its AABB
-                    // gap below what must be known would be due again at the next query.
+                    if gap > within {
+                        return gap;
+                    }
                     if gap < must {
                         let (pa, ha) = (&placed.poses[b], self.halves[b]);
                         let (pb, hb) = (&bead.pose, bead.shape.half_extents);
