@@ -280,10 +280,8 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
         ..*opts
     };
     let search_rate = opts.rate.min(SEARCH_RATE);
-    let (mut lo, mut hi) = (opts.speed / 2f64.powi(SPEED_STEPS as i32), opts.speed);
-    if plans(specimen, robot, &at(lo, search_rate)).is_err() {
-        return None;
-    }
+    let lowest = opts.speed / 2f64.powi(SPEED_STEPS as i32);
+    let (mut lo, mut hi) = (lowest, opts.speed);
     for _ in 0..SPEED_STEPS {
         let mid = 0.5 * (lo + hi);
         if plans(specimen, robot, &at(mid, search_rate)).is_ok() {
@@ -292,17 +290,67 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
             hi = mid;
         }
     }
-    // The search ran coarse: step down until the real rate agrees, on a 0.1 mm/s grid so the
-    // speed printed is the speed checked.
-    let step = opts.speed / 2f64.powi(SPEED_STEPS as i32);
-    lo = (lo * 1e4).floor() / 1e4;
-    while lo > 0.0 {
-        if plans(specimen, robot, &at(lo, opts.rate)).is_ok() {
-            return Some(lo);
-        }
-        lo = ((lo - step) * 1e4).floor() / 1e4;
+    // The lowest speed is the dearest plan by far (the print takes longest): tried only if
+    // nothing above it planned.
+    if lo == lowest && plans(specimen, robot, &at(lo, search_rate)).is_err() {
+        return None;
     }
-    None
+    // The search ran coarse: confirm at the real rate, below the coarse result, first stepping
+    // down by twice as much each time to find a speed that plans.
+    let grid = |v: f64| (v * 1e4).floor() / 1e4;
+    let mut top = lo;
+    let mut down = lowest;
+    let pass = loop {
+        let v = grid(lo - down);
+        if v <= 0.0 {
+            break 0.0;
+        }
+        if plans(specimen, robot, &at(v, opts.rate)).is_ok() {
+            break v;
+        }
+        top = v;
+        down *= 2.0;
+    };
+    let (speed, _) = confirm(specimen, robot, opts, pass, (top, top < lo));
+    (speed > 0.0).then_some(speed)
+}
+
+/// The highest speed found that plans at the plan's own rate, by bisection on a 0.1 mm/s grid
+/// (so the speed printed is the speed checked) between `pass`, known to plan at that rate (or
+/// 0), and `top.0`, the result of a search at a coarse rate, or a speed known to fail at the
+/// plan's rate if `top.1`; and the failure of the lowest speed that failed. The coarse runs can be kind (a peak falls between their samples), hence the
+/// check. Where feasibility is not monotone in the speed, this finds a speed that plans with a
+/// failing one just above it, not necessarily the highest that plans.
+fn confirm(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    pass: f64,
+    (top, failed): (f64, bool),
+) -> (f64, Option<PlanError>) {
+    let grid = |v: f64| (v * 1e4).floor() / 1e4;
+    let at = |speed: f64| PlanOptions { speed, ..*opts };
+    let (mut pass, mut top) = (pass, grid(top));
+    let mut failure = None;
+    if top > pass && !failed {
+        match plans(specimen, robot, &at(top)) {
+            Ok(_) => return (top, None),
+            Err(e) => failure = Some(e),
+        }
+    }
+    loop {
+        let mid = grid(0.5 * (pass + top));
+        if mid <= pass || mid >= top {
+            return (pass, failure);
+        }
+        match plans(specimen, robot, &at(mid)) {
+            Ok(_) => pass = mid,
+            Err(e) => {
+                top = mid;
+                failure = Some(e);
+            }
+        }
+    }
 }
 
 /// How much faster a feasible plan could print.
@@ -321,7 +369,7 @@ pub const MAX_SPEED: f64 = 2.0;
 
 /// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
 /// every limit, by doubling then bisection on dry runs at a coarse rate (to 1/64 of the
-/// bracket), confirmed at the plan's own rate; and which limit binds above it.
+/// bracket), confirmed by bisection at the plan's own rate; and which limit binds above it.
 pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> SpeedHeadroom {
     let at = |speed: f64, rate: f64| PlanOptions {
         speed,
@@ -356,19 +404,12 @@ pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) ->
             }
         }
     }
-    // Confirm at the real rate, stepping down on a 0.1 mm/s grid if the coarse run was kind.
-    let step = ((lo - opts.speed) / 64.0).max(1e-4);
-    let mut speed = (lo * 1e4).floor() / 1e4;
-    while speed > opts.speed {
-        match plans(specimen, robot, &at(speed, opts.rate)) {
-            Ok(_) => break,
-            Err(e) => {
-                first_failure = Some(e);
-                speed = ((speed - step) * 1e4).floor() / 1e4;
-            }
-        }
+    // Confirm at the real rate, between the plan's own speed (which passed at it) and the
+    // coarse result.
+    let (speed, failure) = confirm(specimen, robot, opts, opts.speed, (lo, false));
+    if failure.is_some() {
+        first_failure = failure;
     }
-    let speed = speed.max(opts.speed);
     let (binding, at) = match &first_failure {
         Some(e) => {
             let (cause, place) = cause_of(e);
