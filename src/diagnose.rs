@@ -19,12 +19,13 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::checks::{CheckKind, Location};
-use crate::plan::{PlanError, PlanOptions, plan};
+use crate::plan::{DRY_RUN_RATE, PlanError, PlanOptions, feasible, plan};
 use crate::robot::Robot;
 use crate::specimen::{Contour, Specimen};
 
-/// Rate of the dry runs of the searches, Hz: coarse, as the planner's own base-path search.
-const SEARCH_RATE: f64 = 50.0;
+/// Rate of the dry runs of the searches, Hz: the planner's own base-path search's, so that
+/// its dry run answers them (see [`feasible`]).
+const SEARCH_RATE: f64 = DRY_RUN_RATE;
 
 /// Bisection steps of the speed search: the speed is found to 1/2⁷ of the failing one.
 const SPEED_STEPS: usize = 7;
@@ -266,11 +267,6 @@ fn crossed(detail: &str) -> Option<Singularity> {
     .map(|(_, s)| s)
 }
 
-/// Whether `opts` plans `specimen` (a dry run: nothing is written).
-fn plans(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<f64, PlanError> {
-    plan(specimen, robot, opts, &mut ()).map(|s| s.base_path_length)
-}
-
 /// The highest nozzle speed below `opts.speed` that plans, to within 1/128 of it, rounded down
 /// to 0.1 mm/s and checked at the requested rate; `None` when even the lowest tried fails.
 pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
@@ -284,7 +280,7 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     let (mut lo, mut hi) = (lowest, opts.speed);
     for _ in 0..SPEED_STEPS {
         let mid = 0.5 * (lo + hi);
-        if plans(specimen, robot, &at(mid, search_rate)).is_ok() {
+        if feasible(specimen, robot, &at(mid, search_rate)).is_ok() {
             lo = mid;
         } else {
             hi = mid;
@@ -292,7 +288,7 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     }
     // The lowest speed is the dearest plan by far (the print takes longest): tried only if
     // nothing above it planned.
-    if lo == lowest && plans(specimen, robot, &at(lo, search_rate)).is_err() {
+    if lo == lowest && feasible(specimen, robot, &at(lo, search_rate)).is_err() {
         return None;
     }
     // The search ran coarse: confirm at the real rate, below the coarse result, first stepping
@@ -305,7 +301,7 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
         if v <= 0.0 {
             break 0.0;
         }
-        if plans(specimen, robot, &at(v, opts.rate)).is_ok() {
+        if feasible(specimen, robot, &at(v, opts.rate)).is_ok() {
             break v;
         }
         top = v;
@@ -333,7 +329,7 @@ fn confirm(
     let (mut pass, mut top) = (pass, grid(top));
     let mut failure = None;
     if top > pass && !failed {
-        match plans(specimen, robot, &at(top)) {
+        match feasible(specimen, robot, &at(top)) {
             Ok(_) => return (top, None),
             Err(e) => failure = Some(e),
         }
@@ -343,7 +339,7 @@ fn confirm(
         if mid <= pass || mid >= top {
             return (pass, failure);
         }
-        match plans(specimen, robot, &at(mid)) {
+        match feasible(specimen, robot, &at(mid)) {
             Ok(_) => pass = mid,
             Err(e) => {
                 top = mid;
@@ -383,7 +379,7 @@ pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) ->
     let mut v = lo;
     while v < MAX_SPEED {
         v = (v * 2.0).min(MAX_SPEED);
-        match plans(specimen, robot, &at(v, search_rate)) {
+        match feasible(specimen, robot, &at(v, search_rate)) {
             Ok(_) => lo = v,
             Err(e) => {
                 hi = Some(v);
@@ -395,7 +391,7 @@ pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) ->
     if let Some(mut h) = hi {
         for _ in 0..6 {
             let mid = 0.5 * (lo + h);
-            match plans(specimen, robot, &at(mid, search_rate)) {
+            match feasible(specimen, robot, &at(mid, search_rate)) {
                 Ok(_) => lo = mid,
                 Err(e) => {
                     h = mid;

@@ -279,46 +279,7 @@ pub fn plan(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
-    opts.validate()?;
-    let job = Job::new(
-        &specimen.sliced(opts.layers, opts.layer_height),
-        matches!(specimen, Specimen::Drawing(_)),
-    )?;
-    let layers = LayerPlan {
-        speed: opts.speed,
-        ramp: robot.process.layer_ramp,
-        lead: 0.5 * opts.speed * robot.process.lead_time,
-        lift: opts.hop,
-    };
-    // The base drives on an open wall's right. A lone open wall may be printed from either
-    // end, which puts the base on either side: the drawn direction is tried first. (With
-    // several contours each open wall takes the side with the shortest travel; see
-    // `base_plan`.)
-    let mut jobs = vec![job.clone()];
-    if job.contours.len() == 1 && !job.contours[0].closed {
-        jobs.push(job.reversed(0));
-    }
-    let mut first_error = None;
-    let mut chosen = None;
-    for job in &jobs {
-        match choose_base_path(job, layers, robot, opts) {
-            Ok(found) => {
-                chosen = Some(found);
-                break;
-            }
-            Err(e) => {
-                if first_error
-                    .as_ref()
-                    .is_none_or(|f| reached(&e) > reached(f))
-                {
-                    first_error = Some(e);
-                }
-            }
-        }
-    }
-    let Some((nozzle, base, source)) = chosen else {
-        return Err(first_error.expect("at least one orientation was tried"));
-    };
+    let (job, nozzle, base, source) = chosen(specimen, robot, opts)?;
     let timeline = Timeline::new(
         nozzle,
         base,
@@ -357,6 +318,78 @@ pub fn plan(
         margins: run.margins,
         clearances: run.clearances,
     })
+}
+
+/// Whether `opts` plans `specimen`: every check of [`plan`], nothing written, and collisions
+/// looked at for violations only (the minima are not kept). The searches of `diagnose` ask
+/// only this. The base-path search ends with a dry run of the whole plan at
+/// [`DRY_RUN_RATE`], through every check, so at that rate the answer is known when it ends.
+pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<(), PlanError> {
+    let (job, nozzle, base, _) = chosen(specimen, robot, opts)?;
+    if opts.rate == DRY_RUN_RATE {
+        return Ok(());
+    }
+    let timeline = Timeline::new(
+        nozzle,
+        base,
+        opts.speed,
+        opts.rate,
+        robot.process.lead_time,
+        &travel_limits(robot, opts.speed),
+    );
+    let footprint = job.footprint(opts.corner_radius);
+    execute(
+        &timeline,
+        &footprint,
+        job.layer_height,
+        robot,
+        &mut (),
+        true,
+    )
+    .map(|_| ())
+}
+
+/// The job of `specimen` and the nozzle and base paths the base-path search chose for it,
+/// with where the base offset came from.
+fn chosen(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Result<(Job, NozzlePath, BasePlan, OffsetSource), PlanError> {
+    opts.validate()?;
+    let job = Job::new(
+        &specimen.sliced(opts.layers, opts.layer_height),
+        matches!(specimen, Specimen::Drawing(_)),
+    )?;
+    let layers = LayerPlan {
+        speed: opts.speed,
+        ramp: robot.process.layer_ramp,
+        lead: 0.5 * opts.speed * robot.process.lead_time,
+        lift: opts.hop,
+    };
+    // The base drives on an open wall's right. A lone open wall may be printed from either
+    // end, which puts the base on either side: the drawn direction is tried first. (With
+    // several contours each open wall takes the side with the shortest travel; see
+    // `base_plan`.)
+    let mut jobs = vec![job.clone()];
+    if job.contours.len() == 1 && !job.contours[0].closed {
+        jobs.push(job.reversed(0));
+    }
+    let mut first_error = None;
+    for job in &jobs {
+        match choose_base_path(job, layers, robot, opts) {
+            Ok((nozzle, base, source)) => return Ok((job.clone(), nozzle, base, source)),
+            Err(e) => {
+                if first_error
+                    .as_ref()
+                    .is_none_or(|f| reached(&e) > reached(f))
+                {
+                    first_error = Some(e);
+                }
+            }
+        }
+    }
+    Err(first_error.expect("at least one orientation was tried"))
 }
 
 /// A print in terms of its distinct contours: each oriented for the base, and the layers
@@ -738,7 +771,7 @@ fn execute(
 
 /// Rate of the dry runs that rank base-path candidates, Hz: 2 mm of nozzle travel per sample
 /// at the default speed, fine enough for the checks, fifty times cheaper than a 1 kHz plan.
-const DRY_RUN_RATE: f64 = 50.0;
+pub const DRY_RUN_RATE: f64 = 50.0;
 
 /// Fillet radii tried, after the robot file's, for rings with concave corners, m.
 const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
