@@ -148,10 +148,7 @@ impl<'a> DiffIk<'a> {
         let axis = self.pose.rotation * Vector3::z();
         // √det(JJᵀ) is the product of the Cholesky factor's diagonal; a factor that fails
         // means JJᵀ is singular to rounding.
-        let manipulability = self
-            .jjt
-            .cholesky()
-            .map_or(0.0, |c| c.l_dirty().diagonal().product());
+        let manipulability = Cholesky5::new(&self.jjt).map_or(0.0, |c| c.sqrt_det());
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
@@ -174,7 +171,7 @@ impl<'a> DiffIk<'a> {
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
         let jt = &self.jt;
         let jjt = self.jjt + Matrix5::identity() * self.params.damping;
-        let Some(chol) = jjt.cholesky() else {
+        let Some(chol) = Cholesky5::new(&jjt) else {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
         };
@@ -189,5 +186,98 @@ impl<'a> DiffIk<'a> {
         self.jt = jacobian.fixed_rows::<5>(0).into_owned();
         self.jjt = self.jt * self.jt.transpose();
         self.evaluate(target)
+    }
+}
+
+/// The Cholesky factor `L` of a 5×5 symmetric positive-definite matrix (`A = L·Lᵀ`), written
+/// out for the fixed size: the IK factors two per sample, and nalgebra's generic one was a
+/// tenth of a plan.
+struct Cholesky5 {
+    /// Lower triangle, row by row.
+    l: [[f64; 5]; 5],
+}
+
+impl Cholesky5 {
+    /// `None` if `a` is not positive definite (to rounding).
+    fn new(a: &Matrix5<f64>) -> Option<Cholesky5> {
+        let mut l = [[0.0; 5]; 5];
+        let dot_from =
+            |start: f64, p: &[f64], q: &[f64]| p.iter().zip(q).fold(start, |v, (x, y)| v - x * y);
+        for j in 0..5 {
+            let d = dot_from(a[(j, j)], &l[j][..j], &l[j][..j]);
+            if d.is_nan() || d <= 0.0 {
+                return None;
+            }
+            let ljj = d.sqrt();
+            l[j][j] = ljj;
+            for i in j + 1..5 {
+                l[i][j] = dot_from(a[(i, j)], &l[i][..j], &l[j][..j]) / ljj;
+            }
+        }
+        Some(Cholesky5 { l })
+    }
+
+    /// `x` with `A·x = b`.
+    fn solve(&self, b: &Vector5<f64>) -> Vector5<f64> {
+        let l = &self.l;
+        let mut y = [0.0; 5];
+        for i in 0..5 {
+            let v = l[i][..i]
+                .iter()
+                .zip(&y[..i])
+                .fold(b[i], |v, (p, q)| v - p * q);
+            y[i] = v / l[i][i];
+        }
+        let mut x = [0.0; 5];
+        for i in (0..5).rev() {
+            let v = (i + 1..5).fold(y[i], |v, k| v - l[k][i] * x[k]);
+            x[i] = v / l[i][i];
+        }
+        Vector5::from(x)
+    }
+
+    /// √det A: the product of the factor's diagonal.
+    fn sqrt_det(&self) -> f64 {
+        (0..5).map(|i| self.l[i][i]).product()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_written_out_cholesky_matches_nalgebras() {
+        // A fixed pseudo-random sweep of SPD matrices M·Mᵀ + εI, against nalgebra's generic
+        // factor, its determinant (by LU) and the residual of the solve.
+        let mut x: u64 = 0x853c_49e6_748f_ea9b;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for k in 0..300 {
+            let m = Matrix5x6::from_fn(|_, _| next());
+            let eps = [1e-6, 1e-2, 1.0][k % 3];
+            let a = m * m.transpose() + Matrix5::identity() * eps;
+            let ours = Cholesky5::new(&a).expect("positive definite");
+            let theirs = a.cholesky().unwrap();
+            let l = theirs.l();
+            for i in 0..5 {
+                for j in 0..=i {
+                    assert!((ours.l[i][j] - l[(i, j)]).abs() < 1e-12 * (1.0 + l[(i, j)].abs()));
+                }
+            }
+            let det = a.determinant();
+            assert!((ours.sqrt_det() - det.sqrt()).abs() <= 1e-9 * det.sqrt());
+            let b = Vector5::from_fn(|_, _| next());
+            let r = a * ours.solve(&b) - b;
+            assert!(r.norm() < 1e-9 * b.norm() / eps.min(1.0), "{r}");
+        }
+        let mut not = Matrix5::identity();
+        not[(2, 2)] = -1.0;
+        assert!(Cholesky5::new(&not).is_none());
+        assert!(Cholesky5::new(&(Matrix5::identity() * f64::NAN)).is_none());
     }
 }
