@@ -843,15 +843,12 @@ impl<'a> CollisionChecker<'a> {
                     near.prepare(&self.specimen, body_aabb, cutoff, |a| {
                         aabb_gap(body_aabb, a)
                     });
-                    let (mut due, left) = near.take_due(must);
+                    let specimen = &self.specimen;
+                    let left = near.measure_due(must, |index, bound| {
+                        measure(specimen.closed(index), &mut best, &mut rest).max(bound)
+                    });
                     // Every box left clears what must be known.
                     rest = rest.min(left);
-                    for e in due.drain(..) {
-                        let bound = e.key - near.travel;
-                        let fresh = measure(self.specimen.closed(e.index), &mut best, &mut rest);
-                        near.put_back(e.index, fresh.max(bound), must);
-                    }
-                    near.return_due(due);
                     if let Some(open) = self.specimen.open().filter(|o| o.aabb.intersects(&region))
                     {
                         measure(open, &mut best, &mut rest);

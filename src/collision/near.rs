@@ -15,6 +15,7 @@
 //! body then, and is more than `radius` less the body's motion since.
 
 use std::collections::BinaryHeap;
+use std::collections::binary_heap::PeekMut;
 
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
@@ -33,9 +34,9 @@ const HOT_BAND: f64 = 0.02;
 /// A listed box: its index and a key, a lower bound on its distance plus the body's `travel`
 /// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Entry {
-    pub key: f64,
-    pub index: u32,
+struct Entry {
+    key: f64,
+    index: u32,
 }
 
 impl PartialEq for Entry {
@@ -77,8 +78,6 @@ pub(super) struct Near {
     /// The listed boxes whose bound was last within [`HOT_BAND`] of what must be known, in
     /// no order.
     hot: Vec<Entry>,
-    /// The entries taken out to be measured, kept to reuse their memory.
-    due: Vec<Entry>,
     /// How much of the specimen's log has been read.
     log_read: usize,
 }
@@ -128,58 +127,57 @@ impl Near {
         self.log_read = specimen.log().len();
     }
 
-    /// Takes out the entries whose bound is below `must` (to be measured, then put back with
-    /// [`Near::put_back`]), in the order the heap alone would give them: smallest bound
-    /// first. Also returns a lower bound on the distance of every box left, `INFINITY` when
-    /// none is.
-    pub fn take_due(&mut self, must: f64) -> (Vec<Entry>, f64) {
+    /// Measures again every box whose bound is below `must`: `measure(index, bound)` returns
+    /// a new lower bound on the distance of box `index`, at least `bound`, and the box is
+    /// listed again with it. Returns a lower bound on the distance of every box not measured,
+    /// `INFINITY` when none is.
+    ///
+    /// A due box at the top of the heap gets its new key in place (one sift down); one still
+    /// within [`HOT_BAND`] of `must` goes to the hot list instead, so no box is measured twice.
+    pub fn measure_due(&mut self, must: f64, mut measure: impl FnMut(u32, f64) -> f64) -> f64 {
         let travel = self.travel;
-        let mut due = std::mem::take(&mut self.due);
         let mut rest = f64::INFINITY;
-        let entries = &mut self.entries;
-        self.hot.retain(|e| {
+        let mut i = 0;
+        while i < self.hot.len() {
+            let e = self.hot[i];
             let bound = e.key - travel;
             if bound < must {
-                due.push(*e);
-                false
+                let fresh = measure(e.index, bound);
+                if fresh < must + HOT_BAND {
+                    self.hot[i].key = fresh + travel;
+                    i += 1;
+                } else {
+                    self.hot.swap_remove(i);
+                    self.entries.push(Entry {
+                        key: fresh + travel,
+                        ..e
+                    });
+                }
             } else if bound >= must + 2.0 * HOT_BAND {
-                entries.push(*e);
-                false
+                self.hot.swap_remove(i);
+                self.entries.push(e);
             } else {
                 rest = rest.min(bound);
-                true
+                i += 1;
             }
-        });
-        while let Some(e) = self.entries.peek()
-            && e.key - travel < must
-        {
-            due.push(*e);
-            self.entries.pop();
         }
-        if let Some(e) = self.entries.peek() {
-            rest = rest.min(e.key - travel);
+        while let Some(mut top) = self.entries.peek_mut() {
+            let bound = top.key - travel;
+            if bound >= must {
+                rest = rest.min(bound);
+                break;
+            }
+            let fresh = measure(top.index, bound);
+            if fresh < must + HOT_BAND {
+                let e = PeekMut::pop(top);
+                self.hot.push(Entry {
+                    key: fresh + travel,
+                    ..e
+                });
+            } else {
+                top.key = fresh + travel;
+            }
         }
-        // `Entry`'s order is reversed (for the max-heap): largest first is smallest first.
-        due.sort_unstable_by(|a, b| b.cmp(a));
-        (due, rest)
-    }
-
-    /// Lists box `index` again, with `bound` a lower bound on its distance now.
-    pub fn put_back(&mut self, index: u32, bound: f64, must: f64) {
-        let e = Entry {
-            key: bound + self.travel,
-            index,
-        };
-        if bound < must + HOT_BAND {
-            self.hot.push(e);
-        } else {
-            self.entries.push(e);
-        }
-    }
-
-    /// Gives back the vector [`Near::take_due`] returned, emptied, to keep its memory.
-    pub fn return_due(&mut self, due: Vec<Entry>) {
-        debug_assert!(due.is_empty());
-        self.due = due;
+        rest
     }
 }
