@@ -145,10 +145,7 @@ impl Arm {
 
     /// The rotation of joint `i` by angle `a` about its axis.
     #[inline]
-    pub(super) fn joint_rotation(&self, i: usize, a: f64) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            nalgebra::Translation3::identity(),
-            UnitQuaternion::from_axis_angle(&self.axes[i], a),
-        )
+    pub(super) fn joint_quaternion(&self, i: usize, a: f64) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&self.axes[i], a)
     }
 }

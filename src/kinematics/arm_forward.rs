@@ -11,17 +11,29 @@ impl Arm {
         let mut frames = [Isometry3::identity(); 6];
         let mut t = self.mount;
         for (i, frame) in frames.iter_mut().enumerate() {
-            t = t * self.origins[i] * self.joint_rotation(i, q[i]);
+            t = self.joint_step(&t, i, q[i]);
             *frame = t;
         }
         frames
+    }
+
+    /// `t` times joint `i`'s origin and its rotation by `a`: `t * origin * rotation` with the
+    /// rotation's zero translation left out, the same numbers with one quaternion-vector
+    /// product fewer (a tenth of a plan at 1 kHz).
+    #[inline]
+    fn joint_step(&self, t: &Isometry3<f64>, i: usize, a: f64) -> Isometry3<f64> {
+        let o = &self.origins[i];
+        Isometry3::from_parts(
+            (t.translation.vector + t.rotation * o.translation.vector).into(),
+            t.rotation * o.rotation * self.joint_quaternion(i, a),
+        )
     }
 
     /// The flange (J6 frame) in the `arm_base_link` frame, from the chain.
     pub(super) fn flange_in_arm_base(&self, q: &Joints) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for i in 0..6 {
-            t = t * self.origins[i] * self.joint_rotation(i, q[i]);
+            t = self.joint_step(&t, i, q[i]);
         }
         t
     }
