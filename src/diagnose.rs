@@ -293,11 +293,10 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     }
     // The search ran coarse: confirm at the real rate, below the coarse result, first stepping
     // down by twice as much each time to find a speed that plans.
-    let grid = |v: f64| (v * 1e4).floor() / 1e4;
     let mut top = lo;
     let mut down = lowest;
     let pass = loop {
-        let v = grid(lo - down);
+        let v = on_grid(lo - down);
         if v <= 0.0 {
             break 0.0;
         }
@@ -311,12 +310,18 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     (speed > 0.0).then_some(speed)
 }
 
-/// The highest speed found that plans at the plan's own rate, by bisection on a 0.1 mm/s grid
-/// (so the speed printed is the speed checked) between `pass`, known to plan at that rate (or
-/// 0), and `top.0`, the result of a search at a coarse rate, or a speed known to fail at the
-/// plan's rate if `top.1`; and the failure of the lowest speed that failed. The coarse runs can be kind (a peak falls between their samples), hence the
-/// check. Where feasibility is not monotone in the speed, this finds a speed that plans with a
-/// failing one just above it, not necessarily the highest that plans.
+/// `v` rounded down to 0.1 mm/s: the speeds the searches print are the speeds they checked.
+fn on_grid(v: f64) -> f64 {
+    (v * 1e4).floor() / 1e4
+}
+
+/// The highest speed found that plans at the plan's own rate, by bisection on the
+/// [`on_grid`] speeds between `pass`, known to plan at that rate (or 0), and `top.0`, the
+/// result of a search at a coarse rate, or a speed known to fail at the plan's rate if
+/// `top.1`; and the failure of the lowest speed that failed. The coarse runs can be kind (a
+/// peak falls between their samples), hence the check. Where feasibility is not monotone in
+/// the speed, this finds a speed that plans with a failing one just above it, not
+/// necessarily the highest that plans.
 fn confirm(
     specimen: &Specimen,
     robot: &Robot,
@@ -324,9 +329,8 @@ fn confirm(
     pass: f64,
     (top, failed): (f64, bool),
 ) -> (f64, Option<PlanError>) {
-    let grid = |v: f64| (v * 1e4).floor() / 1e4;
     let at = |speed: f64| PlanOptions { speed, ..*opts };
-    let (mut pass, mut top) = (pass, grid(top));
+    let (mut pass, mut top) = (pass, on_grid(top));
     let mut failure = None;
     if top > pass && !failed {
         match feasible(specimen, robot, &at(top)) {
@@ -335,7 +339,7 @@ fn confirm(
         }
     }
     loop {
-        let mid = grid(0.5 * (pass + top));
+        let mid = on_grid(0.5 * (pass + top));
         if mid <= pass || mid >= top {
             return (pass, failure);
         }

@@ -280,14 +280,7 @@ pub fn plan(
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
     let (job, nozzle, base, source) = chosen(specimen, robot, opts)?;
-    let timeline = Timeline::new(
-        nozzle,
-        base,
-        opts.speed,
-        opts.rate,
-        robot.process.lead_time,
-        &travel_limits(robot, opts.speed),
-    );
+    let timeline = timeline(nozzle, base, robot, opts, opts.rate);
     let footprint = job.footprint(opts.corner_radius);
     let run = execute(&timeline, &footprint, job.layer_height, robot, sink, false)?;
     let contours = timeline.nozzle_path().contours();
@@ -329,14 +322,7 @@ pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Resul
     if opts.rate == DRY_RUN_RATE {
         return Ok(());
     }
-    let timeline = Timeline::new(
-        nozzle,
-        base,
-        opts.speed,
-        opts.rate,
-        robot.process.lead_time,
-        &travel_limits(robot, opts.speed),
-    );
+    let timeline = timeline(nozzle, base, robot, opts, opts.rate);
     let footprint = job.footprint(opts.corner_radius);
     execute(
         &timeline,
@@ -347,6 +333,24 @@ pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Resul
         true,
     )
     .map(|_| ())
+}
+
+/// The plan's one clock over `nozzle` and `base`, sampled at `rate`.
+fn timeline(
+    nozzle: NozzlePath,
+    base: BasePlan,
+    robot: &Robot,
+    opts: &PlanOptions,
+    rate: f64,
+) -> Timeline {
+    Timeline::new(
+        nozzle,
+        base,
+        opts.speed,
+        rate,
+        robot.process.lead_time,
+        &travel_limits(robot, opts.speed),
+    )
 }
 
 /// The job of `specimen` and the nozzle and base paths the base-path search chose for it,
@@ -835,14 +839,7 @@ fn choose_base_path(
             ring_seen.push(length);
             let nozzle =
                 NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
-            let dry = Timeline::new(
-                nozzle.clone(),
-                base.clone(),
-                opts.speed,
-                DRY_RUN_RATE,
-                robot.process.lead_time,
-                &travel_limits(robot, opts.speed),
-            );
+            let dry = timeline(nozzle.clone(), base.clone(), robot, opts, DRY_RUN_RATE);
             match execute(&dry, &footprint, job.layer_height, robot, &mut (), true) {
                 Ok(_) => return Ok((nozzle, base, source)),
                 Err(e) => {
