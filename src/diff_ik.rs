@@ -201,8 +201,6 @@ impl Cholesky5 {
     /// `None` if `a` is not positive definite (to rounding).
     fn new(a: &Matrix5<f64>) -> Option<Cholesky5> {
         let mut l = [[0.0; 5]; 5];
-        let dot_from =
-            |start: f64, p: &[f64], q: &[f64]| p.iter().zip(q).fold(start, |v, (x, y)| v - x * y);
         for j in 0..5 {
             let d = dot_from(a[(j, j)], &l[j][..j], &l[j][..j]);
             if d.is_nan() || d <= 0.0 {
@@ -222,11 +220,7 @@ impl Cholesky5 {
         let l = &self.l;
         let mut y = [0.0; 5];
         for i in 0..5 {
-            let v = l[i][..i]
-                .iter()
-                .zip(&y[..i])
-                .fold(b[i], |v, (p, q)| v - p * q);
-            y[i] = v / l[i][i];
+            y[i] = dot_from(b[i], &l[i][..i], &y[..i]) / l[i][i];
         }
         let mut x = [0.0; 5];
         for i in (0..5).rev() {
@@ -242,6 +236,11 @@ impl Cholesky5 {
     }
 }
 
+/// `start − p·q`, subtracted term by term in order.
+fn dot_from(start: f64, p: &[f64], q: &[f64]) -> f64 {
+    p.iter().zip(q).fold(start, |v, (x, y)| v - x * y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -250,13 +249,8 @@ mod tests {
     fn the_written_out_cholesky_matches_nalgebras() {
         // A fixed pseudo-random sweep of SPD matrices M·Mᵀ + εI, against nalgebra's generic
         // factor, its determinant (by LU) and the residual of the solve.
-        let mut x: u64 = 0x853c_49e6_748f_ea9b;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut uniform = crate::sweep(0x853c_49e6_748f_ea9b);
+        let mut next = || uniform() - 0.5;
         for k in 0..300 {
             let m = Matrix5x6::from_fn(|_, _| next());
             let eps = [1e-6, 1e-2, 1.0][k % 3];

@@ -40,3 +40,16 @@ pub mod trajectory;
 pub mod verify;
 
 pub use error::Error;
+
+/// A fixed pseudo-random sweep for unit tests (xorshift): uniform in [0, 1), the same on
+/// every run.
+#[cfg(test)]
+pub(crate) fn sweep(seed: u64) -> impl FnMut() -> f64 {
+    let mut x = seed;
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -211,12 +211,13 @@ fn tall_specimen_forearm_sweeps_the_top_layers() {
     run(&r, &r.collision, &[], &samples).unwrap();
 }
 
-#[test]
-fn collision_between_two_samples_is_caught() {
-    // A thin wall (3 cm wide, 5 cm tall) along x at y = 0.55 beside a base at the origin;
-    // the nozzle tip, 2 cm above the floor, jumps in one sample from y = 0.48 to y = 0.62.
-    // Both samples are 3.5 cm clear of the wall; the motion between them crosses it.
-    let r = robot();
+/// Beads laid before a trajectory: `(nozzle tip, layer, flowing)`, as `preload` takes them.
+type Beads = Vec<(Point3<f64>, u32, bool)>;
+
+/// A thin wall (3 cm wide, 5 cm tall, beads laid beforehand) along x at y = 0.55 beside a
+/// base at the origin, a model that sees beads at once, and the arm with the nozzle tip 2 cm
+/// above the floor at y = 0.48 and at y = 0.62, 3.5 cm clear of the wall on either side.
+fn thin_wall(r: &Robot) -> (CollisionModel, Joints, Joints, Beads) {
     let mut model = r.collision.clone();
     model.params.fresh_bead_length = 0.0;
     let ik = |y: f64| {
@@ -224,7 +225,6 @@ fn collision_between_two_samples_is_caught() {
             .inverse_transform_point(&Point3::new(0.25, y, 0.02));
         r.arm.inverse(&nozzle_down(&target, 0.0))[r.ik_class.index()].expect("reachable")
     };
-    let (qa, qb) = (ik(0.48), ik(0.62));
     let mut wall = Vec::new();
     for k in 0..5u32 {
         let z = (k + 1) as f64 * 0.01;
@@ -232,6 +232,16 @@ fn collision_between_two_samples_is_caught() {
         wall.push((Point3::new(-0.2, 0.55, z), k, true));
         wall.push((Point3::new(0.7, 0.55, z), k, true));
     }
+    (model, ik(0.48), ik(0.62), wall)
+}
+
+#[test]
+fn collision_between_two_samples_is_caught() {
+    // A thin wall (3 cm wide, 5 cm tall) along x at y = 0.55 beside a base at the origin;
+    // the nozzle tip, 2 cm above the floor, jumps in one sample from y = 0.48 to y = 0.62.
+    // Both samples are 3.5 cm clear of the wall; the motion between them crosses it.
+    let r = robot();
+    let (model, qa, qb, wall) = thin_wall(&r);
     // Independent check: halfway, the tip (FK of the interpolated joints) is inside the wall.
     let mid = Config {
         base: origin(),
@@ -280,21 +290,7 @@ fn collision_at_a_sample_between_measured_ones_is_caught() {
     // first and the last sample only (both the same clear configuration): the samples in
     // between are certified along the path they make, not along the chord, which stays put.
     let r = robot();
-    let mut model = r.collision.clone();
-    model.params.fresh_bead_length = 0.0;
-    let ik = |y: f64| {
-        let target = base_transform(&origin(), r.base.link_height)
-            .inverse_transform_point(&Point3::new(0.25, y, 0.02));
-        r.arm.inverse(&nozzle_down(&target, 0.0))[r.ik_class.index()].expect("reachable")
-    };
-    let (qa, qb) = (ik(0.48), ik(0.62));
-    let mut wall = Vec::new();
-    for k in 0..5u32 {
-        let z = (k + 1) as f64 * 0.01;
-        wall.push((Point3::new(-0.2, 0.55, z), k, false));
-        wall.push((Point3::new(-0.2, 0.55, z), k, true));
-        wall.push((Point3::new(0.7, 0.55, z), k, true));
-    }
+    let (model, qa, qb, wall) = thin_wall(&r);
     let far = Point3::new(5.0, 5.0, 0.0);
     let there_and_back: Vec<Sample> = (0..=10)
         .map(|k| {

@@ -960,11 +960,10 @@ impl<'a> CollisionChecker<'a> {
         depth: u32,
     ) -> Result<(), Box<Violation>> {
         let m = self.path_motion(q, a.0, b.0);
-        let end = self.pending[b.0 - 1].here;
-        let start = self.knot(a.0);
+        let (start, end) = (self.knot(a.0), self.knot(b.0));
         let (ca, ta) = (start.cfg, start.here.t);
+        let (cb, end) = (end.cfg, end.here);
         if b.0 - a.0 == 1 {
-            let cb = self.pending[b.0 - 1].cfg;
             return self.certify(q, class, (ca, ta, a.1), (cb, end.t, b.1), m, &end, depth);
         }
         let thr = self.model.params.threshold(class);
@@ -1266,13 +1265,7 @@ mod tests {
     fn upright_box_gap_matches_the_distance() {
         // Boxes turned about z, some upside down, at random: the bound is parry's clearance
         // within the slack (and never above it) wherever the boxes are apart.
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::sweep(0x2545_f491_4f6c_dd1d);
         let mut apart = 0;
         for _ in 0..2000 {
             let mut pose = || {
@@ -1306,29 +1299,25 @@ mod tests {
         assert!(apart > 500, "{apart}");
     }
 
+    /// A pose in the unit cube about the origin, turned any way.
+    fn random_pose(next: &mut impl FnMut() -> f64) -> Pose {
+        Pose::from_parts(
+            Vector::new(next() - 0.5, next() - 0.5, next() - 0.5),
+            Rotation::from_euler(
+                glamx::EulerRot::XYZ,
+                next() * 6.3,
+                next() * 6.3,
+                next() * 6.3,
+            ),
+        )
+    }
+
     #[test]
     fn oriented_box_gap_never_exceeds_the_distance() {
         // A fixed pseudo-random sweep of box pairs: the bound must stay below parry's distance.
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::sweep(0x9e37_79b9_7f4a_7c15);
         for _ in 0..500 {
-            let mut pose = || {
-                Pose::from_parts(
-                    Vector::new(next() - 0.5, next() - 0.5, next() - 0.5),
-                    Rotation::from_euler(
-                        glamx::EulerRot::XYZ,
-                        next() * 6.3,
-                        next() * 6.3,
-                        next() * 6.3,
-                    ),
-                )
-            };
-            let (pa, pb) = (pose(), pose());
+            let (pa, pb) = (random_pose(&mut next), random_pose(&mut next));
             let ha = Vector::new(
                 0.05 + next() * 0.2,
                 0.05 + next() * 0.2,
@@ -1351,24 +1340,10 @@ mod tests {
     fn cylinder_aabb_holds_its_rim_and_matches_the_support_points() {
         // Against points on both rims (an independent sampling) and against parry's own
         // support-point AABB, on a fixed pseudo-random sweep of poses.
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::sweep(0x2545_f491_4f6c_dd1d);
         for _ in 0..200 {
             let c = parry3d_f64::shape::Cylinder::new(0.02 + next() * 0.3, 0.01 + next() * 0.1);
-            let pose = Pose::from_parts(
-                Vector::new(next() - 0.5, next() - 0.5, next()),
-                Rotation::from_euler(
-                    glamx::EulerRot::XYZ,
-                    next() * 6.3,
-                    next() * 6.3,
-                    next() * 6.3,
-                ),
-            );
+            let pose = random_pose(&mut next);
             let a = world_aabb(&c, &pose);
             let support = c.compute_aabb(&pose);
             assert!((a.mins - support.mins).abs().max_element() < 1e-12);
