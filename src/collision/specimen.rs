@@ -2,12 +2,15 @@
 //!
 //! Each bead segment (the nozzle's path between two extruding samples) is laid with the tip
 //! on top of it: the bead fills the bead width across the path and one layer height below
-//! the tip. Consecutive segments on one straight line whose tip heights stay within
-//! [`RISE_TOLERANCE`] join into one *run*, bounded by one box: the run's length plus half a
-//! bead width at each end (so the boxes of two runs meeting at a corner cover the corner),
-//! one bead width across, and from the lowest tip height less a layer height to the highest
-//! tip height. A box therefore contains the bead it stands for; it is larger only by the
-//! square end caps and by at most the rise tolerance on top of a sloped run.
+//! the tip. Consecutive segments whose tips stay within [`BEND_TOLERANCE`] across one line
+//! and within [`RISE_TOLERANCE`] in height join into one *run*, bounded by one box: the run's
+//! length plus half a bead width at each end (so the boxes of two runs meeting at a corner
+//! cover the corner), one bead width across plus the tips' spread across the line, and from
+//! the lowest tip height less a layer height to the highest tip height. A box therefore
+//! contains the bead it stands for; it is larger only by the square end caps, by at most the
+//! bend tolerance across a curved run and by at most the rise tolerance on top of a sloped
+//! one. The bend tolerance is what keeps a blended corner a few boxes at any sample rate:
+//! without it, each sample's chord along the arc would be a box of its own.
 //!
 //! A closed run that lies on the same line as an earlier box, with ends within
 //! [`MERGE_TOLERANCE`] of its ends and touching it from above, grows that box instead of adding
@@ -27,6 +30,9 @@ use parry3d_f64::shape::Cuboid;
 
 /// Largest spread of tip heights inside one box, m: the over-estimate of a sloped bead's top.
 pub const RISE_TOLERANCE: f64 = 5e-4;
+/// Largest spread of tips across a run's line, m: the over-estimate of a curved bead's width.
+/// A 2 mm corner blend then takes about three boxes (each 41° of arc).
+pub const BEND_TOLERANCE: f64 = 5e-4;
 /// Largest difference between the ends of two stacked runs merged into one box, m.
 pub const MERGE_TOLERANCE: f64 = 2e-3;
 /// Largest sideways offset of a point still on a run's line, m (rounding, not geometry).
@@ -68,6 +74,8 @@ struct Run {
     origin: [f64; 2],
     dir: Option<[f64; 2]>,
     hi: f64,
+    /// Lowest and highest offset of the tips across the line (to the left of `dir`).
+    side: (f64, f64),
     top: (f64, f64),
     layers: (u32, u32),
 }
@@ -265,6 +273,7 @@ impl Specimen {
                 origin: [prev.p.x, prev.p.y],
                 dir: None,
                 hi: 0.0,
+                side: (0.0, 0.0),
                 top: (prev.p.z, prev.p.z),
                 layers: (prev.layer, prev.layer),
             });
@@ -273,7 +282,7 @@ impl Specimen {
         }
     }
 
-    /// Adds `d` to the open run if it lies on its line, ahead of it, within the rise tolerance.
+    /// Adds `d` to the open run if it lies ahead of it, within the bend and rise tolerances.
     fn extend_run(&mut self, d: &Deposit) -> bool {
         let Some(run) = self.run.as_mut() else {
             return false;
@@ -286,14 +295,17 @@ impl Specimen {
             return false;
         }
         let len = v[0].hypot(v[1]);
+        let old_side = run.side;
         let dir = match run.dir {
             Some(u) => {
                 let along = v[0] * u[0] + v[1] * u[1];
-                let side = v[0] * u[1] - v[1] * u[0];
-                if side.abs() > LINE_TOLERANCE || along < run.hi - LINE_TOLERANCE {
+                let left = v[1] * u[0] - v[0] * u[1];
+                let side = (run.side.0.min(left), run.side.1.max(left));
+                if side.1 - side.0 > BEND_TOLERANCE || along < run.hi - LINE_TOLERANCE {
                     return false;
                 }
                 run.hi = run.hi.max(along);
+                run.side = side;
                 u
             }
             None if len > LINE_TOLERANCE => {
@@ -308,22 +320,19 @@ impl Specimen {
         run.top = top;
         run.layers = (run.layers.0.min(d.layer), run.layers.1.max(d.layer));
         let zr = (run.top.0 - self.layer_height, run.top.1);
-        let open = box_from(
-            run.origin,
-            dir,
-            (0.0, run.hi),
-            zr,
-            self.half_width,
-            run.layers,
-        );
-        let grown = match (&self.open, old_z == top) {
-            // Same heights: only the slab ahead of the old end is new.
+        // The box's own line runs midway between the tips' extremes across the run's.
+        let mid = 0.5 * (run.side.0 + run.side.1);
+        let origin = [run.origin[0] - dir[1] * mid, run.origin[1] + dir[0] * mid];
+        let half_width = self.half_width + 0.5 * (run.side.1 - run.side.0);
+        let open = box_from(origin, dir, (0.0, run.hi), zr, half_width, run.layers);
+        let grown = match (&self.open, old_z == top && old_side == run.side) {
+            // Same heights and width: only the slab ahead of the old end is new.
             (Some(o), true) => slab_aabb(
-                run.origin,
+                origin,
                 dir,
-                (o.along.1 + self.half_width, run.hi + self.half_width),
+                (o.along.1 + half_width, run.hi + half_width),
                 zr,
-                self.half_width,
+                half_width,
             ),
             _ => open.aabb,
         };
@@ -346,7 +355,9 @@ impl Specimen {
                 continue;
             }
             let o = [new.origin[0] - old.origin[0], new.origin[1] - old.origin[1]];
-            if (o[0] * u[1] - o[1] * u[0]).abs() > LINE_TOLERANCE {
+            if (o[0] * u[1] - o[1] * u[0]).abs() > LINE_TOLERANCE
+                || (old.half_width() - new.half_width()).abs() > LINE_TOLERANCE
+            {
                 continue;
             }
             let a0 = o[0] * u[0] + o[1] * u[1];
@@ -375,7 +386,7 @@ impl Specimen {
                 } else {
                     old.split
                 };
-                let mut b = box_from(old.origin, old.dir, along, z, self.half_width, layers);
+                let mut b = box_from(old.origin, old.dir, along, z, old.half_width(), layers);
                 b.split = split;
                 self.boxes[i] = b;
                 // Grows the leaf (the merged AABB contains the old one) and its ancestors.
@@ -468,5 +479,128 @@ impl Specimen {
     /// Every obstacle box, closed and open.
     pub fn boxes(&self) -> impl Iterator<Item = &BeadBox> {
         self.boxes.iter().chain(self.open.iter())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BEAD: f64 = 0.03;
+    const LAYER: f64 = 0.01;
+
+    /// Tips along a 0.3 × 0.2 m rectangle with 2 mm corner arcs (a blended contour), `step` m
+    /// apart, one flat loop per layer.
+    fn rounded_rectangle(step: f64, layers: u32) -> Vec<Vec<Point3<f64>>> {
+        let (w, h, r) = (0.3, 0.2, 0.002);
+        let straight = [w - 2.0 * r, h - 2.0 * r, w - 2.0 * r, h - 2.0 * r];
+        let arc = 0.5 * std::f64::consts::PI * r;
+        let length = 2.0 * (w + h - 4.0 * r) + 4.0 * arc;
+        let point = |mut s: f64| {
+            // Walk the sides anticlockwise from the start of the bottom side.
+            let (mut p, mut heading) = ([r, 0.0], 0.0_f64);
+            for side in straight {
+                let run = s.min(side);
+                p = [p[0] + run * heading.cos(), p[1] + run * heading.sin()];
+                s -= run;
+                let turn = (s / r).min(0.5 * std::f64::consts::PI);
+                let c = [p[0] - r * heading.sin(), p[1] + r * heading.cos()];
+                let a = heading - 0.5 * std::f64::consts::PI + turn;
+                p = [c[0] + r * a.cos(), c[1] + r * a.sin()];
+                heading += turn;
+                s -= turn * r;
+                if s <= 0.0 {
+                    break;
+                }
+            }
+            p
+        };
+        let n = (length / step).round() as usize;
+        (0..layers)
+            .map(|k| {
+                let z = (k + 1) as f64 * LAYER;
+                (0..=n)
+                    .map(|i| {
+                        let p = point(length * i as f64 / n as f64);
+                        Point3::new(p[0], p[1], z)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn printed(layers: &[Vec<Point3<f64>>]) -> Specimen {
+        let mut s = Specimen::new(BEAD, LAYER, 0.0);
+        for (k, tips) in layers.iter().enumerate() {
+            for p in tips {
+                s.push(p, true, k as u32);
+            }
+            s.push_gap();
+        }
+        s.flush();
+        s
+    }
+
+    fn inside(b: &BeadBox, p: &Point3<f64>) -> bool {
+        let l = b
+            .pose
+            .inverse_transform_point(crate::convert::point_to_vec(p));
+        let e = b.shape.half_extents;
+        l.x.abs() <= e.x + 1e-9 && l.y.abs() <= e.y + 1e-9 && l.z.abs() <= e.z + 1e-9
+    }
+
+    #[test]
+    fn every_bead_segment_lies_in_one_box() {
+        for step in [1e-4, 1e-3] {
+            let layers = rounded_rectangle(step, 3);
+            let s = printed(&layers);
+            let boxes: Vec<&BeadBox> = s.boxes().collect();
+            for (k, tips) in layers.iter().enumerate() {
+                for (i, w) in tips.windows(2).enumerate() {
+                    let d = (w[1] - w[0]).xy().normalize();
+                    let n = nalgebra::Vector3::new(-d.y, d.x, 0.0) * (0.5 * BEAD);
+                    let down = nalgebra::Vector3::z() * LAYER;
+                    let corners: Vec<Point3<f64>> = [w[0], w[1]]
+                        .iter()
+                        .flat_map(|p| [p + n, p - n])
+                        .flat_map(|p| [p, p - down])
+                        .collect();
+                    assert!(
+                        boxes.iter().any(|b| corners.iter().all(|c| inside(b, c))),
+                        "step {step}: segment {i} of layer {k} is in no box"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_curved_run_is_wider_by_at_most_the_bend_tolerance() {
+        let s = printed(&rounded_rectangle(1e-4, 2));
+        for b in s.boxes() {
+            let e = b.shape.half_extents;
+            assert!(
+                e.y >= 0.5 * BEAD && e.y <= 0.5 * (BEAD + BEND_TOLERANCE) + 1e-12,
+                "{e:?}"
+            );
+            if b.layers.0 == b.layers.1 {
+                assert!(e.z <= 0.5 * (LAYER + RISE_TOLERANCE) + 1e-12, "{e:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_blended_corner_takes_a_few_boxes_at_any_sample_spacing() {
+        // Each 90° arc takes at most three boxes of 41°; the straight sides stack into four.
+        // One box per chord would be 32 per corner at 0.1 mm.
+        for layers in [1, 4] {
+            for step in [1e-3, 1e-4] {
+                let n = printed(&rounded_rectangle(step, layers)).box_count();
+                assert!(
+                    n <= 4 + 12 * layers as usize,
+                    "{layers} layers, step {step}: {n}"
+                );
+            }
+        }
     }
 }
