@@ -73,6 +73,8 @@ struct Deposit {
 struct Run {
     origin: [f64; 2],
     dir: Option<[f64; 2]>,
+    /// [`yaw_rotation`] of `dir`.
+    rot: Rotation,
     hi: f64,
     /// Lowest and highest offset of the tips across the line (to the left of `dir`).
     side: (f64, f64),
@@ -121,9 +123,14 @@ pub struct Specimen {
     log: Vec<u32>,
 }
 
+/// The box's turn about z for a run along `dir`: computed once per run, not per sample.
+fn yaw_rotation(dir: [f64; 2]) -> Rotation {
+    Rotation::from_rotation_z(dir[1].atan2(dir[0]))
+}
+
 fn box_from(
     origin: [f64; 2],
-    dir: [f64; 2],
+    (dir, rot): ([f64; 2], Rotation),
     along: (f64, f64),
     z: (f64, f64),
     half_width: f64,
@@ -137,8 +144,7 @@ fn box_from(
         0.5 * (z.0 + z.1),
     );
     let half = Vector::new(0.5 * (hi - lo), half_width, 0.5 * (z.1 - z.0));
-    let yaw = dir[1].atan2(dir[0]);
-    let pose = Pose::from_parts(centre, Rotation::from_rotation_z(yaw));
+    let pose = Pose::from_parts(centre, rot);
     let aabb = slab_aabb(origin, dir, (lo, hi), z, half_width);
     BeadBox {
         pose,
@@ -272,6 +278,7 @@ impl Specimen {
             self.run = Some(Run {
                 origin: [prev.p.x, prev.p.y],
                 dir: None,
+                rot: Rotation::IDENTITY,
                 hi: 0.0,
                 side: (0.0, 0.0),
                 top: (prev.p.z, prev.p.z),
@@ -311,6 +318,7 @@ impl Specimen {
             None if len > LINE_TOLERANCE => {
                 let u = [v[0] / len, v[1] / len];
                 run.dir = Some(u);
+                run.rot = yaw_rotation(u);
                 run.hi = len;
                 u
             }
@@ -324,7 +332,14 @@ impl Specimen {
         let mid = 0.5 * (run.side.0 + run.side.1);
         let origin = [run.origin[0] - dir[1] * mid, run.origin[1] + dir[0] * mid];
         let half_width = self.half_width + 0.5 * (run.side.1 - run.side.0);
-        let open = box_from(origin, dir, (0.0, run.hi), zr, half_width, run.layers);
+        let open = box_from(
+            origin,
+            (dir, run.rot),
+            (0.0, run.hi),
+            zr,
+            half_width,
+            run.layers,
+        );
         let grown = match (&self.open, old_z == top && old_side == run.side) {
             // Same heights and width: only the slab ahead of the old end is new.
             (Some(o), true) => slab_aabb(
@@ -386,7 +401,14 @@ impl Specimen {
                 } else {
                     old.split
                 };
-                let mut b = box_from(old.origin, old.dir, along, z, old.half_width(), layers);
+                let mut b = box_from(
+                    old.origin,
+                    (old.dir, old.pose.rotation),
+                    along,
+                    z,
+                    old.half_width(),
+                    layers,
+                );
                 b.split = split;
                 self.boxes[i] = b;
                 // Grows the leaf (the merged AABB contains the old one) and its ancestors.
@@ -452,7 +474,7 @@ impl BeadBox {
                 let z = (self.z.0, z_below);
                 let mut b = box_from(
                     self.origin,
-                    self.dir,
+                    (self.dir, self.pose.rotation),
                     along,
                     z,
                     self.half_width(),
