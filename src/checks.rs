@@ -513,8 +513,7 @@ impl<'a> Checker<'a> {
             return fail(CheckKind::BaseAcceleration, detail, Some(ba));
         }
         // IK class and the distance to each singularity.
-        let class = self.arm.class_of(&s.arm);
-        let sing = self.arm.singularity_margins(&s.arm);
+        let (class, sing) = self.arm.class_and_margins(&s.arm);
         keep(
             &mut self.margins.wrist_singularity,
             sing.wrist,

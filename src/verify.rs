@@ -566,8 +566,8 @@ fn check_ik_class(ctx: &Context) -> CheckOutcome {
     let class = ctx.robot.ik_class;
     let mut t = Tally::new("IK class", "wrist |q5| margin, rad", false);
     for (i, s) in ctx.samples.iter().enumerate() {
-        t.measure(arm.singularity_margins(&s.arm).wrist, || ctx.at(i, Some(7)));
-        let found = arm.class_of(&s.arm);
+        let (found, margins) = arm.class_and_margins(&s.arm);
+        t.measure(margins.wrist, || ctx.at(i, Some(7)));
         if found != class {
             // Name the singularity crossed, and the joint that crossed it.
             let (what, joint) = if found.wrist != class.wrist {

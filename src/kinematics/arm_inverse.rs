@@ -67,22 +67,55 @@ impl Arm {
     /// `class_of(inverse(p)[c.index()]) == c`. On a singularity the tie goes to front, up
     /// and no-flip.
     pub fn class_of(&self, q: &Joints) -> IkClass {
-        let reach = self.opw.shoulder_reach(q[1], q[2]);
-        let shoulder = if reach >= 0.0 {
+        self.posture(q).class()
+    }
+
+    /// Distances to the wrist, elbow and shoulder singularities (see [`SingularityMargins`]).
+    pub fn singularity_margins(&self, q: &Joints) -> SingularityMargins {
+        self.posture(q).margins(self.opw.b)
+    }
+
+    /// [`Arm::class_of`] and [`Arm::singularity_margins`] at once, for the per-sample checks:
+    /// they share their trigonometry.
+    pub fn class_and_margins(&self, q: &Joints) -> (IkClass, SingularityMargins) {
+        let p = self.posture(q);
+        (p.class(), p.margins(self.opw.b))
+    }
+
+    fn posture(&self, q: &Joints) -> Posture {
+        let psi3 = self.opw.psi3();
+        Posture {
+            reach: self.opw.shoulder_reach(q[1], q[2], psi3),
+            bend: wrap_pi(q[2] + psi3),
+            q5: wrap_pi(q[4]),
+        }
+    }
+}
+
+/// What decides the IK class: the wrist centre's signed reach from the J1 axis, the elbow's
+/// bend from stretched and the wrist angle, the last two wrapped into (−π, π].
+struct Posture {
+    reach: f64,
+    bend: f64,
+    q5: f64,
+}
+
+impl Posture {
+    fn class(&self) -> IkClass {
+        let shoulder = if self.reach >= 0.0 {
             Shoulder::Front
         } else {
             Shoulder::Back
         };
-        let bend = wrap_pi(q[2] + self.opw.psi3());
         let up = if shoulder == Shoulder::Front {
-            bend >= 0.0
+            self.bend >= 0.0
         } else {
-            bend <= 0.0
+            self.bend <= 0.0
         };
         IkClass {
             shoulder,
             elbow: if up { Elbow::Up } else { Elbow::Down },
-            wrist: if wrap_pi(q[4]) >= 0.0 {
+            wrist: if self.q5 >= 0.0 {
                 Wrist::NoFlip
             } else {
                 Wrist::Flip
@@ -90,15 +123,12 @@ impl Arm {
         }
     }
 
-    /// Distances to the wrist, elbow and shoulder singularities (see [`SingularityMargins`]).
-    pub fn singularity_margins(&self, q: &Joints) -> SingularityMargins {
-        let q5 = wrap_pi(q[4]).abs();
-        let bend = wrap_pi(q[2] + self.opw.psi3()).abs();
-        let reach = self.opw.shoulder_reach(q[1], q[2]);
+    fn margins(&self, b: f64) -> SingularityMargins {
+        let (q5, bend) = (self.q5.abs(), self.bend.abs());
         SingularityMargins {
             wrist: q5.min(PI - q5),
             elbow: bend.min(PI - bend),
-            shoulder: reach.hypot(self.opw.b),
+            shoulder: self.reach.hypot(b),
         }
     }
 }

@@ -90,10 +90,11 @@ impl OpwParams {
 
     /// Signed horizontal coordinate of the wrist centre along the J1 frame's x axis:
     /// positive in the shoulder-front class, zero on the shoulder singularity (for b = 0).
+    /// `psi3` is [`OpwParams::psi3`], which the caller usually needs too.
     #[inline]
-    pub fn shoulder_reach(&self, q2: f64, q3: f64) -> f64 {
+    pub fn shoulder_reach(&self, q2: f64, q3: f64, psi3: f64) -> f64 {
         let k = self.a2.hypot(self.c3);
-        self.a1 + self.c2 * q2.sin() + k * (q2 + q3 + self.psi3()).sin()
+        self.a1 + self.c2 * q2.sin() + k * (q2 + q3 + psi3).sin()
     }
 
     /// Closed-form forward kinematics: the flange pose in the OPW base frame.
