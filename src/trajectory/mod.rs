@@ -1,7 +1,7 @@
 //! The trajectory file: one CSV row per sample, streamed while planning.
 //!
 //! The format is documented for executor writers in `docs/trajectory-format.md`. Floats are
-//! written in their shortest round-trip form (ryu), so a reader gets back the exact values the
+//! written in their shortest round-trip form (zmij), so a reader gets back the exact values the
 //! planner computed and a rerun gives identical bytes.
 
 mod atomic;

@@ -2,7 +2,7 @@
 //!
 //! The header goes through the `csv` crate, which quotes any joint name that needs it. Rows hold
 //! only numbers, which never need quoting, so they are formatted straight into a line buffer
-//! (ryu for floats, itoa for integers): formatting is most of the cost of writing a plan.
+//! (zmij for floats, itoa for integers): formatting is most of the cost of writing a plan.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,7 +14,7 @@ pub struct CsvSink<W: Write> {
     inner: W,
     path: PathBuf,
     line: Vec<u8>,
-    floats: ryu::Buffer,
+    floats: zmij::Buffer,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -36,7 +36,7 @@ impl<W: Write> CsvSink<W> {
             inner,
             path: path.to_path_buf(),
             line: Vec::with_capacity(512),
-            floats: ryu::Buffer::new(),
+            floats: zmij::Buffer::new(),
         })
     }
 
