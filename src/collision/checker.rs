@@ -16,7 +16,7 @@ use nalgebra::{Point3, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::Shape;
+use parry3d_f64::shape::{Cylinder, Shape};
 
 use super::model::{Body, CollisionModel, FRAMES, Side};
 use super::near::Near;
@@ -403,6 +403,65 @@ fn upright_box_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> Option<f64> 
         0.0
     };
     (planar > 0.0 || dz > 0.0).then(|| planar.hypot(dz) - UPRIGHT_SLACK)
+}
+
+/// Largest tilt (sine) of a cylinder's axis from vertical for [`upright_cylinder_box`].
+const CYLINDER_TILT: f64 = 1e-4;
+
+/// The distance between a cylinder standing nearly upright (the nozzle while printing) and a
+/// box turned about z only (a bead), with the midpoint of the nearest points: the exact query
+/// for the query the nozzle makes at nearly every measured sample, without parry's GJK. Both
+/// are then prisms along z, whose distance is that of their sections in the plane combined
+/// with the gap between their heights. A cylinder tilted by `s` (sine) lies inside the upright
+/// one of radius `r + h·s` and half-height `h + r·s`, which is measured instead: the distance
+/// is a lower bound, below the true one by at most `2(h + r)·s` (30 nm for the nozzle at the
+/// planner's 10⁻⁷ rad of axis error). `None` when the cylinder is tilted further, the box is
+/// turned off the vertical, or the two meet (parry then gives the penetration depth).
+fn upright_cylinder_box(
+    pa: &Pose,
+    cylinder: &Cylinder,
+    pb: &Pose,
+    hb: Vector,
+) -> Option<(f64, [f64; 3])> {
+    let axis = pa.rotation * Vector::Y;
+    let tilt = axis.x.hypot(axis.y);
+    let box_z = pb.rotation * Vector::Z;
+    if tilt > CYLINDER_TILT || box_z.z < 1.0 - 1e-12 {
+        return None;
+    }
+    let (h, r) = (cylinder.half_height, cylinder.radius);
+    let (radius, half) = (r + h * tilt, h + r * tilt);
+    let (c, b) = (pa.translation, pb.translation);
+    // The cylinder's centre in the box's frame, in the plane, and the box's point nearest it.
+    let (u, v) = (pb.rotation * Vector::X, pb.rotation * Vector::Y);
+    let (dx, dy) = (c.x - b.x, c.y - b.y);
+    let local = [dx * u.x + dy * u.y, dx * v.x + dy * v.y];
+    let near = [local[0].clamp(-hb.x, hb.x), local[1].clamp(-hb.y, hb.y)];
+    let q = [
+        b.x + near[0] * u.x + near[1] * v.x,
+        b.y + near[0] * u.y + near[1] * v.y,
+    ];
+    let off = [q[0] - c.x, q[1] - c.y];
+    let reach = off[0].hypot(off[1]);
+    let planar = (reach - radius).max(0.0);
+    // The disc's point nearest the box, where the sections are apart; else the box's point.
+    let disc = if planar > 0.0 {
+        let k = radius / reach;
+        [c.x + off[0] * k, c.y + off[1] * k]
+    } else {
+        q
+    };
+    let (lo, hi) = ((c.z - half).max(b.z - hb.z), (c.z + half).min(b.z + hb.z));
+    let vertical = (lo - hi).max(0.0);
+    let d = planar.hypot(vertical);
+    (d > 0.0).then(|| {
+        let mid = [
+            0.5 * (q[0] + disc[0]),
+            0.5 * (q[1] + disc[1]),
+            0.5 * (lo + hi),
+        ];
+        (d, mid)
+    })
 }
 
 fn spec_class(side: Side) -> ClearanceClass {
@@ -802,13 +861,30 @@ impl<'a> CollisionChecker<'a> {
                         *rest = rest.min(gap);
                         return gap;
                     }
-                    match contact(
-                        &placed.poses[b],
-                        bodies[b].shape.as_ref(),
-                        &bead.pose,
-                        &bead.shape,
-                        within,
-                    ) {
+                    let upright = bodies[b].shape.as_cylinder().and_then(|c| {
+                        upright_cylinder_box(
+                            &placed.poses[b],
+                            c,
+                            &bead.pose,
+                            bead.shape.half_extents,
+                        )
+                    });
+                    let hit = match upright {
+                        Some((d, _)) if d > within => None,
+                        Some((d, point)) => Some(Hit {
+                            d,
+                            point,
+                            layers: None,
+                        }),
+                        None => contact(
+                            &placed.poses[b],
+                            bodies[b].shape.as_ref(),
+                            &bead.pose,
+                            &bead.shape,
+                            within,
+                        ),
+                    };
+                    match hit {
                         Some(mut h) => {
                             let d = h.d;
                             if best.is_none_or(|x| h.d < x.d) {
@@ -1297,6 +1373,144 @@ mod tests {
             }
         }
         assert!(apart > 500, "{apart}");
+    }
+
+    #[test]
+    fn upright_cylinder_box_distance_matches_parry() {
+        // Cylinders standing up or hanging down, tilted by up to the limit or not at all, and
+        // boxes turned about z: the distance is parry's, less at most the tilt's allowance, and
+        // the midpoint lies halfway between the two.
+        use parry3d_f64::query::PointQuery;
+        let mut next = crate::sweep(0x1d8e_4e27_c47d_124f);
+        let (mut apart, mut tilted) = (0, 0);
+        for k in 0..2000 {
+            let tilt = [0.0, 1e-7, CYLINDER_TILT][k % 3] * next();
+            let flip = if next() < 0.5 {
+                0.0
+            } else {
+                std::f64::consts::PI
+            };
+            let pa = Pose::from_parts(
+                Vector::new(
+                    0.4 * (next() - 0.5),
+                    0.4 * (next() - 0.5),
+                    0.3 * (next() - 0.5),
+                ),
+                Rotation::from_rotation_z(next() * 6.3)
+                    * Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2 + flip + tilt.asin()),
+            );
+            let cylinder = Cylinder::new(0.02 + next() * 0.1, 0.005 + next() * 0.05);
+            let pb = Pose::from_parts(
+                Vector::new(
+                    0.4 * (next() - 0.5),
+                    0.4 * (next() - 0.5),
+                    0.3 * (next() - 0.5),
+                ),
+                Rotation::from_rotation_z(next() * 6.3),
+            );
+            let hb = Vector::new(
+                0.01 + next() * 0.2,
+                0.01 + next() * 0.05,
+                0.005 + next() * 0.02,
+            );
+            let cuboid = Cuboid::new(hb);
+            let d = query::contact(&pa, &cylinder, &pb, &cuboid, 10.0)
+                .unwrap()
+                .map_or(f64::INFINITY, |c| c.dist);
+            let allowance = 2.0 * (cylinder.half_height + cylinder.radius) * tilt;
+            match upright_cylinder_box(&pa, &cylinder, &pb, hb) {
+                Some((g, mid)) => {
+                    apart += 1;
+                    tilted += usize::from(tilt > 0.0);
+                    assert!(g <= d + 1e-12, "{k}: distance {g} > parry's {d}");
+                    if apart <= 40 {
+                        let near = nearest_on_cylinder(&pa, &cylinder, &|p| {
+                            cuboid.distance_to_point(&pb, p, true)
+                        });
+                        assert!(g <= near + 1e-12, "{k}: distance {g} > found {near}");
+                        assert!(near - g <= allowance + 1e-9, "{k}: {g} against {near}");
+                    }
+                    // parry's GJK stops above the distance, by up to a few µm for a cylinder.
+                    assert!(d - g <= allowance + 1e-5, "{k}: distance {g} far below {d}");
+                    let mid = Vector::new(mid[0], mid[1], mid[2]);
+                    let to_box = cuboid.distance_to_point(&pb, mid, true);
+                    let to_cylinder = cylinder.distance_to_point(&pa, mid, true);
+                    assert!(
+                        (to_box - 0.5 * g).abs() < 1e-9,
+                        "{k}: {to_box} from the box, d {g}"
+                    );
+                    assert!(
+                        (to_cylinder - 0.5 * g).abs() < allowance + 1e-9,
+                        "{k}: {to_cylinder} from the cylinder, d {g}"
+                    );
+                }
+                None => assert!(d < 1e-9, "{k}: shapes {d} apart not seen apart"),
+            }
+        }
+        assert!(apart > 500 && tilted > 300, "{apart} {tilted}");
+        // Where the answer is plain: a nozzle 1 cm over a bead's top, and 3 cm beside its side.
+        let down = Rotation::from_rotation_x(-std::f64::consts::FRAC_PI_2);
+        let bead = Pose::from_parts(Vector::ZERO, Rotation::from_rotation_z(0.3));
+        let (nozzle, hb) = (Cylinder::new(0.1, 0.02), Vector::new(0.2, 0.015, 0.005));
+        let over = Pose::from_parts(Vector::new(0.05, 0.0, 0.115), down);
+        let (g, mid) = upright_cylinder_box(&over, &nozzle, &bead, hb).unwrap();
+        assert!((g - 0.01).abs() < 1e-15, "{g}");
+        assert!((mid[2] - 0.01).abs() < 1e-15, "{mid:?}");
+        let n = bead.rotation * Vector::Y;
+        let beside = Pose::from_parts(n * (0.015 + 0.03 + 0.02), down);
+        let (g, _) = upright_cylinder_box(&beside, &nozzle, &bead, hb).unwrap();
+        assert!((g - 0.03).abs() < 1e-15, "{g}");
+        // Tilted past the limit: left to parry.
+        let leaning = Pose::from_parts(Vector::new(0.0, 0.0, 1.0), Rotation::from_rotation_x(1.0));
+        let flat = Pose::from_parts(Vector::ZERO, Rotation::IDENTITY);
+        let cylinder = Cylinder::new(0.1, 0.02);
+        assert!(upright_cylinder_box(&leaning, &cylinder, &flat, Vector::splat(0.1)).is_none());
+    }
+
+    /// The least of `dist` over the cylinder's surface, by an independent search: the best of a
+    /// grid on its side and caps, refined by pattern search over (angle, height, radius) down
+    /// to 10⁻¹² steps. A point on the cylinder, so never below the true distance.
+    fn nearest_on_cylinder(pose: &Pose, c: &Cylinder, dist: &dyn Fn(Vector) -> f64) -> f64 {
+        let (h, r) = (c.half_height, c.radius);
+        let at = |x: [f64; 3]| {
+            let (a, y, f) = (x[0], x[1].clamp(-h, h), x[2].clamp(0.0, 1.0));
+            dist(*pose * Vector::new(f * r * a.cos(), y, f * r * a.sin()))
+        };
+        let mut best = ([0.0; 3], f64::INFINITY);
+        for i in 0..=40 {
+            for j in 0..180 {
+                for f in [0.0, 0.5, 1.0] {
+                    let x = [
+                        j as f64 * std::f64::consts::TAU / 180.0,
+                        h * (i as f64 / 20.0 - 1.0),
+                        f,
+                    ];
+                    let d = at(x);
+                    if d < best.1 {
+                        best = (x, d);
+                    }
+                }
+            }
+        }
+        let mut step = [0.05, h / 20.0, 0.5];
+        while step.iter().any(|s| *s > 1e-12) {
+            let mut moved = false;
+            for k in 0..3 {
+                for sign in [-1.0, 1.0] {
+                    let mut x = best.0;
+                    x[k] += sign * step[k];
+                    let d = at(x);
+                    if d < best.1 {
+                        best = (x, d);
+                        moved = true;
+                    }
+                }
+            }
+            if !moved {
+                step.iter_mut().for_each(|s| *s *= 0.5);
+            }
+        }
+        best.1
     }
 
     /// A pose in the unit cube about the origin, turned any way.
