@@ -175,12 +175,11 @@ impl<'a> DiffIk<'a> {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
         };
-        let pinv_e = jt.transpose() * chol.solve(&e);
-        // Null space: pull toward mid-range, projected so the task is not disturbed.
+        // Null space: pull toward mid-range, projected so the task is not disturbed. The step
+        // `J⁺e + (z − J⁺Jz)` is taken as `J⁺(e − Jz) + z`: one solve instead of two.
         let grad = (self.q - self.mid).component_mul(&self.inv_half_range_sq);
         let z = -grad * (self.params.centring_rate * self.params.dt * effort.clamp(0.0, 1.0));
-        let z_task = jt.transpose() * chol.solve(&(jt * z));
-        self.q += pinv_e + (z - z_task);
+        self.q += jt.transpose() * chol.solve(&(e - jt * z)) + z;
         let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
         self.pose = pose;
         self.jt = jacobian.fixed_rows::<5>(0).into_owned();
