@@ -445,7 +445,8 @@ impl<'a> Checker<'a> {
             );
         }
         // Base velocity, in the base frame as the Ridgeback limits it.
-        let local = to_base_frame(&s.base_vel, s.base.theta);
+        let heading = s.base.theta.sin_cos();
+        let local = to_base_frame(&s.base_vel, heading);
         let (bv, frac) = worst_axis(&local, &self.limits.base_velocity);
         keep(
             &mut self.margins.base_velocity_fraction,
@@ -487,7 +488,7 @@ impl<'a> Checker<'a> {
             );
         }
         let acc = &d.base_acceleration;
-        let local_acc = to_base_frame(acc, s.base.theta);
+        let local_acc = to_base_frame(acc, heading);
         keep(
             &mut self.margins.peak_base_acceleration,
             local_acc.xy().norm(),
@@ -623,10 +624,10 @@ impl<'a> Checker<'a> {
 const VELOCITY_UNITS: [&str; 3] = ["m/s along x", "m/s along y", "rad/s"];
 const ACCELERATION_UNITS: [&str; 3] = ["m/s² along x", "m/s² along y", "rad/s²"];
 
-/// A world-frame planar rate (x, y, yaw) in the frame of a base heading `theta`: the Ridgeback
-/// limits its axes in its own frame.
-fn to_base_frame(v: &Vector3<f64>, theta: f64) -> Vector3<f64> {
-    let (sn, cs) = theta.sin_cos();
+/// A world-frame planar rate (x, y, yaw) in the frame of a base heading, given by its sine and
+/// cosine (one pair serves a sample's velocity and acceleration): the Ridgeback limits its
+/// axes in its own frame.
+fn to_base_frame(v: &Vector3<f64>, (sn, cs): (f64, f64)) -> Vector3<f64> {
     Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
 }
 
