@@ -409,10 +409,10 @@ fn upright_box_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> Option<f64> 
 const CYLINDER_TILT: f64 = 1e-4;
 
 /// The distance between a cylinder standing nearly upright (the nozzle while printing) and a
-/// box turned about z only (a bead), with the midpoint of the nearest points: the exact query
-/// for the query the nozzle makes at nearly every measured sample, without parry's GJK. Both
-/// are then prisms along z, whose distance is that of their sections in the plane combined
-/// with the gap between their heights. A cylinder tilted by `s` (sine) lies inside the upright
+/// box turned about z only (a bead), with the midpoint of the nearest points. The nozzle holds
+/// the nozzle–layer minimum, so this exact query runs at nearly every measured sample; written
+/// out, it needs no GJK. Both shapes are then prisms along z, whose distance is that of their
+/// sections in the plane combined with the gap between their heights. A cylinder tilted by `s` (sine) lies inside the upright
 /// one of radius `r + h·s` and half-height `h + r·s`, which is measured instead: the distance
 /// is a lower bound, below the true one by at most `2(h + r)·s` (30 nm for the nozzle at the
 /// planner's 10⁻⁷ rad of axis error). `None` when the cylinder is tilted further, the box is
@@ -1378,8 +1378,9 @@ mod tests {
     #[test]
     fn upright_cylinder_box_distance_matches_parry() {
         // Cylinders standing up or hanging down, tilted by up to the limit or not at all, and
-        // boxes turned about z: the distance is parry's, less at most the tilt's allowance, and
-        // the midpoint lies halfway between the two.
+        // boxes turned about z: the distance is an independent search's over the cylinder's
+        // surface, less at most the tilt's allowance, never above parry's (whose GJK stops
+        // above the distance), and the midpoint lies halfway between the two shapes.
         use parry3d_f64::query::PointQuery;
         let mut next = crate::sweep(0x1d8e_4e27_c47d_124f);
         let (mut apart, mut tilted) = (0, 0);

@@ -12,7 +12,7 @@
 //! one. The bend tolerance is what keeps a blended corner a few boxes at any sample rate:
 //! without it, each sample's chord along the arc would be a box of its own.
 //!
-//! A closed run that lies on the same line as an earlier box, with ends within
+//! A closed run that lies on the same line as an earlier box, as wide, with ends within
 //! [`MERGE_TOLERANCE`] of its ends and touching it from above, grows that box instead of adding
 //! one: a wall of straight edges then stays a few boxes however many layers it has, so the
 //! queries do not slow down as the print grows.
