@@ -340,6 +340,11 @@ fn obb_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> f64 {
     best
 }
 
+/// Whether a box at `p` has its z axis vertical (up or down): its shape is then a prism along z.
+fn upright(p: &Pose) -> bool {
+    (p.rotation * Vector::Z).z.abs() > 1.0 - 1e-12
+}
+
 /// Slack taken off [`upright_box_gap`] so that it stays below parry's distance, m: the two
 /// agree to rounding, and parry's result is only measured where the bound does not clear.
 const UPRIGHT_SLACK: f64 = 1e-9;
@@ -351,7 +356,6 @@ const UPRIGHT_SLACK: f64 = 1e-9;
 /// does not, so far fewer exact queries are needed. `None` when a box is tilted or the boxes
 /// meet.
 fn upright_box_gap(pa: &Pose, ha: Vector, pb: &Pose, hb: Vector) -> Option<f64> {
-    let upright = |p: &Pose| (p.rotation * Vector::Z).z.abs() > 1.0 - 1e-12;
     if !upright(pa) || !upright(pb) {
         return None;
     }
@@ -412,11 +416,12 @@ const CYLINDER_TILT: f64 = 1e-4;
 /// box turned about z only (a bead), with the midpoint of the nearest points. The nozzle holds
 /// the nozzle–layer minimum, so this exact query runs at nearly every measured sample; written
 /// out, it needs no GJK. Both shapes are then prisms along z, whose distance is that of their
-/// sections in the plane combined with the gap between their heights. A cylinder tilted by `s` (sine) lies inside the upright
-/// one of radius `r + h·s` and half-height `h + r·s`, which is measured instead: the distance
-/// is a lower bound, below the true one by at most `2(h + r)·s` (30 nm for the nozzle at the
-/// planner's 10⁻⁷ rad of axis error). `None` when the cylinder is tilted further, the box is
-/// turned off the vertical, or the two meet (parry then gives the penetration depth).
+/// sections in the plane combined with the gap between their heights. A cylinder tilted by `s`
+/// (sine) lies inside the upright one of radius `r + h·s` and half-height `h + r·s`, which is
+/// measured instead: the distance is a lower bound, below the true one by at most
+/// `2(h + r)·s` (30 nm for the nozzle at the planner's 10⁻⁷ rad of axis error). `None` when
+/// the cylinder is tilted further, the box is not [`upright`], or the two meet (parry then
+/// gives the penetration depth).
 fn upright_cylinder_box(
     pa: &Pose,
     cylinder: &Cylinder,
@@ -425,8 +430,7 @@ fn upright_cylinder_box(
 ) -> Option<(f64, [f64; 3])> {
     let axis = pa.rotation * Vector::Y;
     let tilt = axis.x.hypot(axis.y);
-    let box_z = pb.rotation * Vector::Z;
-    if tilt > CYLINDER_TILT || box_z.z < 1.0 - 1e-12 {
+    if tilt > CYLINDER_TILT || !upright(pb) {
         return None;
     }
     let (h, r) = (cylinder.half_height, cylinder.radius);
@@ -836,6 +840,7 @@ impl<'a> CollisionChecker<'a> {
                 // Lower bound from the boxes not measured (their AABB gap).
                 let mut rest = cutoff;
                 let within = |best: &Option<Hit>| best.map_or(cutoff, |x| x.d.min(cutoff));
+                let cylinder = bodies[b].shape.as_cylinder();
                 // One box: measured only when it may be nearer than the nearest so far, and
                 // nearer than what must be known. Returns a lower bound on its distance.
                 let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
@@ -861,7 +866,7 @@ impl<'a> CollisionChecker<'a> {
                         *rest = rest.min(gap);
                         return gap;
                     }
-                    let upright = bodies[b].shape.as_cylinder().and_then(|c| {
+                    let upright = cylinder.and_then(|c| {
                         upright_cylinder_box(
                             &placed.poses[b],
                             c,

@@ -72,9 +72,8 @@ struct Deposit {
 #[derive(Clone, Copy, Debug)]
 struct Run {
     origin: [f64; 2],
-    dir: Option<[f64; 2]>,
-    /// [`yaw_rotation`] of `dir`.
-    rot: Rotation,
+    /// The line's direction and its [`yaw_rotation`], once the run has a second point.
+    dir: Option<([f64; 2], Rotation)>,
     hi: f64,
     /// Lowest and highest offset of the tips across the line (to the left of `dir`).
     side: (f64, f64),
@@ -278,7 +277,6 @@ impl Specimen {
             self.run = Some(Run {
                 origin: [prev.p.x, prev.p.y],
                 dir: None,
-                rot: Rotation::IDENTITY,
                 hi: 0.0,
                 side: (0.0, 0.0),
                 top: (prev.p.z, prev.p.z),
@@ -303,8 +301,8 @@ impl Specimen {
         }
         let len = v[0].hypot(v[1]);
         let old_side = run.side;
-        let dir = match run.dir {
-            Some(u) => {
+        let (dir, rot) = match run.dir {
+            Some((u, rot)) => {
                 let along = v[0] * u[0] + v[1] * u[1];
                 let left = v[1] * u[0] - v[0] * u[1];
                 let side = (run.side.0.min(left), run.side.1.max(left));
@@ -313,16 +311,16 @@ impl Specimen {
                 }
                 run.hi = run.hi.max(along);
                 run.side = side;
-                u
+                (u, rot)
             }
             None if len > LINE_TOLERANCE => {
                 let u = [v[0] / len, v[1] / len];
-                run.dir = Some(u);
-                run.rot = yaw_rotation(u);
+                let line = (u, yaw_rotation(u));
+                run.dir = Some(line);
                 run.hi = len;
-                u
+                line
             }
-            None => [1.0, 0.0],
+            None => ([1.0, 0.0], Rotation::IDENTITY),
         };
         let old_z = run.top;
         run.top = top;
@@ -334,7 +332,7 @@ impl Specimen {
         let half_width = self.half_width + 0.5 * (run.side.1 - run.side.0);
         let open = box_from(
             origin,
-            (dir, run.rot),
+            (dir, rot),
             (0.0, run.hi),
             zr,
             half_width,
