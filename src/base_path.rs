@@ -428,6 +428,8 @@ pub struct Ring {
     /// Unwrapped tangent heading over three laps (from −1 to 2), averaged over
     /// ±[`TRAVEL_HEADING_WINDOW`] so that travel moves turn into the ring's corners gradually.
     heading: Filtered,
+    /// Whether the offset polygon turns one way only: then no fillet changes it.
+    convex: bool,
 }
 
 /// Half-width of the average of the ring's heading that travel moves follow, m. At a convex
@@ -441,6 +443,7 @@ impl Ring {
     /// around their union, or an error if the offset splits it.
     pub fn around(contours: &[Contour], params: BasePathParams) -> Result<Ring, BasePathError> {
         let ring = ring_around(contours, params)?;
+        let convex = is_convex(&ring);
         let points = smooth(&resample(&ring, RING_SPACING), SMOOTHING);
         let cum = cumulative(&points);
         let raw = headings(&points, true);
@@ -459,7 +462,15 @@ impl Ring {
             cursor: Cursor::default(),
             cum,
             heading: Filtered::new(&knots, 0.0),
+            convex,
         })
+    }
+
+    /// Whether the ring has no concave corner. The fillet only rounds concave corners (the
+    /// closing of a convex set is itself), so every fillet gives this ring, up to the
+    /// polygon offsets' rounding.
+    pub fn is_convex(&self) -> bool {
+        self.convex
     }
 
     /// The base path and synchronisation map of one of the contours the ring runs around.
@@ -730,6 +741,17 @@ fn one_polygon(mp: MultiPolygon<f64>, offset: f64) -> Result<Polygon<f64>, BaseP
         Ok([p]) => Ok(p),
         Err(_) => Err(BasePathError::NotOneLoop { offset, pieces }),
     }
+}
+
+/// Whether the closed counter-clockwise polygon `pts` never turns clockwise, beyond a relative
+/// 10⁻⁹ for the buffer's nearly collinear vertices.
+fn is_convex(pts: &[Point2<f64>]) -> bool {
+    let n = pts.len();
+    (0..n).all(|i| {
+        let (a, b, c) = (pts[i], pts[(i + 1) % n], pts[(i + 2) % n]);
+        let (u, v) = (b - a, c - b);
+        u.perp(&v) >= -1e-9 * u.norm() * v.norm()
+    })
 }
 
 fn signed_area(pts: &[Point2<f64>]) -> f64 {
@@ -1011,6 +1033,49 @@ mod tests {
                 "ring point {p} at {d} from the wall"
             );
         }
+    }
+
+    #[test]
+    fn only_a_ring_with_concave_corners_depends_on_the_fillet() {
+        let ring = |c: &Contour, fillet: f64| {
+            Ring::around(std::slice::from_ref(c), BasePathParams { fillet, ..PARAMS }).unwrap()
+        };
+        let square = rect(2.1, 0.45);
+        let lengths: Vec<f64> = [0.0, 0.25, 0.5, 1.0]
+            .iter()
+            .map(|&f| {
+                let r = ring(&square, f);
+                assert!(r.is_convex(), "fillet {f}");
+                r.length()
+            })
+            .collect();
+        // The same ring, up to the polygon offsets' rounding.
+        for l in &lengths {
+            assert!((l - lengths[0]).abs() < 1e-3, "{lengths:?}");
+        }
+        // An L: the inner corner is concave at a 2 m arm, whatever the fillet; a larger
+        // fillet shortens the ring.
+        let l = Contour {
+            points: [
+                (0.0, 0.0),
+                (3.0, 0.0),
+                (3.0, 1.0),
+                (1.0, 1.0),
+                (1.0, 3.0),
+                (0.0, 3.0),
+            ]
+            .map(|(x, y)| Point2::new(x, y))
+            .to_vec(),
+            closed: true,
+        };
+        let (sharp, round) = (ring(&l, 0.0), ring(&l, 1.0));
+        assert!(!sharp.is_convex() && !round.is_convex());
+        assert!(
+            sharp.length() - round.length() > 0.1,
+            "{} {}",
+            sharp.length(),
+            round.length()
+        );
     }
 
     #[test]

@@ -831,12 +831,14 @@ fn choose_base_path(
                     continue;
                 }
             };
-            // The fillet only changes rings with concave corners: skip a ring seen already.
+            // The fillet only changes rings with concave corners: skip a ring seen already, and
+            // after a convex ring the other fillets.
             let length = base.ring().length();
             if ring_seen.iter().any(|&l| (l - length).abs() < 1e-6) {
                 continue;
             }
             ring_seen.push(length);
+            let same_for_every_fillet = base.ring().is_convex();
             let nozzle =
                 NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
             let dry = timeline(nozzle.clone(), base.clone(), robot, opts, DRY_RUN_RATE);
@@ -848,6 +850,9 @@ fn choose_base_path(
                         furthest = Some((t, e));
                     }
                 }
+            }
+            if same_for_every_fillet {
+                break;
             }
         }
     }
