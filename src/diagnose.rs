@@ -19,13 +19,14 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::checks::{CheckKind, Location};
-use crate::plan::{DRY_RUN_RATE, PlanError, PlanOptions, feasible, plan};
+use crate::plan::{PlanError, PlanOptions, feasible, plan};
 use crate::robot::Robot;
 use crate::specimen::{Contour, Specimen};
 
-/// Rate of the dry runs of the searches, Hz: the planner's own base-path search's, so that
-/// its dry run answers them (see [`feasible`]).
-const SEARCH_RATE: f64 = DRY_RUN_RATE;
+/// Rate of the searches' coarse dry runs, Hz: 2 mm of nozzle travel per sample at the
+/// default speed, fine enough for the checks, twenty times cheaper than a 1 kHz plan. Their
+/// results are confirmed at the plan's own rate.
+const SEARCH_RATE: f64 = 50.0;
 
 /// Bisection steps of the speed search: the speed is found to 1/2⁷ of the failing one.
 const SPEED_STEPS: usize = 7;

@@ -271,18 +271,20 @@ pub struct PlanSummary {
 
 /// Plans `specimen` on `robot`, streaming every checked sample into `sink`.
 ///
-/// Nothing is reported as a success unless every sample passed every check; on error the
-/// sink has received a prefix of the samples and must be discarded.
+/// Base-path candidates are planned in turn into `sink`, which is restarted after each one
+/// that fails (see [`choose_base_path`]). Nothing is reported as a success unless every sample
+/// passed every check; on error the sink holds a failed attempt and must be discarded.
 pub fn plan(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
-    let (job, nozzle, base, source) = chosen(specimen, robot, opts)?;
-    let timeline = timeline(nozzle, base, robot, opts, opts.rate);
-    let footprint = job.footprint(opts.corner_radius);
-    let run = execute(&timeline, &footprint, job.layer_height, robot, sink, false)?;
+    let Passed {
+        timeline,
+        run,
+        source,
+    } = first_passing(specimen, robot, opts, sink, false)?;
     let contours = timeline.nozzle_path().contours();
     let base = timeline.base_plan();
     Ok(PlanSummary {
@@ -313,26 +315,20 @@ pub fn plan(
     })
 }
 
-/// Whether `opts` plans `specimen`: every check of [`plan`], nothing written, and collisions
+/// Whether `opts` plans `specimen`: the same base-path candidates as [`plan`] through every
+/// check at `opts.rate`, so the answer is the plan's, with nothing written and collisions
 /// looked at for violations only (the minima are not kept). The searches of `diagnose` ask
-/// only this. The base-path search ends with a dry run of the whole plan at
-/// [`DRY_RUN_RATE`], through every check, so at that rate the answer is known when it ends.
+/// only this.
 pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<(), PlanError> {
-    let (job, nozzle, base, _) = chosen(specimen, robot, opts)?;
-    if opts.rate == DRY_RUN_RATE {
-        return Ok(());
-    }
-    let timeline = timeline(nozzle, base, robot, opts, opts.rate);
-    let footprint = job.footprint(opts.corner_radius);
-    execute(
-        &timeline,
-        &footprint,
-        job.layer_height,
-        robot,
-        &mut (),
-        true,
-    )
-    .map(|_| ())
+    first_passing(specimen, robot, opts, &mut (), true).map(|_| ())
+}
+
+/// The first base-path candidate whose plan passed: its timeline, its run, and where its
+/// offset came from.
+struct Passed {
+    timeline: Timeline,
+    run: Run,
+    source: OffsetSource,
 }
 
 /// The plan's one clock over `nozzle` and `base`, sampled at `rate`.
@@ -353,13 +349,15 @@ fn timeline(
     )
 }
 
-/// The job of `specimen` and the nozzle and base paths the base-path search chose for it,
-/// with where the base offset came from.
-fn chosen(
+/// The plan of `specimen` on the first base path that passes (a `dry` run into `sink`, see
+/// [`execute`]).
+fn first_passing(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
-) -> Result<(Job, NozzlePath, BasePlan, OffsetSource), PlanError> {
+    sink: &mut dyn SampleSink,
+    dry: bool,
+) -> Result<Passed, PlanError> {
     opts.validate()?;
     let job = Job::new(
         &specimen.sliced(opts.layers, opts.layer_height),
@@ -381,8 +379,9 @@ fn chosen(
     }
     let mut first_error = None;
     for job in &jobs {
-        match choose_base_path(job, layers, robot, opts) {
-            Ok((nozzle, base, source)) => return Ok((job.clone(), nozzle, base, source)),
+        match choose_base_path(job, layers, robot, opts, sink, dry) {
+            Ok(passed) => return Ok(passed),
+            Err(e @ PlanError::Output(_)) => return Err(e),
             Err(e) => {
                 if first_error
                     .as_ref()
@@ -773,26 +772,30 @@ fn execute(
     })
 }
 
-/// Rate of the dry runs that rank base-path candidates, Hz: 2 mm of nozzle travel per sample
-/// at the default speed, fine enough for the checks, fifty times cheaper than a 1 kHz plan.
-pub const DRY_RUN_RATE: f64 = 50.0;
+/// Rate of the timelines that compare the travel time of open walls' sides, Hz (only their
+/// travel summary is read).
+const SIDE_CHOICE_RATE: f64 = 50.0;
 
 /// Fillet radii tried, after the robot file's, for rings with concave corners, m.
 const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
 
-/// Picks the base path: the offset (from the arm's comfort, unless given) and the concave
-/// corner fillet, by dry runs of the whole plan at a coarse rate through every check; and,
-/// with several contours, the side each open wall is printed from (the one the ring serves).
+/// Picks the base path and plans on it: the offset (from the arm's comfort, unless given) and
+/// the concave corner fillet; and, with several contours, the side each open wall is
+/// printed from (the one the ring serves).
 ///
-/// Candidates are tried most comfortable first; the first that passes wins. When none does,
-/// the failure of the candidate that got furthest is reported, so the error says where the
-/// print cannot be done.
+/// Candidates are tried most comfortable first, each planned at the plan's own rate into
+/// `sink` through every check; the first that passes is the plan, and `sink` is restarted
+/// after each one that fails. A candidate that fails usually does so at its first corner, a
+/// few percent into the print. When none passes, the failure of the candidate that got
+/// furthest is reported, so the error says where the print cannot be done.
 fn choose_base_path(
     job: &Job,
     layers: LayerPlan,
     robot: &Robot,
     opts: &PlanOptions,
-) -> Result<(NozzlePath, BasePlan, OffsetSource), PlanError> {
+    sink: &mut dyn SampleSink,
+    dry: bool,
+) -> Result<Passed, PlanError> {
     let (z_low, z_high) = job
         .layers
         .iter()
@@ -841,10 +844,18 @@ fn choose_base_path(
             let same_for_every_fillet = base.ring().is_convex();
             let nozzle =
                 NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
-            let dry = timeline(nozzle.clone(), base.clone(), robot, opts, DRY_RUN_RATE);
-            match execute(&dry, &footprint, job.layer_height, robot, &mut (), true) {
-                Ok(_) => return Ok((nozzle, base, source)),
+            let timeline = timeline(nozzle, base, robot, opts, opts.rate);
+            match execute(&timeline, &footprint, job.layer_height, robot, sink, dry) {
+                Ok(run) => {
+                    return Ok(Passed {
+                        timeline,
+                        run,
+                        source,
+                    });
+                }
+                Err(e @ PlanError::Output(_)) => return Err(e),
                 Err(e) => {
+                    sink.restart()?;
                     let t = reached(&e);
                     if furthest.as_ref().is_none_or(|(best, _)| t > *best) {
                         furthest = Some((t, e));
@@ -947,7 +958,7 @@ fn base_plan(
             nozzle,
             plan.clone(),
             opts.speed,
-            DRY_RUN_RATE,
+            SIDE_CHOICE_RATE,
             robot.process.lead_time,
             &travel_limits(robot, opts.speed),
         )

@@ -120,6 +120,14 @@ impl Progress {
         }
     }
 
+    /// Goes back to the start, as a plan does when it tries its next base path.
+    pub fn rewind(&self) {
+        self.pos.store(0, Ordering::Relaxed);
+        if let Some(b) = &self.bar {
+            b.set_position(0);
+        }
+    }
+
     /// Sets the length, when it becomes known better than the estimate.
     pub fn set_length(&self, len: u64) {
         self.len.store(len, Ordering::Relaxed);
@@ -173,6 +181,12 @@ impl SampleSink for Counted<'_> {
             self.pending = 0;
         }
         Ok(())
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.pending = 0;
+        self.progress.rewind();
+        self.inner.restart()
     }
 }
 
@@ -242,5 +256,13 @@ mod tests {
         }
         assert_eq!(p.position(), n);
         assert_eq!(samples.len() as u64, n);
+        // A restart empties the inner sink and takes the bar back to the start.
+        {
+            let mut c = Counted::new(&mut samples, &p);
+            c.push(&s).unwrap();
+            c.restart().unwrap();
+            c.push(&s).unwrap();
+        }
+        assert_eq!((p.position(), samples.len()), (1, 1));
     }
 }

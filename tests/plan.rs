@@ -213,6 +213,58 @@ fn paper_specimen_plans_within_every_measure() {
     );
 }
 
+/// Counts restarts and keeps the samples since the last one.
+#[derive(Default)]
+struct Attempts {
+    samples: Vec<pwm_plan::trajectory::Sample>,
+    restarts: usize,
+    pushed: usize,
+}
+
+impl pwm_plan::trajectory::SampleSink for Attempts {
+    fn push(
+        &mut self,
+        s: &pwm_plan::trajectory::Sample,
+    ) -> Result<(), pwm_plan::trajectory::OutputError> {
+        self.samples.push(*s);
+        self.pushed += 1;
+        Ok(())
+    }
+
+    fn restart(&mut self) -> Result<(), pwm_plan::trajectory::OutputError> {
+        self.samples.clear();
+        self.restarts += 1;
+        Ok(())
+    }
+}
+
+#[test]
+fn base_path_candidates_that_fail_are_dropped_from_the_sink() {
+    use pwm_plan::plan::{PlanOptions, plan};
+    use pwm_plan::robot::Robot;
+    use pwm_plan::specimen::{Specimen, read_svg};
+    // On the paper specimen the most comfortable offsets bring the base's corner within the
+    // footprint clearance at the first corner: the plan is a later candidate's.
+    let robot = Robot::builtin().unwrap();
+    let drawing = Specimen::from(read_svg(PAPER.as_bytes(), "paper.svg").unwrap());
+    let opts = PlanOptions::defaults(&robot, 1);
+    let mut sink = Attempts::default();
+    let summary = plan(&drawing, &robot, &opts, &mut sink).unwrap();
+    assert!(
+        sink.restarts >= 1,
+        "no candidate failed: the test shows nothing"
+    );
+    assert!(sink.pushed > sink.samples.len());
+    assert_eq!(sink.samples.len(), summary.samples);
+    for (i, s) in sink.samples.iter().enumerate() {
+        assert!(
+            (s.t - i as f64 / opts.rate).abs() < 1e-9,
+            "sample {i} at {}",
+            s.t
+        );
+    }
+}
+
 #[test]
 fn circle_in_centimetres() {
     let s = Scratch::new();

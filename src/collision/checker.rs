@@ -265,6 +265,7 @@ struct Here {
 
 /// Checks samples in time order against every collision pair, the floor and the growing
 /// specimen, and keeps the minimum clearance of each class.
+#[derive(Clone)]
 pub struct CollisionChecker<'a> {
     model: &'a CollisionModel,
     arm: &'a Arm,

@@ -201,6 +201,8 @@ pub struct Recorder<'a> {
     arm: &'a Arm,
     clearance: Option<Clearance2d>,
     collisions: Option<CollisionChecker<'a>>,
+    /// The checker as given, before any sample: a restart replays from it.
+    fresh_collisions: Option<CollisionChecker<'a>>,
     /// The collision clearances of `current` (NaN where not measured).
     current_clear: [f64; 6],
     collision: Option<CollisionNote>,
@@ -232,6 +234,7 @@ impl<'a> Recorder<'a> {
             arm,
             clearance,
             collisions: None,
+            fresh_collisions: None,
             current_clear: [f64::NAN; 6],
             collision: None,
             footprint_spacing,
@@ -256,6 +259,7 @@ impl<'a> Recorder<'a> {
     /// `verify` replays collisions. A skipped exact query counts with the checker's lower
     /// bound (see [`CollisionChecker::sample_clearances`]), so the series is conservative.
     pub fn with_collisions(mut self, checker: CollisionChecker<'a>) -> Self {
+        self.fresh_collisions = Some(checker.clone());
         self.collisions = Some(checker);
         self
     }
@@ -449,6 +453,16 @@ impl SampleSink for Recorder<'_> {
         self.samples += 1;
         Ok(())
     }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        let fresh = self.fresh_collisions.take();
+        *self = Recorder {
+            collisions: fresh.clone(),
+            fresh_collisions: fresh,
+            ..Recorder::new(self.arm, self.clearance.take(), self.footprint_spacing)
+        };
+        Ok(())
+    }
 }
 
 /// A sink that hands every sample to two sinks: the trajectory file and a [`Recorder`], say.
@@ -458,5 +472,49 @@ impl SampleSink for Tee<'_> {
     fn push(&mut self, sample: &Sample) -> Result<(), OutputError> {
         self.0.push(sample)?;
         self.1.push(sample)
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.0.restart()?;
+        self.1.restart()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::plan::{PlanOptions, plan};
+    use crate::robot::Robot;
+    use crate::specimen::{Specimen, read_svg};
+    use crate::trajectory::{Sample, SampleSink};
+
+    #[test]
+    fn a_restarted_recorder_records_as_a_fresh_one() {
+        let robot = Robot::builtin().unwrap();
+        let svg = br#"<svg xmlns="http://www.w3.org/2000/svg" width="60cm" height="60cm"
+            viewBox="0 0 60 60"><circle cx="30" cy="30" r="20" fill="none" stroke="black"/></svg>"#;
+        let drawing = Specimen::from(read_svg(svg, "circle.svg").unwrap());
+        let opts = PlanOptions::defaults(&robot, 1);
+        let mut samples: Vec<Sample> = Vec::new();
+        plan(&drawing, &robot, &opts, &mut samples).unwrap();
+        let footprint = drawing.footprint();
+        let record = |restart_after: Option<usize>| {
+            let mut rec = super::super::recorder(&robot, Some(&footprint), Some(0.01));
+            if let Some(n) = restart_after {
+                // A failed attempt: other samples (here the plan's, shifted), then a restart.
+                for s in &samples[..n] {
+                    let mut s = *s;
+                    s.base.x += 0.3;
+                    rec.push(&s).unwrap();
+                }
+                rec.restart().unwrap();
+            }
+            for s in &samples {
+                rec.push(s).unwrap();
+            }
+            format!("{:?}", rec.finish())
+        };
+        let fresh = record(None);
+        assert!(fresh.len() > 1000);
+        assert_eq!(record(Some(samples.len() / 3)), fresh);
     }
 }

@@ -1,11 +1,11 @@
 //! Files that appear whole or not at all.
 
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use tempfile::NamedTempFile;
 
-use super::OutputError;
+use super::{OutputError, Rewind};
 
 /// A file written to a temporary sibling and renamed into place on [`AtomicFile::commit`].
 ///
@@ -84,10 +84,40 @@ impl Write for AtomicFile {
     }
 }
 
+impl Rewind for AtomicFile {
+    /// Empties the temporary file (the destination is untouched until the commit).
+    fn rewind(&mut self) -> std::io::Result<()> {
+        self.writer.flush()?;
+        let file = self.writer.get_mut().as_file_mut();
+        file.set_len(0)?;
+        file.seek(SeekFrom::Start(0))?;
+        Ok(())
+    }
+}
+
 /// Whether two paths name the same existing file (an output must never overwrite an input).
 pub fn same_file(a: &Path, b: &Path) -> bool {
     match (a.canonicalize(), b.canonicalize()) {
         (Ok(x), Ok(y)) => x == y,
         _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rewound_file_holds_only_what_was_written_after() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.csv");
+        let mut f = AtomicFile::create(&dest).unwrap();
+        // More than the buffer holds, so part of it reached the file before the rewind.
+        f.write_all(&vec![b'x'; 200_000]).unwrap();
+        f.rewind().unwrap();
+        f.write_all(b"kept\n").unwrap();
+        assert!(!dest.exists());
+        f.commit().unwrap();
+        assert_eq!(std::fs::read(&dest).unwrap(), b"kept\n");
     }
 }

@@ -10,7 +10,7 @@ mod write;
 
 pub use atomic::{AtomicFile, same_file};
 pub use read::{Trajectory, read_trajectory, read_trajectory_from};
-pub use write::CsvSink;
+pub use write::{CsvSink, Rewind};
 
 use std::path::PathBuf;
 
@@ -49,11 +49,20 @@ pub struct Sample {
 pub trait SampleSink {
     /// Takes the next sample, in time order.
     fn push(&mut self, sample: &Sample) -> Result<(), OutputError>;
+
+    /// Drops every sample taken: the planner tried a base path that failed a check, and the
+    /// next one starts from the first sample again. Required, so that no sink keeps a failed
+    /// attempt by default.
+    fn restart(&mut self) -> Result<(), OutputError>;
 }
 
 /// Samples are discarded (planning only to check).
 impl SampleSink for () {
     fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
         Ok(())
     }
 }
@@ -62,6 +71,11 @@ impl SampleSink for () {
 impl SampleSink for Vec<Sample> {
     fn push(&mut self, sample: &Sample) -> Result<(), OutputError> {
         Vec::push(self, *sample);
+        Ok(())
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.clear();
         Ok(())
     }
 }

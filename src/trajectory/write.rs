@@ -9,43 +9,73 @@ use std::path::{Path, PathBuf};
 
 use super::{MOVING_JOINTS, OutputError, Sample, SampleSink, header};
 
+/// A writer that can drop everything written to it and start again, for
+/// [`SampleSink::restart`].
+pub trait Rewind: Write {
+    /// Empties the output; the next write goes at its start.
+    fn rewind(&mut self) -> std::io::Result<()>;
+}
+
+/// In memory, as in the benchmark.
+impl Rewind for Vec<u8> {
+    fn rewind(&mut self) -> std::io::Result<()> {
+        self.clear();
+        Ok(())
+    }
+}
+
 /// Writes samples as CSV rows to any writer, one row per [`SampleSink::push`].
-pub struct CsvSink<W: Write> {
+pub struct CsvSink<W: Rewind> {
     inner: W,
     path: PathBuf,
+    /// The header line, written again on a restart.
+    header: Vec<u8>,
     line: Vec<u8>,
     floats: zmij::Buffer,
 }
 
-impl<W: Write> CsvSink<W> {
+impl<W: Rewind> CsvSink<W> {
     /// Starts the file with its header. `path` is only used in error messages.
     pub fn new(
         inner: W,
         joints: &[String; MOVING_JOINTS],
         path: &Path,
     ) -> Result<Self, OutputError> {
-        let io = |source| OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut csv = csv::Writer::from_writer(inner);
-        csv.write_record(header(joints))
-            .map_err(|e| io(csv_io(e)))?;
-        let inner = csv.into_inner().map_err(|e| io(e.into_error()))?;
-        Ok(CsvSink {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        let header = csv
+            .write_record(header(joints))
+            .map_err(csv_io)
+            .and_then(|()| csv.into_inner().map_err(|e| e.into_error()));
+        let mut sink = CsvSink {
             inner,
             path: path.to_path_buf(),
+            header: header.map_err(|source| OutputError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?,
             line: Vec::with_capacity(512),
             floats: zmij::Buffer::new(),
-        })
+        };
+        sink.write_header()?;
+        Ok(sink)
+    }
+
+    fn write_header(&mut self) -> Result<(), OutputError> {
+        self.inner
+            .write_all(&self.header)
+            .map_err(|source| self.io(source))
+    }
+
+    fn io(&self, source: std::io::Error) -> OutputError {
+        OutputError::Io {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     /// Flushes and returns the inner writer.
     pub fn finish(mut self) -> Result<W, OutputError> {
-        self.inner.flush().map_err(|source| OutputError::Io {
-            path: self.path.clone(),
-            source,
-        })?;
+        self.inner.flush().map_err(|source| self.io(source))?;
         Ok(self.inner)
     }
 
@@ -56,7 +86,7 @@ impl<W: Write> CsvSink<W> {
     }
 }
 
-impl<W: Write> SampleSink for CsvSink<W> {
+impl<W: Rewind> SampleSink for CsvSink<W> {
     fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
         self.line.clear();
         self.line
@@ -86,10 +116,12 @@ impl<W: Write> SampleSink for CsvSink<W> {
         self.line.push(b'\n');
         self.inner
             .write_all(&self.line)
-            .map_err(|source| OutputError::Io {
-                path: self.path.clone(),
-                source,
-            })
+            .map_err(|source| self.io(source))
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.inner.rewind().map_err(|source| self.io(source))?;
+        self.write_header()
     }
 }
 
@@ -97,5 +129,54 @@ fn csv_io(e: csv::Error) -> std::io::Error {
     match e.into_kind() {
         csv::ErrorKind::Io(io) => io,
         other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{BasePose, Joints};
+    use nalgebra::{Point3, Vector3};
+
+    fn sample(t: f64) -> Sample {
+        Sample {
+            t,
+            layer: 0,
+            extruding: true,
+            contour: 0,
+            base: BasePose {
+                x: t,
+                y: 0.0,
+                theta: 0.0,
+            },
+            arm: Joints::zeros(),
+            base_vel: Vector3::zeros(),
+            arm_vel: Joints::zeros(),
+            nozzle: Point3::origin(),
+        }
+    }
+
+    #[test]
+    fn a_restart_leaves_the_header_and_only_the_rows_after_it() {
+        let joints: [String; MOVING_JOINTS] = std::array::from_fn(|i| format!("j{i}"));
+        let write = |times: &[&[f64]]| {
+            let mut sink = CsvSink::new(Vec::new(), &joints, Path::new("memory")).unwrap();
+            for (k, run) in times.iter().enumerate() {
+                if k > 0 {
+                    sink.restart().unwrap();
+                }
+                for &t in *run {
+                    sink.push(&sample(t)).unwrap();
+                }
+            }
+            String::from_utf8(sink.finish().unwrap()).unwrap()
+        };
+        let once = write(&[&[0.0, 0.5]]);
+        assert_eq!(write(&[&[0.0, 0.1, 0.2, 0.3], &[0.0, 0.5]]), once);
+        assert_eq!(write(&[&[], &[0.0, 0.5]]), once);
+        let lines: Vec<&str> = once.lines().collect();
+        assert_eq!(lines.len(), 3);
+        assert!(lines[0].starts_with("t,layer,extruding,"), "{}", lines[0]);
+        assert!(lines[2].starts_with("0.5,0,1,0,0.5,"), "{}", lines[2]);
     }
 }
