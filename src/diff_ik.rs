@@ -15,9 +15,7 @@
 //! The start configuration comes from closed-form OPW IK in the requested class, choosing the
 //! spin that leaves the largest joint-limit margin.
 
-use nalgebra::{
-    Isometry3, Matrix5, Matrix5x6, Point3, Translation3, UnitQuaternion, Vector3, Vector5,
-};
+use nalgebra::{Isometry3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
 use thiserror::Error;
 
 use crate::kinematics::{Arm, IkClass, Joints};
@@ -75,10 +73,11 @@ pub struct DiffIk<'a> {
     params: IkParams,
     q: Joints,
     pose: Isometry3<f64>,
-    /// The position and tilt rows of the Jacobian at `q` (the spin about the nozzle is free).
-    jt: Matrix5x6<f64>,
+    /// The position and tilt rows of the Jacobian at `q` (the spin about the nozzle is free),
+    /// row by row.
+    jt: [[f64; 6]; 5],
     /// `jt · jtᵀ`, for the step and the manipulability.
-    jjt: Matrix5<f64>,
+    jjt: [[f64; 5]; 5],
     mid: Joints,
     inv_half_range_sq: Joints,
 }
@@ -124,14 +123,14 @@ impl<'a> DiffIk<'a> {
             });
         };
         let (pose, jacobian) = arm.tip_pose_and_jacobian(&q);
-        let jt: Matrix5x6<f64> = jacobian.fixed_rows::<5>(0).into_owned();
+        let (jt, jjt) = task_rows(&jacobian);
         Ok(DiffIk {
             arm,
             params,
             q,
             pose,
             jt,
-            jjt: jt * jt.transpose(),
+            jjt,
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
         })
@@ -170,22 +169,49 @@ impl<'a> DiffIk<'a> {
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
         let jt = &self.jt;
-        let jjt = self.jjt + Matrix5::identity() * self.params.damping;
+        let mut jjt = self.jjt;
+        for (i, row) in jjt.iter_mut().enumerate() {
+            row[i] += self.params.damping;
+        }
         let Some(chol) = Cholesky5::new(&jjt) else {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
         };
         // Null space: pull toward mid-range, projected so the task is not disturbed. The step
-        // `J⁺e + (z − J⁺Jz)` is taken as `J⁺(e − Jz) + z`: one solve instead of two.
-        let grad = (self.q - self.mid).component_mul(&self.inv_half_range_sq);
-        let z = -grad * (self.params.centring_rate * self.params.dt * effort.clamp(0.0, 1.0));
-        self.q += jt.transpose() * chol.solve(&(e - jt * z)) + z;
+        // `J⁺e + (z − J⁺Jz)` is taken as `J⁺(e − Jz) + z`: one solve instead of two. The
+        // products are written out over the fixed sizes, as in `task_rows`.
+        let pull = -(self.params.centring_rate * self.params.dt * effort.clamp(0.0, 1.0));
+        let z: [f64; 6] =
+            std::array::from_fn(|j| (self.q[j] - self.mid[j]) * self.inv_half_range_sq[j] * pull);
+        let r: [f64; 5] = std::array::from_fn(|i| dot_from(e[i], &jt[i], &z));
+        let y = chol.solve(&Vector5::from(r));
+        for (j, zj) in z.iter().enumerate() {
+            let d = (0..5).fold(0.0, |d, i| d + jt[i][j] * y[i]);
+            self.q[j] += d + zj;
+        }
         let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
         self.pose = pose;
-        self.jt = jacobian.fixed_rows::<5>(0).into_owned();
-        self.jjt = self.jt * self.jt.transpose();
+        (self.jt, self.jjt) = task_rows(&jacobian);
         self.evaluate(target)
     }
+}
+
+/// The task rows of `jacobian` (position, then tilt about X and Y) and their `J·Jᵀ`, summed
+/// over the columns in order and mirrored: written out for the fixed sizes, as nalgebra's
+/// generic products were a tenth of a 1 kHz plan.
+fn task_rows(jacobian: &Matrix6<f64>) -> ([[f64; 6]; 5], [[f64; 5]; 5]) {
+    // Column-major storage: column j is `columns[j]`.
+    let columns = &jacobian.data.0;
+    let jt: [[f64; 6]; 5] = std::array::from_fn(|i| std::array::from_fn(|j| columns[j][i]));
+    let mut jjt = [[0.0; 5]; 5];
+    for i in 0..5 {
+        for k in 0..=i {
+            let s = (0..6).fold(0.0, |s, j| s + jt[i][j] * jt[k][j]);
+            jjt[i][k] = s;
+            jjt[k][i] = s;
+        }
+    }
+    (jt, jjt)
 }
 
 /// The Cholesky factor `L` of a 5×5 symmetric positive-definite matrix (`A = L·Lᵀ`), written
@@ -198,17 +224,17 @@ struct Cholesky5 {
 
 impl Cholesky5 {
     /// `None` if `a` is not positive definite (to rounding).
-    fn new(a: &Matrix5<f64>) -> Option<Cholesky5> {
+    fn new(a: &[[f64; 5]; 5]) -> Option<Cholesky5> {
         let mut l = [[0.0; 5]; 5];
         for j in 0..5 {
-            let d = dot_from(a[(j, j)], &l[j][..j], &l[j][..j]);
+            let d = dot_from(a[j][j], &l[j][..j], &l[j][..j]);
             if d.is_nan() || d <= 0.0 {
                 return None;
             }
             let ljj = d.sqrt();
             l[j][j] = ljj;
             for i in j + 1..5 {
-                l[i][j] = dot_from(a[(i, j)], &l[i][..j], &l[j][..j]) / ljj;
+                l[i][j] = dot_from(a[i][j], &l[i][..j], &l[j][..j]) / ljj;
             }
         }
         Some(Cholesky5 { l })
@@ -243,6 +269,30 @@ fn dot_from(start: f64, p: &[f64], q: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix5, Matrix5x6};
+
+    fn rows(a: &Matrix5<f64>) -> [[f64; 5]; 5] {
+        std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]))
+    }
+
+    #[test]
+    fn the_written_out_task_rows_match_nalgebras_product() {
+        let mut uniform = crate::sweep(0x2545_f491_4f6c_dd1d);
+        for _ in 0..100 {
+            let jacobian = Matrix6::from_fn(|_, _| uniform() - 0.5);
+            let (jt, jjt) = task_rows(&jacobian);
+            let theirs = jacobian.fixed_rows::<5>(0).into_owned();
+            let gram = theirs * theirs.transpose();
+            for i in 0..5 {
+                for j in 0..6 {
+                    assert_eq!(jt[i][j], theirs[(i, j)]);
+                }
+                for k in 0..5 {
+                    assert!((jjt[i][k] - gram[(i, k)]).abs() < 1e-15, "{i} {k}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_written_out_cholesky_matches_nalgebras() {
@@ -254,7 +304,7 @@ mod tests {
             let m = Matrix5x6::from_fn(|_, _| next());
             let eps = [1e-6, 1e-2, 1.0][k % 3];
             let a = m * m.transpose() + Matrix5::identity() * eps;
-            let ours = Cholesky5::new(&a).expect("positive definite");
+            let ours = Cholesky5::new(&rows(&a)).expect("positive definite");
             let theirs = a.cholesky().unwrap();
             let l = theirs.l();
             for i in 0..5 {
@@ -270,7 +320,7 @@ mod tests {
         }
         let mut not = Matrix5::identity();
         not[(2, 2)] = -1.0;
-        assert!(Cholesky5::new(&not).is_none());
-        assert!(Cholesky5::new(&(Matrix5::identity() * f64::NAN)).is_none());
+        assert!(Cholesky5::new(&rows(&not)).is_none());
+        assert!(Cholesky5::new(&rows(&(Matrix5::identity() * f64::NAN))).is_none());
     }
 }
