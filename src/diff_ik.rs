@@ -123,17 +123,18 @@ impl<'a> DiffIk<'a> {
             });
         };
         let (pose, jacobian) = arm.tip_pose_and_jacobian(&q);
-        let (jt, jjt) = task_rows(&jacobian);
-        Ok(DiffIk {
+        let mut ik = DiffIk {
             arm,
             params,
             q,
             pose,
-            jt,
-            jjt,
+            jt: [[0.0; 6]; 5],
+            jjt: [[0.0; 5]; 5],
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
-        })
+        };
+        task_rows(&jacobian, &mut ik.jt, &mut ik.jjt);
+        Ok(ik)
     }
 
     /// The current joints.
@@ -191,19 +192,23 @@ impl<'a> DiffIk<'a> {
         }
         let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
         self.pose = pose;
-        (self.jt, self.jjt) = task_rows(&jacobian);
+        task_rows(&jacobian, &mut self.jt, &mut self.jjt);
         self.evaluate(target)
     }
 }
 
-/// The task rows of `jacobian` (position, then tilt about X and Y) and their `J·Jᵀ`, summed
-/// over the columns in order and mirrored: written out for the fixed sizes, as nalgebra's
-/// generic products were a tenth of a 1 kHz plan.
-fn task_rows(jacobian: &Matrix6<f64>) -> ([[f64; 6]; 5], [[f64; 5]; 5]) {
+/// The task rows of `jacobian` (position, then tilt about X and Y) into `jt`, and their
+/// `J·Jᵀ` into `jjt`, summed over the columns in order and mirrored: written out for the
+/// fixed sizes, in place, as nalgebra's generic products and the copies were a tenth of a
+/// 1 kHz plan.
+fn task_rows(jacobian: &Matrix6<f64>, jt: &mut [[f64; 6]; 5], jjt: &mut [[f64; 5]; 5]) {
     // Column-major storage: column j is `columns[j]`.
     let columns = &jacobian.data.0;
-    let jt: [[f64; 6]; 5] = std::array::from_fn(|i| std::array::from_fn(|j| columns[j][i]));
-    let mut jjt = [[0.0; 5]; 5];
+    for (i, row) in jt.iter_mut().enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = columns[j][i];
+        }
+    }
     for i in 0..5 {
         for k in 0..=i {
             let s = (0..6).fold(0.0, |s, j| s + jt[i][j] * jt[k][j]);
@@ -211,7 +216,6 @@ fn task_rows(jacobian: &Matrix6<f64>) -> ([[f64; 6]; 5], [[f64; 5]; 5]) {
             jjt[k][i] = s;
         }
     }
-    (jt, jjt)
 }
 
 /// The Cholesky factor `L` of a 5×5 symmetric positive-definite matrix (`A = L·Lᵀ`), written
@@ -280,7 +284,8 @@ mod tests {
         let mut uniform = crate::sweep(0x2545_f491_4f6c_dd1d);
         for _ in 0..100 {
             let jacobian = Matrix6::from_fn(|_, _| uniform() - 0.5);
-            let (jt, jjt) = task_rows(&jacobian);
+            let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
+            task_rows(&jacobian, &mut jt, &mut jjt);
             let theirs = jacobian.fixed_rows::<5>(0).into_owned();
             let gram = theirs * theirs.transpose();
             for i in 0..5 {

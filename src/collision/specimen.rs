@@ -299,7 +299,6 @@ impl Specimen {
         if top.1 - top.0 > RISE_TOLERANCE && run.dir.is_some() {
             return false;
         }
-        let len = v[0].hypot(v[1]);
         let old_side = run.side;
         let (dir, rot) = match run.dir {
             Some((u, rot)) => {
@@ -313,14 +312,16 @@ impl Specimen {
                 run.side = side;
                 (u, rot)
             }
-            None if len > LINE_TOLERANCE => {
-                let u = [v[0] / len, v[1] / len];
-                let line = (u, yaw_rotation(u));
-                run.dir = Some(line);
-                run.hi = len;
-                line
-            }
-            None => ([1.0, 0.0], Rotation::IDENTITY),
+            None => match v[0].hypot(v[1]) {
+                len if len > LINE_TOLERANCE => {
+                    let u = [v[0] / len, v[1] / len];
+                    let line = (u, yaw_rotation(u));
+                    run.dir = Some(line);
+                    run.hi = len;
+                    line
+                }
+                _ => ([1.0, 0.0], Rotation::IDENTITY),
+            },
         };
         let old_z = run.top;
         run.top = top;
