@@ -99,18 +99,27 @@ impl<'a> DiffIk<'a> {
     ) -> Result<DiffIk<'a>, IkStartError> {
         let mid = (arm.lower() + arm.upper()) * 0.5;
         let half = (arm.upper() - arm.lower()) * 0.5;
-        let margin = |q: &Joints| -> f64 {
+        // The smallest joint margin (a fraction of the half range), then their sum.
+        let margins = |q: &Joints| -> (f64, f64) {
             (0..6)
                 .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
-                .fold(f64::INFINITY, f64::min)
+                .fold((f64::INFINITY, 0.0), |(low, sum), m| (low.min(m), sum + m))
         };
-        let mut best: Option<(f64, Joints)> = None;
+        // Nozzle down, the spin turns J6 alone, so spins whose smallest margin is another
+        // joint's tie on it in exact arithmetic: rounding must not pick among them (a
+        // picometre's nudge of the target would swing J6 by a turn). Of tied spins the one
+        // with the larger sum, J6 nearest mid-range, wins.
+        const TIE: f64 = 1e-9;
+        let mut best: Option<((f64, f64), Joints)> = None;
         for k in 0..72 {
             let psi = -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0;
             if let Some(q) = arm.inverse(&nozzle_down(target, psi))[class.index()] {
-                let m = margin(&q);
-                if best.is_none_or(|(b, _)| m > b) {
-                    best = Some((m, q));
+                let (low, sum) = margins(&q);
+                let better = |&((b_low, b_sum), _): &((f64, f64), Joints)| {
+                    low > b_low + TIE || (low > b_low - TIE && sum > b_sum + TIE)
+                };
+                if best.as_ref().is_none_or(better) {
+                    best = Some(((low, sum), q));
                 }
             }
         }
@@ -277,6 +286,34 @@ mod tests {
 
     fn rows(a: &Matrix5<f64>) -> [[f64; 5]; 5] {
         std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]))
+    }
+
+    #[test]
+    fn the_start_does_not_hang_on_rounding() {
+        // Nozzle down, the spin about the nozzle turns J6 alone, so many spins tie on the
+        // smallest margin: a nudge of a picometre must not pick another.
+        let robot = crate::robot::Robot::builtin().unwrap();
+        let params = IkParams {
+            damping: 1e-6,
+            centring_rate: 0.0,
+            dt: 0.01,
+        };
+        let start = |p: Point3<f64>| {
+            DiffIk::start(&robot.arm, robot.ik_class, &p, params).map(|ik| *ik.joints())
+        };
+        let mut uniform = crate::sweep(0x9e37_79b9_7f4a_7c15);
+        let mut reached = 0;
+        for _ in 0..50 {
+            let p = Point3::new(0.2 * uniform(), 0.4 + 0.3 * uniform(), -0.1 * uniform());
+            let (Ok(q), Ok(nudged)) = (start(p), start(p + Vector3::repeat(1e-12))) else {
+                continue;
+            };
+            reached += 1;
+            assert!((q - nudged).amax() < 1e-9, "{p}: {q} vs {nudged}");
+            // And of the tied spins, the one that leaves J6 most room.
+            assert!(q[5].abs() <= std::f64::consts::PI / 72.0 + 1e-9, "{p}: {q}");
+        }
+        assert!(reached > 30, "{reached} of 50 reached");
     }
 
     #[test]
