@@ -14,9 +14,11 @@
 //! **Synchronisation.** Every ring point projects onto the contour at some arc length; the
 //! inverse of that projection, `F(s)`, is the ring position abeam of nozzle position `s`. It is
 //! monotone but has jumps at convex corners (the whole arc projects onto the corner) and flats
-//! at concave ones. The base follows `h(s)`, the box-filter average of `F` over `s ± window`:
-//! continuous, monotone, abeam of the nozzle on straight runs, and it spreads each corner's arc
-//! over `2·window` of nozzle travel so the base turns a corner at a bounded speed.
+//! at concave ones. The base follows `h(s)`, the average of `F` over `s ± window` under a
+//! triangular kernel (the box filter applied twice): C¹, monotone, abeam of the nozzle on
+//! straight runs, and it spreads each corner's arc over `2·window` of nozzle travel so the base
+//! turns a corner at a bounded speed and acceleration. `h` is a piecewise cubic, tabulated
+//! once per path (`Staircase::averaged`).
 
 use geo::algorithm::buffer::{Buffer, BufferStyle, LineCap, LineJoin};
 use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
@@ -131,18 +133,10 @@ impl Cursor {
     }
 }
 
-/// True if `table` is in ascending order (the cursors are only used on such tables).
-fn ascending(table: &[f64]) -> bool {
-    table.windows(2).all(|w| w[0] <= w[1])
-}
-
-/// A monotone staircase `F(s)` given by knots, and its averages under a triangular kernel.
-///
-/// The triangle is the box filter applied twice, so the average is C¹ even where `F` jumps:
-/// evaluated through the second integral `B = ∫∫F`, `avg(s) = (B(s+w) − 2B(s) + B(s−w)) / w²`.
-/// Beyond the knots `F` continues with slope `end_slope`.
+/// A monotone staircase `F(s)` given by knots in ascending `s`: linear between them, with a
+/// jump where two share an `s`. Beyond the knots `F` continues with slope `end_slope`.
 #[derive(Clone, Debug)]
-struct Filtered {
+struct Staircase {
     s: Vec<f64>,
     value: Vec<f64>,
     /// A = ∫ F from the first knot to each knot.
@@ -150,77 +144,143 @@ struct Filtered {
     /// B = ∫ A from the first knot to each knot.
     area2: Vec<f64>,
     end_slope: f64,
-    /// One cursor for each of the three points a kernel average reads; `None` if the knots
-    /// are not in ascending order.
-    cursors: Option<[Cursor; 3]>,
 }
 
-impl Filtered {
-    fn new(knots: &[(f64, f64)], end_slope: f64) -> Filtered {
+/// The cubic that `B = ∫∫F` is on one stretch: `B(origin + d) = b + d·(a + d·(f/2 + d·m/6))`.
+struct Local {
+    origin: f64,
+    b: f64,
+    a: f64,
+    f: f64,
+    m: f64,
+}
+
+impl Local {
+    /// The same cubic about `x`: `[B, B′, B″/2, B‴/6]` there.
+    fn taylor(&self, x: f64) -> [f64; 4] {
+        let (d, m) = (x - self.origin, self.m);
+        [
+            self.b + d * (self.a + d * (0.5 * self.f + d * m / 6.0)),
+            self.a + d * (self.f + 0.5 * d * m),
+            0.5 * (self.f + d * m),
+            m / 6.0,
+        ]
+    }
+}
+
+impl Staircase {
+    fn new(knots: &[(f64, f64)], end_slope: f64) -> Staircase {
+        // Where laps meet, rounding can put a knot a few ulps before the one ahead of it.
+        let s: Vec<f64> = knots
+            .iter()
+            .scan(f64::NEG_INFINITY, |last, k| {
+                *last = k.0.max(*last);
+                Some(*last)
+            })
+            .collect();
+        let value: Vec<f64> = knots.iter().map(|k| k.1).collect();
         let mut area = Vec::with_capacity(knots.len());
         let mut area2 = Vec::with_capacity(knots.len());
         let (mut a, mut b) = (0.0, 0.0);
         area.push(a);
         area2.push(b);
-        for w in knots.windows(2) {
-            let dx = w[1].0 - w[0].0;
-            let slope = if dx > 0.0 {
-                (w[1].1 - w[0].1) / dx
-            } else {
-                0.0
-            };
-            b += dx * (a + dx * (0.5 * w[0].1 + dx * slope / 6.0));
-            a += 0.5 * dx * (w[0].1 + w[1].1);
+        for i in 1..s.len() {
+            let (dx, f0, f1) = (s[i] - s[i - 1], value[i - 1], value[i]);
+            let slope = if dx > 0.0 { (f1 - f0) / dx } else { 0.0 };
+            b += dx * (a + dx * (0.5 * f0 + dx * slope / 6.0));
+            a += 0.5 * dx * (f0 + f1);
             area.push(a);
             area2.push(b);
         }
-        let s: Vec<f64> = knots.iter().map(|k| k.0).collect();
-        Filtered {
-            cursors: ascending(&s).then(Default::default),
+        Staircase {
             s,
-            value: knots.iter().map(|k| k.1).collect(),
+            value,
             area,
             area2,
             end_slope,
         }
     }
 
-    /// `B(x)`, continued beyond the knots; `k` names the cursor to search with.
-    fn second_integral(&self, x: f64, k: usize) -> f64 {
+    /// The cubic of `B` on the stretch that holds `x`, continued beyond the knots; `cursor`
+    /// for the search.
+    fn local(&self, x: f64, cursor: &Cursor) -> Local {
         let n = self.s.len();
-        let (lo, hi) = (self.s[0], self.s[n - 1]);
-        let (at, beyond) = if x < lo {
-            (lo, x - lo)
-        } else if x > hi {
-            (hi, x - hi)
-        } else {
-            (x, 0.0)
+        // Beyond an end F continues from the end knot's value, past any jump there.
+        let end = |k: usize| Local {
+            origin: self.s[k],
+            b: self.area2[k],
+            a: self.area[k],
+            f: self.value[k],
+            m: self.end_slope,
         };
-        let p = match &self.cursors {
-            Some(c) => c[k].upper(&self.s, at),
-            None => self.s.partition_point(|&k| k <= at),
-        };
-        let i = p.clamp(1, n - 1) - 1;
+        if x < self.s[0] {
+            return end(0);
+        }
+        if x > self.s[n - 1] {
+            return end(n - 1);
+        }
+        let i = cursor.upper(&self.s, x).clamp(1, n - 1) - 1;
         let ds = self.s[i + 1] - self.s[i];
-        let dx = at - self.s[i];
         let f0 = self.value[i];
-        let slope = if ds > 0.0 {
-            (self.value[i + 1] - f0) / ds
-        } else {
-            0.0
-        };
-        let a = self.area[i] + dx * (f0 + 0.5 * slope * dx);
-        let b = self.area2[i] + dx * (self.area[i] + dx * (0.5 * f0 + dx * slope / 6.0));
-        let f = f0 + slope * dx;
-        let m = self.end_slope;
-        b + beyond * (a + beyond * (0.5 * f + beyond * m / 6.0))
+        Local {
+            origin: self.s[i],
+            b: self.area2[i],
+            a: self.area[i],
+            f: f0,
+            m: if ds > 0.0 {
+                (self.value[i + 1] - f0) / ds
+            } else {
+                0.0
+            },
+        }
     }
 
-    /// The triangular-kernel average of F at `s`, half-width `w`.
-    fn at(&self, s: f64, w: f64) -> f64 {
-        (self.second_integral(s + w, 0) - 2.0 * self.second_integral(s, 1)
-            + self.second_integral(s - w, 2))
-            / (w * w)
+    /// The average of F under a triangular kernel of half-width `w`.
+    ///
+    /// The triangle is the box filter applied twice, so the average is C¹ even where `F`
+    /// jumps: `avg(s) = (B(s+w) − 2B(s) + B(s−w)) / w²`. That is one cubic between
+    /// consecutive knots shifted by −w, 0 and +w, tabulated here once: a sample then costs a
+    /// search and a cubic, not three second integrals (a twentieth of a 1 kHz plan).
+    fn averaged(&self, w: f64) -> Averaged {
+        // Three ascending runs, which the sort merges.
+        let mut breaks: Vec<f64> = [-w, 0.0, w]
+            .iter()
+            .flat_map(|d| self.s.iter().map(move |s| s + d))
+            .collect();
+        breaks.sort_by(f64::total_cmp);
+        breaks.dedup();
+        // The three points each piece reads move forward together: a cursor each.
+        let cursors: [Cursor; 3] = Default::default();
+        let n = breaks.len();
+        // Piece k holds [breaks[k − 1], breaks[k]); piece 0 all before the first break and
+        // piece n all from the last. Each is taken about its start, from a point inside it.
+        let pieces = (0..=n)
+            .map(|k| {
+                let origin = breaks[k.saturating_sub(1)];
+                let inside = match k {
+                    0 => origin - 1.0,
+                    k if k == n => origin + 1.0,
+                    _ => 0.5 * (origin + breaks[k]),
+                };
+                let term = |d: f64, c: &Cursor| self.local(inside + d, c).taylor(origin + d);
+                let (ahead, here, behind) = (
+                    term(w, &cursors[0]),
+                    term(0.0, &cursors[1]),
+                    term(-w, &cursors[2]),
+                );
+                Piece {
+                    origin,
+                    cubic: std::array::from_fn(|j| {
+                        (ahead[j] - 2.0 * here[j] + behind[j]) / (w * w)
+                    }),
+                }
+            })
+            .collect();
+        Averaged {
+            breaks,
+            pieces,
+            cursor: Cursor::default(),
+        }
     }
 
     /// The largest rise of F over any stretch of `span` or less: the size of its jumps.
@@ -237,6 +297,33 @@ impl Filtered {
     }
 }
 
+/// One cubic of an [`Averaged`]: `cubic[0] + u·(cubic[1] + u·(cubic[2] + u·cubic[3]))` at
+/// `origin + u`.
+#[derive(Clone, Copy, Debug)]
+struct Piece {
+    origin: f64,
+    cubic: [f64; 4],
+}
+
+/// A [`Staircase`]'s triangular-kernel average, as a piecewise cubic (see
+/// [`Staircase::averaged`]).
+#[derive(Clone, Debug)]
+struct Averaged {
+    /// Ascending, without repeats.
+    breaks: Vec<f64>,
+    /// One more than `breaks`: before the first, between each two, after the last.
+    pieces: Vec<Piece>,
+    cursor: Cursor,
+}
+
+impl Averaged {
+    fn at(&self, s: f64) -> f64 {
+        let p = &self.pieces[self.cursor.upper(&self.breaks, s)];
+        let (u, c) = (s - p.origin, &p.cubic);
+        c[0] + u * (c[1] + u * (c[2] + u * c[3]))
+    }
+}
+
 /// The base centre path and its synchronisation with the nozzle.
 #[derive(Clone, Debug)]
 pub struct BasePath {
@@ -249,9 +336,13 @@ pub struct BasePath {
     cursor: Cursor,
     closed: bool,
     /// Ring position abeam of each nozzle position, F(s).
-    sigma: Filtered,
+    sigma: Staircase,
     /// Base heading abeam of each nozzle position, Θ(s).
-    heading: Filtered,
+    heading: Staircase,
+    /// What the base follows: F and Θ averaged over `params.window` and
+    /// `params.heading_window`.
+    smooth_sigma: Averaged,
+    smooth_heading: Averaged,
     /// Ring (or side path) length.
     length: f64,
     contour_length: f64,
@@ -334,13 +425,17 @@ impl BasePath {
             let cum: Vec<f64> = cumulative(&points).iter().map(|c| c - EXTENSION).collect();
             (cum, false)
         };
+        let sigma = Staircase::new(&sk, if contour.closed { 0.0 } else { 1.0 });
+        let heading = Staircase::new(&hk, 0.0);
         Ok(BasePath {
             points,
             cursor: Cursor::default(),
             cum,
             closed,
-            sigma: Filtered::new(&sk, if contour.closed { 0.0 } else { 1.0 }),
-            heading: Filtered::new(&hk, 0.0),
+            smooth_sigma: sigma.averaged(params.window),
+            smooth_heading: heading.averaged(params.heading_window),
+            sigma,
+            heading,
             length,
             contour_length: p,
             caller_length: p,
@@ -362,8 +457,14 @@ impl BasePath {
 
     /// The same path with other kernel half-widths.
     pub fn with_windows(mut self, window: f64, heading_window: f64) -> BasePath {
-        self.params.window = window;
-        self.params.heading_window = heading_window;
+        if window != self.params.window {
+            self.params.window = window;
+            self.smooth_sigma = self.sigma.averaged(window);
+        }
+        if heading_window != self.params.heading_window {
+            self.params.heading_window = heading_window;
+            self.smooth_heading = self.heading.averaged(heading_window);
+        }
         self
     }
 
@@ -389,7 +490,7 @@ impl BasePath {
 
     /// Ring arc length of the base while the nozzle is at contour position `s`.
     pub fn sigma_at(&self, s: f64) -> f64 {
-        self.sigma.at(s, self.params.window)
+        self.smooth_sigma.at(s)
     }
 
     /// The base pose while the nozzle prints contour position `s` on lap `lap`.
@@ -407,7 +508,7 @@ impl BasePath {
             (s, self.sigma_at(s), 0.0)
         };
         let p = spline(&self.points, &self.cum, sigma, self.closed, &self.cursor);
-        let theta = self.heading.at(s, self.params.heading_window) + turns * std::f64::consts::TAU;
+        let theta = self.smooth_heading.at(s) + turns * std::f64::consts::TAU;
         BasePose {
             x: p.x,
             y: p.y,
@@ -427,7 +528,7 @@ pub struct Ring {
     cursor: Cursor,
     /// Unwrapped tangent heading over three laps (from −1 to 2), averaged over
     /// ±[`TRAVEL_HEADING_WINDOW`] so that travel moves turn into the ring's corners gradually.
-    heading: Filtered,
+    heading: Averaged,
     /// Whether the offset polygon turns one way only: then no fillet changes it.
     convex: bool,
 }
@@ -461,7 +562,7 @@ impl Ring {
             points,
             cursor: Cursor::default(),
             cum,
-            heading: Filtered::new(&knots, 0.0),
+            heading: Staircase::new(&knots, 0.0).averaged(TRAVEL_HEADING_WINDOW),
             convex,
         })
     }
@@ -527,7 +628,7 @@ impl Ring {
     fn heading(&self, sigma: f64) -> f64 {
         let len = self.length();
         let laps = (sigma / len).floor();
-        self.heading.at(sigma - laps * len, TRAVEL_HEADING_WINDOW) + laps * std::f64::consts::TAU
+        self.heading.at(sigma - laps * len) + laps * std::f64::consts::TAU
     }
 
     /// The move from pose `a` to pose `b` the short way round the ring.
@@ -1018,6 +1119,75 @@ mod tests {
         heading_window: 0.25,
         lead: 0.0,
     };
+
+    #[test]
+    fn the_tabulated_average_is_the_kernel_integral() {
+        // Slopes, a flat, two jumps (one at the end) and a slope beyond the knots.
+        let knots = [
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (1.0, 3.0),
+            (1.7, 3.0),
+            (2.5, 6.0),
+            (2.5, 6.2),
+            (4.0, 7.0),
+            (4.0, 8.0),
+        ];
+        let end_slope = 0.7;
+        // F itself on a stretch free of knots, from the knot interval holding `mid`.
+        let f = |x: f64, mid: f64| -> f64 {
+            let n = knots.len();
+            if mid < knots[0].0 {
+                return knots[0].1 + end_slope * (x - knots[0].0);
+            }
+            if mid >= knots[n - 1].0 {
+                return knots[n - 1].1 + end_slope * (x - knots[n - 1].0);
+            }
+            let i = (0..n - 1)
+                .find(|&i| knots[i].0 <= mid && mid < knots[i + 1].0)
+                .unwrap();
+            let (a, b) = (knots[i], knots[i + 1]);
+            a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
+        };
+        // ∫ F(s + t)·(w − |t|)/w² dt over |t| ≤ w, by Simpson's rule between the knots and
+        // the kernel's corners, where the integrand is a quadratic: exact.
+        let average = |s: f64, w: f64| -> f64 {
+            let mut cuts: Vec<f64> = knots.iter().map(|k| k.0 - s).collect();
+            cuts.extend([-w, 0.0, w]);
+            cuts.retain(|t| t.abs() <= w);
+            cuts.sort_by(f64::total_cmp);
+            let g = |t: f64, mid: f64| f(s + t, s + mid) * (w - t.abs()) / (w * w);
+            cuts.windows(2)
+                .filter(|c| c[1] > c[0])
+                .map(|c| {
+                    let m = 0.5 * (c[0] + c[1]);
+                    (c[1] - c[0]) / 6.0 * (g(c[0], m) + 4.0 * g(m, m) + g(c[1], m))
+                })
+                .sum()
+        };
+        let staircase = Staircase::new(&knots, end_slope);
+        // The tolerance is the rounding of B(s + w) − 2B(s) + B(s − w) over w², B ≈ 30.
+        for w in [0.05, 0.3, 0.8] {
+            let avg = staircase.averaged(w);
+            let mut s = -2.0;
+            while s < 6.0 {
+                let (ours, theirs) = (avg.at(s), average(s, w));
+                assert!(
+                    (ours - theirs).abs() < 1e-10,
+                    "w {w} s {s}: {ours} vs {theirs}"
+                );
+                s += 0.0137;
+            }
+            // Exactly on the breaks too.
+            for &b in &avg.breaks {
+                let (ours, theirs) = (avg.at(b), average(b, w));
+                assert!(
+                    (ours - theirs).abs() < 1e-10,
+                    "w {w} at {b}: {ours} vs {theirs}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn ring_around_a_rectangle_is_offset_and_rounded() {
