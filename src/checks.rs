@@ -234,11 +234,41 @@ impl Clearance2d {
     /// Gap between the footprint at `pose` and the bead's edge (negative: overlap), and the
     /// wall point nearest to the base.
     pub fn clearance(&self, pose: &BasePose) -> (f64, Point2<f64>) {
-        let (s, c) = pose.theta.sin_cos();
-        let to_base = |p: &[f64; 2]| {
-            let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
-            [c * dx + s * dy, -s * dx + c * dy]
-        };
+        let (d, wall) = self.nearest_wall(pose);
+        (d - self.bead_half_width, wall)
+    }
+
+    /// [`Clearance2d::clearance`] from the walls near the base's last search, while they
+    /// certainly hold the nearest; else it searches again and keeps the walls near the base.
+    /// The same gap, without a tree search at nearly every sample of a long straight run.
+    pub fn clearance_near(&self, pose: &BasePose, near: &mut NearWalls) -> (f64, Point2<f64>) {
+        let moved = pose.distance_to(&near.centre);
+        let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
+        let frame = Footprint::at(pose);
+        for line in &near.lines {
+            self.consider(&frame, line, &mut best);
+        }
+        // A wall not in the list is more than `reach − moved` from the base centre, so more
+        // than that less the circumradius from the footprint. (False for a NaN pose.)
+        let certain = near.reach - moved - self.circumradius > best.0;
+        if !certain {
+            best = self.nearest_wall(pose);
+            let reach = best.0 + self.circumradius + 2.0 * NEAR_SLACK;
+            *near = NearWalls {
+                centre: *pose,
+                reach,
+                lines: (self.tree)
+                    .locate_within_distance([pose.x, pose.y], reach * reach)
+                    .copied()
+                    .collect(),
+            };
+        }
+        (best.0 - self.bead_half_width, best.1)
+    }
+
+    /// The distance from the footprint to the nearest wall's centreline, and the point on it.
+    fn nearest_wall(&self, pose: &BasePose) -> (f64, Point2<f64>) {
+        let frame = Footprint::at(pose);
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
         for (line, d2) in self
             .tree
@@ -247,17 +277,66 @@ impl Clearance2d {
             if d2.sqrt() - self.circumradius > best.0 {
                 break;
             }
-            let (a, b) = (to_base(&line.from), to_base(&line.to));
-            let (d, f) = segment_box_distance(a, b, self.half);
-            if d < best.0 {
-                let p = Point2::new(
-                    line.from[0] + f * (line.to[0] - line.from[0]),
-                    line.from[1] + f * (line.to[1] - line.from[1]),
-                );
-                best = (d, p);
-            }
+            self.consider(&frame, line, &mut best);
         }
-        (best.0 - self.bead_half_width, best.1)
+        best
+    }
+
+    /// Keeps `line` in `best` if it is nearer the footprint than what `best` holds.
+    #[inline]
+    fn consider(&self, frame: &Footprint, line: &Line<[f64; 2]>, best: &mut (f64, Point2<f64>)) {
+        let (a, b) = (frame.local(&line.from), frame.local(&line.to));
+        let (d, f) = segment_box_distance(a, b, self.half);
+        if d < best.0 {
+            let p = Point2::new(
+                line.from[0] + f * (line.to[0] - line.from[0]),
+                line.from[1] + f * (line.to[1] - line.from[1]),
+            );
+            *best = (d, p);
+        }
+    }
+}
+
+/// How much further than the nearest wall (and the footprint's circumradius) the list of
+/// [`NearWalls`] reaches, m: the base centre may move up to twice this far before the next
+/// search (most of a second at print speed), and the list stays a few segments long.
+const NEAR_SLACK: f64 = 0.05;
+
+/// The walls within `reach` of `centre`, kept between samples by
+/// [`Clearance2d::clearance_near`]. The default is empty, so the first call searches.
+#[derive(Clone, Debug, Default)]
+pub struct NearWalls {
+    centre: BasePose,
+    reach: f64,
+    lines: Vec<Line<[f64; 2]>>,
+}
+
+/// A base pose's frame in the plane: world points to the footprint's axes.
+struct Footprint {
+    x: f64,
+    y: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Footprint {
+    fn at(pose: &BasePose) -> Footprint {
+        let (sin, cos) = pose.theta.sin_cos();
+        Footprint {
+            x: pose.x,
+            y: pose.y,
+            sin,
+            cos,
+        }
+    }
+
+    #[inline]
+    fn local(&self, p: &[f64; 2]) -> [f64; 2] {
+        let (dx, dy) = (p[0] - self.x, p[1] - self.y);
+        [
+            self.cos * dx + self.sin * dy,
+            -self.sin * dx + self.cos * dy,
+        ]
     }
 }
 
@@ -287,10 +366,11 @@ fn segment_box_distance(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> (f64, f64) {
     if inside && t0 <= t1 {
         return (0.0, t0);
     }
+    // Squared distances until the nearest is known: one square root, not six.
     let point_box = |p: [f64; 2]| {
         let dx = (p[0].abs() - h[0]).max(0.0);
         let dy = (p[1].abs() - h[1]).max(0.0);
-        dx.hypot(dy)
+        dx * dx + dy * dy
     };
     let mut best = (point_box(a), 0.0);
     let db = point_box(b);
@@ -302,13 +382,14 @@ fn segment_box_distance(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> (f64, f64) {
         for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
             let c = [sx * h[0], sy * h[1]];
             let f = (((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
-            let dist = (a[0] + f * d[0] - c[0]).hypot(a[1] + f * d[1] - c[1]);
-            if dist < best.0 {
-                best = (dist, f);
+            let (ex, ey) = (a[0] + f * d[0] - c[0], a[1] + f * d[1] - c[1]);
+            let dist2 = ex * ex + ey * ey;
+            if dist2 < best.0 {
+                best = (dist2, f);
             }
         }
     }
-    best
+    (best.0.sqrt(), best.1)
 }
 
 /// Checks samples one by one and keeps the worst margins.
@@ -323,6 +404,7 @@ pub struct Checker<'a> {
     /// A lower bound on the current base clearance, and the pose it was last updated at.
     gap_bound: f64,
     last_pose: Option<BasePose>,
+    near_walls: NearWalls,
 }
 
 /// Rate limits beyond the URDF's positions and velocities.
@@ -372,6 +454,7 @@ impl<'a> Checker<'a> {
             margins: Margins::default(),
             gap_bound: f64::NEG_INFINITY,
             last_pose: None,
+            near_walls: NearWalls::default(),
         }
     }
 
@@ -585,8 +668,7 @@ impl<'a> Checker<'a> {
         // further per sample than the centre's step plus the heading step times the
         // footprint's circumradius.
         let moved = self.last_pose.map_or(f64::INFINITY, |p: BasePose| {
-            (s.base.x - p.x).hypot(s.base.y - p.y)
-                + (s.base.theta - p.theta).abs() * self.clearance.circumradius
+            s.base.distance_to(&p) + (s.base.theta - p.theta).abs() * self.clearance.circumradius
         });
         self.last_pose = Some(s.base);
         self.gap_bound -= moved;
@@ -598,7 +680,7 @@ impl<'a> Checker<'a> {
         if self.gap_bound > smallest && self.gap_bound > self.thresholds.min_base_clearance {
             return Ok(());
         }
-        let (gap, wall) = self.clearance.clearance(&s.base);
+        let (gap, wall) = (self.clearance).clearance_near(&s.base, &mut self.near_walls);
         self.gap_bound = gap;
         keep(&mut self.margins.base_clearance, gap, || at(None), true);
         if gap < self.thresholds.min_base_clearance {
@@ -699,5 +781,64 @@ mod tests {
             theta: 0.0,
         });
         assert!((gap - (1.0 - 0.3965 - 0.01)).abs() < 1e-12, "{gap}");
+    }
+
+    #[test]
+    fn the_near_walls_give_the_full_searchs_gap() {
+        // A wavy closed wall of many segments, and a base wandering along and across it,
+        // turning, sometimes jumping.
+        let points = (0..400)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 400.0;
+                let r = 1.5 + 0.2 * (7.0 * a).sin();
+                Point2::new(r * a.cos(), 0.6 * r * a.sin())
+            })
+            .collect();
+        let c = Clearance2d::new(
+            &[Contour {
+                points,
+                closed: true,
+            }],
+            0.02,
+            0.96,
+            0.793,
+        );
+        let mut uniform = crate::sweep(0x51_7cc1_b727_220a);
+        let mut near = NearWalls::default();
+        let (mut searches, mut centre) = (0, None);
+        let mut pose = BasePose {
+            x: 2.2,
+            y: 0.0,
+            theta: 0.3,
+        };
+        for i in 0..20_000 {
+            let a = i as f64 * 1e-3;
+            pose = if i % 5000 == 4999 {
+                BasePose {
+                    x: 3.0 * uniform() - 1.5,
+                    y: 2.0 * uniform() - 1.0,
+                    theta: 6.0 * uniform(),
+                }
+            } else {
+                BasePose {
+                    x: pose.x - 0.002 * a.sin() + 1e-3 * (uniform() - 0.5),
+                    y: pose.y + 0.002 * a.cos() + 1e-3 * (uniform() - 0.5),
+                    theta: pose.theta + 0.004 * (uniform() - 0.3),
+                }
+            };
+            let (full, wall) = c.clearance(&pose);
+            let (gap, at) = c.clearance_near(&pose, &mut near);
+            assert_eq!(gap, full, "sample {i} at {pose:?}");
+            // Overlapping, every wall point inside the footprint is as near as any.
+            if full > -0.01 {
+                assert!((at - wall).norm() < 1e-9, "sample {i}: {at} vs {wall}");
+            }
+            if centre != Some(near.centre) {
+                searches += 1;
+                centre = Some(near.centre);
+            }
+        }
+        // The lists are kept for many samples, or the test shows nothing.
+        assert!(searches < 2_000, "{searches} searches");
     }
 }

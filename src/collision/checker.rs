@@ -79,8 +79,7 @@ impl Config {
 /// from `a` to `b`, from the chain lengths alone: base translation, plus each joint step times
 /// the body's reach from that joint's axis in any configuration.
 pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
-    let mut m = (b.base.x - a.base.x).hypot(b.base.y - a.base.y)
-        + (b.base.theta - a.base.theta).abs() * body.reach[0];
+    let mut m = a.base.distance_to(&b.base) + (b.base.theta - a.base.theta).abs() * body.reach[0];
     for j in 0..6 {
         m += (b.arm[j] - a.arm[j]).abs() * body.reach[1 + j];
     }
@@ -108,7 +107,7 @@ impl Steps {
     fn between(a: &Config, b: &Config) -> Steps {
         let dth = b.base.theta - a.base.theta;
         Steps {
-            xy: (b.base.x - a.base.x).hypot(b.base.y - a.base.y),
+            xy: a.base.distance_to(&b.base),
             yaw: dth.abs(),
             yaw_j1: (dth + (b.arm[0] - a.arm[0])).abs(),
             arm: std::array::from_fn(|j| (b.arm[j] - a.arm[j]).abs()),

@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 ///
 /// `theta` is not wrapped: it accumulates over closed-contour laps, so that the base heading
 /// stays continuous along a print.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BasePose {
     /// World x of the base centre (m).
     pub x: f64,
@@ -15,6 +15,16 @@ pub struct BasePose {
     pub y: f64,
     /// Heading about world Z (rad), accumulated.
     pub theta: f64,
+}
+
+impl BasePose {
+    /// Distance between the base centres, m. A plain square root: `hypot`'s guard against
+    /// overflow costs several times more, and every sample takes a few of these.
+    #[inline]
+    pub fn distance_to(&self, other: &BasePose) -> f64 {
+        let (dx, dy) = (other.x - self.x, other.y - self.y);
+        (dx * dx + dy * dy).sqrt()
+    }
 }
 
 /// The transform world → `base_link` for a base pose; `link_height` is the height of
