@@ -1,8 +1,8 @@
 //! The [`Arm`] type: the six-joint chain from `base_link` to `nozzle_tip`, and its construction.
 
 use super::Joints;
-use super::opw::OpwParams;
-use nalgebra::{Isometry3, Unit, UnitQuaternion, Vector3};
+use super::opw::{Forearm, OpwParams};
+use nalgebra::{Isometry3, Quaternion, Unit, UnitQuaternion, Vector3};
 
 /// Everything needed to build an [`Arm`], as read from a URDF (fixed joints already folded).
 #[derive(Clone, Debug)]
@@ -44,6 +44,9 @@ pub struct Arm {
     pub(super) upper: Joints,
     pub(super) max_velocity: Joints,
     pub(super) opw: OpwParams,
+    pub(super) forearm: Forearm,
+    /// Each joint's origin rotation `O` and `O·(0, axis)`, for [`Arm::origin_and_turn`].
+    turns: [(Quaternion<f64>, Quaternion<f64>); 6],
 }
 
 /// The worst disagreement found by [`Arm::check_opw`] between the OPW model and the chain.
@@ -72,6 +75,11 @@ impl Arm {
             upper: spec.upper,
             max_velocity: spec.max_velocity,
             opw: spec.opw,
+            forearm: spec.opw.forearm(),
+            turns: std::array::from_fn(|i| {
+                let o = *spec.origins[i].rotation.quaternion();
+                (o, o * Quaternion::from_imag(spec.axes[i].into_inner()))
+            }),
         }
     }
 
@@ -143,9 +151,13 @@ impl Arm {
         &self.opw
     }
 
-    /// The rotation of joint `i` by angle `a` about its axis.
+    /// Joint `i`'s origin rotation followed by its turn by `a` about its axis:
+    /// `O·(cos(a/2) + sin(a/2)·axis) = cos(a/2)·O + sin(a/2)·(O·axis)`, with `O·axis` kept
+    /// from the start, so a joint's step takes one quaternion product, not two.
     #[inline]
-    pub(super) fn joint_quaternion(&self, i: usize, a: f64) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(&self.axes[i], a)
+    pub(super) fn origin_and_turn(&self, i: usize, a: f64) -> UnitQuaternion<f64> {
+        let (s, c) = (0.5 * a).sin_cos();
+        let (o, o_axis) = &self.turns[i];
+        UnitQuaternion::new_unchecked(o * c + o_axis * s)
     }
 }

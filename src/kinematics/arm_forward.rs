@@ -18,14 +18,15 @@ impl Arm {
     }
 
     /// `t` times joint `i`'s origin and its rotation by `a`: `t * origin * rotation` with the
-    /// rotation's zero translation left out, the same numbers with one quaternion-vector
-    /// product fewer (a tenth of a plan at 1 kHz).
+    /// rotation's zero translation left out, and the origin's rotation and the joint's turn
+    /// in one ([`Arm::origin_and_turn`]): the same numbers but for rounding, with a
+    /// quaternion-vector and a quaternion product fewer.
     #[inline]
     fn joint_step(&self, t: &Isometry3<f64>, i: usize, a: f64) -> Isometry3<f64> {
         let o = &self.origins[i];
         Isometry3::from_parts(
             (t.translation.vector + t.rotation * o.translation.vector).into(),
-            t.rotation * o.rotation * self.joint_quaternion(i, a),
+            t.rotation * self.origin_and_turn(i, a),
         )
     }
 
@@ -82,5 +83,64 @@ impl Arm {
         let flange = self.joint_frames(q)[5];
         let z = flange.rotation * nalgebra::Vector3::z();
         Point3::from(flange.translation.vector - z * self.opw.c4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{ArmSpec, OpwParams};
+    use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+
+    #[test]
+    fn rotated_origins_compose_as_the_urdf_says() {
+        // The project's URDF has no rotated origins; a chain of random ones checks the
+        // folded step against `frame · origin · rotation about the axis`, composed plainly.
+        let mut uniform = crate::sweep(0x2f6b_1a3c_9d4e_8075);
+        let mut unit = || Unit::new_normalize(Vector3::from_fn(|_, _| uniform() - 0.5));
+        let mut pose = || {
+            let (offset, axis) = (unit(), unit());
+            Isometry3::from_parts(
+                Translation3::from(offset.into_inner() * 0.3),
+                UnitQuaternion::from_axis_angle(&axis, 2.0),
+            )
+        };
+        let (mount, origins, tool) = (pose(), std::array::from_fn(|_| pose()), pose());
+        let mut uniform = crate::sweep(0x1b87_3593_0bad_5eed);
+        let axes =
+            std::array::from_fn(|_| Unit::new_normalize(Vector3::from_fn(|_, _| uniform() - 0.5)));
+        let spec = ArmSpec {
+            mount,
+            origins,
+            axes,
+            tool,
+            lower: [-3.0; 6].into(),
+            upper: [3.0; 6].into(),
+            max_velocity: [1.0; 6].into(),
+            opw: OpwParams {
+                a1: 0.0,
+                a2: 0.0,
+                b: 0.0,
+                c1: 0.0,
+                c2: 0.0,
+                c3: 0.0,
+                c4: 0.0,
+            },
+        };
+        let arm = Arm::new(spec.clone());
+        let mut uniform = crate::sweep(7);
+        for _ in 0..100 {
+            let q: Joints = Joints::from_fn(|_, _| 6.0 * uniform() - 3.0);
+            let mut t = spec.mount;
+            let frames = arm.link_frames(&q);
+            for i in 0..6 {
+                t = t * spec.origins[i] * UnitQuaternion::from_axis_angle(&spec.axes[i], q[i]);
+                let d = frames[1 + i].translation.vector - t.translation.vector;
+                let r = frames[1 + i].rotation.angle_to(&t.rotation);
+                assert!(d.norm() < 1e-14 && r < 1e-14, "joint {i}: {d} {r}");
+            }
+            let tip = t * spec.tool;
+            assert!((frames[7].translation.vector - tip.translation.vector).norm() < 1e-14);
+        }
     }
 }

@@ -83,10 +83,9 @@ impl Arm {
     }
 
     fn posture(&self, q: &Joints) -> Posture {
-        let psi3 = self.opw.psi3();
         Posture {
-            reach: self.opw.shoulder_reach(q[1], q[2], psi3),
-            bend: wrap_pi(q[2] + psi3),
+            reach: self.opw.shoulder_reach(q[1], q[2], &self.forearm),
+            bend: wrap_pi(q[2] + self.forearm.psi3),
             q5: wrap_pi(q[4]),
         }
     }

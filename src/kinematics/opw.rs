@@ -80,6 +80,17 @@ fn acos_checked(x: f64) -> Option<f64> {
     }
 }
 
+/// The forearm line, J3 → wrist centre: its angle [`OpwParams::psi3`] from the forearm's z
+/// axis, and its length. Constants of the arm, kept so the per-sample class check takes no
+/// `atan2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Forearm {
+    /// [`OpwParams::psi3`], rad.
+    pub psi3: f64,
+    /// `hypot(a2, c3)`, m.
+    pub length: f64,
+}
+
 impl OpwParams {
     /// `atan2(a2, c3)`: the angle between the forearm line (J3 → wrist centre) and the
     /// forearm's own z axis. The elbow is stretched when `q3 = −psi3`.
@@ -88,13 +99,19 @@ impl OpwParams {
         self.a2.atan2(self.c3)
     }
 
+    /// The forearm line's angle and length, for [`OpwParams::shoulder_reach`].
+    pub fn forearm(&self) -> Forearm {
+        Forearm {
+            psi3: self.psi3(),
+            length: self.a2.hypot(self.c3),
+        }
+    }
+
     /// Signed horizontal coordinate of the wrist centre along the J1 frame's x axis:
     /// positive in the shoulder-front class, zero on the shoulder singularity (for b = 0).
-    /// `psi3` is [`OpwParams::psi3`], which the caller usually needs too.
     #[inline]
-    pub fn shoulder_reach(&self, q2: f64, q3: f64, psi3: f64) -> f64 {
-        let k = self.a2.hypot(self.c3);
-        self.a1 + self.c2 * q2.sin() + k * (q2 + q3 + psi3).sin()
+    pub fn shoulder_reach(&self, q2: f64, q3: f64, forearm: &Forearm) -> f64 {
+        self.a1 + self.c2 * q2.sin() + forearm.length * (q2 + q3 + forearm.psi3).sin()
     }
 
     /// Closed-form forward kinematics: the flange pose in the OPW base frame.
