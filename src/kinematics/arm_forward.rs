@@ -106,9 +106,8 @@ mod tests {
             )
         };
         let (mount, origins, tool) = (pose(), std::array::from_fn(|_| pose()), pose());
-        let mut uniform = crate::sweep(0x1b87_3593_0bad_5eed);
-        let axes =
-            std::array::from_fn(|_| Unit::new_normalize(Vector3::from_fn(|_, _| uniform() - 0.5)));
+        // The axes: each origin's rotated x axis, as random as the origins.
+        let axes = origins.map(|o: Isometry3<f64>| Unit::new_normalize(o.rotation * Vector3::x()));
         let spec = ArmSpec {
             mount,
             origins,
