@@ -13,7 +13,8 @@
 //! forearm roll away from their limits over a whole print.
 //!
 //! The start configuration comes from closed-form OPW IK in the requested class, choosing the
-//! spin that leaves the largest joint-limit margin.
+//! spin that leaves the largest joint-limit margin; spins that tie on it (within 1e-9) are
+//! told apart by the sum of the margins, not by rounding.
 
 use nalgebra::{Isometry3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
 use thiserror::Error;
