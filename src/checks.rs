@@ -321,7 +321,7 @@ struct Footprint {
 
 impl Footprint {
     fn at(pose: &BasePose) -> Footprint {
-        let (sin, cos) = pose.theta.sin_cos();
+        let (sin, cos) = crate::trig::sin_cos(pose.theta);
         Footprint {
             x: pose.x,
             y: pose.y,
@@ -528,7 +528,7 @@ impl<'a> Checker<'a> {
             );
         }
         // Base velocity, in the base frame as the Ridgeback limits it.
-        let heading = s.base.theta.sin_cos();
+        let heading = crate::trig::sin_cos(s.base.theta);
         let local = to_base_frame(&s.base_vel, heading);
         let (bv, frac) = worst_axis(&local, &self.limits.base_velocity);
         keep(

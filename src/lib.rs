@@ -37,6 +37,7 @@ pub mod simulate;
 pub mod specimen;
 pub mod timeline;
 pub mod trajectory;
+mod trig;
 pub mod verify;
 
 pub use error::Error;

@@ -156,7 +156,7 @@ impl Arm {
     /// from the start, so a joint's step takes one quaternion product, not two.
     #[inline]
     pub(super) fn origin_and_turn(&self, i: usize, a: f64) -> UnitQuaternion<f64> {
-        let (s, c) = (0.5 * a).sin_cos();
+        let (s, c) = crate::trig::sin_cos(0.5 * a);
         let (o, o_axis) = &self.turns[i];
         UnitQuaternion::new_unchecked(o * c + o_axis * s)
     }

@@ -21,7 +21,7 @@ impl Arm {
     /// rotation's zero translation left out, and the origin's rotation and the joint's turn
     /// in one ([`Arm::origin_and_turn`]): the same numbers but for rounding, with a
     /// quaternion-vector and a quaternion product fewer.
-    #[inline]
+    #[inline(always)]
     fn joint_step(&self, t: &Isometry3<f64>, i: usize, a: f64) -> Isometry3<f64> {
         let o = &self.origins[i];
         Isometry3::from_parts(

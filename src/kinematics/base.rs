@@ -1,6 +1,6 @@
 //! The planar pose of the mobile base and its transform into the world.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 
 /// Pose of `base_link` on the floor: the values of the URDF joints `base_x`, `base_y`
 /// (m, world frame) and `base_theta` (rad, about world Z).
@@ -30,8 +30,11 @@ impl BasePose {
 /// The transform world → `base_link` for a base pose; `link_height` is the height of
 /// `base_link` above the floor (from the URDF, `Robot::base.link_height`).
 pub fn base_transform(pose: &BasePose, link_height: f64) -> Isometry3<f64> {
+    // The yaw's quaternion `(cos θ/2, 0, 0, sin θ/2)`, as `UnitQuaternion::from_axis_angle`
+    // about Z, with the crate's own sine.
+    let (s, c) = crate::trig::sin_cos(0.5 * pose.theta);
     Isometry3::from_parts(
         Translation3::new(pose.x, pose.y, link_height),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose.theta),
+        UnitQuaternion::new_unchecked(Quaternion::new(c, 0.0, 0.0, s)),
     )
 }
