@@ -16,7 +16,7 @@
 //! spin that leaves the largest joint-limit margin; spins that tie on it (within 1e-9) are
 //! told apart by the sum of the margins, not by rounding.
 
-use nalgebra::{Isometry3, Matrix6, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3, Vector5};
 use thiserror::Error;
 
 use crate::kinematics::{Arm, IkClass, Joints};
@@ -132,18 +132,17 @@ impl<'a> DiffIk<'a> {
                 class,
             });
         };
-        let (pose, jacobian) = arm.tip_pose_and_jacobian(&q);
         let mut ik = DiffIk {
             arm,
             params,
             q,
-            pose,
+            pose: Isometry3::identity(),
             jt: [[0.0; 6]; 5],
             jjt: [[0.0; 5]; 5],
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
         };
-        task_rows(&jacobian, &mut ik.jt, &mut ik.jjt);
+        ik.pose = task_rows(arm, &q, &mut ik.jt, &mut ik.jjt);
         Ok(ik)
     }
 
@@ -158,7 +157,7 @@ impl<'a> DiffIk<'a> {
         let axis = self.pose.rotation * Vector3::z();
         // √det(JJᵀ) is the product of the Cholesky factor's diagonal; a factor that fails
         // means JJᵀ is singular to rounding.
-        let manipulability = Cholesky5::new(&self.jjt).map_or(0.0, |c| c.sqrt_det());
+        let manipulability = Cholesky5::new(&self.jjt, 0.0).map_or(0.0, |c| c.sqrt_det());
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
@@ -180,11 +179,7 @@ impl<'a> DiffIk<'a> {
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
         let jt = &self.jt;
-        let mut jjt = self.jjt;
-        for (i, row) in jjt.iter_mut().enumerate() {
-            row[i] += self.params.damping;
-        }
-        let Some(chol) = Cholesky5::new(&jjt) else {
+        let Some(chol) = Cholesky5::new(&self.jjt, self.params.damping) else {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
         };
@@ -200,25 +195,26 @@ impl<'a> DiffIk<'a> {
             let d = (0..5).fold(0.0, |d, i| d + jt[i][j] * y[i]);
             self.q[j] += d + zj;
         }
-        let (pose, jacobian) = self.arm.tip_pose_and_jacobian(&self.q);
-        self.pose = pose;
-        task_rows(&jacobian, &mut self.jt, &mut self.jjt);
+        self.pose = task_rows(self.arm, &self.q, &mut self.jt, &mut self.jjt);
         self.evaluate(target)
     }
 }
 
-/// The task rows of `jacobian` (position, then tilt about X and Y) into `jt`, and their
-/// `J·Jᵀ` into `jjt`, summed over the columns in order and mirrored: written out for the
-/// fixed sizes, in place, as nalgebra's generic products and the copies were a tenth of a
-/// 1 kHz plan.
-fn task_rows(jacobian: &Matrix6<f64>, jt: &mut [[f64; 6]; 5], jjt: &mut [[f64; 5]; 5]) {
-    // Column-major storage: column j is `columns[j]`.
-    let columns = &jacobian.data.0;
-    for (i, row) in jt.iter_mut().enumerate() {
-        for (j, x) in row.iter_mut().enumerate() {
-            *x = columns[j][i];
+/// The tip pose at `q`, the task rows of its Jacobian (position, then tilt about X and Y)
+/// into `jt`, and their `J·Jᵀ` into `jjt`, summed over the columns in order and mirrored:
+/// written out for the fixed sizes, in place, as nalgebra's generic products and the copies
+/// were a tenth of a 1 kHz plan.
+fn task_rows(
+    arm: &Arm,
+    q: &Joints,
+    jt: &mut [[f64; 6]; 5],
+    jjt: &mut [[f64; 5]; 5],
+) -> Isometry3<f64> {
+    let pose = arm.tip_pose_and_columns(q, |j, v, w| {
+        for (row, x) in jt.iter_mut().zip([v.x, v.y, v.z, w.x, w.y]) {
+            row[j] = x;
         }
-    }
+    });
     for i in 0..5 {
         for k in 0..=i {
             let s = (0..6).fold(0.0, |s, j| s + jt[i][j] * jt[k][j]);
@@ -226,6 +222,7 @@ fn task_rows(jacobian: &Matrix6<f64>, jt: &mut [[f64; 6]; 5], jjt: &mut [[f64; 5
             jjt[k][i] = s;
         }
     }
+    pose
 }
 
 /// The Cholesky factor `L` of a 5×5 symmetric positive-definite matrix (`A = L·Lᵀ`), written
@@ -237,11 +234,13 @@ struct Cholesky5 {
 }
 
 impl Cholesky5 {
-    /// `None` if `a` is not positive definite (to rounding).
-    fn new(a: &[[f64; 5]; 5]) -> Option<Cholesky5> {
+    /// The factor of `a + shift·I` (the damping is added on the diagonal here, not to a
+    /// copy of `a`); `None` if that is not positive definite (to rounding).
+    #[inline]
+    fn new(a: &[[f64; 5]; 5], shift: f64) -> Option<Cholesky5> {
         let mut l = [[0.0; 5]; 5];
         for j in 0..5 {
-            let d = dot_from(a[j][j], &l[j][..j], &l[j][..j]);
+            let d = dot_from(a[j][j] + shift, &l[j][..j], &l[j][..j]);
             if d.is_nan() || d <= 0.0 {
                 return None;
             }
@@ -319,11 +318,19 @@ mod tests {
 
     #[test]
     fn the_written_out_task_rows_match_nalgebras_product() {
+        // Against the public Jacobian: the rows taken bit for bit, their Gram matrix by
+        // nalgebra's product.
+        let robot = crate::robot::Robot::builtin().unwrap();
+        let arm = &robot.arm;
         let mut uniform = crate::sweep(0x2545_f491_4f6c_dd1d);
         for _ in 0..100 {
-            let jacobian = Matrix6::from_fn(|_, _| uniform() - 0.5);
+            let q = Joints::from_fn(|i, _| {
+                arm.lower()[i] + (arm.upper()[i] - arm.lower()[i]) * uniform()
+            });
             let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
-            task_rows(&jacobian, &mut jt, &mut jjt);
+            let pose = task_rows(arm, &q, &mut jt, &mut jjt);
+            let (tip, jacobian) = arm.tip_pose_and_jacobian(&q);
+            assert_eq!(pose, tip);
             let theirs = jacobian.fixed_rows::<5>(0).into_owned();
             let gram = theirs * theirs.transpose();
             for i in 0..5 {
@@ -347,7 +354,7 @@ mod tests {
             let m = Matrix5x6::from_fn(|_, _| next());
             let eps = [1e-6, 1e-2, 1.0][k % 3];
             let a = m * m.transpose() + Matrix5::identity() * eps;
-            let ours = Cholesky5::new(&rows(&a)).expect("positive definite");
+            let ours = Cholesky5::new(&rows(&a), 0.0).expect("positive definite");
             let theirs = a.cholesky().unwrap();
             let l = theirs.l();
             for i in 0..5 {
@@ -363,7 +370,10 @@ mod tests {
         }
         let mut not = Matrix5::identity();
         not[(2, 2)] = -1.0;
-        assert!(Cholesky5::new(&rows(&not)).is_none());
-        assert!(Cholesky5::new(&rows(&(Matrix5::identity() * f64::NAN))).is_none());
+        assert!(Cholesky5::new(&rows(&not), 0.0).is_none());
+        assert!(Cholesky5::new(&rows(&(Matrix5::identity() * f64::NAN)), 0.0).is_none());
+        // The shift is the damping on the diagonal: it makes the indefinite one definite.
+        let shifted = Cholesky5::new(&rows(&not), 1.5).expect("positive definite");
+        assert!((shifted.sqrt_det() - 0.5f64.sqrt() * 2.5f64.powi(2)).abs() < 1e-14);
     }
 }

@@ -2,11 +2,11 @@
 
 use super::Joints;
 use super::arm::Arm;
-use nalgebra::{Isometry3, Matrix6, Point3};
+use nalgebra::{Isometry3, Matrix6, Point3, Vector3};
 
 impl Arm {
     /// Frames of J1 … J6 (each joint's child link) in the `base_link` frame.
-    #[inline]
+    #[inline(always)]
     fn joint_frames(&self, q: &Joints) -> [Isometry3<f64>; 6] {
         let mut frames = [Isometry3::identity(); 6];
         let mut t = self.mount;
@@ -48,17 +48,31 @@ impl Arm {
     /// is the tip twist per unit `q̇_i`, rows `[linear velocity; angular velocity]`, both
     /// expressed in the `base_link` frame.
     pub fn tip_pose_and_jacobian(&self, q: &Joints) -> (Isometry3<f64>, Matrix6<f64>) {
+        let mut j = Matrix6::zeros();
+        let tip = self.tip_pose_and_columns(q, |i, v, z| {
+            j.fixed_view_mut::<3, 1>(0, i).copy_from(v);
+            j.fixed_view_mut::<3, 1>(3, i).copy_from(z);
+        });
+        (tip, j)
+    }
+
+    /// [`Arm::tip_pose_and_jacobian`], the columns handed to `column(i, linear, angular)` as
+    /// they are made: the IK keeps only five rows, and a 6×6 matrix on the way was a copy per
+    /// sample.
+    #[inline(always)]
+    pub(crate) fn tip_pose_and_columns(
+        &self,
+        q: &Joints,
+        mut column: impl FnMut(usize, &Vector3<f64>, &Vector3<f64>),
+    ) -> Isometry3<f64> {
         let frames = self.joint_frames(q);
         let tip = frames[5] * self.tool;
         let p = tip.translation.vector;
-        let mut j = Matrix6::zeros();
         for (i, f) in frames.iter().enumerate() {
             let z = f.rotation * self.axes[i].into_inner();
-            let v = z.cross(&(p - f.translation.vector));
-            j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
-            j.fixed_view_mut::<3, 1>(3, i).copy_from(&z);
+            column(i, &z.cross(&(p - f.translation.vector)), &z);
         }
-        (tip, j)
+        tip
     }
 
     /// Frames in the `base_link` frame, for collision shapes: `arm_base_link`, J1 … J6 (J6 is
@@ -81,7 +95,7 @@ impl Arm {
     /// `c4` behind the flange along its z axis.
     pub fn wrist_centre(&self, q: &Joints) -> Point3<f64> {
         let flange = self.joint_frames(q)[5];
-        let z = flange.rotation * nalgebra::Vector3::z();
+        let z = flange.rotation * Vector3::z();
         Point3::from(flange.translation.vector - z * self.opw.c4)
     }
 }
