@@ -127,7 +127,8 @@ impl Posture {
         SingularityMargins {
             wrist: q5.min(PI - q5),
             elbow: bend.min(PI - bend),
-            shoulder: self.reach.hypot(b),
+            // Lengths of a metre: `hypot`'s guard against overflow is not needed.
+            shoulder: (self.reach * self.reach + b * b).sqrt(),
         }
     }
 }

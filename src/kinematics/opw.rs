@@ -111,7 +111,9 @@ impl OpwParams {
     /// positive in the shoulder-front class, zero on the shoulder singularity (for b = 0).
     #[inline]
     pub fn shoulder_reach(&self, q2: f64, q3: f64, forearm: &Forearm) -> f64 {
-        self.a1 + self.c2 * q2.sin() + forearm.length * (q2 + q3 + forearm.psi3).sin()
+        // Taken every sample by the class check: the crate's sine, not libm's.
+        let sin = |a: f64| crate::trig::sin_cos(a).0;
+        self.a1 + self.c2 * sin(q2) + forearm.length * sin(q2 + q3 + forearm.psi3)
     }
 
     /// Closed-form forward kinematics: the flange pose in the OPW base frame.
