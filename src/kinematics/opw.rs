@@ -64,6 +64,10 @@ fn ry(a: f64) -> Matrix3<f64> {
 /// Wraps an angle into (−π, π].
 #[inline]
 pub(crate) fn wrap_pi(a: f64) -> f64 {
+    // Most angles are in range already, and `floor` is a library call on baseline x86-64.
+    if -PI < a && a <= PI {
+        return a;
+    }
     let w = a - (2.0 * PI) * ((a + PI) / (2.0 * PI)).floor();
     // floor maps a = π to −π; keep the interval half-open on the left.
     if w <= -PI { w + 2.0 * PI } else { w }
@@ -214,5 +218,26 @@ impl OpwParams {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrapping_lands_in_the_half_open_interval_and_keeps_the_angle() {
+        for k in -40..=40 {
+            let a = k as f64 * 0.37;
+            let w = wrap_pi(a);
+            assert!(-PI < w && w <= PI, "{a} -> {w}");
+            // The same direction: a whole number of turns apart.
+            let turns = (a - w) / (2.0 * PI);
+            assert!((turns - turns.round()).abs() < 1e-12, "{a} -> {w}");
+        }
+        assert_eq!(wrap_pi(PI), PI);
+        assert_eq!(wrap_pi(-PI), PI);
+        assert_eq!(wrap_pi(0.5), 0.5);
+        assert_eq!(wrap_pi(3.0 * PI), PI);
     }
 }
