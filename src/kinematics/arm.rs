@@ -46,7 +46,11 @@ pub struct Arm {
     pub(super) opw: OpwParams,
     pub(super) forearm: Forearm,
     /// Each joint's origin rotation `O` and `O·(0, axis)`, for [`Arm::origin_and_turn`].
-    turns: [(Quaternion<f64>, Quaternion<f64>); 6],
+    pub(super) turns: [(Quaternion<f64>, Quaternion<f64>); 6],
+    /// For a joint whose origin has no rotation and whose axis is the frame's x, y or z axis
+    /// (every joint of the VS-087 and of most URDFs), that axis: its turn's quaternion then
+    /// has two non-zero parts, for [`Arm::turned`].
+    pub(super) plain: [Option<usize>; 6],
 }
 
 /// The worst disagreement found by [`Arm::check_opw`] between the OPW model and the chain.
@@ -79,6 +83,11 @@ impl Arm {
             turns: std::array::from_fn(|i| {
                 let o = *spec.origins[i].rotation.quaternion();
                 (o, o * Quaternion::from_imag(spec.axes[i].into_inner()))
+            }),
+            plain: std::array::from_fn(|i| {
+                let unturned = spec.origins[i].rotation == UnitQuaternion::identity();
+                let axis = spec.axes[i].into_inner();
+                (0..3).find(|&k| unturned && axis == Vector3::ith(k, 1.0))
             }),
         }
     }
@@ -159,5 +168,24 @@ impl Arm {
         let (s, c) = crate::trig::sin_cos(0.5 * a);
         let (o, o_axis) = &self.turns[i];
         UnitQuaternion::new_unchecked(o * c + o_axis * s)
+    }
+
+    /// `r · origin_and_turn(i, a)`. For a plain joint the product is written out over the
+    /// turn's two non-zero parts: the terms left out are exact zeros, so the bits are the
+    /// full product's, at half its multiplications.
+    #[inline(always)]
+    pub(super) fn turned(&self, r: &UnitQuaternion<f64>, i: usize, a: f64) -> UnitQuaternion<f64> {
+        let Some(k) = self.plain[i] else {
+            return r * self.origin_and_turn(i, a);
+        };
+        let (s, c) = crate::trig::sin_cos(0.5 * a);
+        let (w, x, y, z) = (r.w, r.i, r.j, r.k);
+        // The Hamilton product `(w, x, y, z) · (c, s·e_k)`.
+        let (w, x, y, z) = match k {
+            0 => (w * c - x * s, x * c + w * s, y * c + z * s, z * c - y * s),
+            1 => (w * c - y * s, x * c - z * s, y * c + w * s, z * c + x * s),
+            _ => (w * c - z * s, x * c + y * s, y * c - x * s, z * c + w * s),
+        };
+        UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z))
     }
 }

@@ -26,7 +26,7 @@ impl Arm {
         let o = &self.origins[i];
         Isometry3::from_parts(
             (t.translation.vector + t.rotation * o.translation.vector).into(),
-            t.rotation * self.origin_and_turn(i, a),
+            self.turned(&t.rotation, i, a),
         )
     }
 
@@ -104,7 +104,30 @@ impl Arm {
 mod tests {
     use super::*;
     use crate::kinematics::{ArmSpec, OpwParams};
-    use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+    use nalgebra::{Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
+
+    #[test]
+    fn a_plain_joints_turn_is_the_full_products_bits() {
+        // The built-in arm's joints are all plain (no origin rotation, axis y or z); each
+        // written-out product must give the generic one's bits, x axis included.
+        let mut arm = crate::robot::Robot::builtin().unwrap().arm;
+        assert_eq!(
+            arm.plain,
+            [Some(2), Some(1), Some(1), Some(2), Some(1), Some(2)]
+        );
+        arm.plain[0] = Some(0);
+        arm.turns[0].1 = Quaternion::from_imag(Vector3::x());
+        let mut uniform = crate::sweep(0x1f83_d9ab_fb41_bd6b);
+        for _ in 0..1000 {
+            let r =
+                UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| 4.0 * uniform() - 2.0));
+            let a = 8.0 * uniform() - 4.0;
+            for i in 0..6 {
+                let full = r * arm.origin_and_turn(i, a);
+                assert_eq!(arm.turned(&r, i, a).coords, full.coords, "joint {i}");
+            }
+        }
+    }
 
     #[test]
     fn rotated_origins_compose_as_the_urdf_says() {
