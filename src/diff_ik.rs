@@ -132,18 +132,18 @@ impl<'a> DiffIk<'a> {
                 class,
             });
         };
-        let mut ik = DiffIk {
+        let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
+        let pose = task_rows(arm, &q, &mut jt, &mut jjt);
+        Ok(DiffIk {
             arm,
             params,
             q,
-            pose: Isometry3::identity(),
-            jt: [[0.0; 6]; 5],
-            jjt: [[0.0; 5]; 5],
+            pose,
+            jt,
+            jjt,
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
-        };
-        ik.pose = task_rows(arm, &q, &mut ik.jt, &mut ik.jjt);
-        Ok(ik)
+        })
     }
 
     /// The current joints.

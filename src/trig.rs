@@ -1,9 +1,10 @@
 //! Sine and cosine for the per-sample paths, in plain IEEE arithmetic.
 //!
 //! The forward kinematics takes six half-angle sines and cosines per sample, and the C
-//! library's `sincos` was a tenth of a 1 kHz plan. This one is a third of its cost: a
-//! Cody–Waite reduction by π/2 and the Taylor series on [−π/4, π/4], which there is within
-//! 1e-19 of the function, so the rounding of the additions sets its error (about an ulp).
+//! library's `sincos` was a tenth of a 1 kHz plan. This one costs about two thirds as much
+//! (70 instructions instead of 100): a Cody–Waite reduction by π/2 and the Taylor series on
+//! [−π/4, π/4], which there is within 1e-19 of the function, so the rounding of the additions
+//! sets its error (within an ulp of the standard library's).
 //! It uses no fused multiply-add and no library call, so it gives the same bits on every
 //! x86-64 CPU, where glibc picks an FMA variant or not by the machine it runs on.
 

@@ -19,8 +19,8 @@ impl Arm {
 
     /// `t` times joint `i`'s origin and its rotation by `a`: `t * origin * rotation` with the
     /// rotation's zero translation left out, and the origin's rotation and the joint's turn
-    /// in one ([`Arm::origin_and_turn`]): the same numbers but for rounding, with a
-    /// quaternion-vector and a quaternion product fewer.
+    /// in one ([`Arm::turned`]): the same numbers but for rounding, with a quaternion-vector
+    /// and a quaternion product fewer.
     #[inline(always)]
     fn joint_step(&self, t: &Isometry3<f64>, i: usize, a: f64) -> Isometry3<f64> {
         let o = &self.origins[i];
