@@ -234,7 +234,7 @@ impl Clearance2d {
     /// Gap between the footprint at `pose` and the bead's edge (negative: overlap), and the
     /// wall point nearest to the base.
     pub fn clearance(&self, pose: &BasePose) -> (f64, Point2<f64>) {
-        let (d, wall) = self.nearest_wall(pose);
+        let (d, wall) = self.nearest_wall(&Footprint::at(pose));
         (d - self.bead_half_width, wall)
     }
 
@@ -242,17 +242,23 @@ impl Clearance2d {
     /// certainly hold the nearest; else it searches again and keeps the walls near the base.
     /// The same gap, without a tree search at nearly every sample of a long straight run.
     pub fn clearance_near(&self, pose: &BasePose, near: &mut NearWalls) -> (f64, Point2<f64>) {
+        self.clearance_from(&Footprint::at(pose), near)
+    }
+
+    /// [`Clearance2d::clearance_near`] in a frame whose heading is already taken (the
+    /// checker has it for the base velocity), and whose search reuses it.
+    fn clearance_from(&self, frame: &Footprint, near: &mut NearWalls) -> (f64, Point2<f64>) {
+        let pose = &frame.pose;
         let moved = pose.distance_to(&near.centre);
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
-        let frame = Footprint::at(pose);
         for line in &near.lines {
-            self.consider(&frame, line, &mut best);
+            self.consider(frame, line, &mut best);
         }
         // A wall not in the list is more than `reach − moved` from the base centre, so more
         // than that less the circumradius from the footprint. (False for a NaN pose.)
         let certain = near.reach - moved - self.circumradius > best.0;
         if !certain {
-            best = self.nearest_wall(pose);
+            best = self.nearest_wall(frame);
             let reach = best.0 + self.circumradius + 2.0 * NEAR_SLACK;
             *near = NearWalls {
                 centre: *pose,
@@ -267,8 +273,8 @@ impl Clearance2d {
     }
 
     /// The distance from the footprint to the nearest wall's centreline, and the point on it.
-    fn nearest_wall(&self, pose: &BasePose) -> (f64, Point2<f64>) {
-        let frame = Footprint::at(pose);
+    fn nearest_wall(&self, frame: &Footprint) -> (f64, Point2<f64>) {
+        let pose = &frame.pose;
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
         for (line, d2) in self
             .tree
@@ -277,7 +283,7 @@ impl Clearance2d {
             if d2.sqrt() - self.circumradius > best.0 {
                 break;
             }
-            self.consider(&frame, line, &mut best);
+            self.consider(frame, line, &mut best);
         }
         best
     }
@@ -313,18 +319,20 @@ pub struct NearWalls {
 
 /// A base pose's frame in the plane: world points to the footprint's axes.
 struct Footprint {
-    x: f64,
-    y: f64,
+    pose: BasePose,
     sin: f64,
     cos: f64,
 }
 
 impl Footprint {
     fn at(pose: &BasePose) -> Footprint {
-        let (sin, cos) = crate::trig::sin_cos(pose.theta);
+        Footprint::facing(pose, crate::trig::sin_cos(pose.theta))
+    }
+
+    /// With the heading's sine and cosine already taken.
+    fn facing(pose: &BasePose, (sin, cos): (f64, f64)) -> Footprint {
         Footprint {
-            x: pose.x,
-            y: pose.y,
+            pose: *pose,
             sin,
             cos,
         }
@@ -332,7 +340,7 @@ impl Footprint {
 
     #[inline]
     fn local(&self, p: &[f64; 2]) -> [f64; 2] {
-        let (dx, dy) = (p[0] - self.x, p[1] - self.y);
+        let (dx, dy) = (p[0] - self.pose.x, p[1] - self.pose.y);
         [
             self.cos * dx + self.sin * dy,
             -self.sin * dx + self.cos * dy,
@@ -680,7 +688,8 @@ impl<'a> Checker<'a> {
         if self.gap_bound > smallest && self.gap_bound > self.thresholds.min_base_clearance {
             return Ok(());
         }
-        let (gap, wall) = (self.clearance).clearance_near(&s.base, &mut self.near_walls);
+        let frame = Footprint::facing(&s.base, heading);
+        let (gap, wall) = (self.clearance).clearance_from(&frame, &mut self.near_walls);
         self.gap_bound = gap;
         keep(&mut self.margins.base_clearance, gap, || at(None), true);
         if gap < self.thresholds.min_base_clearance {

@@ -122,8 +122,7 @@ impl OpwParams {
 
     /// Closed-form forward kinematics: the flange pose in the OPW base frame.
     pub fn forward(&self, q: &Joints) -> Isometry3<f64> {
-        let psi3 = self.psi3();
-        let k = self.a2.hypot(self.c3);
+        let Forearm { psi3, length: k } = self.forearm();
         let (s1, c1) = q[0].sin_cos();
         let q23 = q[1] + q[2];
         let cx1 = self.c2 * q[1].sin() + k * (q23 + psi3).sin() + self.a1;
