@@ -2,9 +2,11 @@
 //!
 //! The forward kinematics takes six half-angle sines and cosines per sample, and the C
 //! library's `sincos` was a tenth of a 1 kHz plan. This one costs about two thirds as much
-//! (70 instructions instead of 100): a Cody–Waite reduction by π/2 and the Taylor series on
+//! (75 instructions instead of 100): a Cody–Waite reduction by π/2 and the Taylor series on
 //! [−π/4, π/4], which there is within 1e-19 of the function, so the rounding of the additions
-//! sets its error (within an ulp of the standard library's).
+//! sets its error (within an ulp of the standard library's). The series is summed by
+//! Estrin's scheme: its result waits on three multiply-adds in a row, not Horner's eight, and
+//! that wait, not the count of instructions, is what the per-sample paths pay for.
 //! It uses no fused multiply-add and no library call, so it gives the same bits on every
 //! x86-64 CPU, where glibc picks an FMA variant or not by the machine it runs on.
 
@@ -58,8 +60,13 @@ fn kernel(r: f64) -> (f64, f64) {
         1.0 / 20_922_789_888_000.0,
     ];
     let z = r * r;
-    let horner = |p: &[f64; 8]| p.iter().rev().fold(0.0, |acc, &a| acc * z + a);
-    (r + r * z * horner(&S), 1.0 + z * horner(&C))
+    let (z2, z4) = (z * z, (z * z) * (z * z));
+    // Estrin's scheme: pairs, then pairs of pairs.
+    let estrin = |p: &[f64; 8]| {
+        let pair = |i: usize| p[i] + p[i + 1] * z;
+        (pair(0) + pair(2) * z2) + (pair(4) + pair(6) * z2) * z4
+    };
+    (r + r * z * estrin(&S), 1.0 + z * estrin(&C))
 }
 
 #[cfg(test)]
