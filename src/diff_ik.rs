@@ -73,12 +73,8 @@ pub struct DiffIk<'a> {
     arm: &'a Arm,
     params: IkParams,
     q: Joints,
-    pose: Isometry3<f64>,
-    /// The position and tilt rows of the Jacobian at `q` (the spin about the nozzle is free),
-    /// row by row.
-    jt: [[f64; 6]; 5],
-    /// `jt · jtᵀ`, for the step and the manipulability.
-    jjt: [[f64; 5]; 5],
+    /// The kinematics at `q`.
+    at: Rows,
     mid: Joints,
     inv_half_range_sq: Joints,
 }
@@ -132,15 +128,11 @@ impl<'a> DiffIk<'a> {
                 class,
             });
         };
-        let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
-        let pose = task_rows(arm, &q, &mut jt, &mut jjt);
         Ok(DiffIk {
             arm,
             params,
             q,
-            pose,
-            jt,
-            jjt,
+            at: Rows::new(arm, &q, params.damping),
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
         })
@@ -153,17 +145,14 @@ impl<'a> DiffIk<'a> {
 
     /// Errors and dexterity of the current joints against `target`.
     pub fn evaluate(&self, target: &Point3<f64>) -> IkSample {
-        let tip = Point3::from(self.pose.translation.vector);
-        let axis = self.pose.rotation * Vector3::z();
-        // √det(JJᵀ) is the product of the Cholesky factor's diagonal; a factor that fails
-        // means JJᵀ is singular to rounding.
-        let manipulability = Cholesky5::new(&self.jjt, 0.0).map_or(0.0, |c| c.sqrt_det());
+        let tip = Point3::from(self.at.pose.translation.vector);
+        let axis = self.at.pose.rotation * Vector3::z();
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
             axis_error: (-axis.z).clamp(-1.0, 1.0).acos(),
             tip,
-            manipulability,
+            manipulability: self.at.manipulability,
         }
     }
 
@@ -173,13 +162,13 @@ impl<'a> DiffIk<'a> {
     /// fraction of the print speed, so the pull fades in and out with the motion instead of
     /// starting as a step in joint velocity when the nozzle sets off.
     pub fn step(&mut self, target: &Point3<f64>, effort: f64) -> IkSample {
-        let tip = self.pose.translation.vector;
-        let axis = self.pose.rotation * Vector3::z();
+        let tip = self.at.pose.translation.vector;
+        let axis = self.at.pose.rotation * Vector3::z();
         let tilt = axis.cross(&-Vector3::z());
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
-        let jt = &self.jt;
-        let Some(chol) = Cholesky5::new(&self.jjt, self.params.damping) else {
+        let jt = &self.at.jt;
+        let Some(damped) = &self.at.damped else {
             // JJᵀ + λ²I is positive definite for λ² > 0; keep the joints if it is not.
             return self.evaluate(target);
         };
@@ -190,12 +179,12 @@ impl<'a> DiffIk<'a> {
         let z: [f64; 6] =
             std::array::from_fn(|j| (self.q[j] - self.mid[j]) * self.inv_half_range_sq[j] * pull);
         let r: [f64; 5] = std::array::from_fn(|i| dot_from(e[i], &jt[i], &z));
-        let y = chol.solve(&Vector5::from(r));
+        let y = damped.solve(&r);
         for (j, zj) in z.iter().enumerate() {
             let d = (0..5).fold(0.0, |d, i| d + jt[i][j] * y[i]);
             self.q[j] += d + zj;
         }
-        self.pose = task_rows(self.arm, &self.q, &mut self.jt, &mut self.jjt);
+        self.at = Rows::new(self.arm, &self.q, self.params.damping);
         self.evaluate(target)
     }
 }
@@ -225,52 +214,110 @@ fn task_rows(
     pose
 }
 
-/// The Cholesky factor `L` of a 5×5 symmetric positive-definite matrix (`A = L·Lᵀ`), written
-/// out for the fixed size: the IK factors two per sample, and nalgebra's generic one was a
-/// tenth of a plan.
-struct Cholesky5 {
-    /// Lower triangle, row by row.
-    l: [[f64; 5]; 5],
+/// The kinematics of one joint vector, as the next step needs it.
+#[derive(Clone, Debug)]
+struct Rows {
+    pose: Isometry3<f64>,
+    /// The position and tilt rows of the Jacobian (the spin about the nozzle is free), row
+    /// by row.
+    jt: [[f64; 6]; 5],
+    /// `J·Jᵀ + λ²I` factored; `None` if it is not positive definite to rounding.
+    damped: Option<Ldl5>,
+    /// `√det(J·Jᵀ)`; 0 where its factor fails (singular to rounding).
+    manipulability: f64,
 }
 
-impl Cholesky5 {
+impl Rows {
+    /// Both factors are taken where `J·Jᵀ` is made: the next step solves with the damped
+    /// one, the sample reports the plain one's determinant. The two are independent, so
+    /// the processor overlaps them.
+    #[inline(always)]
+    fn new(arm: &Arm, q: &Joints, damping: f64) -> Rows {
+        let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
+        let pose = task_rows(arm, q, &mut jt, &mut jjt);
+        let plain = Ldl5::new(&jjt, 0.0);
+        let damped = Ldl5::new(&jjt, damping);
+        Rows {
+            pose,
+            jt,
+            damped,
+            manipulability: plain.map_or(0.0, |f| f.sqrt_det()),
+        }
+    }
+}
+
+/// `A = L·D·Lᵀ` for a 5×5 symmetric positive-definite `A`, `L` unit lower triangular,
+/// written out for the fixed size. A factor is one chain of dependent operations, so its
+/// latency is its cost: this one takes no square root and one division per column (a
+/// reciprocal), and its solve none. The Cholesky factor it replaced, with a root and four
+/// divisions per column, took 8% of a 1 kHz plan's time (`perf record`) for 3.5% of its
+/// instructions.
+#[derive(Clone, Copy, Debug)]
+struct Ldl5 {
+    /// Below the diagonal: `L`, row by row (its unit diagonal is not stored).
+    l: [[f64; 5]; 5],
+    d: [f64; 5],
+    inv_d: [f64; 5],
+}
+
+impl Ldl5 {
     /// The factor of `a + shift·I` (the damping is added on the diagonal here, not to a
     /// copy of `a`); `None` if that is not positive definite (to rounding).
-    #[inline]
-    fn new(a: &[[f64; 5]; 5], shift: f64) -> Option<Cholesky5> {
-        let mut l = [[0.0; 5]; 5];
-        for j in 0..5 {
-            let d = dot_from(a[j][j] + shift, &l[j][..j], &l[j][..j]);
-            if d.is_nan() || d <= 0.0 {
-                return None;
-            }
-            let ljj = d.sqrt();
-            l[j][j] = ljj;
-            for i in j + 1..5 {
-                l[i][j] = dot_from(a[i][j], &l[i][..j], &l[j][..j]) / ljj;
-            }
+    #[inline(always)]
+    fn new(a: &[[f64; 5]; 5], shift: f64) -> Option<Ldl5> {
+        let mut f = Ldl5 {
+            l: [[0.0; 5]; 5],
+            d: [0.0; 5],
+            inv_d: [0.0; 5],
+        };
+        let definite = f.column::<0>(a, shift)
+            && f.column::<1>(a, shift)
+            && f.column::<2>(a, shift)
+            && f.column::<3>(a, shift)
+            && f.column::<4>(a, shift);
+        definite.then_some(f)
+    }
+
+    /// Column `J` of the factor, from those before it; `false` if its pivot is not positive.
+    /// The column is a constant, so that every loop unrolls and the factor stays in
+    /// registers: with loops over a varying length it went through memory, and the factor
+    /// was slower than the Cholesky one.
+    #[inline(always)]
+    fn column<const J: usize>(&mut self, a: &[[f64; 5]; 5], shift: f64) -> bool {
+        // Row J of L·D, left of the diagonal.
+        let w: [f64; J] = std::array::from_fn(|k| self.l[J][k] * self.d[k]);
+        let dj = dot_from(a[J][J] + shift, &self.l[J][..J], &w);
+        if dj.is_nan() || dj <= 0.0 {
+            return false;
         }
-        Some(Cholesky5 { l })
+        let inv = 1.0 / dj;
+        (self.d[J], self.inv_d[J]) = (dj, inv);
+        // Indices: over `zip(a).skip(J + 1)` the loop did not unroll, and a plan took a
+        // fifth longer.
+        #[allow(clippy::needless_range_loop)]
+        for i in J + 1..5 {
+            self.l[i][J] = dot_from(a[i][J], &self.l[i][..J], &w) * inv;
+        }
+        true
     }
 
     /// `x` with `A·x = b`.
-    fn solve(&self, b: &Vector5<f64>) -> Vector5<f64> {
+    fn solve(&self, b: &[f64; 5]) -> [f64; 5] {
         let l = &self.l;
         let mut y = [0.0; 5];
         for i in 0..5 {
-            y[i] = dot_from(b[i], &l[i][..i], &y[..i]) / l[i][i];
+            y[i] = dot_from(b[i], &l[i][..i], &y[..i]);
         }
         let mut x = [0.0; 5];
         for i in (0..5).rev() {
-            let v = (i + 1..5).fold(y[i], |v, k| v - l[k][i] * x[k]);
-            x[i] = v / l[i][i];
+            x[i] = (i + 1..5).fold(y[i] * self.inv_d[i], |v, k| v - l[k][i] * x[k]);
         }
-        Vector5::from(x)
+        x
     }
 
-    /// √det A: the product of the factor's diagonal.
+    /// √det A: the root of the product of `D`.
     fn sqrt_det(&self) -> f64 {
-        (0..5).map(|i| self.l[i][i]).product()
+        self.d.iter().product::<f64>().sqrt()
     }
 }
 
@@ -345,35 +392,39 @@ mod tests {
     }
 
     #[test]
-    fn the_written_out_cholesky_matches_nalgebras() {
+    fn the_written_out_ldl_factor_matches_nalgebras_cholesky() {
         // A fixed pseudo-random sweep of SPD matrices M·Mᵀ + εI, against nalgebra's generic
-        // factor, its determinant (by LU) and the residual of the solve.
+        // Cholesky factor (L·√D), its determinant (by LU) and the residual of the solve.
         let mut uniform = crate::sweep(0x853c_49e6_748f_ea9b);
         let mut next = || uniform() - 0.5;
         for k in 0..300 {
             let m = Matrix5x6::from_fn(|_, _| next());
             let eps = [1e-6, 1e-2, 1.0][k % 3];
             let a = m * m.transpose() + Matrix5::identity() * eps;
-            let ours = Cholesky5::new(&rows(&a), 0.0).expect("positive definite");
+            let ours = Ldl5::new(&rows(&a), 0.0).expect("positive definite");
             let theirs = a.cholesky().unwrap();
             let l = theirs.l();
-            for i in 0..5 {
-                for j in 0..=i {
-                    assert!((ours.l[i][j] - l[(i, j)]).abs() < 1e-12 * (1.0 + l[(i, j)].abs()));
+            for j in 0..5 {
+                let root = ours.d[j].sqrt();
+                assert!((root - l[(j, j)]).abs() < 1e-12 * l[(j, j)], "{k}: d[{j}]");
+                assert_eq!(ours.inv_d[j], 1.0 / ours.d[j]);
+                for i in j + 1..5 {
+                    let ours = ours.l[i][j] * root;
+                    assert!((ours - l[(i, j)]).abs() < 1e-12 * (1.0 + l[(i, j)].abs()));
                 }
             }
             let det = a.determinant();
             assert!((ours.sqrt_det() - det.sqrt()).abs() <= 1e-9 * det.sqrt());
             let b = Vector5::from_fn(|_, _| next());
-            let r = a * ours.solve(&b) - b;
+            let r = a * Vector5::from(ours.solve(&b.into())) - b;
             assert!(r.norm() < 1e-9 * b.norm() / eps.min(1.0), "{r}");
         }
         let mut not = Matrix5::identity();
         not[(2, 2)] = -1.0;
-        assert!(Cholesky5::new(&rows(&not), 0.0).is_none());
-        assert!(Cholesky5::new(&rows(&(Matrix5::identity() * f64::NAN)), 0.0).is_none());
+        assert!(Ldl5::new(&rows(&not), 0.0).is_none());
+        assert!(Ldl5::new(&rows(&(Matrix5::identity() * f64::NAN)), 0.0).is_none());
         // The shift is the damping on the diagonal: it makes the indefinite one definite.
-        let shifted = Cholesky5::new(&rows(&not), 1.5).expect("positive definite");
+        let shifted = Ldl5::new(&rows(&not), 1.5).expect("positive definite");
         assert!((shifted.sqrt_det() - 0.5f64.sqrt() * 2.5f64.powi(2)).abs() < 1e-14);
     }
 }
