@@ -184,7 +184,7 @@ impl<'a> DiffIk<'a> {
             let d = (0..5).fold(0.0, |d, i| d + jt[i][j] * y[i]);
             self.q[j] += d + zj;
         }
-        self.at = Rows::new(self.arm, &self.q, self.params.damping);
+        self.at.update(self.arm, &self.q, self.params.damping);
         self.evaluate(target)
     }
 }
@@ -231,18 +231,26 @@ impl Rows {
     /// Both factors are taken where `J·Jᵀ` is made: the next step solves with the damped
     /// one, the sample reports the plain one's determinant. The two are independent, so
     /// the processor overlaps them.
-    #[inline(always)]
     fn new(arm: &Arm, q: &Joints, damping: f64) -> Rows {
-        let (mut jt, mut jjt) = ([[0.0; 6]; 5], [[0.0; 5]; 5]);
-        let pose = task_rows(arm, q, &mut jt, &mut jjt);
+        let mut rows = Rows {
+            pose: Isometry3::identity(),
+            jt: [[0.0; 6]; 5],
+            damped: None,
+            manipulability: 0.0,
+        };
+        rows.update(arm, q, damping);
+        rows
+    }
+
+    /// The kinematics at `q`, in place: the IK makes them once per sample, and returned by
+    /// value they were copied twice.
+    #[inline(always)]
+    fn update(&mut self, arm: &Arm, q: &Joints, damping: f64) {
+        let mut jjt = [[0.0; 5]; 5];
+        self.pose = task_rows(arm, q, &mut self.jt, &mut jjt);
         let plain = Ldl5::new(&jjt, 0.0);
-        let damped = Ldl5::new(&jjt, damping);
-        Rows {
-            pose,
-            jt,
-            damped,
-            manipulability: plain.map_or(0.0, |f| f.sqrt_det()),
-        }
+        self.damped = Ldl5::new(&jjt, damping);
+        self.manipulability = plain.map_or(0.0, |f| f.sqrt_det());
     }
 }
 
