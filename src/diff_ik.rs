@@ -150,7 +150,7 @@ impl<'a> DiffIk<'a> {
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
-            axis_error: (-axis.z).clamp(-1.0, 1.0).acos(),
+            axis_error: tilt_from_down(&axis),
             tip,
             manipulability: self.at.manipulability,
         }
@@ -329,6 +329,20 @@ impl Ldl5 {
     }
 }
 
+/// The angle between the unit vector `axis` and straight down, from the chord between them,
+/// `2·asin(|axis + z|/2)`. The arc cosine of `−axis.z` loses half the digits of a small tilt
+/// (`axis.z` is −1 to within the tilt's square), and was 1.5% of a 1 kHz plan's time;
+/// tilts stay near a micro-radian while the IK tracks.
+fn tilt_from_down(axis: &Vector3<f64>) -> f64 {
+    let x = 0.5 * (axis + Vector3::z()).norm();
+    if x < 1e-4 {
+        // asin x = x + x³/6 + 3x⁵/40 + …: the third term is below 2⁻⁵⁶·x here.
+        2.0 * (x + x * x * x / 6.0)
+    } else {
+        2.0 * x.min(1.0).asin()
+    }
+}
+
 /// `start − p·q`, subtracted term by term in order.
 fn dot_from(start: f64, p: &[f64], q: &[f64]) -> f64 {
     p.iter().zip(q).fold(start, |v, (x, y)| v - x * y)
@@ -397,6 +411,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_tilt_from_down_is_the_angle_between_the_axes() {
+        // Against the angle of a known rotation away from straight down, about a horizontal
+        // axis, and against the arc cosine where that is well conditioned.
+        let mut uniform = crate::sweep(0x5851_f42d_4c95_7f2d);
+        for k in 0..2_000 {
+            let tilt = match k % 4 {
+                0 => 1e-9 * uniform(),
+                1 => 1e-6 * uniform(),
+                2 => 2e-4 * uniform(),
+                _ => 3.0 * uniform(),
+            };
+            let heading = std::f64::consts::TAU * uniform();
+            let about = Vector3::new(heading.cos(), heading.sin(), 0.0);
+            let turn = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(about), tilt);
+            let axis = turn * -Vector3::z();
+            let got = tilt_from_down(&axis);
+            let tolerance = if tilt < 1e-3 { 1e-15 * tilt } else { 1e-14 };
+            assert!((got - tilt).abs() <= tolerance, "{tilt:e}: {got:e}");
+            if tilt > 0.1 {
+                assert!((got - (-axis.z).acos()).abs() < 1e-14, "{tilt}");
+            }
+        }
+        assert_eq!(tilt_from_down(&-Vector3::z()), 0.0);
+        assert_eq!(tilt_from_down(&Vector3::z()), std::f64::consts::PI);
     }
 
     #[test]
