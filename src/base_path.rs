@@ -29,7 +29,7 @@ use thiserror::Error;
 
 use crate::convert;
 use crate::kinematics::BasePose;
-use crate::nozzle_path::{Polyline, cumulative};
+use crate::nozzle_path::{Polyline, cumulative, wrap_length};
 use crate::specimen::Contour;
 
 /// Spacing of the resampled ring, m. Fine enough that the chord error of the ring's arcs
@@ -502,8 +502,8 @@ impl BasePath {
         let s = s * (self.contour_length / self.caller_length);
         let (s, sigma, turns) = if self.closed {
             let s = s.clamp(0.0, self.contour_length);
-            let total = self.sigma_at(s) + lap as f64 * self.length;
-            (s, total.rem_euclid(self.length), lap as f64)
+            // A lap is one more turn of the ring: the same place, the heading a turn on.
+            (s, wrap_length(self.sigma_at(s), self.length), lap as f64)
         } else {
             (s, self.sigma_at(s), 0.0)
         };

@@ -124,6 +124,18 @@ impl Polyline {
     }
 }
 
+/// `x.rem_euclid(len)`, `len > 0`, without the library's `fmod` (a loop in software) where
+/// `x` is already in `[0, len)`: there the remainder is `x` itself, so the bits are the
+/// same. Each sample wraps two arc lengths.
+#[inline]
+pub(crate) fn wrap_length(x: f64, len: f64) -> f64 {
+    if (0.0..len).contains(&x) {
+        x
+    } else {
+        x.rem_euclid(len)
+    }
+}
+
 /// Cumulative arc length at each point of a polyline.
 pub(crate) fn cumulative(points: &[Point2<f64>]) -> Vec<f64> {
     let mut cum = Vec::with_capacity(points.len());
@@ -299,7 +311,7 @@ impl BlendedContour {
     /// continued in a straight line beyond its ends.
     pub fn at(&self, s: f64) -> (Point2<f64>, Vector2<f64>) {
         let len = self.length();
-        let s = if self.closed { s.rem_euclid(len) } else { s };
+        let s = if self.closed { wrap_length(s, len) } else { s };
         let k = self
             .cum
             .partition_point(|&c| c <= s)
