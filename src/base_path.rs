@@ -22,14 +22,13 @@
 
 use geo::algorithm::buffer::{Buffer, BufferStyle, LineCap, LineJoin};
 use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Point2, Vector2};
 use thiserror::Error;
 
 use crate::convert;
 use crate::kinematics::BasePose;
-use crate::nozzle_path::{Polyline, cumulative, wrap_length};
+use crate::nozzle_path::{Cursor, Polyline, cumulative, wrap_length};
 use crate::specimen::Contour;
 
 /// Spacing of the resampled ring, m. Fine enough that the chord error of the ring's arcs
@@ -98,39 +97,6 @@ pub enum BasePathError {
         /// Contour length.
         length: f64,
     },
-}
-
-/// Where the last search of a sorted table ended. Samples come in time order, so the next
-/// search nearly always ends at the same entry or the next one: it looks there first. It is
-/// only a hint: [`Cursor::upper`] returns what `partition_point` does, whatever the hint (an
-/// atomic, so a shared path stays `Sync`; relaxed, since any value is a valid hint).
-#[derive(Debug, Default)]
-struct Cursor(AtomicUsize);
-
-impl Clone for Cursor {
-    fn clone(&self) -> Cursor {
-        Cursor(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
-    }
-}
-
-impl Cursor {
-    /// `table.partition_point(|&c| c <= x)`, for a `table` in ascending order.
-    fn upper(&self, table: &[f64], x: f64) -> usize {
-        let n = table.len();
-        // The partition point of a sorted table is the one `p` with every entry before it
-        // `<= x` and none from it on.
-        let fits = |p: usize| (p == 0 || table[p - 1] <= x) && (p == n || table[p] > x);
-        let h = self.0.load(Ordering::Relaxed).min(n);
-        let p = if fits(h) {
-            h
-        } else if h < n && fits(h + 1) {
-            h + 1
-        } else {
-            table.partition_point(|&c| c <= x)
-        };
-        self.0.store(p, Ordering::Relaxed);
-        p
-    }
 }
 
 /// A monotone staircase `F(s)` given by knots in ascending `s`: linear between them, with a

@@ -28,6 +28,8 @@
 //! The path is a pure function of (pass, distance), so samples are generated one by one and
 //! memory does not grow with the length of the print.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use nalgebra::{Point2, Point3, Vector2};
 
 use crate::specimen::Contour;
@@ -162,12 +164,47 @@ enum Piece {
     },
 }
 
+/// Where the last search of a sorted table ended. Samples come in time order, so the next
+/// search nearly always ends at the same entry or the next one: it looks there first. It is
+/// only a hint: [`Cursor::upper`] returns what `partition_point` does, whatever the hint (an
+/// atomic, so a shared path stays `Sync`; relaxed, since any value is a valid hint).
+#[derive(Debug, Default)]
+pub(crate) struct Cursor(AtomicUsize);
+
+impl Clone for Cursor {
+    fn clone(&self) -> Cursor {
+        Cursor(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
+    }
+}
+
+impl Cursor {
+    /// `table.partition_point(|&c| c <= x)`, for a `table` in ascending order.
+    pub(crate) fn upper(&self, table: &[f64], x: f64) -> usize {
+        let n = table.len();
+        // The partition point of a sorted table is the one `p` with every entry before it
+        // `<= x` and none from it on.
+        let fits = |p: usize| (p == 0 || table[p - 1] <= x) && (p == n || table[p] > x);
+        let h = self.0.load(Ordering::Relaxed).min(n);
+        let p = if fits(h) {
+            h
+        } else if h < n && fits(h + 1) {
+            h + 1
+        } else {
+            table.partition_point(|&c| c <= x)
+        };
+        self.0.store(p, Ordering::Relaxed);
+        p
+    }
+}
+
 /// A contour made of straight lines and exact arcs: the drawing with its corners blended.
 #[derive(Clone, Debug)]
 pub struct BlendedContour {
     pieces: Vec<Piece>,
     /// Arc length at the start of each piece, and the total at the end.
     cum: Vec<f64>,
+    /// For the search of `cum`.
+    cursor: Cursor,
     closed: bool,
     deviation: f64,
 }
@@ -287,6 +324,7 @@ impl BlendedContour {
         BlendedContour {
             pieces,
             cum,
+            cursor: Cursor::default(),
             closed,
             deviation,
         }
@@ -312,11 +350,7 @@ impl BlendedContour {
     pub fn at(&self, s: f64) -> (Point2<f64>, Vector2<f64>) {
         let len = self.length();
         let s = if self.closed { wrap_length(s, len) } else { s };
-        let k = self
-            .cum
-            .partition_point(|&c| c <= s)
-            .clamp(1, self.pieces.len())
-            - 1;
+        let k = self.cursor.upper(&self.cum, s).clamp(1, self.pieces.len()) - 1;
         let local = s - self.cum[k];
         match self.pieces[k] {
             Piece::Line { a, dir } => (a + dir * local, dir),
