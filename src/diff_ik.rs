@@ -228,9 +228,7 @@ struct Rows {
 }
 
 impl Rows {
-    /// Both factors are taken where `J·Jᵀ` is made: the next step solves with the damped
-    /// one, the sample reports the plain one's determinant. The two are independent, so
-    /// the processor overlaps them.
+    /// The kinematics at `q`.
     fn new(arm: &Arm, q: &Joints, damping: f64) -> Rows {
         let mut rows = Rows {
             pose: Isometry3::identity(),
@@ -243,7 +241,9 @@ impl Rows {
     }
 
     /// The kinematics at `q`, in place: the IK makes them once per sample, and returned by
-    /// value they were copied twice.
+    /// value they were copied twice. Both factors are taken here, where `J·Jᵀ` is made: the
+    /// next step solves with the damped one, the sample reports the plain one's
+    /// determinant.
     #[inline(always)]
     fn update(&mut self, arm: &Arm, q: &Joints, damping: f64) {
         let mut jjt = [[0.0; 5]; 5];

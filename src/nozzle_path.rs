@@ -862,6 +862,26 @@ pub fn smoothstep(x: f64) -> f64 {
 mod tests {
     use super::*;
 
+    #[test]
+    fn wrapping_a_length_gives_the_remainders_bits() {
+        let len = 5.1;
+        let mut uniform = crate::sweep(0x94d0_49bb_1331_11eb);
+        let edges = [
+            0.0,
+            -0.0,
+            len,
+            -len,
+            len * (1.0 - f64::EPSILON),
+            1e-300,
+            -1e-300,
+        ];
+        let random = (0..10_000).map(|_| 40.0 * uniform() - 20.0);
+        for x in edges.into_iter().chain(random) {
+            let (ours, theirs) = (wrap_length(x, len), x.rem_euclid(len));
+            assert_eq!(ours.to_bits(), theirs.to_bits(), "{x}");
+        }
+    }
+
     fn square() -> Contour {
         Contour {
             points: vec![
