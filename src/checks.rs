@@ -245,6 +245,35 @@ impl Clearance2d {
         self.clearance_from(&Footprint::at(pose), near)
     }
 
+    /// The first of the base poses `pose(0), pose(1), …` whose gap is below `min_gap`, up to
+    /// the first `None`; found without measuring every pose: after a gap `g` the poses within
+    /// `g − min_gap` of motion are passed over, each pose counted `dt` on from the one before
+    /// at twice `max_velocity` (the base-frame limits). A pose returned is one the checker
+    /// measures below `min_gap` too. One that moves further than that from the last may be
+    /// passed over, and then the checks find it: this is a search, never a check.
+    pub fn first_below(
+        &self,
+        dt: f64,
+        max_velocity: &Vector3<f64>,
+        min_gap: f64,
+        mut pose: impl FnMut(usize) -> Option<BasePose>,
+    ) -> Option<usize> {
+        let v = max_velocity;
+        let step = 2.0 * dt * (v.x.hypot(v.y) + v.z * self.circumradius);
+        let mut near = NearWalls::default();
+        let mut i = 0;
+        while let Some(p) = pose(i) {
+            let (gap, _) = self.clearance_near(&p, &mut near);
+            if gap < min_gap {
+                return Some(i);
+            }
+            // Poses `i + 1 ..= i + past` are certainly clear (none for a NaN gap or step).
+            let past = ((gap - min_gap) / step).min(u32::MAX as f64);
+            i += past as usize + 1;
+        }
+        None
+    }
+
     /// [`Clearance2d::clearance_near`] in a frame whose heading is already taken (the
     /// checker has it for the base velocity), and whose search reuses it.
     fn clearance_from(&self, frame: &Footprint, near: &mut NearWalls) -> (f64, Point2<f64>) {
@@ -849,5 +878,57 @@ mod tests {
         }
         // The lists are kept for many samples, or the test shows nothing.
         assert!(searches < 2_000, "{searches} searches");
+    }
+
+    #[test]
+    fn the_screen_finds_the_first_pose_below_as_a_scan_of_every_pose_does() {
+        // The wavy closed wall again, and a base driving out of it at a print's pace, turning,
+        // sampled at 1 kHz and at 100 Hz.
+        let points = (0..400)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 400.0;
+                let r = 1.5 + 0.2 * (7.0 * a).sin();
+                Point2::new(r * a.cos(), 0.6 * r * a.sin())
+            })
+            .collect();
+        let c = Clearance2d::new(
+            &[Contour {
+                points,
+                closed: true,
+            }],
+            0.02,
+            0.96,
+            0.793,
+        );
+        let limits = Vector3::new(1.1, 1.1, 2.0);
+        let at = |t: f64| BasePose {
+            x: 0.3 * t,
+            y: 0.05 * (3.0 * t).sin(),
+            theta: 0.5 * t,
+        };
+        for dt in [1e-3, 1e-2] {
+            let n = (4.0 / dt) as usize;
+            for min_gap in [-1.0, 0.0, 0.05, 0.2, 0.3, 10.0] {
+                let scan = (0..n).find(|&i| c.clearance(&at(i as f64 * dt)).0 < min_gap);
+                let mut asked = Vec::new();
+                let found = c.first_below(dt, &limits, min_gap, |i| {
+                    asked.push(i);
+                    (i < n).then(|| at(i as f64 * dt))
+                });
+                assert_eq!(found, scan, "dt {dt}, gap {min_gap}");
+                // Nothing past the first `None` nor past the pose found is asked for, and
+                // where the gap stays clear many poses are passed over.
+                let (&last, before) = asked.split_last().unwrap();
+                match found {
+                    Some(i) => assert_eq!(last, i),
+                    None => assert!(last >= n),
+                }
+                assert!(before.iter().all(|&i| i < n));
+                assert!(asked.windows(2).all(|w| w[0] < w[1]));
+                if min_gap < 0.0 && dt == 1e-3 {
+                    assert!(asked.len() < n / 10, "{} of {n} poses", asked.len());
+                }
+            }
+        }
     }
 }

@@ -546,18 +546,12 @@ struct Raw {
 /// which spares most exact queries (the violations found are the same).
 fn execute(
     timeline: &Timeline,
-    footprint: &[Contour],
+    clearance: &Clearance2d,
     layer_height: f64,
     robot: &Robot,
     sink: &mut dyn SampleSink,
     dry: bool,
 ) -> Result<Run, PlanError> {
-    let clearance = Clearance2d::new(
-        footprint,
-        robot.process.bead_width,
-        robot.base.length,
-        robot.base.width,
-    );
     let mut checker = Checker::new(
         &robot.arm,
         &robot.joint_names,
@@ -572,7 +566,7 @@ fn execute(
             max_axis_error: robot.planning.max_orientation_error,
             min_base_clearance: robot.planning.base_clearance,
         },
-        &clearance,
+        clearance,
     );
     let dt = timeline.dt();
     let mut collisions = CollisionChecker::new(
@@ -786,7 +780,10 @@ const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
 /// Candidates are tried most comfortable first, each planned at the plan's own rate into
 /// `sink` through every check; the first that passes is the plan, and `sink` is restarted
 /// after each one that fails. A candidate that fails usually does so at its first corner, a
-/// few percent into the print. When none passes, the failure of the candidate that got
+/// few percent into the print, and on its base clearance: so the first layer's base poses are
+/// screened for that alone first ([`Clearance2d::first_below`]), and a candidate with one
+/// below is not planned unless none passes. The two that fail so on the paper specimen were a
+/// tenth of its 1 kHz plan's time. When none passes, the failure of the candidate that got
 /// furthest is reported, so the error says where the print cannot be done.
 fn choose_base_path(
     job: &Job,
@@ -816,7 +813,39 @@ fn choose_base_path(
             .filter(|&&r| r != robot.planning.corner_fillet),
     );
     let footprint = job.footprint(opts.corner_radius);
-    let mut furthest: Option<(f64, PlanError)> = None;
+    let clearance = Clearance2d::new(
+        &footprint,
+        robot.process.bead_width,
+        robot.base.length,
+        robot.base.width,
+    );
+    let mut furthest = Furthest(None);
+    // Plans on one candidate, numbered `n`: the plan if it passes; else its failure is kept
+    // and `sink` restarted.
+    let attempt = |n: usize,
+                   timeline: Timeline,
+                   layer_height: f64,
+                   sink: &mut dyn SampleSink,
+                   furthest: &mut Furthest|
+     -> Result<Option<Passed>, PlanError> {
+        match execute(&timeline, &clearance, layer_height, robot, sink, dry) {
+            Ok(run) => Ok(Some(Passed {
+                timeline,
+                run,
+                source,
+            })),
+            Err(e @ PlanError::Output(_)) => Err(e),
+            Err(e) => {
+                sink.restart()?;
+                furthest.keep(reached(&e), n, e);
+                Ok(None)
+            }
+        }
+    };
+    // Candidates whose base clearance fails ahead of planning: planned only if none passes,
+    // for the error that says how far they got.
+    let mut screened: Vec<(usize, Timeline, f64)> = Vec::new();
+    let mut candidate = 0;
     for &offset in &offsets {
         let mut ring_seen: Vec<f64> = Vec::new();
         for &fillet in &fillets {
@@ -827,10 +856,11 @@ fn choose_base_path(
                 heading_window: robot.planning.sync_window,
                 lead: robot.arm.mount().translation.x,
             };
+            candidate += 1;
             let (job, base) = match base_plan(job, &footprint, params, layers, robot, opts) {
                 Ok(found) => found,
                 Err(e) => {
-                    furthest.get_or_insert((-1.0, e.into()));
+                    furthest.keep(-1.0, candidate, e.into());
                     continue;
                 }
             };
@@ -845,29 +875,35 @@ fn choose_base_path(
             let nozzle =
                 NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
             let timeline = timeline(nozzle, base, robot, opts, opts.rate);
-            match execute(&timeline, &footprint, job.layer_height, robot, sink, dry) {
-                Ok(run) => {
-                    return Ok(Passed {
-                        timeline,
-                        run,
-                        source,
-                    });
-                }
-                Err(e @ PlanError::Output(_)) => return Err(e),
-                Err(e) => {
-                    sink.restart()?;
-                    let t = reached(&e);
-                    if furthest.as_ref().is_none_or(|(best, _)| t > *best) {
-                        furthest = Some((t, e));
-                    }
-                }
+            // The first layer's poses: every layer goes round the same ring.
+            let below = clearance.first_below(
+                timeline.dt(),
+                &robot.base.max_velocity,
+                robot.planning.base_clearance,
+                |j| {
+                    let sp = (j < timeline.len()).then(|| timeline.setpoint(j))?;
+                    (sp.layer == 0).then_some(sp.base)
+                },
+            );
+            if below.is_some() {
+                screened.push((candidate, timeline, job.layer_height));
+            } else if let Some(passed) =
+                attempt(candidate, timeline, job.layer_height, sink, &mut furthest)?
+            {
+                return Ok(passed);
             }
             if same_for_every_fillet {
                 break;
             }
         }
     }
-    Err(furthest.map(|(_, e)| e).unwrap_or(PlanError::NoReach {
+    for (n, timeline, layer_height) in screened {
+        // The screen found a pose below the clearance: this one does not pass.
+        if let Some(passed) = attempt(n, timeline, layer_height, sink, &mut furthest)? {
+            return Ok(passed);
+        }
+    }
+    Err(furthest.0.map(|(_, _, e)| e).unwrap_or(PlanError::NoReach {
         from: 0.0,
         to: 0.0,
         class: robot.ik_class,
@@ -1022,6 +1058,19 @@ fn start_mid_longest_side(contour: &mut Contour) {
     let mid = nalgebra::center(&contour.points[i], &contour.points[(i + 1) % n]);
     contour.points.rotate_left((i + 1) % n);
     contour.points.insert(0, mid);
+}
+
+/// The candidate failure that got furthest: how far ([`reached`]), the candidate's number
+/// (the first wins a tie, as if they had been planned in order), and the error.
+struct Furthest(Option<(f64, usize, PlanError)>);
+
+impl Furthest {
+    fn keep(&mut self, t: f64, n: usize, e: PlanError) {
+        let further = |&(best, m, _): &(f64, usize, PlanError)| t > best || (t == best && n < m);
+        if self.0.as_ref().is_none_or(further) {
+            self.0 = Some((t, n, e));
+        }
+    }
 }
 
 /// How far into the plan a failure came: the time of a violation, −1 for anything that

@@ -13,6 +13,9 @@ const PAPER: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" width="2300mm" he
   <rect x="100" y="100" width="2100" height="450" fill="none" stroke="black"/>
 </svg>"#;
 
+/// The notch example: a gap narrower than the base, which no base path plans.
+const NOTCH: &str = include_str!("../examples/notch.svg");
+
 fn paper_polyline() -> Vec<[f64; 2]> {
     vec![[0.1, -0.1], [2.2, -0.1], [2.2, -0.55], [0.1, -0.55]]
 }
@@ -239,23 +242,27 @@ impl pwm_plan::trajectory::SampleSink for Attempts {
 }
 
 #[test]
-fn base_path_candidates_that_fail_are_dropped_from_the_sink() {
+fn base_path_candidates_that_fail_leave_nothing_in_the_sink() {
     use pwm_plan::plan::{PlanOptions, plan};
     use pwm_plan::robot::Robot;
     use pwm_plan::specimen::{Specimen, read_svg};
-    // On the paper specimen the most comfortable offsets bring the base's corner within the
-    // footprint clearance at the first corner: the plan is a later candidate's.
     let robot = Robot::builtin().unwrap();
+    // On the paper specimen the most comfortable offsets bring the base's corner within the
+    // footprint clearance at the first corner: the plan is a later candidate's, and the
+    // screen of the base's poses rejects those before a sample is planned on them.
     let drawing = Specimen::from(read_svg(PAPER.as_bytes(), "paper.svg").unwrap());
     let opts = PlanOptions::defaults(&robot, 1);
     let mut sink = Attempts::default();
     let summary = plan(&drawing, &robot, &opts, &mut sink).unwrap();
-    assert!(
-        sink.restarts >= 1,
-        "no candidate failed: the test shows nothing"
+    assert_eq!(
+        summary.base_offset_source,
+        pwm_plan::plan::OffsetSource::Reach
     );
-    assert!(sink.pushed > sink.samples.len());
     assert_eq!(sink.samples.len(), summary.samples);
+    assert_eq!(
+        sink.pushed, summary.samples,
+        "a failed candidate was planned"
+    );
     for (i, s) in sink.samples.iter().enumerate() {
         assert!(
             (s.t - i as f64 / opts.rate).abs() < 1e-9,
@@ -263,6 +270,24 @@ fn base_path_candidates_that_fail_are_dropped_from_the_sink() {
             s.t
         );
     }
+    // The plan is the one asked for at the offset chosen, sample for sample.
+    let given = PlanOptions {
+        base_offset: Some(summary.base_offset),
+        ..opts
+    };
+    let mut direct = Attempts::default();
+    plan(&drawing, &robot, &given, &mut direct).unwrap();
+    assert!(direct.samples == sink.samples);
+    // A specimen no candidate plans: every one planned, each dropped from the sink.
+    let notch = Specimen::from(read_svg(NOTCH.as_bytes(), "notch.svg").unwrap());
+    let mut sink = Attempts::default();
+    plan(&notch, &robot, &opts, &mut sink).unwrap_err();
+    assert!(
+        sink.restarts > 1 && sink.pushed > 0,
+        "{} restarts",
+        sink.restarts
+    );
+    assert!(sink.samples.is_empty());
 }
 
 #[test]
