@@ -32,20 +32,35 @@ const MARGIN: f64 = 0.1;
 const HOT_BAND: f64 = 0.02;
 
 /// A listed box: its index and a key, a lower bound on its distance plus the body's `travel`
-/// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first.
-#[derive(Clone, Copy, Debug)]
+/// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first,
+/// then by index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Entry {
-    key: f64,
+    /// The key's bits as an integer ordered as `f64::total_cmp` orders the key: the heap's
+    /// sifts compare two integers, where the float compare and its tie-break were a third of
+    /// their instructions.
+    rank: i64,
     index: u32,
 }
 
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other).is_eq()
+impl Entry {
+    fn new(key: f64, index: u32) -> Entry {
+        Entry {
+            rank: flip_negative(key.to_bits() as i64),
+            index,
+        }
+    }
+
+    fn key(&self) -> f64 {
+        f64::from_bits(flip_negative(self.rank) as u64)
     }
 }
 
-impl Eq for Entry {}
+/// A float's bits to an integer in the float's total order, and back (it is its own
+/// inverse): a negative float's magnitude bits are flipped, so that they count downwards.
+fn flip_negative(bits: i64) -> i64 {
+    bits ^ ((((bits >> 63) as u64) >> 1) as i64)
+}
 
 impl PartialOrd for Entry {
     fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
@@ -56,10 +71,7 @@ impl PartialOrd for Entry {
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         // Reversed: `BinaryHeap` is a max-heap, and the smallest bound comes first.
-        other
-            .key
-            .total_cmp(&self.key)
-            .then(other.index.cmp(&self.index))
+        (other.rank, other.index).cmp(&(self.rank, self.index))
     }
 }
 
@@ -103,10 +115,11 @@ impl Near {
             let region = Aabb::new(aabb.mins - e, aabb.maxs + e);
             let mut entries = std::mem::take(&mut self.entries).into_vec();
             entries.clear();
-            entries.extend(specimen.closed_near(&region).map(|index| Entry {
-                key: gap(&specimen.closed(index).aabb) + self.travel,
-                index,
-            }));
+            entries.extend(
+                specimen.closed_near(&region).map(|index| {
+                    Entry::new(gap(&specimen.closed(index).aabb) + self.travel, index)
+                }),
+            );
             self.entries = BinaryHeap::from(entries);
             self.hot.clear();
             self.built = Some((self.travel, radius));
@@ -118,10 +131,7 @@ impl Near {
         for &index in &specimen.log()[self.log_read..] {
             // Its old bound is for a smaller box (or it is new): to be measured.
             if specimen.closed(index).aabb.intersects(&region) {
-                self.entries.push(Entry {
-                    key: f64::NEG_INFINITY,
-                    index,
-                });
+                self.entries.push(Entry::new(f64::NEG_INFINITY, index));
             }
         }
         self.log_read = specimen.log().len();
@@ -140,18 +150,15 @@ impl Near {
         let mut i = 0;
         while i < self.hot.len() {
             let e = self.hot[i];
-            let bound = e.key - travel;
+            let bound = e.key() - travel;
             if bound < must {
                 let fresh = measure(e.index, bound);
                 if fresh < must + HOT_BAND {
-                    self.hot[i].key = fresh + travel;
+                    self.hot[i] = Entry::new(fresh + travel, e.index);
                     i += 1;
                 } else {
                     self.hot.swap_remove(i);
-                    self.entries.push(Entry {
-                        key: fresh + travel,
-                        ..e
-                    });
+                    self.entries.push(Entry::new(fresh + travel, e.index));
                 }
             } else if bound >= must + 2.0 * HOT_BAND {
                 self.hot.swap_remove(i);
@@ -162,7 +169,7 @@ impl Near {
             }
         }
         while let Some(mut top) = self.entries.peek_mut() {
-            let bound = top.key - travel;
+            let bound = top.key() - travel;
             if bound >= must {
                 rest = rest.min(bound);
                 break;
@@ -170,12 +177,9 @@ impl Near {
             let fresh = measure(top.index, bound);
             if fresh < must + HOT_BAND {
                 let e = PeekMut::pop(top);
-                self.hot.push(Entry {
-                    key: fresh + travel,
-                    ..e
-                });
+                self.hot.push(Entry::new(fresh + travel, e.index));
             } else {
-                top.key = fresh + travel;
+                *top = Entry::new(fresh + travel, top.index);
             }
         }
         rest
