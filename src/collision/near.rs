@@ -185,3 +185,36 @@ impl Near {
         rest
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn entries_order_as_their_keys_do_and_keep_their_bits() {
+        let keys = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -2.5,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            5e-324,
+            0.1,
+            0.1f64.next_up(),
+            3.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for (i, &a) in keys.iter().enumerate() {
+            let ea = Entry::new(a, i as u32);
+            assert_eq!(ea.key().to_bits(), a.to_bits());
+            for (j, &b) in keys.iter().enumerate() {
+                // Reversed, as the heap wants the smallest first; the index breaks ties.
+                let want = b.total_cmp(&a).then((j as u32).cmp(&(i as u32)));
+                assert_eq!(ea.cmp(&Entry::new(b, j as u32)), want, "{a} against {b}");
+                assert_eq!(Entry::new(a, 7).cmp(&Entry::new(b, 7)), b.total_cmp(&a));
+            }
+        }
+    }
+}
