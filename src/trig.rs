@@ -14,6 +14,18 @@
 /// exact) and for non-finite `x` it defers to the standard library.
 #[inline]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    // Below π/4 less a hair the reduction gives k = 0 and r = x: the same bits without it.
+    // Most joint half-angles are there.
+    if x.abs() < 0.78 {
+        kernel(x)
+    } else {
+        reduced(x)
+    }
+}
+
+/// [`sin_cos`] by the reduction to [−π/4, π/4] and the quadrant.
+#[inline]
+fn reduced(x: f64) -> (f64, f64) {
     // π/2 as 33 + 33 + 53 bits: k times each of the first two is exact for |k| < 2²⁰.
     const PIO2_1: f64 = f64::from_bits(0x3FF9_21FB_5440_0000);
     const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
@@ -97,6 +109,16 @@ mod tests {
             near <= 2.0 && seams <= 2.0 && far <= 2.0,
             "{near} {seams} {far}"
         );
+    }
+
+    #[test]
+    fn small_angles_skip_the_reduction_for_the_same_bits() {
+        let bits = |(s, c): (f64, f64)| (s.to_bits(), c.to_bits());
+        let dense = (-100_000..=100_000).map(|i| 0.78 * i as f64 / 100_000.0);
+        let edge = [0.78f64, 0.78f64.next_down(), -0.78f64.next_down(), -0.0];
+        for x in dense.chain(edge) {
+            assert_eq!(bits(sin_cos(x)), bits(reduced(x)), "{x}");
+        }
     }
 
     #[test]
