@@ -821,10 +821,8 @@ mod tests {
         assert!((gap - (1.0 - 0.3965 - 0.01)).abs() < 1e-12, "{gap}");
     }
 
-    #[test]
-    fn the_near_walls_give_the_full_searchs_gap() {
-        // A wavy closed wall of many segments, and a base wandering along and across it,
-        // turning, sometimes jumping.
+    /// A wavy closed wall of many segments, the Ridgeback's footprint beside it.
+    fn wavy_wall() -> Clearance2d {
         let points = (0..400)
             .map(|i| {
                 let a = i as f64 * std::f64::consts::TAU / 400.0;
@@ -832,15 +830,18 @@ mod tests {
                 Point2::new(r * a.cos(), 0.6 * r * a.sin())
             })
             .collect();
-        let c = Clearance2d::new(
-            &[Contour {
-                points,
-                closed: true,
-            }],
-            0.02,
-            0.96,
-            0.793,
-        );
+        let wall = Contour {
+            points,
+            closed: true,
+        };
+        Clearance2d::new(&[wall], 0.02, 0.96, 0.793)
+    }
+
+    #[test]
+    fn the_near_walls_give_the_full_searchs_gap() {
+        // A wavy closed wall of many segments, and a base wandering along and across it,
+        // turning, sometimes jumping.
+        let c = wavy_wall();
         let mut uniform = crate::sweep(0x51_7cc1_b727_220a);
         let mut near = NearWalls::default();
         let (mut searches, mut centre) = (0, None);
@@ -882,24 +883,9 @@ mod tests {
 
     #[test]
     fn the_screen_finds_the_first_pose_below_as_a_scan_of_every_pose_does() {
-        // The wavy closed wall again, and a base driving out of it at a print's pace, turning,
+        // A base driving out of the wavy wall at a print's pace, turning,
         // sampled at 1 kHz and at 100 Hz.
-        let points = (0..400)
-            .map(|i| {
-                let a = i as f64 * std::f64::consts::TAU / 400.0;
-                let r = 1.5 + 0.2 * (7.0 * a).sin();
-                Point2::new(r * a.cos(), 0.6 * r * a.sin())
-            })
-            .collect();
-        let c = Clearance2d::new(
-            &[Contour {
-                points,
-                closed: true,
-            }],
-            0.02,
-            0.96,
-            0.793,
-        );
+        let c = wavy_wall();
         let limits = Vector3::new(1.1, 1.1, 2.0);
         let at = |t: f64| BasePose {
             x: 0.3 * t,
