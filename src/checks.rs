@@ -246,11 +246,11 @@ impl Clearance2d {
     }
 
     /// The first of the base poses `pose(0), pose(1), …` whose gap is below `min_gap`, up to
-    /// the first `None`; found without measuring every pose: after a gap `g` the poses within
-    /// `g − min_gap` of motion are passed over, each pose counted `dt` on from the one before
-    /// at twice `max_velocity` (the base-frame limits). A pose returned is one the checker
-    /// measures below `min_gap` too. One that moves further than that from the last may be
-    /// passed over, and then the checks find it: this is a search, never a check.
+    /// the first `None`; found without measuring every pose. The poses are `dt` apart, taken
+    /// to move at up to twice the base-frame limits `max_velocity`, so after a gap `g` those
+    /// that cannot have closed `g − min_gap` are passed over. A pose returned is one the
+    /// checker measures below `min_gap` too; one reached faster may be passed over, and then
+    /// the checks find it: this is a search, never a check.
     pub fn first_below(
         &self,
         dt: f64,

@@ -11,8 +11,8 @@
 //! x86-64 CPU, where glibc picks an FMA variant or not by the machine it runs on.
 
 /// `(sin x, cos x)`. Beyond ±2¹⁹·π/2 (where the reduction's three-part π/2 stops being
-/// exact) and for non-finite `x` it defers to the standard library. Always inlined: as a
-/// call, with the reduction split off, it was 8% of a 1 kHz plan's time.
+/// exact) and for non-finite `x` it defers to the standard library. Always inlined: split
+/// from the reduction it had become a call, and a 1 kHz plan took 2% longer.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     // Below π/4 less a hair the reduction gives k = 0 and r = x: the same bits without it.

@@ -37,8 +37,8 @@ const HOT_BAND: f64 = 0.02;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Entry {
     /// The key's bits as an integer ordered as `f64::total_cmp` orders the key: the heap's
-    /// sifts compare two integers, where the float compare and its tie-break were a third of
-    /// their instructions.
+    /// sifts compare two integers, and take a tenth fewer instructions than with the float
+    /// compare and its tie-break.
     rank: i64,
     index: u32,
 }
