@@ -842,9 +842,18 @@ fn choose_base_path(
             }
         }
     };
+    // The candidate's job (each open wall's side) and its timeline.
+    let planned_on = |params: BasePathParams| -> Result<(Job, BasePlan), PlanError> {
+        Ok(base_plan(job, &footprint, params, layers, robot, opts)?)
+    };
+    let timeline_of = |job: &Job, base: BasePlan| {
+        let nozzle = NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
+        timeline(nozzle, base, robot, opts, opts.rate)
+    };
     // Candidates whose base clearance fails ahead of planning: planned only if none passes,
-    // for the error that says how far they got.
-    let mut screened: Vec<(usize, Timeline, f64)> = Vec::new();
+    // for the error that says how far they got. Their timelines are made again then, not
+    // kept: they grow with the contour.
+    let mut screened: Vec<(usize, BasePathParams)> = Vec::new();
     let mut candidate = 0;
     for &offset in &offsets {
         let mut ring_seen: Vec<f64> = Vec::new();
@@ -857,10 +866,10 @@ fn choose_base_path(
                 lead: robot.arm.mount().translation.x,
             };
             candidate += 1;
-            let (job, base) = match base_plan(job, &footprint, params, layers, robot, opts) {
+            let (job, base) = match planned_on(params) {
                 Ok(found) => found,
                 Err(e) => {
-                    furthest.keep(-1.0, candidate, e.into());
+                    furthest.keep(-1.0, candidate, e);
                     continue;
                 }
             };
@@ -872,9 +881,7 @@ fn choose_base_path(
             }
             ring_seen.push(length);
             let same_for_every_fillet = base.ring().is_convex();
-            let nozzle =
-                NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
-            let timeline = timeline(nozzle, base, robot, opts, opts.rate);
+            let timeline = timeline_of(&job, base);
             // The first layer's poses: every layer goes round the same ring.
             let below = clearance.first_below(
                 timeline.dt(),
@@ -886,7 +893,7 @@ fn choose_base_path(
                 },
             );
             if below.is_some() {
-                screened.push((candidate, timeline, job.layer_height));
+                screened.push((candidate, params));
             } else if let Some(passed) =
                 attempt(candidate, timeline, job.layer_height, sink, &mut furthest)?
             {
@@ -897,9 +904,18 @@ fn choose_base_path(
             }
         }
     }
-    for (n, timeline, layer_height) in screened {
+    for (n, params) in screened {
+        // Made before, so made again.
+        let (job, base) = match planned_on(params) {
+            Ok(found) => found,
+            Err(e) => {
+                furthest.keep(-1.0, n, e);
+                continue;
+            }
+        };
+        let timeline = timeline_of(&job, base);
         // The screen found a pose below the clearance: this one does not pass.
-        if let Some(passed) = attempt(n, timeline, layer_height, sink, &mut furthest)? {
+        if let Some(passed) = attempt(n, timeline, job.layer_height, sink, &mut furthest)? {
             return Ok(passed);
         }
     }
