@@ -782,8 +782,8 @@ const FILLETS: [f64; 4] = [0.25, 0.75, 1.0, 0.0];
 /// after each one that fails. A candidate that fails usually does so at its first corner, a
 /// few percent into the print, and on its base clearance: so the first layer's base poses are
 /// screened for that alone first ([`Clearance2d::first_below`]), and a candidate with one
-/// below is not planned unless none passes. The two that fail so on the paper specimen were a
-/// tenth of its 1 kHz plan's time. When none passes, the failure of the candidate that got
+/// below is not planned unless none passes. The two that fail so on the paper specimen took
+/// a twentieth of its 1 kHz plan's time. When none passes, the failure of the candidate that got
 /// furthest is reported, so the error says where the print cannot be done.
 fn choose_base_path(
     job: &Job,
@@ -905,7 +905,7 @@ fn choose_base_path(
         }
     }
     for (n, params) in screened {
-        // Made before, so made again.
+        // Built once already, and building is deterministic.
         let (job, base) = match planned_on(params) {
             Ok(found) => found,
             Err(e) => {
