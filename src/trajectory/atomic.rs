@@ -11,15 +11,28 @@ use super::{OutputError, Rewind};
 ///
 /// Dropping it without committing deletes the temporary, so a failed plan never leaves a
 /// partial file, and an existing file at the destination is untouched until the rename.
+///
+/// A destination that is not a file nor a directory (`/dev/null`, a named pipe) is not
+/// renamed over, which would put a file in the device's place: the temporary is made in the
+/// system's temporary directory and copied into it on the commit, so a reader still gets
+/// all or nothing.
 pub struct AtomicFile {
     dest: PathBuf,
     writer: BufWriter<NamedTempFile>,
+    /// Whether the commit copies into `dest` instead of renaming onto it.
+    copy: bool,
 }
 
 impl AtomicFile {
     /// Creates the temporary file beside `dest` (same file system, so the rename is atomic).
     pub fn create(dest: &Path) -> Result<AtomicFile, OutputError> {
+        let copy = std::fs::metadata(dest).is_ok_and(|m| {
+            let t = m.file_type();
+            !t.is_file() && !t.is_dir()
+        });
+        let temp_dir = std::env::temp_dir();
         let dir = match dest.parent() {
+            _ if copy => temp_dir.as_path(),
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
@@ -44,6 +57,7 @@ impl AtomicFile {
         Ok(AtomicFile {
             dest: dest.to_path_buf(),
             writer: BufWriter::with_capacity(1 << 16, temp),
+            copy,
         })
     }
 
@@ -52,13 +66,22 @@ impl AtomicFile {
         &self.dest
     }
 
-    /// Flushes, syncs and renames the file into place.
+    /// Flushes, syncs and renames the file into place (or copies it into a device or pipe).
     pub fn commit(self) -> Result<(), OutputError> {
         let io = |source| OutputError::Io {
             path: self.dest.clone(),
             source,
         };
-        let temp = self.writer.into_inner().map_err(|e| io(e.into_error()))?;
+        let mut temp = self.writer.into_inner().map_err(|e| io(e.into_error()))?;
+        if self.copy {
+            let mut dest = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&self.dest)
+                .map_err(io)?;
+            temp.as_file_mut().seek(SeekFrom::Start(0)).map_err(io)?;
+            std::io::copy(temp.as_file_mut(), &mut dest).map_err(io)?;
+            return dest.flush().map_err(io);
+        }
         temp.as_file().sync_all().map_err(io)?;
         temp.persist(&self.dest).map_err(|e| io(e.error))?;
         Ok(())
@@ -106,6 +129,34 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn a_named_pipe_gets_the_bytes_and_stays_a_pipe() {
+        use std::io::Read;
+        use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("out.csv");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            return; // no mkfifo here: nothing to test with
+        }
+        // The reader opens first, without waiting for a writer (O_NONBLOCK on Linux).
+        let mut reader = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(0o4000)
+            .open(&fifo)
+            .unwrap();
+        let mut f = AtomicFile::create(&fifo).unwrap();
+        f.write_all(b"t,layer\n0,0\n").unwrap();
+        f.commit().unwrap();
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+        let mut got = Vec::new();
+        reader.read_to_end(&mut got).unwrap();
+        assert_eq!(got, b"t,layer\n0,0\n");
+        // Nothing was left beside it.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
 
     #[test]
     fn a_rewound_file_holds_only_what_was_written_after() {
