@@ -844,7 +844,7 @@ fn choose_base_path(
     };
     // The candidate's job (each open wall's side) and its timeline.
     let planned_on = |params: BasePathParams| -> Result<(Job, BasePlan), PlanError> {
-        Ok(base_plan(job, &footprint, params, layers, robot, opts)?)
+        base_plan(job, &footprint, params, layers, robot, opts).map_err(PlanError::from)
     };
     let timeline_of = |job: &Job, base: BasePlan| {
         let nozzle = NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);

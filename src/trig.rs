@@ -73,7 +73,8 @@ fn kernel(r: f64) -> (f64, f64) {
         1.0 / 20_922_789_888_000.0,
     ];
     let z = r * r;
-    let (z2, z4) = (z * z, (z * z) * (z * z));
+    let z2 = z * z;
+    let z4 = z2 * z2;
     // Estrin's scheme: pairs, then pairs of pairs.
     let estrin = |p: &[f64; 8]| {
         let pair = |i: usize| p[i] + p[i + 1] * z;
