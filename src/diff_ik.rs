@@ -146,7 +146,7 @@ impl<'a> DiffIk<'a> {
     /// Errors and dexterity of the current joints against `target`.
     pub fn evaluate(&self, target: &Point3<f64>) -> IkSample {
         let tip = Point3::from(self.at.pose.translation.vector);
-        let axis = self.at.pose.rotation * Vector3::z();
+        let axis = z_axis(&self.at.pose.rotation);
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
@@ -163,7 +163,7 @@ impl<'a> DiffIk<'a> {
     /// starting as a step in joint velocity when the nozzle sets off.
     pub fn step(&mut self, target: &Point3<f64>, effort: f64) -> IkSample {
         let tip = self.at.pose.translation.vector;
-        let axis = self.at.pose.rotation * Vector3::z();
+        let axis = z_axis(&self.at.pose.rotation);
         let tilt = axis.cross(&-Vector3::z());
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
@@ -343,6 +343,19 @@ fn tilt_from_down(axis: &Vector3<f64>) -> f64 {
     }
 }
 
+/// `r · e_z`, the nozzle axis: the last column of `r`'s matrix, with the bits of nalgebra's
+/// `r * Vector3::z()` (but perhaps the sign of a zero). Its product
+/// `e + 2w(v × e) + 2v × (v × e)` is written out over the unit vector's zeros: three
+/// multiplications of fifteen, twice a sample.
+fn z_axis(r: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, x, y, z) = (r.w, r.i, r.j, r.k);
+    Vector3::new(
+        2.0 * (y * w + z * x),
+        2.0 * (z * y - x * w),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
 /// `start − p·q`, subtracted term by term in order.
 fn dot_from(start: f64, p: &[f64], q: &[f64]) -> f64 {
     p.iter().zip(q).fold(start, |v, (x, y)| v - x * y)
@@ -410,6 +423,23 @@ mod tests {
                     assert!((jjt[i][k] - gram[(i, k)]).abs() < 1e-15, "{i} {k}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_nozzle_axis_is_the_rotated_vectors_bits() {
+        // Against nalgebra's product: random rotations, and turns about one axis, whose
+        // parts are exact zeros. Zeros compare equal whatever their sign.
+        let mut uniform = crate::sweep(0x7c15_9e37_79b9_4f6c);
+        let turns = (0..3).flat_map(|k| {
+            [-2.5, -0.3, 0.0, 0.7, 3.1]
+                .map(|a| UnitQuaternion::from_axis_angle(&Vector3::ith_axis(k), a))
+        });
+        let random = (0..2000).map(|_| {
+            UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| 8.0 * uniform() - 4.0))
+        });
+        for r in turns.chain(random) {
+            assert_eq!(z_axis(&r), r * Vector3::z(), "{r:?}");
         }
     }
 
