@@ -947,6 +947,10 @@ impl<'a> CollisionChecker<'a> {
     /// From a lower bound `lb` on the query at the current sample, runs the exact query where
     /// needed, keeps the class minimum, certifies the interval from the previous sample and
     /// returns the new lower bound.
+    ///
+    /// Inlined: most of the 44 queries of a sample stop at the bound, and as a call that
+    /// test was a twentieth of the checker's instructions.
+    #[inline(always)]
     fn settle(
         &mut self,
         q: Query,
@@ -955,12 +959,26 @@ impl<'a> CollisionChecker<'a> {
         m: f64,
         here: &Here,
     ) -> Result<f64, Box<Violation>> {
+        let cutoff = (self.model.params.threshold(class) + m).max(self.must_beat(class));
+        if lb >= cutoff {
+            Ok(lb)
+        } else {
+            self.settle_exactly(q, class, m, cutoff, here)
+        }
+    }
+
+    /// [`CollisionChecker::settle`] where the bound does not clear `cutoff`.
+    #[inline(never)]
+    fn settle_exactly(
+        &mut self,
+        q: Query,
+        class: ClearanceClass,
+        m: f64,
+        cutoff: f64,
+        here: &Here,
+    ) -> Result<f64, Box<Violation>> {
         let thr = self.model.params.threshold(class);
         let need = thr + m;
-        let cutoff = need.max(self.must_beat(class));
-        if lb >= cutoff {
-            return Ok(lb);
-        }
         // Look further than needed, so the bound learnt lasts many samples.
         let reach = cutoff
             + match q {
