@@ -283,6 +283,7 @@ struct Averaged {
 }
 
 impl Averaged {
+    #[inline]
     fn at(&self, s: f64) -> f64 {
         let p = &self.pieces[self.cursor.upper(&self.breaks, s)];
         let (u, c) = (s - p.origin, &p.cubic);
@@ -707,6 +708,7 @@ impl BasePlan {
 }
 
 /// Segment index and fraction of arc length `x` on a cumulative table (ascending).
+#[inline]
 fn locate(cum: &[f64], x: f64, clamp: bool, cursor: &Cursor) -> (usize, f64) {
     let n = cum.len();
     let i = cursor.upper(cum, x).clamp(1, n - 1) - 1;

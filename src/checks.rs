@@ -455,6 +455,9 @@ pub struct Limits {
     pub arm_acceleration: Joints,
 }
 
+/// Puts `value` in `slot` if it is a new extreme, with its location (made only then).
+/// Inlined: a sample takes fourteen of these, and as calls they were not.
+#[inline(always)]
 fn keep(slot: &mut Option<Extreme>, value: f64, at: impl FnOnce() -> Location, smaller: bool) {
     let better = match slot {
         None => true,

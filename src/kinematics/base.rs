@@ -29,6 +29,7 @@ impl BasePose {
 
 /// The transform world → `base_link` for a base pose; `link_height` is the height of
 /// `base_link` above the floor (from the URDF, `Robot::base.link_height`).
+#[inline]
 pub fn base_transform(pose: &BasePose, link_height: f64) -> Isometry3<f64> {
     // The yaw's quaternion `(cos θ/2, 0, 0, sin θ/2)`, as `UnitQuaternion::from_axis_angle`
     // about Z, with the crate's own sine.
