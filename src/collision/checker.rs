@@ -192,7 +192,13 @@ fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
     let from_axis_sq = |k: usize, p: &Vector3<f64>| {
         let (o, d) = &placed.axes[k];
         let v = p - o;
-        (v - d * v.dot(d)).norm_squared()
+        if k == 0 {
+            // The base yaw axis is vertical (see `place`): the general form's other terms
+            // are exact zeros, so these are its bits, at a third of its arithmetic.
+            v.x * v.x + v.y * v.y
+        } else {
+            (v - d * v.dot(d)).norm_squared()
+        }
     };
     let mut out = [0.0; 7];
     for (k, o) in out.iter_mut().enumerate() {
@@ -1258,6 +1264,7 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
     for f in 1..FRAMES {
         frames[f] = base * lf[f - 1];
     }
+    // Vertical, which `axis_distances` relies on.
     out.axes[0] = (base.translation.vector, Vector3::z());
     for j in 0..6 {
         let f = &frames[j + 2];
