@@ -846,7 +846,7 @@ impl<'a> CollisionChecker<'a> {
                 // Lower bound from the boxes not measured (their AABB gap).
                 let mut rest = cutoff;
                 let within = |best: &Option<Hit>| best.map_or(cutoff, |x| x.d.min(cutoff));
-                let cylinder = bodies[b].shape.as_cylinder();
+                let cylinder = bodies[b].cylinder.as_ref();
                 // One box: measured only when it may be nearer than the nearest so far, and
                 // nearer than what must be known. Returns a lower bound on its distance.
                 let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
@@ -1274,7 +1274,7 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
     for (i, b) in model.bodies.iter().enumerate() {
         let p = poses[b.frame] * b.local;
         out.poses[i] = p;
-        out.aabbs[i] = world_aabb(b.shape.as_ref(), &p);
+        out.aabbs[i] = world_aabb(b, &p);
         out.centres[i] = (frames[b.frame] * Point3::from(b.sphere.0)).coords;
         out.cores[i] = (
             (frames[b.frame] * Point3::from(b.core.0)).coords,
@@ -1283,21 +1283,23 @@ fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out:
     }
 }
 
-/// The world AABB of `shape` at `pose`. A cylinder's is written out: parry finds it from six
-/// support points, which made it the dearest step of placing the bodies.
-fn world_aabb(shape: &dyn Shape, pose: &Pose) -> Aabb {
-    match shape.as_cylinder() {
-        Some(c) => {
-            // Along each world axis the cylinder reaches half its height times the axis'
-            // share of its own (parry's cylinders stand on y) and its radius times the rest.
-            let a = pose.rotation * Vector::Y;
-            let reach =
-                |ai: f64| c.half_height * ai.abs() + c.radius * (1.0 - ai * ai).max(0.0).sqrt();
-            let e = Vector::new(reach(a.x), reach(a.y), reach(a.z));
-            Aabb::new(pose.translation - e, pose.translation + e)
-        }
-        None => shape.compute_aabb(pose),
+/// The world AABB of `body`'s shape at `pose`.
+fn world_aabb(body: &Body, pose: &Pose) -> Aabb {
+    match &body.cylinder {
+        Some(c) => cylinder_aabb(c, pose),
+        None => body.shape.compute_aabb(pose),
     }
+}
+
+/// The world AABB of cylinder `c` at `pose`, written out: parry finds it from six support
+/// points, which made it the dearest step of placing the bodies.
+fn cylinder_aabb(c: &Cylinder, pose: &Pose) -> Aabb {
+    // Along each world axis the cylinder reaches half its height times the axis' share of
+    // its own (parry's cylinders stand on y) and its radius times the rest.
+    let a = pose.rotation * Vector::Y;
+    let reach = |ai: f64| c.half_height * ai.abs() + c.radius * (1.0 - ai * ai).max(0.0).sqrt();
+    let e = Vector::new(reach(a.x), reach(a.y), reach(a.z));
+    Aabb::new(pose.translation - e, pose.translation + e)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -1589,7 +1591,7 @@ mod tests {
         for _ in 0..200 {
             let c = parry3d_f64::shape::Cylinder::new(0.02 + next() * 0.3, 0.01 + next() * 0.1);
             let pose = random_pose(&mut next);
-            let a = world_aabb(&c, &pose);
+            let a = cylinder_aabb(&c, &pose);
             let support = c.compute_aabb(&pose);
             assert!((a.mins - support.mins).abs().max_element() < 1e-12);
             assert!((a.maxs - support.maxs).abs().max_element() < 1e-12);

@@ -44,6 +44,9 @@ pub struct Body {
     pub local: Pose,
     /// The shape (box, cylinder, sphere, capsule, or a mesh's convex hull), convex.
     pub shape: SharedShape,
+    /// `shape` if it is a cylinder, looked up once: placing the bodies and the nozzle's
+    /// queries write out a cylinder's AABB and distance, and ask at every sample.
+    pub cylinder: Option<Cylinder>,
     /// Bounding sphere centre in the frame, and radius: a cheap lower bound on distances.
     pub sphere: (Vector3<f64>, f64),
     /// A bounding capsule in the frame: the ends of its segment (along the longest side of
@@ -305,6 +308,7 @@ impl CollisionModel {
                     },
                     frame,
                     local,
+                    cylinder: shape.as_cylinder().copied(),
                     shape,
                     sphere: (centre.coords, radius),
                     core,
