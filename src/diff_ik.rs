@@ -110,7 +110,7 @@ impl<'a> DiffIk<'a> {
         let mut best: Option<((f64, f64), Joints)> = None;
         for k in 0..72 {
             let psi = -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0;
-            if let Some(q) = arm.inverse(&nozzle_down(target, psi))[class.index()] {
+            if let Some(q) = arm.inverse_in(&nozzle_down(target, psi), class) {
                 let (low, sum) = margins(&q);
                 let better = |&((b_low, b_sum), _): &((f64, f64), Joints)| {
                     low > b_low + TIE || (low > b_low - TIE && sum > b_sum + TIE)

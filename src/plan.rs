@@ -1153,7 +1153,7 @@ pub fn comfortable_offsets(robot: &Robot, z_low: f64, z_high: f64) -> Result<Vec
                 let best = (0..36)
                     .filter_map(|k| {
                         let psi = k as f64 * std::f64::consts::TAU / 36.0;
-                        arm.inverse(&nozzle_down(&target, psi))[robot.ik_class.index()]
+                        arm.inverse_in(&nozzle_down(&target, psi), robot.ik_class)
                     })
                     .map(|q| margin(&q))
                     .fold(0.0, f64::max);

@@ -335,6 +335,12 @@ fn inverse_recovers_the_configuration_in_its_class() {
         let own = sols[class.index()].unwrap_or_else(|| panic!("no {class} solution for {q:?}"));
         assert!(same_up_to_wraps(&own, &q), "{class}: {own:?} vs {q:?}");
         for (i, s) in sols.iter().enumerate() {
+            // One class alone is that class of all, to the bit.
+            assert_eq!(
+                arm.inverse_in(&tip, IkClass::from_index(i)),
+                *s,
+                "class {i}"
+            );
             let Some(s) = s else { continue };
             solutions += 1;
             let (dp, dr) = pose_error(&arm.tip_pose(s), &tip);
@@ -361,6 +367,7 @@ fn unreachable_pose_has_no_solution() {
     let r = robot();
     let far = Isometry3::translation(3.0, 0.0, 0.5);
     assert!(r.arm.inverse(&far).iter().all(|s| s.is_none()));
+    assert_eq!(r.arm.inverse_in(&far, r.ik_class), None);
 }
 
 #[test]

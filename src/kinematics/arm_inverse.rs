@@ -44,6 +44,12 @@ impl Arm {
         sols
     }
 
+    /// [`Arm::inverse`] of one class alone (the same joints, a quarter of the work).
+    pub fn inverse_in(&self, tip: &Isometry3<f64>, class: IkClass) -> Option<Joints> {
+        let flange = self.mount_inv * tip * self.tool_inv;
+        (self.opw.inverse_in(&flange, class)).and_then(|q| self.wrap_into_limits(&q))
+    }
+
     /// The representative of `q` (each joint modulo 2π) inside the limits: wrapped into
     /// (−π, π], then ±2π if needed. `None` if no representative fits.
     pub fn wrap_into_limits(&self, q: &Joints) -> Option<Joints> {

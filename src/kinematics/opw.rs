@@ -143,6 +143,17 @@ impl OpwParams {
     /// Returns raw angles (not yet wrapped into joint limits), indexed by
     /// [`IkClass::index`]; `None` where the wrist centre is out of reach.
     pub fn inverse(&self, flange: &Isometry3<f64>) -> [Option<Joints>; 8] {
+        self.solutions(flange, None)
+    }
+
+    /// [`OpwParams::inverse`] of one class alone: the same numbers, without the other
+    /// classes' branches (the planner's searches over spins and offsets ask for one).
+    pub fn inverse_in(&self, flange: &Isometry3<f64>, class: IkClass) -> Option<Joints> {
+        self.solutions(flange, Some(class))[class.index()]
+    }
+
+    /// The solutions of every class, or of `only`.
+    fn solutions(&self, flange: &Isometry3<f64>, only: Option<IkClass>) -> [Option<Joints>; 8] {
         let mut out = [None; 8];
         let r = flange.rotation.to_rotation_matrix().into_inner();
         let c = flange.translation.vector - r.column(2) * self.c4;
@@ -158,6 +169,9 @@ impl OpwParams {
         let heading = c.y.atan2(c.x);
         let w = c.z - self.c1;
         for shoulder in [Shoulder::Front, Shoulder::Back] {
+            if only.is_some_and(|c| c.shoulder != shoulder) {
+                continue;
+            }
             let sgn = if shoulder == Shoulder::Front {
                 1.0
             } else {
@@ -180,6 +194,9 @@ impl OpwParams {
             };
             let towards = u.atan2(w);
             for elbow in [Elbow::Up, Elbow::Down] {
+                if only.is_some_and(|c| c.elbow != elbow) {
+                    continue;
+                }
                 // Elbow up on the front side bends the forearm forward (q3 + psi3 > 0); on the
                 // back side the arm plane is mirrored, so the sign flips.
                 let e = if elbow == Elbow::Up { sgn } else { -sgn };
@@ -193,6 +210,9 @@ impl OpwParams {
                 let s5 = m[(0, 2)].hypot(m[(1, 2)]);
                 let q5a = s5.atan2(m[(2, 2)]);
                 for wrist in [Wrist::NoFlip, Wrist::Flip] {
+                    if only.is_some_and(|c| c.wrist != wrist) {
+                        continue;
+                    }
                     let sign = if wrist == Wrist::NoFlip { 1.0 } else { -1.0 };
                     // On the wrist singularity only q4 + q6 is defined: put it all on q6.
                     let q4 = if s5 < 1e-12 {
