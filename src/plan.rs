@@ -14,7 +14,7 @@ use crate::checks::{
     Violation, joint_velocity,
 };
 use crate::collision::{Clearances, CollisionChecker};
-use crate::diff_ik::{DiffIk, IkParams, IkSample, IkStartError, nozzle_down};
+use crate::diff_ik::{DiffIk, IkParams, IkStartError, nozzle_down};
 use crate::error::exit_code;
 use crate::joint_move::JointMove;
 use crate::kinematics::{BasePose, IkClass, Joints, base_transform};
@@ -535,8 +535,10 @@ struct Raw {
     base: BasePose,
     nozzle: Point3<f64>,
     q: Joints,
-    /// IK errors, for printing samples (joint moves have no Cartesian target).
-    ik: Option<IkSample>,
+    /// The IK's position and axis errors and its manipulability; joint moves have no
+    /// Cartesian target (zero errors, infinite manipulability). Three numbers, not the
+    /// whole `IkSample`: three samples are moved along at each step.
+    ik: (f64, f64, f64),
 }
 
 /// Runs the whole plan: the move from park to the start, every sample of `timeline` through
@@ -629,7 +631,7 @@ fn execute(
         base: sp.base,
         nozzle: tip_world(&sp.base, &q),
         q,
-        ik: None,
+        ik: (0.0, 0.0, f64::INFINITY),
     };
     let last = timeline.setpoint(n_print - 1);
     // The move back to park starts from wherever IK ends; built when the print is done.
@@ -659,7 +661,7 @@ fn execute(
                 base: sp.base,
                 nozzle: sp.nozzle,
                 q: step.q,
-                ik: Some(step),
+                ik: (step.position_error, step.axis_error, step.manipulability),
             });
         }
         let m = *to_park.get_or_insert_with(|| {
@@ -706,10 +708,7 @@ fn execute(
             (arm_acc - prev_acc) / dt
         };
         prev_acc = arm_acc;
-        let (position_error, axis_error, manipulability) = match cur.ik {
-            Some(k) => (k.position_error, k.axis_error, k.manipulability),
-            None => (0.0, 0.0, f64::INFINITY),
-        };
+        let (position_error, axis_error, manipulability) = cur.ik;
         checker
             .check(
                 &sample,
