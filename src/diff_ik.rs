@@ -345,8 +345,8 @@ fn tilt_from_down(axis: &Vector3<f64>) -> f64 {
 
 /// `r · e_z`, the nozzle axis: the last column of `r`'s matrix, with the bits of nalgebra's
 /// `r * Vector3::z()` (but perhaps the sign of a zero). Its product
-/// `e + 2w(v × e) + 2v × (v × e)` is written out over the unit vector's zeros: three
-/// multiplications of fifteen, twice a sample.
+/// `e + 2w(v × e) + 2v × (v × e)` is written out over the unit vector's zeros: half its
+/// multiplications, twice a sample.
 fn z_axis(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     let (w, x, y, z) = (r.w, r.i, r.j, r.k);
     Vector3::new(

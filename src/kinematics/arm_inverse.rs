@@ -44,10 +44,11 @@ impl Arm {
         sols
     }
 
-    /// [`Arm::inverse`] of one class alone (the same joints, a quarter of the work).
+    /// [`Arm::inverse`] of one class alone (the same joints, a third of the work).
     pub fn inverse_in(&self, tip: &Isometry3<f64>, class: IkClass) -> Option<Joints> {
         let flange = self.mount_inv * tip * self.tool_inv;
-        (self.opw.inverse_in(&flange, class)).and_then(|q| self.wrap_into_limits(&q))
+        let q = self.opw.inverse_in(&flange, class)?;
+        self.wrap_into_limits(&q)
     }
 
     /// The representative of `q` (each joint modulo 2π) inside the limits: wrapped into
