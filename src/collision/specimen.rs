@@ -159,6 +159,11 @@ fn box_from(
 }
 
 /// AABB of the box `along.0 ≤ u ≤ along.1`, `|v| ≤ half_width`, `z.0 ≤ z ≤ z.1` of a run frame.
+///
+/// Per world axis, the extremes of a corner `origin + dir·u + n·v` are taken from the extremes
+/// of its terms: a rounded sum is monotone in each addend, so these are the extreme corners'
+/// own bits (but perhaps the sign of a zero), from three products instead of eight. Every
+/// sample grows the open run and takes two of these.
 fn slab_aabb(
     origin: [f64; 2],
     dir: [f64; 2],
@@ -167,16 +172,14 @@ fn slab_aabb(
     half_width: f64,
 ) -> Aabb {
     let n = [-dir[1], dir[0]];
-    let mut mins = [f64::INFINITY; 2];
-    let mut maxs = [f64::NEG_INFINITY; 2];
-    for u in [along.0, along.1] {
-        for v in [-half_width, half_width] {
-            for k in 0..2 {
-                let c = origin[k] + dir[k] * u + n[k] * v;
-                mins[k] = mins[k].min(c);
-                maxs[k] = maxs[k].max(c);
-            }
-        }
+    let mut mins = [0.0; 2];
+    let mut maxs = [0.0; 2];
+    for k in 0..2 {
+        let (a, b) = (dir[k] * along.0, dir[k] * along.1);
+        // `n·(−w)` is `−(n·w)` exactly.
+        let side = (n[k] * half_width).abs();
+        mins[k] = origin[k] + a.min(b) - side;
+        maxs[k] = origin[k] + a.max(b) + side;
     }
     Aabb::new(
         Vector::new(mins[0], mins[1], z.0),
@@ -506,6 +509,47 @@ impl Specimen {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_slabs_aabb_is_its_extreme_corners() {
+        // Against the four corners, each summed as the box's own points are, bit for bit.
+        let mut uniform = crate::sweep(0x94d0_49bb_1331_11eb);
+        for k in 0..5000 {
+            let heading = std::f64::consts::TAU * uniform();
+            // Runs along the axes too, where a corner's terms are exact zeros.
+            let heading = if k % 5 == 0 {
+                (k % 4) as f64 * std::f64::consts::FRAC_PI_2
+            } else {
+                heading
+            };
+            let dir = [heading.cos(), heading.sin()];
+            let origin = [20.0 * uniform() - 10.0, 20.0 * uniform() - 10.0];
+            let lo = 2.0 * uniform() - 1.0;
+            let along = (lo, lo + 3.0 * uniform());
+            let (z, half_width) = ((0.0, 0.01), 0.05 * uniform());
+            let n = [-dir[1], dir[0]];
+            let corners: Vec<[f64; 2]> = [along.0, along.1]
+                .into_iter()
+                .flat_map(|u| {
+                    [-half_width, half_width]
+                        .map(|v| std::array::from_fn(|k| origin[k] + dir[k] * u + n[k] * v))
+                })
+                .collect();
+            let a = slab_aabb(origin, dir, along, z, half_width);
+            for k in 0..2 {
+                let low = corners.iter().map(|c| c[k]).fold(f64::INFINITY, f64::min);
+                let high = corners
+                    .iter()
+                    .map(|c| c[k])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(
+                    (a.mins[k], a.maxs[k]),
+                    (low, high),
+                    "{k}: {dir:?} {along:?}"
+                );
+            }
+        }
+    }
 
     const BEAD: f64 = 0.03;
     const LAYER: f64 = 0.01;
