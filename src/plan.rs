@@ -841,10 +841,18 @@ fn choose_base_path(
             }
         }
     };
-    // The candidate's job (each open wall's side) and its timeline.
-    let planned_on = |params: BasePathParams| -> Result<(Job, BasePlan), PlanError> {
-        base_plan(job, &footprint, params, layers, robot, opts).map_err(PlanError::from)
+    // Candidate `n`'s job (each open wall's side) and base plan; if they cannot be built,
+    // its failure is kept.
+    let planned_on = |n: usize, params: BasePathParams, furthest: &mut Furthest| match base_plan(
+        job, &footprint, params, layers, robot, opts,
+    ) {
+        Ok(found) => Some(found),
+        Err(e) => {
+            furthest.keep(-1.0, n, e.into());
+            None
+        }
     };
+    // A candidate's timeline.
     let timeline_of = |job: &Job, base: BasePlan| {
         let nozzle = NozzlePath::new(job.blended(opts.corner_radius), job.layers.clone(), layers);
         timeline(nozzle, base, robot, opts, opts.rate)
@@ -865,12 +873,8 @@ fn choose_base_path(
                 lead: robot.arm.mount().translation.x,
             };
             candidate += 1;
-            let (job, base) = match planned_on(params) {
-                Ok(found) => found,
-                Err(e) => {
-                    furthest.keep(-1.0, candidate, e);
-                    continue;
-                }
+            let Some((job, base)) = planned_on(candidate, params, &mut furthest) else {
+                continue;
             };
             // The fillet only changes rings with concave corners: skip a ring seen already, and
             // after a convex ring the other fillets.
@@ -905,12 +909,8 @@ fn choose_base_path(
     }
     for (n, params) in screened {
         // Built once already, and building is deterministic.
-        let (job, base) = match planned_on(params) {
-            Ok(found) => found,
-            Err(e) => {
-                furthest.keep(-1.0, n, e);
-                continue;
-            }
+        let Some((job, base)) = planned_on(n, params, &mut furthest) else {
+            continue;
         };
         let timeline = timeline_of(&job, base);
         // The screen found a pose below the clearance: this one does not pass.
