@@ -30,7 +30,7 @@ for n in $THIN; do
     prusa "models/$n.stl" "prusaslicer/$n.gcode"
 done
 # the classic perimeter generator (PrusaSlicer <= 2.4, and 2.5's other choice)
-for n in rect-wall l-room rect-partition; do
+for n in rect-wall l-room; do
     prusa "models/$n.stl" "prusaslicer/$n.classic.gcode" --perimeter-generator classic
 done
 
@@ -55,7 +55,7 @@ for n in s-wall s-wall-tight; do
     cura "models/ribbon/$n.stl" "cura/$n.gcode" -s magic_mesh_surface_mode=surface
 done
 # what Cura does with the thin-wall models that PrusaSlicer and Slic3r print as one bead
-for n in rect-wall column s-wall-tight; do cura "models/$n.stl" "cura/$n.thin.gcode"; done
+for n in rect-wall column; do cura "models/$n.stl" "cura/$n.thin.gcode"; done
 for n in rect-wall straight-wall rect-partition; do
     cura "models/$n.stl" "cura/$n.thin-walls.gcode" -s fill_outline_gaps=true
 done
