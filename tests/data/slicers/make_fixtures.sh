@@ -11,7 +11,8 @@ set -eu
 cd "$(dirname "$0")"
 
 PRUSA_DATADIR=$(mktemp -d /tmp/pwm-plan-prusa.XXXXXX)   # keep PrusaSlicer out of ~/.config
-trap 'rm -rf "$PRUSA_DATADIR"' EXIT
+INKSCAPE_HOME=$(mktemp -d /tmp/pwm-plan-inkscape.XXXXXX) # and Inkscape (a fresh default profile)
+trap 'rm -rf "$PRUSA_DATADIR" "$INKSCAPE_HOME"' EXIT
 
 python3 make_models.py
 python3 make_drawings.py
@@ -67,7 +68,9 @@ done
 for src in inkscape/src/*.svg; do
     n=$(basename "$src" .svg)
     actions=$(python3 -c "import json,sys; print(json.load(open('inkscape/design.json'))['drawings'][sys.argv[1]]['inkscape_actions'])" "$n")
-    inkscape --actions="$actions;export-filename:inkscape/$n.inkscape.svg;export-do" "$src" >/dev/null 2>&1
-    inkscape --actions="$actions;export-filename:inkscape/$n.plain.svg;export-plain-svg;export-do" "$src" >/dev/null 2>&1
+    XDG_CONFIG_HOME="$INKSCAPE_HOME/config" XDG_DATA_HOME="$INKSCAPE_HOME/data" XDG_CACHE_HOME="$INKSCAPE_HOME/cache" \
+        inkscape --actions="$actions;export-filename:inkscape/$n.inkscape.svg;export-do" "$src" >/dev/null 2>&1
+    XDG_CONFIG_HOME="$INKSCAPE_HOME/config" XDG_DATA_HOME="$INKSCAPE_HOME/data" XDG_CACHE_HOME="$INKSCAPE_HOME/cache" \
+        inkscape --actions="$actions;export-filename:inkscape/$n.plain.svg;export-plain-svg;export-do" "$src" >/dev/null 2>&1
 done
 echo "done"
