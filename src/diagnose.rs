@@ -25,6 +25,10 @@ use crate::types::PlanOptions;
 use crate::types::{Breach, InvalidOption, Location};
 use crate::types::{Contour, Specimen};
 
+mod headroom;
+
+pub use headroom::{MAX_SPEED, SpeedHeadroom, speed_headroom};
+
 /// Rate of the searches' coarse dry runs, Hz: 2 mm of nozzle travel per sample at the
 /// default speed, fine enough for the checks, twenty times cheaper than a 1 kHz plan. Their
 /// results are confirmed at the plan's own rate.
@@ -338,73 +342,6 @@ fn confirm(
             }
         }
     }
-}
-
-/// How much faster a feasible plan could print.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct SpeedHeadroom {
-    /// The highest nozzle speed found that meets every limit, m/s (checked at the plan's rate).
-    pub speed: f64,
-    /// The limit that binds just above it, if the search found one below [`MAX_SPEED`].
-    pub binding: Option<String>,
-    /// Where that limit binds.
-    pub at: Option<Location>,
-}
-
-/// The fastest nozzle speed the speed search tries, m/s.
-pub const MAX_SPEED: f64 = 2.0;
-
-/// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
-/// every limit, by doubling then bisection on dry runs at a coarse rate (to 1/64 of the
-/// bracket), confirmed by bisection at the plan's own rate; and which limit binds above it.
-pub fn speed_headroom(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> SpeedHeadroom {
-    let at = |speed: f64, rate: f64| PlanOptions {
-        speed,
-        rate,
-        ..*opts
-    };
-    let search_rate = opts.rate.min(SEARCH_RATE);
-    let mut lo = opts.speed;
-    let mut hi = None;
-    let mut first_failure: Option<PlanError> = None;
-    let mut v = lo;
-    while v < MAX_SPEED {
-        v = (v * 2.0).min(MAX_SPEED);
-        match feasible(specimen, robot, &at(v, search_rate)) {
-            Ok(_) => lo = v,
-            Err(e) => {
-                hi = Some(v);
-                first_failure = Some(e);
-                break;
-            }
-        }
-    }
-    if let Some(mut h) = hi {
-        for _ in 0..6 {
-            let mid = 0.5 * (lo + h);
-            match feasible(specimen, robot, &at(mid, search_rate)) {
-                Ok(_) => lo = mid,
-                Err(e) => {
-                    h = mid;
-                    first_failure = Some(e);
-                }
-            }
-        }
-    }
-    // Confirm at the real rate, between the plan's own speed (which passed at it) and the
-    // coarse result.
-    let (speed, failure) = confirm(specimen, robot, opts, opts.speed, (lo, false));
-    if failure.is_some() {
-        first_failure = failure;
-    }
-    let (binding, at) = match &first_failure {
-        Some(e) => {
-            let (cause, place) = cause_of(e);
-            (Some(cause.to_string()), place)
-        }
-        None => (None, None),
-    };
-    SpeedHeadroom { speed, binding, at }
 }
 
 /// A base offset that plans, when the failing plan had one given: the one the planner picks

@@ -34,7 +34,7 @@ pub struct Outputs<'s> {
     pub files: Option<(PathBuf, PathBuf)>,
     /// Record what the plots need.
     pub record: bool,
-    /// Search for the highest feasible speed (it plans a dozen times more, at a coarse rate).
+    /// Search for the highest feasible speed (it plans a few times more, at the plan's rate).
     pub speed_search: bool,
     /// Show a progress bar on stderr (when it is a terminal).
     pub progress: bool,
@@ -108,7 +108,7 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
     });
     let headroom = outputs
         .speed_search
-        .then(|| speed_headroom(specimen, robot, options));
+        .then(|| speed_headroom(specimen, robot, options, &summary.margins));
     if let (Some(csv), Some(mut report_file), Some((csv_path, report_path))) =
         (csv, report_file, &outputs.files)
     {

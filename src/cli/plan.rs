@@ -34,8 +34,8 @@ pub struct RawArgs {
     /// Also draw the plan's plots (SVG and PNG) into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// Skip the search for the highest feasible nozzle speed (it re-plans a dozen times at a
-    /// coarse rate).
+    /// Skip the search for the highest feasible nozzle speed (it re-plans a few times at the
+    /// plan's rate).
     #[arg(long)]
     pub no_speed_search: bool,
     /// Print nothing on success, and show no progress bar.

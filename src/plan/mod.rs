@@ -214,9 +214,14 @@ pub fn plan(
 /// Whether `opts` plans `specimen`: the same base-path candidates as [`plan`] through every
 /// check at `opts.rate`, so the answer is the plan's, with nothing written and collisions
 /// looked at for violations only (the minima are not kept). The searches of `diagnose` ask
-/// only this.
-pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<(), PlanError> {
-    first_passing(specimen, robot, opts, &mut (), true).map(|_| ())
+/// only this, and the speed search the worst margins of a plan that passes (the same as the
+/// plan's: the collision minima are not among them).
+pub fn feasible(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Result<Margins, PlanError> {
+    first_passing(specimen, robot, opts, &mut (), true).map(|p| p.run.margins)
 }
 
 /// The plan's one clock over `job` and `base`, sampled at `rate`.

@@ -1,0 +1,161 @@
+//! The highest feasible nozzle speed above a plan's: predicted from the plan's margins,
+//! confirmed by full plans at the plan's own rate.
+//!
+//! Along a fixed path retimed faster, velocities scale with the nozzle speed and
+//! accelerations with its square, so the worst margins of a plan say roughly where its first
+//! velocity or acceleration limit would be reached. Roughly: the leads grow with the speed,
+//! the joint moves from and to park and the travel moves are timed by their own limits, and
+//! the other checks (reach, collisions, IK class) do not scale at all. So the prediction only
+//! says where to plan next; the answer is always a speed that planned, with one that failed
+//! just above it.
+
+use serde::Serialize;
+
+use super::{cause_of, on_grid};
+use crate::plan::{PlanError, feasible};
+use crate::robot::Robot;
+use crate::types::{Breach, Extreme, Location, Margins, PlanOptions, Specimen};
+
+/// How much faster a feasible plan could print.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpeedHeadroom {
+    /// The highest nozzle speed found that meets every limit, m/s (checked at the plan's rate).
+    pub speed: f64,
+    /// The limit that binds just above it, if the search found one below [`MAX_SPEED`].
+    pub binding: Option<String>,
+    /// Where that limit binds.
+    pub at: Option<Location>,
+}
+
+/// The fastest nozzle speed the speed search tries, m/s.
+pub const MAX_SPEED: f64 = 2.0;
+
+/// The search's resolution: it stops when a failing speed lies within this fraction of the
+/// passing one above it (or 0.1 mm/s, the grid of the speeds it tries, if that is more).
+const RESOLUTION: f64 = 1.0 / 128.0;
+
+/// The grid of the speeds tried, m/s (see [`on_grid`]).
+const GRID: f64 = 1e-4;
+
+/// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
+/// every limit, and which limit binds above it; `margins` are those of the plan at
+/// `opts.speed`.
+///
+/// Every speed tried is a full dry run at `opts.rate`. Each is aimed at the speed predicted
+/// from the last result: from a pass, where its margins would reach a limit (a lower
+/// estimate, since some of what they measure does not speed up); from a failure, where its
+/// violation would just meet the limit (an upper estimate: the first violation need not be
+/// the worst). A prediction within the resolution of a passing speed tries one step above it,
+/// and of a failing speed one step below, so a good prediction costs two plans. Passes without
+/// a failure above them step up at least twice as far each time; once a failure brackets the
+/// answer, a bracket that did not halve over two plans is bisected. The search ends with a
+/// failing speed within the resolution above a passing one: the passing one is reported, with
+/// the failure's cause and place. Where feasibility is not monotone in the speed, this finds a
+/// speed that plans with a failing one just above it, not necessarily the highest that plans.
+pub fn speed_headroom(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    margins: &Margins,
+) -> SpeedHeadroom {
+    let at = |speed: f64| PlanOptions { speed, ..*opts };
+    let mut pass = opts.speed;
+    let mut target = predicted_from_margins(pass, margins);
+    let mut fail: Option<(f64, PlanError)> = None;
+    // The least step up from a pass while nothing above it has failed.
+    let mut rise = step(pass);
+    // The bracket's width after each plan since a failure bracketed the answer.
+    let mut widths: Vec<f64> = Vec::new();
+    loop {
+        let step = step(pass);
+        let rising = fail.is_none() && target < pass + rise;
+        let v = match &fail {
+            None if pass >= MAX_SPEED => break,
+            None => on_grid(target.max(pass + rise).min(MAX_SPEED)),
+            Some((top, _)) if top - pass <= step => break,
+            Some((top, _)) => {
+                let stalled = matches!(widths.as_slice(), [.., before, now] if *now > 0.5 * before);
+                let v = if stalled || top - pass < 2.0 * step {
+                    0.5 * (pass + top)
+                } else {
+                    target.clamp(pass + step, top - step)
+                };
+                on_grid(v)
+            }
+        };
+        let top = fail.as_ref().map_or(f64::INFINITY, |(t, _)| *t);
+        if v <= pass || v >= top {
+            break;
+        }
+        match feasible(specimen, robot, &at(v)) {
+            Ok(m) => {
+                target = predicted_from_margins(v, &m);
+                if rising {
+                    rise *= 2.0;
+                }
+                pass = v;
+            }
+            Err(e) => {
+                target = predicted_from_failure(v, &e).unwrap_or(0.5 * (pass + v));
+                fail = Some((v, e));
+            }
+        }
+        if let Some((top, _)) = &fail {
+            widths.push(top - pass);
+        }
+    }
+    let (binding, at) = match &fail {
+        Some((_, e)) => {
+            let (cause, place) = cause_of(e);
+            (Some(cause.to_string()), place)
+        }
+        None => (None, None),
+    };
+    SpeedHeadroom {
+        speed: pass,
+        binding,
+        at,
+    }
+}
+
+/// The search's resolution at a passing `speed`, m/s.
+fn step(speed: f64) -> f64 {
+    (speed * RESOLUTION).max(GRID)
+}
+
+/// The speed at which a plan at `speed` with worst `margins` would reach its first velocity
+/// or acceleration limit if velocities scaled with the speed and accelerations with its
+/// square; [`MAX_SPEED`] if no such margin was measured. (Fitting the growth of each margin
+/// between two plans instead overshoots where the first plan's peak does not scale.)
+fn predicted_from_margins(speed: f64, margins: &Margins) -> f64 {
+    let scaled = |e: &Option<Extreme>, power: f64| match e {
+        Some(e) if e.value > 0.0 => speed / e.value.powf(1.0 / power),
+        _ => f64::INFINITY,
+    };
+    [
+        scaled(&margins.joint_velocity_fraction, 1.0),
+        scaled(&margins.base_velocity_fraction, 1.0),
+        scaled(&margins.joint_acceleration_fraction, 2.0),
+        scaled(&margins.base_acceleration_fraction, 2.0),
+    ]
+    .into_iter()
+    .fold(MAX_SPEED, f64::min)
+}
+
+/// The speed at which the violation that failed a plan at `speed` would just meet its limit,
+/// under the same scaling; `None` for a check that does not scale with the speed.
+fn predicted_from_failure(speed: f64, e: &PlanError) -> Option<f64> {
+    let PlanError::Violation(v) = e else {
+        return None;
+    };
+    let (value, limit, power) = match v.breach {
+        Breach::JointVelocity { value, limit } | Breach::BaseVelocity { value, limit, .. } => {
+            (value, limit, 1.0)
+        }
+        Breach::JointAcceleration { value, limit }
+        | Breach::BaseAcceleration { value, limit, .. } => (value, limit, 2.0),
+        _ => return None,
+    };
+    let ratio = limit.abs() / value.abs();
+    (ratio.is_finite() && ratio > 0.0).then(|| speed * ratio.powf(1.0 / power))
+}
