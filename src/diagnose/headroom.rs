@@ -159,3 +159,90 @@ fn predicted_from_failure(speed: f64, e: &PlanError) -> Option<f64> {
     let ratio = limit.abs() / value.abs();
     (ratio.is_finite() && ratio > 0.0).then(|| speed * ratio.powf(1.0 / power))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::Violation;
+
+    fn place() -> Location {
+        Location {
+            t: 1.0,
+            sample: 100,
+            layer: 0,
+            along: 0.1,
+            x: 0.0,
+            y: 0.0,
+            joint: None,
+            during: None,
+        }
+    }
+
+    fn extreme(value: f64) -> Option<Extreme> {
+        Some(Extreme { value, at: place() })
+    }
+
+    #[test]
+    fn margins_predict_by_the_scaling_of_a_retimed_path() {
+        // At 0.1 m/s: a quarter of an acceleration limit (twice as fast reaches it) and 0.8 of
+        // a velocity limit (1.25 times as fast reaches it).
+        let mut m = Margins {
+            joint_acceleration_fraction: extreme(0.25),
+            base_velocity_fraction: extreme(0.8),
+            ..Margins::default()
+        };
+        assert!((predicted_from_margins(0.1, &m) - 0.125).abs() < 1e-12);
+        m.base_velocity_fraction = extreme(0.1);
+        assert!((predicted_from_margins(0.1, &m) - 0.2).abs() < 1e-12);
+        // Nothing measured, nothing that scales: as far as the search goes.
+        assert_eq!(predicted_from_margins(0.1, &Margins::default()), MAX_SPEED);
+    }
+
+    #[test]
+    fn a_violation_predicts_where_it_would_just_meet_its_limit() {
+        let failed = |breach| {
+            PlanError::Violation(Box::new(Violation {
+                breach,
+                at: place(),
+            }))
+        };
+        let acc = failed(Breach::JointAcceleration {
+            value: -4.0,
+            limit: 1.0,
+        });
+        assert!((predicted_from_failure(0.2, &acc).unwrap() - 0.1).abs() < 1e-12);
+        let vel = failed(Breach::BaseVelocity {
+            axis: 0,
+            value: 0.5,
+            limit: 0.4,
+        });
+        assert!((predicted_from_failure(0.2, &vel).unwrap() - 0.16).abs() < 1e-12);
+        let reach = failed(Breach::Tracking {
+            error: 0.01,
+            limit: 0.001,
+        });
+        assert_eq!(predicted_from_failure(0.2, &reach), None);
+    }
+
+    /// The answer is honest: a full plan at the reported speed passes at the requested rate,
+    /// and one a step (the resolution) faster fails on the limit named.
+    #[test]
+    fn the_speed_found_plans_and_a_step_faster_fails_on_what_binds() {
+        let robot = Robot::builtin().unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
+        let specimen =
+            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
+        let opts = PlanOptions {
+            rate: 50.0,
+            ..PlanOptions::defaults(&robot, 1)
+        };
+        let margins = feasible(&specimen, &robot, &opts).unwrap();
+        let h = speed_headroom(&specimen, &robot, &opts, &margins);
+        assert!(h.speed > opts.speed && h.speed < MAX_SPEED, "{h:?}");
+        let at = |speed| PlanOptions { speed, ..opts };
+        assert!(feasible(&specimen, &robot, &at(h.speed)).is_ok(), "{h:?}");
+        let faster = on_grid(h.speed + step(h.speed));
+        let e = feasible(&specimen, &robot, &at(faster)).unwrap_err();
+        assert_eq!(Some(cause_of(&e).0.to_string()), h.binding, "{e}");
+    }
+}
