@@ -21,6 +21,7 @@ pub mod cli;
 pub mod diagnose;
 pub mod error;
 pub mod geometry;
+pub mod input;
 pub mod io;
 pub mod kinematics;
 pub mod pipeline;

@@ -619,14 +619,22 @@ fn gzip_compressed_svg_reads() {
 #[test]
 fn use_defs_visibility_and_display() {
     // defs and clipPath contents are not drawn; each use instantiates; visibility="hidden"
-    // still counts (geometry only); display="none" is skipped.
+    // and display="none" are both skipped, each named in the warning.
     let d = read("defs-use.svg");
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    for name in [
+        "2 invisible shape(s) not printed",
+        "id \"hidden\" (visibility hidden)",
+        "<line id=\"gone\"> (display none, 1 shape(s))",
+    ] {
+        assert!(d.warnings[0].contains(name), "{name}: {}", d.warnings[0]);
+    }
     let starts: Vec<(f64, f64)> = d
         .contours
         .iter()
         .map(|c| (c.points[0].x, c.points[0].y))
         .collect();
-    let want = [(0.1, -0.2), (0.3, -0.4), (0.0, -0.9), (0.5, -0.5)];
+    let want = [(0.1, -0.2), (0.3, -0.4), (0.5, -0.5)];
     assert_eq!(starts.len(), want.len(), "{starts:?}");
     for (g, w) in starts.iter().zip(want) {
         assert!(

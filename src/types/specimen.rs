@@ -57,6 +57,9 @@ impl Contour {
 pub struct Drawing {
     /// Every contour; never empty in a drawing returned by the readers.
     pub contours: Vec<Contour>,
+    /// What the reader passed over (shapes that are not drawn, and so not printed) and what
+    /// looks unusual (the drawing's extent).
+    pub warnings: Vec<String>,
 }
 
 /// A layer-sliced nozzle path: what the planner prints.
@@ -183,12 +186,37 @@ impl Specimen {
         matches!(self, Specimen::Sliced(_))
     }
 
-    /// What the reader passed over (empty for a drawing).
+    /// What the reader passed over, and what looks unusual.
     pub fn warnings(&self) -> &[String] {
         match self {
-            Specimen::Drawing(_) => &[],
+            Specimen::Drawing(d) => &d.warnings,
             Specimen::Sliced(s) => &s.warnings,
         }
+    }
+
+    /// Adds a warning to those of the reader.
+    pub fn warn(&mut self, warning: String) {
+        match self {
+            Specimen::Drawing(d) => d.warnings.push(warning),
+            Specimen::Sliced(s) => s.warnings.push(warning),
+        }
+    }
+
+    /// The bounding box of every contour of every layer, world metres: `(min, max)`, or
+    /// `None` for a specimen without points.
+    pub fn extent(&self) -> Option<(Point2<f64>, Point2<f64>)> {
+        let contours: Box<dyn Iterator<Item = &Contour>> = match self {
+            Specimen::Drawing(d) => Box::new(d.contours.iter()),
+            Specimen::Sliced(s) => Box::new(s.layers.iter().flat_map(|l| &l.contours)),
+        };
+        let mut points = contours.flat_map(|c| &c.points);
+        let first = *points.next()?;
+        Some(points.fold((first, first), |(lo, hi), p| {
+            (
+                Point2::new(lo.x.min(p.x), lo.y.min(p.y)),
+                Point2::new(hi.x.max(p.x), hi.y.max(p.y)),
+            )
+        }))
     }
 
     /// Every distinct contour, for clearance checks and plots.

@@ -91,7 +91,10 @@ use std::path::Path;
 
 use nalgebra::{Point2, Vector2};
 
-use super::{CHORD_TOLERANCE, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of};
+use super::{
+    CHORD_TOLERANCE, MAX_COORDINATE, MAX_GCODE_BYTES, MAX_GCODE_LINE, MAX_GCODE_LINES,
+    MAX_GCODE_POINTS, MAX_POINTS, SAME_POINT, SpecimenError, origin_of, read_bounded,
+};
 use crate::types::{Contour, Sliced, SlicedLayer};
 
 /// Largest gap (m) between the end and the start of a polyline that still closes it: 1 mm.
@@ -140,10 +143,8 @@ fn mm(v: f64) -> String {
 
 /// Reads the G-code file at `path`; messages name the file by `path` as given.
 pub fn read_gcode_file(path: &Path) -> Result<Sliced, SpecimenError> {
-    let data = std::fs::read(path).map_err(|source| SpecimenError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let why = "a 300 m print sliced into 0.1 mm moves is about 100 MB";
+    let data = read_bounded(path, MAX_GCODE_BYTES, why)?;
     read_gcode(&String::from_utf8_lossy(&data), &origin_of(path))
 }
 
@@ -152,38 +153,78 @@ pub fn read_gcode_file(path: &Path) -> Result<Sliced, SpecimenError> {
 /// The result always has at least one layer; a file without extrusion is
 /// [`SpecimenError::NoExtrusion`].
 pub fn read_gcode(text: &str, origin: &str) -> Result<Sliced, SpecimenError> {
-    let mut blocks = Vec::new();
-    for (i, raw) in text.split('\n').enumerate() {
-        let line = i + 1;
-        let words = tokenize(raw).map_err(|reason| SpecimenError::GcodeSyntax {
+    // Some editors on Windows start a UTF-8 file with a byte-order mark.
+    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
+    let lines = || text.split('\n').enumerate().map(|(i, raw)| (i + 1, raw));
+    let words = |line: usize, raw: &str| {
+        tokenize(raw).map_err(|reason| SpecimenError::GcodeSyntax {
             origin: origin.to_owned(),
             line,
             reason,
-        })?;
-        if !words.is_empty() {
-            blocks.push((line, words));
-        }
-    }
-    // E words on motion commands (including words that repeat the last motion) decide how
-    // extrusion is read.
+        })
+    };
+    // First pass: the limits, the syntax, and whether E words ride on motion commands
+    // (including words that repeat the last motion), which decides how extrusion is read.
+    // The words are read again in the second pass rather than kept: they take several times
+    // the memory of the text.
     let mut motion = false;
     let mut uses_e = false;
-    for token in blocks.iter().flat_map(|(_, tokens)| tokens) {
-        if let Token::Word(w) = token {
-            match w.letter {
-                b'G' => motion = matches!(w.value, Some(v) if [0.0, 1.0, 2.0, 3.0].contains(&v)),
-                b'M' | b'T' => motion = false,
-                b'E' => uses_e |= motion,
-                _ => {}
+    let mut blocks = 0;
+    for (line, raw) in lines() {
+        check_line(origin, line, raw)?;
+        let tokens = words(line, raw)?;
+        blocks += usize::from(!tokens.is_empty());
+        for token in &tokens {
+            if let Token::Word(w) = token {
+                match w.letter {
+                    b'G' => {
+                        motion = matches!(w.value, Some(v) if [0.0, 1.0, 2.0, 3.0].contains(&v))
+                    }
+                    b'M' | b'T' => motion = false,
+                    b'E' => uses_e |= motion,
+                    _ => {}
+                }
             }
         }
     }
     let mut reader = Reader::new(origin, uses_e);
-    for (line, tokens) in &blocks {
-        reader.block(*line, tokens)?;
+    for (line, raw) in lines() {
+        let tokens = words(line, raw)?;
+        if !tokens.is_empty() {
+            reader.block(line, &tokens)?;
+        }
     }
     reader.end_polyline();
-    reader.finish(text, blocks.len())
+    reader.finish(text, blocks)
+}
+
+/// Refuses a line past [`MAX_GCODE_LINES`] or longer than [`MAX_GCODE_LINE`].
+fn check_line(origin: &str, line: usize, raw: &str) -> Result<(), SpecimenError> {
+    let limit = |what: String, why| {
+        Err(SpecimenError::Limit {
+            origin: origin.to_owned(),
+            place: Some(format!("line {line}")),
+            what,
+            why,
+        })
+    };
+    if line > MAX_GCODE_LINES {
+        return limit(
+            format!("the file has more than {MAX_GCODE_LINES} lines"),
+            "a 300 m print sliced into 0.1 mm moves is 3 million",
+        );
+    }
+    if raw.len() > MAX_GCODE_LINE {
+        return limit(
+            format!(
+                "the line is longer than {}",
+                crate::input::size(MAX_GCODE_LINE as u64)
+            ),
+            "a command with its words is under 100 characters, and slicers' longest comments \
+             a few hundred",
+        );
+    }
+    Ok(())
 }
 
 // ---------- Words ----------
@@ -260,6 +301,7 @@ fn tokenize(line: &str) -> Result<Vec<Token>, String> {
             }
             c if c.is_ascii_alphabetic() => {
                 let letter = c.to_ascii_uppercase();
+                let letter_at = i;
                 i += 1;
                 skip_ws(&mut i);
                 let start = i;
@@ -267,6 +309,30 @@ fn tokenize(line: &str) -> Result<Vec<Token>, String> {
                     i += 1;
                 }
                 let number = &line[start..i];
+                // `NaN` and `inf` would read as words of their own (`N`, `A`, `N`): say what
+                // they are instead.
+                let name_len = b[i..]
+                    .iter()
+                    .take_while(|c| c.is_ascii_alphabetic())
+                    .count();
+                let name = &line[i..i + name_len];
+                if matches!(number, "" | "+" | "-")
+                    && ["nan", "inf", "infinity"]
+                        .iter()
+                        .any(|n| name.eq_ignore_ascii_case(n))
+                {
+                    let written = line[letter_at..i + name_len].to_owned();
+                    i += name_len;
+                    words.push(Token::Word(Word {
+                        letter,
+                        value: None,
+                        bad: Some(format!(
+                            "{written}: NaN and infinity are not numbers: a G-code word needs a \
+                             finite number"
+                        )),
+                    }));
+                    continue;
+                }
                 let shown = || {
                     let mut t: String = number.chars().take(24).collect();
                     if number.len() > 24 {
@@ -389,6 +455,9 @@ struct Reader<'a> {
     crumbs: Vec<(usize, f64)>,
     /// How many moves extruded.
     moves: usize,
+    /// Extruded points in all, and in the layer of the latest extrusion (whose Z is given).
+    points: usize,
+    layer_points: (f64, usize),
 }
 
 /// The words of one command: letter and value, in line order.
@@ -420,6 +489,8 @@ impl<'a> Reader<'a> {
             ignored: Vec::new(),
             crumbs: Vec::new(),
             moves: 0,
+            points: 0,
+            layer_points: (f64::NAN, 0),
         }
     }
 
@@ -878,8 +949,15 @@ impl<'a> Reader<'a> {
             last = *p;
         }
         if let Some(c) = self.current.as_mut() {
+            self.points += points.len();
+            if (self.layer_points.0 - c.z).abs() <= SAME_POINT {
+                self.layer_points.1 += points.len();
+            } else {
+                self.layer_points = (c.z, points.len() + 1);
+            }
             c.points.extend(points);
         }
+        self.check_points(line)?;
         self.extruded += length;
         if let Some(feed) = self.feed {
             match self.feeds.iter_mut().find(|(f, _)| *f == feed) {
@@ -1004,6 +1082,32 @@ impl<'a> Reader<'a> {
         }
         out.push(if full { start } else { end });
         Ok(out)
+    }
+
+    /// Refuses a file past [`MAX_GCODE_POINTS`], or a layer past [`MAX_POINTS`].
+    fn check_points(&self, line: usize) -> Result<(), SpecimenError> {
+        let (what, why) = if self.points > MAX_GCODE_POINTS {
+            (
+                format!("more than {MAX_GCODE_POINTS} extruded points in the file"),
+                "a 300 m print at a point every 0.1 mm, a slicer's finest, is 3 million",
+            )
+        } else if self.layer_points.1 > MAX_POINTS {
+            (
+                format!(
+                    "more than {MAX_POINTS} extruded points in the layer at Z = {} mm",
+                    mm(self.layer_points.0)
+                ),
+                "that is a point every 0.5 mm along 100 m of wall",
+            )
+        } else {
+            return Ok(());
+        };
+        Err(SpecimenError::Limit {
+            origin: self.origin.to_owned(),
+            place: Some(format!("line {line}")),
+            what,
+            why,
+        })
     }
 
     /// Ends the current polyline, if any: into a contour of its layer, or a dropped crumb.

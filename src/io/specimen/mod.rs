@@ -89,6 +89,116 @@ pub const SAME_POINT: f64 = 1e-6;
 /// and would make flattening produce absurd numbers of points.
 pub const MAX_COORDINATE: f64 = 1e4;
 
+/// Largest SVG document, bytes (after gzip decompression): 64 MiB.
+///
+/// The examples are 1–2 KB and an Inkscape drawing with embedded photographs some MB; 64 MiB
+/// of path data would be millions of points, far past [`MAX_POINTS`]. usvg holds the document
+/// several times over while it parses, so this caps its memory at about a gigabyte.
+pub const MAX_SVG_BYTES: u64 = 64 << 20;
+
+/// Largest G-code file, bytes: 256 MiB.
+///
+/// A 300 m print sliced into 0.1 mm moves is 3 million lines, about 100 MB; slicers' files for
+/// whole plastic build plates stay under that too. The text is held in memory while it is read.
+pub const MAX_GCODE_BYTES: u64 = 256 << 20;
+
+/// Deepest element nesting of an SVG document: 256 levels (the root `<svg>` is level 1).
+///
+/// Drawing programs nest layers, groups and clones a handful of levels (rarely past 20). The
+/// XML parser and usvg recurse once per level: 20,000 levels overflow the main thread's stack,
+/// while 1,000 were measured to read on a 2 MiB thread (a `batch` worker's stack). 256 keeps a
+/// fourfold margin under that, and is checked by a scan that does not recurse
+/// ([`crate::input::xml`]) before any parser runs. (usvg adds its own cap of 1024 levels, with
+/// `<use>` references counted, which it meets without overflowing.)
+pub const MAX_SVG_DEPTH: usize = 256;
+
+/// Longest path data of one element (`d` of a path, `points` of a polyline or polygon),
+/// bytes: 8 MiB: [`MAX_POINTS`] points written with 20 characters each are 4 MB. Checked
+/// before usvg parses it.
+pub const MAX_PATH_DATA: usize = 8 << 20;
+
+/// Most points of a drawing, after flattening its curves, and of one layer of a G-code file:
+/// 200,000.
+///
+/// That is a point every 0.5 mm along 100 m of wall per layer (1,000 s of printing at
+/// 0.1 m/s); a 0.05 mm flattening of a 10 m-radius circle is about 1,000 points, and the
+/// examples have under 1,000 in all. The planner's memory grows with the points (a
+/// 1,000,000-point drawing reached 12 GB), so more is refused while reading.
+pub const MAX_POINTS: usize = 200_000;
+
+/// Most extruded points of a G-code file, all layers together: 5,000,000 (a 300 m print at a
+/// point every 0.1 mm, a slicer's finest resolution, is 3 million).
+pub const MAX_GCODE_POINTS: usize = 5_000_000;
+
+/// Most lines of a G-code file: 10,000,000 (a 300 m print at 0.1 mm moves is 3 million).
+pub const MAX_GCODE_LINES: usize = 10_000_000;
+
+/// Longest G-code line, bytes: 64 KiB. A command with its words is under 100 characters and
+/// slicers' longest comment lines (settings, thumbnails) are a few hundred.
+pub const MAX_GCODE_LINE: usize = 64 << 10;
+
+/// Largest extent (the longer side of the bounding box) of a specimen, m: 200 m. Beyond it
+/// the drawing's units are wrong (a wall drawn in millimetres and read as metres is 1,000
+/// times too large), not the print: the robot builds walls of metres to tens of metres.
+pub const MAX_EXTENT: f64 = 200.0;
+
+/// Extent above which a specimen is planned with a warning to check the units, m: 50 m,
+/// larger than the footprint of most buildings (inches read as centimetres are 2.54 times too
+/// large, centimetres as decimetres 10 times).
+pub const WARN_EXTENT: f64 = 50.0;
+
+/// How many bead widths a specimen must span before it plans without a warning: 4. Smaller,
+/// the beads of its walls merge into a blob, which is what a drawing in pixels read as
+/// millimetres looks like.
+pub const WARN_BEAD_WIDTHS: f64 = 4.0;
+
+/// Checks that `specimen`'s extent is plausible for a print with beads `bead_width` wide:
+/// refused beyond [`MAX_EXTENT`] or under one bead width, planned with a warning beyond
+/// [`WARN_EXTENT`] or under [`WARN_BEAD_WIDTHS`] bead widths. `origin` names the file.
+pub fn check_extent(
+    specimen: &mut Specimen,
+    origin: &str,
+    bead_width: f64,
+) -> Result<(), SpecimenError> {
+    let Some((lo, hi)) = specimen.extent() else {
+        return Ok(());
+    };
+    let size = [hi.x - lo.x, hi.y - lo.y];
+    let longest = size[0].max(size[1]);
+    let refuse = |reason: String| {
+        Err(SpecimenError::Extent {
+            origin: origin.to_owned(),
+            size,
+            reason,
+        })
+    };
+    if longest > MAX_EXTENT {
+        return refuse(format!("more than {MAX_EXTENT} m"));
+    }
+    if longest < bead_width {
+        return refuse(format!(
+            "less than one bead width ({} mm)",
+            bead_width * 1e3
+        ));
+    }
+    let unusual = if longest > WARN_EXTENT {
+        format!("more than {WARN_EXTENT} m")
+    } else if longest < WARN_BEAD_WIDTHS * bead_width {
+        format!(
+            "less than {WARN_BEAD_WIDTHS} bead widths ({} mm)",
+            WARN_BEAD_WIDTHS * bead_width * 1e3
+        )
+    } else {
+        return Ok(());
+    };
+    specimen.warn(format!(
+        "the specimen spans {:.3} m × {:.3} m, {unusual}, which is unusual for a print: check \
+         the units",
+        size[0], size[1]
+    ));
+    Ok(())
+}
+
 /// Why a specimen drawing or G-code file cannot be read. Every message names the file, and
 /// every G-code message the 1-based line.
 #[derive(Debug, Error)]
@@ -100,6 +210,46 @@ pub enum SpecimenError {
         path: PathBuf,
         /// The operating-system error.
         source: std::io::Error,
+    },
+    /// The file, or something in it, is beyond a limit set far above any real print: refused
+    /// before it is read whole or planned.
+    #[error("{origin}: {}{what}: {why}", fmt_place(place))]
+    Limit {
+        /// The file name.
+        origin: String,
+        /// Where, when known (`line 3, column 7`, `<path id=\"p\">`).
+        place: Option<String>,
+        /// What went past the limit, and the limit (`more than 256 levels deep`).
+        what: String,
+        /// Why the limit is far beyond a real print.
+        why: &'static str,
+    },
+    /// The specimen's extent is implausible for a print: usually a unit error.
+    #[error(
+        "{origin}: the specimen spans {:.3} m × {:.3} m, {reason}: check the units",
+        size[0],
+        size[1]
+    )]
+    Extent {
+        /// The file name.
+        origin: String,
+        /// Width and depth of its bounding box, m.
+        size: [f64; 2],
+        /// What is implausible.
+        reason: String,
+    },
+    /// A value the file itself brings (a G-code file's layer count, layer height or feed rate)
+    /// is outside what the planner accepts.
+    #[error("{origin}: {field} {value} from the file: {reason}")]
+    Value {
+        /// The file name.
+        origin: String,
+        /// What the value is, and where it comes from in the file.
+        field: String,
+        /// The value.
+        value: f64,
+        /// The accepted range.
+        reason: &'static str,
     },
     /// The bytes are not a valid SVG document (not UTF-8, not XML, truncated, invalid size).
     #[error("{origin}: not a readable SVG drawing: {reason}")]
@@ -214,6 +364,13 @@ pub struct InvalidAttribute {
     pub reason: String,
 }
 
+fn fmt_place(place: &Option<String>) -> String {
+    place
+        .as_deref()
+        .map(|p| format!("{p}: "))
+        .unwrap_or_default()
+}
+
 fn fmt_id(id: &Option<String>) -> String {
     match id {
         Some(id) => format!(" (element id \"{id}\")"),
@@ -231,4 +388,22 @@ fn fmt_tag(element: &str, id: &Option<String>) -> String {
 /// The name used for a file in messages.
 fn origin_of(path: &Path) -> String {
     path.display().to_string()
+}
+
+/// Reads at most `limit` bytes of the specimen file at `path`; `why` says why a larger file
+/// is not a specimen.
+fn read_bounded(path: &Path, limit: u64, why: &'static str) -> Result<Vec<u8>, SpecimenError> {
+    use crate::input::{ReadError, read_limited, size};
+    read_limited(path, limit).map_err(|e| match e {
+        ReadError::Io(source) => SpecimenError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        ReadError::TooLarge { limit } => SpecimenError::Limit {
+            origin: origin_of(path),
+            place: None,
+            what: format!("the file is larger than {}", size(limit)),
+            why,
+        },
+    })
 }

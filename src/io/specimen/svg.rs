@@ -1,13 +1,18 @@
 //! The SVG reader: usvg resolves the document, this turns its paths into contours.
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use nalgebra::Point2;
+use usvg::roxmltree::Document;
 use usvg::tiny_skia_path::PathSegment;
 
 use super::flatten::{flatten_cubic, flatten_quad};
 use super::validate;
-use super::{CHORD_TOLERANCE, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of};
+use super::{
+    CHORD_TOLERANCE, MAX_COORDINATE, MAX_PATH_DATA, MAX_POINTS, MAX_SVG_BYTES, MAX_SVG_DEPTH,
+    SAME_POINT, SpecimenError, origin_of, read_bounded,
+};
 use crate::types::{Contour, Drawing};
 
 /// usvg's user unit after the root `viewBox` transform is the CSS pixel at 96 dpi.
@@ -22,51 +27,102 @@ const SHAPES: [&str; 7] = [
 ///
 /// Messages name the file by `path` as given.
 pub fn read_svg_file(path: &Path) -> Result<Drawing, SpecimenError> {
-    let data = std::fs::read(path).map_err(|source| SpecimenError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let data = read_bounded(path, MAX_SVG_BYTES, TOO_LARGE)?;
     read_svg(&data, &origin_of(path))
 }
+
+/// Why a document past [`MAX_SVG_BYTES`] is refused.
+const TOO_LARGE: &str = "a drawing of a wall is kilobytes to a few MB; this much path data would be \
+                         millions of points";
 
 /// Reads SVG bytes (plain or gzip-compressed) into world-frame contours; `origin` names the
 /// file in messages.
 ///
 /// The drawing is never empty: a document without a drawable path is
 /// [`SpecimenError::NoContours`], and any degenerate or out-of-range contour fails the whole
-/// read rather than being dropped.
+/// read rather than being dropped. Before usvg sees the document, its nesting depth is
+/// checked without recursion ([`MAX_SVG_DEPTH`]) and its path data measured
+/// ([`MAX_PATH_DATA`]); while its paths are read, their points are counted ([`MAX_POINTS`]).
 pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
-    let options = usvg::Options::default();
-    let tree = usvg::Tree::from_data(data, &options).map_err(|reason| SpecimenError::Parse {
+    let parse = |reason| SpecimenError::Parse {
         origin: origin.to_owned(),
         reason,
+    };
+    let text = document_text(data, origin)?;
+    crate::input::xml::check_depth(&text, MAX_SVG_DEPTH).map_err(|e| SpecimenError::Limit {
+        origin: origin.to_owned(),
+        place: Some(format!("line {}, column {}", e.line, e.column)),
+        what: format!("elements nest more than {MAX_SVG_DEPTH} levels deep"),
+        why: "drawing programs nest layers and groups a handful of levels; the SVG parsers \
+              recurse once per level and would overflow their stack",
     })?;
-    let text = document_text(data);
-    if let Some(text) = &text {
-        validate::check(text, origin).map_err(SpecimenError::Attribute)?;
-    }
+    let xml = usvg::roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = usvg::roxmltree::Document::parse_with_options(&text, xml)
+        .map_err(|e| parse(usvg::Error::ParsingFailed(e)))?;
+    check_path_data(&doc, origin)?;
+    let tree = usvg::Tree::from_xmltree(&doc, &usvg::Options::default()).map_err(|e| match e {
+        usvg::Error::ParsingFailed(usvg::roxmltree::Error::NodesLimitReached) => {
+            SpecimenError::Limit {
+                origin: origin.to_owned(),
+                place: None,
+                what: "groups and <use> references nest more than 1024 levels deep, or expand \
+                       to more than 1,000,000 elements"
+                    .to_owned(),
+                why: "usvg's own limits, far beyond any drawing",
+            }
+        }
+        e => parse(e),
+    })?;
+    validate::check(&doc, origin).map_err(SpecimenError::Attribute)?;
     let mut reader = Reader {
         origin,
         contours: Vec::new(),
+        points: 0,
+        invisible: Vec::new(),
     };
     reader.group(tree.root(), usvg::Transform::identity())?;
+    let mut skipped = reader.invisible;
+    skipped.extend(not_displayed(&doc));
     if reader.contours.is_empty() {
+        let detail = if skipped.is_empty() {
+            explain_no_contours(&doc)
+        } else {
+            format!(
+                "every shape is invisible, and invisible shapes are not printed: {}",
+                skipped.join(", ")
+            )
+        };
         return Err(SpecimenError::NoContours {
             origin: origin.to_owned(),
-            detail: text.as_deref().map_or_else(
-                || "the document cannot be read again".to_owned(),
-                explain_no_contours,
-            ),
+            detail,
         });
     }
+    let warnings = if skipped.is_empty() {
+        Vec::new()
+    } else {
+        vec![format!(
+            "{} invisible shape(s) not printed: {}; make a shape visible (stroke or fill it, \
+             no visibility=\"hidden\" or display=\"none\") to print it",
+            skipped.len(),
+            skipped.join(", ")
+        )]
+    };
     Ok(Drawing {
         contours: reader.contours,
+        warnings,
     })
 }
 
 struct Reader<'a> {
     origin: &'a str,
     contours: Vec<Contour>,
+    /// Points read so far, before de-duplication (against [`MAX_POINTS`]).
+    points: usize,
+    /// The shapes usvg drew invisible, named for the warning.
+    invisible: Vec<String>,
 }
 
 /// A usvg absolute transform composed with px → m and the Y flip, in f64.
@@ -111,6 +167,20 @@ impl Reader<'_> {
 
     fn path(&mut self, path: &usvg::Path, transform: usvg::Transform) -> Result<(), SpecimenError> {
         let id = (!path.id().is_empty()).then(|| path.id().to_owned());
+        if !path.is_visible() {
+            // usvg marks a shape with neither fill nor stroke invisible too.
+            let why = if path.fill().is_none() && path.stroke().is_none() {
+                "neither fill nor stroke"
+            } else {
+                "visibility hidden"
+            };
+            let name = match &id {
+                Some(id) => format!("id \"{id}\""),
+                None => "a shape without id".to_owned(),
+            };
+            self.invisible.push(format!("{name} ({why})"));
+            return Ok(());
+        }
         let to_world = ToWorld::new(transform);
         let mut points: Vec<Point2<f64>> = Vec::new();
         // End of the previous segment (the start of the next curve), before de-duplication.
@@ -140,6 +210,19 @@ impl Reader<'_> {
                     current = c;
                 }
                 PathSegment::Close => self.finish(&mut points, true, &id)?,
+            }
+            if self.points + points.len() > MAX_POINTS {
+                return Err(SpecimenError::Limit {
+                    origin: self.origin.to_owned(),
+                    place: Some(match &id {
+                        Some(id) => format!("element id \"{id}\""),
+                        None => format!("contour {}", self.contours.len()),
+                    }),
+                    what: format!(
+                        "the drawing has more than {MAX_POINTS} points (curves flattened)"
+                    ),
+                    why: "that is a point every 0.5 mm along 100 m of wall; simplify the drawing",
+                });
             }
         }
         self.finish(&mut points, false, &id)
@@ -185,6 +268,7 @@ impl Reader<'_> {
                 points.push(p);
             }
         }
+        self.points += raw.len();
         raw.clear();
         let mut closed = closed;
         if points.len() >= 2 && (points[points.len() - 1] - points[0]).norm() <= SAME_POINT {
@@ -230,26 +314,115 @@ fn degeneracy(c: &Contour) -> Option<String> {
     None
 }
 
-/// The document as text, decompressed if it is gzip; `None` if that fails (usvg has already
-/// accepted the bytes, so it does not).
-fn document_text(data: &[u8]) -> Option<std::borrow::Cow<'_, str>> {
+/// The document as text, decompressed if it is gzip (at most [`MAX_SVG_BYTES`] of it).
+fn document_text<'d>(data: &'d [u8], origin: &str) -> Result<Cow<'d, str>, SpecimenError> {
+    let parse = |reason| SpecimenError::Parse {
+        origin: origin.to_owned(),
+        reason,
+    };
+    let too_large = || SpecimenError::Limit {
+        origin: origin.to_owned(),
+        place: None,
+        what: format!(
+            "the document is larger than {}",
+            crate::input::size(MAX_SVG_BYTES)
+        ),
+        why: TOO_LARGE,
+    };
+    if data.len() as u64 > MAX_SVG_BYTES {
+        return Err(too_large());
+    }
     if data.starts_with(&[0x1f, 0x8b]) {
-        let bytes = usvg::decompress_svgz(data).ok()?;
-        String::from_utf8(bytes).ok().map(Into::into)
+        use std::io::Read;
+        let mut bytes = Vec::with_capacity(data.len() * 2);
+        flate2::read::GzDecoder::new(data)
+            .take(MAX_SVG_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|_| parse(usvg::Error::MalformedGZip))?;
+        if bytes.len() as u64 > MAX_SVG_BYTES {
+            return Err(too_large());
+        }
+        String::from_utf8(bytes)
+            .map(Cow::Owned)
+            .map_err(|_| parse(usvg::Error::NotAnUtf8Str))
     } else {
-        std::str::from_utf8(data).ok().map(Into::into)
+        std::str::from_utf8(data)
+            .map(Cow::Borrowed)
+            .map_err(|_| parse(usvg::Error::NotAnUtf8Str))
     }
 }
 
+/// Refuses path data longer than [`MAX_PATH_DATA`], before usvg parses it.
+fn check_path_data(doc: &Document, origin: &str) -> Result<(), SpecimenError> {
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name();
+        for name in ["d", "points"] {
+            let long = node
+                .attribute(name)
+                .is_some_and(|v| v.len() > MAX_PATH_DATA);
+            if long && matches!(tag, "path" | "polyline" | "polygon") {
+                return Err(SpecimenError::Limit {
+                    origin: origin.to_owned(),
+                    place: Some(tag_of(&node)),
+                    what: format!(
+                        "attribute {name} is longer than {}",
+                        crate::input::size(MAX_PATH_DATA as u64)
+                    ),
+                    why: "that is millions of points, far more than a drawing of a wall needs",
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `<tag id="...">` or `<tag>`, for messages.
+fn tag_of(node: &usvg::roxmltree::Node) -> String {
+    match node.attribute("id") {
+        Some(id) => format!("<{} id=\"{id}\">", node.tag_name().name()),
+        None => format!("<{}>", node.tag_name().name()),
+    }
+}
+
+/// Containers whose content is not drawn where it stands.
+const NOT_DRAWN: [&str; 6] = ["defs", "clipPath", "mask", "symbol", "marker", "pattern"];
+
+/// The elements hidden by `display="none"` (as an attribute or in a `style`) that hold shapes
+/// which would otherwise be drawn: usvg drops them without a word. A `display` set by a style
+/// sheet rule is not seen here (the shape is still not printed; only the warning is missing).
+fn not_displayed(doc: &Document) -> Vec<String> {
+    let hidden = |n: &usvg::roxmltree::Node| {
+        n.attribute("display").is_some_and(|v| v.trim() == "none")
+            || n.attribute("style").is_some_and(|s| {
+                s.split(';').any(|d| {
+                    let mut kv = d.splitn(2, ':');
+                    kv.next().is_some_and(|k| k.trim() == "display")
+                        && kv.next().is_some_and(|v| v.trim() == "none")
+                })
+            })
+    };
+    let mut out = Vec::new();
+    for node in doc.descendants().filter(|n| n.is_element() && hidden(n)) {
+        let drawn_place = node
+            .ancestors()
+            .skip(1)
+            .all(|a| !NOT_DRAWN.contains(&a.tag_name().name()) && !hidden(&a));
+        let shapes = node
+            .descendants()
+            .filter(|d| SHAPES.contains(&d.tag_name().name()))
+            .count();
+        if drawn_place && shapes > 0 {
+            out.push(format!(
+                "{} (display none, {shapes} shape(s))",
+                tag_of(&node)
+            ));
+        }
+    }
+    out
+}
+
 /// Says why a document that usvg accepted gave no path, by looking at its XML elements.
-fn explain_no_contours(text: &str) -> String {
-    let options = usvg::roxmltree::ParsingOptions {
-        allow_dtd: true,
-        ..Default::default()
-    };
-    let Ok(doc) = usvg::roxmltree::Document::parse_with_options(text, options) else {
-        return "the data is not XML".to_owned();
-    };
+fn explain_no_contours(doc: &Document) -> String {
     let root = doc.root_element().tag_name().name();
     if root != "svg" {
         return format!("the root element is <{root}>, not <svg>");
@@ -260,14 +433,7 @@ fn explain_no_contours(text: &str) -> String {
         .filter(|n| SHAPES.contains(&n.tag_name().name()))
         .collect();
     if !shapes.is_empty() {
-        let named: Vec<String> = shapes
-            .iter()
-            .take(3)
-            .map(|n| match n.attribute("id") {
-                Some(id) => format!("<{} id=\"{id}\">", n.tag_name().name()),
-                None => format!("<{}>", n.tag_name().name()),
-            })
-            .collect();
+        let named: Vec<String> = shapes.iter().take(3).map(|n| tag_of(n)).collect();
         let more = if shapes.len() > 3 { ", …" } else { "" };
         return format!(
             "{} shape element(s) ({}{more}) but none is drawable: zero or negative size, \

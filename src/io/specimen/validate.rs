@@ -21,16 +21,11 @@ const LENGTHS: [&str; 13] = [
 /// Elements whose length attributes are geometry (elsewhere `x`, `width`… mean other things).
 const SHAPED: [&str; 7] = ["svg", "rect", "circle", "ellipse", "line", "use", "symbol"];
 
-/// Checks every geometry attribute of the document; `text` is known to be XML, `origin` names
-/// the file in the error.
-pub(super) fn check(text: &str, origin: &str) -> Result<(), Box<InvalidAttribute>> {
-    let options = usvg::roxmltree::ParsingOptions {
-        allow_dtd: true,
-        ..Default::default()
-    };
-    let Ok(doc) = usvg::roxmltree::Document::parse_with_options(text, options) else {
-        return Ok(()); // usvg accepted it; nothing more to say here.
-    };
+/// Checks every geometry attribute of the document; `origin` names the file in the error.
+pub(super) fn check(
+    doc: &usvg::roxmltree::Document,
+    origin: &str,
+) -> Result<(), Box<InvalidAttribute>> {
     // Foreign elements and attributes (Inkscape's, say) are not SVG geometry.
     let svg = |ns: Option<&str>| ns.is_none_or(|ns| ns == SVG_NS);
     for node in doc.descendants().filter(|n| n.is_element()) {
