@@ -53,6 +53,24 @@ pub enum RobotError {
         /// The parser's message.
         message: String,
     },
+    /// A link or joint name is defined twice: urdf-rs would keep both and every lookup by
+    /// name would find only one.
+    #[error(
+        "URDF `{file}`: {kind} `{name}` is defined twice, at lines {} and {}: give each {kind} \
+         its own name (one of the two would be ignored)",
+        lines[0],
+        lines[1]
+    )]
+    Duplicate {
+        /// The URDF file.
+        file: String,
+        /// `link` or `joint`.
+        kind: &'static str,
+        /// The name.
+        name: String,
+        /// The 1-based lines of the two definitions.
+        lines: [usize; 2],
+    },
     /// A required link is missing.
     #[error("URDF `{file}`: no link named `{link}`")]
     MissingLink {

@@ -15,6 +15,7 @@ mod error;
 mod mesh;
 mod simulation;
 mod urdf_chain;
+mod urdf_xml;
 
 pub use collision::{
     AllowedPair, Body, ClearanceClass, CollisionModel, CollisionParams, FRAMES, FrameIndex, Pair,
@@ -24,6 +25,7 @@ pub use config::{ArmMotion, BaseSpec, PlanningParams, ProcessDefaults};
 pub use error::RobotError;
 pub use simulation::{InvalidSetting, SimConfig};
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
+pub use urdf_xml::MAX_URDF_DEPTH;
 
 use std::path::Path;
 
@@ -38,6 +40,37 @@ const BUILTIN_PAIRS: &str = include_str!("../../robots/ridgeback_vs087.collision
 
 /// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.
 const OPW_TOLERANCE: f64 = 1e-9;
+
+/// Largest robot file, URDF or allowed-pairs file, bytes: 16 MiB. Each is kilobytes (the
+/// built-in URDF is 12 KB; meshes are files of their own), and a device or a runaway file must
+/// not fill memory.
+pub const MAX_ROBOT_FILE_BYTES: u64 = 16 << 20;
+
+/// Reads the text of one of the robot's files, within [`MAX_ROBOT_FILE_BYTES`].
+fn read_text(path: &Path, what: &'static str) -> Result<String, RobotError> {
+    use crate::input::{ReadError, read_limited, size};
+    let io = |source| RobotError::Io {
+        what,
+        path: path.to_owned(),
+        source,
+    };
+    let bytes = read_limited(path, MAX_ROBOT_FILE_BYTES).map_err(|e| match e {
+        ReadError::Io(e) => io(e),
+        ReadError::TooLarge { limit } => io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "larger than {}: a robot file, URDF or pairs file is kilobytes",
+                size(limit)
+            ),
+        )),
+    })?;
+    String::from_utf8(bytes).map_err(|_| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "not UTF-8 text",
+        ))
+    })
+}
 
 /// A loaded, checked robot.
 #[derive(Clone, Debug)]
@@ -77,31 +110,18 @@ impl Robot {
 
     /// Loads a robot TOML; its `urdf` path is taken relative to the TOML file.
     pub fn from_file(path: &Path) -> Result<Robot, RobotError> {
-        let toml_text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
-            what: "robot file",
-            path: path.to_owned(),
-            source,
-        })?;
+        let toml_text = read_text(path, "robot file")?;
         let source = path.display().to_string();
         let raw = config::parse(&toml_text, &source)?;
         let urdf_path = path
             .parent()
             .unwrap_or_else(|| Path::new(""))
             .join(&raw.urdf);
-        let urdf_text = std::fs::read_to_string(&urdf_path).map_err(|source| RobotError::Io {
-            what: "URDF",
-            path: urdf_path.clone(),
-            source,
-        })?;
+        let urdf_text = read_text(&urdf_path, "URDF")?;
         let pairs = match &raw.collision.allowed_pairs {
             Some(p) => {
                 let pairs_path = path.parent().unwrap_or_else(|| Path::new("")).join(p);
-                let text =
-                    std::fs::read_to_string(&pairs_path).map_err(|source| RobotError::Io {
-                        what: "allowed-pairs file",
-                        path: pairs_path.clone(),
-                        source,
-                    })?;
+                let text = read_text(&pairs_path, "allowed-pairs file")?;
                 Some((text, pairs_path.display().to_string()))
             }
             None => None,
@@ -181,6 +201,7 @@ impl Robot {
         source: String,
     ) -> Result<Robot, RobotError> {
         raw.validate(&source)?;
+        urdf_xml::check(urdf_text, urdf_name)?;
         let urdf = urdf_rs::read_from_string(urdf_text).map_err(|e| RobotError::Urdf {
             file: urdf_name.to_owned(),
             message: e.to_string(),
