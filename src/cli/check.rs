@@ -71,11 +71,37 @@ impl ProcessArgs {
     /// specimen is read.
     pub fn resolve(&self) -> Result<(Robot, PlanOptions), Failure> {
         let robot = load_robot(self.robot.as_deref()).map_err(Failure::from)?;
-        let options = self.options(&robot);
-        options
-            .validate()
-            .map_err(|e| Failure::from(crate::Error::from(e)))?;
+        let options = self.validated(&robot).map_err(Failure::from)?;
         Ok((robot, options))
+    }
+
+    /// The robot's defaults with these overrides, checked. A bad value is the command line's
+    /// error (exit 2) when it was given there, and the robot file's (exit 4, naming its field)
+    /// when it is the file's default.
+    pub fn validated(&self, robot: &Robot) -> Result<PlanOptions, crate::Error> {
+        let options = self.options(robot);
+        options.validate().map_err(|e| {
+            let (field, given) = match e.name {
+                "layer height" => ("process.layer_height", self.layer_height.is_some()),
+                "speed" => ("process.speed", self.speed.is_some()),
+                "rate" => ("process.rate", self.rate.is_some()),
+                "corner radius" => ("process.corner_radius", self.corner_radius.is_some()),
+                "hop" => ("process.lead_lift", self.hop.is_some()),
+                "base offset" => ("planning.base_offset", self.base_offset.is_some()),
+                _ => return crate::Error::from(e),
+            };
+            if given {
+                return crate::Error::from(e);
+            }
+            crate::robot::RobotError::InvalidValue {
+                file: robot.source.clone(),
+                field: field.to_owned(),
+                value: e.value,
+                reason: e.reason,
+            }
+            .into()
+        })?;
+        Ok(options)
     }
 }
 
@@ -87,10 +113,11 @@ impl ProcessArgs {
         &self,
         path: &Path,
         options: &PlanOptions,
+        robot: &Robot,
         quiet: bool,
     ) -> Result<(Specimen, PlanOptions), crate::Error> {
-        let specimen = crate::io::specimen::read_file(path)?;
-        if let Specimen::Sliced(s) = &specimen {
+        let mut specimen = crate::io::specimen::read_file(path)?;
+        if specimen.has_layers() {
             let given = [
                 ("layers", self.layers.map(f64::from)),
                 ("layer height", self.layer_height),
@@ -103,16 +130,53 @@ impl ProcessArgs {
                 })
                 .into());
             }
-            if !quiet {
-                for w in &s.warnings {
-                    eprintln!("warning: {}: {w}", path.display());
-                }
+        }
+        let options = specimen_options(path, &mut specimen, options, robot)?;
+        if !quiet {
+            for w in specimen.warnings() {
+                eprintln!("warning: {}: {w}", path.display());
             }
         }
-        let options = options.for_specimen(&specimen);
-        options.validate()?;
         Ok((specimen, options))
     }
+}
+
+/// The options `specimen` (read from `path`) is planned with, checked, and its extent checked
+/// ([`crate::io::specimen::check_extent`], which may add a warning). A value the file brings
+/// (a G-code file's layer count, tallest layer or feed rate) out of range is the file's error
+/// (exit 3), not the command line's.
+pub fn specimen_options(
+    path: &Path,
+    specimen: &mut Specimen,
+    options: &PlanOptions,
+    robot: &Robot,
+) -> Result<PlanOptions, crate::Error> {
+    let origin = path.display().to_string();
+    crate::io::specimen::check_extent(specimen, &origin, robot.process.bead_width)?;
+    let options = options.for_specimen(specimen);
+    if let Err(e) = options.validate() {
+        let from_file = match e.name {
+            "layers" | "layer height" => specimen.has_layers(),
+            "speed" => options.speed_source == SpeedSource::File,
+            _ => false,
+        };
+        if !from_file {
+            return Err(e.into());
+        }
+        let field = match e.name {
+            "layers" => "layer count",
+            "layer height" => "tallest layer (the largest rise of Z from one layer to the next), m",
+            _ => "extrusion feed rate (F), m/s",
+        };
+        return Err(crate::io::specimen::SpecimenError::Value {
+            origin,
+            field: field.to_owned(),
+            value: e.value,
+            reason: e.reason,
+        }
+        .into());
+    }
+    Ok(options)
 }
 
 /// Raw arguments of the check command.
@@ -197,8 +261,29 @@ fn check_markers(
     })
 }
 
-/// The human summary of a successful check.
-pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
+/// The summary line on the specimen's extent (empty without one).
+pub fn extent_text(extent: Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>) -> String {
+    match extent {
+        Some((lo, hi)) => format!(
+            "  extent {:.3} m × {:.3} m (x {:.3} to {:.3} m, y {:.3} to {:.3} m)\n",
+            hi.x - lo.x,
+            hi.y - lo.y,
+            lo.x,
+            hi.x,
+            lo.y,
+            hi.y
+        ),
+        None => String::new(),
+    }
+}
+
+/// The human summary of a successful check; `extent` is the specimen's.
+pub fn summary_text(
+    specimen: &Path,
+    robot: &Robot,
+    s: &PlanSummary,
+    extent: Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -212,6 +297,7 @@ pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
         s.speed,
         s.base.offset
     );
+    out.push_str(&extent_text(extent));
     if let Some(w) = crate::cli::batch::worst_margin(s, robot) {
         let _ = writeln!(out, "  worst margin: {w}");
     }
@@ -223,14 +309,17 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let (robot, options) = raw.process.resolve()?;
     let (specimen, options) = raw
         .process
-        .load(&raw.specimen, &options, raw.quiet)
+        .load(&raw.specimen, &options, &robot, raw.quiet)
         .map_err(Failure::from)?;
     let summary = check_specimen(&raw.specimen, &specimen, &robot, &options, !raw.no_hints)?;
     if let Some(path) = &raw.markers {
         check_markers(&raw.specimen, &specimen, path, &robot, &options)?;
     }
     if !raw.quiet {
-        print!("{}", summary_text(&raw.specimen, &robot, &summary));
+        print!(
+            "{}",
+            summary_text(&raw.specimen, &robot, &summary, specimen.extent())
+        );
         if !raw.no_hints {
             let h = crate::diagnose::speed_headroom(&specimen, &robot, &options);
             print!("{}", super::plan::headroom_text(&h));

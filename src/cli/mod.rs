@@ -87,6 +87,8 @@ impl From<crate::Error> for Failure {
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> u8 {
+    // Without the handlers a Ctrl-C still ends the process, only with its temporaries left.
+    let _ = crate::io::remove_temporaries_on_signals();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {

@@ -131,12 +131,11 @@ impl PlanJob {
     /// terminal), and with a recording for the plots if `record`.
     pub fn run_with(&self, quiet: bool, record: bool) -> Result<Planned, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
-        let options = self.overrides.process.options(&robot);
-        options.validate().map_err(crate::Error::from)?;
-        let (drawing, options) = self
-            .overrides
-            .process
-            .load(&self.specimen, &options, quiet)?;
+        let options = self.overrides.process.validated(&robot)?;
+        let (drawing, options) =
+            self.overrides
+                .process
+                .load(&self.specimen, &options, &robot, quiet)?;
         crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
             if path.is_dir() {
@@ -204,23 +203,21 @@ impl PlanJob {
             headroom.as_ref(),
             Some(&output),
         )
-        .with_warnings(drawing.warnings());
+        .with_warnings(drawing.warnings())
+        .with_extent(drawing.extent());
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
                 path: self.report.clone(),
                 source,
             },
         )?;
-        sink.finish()?.commit()?;
-        if let Err(e) = report_file.commit() {
-            // The trajectory is already in place: take it back rather than leave half a plan.
-            let _ = std::fs::remove_file(&self.output);
-            return Err(e.into());
-        }
+        // If the report cannot be committed, the trajectory is taken back: no half a plan.
+        AtomicFile::commit_both(sink.finish()?, report_file)?;
         Ok(Planned {
             summary,
             robot,
             headroom,
+            extent: drawing.extent(),
             footprint,
             recording,
         })
@@ -236,6 +233,8 @@ pub struct Planned {
     pub robot: Robot,
     /// The speed search, unless skipped.
     pub headroom: Option<crate::diagnose::SpeedHeadroom>,
+    /// The specimen's bounding box, world metres (`min`, `max`).
+    pub extent: Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>,
     /// The specimen's distinct contours.
     pub footprint: Vec<Contour>,
     /// What the plots need, when asked for.
@@ -261,7 +260,8 @@ pub fn headroom_text(h: &crate::diagnose::SpeedHeadroom) -> String {
 }
 
 /// The human summary printed after a successful plan.
-pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
+pub fn summary_text(job: &PlanJob, planned: &Planned) -> String {
+    let (robot, s) = (&planned.robot, &planned.summary);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -274,6 +274,7 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.rate,
         s.speed
     );
+    out.push_str(&super::check::extent_text(planned.extent));
     let contours = match (s.contours, s.contour_closed) {
         (1, true) => format!("contour {:.3} m (closed)", s.contour_length),
         (1, false) => format!("contour {:.3} m (open)", s.contour_length),
@@ -416,7 +417,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         }
         f
     })?;
-    let mut text = summary_text(&job, &planned.robot, &planned.summary);
+    let mut text = summary_text(&job, &planned);
     if let Some(h) = &planned.headroom {
         text.push_str(&headroom_text(h));
     }

@@ -1,11 +1,66 @@
 //! Files that appear whole or not at all.
 
+use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use tempfile::NamedTempFile;
 
 use crate::types::OutputError;
+
+/// The temporary files of every live [`AtomicFile`], for [`remove_temporaries_on_signals`].
+///
+/// A file is created and registered under the lock, and committed (renamed or unlinked) and
+/// unregistered under it, so the handler, which takes the lock and keeps it until the process
+/// ends, sees every temporary that exists and no new one appears after it has looked.
+static LIVE: Mutex<Live> = Mutex::new(Live {
+    next: 0,
+    paths: BTreeMap::new(),
+});
+
+struct Live {
+    next: u64,
+    paths: BTreeMap<u64, PathBuf>,
+}
+
+fn live() -> MutexGuard<'static, Live> {
+    // Nothing panics while holding the lock; a poisoned registry is still whole.
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Unregisters a temporary file when its [`AtomicFile`] is dropped without a commit.
+struct Registered(u64);
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        live().paths.remove(&self.0);
+    }
+}
+
+/// Installs handlers for SIGINT (Ctrl-C), SIGTERM and SIGHUP that remove the temporary files
+/// of every live [`AtomicFile`] (a long plan's trajectory is hundreds of MB) and end the
+/// process with the conventional code 128 + the signal: 130, 143 and 129. The handler runs on
+/// a thread of its own (signal-hook's iterator), not in the signal context, so it may take
+/// locks and delete files. A file being committed is finished first: the destination is
+/// whole or untouched. Call it once, from the binary; a library user keeps its own handling.
+pub fn remove_temporaries_on_signals() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                // Held until the process ends: no temporary is made after this.
+                let registry = live();
+                for path in registry.paths.values() {
+                    let _ = std::fs::remove_file(path);
+                }
+                std::process::exit(128 + signal);
+            }
+        })?;
+    Ok(())
+}
 
 /// A writer that can drop everything written to it and start again, for
 /// [`SampleSink::restart`].
@@ -36,6 +91,8 @@ pub struct AtomicFile {
     writer: BufWriter<NamedTempFile>,
     /// Whether the commit copies into `dest` instead of renaming onto it.
     copy: bool,
+    /// Its entry among the live temporaries (dropped after `writer`, which deletes the file).
+    entry: Registered,
 }
 
 impl AtomicFile {
@@ -68,11 +125,16 @@ impl AtomicFile {
             use std::os::unix::fs::PermissionsExt;
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
+        let mut registry = live();
         let temp = builder.tempfile_in(dir).map_err(io)?;
+        let id = registry.next;
+        registry.next += 1;
+        registry.paths.insert(id, temp.path().to_path_buf());
         Ok(AtomicFile {
             dest: dest.to_path_buf(),
             writer: BufWriter::with_capacity(1 << 16, temp),
             copy,
+            entry: Registered(id),
         })
     }
 
@@ -83,23 +145,55 @@ impl AtomicFile {
 
     /// Flushes, syncs and renames the file into place (or copies it into a device or pipe).
     pub fn commit(self) -> Result<(), OutputError> {
+        let copy = self.commit_in(&mut live())?;
+        copy.map_or(Ok(()), PendingCopy::run)
+    }
+
+    /// Commits `first`, then `second`; if `second` fails, `first` is taken back. A signal
+    /// that arrives meanwhile waits for both renames, so neither file appears without the
+    /// other (a trajectory and its report).
+    pub fn commit_both(first: AtomicFile, second: AtomicFile) -> Result<(), OutputError> {
+        let mut registry = live();
+        let dest = first.dest.clone();
+        let a = first.commit_in(&mut registry)?;
+        let b = second.commit_in(&mut registry).inspect_err(|_| {
+            if a.is_none() {
+                let _ = std::fs::remove_file(&dest);
+            }
+        })?;
+        drop(registry);
+        a.map_or(Ok(()), PendingCopy::run)?;
+        b.map_or(Ok(()), PendingCopy::run)
+    }
+
+    /// Renames the file into place with the registry of live temporaries locked; a copy into
+    /// a device or pipe is returned to run after the lock is released (it may block on the
+    /// reader, and a signal must still end the process).
+    fn commit_in(self, registry: &mut Live) -> Result<Option<PendingCopy>, OutputError> {
+        let AtomicFile {
+            dest,
+            writer,
+            copy,
+            entry,
+        } = self;
+        // Unregistered here, under the lock the caller holds (its own drop would lock again).
+        registry.paths.remove(&entry.0);
+        std::mem::forget(entry);
         let io = |source| OutputError::Io {
-            path: self.dest.clone(),
+            path: dest.clone(),
             source,
         };
-        let mut temp = self.writer.into_inner().map_err(|e| io(e.into_error()))?;
-        if self.copy {
-            let mut dest = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&self.dest)
-                .map_err(io)?;
-            temp.as_file_mut().seek(SeekFrom::Start(0)).map_err(io)?;
-            std::io::copy(temp.as_file_mut(), &mut dest).map_err(io)?;
-            return dest.flush().map_err(io);
+        let temp = writer.into_inner().map_err(|e| io(e.into_error()))?;
+        if copy {
+            // The temporary's name goes now; the open file stays readable.
+            return Ok(Some(PendingCopy {
+                file: temp.into_file(),
+                dest,
+            }));
         }
         temp.as_file().sync_all().map_err(io)?;
-        temp.persist(&self.dest).map_err(|e| io(e.error))?;
-        Ok(())
+        temp.persist(&dest).map_err(|e| io(e.error))?;
+        Ok(None)
     }
 
     /// Writes a whole small file atomically.
@@ -110,6 +204,28 @@ impl AtomicFile {
             source,
         })?;
         f.commit()
+    }
+}
+
+/// A committed file still to be copied into its device or pipe.
+struct PendingCopy {
+    file: std::fs::File,
+    dest: PathBuf,
+}
+
+impl PendingCopy {
+    fn run(mut self) -> Result<(), OutputError> {
+        let io = |source| OutputError::Io {
+            path: self.dest.clone(),
+            source,
+        };
+        let mut out = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&self.dest)
+            .map_err(io)?;
+        self.file.seek(SeekFrom::Start(0)).map_err(io)?;
+        std::io::copy(&mut self.file, &mut out).map_err(io)?;
+        out.flush().map_err(io)
     }
 }
 

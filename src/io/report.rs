@@ -50,9 +50,25 @@ pub struct Inputs<'a> {
     pub specimen: &'a str,
     /// The plan options after defaults were applied.
     pub options: &'a PlanOptions,
-    /// What the specimen's reader passed over (G-code commands that do not change the path).
+    /// The specimen's bounding box, world metres (absent for a specimen without points).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub extent: Option<Extent>,
+    /// What the specimen's reader passed over (G-code commands that do not change the path,
+    /// invisible shapes) and what looks unusual (the extent).
     #[serde(skip_serializing_if = "<[String]>::is_empty")]
     pub warnings: &'a [String],
+}
+
+/// A specimen's bounding box, world metres: its corners and its size, so that a drawing read
+/// in the wrong units shows at a glance.
+#[derive(Debug, Serialize)]
+pub struct Extent {
+    /// Smallest x and y.
+    pub min: [f64; 2],
+    /// Largest x and y.
+    pub max: [f64; 2],
+    /// Width (x) and depth (y).
+    pub size: [f64; 2],
 }
 
 /// The robot used.
@@ -92,6 +108,7 @@ impl<'a> Report<'a> {
             inputs: Inputs {
                 specimen,
                 options,
+                extent: None,
                 warnings: &[],
             },
             robot: RobotInfo {
@@ -108,6 +125,19 @@ impl<'a> Report<'a> {
     /// The same report with the specimen reader's warnings.
     pub fn with_warnings(mut self, warnings: &'a [String]) -> Report<'a> {
         self.inputs.warnings = warnings;
+        self
+    }
+
+    /// The same report with the specimen's bounding box (`min`, `max`).
+    pub fn with_extent(
+        mut self,
+        extent: Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>,
+    ) -> Report<'a> {
+        self.inputs.extent = extent.map(|(lo, hi)| Extent {
+            min: [lo.x, lo.y],
+            max: [hi.x, hi.y],
+            size: [hi.x - lo.x, hi.y - lo.y],
+        });
         self
     }
 

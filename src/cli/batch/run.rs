@@ -461,15 +461,26 @@ fn plan_inner(
     options: &PlanOptions,
     opts: &BatchOptions,
 ) -> SpecimenResult {
-    let (drawing, options) = match crate::io::specimen::read_file(specimen) {
-        Ok(d) => {
-            let o = options.for_specimen(&d);
-            (d, o)
+    let read = crate::io::specimen::read_file(specimen)
+        .map_err(crate::Error::from)
+        .and_then(|mut d| {
+            crate::cli::check::specimen_options(specimen, &mut d, options, robot).map(|o| (d, o))
+        });
+    let (drawing, options) = match read {
+        Ok(d) => d,
+        Err(crate::Error::Plan(e)) => {
+            return failed(
+                specimen,
+                exit::plan_code(&e),
+                "option".into(),
+                None,
+                e.to_string(),
+            );
         }
         Err(e) => {
             return failed(
                 specimen,
-                exit::SPECIMEN,
+                exit::code_of(&e),
                 "specimen file".into(),
                 None,
                 e.to_string(),
@@ -477,11 +488,8 @@ fn plan_inner(
         }
     };
     let options = &options;
-    let planned = options
-        .validate()
-        .map_err(PlanError::from)
-        .and_then(|()| crate::diagnose::check_size(&drawing, options))
-        .and_then(|()| match &opts.out_dir {
+    let planned =
+        crate::diagnose::check_size(&drawing, options).and_then(|()| match &opts.out_dir {
             None => plan(&drawing, robot, options, &mut ()),
             Some(dir) => write_plan(specimen, dir, &drawing, robot, options),
         });
@@ -539,6 +547,7 @@ fn write_plan(
         Some(&csv_name),
     )
     .with_warnings(drawing.warnings())
+    .with_extent(drawing.extent())
     .to_json();
     std::io::Write::write_all(&mut report_file, json.as_bytes()).map_err(|source| {
         OutputError::Io {
@@ -546,8 +555,7 @@ fn write_plan(
             source,
         }
     })?;
-    sink.finish()?.commit()?;
-    report_file.commit()?;
+    AtomicFile::commit_both(sink.finish()?, report_file)?;
     Ok(summary)
 }
 
