@@ -325,3 +325,23 @@ pub const GCODE_SEEDS: &[&[u8]] = &[
 pub const TOML: &str = include_str!("../robots/ridgeback_vs087.toml");
 /// The built-in URDF.
 pub const URDF: &str = include_str!("../robots/ridgeback_vs087.urdf");
+
+/// The regression corpus, `fuzz/regressions/`: inputs that once crashed, hung or misread a
+/// reader, each with the reader it goes to by its extension (`svg`, `gcode`, `urdf`, `toml`,
+/// `csv`). The harness replays them before it mutates; `tests/bad_input.rs` on every run.
+pub fn regressions() -> Vec<(String, Vec<u8>)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/regressions");
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(&dir)
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.path().is_file())
+                .map(|e| {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    (name, std::fs::read(e.path()).unwrap_or_default())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}

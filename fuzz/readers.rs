@@ -10,8 +10,8 @@
 //! output), so the geometry stages see the odd shapes too. After the INPUTS, INPUTS / 4 more go
 //! to the G-code reader from their own generator (so the first four readers see the same inputs
 //! as before it was added). Every input runs under `catch_unwind`; the first panic saves the
-//! input to `fuzz/crashes/` and exits 1. cargo-fuzz would need a nightly toolchain; this needs
-//! none.
+//! input to `fuzz/crashes/` and exits 1. The regression corpus (`fuzz/regressions/`) is
+//! replayed first. cargo-fuzz would need a nightly toolchain; this needs none.
 
 #[path = "mutate.rs"]
 mod mutate;
@@ -61,6 +61,23 @@ fn main() {
         "trajectory CSV + verify",
     ];
     let start = Instant::now();
+    // The regression corpus first: every reader that takes its kind of file.
+    for (name, data) in mutate::regressions() {
+        let text = String::from_utf8_lossy(&data);
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            match name.rsplit('.').next().unwrap_or("") {
+                "svg" | "svgz" => drop(read_svg(&data, &name)),
+                "gcode" => drop(read_gcode(&text, &name)),
+                "urdf" => drop(Robot::from_strs(TOML, &text, &name)),
+                "toml" => drop(Robot::from_strs(&text, URDF, &name)),
+                _ => drop(read_trajectory_from(&data[..], Path::new(&name))),
+            }
+        }));
+        if outcome.is_err() {
+            eprintln!("PANIC on the regression input fuzz/regressions/{name}");
+            std::process::exit(1);
+        }
+    }
     let mut accepted_svg = 0u64;
     // Plans of accepted drawings: (planned, refused).
     let mut planned = [0u64; 2];

@@ -249,6 +249,33 @@ fn read_all(data: &[u8]) {
 }
 
 #[test]
+fn the_regression_corpus_panics_no_reader() {
+    let corpus = mutate::regressions();
+    assert!(corpus.len() >= 9, "{}", corpus.len());
+    for (name, data) in &corpus {
+        read_all(data);
+        // Each is a bad input to the reader of its kind.
+        let text = String::from_utf8_lossy(data);
+        let refused = match name.rsplit('.').next().unwrap_or("") {
+            "svg" => pwm_plan::io::specimen::read_svg(data, name).is_err(),
+            "urdf" => pwm_plan::robot::Robot::from_strs(mutate::TOML, &text, name).is_err(),
+            // The byte-order mark is skipped: the file reads.
+            "gcode" if name.starts_with("bom") => {
+                pwm_plan::io::specimen::read_gcode(&text, name).is_ok()
+            }
+            "gcode" => pwm_plan::io::specimen::read_gcode(&text, name).is_err(),
+            _ => true,
+        };
+        // invisible.svg reads (its visible circle), with a warning.
+        let warned = name == "invisible.svg"
+            && pwm_plan::io::specimen::read_svg(data, name)
+                .is_ok_and(|d| d.contours.len() == 1 && d.warnings.len() == 1);
+        // kilometre.svg reads; the extent check at the command line refuses it.
+        assert!(refused || warned || name == "kilometre.svg", "{name}");
+    }
+}
+
+#[test]
 fn the_fuzz_mutator_finds_no_panic_in_a_short_run() {
     // The full run is `cargo run --example fuzz_readers -- 1000000`; this is its first 300
     // inputs of each kind, with the same mutator.

@@ -54,10 +54,10 @@ pub enum RobotError {
         message: String,
     },
     /// A link or joint name is defined twice: urdf-rs would keep both and every lookup by
-    /// name would find only one.
+    /// name would find only the first.
     #[error(
         "URDF `{file}`: {kind} `{name}` is defined twice, at lines {} and {}: give each {kind} \
-         its own name (one of the two would be ignored)",
+         its own name (lookups by name would find only the first)",
         lines[0],
         lines[1]
     )]

@@ -1,8 +1,11 @@
 //! Checks of the URDF as XML, before urdf-rs reads it: urdf-rs says only "No elements found"
-//! of a file that is not XML, keeps no line numbers, and lets a second `<link>` or `<joint>`
-//! of the same name shadow the first (the chain and the collision model look names up, so
-//! one of the two bodies silently drops out). Lines come from roxmltree's positions; the
-//! depth is checked first by a scan that does not recurse, since every XML parser here does.
+//! of a file that is not XML and keeps no line numbers, and of a second `<link>` or `<joint>`
+//! of the same name it keeps both under one name: every lookup by name (the chain's joints,
+//! the collision bodies, the allowed pairs, the report's body names) finds only the first, so
+//! the second's collision body is checked under the first's name and cannot be told apart.
+//! ROS's own parser (urdfdom) refuses such a file, and so does this. Lines come from
+//! roxmltree's positions; the depth is checked first by a scan that does not recurse, since
+//! every XML parser here does.
 
 use std::collections::HashMap;
 

@@ -20,7 +20,14 @@
 //! starts with a name (`START_PRINT BED_TEMP=60`, a Klipper macro) is ignored with a warning.
 //! Several commands on a line run left to right; words before the first command repeat the
 //! last motion command (`G1` then `X10 Y5` on the next line). Bytes that are not UTF-8 become
-//! U+FFFD, which is harmless in a comment and an error anywhere else.
+//! U+FFFD, which is harmless in a comment and an error anywhere else; a UTF-8 byte-order mark
+//! at the start of the file is skipped. `NaN` and `inf` after a letter (`X NaN`) are named as
+//! what they are, not numbers, rather than read as the words `N`, `A`, `N`.
+//!
+//! A file is refused past [`MAX_GCODE_BYTES`], [`MAX_GCODE_LINES`] lines, a line longer than
+//! [`MAX_GCODE_LINE`], [`MAX_POINTS`] extruded points in a layer or [`MAX_GCODE_POINTS`] in
+//! all, each with the line where it went past (each constant says why that is far beyond a
+//! print). The words are read in two passes rather than kept, so the memory is the text's.
 //!
 //! The tokenizer is hand-written. The `gcode` crate (0.7, Michael-F-Bryan) was considered and
 //! not taken: it stores numbers as `f32` (7 digits: an absolute E past 10⁶ mm moves in steps

@@ -2,11 +2,27 @@
 //!
 //! The specimen is a 2-D drawing of the wall's **centreline** (not its outline): every subpath of
 //! every drawable SVG shape (`path`, `rect`, `circle`, `ellipse`, `line`, `polyline`,
-//! `polygon`, also through `use`) becomes one [`Contour`], in document order. Paint and
-//! visibility do not matter: fill-only, stroke-only and unpainted shapes all count, since only
-//! their geometry is the wall. Text is not read (convert it to paths first); `display="none"`
-//! elements and the contents of `defs`, `clipPath` and `mask` are not drawn. Markers, which usvg
-//! turns into ordinary paths, would count as contours: do not use them in a specimen.
+//! `polygon`, also through `use`) becomes one [`Contour`], in document order. Only their
+//! geometry is the wall, so fill-only and stroke-only shapes both count; but what is printed is
+//! what the drawing shows: a shape that is not drawn at all (`display="none"`,
+//! `visibility="hidden"`, or neither fill nor stroke) is skipped, and all such shapes are named
+//! in one warning ([`Drawing::warnings`]). The three used to differ (usvg drops `display="none"`
+//! elements, while hidden and unpainted ones were printed); skipping them alike, rather than
+//! printing them, is what a user of a drawing program expects of a hidden layer or a guide
+//! line, and an invisible extra wall is the worse surprise. Text is not read (convert it to
+//! paths first); the contents of `defs`, `clipPath` and `mask` are not drawn. Markers, which
+//! usvg turns into ordinary paths, would count as contours: do not use them in a specimen.
+//!
+//! # Limits
+//!
+//! A document is refused, with its place, before it can exhaust the stack or the memory:
+//! past [`MAX_SVG_BYTES`] (after gzip decompression), [`MAX_SVG_DEPTH`] levels of nesting
+//! (checked by a scan that does not recurse, before any parser), [`MAX_PATH_DATA`] bytes of
+//! path data in one attribute (before usvg parses it) or [`MAX_POINTS`] points (while the
+//! paths are read). Each constant says why it is far beyond a real drawing. The extent is
+//! checked at the command line, where the bead width is known ([`check_extent`]): over
+//! [`MAX_EXTENT`] or under one bead width is refused, over [`WARN_EXTENT`] or under
+//! [`WARN_BEAD_WIDTHS`] bead widths is a warning; both say to check the units.
 //!
 //! Parsing, units (`mm`, `cm`, `in`, `pt`, `pc`, `px` at 96 dpi), the `viewBox` and every
 //! nested transform are resolved by [`usvg`]; nothing here parses SVG by hand. usvg is lenient
@@ -35,9 +51,10 @@
 //!   is 1 mm or more can see up to 0.1 mm (81 µm for a 0.3 m circle);
 //! - coordinates are `f32`: a relative error of about 10⁻⁷, 1 µm at 10 m.
 //!
-//! Files: `mod.rs` holds the types and the error, [`flatten`] the curve flattening, `svg.rs`
-//! the usvg reader, `validate.rs` the strict attribute checks, [`gcode`] the G-code reader
-//! (already-sliced nozzle paths, read into [`Sliced`] layers rather than a [`Drawing`]).
+//! Files: `mod.rs` holds the types, the limits and the error, [`flatten`] the curve
+//! flattening, `svg.rs` the usvg reader, `validate.rs` the strict attribute checks, [`gcode`]
+//! the G-code reader (already-sliced nozzle paths, read into [`Sliced`] layers rather than a
+//! [`Drawing`]).
 
 pub mod flatten;
 pub mod gcode;

@@ -1,0 +1,1 @@
+robot: not XML at all
