@@ -407,8 +407,8 @@ fn wrong_units_are_refused_or_warned_and_the_extent_is_reported() {
         "check the units",
     ];
     refuses(&s, &[path(&km)], 3, &needles, &[]);
-    // The paper's wall drawn in pixels but meant in millimetres: 0.55 m × 0.12 m, planned.
-    // The same wall 100 times too small is under one bead width.
+    // A 1.9 mm × 0.7 mm rectangle (a drawing in metres read as millimetres) is under one
+    // bead width.
     s.write(
         "tiny.svg",
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"2.1mm\" height=\"1mm\" \

@@ -23,7 +23,8 @@ use clap::{Parser, Subcommand};
     after_help = "Without a command, `pwm-plan SPECIMEN …` plans (as `pwm-plan plan SPECIMEN …`).\n\n\
                   Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
                   5 infeasible plan, 6 output file, 7 trajectory fails verification, \
-                  8 trajectory file unreadable, 9 batch with a failed specimen.",
+                  8 trajectory file unreadable, 9 batch with a failed specimen, \
+                  130/143 interrupted by Ctrl-C/SIGTERM (temporary files removed).",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true
 )]

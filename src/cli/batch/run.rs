@@ -468,23 +468,12 @@ fn plan_inner(
         });
     let (drawing, options) = match read {
         Ok(d) => d,
-        Err(crate::Error::Plan(e)) => {
-            return failed(
-                specimen,
-                exit::plan_code(&e),
-                "option".into(),
-                None,
-                e.to_string(),
-            );
-        }
         Err(e) => {
-            return failed(
-                specimen,
-                exit::code_of(&e),
-                "specimen file".into(),
-                None,
-                e.to_string(),
-            );
+            let cause = match e {
+                crate::Error::Plan(_) => "option",
+                _ => "specimen file",
+            };
+            return failed(specimen, exit::code_of(&e), cause.into(), None, e.to_string());
         }
     };
     let options = &options;
