@@ -1,0 +1,316 @@
+//! `pwm-plan verify`: a planned file passes; a file changed by hand in one value, or missing one
+//! row, is rejected with the check and the place.
+
+use crate::common::{Scratch, pwm_plan};
+
+const PAPER: &str = include_str!("../../examples/paper-specimen.svg");
+
+/// Plans the paper specimen (one layer) into `plan.csv`; returns its text.
+fn planned(s: &Scratch) -> String {
+    let svg = s.write("paper.svg", PAPER);
+    pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args([
+            "--layers",
+            "1",
+            "-q",
+            "-o",
+            "plan.csv",
+            "--report",
+            "plan.json",
+        ])
+        .assert()
+        .success();
+    std::fs::read_to_string(s.path("plan.csv")).unwrap()
+}
+
+/// Column index of `name` in the header of `csv`.
+fn column(csv: &str, name: &str) -> usize {
+    csv.lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == name)
+        .unwrap()
+}
+
+/// `csv` with field `col` of data row `row` (0-based) replaced by `f(old)`.
+fn edit(csv: &str, row: usize, col: usize, f: impl Fn(f64) -> f64) -> String {
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let mut fields: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
+    fields[col] = f(fields[col].parse().unwrap()).to_string();
+    lines[row + 1] = fields.join(",");
+    lines.join("\n") + "\n"
+}
+
+/// Runs verify on `text` written to `name`; returns (exit code, stdout + stderr).
+fn verify(s: &Scratch, name: &str, text: &str, extra: &[&str]) -> (i32, String) {
+    let p = s.write(name, text);
+    let out = pwm_plan(s.dir.path())
+        .arg("verify")
+        .arg(&p)
+        .args(extra)
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code().unwrap(), text)
+}
+
+#[test]
+fn a_planned_file_verifies_and_says_what_it_did_not_check() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let (code, out) = verify(&s, "ok.csv", &csv, &[]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("verified"), "{out}");
+    assert!(out.contains("skipped base clearance"), "{out}");
+    let (code, out) = verify(
+        &s,
+        "ok.csv",
+        &csv,
+        &["--specimen", "paper.svg", "--json", "v.json"],
+    );
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("ok      base clearance"), "{out}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("v.json")).unwrap()).unwrap();
+    assert_eq!(v["samples"], csv.lines().count() as u64 - 1);
+    let checks = v["checks"].as_array().unwrap();
+    // With the specimen given, every check runs, collisions included.
+    assert!(checks.iter().all(|c| c["status"] == "passed"), "{v}");
+}
+
+#[test]
+fn one_joint_value_changed_by_hand_is_rejected_at_its_row() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // A tenth of a milliradian: well inside every limit, so only consistency can catch it.
+    let bad = edit(&csv, 1234, column(&csv, "joint_3"), |q| q + 1e-4);
+    let (code, out) = verify(&s, "edited.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("REJECTED"), "{out}");
+    assert!(
+        out.contains("FAILED  velocity columns") && out.contains("joint_3_vel"),
+        "{out}"
+    );
+    assert!(
+        out.contains("t = 12.330 s"),
+        "the row before the edit: {out}"
+    );
+    // A milliradian moves the tip beyond the tracking tolerance too.
+    let bad = edit(&csv, 1234, column(&csv, "joint_3"), |q| q + 1e-3);
+    let (code, out) = verify(&s, "edited.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  tip position"), "{out}");
+    assert!(out.contains("t = 12.340 s"), "{out}");
+}
+
+#[test]
+fn one_row_dropped_is_rejected_at_the_gap() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let mut lines: Vec<&str> = csv.lines().collect();
+    lines.remove(2001); // data row 2000, t = 20.00 s
+    let (code, out) = verify(&s, "dropped.csv", &(lines.join("\n") + "\n"), &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  period"), "{out}");
+    assert!(out.contains("t = 20.010 s"), "{out}");
+    assert!(out.contains("row missing"), "{out}");
+}
+
+#[test]
+fn a_changed_velocity_or_nozzle_column_is_rejected() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Row 2500 is mid-print (the first rows are the move from park and the lead-in).
+    let bad = edit(&csv, 2500, column(&csv, "base_theta_vel"), |v| v + 0.01);
+    let (code, out) = verify(&s, "vel.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("base_theta_vel"), "{out}");
+    let bad = edit(&csv, 2500, column(&csv, "nozzle_y"), |y| y + 1e-3);
+    let (code, out) = verify(&s, "nozzle.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  tip position"), "{out}");
+    assert!(out.contains("FAILED  nozzle speed"), "{out}");
+}
+
+#[test]
+fn a_joint_over_its_limit_is_named() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let col = column(&csv, "joint_2");
+    let mut bad = csv.clone();
+    for row in 0..5 {
+        bad = edit(&bad, 100 + row, col, |_| 2.5);
+    }
+    let (code, out) = verify(&s, "limit.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(
+        out.contains("FAILED  joint position limits: 2.5000 rad is outside"),
+        "{out}"
+    );
+    assert!(out.contains("joint_2, layer 0, t = 1.000 s"), "{out}");
+    assert!(out.contains("FAILED  continuity"), "{out}");
+}
+
+#[test]
+fn base_clearance_is_checked_against_the_given_specimen() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // The same wall moved 0.5 m down: it runs under the base.
+    let shifted = PAPER.replace(
+        "<rect id=\"wall\" x=\"100\" y=\"100\"",
+        "<rect id=\"wall\" x=\"100\" y=\"600\"",
+    );
+    assert_ne!(shifted, PAPER);
+    s.write("shifted.svg", &shifted);
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--specimen", "shifted.svg"]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  base clearance"), "{out}");
+    assert!(out.contains("ok      tip position"), "{out}");
+}
+
+#[test]
+fn unreadable_or_foreign_files_are_trajectory_errors() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let (code, out) = verify(&s, "empty.csv", "", &[]);
+    assert_eq!(code, 8, "{out}");
+    let (code, out) = verify(&s, "header.csv", csv.lines().next().unwrap(), &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("no samples"), "{out}");
+    let renamed =
+        csv.replacen("joint_1,", "shoulder,", 1)
+            .replacen("joint_1_vel", "shoulder_vel", 1);
+    let (code, out) = verify(&s, "renamed.csv", &renamed, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("--robot"), "{out}");
+    let text = edit(&csv, 10, 0, |_| f64::NAN);
+    let (code, out) = verify(&s, "nan.csv", &text, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(out.contains("line 12"), "{out}");
+    // A finite but absurd coordinate (found by fuzzing: it overflowed the collision geometry
+    // of the bead it stands for) is refused as a broken file, where it is.
+    let text = edit(&csv, 20, column(&csv, "nozzle_z"), |_| -1e308);
+    let (code, out) = verify(&s, "huge.csv", &text, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(
+        out.contains("line 22") && out.contains("`nozzle_z` is beyond"),
+        "{out}"
+    );
+    let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
+    assert_eq!(code, 6);
+}
+
+#[test]
+fn every_example_verifies_at_an_odd_rate_over_several_layers() {
+    let s = Scratch::new();
+    for name in ["circle", "concave", "open-wall", "notch"] {
+        let text = std::fs::read_to_string(format!(
+            "{}/examples/{name}.svg",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let svg = s.write(&format!("{name}.svg"), &text);
+        let ok = pwm_plan(s.dir.path())
+            .arg(&svg)
+            .args([
+                "--layers", "2", "--rate", "37", "-q", "-o", "x.csv", "--report", "x.json",
+            ])
+            .output()
+            .unwrap();
+        if name == "notch" {
+            assert_eq!(ok.status.code(), Some(5), "the notch does not plan");
+            continue;
+        }
+        assert!(ok.status.success(), "{name}");
+        let csv = std::fs::read_to_string(s.path("x.csv")).unwrap();
+        let spec = format!("{name}.svg");
+        let (code, out) = verify(&s, "x.csv", &csv, &["--specimen", &spec]);
+        assert_eq!(code, 0, "{name}: {out}");
+    }
+}
+
+#[test]
+fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let urdf = std::fs::read_to_string(crate::common::URDF).unwrap();
+    // joint_1's velocity limit, 3.14159 rad/s, cut to 0.2: the plan reaches 0.40.
+    let slow = urdf.replacen(
+        r#"<limit lower="-2.96706" upper="2.96706" effort="1" velocity="3.14159"/>"#,
+        r#"<limit lower="-2.96706" upper="2.96706" effort="1" velocity="0.02"/>"#,
+        1,
+    );
+    assert_ne!(slow, urdf);
+    s.write("slow.urdf", &slow);
+    let toml = std::fs::read_to_string(format!(
+        "{}/robots/ridgeback_vs087.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let toml: String = toml
+        .lines()
+        .map(|l| {
+            if l.starts_with("urdf =") {
+                "urdf = \"slow.urdf\""
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    s.write("slow.toml", &toml);
+    let pairs = std::fs::read_to_string(format!(
+        "{}/robots/ridgeback_vs087.collision.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    s.write("ridgeback_vs087.collision.toml", &pairs);
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--robot", "slow.toml"]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  joint velocity limits"), "{out}");
+    assert!(out.contains("exceeds 0.020 rad/s (joint_1"), "{out}");
+    assert!(out.contains("FAILED  continuity"), "{out}");
+}
+
+#[test]
+fn a_flipped_wrist_is_an_ik_class_failure_naming_the_singularity() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Negate q5 on one row: the wrist flips (and the tip moves).
+    let bad = edit(&csv, 2500, column(&csv, "joint_5"), |q| -q);
+    let (code, out) = verify(&s, "flip.csv", &bad, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  IK class"), "{out}");
+    assert!(
+        out.contains("crossed the wrist singularity (joint_5, layer 0, t = 25.000 s"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_base_moved_onto_the_wall_is_a_collision() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Every base pose 0.2 m toward the wall's centre: the chassis then stands on the beads
+    // (the plan's base clearance is about 50 mm), with the joints unchanged.
+    let (cx, cy) = (1.15, -0.325);
+    let (ix, iy) = (column(&csv, "base_x"), column(&csv, "base_y"));
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    for line in lines.iter_mut().skip(1) {
+        let mut f: Vec<String> = line.split(',').map(String::from).collect();
+        let (x, y): (f64, f64) = (f[ix].parse().unwrap(), f[iy].parse().unwrap());
+        let (dx, dy) = (cx - x, cy - y);
+        let d = dx.hypot(dy);
+        f[ix] = (x + 0.2 * dx / d).to_string();
+        f[iy] = (y + 0.2 * dy / d).to_string();
+        *line = f.join(",");
+    }
+    let moved = lines.join("\n") + "\n";
+    let (code, out) = verify(&s, "moved.csv", &moved, &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("FAILED  collisions"), "{out}");
+    assert!(out.contains("base_link"), "{out}");
+}
