@@ -44,7 +44,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let (robot, options) = raw.process.resolve()?;
     let (specimen, options) = raw
         .process
-        .load(&raw.specimen, &options, raw.quiet)
+        .load(&raw.specimen, &options, &robot, raw.quiet)
         .map_err(Failure::from)?;
     let hints = !raw.no_hints;
     let markers = match &raw.markers {
@@ -78,7 +78,10 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         check_markers(&raw.specimen, &samples, markers, path, &robot)?;
     }
     if !raw.quiet {
-        print!("{}", check_summary(&raw.specimen, &robot, &outcome.summary));
+        print!(
+            "{}",
+            check_summary(&raw.specimen, &robot, &outcome.summary, outcome.extent)
+        );
         if let Some(h) = &outcome.headroom {
             print!("{}", headroom_text(h));
         }

@@ -8,6 +8,26 @@ use crate::plan::PlanSummary;
 use crate::robot::{ClearanceClass, Robot};
 use crate::types::{Extreme, Margins};
 
+/// A specimen's bounding box, world metres (`min`, `max`).
+pub type Extent = Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>;
+
+/// The summary line on the specimen's extent (empty without one): a drawing read in the wrong
+/// units shows at a glance.
+fn extent_text(extent: Extent) -> String {
+    match extent {
+        Some((lo, hi)) => format!(
+            "  extent {:.3} m × {:.3} m (x {:.3} to {:.3} m, y {:.3} to {:.3} m)\n",
+            hi.x - lo.x,
+            hi.y - lo.y,
+            lo.x,
+            hi.x,
+            lo.y,
+            hi.y
+        ),
+        None => String::new(),
+    }
+}
+
 /// One line on the speed search.
 pub fn headroom_text(h: &crate::diagnose::SpeedHeadroom) -> String {
     match (&h.binding, &h.at) {
@@ -41,15 +61,17 @@ fn headline(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
 }
 
 /// The human summary printed after a successful plan that wrote `files` (trajectory,
-/// report).
+/// report); `extent` is the specimen's.
 pub fn plan_summary(
     specimen: &Path,
     robot: &Robot,
     s: &PlanSummary,
+    extent: Extent,
     files: (&Path, &Path),
 ) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "planned {}", headline(specimen, robot, s));
+    out.push_str(&extent_text(extent));
     let contours = match (s.contours, s.contour_closed) {
         (1, true) => format!("contour {:.3} m (closed)", s.contour_length),
         (1, false) => format!("contour {:.3} m (open)", s.contour_length),
@@ -87,8 +109,8 @@ pub fn plan_summary(
     out
 }
 
-/// The human summary of a successful check.
-pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
+/// The human summary of a successful check; `extent` is the specimen's.
+pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Extent) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -96,6 +118,7 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String 
         headline(specimen, robot, s),
         s.base.offset
     );
+    out.push_str(&extent_text(extent));
     if let Some(w) = crate::cli::batch::worst_margin(s, robot) {
         let _ = writeln!(out, "  worst margin: {w}");
     }
