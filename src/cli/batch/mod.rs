@@ -56,6 +56,54 @@ fn usage(message: String) -> Failure {
 
 /// Runs the batch command.
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    let (paths, shard_of) = checked_paths(&raw)?;
+    let (robot, options) = raw.process.resolve()?;
+    let opts = BatchOptions {
+        jobs: raw.jobs.unwrap_or(0),
+        hints: raw.hints,
+        out_dir: raw.out_dir.clone(),
+    };
+    // One step per specimen, ticked by the worker that finished it.
+    let progress =
+        crate::progress::Progress::counting(paths.len() as u64, "planning", "specimens", raw.quiet);
+    let tick = |_: &crate::cli::batch::SpecimenResult| progress.inc(1);
+    let results = run_batch_with(&paths, &robot, &options, &opts, &tick).map_err(|e| Failure {
+        code: exit::INTERNAL,
+        message: format!("cannot start the worker threads: {e}"),
+    })?;
+    progress.finish();
+    let failed: Vec<_> = results
+        .iter()
+        .filter(|r| r.outcome != Outcome::Passed)
+        .collect();
+    // The table first: the results are not lost if a summary file cannot be written.
+    if !raw.quiet || !failed.is_empty() {
+        print!("{}", crate::cli::batch::table(&results));
+    }
+    write_summaries(&raw, &results, shard_of)?;
+    if failed.is_empty() {
+        return Ok(());
+    }
+    let mut message = format!("{} of {} specimen(s) failed:", failed.len(), results.len());
+    for r in failed {
+        let text = r.message.as_deref().unwrap_or("failed");
+        let name = r.specimen.display().to_string();
+        if text.starts_with(&name) {
+            message.push_str(&format!("\n{text}"));
+        } else {
+            message.push_str(&format!("\n{name}: {text}"));
+        }
+    }
+    Err(Failure {
+        code: exit::BATCH_FAILED,
+        message,
+    })
+}
+
+/// The specimens to plan (this shard's share of the expanded list) and the shard, once the
+/// command line is known to be consistent: no summary overwrites an input or the other summary,
+/// and `--out-dir` is a folder whose outputs overwrite no input.
+fn checked_paths(raw: &RawArgs) -> Result<(Vec<PathBuf>, Option<Shard>), Failure> {
     if raw.jobs == Some(0) {
         return Err(usage("--jobs must be at least 1".into()));
     }
@@ -91,30 +139,15 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         }
         check_outputs(&paths, dir).map_err(|e| usage(e.to_string()))?;
     }
-    let (robot, options) = raw.process.resolve()?;
-    let opts = BatchOptions {
-        jobs: raw.jobs.unwrap_or(0),
-        hints: raw.hints,
-        out_dir: raw.out_dir.clone(),
-    };
-    // One step per specimen, ticked by the worker that finished it.
-    let progress =
-        crate::progress::Progress::counting(paths.len() as u64, "planning", "specimens", raw.quiet);
-    let tick = |_: &crate::cli::batch::SpecimenResult| progress.inc(1);
-    let results = run_batch_with(&paths, &robot, &options, &opts, &tick).map_err(|e| Failure {
-        code: exit::INTERNAL,
-        message: format!("cannot start the worker threads: {e}"),
-    })?;
-    progress.finish();
-    let failed: Vec<_> = results
-        .iter()
-        .filter(|r| r.outcome != Outcome::Passed)
-        .collect();
-    // The table first: the results are not lost if a summary file cannot be written.
-    if !raw.quiet || !failed.is_empty() {
-        print!("{}", crate::cli::batch::table(&results));
-    }
-    // Both summaries or neither.
+    Ok((paths, shard_of))
+}
+
+/// Writes the JSON summary and the JUnit XML: both or neither.
+fn write_summaries(
+    raw: &RawArgs,
+    results: &[SpecimenResult],
+    shard_of: Option<Shard>,
+) -> Result<(), Failure> {
     let out = |e: crate::types::OutputError| Failure::new(exit::OUTPUT, &e);
     let mut json = AtomicFile::create(&raw.json).map_err(out)?;
     let mut junit = AtomicFile::create(&raw.junit).map_err(out)?;
@@ -122,13 +155,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         (
             &mut json,
             &raw.json,
-            crate::cli::batch::to_json(&results, shard_of),
+            crate::cli::batch::to_json(results, shard_of),
         ),
-        (
-            &mut junit,
-            &raw.junit,
-            crate::cli::batch::to_junit(&results),
-        ),
+        (&mut junit, &raw.junit, crate::cli::batch::to_junit(results)),
     ] {
         file.write_all(text.as_bytes()).map_err(|source| {
             out(crate::types::OutputError::Io {
@@ -137,23 +166,5 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             })
         })?;
     }
-    json.commit().map_err(out)?;
-    junit.commit().map_err(out)?;
-    if failed.is_empty() {
-        return Ok(());
-    }
-    let mut message = format!("{} of {} specimen(s) failed:", failed.len(), results.len());
-    for r in failed {
-        let text = r.message.as_deref().unwrap_or("failed");
-        let name = r.specimen.display().to_string();
-        if text.starts_with(&name) {
-            message.push_str(&format!("\n{text}"));
-        } else {
-            message.push_str(&format!("\n{name}: {text}"));
-        }
-    }
-    Err(Failure {
-        code: exit::BATCH_FAILED,
-        message,
-    })
+    AtomicFile::commit_both(json, junit).map_err(out)
 }

@@ -35,6 +35,66 @@ pub struct BlendedContour {
 /// Chord tolerance of [`BlendedContour::flatten`], m.
 const FLATTEN_TOLERANCE: f64 = 1e-5;
 
+/// One corner of a contour: where its blend enters and leaves, the arc between (none for a
+/// straight), and how far the arc passes from the corner.
+struct Corner {
+    enter: Point2<f64>,
+    exit: Point2<f64>,
+    arc: Option<Piece>,
+    dev: f64,
+}
+
+impl Corner {
+    /// A corner kept as drawn (an open wall's ends, or no blend).
+    fn sharp(p: Point2<f64>) -> Corner {
+        Corner {
+            enter: p,
+            exit: p,
+            arc: None,
+            dev: 0.0,
+        }
+    }
+
+    /// The blend at point `i` of `pts` (cyclic): the nominal `radius`, or larger where the
+    /// turn is gentle enough to stay within `budget` of the corner, and never longer than
+    /// half of either neighbouring segment.
+    fn blend(pts: &[Point2<f64>], i: usize, radius: f64, budget: f64) -> Corner {
+        let n = pts.len();
+        let seg = |i: usize| pts[(i + 1) % n] - pts[i];
+        let (d1, d2) = (seg((i + n - 1) % n), seg(i));
+        let (l1, l2) = (d1.norm(), d2.norm());
+        let (u1, u2) = (d1 / l1, d2 / l2);
+        let turn = u1.perp(&u2).atan2(u1.dot(&u2));
+        let half = 0.5 * turn.abs();
+        // A turn this small is a straight for any purpose (a 0.02 m/s² kink at 1 kHz),
+        // and its blend would be an arc of kilometres whose evaluation loses precision.
+        if radius <= 0.0 || half < 1e-4 {
+            return Corner::sharp(pts[i]);
+        }
+        let by_budget = budget / (1.0 / half.cos() - 1.0);
+        let fit = 0.5 * l1.min(l2) / half.tan();
+        let r = radius.max(by_budget).min(fit);
+        let t = r * half.tan();
+        let enter = pts[i] - u1 * t;
+        let exit = pts[i] + u2 * t;
+        let side = turn.signum();
+        let normal = Vector2::new(-u1.y, u1.x) * side;
+        let centre = enter + normal * r;
+        let start = (enter - centre).y.atan2((enter - centre).x);
+        Corner {
+            enter,
+            exit,
+            arc: Some(Piece::Arc {
+                centre,
+                radius: r,
+                start,
+                sweep: turn,
+            }),
+            dev: r * (1.0 / half.cos() - 1.0),
+        }
+    }
+}
+
 impl BlendedContour {
     /// Blends every corner of `contour` with an arc of radius `radius` (or the largest that
     /// fits between the neighbouring segments' midpoints, or, for small turns, the one that
@@ -45,63 +105,12 @@ impl BlendedContour {
         let closed = contour.closed;
         // Deviation budget: what a right-angle corner costs at the nominal radius.
         let budget = radius * (std::f64::consts::SQRT_2 - 1.0);
-        let seg = |i: usize| pts[(i + 1) % n] - pts[i];
-        // For every corner: tangent points and the arc (or nothing, if straight).
-        struct Corner {
-            enter: Point2<f64>,
-            exit: Point2<f64>,
-            arc: Option<Piece>,
-            dev: f64,
-        }
-        let corner = |i: usize| -> Corner {
-            let (d1, d2) = (seg((i + n - 1) % n), seg(i));
-            let (l1, l2) = (d1.norm(), d2.norm());
-            let (u1, u2) = (d1 / l1, d2 / l2);
-            let turn = u1.perp(&u2).atan2(u1.dot(&u2));
-            let half = 0.5 * turn.abs();
-            // A turn this small is a straight for any purpose (a 0.02 m/s² kink at 1 kHz),
-            // and its blend would be an arc of kilometres whose evaluation loses precision.
-            if radius <= 0.0 || half < 1e-4 {
-                return Corner {
-                    enter: pts[i],
-                    exit: pts[i],
-                    arc: None,
-                    dev: 0.0,
-                };
-            }
-            let by_budget = budget / (1.0 / half.cos() - 1.0);
-            let fit = 0.5 * l1.min(l2) / half.tan();
-            let r = radius.max(by_budget).min(fit);
-            let t = r * half.tan();
-            let enter = pts[i] - u1 * t;
-            let exit = pts[i] + u2 * t;
-            let side = turn.signum();
-            let normal = Vector2::new(-u1.y, u1.x) * side;
-            let centre = enter + normal * r;
-            let start = (enter - centre).y.atan2((enter - centre).x);
-            Corner {
-                enter,
-                exit,
-                arc: Some(Piece::Arc {
-                    centre,
-                    radius: r,
-                    start,
-                    sweep: turn,
-                }),
-                dev: r * (1.0 / half.cos() - 1.0),
-            }
-        };
         let corners: Vec<Corner> = (0..n)
             .map(|i| {
                 if closed || (i > 0 && i + 1 < n) {
-                    corner(i)
+                    Corner::blend(pts, i, radius, budget)
                 } else {
-                    Corner {
-                        enter: pts[i],
-                        exit: pts[i],
-                        arc: None,
-                        dev: 0.0,
-                    }
+                    Corner::sharp(pts[i])
                 }
             })
             .collect();
