@@ -324,8 +324,8 @@ impl Ldl5 {
 
 /// The angle between the unit vector `axis` and straight down, from the chord between them,
 /// `2·asin(|axis + z|/2)`. The arc cosine of `−axis.z` loses half the digits of a small tilt
-/// (`axis.z` is −1 to within the tilt's square), and was 1.5% of a 1 kHz plan's time;
-/// tilts stay near a micro-radian while the IK tracks.
+/// (`axis.z` is −1 to within the tilt's square), and tilts stay near a micro-radian while the IK
+/// tracks.
 fn tilt_from_down(axis: &Vector3<f64>) -> f64 {
     let x = 0.5 * (axis + Vector3::z()).norm();
     if x < 1e-4 {

@@ -476,8 +476,7 @@ impl<'a> CollisionChecker<'a> {
     /// needed, keeps the class minimum, certifies the interval from the previous sample and
     /// returns the new lower bound.
     ///
-    /// Inlined: most of the 44 queries of a sample stop at the bound, and as a call that
-    /// test was a twentieth of the checker's instructions.
+    /// Inlined: most of the 44 queries of a sample stop at the bound.
     #[inline(always)]
     fn settle(
         &mut self,

@@ -6,9 +6,8 @@
 //! geometry is the wall, so fill-only and stroke-only shapes both count; but what is printed is
 //! what the drawing shows: a shape that is not drawn at all (`display="none"`,
 //! `visibility="hidden"`, or neither fill nor stroke) is skipped, and all such shapes are named
-//! in one warning ([`Drawing::warnings`]). The three used to differ (usvg drops `display="none"`
-//! elements, while hidden and unpainted ones were printed); skipping them alike, rather than
-//! printing them, is what a user of a drawing program expects of a hidden layer or a guide
+//! in one warning ([`Drawing::warnings`]). Skipping them alike, rather than printing them, is
+//! what a user of a drawing program expects of a hidden layer or a guide
 //! line, and an invisible extra wall is the worse surprise. Text is not read (convert it to
 //! paths first); the contents of `defs`, `clipPath` and `mask` are not drawn. Markers, which
 //! usvg turns into ordinary paths, would count as contours: do not use them in a specimen.

@@ -110,7 +110,7 @@ impl Staircase {
     /// The triangle is the box filter applied twice, so the average is C¹ even where `F`
     /// jumps: `avg(s) = (B(s+w) − 2B(s) + B(s−w)) / w²`. That is one cubic between
     /// consecutive knots shifted by −w, 0 and +w, tabulated here once: a sample then costs a
-    /// search and a cubic, not three second integrals (a twentieth of a 1 kHz plan).
+    /// search and a cubic, not three second integrals.
     pub(super) fn averaged(&self, w: f64) -> Averaged {
         // Three ascending runs, which the sort merges.
         let mut breaks: Vec<f64> = [-w, 0.0, w]
