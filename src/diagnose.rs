@@ -19,6 +19,7 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::kinematics::IkClass;
+use crate::pipeline::base_path::BasePathError;
 use crate::plan::{PlanError, feasible, plan};
 use crate::robot::Robot;
 use crate::types::PlanOptions;
@@ -233,7 +234,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
             (cause, Some(v.at.clone()))
         }
         PlanError::Start { at, .. } => (Cause::OutOfReach, Some((**at).clone())),
-        PlanError::NoReach { .. } => (Cause::OutOfReach, None),
+        PlanError::BasePath(BasePathError::NoReach { .. }) => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
         PlanError::InvalidOption(_) | PlanError::Empty(_) | PlanError::Output(_) => {
             (Cause::Input, None)

@@ -36,26 +36,9 @@ pub enum PlanError {
     /// The sliced path has no layer, or a layer without contours.
     #[error(transparent)]
     Empty(#[from] EmptyPrint),
-    /// No base path clears the specimen.
-    #[error("base path: {0}")]
-    BasePath(BasePathError),
-    /// No base offset puts the print inside the arm's reach.
-    #[error(
-        "base does not fit: no lateral offset between {from:.3} and {to:.3} m puts the nozzle \
-         within the arm's reach in class {class} at heights {z_low:.3}–{z_high:.3} m"
-    )]
-    NoReach {
-        /// Smallest offset tried (the footprint's clearance).
-        from: f64,
-        /// Largest offset tried.
-        to: f64,
-        /// The class.
-        class: IkClass,
-        /// Lowest tip height.
-        z_low: f64,
-        /// Highest tip height.
-        z_high: f64,
-    },
+    /// No base path clears the specimen, or none puts the print inside the arm's reach.
+    #[error("{}", prefixed(.0))]
+    BasePath(#[from] BasePathError),
     /// The first sample cannot be reached.
     #[error("start of the print ({at}): {source}")]
     Start {
@@ -72,24 +55,12 @@ pub enum PlanError {
     Output(#[from] OutputError),
 }
 
-impl From<BasePathError> for PlanError {
-    fn from(e: BasePathError) -> PlanError {
-        match e {
-            BasePathError::NoReach {
-                from,
-                to,
-                class,
-                z_low,
-                z_high,
-            } => PlanError::NoReach {
-                from,
-                to,
-                class,
-                z_low,
-                z_high,
-            },
-            e => PlanError::BasePath(e),
-        }
+/// A base-path failure as the plan reports it: reach speaks for itself, the rest is the base
+/// path's.
+fn prefixed(e: &BasePathError) -> String {
+    match e {
+        BasePathError::NoReach { .. } => e.to_string(),
+        e => format!("base path: {e}"),
     }
 }
 
