@@ -98,6 +98,7 @@ pub fn plan_summary(
             s.travel.moves, s.travel.distance, s.travel.time, s.extrusion_off_time
         );
     }
+    material_line(&mut out, s);
     margins_table(&mut out, &s.margins);
     clearances_table(&mut out, s);
     let _ = writeln!(
@@ -119,10 +120,30 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Ex
         s.base.offset
     );
     out.push_str(&extent_text(extent));
+    material_line(&mut out, s);
     if let Some(w) = crate::cli::batch::worst_margin(s, robot) {
         let _ = writeln!(out, "  worst margin: {w}");
     }
     out
+}
+
+/// What the print takes: bead, volume, mass, pump rate and time.
+fn material_line(out: &mut String, s: &PlanSummary) {
+    let m = &s.material;
+    let _ = writeln!(
+        out,
+        "  material: {:.3} m of {:.0} × {:.0} mm bead, {:.4} m³ ({:.1} kg at {:.0} kg/m³), pump \
+         {:.2} L/min; flow on {:.1} s of the {:.1} s from first to last bead",
+        m.extruded_length_m,
+        m.bead_width_m * 1e3,
+        m.layer_height_m * 1e3,
+        m.volume_m3,
+        m.mass_kg,
+        m.density_kg_m3,
+        m.pump_rate_l_per_min,
+        m.flow_time_s,
+        m.print_time_s
+    );
 }
 
 /// The worst margin of every check, with where it occurred.

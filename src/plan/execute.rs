@@ -35,6 +35,12 @@ pub(super) fn travel_limits(robot: &Robot, speed: f64) -> TravelLimits {
 pub(super) struct Run {
     pub(super) start_joints: Joints,
     pub(super) extrusion_off_time: f64,
+    /// Time with the flow on, s.
+    pub(super) flow_time: f64,
+    /// From the first extruding sample to the last, s.
+    pub(super) print_time: f64,
+    /// Nozzle path extruded in each layer, m (index: layer).
+    pub(super) extruded: Vec<f64>,
     pub(super) layers: Vec<LayerTiming>,
     pub(super) margins: Margins,
     pub(super) samples: usize,
@@ -157,6 +163,9 @@ pub(super) fn execute(
     Ok(Run {
         start_joints: producer.start_joints,
         extrusion_off_time: flow.off_time(dt),
+        flow_time: flow.flowing as f64 * dt,
+        print_time: flow.print_time(dt),
+        extruded: flow.extruded,
         layers,
         margins: checker.into_margins(),
         samples: i + 1,
@@ -195,28 +204,45 @@ fn dynamics(
     }
 }
 
-/// When material flows: the first and last extruding samples and how many extrude.
+/// When and where material flows: the first and last extruding samples, how many extrude,
+/// and the nozzle path between consecutive extruding samples, per layer.
 #[derive(Default)]
 struct Flow {
     first: Option<f64>,
     last: f64,
     flowing: usize,
+    /// The previous sample's nozzle, if it extruded.
+    from: Option<Point3<f64>>,
+    extruded: Vec<f64>,
 }
 
 impl Flow {
     fn add(&mut self, sample: &Sample) {
-        if sample.extruding {
-            self.first.get_or_insert(sample.t);
-            self.last = sample.t;
-            self.flowing += 1;
+        if !sample.extruding {
+            self.from = None;
+            return;
         }
+        self.first.get_or_insert(sample.t);
+        self.last = sample.t;
+        self.flowing += 1;
+        let layer = sample.layer as usize;
+        if self.extruded.len() <= layer {
+            self.extruded.resize(layer + 1, 0.0);
+        }
+        if let Some(from) = self.from {
+            self.extruded[layer] += (sample.nozzle - from).norm();
+        }
+        self.from = Some(sample.nozzle);
+    }
+
+    /// From the first extruding sample to the last, s (one sample period counts as flowing).
+    fn print_time(&self, dt: f64) -> f64 {
+        self.first.map_or(0.0, |first| self.last - first + dt)
     }
 
     /// Time with the flow off between the first and the last extruding sample, s.
     fn off_time(&self, dt: f64) -> f64 {
-        self.first.map_or(0.0, |first| {
-            (self.last - first + dt - self.flowing as f64 * dt).max(0.0)
-        })
+        (self.print_time(dt) - self.flowing as f64 * dt).max(0.0)
     }
 }
 

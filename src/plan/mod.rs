@@ -64,6 +64,69 @@ fn prefixed(e: &BasePathError) -> String {
     }
 }
 
+/// What a print takes, as a crew plans the pour: the bead's section times the nozzle path
+/// extruded in the trajectory (between consecutive extruding samples), the mass at the robot
+/// file's density, and the pump rate that lays it in the time the flow is on.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Material {
+    /// Width of the bead, m (the robot file's `process.bead_width`).
+    pub bead_width_m: f64,
+    /// Layer height, m: the option's, or a sliced file's tallest layer.
+    pub layer_height_m: f64,
+    /// Nozzle path extruded, m.
+    pub extruded_length_m: f64,
+    /// Bead volume, m³: each layer's extruded length × bead width × that layer's height.
+    pub volume_m3: f64,
+    /// Density the mass is computed at, kg/m³ (the robot file's `process.density`).
+    pub density_kg_m3: f64,
+    /// Mass of the bead, kg.
+    pub mass_kg: f64,
+    /// Mean pump rate while the flow is on, L/min.
+    pub pump_rate_l_per_min: f64,
+    /// From the first bead to the last, s.
+    pub print_time_s: f64,
+    /// Of it, with the flow on, s.
+    pub flow_time_s: f64,
+    /// Of it, with the flow off (leads and travel moves), s.
+    pub flow_off_time_s: f64,
+}
+
+impl Material {
+    /// From the metres extruded in each layer (`extruded[k]`), each layer's height, and the
+    /// flow's times.
+    fn new(
+        robot: &Robot,
+        opts: &PlanOptions,
+        extruded: &[f64],
+        heights: impl Fn(u32) -> f64,
+        (print_time, flow_time, off_time): (f64, f64, f64),
+    ) -> Material {
+        let bead = robot.process.bead_width;
+        let volume: f64 = extruded
+            .iter()
+            .enumerate()
+            .map(|(k, l)| l * bead * heights(k as u32))
+            .sum();
+        let density = robot.process.density;
+        Material {
+            bead_width_m: bead,
+            layer_height_m: opts.layer_height,
+            extruded_length_m: extruded.iter().sum(),
+            volume_m3: volume,
+            density_kg_m3: density,
+            mass_kg: volume * density,
+            pump_rate_l_per_min: if flow_time > 0.0 {
+                volume * 1e3 / (flow_time / 60.0)
+            } else {
+                0.0
+            },
+            print_time_s: print_time,
+            flow_time_s: flow_time,
+            flow_off_time_s: off_time,
+        }
+    }
+}
+
 /// Start and end of one layer.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct LayerTiming {
@@ -109,6 +172,8 @@ pub struct PlanSummary {
     pub start_joints: [f64; 6],
     /// Per-layer timing.
     pub layers: Vec<LayerTiming>,
+    /// What the print takes: material, pump rate and time.
+    pub material: Material,
     /// Worst margins.
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
@@ -119,7 +184,7 @@ pub struct PlanSummary {
 /// `base_offset`, `base_offset_source` and `base_path_length`.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 18)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 19)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -136,6 +201,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("ik_class", &self.ik_class)?;
         s.serialize_field("start_joints", &self.start_joints)?;
         s.serialize_field("layers", &self.layers)?;
+        s.serialize_field("material", &self.material)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
         s.end()
@@ -176,6 +242,13 @@ pub fn plan(
         extrusion_off_time: run.extrusion_off_time,
         ik_class: robot.ik_class,
         start_joints: run.start_joints.into(),
+        material: Material::new(
+            robot,
+            opts,
+            &run.extruded,
+            |k| timeline.nozzle_path().layer_height(k),
+            (run.print_time, run.flow_time, run.extrusion_off_time),
+        ),
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,

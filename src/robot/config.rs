@@ -33,6 +33,9 @@ pub struct ProcessDefaults {
     pub rate: f64,
     /// Width of the laid bead (m).
     pub bead_width: f64,
+    /// Density of the fresh material (kg/m³), for the mass a print takes.
+    #[serde(default = "default_density")]
+    pub density: f64,
     /// Length of contour (m) over which the nozzle climbs one layer.
     pub layer_ramp: f64,
     /// Radius (m) by which sharp corners of the drawing are blended at the nozzle.
@@ -42,6 +45,11 @@ pub struct ProcessDefaults {
     /// Height (m) above the layer from which the nozzle descends during the lead-in and to
     /// which it rises during the lead-out.
     pub lead_lift: f64,
+}
+
+/// A fresh printable mortar's density, kg/m³, when the robot file gives none.
+fn default_density() -> f64 {
+    2200.0
 }
 
 /// How fast the arm may change its motion, and where it rests.
@@ -202,6 +210,7 @@ impl RawRobot {
             ("process.speed".into(), p.speed, Positive),
             ("process.rate".into(), p.rate, Positive),
             ("process.bead_width".into(), p.bead_width, Positive),
+            ("process.density".into(), p.density, Positive),
             ("process.layer_ramp".into(), p.layer_ramp, Positive),
             ("process.corner_radius".into(), p.corner_radius, NonNegative),
             ("process.lead_time".into(), p.lead_time, Positive),

@@ -728,3 +728,71 @@ fn gcode_with_two_contours_per_layer_travels_between_them() {
         "{err}"
     );
 }
+
+/// The report's material from the trajectory file: the nozzle path between consecutive
+/// extruding rows times the bead's section, the flow's time from the rows' count, and the
+/// volume against the drawing (every layer lays the whole contour once).
+#[test]
+fn material_and_time_match_the_trajectory_and_the_drawing() {
+    let s = Scratch::new();
+    let two_wall = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/two-wall.svg");
+    let (csv, report) = plan_ok(&s, &two_wall, &["--layers", "3"]);
+    let m = &report["plan"]["material"];
+    let f = |k: &str| {
+        m[k].as_f64()
+            .unwrap_or_else(|| panic!("plan.material.{k}: {m}"))
+    };
+    let (x, y, z) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
+    let (t, extruding) = (csv.col("t"), csv.col("extruding"));
+    let flowing: Vec<usize> = (0..csv.len()).filter(|&i| extruding[i] == 1.0).collect();
+    let length: f64 = flowing
+        .windows(2)
+        .filter(|w| w[1] == w[0] + 1)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            ((x[b] - x[a]).powi(2) + (y[b] - y[a]).powi(2) + (z[b] - z[a]).powi(2)).sqrt()
+        })
+        .sum();
+    let (bead, h) = (f("bead_width_m"), f("layer_height_m"));
+    assert_eq!((bead, h), (0.03, H), "{m}");
+    let volume = length * bead * h;
+    assert!(
+        (f("volume_m3") - volume).abs() <= 0.01 * volume,
+        "volume {} against {volume} from the file",
+        f("volume_m3")
+    );
+    assert!((f("mass_kg") - f("volume_m3") * f("density_kg_m3")).abs() < 1e-9);
+    let dt = 1.0 / report["plan"]["rate"].as_f64().unwrap();
+    let flow_time = flowing.len() as f64 * dt;
+    assert!((f("flow_time_s") - flow_time).abs() < 1e-6, "{m}");
+    let print_time = t[*flowing.last().unwrap()] - t[flowing[0]] + dt;
+    assert!((f("print_time_s") - print_time).abs() < 1e-6, "{m}");
+    assert!(
+        f("flow_off_time_s") > 0.0,
+        "two walls need a travel move: {m}"
+    );
+    let litres_a_minute = f("volume_m3") * 1e3 / (flow_time / 60.0);
+    assert!(
+        (f("pump_rate_l_per_min") - litres_a_minute).abs() < 1e-9,
+        "{m}"
+    );
+    // The flow is on only at the print speed: the bead's section swept at 0.10 m/s.
+    let closed_form = 0.10 * bead * h * 1e3 * 60.0;
+    assert!(
+        (f("pump_rate_l_per_min") - closed_form).abs() <= 0.01 * closed_form,
+        "pump {} L/min against {closed_form}",
+        f("pump_rate_l_per_min")
+    );
+    // The drawing: an outer 2.1 × 0.25 m rectangle and a 1.5 m partition
+    // (examples/two-wall.svg), each laid once per layer.
+    let drawn = 3.0 * (2.0 * (2.1 + 0.25) + 1.5);
+    assert!(
+        (f("extruded_length_m") - drawn).abs() <= 0.01 * drawn,
+        "extruded {} m against {drawn} m drawn",
+        f("extruded_length_m")
+    );
+}

@@ -300,6 +300,13 @@ impl NozzlePath {
         self.layers[k as usize].z
     }
 
+    /// Height of the bead layer `k` lays, m: from the top of the layer below (the floor under
+    /// the first) to its tip height, on which the tip rides.
+    pub fn layer_height(&self, k: u32) -> f64 {
+        let below = k.checked_sub(1).map_or(0.0, |j| self.layer_z(j));
+        self.layer_z(k) - below
+    }
+
     /// The passes, in order.
     pub fn passes(&self) -> Vec<Pass> {
         self.specs.iter().map(|s| s.pass).collect()
