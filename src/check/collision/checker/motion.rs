@@ -18,6 +18,7 @@ pub struct Config {
 
 impl Config {
     /// Linear interpolation, as an executor replays the trajectory between samples.
+    #[inline]
     pub fn lerp(&self, other: &Config, f: f64) -> Config {
         let l = |a: f64, b: f64| a + (b - a) * f;
         Config {
@@ -34,6 +35,7 @@ impl Config {
 /// Upper bound on how far any point of `body` moves while the configuration goes linearly
 /// from `a` to `b`, from the chain lengths alone: base translation, plus each joint step times
 /// the body's reach from that joint's axis in any configuration.
+#[inline]
 pub fn motion_bound(body: &Body, a: &Config, b: &Config) -> f64 {
     let mut m = a.base.distance_to(&b.base) + (b.base.theta - a.base.theta).abs() * body.reach[0];
     for j in 0..6 {
@@ -60,6 +62,7 @@ pub(super) struct Steps {
 
 impl Steps {
     /// The step from `a` to `b`, moved linearly.
+    #[inline]
     pub(super) fn between(a: &Config, b: &Config) -> Steps {
         let dth = b.base.theta - a.base.theta;
         Steps {
@@ -71,6 +74,7 @@ impl Steps {
     }
 
     /// Appends `other` to the path.
+    #[inline]
     pub(super) fn add(&mut self, other: &Steps) {
         self.xy += other.xy;
         self.yaw += other.yaw;
@@ -92,6 +96,7 @@ impl Steps {
 /// `partial[j]`, when given, receives the sum over the joints from `j` on, before any base
 /// term: the pair bound for joints `j..` (the joints past the body's frame add nothing, and
 /// the sum runs in the same order), so the pairs of a body need no loop of their own.
+#[inline]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn tight_motion(
     body: &Body,
@@ -143,6 +148,7 @@ pub(super) fn tight_motion(
 /// Farthest point of body `i` from each axis (base yaw, J1 … J6) as placed: the bounding
 /// sphere or the bounding capsule, whichever gives less (distance from a line is convex along
 /// the capsule's segment, so it is largest at an end).
+#[inline]
 pub(super) fn axis_distances(body: &Body, placed: &Placed, i: usize) -> [f64; 7] {
     let (centre, (e0, e1)) = (&placed.centres[i], &placed.cores[i]);
     let from_axis_sq = |k: usize, p: &Vector3<f64>| {
