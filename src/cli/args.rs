@@ -65,11 +65,37 @@ impl ProcessArgs {
     /// specimen is read.
     pub fn resolve(&self) -> Result<(Robot, PlanOptions), Failure> {
         let robot = load_robot(self.robot.as_deref()).map_err(Failure::from)?;
-        let options = self.options(&robot);
-        options
-            .validate()
-            .map_err(|e| Failure::from(crate::Error::from(e)))?;
+        let options = self.validated(&robot).map_err(Failure::from)?;
         Ok((robot, options))
+    }
+
+    /// The robot's defaults with these overrides, checked. A bad value is the command line's
+    /// error (exit 2) when it was given there, and the robot file's (exit 4, naming its field)
+    /// when it is the file's default.
+    pub fn validated(&self, robot: &Robot) -> Result<PlanOptions, crate::Error> {
+        let options = self.options(robot);
+        options.validate().map_err(|e| {
+            let (field, given) = match e.name {
+                "layer height" => ("process.layer_height", self.layer_height.is_some()),
+                "speed" => ("process.speed", self.speed.is_some()),
+                "rate" => ("process.rate", self.rate.is_some()),
+                "corner radius" => ("process.corner_radius", self.corner_radius.is_some()),
+                "hop" => ("process.lead_lift", self.hop.is_some()),
+                "base offset" => ("planning.base_offset", self.base_offset.is_some()),
+                _ => return crate::Error::from(e),
+            };
+            if given {
+                return crate::Error::from(e);
+            }
+            crate::robot::RobotError::InvalidValue {
+                file: robot.source.clone(),
+                field: field.to_owned(),
+                value: e.value,
+                reason: e.reason,
+            }
+            .into()
+        })?;
+        Ok(options)
     }
 }
 
@@ -81,10 +107,11 @@ impl ProcessArgs {
         &self,
         path: &Path,
         options: &PlanOptions,
+        robot: &Robot,
         quiet: bool,
     ) -> Result<(Specimen, PlanOptions), crate::Error> {
-        let specimen = crate::io::specimen::read_file(path)?;
-        if let Specimen::Sliced(s) = &specimen {
+        let mut specimen = crate::io::specimen::read_file(path)?;
+        if specimen.has_layers() {
             let given = [
                 ("layers", self.layers.map(f64::from)),
                 ("layer height", self.layer_height),
@@ -97,16 +124,53 @@ impl ProcessArgs {
                 })
                 .into());
             }
-            if !quiet {
-                for w in &s.warnings {
-                    eprintln!("warning: {}: {w}", path.display());
-                }
+        }
+        let options = specimen_options(path, &mut specimen, options, robot)?;
+        if !quiet {
+            for w in specimen.warnings() {
+                eprintln!("warning: {}: {w}", path.display());
             }
         }
-        let options = options.for_specimen(&specimen);
-        options.validate()?;
         Ok((specimen, options))
     }
+}
+
+/// The options `specimen` (read from `path`) is planned with, checked, and its extent checked
+/// ([`crate::io::specimen::check_extent`], which may add a warning). A value the file brings
+/// (a G-code file's layer count, tallest layer or feed rate) out of range is the file's error
+/// (exit 3), not the command line's.
+pub fn specimen_options(
+    path: &Path,
+    specimen: &mut Specimen,
+    options: &PlanOptions,
+    robot: &Robot,
+) -> Result<PlanOptions, crate::Error> {
+    let origin = path.display().to_string();
+    crate::io::specimen::check_extent(specimen, &origin, robot.process.bead_width)?;
+    let options = options.for_specimen(specimen);
+    if let Err(e) = options.validate() {
+        let from_file = match e.name {
+            "layers" | "layer height" => specimen.has_layers(),
+            "speed" => options.speed_source == SpeedSource::File,
+            _ => false,
+        };
+        if !from_file {
+            return Err(e.into());
+        }
+        let field = match e.name {
+            "layers" => "layer count",
+            "layer height" => "tallest layer (the largest rise of Z from one layer to the next), m",
+            _ => "extrusion feed rate (F), m/s",
+        };
+        return Err(crate::io::specimen::SpecimenError::Value {
+            origin,
+            field: field.to_owned(),
+            value: e.value,
+            reason: e.reason,
+        }
+        .into());
+    }
+    Ok(options)
 }
 
 /// Loads the robot file, or the built-in robot.

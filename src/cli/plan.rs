@@ -114,12 +114,11 @@ impl PlanJob {
     /// terminal).
     pub fn run(&self, quiet: bool, record: bool) -> Result<(Robot, Outcome), crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
-        let options = self.overrides.process.options(&robot);
-        options.validate()?;
-        let (specimen, options) = self
-            .overrides
-            .process
-            .load(&self.specimen, &options, quiet)?;
+        let options = self.overrides.process.validated(&robot)?;
+        let (specimen, options) =
+            self.overrides
+                .process
+                .load(&self.specimen, &options, &robot, quiet)?;
         let outcome = crate::run::run(
             &Request {
                 path: &self.specimen,
@@ -159,6 +158,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         &job.specimen,
         &robot,
         &planned.summary,
+        planned.extent,
         (&job.output, &job.report),
     );
     if let Some(h) = &planned.headroom {
