@@ -235,9 +235,10 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::Start { at, .. } => (Cause::OutOfReach, Some((**at).clone())),
         PlanError::NoReach { .. } => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
-        PlanError::InvalidOption(_) | PlanError::Empty(_) | PlanError::Output(_) => {
-            (Cause::Input, None)
-        }
+        PlanError::InvalidOption(_)
+        | PlanError::Empty(_)
+        | PlanError::NothingLeft(_)
+        | PlanError::Output(_) => (Cause::Input, None),
     }
 }
 

@@ -1,14 +1,18 @@
 //! Integration tests of the G-code reader (`pwm_plan::io::specimen::read_gcode`): geometry, layers
 //! and feed rates are checked against values worked out by hand from the fixtures in
-//! `tests/data/gcode/`, and every error by its message and line.
+//! `tests/data/gcode/`, and every error by its message and line. The reader is faithful (every
+//! path open, nothing dropped); what the planner prints is the reader's output once
+//! conditioned (`pwm_plan::pipeline::condition`) with the built-in robot's tolerances, which
+//! most tests look at.
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Point2;
-use pwm_plan::io::specimen::gcode::{CLOSE_GAP, MIN_CONTOUR_LENGTH};
 use pwm_plan::io::specimen::{CHORD_TOLERANCE, SpecimenError, read_gcode, read_gcode_file};
-use pwm_plan::types::{Contour, Sliced};
+use pwm_plan::pipeline::condition::{ConditionSummary, condition};
+use pwm_plan::robot::{ConditioningParams, Robot};
+use pwm_plan::types::{Contour, Sliced, Specimen};
 
 const MM: f64 = 1e-3;
 
@@ -18,8 +22,28 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn read(name: &str) -> Sliced {
+/// The built-in robot's conditioning tolerances.
+fn tolerances() -> ConditioningParams {
+    Robot::builtin().unwrap().conditioning
+}
+
+/// `s` as the planner prints it, and what conditioning did.
+fn conditioned(s: Sliced) -> (Sliced, ConditionSummary) {
+    let c = condition(&Specimen::Sliced(s), &tolerances()).unwrap_or_else(|e| panic!("{e}"));
+    match c.specimen {
+        Specimen::Sliced(s) => (s, c.summary),
+        Specimen::Drawing(_) => unreachable!("a sliced path stays sliced"),
+    }
+}
+
+/// The reader's output for the fixture `name`.
+fn raw(name: &str) -> Sliced {
     read_gcode_file(&data(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The fixture `name` as the planner prints it.
+fn read(name: &str) -> Sliced {
+    conditioned(raw(name)).0
 }
 
 /// The 1-based line of `name` that contains `marker` (exactly one does).
@@ -35,8 +59,14 @@ fn line_of(name: &str, marker: &str) -> usize {
     lines[0]
 }
 
+/// The reader's output for `text`.
 fn ok(text: &str) -> Sliced {
     read_gcode(text, "t.gcode").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `text` as the planner prints it.
+fn printed(text: &str) -> Sliced {
+    conditioned(ok(text)).0
 }
 
 /// The message of the error `text` gives; it must contain every needle.
@@ -71,8 +101,33 @@ fn close_to(a: f64, b: f64) -> bool {
 #[test]
 fn prusaslicer_square_two_layers() {
     let name = "prusa-square.gcode";
-    let s = read(name);
-    assert_eq!(s.layers.len(), 2, "the Z-hops at 20.6 mm make no layer");
+    // As read: every path open, the gap fill kept.
+    let read = raw(name);
+    assert_eq!(read.layers.len(), 2, "the Z-hops at 20.6 mm make no layer");
+    assert_eq!(read.layers[0].contours.len(), 2);
+    assert!(
+        read.layers
+            .iter()
+            .flat_map(|l| &l.contours)
+            .all(|c| !c.closed)
+    );
+    assert_points(
+        &read.layers[0].contours[0],
+        &[
+            p(100., 100.),
+            p(500., 100.),
+            p(500., 500.),
+            p(100., 500.),
+            p(100., 100.),
+        ],
+    );
+    assert_points(
+        &read.layers[0].contours[1],
+        &[p(300., 300.), p(300.5, 300.)],
+    );
+    // As printed.
+    let (s, summary) = conditioned(read);
+    assert_eq!(s.layers.len(), 2);
     assert!(close_to(s.layers[0].z, 0.010));
     assert!(close_to(s.layers[1].z, 0.020));
 
@@ -88,23 +143,27 @@ fn prusaslicer_square_two_layers() {
 
     let second = &s.layers[1];
     assert_eq!(second.contours.len(), 2);
-    // Ends 0.3 mm short of its start: closed, keeping the end point.
+    // Ends 0.3 mm short of its start: closed across the gap; the end point, on the closing
+    // edge, is simplified away.
     assert!(second.contours[0].closed);
     assert_points(
         &second.contours[0],
-        &[
-            p(100., 100.),
-            p(500., 100.),
-            p(500., 500.),
-            p(100., 500.),
-            p(100., 100.3),
-        ],
+        &[p(100., 100.), p(500., 100.), p(500., 500.), p(100., 500.)],
     );
+    assert_eq!(summary.closed.count, 1);
+    assert!((summary.closed.largest_gap - 0.3 * MM).abs() < 1e-12);
     assert!(!second.contours[1].closed);
     assert_points(&second.contours[1], &[p(600., 100.), p(600., 500.)]);
     assert_eq!(
         second.lines,
         vec![line_of(name, "<second wall>"), line_of(name, "<open wall>")]
+    );
+    let crumb = line_of(name, "<crumb>");
+    assert_eq!(summary.dropped.count, 1);
+    assert!(
+        summary.warnings()[0].ends_with(&format!("layer 0 line {crumb}")),
+        "{:?}",
+        summary.warnings()
     );
 
     assert_eq!(s.feed_rate, Some(0.1), "F6000 mm/min");
@@ -121,12 +180,6 @@ fn prusaslicer_square_two_layers() {
         s.warnings
             .iter()
             .any(|w| w.starts_with(&format!("M862.3 (line {m862}): ignored")))
-    );
-    let crumb = line_of(name, "<crumb>");
-    assert!(
-        s.warnings
-            .iter()
-            .any(|w| w.contains("shorter than 1 mm") && w.contains(&format!("(line {crumb})")))
     );
     for w in &s.warnings {
         assert!(!w.starts_with("G"), "no G code is ignored here: {w}");
@@ -333,39 +386,78 @@ fn m101_and_m103_switch_the_extruder_and_g0_never_extrudes() {
 }
 
 #[test]
-fn closed_only_within_close_gap() {
+fn loops_are_closed_by_conditioning_within_the_close_gap() {
+    let gap = tolerances().close_gap;
+    assert_eq!(gap, 0.03, "one bead width");
     let square = |gap_mm: f64| {
         format!(
             "G90\nM83\nG0 X0 Y{gap_mm} Z10\nG1 X0 Y100 E1\nG1 X100 Y100 E1\nG1 X100 Y0 E1\nG1 X0 Y0 E1\n"
         )
     };
-    let inside = ok(&square(0.9 * CLOSE_GAP / MM));
+    // The reader closes nothing: a loop is a path that ends near its start.
+    let read = ok(&square(4.5));
+    assert!(!read.layers[0].contours[0].closed);
+    assert_eq!(read.layers[0].contours[0].points.len(), 5);
+    let (inside, summary) = conditioned(ok(&square(0.9 * gap / MM)));
     assert!(inside.layers[0].contours[0].closed);
-    assert_eq!(inside.layers[0].contours[0].points.len(), 5);
-    let outside = ok(&square(1.1 * CLOSE_GAP / MM));
+    // The start (0, 27) is on the closing edge, but it is the seam: kept.
+    assert_points(
+        &inside.layers[0].contours[0],
+        &[
+            p(0., 27.),
+            p(0., 100.),
+            p(100., 100.),
+            p(100., 0.),
+            p(0., 0.),
+        ],
+    );
+    assert_eq!(summary.closed.count, 1);
+    assert!((summary.closed.largest_gap - 0.9 * gap).abs() < 1e-12);
+    assert_eq!(summary.closed.at.unwrap().line, Some(4));
+    let outside = printed(&square(1.1 * gap / MM));
     assert!(!outside.layers[0].contours[0].closed);
     // Exactly closed: the end point, which repeats the start, is dropped; clockwise here.
-    let exact = ok(&square(0.0));
+    let (exact, summary) = conditioned(ok(&square(0.0)));
     assert!(exact.layers[0].contours[0].closed && !exact.layers[0].contours[0].is_ccw());
     assert_eq!(exact.layers[0].contours[0].points.len(), 4);
+    assert_eq!(summary.closed.count, 0, "no gap was bridged");
     // A line traced there and back ends at its start but encloses nothing: open.
-    let back = ok("G0 X0 Y0 Z10\nG1 X100 E1\nG1 X0 E2\n");
+    let back = printed("G0 X0 Y0 Z10\nG1 X100 E1\nG1 X0 E2\n");
     assert!(!back.layers[0].contours[0].closed);
 }
 
 #[test]
-fn duplicate_points_are_merged_and_crumbs_dropped() {
-    let s = ok("G0 X0 Y0 Z10\nG1 X10 E1\nG1 X10.0000001 E2\nG1 X20 E3\nG0 X50\nG1 X50.5 E4\n");
-    assert_eq!(s.layers[0].contours.len(), 1);
+fn duplicate_points_are_merged_and_crumbs_dropped_by_conditioning() {
+    let text = "G0 X0 Y0 Z10\nG1 X10 E1\nG1 X10.0000001 E2\nG1 X50 E3\nG0 X150\nG1 X155.5 E4\n";
+    // The reader merges points within 1 µm and keeps the 5.5 mm crumb.
+    let read = ok(text);
+    assert_eq!(read.layers[0].contours.len(), 2);
     assert_points(
-        &s.layers[0].contours[0],
-        &[p(0., 0.), p(10., 0.), p(20., 0.)],
+        &read.layers[0].contours[0],
+        &[p(0., 0.), p(10., 0.), p(50., 0.)],
     );
-    assert_eq!(MIN_CONTOUR_LENGTH, 1e-3);
+    assert!(read.warnings.is_empty(), "{:?}", read.warnings);
+    // Conditioning drops it (shorter than the 30 mm bead) and says so; (10, 0) is collinear.
+    let (s, summary) = conditioned(read);
+    assert_eq!(s.layers[0].contours.len(), 1);
+    assert_points(&s.layers[0].contours[0], &[p(0., 0.), p(50., 0.)]);
+    assert_eq!(s.layers[0].lines, vec![2]);
+    let w = summary.warnings();
+    assert_eq!(
+        w,
+        vec![
+            "1 piece(s) shorter than 30 mm dropped (5.5 mm in all, the longest 5.5 mm): layer 0 line 6"
+        ]
+    );
+    // A path without extent is no path: the reader leaves it out, and says so.
+    let s = ok("G0 X0 Y0 Z10\nG1 X40 E1\nG0 X50\nG1 X50.0000001 E2\n");
+    assert_eq!(s.layers[0].contours.len(), 1);
     assert!(
         s.warnings
             .iter()
-            .any(|w| w.contains("1 extruded path(s) shorter than 1 mm dropped (line 6)"))
+            .any(|w| w.contains("1 extruded path(s) without extent (under 1 µm) left out (line 4)")),
+        "{:?}",
+        s.warnings
     );
 }
 
@@ -597,8 +689,8 @@ fn files_without_extrusion() {
         ("G0 X0 Y0 Z10\nG1 X10 E-1\nG1 E0\n", "E increases"),
         ("G0 X0 Y0 Z10\nG1 X10 F100\n", "pump is on"),
         (
-            "G0 X0 Y0 Z10\nG1 X0.5 E1\n",
-            "all 1 extruded paths are shorter than 1 mm",
+            "G0 X0 Y0 Z10\nG1 X0.0005 E1\n",
+            "all 1 extruded paths have no extent",
         ),
     ] {
         let e = err(text, &["t.gcode: no extruding moves:", needle]);
@@ -627,7 +719,9 @@ fn words_are_case_insensitive_with_line_numbers_and_checksums() {
 #[test]
 fn the_small_specimen_example() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/small-specimen.gcode");
-    let s = read_gcode_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let (s, summary) = conditioned(read_gcode_file(&path).unwrap_or_else(|e| panic!("{e}")));
+    // Every loop ends exactly at its start, and the arcs' chords are all needed.
+    assert_eq!(summary.describe(), None);
     assert_eq!(s.layers.len(), 3);
     // Perimeter of a 1.2 × 0.4 m rectangle with 50 mm corner radii: 2·1.1 + 2·0.3 m of
     // straight wall and four quarter circles of n chords 2r·sin(θ/2) each.
@@ -658,7 +752,7 @@ fn the_small_specimen_example() {
 #[test]
 fn absolute_arc_centres_with_g90_1_and_commands_left_to_right() {
     // G90.1: I/J are the centre itself, here (200, 200) mm as in the Cura fixture's circle.
-    let s = ok("G90.1\nG0 X250 Y200 Z10\nG2 X250 Y200 I200 J200 E1\n");
+    let s = printed("G90.1\nG0 X250 Y200 Z10\nG2 X250 Y200 I200 J200 E1\n");
     let circle = &s.layers[0].contours[0];
     assert!(circle.closed && !circle.is_ccw());
     assert_eq!(circle.points.len(), chords_needed(0.05, 2.0 * PI));

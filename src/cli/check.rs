@@ -10,6 +10,7 @@ use super::Failure;
 use super::plan::load_robot;
 use crate::cli::exit;
 use crate::diagnose::diagnose;
+use crate::pipeline::condition::condition;
 use crate::plan::{PlanError, PlanSummary, plan};
 use crate::robot::Robot;
 use crate::types::Specimen;
@@ -82,14 +83,23 @@ impl ProcessArgs {
 impl ProcessArgs {
     /// Reads the specimen at `path` and the options it is planned with: a G-code file
     /// brings its layers (so `--layers` and `--layer-height` are refused with it) and its
-    /// feed rate, unless `--speed` is given. The reader's warnings go to stderr unless `quiet`.
+    /// feed rate, unless `--speed` is given. The reader's warnings, and what conditioning
+    /// for `robot` drops, go to stderr unless `quiet`.
     pub fn load(
         &self,
         path: &Path,
+        robot: &Robot,
         options: &PlanOptions,
         quiet: bool,
     ) -> Result<(Specimen, PlanOptions), crate::Error> {
         let specimen = crate::io::specimen::read_file(path)?;
+        if !quiet {
+            // The planner conditions the specimen itself; this is only for the warnings.
+            let conditioned = condition(&specimen, &robot.conditioning).map_err(PlanError::from)?;
+            for w in conditioned.summary.warnings() {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+        }
         if let Specimen::Sliced(s) = &specimen {
             let given = [
                 ("layers", self.layers.map(f64::from)),
@@ -212,6 +222,9 @@ pub fn summary_text(specimen: &Path, robot: &Robot, s: &PlanSummary) -> String {
         s.speed,
         s.base.offset
     );
+    if let Some(c) = s.conditioning.describe() {
+        let _ = writeln!(out, "  conditioning: {c}");
+    }
     if let Some(w) = crate::cli::batch::worst_margin(s, robot) {
         let _ = writeln!(out, "  worst margin: {w}");
     }
@@ -223,7 +236,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let (robot, options) = raw.process.resolve()?;
     let (specimen, options) = raw
         .process
-        .load(&raw.specimen, &options, raw.quiet)
+        .load(&raw.specimen, &robot, &options, raw.quiet)
         .map_err(Failure::from)?;
     let summary = check_specimen(&raw.specimen, &specimen, &robot, &options, !raw.no_hints)?;
     if let Some(path) = &raw.markers {

@@ -39,8 +39,9 @@ pub fn code_of(e: &crate::Error) -> u8 {
 pub fn plan_code(e: &PlanError) -> u8 {
     match e {
         PlanError::InvalidOption(_) => USAGE,
-        PlanError::Empty(_) => SPECIMEN,
+        PlanError::Empty(_) | PlanError::NothingLeft(_) => SPECIMEN,
         PlanError::Output(_) => OUTPUT,
+        PlanError::BasePath(crate::pipeline::base_path::BasePathError::Geometry { .. }) => INTERNAL,
         _ => INFEASIBLE,
     }
 }

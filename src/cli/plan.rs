@@ -11,6 +11,7 @@ use crate::io::report::Report;
 use crate::io::trajectory::CsvSink;
 use crate::io::{AtomicFile, same_file};
 use crate::pipeline::base_path::OffsetSource;
+use crate::pipeline::condition::condition;
 use crate::plan::{PlanSummary, plan};
 use crate::plot::{PlotContext, Recording, Tee, recorder, worst_points, write_plots};
 use crate::progress::{Counted, Progress};
@@ -133,10 +134,10 @@ impl PlanJob {
         let robot = load_robot(self.robot.as_deref())?;
         let options = self.overrides.process.options(&robot);
         options.validate().map_err(crate::Error::from)?;
-        let (drawing, options) = self
-            .overrides
-            .process
-            .load(&self.specimen, &options, quiet)?;
+        let (drawing, options) =
+            self.overrides
+                .process
+                .load(&self.specimen, &robot, &options, quiet)?;
         crate::diagnose::check_size(&drawing, &options).map_err(crate::Error::from)?;
         for path in [&self.output, &self.report] {
             if path.is_dir() {
@@ -155,11 +156,15 @@ impl PlanJob {
         let file = AtomicFile::create(&self.output)?;
         let mut report_file = AtomicFile::create(&self.report)?;
         let mut sink = CsvSink::new(file, &robot.joint_names, &self.output)?;
-        let footprint = drawing.footprint();
+        // What the planner prints: the contours once conditioned (as `plan` conditions them).
+        let printed = condition(&drawing, &robot.conditioning)
+            .map_err(crate::plan::PlanError::from)?
+            .specimen;
+        let footprint = printed.footprint();
         // The bar's length is estimated before planning: the nozzle travels every contour at
         // the nozzle speed, plus a lead-in and lead-out per pass (the moves from and to park
         // and the travel moves are short and not counted).
-        let sliced = drawing.sliced(options.layers, options.layer_height);
+        let sliced = printed.sliced(options.layers, options.layer_height);
         let passes = sliced
             .layers
             .iter()
@@ -292,6 +297,9 @@ pub fn summary_text(job: &PlanJob, robot: &Robot, s: &PlanSummary) -> String {
         s.ik_class,
         s.corner_deviation * 1e3
     );
+    if let Some(c) = s.conditioning.describe() {
+        let _ = writeln!(out, "  conditioning: {c}");
+    }
     if s.travel.moves > 0 {
         let _ = writeln!(
             out,

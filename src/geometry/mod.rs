@@ -3,6 +3,7 @@
 pub mod angle;
 pub mod convert;
 pub mod polyline;
+pub mod simplify;
 pub(crate) mod trig;
 
 pub use polyline::Polyline;

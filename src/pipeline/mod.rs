@@ -2,12 +2,15 @@
 //! type to the next, and none calls a later one. [`crate::plan`] drives them.
 //!
 //! ```text
-//! Specimen ─► job ─► nozzle_path ─► base_path ─► timeline ─► diff_ik ─► (crate::check)
-//!         (distinct  (constant-speed (where the    (one clock)  (joints in one
-//!          contours)  passes)         base drives)               IK class)
+//! Specimen ─► condition ─► job ─► nozzle_path ─► base_path ─► timeline ─► diff_ik ─► (crate::check)
+//!          (loops closed,  (distinct  (constant-speed (where the    (one clock)  (joints in one
+//!           pieces joined,  contours)  passes)         base drives)               IK class)
+//!           crumbs dropped,
+//!           simplified)
 //! ```
 
 pub mod base_path;
+pub mod condition;
 pub mod diff_ik;
 pub mod job;
 pub mod joint_move;

@@ -1,4 +1,5 @@
-//! The driver: specimen → job → nozzle path → base path → timeline → IK → checks → sink.
+//! The driver: specimen → conditioning → job → nozzle path → base path → timeline → IK →
+//! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
 //! [`BaseStrategy`]; each candidate it proposes is planned through every check
@@ -14,6 +15,7 @@ use thiserror::Error;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseStrategy, BaseSummary, Setup};
+use crate::pipeline::condition::{ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
@@ -36,6 +38,9 @@ pub enum PlanError {
     /// The sliced path has no layer, or a layer without contours.
     #[error(transparent)]
     Empty(#[from] EmptyPrint),
+    /// Conditioning left nothing to print.
+    #[error(transparent)]
+    NothingLeft(#[from] NothingLeft),
     /// No base path clears the specimen.
     #[error("base path: {0}")]
     BasePath(BasePathError),
@@ -142,13 +147,15 @@ pub struct PlanSummary {
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
     pub clearances: Clearances,
+    /// What conditioning did to the contours before planning.
+    pub conditioning: ConditionSummary,
 }
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
 /// `base_offset`, `base_offset_source` and `base_path_length`.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 18)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 19)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -167,6 +174,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("layers", &self.layers)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
+        s.serialize_field("conditioning", &self.conditioning)?;
         s.end()
     }
 }
@@ -182,11 +190,14 @@ pub fn plan(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
-    let Passed {
-        timeline,
-        run,
-        base,
-    } = first_passing(specimen, robot, opts, sink, false)?;
+    let (
+        Passed {
+            timeline,
+            run,
+            base,
+        },
+        conditioning,
+    ) = first_passing(specimen, robot, opts, sink, false)?;
     let contours = timeline.nozzle_path().contours();
     Ok(PlanSummary {
         duration: run.duration,
@@ -208,6 +219,7 @@ pub fn plan(
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,
+        conditioning,
     })
 }
 
@@ -237,16 +249,18 @@ fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> T
     )
 }
 
-/// The plan of `specimen` on the first base path that passes (a `dry` run into `sink`, see
-/// [`execute`]).
+/// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
+/// into `sink`, see [`execute`]), and what conditioning did.
 fn first_passing(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     dry: bool,
-) -> Result<Passed, PlanError> {
+) -> Result<(Passed, ConditionSummary), PlanError> {
     opts.validate()?;
+    let conditioned = condition(specimen, &robot.conditioning)?;
+    let specimen = &conditioned.specimen;
     let job = Job::new(
         &specimen.sliced(opts.layers, opts.layer_height),
         matches!(specimen, Specimen::Drawing(_)),
@@ -264,5 +278,5 @@ fn first_passing(
     let strategy: &dyn BaseStrategy = &crate::pipeline::base_path::ring::OffsetRing;
     let mut search = Search::new(&job, &setup, sink, dry);
     strategy.search(&job, &setup, &mut search)?;
-    search.finish(strategy.name())
+    Ok((search.finish(strategy.name())?, conditioned.summary))
 }

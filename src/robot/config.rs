@@ -156,6 +156,51 @@ impl RawCollision {
     }
 }
 
+/// How contours are conditioned before planning (`crate::pipeline::condition`): the gaps
+/// bridged, the pieces dropped and the simplification tolerance, all in metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ConditioningParams {
+    /// An open piece whose ends are at most this far apart is closed into a loop.
+    pub close_gap: f64,
+    /// Open pieces whose ends are at most this far apart are joined into one.
+    pub join_gap: f64,
+    /// Pieces shorter than this, once joined, are dropped.
+    pub min_length: f64,
+    /// Largest distance between a conditioned contour and its input (Hausdorff).
+    pub simplify_tolerance: f64,
+}
+
+/// The largest simplification tolerance a robot file may set, m: 0.05 mm, the reader's own
+/// chord tolerance, so that conditioning never moves a wall by more than flattening may.
+pub const MAX_SIMPLIFY_TOLERANCE: f64 = 5e-5;
+
+/// The `[conditioning]` table, each field optional: the gaps and the shortest piece default
+/// to the bead width, the tolerance to 0.02 mm.
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawConditioning {
+    close_gap: Option<f64>,
+    join_gap: Option<f64>,
+    min_length: Option<f64>,
+    simplify_tolerance: Option<f64>,
+}
+
+/// The default simplification tolerance, m.
+const DEFAULT_SIMPLIFY_TOLERANCE: f64 = 2e-5;
+
+impl RawConditioning {
+    pub(super) fn params(&self, bead_width: f64) -> ConditioningParams {
+        ConditioningParams {
+            close_gap: self.close_gap.unwrap_or(bead_width),
+            join_gap: self.join_gap.unwrap_or(bead_width),
+            min_length: self.min_length.unwrap_or(bead_width),
+            simplify_tolerance: self
+                .simplify_tolerance
+                .unwrap_or(DEFAULT_SIMPLIFY_TOLERANCE),
+        }
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawRobot {
@@ -168,6 +213,8 @@ pub(super) struct RawRobot {
     #[serde(default)]
     pub simulation: super::SimConfig,
     pub collision: RawCollision,
+    #[serde(default)]
+    pub conditioning: RawConditioning,
 }
 
 pub(super) fn parse(text: &str, file: &str) -> Result<RawRobot, RobotError> {
@@ -272,6 +319,17 @@ impl RawRobot {
                 Positive,
             ));
         }
+        let c = self.conditioning.params(p.bead_width);
+        checks.extend([
+            ("conditioning.close_gap".into(), c.close_gap, NonNegative),
+            ("conditioning.join_gap".into(), c.join_gap, NonNegative),
+            ("conditioning.min_length".into(), c.min_length, NonNegative),
+            (
+                "conditioning.simplify_tolerance".into(),
+                c.simplify_tolerance,
+                Positive,
+            ),
+        ]);
         for (field, value, range) in checks {
             let (ok, reason) = match range {
                 Positive => (value.is_finite() && value > 0.0, "must be finite and > 0"),
@@ -286,6 +344,15 @@ impl RawRobot {
                     reason,
                 });
             }
+        }
+        if c.simplify_tolerance > MAX_SIMPLIFY_TOLERANCE {
+            return Err(RobotError::InvalidValue {
+                file: file.to_owned(),
+                field: "conditioning.simplify_tolerance".into(),
+                value: c.simplify_tolerance,
+                reason: "must be at most 5e-5 m (0.05 mm): conditioning may not move a wall \
+                         further than the readers' chord tolerance",
+            });
         }
         Ok(())
     }

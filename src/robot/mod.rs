@@ -20,7 +20,10 @@ pub use collision::{
     AllowedPair, Body, ClearanceClass, CollisionModel, CollisionParams, FRAMES, FrameIndex, Pair,
     Side, parse_allowed_pairs,
 };
-pub use config::{ArmMotion, BaseSpec, PlanningParams, ProcessDefaults};
+pub use config::{
+    ArmMotion, BaseSpec, ConditioningParams, MAX_SIMPLIFY_TOLERANCE, PlanningParams,
+    ProcessDefaults,
+};
 pub use error::RobotError;
 pub use simulation::{InvalidSetting, SimConfig};
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
@@ -63,6 +66,8 @@ pub struct Robot {
     pub process: ProcessDefaults,
     /// Planning parameters.
     pub planning: PlanningParams,
+    /// How contours are conditioned before planning.
+    pub conditioning: ConditioningParams,
     /// The parsed URDF, kept for the collision stage (it builds shapes from it).
     pub urdf: urdf_rs::Robot,
     /// Collision bodies, checked pairs and thresholds.
@@ -258,6 +263,7 @@ impl Robot {
             ik_class: raw.arm.ik_class,
             motion,
             simulation: raw.simulation,
+            conditioning: raw.conditioning.params(raw.process.bead_width),
             process: raw.process,
             planning: raw.planning,
             urdf,

@@ -501,7 +501,7 @@ fn plan_inner(
             let cause = match (&e, cause) {
                 (PlanError::Output(_), _) => "output file".to_string(),
                 (PlanError::InvalidOption(_), _) => "option".to_string(),
-                (PlanError::Empty(_), _) => "specimen file".to_string(),
+                (PlanError::Empty(_) | PlanError::NothingLeft(_), _) => "specimen file".to_string(),
                 (_, c) => c.to_string(),
             };
             let code = exit::plan_code(&e);

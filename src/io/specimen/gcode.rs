@@ -60,10 +60,12 @@
 //!
 //! Consecutive extruding moves form one polyline; any other move that changes a coordinate (a
 //! travel, a Z change, a retraction) or a pump stop ends it, while a move that only sets `F`
-//! does not. Points closer than [`SAME_POINT`] in a row are merged. A polyline whose end is
-//! within [`CLOSE_GAP`] of its start, with at least 3 points and an area that is not about
-//! zero, is a closed [`Contour`] (its end point is dropped if it repeats the start); the rest are
-//! open. A polyline shorter than [`MIN_CONTOUR_LENGTH`] is dropped with a warning.
+//! does not. Points closer than [`SAME_POINT`] in a row are merged. Every polyline is an open
+//! [`Contour`], as the file draws it: G-code has no notion of a closed path, so a loop ends
+//! at (or near) its start. Closing loops, joining pieces and dropping crumbs are not the
+//! reader's business but the planner's, with tolerances from the robot file
+//! ([`crate::pipeline::condition`]). Only a polyline without extent (every point within
+//! [`SAME_POINT`] of the first) is left out, with a warning.
 //!
 //! # Layers
 //!
@@ -91,19 +93,8 @@ use std::path::Path;
 
 use nalgebra::{Point2, Vector2};
 
-use super::{CHORD_TOLERANCE, MAX_COORDINATE, SAME_POINT, SpecimenError, origin_of};
+use super::{CHORD_TOLERANCE, MAX_COORDINATE, SAME_POINT, SpecimenError, mm, origin_of};
 use crate::types::{Contour, Sliced, SlicedLayer};
-
-/// Largest gap (m) between the end and the start of a polyline that still closes it: 1 mm.
-///
-/// Slicers close perimeters exactly or leave a seam gap of a fraction of a millimetre, while a
-/// concrete bead is 30–50 mm wide, so a wall that stops 1 mm short of its start is still meant
-/// to be a loop.
-pub const CLOSE_GAP: f64 = 1e-3;
-
-/// Shortest extruded polyline (m) kept as a contour: 1 mm. Shorter ones are slicer crumbs
-/// (wipes, gap fill, a prime blob), dropped with a warning.
-pub const MIN_CONTOUR_LENGTH: f64 = 1e-3;
 
 /// Largest difference (m) between an arc's start and end radius: 0.1 mm. Slicers round the
 /// centre offsets to 3 decimals; a larger difference is a broken arc, not rounding.
@@ -124,17 +115,6 @@ impl Unit {
             Unit::Mm => v / 1000.0,
             Unit::Inch => v * 0.0254,
         }
-    }
-}
-
-/// A length (m) in millimetres for messages: at most 3 decimals, no trailing zeros.
-fn mm(v: f64) -> String {
-    let t = format!("{:.3}", v * 1e3);
-    let t = t.trim_end_matches('0').trim_end_matches('.');
-    if t == "-0" {
-        "0".to_owned()
-    } else {
-        t.to_owned()
     }
 }
 
@@ -385,8 +365,8 @@ struct Reader<'a> {
     extruded: f64,
     /// Ignored commands: name, why, lines.
     ignored: Vec<(String, &'static str, Vec<usize>)>,
-    /// Dropped polylines: first line, length (m).
-    crumbs: Vec<(usize, f64)>,
+    /// First lines of the polylines left out for having no extent.
+    crumbs: Vec<usize>,
     /// How many moves extruded.
     moves: usize,
 }
@@ -1006,7 +986,8 @@ impl<'a> Reader<'a> {
         Ok(out)
     }
 
-    /// Ends the current polyline, if any: into a contour of its layer, or a dropped crumb.
+    /// Ends the current polyline, if any: into a contour of its layer (left out if it has no
+    /// extent).
     fn end_polyline(&mut self) {
         let Some(poly) = self.current.take() else {
             return;
@@ -1017,16 +998,14 @@ impl<'a> Reader<'a> {
                 points.push(p);
             }
         }
-        let open = Contour {
+        if points.len() < 2 {
+            self.crumbs.push(poly.line);
+            return;
+        }
+        let contour = Contour {
             points,
             closed: false,
         };
-        let length = open.length();
-        if length < MIN_CONTOUR_LENGTH {
-            self.crumbs.push((poly.line, length));
-            return;
-        }
-        let contour = close(open);
         match self.layers.last_mut() {
             Some(layer) if (layer.z - poly.z).abs() <= SAME_POINT => {
                 layer.contours.push(contour);
@@ -1048,9 +1027,9 @@ impl<'a> Reader<'a> {
                 "the file holds only comments".to_owned()
             } else if self.moves > 0 {
                 format!(
-                    "all {} extruded paths are shorter than {} mm",
-                    self.crumbs.len(),
-                    MIN_CONTOUR_LENGTH * 1e3
+                    "all {} extruded paths have no extent (every point within 1 µm of the \
+                     first)",
+                    self.crumbs.len()
                 )
             } else if self.uses_e {
                 "no G1/G2/G3 moves in XY while E increases".to_owned()
@@ -1076,17 +1055,11 @@ impl<'a> Reader<'a> {
             })
             .collect();
         if !self.crumbs.is_empty() {
-            let lines: Vec<String> = self
-                .crumbs
-                .iter()
-                .take(5)
-                .map(|(l, _)| l.to_string())
-                .collect();
+            let lines: Vec<String> = self.crumbs.iter().take(5).map(usize::to_string).collect();
             let more = if self.crumbs.len() > 5 { ", …" } else { "" };
             warnings.push(format!(
-                "{} extruded path(s) shorter than {} mm dropped (line {}{more})",
+                "{} extruded path(s) without extent (under 1 µm) left out (line {}{more})",
                 self.crumbs.len(),
-                MIN_CONTOUR_LENGTH * 1e3,
                 lines.join(", ")
             ));
         }
@@ -1111,27 +1084,6 @@ impl<'a> Reader<'a> {
             warnings,
         })
     }
-}
-
-/// Closes an open polyline whose end is within [`CLOSE_GAP`] of its start, unless it is a
-/// line traced there and back (about zero area for its length).
-fn close(mut c: Contour) -> Contour {
-    let n = c.points.len();
-    if n < 3 || (c.points[n - 1] - c.points[0]).norm() > CLOSE_GAP {
-        return c;
-    }
-    let mut closed = c.clone();
-    if (closed.points[n - 1] - closed.points[0]).norm() <= SAME_POINT {
-        closed.points.pop();
-    }
-    closed.closed = true;
-    if closed.points.len() >= 3
-        && closed.signed_area().abs() > 0.5 * CHORD_TOLERANCE * closed.length()
-    {
-        return closed;
-    }
-    c.closed = false;
-    c
 }
 
 #[cfg(test)]
@@ -1219,32 +1171,5 @@ mod tests {
         assert_eq!(code(b'G', -1.0), None);
         assert_eq!(command_name(b'M', 862.3), "M862.3");
         assert_eq!(command_name(b'G', 1.0), "G1");
-    }
-
-    #[test]
-    fn close_needs_a_gap_within_close_gap_and_an_area() {
-        let p = |x: f64, y: f64| Point2::new(x, y);
-        let square = |gap: f64| Contour {
-            points: vec![
-                p(0.0, 0.0),
-                p(0.1, 0.0),
-                p(0.1, 0.1),
-                p(0.0, 0.1),
-                p(0.0, gap),
-            ],
-            closed: false,
-        };
-        let c = close(square(0.0));
-        assert!(c.closed);
-        assert_eq!(c.points.len(), 4);
-        let c = close(square(0.9e-3));
-        assert!(c.closed);
-        assert_eq!(c.points.len(), 5);
-        assert!(!close(square(1.1e-3)).closed);
-        let back = Contour {
-            points: vec![p(0.0, 0.0), p(0.1, 0.0), p(0.0, 1e-7)],
-            closed: false,
-        };
-        assert!(!close(back).closed);
     }
 }

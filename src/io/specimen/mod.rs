@@ -228,6 +228,17 @@ fn fmt_tag(element: &str, id: &Option<String>) -> String {
     }
 }
 
+/// A length (m) in millimetres for messages: at most 3 decimals, no trailing zeros.
+pub(crate) fn mm(v: f64) -> String {
+    let t = format!("{:.3}", v * 1e3);
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    if t == "-0" {
+        "0".to_owned()
+    } else {
+        t.to_owned()
+    }
+}
+
 /// The name used for a file in messages.
 fn origin_of(path: &Path) -> String {
     path.display().to_string()

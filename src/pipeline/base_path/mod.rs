@@ -139,7 +139,7 @@ pub enum BasePathError {
         /// What is wrong.
         source: Box<BasePathError>,
     },
-    /// The buffer of the wall split into several pieces or vanished.
+    /// The offset of the walls split into several pieces or vanished.
     #[error(
         "the base ring at offset {offset:.3} m around the specimen is not one loop ({pieces} pieces)"
     )]
@@ -148,6 +148,18 @@ pub enum BasePathError {
         offset: f64,
         /// How many polygons the offset produced.
         pieces: usize,
+    },
+    /// The polygon library failed while building the ring (a panic inside it, caught): a bug
+    /// to report with the specimen, not a property of the print.
+    #[error(
+        "the base ring at offset {offset:.3} m could not be built: the polygon library failed \
+         ({cause}); please report this with the specimen"
+    )]
+    Geometry {
+        /// The offset tried.
+        offset: f64,
+        /// What the library said.
+        cause: String,
     },
     /// No lateral offset puts the print inside the arm's reach.
     #[error(

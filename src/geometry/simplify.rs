@@ -1,0 +1,262 @@
+//! Polyline simplification with a proven bound on the Hausdorff distance to the input.
+//!
+//! # The algorithm and its bound
+//!
+//! Douglas–Peucker, with the distance of a point to a *segment* (not to its line): a run of
+//! points `p_i … p_j` is replaced by the chord `p_i p_j` when every point of the run is within
+//! the tolerance `ε` of that segment; otherwise the run is split at its farthest point and
+//! each half is treated the same way. The end points of every chord are input points.
+//!
+//! The result is within `ε` of the input and the input within `ε` of the result (Hausdorff
+//! distance ≤ `ε`), span by span:
+//!
+//! - *input → result*: the distance to a segment is a convex function of the point, so along
+//!   each input segment it is largest at an end, and the ends are input points, each within
+//!   `ε` of its span's chord;
+//! - *result → input*: a chord point `q = p_i + t·(p_j − p_i)` with `t ∈ [0, 1]`. Along the
+//!   run, the parameter of the projection of the input path onto the chord's line goes
+//!   continuously from 0 (at `p_i`) to 1 (at `p_j`), so some input point `x` projects at `t`
+//!   exactly: then `|x − q|` is the distance of `x` to the line, which (its projection lying on
+//!   the segment) is its distance to the segment, at most `ε`.
+//!
+//! The largest distance of a removed point to its chord is therefore the Hausdorff distance
+//! itself (the first part says it is reached at input points), and [`Simplified::deviation`]
+//! reports it. Collinear and repeated points are at distance 0 and always go.
+//!
+//! The cost is O(n log n) for the curves drawings and slicers produce (each split halves the
+//! run) and O(n²) at worst; the work is iterative, so no input overflows the stack.
+
+use nalgebra::Point2;
+
+/// A simplified polyline and how far it is from its input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Simplified {
+    /// The kept points, in input order.
+    pub points: Vec<Point2<f64>>,
+    /// The Hausdorff distance between the input and the result, m (≤ the tolerance).
+    pub deviation: f64,
+}
+
+/// Distance from `p` to the segment `a–b`.
+pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
+}
+
+/// Simplifies the open polyline `points` within `tolerance`, keeping both ends.
+pub fn simplify_open(points: &[Point2<f64>], tolerance: f64) -> Simplified {
+    let n = points.len();
+    if n <= 2 {
+        return Simplified {
+            points: points.to_vec(),
+            deviation: 0.0,
+        };
+    }
+    let mut keep = vec![false; n];
+    let deviation = mark(points, 0, n - 1, tolerance, &mut keep);
+    Simplified {
+        points: points
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(p, _)| *p)
+            .collect(),
+        deviation,
+    }
+}
+
+/// Simplifies the closed polyline `points` (the closing edge from the last point back to the
+/// first is implied) within `tolerance`. The first point is kept, so is the point farthest
+/// from it: the two halves between them are simplified as open polylines. A loop whose
+/// simplification would have fewer than 3 points (a sliver narrower than twice the
+/// tolerance) is returned unchanged.
+pub fn simplify_closed(points: &[Point2<f64>], tolerance: f64) -> Simplified {
+    let n = points.len();
+    let unchanged = || Simplified {
+        points: points.to_vec(),
+        deviation: 0.0,
+    };
+    if n <= 3 {
+        return unchanged();
+    }
+    let far = (1..n)
+        .max_by(|&i, &j| {
+            let (di, dj) = (
+                (points[i] - points[0]).norm_squared(),
+                (points[j] - points[0]).norm_squared(),
+            );
+            di.total_cmp(&dj).then(j.cmp(&i))
+        })
+        .unwrap_or(1);
+    // The loop as an open run from the first point back to itself.
+    let mut ring = points.to_vec();
+    ring.push(points[0]);
+    let mut keep = vec![false; n + 1];
+    let a = mark(&ring, 0, far, tolerance, &mut keep);
+    let b = mark(&ring, far, n, tolerance, &mut keep);
+    let kept: Vec<Point2<f64>> = ring[..n]
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect();
+    if kept.len() < 3 {
+        return unchanged();
+    }
+    Simplified {
+        points: kept,
+        deviation: a.max(b),
+    }
+}
+
+/// Marks the points Douglas–Peucker keeps on `points[first..=last]` (both ends included);
+/// returns the largest distance of a dropped point to its chord.
+fn mark(
+    points: &[Point2<f64>],
+    first: usize,
+    last: usize,
+    tolerance: f64,
+    keep: &mut [bool],
+) -> f64 {
+    keep[first] = true;
+    keep[last] = true;
+    let mut deviation = 0.0f64;
+    let mut stack = vec![(first, last)];
+    while let Some((i, j)) = stack.pop() {
+        if j <= i + 1 {
+            continue;
+        }
+        let (a, b) = (points[i], points[j]);
+        let (mut worst, mut at) = (-1.0, i + 1);
+        for (k, p) in points.iter().enumerate().take(j).skip(i + 1) {
+            let d = segment_distance(p, &a, &b);
+            if d > worst {
+                (worst, at) = (d, k);
+            }
+        }
+        if worst > tolerance {
+            keep[at] = true;
+            stack.push((at, j));
+            stack.push((i, at));
+        } else {
+            deviation = deviation.max(worst);
+        }
+    }
+    deviation
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point2<f64> {
+        Point2::new(x, y)
+    }
+
+    /// Hausdorff distance between two polylines, both ways, by dense sampling of each
+    /// (an independent measure: it does not use the algorithm's own distances).
+    fn hausdorff(a: &[Point2<f64>], b: &[Point2<f64>]) -> f64 {
+        let dense = |pts: &[Point2<f64>]| -> Vec<Point2<f64>> {
+            let mut out = Vec::new();
+            for w in pts.windows(2) {
+                for k in 0..20 {
+                    out.push(w[0] + (w[1] - w[0]) * (k as f64 / 20.0));
+                }
+            }
+            out.extend(pts.last());
+            out
+        };
+        let one_way = |from: &[Point2<f64>], to: &[Point2<f64>]| {
+            dense(from)
+                .iter()
+                .map(|q| {
+                    to.windows(2)
+                        .map(|w| segment_distance(q, &w[0], &w[1]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max)
+        };
+        one_way(a, b).max(one_way(b, a))
+    }
+
+    #[test]
+    fn collinear_and_repeated_points_go() {
+        let line: Vec<_> = (0..=100).map(|k| p(k as f64 * 0.01, 0.0)).collect();
+        let mut with_repeats = line.clone();
+        with_repeats.insert(50, line[50]);
+        let s = simplify_open(&with_repeats, 1e-9);
+        assert_eq!(s.points, vec![p(0.0, 0.0), p(1.0, 0.0)]);
+        assert_eq!(s.deviation, 0.0);
+    }
+
+    #[test]
+    fn a_noisy_wiggly_line_stays_within_the_tolerance_both_ways() {
+        let mut u = crate::sweep(0x5eed_1234_abcd_0001);
+        let pts: Vec<_> = (0..4000)
+            .map(|k| {
+                let x = k as f64 * 1e-3;
+                p(x, 0.05 * (7.0 * x).sin() + 2e-5 * (u() - 0.5))
+            })
+            .collect();
+        for tol in [1e-6, 2e-5, 5e-5, 1e-3] {
+            let s = simplify_open(&pts, tol);
+            assert!(s.points.len() < pts.len());
+            assert_eq!(s.points.first(), pts.first());
+            assert_eq!(s.points.last(), pts.last());
+            assert!(s.deviation <= tol);
+            let h = hausdorff(&pts, &s.points);
+            assert!(h <= tol * (1.0 + 1e-9), "tol {tol}: {h}");
+            // The reported deviation is the Hausdorff distance (sampling only underestimates).
+            assert!(
+                h <= s.deviation + 1e-12 && s.deviation - h < 0.05 * tol,
+                "{h} {}",
+                s.deviation
+            );
+        }
+    }
+
+    #[test]
+    fn a_path_that_turns_back_keeps_its_turning_point() {
+        // Out and back along the same line: distance to the infinite line is 0 everywhere,
+        // to the segment it is not, so the far end stays.
+        let pts = vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.5, 0.0)];
+        let s = simplify_open(&pts, 1e-3);
+        assert_eq!(s.points, vec![p(0.0, 0.0), p(2.0, 0.0), p(0.5, 0.0)]);
+    }
+
+    #[test]
+    fn a_dense_circle_keeps_its_first_point_and_its_bound() {
+        let n = 10_000;
+        let pts: Vec<_> = (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64 + 0.3;
+                p(0.3 * a.cos(), 0.3 * a.sin())
+            })
+            .collect();
+        let tol = 2e-5;
+        let s = simplify_closed(&pts, tol);
+        assert_eq!(s.points[0], pts[0]);
+        // Chords of sagitta ≤ tol: at least π / sqrt(2·tol/r) = 272 of them; halving the
+        // half circles gives chords of π/256, the largest power-of-two part that fits.
+        assert_eq!(s.points.len(), 512);
+        let close = |v: &[Point2<f64>]| {
+            let mut v = v.to_vec();
+            v.push(v[0]);
+            v
+        };
+        let h = hausdorff(&close(&pts), &close(&s.points));
+        assert!(h <= tol * (1.0 + 1e-9), "{h}");
+    }
+
+    #[test]
+    fn a_sliver_loop_is_left_alone() {
+        let pts = vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1e-6), p(0.0, 1e-6)];
+        assert_eq!(simplify_closed(&pts, 1e-3).points, pts);
+    }
+}
