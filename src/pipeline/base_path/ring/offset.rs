@@ -58,6 +58,11 @@ const JOIN_ANGLE: f64 = 0.01;
 /// cannot show in it; the base's clearance is checked against the walls themselves.
 const INPUT_TOLERANCE: f64 = 2.5e-4;
 
+/// How far a one-sided stroke reaches across its polyline, m: 1 µm, so that it overlaps the
+/// interior it is united with (or the polygon it is taken from) instead of meeting it along a
+/// shared edge.
+const OVERLAP: f64 = 1e-6;
+
 /// Largest dent (m) into the ring that still counts as convex: 10 µm. The overlay snaps
 /// vertices to a grid of nanometres, and the walls of different layers, written to a
 /// micrometre, cross at angles of a micro-radian, which dents their union by a fraction of a
@@ -90,31 +95,62 @@ fn ring_unguarded(
     params: BasePathParams,
 ) -> Result<Vec<Point2<f64>>, BasePathError> {
     let walls = distinct_walls(contours);
-    let mut pieces = Vec::new();
-    for c in &walls {
-        dilation_pieces(c, params.offset + params.fillet, &mut pieces);
+    let dilate = |r: f64| {
+        let mut pieces = Vec::new();
+        for c in &walls {
+            dilation_pieces(c, r, &mut pieces);
+        }
+        geo::unary_union(&pieces)
+    };
+    // The closing of a convex set is itself: when the plain offset is convex, no fillet
+    // changes it, and the erosion (most of the work) is not needed.
+    let plain = (params.fillet > 0.0)
+        .then(|| dilate(params.offset))
+        .and_then(|d| one_polygon(d, params.offset).ok())
+        .map(|p| ccw(exterior(&p)))
+        .filter(|pts| is_convex(pts));
+    if let Some(pts) = plain {
+        return Ok(pts);
     }
-    let dilated = geo::unary_union(&pieces);
+    let dilated = dilate(params.offset + params.fillet);
     let shape = if params.fillet > 0.0 {
         let outer = one_polygon(dilated, params.offset)?;
+        // Simplifying the boundary moves the erosion by at most the tolerance.
         let boundary = Contour {
-            points: exterior(&outer),
+            points: ccw(simplify_closed(&exterior(&outer), INPUT_TOLERANCE).points),
             closed: true,
         };
         let mut stroke = Vec::new();
-        stroke_pieces(&boundary, params.fillet, &mut stroke);
-        let outer = Polygon::new(outer.exterior().clone(), vec![]);
+        // Inside a simple polygon the points within `fillet` of its boundary are those on
+        // the inner side of an edge or in the inner wedge of a concave vertex.
+        stroke_pieces(&boundary, params.fillet, Sides::Left, &mut stroke);
+        let outer = polygon(&boundary.points);
         // Non-zero: a point is in the stroke if any of its overlapping pieces holds it.
         outer.difference_with_fill_rule(&MultiPolygon::new(stroke), FillRule::NonZero)
     } else {
         dilated
     };
     let shape = one_polygon(shape, params.offset)?;
-    let mut pts = exterior(&shape);
+    Ok(ccw(exterior(&shape)))
+}
+
+/// `pts` turned counter-clockwise if they are not.
+fn ccw(mut pts: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
     if signed_area(&pts) < 0.0 {
         pts.reverse();
     }
-    Ok(pts)
+    pts
+}
+
+/// Which sides of a polyline a stroke covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Sides {
+    /// Both: a round-ended stroke.
+    Both,
+    /// The left side only (with the wedges of right turns, which open on the left).
+    Left,
+    /// The right side only (with the wedges of left turns).
+    Right,
 }
 
 /// The contours simplified within [`INPUT_TOLERANCE`], without those that lie within it of
@@ -195,24 +231,34 @@ fn edges(c: &Contour) -> Vec<(Point2<f64>, Point2<f64>)> {
 }
 
 /// Appends the convex pieces whose union is the dilation of `c` by `r` (see the module doc).
+/// A closed convex contour needs only its outer side: a point outside it is nearest to an
+/// edge it lies beyond or to a vertex whose outer wedge holds it, and inside it is the
+/// interior. The outer strips of a convex loop fan out and barely overlap, so the union is
+/// quick; both sides of a dense curve overlap everywhere near its centre.
 fn dilation_pieces(c: &Contour, r: f64, out: &mut Vec<Polygon<f64>>) {
     if c.closed && c.points.len() >= 3 {
-        let mut interior: Vec<Point2<f64>> = c.points.clone();
-        if signed_area(&interior) < 0.0 {
-            interior.reverse();
-        }
+        let interior = ccw(c.points.clone());
         out.push(polygon(&interior));
+        if is_convex(&interior) {
+            let oriented = Contour {
+                points: interior,
+                closed: true,
+            };
+            stroke_pieces(&oriented, r, Sides::Right, out);
+            return;
+        }
     }
-    stroke_pieces(c, r, out);
+    stroke_pieces(c, r, Sides::Both, out);
 }
 
 /// Appends the convex pieces whose union is the set of points within `r` of the polyline `c`
-/// (its interior aside): a rectangle per segment and, at each vertex and end, the polygon
-/// through the rectangles' corners there and the arc between them on the outer side of the
-/// turn (round the outside at an end), all on the circle of radius `r` about the vertex.
+/// on `sides` (its interior aside): a rectangle per segment (half of it for one side) and, at
+/// each vertex and end, the polygon through the rectangles' corners there and the arc between
+/// them on the outer side of the turn (round the outside at an end), all on the circle of
+/// radius `r` about the vertex; one side keeps only the vertices that turn away from it.
 /// Neighbouring pieces share their corners as the same floating point numbers, so the
 /// overlay sees them meet exactly, never across a crack.
-fn stroke_pieces(c: &Contour, r: f64, out: &mut Vec<Polygon<f64>>) {
+fn stroke_pieces(c: &Contour, r: f64, sides: Sides, out: &mut Vec<Polygon<f64>>) {
     let segs: Vec<(Point2<f64>, Point2<f64>)> =
         edges(c).into_iter().filter(|(a, b)| b != a).collect();
     if segs.is_empty() {
@@ -221,13 +267,19 @@ fn stroke_pieces(c: &Contour, r: f64, out: &mut Vec<Polygon<f64>>) {
         }
         return;
     }
-    // Each segment's corners: start left, start right, end left, end right.
+    // Each segment's corners: start left, start right, end left, end right (a one-sided
+    // stroke puts the other side's just across the segment).
+    let (left, right) = match sides {
+        Sides::Both => (r, r),
+        Sides::Left => (r, OVERLAP),
+        Sides::Right => (OVERLAP, r),
+    };
     let corners: Vec<[Point2<f64>; 4]> = segs
         .iter()
         .map(|&(a, b)| {
             let d = (b - a).normalize();
-            let n = Vector2::new(-d.y, d.x) * r;
-            [a + n, a - n, b + n, b - n]
+            let n = Vector2::new(-d.y, d.x);
+            [a + n * left, a - n * right, b + n * left, b - n * right]
         })
         .collect();
     for k in &corners {
@@ -239,19 +291,28 @@ fn stroke_pieces(c: &Contour, r: f64, out: &mut Vec<Polygon<f64>>) {
         let (s0, s1) = (segs[i], segs[(i + 1) % m]);
         let (k0, k1) = (&corners[i], &corners[(i + 1) % m]);
         let turn = (s0.1 - s0.0).perp(&(s1.1 - s1.0));
-        let quad = [k0[2], k0[3], k1[0], k1[1]];
         // A left turn opens on the right, from the incoming right corner round to the
         // outgoing one; a right turn on the left; a reversal (no turn, going back) round
         // the front.
         let back = (s0.1 - s0.0).dot(&(s1.1 - s1.0)) < 0.0;
-        let arc = if turn > 0.0 || turn == 0.0 && back {
-            Some((k0[3], k1[1]))
+        let (arc, opens_right) = if turn > 0.0 || turn == 0.0 && back {
+            (Some((k0[3], k1[1])), true)
         } else if turn < 0.0 {
-            Some((k1[0], k0[2]))
+            (Some((k1[0], k0[2])), false)
         } else {
-            None
+            (None, true)
         };
-        out.push(polygon(&round(s0.1, r, &quad, arc)));
+        let wanted = match sides {
+            Sides::Both => true,
+            Sides::Left => arc.is_some() && !opens_right,
+            Sides::Right => arc.is_some() && opens_right,
+        };
+        if wanted {
+            // The centre is inside the hull of these points, so their order round it is the
+            // hull's.
+            let quad = [k0[2], k0[3], k1[0], k1[1]];
+            out.push(polygon(&round(s0.1, r, &quad, arc)));
+        }
     }
     if !c.closed {
         let (k0, k1) = (&corners[0], &corners[m - 1]);
@@ -270,10 +331,11 @@ fn stroke_pieces(c: &Contour, r: f64, out: &mut Vec<Polygon<f64>>) {
     }
 }
 
-/// The convex polygon, counter-clockwise, through `corners` (points at distance `r` from
-/// `centre`) and the points of the circle counter-clockwise from `arc.0` to `arc.1` at the
-/// directions that are multiples of [`JOIN_ANGLE`]; no corners: the whole circle. All its
-/// points are on the circle, so in the order of their directions they make a convex polygon.
+/// The convex polygon, counter-clockwise, through `corners` (points about `centre`, at
+/// distance `r` or, for a one-sided stroke, just across it) and the points of the circle
+/// counter-clockwise from `arc.0` to `arc.1` at the directions that are multiples of
+/// [`JOIN_ANGLE`]; no corners: the whole circle. The centre is inside their hull, so in the
+/// order of their directions from it they make a convex polygon.
 fn round(
     centre: Point2<f64>,
     r: f64,
@@ -340,9 +402,19 @@ fn exterior(p: &Polygon<f64>) -> Vec<Point2<f64>> {
     pts
 }
 
+/// Pieces of an overlay's result smaller than this are specks of its integer grid, m²
+/// (100 µm²): where the strips of a boundary's neighbouring edges meet at a convex vertex,
+/// the difference leaves triangles of 10⁻¹⁵ m².
+const SPECK: f64 = 1e-10;
+
+/// The one polygon of `mp`, specks aside.
 fn one_polygon(mp: MultiPolygon<f64>, offset: f64) -> Result<Polygon<f64>, BasePathError> {
-    let pieces = mp.0.len();
-    match <[Polygon<f64>; 1]>::try_from(mp.0) {
+    let kept: Vec<Polygon<f64>> =
+        mp.0.into_iter()
+            .filter(|p| p.unsigned_area() >= SPECK)
+            .collect();
+    let pieces = kept.len();
+    match <[Polygon<f64>; 1]>::try_from(kept) {
         Ok([p]) if p.unsigned_area() > 0.0 => Ok(p),
         _ => Err(BasePathError::NotOneLoop { offset, pieces }),
     }
@@ -506,6 +578,50 @@ mod tests {
         );
     }
 
+    /// Whether the union of `pieces` holds exactly the points within `r` of `c` (and its
+    /// interior when closed), by 20,000 random points in `[x0, x1] × [y0, y1]` against the
+    /// distance to the polyline (the interior by its winding, from geo, on the input alone).
+    fn covers_exactly(c: &Contour, r: f64, pieces: &[Polygon<f64>], area: [f64; 4]) {
+        use geo::Contains;
+        let union = geo::unary_union(pieces);
+        let poly = Polyline::new(c);
+        let inside = polygon(&c.points);
+        let mut u = crate::sweep(7);
+        for _ in 0..20_000 {
+            let p = Point2::new(
+                area[0] + (area[1] - area[0]) * u(),
+                area[2] + (area[3] - area[2]) * u(),
+            );
+            let (_, d) = poly.project(&p);
+            let enclosed = c.closed && inside.contains(&geo::Point::new(p.x, p.y));
+            let held = union.contains(&geo::Point::new(p.x, p.y));
+            if d < 0.99 * r || enclosed {
+                assert!(held, "{p} at {d}");
+            } else if d > r {
+                assert!(!held, "{p} at {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_convex_loop_is_dilated_by_its_outer_side_alone() {
+        // A dense, slightly irregular convex loop (an ellipse written to 1 µm) and a square.
+        let e = ellipse(400, 0.3, 0.2, 0);
+        let r = 0.45;
+        let mut pieces = Vec::new();
+        dilation_pieces(&e, r, &mut pieces);
+        covers_exactly(&e, r, &pieces, [0.2, 2.1, -0.4, 1.2]);
+        let square = Contour {
+            points: [(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0)]
+                .map(|(x, y)| Point2::new(x, y))
+                .to_vec(),
+            closed: true,
+        };
+        let mut pieces = Vec::new();
+        dilation_pieces(&square, r, &mut pieces);
+        covers_exactly(&square, r, &pieces, [-0.6, 1.6, -0.6, 1.6]);
+    }
+
     #[test]
     fn pieces_cover_the_disk_at_every_kind_of_vertex() {
         // A zigzag with sharp left and right turns and a U-turn: every point within 0.99·r
@@ -525,7 +641,7 @@ mod tests {
         };
         let r = 0.3;
         let mut pieces = Vec::new();
-        stroke_pieces(&zig, r, &mut pieces);
+        stroke_pieces(&zig, r, Sides::Both, &mut pieces);
         let union = geo::unary_union(&pieces);
         use geo::Contains;
         let poly = Polyline::new(&zig);
