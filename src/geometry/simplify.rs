@@ -151,6 +151,74 @@ fn mark(
     deviation
 }
 
+/// Whether the polylines `a` and `b` (closed: the closing edge implied) trace the same path
+/// within `tolerance`: every vertex and edge midpoint of each is within it of the other.
+/// Sampling vertices and midpoints bounds the true Hausdorff distance to within a quarter of
+/// the longest edge; the paths compared here (a wall repeated on the next layer, another seam)
+/// cross each other at most at that scale. Each point's nearest edge is looked for next to
+/// the previous point's first, so paths that run alike cost O(n).
+pub fn same_within(
+    a: &[Point2<f64>],
+    a_closed: bool,
+    b: &[Point2<f64>],
+    b_closed: bool,
+    tolerance: f64,
+) -> bool {
+    covers(a, a_closed, b, b_closed, tolerance) && covers(b, b_closed, a, a_closed, tolerance)
+}
+
+/// The edges of a polyline, the closing one included when `closed`.
+fn edge_list(p: &[Point2<f64>], closed: bool) -> Vec<(Point2<f64>, Point2<f64>)> {
+    let n = p.len();
+    let count = match (closed, n) {
+        (_, 0) => 0,
+        (_, 1) => return vec![(p[0], p[0])],
+        (true, _) => n,
+        (false, _) => n - 1,
+    };
+    (0..count).map(|i| (p[i], p[(i + 1) % n])).collect()
+}
+
+/// Whether every vertex and edge midpoint of `from` is within `tolerance` of `to`.
+fn covers(
+    from: &[Point2<f64>],
+    from_closed: bool,
+    to: &[Point2<f64>],
+    to_closed: bool,
+    tolerance: f64,
+) -> bool {
+    let targets = edge_list(to, to_closed);
+    if targets.is_empty() || from.is_empty() {
+        return false;
+    }
+    let m = targets.len();
+    let mut hint = 0;
+    let mut near = |x: &Point2<f64>| {
+        // The neighbourhood of the last match first, then every edge.
+        for k in 0..m.min(8) {
+            let j = (hint + m - 2 + k) % m;
+            if segment_distance(x, &targets[j].0, &targets[j].1) <= tolerance {
+                hint = j;
+                return true;
+            }
+        }
+        match targets
+            .iter()
+            .position(|(u, v)| segment_distance(x, u, v) <= tolerance)
+        {
+            Some(j) => {
+                hint = j;
+                true
+            }
+            None => false,
+        }
+    };
+    edge_list(from, from_closed)
+        .iter()
+        .all(|(u, v)| near(u) && near(&nalgebra::center(u, v)))
+        && near(&from[from.len() - 1])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,5 +326,27 @@ mod tests {
     fn a_sliver_loop_is_left_alone() {
         let pts = vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1e-6), p(0.0, 1e-6)];
         assert_eq!(simplify_closed(&pts, 1e-3).points, pts);
+    }
+
+    #[test]
+    fn the_same_loop_from_another_seam_is_the_same_within_the_tolerance() {
+        let circle = |n: usize, phase: f64, r: f64| -> Vec<Point2<f64>> {
+            (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64 + phase;
+                    p(r * a.cos(), r * a.sin())
+                })
+                .collect()
+        };
+        let a = circle(400, 0.0, 0.3);
+        // Another seam and sampling: the chords' sagitta is 0.3·(2π/400)²/8 = 9 µm.
+        let b = circle(390, 1.0, 0.3);
+        assert!(same_within(&a, true, &b, true, 2e-5));
+        // 30 µm larger: not the same within 20 µm, the same within 50 µm.
+        let c = circle(400, 0.5, 0.30003);
+        assert!(!same_within(&a, true, &c, true, 2e-5));
+        assert!(same_within(&a, true, &c, true, 5e-5));
+        // Half the loop is covered by the loop but does not cover it.
+        assert!(!same_within(&a[..200], false, &a, true, 2e-5));
     }
 }

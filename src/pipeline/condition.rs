@@ -23,6 +23,14 @@
 //!    shape needs, whatever density and number of decimals it was written with. A closed
 //!    contour keeps its first point (a slicer's seam), an open one both ends.
 //!
+//! 4. **Repeat.** On a sliced path, a contour that traces, before its simplification, the
+//!    same path as a kept contour of an earlier layer within twice `simplify_tolerance`
+//!    ([`same_within`]; an open one also from the same end to the same end) is replaced by
+//!    that one, its seam too: a slicer writes the same wall on every layer with another seam
+//!    and its own rounding, and the planner then follows one wall, not one per layer. A
+//!    conditioned contour is within twice the tolerance of its input (the robot file caps the
+//!    tolerance at 0.025 mm, so at most 0.05 mm).
+//!
 //! The order is the one that keeps what prints: joining first keeps the short end of a wall
 //! that a slicer wrote apart from it, which dropping first would lose.
 
@@ -32,7 +40,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::geometry::simplify::{simplify_closed, simplify_open};
+use crate::geometry::simplify::{same_within, simplify_closed, simplify_open};
 use crate::io::specimen::{SAME_POINT, mm};
 use crate::robot::ConditioningParams;
 use crate::types::{Contour, Drawing, Sliced, SlicedLayer, Specimen};
@@ -152,6 +160,9 @@ pub struct ConditionSummary {
     pub dropped: Dropped,
     /// The simplification.
     pub simplified: Simplification,
+    /// Contours of a sliced path that repeat one of an earlier layer within the tolerance
+    /// (another seam, the slicer's rounding) and are printed as that one.
+    pub repeated: usize,
 }
 
 impl ConditionSummary {
@@ -162,6 +173,7 @@ impl ConditionSummary {
             joined: Bridges::default(),
             dropped: Dropped::default(),
             simplified: Simplification::default(),
+            repeated: 0,
         }
     }
 
@@ -224,6 +236,13 @@ impl ConditionSummary {
                 mm(s.largest_deviation)
             ));
         }
+        if self.repeated > 0 {
+            parts.push(format!(
+                "{} contour(s) printed as the same wall of an earlier layer (within {} mm)",
+                self.repeated,
+                mm(self.tolerances.simplify_tolerance)
+            ));
+        }
         (!parts.is_empty()).then(|| parts.join(", "))
     }
 }
@@ -238,7 +257,7 @@ pub fn condition(
     let specimen = match specimen {
         Specimen::Drawing(d) => {
             let (contours, _) =
-                condition_group(&d.contours, &[], None, params, &mut summary, &mut all);
+                condition_group(&d.contours, &[], None, params, &mut summary, &mut all, None);
             if contours.is_empty() {
                 return Err(all.nothing_left(params));
             }
@@ -246,6 +265,7 @@ pub fn condition(
         }
         Specimen::Sliced(s) => {
             let mut layers = Vec::with_capacity(s.layers.len());
+            let mut distinct: Vec<Contour> = Vec::new();
             for (k, layer) in s.layers.iter().enumerate() {
                 let (contours, lines) = condition_group(
                     &layer.contours,
@@ -254,6 +274,7 @@ pub fn condition(
                     params,
                     &mut summary,
                     &mut all,
+                    Some(&mut distinct),
                 );
                 if contours.is_empty() {
                     summary.dropped.empty_layers.push(k);
@@ -276,6 +297,26 @@ pub fn condition(
         }
     };
     Ok(Conditioned { specimen, summary })
+}
+
+/// The kept contour of an earlier layer that `c`, before simplification, repeats (step 4 of
+/// the module doc): within twice the tolerance both ways, as a simplification is within the
+/// tolerance of its own input; an open one from the same end to the same end.
+fn repeat_of<'a>(
+    c: &Contour,
+    distinct: &'a [Contour],
+    params: &ConditioningParams,
+) -> Option<&'a Contour> {
+    let tol = 2.0 * params.simplify_tolerance;
+    let ends = |p: &[Point2<f64>]| (p[0], p[p.len() - 1]);
+    distinct.iter().find(|d| {
+        d.closed == c.closed
+            && (c.closed || {
+                let ((a0, a1), (b0, b1)) = (ends(&d.points), ends(&c.points));
+                (a0 - b0).norm() <= tol && (a1 - b1).norm() <= tol
+            })
+            && same_within(&d.points, d.closed, &c.points, c.closed, tol)
+    })
 }
 
 /// Every piece read, for the error when none is kept.
@@ -304,7 +345,8 @@ struct Piece {
 }
 
 /// Conditions the contours of one layer (or drawing); `lines` gives each one's line in the
-/// file (empty or 0: none). Returns the kept contours and their lines.
+/// file (empty or 0: none). Returns the kept contours and their lines. With `distinct` (the
+/// contours of the layers before), a contour that repeats one of them is replaced by it.
 fn condition_group(
     contours: &[Contour],
     lines: &[usize],
@@ -312,6 +354,7 @@ fn condition_group(
     params: &ConditioningParams,
     summary: &mut ConditionSummary,
     all: &mut Tally,
+    mut distinct: Option<&mut Vec<Contour>>,
 ) -> (Vec<Contour>, Vec<usize>) {
     let place = |i: usize| Place {
         layer,
@@ -355,6 +398,15 @@ fn condition_group(
             }
             continue;
         }
+        kept_lines.push(p.at.line.unwrap_or(0));
+        if let Some(d) = distinct
+            .as_deref()
+            .and_then(|d| repeat_of(&contour, d, params))
+        {
+            summary.repeated += 1;
+            kept.push(d.clone());
+            continue;
+        }
         let s = if contour.closed {
             simplify_closed(&contour.points, params.simplify_tolerance)
         } else {
@@ -364,11 +416,14 @@ fn condition_group(
         sim.points_in += contour.points.len();
         sim.points_out += s.points.len();
         sim.largest_deviation = sim.largest_deviation.max(s.deviation);
-        kept.push(Contour {
+        let c = Contour {
             points: s.points,
             closed: contour.closed,
-        });
-        kept_lines.push(p.at.line.unwrap_or(0));
+        };
+        if let Some(d) = distinct.as_deref_mut() {
+            d.push(c.clone());
+        }
+        kept.push(c);
     }
     (kept, kept_lines)
 }
@@ -732,5 +787,56 @@ mod tests {
             twice.summary.simplified.points_in,
             twice.summary.simplified.points_out
         );
+    }
+
+    #[test]
+    fn a_loop_repeated_with_another_seam_is_printed_as_the_first_layer_s() {
+        let circle = |n: usize, phase: f64| -> Contour {
+            let mut pts: Vec<(f64, f64)> = (0..n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64 + phase;
+                    (0.3 * a.cos(), 0.3 * a.sin())
+                })
+                .collect();
+            // A seam gap of 4.7 mm (5 steps of 0.94 mm), as PrusaSlicer leaves.
+            pts.truncate(n - 5);
+            open(&pts)
+        };
+        let layer = |c: Contour, z: f64| SlicedLayer {
+            z,
+            contours: vec![c],
+            lines: vec![0],
+        };
+        let layers = vec![
+            layer(circle(2000, 0.0), 0.01),
+            layer(circle(2000, 1.0), 0.02),
+            layer(circle(2000, 2.0), 0.03),
+            // 1 mm larger: another wall.
+            layer(
+                Contour {
+                    points: circle(2000, 0.0)
+                        .points
+                        .iter()
+                        .map(|p| p * (0.301 / 0.3))
+                        .collect(),
+                    closed: false,
+                },
+                0.04,
+            ),
+        ];
+        let sliced = Specimen::Sliced(Sliced {
+            layers,
+            feed_rate: None,
+            warnings: Vec::new(),
+        });
+        let c = condition(&sliced, &PARAMS).unwrap();
+        let Specimen::Sliced(s) = &c.specimen else {
+            panic!("a sliced path stays sliced")
+        };
+        assert_eq!(c.summary.repeated, 2);
+        assert_eq!(s.layers[1].contours[0], s.layers[0].contours[0]);
+        assert_eq!(s.layers[2].contours[0], s.layers[0].contours[0]);
+        assert_ne!(s.layers[3].contours[0], s.layers[0].contours[0]);
+        assert_eq!(s.footprint().len(), 2);
     }
 }

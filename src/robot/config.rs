@@ -169,13 +169,16 @@ pub struct ConditioningParams {
     pub join_gap: f64,
     /// Pieces shorter than this, once joined, are dropped.
     pub min_length: f64,
-    /// Largest distance between a conditioned contour and its input (Hausdorff).
+    /// Largest distance between a simplified contour and its input (Hausdorff); a contour
+    /// repeating an earlier layer's within it is replaced by that one, so a conditioned
+    /// contour is within twice this of its input.
     pub simplify_tolerance: f64,
 }
 
-/// The largest simplification tolerance a robot file may set, m: 0.05 mm, the reader's own
-/// chord tolerance, so that conditioning never moves a wall by more than flattening may.
-pub const MAX_SIMPLIFY_TOLERANCE: f64 = 5e-5;
+/// The largest simplification tolerance a robot file may set, m: 0.025 mm, so that
+/// conditioning (simplifying, then taking an earlier layer's repeat of the wall, each within
+/// the tolerance) never moves a wall by more than 0.05 mm, the readers' chord tolerance.
+pub const MAX_SIMPLIFY_TOLERANCE: f64 = 2.5e-5;
 
 /// The `[conditioning]` table, each field optional: the gaps and the shortest piece default
 /// to the bead width, the tolerance to 0.02 mm.
@@ -353,8 +356,10 @@ impl RawRobot {
                 file: file.to_owned(),
                 field: "conditioning.simplify_tolerance".into(),
                 value: c.simplify_tolerance,
-                reason: "must be at most 5e-5 m (0.05 mm): conditioning may not move a wall \
-                         further than the readers' chord tolerance",
+                reason: "must be at most 2.5e-5 m (0.025 mm): conditioning, which simplifies \
+                         and then takes a wall's repeat on an earlier layer, each within the \
+                         tolerance, may not move a wall further than the readers' 0.05 mm \
+                         chord tolerance",
             });
         }
         Ok(())
