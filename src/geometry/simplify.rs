@@ -196,7 +196,7 @@ fn covers(
     let mut near = |x: &Point2<f64>| {
         // The neighbourhood of the last match first, then every edge.
         for k in 0..m.min(8) {
-            let j = (hint + m - 2 + k) % m;
+            let j = (hint + 2 * m + k - 2) % m;
             if segment_distance(x, &targets[j].0, &targets[j].1) <= tolerance {
                 hint = j;
                 return true;

@@ -16,6 +16,7 @@ mod plot;
 mod robot;
 mod simulate;
 mod simulate_cli;
+mod slicers;
 mod smooth;
 mod specimen;
 mod verify;

@@ -25,7 +25,8 @@
 //!
 //! 4. **Repeat.** On a sliced path, a contour that traces, before its simplification, the
 //!    same path as a kept contour of an earlier layer within twice `simplify_tolerance`
-//!    ([`same_within`]; an open one also from the same end to the same end) is replaced by
+//!    ([`same_within`]; a loop turning the same way, an open piece from the same end to the
+//!    same end) is replaced by
 //!    that one, its seam too: a slicer writes the same wall on every layer with another seam
 //!    and its own rounding, and the planner then follows one wall, not one per layer. A
 //!    conditioned contour is within twice the tolerance of its input (the robot file caps the
@@ -301,7 +302,8 @@ pub fn condition(
 
 /// The kept contour of an earlier layer that `c`, before simplification, repeats (step 4 of
 /// the module doc): within twice the tolerance both ways, as a simplification is within the
-/// tolerance of its own input; an open one from the same end to the same end.
+/// tolerance of its own input; a closed one turning the same way, an open one from the same
+/// end to the same end.
 fn repeat_of<'a>(
     c: &Contour,
     distinct: &'a [Contour],
@@ -311,10 +313,11 @@ fn repeat_of<'a>(
     let ends = |p: &[Point2<f64>]| (p[0], p[p.len() - 1]);
     distinct.iter().find(|d| {
         d.closed == c.closed
-            && (c.closed || {
-                let ((a0, a1), (b0, b1)) = (ends(&d.points), ends(&c.points));
-                (a0 - b0).norm() <= tol && (a1 - b1).norm() <= tol
-            })
+            && (c.closed && d.is_ccw() == c.is_ccw()
+                || !c.closed && {
+                    let ((a0, a1), (b0, b1)) = (ends(&d.points), ends(&c.points));
+                    (a0 - b0).norm() <= tol && (a1 - b1).norm() <= tol
+                })
             && same_within(&d.points, d.closed, &c.points, c.closed, tol)
     })
 }
@@ -403,7 +406,9 @@ fn condition_group(
             .as_deref()
             .and_then(|d| repeat_of(&contour, d, params))
         {
-            summary.repeated += 1;
+            if *d != contour {
+                summary.repeated += 1;
+            }
             kept.push(d.clone());
             continue;
         }
@@ -626,217 +631,4 @@ fn as_loop(mut points: Vec<Point2<f64>>, tolerance: f64) -> Option<Vec<Point2<f6
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    const PARAMS: ConditioningParams = ConditioningParams {
-        close_gap: 0.03,
-        join_gap: 0.03,
-        min_length: 0.03,
-        simplify_tolerance: 2e-5,
-    };
-
-    fn p(x: f64, y: f64) -> Point2<f64> {
-        Point2::new(x, y)
-    }
-
-    fn open(points: &[(f64, f64)]) -> Contour {
-        Contour {
-            points: points.iter().map(|&(x, y)| p(x, y)).collect(),
-            closed: false,
-        }
-    }
-
-    fn drawing(contours: Vec<Contour>) -> Specimen {
-        Specimen::Drawing(Drawing { contours })
-    }
-
-    fn contours(c: &Conditioned) -> &[Contour] {
-        match &c.specimen {
-            Specimen::Drawing(d) => &d.contours,
-            Specimen::Sliced(s) => &s.layers[0].contours,
-        }
-    }
-
-    #[test]
-    fn a_seam_gap_narrower_than_the_bead_is_closed_and_reported() {
-        // A square that stops 4.5 mm short of its start, as PrusaSlicer writes it.
-        let square = open(&[
-            (0.0, 0.0),
-            (1.0, 0.0),
-            (1.0, 1.0),
-            (0.0, 1.0),
-            (0.0, 0.0045),
-        ]);
-        let c = condition(&drawing(vec![square.clone()]), &PARAMS).unwrap();
-        let out = contours(&c);
-        assert_eq!(out.len(), 1);
-        assert!(out[0].closed);
-        assert_eq!(out[0].points[0], p(0.0, 0.0));
-        assert_eq!(c.summary.closed.count, 1);
-        assert!((c.summary.closed.largest_gap - 0.0045).abs() < 1e-12);
-        // 0.0045 is on the line from (0, 1) to (0, 0): collinear, simplified away.
-        assert_eq!(out[0].points.len(), 4);
-        // Wider than the gap: stays open.
-        let wide = open(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0), (0.0, 0.031)]);
-        let c = condition(&drawing(vec![wide]), &PARAMS).unwrap();
-        assert!(!contours(&c)[0].closed);
-        assert_eq!(c.summary.closed.count, 0);
-    }
-
-    #[test]
-    fn a_line_traced_there_and_back_is_not_a_loop() {
-        let back = open(&[(0.0, 0.0), (1.0, 0.0), (0.0, 1e-7)]);
-        let c = condition(&drawing(vec![back]), &PARAMS).unwrap();
-        assert!(!contours(&c)[0].closed);
-    }
-
-    #[test]
-    fn four_beads_of_a_rectangle_become_one_loop_whatever_their_order_and_direction() {
-        let sides = [
-            open(&[(0.0, 0.0), (2.0, 0.0)]),
-            open(&[(2.0, 0.5), (2.0, 0.002)]),
-            open(&[(0.0, 0.5), (1.99, 0.5)]),
-            open(&[(0.0, 0.004), (0.0, 0.498)]),
-        ];
-        let c = condition(&drawing(sides.to_vec()), &PARAMS).unwrap();
-        let out = contours(&c);
-        assert_eq!(out.len(), 1, "{out:?}");
-        assert!(out[0].closed);
-        // Three joins and one closing, each bridging its gap; the first side keeps its way.
-        assert_eq!((c.summary.joined.count, c.summary.closed.count), (3, 1));
-        assert_eq!(out[0].points[0], p(0.0, 0.0));
-        assert_eq!(out[0].points[1], p(2.0, 0.0));
-        assert!((out[0].length() - 5.0).abs() < 0.03);
-    }
-
-    #[test]
-    fn crumbs_are_dropped_after_joining_and_counted() {
-        let wall = open(&[(0.0, 0.0), (1.0, 0.0)]);
-        // The wall's last 10 mm, written apart from it: joined, not dropped.
-        let tail = open(&[(1.0001, 0.0), (1.01, 0.0)]);
-        let crumbs = [
-            open(&[(0.5, 0.5), (0.51, 0.5)]),
-            open(&[(0.8, 0.5), (0.8, 0.52)]),
-        ];
-        let mut all = vec![wall, tail];
-        all.extend(crumbs);
-        let c = condition(&drawing(all), &PARAMS).unwrap();
-        let out = contours(&c);
-        assert_eq!(out.len(), 1);
-        assert!((out[0].length() - 1.01).abs() < 1e-9);
-        let d = &c.summary.dropped;
-        assert_eq!(d.count, 2);
-        assert!((d.total_length - 0.03).abs() < 1e-9);
-        assert_eq!(d.first[0].contour, 2);
-        let w = c.summary.warnings();
-        assert!(
-            w[0].starts_with("2 piece(s) shorter than 30 mm dropped (30 mm in all"),
-            "{w:?}"
-        );
-    }
-
-    #[test]
-    fn nothing_but_crumbs_is_an_error_and_an_empty_layer_is_removed() {
-        let crumb = open(&[(0.0, 0.0), (0.01, 0.0)]);
-        let e = condition(&drawing(vec![crumb.clone()]), &PARAMS).unwrap_err();
-        assert_eq!(e.count, 1);
-        assert!(e.to_string().contains("shorter than 30 mm"), "{e}");
-        let wall = open(&[(0.0, 0.0), (1.0, 0.0)]);
-        let sliced = Specimen::Sliced(Sliced {
-            layers: vec![
-                SlicedLayer {
-                    z: 0.01,
-                    contours: vec![crumb],
-                    lines: vec![12],
-                },
-                SlicedLayer {
-                    z: 0.02,
-                    contours: vec![wall],
-                    lines: vec![40],
-                },
-            ],
-            feed_rate: None,
-            warnings: Vec::new(),
-        });
-        let c = condition(&sliced, &PARAMS).unwrap();
-        let Specimen::Sliced(s) = &c.specimen else {
-            panic!("a sliced path stays sliced")
-        };
-        assert_eq!(s.layers.len(), 1);
-        assert_eq!(s.layers[0].lines, vec![40]);
-        assert_eq!(c.summary.dropped.empty_layers, vec![0]);
-        assert_eq!(c.summary.dropped.first[0].to_string(), "layer 0 line 12");
-    }
-
-    #[test]
-    fn conditioning_twice_changes_nothing_more() {
-        let n = 5000;
-        let circle: Vec<(f64, f64)> = (0..n)
-            .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / n as f64;
-                (0.3 * a.cos(), 0.3 * a.sin())
-            })
-            .collect();
-        let mut c = open(&circle);
-        c.points.push(p(0.3, 0.001));
-        let once = condition(&drawing(vec![c]), &PARAMS).unwrap();
-        let twice = condition(&once.specimen, &PARAMS).unwrap();
-        assert_eq!(once.specimen, twice.specimen);
-        assert_eq!(
-            twice.summary.simplified.points_in,
-            twice.summary.simplified.points_out
-        );
-    }
-
-    #[test]
-    fn a_loop_repeated_with_another_seam_is_printed_as_the_first_layer_s() {
-        let circle = |n: usize, phase: f64| -> Contour {
-            let mut pts: Vec<(f64, f64)> = (0..n)
-                .map(|k| {
-                    let a = std::f64::consts::TAU * k as f64 / n as f64 + phase;
-                    (0.3 * a.cos(), 0.3 * a.sin())
-                })
-                .collect();
-            // A seam gap of 4.7 mm (5 steps of 0.94 mm), as PrusaSlicer leaves.
-            pts.truncate(n - 5);
-            open(&pts)
-        };
-        let layer = |c: Contour, z: f64| SlicedLayer {
-            z,
-            contours: vec![c],
-            lines: vec![0],
-        };
-        let layers = vec![
-            layer(circle(2000, 0.0), 0.01),
-            layer(circle(2000, 1.0), 0.02),
-            layer(circle(2000, 2.0), 0.03),
-            // 1 mm larger: another wall.
-            layer(
-                Contour {
-                    points: circle(2000, 0.0)
-                        .points
-                        .iter()
-                        .map(|p| p * (0.301 / 0.3))
-                        .collect(),
-                    closed: false,
-                },
-                0.04,
-            ),
-        ];
-        let sliced = Specimen::Sliced(Sliced {
-            layers,
-            feed_rate: None,
-            warnings: Vec::new(),
-        });
-        let c = condition(&sliced, &PARAMS).unwrap();
-        let Specimen::Sliced(s) = &c.specimen else {
-            panic!("a sliced path stays sliced")
-        };
-        assert_eq!(c.summary.repeated, 2);
-        assert_eq!(s.layers[1].contours[0], s.layers[0].contours[0]);
-        assert_eq!(s.layers[2].contours[0], s.layers[0].contours[0]);
-        assert_ne!(s.layers[3].contours[0], s.layers[0].contours[0]);
-        assert_eq!(s.footprint().len(), 2);
-    }
-}
+mod tests;

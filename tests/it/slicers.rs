@@ -1,0 +1,205 @@
+//! Real slicer and Inkscape fixtures (`tests/data/slicers/`, its README) planned end to end and
+//! checked against each specimen's design centreline (`models/design.json`,
+//! `inkscape/design.json`): the distance of every extruding nozzle sample to the design's
+//! lines, arcs and ellipses, computed here in closed form, and that every layer covers the
+//! whole design. Never against the planner's own numbers.
+
+use crate::common::*;
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/slicers")
+        .join(name)
+}
+
+/// One primitive of a design centreline, in metres.
+enum Primitive {
+    Line([f64; 2], [f64; 2]),
+    /// A full or partial circle: centre, radius, start and sweep (rad).
+    Arc([f64; 2], f64, f64, f64),
+    Ellipse([f64; 2], [f64; 2]),
+}
+
+impl Primitive {
+    fn distance(&self, p: [f64; 2]) -> f64 {
+        match *self {
+            Primitive::Line(a, b) => dist_to_polyline(p, &[a, b], false),
+            Primitive::Arc(c, r, start, sweep) => {
+                let (dx, dy) = (p[0] - c[0], p[1] - c[1]);
+                let a = dy.atan2(dx);
+                let rel = if sweep >= 0.0 { a - start } else { start - a };
+                let rel = rel.rem_euclid(std::f64::consts::TAU);
+                if rel <= sweep.abs() {
+                    (dx.hypot(dy) - r).abs()
+                } else {
+                    let end = |t: f64| [c[0] + r * t.cos(), c[1] + r * t.sin()];
+                    let (e0, e1) = (end(start), end(start + sweep));
+                    (p[0] - e0[0])
+                        .hypot(p[1] - e0[1])
+                        .min((p[0] - e1[0]).hypot(p[1] - e1[1]))
+                }
+            }
+            Primitive::Ellipse(c, [a, b]) => {
+                // Newton on the parameter of the nearest point, from the point's own angle.
+                let (x, y) = (p[0] - c[0], p[1] - c[1]);
+                let mut t = (y / b).atan2(x / a);
+                for _ in 0..30 {
+                    let (s, co) = t.sin_cos();
+                    let (ex, ey) = (a * co - x, b * s - y);
+                    let (dx, dy) = (-a * s, b * co);
+                    let f = ex * dx + ey * dy;
+                    let df = dx * dx + dy * dy + ex * (-a * co) + ey * (-b * s);
+                    t -= f / df;
+                }
+                let (s, co) = t.sin_cos();
+                (a * co - x).hypot(b * s - y)
+            }
+        }
+    }
+
+    /// Points along the primitive at most `step` apart.
+    fn samples(&self, step: f64) -> Vec<[f64; 2]> {
+        let n = |len: f64| ((len / step).ceil() as usize).max(1);
+        match *self {
+            Primitive::Line(a, b) => {
+                let k = n((b[0] - a[0]).hypot(b[1] - a[1]));
+                (0..=k)
+                    .map(|j| {
+                        let f = j as f64 / k as f64;
+                        [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+                    })
+                    .collect()
+            }
+            Primitive::Arc(c, r, start, sweep) => {
+                let k = n(r * sweep.abs());
+                (0..=k)
+                    .map(|j| {
+                        let t = start + sweep * j as f64 / k as f64;
+                        [c[0] + r * t.cos(), c[1] + r * t.sin()]
+                    })
+                    .collect()
+            }
+            Primitive::Ellipse(c, [a, b]) => {
+                let k = n(std::f64::consts::TAU * a.max(b));
+                (0..k)
+                    .map(|j| {
+                        let t = std::f64::consts::TAU * j as f64 / k as f64;
+                        [c[0] + a * t.cos(), c[1] + b * t.sin()]
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// The design centreline of `name` in `design` (a design.json, "specimens" or "drawings").
+fn design(file: &str, group: &str, name: &str) -> Vec<Primitive> {
+    let text = std::fs::read_to_string(fixture(file)).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let pt = |v: &serde_json::Value| [v[0].as_f64().unwrap() * 1e-3, v[1].as_f64().unwrap() * 1e-3];
+    let mut out = Vec::new();
+    for c in json[group][name]["contours"].as_array().unwrap() {
+        for p in c["primitives"].as_array().unwrap() {
+            out.push(match p["type"].as_str().unwrap() {
+                "line" => Primitive::Line(pt(&p["from"]), pt(&p["to"])),
+                "arc" => Primitive::Arc(
+                    pt(&p["centre"]),
+                    p["radius"].as_f64().unwrap() * 1e-3,
+                    p["start_deg"].as_f64().unwrap().to_radians(),
+                    p["sweep_deg"].as_f64().unwrap().to_radians(),
+                ),
+                "ellipse" => Primitive::Ellipse(pt(&p["centre"]), pt(&p["semi_axes"])),
+                other => panic!("unknown primitive {other}"),
+            });
+        }
+    }
+    assert!(!out.is_empty(), "{name} has a design");
+    out
+}
+
+/// Plans `file` (SVG drawings with 10 layers) at a coarse rate and checks it against the
+/// design: every extruding sample within `deviation` of the centreline, every 2 cm of the
+/// centreline within `cover` of a sample of each of the 10 layers, the layers 10 mm apart.
+fn plans_on_design(file: &str, prims: &[Primitive], deviation: f64, cover: f64) {
+    let s = Scratch::new();
+    let mut args = vec!["--rate", "20"];
+    if file.ends_with(".svg") {
+        args.extend(["--layers", "10"]);
+    }
+    let (csv, report) = plan_ok(&s, &fixture(file), &args);
+    let (nx, ny, nz) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
+    let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
+    let near = |p: [f64; 2]| {
+        prims
+            .iter()
+            .map(|q| q.distance(p))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut worst = 0.0f64;
+    for i in (0..csv.len()).filter(|&i| extruding[i] == 1.0) {
+        worst = worst.max(near([nx[i], ny[i]]));
+    }
+    assert!(
+        worst < deviation,
+        "{file}: a bead is {worst} m off the design"
+    );
+    let probes: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.samples(0.02)).collect();
+    for l in 0..10 {
+        let pts: Vec<[f64; 2]> = (0..csv.len())
+            .filter(|&i| layer[i] == l as f64 && extruding[i] == 1.0)
+            .map(|i| [nx[i], ny[i]])
+            .collect();
+        let zs: Vec<f64> = (0..csv.len())
+            .filter(|&i| layer[i] == l as f64 && extruding[i] == 1.0)
+            .map(|i| nz[i])
+            .collect();
+        assert!(!zs.is_empty(), "{file}: layer {l} prints nothing");
+        let z = zs[zs.len() / 2];
+        assert!(
+            (z - 0.01 * (l + 1) as f64).abs() < 1e-6,
+            "{file}: layer {l} at {z}"
+        );
+        for p in &probes {
+            let d = pts
+                .iter()
+                .map(|q| (q[0] - p[0]).hypot(q[1] - p[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d < cover,
+                "{file}: layer {l} misses the design at {p:?} by {d} m"
+            );
+        }
+    }
+    assert_eq!(report["plan"]["layers"].as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn prusaslicer_rect_wall_plans_on_its_design() {
+    // PrusaSlicer rounds the corners by 2.4 mm (measurements.md) and stops each loop 4.5 mm
+    // short; conditioning closes the gap, so the whole rectangle is printed bar the corners.
+    let d = design("models/design.json", "specimens", "rect-wall");
+    plans_on_design("prusaslicer/rect-wall.gcode", &d, 3e-3, 6e-3);
+}
+
+#[test]
+fn slic3r_column_plans_on_its_design() {
+    let d = design("models/design.json", "specimens", "column");
+    plans_on_design("slic3r/column.gcode", &d, 5e-4, 4e-3);
+}
+
+#[test]
+fn cura_ellipse_plans_on_its_design() {
+    let d = design("models/design.json", "specimens", "ellipse");
+    plans_on_design("cura/ellipse.gcode", &d, 5e-4, 4e-3);
+}
+
+#[test]
+fn a_10000_point_ellipse_plans_on_its_design() {
+    let d = design("inkscape/design.json", "drawings", "ellipse-10000");
+    plans_on_design("inkscape/src/ellipse-10000.svg", &d, 5e-4, 4e-3);
+}
