@@ -48,6 +48,8 @@ pub struct Outputs<'s> {
 pub struct Outcome {
     /// What the plan found.
     pub summary: PlanSummary,
+    /// The specimen's bounding box, world metres (`min`, `max`).
+    pub extent: Option<(nalgebra::Point2<f64>, nalgebra::Point2<f64>)>,
     /// The speed search, when asked for.
     pub headroom: Option<SpeedHeadroom>,
     /// What the plots need, when asked for.
@@ -136,22 +138,19 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             headroom.as_ref(),
             Some(&csv_name),
         )
-        .with_warnings(&warnings);
+        .with_warnings(&warnings)
+        .with_extent(specimen.extent());
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
                 path: report_path.clone(),
                 source,
             },
         )?;
-        csv.finish()?.commit()?;
-        if let Err(e) = report_file.commit() {
-            // The trajectory is already in place: take it back rather than leave half a plan.
-            let _ = std::fs::remove_file(csv_path);
-            return Err(e.into());
-        }
+        AtomicFile::commit_both(csv.finish()?, report_file)?;
     }
     Ok(Outcome {
         summary,
+        extent: specimen.extent(),
         headroom,
         recording,
         footprint,

@@ -41,26 +41,9 @@ pub enum PlanError {
     /// Conditioning left nothing to print.
     #[error(transparent)]
     NothingLeft(#[from] NothingLeft),
-    /// No base path clears the specimen.
-    #[error("base path: {0}")]
-    BasePath(BasePathError),
-    /// No base offset puts the print inside the arm's reach.
-    #[error(
-        "base does not fit: no lateral offset between {from:.3} and {to:.3} m puts the nozzle \
-         within the arm's reach in class {class} at heights {z_low:.3}–{z_high:.3} m"
-    )]
-    NoReach {
-        /// Smallest offset tried (the footprint's clearance).
-        from: f64,
-        /// Largest offset tried.
-        to: f64,
-        /// The class.
-        class: IkClass,
-        /// Lowest tip height.
-        z_low: f64,
-        /// Highest tip height.
-        z_high: f64,
-    },
+    /// No base path clears the specimen, or none puts the print inside the arm's reach.
+    #[error("{}", prefixed(.0))]
+    BasePath(#[from] BasePathError),
     /// The first sample cannot be reached.
     #[error("start of the print ({at}): {source}")]
     Start {
@@ -77,23 +60,74 @@ pub enum PlanError {
     Output(#[from] OutputError),
 }
 
-impl From<BasePathError> for PlanError {
-    fn from(e: BasePathError) -> PlanError {
-        match e {
-            BasePathError::NoReach {
-                from,
-                to,
-                class,
-                z_low,
-                z_high,
-            } => PlanError::NoReach {
-                from,
-                to,
-                class,
-                z_low,
-                z_high,
+/// A base-path failure as the plan reports it: reach speaks for itself, the rest is the base
+/// path's.
+fn prefixed(e: &BasePathError) -> String {
+    match e {
+        BasePathError::NoReach { .. } => e.to_string(),
+        e => format!("base path: {e}"),
+    }
+}
+
+/// What a print takes, as a crew plans the pour: the bead's section times the nozzle path
+/// extruded in the trajectory (between consecutive extruding samples), the mass at the robot
+/// file's density, and the pump rate that lays it in the time the flow is on.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Material {
+    /// Width of the bead, m (the robot file's `process.bead_width`).
+    pub bead_width_m: f64,
+    /// Layer height, m: the option's, or a sliced file's tallest layer.
+    pub layer_height_m: f64,
+    /// Nozzle path extruded, m.
+    pub extruded_length_m: f64,
+    /// Bead volume, m³: each layer's extruded length × bead width × that layer's height.
+    pub volume_m3: f64,
+    /// Density the mass is computed at, kg/m³ (the robot file's `process.density`).
+    pub density_kg_m3: f64,
+    /// Mass of the bead, kg.
+    pub mass_kg: f64,
+    /// Mean pump rate while the flow is on, L/min.
+    pub pump_rate_l_per_min: f64,
+    /// From the first bead to the last, s.
+    pub print_time_s: f64,
+    /// Of it, with the flow on, s.
+    pub flow_time_s: f64,
+    /// Of it, with the flow off (leads and travel moves), s.
+    pub flow_off_time_s: f64,
+}
+
+impl Material {
+    /// From the metres extruded in each layer (`extruded[k]`), each layer's height, and the
+    /// flow's times.
+    fn new(
+        robot: &Robot,
+        opts: &PlanOptions,
+        extruded: &[f64],
+        heights: impl Fn(u32) -> f64,
+        (print_time, flow_time, off_time): (f64, f64, f64),
+    ) -> Material {
+        let bead = robot.process.bead_width;
+        let volume: f64 = extruded
+            .iter()
+            .enumerate()
+            .map(|(k, l)| l * bead * heights(k as u32))
+            .sum();
+        let density = robot.process.density;
+        Material {
+            bead_width_m: bead,
+            layer_height_m: opts.layer_height,
+            extruded_length_m: extruded.iter().sum(),
+            volume_m3: volume,
+            density_kg_m3: density,
+            mass_kg: volume * density,
+            pump_rate_l_per_min: if flow_time > 0.0 {
+                volume * 1e3 / (flow_time / 60.0)
+            } else {
+                0.0
             },
-            e => PlanError::BasePath(e),
+            print_time_s: print_time,
+            flow_time_s: flow_time,
+            flow_off_time_s: off_time,
         }
     }
 }
@@ -143,6 +177,8 @@ pub struct PlanSummary {
     pub start_joints: [f64; 6],
     /// Per-layer timing.
     pub layers: Vec<LayerTiming>,
+    /// What the print takes: material, pump rate and time.
+    pub material: Material,
     /// Worst margins.
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
@@ -172,6 +208,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("ik_class", &self.ik_class)?;
         s.serialize_field("start_joints", &self.start_joints)?;
         s.serialize_field("layers", &self.layers)?;
+        s.serialize_field("material", &self.material)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
         s.serialize_field("conditioning", &self.conditioning)?;
@@ -216,6 +253,13 @@ pub fn plan(
         extrusion_off_time: run.extrusion_off_time,
         ik_class: robot.ik_class,
         start_joints: run.start_joints.into(),
+        material: Material::new(
+            robot,
+            opts,
+            &run.extruded,
+            |k| timeline.nozzle_path().layer_height(k),
+            (run.print_time, run.flow_time, run.extrusion_off_time),
+        ),
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,

@@ -16,6 +16,7 @@ use serde::Serialize;
 use thiserror::Error;
 use walkdir::WalkDir;
 
+use crate::cli::args::specimen_options;
 use crate::cli::exit;
 use crate::diagnose::{cause_of, diagnose};
 use crate::plan::{PlanError, PlanSummary};
@@ -419,16 +420,20 @@ fn plan_inner(
     options: &PlanOptions,
     opts: &BatchOptions,
 ) -> SpecimenResult {
-    let (drawing, options) = match crate::io::specimen::read_file(specimen) {
-        Ok(d) => {
-            let o = options.for_specimen(&d);
-            (d, o)
-        }
+    let read = crate::io::specimen::read_file(specimen)
+        .map_err(crate::Error::from)
+        .and_then(|mut d| specimen_options(specimen, &mut d, options, robot).map(|o| (d, o)));
+    let (drawing, options) = match read {
+        Ok(d) => d,
         Err(e) => {
+            let cause = match e {
+                crate::Error::Plan(_) => "option",
+                _ => "specimen file",
+            };
             return failed(
                 specimen,
-                exit::SPECIMEN,
-                "specimen file".into(),
+                exit::code_of(&e),
+                cause.into(),
                 None,
                 e.to_string(),
             );
@@ -441,16 +446,11 @@ fn plan_inner(
         robot,
         options,
     };
-    let planned = options
-        .validate()
-        .map_err(crate::Error::from)
-        .and_then(|()| {
-            let outputs = Outputs {
-                files: opts.out_dir.as_ref().map(|dir| outputs_of(specimen, dir)),
-                ..Outputs::default()
-            };
-            crate::run::run(&request, outputs)
-        });
+    let outputs = Outputs {
+        files: opts.out_dir.as_ref().map(|dir| outputs_of(specimen, dir)),
+        ..Outputs::default()
+    };
+    let planned = crate::run::run(&request, outputs);
     match planned {
         Ok(outcome) => SpecimenResult {
             specimen: specimen.to_path_buf(),

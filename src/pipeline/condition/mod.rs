@@ -262,7 +262,10 @@ pub fn condition(
             if contours.is_empty() {
                 return Err(all.nothing_left(params));
             }
-            Specimen::Drawing(Drawing { contours })
+            Specimen::Drawing(Drawing {
+                contours,
+                warnings: d.warnings.clone(),
+            })
         }
         Specimen::Sliced(s) => {
             let mut layers = Vec::with_capacity(s.layers.len());

@@ -21,7 +21,10 @@ fn open(points: &[(f64, f64)]) -> Contour {
 }
 
 fn drawing(contours: Vec<Contour>) -> Specimen {
-    Specimen::Drawing(Drawing { contours })
+    Specimen::Drawing(Drawing {
+        contours,
+        warnings: Vec::new(),
+    })
 }
 
 fn contours(c: &Conditioned) -> &[Contour] {
