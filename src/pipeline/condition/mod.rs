@@ -568,7 +568,7 @@ fn chain(
             if o.ends().1 != e_other {
                 o.reverse();
             }
-            o.parts.extend(bc.parts.drain(..));
+            o.parts.append(&mut bc.parts);
             bc.parts = o.parts;
         }
         for &(p, _) in &bc.parts {
