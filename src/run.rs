@@ -8,7 +8,8 @@ use crate::diagnose::{SpeedHeadroom, check_size, speed_headroom};
 use crate::io::AtomicFile;
 use crate::io::report::Report;
 use crate::io::trajectory::CsvSink;
-use crate::plan::{PlanSummary, plan};
+use crate::pipeline::condition::condition;
+use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
 use crate::progress::{Counted, Progress};
 use crate::robot::Robot;
@@ -79,8 +80,14 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         }
         None => None,
     };
-    let footprint = specimen.footprint();
-    let progress = Progress::new(expected_samples(request), "planning", !outputs.progress);
+    // What the planner prints: the contours once conditioned (as `plan` conditions them).
+    let printed = condition(specimen, &robot.conditioning).map_err(PlanError::from)?;
+    let footprint = printed.specimen.footprint();
+    let progress = Progress::new(
+        expected_samples(&printed.specimen, robot, options),
+        "planning",
+        !outputs.progress,
+    );
     let mut recording = outputs
         .record
         .then(|| recorder(robot, Some(&footprint), None));
@@ -114,6 +121,13 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
     if let (Some(csv), Some(mut report_file), Some((csv_path, report_path))) =
         (csv, report_file, &outputs.files)
     {
+        // The reader's warnings, then conditioning's.
+        let warnings: Vec<String> = specimen
+            .warnings()
+            .iter()
+            .cloned()
+            .chain(printed.summary.warnings())
+            .collect();
         let specimen_name = path.to_string_lossy();
         let csv_name = csv_path.to_string_lossy();
         let report = Report::new(
@@ -124,7 +138,7 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             headroom.as_ref(),
             Some(&csv_name),
         )
-        .with_warnings(specimen.warnings())
+        .with_warnings(&warnings)
         .with_extent(specimen.extent());
         std::io::Write::write_all(&mut report_file, report.to_json().as_bytes()).map_err(
             |source| OutputError::Io {
@@ -160,12 +174,9 @@ fn refuse_folder(path: &Path) -> Result<(), OutputError> {
 /// The progress bar's length, estimated before planning: the nozzle travels every contour at
 /// the nozzle speed, plus a lead-in and lead-out per pass (the moves from and to park and the
 /// travel moves are short and not counted).
-fn expected_samples(request: &Request) -> u64 {
-    let (options, robot) = (request.options, request.robot);
-    let sliced = request
-        .specimen
-        .sliced(options.layers, options.layer_height);
-    let footprint = request.specimen.footprint();
+fn expected_samples(specimen: &Specimen, robot: &Robot, options: &PlanOptions) -> u64 {
+    let sliced = specimen.sliced(options.layers, options.layer_height);
+    let footprint = specimen.footprint();
     let passes = if footprint.len() == 1 && footprint[0].closed {
         1
     } else {

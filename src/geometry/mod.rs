@@ -4,6 +4,7 @@ pub mod angle;
 pub mod convert;
 pub mod polyline;
 pub mod profile;
+pub mod simplify;
 pub(crate) mod trig;
 
 pub use polyline::Polyline;

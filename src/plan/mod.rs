@@ -1,4 +1,5 @@
-//! The driver: specimen → job → nozzle path → base path → timeline → IK → checks → sink.
+//! The driver: specimen → conditioning → job → nozzle path → base path → timeline → IK →
+//! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
 //! [`BaseStrategy`]; each candidate it proposes is planned through every check
@@ -14,6 +15,7 @@ use thiserror::Error;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseStrategy, BaseSummary, Setup};
+use crate::pipeline::condition::{ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
@@ -36,6 +38,9 @@ pub enum PlanError {
     /// The sliced path has no layer, or a layer without contours.
     #[error(transparent)]
     Empty(#[from] EmptyPrint),
+    /// Conditioning left nothing to print.
+    #[error(transparent)]
+    NothingLeft(#[from] NothingLeft),
     /// No base path clears the specimen, or none puts the print inside the arm's reach.
     #[error("{}", prefixed(.0))]
     BasePath(#[from] BasePathError),
@@ -178,6 +183,8 @@ pub struct PlanSummary {
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
     pub clearances: Clearances,
+    /// What conditioning did to the contours before planning.
+    pub conditioning: ConditionSummary,
 }
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
@@ -204,6 +211,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("material", &self.material)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
+        s.serialize_field("conditioning", &self.conditioning)?;
         s.end()
     }
 }
@@ -219,11 +227,14 @@ pub fn plan(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
-    let Passed {
-        timeline,
-        run,
-        base,
-    } = first_passing(specimen, robot, opts, sink, false)?;
+    let (
+        Passed {
+            timeline,
+            run,
+            base,
+        },
+        conditioning,
+    ) = first_passing(specimen, robot, opts, sink, false)?;
     let contours = timeline.nozzle_path().contours();
     Ok(PlanSummary {
         duration: run.duration,
@@ -252,6 +263,7 @@ pub fn plan(
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,
+        conditioning,
     })
 }
 
@@ -286,16 +298,18 @@ fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> T
     )
 }
 
-/// The plan of `specimen` on the first base path that passes (a `dry` run into `sink`, see
-/// [`execute`]).
+/// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
+/// into `sink`, see [`execute`]), and what conditioning did.
 fn first_passing(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     dry: bool,
-) -> Result<Passed, PlanError> {
+) -> Result<(Passed, ConditionSummary), PlanError> {
     opts.validate()?;
+    let conditioned = condition(specimen, &robot.conditioning)?;
+    let specimen = &conditioned.specimen;
     let job = Job::new(
         &specimen.sliced(opts.layers, opts.layer_height),
         matches!(specimen, Specimen::Drawing(_)),
@@ -313,5 +327,5 @@ fn first_passing(
     let strategy: &dyn BaseStrategy = &crate::pipeline::base_path::ring::OffsetRing;
     let mut search = Search::new(&job, &setup, sink, dry);
     strategy.search(&job, &setup, &mut search)?;
-    search.finish(strategy.name())
+    Ok((search.finish(strategy.name())?, conditioned.summary))
 }

@@ -17,6 +17,7 @@ mod reliability;
 mod robot;
 mod simulate;
 mod simulate_cli;
+mod slicers;
 mod smooth;
 mod specimen;
 mod verify;
