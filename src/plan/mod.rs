@@ -277,7 +277,7 @@ pub fn feasible(
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Result<Margins, PlanError> {
-    first_passing(specimen, robot, opts, &mut (), true).map(|p| p.run.margins)
+    first_passing(specimen, robot, opts, &mut (), true).map(|(p, _)| p.run.margins)
 }
 
 /// The plan's one clock over `job` and `base`, sampled at `rate`.
