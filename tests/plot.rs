@@ -617,7 +617,7 @@ fn simulation_reports_every_step_and_is_unchanged_by_it() {
     let (plan, markers, cfg) = rectangle(0.6, 0.3, 1);
     let mut calls = 0usize;
     let mut last = (0, 0);
-    let out = simulate_with(&plan, &markers, &cfg, &mut |done, total| {
+    let out = simulate_with(&plan, &markers, &cfg, None, &mut |done, total| {
         calls += 1;
         assert_eq!(done, calls);
         last = (done, total);

@@ -4,8 +4,8 @@
 use pwm_plan::simulate::metrics::{fit_line, precision};
 use pwm_plan::simulate::synthetic::RectanglePlan;
 use pwm_plan::simulate::{
-    Marker, PlannedSample, SimConfig, SimError, auto_markers, parse_markers, read_markers,
-    simulate, write_csv, write_metrics_json,
+    DelayCompensation, Marker, PlannedSample, SimConfig, SimError, auto_markers, parse_markers,
+    read_markers, simulate, write_csv, write_metrics_json,
 };
 
 /// A straight drive along +X at `speed` for `secs`, nozzle 0.55 m to the left of the base.
@@ -22,6 +22,7 @@ fn straight(speed: f64, secs: f64) -> Vec<PlannedSample> {
                 base: [x, 0.0, 0.0],
                 base_vel: [speed, 0.0, 0.0],
                 nozzle: [x, 0.55, 0.005],
+                arm: None,
             }
         })
         .collect()
@@ -42,7 +43,7 @@ fn small_rectangle(layers: u32) -> Vec<PlannedSample> {
 /// No noise, no lag, no slip, no shake.
 fn quiet() -> SimConfig {
     SimConfig {
-        measurement_sigma: [0.0; 3],
+        corner_sigma: 0.0,
         marker_pose_sigma: [0.0; 3],
         velocity_noise_sigma: [0.0; 3],
         slip: 0.0,
@@ -122,9 +123,13 @@ fn precision_pools_laps_and_swaps_axes_for_y_segments() {
 
 #[test]
 fn ekf_converges_without_noise() {
+    // A world without noise and a filter that knows the markers are exact: the start error
+    // goes. (With survey biases to estimate, the absolute pose is only known to the bias prior
+    // over the square root of the markers seen: see the next test.)
     let plan = straight(0.1, 8.0);
     let cfg = SimConfig {
         initial_pose_error: [0.02, -0.015, 0.03],
+        ekf_marker_sigma: [0.0; 3],
         ..quiet()
     };
     let markers = auto_markers(&plan, &cfg);
@@ -153,23 +158,39 @@ fn ekf_converges_without_noise() {
 
 #[test]
 fn delay_compensation_beats_no_compensation_on_the_same_seed() {
-    let plan = straight(0.2, 10.0);
-    let on = SimConfig {
+    // A long delay on a fast straight: fusing an image as if it were taken now puts the
+    // estimate 0.3 s × 0.5 m/s behind the base.
+    let plan = straight(0.5, 8.0);
+    let update = SimConfig {
         seed: 7,
+        delay: 0.3,
         ..SimConfig::default()
     };
-    let off = SimConfig {
-        delay_compensation: false,
-        ..on.clone()
+    let markers = auto_markers(&plan, &update);
+    let run = |d: DelayCompensation| {
+        let cfg = SimConfig {
+            delay_compensation: d,
+            ..update.clone()
+        };
+        simulate(&plan, &markers, &cfg)
+            .unwrap()
+            .metrics
+            .estimator
+            .position
+            .rms
     };
-    let markers = auto_markers(&plan, &on);
-    let a = simulate(&plan, &markers, &on).unwrap().metrics;
-    let b = simulate(&plan, &markers, &off).unwrap().metrics;
+    let (a, b, c) = (
+        run(DelayCompensation::Update),
+        run(DelayCompensation::Propagate),
+        run(DelayCompensation::None),
+    );
     assert!(
-        a.estimator.position.rms < 0.7 * b.estimator.position.rms,
-        "with {} m, without {} m",
-        a.estimator.position.rms,
-        b.estimator.position.rms
+        a < 0.7 * c && b < 0.7 * c,
+        "update {a} m, propagate {b} m, none {c} m"
+    );
+    assert!(
+        a <= b,
+        "the update at the capture instant ({a} m) loses to the paper's propagation ({b} m)"
     );
 }
 
@@ -267,7 +288,7 @@ fn same_seed_gives_identical_files_and_another_seed_does_not() {
     let header = lines.next().unwrap();
     assert!(header.starts_with("t,layer,lap,extruding,visible,plan_x"));
     let cols = header.split(',').count();
-    assert_eq!(cols, 29);
+    assert_eq!(cols, 31);
     assert!(lines.all(|l| l.split(',').count() == cols));
 }
 

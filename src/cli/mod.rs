@@ -4,6 +4,7 @@
 
 pub mod batch;
 pub mod check;
+pub mod markers;
 pub mod plan;
 pub mod plot;
 pub mod simulate;
@@ -46,6 +47,8 @@ pub enum Command {
     Plot(plot::RawArgs),
     /// Simulate the execution of a trajectory: localisation, EKF, MPC, and the paper's metrics.
     Simulate(simulate::SimulateArgs),
+    /// Place the fewest floor markers that keep N in the camera's view along a trajectory.
+    Markers(markers::RawArgs),
     /// Plan and run every check, write nothing: a summary, or the cause, place and hints.
     Check(check::RawArgs),
     /// Re-check an existing trajectory file from the file alone.
@@ -104,6 +107,7 @@ pub fn main() -> u8 {
         Some(Command::Plan(args)) => plan::run(args),
         Some(Command::Plot(args)) => plot::run(args),
         Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Markers(args)) => markers::run(args),
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Verify(args)) => verify::run(args),
         Some(Command::Batch(args)) => batch::run(args),

@@ -27,8 +27,13 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     pub markers: Option<PathBuf>,
     /// Seed of every noise source; the same seed gives the same bytes.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, conflicts_with = "seeds")]
     pub seed: u64,
+    /// Run several seeds (`A..B`, inclusive, or `A,B,C`): the metrics JSON gets their median and
+    /// spread (`seeds`), and the CSV, the rest of the JSON and the plots are those of the seed
+    /// whose deposition RMS is the median.
+    #[arg(long, value_name = "A..B", value_parser = parse_seeds)]
+    pub seeds: Option<Vec<u64>>,
     /// Repeat the first layer this many times, like the paper's 15-lap air print.
     #[arg(long, value_name = "N")]
     pub laps: Option<u32>,
@@ -114,31 +119,37 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         })?,
         None => simulate::auto_markers(&plan, &cfg),
     };
-    // A bar over simulated time: its length, estimated from the plan's span, is set exactly
-    // by the first step.
-    let span = match (plan.first(), plan.last()) {
-        (Some(a), Some(b)) => b.t - a.t,
-        _ => 0.0,
+    let arm = simulate::ArmModel {
+        arm: &robot.arm,
+        class: robot.ik_class,
+        max_acceleration: robot.motion.max_acceleration,
     };
-    let progress = Progress::simulated_time(
-        (span / cfg.dt()).max(0.0) as u64 + 1,
-        cfg.dt(),
-        "simulating",
-        args.quiet,
-    );
-    let mut last = 0;
-    let mut step = |done: usize, total: usize| {
-        if done == 1 {
-            progress.set_length(total as u64);
-        }
-        // The bar is cheap, but a simulator step is cheaper still at high rates: every 64th.
-        if done % 64 == 0 || done == total {
-            progress.inc((done - last) as u64);
-            last = done;
-        }
-    };
-    let outcome = simulate::simulate_with(&plan, &markers, &cfg, &mut step).map_err(sim_error)?;
-    progress.finish();
+    let outcome = match &args.seeds {
+        Some(seeds) => run_seeds(&plan, &markers, &cfg, arm, seeds, args.quiet),
+        None => run_one(&plan, &markers, &cfg, arm, args.quiet),
+    }
+    .map_err(sim_error)?;
+    if cfg.compensate
+        && let Some(v) = outcome.metrics.compensation.arm.first_violation
+    {
+        return Err(Failure {
+            code: exit_code::INFEASIBLE,
+            message: format!(
+                "{}: the compensating arm would break a limit at t = {:.2} s: {}{} ({:.3}); \
+                 {} step(s) in all. Nothing was written.",
+                args.trajectory.display(),
+                v.t,
+                v.what,
+                if v.joint > 0 {
+                    format!(" of joint_{}", v.joint)
+                } else {
+                    String::new()
+                },
+                v.value,
+                outcome.metrics.compensation.arm.violations
+            ),
+        });
+    }
     let write = |path: &PathBuf, bytes: Vec<u8>| -> Result<(), Failure> {
         AtomicFile::write_all(path, &bytes).map_err(|e| Failure::from(crate::Error::from(e)))
     };
@@ -167,7 +178,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             args.trajectory.display(),
             markers.len(),
             laps,
-            cfg.seed,
+            outcome.metrics.seed,
             if cfg.compensate { "on" } else { "off" }
         );
         println!(
@@ -184,12 +195,22 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             m.nozzle.layer_offset_max * 1e3,
             m.collapse_threshold * 1e3
         );
+        let c = &m.compensation;
         println!(
-            "  estimator error: RMS {:.1} mm, max {:.1} mm; arm compensation would cut the nozzle RMS by {:.0} %",
+            "  estimator error: RMS {:.2} mm, max {:.1} mm; compensation: deposition RMS {:.2} -> {:.2} mm \
+             (x{:.2}), largest layer offset {:.2} -> {:.2} mm (x{:.2})",
             m.estimator.position.rms * 1e3,
             m.estimator.position.max * 1e3,
-            m.compensation.rms_reduction * 100.0
+            c.uncompensated.rms * 1e3,
+            c.compensated.rms * 1e3,
+            c.rms_ratio,
+            c.uncompensated_layer_offset * 1e3,
+            c.compensated_layer_offset * 1e3,
+            c.layer_offset_ratio
         );
+        if let Some(s) = &m.seeds {
+            print!("{}", seeds_text(s));
+        }
         if outcome.blind_stretches.is_empty() {
             println!("  a marker was in view at every instant");
         } else {
@@ -204,6 +225,112 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// One seed, with a bar over simulated time.
+fn run_one(
+    plan: &[PlannedSample],
+    markers: &[simulate::Marker],
+    cfg: &simulate::SimConfig,
+    arm: simulate::ArmModel,
+    quiet: bool,
+) -> Result<simulate::SimOutcome, simulate::SimError> {
+    // The bar's length, estimated from the plan's span, is set exactly by the first step.
+    let progress = Progress::simulated_time(plan_steps(plan, cfg), cfg.dt(), "simulating", quiet);
+    let mut last = 0;
+    let mut step = |done: usize, total: usize| {
+        if done == 1 {
+            progress.set_length(total as u64);
+        }
+        // The bar is cheap, but a simulator step is cheaper still at high rates: every 64th.
+        if done % 64 == 0 || done == total {
+            progress.inc((done - last) as u64);
+            last = done;
+        }
+    };
+    let out = simulate::simulate_with(plan, markers, cfg, Some(arm), &mut step);
+    progress.finish();
+    out
+}
+
+/// Several seeds in parallel, with a bar over their simulated time together.
+fn run_seeds(
+    plan: &[PlannedSample],
+    markers: &[simulate::Marker],
+    cfg: &simulate::SimConfig,
+    arm: simulate::ArmModel,
+    seeds: &[u64],
+    quiet: bool,
+) -> Result<simulate::SimOutcome, simulate::SimError> {
+    let total = plan_steps(plan, cfg) * seeds.len() as u64;
+    let progress = Progress::simulated_time(total, cfg.dt(), "simulating", quiet);
+    let out = simulate::simulate_seeds(plan, markers, cfg, Some(arm), seeds, &|n| {
+        progress.inc(n as u64)
+    });
+    progress.finish();
+    out
+}
+
+/// The control steps a plan takes, from its span.
+fn plan_steps(plan: &[PlannedSample], cfg: &simulate::SimConfig) -> u64 {
+    let span = match (plan.first(), plan.last()) {
+        (Some(a), Some(b)) => b.t - a.t,
+        _ => 0.0,
+    };
+    (span / cfg.dt()).max(0.0) as u64 + 1
+}
+
+/// `A..B` (inclusive) or `A,B,C`.
+fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+    let bad = || format!("`{text}` is not a seed range `A..B` nor a list `A,B,C`");
+    let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..") {
+        let (a, b): (u64, u64) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
+        if a > b || b - a >= 10_000 {
+            return Err(format!(
+                "`{text}`: the range must be increasing and hold at most 10000 seeds"
+            ));
+        }
+        (a..=b).collect()
+    } else {
+        text.split(',')
+            .map(|s| s.trim().parse().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?
+    };
+    let mut sorted = seeds.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    if sorted.len() != seeds.len() {
+        return Err(format!("`{text}`: a seed appears twice"));
+    }
+    Ok(seeds)
+}
+
+/// The seeds' summary for the terminal.
+fn seeds_text(s: &simulate::SeedSummary) -> String {
+    let r = |x: &simulate::SeedStats| {
+        format!(
+            "{:.2} mm (range {:.2}-{:.2})",
+            x.median * 1e3,
+            x.min * 1e3,
+            x.max * 1e3
+        )
+    };
+    format!(
+        "  over {} seeds (median, the files are seed {}): deposition RMS {} -> {} compensated \
+         (x{:.2}); largest layer offset {} -> {} (x{:.2}, larger on {} seed(s))\n",
+        s.seeds.len(),
+        s.representative_seed,
+        r(&s.uncompensated_rms),
+        r(&s.compensated_rms),
+        s.median_rms_ratio,
+        r(&s.uncompensated_layer_offset),
+        r(&s.compensated_layer_offset),
+        s.median_layer_offset_ratio,
+        s.seeds_with_larger_layer_offset
+    )
 }
 
 /// The paper's air print: the plan's approach (park and lead-in, flow off) once, then the first

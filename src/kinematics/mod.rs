@@ -32,6 +32,7 @@ pub use arm::{Arm, ArmSpec, OpwCheck};
 pub use arm_inverse::SingularityMargins;
 pub use base::{BasePose, base_transform};
 pub use ik_class::{Elbow, IkClass, Shoulder, Wrist};
+pub(crate) use opw::wrap_pi;
 pub use opw::{Forearm, OpwParams};
 
 use nalgebra::Matrix6;

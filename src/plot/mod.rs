@@ -12,11 +12,13 @@
 //! - `figure.rs`: rendering to SVG and PNG, the shared time-series panel;
 //! - `top_view.rs`: the top view;
 //! - `charts.rs`: the charts over time;
-//! - `simulation.rs`: a simulated execution (true against planned paths, deposition error).
+//! - `simulation.rs`: a simulated execution (true against planned paths, deposition error);
+//! - `sim_sides.rs`: the same, each straight side zoomed to millimetres (the paper's Fig. 4).
 
 mod charts;
 mod figure;
 mod record;
+mod sim_sides;
 mod simulation;
 mod top_view;
 

@@ -17,7 +17,7 @@ use super::{PlotContext, PlotError};
 use crate::simulate::{Marker, SimOutcome, SimSample};
 
 /// File stems of the simulation figures, in the order they are written.
-pub const SIM_FIGURES: [&str; 2] = ["sim-paths", "sim-deposition"];
+pub const SIM_FIGURES: [&str; 3] = ["sim-paths", "sim-sides", "sim-deposition"];
 
 /// Writes the simulation figures into `dir` (created if missing) as SVG and PNG; returns the
 /// files. `ctx` names the specimen and robot; `markers` is the layout the run used.
@@ -43,6 +43,11 @@ pub fn write_simulation_plots(
     files.extend(write_figure(
         dir,
         SIM_FIGURES[1],
+        &super::sim_sides::SimSides { outcome, ctx },
+    )?);
+    files.extend(write_figure(
+        dir,
+        SIM_FIGURES[2],
         &Deposition { outcome, ctx },
     )?);
     Ok(files)

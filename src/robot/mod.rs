@@ -22,7 +22,7 @@ pub use collision::{
 };
 pub use config::{ArmMotion, BaseSpec, PlanningParams, ProcessDefaults};
 pub use error::RobotError;
-pub use simulation::{InvalidSetting, SimConfig};
+pub use simulation::{DelayCompensation, InvalidSetting, KeepOut, SimConfig};
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
 
 use std::path::Path;

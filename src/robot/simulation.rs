@@ -13,6 +13,32 @@ pub struct InvalidSetting {
     pub reason: &'static str,
 }
 
+/// How the filter uses a marker measurement that arrives `delay` after its image was taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DelayCompensation {
+    /// As if it had been taken now.
+    None,
+    /// The paper's: the implied pose is moved on by the commands sent meanwhile,
+    /// x^p = x^e + Δ Σ u, and fused as if taken now.
+    Propagate,
+    /// Fused against the pose at the instant the image was taken (a copy of the state kept
+    /// until the measurement arrives), so the correction reaches the present through the
+    /// filter's own motion model and covariance.
+    Update,
+}
+
+/// The part of the base a planned marker must not lie under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KeepOut {
+    /// The whole footprint: nothing of the base passes over a marker.
+    Footprint,
+    /// The wheels: the chassis may pass over a flat marker (its ground clearance), a wheel
+    /// may not roll on one.
+    Wheels,
+}
+
 /// Everything the execution simulator can be told. SI units (m, rad, s) throughout.
 ///
 /// Sigmas are standard deviations of zero-mean Gaussian noise. Per-axis triples are
@@ -49,22 +75,43 @@ pub struct SimConfig {
     pub camera_range: [f64; 2],
     /// Camera frame rate (Hz): measurements are taken only on camera frames.
     pub camera_rate_hz: f64,
+    /// Image width and height (px): with the field of view, the focal lengths.
+    pub camera_resolution: [f64; 2],
     /// Side of the square markers (m).
     pub marker_size: f64,
     /// Auto-placed markers must fit inside the view with this margin on each side (m).
     pub auto_marker_margin: f64,
-    /// Noise of one marker's base-pose measurement (m, m, rad).
-    pub measurement_sigma: [f64; 3],
+    /// Noise of each detected marker corner in the image, per pixel coordinate (px).
+    pub corner_sigma: f64,
     /// Error of the true marker poses against the surveyed ones, drawn once per marker.
     pub marker_pose_sigma: [f64; 3],
     /// Image-processing delay (s): a measurement taken at t arrives at t + delay.
     pub delay: f64,
-    /// Propagate delayed measurements with the controls sent during the delay (x^p = x^e + ΔΣu).
-    pub delay_compensation: bool,
-    /// EKF prediction noise per step, sigma of w¹ (m, m, rad).
+    /// How the filter treats a measurement that arrives `delay` after its image was taken.
+    pub delay_compensation: DelayCompensation,
+    /// Filter: random walk of the pose per control step, beyond its velocity model (m, m, rad).
     pub ekf_process_sigma: [f64; 3],
-    /// EKF measurement noise sigma used to build R (m, m, rad).
-    pub ekf_measurement_sigma: [f64; 3],
+    /// Filter: random walk of the base's body velocity per control step (m/s, m/s, rad/s).
+    pub ekf_velocity_sigma: [f64; 3],
+    /// Filter: prior sigma of the fraction of each commanded body velocity the base delivers
+    /// (estimated about 1); 0 takes the commands as delivered exactly, as the paper does.
+    pub ekf_scale_sigma: f64,
+    /// Filter: random walk of that fraction per control step.
+    pub ekf_scale_process_sigma: f64,
+    /// Filter: time constant of the base's velocity response it assumes (s); absent, the
+    /// plant's `lag_time_constant` (an identified base). 0: the base follows the command at
+    /// once, as the paper's prediction `x + Δu` assumes.
+    pub ekf_lag_time_constant: Option<f64>,
+    /// Filter: prior sigma of each marker's survey error (m, m, rad), estimated as a bias
+    /// state per marker; all zero takes the surveyed poses as exact, as the paper does.
+    pub ekf_marker_sigma: [f64; 3],
+    /// Filter: corner noise it assumes (px).
+    pub ekf_corner_sigma: f64,
+    /// Filter: the camera mount's deflection per m/s² of acceleration beyond the threshold it
+    /// assumes (m per m/s²). It widens a measurement's position covariance by the deflection
+    /// the estimated motion would cause, with the mount's ringing (`vibration_frequency_hz`,
+    /// `vibration_damping`, `vibration_accel_threshold`, the identified mount) decaying it.
+    pub ekf_camera_shake_gain: f64,
     /// Initial EKF covariance sigma (m, m, rad).
     pub ekf_initial_sigma: [f64; 3],
     /// True start pose minus planned start pose (m, m, rad); the estimate starts at the plan.
@@ -95,6 +142,24 @@ pub struct SimConfig {
     pub laps: u32,
     /// The arm corrects the nozzle for the estimated base error.
     pub compensate: bool,
+    /// Bandwidth of the arm's correction (Hz): a critically damped second-order filter of the
+    /// estimated base error at the nozzle.
+    pub compensation_bandwidth_hz: f64,
+    /// Largest speed of the correction against the base (m/s).
+    pub compensation_max_rate: f64,
+    /// Largest acceleration of the correction (m/s²).
+    pub compensation_max_acceleration: f64,
+    /// Largest correction (m), horizontal.
+    pub compensation_max_offset: f64,
+    /// Planned marker layouts keep each marker this far from the printed bead's edge and from
+    /// the part of the base `marker_keep_out` names, anywhere along the plan (m).
+    pub marker_clearance: f64,
+    /// What of the base a planned marker must keep clear of along the plan.
+    pub marker_keep_out: KeepOut,
+    /// Wheel centres in the base frame (m), for `marker_keep_out = "wheels"`.
+    pub wheel_centres: Vec<[f64; 2]>,
+    /// Wheel contact box: length along base x (the diameter) and width (m).
+    pub wheel_size: [f64; 2],
     /// Straight base-path runs shorter than this (m) are not used for precision.
     pub min_segment_length: f64,
     /// Offset between consecutive layers beyond which the wall may collapse (m).
@@ -118,14 +183,21 @@ impl Default for SimConfig {
             camera_fov: [84.1f64.to_radians(), 53.8f64.to_radians()],
             camera_range: [0.3, 2.5],
             camera_rate_hz: 30.0,
+            camera_resolution: [1920.0, 1080.0],
             marker_size: 0.12,
             auto_marker_margin: 0.05,
-            measurement_sigma: [0.002, 0.002, 0.002],
+            corner_sigma: 0.5,
             marker_pose_sigma: [0.001, 0.001, 0.001],
             delay: 0.05,
-            delay_compensation: true,
-            ekf_process_sigma: [0.0005, 0.0005, 0.0005],
-            ekf_measurement_sigma: [0.002, 0.002, 0.002],
+            delay_compensation: DelayCompensation::Update,
+            ekf_process_sigma: [0.00001, 0.00001, 0.00001],
+            ekf_velocity_sigma: [0.0005, 0.0005, 0.001],
+            ekf_scale_sigma: 0.05,
+            ekf_scale_process_sigma: 1e-5,
+            ekf_lag_time_constant: None,
+            ekf_marker_sigma: [0.001, 0.001, 0.001],
+            ekf_corner_sigma: 0.5,
+            ekf_camera_shake_gain: 0.002,
             ekf_initial_sigma: [0.01, 0.01, 0.01],
             initial_pose_error: [0.0, 0.0, 0.0],
             lag_time_constant: 0.05,
@@ -141,6 +213,19 @@ impl Default for SimConfig {
             seed: 0,
             laps: 1,
             compensate: false,
+            compensation_bandwidth_hz: 5.0,
+            compensation_max_rate: 0.01,
+            compensation_max_acceleration: 0.1,
+            compensation_max_offset: 0.02,
+            marker_clearance: 0.05,
+            marker_keep_out: KeepOut::Wheels,
+            wheel_centres: vec![
+                [0.319, 0.2755],
+                [0.319, -0.2755],
+                [-0.319, 0.2755],
+                [-0.319, -0.2755],
+            ],
+            wheel_size: [0.1518, 0.079],
             min_segment_length: 0.2,
             collapse_threshold: 0.01,
         }
@@ -175,6 +260,19 @@ impl SimConfig {
 
     /// Rejects settings the models cannot run with, naming the field.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
+        self.validate_control()?;
+        self.validate_camera()?;
+        self.validate_plant()?;
+        self.validate_filter()?;
+        self.validate_run()
+    }
+
+    /// The effective lag time constant the filter assumes (s).
+    pub fn filter_lag(&self) -> f64 {
+        self.ekf_lag_time_constant.unwrap_or(self.lag_time_constant)
+    }
+
+    fn validate_control(&self) -> Result<(), InvalidSetting> {
         finite_pos("control_rate_hz", &[self.control_rate_hz])?;
         if !(1..=200).contains(&self.horizon) {
             return Err(bad("horizon", "must be between 1 and 200 steps"));
@@ -185,7 +283,10 @@ impl SimConfig {
         finite_pos("mpc_q", &self.mpc_q)?;
         finite_pos("mpc_r", &self.mpc_r)?;
         finite_pos("max_velocity", &self.max_velocity)?;
-        finite_pos("max_acceleration", &self.max_acceleration)?;
+        finite_pos("max_acceleration", &self.max_acceleration)
+    }
+
+    fn validate_camera(&self) -> Result<(), InvalidSetting> {
         if !self.camera_position.iter().all(|x| x.is_finite()) || self.camera_position[2] <= 0.0 {
             return Err(bad(
                 "camera_position",
@@ -217,17 +318,33 @@ impl SimConfig {
             return Err(bad("camera_range", "minimum must be below maximum"));
         }
         finite_pos("camera_rate_hz", &[self.camera_rate_hz])?;
+        if !self
+            .camera_resolution
+            .iter()
+            .all(|r| r.is_finite() && *r >= 1.0)
+        {
+            return Err(bad("camera_resolution", "must be at least 1 px each way"));
+        }
         finite_pos("marker_size", &[self.marker_size])?;
         finite_nonneg("auto_marker_margin", &[self.auto_marker_margin])?;
-        finite_nonneg("measurement_sigma", &self.measurement_sigma)?;
+        finite_nonneg("marker_clearance", &[self.marker_clearance])?;
+        if !self.wheel_centres.iter().flatten().all(|v| v.is_finite()) {
+            return Err(bad("wheel_centres", "must be finite"));
+        }
+        finite_nonneg("wheel_size", &self.wheel_size)?;
+        finite_nonneg("corner_sigma", &[self.corner_sigma])?;
+        if self.corner_sigma > 10.0 {
+            return Err(bad("corner_sigma", "must be at most 10 px"));
+        }
         finite_nonneg("marker_pose_sigma", &self.marker_pose_sigma)?;
         finite_nonneg("delay", &[self.delay])?;
         if self.delay > 0.5 {
             return Err(bad("delay", "must be at most 0.5 s"));
         }
-        finite_nonneg("ekf_process_sigma", &self.ekf_process_sigma)?;
-        finite_pos("ekf_measurement_sigma", &self.ekf_measurement_sigma)?;
-        finite_pos("ekf_initial_sigma", &self.ekf_initial_sigma)?;
+        Ok(())
+    }
+
+    fn validate_plant(&self) -> Result<(), InvalidSetting> {
         if !self.initial_pose_error.iter().all(|x| x.is_finite()) {
             return Err(bad("initial_pose_error", "must be finite"));
         }
@@ -256,11 +373,47 @@ impl SimConfig {
                 "must be at most a quarter of control_rate_hz to integrate stably",
             ));
         }
+        Ok(())
+    }
+
+    fn validate_filter(&self) -> Result<(), InvalidSetting> {
+        finite_nonneg("ekf_process_sigma", &self.ekf_process_sigma)?;
+        finite_nonneg("ekf_velocity_sigma", &self.ekf_velocity_sigma)?;
+        finite_nonneg("ekf_scale_sigma", &[self.ekf_scale_sigma])?;
+        if self.ekf_scale_sigma > 0.5 {
+            return Err(bad("ekf_scale_sigma", "must be at most 0.5"));
+        }
+        finite_nonneg("ekf_scale_process_sigma", &[self.ekf_scale_process_sigma])?;
+        if let Some(tau) = self.ekf_lag_time_constant {
+            finite_nonneg("ekf_lag_time_constant", &[tau])?;
+        }
+        finite_nonneg("ekf_marker_sigma", &self.ekf_marker_sigma)?;
+        finite_pos("ekf_corner_sigma", &[self.ekf_corner_sigma])?;
+        finite_nonneg("ekf_camera_shake_gain", &[self.ekf_camera_shake_gain])?;
+        finite_pos("ekf_initial_sigma", &self.ekf_initial_sigma)
+    }
+
+    fn validate_run(&self) -> Result<(), InvalidSetting> {
         if self.laps == 0 {
             return Err(bad("laps", "must be at least 1"));
         }
+        finite_pos(
+            "compensation_bandwidth_hz",
+            &[self.compensation_bandwidth_hz],
+        )?;
+        if self.compensation_bandwidth_hz * 10.0 > self.control_rate_hz {
+            return Err(bad(
+                "compensation_bandwidth_hz",
+                "must be at most a tenth of control_rate_hz to integrate stably",
+            ));
+        }
+        finite_pos("compensation_max_rate", &[self.compensation_max_rate])?;
+        finite_pos(
+            "compensation_max_acceleration",
+            &[self.compensation_max_acceleration],
+        )?;
+        finite_nonneg("compensation_max_offset", &[self.compensation_max_offset])?;
         finite_nonneg("min_segment_length", &[self.min_segment_length])?;
-        finite_pos("collapse_threshold", &[self.collapse_threshold])?;
-        Ok(())
+        finite_pos("collapse_threshold", &[self.collapse_threshold])
     }
 }

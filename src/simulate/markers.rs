@@ -3,10 +3,11 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 use super::camera::Camera;
 use super::{Marker, PlannedSample, SimConfig, SimError};
+use crate::kinematics::BasePose;
 
 /// How many future samples a candidate marker is scored over (a longer-lived marker wins).
 const LOOKAHEAD: usize = 1500;
@@ -23,10 +24,10 @@ const LOOKAHEAD: usize = 1500;
 pub fn auto_markers(plan: &[PlannedSample], cfg: &SimConfig) -> Vec<Marker> {
     let cam = Camera::new(cfg);
     let size = cfg.marker_size + 2.0 * cfg.auto_marker_margin;
-    let poses: Vec<Vector3<f64>> = plan
+    let poses: Vec<BasePose> = plan
         .iter()
         .filter(|s| s.base.iter().all(|v| v.is_finite()))
-        .map(|s| Vector3::from(s.base))
+        .map(|s| BasePose::from_array(s.base))
         .collect();
     let zero = Vector2::zeros();
     let grid: Vec<(f64, f64)> = (0..7)
@@ -55,12 +56,12 @@ pub fn auto_markers(plan: &[PlannedSample], cfg: &SimConfig) -> Vec<Marker> {
             let Some(g) = cam.ground_point(u, v) else {
                 continue;
             };
-            let w = super::se2::apply(pose, &g);
+            let w = pose.transform_point(&g);
             let m = Marker {
                 id: markers.len() as u32,
                 x: w.x,
                 y: w.y,
-                theta: pose.z,
+                theta: pose.theta,
             };
             if !cam.sees(pose, &cam_xy, &m, size) {
                 continue;
@@ -168,6 +169,29 @@ pub fn parse_markers(text: &str) -> Result<Vec<Marker>, (usize, String)> {
     Ok(markers)
 }
 
+/// How many markers of `markers` lie wholly in the camera's view, each with `margin` to spare
+/// on every side, at each planned (nominal) base pose.
+pub fn nominal_visibility(
+    plan: &[PlannedSample],
+    markers: &[Marker],
+    cfg: &SimConfig,
+    margin: f64,
+) -> Vec<u32> {
+    let cam = Camera::new(cfg);
+    let zero = Vector2::zeros();
+    let size = cfg.marker_size + 2.0 * margin;
+    plan.iter()
+        .map(|s| {
+            let pose = BasePose::from_array(s.base);
+            let cam_xy = cam.world_xy(&pose, &zero);
+            markers
+                .iter()
+                .filter(|m| cam.sees(&pose, &cam_xy, m, size))
+                .count() as u32
+        })
+        .collect()
+}
+
 /// Every stretch of time `(start, end)` in which no marker of `markers` lies wholly in the
 /// camera's view at the planned (nominal) base poses: the paper's requirement of one visible
 /// marker at every instant, checked before anything is simulated.
@@ -176,17 +200,16 @@ pub fn nominal_blind_stretches(
     markers: &[Marker],
     cfg: &SimConfig,
 ) -> Vec<(f64, f64)> {
-    let cam = Camera::new(cfg);
-    let zero = Vector2::zeros();
+    below_stretches(plan, &nominal_visibility(plan, markers, cfg, 0.0), 1)
+}
+
+/// Every stretch of time `(start, end)` in which fewer than `min` markers are in view, from
+/// per-sample counts.
+pub fn below_stretches(plan: &[PlannedSample], counts: &[u32], min: u32) -> Vec<(f64, f64)> {
     let mut stretches = Vec::new();
     let mut since: Option<f64> = None;
-    for s in plan {
-        let pose = Vector3::from(s.base);
-        let cam_xy = cam.world_xy(&pose, &zero);
-        let seen = markers
-            .iter()
-            .any(|m| cam.sees(&pose, &cam_xy, m, cfg.marker_size));
-        match (seen, since) {
+    for (s, &n) in plan.iter().zip(counts) {
+        match (n >= min, since) {
             (false, None) => since = Some(s.t),
             (true, Some(t0)) => {
                 stretches.push((t0, s.t));

@@ -134,7 +134,8 @@ pub fn straight_runs(planned: &[[f64; 2]], min_len: f64) -> Vec<(usize, usize)> 
                 planned[e + 1][0] - planned[e][0],
                 planned[e + 1][1] - planned[e][1],
             ];
-            if d[0].hypot(d[1]) < 1e-9 || super::se2::wrap(d[1].atan2(d[0]) - phi).abs() > ANGLE_TOL
+            if d[0].hypot(d[1]) < 1e-9
+                || crate::kinematics::wrap_pi(d[1].atan2(d[0]) - phi).abs() > ANGLE_TOL
             {
                 break;
             }
@@ -149,18 +150,11 @@ pub fn straight_runs(planned: &[[f64; 2]], min_len: f64) -> Vec<(usize, usize)> 
     runs
 }
 
-/// Precision and accuracy of `actual` against the straight stretches of `planned` (one point
-/// per sample; a longer slice is cut to the shorter). Runs on the same line (within 1 mm, same
-/// axis) are pooled, which is what "all the data points of this segment across the laps" means.
-pub fn precision(planned: &[[f64; 2]], actual: &[[f64; 2]], min_len: f64) -> Precision {
-    let n = planned.len().min(actual.len());
-    let (planned, actual) = (&planned[..n], &actual[..n]);
-    struct Group {
-        u: [f64; 2],
-        c: f64,
-        runs: Vec<(usize, usize)>,
-    }
-    let mut groups: Vec<Group> = Vec::new();
+/// The straight runs of `planned` grouped by line: runs on the same line (within 1 mm, same
+/// axis) are one group, which is what "all the data points of this segment across the laps"
+/// means. Each group is its unit direction (x ≥ 0) and its runs, in order of first appearance.
+pub fn straight_groups(planned: &[[f64; 2]], min_len: f64) -> Vec<([f64; 2], Vec<(usize, usize)>)> {
+    let mut groups: Vec<([f64; 2], f64, Vec<(usize, usize)>)> = Vec::new();
     for (s, e) in straight_runs(planned, min_len) {
         let (p, q) = (planned[s], planned[e]);
         let len = (q[0] - p[0]).hypot(q[1] - p[1]);
@@ -170,41 +164,44 @@ pub fn precision(planned: &[[f64; 2]], actual: &[[f64; 2]], min_len: f64) -> Pre
         }
         let c = -u[1] * p[0] + u[0] * p[1];
         match groups.iter_mut().find(|g| {
-            (g.u[0] * u[1] - g.u[1] * u[0]).abs() < ANGLE_TOL && (g.c - c).abs() < LINE_TOL
+            (g.0[0] * u[1] - g.0[1] * u[0]).abs() < ANGLE_TOL && (g.1 - c).abs() < LINE_TOL
         }) {
-            Some(g) => g.runs.push((s, e)),
-            None => groups.push(Group {
-                u,
-                c,
-                runs: vec![(s, e)],
-            }),
+            Some(g) => g.2.push((s, e)),
+            None => groups.push((u, c, vec![(s, e)])),
         }
     }
+    groups.into_iter().map(|(u, _, runs)| (u, runs)).collect()
+}
+
+/// Precision and accuracy of `actual` against the straight stretches of `planned` (one point
+/// per sample; a longer slice is cut to the shorter), pooled by [`straight_groups`].
+pub fn precision(planned: &[[f64; 2]], actual: &[[f64; 2]], min_len: f64) -> Precision {
+    let n = planned.len().min(actual.len());
+    let (planned, actual) = (&planned[..n], &actual[..n]);
+    let groups = straight_groups(planned, min_len);
     let mut segments = Vec::new();
     let (mut ss, mut n_all) = (0.0, 0usize);
-    for g in &groups {
-        let swap = g.u[1].abs() > g.u[0].abs();
-        let pts: Vec<[f64; 2]> = g
-            .runs
+    for (u, runs) in &groups {
+        let swap = u[1].abs() > u[0].abs();
+        let pts: Vec<[f64; 2]> = runs
             .iter()
             .flat_map(|&(s, e)| actual[s..=e].iter().copied())
             .collect();
         let Some(fit) = fit_line(&pts, swap) else {
             continue;
         };
-        let accuracy = g
-            .runs
+        let accuracy = runs
             .iter()
             .flat_map(|&(s, e)| planned[s..=e].iter())
             .map(|p| fit.distance(*p))
             .fold(0.0, f64::max);
         ss += fit.e_rms * fit.e_rms * fit.n as f64;
         n_all += fit.n;
-        let (s, e) = g.runs[0];
+        let (s, e) = runs[0];
         segments.push(SegmentMetrics {
             start: planned[s],
             end: planned[e],
-            passes: g.runs.len(),
+            passes: runs.len(),
             fit,
             accuracy,
         });

@@ -10,11 +10,12 @@ const HEADER: &str = "t,layer,lap,extruding,visible,\
 plan_x,plan_y,plan_theta,true_x,true_y,true_theta,est_x,est_y,est_theta,\
 odom_x,odom_y,odom_theta,cmd_vx,cmd_vy,cmd_omega,\
 nozzle_plan_x,nozzle_plan_y,nozzle_plan_z,nozzle_x,nozzle_y,nozzle_z,\
-nozzle_alt_x,nozzle_alt_y,nozzle_alt_z";
+nozzle_alt_x,nozzle_alt_y,nozzle_alt_z,correction_x,correction_y";
 
 /// Writes one row per control step: planned, true, estimated and odometry base poses, the
-/// command, and the planned, deposited and alternative-policy nozzle positions. Values are in
-/// SI units with 6 decimals (µm, µrad).
+/// command, the planned, deposited and alternative-policy nozzle positions, and the
+/// compensating arm's correction (base frame). Values are in SI units with 6 decimals (µm,
+/// µrad).
 pub fn write_csv(out: &SimOutcome, w: impl Write) -> Result<(), SimError> {
     let mut w = BufWriter::new(w);
     writeln!(w, "{HEADER}")?;
@@ -40,7 +41,7 @@ pub fn write_csv(out: &SimOutcome, w: impl Write) -> Result<(), SimError> {
         ] {
             write!(w, ",{:.6},{:.6},{:.6}", v[0], v[1], v[2])?;
         }
-        writeln!(w)?;
+        writeln!(w, ",{:.6},{:.6}", s.correction[0], s.correction[1])?;
     }
     w.flush()?;
     Ok(())

@@ -3,24 +3,38 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::kinematics::BasePose;
+
 /// The true base and its odometry.
 #[derive(Debug, Clone)]
 pub(crate) struct Base {
     /// True pose in the world.
-    pub pose: Vector3<f64>,
+    pub pose: BasePose,
     /// True body-frame velocity (vx, vy, omega).
     pub vel_body: Vector3<f64>,
     /// Pose integrated from the wheel encoders.
-    pub odom: Vector3<f64>,
+    pub odom: BasePose,
+}
+
+/// Moves `pose` by the body velocity `v` over `dt`, at the mid-step heading.
+#[inline]
+fn integrate(pose: &mut BasePose, v: &Vector3<f64>, dt: f64) {
+    let mid = BasePose {
+        theta: pose.theta + 0.5 * dt * v.z,
+        ..*pose
+    };
+    let d = mid.rotate(&v.xy()) * dt;
+    pose.x += d.x;
+    pose.y += d.y;
+    pose.theta += v.z * dt;
 }
 
 impl Base {
     /// World-frame velocity of the true base.
     #[inline]
     pub(crate) fn vel_world(&self) -> Vector3<f64> {
-        let (s, c) = self.pose.z.sin_cos();
-        let v = &self.vel_body;
-        Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+        let v = self.pose.rotate(&self.vel_body.xy());
+        Vector3::new(v.x, v.y, self.vel_body.z)
     }
 
     /// One step: the velocity relaxes towards `target` (body frame) with time constant `tau`,
@@ -41,14 +55,13 @@ impl Base {
         };
         self.vel_body += (target - self.vel_body) * alpha;
         let v = self.vel_body;
-        let th = self.pose.z + 0.5 * dt * v.z;
-        let (s, c) = th.sin_cos();
-        self.pose += Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z) * dt;
-        let (vx, vy) = (v.x * (1.0 + odom_scale), v.y * (1.0 + odom_scale));
-        let w = v.z + odom_drift;
-        let th = self.odom.z + 0.5 * dt * w;
-        let (s, c) = th.sin_cos();
-        self.odom += Vector3::new(c * vx - s * vy, s * vx + c * vy, w) * dt;
+        integrate(&mut self.pose, &v, dt);
+        let measured = Vector3::new(
+            v.x * (1.0 + odom_scale),
+            v.y * (1.0 + odom_scale),
+            v.z + odom_drift,
+        );
+        integrate(&mut self.odom, &measured, dt);
     }
 }
 

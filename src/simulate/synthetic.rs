@@ -119,6 +119,7 @@ impl RectanglePlan {
                     base: [base[0], base[1], phi + std::f64::consts::TAU * layer as f64],
                     base_vel: [vb * phi.cos(), vb * phi.sin(), omega],
                     nozzle: [p[0], p[1], z],
+                    arm: None,
                 });
             }
         }
