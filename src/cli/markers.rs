@@ -107,6 +107,13 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
             layout.print_clearance,
             layout.base_clearance
         );
+        if let Some(lb) = layout.lower_bound {
+            println!(
+                "  no layout of the {} candidate spots needs fewer than {} (linear relaxation {lb:.1})",
+                layout.candidates,
+                (lb - 1e-6).ceil()
+            );
+        }
         println!(
             "  the default placement (simulate without --markers) uses {} markers, at least {} in \
              view, and ignores the print and the base's path",

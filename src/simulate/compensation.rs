@@ -76,10 +76,16 @@ impl Compensator {
         }
     }
 
-    /// The correction after one step of `dt` toward `target` (semi-implicit Euler).
-    pub(crate) fn step(&mut self, target: &Vector2<f64>, dt: f64) -> Vector2<f64> {
+    /// The correction after one step of `dt` toward `target`, moving at `rate` (semi-implicit
+    /// Euler). The rate is fed forward, so a target moving steadily is followed without lag.
+    pub(crate) fn step(
+        &mut self,
+        target: &Vector2<f64>,
+        rate: &Vector2<f64>,
+        dt: f64,
+    ) -> Vector2<f64> {
         let w = self.omega;
-        let mut a = (target - self.c) * (w * w) - self.v * (2.0 * w);
+        let mut a = (target - self.c) * (w * w) + (rate - self.v) * (2.0 * w);
         let mut limited = clamp_norm(&mut a, self.max_acc);
         let mut v = self.v + a * dt;
         limited |= clamp_norm(&mut v, self.max_rate);
@@ -250,5 +256,79 @@ impl<'a> ArmCheck<'a> {
             rate = Some(r);
         }
         self.prev = Some((dq, rate, *qd));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Limits far beyond what the tests reach.
+    fn free(bandwidth_hz: f64) -> Compensator {
+        Compensator::new(bandwidth_hz, 1e9, 1e9, 1e9)
+    }
+
+    /// A step of the target: the critically damped closed form c(t) = δ (1 − (1 + ωt) e^{−ωt}),
+    /// which never overshoots.
+    #[test]
+    fn a_step_is_followed_as_the_critically_damped_closed_form() {
+        let dt = 1e-5;
+        let mut law = free(5.0);
+        let w = std::f64::consts::TAU * 5.0;
+        let step = Vector2::new(0.004, -0.002);
+        let mut worst: f64 = 0.0;
+        for k in 1..=100_000 {
+            let c = law.step(&step, &Vector2::zeros(), dt);
+            let t = k as f64 * dt;
+            let expected = step * (1.0 - (1.0 + w * t) * (-w * t).exp());
+            worst = worst.max((c - expected).norm());
+            assert!(c.norm() <= step.norm() * (1.0 + 1e-9), "overshoot at {t} s");
+        }
+        assert!(worst < 1e-6 * step.norm() * 1e3, "largest gap {worst} m");
+    }
+
+    /// A target moving at a constant rate: with the rate fed forward, the correction converges
+    /// onto it (no lag); without it, it lags by the closed form 2 b / ω.
+    #[test]
+    fn a_ramp_is_followed_without_lag_when_its_rate_is_fed_forward() {
+        let (dt, hz) = (1e-4, 5.0);
+        let w = std::f64::consts::TAU * hz;
+        let b = Vector2::new(0.003, 0.001);
+        let (mut fed, mut blind) = (free(hz), free(hz));
+        let (mut c1, mut c2) = (Vector2::zeros(), Vector2::zeros());
+        let n = 20_000;
+        for k in 1..=n {
+            let target = b * (k as f64 * dt);
+            c1 = fed.step(&target, &b, dt);
+            c2 = blind.step(&target, &Vector2::zeros(), dt);
+        }
+        let target = b * (n as f64 * dt);
+        assert!((target - c1).norm() < 1e-7, "fed forward lags {}", (target - c1).norm());
+        let lag = (target - c2).norm();
+        let expected = 2.0 * b.norm() / w;
+        assert!((lag - expected).abs() < 0.01 * expected, "lag {lag} vs 2b/ω {expected}");
+    }
+
+    /// The limits hold: a 10 mm step with 10 mm/s and 0.1 m/s² reaches the bead as a ramp.
+    #[test]
+    fn rate_acceleration_and_offset_limits_hold() {
+        let dt = 0.01;
+        let mut law = Compensator::new(5.0, 0.01, 0.1, 0.008);
+        let mut prev = Vector2::zeros();
+        let mut prev_rate = Vector2::zeros();
+        let mut last = Vector2::zeros();
+        for _ in 0..300 {
+            let c = law.step(&Vector2::new(0.01, 0.0), &Vector2::zeros(), dt);
+            let rate = (c - prev) / dt;
+            assert!(rate.norm() <= 0.01 + 1e-12, "rate {}", rate.norm());
+            assert!((rate - prev_rate).norm() / dt <= 0.1 + 1e-9 || rate.norm() < prev_rate.norm());
+            assert!(c.norm() <= 0.008 + 1e-12);
+            prev = c;
+            prev_rate = rate;
+            last = c;
+        }
+        assert!((last.x - 0.008).abs() < 1e-12, "held at the offset limit: {last}");
+        assert!(law.stats.limited_steps > 0);
+        assert!(law.stats.max_rate <= 0.01 + 1e-12);
     }
 }

@@ -500,4 +500,44 @@ mod tests {
             }
         }
     }
+
+    /// Standing still with one marker under the base every step, each axis is a scalar random
+    /// walk measured directly: the covariance settles at the discrete Riccati equation's closed
+    /// form, P⁻ = (q + √(q² + 4 q r)) / 2 before the update and P = P⁻ r / (P⁻ + r) after, and
+    /// the gain at P⁻ / (P⁻ + r).
+    #[test]
+    fn standing_still_the_covariance_settles_at_the_riccati_closed_form() {
+        let q_pose = [2e-4, 1e-4, 3e-4];
+        let r_diag = [4e-6, 9e-6, 1e-6];
+        let p = FilterParams {
+            alpha: 1.0,
+            q_pose,
+            q_vel: [1e-3; 3],
+            q_scale: 0.0,
+            scale_sigma: 0.0,
+            marker_sigma: None,
+            initial_sigma: [0.05, 0.05, 0.05],
+            slots: 0,
+        };
+        let mut f = Filter::new(Vector3::zeros(), 1, p);
+        let r = Matrix3::from_diagonal(&Vector3::from(r_diag));
+        let (m, z) = (Vector3::zeros(), Vector3::zeros());
+        for _ in 0..2000 {
+            f.predict(&Vector3::zeros(), 0.01);
+            f.update(&z, &r, 0, &m, PoseAt::Shifted(Vector3::zeros()));
+        }
+        for a in 0..3 {
+            let (q, r) = (q_pose[a] * q_pose[a], r_diag[a]);
+            let prior = 0.5 * (q + (q * q + 4.0 * q * r).sqrt());
+            let post = prior * r / (prior + r);
+            let got = f.at(a, a);
+            assert!((got - post).abs() < 1e-9 * post.max(1e-12) * 1e3, "axis {a}: {got} vs {post}");
+        }
+        // One more cycle with the base measured 1 mm off in x: the estimate moves by the gain.
+        f.predict(&Vector3::zeros(), 0.01);
+        let prior = f.at(0, 0);
+        f.update(&Vector3::new(-0.001, 0.0, 0.0), &r, 0, &m, PoseAt::Shifted(Vector3::zeros()));
+        let gain = prior / (prior + r_diag[0]);
+        assert!((f.pose().x - 0.001 * gain).abs() < 1e-12, "{} vs {}", f.pose().x, 0.001 * gain);
+    }
 }

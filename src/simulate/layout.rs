@@ -68,6 +68,9 @@ pub struct LayoutReport {
     pub candidates: usize,
     /// Distinct instants covered.
     pub instants: usize,
+    /// No layout of the candidate spots has fewer markers than this (the linear relaxation of
+    /// the cover; `None` if it could not be solved).
+    pub lower_bound: Option<f64>,
     /// Smallest distance from a marker's square to the printed bead's edge (m).
     pub print_clearance: f64,
     /// Smallest distance from a marker's square to the base footprint along the plan (m).
@@ -366,7 +369,29 @@ fn cover(scene: &Scene, spec: &LayoutSpec, poses: &[(usize, BasePose)]) -> Cover
 
 /// Greedy multicover from the already `chosen` candidates; returns the instants that no
 /// candidate can bring up to `need`, with how many they got.
-fn greedy(cover: &Cover, need: &[u32], chosen: &mut Vec<usize>, min_gap: f64) -> Vec<(usize, u32)> {
+fn greedy(
+    cover: &Cover,
+    need: &[u32],
+    chosen: &mut Vec<usize>,
+    min_gap: f64,
+    rare_first: bool,
+    prior: Option<&[f64]>,
+) -> Vec<(usize, u32)> {
+    // With `rare_first`, an instant few candidates serve weighs more: the greedy takes the
+    // spots that only they can use before those that anyone could. With a `prior` (the linear
+    // relaxation's fractions), a spot's gain is scaled by how much the relaxation uses it.
+    let mut weight = vec![1.0f64; need.len()];
+    if rare_first {
+        let mut count = vec![0usize; need.len()];
+        for serves in &cover.serves {
+            for &i in serves {
+                count[i as usize] += 1;
+            }
+        }
+        for (w, c) in weight.iter_mut().zip(&count) {
+            *w = 1.0 / (*c).max(1) as f64;
+        }
+    }
     let mut have = vec![0u32; need.len()];
     let mut taken = vec![false; cover.spots.len()];
     let take = |c: usize, have: &mut Vec<u32>, taken: &mut Vec<bool>| {
@@ -384,18 +409,22 @@ fn greedy(cover: &Cover, need: &[u32], chosen: &mut Vec<usize>, min_gap: f64) ->
         take(c, &mut have, &mut taken);
     }
     loop {
-        let mut best: Option<(usize, usize, usize)> = None;
+        let mut best: Option<(f64, usize, usize)> = None;
         for (c, serves) in cover.serves.iter().enumerate() {
             if taken[c] || serves.is_empty() {
                 continue;
             }
-            let gain = serves
+            let gain: f64 = serves
                 .iter()
                 .filter(|&&i| have[i as usize] < need[i as usize])
-                .count();
-            let key = (gain, serves.len(), c);
-            if gain > 0 && best.is_none_or(|b| (key.0, key.1) > (b.0, b.1)) {
-                best = Some(key);
+                .map(|&i| weight[i as usize])
+                .sum::<f64>()
+                * prior.map_or(1.0, |p| 0.05 + p[c]);
+            let better = |b: &(f64, usize, usize)| {
+                gain > b.0 || (gain == b.0 && serves.len() > b.1)
+            };
+            if gain > 0.0 && best.as_ref().is_none_or(better) {
+                best = Some((gain, serves.len(), c));
             }
         }
         let Some((_, _, c)) = best else { break };
@@ -421,6 +450,58 @@ fn greedy(cover: &Cover, need: &[u32], chosen: &mut Vec<usize>, min_gap: f64) ->
         .collect()
 }
 
+/// A lower bound on the markers any layout of the candidate spots needs: the linear
+/// relaxation of the multicover (each spot a fraction in [0, 1], every instant served at least
+/// `need` times, overlaps allowed), solved by Clarabel. `None` if the solver fails.
+fn lower_bound(cover: &Cover, need: u32) -> Option<(f64, Vec<f64>)> {
+    use clarabel::algebra::CscMatrix;
+    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+    let used: Vec<usize> = (0..cover.spots.len())
+        .filter(|&c| !cover.serves[c].is_empty())
+        .collect();
+    let n = used.len();
+    let m = cover.serves.iter().flatten().map(|&i| i as usize + 1).max()?;
+    // Rows: −(coverage) ≤ −need (m rows), x ≤ 1 (n rows), −x ≤ 0 (n rows).
+    let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
+    for (col, &c) in used.iter().enumerate() {
+        for &i in &cover.serves[c] {
+            ri.push(i as usize);
+            ci.push(col);
+            v.push(-1.0);
+        }
+        ri.push(m + col);
+        ci.push(col);
+        v.push(1.0);
+        ri.push(m + n + col);
+        ci.push(col);
+        v.push(-1.0);
+    }
+    let a = CscMatrix::new_from_triplets(m + 2 * n, n, ri, ci, v);
+    let p = CscMatrix::zeros((n, n));
+    let q = vec![1.0; n];
+    let mut b = vec![-(need as f64); m];
+    b.extend(std::iter::repeat_n(1.0, n));
+    b.extend(std::iter::repeat_n(0.0, n));
+    let settings = DefaultSettings {
+        verbose: false,
+        ..DefaultSettings::default()
+    };
+    let cones = [NonnegativeConeT(m + 2 * n)];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+    solver.solve();
+    if !matches!(
+        solver.solution.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) {
+        return None;
+    }
+    let mut frac = vec![0.0; cover.spots.len()];
+    for (col, &c) in used.iter().enumerate() {
+        frac[c] = solver.solution.x[col].clamp(0.0, 1.0);
+    }
+    Some((solver.solution.obj_val, frac))
+}
+
 /// Plans the fewest markers that keep `spec.min_visible` in view at every planned pose.
 pub fn plan_markers(
     plan: &[PlannedSample],
@@ -437,7 +518,19 @@ pub fn plan_markers(
     for _ in 0..ROUNDS {
         let cov = cover(&scene, spec, &poses);
         let need = vec![spec.min_visible; poses.len()];
-        let short = greedy(&cov, &need, &mut chosen, min_gap);
+        // Three weightings from the same start; the fewer markers win.
+        let bound = lower_bound(&cov, spec.min_visible);
+        let start = chosen.clone();
+        let short = greedy(&cov, &need, &mut chosen, min_gap, false, None);
+        let priors = [(true, None), (false, bound.as_ref().map(|b| b.1.as_slice()))];
+        for (rare_first, prior) in priors {
+            let mut other = start.clone();
+            if greedy(&cov, &need, &mut other, min_gap, rare_first, prior).is_empty()
+                && other.len() < chosen.len()
+            {
+                chosen = other;
+            }
+        }
         if let Some(&(i, found)) = short.first() {
             let (k, p) = poses[i];
             return Err(LayoutError::Uncoverable {
@@ -467,15 +560,11 @@ pub fn plan_markers(
             .filter(|&k| counts[k] < spec.min_visible)
             .collect();
         if missed.is_empty() {
-            return Ok(report(
-                plan,
-                cfg,
-                spec,
-                markers,
-                &counts,
-                cov.spots.len(),
-                poses.len(),
-            ));
+            let mut r = report(plan, cfg, spec, markers, &counts);
+            r.candidates = cov.spots.len();
+            r.instants = poses.len();
+            r.lower_bound = bound.map(|b| b.0);
+            return Ok(r);
         }
         // Cover the samples the thinning passed over too, and plan again from this layout.
         let spots: Vec<Marker> = chosen.iter().map(|&c| cov.spots[c]).collect();
@@ -514,8 +603,6 @@ fn report(
     spec: &LayoutSpec,
     markers: Vec<Marker>,
     counts: &[u32],
-    candidates: usize,
-    instants: usize,
 ) -> LayoutReport {
     let half_diag = cfg.marker_size * std::f64::consts::FRAC_1_SQRT_2;
     let boxes = base_boxes(cfg, spec);
@@ -538,8 +625,9 @@ fn report(
         mean_visible: counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64,
         markers,
         min_visible: spec.min_visible,
-        candidates,
-        instants,
+        candidates: 0,
+        instants: 0,
+        lower_bound: None,
         print_clearance: print,
         base_clearance: base,
     }

@@ -333,7 +333,8 @@ impl<'a> Run<'a> {
         let estimate = BasePose::from_vector(&self.filter.pose());
         let held = planned.inverse_transform_point(&np2);
         let target = estimate.inverse_transform_point(&np2) - held;
-        let correction = self.compensator.step(&target, self.dt);
+        let rate = self.target_rate(k, &estimate, &planned);
+        let correction = self.compensator.step(&target, &rate, self.dt);
         if let (Some(check), Some(arm)) = (self.arm.as_mut(), rf.arm.as_ref()) {
             let (q, qd) = arm[k];
             check.step(rf.t[k], &q, &qd, &correction, self.dt);
@@ -363,6 +364,28 @@ impl<'a> Run<'a> {
             correction: correction.into(),
         });
         raw
+    }
+
+    /// How fast the target moves, from the estimated motion (the filter's velocity, which
+    /// marker updates barely move) and the plan's: d/dt [R(θ)ᵀ (n − p)] = −θ̇ J R(θ)ᵀ (n − p)
+    /// + R(θ)ᵀ (ṅ − ṗ), J the quarter turn, for the estimated and the planned base.
+    fn target_rate(&self, k: usize, estimate: &BasePose, planned: &BasePose) -> Vector2<f64> {
+        let rf = self.rf;
+        let last = rf.t.len() - 1;
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(last));
+        let n_dot = if b > a {
+            (rf.nozzle[b].xy() - rf.nozzle[a].xy()) / ((b - a) as f64 * self.dt)
+        } else {
+            Vector2::zeros()
+        };
+        let n = rf.nozzle[k].xy();
+        let d = |pose: &BasePose, v_world: Vector2<f64>, omega: f64| {
+            let f = pose.inverse_transform_point(&n);
+            Vector2::new(f.y, -f.x) * omega + pose.unrotate(&(n_dot - v_world))
+        };
+        let v = self.filter.velocity();
+        let v_est = estimate.rotate(&v.xy());
+        d(estimate, v_est, v.z) - d(planned, rf.vel[k].xy(), rf.vel[k].z)
     }
 
     /// The base takes the body-frame command `cmd`, loses some to slip, follows through its
