@@ -16,7 +16,6 @@
 //! command-line edge, which the `pwm-plan` binary only calls.
 #![warn(missing_docs)]
 
-pub mod batch;
 pub mod check;
 pub mod cli;
 pub mod diagnose;
@@ -29,6 +28,7 @@ pub mod plan;
 pub mod plot;
 pub mod progress;
 pub mod robot;
+pub mod run;
 pub mod simulate;
 pub mod types;
 pub mod verify;

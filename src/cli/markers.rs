@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::Failure;
-use super::plan::load_robot;
-use crate::error::exit_code;
+use super::args::{load_robot, specimen_name};
+use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::io::{AtomicFile, same_file};
 use crate::simulate::{self, LayoutSpec, PlannedSample};
@@ -38,13 +38,13 @@ pub struct RawArgs {
 pub fn run(args: RawArgs) -> Result<(), Failure> {
     if args.min_visible == 0 {
         return Err(Failure {
-            code: exit_code::USAGE,
+            code: exit::USAGE,
             message: "--min-visible must be at least 1".into(),
         });
     }
     let robot = load_robot(args.robot.as_deref())?;
     let traj =
-        read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit_code::TRAJECTORY, &e))?;
+        read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
     let output = args.output.clone().unwrap_or_else(|| {
         let stem = args
             .trajectory
@@ -59,7 +59,7 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
     });
     if same_file(&output, &args.trajectory) {
         return Err(Failure {
-            code: exit_code::OUTPUT,
+            code: exit::OUTPUT,
             message: format!(
                 "{}: the output would overwrite the trajectory",
                 output.display()
@@ -74,13 +74,13 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
         bead_width: robot.process.bead_width,
     };
     let layout = simulate::plan_markers(&plan, cfg, &spec).map_err(|e| Failure {
-        code: exit_code::INFEASIBLE,
+        code: exit::INFEASIBLE,
         message: format!("{}: {e}", args.trajectory.display()),
     })?;
     let default = simulate::auto_markers(&plan, cfg);
     let default_visible = simulate::nominal_visibility(&plan, &default, cfg, 0.0);
     let default_fewest = default_visible.iter().copied().min().unwrap_or(0);
-    let name = super::plan::specimen_name(&args.trajectory);
+    let name = specimen_name(&args.trajectory);
     let comment = [
         format!(
             "pwm-plan markers {name}: {} markers, at least {} wholly in view at every planned pose",
@@ -95,8 +95,8 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
     ];
     let mut bytes = Vec::new();
     simulate::write_markers(&layout.markers, &comment, &mut bytes)
-        .map_err(|e| Failure::new(exit_code::INTERNAL, &e))?;
-    AtomicFile::write_all(&output, &bytes).map_err(|e| Failure::new(exit_code::OUTPUT, &e))?;
+        .map_err(|e| Failure::new(exit::INTERNAL, &e))?;
+    AtomicFile::write_all(&output, &bytes).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
     if !args.quiet {
         println!(
             "planned {} markers for {name}: at least {} in view at every instant (mean {:.2}), \

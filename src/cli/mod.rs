@@ -2,19 +2,20 @@
 //! into a job and runs it, and every error is printed once, here, with its chain of causes and
 //! a documented exit code. One file per command.
 
+pub mod args;
 pub mod batch;
 pub mod check;
+pub mod exit;
 pub mod markers;
 pub mod plan;
 pub mod plot;
 pub mod simulate;
+mod summary;
 pub mod verify;
 
 use std::fmt::Write as _;
 
 use clap::{Parser, Subcommand};
-
-use crate::error::exit_code;
 
 /// The whole command line.
 #[derive(Debug, Parser)]
@@ -85,7 +86,7 @@ impl Failure {
 
 impl From<crate::Error> for Failure {
     fn from(e: crate::Error) -> Failure {
-        Failure::new(e.exit_code(), &e)
+        Failure::new(exit::code_of(&e), &e)
     }
 }
 
@@ -96,9 +97,9 @@ pub fn main() -> u8 {
         Err(e) => {
             let _ = e.print();
             return if e.use_stderr() {
-                exit_code::USAGE
+                exit::USAGE
             } else {
-                exit_code::SUCCESS
+                exit::SUCCESS
             };
         }
     };
@@ -113,7 +114,7 @@ pub fn main() -> u8 {
         Some(Command::Batch(args)) => batch::run(args),
     };
     match result {
-        Ok(()) => exit_code::SUCCESS,
+        Ok(()) => exit::SUCCESS,
         Err(f) => {
             eprintln!("pwm-plan: error: {}", f.message);
             f.code

@@ -1,7 +1,9 @@
 //! Plane geometry shared by the stages, and the one boundary between math crates.
 
+pub mod angle;
 pub mod convert;
 pub mod polyline;
+pub mod profile;
 pub(crate) mod trig;
 
 pub use polyline::Polyline;

@@ -22,7 +22,7 @@ mod sim_sides;
 mod simulation;
 mod top_view;
 
-pub use record::{BUCKETS, Channel, CollisionNote, PathPoint, Recorder, Recording, Tee};
+pub use record::{BUCKETS, Channel, CollisionNote, PathPoint, Recorder, Recording};
 pub use simulation::{SIM_FIGURES, write_simulation_plots};
 
 use std::path::{Path, PathBuf};

@@ -202,7 +202,7 @@ impl<'a> ArmCheck<'a> {
             self.violate(t, 0, "no solution in the IK class", 0.0);
             return None;
         };
-        let dq = (q1 - q0).map(crate::kinematics::wrap_pi);
+        let dq = (q1 - q0).map(crate::geometry::angle::wrap_angle);
         let jump = dq.amax();
         self.metrics.max_joint_correction = self.metrics.max_joint_correction.max(jump);
         if jump > BRANCH_JUMP {

@@ -30,7 +30,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::wrap_pi;
+use crate::geometry::angle::wrap_angle;
 
 /// Index of the pose, velocity and delivered-fraction slices.
 const POSE: usize = 0;
@@ -316,7 +316,7 @@ impl Filter {
         let (dx, dy) = (m.x + b.x - px, m.y + b.y - py);
         let h = Vector3::new(c * dx + s * dy, -s * dx + c * dy, m.z + b.z - th);
         let mut y = z - h;
-        y.z = wrap_pi(y.z);
+        y.z = wrap_angle(y.z);
         // H's non-zero columns: (state index, 3 rows).
         let mut cols: [(usize, [f64; 3]); 6] = [
             (pi, [-c, s, 0.0]),

@@ -5,7 +5,7 @@ use serde::Serialize;
 use super::compensation::{ArmMetrics, LawStats};
 use super::metrics::{self, ErrorStats, NozzleMetrics, Precision};
 use super::{SimConfig, SimSample};
-use crate::kinematics::wrap_pi;
+use crate::geometry::angle::wrap_angle;
 
 /// Estimator, tracking or odometry errors against the true pose.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -137,7 +137,7 @@ fn pose_errors(
 ) -> PoseErrors {
     let d = |s: &SimSample| {
         let (a, b) = (f(s), g(s));
-        ((a[0] - b[0]).hypot(a[1] - b[1]), wrap_pi(a[2] - b[2]))
+        ((a[0] - b[0]).hypot(a[1] - b[1]), wrap_angle(a[2] - b[2]))
     };
     PoseErrors {
         position: ErrorStats::of(samples.iter().map(|s| d(s).0)),

@@ -181,7 +181,7 @@ fn instants(plan: &[PlannedSample]) -> Vec<(usize, BasePose)> {
             continue;
         }
         last = Some(p);
-        let th = crate::kinematics::wrap_pi(p.theta);
+        let th = crate::geometry::angle::wrap_angle(p.theta);
         let key = (
             (p.x / MERGE.0).round() as i64,
             (p.y / MERGE.0).round() as i64,

@@ -135,7 +135,7 @@ pub fn straight_runs(planned: &[[f64; 2]], min_len: f64) -> Vec<(usize, usize)> 
                 planned[e + 1][1] - planned[e][1],
             ];
             if d[0].hypot(d[1]) < 1e-9
-                || crate::kinematics::wrap_pi(d[1].atan2(d[0]) - phi).abs() > ANGLE_TOL
+                || crate::geometry::angle::wrap_angle(d[1].atan2(d[0]) - phi).abs() > ANGLE_TOL
             {
                 break;
             }

@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 
 use super::{PlannedSample, SimConfig, SimError};
-use crate::kinematics::{Joints, wrap_pi};
+use crate::geometry::angle::wrap_angle;
+use crate::kinematics::Joints;
 
 /// Upper bound on control steps (about 5.8 days at 100 Hz), so a bad plan cannot exhaust memory.
 const MAX_STEPS: usize = 50_000_000;
@@ -73,7 +74,7 @@ pub(super) fn build_reference(
     let mut prev = src[0].2.base[2];
     let mut acc = prev;
     for (_, _, s) in &src {
-        acc += wrap_pi(s.base[2] - prev);
+        acc += wrap_angle(s.base[2] - prev);
         prev = s.base[2];
         theta.push(acc);
     }

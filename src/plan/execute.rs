@@ -1,0 +1,389 @@
+//! Running one candidate: the move from park, every sample of the timeline through IK and
+//! the checks into the sink, the move back to park.
+//!
+//! Samples are produced, checked and handed to the sink one at a time, with a window of three
+//! so velocities are central differences. Memory is bounded by the contour, never by the length
+//! of the print.
+
+use nalgebra::{Point3, Vector3};
+
+use super::{LayerTiming, PlanError};
+use crate::check::collision::CollisionChecker;
+use crate::check::{
+    Checker, Clearance2d, Dynamics, Limits, SampleContext, Thresholds, joint_velocity,
+};
+use crate::kinematics::{BasePose, Joints, base_transform};
+use crate::pipeline::diff_ik::{DiffIk, IkParams};
+use crate::pipeline::joint_move::JointMove;
+use crate::pipeline::timeline::{Setpoint, Timeline, TravelLimits, base_velocity};
+use crate::robot::Robot;
+use crate::types::{Clearances, Location, Margins, Measured, Sample, SampleSink, Violation};
+
+/// What travel moves keep within: the nozzle at the print speed, the base within half of its
+/// limits (as the joint moves to and from park).
+pub(super) fn travel_limits(robot: &Robot, speed: f64) -> TravelLimits {
+    let v = &robot.base.max_velocity;
+    let a = &robot.base.max_acceleration;
+    TravelLimits {
+        speed,
+        base_velocity: (v.x.min(v.y), v.z),
+        base_acceleration: (a.x.min(a.y), a.z),
+    }
+}
+
+/// What running a timeline through IK and the checks produced.
+pub(super) struct Run {
+    pub(super) start_joints: Joints,
+    pub(super) extrusion_off_time: f64,
+    pub(super) layers: Vec<LayerTiming>,
+    pub(super) margins: Margins,
+    pub(super) samples: usize,
+    pub(super) duration: f64,
+    pub(super) clearances: Clearances,
+}
+
+/// One sample before velocities are known.
+#[derive(Clone, Copy, Debug)]
+struct Raw {
+    t: f64,
+    layer: u32,
+    contour: u32,
+    along: f64,
+    extruding: bool,
+    base: BasePose,
+    nozzle: Point3<f64>,
+    q: Joints,
+    /// The IK's position and axis errors and its manipulability; joint moves have no
+    /// Cartesian target (zero errors, infinite manipulability). Three numbers, not the
+    /// whole `IkSample`: three samples are moved along at each step.
+    ik: (f64, f64, f64),
+}
+
+/// Runs the whole plan: the move from park to the start, every sample of `timeline` through
+/// IK, the move back to park; each sample through the checks and into `sink`.
+///
+/// A `dry` run only asks whether the plan passes: its collision minima are not kept exact,
+/// which spares most exact queries (the violations found are the same).
+pub(super) fn execute(
+    timeline: &Timeline,
+    clearance: &Clearance2d,
+    layer_height: f64,
+    robot: &Robot,
+    sink: &mut dyn SampleSink,
+    dry: bool,
+) -> Result<Run, PlanError> {
+    let mut checker = Checker::new(
+        &robot.arm,
+        &robot.joint_names,
+        robot.ik_class,
+        Limits {
+            base_velocity: robot.base.max_velocity,
+            base_acceleration: robot.base.max_acceleration,
+            arm_acceleration: robot.motion.max_acceleration,
+        },
+        Thresholds {
+            max_tracking_error: robot.planning.max_tracking_error,
+            max_axis_error: robot.planning.max_orientation_error,
+            min_base_clearance: robot.planning.base_clearance,
+        },
+        clearance,
+    );
+    let mut collisions = CollisionChecker::new(
+        &robot.collision,
+        &robot.arm,
+        robot.base.link_height,
+        robot.process.bead_width,
+        layer_height,
+    );
+    if dry {
+        collisions = collisions.violations_only();
+    }
+    let mut producer = Producer::new(timeline, robot)?;
+    let (dt, rate) = (timeline.dt(), timeline.rate());
+    let mut layers: Vec<LayerTiming> = Vec::new();
+    let mut prev = producer.next(0).expect("a plan has a first sample");
+    let mut cur = prev;
+    let mut next = producer.next(1);
+    let mut prev_acc = Joints::zeros();
+    let mut i = 0usize;
+    let t_in = producer.n_in as f64 / rate;
+    // A violation says what the plan was doing then (the collision checker may report one a
+    // few samples back).
+    let located = |mut v: Box<Violation>| {
+        v.at.during = timeline.describe(v.at.t - t_in);
+        PlanError::Violation(v)
+    };
+    let mut flow = Flow::default();
+    loop {
+        let nxt = next.unwrap_or(cur);
+        let sample = assemble(&prev, &cur, &nxt);
+        let dynamics = dynamics(&prev, &cur, &nxt, &mut prev_acc, i == 0, dt);
+        let (position_error, axis_error, manipulability) = cur.ik;
+        let context = SampleContext {
+            index: i,
+            along: cur.along,
+            position_error,
+            axis_error,
+            manipulability,
+            dynamics,
+        };
+        checker
+            .check(&sample, &context)
+            .and_then(|()| collisions.check(&sample, i, cur.along))
+            .map_err(located)?;
+        flow.add(&sample);
+        let measured = Measured {
+            clearances: collisions.sample_clearances(),
+        };
+        sink.push_measured(&sample, &measured)?;
+        match layers.last_mut() {
+            Some(l) if l.layer == sample.layer => l.end = sample.t,
+            _ => layers.push(LayerTiming {
+                layer: sample.layer,
+                start: sample.t,
+                end: sample.t,
+                z: timeline.nozzle_path().layer_z(sample.layer),
+            }),
+        }
+        if next.is_none() {
+            break;
+        }
+        i += 1;
+        prev = cur;
+        cur = nxt;
+        next = producer.next(i + 1);
+    }
+    collisions.finish().map_err(located)?;
+    Ok(Run {
+        start_joints: producer.start_joints,
+        extrusion_off_time: flow.off_time(dt),
+        layers,
+        margins: checker.into_margins(),
+        samples: i + 1,
+        duration: i as f64 / rate,
+        clearances: collisions.into_clearances(),
+    })
+}
+
+/// The accelerations at `cur` by second differences, and the joints' jerk from the previous
+/// sample's accelerations (`prev_acc`, updated; zero at the first sample).
+#[inline]
+fn dynamics(
+    prev: &Raw,
+    cur: &Raw,
+    next: &Raw,
+    prev_acc: &mut Joints,
+    first: bool,
+    dt: f64,
+) -> Dynamics {
+    let arm_acc = (next.q - 2.0 * cur.q + prev.q) / (dt * dt);
+    let base_acc = Vector3::new(
+        next.base.x - 2.0 * cur.base.x + prev.base.x,
+        next.base.y - 2.0 * cur.base.y + prev.base.y,
+        next.base.theta - 2.0 * cur.base.theta + prev.base.theta,
+    ) / (dt * dt);
+    let arm_jerk = if first {
+        Joints::zeros()
+    } else {
+        (arm_acc - *prev_acc) / dt
+    };
+    *prev_acc = arm_acc;
+    Dynamics {
+        arm_acceleration: arm_acc,
+        arm_jerk,
+        base_acceleration: base_acc,
+    }
+}
+
+/// When material flows: the first and last extruding samples and how many extrude.
+#[derive(Default)]
+struct Flow {
+    first: Option<f64>,
+    last: f64,
+    flowing: usize,
+}
+
+impl Flow {
+    fn add(&mut self, sample: &Sample) {
+        if sample.extruding {
+            self.first.get_or_insert(sample.t);
+            self.last = sample.t;
+            self.flowing += 1;
+        }
+    }
+
+    /// Time with the flow off between the first and the last extruding sample, s.
+    fn off_time(&self, dt: f64) -> f64 {
+        self.first.map_or(0.0, |first| {
+            (self.last - first + dt - self.flowing as f64 * dt).max(0.0)
+        })
+    }
+}
+
+/// The samples of a plan in order, before velocities: the move from park to the start, the
+/// timeline through IK, the move back to park.
+struct Producer<'a> {
+    timeline: &'a Timeline,
+    robot: &'a Robot,
+    ik: DiffIk<'a>,
+    /// The joints IK starts from.
+    start_joints: Joints,
+    to_start: JointMove,
+    /// Samples of the move from park.
+    n_in: usize,
+    /// Samples of the timeline.
+    n_print: usize,
+    first: Setpoint,
+    last: Setpoint,
+    /// The move back to park starts from wherever IK ends: it is built when the print is
+    /// done, with its number of samples.
+    to_park: Option<(JointMove, usize)>,
+    last_nozzle: Point3<f64>,
+}
+
+impl<'a> Producer<'a> {
+    fn new(timeline: &'a Timeline, robot: &'a Robot) -> Result<Producer<'a>, PlanError> {
+        let params = IkParams {
+            damping: robot.planning.ik_damping,
+            centring_rate: robot.planning.ik_centring_rate,
+            dt: timeline.dt(),
+        };
+        let first = timeline.setpoint(0);
+        let target = to_base(robot, &first);
+        let ik = DiffIk::start(&robot.arm, robot.ik_class, &target, params).map_err(|source| {
+            PlanError::Start {
+                source,
+                at: Box::new(Location {
+                    t: 0.0,
+                    sample: 0,
+                    layer: 0,
+                    along: first.s,
+                    x: first.nozzle.x,
+                    y: first.nozzle.y,
+                    joint: None,
+                    during: None,
+                }),
+            }
+        })?;
+        let start_joints = *ik.joints();
+        let to_start = joint_move(robot, robot.motion.park, start_joints);
+        let n_print = timeline.len();
+        Ok(Producer {
+            timeline,
+            robot,
+            ik,
+            start_joints,
+            n_in: (to_start.duration() * timeline.rate()).ceil() as usize,
+            to_start,
+            n_print,
+            first,
+            last: timeline.setpoint(n_print - 1),
+            to_park: None,
+            last_nozzle: first.nozzle,
+        })
+    }
+
+    /// Sample `i`, or `None` past the end.
+    #[inline]
+    fn next(&mut self, i: usize) -> Option<Raw> {
+        let rate = self.timeline.rate();
+        if i < self.n_in {
+            let q = self.to_start.at(i as f64 / rate);
+            return Some(self.joint_sample(i, q, &self.first));
+        }
+        let j = i - self.n_in;
+        if j < self.n_print {
+            let sp = self.timeline.setpoint(j);
+            let target = to_base(self.robot, &sp);
+            let step = if j == 0 {
+                self.ik.evaluate(&target)
+            } else {
+                let effort = (sp.nozzle - self.last_nozzle).norm()
+                    / (self.timeline.speed() * self.timeline.dt());
+                self.ik.step(&target, effort)
+            };
+            self.last_nozzle = sp.nozzle;
+            return Some(Raw {
+                t: i as f64 / rate,
+                layer: sp.layer,
+                contour: sp.contour,
+                along: sp.s,
+                extruding: sp.extruding,
+                base: sp.base,
+                nozzle: sp.nozzle,
+                q: step.q,
+                ik: (step.position_error, step.axis_error, step.manipulability),
+            });
+        }
+        let (back, n_out) = *self.to_park.get_or_insert_with(|| {
+            let back = joint_move(self.robot, *self.ik.joints(), self.robot.motion.park);
+            (back, (back.duration() * rate).ceil() as usize)
+        });
+        let k = j - self.n_print + 1;
+        (k <= n_out).then(|| self.joint_sample(i, back.at(k as f64 / rate), &self.last))
+    }
+
+    /// Sample `i` of a joint move at joints `q`, the base held at `sp`'s pose.
+    fn joint_sample(&self, i: usize, q: Joints, sp: &Setpoint) -> Raw {
+        let tip = base_tf(self.robot, &sp.base) * self.robot.arm.tip_pose(&q);
+        Raw {
+            t: i as f64 / self.timeline.rate(),
+            layer: sp.layer,
+            contour: sp.contour,
+            along: sp.s,
+            extruding: false,
+            base: sp.base,
+            nozzle: Point3::from(tip.translation.vector),
+            q,
+            ik: (0.0, 0.0, f64::INFINITY),
+        }
+    }
+}
+
+/// The base link's pose in the world.
+#[inline]
+fn base_tf(robot: &Robot, b: &BasePose) -> nalgebra::Isometry3<f64> {
+    base_transform(b, robot.base.link_height)
+}
+
+/// A setpoint's nozzle target in the base frame.
+#[inline]
+fn to_base(robot: &Robot, sp: &Setpoint) -> Point3<f64> {
+    base_tf(robot, &sp.base).inverse_transform_point(&sp.nozzle)
+}
+
+/// The rest-to-rest move between two configurations, within the robot's limits.
+fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
+    let motion = &robot.motion;
+    JointMove::new(
+        from,
+        to,
+        robot.arm.max_velocity(),
+        &motion.max_acceleration,
+        &motion.max_jerk,
+    )
+}
+
+/// The sample at the middle of a window, with central-difference velocities.
+fn assemble(prev: &Raw, cur: &Raw, next: &Raw) -> Sample {
+    let span = next.t - prev.t;
+    let (base_vel, arm_vel) = if span > 0.0 {
+        (
+            base_velocity(&prev.base, &next.base, span),
+            joint_velocity(&prev.q, &next.q, span),
+        )
+    } else {
+        (Vector3::zeros(), Joints::zeros())
+    };
+    Sample {
+        t: cur.t,
+        layer: cur.layer,
+        contour: cur.contour,
+        extruding: cur.extruding,
+        base: cur.base,
+        arm: cur.q,
+        base_vel,
+        arm_vel,
+        nozzle: cur.nozzle,
+    }
+}
