@@ -43,8 +43,7 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
         });
     }
     let robot = load_robot(args.robot.as_deref())?;
-    let traj =
-        read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
+    let traj = read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
     let output = args.output.clone().unwrap_or_else(|| {
         let stem = args
             .trajectory

@@ -33,7 +33,7 @@ pub struct SimulateArgs {
     /// spread (`seeds`), and the CSV, the rest of the JSON and the plots are those of the seed
     /// whose deposition RMS is the median.
     #[arg(long, value_name = "A..B", value_parser = parse_seeds)]
-    pub seeds: Option<Vec<u64>>,
+    pub seeds: Option<Seeds>,
     /// Repeat the first layer this many times, like the paper's 15-lap air print.
     #[arg(long, value_name = "N")]
     pub laps: Option<u32>,
@@ -124,7 +124,7 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         max_acceleration: robot.motion.max_acceleration,
     };
     let outcome = match &args.seeds {
-        Some(seeds) => run_seeds(&plan, &markers, &cfg, arm, seeds, args.quiet),
+        Some(seeds) => run_seeds(&plan, &markers, &cfg, arm, &seeds.0, args.quiet),
         None => run_one(&plan, &markers, &cfg, arm, args.quiet),
     }
     .map_err(sim_error)?;
@@ -279,8 +279,12 @@ fn plan_steps(plan: &[PlannedSample], cfg: &simulate::SimConfig) -> u64 {
     (span / cfg.dt()).max(0.0) as u64 + 1
 }
 
+/// The seeds of `--seeds`, in the order given (one value to clap, not a list of values).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Seeds(pub Vec<u64>);
+
 /// `A..B` (inclusive) or `A,B,C`.
-fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
+fn parse_seeds(text: &str) -> Result<Seeds, String> {
     let bad = || format!("`{text}` is not a seed range `A..B` nor a list `A,B,C`");
     let seeds: Vec<u64> = if let Some((a, b)) = text.split_once("..") {
         let (a, b): (u64, u64) = (
@@ -304,7 +308,7 @@ fn parse_seeds(text: &str) -> Result<Vec<u64>, String> {
     if sorted.len() != seeds.len() {
         return Err(format!("`{text}`: a seed appears twice"));
     }
-    Ok(seeds)
+    Ok(Seeds(seeds))
 }
 
 /// The seeds' summary for the terminal.

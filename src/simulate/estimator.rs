@@ -531,13 +531,27 @@ mod tests {
             let prior = 0.5 * (q + (q * q + 4.0 * q * r).sqrt());
             let post = prior * r / (prior + r);
             let got = f.at(a, a);
-            assert!((got - post).abs() < 1e-9 * post.max(1e-12) * 1e3, "axis {a}: {got} vs {post}");
+            assert!(
+                (got - post).abs() < 1e-9 * post.max(1e-12) * 1e3,
+                "axis {a}: {got} vs {post}"
+            );
         }
         // One more cycle with the base measured 1 mm off in x: the estimate moves by the gain.
         f.predict(&Vector3::zeros(), 0.01);
         let prior = f.at(0, 0);
-        f.update(&Vector3::new(-0.001, 0.0, 0.0), &r, 0, &m, PoseAt::Shifted(Vector3::zeros()));
+        f.update(
+            &Vector3::new(-0.001, 0.0, 0.0),
+            &r,
+            0,
+            &m,
+            PoseAt::Shifted(Vector3::zeros()),
+        );
         let gain = prior / (prior + r_diag[0]);
-        assert!((f.pose().x - 0.001 * gain).abs() < 1e-12, "{} vs {}", f.pose().x, 0.001 * gain);
+        assert!(
+            (f.pose().x - 0.001 * gain).abs() < 1e-12,
+            "{} vs {}",
+            f.pose().x,
+            0.001 * gain
+        );
     }
 }

@@ -420,9 +420,8 @@ fn greedy(
                 .map(|&i| weight[i as usize])
                 .sum::<f64>()
                 * prior.map_or(1.0, |p| 0.05 + p[c]);
-            let better = |b: &(f64, usize, usize)| {
-                gain > b.0 || (gain == b.0 && serves.len() > b.1)
-            };
+            let better =
+                |b: &(f64, usize, usize)| gain > b.0 || (gain == b.0 && serves.len() > b.1);
             if gain > 0.0 && best.as_ref().is_none_or(better) {
                 best = Some((gain, serves.len(), c));
             }
@@ -455,12 +454,19 @@ fn greedy(
 /// `need` times, overlaps allowed), solved by Clarabel. `None` if the solver fails.
 fn lower_bound(cover: &Cover, need: u32) -> Option<(f64, Vec<f64>)> {
     use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+    use clarabel::solver::{
+        DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    };
     let used: Vec<usize> = (0..cover.spots.len())
         .filter(|&c| !cover.serves[c].is_empty())
         .collect();
     let n = used.len();
-    let m = cover.serves.iter().flatten().map(|&i| i as usize + 1).max()?;
+    let m = cover
+        .serves
+        .iter()
+        .flatten()
+        .map(|&i| i as usize + 1)
+        .max()?;
     // Rows: −(coverage) ≤ −need (m rows), x ≤ 1 (n rows), −x ≤ 0 (n rows).
     let (mut ri, mut ci, mut v) = (Vec::new(), Vec::new(), Vec::new());
     for (col, &c) in used.iter().enumerate() {
@@ -522,7 +528,10 @@ pub fn plan_markers(
         let bound = lower_bound(&cov, spec.min_visible);
         let start = chosen.clone();
         let short = greedy(&cov, &need, &mut chosen, min_gap, false, None);
-        let priors = [(true, None), (false, bound.as_ref().map(|b| b.1.as_slice()))];
+        let priors = [
+            (true, None),
+            (false, bound.as_ref().map(|b| b.1.as_slice())),
+        ];
         for (rare_first, prior) in priors {
             let mut other = start.clone();
             if greedy(&cov, &need, &mut other, min_gap, rare_first, prior).is_empty()
