@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use pwm_plan::io::specimen::read_svg_file;
-use pwm_plan::plan::{PlanOptions, plan};
+use pwm_plan::plan::plan;
 use pwm_plan::robot::Robot;
 use pwm_plan::simulate::sources::{SOURCES, all_off, only, without};
 use pwm_plan::simulate::synthetic::RectanglePlan;
@@ -19,7 +19,7 @@ use pwm_plan::simulate::{
     ArmModel, LayoutSpec, Marker, Metrics, PlannedSample, SimConfig, auto_markers, plan_markers,
     simulate, simulate_seeds, simulate_with,
 };
-use pwm_plan::types::{Sample, Specimen};
+use pwm_plan::types::{PlanOptions, Sample, Specimen};
 
 fn paper_plan(robot: &Robot) -> Vec<PlannedSample> {
     let drawing = Specimen::from(

@@ -203,6 +203,8 @@ impl Filter {
     }
 
     /// P ← F P Fᵀ + Q with F the identity outside the moving block.
+    // The indices address P's rows and columns and F's entries together: ranges read best.
+    #[allow(clippy::needless_range_loop)]
     fn propagate_covariance(&mut self, f: &[[f64; DYN]; DYN]) {
         let n = self.n;
         // Rows of the moving block: P[d, :] ← F P[d', :] (every column).

@@ -150,11 +150,14 @@ pub fn straight_runs(planned: &[[f64; 2]], min_len: f64) -> Vec<(usize, usize)> 
     runs
 }
 
+/// Sample index ranges `(first, last)`, inclusive.
+pub type Runs = Vec<(usize, usize)>;
+
 /// The straight runs of `planned` grouped by line: runs on the same line (within 1 mm, same
 /// axis) are one group, which is what "all the data points of this segment across the laps"
 /// means. Each group is its unit direction (x ≥ 0) and its runs, in order of first appearance.
-pub fn straight_groups(planned: &[[f64; 2]], min_len: f64) -> Vec<([f64; 2], Vec<(usize, usize)>)> {
-    let mut groups: Vec<([f64; 2], f64, Vec<(usize, usize)>)> = Vec::new();
+pub fn straight_groups(planned: &[[f64; 2]], min_len: f64) -> Vec<([f64; 2], Runs)> {
+    let mut groups: Vec<([f64; 2], f64, Runs)> = Vec::new();
     for (s, e) in straight_runs(planned, min_len) {
         let (p, q) = (planned[s], planned[e]);
         let len = (q[0] - p[0]).hypot(q[1] - p[1]);
