@@ -14,6 +14,7 @@ mod localisation;
 mod meshes;
 mod plan;
 mod plot;
+mod reliability;
 mod robot;
 mod simulate;
 mod simulate_cli;
