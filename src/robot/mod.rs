@@ -27,7 +27,7 @@ pub use config::{
     ProcessDefaults,
 };
 pub use error::RobotError;
-pub use simulation::{InvalidSetting, SimConfig};
+pub use simulation::{DelayCompensation, InvalidSetting, KeepOut, SimConfig};
 pub use urdf_chain::{ROOT_LINK, TIP_LINK};
 pub use urdf_xml::MAX_URDF_DEPTH;
 
