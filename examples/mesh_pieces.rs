@@ -27,7 +27,7 @@ fn main() {
 
 /// The tolerances tried, m: the stated one, then coarser ones for a mesh that cannot be split
 /// within it (the pieces file records the one used, and the tests hold each file to it).
-const FALLBACK: [f64; 3] = [pieces::TOLERANCE, 0.003, 0.005];
+const FALLBACK: [f64; 2] = [pieces::TOLERANCE, 0.003];
 
 fn run(folder: &Path, force: bool) -> Result<(), String> {
     let mut meshes: Vec<PathBuf> = std::fs::read_dir(folder)

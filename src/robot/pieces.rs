@@ -16,29 +16,38 @@
 //! A cell whose piece is not certified within the tolerance is split in two. A positive
 //! distance measured on the pieces is then at least the mesh's less the tolerance.
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh, TriMeshFlags};
 
-/// Points this far outside the surface by parry's pseudo-normal test are checked by the
-/// winding number, m (nearer, either answer is within the tolerance).
-const WINDING_CHECK: f64 = 2e-4;
+use super::mesh::Triangles;
+
 /// The tolerance the shipped pieces are generated for, m.
 pub const TOLERANCE: f64 = 0.002;
 /// Deepest split of one mesh.
-const MAX_DEPTH: u32 = 14;
+const MAX_DEPTH: u32 = 20;
 /// The certified bound of [`deviation`] subdivides down to edges this fraction of the tolerance.
-const FINEST: f64 = 1.0 / 16.0;
-/// Edge of the coarse sampling that decides the splits, m: certifying every cell would cost far
-/// more than certifying the pieces kept.
+const FINEST: f64 = 1.0 / 8.0;
+/// Edge of the coarse sampling that decides the splits, and rejects merges early, m:
+/// certifying every cell would cost far more than certifying the pieces kept.
 const ESTIMATE_EDGE: f64 = 0.004;
 /// A part whose sampled deviation is above this fraction of the tolerance is split without
 /// being certified.
 const ESTIMATE_SHARE: f64 = 0.75;
+/// Pieces whose boxes are this near are tried for a merge, m.
+const MERGE_GAP: f64 = 0.002;
 
 /// A closed, consistently oriented triangle mesh, for distances to its solid.
+///
+/// The solid is the union of the solids of the surface's connected components (CAD exports
+/// are often closed parts that overlap), so each component is asked on its own: parry's
+/// pseudo-normal test is exact for one closed, oriented surface, not for overlapping ones.
 pub struct Solid {
-    mesh: TriMesh,
+    parts: Vec<(TriMesh, Aabb)>,
 }
 
 impl Solid {
@@ -61,56 +70,154 @@ impl Solid {
                 "not a closed surface (an edge bounds {n} triangles)"
             ));
         }
-        let v: Vec<Vector> = vertices.iter().map(|p| Vector::from(*p)).collect();
         let flags = TriMeshFlags::MERGE_DUPLICATE_VERTICES
             | TriMeshFlags::HALF_EDGE_TOPOLOGY
             | TriMeshFlags::ORIENTED;
-        TriMesh::with_flags(v, triangles.to_vec(), flags)
-            .map(|mesh| Solid { mesh })
-            .map_err(|e| format!("not a closed, oriented surface ({e:?})"))
+        let mut parts = Vec::new();
+        for comp in components(vertices, triangles) {
+            // The component's own vertices, renumbered.
+            let mut index = std::collections::HashMap::new();
+            let mut v: Vec<Vector> = Vec::new();
+            let mut t: Vec<[u32; 3]> = comp
+                .iter()
+                .map(|tri| {
+                    tri.map(|i| {
+                        *index.entry(i).or_insert_with(|| {
+                            v.push(Vector::from(vertices[i as usize]));
+                            v.len() as u32 - 1
+                        })
+                    })
+                })
+                .collect();
+            // Outward: a component wound inward has a negative signed volume.
+            let signed: f64 = t
+                .iter()
+                .map(|tri| {
+                    let [a, b, c] = tri.map(|i| v[i as usize]);
+                    a.dot(b.cross(c))
+                })
+                .sum();
+            if signed < 0.0 {
+                t.iter_mut().for_each(|tri| tri.swap(1, 2));
+            }
+            let mesh = TriMesh::with_flags(v, t, flags)
+                .map_err(|e| format!("not a closed, oriented surface ({e:?})"))?;
+            let aabb = mesh.local_aabb();
+            parts.push((mesh, aabb));
+        }
+        Ok(Solid { parts })
     }
 
     /// Distance from `p` to the solid: zero inside.
     pub fn distance(&self, p: Vector) -> f64 {
-        let pr = self.mesh.project_local_point(p, true);
-        let d = (pr.point - p).length();
-        if pr.is_inside || (d > WINDING_CHECK && self.winding(p) > 0.5) {
-            0.0
-        } else {
-            d
+        let mut best = f64::INFINITY;
+        for (mesh, aabb) in &self.parts {
+            if aabb.distance_to_local_point(p, true) >= best {
+                continue;
+            }
+            let pr = mesh.project_local_point(p, true);
+            if pr.is_inside {
+                return 0.0;
+            }
+            best = best.min((pr.point - p).length());
+        }
+        best
+    }
+
+    /// Whether `p` is inside the solid.
+    pub fn contains(&self, p: Vector) -> bool {
+        self.distance(p) == 0.0
+    }
+
+}
+
+/// The mesh with each loop of its boundary (edges that bound one triangle) capped by a fan
+/// around the loop's centroid: a CAD export's openings (J5's flange seat, the arm base's cable
+/// ports) become walls, which only adds to the solid, so pieces that contain the capped solid
+/// contain the mesh. A closed mesh is returned as it is; an error when the boundary does not
+/// form simple loops.
+pub fn close(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Triangles, String> {
+    let key = |i: u32| vertices[i as usize].map(f64::to_bits);
+    let mut count = std::collections::HashMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+            *count.entry(if a < b { (a, b) } else { (b, a) }).or_insert(0u32) += 1;
         }
     }
-
-    /// Whether `p` is inside the solid (by the winding number wherever parry's test says no).
-    pub fn contains(&self, p: Vector) -> bool {
-        self.mesh.project_local_point(p, true).is_inside || self.winding(p) > 0.5
+    // Boundary edges as their triangle runs them, by their start; in mesh order.
+    let mut next = std::collections::BTreeMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let (ka, kb) = (key(a), key(b));
+            if count[&if ka < kb { (ka, kb) } else { (kb, ka) }] == 1
+                && next.insert(ka, (a, b, kb)).is_some()
+            {
+                return Err("the open boundary is not a set of simple loops".into());
+            }
+        }
     }
-
-    /// The winding number of the surface about `p` (the sum of its triangles' signed solid
-    /// angles over 4π): about 1 inside, 0 outside, whatever the components. The pseudo-normal
-    /// test of parry answers from the nearest triangle alone, which is wrong where closed
-    /// components overlap (a CAD export's parts often do); this is asked where it says outside.
-    fn winding(&self, p: Vector) -> f64 {
-        let v = self.mesh.vertices();
-        let total: f64 = self
-            .mesh
-            .indices()
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| v[i as usize] - p);
-                let (la, lb, lc) = (a.length(), b.length(), c.length());
-                let num = a.dot(b.cross(c));
-                let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-                2.0 * num.atan2(den)
-            })
-            .sum();
-        total / (4.0 * std::f64::consts::PI)
+    let (mut vertices, mut triangles) = (vertices.to_vec(), triangles.to_vec());
+    while let Some((&start, _)) = next.iter().next() {
+        let mut edges = Vec::new();
+        let mut at = start;
+        while let Some((a, b, kb)) = next.remove(&at) {
+            edges.push((a, b));
+            at = kb;
+        }
+        if at != start || edges.len() < 3 {
+            return Err("the open boundary is not a set of closed loops".into());
+        }
+        let sum = edges.iter().fold([0.0; 3], |s, &(a, _)| {
+            let p = vertices[a as usize];
+            [s[0] + p[0], s[1] + p[1], s[2] + p[2]]
+        });
+        let n = edges.len() as f64;
+        let c = vertices.len() as u32;
+        vertices.push(sum.map(|x| x / n));
+        triangles.extend(edges.iter().map(|&(a, b)| [b, a, c]));
     }
+    Ok((vertices, triangles))
+}
 
-    /// The surface mesh.
-    pub fn mesh(&self) -> &TriMesh {
-        &self.mesh
+/// The triangles of each connected component of the surface (triangles sharing a vertex
+/// position), in a deterministic order.
+fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]>> {
+    let mut id = std::collections::HashMap::new();
+    let node: Vec<usize> = vertices
+        .iter()
+        .map(|p| {
+            let n = id.len();
+            *id.entry(p.map(f64::to_bits)).or_insert(n)
+        })
+        .collect();
+    let mut parent: Vec<usize> = (0..id.len()).collect();
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
     }
+    for t in triangles {
+        let a = root(&mut parent, node[t[0] as usize]);
+        for k in 1..3 {
+            let b = root(&mut parent, node[t[k] as usize]);
+            parent[b] = a;
+        }
+    }
+    let mut index = std::collections::BTreeMap::new();
+    let mut out: Vec<Vec<[u32; 3]>> = Vec::new();
+    for t in triangles {
+        let r = root(&mut parent, node[t[0] as usize]);
+        let k = *index.entry(r).or_insert_with(|| {
+            out.push(Vec::new());
+            out.len() - 1
+        });
+        out[k].push(*t);
+    }
+    out
 }
 
 /// Lower and upper bounds on the largest distance from a point of the surface of `hull` to
@@ -124,16 +231,18 @@ impl Solid {
 /// mesh less this bound. (A body that meets them has a clearance of zero or less and fails its
 /// check whatever the mesh says.)
 pub fn deviation(hull: &ConvexPolyhedron, solid: &Solid, limit: f64, finest: f64) -> (f64, f64) {
-    let (lower, upper, _) = deviation_at(hull, solid, limit, finest);
+    let (lower, upper, _) = deviation_at(hull, solid, limit, finest, f64::INFINITY);
     (lower, upper)
 }
 
-/// [`deviation`], and a corner where the largest distance was found.
+/// [`deviation`], and a corner where the largest distance was found; it stops with an upper
+/// bound of infinity as soon as a distance above `abort` is found.
 fn deviation_at(
     hull: &ConvexPolyhedron,
     solid: &Solid,
     limit: f64,
     finest: f64,
+    abort: f64,
 ) -> (f64, f64, Vector) {
     let (vertices, faces) = hull.to_trimesh();
     let dist: Vec<f64> = vertices.iter().map(|v| solid.distance(*v)).collect();
@@ -150,6 +259,9 @@ fn deviation_at(
             if d[k] > lower {
                 (lower, worst) = (d[k], t[k]);
             }
+        }
+        if lower > abort {
+            return (lower, f64::INFINITY, worst);
         }
         let edge = [
             (t[1] - t[0]).length(),
@@ -195,6 +307,7 @@ pub fn decompose(
     triangles: &[[u32; 3]],
     tolerance: f64,
 ) -> Result<Vec<Piece>, String> {
+    let (vertices, triangles) = &close(vertices, triangles)?;
     let solid = Solid::new(vertices, triangles)?;
     let polygons: Vec<Vec<Vector>> = triangles
         .iter()
@@ -221,7 +334,101 @@ pub fn decompose(
         0,
         &mut out,
     )?;
-    Ok(out)
+    Ok(merge(&solid, out, tolerance))
+}
+
+/// A piece while merging: its hull, volume and box.
+struct Draft {
+    hull: ConvexPolyhedron,
+    volume: f64,
+    aabb: Aabb,
+    piece: Piece,
+}
+
+impl Draft {
+    fn new(hull: ConvexPolyhedron, found: f64, bound: f64) -> Draft {
+        let aabb = hull.local_aabb();
+        Draft {
+            volume: volume(&hull),
+            aabb,
+            piece: Piece {
+                points: hull.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+                found,
+                bound,
+            },
+            hull,
+        }
+    }
+}
+
+/// Merges neighbouring pieces, the pair whose hull adds the least volume first, while the hull
+/// of the two is certified within `tolerance` of the solid: the hull contains both, so the
+/// union still contains the solid, with fewer pieces. Deterministic.
+fn merge(solid: &Solid, pieces: Vec<Piece>, tolerance: f64) -> Vec<Piece> {
+    let mut drafts: Vec<Option<Draft>> = pieces
+        .into_iter()
+        .map(|p| Some(Draft::new(hull_of(&p.points), p.found, p.bound)))
+        .collect();
+    // (added volume, a, b): smallest first, ties by index.
+    let mut heap: BinaryHeap<Reverse<(Key, usize, usize)>> = BinaryHeap::new();
+    let push = |heap: &mut BinaryHeap<_>, drafts: &[Option<Draft>], b: usize| {
+        let db = drafts[b].as_ref().expect("a live piece");
+        for (a, da) in drafts.iter().enumerate().take(b) {
+            let Some(da) = da else { continue };
+            if da.aabb.loosened(MERGE_GAP).intersects(&db.aabb) {
+                if let Some(h) = joined(da, db) {
+                    heap.push(Reverse((Key(volume(&h) - da.volume - db.volume), a, b)));
+                }
+            }
+        }
+    };
+    for b in 0..drafts.len() {
+        push(&mut heap, &drafts, b);
+    }
+    while let Some(Reverse((_, a, b))) = heap.pop() {
+        let (Some(da), Some(db)) = (&drafts[a], &drafts[b]) else {
+            continue;
+        };
+        let Some(h) = joined(da, db) else { continue };
+        // A coarse look first: most merges that fail, fail far from the mesh.
+        let (estimate, ..) = deviation_at(&h, solid, 0.0, ESTIMATE_EDGE, tolerance);
+        if estimate > ESTIMATE_SHARE * tolerance {
+            continue;
+        }
+        let (found, bound, _) = deviation_at(&h, solid, tolerance, tolerance * FINEST, tolerance);
+        if bound > tolerance {
+            continue;
+        }
+        drafts[a] = None;
+        drafts[b] = None;
+        drafts.push(Some(Draft::new(h, found, bound)));
+        push(&mut heap, &drafts, drafts.len() - 1);
+    }
+    drafts.into_iter().flatten().map(|d| d.piece).collect()
+}
+
+/// The hull of two drafts' vertices.
+fn joined(a: &Draft, b: &Draft) -> Option<ConvexPolyhedron> {
+    let points: Vec<Vector> = a.hull.points().iter().chain(b.hull.points()).copied().collect();
+    ConvexPolyhedron::from_convex_hull(&points)
+}
+
+/// An `f64` ordered by `total_cmp`, for the merge queue.
+#[derive(Clone, Copy, PartialEq)]
+struct Key(f64);
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
 }
 
 /// The points whose hull is a cell's piece: the clipped polygons' vertices and the cell's
@@ -265,10 +472,10 @@ fn split(
     }
     let hull = ConvexPolyhedron::from_convex_hull(&points)
         .ok_or_else(|| "a part of the mesh spans no volume".to_string())?;
-    let (estimate, _, mut worst) = deviation_at(&hull, solid, 0.0, ESTIMATE_EDGE);
+    let (estimate, _, mut worst) = deviation_at(&hull, solid, 0.0, ESTIMATE_EDGE, f64::INFINITY);
     let mut bound = estimate;
-    if estimate <= ESTIMATE_SHARE * tolerance {
-        let (found, b, at) = deviation_at(&hull, solid, tolerance, tolerance * FINEST);
+    if estimate <= ESTIMATE_SHARE * tolerance || (depth >= MAX_DEPTH && estimate <= tolerance) {
+        let (found, b, at) = deviation_at(&hull, solid, tolerance, tolerance * FINEST, f64::INFINITY);
         (bound, worst) = (b, at);
         if bound <= tolerance {
             out.push(Piece {
