@@ -26,6 +26,9 @@ use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh, TriMeshFlags};
 
 use super::mesh::Triangles;
 
+/// Points this far outside a component by parry's pseudo-normal test are checked by the
+/// winding number, m (nearer, either answer is within half the tolerance).
+const WINDING_CHECK: f64 = 0.001;
 /// The tolerance the shipped pieces are generated for, m.
 pub const TOLERANCE: f64 = 0.002;
 /// Deepest split of one mesh.
@@ -116,19 +119,21 @@ impl Solid {
                 continue;
             }
             let pr = mesh.project_local_point(p, true);
-            if pr.is_inside {
+            let d = (pr.point - p).length();
+            if pr.is_inside || (d > WINDING_CHECK && d < best && winding(mesh, p) > 0.5) {
                 return 0.0;
             }
-            best = best.min((pr.point - p).length());
+            best = best.min(d);
         }
         best
     }
 
-    /// Whether `p` is inside the solid.
+    /// Whether `p` may be inside the solid: inside, or within [`WINDING_CHECK`] of it, where
+    /// the inside test is not confirmed. A cell corner taken in by mistake only widens its
+    /// piece, which is then certified; one left out could leave the solid uncovered.
     pub fn contains(&self, p: Vector) -> bool {
-        self.distance(p) == 0.0
+        self.distance(p) <= WINDING_CHECK
     }
-
 }
 
 /// The mesh with each loop of its boundary (edges that bound one triangle) capped by a fan
@@ -142,7 +147,9 @@ pub fn close(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Triangles,
     for t in triangles {
         for k in 0..3 {
             let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
-            *count.entry(if a < b { (a, b) } else { (b, a) }).or_insert(0u32) += 1;
+            *count
+                .entry(if a < b { (a, b) } else { (b, a) })
+                .or_insert(0u32) += 1;
         }
     }
     // Boundary edges as their triangle runs them, by their start; in mesh order.
@@ -179,6 +186,26 @@ pub fn close(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Triangles,
         triangles.extend(edges.iter().map(|&(a, b)| [b, a, c]));
     }
     Ok((vertices, triangles))
+}
+
+/// The winding number of a closed surface about `p` (the sum of its triangles' signed solid
+/// angles over 4π): about 1 inside, 0 outside. parry's pseudo-normal test answers from the
+/// nearest triangle alone, which a CAD export's self-overlapping parts (J2's) mislead; this is
+/// asked where that test says a point is farther outside than [`WINDING_CHECK`].
+fn winding(mesh: &TriMesh, p: Vector) -> f64 {
+    let v = mesh.vertices();
+    let total: f64 = mesh
+        .indices()
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| v[i as usize] - p);
+            let (la, lb, lc) = (a.length(), b.length(), c.length());
+            let num = a.dot(b.cross(c));
+            let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+            2.0 * num.atan2(den)
+        })
+        .sum();
+    total / (4.0 * std::f64::consts::PI)
 }
 
 /// The triangles of each connected component of the surface (triangles sharing a vertex
@@ -409,7 +436,13 @@ fn merge(solid: &Solid, pieces: Vec<Piece>, tolerance: f64) -> Vec<Piece> {
 
 /// The hull of two drafts' vertices.
 fn joined(a: &Draft, b: &Draft) -> Option<ConvexPolyhedron> {
-    let points: Vec<Vector> = a.hull.points().iter().chain(b.hull.points()).copied().collect();
+    let points: Vec<Vector> = a
+        .hull
+        .points()
+        .iter()
+        .chain(b.hull.points())
+        .copied()
+        .collect();
     ConvexPolyhedron::from_convex_hull(&points)
 }
 
@@ -475,7 +508,8 @@ fn split(
     let (estimate, _, mut worst) = deviation_at(&hull, solid, 0.0, ESTIMATE_EDGE, f64::INFINITY);
     let mut bound = estimate;
     if estimate <= ESTIMATE_SHARE * tolerance || (depth >= MAX_DEPTH && estimate <= tolerance) {
-        let (found, b, at) = deviation_at(&hull, solid, tolerance, tolerance * FINEST, f64::INFINITY);
+        let (found, b, at) =
+            deviation_at(&hull, solid, tolerance, tolerance * FINEST, f64::INFINITY);
         (bound, worst) = (b, at);
         if bound <= tolerance {
             out.push(Piece {

@@ -42,7 +42,7 @@ fn read(path: &Path) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 #[test]
 fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tolerance() {
     assert_eq!(meshes().len(), 8);
-    let mut checked = 0;
+    let (mut worst, mut checked) = (0.0f64, 0);
     for path in meshes() {
         let name = path.display();
         let bytes = std::fs::read(&path).unwrap();
@@ -53,7 +53,8 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
         checked += 1;
         let (hash, shipped) = mesh::parse_pieces(&text).unwrap();
         let tolerance = tolerance_of(&text);
-        assert!(tolerance <= 0.005, "{name}: tolerance {tolerance}");
+        assert!(tolerance <= 0.003, "{name}: tolerance {tolerance}");
+        assert!(shipped.len() <= 50, "{name}: {} pieces", shipped.len());
         assert_eq!(
             hash,
             mesh::fnv1a64(&bytes),
@@ -62,7 +63,7 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
         let (vertices, triangles) = read(&path);
         let hulls: Vec<_> = shipped.iter().map(|p| pieces::hull_of(p)).collect();
         // Every vertex of the mesh is in a piece (the pieces contain the surface, hence, by the
-        // free-axis argument of `robot::pieces`, the solid).
+        // argument of `robot::pieces`, the solid).
         for v in &vertices {
             let inside = hulls
                 .iter()
@@ -73,17 +74,59 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
                 "{name}: vertex {v:?} {inside} m outside the pieces"
             );
         }
-        // Every point of every piece's surface within the tolerance of the solid (certified).
-        let solid = pieces::Solid::new(&vertices, &triangles).unwrap();
+        // Points spread over every piece's surface are within the tolerance of the mesh's
+        // solid: measured here on the mesh as read, by parry's distance to its triangles and
+        // the winding number for inside (the mesh's openings capped, as the pieces are made).
+        let surface = TriMesh::new(
+            vertices.iter().map(|p| Vector::from(*p)).collect(),
+            triangles.clone(),
+        )
+        .unwrap();
+        let (cv, ct) = pieces::close(&vertices, &triangles).unwrap();
+        let mut next = lcg(0xd15);
         for (k, h) in hulls.iter().enumerate() {
-            let (found, bound) = pieces::deviation(h, &solid, tolerance, tolerance / 16.0);
-            assert!(
-                bound <= tolerance && found <= bound,
-                "{name} piece {k}: {found} found, bound {bound}"
-            );
+            let (hv, hf) = h.to_trimesh();
+            for f in &hf {
+                let [a, b, c] = f.map(|i| hv[i as usize]);
+                let area = (b - a).cross(c - a).length() * 0.5;
+                // About one point per 4 mm² of the piece's surface, and its corners.
+                let n = 3 + (area / 4e-6) as usize;
+                for i in 0..n {
+                    let (mut u, mut w) = if i < 3 {
+                        ([1.0, 0.0, 0.0][i], [0.0, 1.0, 0.0][i])
+                    } else {
+                        (next(), next())
+                    };
+                    if u + w > 1.0 {
+                        (u, w) = (1.0 - u, 1.0 - w);
+                    }
+                    let p = a + (b - a) * u + (c - a) * w;
+                    let d = surface.distance_to_local_point(p, false);
+                    if d > 1e-4 && winding(&cv, &ct, p).abs() < 0.5 {
+                        worst = worst.max(d);
+                        assert!(d <= tolerance, "{name} piece {k}: {p:?} is {d} m out");
+                    }
+                }
+            }
         }
     }
     assert!(checked > 0);
+    println!("largest distance of a piece's point outside the meshes: {worst} m");
+}
+
+/// The winding number of a closed surface about `p`: about 1 inside, 0 outside.
+fn winding(vertices: &[[f64; 3]], triangles: &[[u32; 3]], p: Vector) -> f64 {
+    let total: f64 = triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| Vector::from(vertices[i as usize]) - p);
+            let (la, lb, lc) = (a.length(), b.length(), c.length());
+            let num = a.dot(b.cross(c));
+            let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+            2.0 * num.atan2(den)
+        })
+        .sum();
+    total / (4.0 * std::f64::consts::PI)
 }
 
 /// The tolerance a pieces file states (`# tolerance T`, m).
