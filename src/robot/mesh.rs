@@ -98,8 +98,9 @@ fn from_disk(filename: &str, base: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> 
     }
     let (vertices, triangles) =
         read_mesh(&bytes, &path).map_err(|e| format!("mesh `{shown}`: {e}"))?;
-    if pieces::close(&vertices, &triangles).is_err() {
-        // A surface that cannot be closed has no inside to stay near: its one hull contains it.
+    if pieces::Solid::new(&vertices, &triangles).is_err() {
+        // An open surface has no inside to stay near at load: its one hull contains it (the
+        // generator, `mesh_pieces`, caps its openings instead).
         return Ok(vec![vertices]);
     }
     let pieces = pieces::decompose(&vertices, &triangles, pieces::TOLERANCE)
