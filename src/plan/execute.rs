@@ -70,6 +70,10 @@ struct Raw {
 ///
 /// A `dry` run only asks whether the plan passes: its collision minima are not kept exact,
 /// which spares most exact queries (the violations found are the same).
+///
+/// Long because it is the per-sample loop: its state (the three samples in flight, the
+/// accelerations, the flow, the layer timing) lives in locals, which a split would pass
+/// around on every sample.
 pub(super) fn execute(
     timeline: &Timeline,
     clearance: &Clearance2d,

@@ -155,6 +155,9 @@ impl Figure for SimSides<'_> {
     }
 }
 
+/// One side's panel: the deviation across the side against the distance along it, for the
+/// true base of every pass, its fitted line, the planned path and the deposited nozzle (long:
+/// a chart's plotters calls, one series after another).
 fn draw_side<DB: DrawingBackend>(
     side: &Side,
     area: &DrawingArea<DB, Shift>,

@@ -88,6 +88,8 @@ impl Figure for SimPaths<'_> {
         (1800, 1100)
     }
 
+    /// The figure panel by panel, top to bottom; each panel is a few plotters calls on the
+    /// areas the layout split, which is why it is long.
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,

@@ -247,6 +247,9 @@ enum Range {
 
 impl RawRobot {
     /// Checks every number against its range.
+    ///
+    /// Long because it is a table: one row per field of the file, with its range, so that a new
+    /// field is one line and the whole table reads at a glance.
     pub(super) fn validate(&self, file: &str) -> Result<(), RobotError> {
         use Range::*;
         let b = &self.base;

@@ -180,6 +180,8 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 
+    /// One command word and its parameters: a `match` over the codes the reader knows, each arm
+    /// a few lines, which is why it is long.
     pub(super) fn command(
         &mut self,
         line: usize,
@@ -376,6 +378,10 @@ impl<'a> Reader<'a> {
     }
 
     /// A `G0`..`G3` move (`kind` 0..=3).
+    ///
+    /// Long because a move is read in one order that the file's semantics fix: the modal
+    /// state, the target of each axis (absolute or relative, units, unknown after homing),
+    /// the feed, the extrusion, then the points; each step uses the ones before.
     pub(super) fn motion(
         &mut self,
         line: usize,
