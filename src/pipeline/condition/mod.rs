@@ -476,6 +476,10 @@ impl Chain {
 }
 
 /// Joins and closes the open `pieces` (step 1 of the module doc), nearest ends first.
+///
+/// Long because its three steps share the pieces' end points and the chains built so far:
+/// the pairs of ends within reach (a sweep along x), the greedy joins nearest first, and the
+/// chains laid out as pieces (closed where their ends meet).
 fn chain(
     pieces: Vec<Piece>,
     params: &ConditioningParams,
