@@ -13,7 +13,7 @@ use serde::ser::{Serialize, SerializeStruct, Serializer};
 use thiserror::Error;
 
 use crate::kinematics::IkClass;
-use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseStrategy, BaseSummary, Setup};
+use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
@@ -261,8 +261,26 @@ fn first_passing(
             lift: opts.hop,
         },
     };
-    let strategy: &dyn BaseStrategy = &crate::pipeline::base_path::ring::OffsetRing;
-    let mut search = Search::new(&job, &setup, sink, dry);
-    strategy.search(&job, &setup, &mut search)?;
-    search.finish(strategy.name())
+    // The strategies in turn (the ring first), until one finds a plan. When none does, the
+    // first strategy's failure is the one reported (so a specimen refused today keeps its
+    // message), unless it could not even build its base path: then the later strategy's
+    // failure says more.
+    let mut first_error: Option<PlanError> = None;
+    for strategy in STRATEGIES {
+        let mut search = Search::new(&job, &setup, sink, dry);
+        let outcome = strategy
+            .search(&job, &setup, &mut search)
+            .map_err(PlanError::from)
+            .and_then(|()| search.finish(strategy.name()));
+        match outcome {
+            Ok(passed) => return Ok(passed),
+            Err(e @ PlanError::Output(_)) => return Err(e),
+            Err(e) => match &first_error {
+                None => first_error = Some(e),
+                Some(PlanError::BasePath(_)) => first_error = Some(e),
+                Some(_) => {}
+            },
+        }
+    }
+    Err(first_error.expect("at least one strategy"))
 }

@@ -13,6 +13,7 @@
 //! The offset ring of the paper ([`ring`]) is the first strategy. A new one is a folder
 //! beside it that implements [`BaseStrategy`], and a line in [`STRATEGIES`].
 
+pub mod corridor;
 pub mod ring;
 
 use std::fmt;
@@ -126,7 +127,10 @@ pub trait BaseStrategy: Sync {
 }
 
 /// The strategies, by name.
-pub const STRATEGIES: &[&dyn BaseStrategy] = &[&ring::OffsetRing];
+///
+/// The ring comes first: the driver turns to the next only when no candidate of the one
+/// before passed, so every specimen the ring plans keeps that plan.
+pub const STRATEGIES: &[&dyn BaseStrategy] = &[&ring::OffsetRing, &corridor::Corridor];
 
 /// Why no base path could be built.
 #[derive(Debug, Error, PartialEq)]
@@ -185,5 +189,21 @@ pub enum BasePathError {
         covered: f64,
         /// Contour length.
         length: f64,
+    },
+    /// The searched base path finds no way past a point of a contour.
+    #[error(
+        "{contour}: no searched base path past {s:.3} m along it (nozzle at ({x:.3}, {y:.3}) m): {reason}"
+    )]
+    NoCorridor {
+        /// Which contour.
+        contour: String,
+        /// Arc length along it where the search is blocked, m.
+        s: f64,
+        /// The nozzle there, world m.
+        x: f64,
+        /// The nozzle there, world m.
+        y: f64,
+        /// What binds: reach, footprint or a limit.
+        reason: String,
     },
 }

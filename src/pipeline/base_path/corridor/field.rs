@@ -1,0 +1,174 @@
+//! The walls the base keeps clear of, bucketed for exact footprint distances.
+
+use nalgebra::{Point2, Vector2};
+
+use crate::kinematics::BasePose;
+use crate::types::Contour;
+
+/// Side of a bucket, m.
+const BUCKET: f64 = 0.25;
+
+/// Every wall segment (the blended contours' polylines), in buckets of a grid.
+#[derive(Clone, Debug)]
+pub(super) struct Walls {
+    segments: Vec<(Point2<f64>, Point2<f64>)>,
+    origin: Point2<f64>,
+    nx: usize,
+    ny: usize,
+    buckets: Vec<Vec<u32>>,
+    /// Half length and half width of the base footprint, m.
+    half: Vector2<f64>,
+}
+
+impl Walls {
+    /// The walls of `contours`, for a footprint of `length` × `width`.
+    pub(super) fn new(contours: &[Contour], length: f64, width: f64) -> Walls {
+        let mut segments = Vec::new();
+        for c in contours {
+            let n = c.points.len();
+            let m = if c.closed { n } else { n.saturating_sub(1) };
+            for i in 0..m {
+                segments.push((c.points[i], c.points[(i + 1) % n]));
+            }
+        }
+        let (mut lo, mut hi) = (Point2::new(f64::INFINITY, f64::INFINITY), Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY));
+        for (a, b) in &segments {
+            for p in [a, b] {
+                lo = lo.inf(p);
+                hi = hi.sup(p);
+            }
+        }
+        let origin = lo - Vector2::new(BUCKET, BUCKET);
+        let nx = ((hi.x - origin.x) / BUCKET).ceil() as usize + 2;
+        let ny = ((hi.y - origin.y) / BUCKET).ceil() as usize + 2;
+        let mut buckets = vec![Vec::new(); nx * ny];
+        for (k, (a, b)) in segments.iter().enumerate() {
+            let (x0, y0) = cell(origin, &a.inf(b));
+            let (x1, y1) = cell(origin, &a.sup(b));
+            for y in y0..=y1.min(ny - 1) {
+                for x in x0..=x1.min(nx - 1) {
+                    buckets[y * nx + x].push(k as u32);
+                }
+            }
+        }
+        Walls {
+            segments,
+            origin,
+            nx,
+            ny,
+            buckets,
+            half: Vector2::new(0.5 * length, 0.5 * width),
+        }
+    }
+
+    /// Half the footprint's diagonal, m: the radius it sweeps turning on the spot.
+    pub(super) fn half_diagonal(&self) -> f64 {
+        self.half.norm()
+    }
+
+    /// Distance from the footprint at `pose` to the nearest wall, capped at `cap` (0 if one
+    /// crosses it).
+    pub(super) fn footprint_distance(&self, pose: &BasePose, cap: f64) -> f64 {
+        let (s, c) = pose.theta.sin_cos();
+        let centre = Point2::new(pose.x, pose.y);
+        let to_local = |p: &Point2<f64>| {
+            let d = p - centre;
+            Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
+        };
+        let reach = self.half.norm() + cap;
+        let mut best = cap;
+        self.near(&centre, reach, |a, b| {
+            best = best.min(box_segment(self.half, to_local(a), to_local(b)));
+        });
+        best
+    }
+
+    /// Distance from `p` to the nearest wall, capped at `cap`.
+    pub(super) fn point_distance(&self, p: &Point2<f64>, cap: f64) -> f64 {
+        let mut best = cap;
+        self.near(p, cap, |a, b| {
+            best = best.min(point_segment(p, a, b));
+        });
+        best
+    }
+
+    /// Calls `f` on every segment in the buckets within `r` of `p` (some twice).
+    fn near(&self, p: &Point2<f64>, r: f64, mut f: impl FnMut(&Point2<f64>, &Point2<f64>)) {
+        let (x0, y0) = cell(self.origin, &(p - Vector2::new(r, r)));
+        let (x1, y1) = cell(self.origin, &(p + Vector2::new(r, r)));
+        for y in y0..=y1.min(self.ny - 1) {
+            for x in x0..=x1.min(self.nx - 1) {
+                for &k in &self.buckets[y * self.nx + x] {
+                    let (a, b) = &self.segments[k as usize];
+                    f(a, b);
+                }
+            }
+        }
+    }
+}
+
+/// The bucket of `p` (clamped at the low edges).
+fn cell(origin: Point2<f64>, p: &Point2<f64>) -> (usize, usize) {
+    let x = ((p.x - origin.x) / BUCKET).floor().max(0.0) as usize;
+    let y = ((p.y - origin.y) / BUCKET).floor().max(0.0) as usize;
+    (x, y)
+}
+
+fn point_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let f = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * f - p).norm()
+}
+
+/// Distance from the box `[-h.x, h.x] × [-h.y, h.y]` to segment `ab`: 0 if they meet, else
+/// the least of the ends' distances to the box and the corners' to the segment (two convex
+/// sets apart are nearest at a vertex of one of them).
+fn box_segment(h: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
+    if clips(h, a, b) {
+        return 0.0;
+    }
+    let to_box = |p: Vector2<f64>| {
+        let d = Vector2::new((p.x.abs() - h.x).max(0.0), (p.y.abs() - h.y).max(0.0));
+        d.norm()
+    };
+    let (pa, pb) = (Point2::from(a), Point2::from(b));
+    let corners = [(h.x, h.y), (-h.x, h.y), (-h.x, -h.y), (h.x, -h.y)];
+    corners
+        .iter()
+        .map(|&(x, y)| point_segment(&Point2::new(x, y), &pa, &pb))
+        .fold(to_box(a).min(to_box(b)), f64::min)
+}
+
+/// Whether segment `ab` meets the box (Liang–Barsky clipping).
+fn clips(h: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-d.x, a.x + h.x),
+        (d.x, h.x - a.x),
+        (-d.y, a.y + h.y),
+        (d.y, h.y - a.y),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
+}

@@ -1,0 +1,174 @@
+//! The searched base path: where one offset ring does not serve (an S wall whose bends are
+//! tighter than the ring's offset, a concave corner the base cannot turn in, separate
+//! columns), each contour gets a base path of its own, found by dynamic programming over a
+//! lattice of base poses beside the nozzle ([`lattice`]), inside the arm's inverse
+//! reachability map ([`reach`]) and clear of the whole print's walls ([`field`]); the base
+//! drives between contours over the free floor with the flow off ([`travel`]).
+//!
+//! It is the second strategy: the driver turns to it only when the ring found no plan, so
+//! every specimen the ring plans keeps its plan.
+
+mod field;
+mod lattice;
+mod reach;
+mod travel;
+
+pub use lattice::CorridorPath;
+
+use std::sync::Arc;
+
+use nalgebra::Point2;
+
+use super::{
+    BaseMotion, BasePathError, BaseStrategy, BaseSummary, BaseTravel, Candidate, OffsetSource,
+    Setup, Trial,
+};
+use crate::kinematics::BasePose;
+use crate::pipeline::job::Job;
+use crate::pipeline::nozzle_path::{blend_all, footprint};
+use field::Walls;
+use lattice::Lattice;
+use reach::ReachMap;
+use travel::Floor;
+
+/// Extra clearances the lattice keeps beyond the footprint's, m, in the order tried: room
+/// for the smoothing to cut corners without reaching a wall.
+const MARGINS: [f64; 4] = [0.03, 0.06, 0.0, 0.10];
+
+/// How far beyond the walls the travel search may drive, m.
+const FLOOR_SPAN: f64 = 3.0;
+
+/// The searched base path (see the module doc).
+#[derive(Clone, Copy, Debug)]
+pub struct Corridor;
+
+impl BaseStrategy for Corridor {
+    fn name(&self) -> &'static str {
+        "search"
+    }
+
+    fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
+        let (robot, opts) = (setup.robot, setup.options);
+        let (z_low, z_high) = job
+            .layers
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+                (lo.min(l.z), hi.max(l.z))
+            });
+        let reach = ReachMap::new(robot, z_low, z_high);
+        let walls = Arc::new(Walls::new(
+            &footprint(&job.contours, opts.corner_radius),
+            robot.base.length,
+            robot.base.width,
+        ));
+        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
+        let around: Vec<Point2<f64>> = job.contours.iter().flat_map(|c| c.points.clone()).collect();
+        let floor = Arc::new(Floor::new(Arc::clone(&walls), need, &around, FLOOR_SPAN));
+        let mut ways = vec![job.clone()];
+        if job.contours.len() == 1 && !job.contours[0].closed {
+            ways.push(job.reversed(0));
+        }
+        let mut number = 0;
+        for margin in MARGINS {
+            let lattice = Lattice {
+                walls: &walls,
+                reach: &reach,
+                need,
+                margin,
+                lead: robot.arm.mount().translation.x,
+                window: robot.planning.sync_window,
+            };
+            for way in &ways {
+                number += 1;
+                match motion(way, &lattice, opts.corner_radius, &floor) {
+                    Ok((job, motion)) => {
+                        let summary = BaseSummary {
+                            offset: motion.paths.iter().map(CorridorPath::mean_offset).sum::<f64>()
+                                / motion.paths.len() as f64,
+                            offset_source: OffsetSource::Reach,
+                            path_length: motion.paths.iter().map(CorridorPath::length).sum(),
+                        };
+                        let candidate = Candidate {
+                            number,
+                            job,
+                            motion: Arc::new(motion),
+                            summary,
+                        };
+                        if trial.attempt(candidate).is_break() {
+                            return Ok(());
+                        }
+                    }
+                    Err(e) => trial.unbuildable(number, e),
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Every contour's searched path; with several contours, an open wall the lattice cannot
+/// serve in its drawn direction is tried the other way round. A contour it serves neither way
+/// is an error that names it, where it is blocked and why.
+fn motion(
+    job: &Job,
+    lattice: &Lattice,
+    corner_radius: f64,
+    floor: &Arc<Floor>,
+) -> Result<(Job, CorridorMotion), BasePathError> {
+    let mut job = job.clone();
+    let mut paths = Vec::with_capacity(job.contours.len());
+    for i in 0..job.contours.len() {
+        let blended = &blend_all(std::slice::from_ref(&job.contours[i]), corner_radius)[0];
+        let path = match lattice.path(blended) {
+            Ok(p) => p,
+            Err(first) if !job.contours[i].closed && job.contours.len() > 1 => {
+                let turned = job.reversed(i);
+                let blended = &blend_all(std::slice::from_ref(&turned.contours[i]), corner_radius)[0];
+                match lattice.path(blended) {
+                    Ok(p) => {
+                        job = turned;
+                        p
+                    }
+                    Err(_) => return Err(blocked(first, &job, i)),
+                }
+            }
+            Err(b) => return Err(blocked(b, &job, i)),
+        };
+        paths.push(path);
+    }
+    Ok((
+        job,
+        CorridorMotion {
+            paths,
+            floor: Arc::clone(floor),
+        },
+    ))
+}
+
+/// The error of contour `i` blocked at `b`.
+fn blocked(b: lattice::Blocked, job: &Job, i: usize) -> BasePathError {
+    BasePathError::NoCorridor {
+        contour: job.names[i].clone(),
+        s: b.s,
+        x: b.at.x,
+        y: b.at.y,
+        reason: b.reason,
+    }
+}
+
+/// The searched base motion: each contour's path, and travel moves over the free floor.
+#[derive(Clone, Debug)]
+pub struct CorridorMotion {
+    paths: Vec<CorridorPath>,
+    floor: Arc<Floor>,
+}
+
+impl BaseMotion for CorridorMotion {
+    fn pose(&self, path: usize, lap: i64, s: f64) -> BasePose {
+        self.paths[path].pose_at(lap, s)
+    }
+
+    fn travel(&self, from: &BasePose, to: &BasePose) -> Arc<dyn BaseTravel> {
+        Arc::new(self.floor.travel(from, to))
+    }
+}
