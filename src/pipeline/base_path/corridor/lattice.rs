@@ -32,7 +32,7 @@ use crate::pipeline::nozzle_path::BlendedContour;
 pub(super) const STATION: f64 = 0.05;
 
 /// Half-width of the average of the path's tangent that orients the lattice, m.
-const FRAME_WINDOW: f64 = 0.25;
+const FRAME_WINDOW: f64 = 0.5;
 
 /// How far an open wall's stations run past its ends, m: past the leads and the kernels.
 pub(super) const EXTENSION: f64 = 0.8;
@@ -40,14 +40,28 @@ pub(super) const EXTENSION: f64 = 0.8;
 /// Lateral distances of the shoulder from the nozzle path tried, m: from 0.30 in steps.
 const D_FROM: f64 = 0.30;
 const D_STEP: f64 = 0.025;
-const D_COUNT: usize = 29;
+const D_COUNT: usize = 25;
 
-/// Headings off the tangent tried, rad: ±90° in 7.5° steps.
+/// Shifts of the shoulder back along the path (ahead when negative) tried, m: ±0.25 m in
+/// steps of one station, so the base can stand still while the nozzle passes (into a
+/// concave corner the base cannot follow it into).
+const A_STEP: f64 = STATION;
+const A_COUNT: usize = 11;
+
+/// Headings off the tangent tried, rad: ±67.5° in 7.5° steps.
 const PHI_STEP: f64 = std::f64::consts::PI / 24.0;
-const PHI_COUNT: usize = 25;
+const PHI_COUNT: usize = 19;
+
+/// Lattice states per station.
+const STATES: usize = D_COUNT * A_COUNT * PHI_COUNT;
+
+/// A state's indices: lateral distance, shift along, heading.
+fn split(q: usize) -> (usize, usize, usize) {
+    (q / (A_COUNT * PHI_COUNT), (q / PHI_COUNT) % A_COUNT, q % PHI_COUNT)
+}
 
 /// Least reach margin (normalised joint-limit margin) of an admissible pose.
-const MIN_REACH: f64 = 0.05;
+const MIN_REACH: f64 = 0.1;
 
 /// Room from the walls beyond `need` that is rewarded, m.
 const ROOM: f64 = 0.10;
@@ -147,12 +161,14 @@ fn triangular(v: &[f64], half: usize, closed: bool, turn: f64) -> Vec<f64> {
 }
 
 impl Lattice<'_> {
-    /// The base pose of lattice state (`i`, `j`) at a nozzle point `p` and frame angle `a`.
-    fn pose(&self, p: &Point2<f64>, a: f64, i: usize, j: usize) -> BasePose {
+    /// The base pose of lattice state `q` at a nozzle point `p` and frame angle `a`.
+    fn pose(&self, p: &Point2<f64>, a: f64, q: usize) -> BasePose {
+        let (i, b, j) = split(q);
         let d = D_FROM + D_STEP * i as f64;
+        let back = (b as f64 - (A_COUNT / 2) as f64) * A_STEP;
         let phi = (j as f64 - (PHI_COUNT / 2) as f64) * PHI_STEP;
         let (sa, ca) = a.sin_cos();
-        let shoulder = p + Vector2::new(sa, -ca) * d;
+        let shoulder = p + Vector2::new(sa, -ca) * d - Vector2::new(ca, sa) * back;
         let theta = a + phi;
         let (st, ct) = theta.sin_cos();
         BasePose {
@@ -182,31 +198,31 @@ impl Lattice<'_> {
         };
         let frame_half = ((0.5 * FRAME_WINDOW / ds).round() as usize).max(1);
         let frame = triangular(&raw, frame_half, closed, turn);
-        let states = D_COUNT * PHI_COUNT;
+        let states = STATES;
         // Node costs; infinite where inadmissible.
         let mut cost = vec![f32::INFINITY; n * states];
         for k in 0..n {
             let (p, a) = (st[k].0, frame[k]);
             let (mut any_reach, mut any_clear) = (false, false);
-            for i in 0..D_COUNT {
-                for j in 0..PHI_COUNT {
-                    let pose = self.pose(&p, a, i, j);
-                    let r = self.reach_at(&pose, &p);
-                    if r < MIN_REACH {
-                        continue;
-                    }
-                    any_reach = true;
-                    let room = self.walls.footprint_distance(&pose, self.need + self.margin + ROOM)
-                        - self.need
-                        - self.margin;
-                    if room < 0.0 {
-                        continue;
-                    }
-                    any_clear = true;
-                    let phi = (j as f64 - (PHI_COUNT / 2) as f64) / (PHI_COUNT / 2) as f64;
-                    let c = (1.0 - r) + 0.2 * phi * phi + 0.5 * (ROOM - room) / ROOM;
-                    cost[k * states + i * PHI_COUNT + j] = c as f32;
+            for q in 0..states {
+                let pose = self.pose(&p, a, q);
+                let r = self.reach_at(&pose, &p);
+                if r < MIN_REACH {
+                    continue;
                 }
+                any_reach = true;
+                let room = self.walls.footprint_distance(&pose, self.need + self.margin + ROOM)
+                    - self.need
+                    - self.margin;
+                if room < 0.0 {
+                    continue;
+                }
+                any_clear = true;
+                let (_, b, j) = split(q);
+                let phi = (j as f64 - (PHI_COUNT / 2) as f64) / (PHI_COUNT / 2) as f64;
+                let back = (b as f64 - (A_COUNT / 2) as f64) / (A_COUNT / 2) as f64;
+                let c = 2.0 * (1.0 - r) + 0.2 * (phi * phi + back * back) + 0.5 * (ROOM - room) / ROOM;
+                cost[k * states + q] = c as f32;
             }
             if !any_clear {
                 return Err(Blocked {
@@ -231,7 +247,7 @@ impl Lattice<'_> {
             self.shortest(&cost, n, None, ds, s0, &st)?
         };
         let raw_poses: Vec<BasePose> = (0..n)
-            .map(|k| self.pose(&st[k].0, frame[k], chosen[k] / PHI_COUNT, chosen[k] % PHI_COUNT))
+            .map(|k| self.pose(&st[k].0, frame[k], chosen[k]))
             .collect();
         let half = ((0.5 * self.window / ds).round() as usize).max(1);
         let xs = triangular(&raw_poses.iter().map(|p| p.x).collect::<Vec<_>>(), half, closed, 0.0);
@@ -283,7 +299,7 @@ impl Lattice<'_> {
         s0: f64,
         st: &[(Point2<f64>, f64)],
     ) -> Result<Vec<usize>, Blocked> {
-        let states = D_COUNT * PHI_COUNT;
+        let states = STATES;
         // A closed contour's path ends on station 0 again, one turn later.
         let steps = if fixed.is_some() { n } else { n - 1 };
         let mut acc: Vec<f32> = match fixed {
@@ -296,27 +312,27 @@ impl Lattice<'_> {
         let mut next = vec![f32::INFINITY; states];
         for k in 1..=steps {
             let row = &cost[(k % n) * states..(k % n + 1) * states];
-            for i in 0..D_COUNT {
-                for j in 0..PHI_COUNT {
-                    let q = i * PHI_COUNT + j;
-                    next[q] = f32::INFINITY;
-                    if !row[q].is_finite() {
-                        continue;
-                    }
-                    let mut best = (f32::INFINITY, 0usize);
-                    for pi in i.saturating_sub(1)..=(i + 1).min(D_COUNT - 1) {
+            for q in 0..states {
+                next[q] = f32::INFINITY;
+                if !row[q].is_finite() {
+                    continue;
+                }
+                let (i, b, j) = split(q);
+                let mut best = (f32::INFINITY, 0usize);
+                for pi in i.saturating_sub(1)..=(i + 1).min(D_COUNT - 1) {
+                    for pb in b.saturating_sub(1)..=(b + 1).min(A_COUNT - 1) {
                         for pj in j.saturating_sub(1)..=(j + 1).min(PHI_COUNT - 1) {
-                            let p = pi * PHI_COUNT + pj;
-                            let change = (pi != i) as u8 + (pj != j) as u8;
+                            let p = (pi * A_COUNT + pb) * PHI_COUNT + pj;
+                            let change = (pi != i) as u8 + (pb != b) as u8 + (pj != j) as u8;
                             let c = acc[p] + 0.3 * change as f32;
                             if c < best.0 {
                                 best = (c, p);
                             }
                         }
                     }
-                    next[q] = best.0 + row[q];
-                    from[(k - 1) * states + q] = best.1 as u16;
                 }
+                next[q] = best.0 + row[q];
+                from[(k - 1) * states + q] = best.1 as u16;
             }
             std::mem::swap(&mut acc, &mut next);
             if acc.iter().all(|c| !c.is_finite()) {

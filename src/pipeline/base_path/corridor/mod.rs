@@ -35,6 +35,12 @@ use travel::Floor;
 /// for the smoothing to cut corners without reaching a wall.
 const MARGINS: [f64; 4] = [0.03, 0.06, 0.0, 0.10];
 
+/// Smoothing kernels tried, as fractions of the robot file's `sync_window`: the narrower
+/// keeps the base nearer the lattice's poses (in a concave corner, where the wide one cuts
+/// out of reach), at higher but still small accelerations (a kink of the lattice path turns
+/// into `v²·J/w`, J ≤ 1.5, w = 0.1 m: 0.15 m/s² at 0.1 m/s).
+const WINDOWS: [f64; 3] = [1.0, 0.6, 0.4];
+
 /// How far beyond the walls the travel search may drive, m.
 const FLOOR_SPAN: f64 = 3.0;
 
@@ -69,14 +75,17 @@ impl BaseStrategy for Corridor {
             ways.push(job.reversed(0));
         }
         let mut number = 0;
-        for margin in MARGINS {
+        for (margin, window) in MARGINS
+            .iter()
+            .flat_map(|&m| WINDOWS.iter().map(move |&w| (m, w)))
+        {
             let lattice = Lattice {
                 walls: &walls,
                 reach: &reach,
                 need,
                 margin,
                 lead: robot.arm.mount().translation.x,
-                window: robot.planning.sync_window,
+                window: window * robot.planning.sync_window,
             };
             for way in &ways {
                 number += 1;
