@@ -7,7 +7,7 @@ use clap::Args;
 use super::Failure;
 use crate::plan::PlanError;
 use crate::robot::Robot;
-use crate::types::{InvalidOption, PlanOptions, Specimen, SpeedSource};
+use crate::types::{BasePathChoice, InvalidOption, PlanOptions, Specimen, SpeedSource};
 
 /// The process options and robot, shared by `plan`, `check` and `batch`.
 #[derive(Clone, Debug, Args)]
@@ -36,6 +36,10 @@ pub struct ProcessArgs {
     /// robot file's `lead_lift`, 0.02].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub hop: Option<f64>,
+    /// Base path: the offset ring, the searched path, or the ring where it serves and the
+    /// search where it does not.
+    #[arg(long, value_enum, default_value_t = BasePathChoice::Auto)]
+    pub base_path: BasePathChoice,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -58,6 +62,7 @@ impl ProcessArgs {
             base_offset: self.base_offset.or(d.base_offset),
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
             hop: self.hop.unwrap_or(d.hop),
+            base_path: self.base_path,
         }
     }
 

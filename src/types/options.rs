@@ -39,6 +39,39 @@ pub struct PlanOptions {
     /// How far the nozzle rises above the layer to travel between contours (and comes down
     /// from at the start of the print and rises to at its end), m.
     pub hop: f64,
+    /// Which base-path strategies may be used (`auto`: the ring, then the search). Left out
+    /// of the report when `auto`, so reports of the default keep their form.
+    #[serde(skip_serializing_if = "BasePathChoice::is_auto")]
+    pub base_path: BasePathChoice,
+}
+
+/// Which base-path strategies a plan may use (`--base-path`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum BasePathChoice {
+    /// The offset ring where it serves, else the searched path.
+    #[default]
+    Auto,
+    /// The offset ring only.
+    Ring,
+    /// The searched path only.
+    Search,
+}
+
+impl BasePathChoice {
+    /// Whether it is the default.
+    pub fn is_auto(&self) -> bool {
+        *self == BasePathChoice::Auto
+    }
+
+    /// Whether the strategy named `name` may be used.
+    pub fn allows(&self, name: &str) -> bool {
+        match self {
+            BasePathChoice::Auto => true,
+            BasePathChoice::Ring => name == "ring",
+            BasePathChoice::Search => name == "search",
+        }
+    }
 }
 
 /// Where the nozzle speed came from.
@@ -65,6 +98,7 @@ impl PlanOptions {
             corner_radius: robot.process.corner_radius,
             speed_source: SpeedSource::Robot,
             hop: robot.process.lead_lift,
+            base_path: BasePathChoice::Auto,
         }
     }
 

@@ -252,9 +252,11 @@ impl Lattice<'_> {
         let half = ((0.5 * self.window / ds).round() as usize).max(1);
         let xs = triangular(&raw_poses.iter().map(|p| p.x).collect::<Vec<_>>(), half, closed, 0.0);
         let ys = triangular(&raw_poses.iter().map(|p| p.y).collect::<Vec<_>>(), half, closed, 0.0);
+        // The heading over twice the width: the yaw acceleration limit (1 rad/s²) is the
+        // base's tightest for the lattice's 7.5° heading steps.
         let th = triangular(
             &raw_poses.iter().map(|p| p.theta).collect::<Vec<_>>(),
-            half,
+            2 * half,
             closed,
             turn,
         );
