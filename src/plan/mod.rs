@@ -275,7 +275,7 @@ fn first_passing(
         match outcome {
             Ok(passed) => return Ok(passed),
             Err(e @ PlanError::Output(_)) => return Err(e),
-            Err(e) => match { if std::env::var_os("PWM_DEBUG").is_some() { eprintln!("DEBUG {}: {e}", strategy.name()); } &first_error } {
+            Err(e) => match &first_error {
                 None => first_error = Some(e),
                 Some(PlanError::BasePath(_)) => first_error = Some(e),
                 Some(_) => {}

@@ -118,7 +118,6 @@ impl Trial for Search<'_> {
                 ControlFlow::Break(())
             }
             Err(e) => {
-                if std::env::var_os("PWM_DEBUG").is_some() { eprintln!("DEBUG failed {}: {e}", candidate.number); }
                 if let Err(o) = self.sink.restart() {
                     self.fatal = Some(o.into());
                     return ControlFlow::Break(());
@@ -159,7 +158,6 @@ impl Trial for Search<'_> {
     }
 
     fn unbuildable(&mut self, number: usize, error: BasePathError) {
-        if std::env::var_os("PWM_DEBUG").is_some() { eprintln!("DEBUG unbuildable {number}: {error}"); }
         self.furthest.keep(-1.0, number, error.into());
     }
 }

@@ -14,6 +14,7 @@ mod meshes;
 mod plan;
 mod plot;
 mod robot;
+mod searched;
 mod simulate;
 mod simulate_cli;
 mod smooth;
