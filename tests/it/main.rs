@@ -13,6 +13,7 @@ mod kinematics;
 mod meshes;
 mod plan;
 mod plot;
+mod reliability;
 mod robot;
 mod searched;
 mod simulate;
