@@ -310,7 +310,10 @@ fn first_passing(
     // message), unless it could not even build its base path: then the later strategy's
     // failure says more.
     let mut first_error: Option<PlanError> = None;
-    for strategy in STRATEGIES.iter().filter(|s| opts.base_path.allows(s.name())) {
+    for strategy in STRATEGIES
+        .iter()
+        .filter(|s| opts.base_path.allows(s.name()))
+    {
         let mut search = Search::new(&job, &setup, sink, dry);
         let outcome = strategy
             .search(&job, &setup, &mut search)

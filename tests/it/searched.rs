@@ -58,13 +58,19 @@ fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
     let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
     let mut worst = f64::INFINITY;
     for i in (0..csv.len()).step_by(2) {
-        let pose = Pose::from_parts(Vector::new(bx[i], by[i], 0.0), Rotation::from_rotation_z(bt[i]));
+        let pose = Pose::from_parts(
+            Vector::new(bx[i], by[i], 0.0),
+            Rotation::from_rotation_z(bt[i]),
+        );
         for seg in &chords {
             let d = distance(&pose, &box2, &Pose::identity(), seg).unwrap();
             worst = worst.min(d);
         }
     }
-    assert!(worst >= 0.015 + 0.05 - 3e-4, "base {worst} m from a centreline");
+    assert!(
+        worst >= 0.015 + 0.05 - 3e-4,
+        "base {worst} m from a centreline"
+    );
     // The file passes `verify` from the file alone, with the specimen.
     let out = pwm_plan(s.dir.path())
         .arg("verify")

@@ -31,7 +31,10 @@ impl Walls {
                 segments.push((c.points[i], c.points[(i + 1) % n]));
             }
         }
-        let (mut lo, mut hi) = (Point2::new(f64::INFINITY, f64::INFINITY), Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            Point2::new(f64::INFINITY, f64::INFINITY),
+            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        );
         for (a, b) in &segments {
             for p in [a, b] {
                 lo = lo.inf(p);

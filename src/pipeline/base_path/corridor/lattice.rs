@@ -57,7 +57,11 @@ const STATES: usize = D_COUNT * A_COUNT * PHI_COUNT;
 
 /// A state's indices: lateral distance, shift along, heading.
 fn split(q: usize) -> (usize, usize, usize) {
-    (q / (A_COUNT * PHI_COUNT), (q / PHI_COUNT) % A_COUNT, q % PHI_COUNT)
+    (
+        q / (A_COUNT * PHI_COUNT),
+        (q / PHI_COUNT) % A_COUNT,
+        q % PHI_COUNT,
+    )
 }
 
 /// Least reach margin (normalised joint-limit margin) of an admissible pose.
@@ -211,7 +215,9 @@ impl Lattice<'_> {
                     continue;
                 }
                 any_reach = true;
-                let room = self.walls.footprint_distance(&pose, self.need + self.margin + ROOM)
+                let room = self
+                    .walls
+                    .footprint_distance(&pose, self.need + self.margin + ROOM)
                     - self.need
                     - self.margin;
                 if room < 0.0 {
@@ -221,7 +227,8 @@ impl Lattice<'_> {
                 let (_, b, j) = split(q);
                 let phi = (j as f64 - (PHI_COUNT / 2) as f64) / (PHI_COUNT / 2) as f64;
                 let back = (b as f64 - (A_COUNT / 2) as f64) / (A_COUNT / 2) as f64;
-                let c = 2.0 * (1.0 - r) + 0.2 * (phi * phi + back * back) + 0.5 * (ROOM - room) / ROOM;
+                let c =
+                    2.0 * (1.0 - r) + 0.2 * (phi * phi + back * back) + 0.5 * (ROOM - room) / ROOM;
                 cost[k * states + q] = c as f32;
             }
             if !any_clear {
@@ -250,8 +257,18 @@ impl Lattice<'_> {
             .map(|k| self.pose(&st[k].0, frame[k], chosen[k]))
             .collect();
         let half = ((0.5 * self.window / ds).round() as usize).max(1);
-        let xs = triangular(&raw_poses.iter().map(|p| p.x).collect::<Vec<_>>(), half, closed, 0.0);
-        let ys = triangular(&raw_poses.iter().map(|p| p.y).collect::<Vec<_>>(), half, closed, 0.0);
+        let xs = triangular(
+            &raw_poses.iter().map(|p| p.x).collect::<Vec<_>>(),
+            half,
+            closed,
+            0.0,
+        );
+        let ys = triangular(
+            &raw_poses.iter().map(|p| p.y).collect::<Vec<_>>(),
+            half,
+            closed,
+            0.0,
+        );
         // The heading over twice the width: the yaw acceleration limit (1 rad/s²) is the
         // base's tightest for the lattice's 7.5° heading steps.
         let th = triangular(

@@ -92,7 +92,11 @@ impl BaseStrategy for Corridor {
                 match motion(way, &lattice, opts.corner_radius, &floor) {
                     Ok((job, motion)) => {
                         let summary = BaseSummary {
-                            offset: motion.paths.iter().map(CorridorPath::mean_offset).sum::<f64>()
+                            offset: motion
+                                .paths
+                                .iter()
+                                .map(CorridorPath::mean_offset)
+                                .sum::<f64>()
                                 / motion.paths.len() as f64,
                             offset_source: OffsetSource::Reach,
                             path_length: motion.paths.iter().map(CorridorPath::length).sum(),
@@ -132,7 +136,8 @@ fn motion(
             Ok(p) => p,
             Err(first) if !job.contours[i].closed && job.contours.len() > 1 => {
                 let turned = job.reversed(i);
-                let blended = &blend_all(std::slice::from_ref(&turned.contours[i]), corner_radius)[0];
+                let blended =
+                    &blend_all(std::slice::from_ref(&turned.contours[i]), corner_radius)[0];
                 match lattice.path(blended) {
                     Ok(p) => {
                         job = turned;

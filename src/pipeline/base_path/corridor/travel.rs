@@ -113,12 +113,20 @@ impl Floor {
             d(start + Vector2::new(h, 0.0)) - d(start - Vector2::new(h, 0.0)),
             d(start + Vector2::new(0.0, h)) - d(start - Vector2::new(0.0, h)),
         );
-        let dir = if g.norm() > 0.0 { g.normalize() } else { Vector2::x() };
+        let dir = if g.norm() > 0.0 {
+            g.normalize()
+        } else {
+            Vector2::x()
+        };
         let mut t = 0.0;
         while t < MAX_RETREAT {
             t += 0.02;
             let q = start + dir * t;
-            let pose = BasePose { x: q.x, y: q.y, theta: p.theta };
+            let pose = BasePose {
+                x: q.x,
+                y: q.y,
+                theta: p.theta,
+            };
             if self.walls.footprint_distance(&pose, self.need) < self.need {
                 break;
             }
@@ -154,7 +162,16 @@ impl Floor {
                 break;
             }
             let c = (i % self.nx, i / self.nx);
-            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (-1, 1), (1, -1), (1, 1)] {
+            for (dx, dy) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (-1, 1),
+                (1, -1),
+                (1, 1),
+            ] {
                 let (x, y) = (c.0 as isize + dx, c.1 as isize + dy);
                 if x < 0 || y < 0 || x as usize >= self.nx || y as usize >= self.ny {
                     continue;
@@ -221,7 +238,8 @@ impl Floor {
         let cum = crate::geometry::polyline::cumulative(&points);
         let total = *cum.last().unwrap();
         // Where the backing out ends and the coming in starts, as fractions of the way.
-        let len_of = |seg: &[Point2<f64>]| seg.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>();
+        let len_of =
+            |seg: &[Point2<f64>]| seg.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>();
         let poly_len = len_of(&poly).max(1e-12);
         let (f1, f2) = (len_of(&out) / poly_len, 1.0 - len_of(&back) / poly_len);
         let tau = std::f64::consts::TAU;
@@ -264,7 +282,11 @@ fn resample(poly: &[Point2<f64>], spacing: f64) -> Vec<Point2<f64>> {
                 seg += 1;
             }
             let len = cum[seg + 1] - cum[seg];
-            let f = if len > 0.0 { ((s - cum[seg]) / len).clamp(0.0, 1.0) } else { 0.0 };
+            let f = if len > 0.0 {
+                ((s - cum[seg]) / len).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             poly[seg] + (poly[seg + 1] - poly[seg]) * f
         })
         .collect()
