@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::Failure;
+use crate::pipeline::condition::condition;
 use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::types::{BasePathChoice, InvalidOption, PlanOptions, Specimen, SpeedSource};
@@ -107,7 +108,8 @@ impl ProcessArgs {
 impl ProcessArgs {
     /// Reads the specimen at `path` and the options it is planned with: a G-code file
     /// brings its layers (so `--layers` and `--layer-height` are refused with it) and its
-    /// feed rate, unless `--speed` is given. The reader's warnings go to stderr unless `quiet`.
+    /// feed rate, unless `--speed` is given. The reader's warnings, and what conditioning
+    /// for `robot` drops, go to stderr unless `quiet`.
     pub fn load(
         &self,
         path: &Path,
@@ -133,6 +135,11 @@ impl ProcessArgs {
         let options = specimen_options(path, &mut specimen, options, robot)?;
         if !quiet {
             for w in specimen.warnings() {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+            // The planner conditions the specimen itself; this is only for the warnings.
+            let conditioned = condition(&specimen, &robot.conditioning).map_err(PlanError::from)?;
+            for w in conditioned.summary.warnings() {
                 eprintln!("warning: {}: {w}", path.display());
             }
         }

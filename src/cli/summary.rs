@@ -90,6 +90,9 @@ pub fn plan_summary(
         s.ik_class,
         s.corner_deviation * 1e3
     );
+    if let Some(c) = s.conditioning.describe() {
+        let _ = writeln!(out, "  conditioning: {c}");
+    }
     if s.travel.moves > 0 {
         let _ = writeln!(
             out,
@@ -121,6 +124,9 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Ex
     );
     out.push_str(&extent_text(extent));
     material_line(&mut out, s);
+    if let Some(c) = s.conditioning.describe() {
+        let _ = writeln!(out, "  conditioning: {c}");
+    }
     if let Some(w) = crate::cli::batch::worst_margin(s, robot) {
         let _ = writeln!(out, "  worst margin: {w}");
     }

@@ -1,4 +1,5 @@
-//! The driver: specimen → job → nozzle path → base path → timeline → IK → checks → sink.
+//! The driver: specimen → conditioning → job → nozzle path → base path → timeline → IK →
+//! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
 //! [`BaseStrategy`]; each candidate it proposes is planned through every check
@@ -14,6 +15,7 @@ use thiserror::Error;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
+use crate::pipeline::condition::{ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
@@ -36,6 +38,9 @@ pub enum PlanError {
     /// The sliced path has no layer, or a layer without contours.
     #[error(transparent)]
     Empty(#[from] EmptyPrint),
+    /// Conditioning left nothing to print.
+    #[error(transparent)]
+    NothingLeft(#[from] NothingLeft),
     /// No base path clears the specimen, or none puts the print inside the arm's reach.
     #[error("{}", prefixed(.0))]
     BasePath(#[from] BasePathError),
@@ -178,6 +183,8 @@ pub struct PlanSummary {
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
     pub clearances: Clearances,
+    /// What conditioning did to the contours before planning.
+    pub conditioning: ConditionSummary,
 }
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
@@ -204,6 +211,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("material", &self.material)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
+        s.serialize_field("conditioning", &self.conditioning)?;
         s.end()
     }
 }
@@ -219,11 +227,14 @@ pub fn plan(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<PlanSummary, PlanError> {
-    let Passed {
-        timeline,
-        run,
-        base,
-    } = first_passing(specimen, robot, opts, sink, false)?;
+    let (
+        Passed {
+            timeline,
+            run,
+            base,
+        },
+        conditioning,
+    ) = first_passing(specimen, robot, opts, sink, false)?;
     let contours = timeline.nozzle_path().contours();
     Ok(PlanSummary {
         duration: run.duration,
@@ -252,15 +263,21 @@ pub fn plan(
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,
+        conditioning,
     })
 }
 
 /// Whether `opts` plans `specimen`: the same base-path candidates as [`plan`] through every
 /// check at `opts.rate`, so the answer is the plan's, with nothing written and collisions
 /// looked at for violations only (the minima are not kept). The searches of `diagnose` ask
-/// only this.
-pub fn feasible(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Result<(), PlanError> {
-    first_passing(specimen, robot, opts, &mut (), true).map(|_| ())
+/// only this, and the speed search the worst margins of a plan that passes (the same as the
+/// plan's: the collision minima are not among them).
+pub fn feasible(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+) -> Result<Margins, PlanError> {
+    first_passing(specimen, robot, opts, &mut (), true).map(|(p, _)| p.run.margins)
 }
 
 /// The plan's one clock over `job` and `base`, sampled at `rate`.
@@ -281,16 +298,18 @@ fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> T
     )
 }
 
-/// The plan of `specimen` on the first base path that passes (a `dry` run into `sink`, see
-/// [`execute`]).
+/// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
+/// into `sink`, see [`execute`]), and what conditioning did.
 fn first_passing(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     dry: bool,
-) -> Result<Passed, PlanError> {
+) -> Result<(Passed, ConditionSummary), PlanError> {
     opts.validate()?;
+    let conditioned = condition(specimen, &robot.conditioning)?;
+    let specimen = &conditioned.specimen;
     let job = Job::new(
         &specimen.sliced(opts.layers, opts.layer_height),
         matches!(specimen, Specimen::Drawing(_)),
@@ -320,14 +339,16 @@ fn first_passing(
             .map_err(PlanError::from)
             .and_then(|()| search.finish(strategy.name()));
         match outcome {
-            Ok(passed) => return Ok(passed),
+            Ok(passed) => return Ok((passed, conditioned.summary)),
             Err(e @ PlanError::Output(_)) => return Err(e),
             Err(e) => match &first_error {
                 None => first_error = Some(e),
-                Some(PlanError::BasePath(_)) => first_error = Some(e),
+                Some(PlanError::BasePath(b)) if !matches!(b, BasePathError::NoReach { .. }) => {
+                    first_error = Some(e)
+                }
                 Some(_) => {}
             },
         }
     }
-    Err(first_error.expect("at least one strategy"))
+    Err(first_error.expect("every --base-path choice allows a strategy"))
 }
