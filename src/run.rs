@@ -13,7 +13,9 @@ use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
 use crate::progress::{Counted, Progress};
 use crate::robot::Robot;
-use crate::types::{Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen};
+use crate::types::{
+    BasePathChoice, Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen,
+};
 
 /// What to plan.
 #[derive(Clone, Copy, Debug)]
@@ -115,9 +117,14 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         r.clearances = Some(summary.clearances.clone());
         r
     });
-    let headroom = outputs
-        .speed_search
-        .then(|| speed_headroom(specimen, robot, options, &summary.margins));
+    let headroom = outputs.speed_search.then(|| {
+        // Faster plans on the same kind of base path: the speed this plan has room for.
+        let pinned = PlanOptions {
+            base_path: BasePathChoice::only(summary.base_path),
+            ..*options
+        };
+        speed_headroom(specimen, robot, &pinned, &summary.margins)
+    });
     if let (Some(csv), Some(mut report_file), Some((csv_path, report_path))) =
         (csv, report_file, &outputs.files)
     {

@@ -160,6 +160,8 @@ pub struct PlanSummary {
     pub corner_deviation: f64,
     /// What the base-path strategy found.
     pub base: BaseSummary,
+    /// The strategy that found the base path (`ring` or `search`).
+    pub base_path: &'static str,
     /// Length of the distinct contours, m (on one layer, for a drawing).
     pub contour_length: f64,
     /// Whether every contour is closed.
@@ -191,7 +193,7 @@ pub struct PlanSummary {
 /// `base_offset`, `base_offset_source` and `base_path_length`.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 19)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 20)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -203,6 +205,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("contour_closed", &self.contour_closed)?;
         s.serialize_field("contours", &self.contours)?;
         s.serialize_field("base_path_length", &self.base.path_length)?;
+        s.serialize_field("base_path", &self.base_path)?;
         s.serialize_field("travel", &self.travel)?;
         s.serialize_field("extrusion_off_time", &self.extrusion_off_time)?;
         s.serialize_field("ik_class", &self.ik_class)?;
@@ -232,6 +235,7 @@ pub fn plan(
             timeline,
             run,
             base,
+            strategy,
         },
         conditioning,
     ) = first_passing(specimen, robot, opts, sink, false)?;
@@ -246,6 +250,7 @@ pub fn plan(
             .map(BlendedContour::deviation)
             .fold(0.0, f64::max),
         base,
+        base_path: strategy,
         contour_length: contours.iter().map(BlendedContour::length).sum(),
         contour_closed: contours.iter().all(BlendedContour::is_closed),
         contours: contours.len(),
@@ -333,11 +338,11 @@ fn first_passing(
         .iter()
         .filter(|s| opts.base_path.allows(s.name()))
     {
-        let mut search = Search::new(&job, &setup, sink, dry);
+        let mut search = Search::new(&job, &setup, sink, dry, strategy.name());
         let outcome = strategy
             .search(&job, &setup, &mut search)
             .map_err(PlanError::from)
-            .and_then(|()| search.finish(strategy.name()));
+            .and_then(|()| search.finish());
         match outcome {
             Ok(passed) => return Ok((passed, conditioned.summary)),
             Err(e @ PlanError::Output(_)) => return Err(e),

@@ -24,12 +24,16 @@ pub(super) struct Passed {
     pub(super) timeline: Timeline,
     pub(super) run: Run,
     pub(super) base: BaseSummary,
+    /// The strategy whose candidate it is.
+    pub(super) strategy: &'static str,
 }
 
 /// A search in progress.
 pub(super) struct Search<'a> {
     setup: &'a Setup<'a>,
     sink: &'a mut dyn SampleSink,
+    /// The strategy proposing the candidates.
+    strategy: &'static str,
     /// Only whether a candidate passes is asked (see [`execute`]).
     dry: bool,
     /// The walls the base keeps clear of.
@@ -49,6 +53,7 @@ impl<'a> Search<'a> {
         setup: &'a Setup<'a>,
         sink: &'a mut dyn SampleSink,
         dry: bool,
+        strategy: &'static str,
     ) -> Search<'a> {
         let (robot, opts) = (setup.robot, setup.options);
         let clearance = Clearance2d::new(
@@ -61,6 +66,7 @@ impl<'a> Search<'a> {
             setup,
             sink,
             dry,
+            strategy,
             clearance,
             screened: None,
             passed: None,
@@ -70,7 +76,8 @@ impl<'a> Search<'a> {
     }
 
     /// The plan, or why there is none: an output's failure, else the furthest failure.
-    pub(super) fn finish(self, strategy: &'static str) -> Result<Passed, PlanError> {
+    pub(super) fn finish(self) -> Result<Passed, PlanError> {
+        let strategy = self.strategy;
         if let Some(e) = self.fatal {
             return Err(e);
         }
@@ -110,6 +117,7 @@ impl Trial for Search<'_> {
                     timeline,
                     run,
                     base: candidate.summary,
+                    strategy: self.strategy,
                 });
                 ControlFlow::Break(())
             }

@@ -64,6 +64,15 @@ impl BasePathChoice {
         *self == BasePathChoice::Auto
     }
 
+    /// The strategy named `name` alone (`Auto` for a name it does not know).
+    pub fn only(name: &str) -> BasePathChoice {
+        match name {
+            "ring" => BasePathChoice::Ring,
+            "search" => BasePathChoice::Search,
+            _ => BasePathChoice::Auto,
+        }
+    }
+
     /// Whether the strategy named `name` may be used.
     pub fn allows(&self, name: &str) -> bool {
         match self {
