@@ -63,7 +63,9 @@ fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
             Rotation::from_rotation_z(bt[i]),
         );
         for seg in &chords {
-            let d = distance(&pose, &box2, &Pose::identity(), seg).unwrap();
+            let d = distance(&pose, &box2, &Pose::identity(), seg)
+                .unwrap()
+                .distance;
             worst = worst.min(d);
         }
     }

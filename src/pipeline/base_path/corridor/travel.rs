@@ -235,8 +235,6 @@ impl Floor {
         }
         let dense = resample(&poly, SPACING);
         let points = average(&dense, AVERAGE);
-        let cum = crate::geometry::polyline::cumulative(&points);
-        let total = *cum.last().unwrap();
         // Where the backing out ends and the coming in starts, as fractions of the way.
         let len_of =
             |seg: &[Point2<f64>]| seg.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>();
@@ -246,7 +244,6 @@ impl Floor {
         let turns = ((a.theta - b.theta) / tau).round();
         FloorTravel {
             points,
-            total,
             theta: (a.theta, b.theta + turns * tau),
             turn_span: if f2 - f1 > 0.05 { (f1, f2) } else { (0.0, 1.0) },
             turns: turns as i64,
@@ -322,20 +319,11 @@ fn average(pts: &[Point2<f64>], k: usize) -> Vec<Point2<f64>> {
 #[derive(Clone, Debug)]
 pub(super) struct FloorTravel {
     points: Vec<Point2<f64>>,
-    total: f64,
     /// Heading at both ends (the end's with the turns added).
     theta: (f64, f64),
     /// The fractions of the way between which the heading turns.
     turn_span: (f64, f64),
     turns: i64,
-}
-
-impl FloorTravel {
-    /// Length of the move, m.
-    #[cfg(test)]
-    pub(super) fn distance(&self) -> f64 {
-        self.total
-    }
 }
 
 impl BaseTravel for FloorTravel {
@@ -355,7 +343,6 @@ impl BaseTravel for FloorTravel {
         };
         let (f1, f2) = self.turn_span;
         let g = quintic(((f - f1) / (f2 - f1)).clamp(0.0, 1.0));
-        let _ = self.total;
         BasePose {
             x: c(p0.x, p1.x, p2.x, p3.x),
             y: c(p0.y, p1.y, p2.y, p3.y),
