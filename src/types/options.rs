@@ -41,7 +41,7 @@ pub struct PlanOptions {
     pub hop: f64,
     /// Which base-path strategies may be used (`auto`: the ring, then the search). Left out
     /// of the report when `auto`, so reports of the default keep their form.
-    #[serde(skip_serializing_if = "BasePathChoice::is_auto")]
+    #[serde(skip_serializing_if = "BasePathChoice::is_default")]
     pub base_path: BasePathChoice,
 }
 
@@ -50,9 +50,10 @@ pub struct PlanOptions {
 #[serde(rename_all = "snake_case")]
 pub enum BasePathChoice {
     /// The offset ring where it serves, else the searched path.
-    #[default]
     Auto,
-    /// The offset ring only.
+    /// The offset ring only: the default while the searched path is young (it changes what
+    /// some refusals say, and is slow on long walls).
+    #[default]
     Ring,
     /// The searched path only.
     Search,
@@ -60,8 +61,8 @@ pub enum BasePathChoice {
 
 impl BasePathChoice {
     /// Whether it is the default.
-    pub fn is_auto(&self) -> bool {
-        *self == BasePathChoice::Auto
+    pub fn is_default(&self) -> bool {
+        *self == BasePathChoice::default()
     }
 
     /// The strategy named `name` alone (`Auto` for a name it does not know).

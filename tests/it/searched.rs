@@ -7,7 +7,10 @@ use parry3d_f64::query::distance;
 use parry3d_f64::shape::{Cuboid, Segment};
 use std::path::Path;
 
-const TWO_COLUMNS: &str = "tests/data/slicers/inkscape/two-columns.plain.svg";
+const TWO_COLUMNS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/inkscape/two-columns.plain.svg"
+);
 
 /// The drawing's columns: centres (world m: SVG mm / 1000, y flipped) and radius.
 const CENTRES: [[f64; 2]; 2] = [[0.4, -0.4], [3.4, -0.4]];
@@ -97,9 +100,10 @@ fn the_ring_alone_still_refuses_two_columns() {
         .args(["--layers", "1", "--base-path", "ring", "--no-hints"])
         .output()
         .unwrap();
+    // One ring around both columns: the arm cannot serve it without a self-collision.
     assert_eq!(out.status.code(), Some(5));
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("not one loop"),
+        String::from_utf8_lossy(&out.stderr).contains("collision"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
