@@ -8,7 +8,7 @@ use super::Failure;
 use crate::pipeline::condition::condition;
 use crate::plan::PlanError;
 use crate::robot::Robot;
-use crate::types::{InvalidOption, PlanOptions, Specimen, SpeedSource};
+use crate::types::{BasePathChoice, InvalidOption, PlanOptions, Specimen, SpeedSource};
 
 /// The process options and robot, shared by `plan`, `check` and `batch`.
 #[derive(Clone, Debug, Args)]
@@ -37,6 +37,10 @@ pub struct ProcessArgs {
     /// robot file's `lead_lift`, 0.02].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub hop: Option<f64>,
+    /// Base path: the offset ring (the default), the searched path (young: it plans separate
+    /// columns and an L room, slowly), or the ring where it serves and the search where not.
+    #[arg(long, value_enum, default_value_t = BasePathChoice::Ring)]
+    pub base_path: BasePathChoice,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -59,6 +63,7 @@ impl ProcessArgs {
             base_offset: self.base_offset.or(d.base_offset),
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
             hop: self.hop.unwrap_or(d.hop),
+            base_path: self.base_path,
         }
     }
 
