@@ -190,6 +190,10 @@ impl Lattice<'_> {
     }
 
     /// The searched base path of `contour` (see the module doc).
+    ///
+    /// Long because it runs the module doc's steps in order on the same stations: the node
+    /// costs, the shortest lattice path (twice round a closed contour), the smoothing and the
+    /// re-check; each step's output is the next one's input.
     pub(super) fn path(&self, contour: &BlendedContour) -> Result<CorridorPath, Blocked> {
         let closed = contour.is_closed();
         let (s0, ds, st) = stations(contour);
