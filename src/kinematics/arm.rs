@@ -130,6 +130,16 @@ impl Arm {
         worst
     }
 
+    /// Each joint's distance from its nearer position limit, as a fraction of its half range:
+    /// 1 at mid-range, 0 at a limit, negative past it.
+    pub fn limit_margins(&self, q: &Joints) -> impl Iterator<Item = f64> + '_ {
+        let q = *q;
+        (0..6).map(move |i| {
+            let half = (self.upper[i] - self.lower[i]) * 0.5;
+            (self.upper[i] - q[i]).min(q[i] - self.lower[i]) / half
+        })
+    }
+
     /// Lower position limits (rad).
     pub fn lower(&self) -> &Joints {
         &self.lower

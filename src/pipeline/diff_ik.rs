@@ -91,8 +91,7 @@ impl<'a> DiffIk<'a> {
         let half = (arm.upper() - arm.lower()) * 0.5;
         // The smallest joint margin (a fraction of the half range), then their sum.
         let margins = |q: &Joints| -> (f64, f64) {
-            (0..6)
-                .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
+            arm.limit_margins(q)
                 .fold((f64::INFINITY, 0.0), |(low, sum), m| (low.min(m), sum + m))
         };
         // Nozzle down, the spin turns J6 alone, so spins whose smallest margin is another

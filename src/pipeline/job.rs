@@ -50,6 +50,15 @@ pub struct Job {
 }
 
 impl Job {
+    /// The lowest and highest layers' tip heights, m: the reach every base path must give.
+    pub fn z_range(&self) -> (f64, f64) {
+        self.layers
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
+                (lo.min(l.z), hi.max(l.z))
+            })
+    }
+
     /// The distinct contours of `sliced` and where they go. A drawing's closed contours start
     /// in the middle of their longest side; a slicer's keep the slicer's seam.
     pub fn new(sliced: &Sliced, drawing: bool) -> Result<Job, EmptyPrint> {

@@ -55,12 +55,7 @@ impl BaseStrategy for Corridor {
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
         let (robot, opts) = (setup.robot, setup.options);
-        let (z_low, z_high) = job
-            .layers
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
-                (lo.min(l.z), hi.max(l.z))
-            });
+        let (z_low, z_high) = job.z_range();
         let reach = ReachMap::new(robot, z_low, z_high);
         let walls = Arc::new(Walls::new(
             &footprint(&job.contours, opts.corner_radius),

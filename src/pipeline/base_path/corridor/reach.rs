@@ -32,12 +32,7 @@ impl ReachMap {
     pub(super) fn new(robot: &Robot, z_low: f64, z_high: f64) -> ReachMap {
         let n = (2.0 * HALF / STEP).round() as usize + 1;
         let arm = &robot.arm;
-        let half = (arm.upper() - arm.lower()) * 0.5;
-        let margin = |q: &Joints| -> f64 {
-            (0..6)
-                .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
-                .fold(f64::INFINITY, f64::min)
-        };
+        let margin = |q: &Joints| -> f64 { arm.limit_margins(q).fold(f64::INFINITY, f64::min) };
         let base = base_transform(
             &BasePose {
                 x: 0.0,

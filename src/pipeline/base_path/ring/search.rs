@@ -44,12 +44,7 @@ impl BaseStrategy for OffsetRing {
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
         let (robot, opts) = (setup.robot, setup.options);
-        let (z_low, z_high) = job
-            .layers
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), l| {
-                (lo.min(l.z), hi.max(l.z))
-            });
+        let (z_low, z_high) = job.z_range();
         let (offsets, source) = match opts.base_offset {
             Some(d) => (vec![d], OffsetSource::Given),
             None => (
@@ -305,12 +300,7 @@ pub fn comfortable_offsets(
     let to = from + 0.6;
     let w = robot.planning.sync_window;
     let arm = &robot.arm;
-    let half = (arm.upper() - arm.lower()) * 0.5;
-    let margin = |q: &Joints| -> f64 {
-        (0..6)
-            .map(|i| (arm.upper()[i] - q[i]).min(q[i] - arm.lower()[i]) / half[i])
-            .fold(f64::INFINITY, f64::min)
-    };
+    let margin = |q: &Joints| -> f64 { arm.limit_margins(q).fold(f64::INFINITY, f64::min) };
     let base = base_transform(
         &BasePose {
             x: 0.0,
