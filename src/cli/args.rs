@@ -193,6 +193,18 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
     })
 }
 
+/// What files derived from the trajectory at `path` are named after: its stem without
+/// `.trajectory` (`wall.trajectory.csv` → `wall`).
+pub fn trajectory_stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| {
+            s.to_string_lossy()
+                .trim_end_matches(".trajectory")
+                .to_owned()
+        })
+        .unwrap_or_else(|| "trajectory".into())
+}
+
 /// A specimen's name for plot titles: its file name.
 pub fn specimen_name(path: &Path) -> String {
     path.file_name()

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::Failure;
-use super::args::{load_robot, specimen_name};
+use super::args::{load_robot, specimen_name, trajectory_stem};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::io::{AtomicFile, same_file};
@@ -45,15 +45,7 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
     let robot = load_robot(args.robot.as_deref())?;
     let traj = read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
     let output = args.output.clone().unwrap_or_else(|| {
-        let stem = args
-            .trajectory
-            .file_stem()
-            .map(|s| {
-                s.to_string_lossy()
-                    .trim_end_matches(".trajectory")
-                    .to_owned()
-            })
-            .unwrap_or_else(|| "trajectory".into());
+        let stem = trajectory_stem(&args.trajectory);
         PathBuf::from(format!("{stem}.markers.csv"))
     });
     if same_file(&output, &args.trajectory) {

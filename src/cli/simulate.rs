@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::Failure;
-use super::args::{load_robot, specimen_name};
+use super::args::{load_robot, specimen_name, trajectory_stem};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::io::{AtomicFile, same_file};
@@ -61,15 +61,7 @@ pub struct SimulateArgs {
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let robot = load_robot(args.robot.as_deref())?;
     let traj = read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
-    let stem = args
-        .trajectory
-        .file_stem()
-        .map(|s| {
-            s.to_string_lossy()
-                .trim_end_matches(".trajectory")
-                .to_owned()
-        })
-        .unwrap_or_else(|| "trajectory".into());
+    let stem = trajectory_stem(&args.trajectory);
     let output = args
         .output
         .clone()
