@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::diagnose::{SpeedHeadroom, check_size, speed_headroom};
 use crate::io::AtomicFile;
 use crate::io::report::Report;
-use crate::io::trajectory::CsvSink;
+use crate::io::trajectory::{Format, TrajectoryWriter};
 use crate::pipeline::condition::condition;
 use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
@@ -33,8 +33,10 @@ pub struct Request<'a> {
 /// What to make of the plan.
 #[derive(Default)]
 pub struct Outputs<'s> {
-    /// The trajectory CSV and the JSON report: both appear, or neither.
+    /// The trajectory and the JSON report: both appear, or neither.
     pub files: Option<(PathBuf, PathBuf)>,
+    /// The trajectory's format.
+    pub format: Format,
     /// Record what the plots need.
     pub record: bool,
     /// Search for the highest feasible speed (it plans a few times more, at the plan's rate).
@@ -77,7 +79,7 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             for p in [csv, report] {
                 refuse_folder(p)?;
             }
-            let sink = CsvSink::new(AtomicFile::create(csv)?, &robot.joint_names, csv)?;
+            let sink = TrajectoryWriter::new(outputs.format, AtomicFile::create(csv)?, robot, csv)?;
             Some((sink, AtomicFile::create(report)?))
         }
         None => None,

@@ -10,6 +10,7 @@ use super::args::{ProcessArgs, load_robot, specimen_name};
 use super::summary::{headroom_text, plan_summary};
 use crate::cli::exit;
 use crate::io::same_file;
+use crate::io::trajectory::Format;
 use crate::plot::{PlotContext, worst_points, write_plots};
 use crate::robot::Robot;
 use crate::run::{Outcome, Outputs, Request};
@@ -25,9 +26,13 @@ pub struct RawArgs {
     /// Process options and robot.
     #[command(flatten)]
     pub process: ProcessArgs,
-    /// Trajectory CSV to write [default: SPECIMEN-STEM.trajectory.csv].
+    /// Trajectory to write, CSV or MCAP by its extension (`.mcap`) [default:
+    /// SPECIMEN-STEM.trajectory.csv, or .mcap with `--format mcap`].
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// The trajectory's format, whatever the extension [default: from the extension].
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
     /// JSON report to write [default: SPECIMEN-STEM.report.json].
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
@@ -52,6 +57,8 @@ pub struct PlanJob {
     pub robot: Option<PathBuf>,
     /// Trajectory path.
     pub output: PathBuf,
+    /// Trajectory format.
+    pub format: Format,
     /// Report path.
     pub report: PathBuf,
     /// Command-line overrides of the robot's process defaults.
@@ -71,10 +78,14 @@ impl RawArgs {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "specimen".into());
-        let output = self
-            .output
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("{stem}.trajectory.csv")));
+        let output = self.output.clone().unwrap_or_else(|| {
+            let extension = match self.format {
+                Some(Format::Mcap) => "mcap",
+                _ => "csv",
+            };
+            PathBuf::from(format!("{stem}.trajectory.{extension}"))
+        });
+        let format = self.format.unwrap_or_else(|| Format::of(&output));
         let report = self
             .report
             .clone()
@@ -102,6 +113,7 @@ impl RawArgs {
             specimen,
             robot: self.process.robot.clone(),
             output,
+            format,
             report,
             overrides: self,
         })
@@ -128,6 +140,7 @@ impl PlanJob {
             },
             Outputs {
                 files: Some((self.output.clone(), self.report.clone())),
+                format: self.format,
                 record,
                 speed_search: !self.overrides.no_speed_search,
                 progress: !quiet,

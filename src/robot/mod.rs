@@ -114,6 +114,8 @@ pub struct Robot {
     pub conditioning: ConditioningParams,
     /// The parsed URDF, kept for the collision stage (it builds shapes from it).
     pub urdf: urdf_rs::Robot,
+    /// The URDF as read, for the exports that carry the robot's description.
+    pub urdf_text: std::sync::Arc<str>,
     /// Collision bodies, checked pairs and thresholds.
     pub collision: CollisionModel,
 }
@@ -320,6 +322,7 @@ impl Robot {
             process: raw.process,
             planning: raw.planning,
             urdf,
+            urdf_text: urdf_text.into(),
         })
     }
 }

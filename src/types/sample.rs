@@ -108,6 +108,14 @@ pub enum OutputError {
         /// What is wrong.
         message: String,
     },
+    /// An MCAP trajectory does not hold what the export writes.
+    #[error("{path}: {message}")]
+    Decode {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and in which message.
+        message: String,
+    },
     /// An output would overwrite an input.
     #[error("{path}: the output path is the same file as an input")]
     SameAsInput {

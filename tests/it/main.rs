@@ -11,6 +11,7 @@ mod collision;
 mod gcode;
 mod kinematics;
 mod localisation;
+mod mcap_export;
 mod meshes;
 mod plan;
 mod plot;

@@ -1,16 +1,105 @@
-//! The trajectory file: one CSV row per sample, streamed while planning.
+//! The trajectory file, streamed while planning: one CSV row per sample, or an MCAP file of
+//! ROS 2 messages (`mcap`); the format follows the extension.
 //!
 //! The format is documented for executor writers in `docs/trajectory-format.md`. Floats are
 //! written in their shortest round-trip form (zmij), so a reader gets back the exact values the
 //! planner computed and a rerun gives identical bytes.
 
+mod mcap;
 mod read;
 mod write;
 
-pub use read::{Trajectory, read_trajectory, read_trajectory_from};
+pub use mcap::McapSink;
+pub use read::{Trajectory, read_trajectory_from};
 pub use write::CsvSink;
 
-use crate::types::MOVING_JOINTS;
+use std::path::Path;
+
+use crate::io::Rewind;
+use crate::robot::Robot;
+use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
+
+/// A trajectory file's format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// One row per sample (`docs/trajectory-format.md`).
+    Csv,
+    /// ROS 2 messages in an MCAP file (`docs/ros.md`).
+    Mcap,
+}
+
+impl Format {
+    /// The format a file's extension names: `.mcap` is MCAP, anything else CSV.
+    pub fn of(path: &Path) -> Format {
+        match path.extension() {
+            Some(e) if e.eq_ignore_ascii_case("mcap") => Format::Mcap,
+            _ => Format::Csv,
+        }
+    }
+}
+
+impl Default for Format {
+    fn default() -> Format {
+        Format::Csv
+    }
+}
+
+/// A trajectory file being written, in either format.
+pub enum TrajectoryWriter<W: Rewind> {
+    /// CSV rows.
+    Csv(CsvSink<W>),
+    /// ROS 2 messages in MCAP.
+    Mcap(McapSink<W>),
+}
+
+impl<W: Rewind> TrajectoryWriter<W> {
+    /// Starts a trajectory of `robot` in `format` into `inner`; `path` names it in errors.
+    pub fn new(format: Format, inner: W, robot: &Robot, path: &Path) -> Result<Self, OutputError> {
+        Ok(match format {
+            Format::Csv => TrajectoryWriter::Csv(CsvSink::new(inner, &robot.joint_names, path)?),
+            Format::Mcap => TrajectoryWriter::Mcap(McapSink::new(
+                inner,
+                &robot.joint_names,
+                &robot.urdf_text,
+                path,
+            )?),
+        })
+    }
+
+    /// Completes the file and returns the inner writer.
+    pub fn finish(self) -> Result<W, OutputError> {
+        match self {
+            TrajectoryWriter::Csv(s) => s.finish(),
+            TrajectoryWriter::Mcap(s) => s.finish(),
+        }
+    }
+
+    fn sink(&mut self) -> &mut dyn SampleSink {
+        match self {
+            TrajectoryWriter::Csv(s) => s,
+            TrajectoryWriter::Mcap(s) => s,
+        }
+    }
+}
+
+impl<W: Rewind> SampleSink for TrajectoryWriter<W> {
+    fn push(&mut self, sample: &Sample) -> Result<(), OutputError> {
+        self.sink().push(sample)
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.sink().restart()
+    }
+}
+
+/// Reads a trajectory file in the format its extension names.
+pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
+    match Format::of(path) {
+        Format::Csv => read::read_trajectory(path),
+        Format::Mcap => mcap::read_mcap(path),
+    }
+}
+
 
 /// The CSV header for a robot whose moving joints are `joints` (URDF names, chain order).
 pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {
