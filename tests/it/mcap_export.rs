@@ -201,14 +201,19 @@ fn an_independent_reader_gets_the_csv_of_the_same_plan_to_the_last_bit() {
     let urdf = std::fs::read_to_string(crate::common::URDF).unwrap();
     assert_eq!(e.description, urdf);
     assert_eq!(e.base_joints, "base_x,base_y,base_theta");
-    let types: Vec<&str> = e.schemas.iter().map(|(_, t)| t.as_str()).collect();
+    let mut types: Vec<(&str, &str)> = e
+        .schemas
+        .iter()
+        .map(|(topic, t)| (topic.as_str(), t.as_str()))
+        .collect();
+    types.sort();
     assert_eq!(
         types,
         [
-            "std_msgs/msg/String",
-            "moveit_msgs/msg/RobotTrajectory",
-            "nav_msgs/msg/Path",
-            "pwm_plan_msgs/msg/PrintState"
+            ("/pwm_plan/nozzle_path", "nav_msgs/msg/Path"),
+            ("/pwm_plan/print_state", "pwm_plan_msgs/msg/PrintState"),
+            ("/pwm_plan/trajectory", "moveit_msgs/msg/RobotTrajectory"),
+            ("/robot_description", "std_msgs/msg/String"),
         ]
     );
     let arm = &e.trajectory.joint_trajectory;
@@ -302,6 +307,12 @@ fn verify_accepts_the_export_and_refuses_it_changed_by_one_joint_value() {
     };
     let (code, text) = verify("plan.mcap");
     assert_eq!(code, 0, "{text}");
+    // `plot` reads it as it reads the CSV.
+    pwm_plan(s.dir.path())
+        .args(["plot", "plan.mcap", "-o", "figures"])
+        .assert()
+        .success();
+    assert!(std::fs::read_dir(s.path("figures")).unwrap().count() > 4);
     // One J2 position of row 200 moved by 0.01 rad, the chunk's CRC and the data section's
     // cleared (0: not computed) so that the container still reads: verify's checks must
     // find it.
