@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::diagnose::{SpeedHeadroom, check_size, speed_headroom};
 use crate::io::AtomicFile;
 use crate::io::report::Report;
-use crate::io::trajectory::CsvSink;
+use crate::io::trajectory::{BackgroundCsv, CsvSink};
 use crate::pipeline::condition::condition;
 use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
@@ -78,7 +78,10 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
                 refuse_folder(p)?;
             }
             let sink = CsvSink::new(AtomicFile::create(csv)?, &robot.joint_names, csv)?;
-            Some((sink, AtomicFile::create(report)?))
+            Some((
+                BackgroundCsv::spawn(sink, csv)?,
+                AtomicFile::create(report)?,
+            ))
         }
         None => None,
     };
@@ -112,6 +115,8 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         plan(specimen, robot, options, &mut counted)?
     };
     progress.finish();
+    // The writer finishes the file while the speed search plans.
+    let csv = csv.map(BackgroundCsv::close);
     let recording = recording.and_then(|r| r.finish()).map(|mut r| {
         // The planner's own minima: the recorder took its clearances from the planner.
         r.clearances = Some(summary.clearances.clone());
@@ -153,7 +158,7 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
                 source,
             },
         )?;
-        AtomicFile::commit_both(csv.finish()?, report_file)?;
+        AtomicFile::commit_both(csv.join()?, report_file)?;
     }
     Ok(Outcome {
         summary,

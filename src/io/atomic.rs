@@ -67,6 +67,12 @@ pub fn remove_temporaries_on_signals() -> std::io::Result<()> {
 pub trait Rewind: Write {
     /// Empties the output; the next write goes at its start.
     fn rewind(&mut self) -> std::io::Result<()>;
+
+    /// Flushes, and makes what was written durable where that is slow, so that a later
+    /// commit has little left to wait for.
+    fn settle(&mut self) -> std::io::Result<()> {
+        self.flush()
+    }
 }
 
 /// In memory, as in the benchmark.
@@ -246,6 +252,17 @@ impl Rewind for AtomicFile {
         file.set_len(0)?;
         file.seek(SeekFrom::Start(0))?;
         Ok(())
+    }
+
+    /// Flushes and syncs the temporary's data: the writeback of a long trajectory (a third
+    /// of a second for 200 MB) then happens on the writer's thread, not in the commit.
+    /// A copy into a device or pipe is not synced (nor is it in the commit).
+    fn settle(&mut self) -> std::io::Result<()> {
+        self.writer.flush()?;
+        if self.copy {
+            return Ok(());
+        }
+        self.writer.get_ref().as_file().sync_data()
     }
 }
 

@@ -1,11 +1,15 @@
-//! The trajectory file: one CSV row per sample, streamed while planning.
+//! The trajectory file: one CSV row per sample, streamed while planning ([`CsvSink`]), on a
+//! thread of its own in the command ([`BackgroundCsv`]).
 //!
 //! The format is documented for executor writers in `docs/trajectory-format.md`. Floats are
 //! written in their shortest round-trip form (zmij), so a reader gets back the exact values the
 //! planner computed and a rerun gives identical bytes.
 
+mod background;
 mod read;
 mod write;
+
+pub use background::{BackgroundCsv, Closing};
 
 pub use read::{Trajectory, read_trajectory, read_trajectory_from};
 pub use write::CsvSink;

@@ -65,6 +65,17 @@ impl<W: Rewind> CsvSink<W> {
         Ok(self.inner)
     }
 
+    /// Flushes, settles ([`Rewind::settle`]) and returns the inner writer.
+    pub fn finish_settled(mut self) -> Result<W, OutputError> {
+        self.inner.settle().map_err(|source| self.io(source))?;
+        Ok(self.inner)
+    }
+
+    /// The file's path, for messages.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     fn float(&mut self, x: f64) {
         self.line.push(b',');
         self.line
