@@ -222,7 +222,10 @@ fn an_independent_reader_gets_the_csv_of_the_same_plan_to_the_last_bit() {
     assert_eq!(arm.joint_names, arm_joints);
     assert_eq!(base.joint_names, ["base_planar"]);
     for h in [&arm.header, &base.header, &e.path.header] {
-        assert_eq!((h.stamp.sec, h.stamp.nanosec, h.frame_id.as_str()), (0, 0, "world"));
+        assert_eq!(
+            (h.stamp.sec, h.stamp.nanosec, h.frame_id.as_str()),
+            (0, 0, "world")
+        );
     }
     let n = csv.len();
     assert!(n > 1000, "{n} rows");
@@ -235,7 +238,12 @@ fn an_independent_reader_gets_the_csv_of_the_same_plan_to_the_last_bit() {
         let t = col("t")[k];
         let ns = (t * 1e9).round() as u64;
         let at = |d: &Time| d.sec as u64 * 1_000_000_000 + u64::from(d.nanosec);
-        let (p, b, pose, st) = (&arm.points[k], &base.points[k], &e.path.poses[k], &e.states[k]);
+        let (p, b, pose, st) = (
+            &arm.points[k],
+            &base.points[k],
+            &e.path.poses[k],
+            &e.states[k],
+        );
         assert_eq!(at(&p.time_from_start), ns);
         assert_eq!(at(&b.time_from_start), ns);
         assert_eq!(at(&pose.header.stamp), ns);
@@ -250,7 +258,10 @@ fn an_independent_reader_gets_the_csv_of_the_same_plan_to_the_last_bit() {
         assert!(b.accelerations.is_empty());
         same(tf.translation.x, col("base_x")[k], "base_x", k);
         same(tf.translation.y, col("base_y")[k], "base_y", k);
-        assert_eq!((tf.translation.z, tf.rotation.x, tf.rotation.y), (0.0, 0.0, 0.0));
+        assert_eq!(
+            (tf.translation.z, tf.rotation.x, tf.rotation.y),
+            (0.0, 0.0, 0.0)
+        );
         let theta = col("base_theta")[k];
         same(st.base_yaw, theta, "base_theta", k);
         let yaw = 2.0 * tf.rotation.z.atan2(tf.rotation.w);

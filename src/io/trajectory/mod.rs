@@ -1,14 +1,17 @@
-//! The trajectory file, streamed while planning: one CSV row per sample, or an MCAP file of
-//! ROS 2 messages (`mcap`); the format follows the extension.
+//! The trajectory file, streamed while planning: one CSV row per sample ([`CsvSink`]), or an
+//! MCAP file of ROS 2 messages ([`McapSink`]), the format following the extension; in the
+//! command, on a thread of its own ([`BackgroundWriter`]).
 //!
 //! The format is documented for executor writers in `docs/trajectory-format.md`. Floats are
 //! written in their shortest round-trip form (zmij), so a reader gets back the exact values the
 //! planner computed and a rerun gives identical bytes.
 
+mod background;
 mod mcap;
 mod read;
 mod write;
 
+pub use background::{BackgroundWriter, Closing};
 pub use mcap::McapSink;
 pub use read::{Trajectory, read_trajectory_from};
 pub use write::CsvSink;
@@ -74,6 +77,22 @@ impl<W: Rewind> TrajectoryWriter<W> {
         }
     }
 
+    /// Completes the file and makes it durable ([`Rewind::settle`]).
+    pub fn finish_settled(self) -> Result<W, OutputError> {
+        match self {
+            TrajectoryWriter::Csv(s) => s.finish_settled(),
+            TrajectoryWriter::Mcap(s) => s.finish_settled(),
+        }
+    }
+
+    /// The file's path, for messages.
+    pub fn path(&self) -> &Path {
+        match self {
+            TrajectoryWriter::Csv(s) => s.path(),
+            TrajectoryWriter::Mcap(s) => s.path(),
+        }
+    }
+
     fn sink(&mut self) -> &mut dyn SampleSink {
         match self {
             TrajectoryWriter::Csv(s) => s,
@@ -99,7 +118,6 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
         Format::Mcap => mcap::read_mcap(path),
     }
 }
-
 
 /// The CSV header for a robot whose moving joints are `joints` (URDF names, chain order).
 pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {

@@ -149,7 +149,9 @@ impl<'a> CdrReader<'a> {
     pub fn len(&mut self) -> Result<usize, String> {
         let n = self.u32()? as usize;
         if n > self.data.len() - self.pos {
-            return Err(format!("a sequence of {n} elements is longer than the message"));
+            return Err(format!(
+                "a sequence of {n} elements is longer than the message"
+            ));
         }
         Ok(n)
     }

@@ -159,6 +159,18 @@ impl<W: Rewind> McapSink<W> {
         self.close().map_err(|e| self.io(e))
     }
 
+    /// Closes the file and makes it durable ([`Rewind::settle`]).
+    pub fn finish_settled(mut self) -> Result<W, OutputError> {
+        self.close()
+            .and_then(|mut inner| inner.settle().map(|()| inner))
+            .map_err(|e| self.io(e))
+    }
+
+    /// The file's path, for messages.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     fn close(&mut self) -> std::io::Result<W> {
         let mut writer = self.writer.take().expect("a sink always holds its writer");
         let n = self.count;
@@ -212,11 +224,13 @@ impl<W: Rewind> SampleSink for McapSink<W> {
         let mut w = CdrWriter::at(0);
         msgs::print_state(&mut w, s);
         self.state.buf.extend_from_slice(&w.buf);
-        let writer = self.writer.as_mut().expect("a sink always holds its writer");
+        let writer = self
+            .writer
+            .as_mut()
+            .expect("a sink always holds its writer");
         let sequence = self.count;
-        let written = spooled.and_then(|()| {
-            writer.message(CH_STATE, sequence, msgs::nanos(s.t), &self.state.buf)
-        });
+        let written = spooled
+            .and_then(|()| writer.message(CH_STATE, sequence, msgs::nanos(s.t), &self.state.buf));
         self.count += 1;
         written.map_err(|e| self.io(e))
     }

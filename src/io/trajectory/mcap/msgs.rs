@@ -97,7 +97,10 @@ pub fn schemas() -> Vec<Schema> {
                 "geometry_msgs/PoseStamped",
                 "std_msgs/Header header\nPose pose\n",
             ),
-            ("geometry_msgs/Pose", "Point position\nQuaternion orientation\n"),
+            (
+                "geometry_msgs/Pose",
+                "Point position\nQuaternion orientation\n",
+            ),
             ("geometry_msgs/Point", VECTOR3),
             quaternion,
         ],
@@ -254,7 +257,9 @@ fn read_stamp(r: &mut CdrReader) -> Result<u64, String> {
     let sec = r.i32()?;
     let nanosec = r.u32()?;
     if sec < 0 || nanosec >= 1_000_000_000 {
-        return Err(format!("time {sec} s {nanosec} ns is not a time since the start"));
+        return Err(format!(
+            "time {sec} s {nanosec} ns is not a time since the start"
+        ));
     }
     Ok(sec as u64 * 1_000_000_000 + u64::from(nanosec))
 }
@@ -312,7 +317,9 @@ pub fn read_trajectory(r: &mut CdrReader) -> Result<(Vec<String>, Vec<Point>), S
     read_header(r)?;
     let base_names = r.strings()?;
     if base_names != [BASE_JOINT] {
-        return Err(format!("multi-DOF joints {base_names:?}, not [{BASE_JOINT}]"));
+        return Err(format!(
+            "multi-DOF joints {base_names:?}, not [{BASE_JOINT}]"
+        ));
     }
     let m = r.len()?;
     if m != n {

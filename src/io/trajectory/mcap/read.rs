@@ -60,7 +60,11 @@ pub(super) fn decode(bytes: &[u8]) -> Result<Trajectory, String> {
         match channel.topic.as_str() {
             msgs::TRAJECTORY => {
                 base_names = channel.metadata.get(BASE_JOINTS_KEY).cloned();
-                once(&mut trajectory, msgs::read_trajectory(&mut r).map_err(at)?, channel)?;
+                once(
+                    &mut trajectory,
+                    msgs::read_trajectory(&mut r).map_err(at)?,
+                    channel,
+                )?;
             }
             msgs::NOZZLE_PATH => once(&mut path, msgs::read_path(&mut r).map_err(at)?, channel)?,
             msgs::PRINT_STATE => {
@@ -76,7 +80,10 @@ pub(super) fn decode(bytes: &[u8]) -> Result<Trajectory, String> {
     let (arm_names, points) = trajectory.ok_or_else(|| missing(msgs::TRAJECTORY))?;
     let poses = path.ok_or_else(|| missing(msgs::NOZZLE_PATH))?;
     let base_names = base_names.ok_or_else(|| {
-        format!("the channel of {} has no `{BASE_JOINTS_KEY}`", msgs::TRAJECTORY)
+        format!(
+            "the channel of {} has no `{BASE_JOINTS_KEY}`",
+            msgs::TRAJECTORY
+        )
     })?;
     let names: Vec<String> = base_names
         .split(',')

@@ -171,7 +171,12 @@ impl<W: Write> McapWriter<W> {
             times: None,
         };
         w.put(MAGIC)?;
-        w.put(&Body::default().string(profile).string(library).record(HEADER))?;
+        w.put(
+            &Body::default()
+                .string(profile)
+                .string(library)
+                .record(HEADER),
+        )?;
         for s in schemas {
             let r = Body::default()
                 .u16(s.id)
@@ -233,8 +238,12 @@ impl<W: Write> McapWriter<W> {
     ) -> std::io::Result<()> {
         let c = &mut self.chunk;
         let offset = c.records.len() as u64;
-        c.records
-            .extend(Self::message_head(channel, sequence, time, data.len() as u64));
+        c.records.extend(Self::message_head(
+            channel,
+            sequence,
+            time,
+            data.len() as u64,
+        ));
         c.records.extend_from_slice(data);
         c.times = Some(span(c.times, time));
         c.index.entry(channel).or_default().push((time, offset));
@@ -411,7 +420,11 @@ impl<W: Write> McapWriter<W> {
         groups.push((CHUNK_INDEX, start, self.position - start));
         let offsets_start = self.position;
         for (op, start, len) in groups {
-            let r = Body::default().u8(op).u64(start).u64(len).record(SUMMARY_OFFSET);
+            let r = Body::default()
+                .u8(op)
+                .u64(start)
+                .u64(len)
+                .record(SUMMARY_OFFSET);
             self.put(&r)?;
         }
         let mut footer = Body::default();
@@ -425,7 +438,6 @@ impl<W: Write> McapWriter<W> {
         self.put(MAGIC)?;
         Ok(self.out)
     }
-
 }
 
 fn span(times: Option<(u64, u64)>, t: u64) -> (u64, u64) {
