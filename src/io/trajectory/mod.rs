@@ -23,9 +23,10 @@ use crate::robot::Robot;
 use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
 
 /// A trajectory file's format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
     /// One row per sample (`docs/trajectory-format.md`).
+    #[default]
     Csv,
     /// ROS 2 messages in an MCAP file (`docs/ros.md`).
     Mcap,
@@ -41,18 +42,12 @@ impl Format {
     }
 }
 
-impl Default for Format {
-    fn default() -> Format {
-        Format::Csv
-    }
-}
-
 /// A trajectory file being written, in either format.
 pub enum TrajectoryWriter<W: Rewind> {
     /// CSV rows.
     Csv(CsvSink<W>),
-    /// ROS 2 messages in MCAP.
-    Mcap(McapSink<W>),
+    /// ROS 2 messages in MCAP (boxed: its spools make it several times a CSV sink's size).
+    Mcap(Box<McapSink<W>>),
 }
 
 impl<W: Rewind> TrajectoryWriter<W> {
@@ -60,12 +55,12 @@ impl<W: Rewind> TrajectoryWriter<W> {
     pub fn new(format: Format, inner: W, robot: &Robot, path: &Path) -> Result<Self, OutputError> {
         Ok(match format {
             Format::Csv => TrajectoryWriter::Csv(CsvSink::new(inner, &robot.joint_names, path)?),
-            Format::Mcap => TrajectoryWriter::Mcap(McapSink::new(
+            Format::Mcap => TrajectoryWriter::Mcap(Box::new(McapSink::new(
                 inner,
                 &robot.joint_names,
                 &robot.urdf_text,
                 path,
-            )?),
+            )?)),
         })
     }
 
@@ -96,7 +91,7 @@ impl<W: Rewind> TrajectoryWriter<W> {
     fn sink(&mut self) -> &mut dyn SampleSink {
         match self {
             TrajectoryWriter::Csv(s) => s,
-            TrajectoryWriter::Mcap(s) => s,
+            TrajectoryWriter::Mcap(s) => s.as_mut(),
         }
     }
 }

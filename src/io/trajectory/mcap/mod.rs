@@ -283,13 +283,13 @@ mod tests {
         std::array::from_fn(|i| format!("j{i}"))
     }
 
-    fn write(runs: &[std::ops::Range<u32>]) -> Vec<u8> {
+    fn write(runs: &[Vec<u32>]) -> Vec<u8> {
         let mut sink = McapSink::new(Vec::new(), &joints(), "<robot/>", Path::new("m")).unwrap();
         for (i, run) in runs.iter().enumerate() {
             if i > 0 {
                 sink.restart().unwrap();
             }
-            for k in run.clone() {
+            for &k in run {
                 sink.push(&sample(k)).unwrap();
             }
         }
@@ -298,9 +298,10 @@ mod tests {
 
     #[test]
     fn every_sample_reads_back_exactly_and_a_restart_leaves_only_the_last_run() {
-        let once = write(&[0..40]);
-        assert_eq!(write(&[0..7, 0..40]), once);
-        assert_eq!(write(&[0..0, 0..40]), once);
+        let all: Vec<u32> = (0..40).collect();
+        let once = write(std::slice::from_ref(&all));
+        assert_eq!(write(&[(0..7).collect(), all.clone()]), once);
+        assert_eq!(write(&[Vec::new(), all]), once);
         let back = read::decode(&once).unwrap();
         assert_eq!(back.joint_names, joints());
         let expected: Vec<Sample> = (0..40).map(sample).collect();
@@ -309,7 +310,7 @@ mod tests {
 
     #[test]
     fn a_file_cut_short_or_with_a_byte_changed_is_refused() {
-        let file = write(&[0..40]);
+        let file = write(&[(0..40).collect()]);
         assert!(read::decode(&file[..file.len() / 2]).is_err());
         let mut changed = file.clone();
         let at = changed.len() / 2;
