@@ -204,13 +204,16 @@ pub enum BasePathError {
     },
     /// The searched base path finds no way past a point of a contour.
     #[error(
-        "{contour}: no searched base path past {s:.3} m along it (nozzle at ({x:.3}, {y:.3}) m): {reason}"
+        "{contour}: no searched base path past {s:.3} m along it{} (nozzle at ({x:.3}, {y:.3}) m): {reason}",
+        stretch(*.s, *.until)
     )]
     NoCorridor {
         /// Which contour.
         contour: String,
         /// Arc length along it where the search is blocked, m.
         s: f64,
+        /// Where the stretch without a way past ends, m (`s` where one point binds).
+        until: f64,
         /// The nozzle there, world m.
         x: f64,
         /// The nozzle there, world m.
@@ -218,4 +221,14 @@ pub enum BasePathError {
         /// What binds: reach, footprint or a limit.
         reason: String,
     },
+}
+
+/// How far a stretch of a contour without a searched base path runs, when it is longer than
+/// a point.
+fn stretch(s: f64, until: f64) -> String {
+    if until > s {
+        format!(" (none from {s:.3} to {until:.3} m)")
+    } else {
+        String::new()
+    }
 }

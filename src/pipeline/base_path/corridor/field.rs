@@ -70,18 +70,24 @@ impl Walls {
     }
 
     /// Distance from the footprint at `pose` to the nearest wall, capped at `cap` (0 if one
-    /// crosses it).
-    pub(super) fn footprint_distance(&self, pose: &BasePose, cap: f64) -> f64 {
+    /// crosses it). Once it is known to be under `floor` it may return any value under it:
+    /// callers that only ask whether `floor` is kept stop looking there.
+    pub(super) fn footprint_distance(&self, pose: &BasePose, floor: f64, cap: f64) -> f64 {
         let (s, c) = pose.theta.sin_cos();
         let centre = Point2::new(pose.x, pose.y);
         let to_local = |p: &Point2<f64>| {
             let d = p - centre;
             Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
         };
-        let reach = self.half.norm() + cap;
+        let radius = self.half.norm();
         let mut best = cap;
-        self.near(&centre, reach, |a, b| {
-            best = best.min(box_segment(self.half, to_local(a), to_local(b)));
+        self.near_until(&centre, radius + cap, |a, b| {
+            // The footprint lies within its circumscribed circle: a segment further from
+            // the centre than that circle plus the best so far cannot be nearer.
+            if point_segment(&centre, a, b) - radius < best {
+                best = best.min(box_segment(self.half, to_local(a), to_local(b)));
+            }
+            best >= floor
         });
         best
     }
@@ -97,13 +103,28 @@ impl Walls {
 
     /// Calls `f` on every segment in the buckets within `r` of `p` (some twice).
     fn near(&self, p: &Point2<f64>, r: f64, mut f: impl FnMut(&Point2<f64>, &Point2<f64>)) {
+        self.near_until(p, r, |a, b| {
+            f(a, b);
+            true
+        });
+    }
+
+    /// As [`Walls::near`], stopping as soon as `f` answers false.
+    fn near_until(
+        &self,
+        p: &Point2<f64>,
+        r: f64,
+        mut f: impl FnMut(&Point2<f64>, &Point2<f64>) -> bool,
+    ) {
         let (x0, y0) = cell(self.origin, &(p - Vector2::new(r, r)));
         let (x1, y1) = cell(self.origin, &(p + Vector2::new(r, r)));
         for y in y0..=y1.min(self.ny - 1) {
             for x in x0..=x1.min(self.nx - 1) {
                 for &k in &self.buckets[y * self.nx + x] {
                     let (a, b) = &self.segments[k as usize];
-                    f(a, b);
+                    if !f(a, b) {
+                        return;
+                    }
                 }
             }
         }

@@ -11,9 +11,10 @@
 mod field;
 mod lattice;
 mod reach;
+mod smooth;
 mod travel;
 
-pub use lattice::CorridorPath;
+pub use smooth::CorridorPath;
 
 use std::sync::Arc;
 
@@ -25,9 +26,9 @@ use super::{
 };
 use crate::kinematics::BasePose;
 use crate::pipeline::job::Job;
-use crate::pipeline::nozzle_path::{blend_all, footprint};
+use crate::pipeline::nozzle_path::{BlendedContour, blend_all, footprint};
 use field::Walls;
-use lattice::Lattice;
+use lattice::{Blocked, Field, Lattice};
 use reach::ReachMap;
 use travel::Floor;
 
@@ -69,22 +70,19 @@ impl BaseStrategy for Corridor {
         if job.contours.len() == 1 && !job.contours[0].closed {
             ways.push(job.reversed(0));
         }
+        let lattice = Lattice {
+            walls: &walls,
+            reach: &reach,
+            need,
+            lead: robot.arm.mount().translation.x,
+        };
+        let mut lattices = Lattices::new(&lattice, opts.corner_radius);
         let mut number = 0;
-        for (margin, window) in MARGINS
-            .iter()
-            .flat_map(|&m| WINDOWS.iter().map(move |&w| (m, w)))
-        {
-            let lattice = Lattice {
-                walls: &walls,
-                reach: &reach,
-                need,
-                margin,
-                lead: robot.arm.mount().translation.x,
-                window: window * robot.planning.sync_window,
-            };
-            for way in &ways {
+        for (m, window) in (0..MARGINS.len()).flat_map(|m| WINDOWS.iter().map(move |&w| (m, w))) {
+            let window = window * robot.planning.sync_window;
+            for (w, way) in ways.iter().enumerate() {
                 number += 1;
-                match motion(way, &lattice, opts.corner_radius, &floor) {
+                match motion(way, w, &mut lattices, m, window, &floor) {
                     Ok((job, motion)) => {
                         let summary = BaseSummary {
                             offset: motion
@@ -114,26 +112,82 @@ impl BaseStrategy for Corridor {
     }
 }
 
-/// Every contour's searched path; with several contours, an open wall the lattice cannot
-/// serve in its drawn direction is tried the other way round. A contour it serves neither way
-/// is an error that names it, where it is blocked and why.
+/// Which contour's lattice: the way the job is taken, the contour, whether it is turned.
+type Key = (usize, usize, bool);
+
+/// The lattices of the contours met so far, and their lattice paths at each margin: the
+/// candidates differ in margin and kernel, so each contour's lattice is built once and each
+/// lattice path found once.
+struct Lattices<'a> {
+    lattice: &'a Lattice<'a>,
+    corner_radius: f64,
+    fields: Vec<(Key, BlendedContour, Field)>,
+    chosen: Vec<((Key, usize), Result<Vec<usize>, Blocked>)>,
+}
+
+impl<'a> Lattices<'a> {
+    fn new(lattice: &'a Lattice<'a>, corner_radius: f64) -> Lattices<'a> {
+        Lattices {
+            lattice,
+            corner_radius,
+            fields: Vec::new(),
+            chosen: Vec::new(),
+        }
+    }
+
+    /// The path of contour `key` (taken from `job`) at margin `m`, smoothed by `window`.
+    fn path(
+        &mut self,
+        key: Key,
+        job: &Job,
+        m: usize,
+        window: f64,
+    ) -> Result<CorridorPath, Blocked> {
+        let f = match self.fields.iter().position(|e| e.0 == key) {
+            Some(f) => f,
+            None => {
+                let contour = blend_all(std::slice::from_ref(&job.contours[key.1]), self.corner_radius)
+                    .swap_remove(0);
+                let max_margin = MARGINS.iter().copied().fold(0.0, f64::max);
+                let field = self.lattice.field(&contour, max_margin);
+                self.fields.push((key, contour, field));
+                self.fields.len() - 1
+            }
+        };
+        let (_, contour, field) = &self.fields[f];
+        let c = match self.chosen.iter().position(|e| e.0 == (key, m)) {
+            Some(c) => c,
+            None => {
+                let chosen = field.chosen(self.lattice.need, MARGINS[m]);
+                self.chosen.push(((key, m), chosen));
+                self.chosen.len() - 1
+            }
+        };
+        let chosen = self.chosen[c].1.clone()?;
+        self.lattice.smooth(contour, field, &chosen, window)
+    }
+}
+
+/// Every contour's searched path (way `w` of the job, margin `m`, kernel `window`); with
+/// several contours, an open wall the lattice cannot serve in its drawn direction is tried the
+/// other way round. A contour it serves neither way is an error that names it, where it is
+/// blocked and why.
 fn motion(
     job: &Job,
-    lattice: &Lattice,
-    corner_radius: f64,
+    w: usize,
+    lattices: &mut Lattices,
+    m: usize,
+    window: f64,
     floor: &Arc<Floor>,
 ) -> Result<(Job, CorridorMotion), BasePathError> {
     let mut job = job.clone();
     let mut paths = Vec::with_capacity(job.contours.len());
     for i in 0..job.contours.len() {
-        let blended = &blend_all(std::slice::from_ref(&job.contours[i]), corner_radius)[0];
-        let path = match lattice.path(blended) {
+        let path = match lattices.path((w, i, false), &job, m, window) {
             Ok(p) => p,
             Err(first) if !job.contours[i].closed && job.contours.len() > 1 => {
                 let turned = job.reversed(i);
-                let blended =
-                    &blend_all(std::slice::from_ref(&turned.contours[i]), corner_radius)[0];
-                match lattice.path(blended) {
+                match lattices.path((w, i, true), &turned, m, window) {
                     Ok(p) => {
                         job = turned;
                         p
@@ -155,10 +209,11 @@ fn motion(
 }
 
 /// The error of contour `i` blocked at `b`.
-fn blocked(b: lattice::Blocked, job: &Job, i: usize) -> BasePathError {
+fn blocked(b: Blocked, job: &Job, i: usize) -> BasePathError {
     BasePathError::NoCorridor {
         contour: job.names[i].clone(),
         s: b.s,
+        until: b.until,
         x: b.at.x,
         y: b.at.y,
         reason: b.reason,

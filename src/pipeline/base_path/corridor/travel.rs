@@ -127,7 +127,7 @@ impl Floor {
                 y: q.y,
                 theta: p.theta,
             };
-            if self.walls.footprint_distance(&pose, self.need) < self.need {
+            if self.walls.footprint_distance(&pose, self.need, self.need) < self.need {
                 break;
             }
             if self.is_free(&q) {
