@@ -2,11 +2,18 @@
 
 use nalgebra::{Point2, Vector2};
 
+use crate::geometry::simplify::{simplify_closed, simplify_open};
 use crate::kinematics::BasePose;
 use crate::types::Contour;
 
 /// Side of a bucket, m.
 const BUCKET: f64 = 0.25;
+
+/// Tolerance the walls are simplified within, m: the distances are then lowered by the
+/// simplification's deviation (at most this), so they never exceed the true ones, and a
+/// 1 m arc drawn every 16 mm becomes a chord every 9 cm: a few times fewer segments to
+/// measure against the hundreds of thousands of footprints of a lattice.
+const SIMPLIFY: f64 = 0.001;
 
 /// Every wall segment (the blended contours' polylines), in buckets of a grid.
 #[derive(Clone, Debug)]
@@ -18,17 +25,27 @@ pub(super) struct Walls {
     buckets: Vec<Vec<u32>>,
     /// Half length and half width of the base footprint, m.
     half: Vector2<f64>,
+    /// How far the simplified walls are from the drawn ones, m (subtracted from distances).
+    slack: f64,
 }
 
 impl Walls {
     /// The walls of `contours`, for a footprint of `length` × `width`.
     pub(super) fn new(contours: &[Contour], length: f64, width: f64) -> Walls {
         let mut segments = Vec::new();
+        let mut slack = 0.0f64;
         for c in contours {
-            let n = c.points.len();
+            let simple = if c.closed {
+                simplify_closed(&c.points, SIMPLIFY)
+            } else {
+                simplify_open(&c.points, SIMPLIFY)
+            };
+            slack = slack.max(simple.deviation);
+            let points = simple.points;
+            let n = points.len();
             let m = if c.closed { n } else { n.saturating_sub(1) };
             for i in 0..m {
-                segments.push((c.points[i], c.points[(i + 1) % n]));
+                segments.push((points[i], points[(i + 1) % n]));
             }
         }
         let (mut lo, mut hi) = (
@@ -61,6 +78,7 @@ impl Walls {
             ny,
             buckets,
             half: Vector2::new(0.5 * length, 0.5 * width),
+            slack,
         }
     }
 
@@ -80,25 +98,32 @@ impl Walls {
             Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
         };
         let radius = self.half.norm();
+        let h = self.half;
+        let (floor, cap) = (floor + self.slack, cap + self.slack);
         let mut best = cap;
         self.near_until(&centre, radius + cap, |a, b| {
-            // The footprint lies within its circumscribed circle: a segment further from
-            // the centre than that circle plus the best so far cannot be nearer.
-            if point_segment(&centre, a, b) - radius < best {
-                best = best.min(box_segment(self.half, to_local(a), to_local(b)));
+            let (a, b) = (to_local(a), to_local(b));
+            // The gap between the box and the segment's bounding box, along either axis, is
+            // a lower bound of their distance: a segment no nearer than the best so far is
+            // passed over.
+            let gap = |lo: f64, hi: f64, half: f64| (lo - half).max(-half - hi);
+            let bound = gap(a.x.min(b.x), a.x.max(b.x), h.x).max(gap(a.y.min(b.y), a.y.max(b.y), h.y));
+            if bound < best {
+                best = best.min(box_segment(h, a, b));
             }
             best >= floor
         });
-        best
+        best - self.slack
     }
 
     /// Distance from `p` to the nearest wall, capped at `cap`.
     pub(super) fn point_distance(&self, p: &Point2<f64>, cap: f64) -> f64 {
+        let cap = cap + self.slack;
         let mut best = cap;
         self.near(p, cap, |a, b| {
             best = best.min(point_segment(p, a, b));
         });
-        best
+        best - self.slack
     }
 
     /// Calls `f` on every segment in the buckets within `r` of `p` (some twice).
