@@ -30,8 +30,9 @@ pub(super) const STATION: f64 = 0.05;
 /// Half-width of the average of the path's tangent that orients the lattice, m.
 const FRAME_WINDOW: f64 = 0.5;
 
-/// How far an open wall's stations run past its ends, m: past the leads and the kernels.
-pub(super) const EXTENSION: f64 = 0.8;
+/// How far an open wall's stations run past its leads, m: room for the kernels that smooth
+/// the heading (±2 windows of 0.25 m at most) to settle before the poses that are used.
+const BEYOND: f64 = 0.3;
 
 /// Lateral distances of the shoulder from the nozzle path tried, m: from 0.30 in steps.
 const D_FROM: f64 = 0.30;
@@ -74,6 +75,9 @@ pub(super) struct Lattice<'a> {
     pub(super) need: f64,
     /// How far J1 is ahead of the base centre, m.
     pub(super) lead: f64,
+    /// How far the nozzle runs past an open wall's ends (its leads), m: the base poses used
+    /// end there.
+    pub(super) pass_lead: f64,
 }
 
 /// Why a contour has no searched base path: where, and what binds.
@@ -90,14 +94,14 @@ pub(super) struct Blocked {
 }
 
 /// The stations of `contour`: arc length, nozzle point, raw tangent angle (unwrapped).
-fn stations(contour: &BlendedContour) -> (f64, f64, Vec<(Point2<f64>, f64)>) {
+fn stations(contour: &BlendedContour, extension: f64) -> (f64, f64, Vec<(Point2<f64>, f64)>) {
     let len = contour.length();
     let (s0, span, n) = if contour.is_closed() {
         let n = (len / STATION).ceil().max(8.0) as usize;
         (0.0, len, n)
     } else {
-        let span = len + 2.0 * EXTENSION;
-        (-EXTENSION, span, (span / STATION).ceil() as usize + 1)
+        let span = len + 2.0 * extension;
+        (-extension, span, (span / STATION).ceil() as usize + 1)
     };
     let ds = if contour.is_closed() {
         span / n as f64
@@ -175,7 +179,7 @@ impl Lattice<'_> {
     /// computed once for all the margins and kernels tried).
     pub(super) fn field(&self, contour: &BlendedContour, max_margin: f64) -> Field {
         let closed = contour.is_closed();
-        let (s0, ds, st) = stations(contour);
+        let (s0, ds, st) = stations(contour, self.pass_lead + BEYOND);
         let n = st.len();
         let raw: Vec<f64> = st.iter().map(|s| s.1).collect();
         let turn = if closed {

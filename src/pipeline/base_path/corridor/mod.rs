@@ -75,6 +75,7 @@ impl BaseStrategy for Corridor {
             reach: &reach,
             need,
             lead: robot.arm.mount().translation.x,
+            pass_lead: setup.layers.lead,
         };
         let mut lattices = Lattices::new(&lattice, opts.corner_radius);
         let mut number = 0;

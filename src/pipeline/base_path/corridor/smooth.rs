@@ -1,9 +1,9 @@
 //! A contour's searched base path from its lattice path: the lattice's world poses averaged
 //! along `s` by a triangular kernel (the base's velocity and acceleration then bounded as for
-//! the ring), interpolated by Catmull–Rom, and checked again at every half station: footprint
-//! and reach.
+//! the ring), interpolated by Catmull–Rom, and checked again at every half station where the
+//! nozzle goes (an open wall's leads included): footprint and reach.
 
-use super::lattice::{Blocked, Field, Lattice, triangular};
+use super::lattice::{Blocked, Field, Lattice, STATION, triangular};
 use crate::kinematics::BasePose;
 use crate::pipeline::nozzle_path::BlendedContour;
 
@@ -88,9 +88,15 @@ impl Lattice<'_> {
 
     /// Checks the smoothed path at every half station: footprint clearance and reach.
     fn verify(&self, path: &CorridorPath, contour: &BlendedContour) -> Result<(), Blocked> {
+        // An open wall's poses are used from the start of its lead-in to the end of its
+        // lead-out; the stations beyond are only the kernels' context.
+        let used = -self.pass_lead - STATION..=contour.length() + self.pass_lead + STATION;
         let m = 2 * path.poses.len();
         for k in 0..m {
             let s = path.s0 + 0.5 * k as f64 * path.ds;
+            if !path.closed && !used.contains(&s) {
+                continue;
+            }
             let pose = path.pose_at(0, s);
             let p = contour.at(s).0;
             let clear = self.walls.footprint_distance(&pose, self.need, self.need);
