@@ -16,6 +16,79 @@ const TWO_COLUMNS: &str = concat!(
 const CENTRES: [[f64; 2]; 2] = [[0.4, -0.4], [3.4, -0.4]];
 const RADIUS: f64 = 0.3;
 
+const S_WALL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/inkscape/s-wall.plain.svg"
+);
+
+/// The footprint's half extents (0.96 × 0.793 m) and the clearance it keeps from a
+/// centreline: the bead's half width (15 mm) and the base clearance (5 cm).
+const HALF_FOOTPRINT: [f64; 2] = [0.48, 0.3965];
+const FROM_CENTRELINE: f64 = 0.015 + 0.05;
+
+/// The circle or arc of `radius` about `centre` from angle `a0` to `a1`, as `n` chords.
+fn chords(centre: [f64; 2], radius: f64, a0: f64, a1: f64, n: usize) -> Vec<Segment> {
+    let at = |j: usize| {
+        let t = a0 + (a1 - a0) * j as f64 / n as f64;
+        Vector::new(
+            centre[0] + radius * t.cos(),
+            centre[1] + radius * t.sin(),
+            0.0,
+        )
+    };
+    (0..n).map(|k| Segment::new(at(k), at(k + 1))).collect()
+}
+
+/// Distance from a point to the nearest of `walls`, m (in the plane z = 0).
+fn to_walls(p: [f64; 2], walls: &[Segment]) -> f64 {
+    let q = Vector::new(p[0], p[1], 0.0);
+    walls
+        .iter()
+        .map(|w| {
+            let (a, b) = (w.a, w.b);
+            let t = ((q - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+            (a + (b - a) * t - q).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The least distance, by parry, between the base footprint at every other row of `csv` and
+/// the centrelines `walls`.
+fn footprint_clearance(csv: &crate::common::Csv, walls: &[Segment]) -> f64 {
+    let box2 = Cuboid::new(Vector::new(HALF_FOOTPRINT[0], HALF_FOOTPRINT[1], 0.1));
+    let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
+    let mut worst = f64::INFINITY;
+    for i in (0..csv.len()).step_by(2) {
+        let pose = Pose::from_parts(
+            Vector::new(bx[i], by[i], 0.0),
+            Rotation::from_rotation_z(bt[i]),
+        );
+        for seg in walls {
+            let d = distance(&pose, &box2, &Pose::identity(), seg)
+                .unwrap()
+                .distance;
+            worst = worst.min(d);
+        }
+    }
+    worst
+}
+
+/// `verify --specimen` passes on the scratch's plan, from the file alone.
+fn verifies(s: &Scratch, specimen: &str) {
+    let out = pwm_plan(s.dir.path())
+        .arg("verify")
+        .arg(s.path("plan.csv"))
+        .arg("--specimen")
+        .arg(std::fs::canonicalize(specimen).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
     let s = Scratch::new();
@@ -44,51 +117,78 @@ fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
         seen[k] += 1;
     }
     assert!(seen[0] > 100 && seen[1] > 100, "{seen:?}");
-    // The base footprint (0.96 × 0.793 m) at least the clearance (5 cm) from the bead's edge
-    // (15 mm either side of the centreline) at every row, by parry against the circles
-    // drawn as 720 chords each (chord error 0.2 mm, allowed for).
-    let box2 = Cuboid::new(Vector::new(0.48, 0.3965, 0.1));
-    let mut chords = Vec::new();
-    for c in CENTRES {
-        for k in 0..720 {
-            let a = |j: usize| {
-                let t = j as f64 * std::f64::consts::TAU / 720.0;
-                Vector::new(c[0] + RADIUS * t.cos(), c[1] + RADIUS * t.sin(), 0.0)
-            };
-            chords.push(Segment::new(a(k), a(k + 1)));
-        }
-    }
-    let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
-    let mut worst = f64::INFINITY;
-    for i in (0..csv.len()).step_by(2) {
-        let pose = Pose::from_parts(
-            Vector::new(bx[i], by[i], 0.0),
-            Rotation::from_rotation_z(bt[i]),
-        );
-        for seg in &chords {
-            let d = distance(&pose, &box2, &Pose::identity(), seg)
-                .unwrap()
-                .distance;
-            worst = worst.min(d);
-        }
-    }
+    // The base footprint clear of the circles drawn as 720 chords each (chord error 0.2 mm,
+    // allowed for).
+    let tau = std::f64::consts::TAU;
+    let walls: Vec<Segment> = CENTRES
+        .iter()
+        .flat_map(|&c| chords(c, RADIUS, 0.0, tau, 720))
+        .collect();
+    let worst = footprint_clearance(&csv, &walls);
     assert!(
-        worst >= 0.015 + 0.05 - 3e-4,
+        worst >= FROM_CENTRELINE - 3e-4,
         "base {worst} m from a centreline"
     );
-    // The file passes `verify` from the file alone, with the specimen.
-    let out = pwm_plan(s.dir.path())
-        .arg("verify")
-        .arg(s.path("plan.csv"))
-        .arg("--specimen")
-        .arg(std::fs::canonicalize(TWO_COLUMNS).unwrap())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    verifies(&s, TWO_COLUMNS);
+}
+
+#[test]
+fn an_s_wall_plans_with_the_nozzle_on_the_drawing_and_the_base_clear() {
+    let s = Scratch::new();
+    let (csv, report) = plan_ok(
+        &s,
+        Path::new(S_WALL),
+        &["--layers", "2", "--rate", "20", "--base-path", "search"],
     );
+    assert_eq!(report["plan"]["base_path"], "search");
+    // The drawing (world m: SVG mm / 1000, y flipped): a half circle of 1 m over the top
+    // about (1.1, −1.1), then one under about (3.1, −1.1), as chords of 0.8 mm (chord error
+    // under 0.1 µm).
+    let pi = std::f64::consts::PI;
+    let mut walls = chords([1.1, -1.1], 1.0, pi, 0.0, 4000);
+    walls.extend(chords([3.1, -1.1], 1.0, pi, 2.0 * pi, 4000));
+    // While it extrudes, the nozzle (replayed through the URDF with `k`) is on the drawing,
+    // and it covers the drawing: every 5 cm of it has a bead within 5 mm on both layers.
+    let tips = replay_tip(&csv);
+    let extruding = csv.col("extruding");
+    let mut covered = vec![[false; 2]; walls.len() / 62 + 1];
+    let z0 = tips
+        .iter()
+        .zip(extruding)
+        .filter(|(_, e)| **e > 0.5)
+        .map(|(t, _)| t.0[2])
+        .fold(f64::INFINITY, f64::min);
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let d = to_walls([tip[0], tip[1]], &walls);
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the drawing");
+        let layer = usize::from(tip[2] > z0 + 0.005);
+        for (k, c) in covered.iter_mut().enumerate() {
+            let w = &walls[(k * 62).min(walls.len() - 1)];
+            if (w.a.x - tip[0]).hypot(w.a.y - tip[1]) < 0.005 {
+                c[layer] = true;
+            }
+        }
+    }
+    let gaps: Vec<usize> = (0..covered.len())
+        .filter(|&k| !(covered[k][0] && covered[k][1]))
+        .collect();
+    assert!(
+        gaps.is_empty(),
+        "no bead near the drawing at chords {gaps:?}"
+    );
+    // The base's footprint clears the whole S, by parry.
+    let mut coarse = chords([1.1, -1.1], 1.0, pi, 0.0, 400);
+    coarse.extend(chords([3.1, -1.1], 1.0, pi, 2.0 * pi, 400));
+    let worst = footprint_clearance(&csv, &coarse);
+    // Chords of 8 mm: 8 µm off the arc, allowed for.
+    assert!(
+        worst >= FROM_CENTRELINE - 1e-4,
+        "base {worst} m from the centreline"
+    );
+    verifies(&s, S_WALL);
 }
 
 #[test]

@@ -107,7 +107,8 @@ impl Walls {
             // a lower bound of their distance: a segment no nearer than the best so far is
             // passed over.
             let gap = |lo: f64, hi: f64, half: f64| (lo - half).max(-half - hi);
-            let bound = gap(a.x.min(b.x), a.x.max(b.x), h.x).max(gap(a.y.min(b.y), a.y.max(b.y), h.y));
+            let bound =
+                gap(a.x.min(b.x), a.x.max(b.x), h.x).max(gap(a.y.min(b.y), a.y.max(b.y), h.y));
             if bound < best {
                 best = best.min(box_segment(h, a, b));
             }

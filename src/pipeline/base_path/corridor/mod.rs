@@ -147,8 +147,11 @@ impl<'a> Lattices<'a> {
         let f = match self.fields.iter().position(|e| e.0 == key) {
             Some(f) => f,
             None => {
-                let contour = blend_all(std::slice::from_ref(&job.contours[key.1]), self.corner_radius)
-                    .swap_remove(0);
+                let contour = blend_all(
+                    std::slice::from_ref(&job.contours[key.1]),
+                    self.corner_radius,
+                )
+                .swap_remove(0);
                 let max_margin = MARGINS.iter().copied().fold(0.0, f64::max);
                 let field = self.lattice.field(&contour, max_margin);
                 self.fields.push((key, contour, field));

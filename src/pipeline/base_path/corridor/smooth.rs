@@ -30,8 +30,14 @@ impl Lattice<'_> {
         chosen: &[usize],
         window: f64,
     ) -> Result<CorridorPath, Blocked> {
-        let (closed, s0, ds, st, frame, turn) =
-            (field.closed, field.s0, field.ds, &field.st, &field.frame, field.turn);
+        let (closed, s0, ds, st, frame, turn) = (
+            field.closed,
+            field.s0,
+            field.ds,
+            &field.st,
+            &field.frame,
+            field.turn,
+        );
         let n = st.len();
         let raw_poses: Vec<BasePose> = (0..n)
             .map(|k| self.pose(&st[k].0, frame[k], chosen[k]))
