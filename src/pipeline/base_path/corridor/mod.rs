@@ -14,6 +14,9 @@ mod reach;
 mod smooth;
 mod travel;
 
+#[cfg(test)]
+mod tests;
+
 pub use smooth::CorridorPath;
 
 use std::sync::Arc;
