@@ -119,6 +119,9 @@ impl BaseStrategy for Corridor {
 /// Which contour's lattice: the way the job is taken, the contour, whether it is turned.
 type Key = (usize, usize, bool);
 
+/// A contour's lattice path at one margin, or where it is blocked.
+type Chosen = Result<Vec<usize>, Blocked>;
+
 /// The lattices of the contours met so far, and their lattice paths at each margin: the
 /// candidates differ in margin and kernel, so each contour's lattice is built once and each
 /// lattice path found once.
@@ -126,7 +129,7 @@ struct Lattices<'a> {
     lattice: &'a Lattice<'a>,
     corner_radius: f64,
     fields: Vec<(Key, BlendedContour, Field)>,
-    chosen: Vec<((Key, usize), Result<Vec<usize>, Blocked>)>,
+    chosen: Vec<((Key, usize), Chosen)>,
 }
 
 impl<'a> Lattices<'a> {
