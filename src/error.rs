@@ -29,3 +29,12 @@ impl From<crate::types::InvalidOption> for Error {
         Error::Plan(e.into())
     }
 }
+
+/// The message of a caught panic's payload (a `&str` or a `String`, as `panic!` makes them).
+pub fn panic_cause(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}

@@ -41,7 +41,8 @@ pub fn plan_code(e: &PlanError) -> u8 {
         PlanError::InvalidOption(_) => USAGE,
         PlanError::Empty(_) | PlanError::NothingLeft(_) => SPECIMEN,
         PlanError::Output(_) => OUTPUT,
-        PlanError::BasePath(crate::pipeline::base_path::BasePathError::Geometry { .. }) => INTERNAL,
+        PlanError::BasePath(crate::pipeline::base_path::BasePathError::Geometry { .. })
+        | PlanError::Conditioning { .. } => INTERNAL,
         _ => INFEASIBLE,
     }
 }

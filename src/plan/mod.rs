@@ -15,7 +15,7 @@ use thiserror::Error;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
-use crate::pipeline::condition::{ConditionSummary, NothingLeft, condition};
+use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
@@ -41,6 +41,12 @@ pub enum PlanError {
     /// Conditioning left nothing to print.
     #[error(transparent)]
     NothingLeft(#[from] NothingLeft),
+    /// Conditioning failed inside (a bug), with the cause.
+    #[error("{cause}")]
+    Conditioning {
+        /// What failed.
+        cause: String,
+    },
     /// No base path clears the specimen, or none puts the print inside the arm's reach.
     #[error("{}", prefixed(.0))]
     BasePath(#[from] BasePathError),
@@ -58,6 +64,17 @@ pub enum PlanError {
     /// The sink failed.
     #[error(transparent)]
     Output(#[from] OutputError),
+}
+
+impl From<ConditionError> for PlanError {
+    fn from(e: ConditionError) -> PlanError {
+        match e {
+            ConditionError::NothingLeft(n) => PlanError::NothingLeft(n),
+            failed @ ConditionError::Failed { .. } => PlanError::Conditioning {
+                cause: failed.to_string(),
+            },
+        }
+    }
 }
 
 /// A base-path failure as the plan reports it: reach speaks for itself, the rest is the base

@@ -248,11 +248,38 @@ impl ConditionSummary {
     }
 }
 
-/// Conditions `specimen` by `params` (see the module doc).
+/// Why conditioning gave no specimen.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum ConditionError {
+    /// Nothing printable is left.
+    #[error(transparent)]
+    NothingLeft(#[from] NothingLeft),
+    /// The stage itself failed (a panic, caught): a bug, with its message.
+    #[error("contour conditioning failed (a bug: please report it): {cause}")]
+    Failed {
+        /// The panic's message.
+        cause: String,
+    },
+}
+
+/// Conditions `specimen` by `params` (see the module doc). A panic inside the stage is
+/// caught and returned as [`ConditionError::Failed`], so one bad specimen cannot take a
+/// batch or the caller down with it.
 pub fn condition(
     specimen: &Specimen,
     params: &ConditioningParams,
-) -> Result<Conditioned, NothingLeft> {
+) -> Result<Conditioned, ConditionError> {
+    std::panic::catch_unwind(|| condition_unguarded(specimen, params)).unwrap_or_else(|panic| {
+        Err(ConditionError::Failed {
+            cause: crate::error::panic_cause(panic.as_ref()),
+        })
+    })
+}
+
+fn condition_unguarded(
+    specimen: &Specimen,
+    params: &ConditioningParams,
+) -> Result<Conditioned, ConditionError> {
     let mut summary = ConditionSummary::new(*params);
     let mut all = Tally::default();
     let specimen = match specimen {
@@ -260,7 +287,7 @@ pub fn condition(
             let (contours, _) =
                 condition_group(&d.contours, &[], None, params, &mut summary, &mut all, None);
             if contours.is_empty() {
-                return Err(all.nothing_left(params));
+                return Err(all.nothing_left(params).into());
             }
             Specimen::Drawing(Drawing {
                 contours,
@@ -291,7 +318,7 @@ pub fn condition(
                 }
             }
             if layers.is_empty() {
-                return Err(all.nothing_left(params));
+                return Err(all.nothing_left(params).into());
             }
             Specimen::Sliced(Sliced {
                 layers,
@@ -372,6 +399,11 @@ fn condition_group(
     for (i, c) in contours.iter().enumerate() {
         all.count += 1;
         all.length += c.length();
+        // A contour without a point has no end to join or compare (and nothing to print,
+        // even with `min_length = 0`).
+        if c.points.is_empty() {
+            continue;
+        }
         let piece = Piece {
             points: deduplicated(&c.points),
             closed: c.closed,

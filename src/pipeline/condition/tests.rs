@@ -115,7 +115,10 @@ fn crumbs_are_dropped_after_joining_and_counted() {
 #[test]
 fn nothing_but_crumbs_is_an_error_and_an_empty_layer_is_removed() {
     let crumb = open(&[(0.0, 0.0), (0.01, 0.0)]);
-    let e = condition(&drawing(vec![crumb.clone()]), &PARAMS).unwrap_err();
+    let Err(ConditionError::NothingLeft(e)) = condition(&drawing(vec![crumb.clone()]), &PARAMS)
+    else {
+        panic!("a crumb alone is nothing left");
+    };
     assert_eq!(e.count, 1);
     assert!(e.to_string().contains("shorter than 30 mm"), "{e}");
     let wall = open(&[(0.0, 0.0), (1.0, 0.0)]);
@@ -214,4 +217,26 @@ fn a_loop_repeated_with_another_seam_is_printed_as_the_first_layer_s() {
     assert_eq!(s.layers[2].contours[0], s.layers[0].contours[0]);
     assert_ne!(s.layers[3].contours[0], s.layers[0].contours[0]);
     assert_eq!(s.footprint().len(), 2);
+}
+
+#[test]
+fn a_contour_without_points_is_no_panic_even_with_no_minimum_length() {
+    // `min_length = 0` is a valid robot file; an empty open piece used to index its ends.
+    let params = ConditioningParams {
+        min_length: 0.0,
+        ..PARAMS
+    };
+    let empty = |closed| Contour {
+        points: Vec::new(),
+        closed,
+    };
+    let wall = open(&[(0.0, 0.0), (1.0, 0.0)]);
+    let c = condition(
+        &drawing(vec![empty(false), wall.clone(), empty(true)]),
+        &params,
+    )
+    .unwrap();
+    assert_eq!(contours(&c), &[wall]);
+    let e = condition(&drawing(vec![empty(false)]), &params).unwrap_err();
+    assert!(matches!(e, ConditionError::NothingLeft(_)), "{e}");
 }

@@ -78,14 +78,9 @@ pub(super) fn ring_around(
 ) -> Result<Vec<Point2<f64>>, BasePathError> {
     let guarded = std::panic::catch_unwind(|| ring_unguarded(contours, params));
     guarded.unwrap_or_else(|panic| {
-        let what = panic
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| panic.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
         Err(BasePathError::Geometry {
             offset: params.offset,
-            cause: what,
+            cause: crate::error::panic_cause(panic.as_ref()),
         })
     })
 }
