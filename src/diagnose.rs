@@ -20,15 +20,19 @@ use serde::Serialize;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::BasePathError;
-use crate::plan::{PlanError, feasible, plan};
+use crate::plan::{PlanError, plan};
 use crate::robot::Robot;
 use crate::types::PlanOptions;
 use crate::types::{Breach, InvalidOption, Location};
 use crate::types::{Contour, Specimen};
 
+mod budget;
 mod headroom;
 
+pub use budget::{BUDGET_SAMPLES, print_samples};
 pub use headroom::{MAX_SPEED, SpeedHeadroom, speed_headroom};
+
+pub use budget::Budget;
 
 /// Rate of the searches' coarse dry runs, Hz: 2 mm of nozzle travel per sample at the
 /// default speed, fine enough for the checks, twenty times cheaper than a 1 kHz plan. Their
@@ -52,13 +56,7 @@ pub const MAX_SAMPLES: f64 = 1e9;
 
 /// Refuses a job whose plan would have more than [`MAX_SAMPLES`] samples, before planning it.
 pub fn check_size(specimen: &Specimen, opts: &PlanOptions) -> Result<(), PlanError> {
-    let length = match specimen {
-        Specimen::Drawing(d) => {
-            d.contours.iter().map(Contour::length).sum::<f64>() * f64::from(opts.layers)
-        }
-        Specimen::Sliced(s) => s.length(),
-    };
-    let samples = length / opts.speed * opts.rate;
+    let samples = print_samples(specimen, opts);
     if samples > MAX_SAMPLES {
         return Err(PlanError::from(InvalidOption {
             name: "job size (samples)",
@@ -243,6 +241,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::InvalidOption(_)
         | PlanError::Empty(_)
         | PlanError::NothingLeft(_)
+        | PlanError::Conditioning { .. }
         | PlanError::Output(_) => (Cause::Input, None),
     }
 }
@@ -261,8 +260,15 @@ fn crossed(from: &IkClass, to: &IkClass) -> Option<Singularity> {
 }
 
 /// The highest nozzle speed below `opts.speed` that plans, to within 1/128 of it, rounded down
-/// to 0.1 mm/s and checked at the requested rate; `None` when even the lowest tried fails.
-pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+/// to 0.1 mm/s and checked at the requested rate; `None` when even the lowest tried fails, or
+/// when `budget` ran out before a speed was confirmed at that rate (then `budget.ran_out()`).
+/// A budget that runs out during the confirmation leaves the highest speed confirmed so far.
+pub fn max_feasible_speed(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    budget: &mut Budget,
+) -> Option<f64> {
     let at = |speed: f64, rate: f64| PlanOptions {
         speed,
         rate,
@@ -273,7 +279,10 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     let (mut lo, mut hi) = (lowest, opts.speed);
     for _ in 0..SPEED_STEPS {
         let mid = 0.5 * (lo + hi);
-        if feasible(specimen, robot, &at(mid, search_rate)).is_ok() {
+        if budget
+            .feasible(specimen, robot, &at(mid, search_rate))?
+            .is_ok()
+        {
             lo = mid;
         } else {
             hi = mid;
@@ -281,7 +290,11 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
     }
     // The lowest speed is the dearest plan by far (the print takes longest): tried only if
     // nothing above it planned.
-    if lo == lowest && feasible(specimen, robot, &at(lo, search_rate)).is_err() {
+    if lo == lowest
+        && budget
+            .feasible(specimen, robot, &at(lo, search_rate))?
+            .is_err()
+    {
         return None;
     }
     // The search ran coarse: confirm at the real rate, below the coarse result, first stepping
@@ -293,13 +306,13 @@ pub fn max_feasible_speed(specimen: &Specimen, robot: &Robot, opts: &PlanOptions
         if v <= 0.0 {
             break 0.0;
         }
-        if feasible(specimen, robot, &at(v, opts.rate)).is_ok() {
+        if budget.feasible(specimen, robot, &at(v, opts.rate))?.is_ok() {
             break v;
         }
         top = v;
         down *= 2.0;
     };
-    let (speed, _) = confirm(specimen, robot, opts, pass, (top, top < lo));
+    let (speed, _) = confirm(specimen, robot, opts, pass, (top, top < lo), budget);
     (speed > 0.0).then_some(speed)
 }
 
@@ -321,14 +334,16 @@ fn confirm(
     opts: &PlanOptions,
     pass: f64,
     (top, failed): (f64, bool),
+    budget: &mut Budget,
 ) -> (f64, Option<PlanError>) {
     let at = |speed: f64| PlanOptions { speed, ..*opts };
     let (mut pass, mut top) = (pass, on_grid(top));
     let mut failure = None;
     if top > pass && !failed {
-        match feasible(specimen, robot, &at(top)) {
-            Ok(_) => return (top, None),
-            Err(e) => failure = Some(e),
+        match budget.feasible(specimen, robot, &at(top)) {
+            Some(Ok(_)) => return (top, None),
+            Some(Err(e)) => failure = Some(e),
+            None => return (pass, failure),
         }
     }
     loop {
@@ -336,24 +351,31 @@ fn confirm(
         if mid <= pass || mid >= top {
             return (pass, failure);
         }
-        match feasible(specimen, robot, &at(mid)) {
-            Ok(_) => pass = mid,
-            Err(e) => {
+        match budget.feasible(specimen, robot, &at(mid)) {
+            Some(Ok(_)) => pass = mid,
+            Some(Err(e)) => {
                 top = mid;
                 failure = Some(e);
             }
+            None => return (pass, failure),
         }
     }
 }
 
 /// A base offset that plans, when the failing plan had one given: the one the planner picks
 /// from the arm's reach. `None` if the offset was not given or the planner's own fails too.
-pub fn working_offset(specimen: &Specimen, robot: &Robot, opts: &PlanOptions) -> Option<f64> {
+pub fn working_offset(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    budget: &mut Budget,
+) -> Option<f64> {
     opts.base_offset?;
     let auto = PlanOptions {
         base_offset: None,
         ..*opts
     };
+    budget.pay(specimen, &auto).then_some(())?;
     plan(specimen, robot, &auto, &mut ())
         .ok()
         .map(|s| s.base.offset)
@@ -476,25 +498,29 @@ pub fn diagnose(
             n.needed
         ));
     }
+    let mut budget = Budget::new();
     match &cause {
         Cause::JointSpeedLimit { .. }
         | Cause::BaseSpeedLimit { .. }
         | Cause::JointAccelerationLimit { .. }
-        | Cause::BaseAccelerationLimit { .. } => match max_feasible_speed(specimen, robot, opts) {
-            Some(v) => hints.push(format!(
-                "the highest nozzle speed that plans is about {v:.4} m/s (--speed {v:.4})"
-            )),
-            None => hints.push(format!(
-                "no nozzle speed down to {:.4} m/s plans",
-                opts.speed / 2f64.powi(SPEED_STEPS as i32)
-            )),
-        },
+        | Cause::BaseAccelerationLimit { .. } => {
+            match max_feasible_speed(specimen, robot, opts, &mut budget) {
+                Some(v) => hints.push(format!(
+                    "the highest nozzle speed that plans is about {v:.4} m/s (--speed {v:.4})"
+                )),
+                None if budget.ran_out() => {}
+                None => hints.push(format!(
+                    "no nozzle speed down to {:.4} m/s plans",
+                    opts.speed / 2f64.powi(SPEED_STEPS as i32)
+                )),
+            }
+        }
         Cause::BaseDoesNotFit
         | Cause::Collision { .. }
         | Cause::OutOfReach
         | Cause::JointLimit { .. }
         | Cause::Singularity { .. } => {
-            if let Some(d) = working_offset(specimen, robot, opts) {
+            if let Some(d) = working_offset(specimen, robot, opts, &mut budget) {
                 hints.push(format!(
                     "base offset {d:.3} m plans (--base-offset {d:.3}, or leave it out to let \
                      the planner choose)"
@@ -502,6 +528,14 @@ pub fn diagnose(
             }
         }
         Cause::Input => {}
+    }
+    if budget.ran_out() {
+        hints.push(format!(
+            "the hint search ran out of its budget ({:.0e} samples of dry runs, each charged \
+             the whole print at its speed and rate) and stopped: a hint may be missing or \
+             short of the best",
+            BUDGET_SAMPLES
+        ));
     }
     Diagnosis {
         cause,

@@ -30,6 +30,14 @@ fn extent_text(extent: Extent) -> String {
 
 /// One line on the speed search.
 pub fn headroom_text(h: &crate::diagnose::SpeedHeadroom) -> String {
+    if h.budget_ran_out {
+        return format!(
+            "  nozzle speed {:.4} m/s plans; the speed search stopped there at its budget \
+             ({:.0e} samples of dry runs), so a higher one may plan too\n",
+            h.speed,
+            crate::diagnose::BUDGET_SAMPLES
+        );
+    }
     match (&h.binding, &h.at) {
         (Some(b), Some(at)) => format!(
             "  highest feasible nozzle speed {:.4} m/s; above it the {b} binds ({at})\n",

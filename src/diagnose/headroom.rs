@@ -11,8 +11,8 @@
 
 use serde::Serialize;
 
-use super::{cause_of, on_grid};
-use crate::plan::{PlanError, feasible};
+use super::{Budget, cause_of, on_grid};
+use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::types::{Breach, Extreme, Location, Margins, PlanOptions, Specimen};
 
@@ -25,6 +25,11 @@ pub struct SpeedHeadroom {
     pub binding: Option<String>,
     /// Where that limit binds.
     pub at: Option<Location>,
+    /// The search stopped at its budget ([`Budget`]) before it reached its resolution: the
+    /// speed is one that planned, the highest may be above it. Left out of the report when
+    /// false.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub budget_ran_out: bool,
 }
 
 /// The fastest nozzle speed the speed search tries, m/s.
@@ -41,7 +46,8 @@ const GRID: f64 = 1e-4;
 /// every limit, and which limit binds above it; `margins` are those of the plan at
 /// `opts.speed`.
 ///
-/// Every speed tried is a full dry run at `opts.rate`. Each is aimed at the speed predicted
+/// Every speed tried is a full dry run at `opts.rate`, within the searches' [`Budget`]: when
+/// that runs out, the search stops at the highest speed that planned and says so. Each is aimed at the speed predicted
 /// from the last result: from a pass, where its margins would reach a limit (a lower
 /// estimate, since some of what they measure does not speed up); from a failure, where its
 /// violation would just meet the limit (an upper estimate: the first violation need not be
@@ -66,6 +72,7 @@ pub fn speed_headroom(
     let mut rise = step(pass);
     // The bracket's width after each plan since a failure bracketed the answer.
     let mut widths: Vec<f64> = Vec::new();
+    let mut budget = Budget::new();
     loop {
         let step = step(pass);
         let rising = fail.is_none() && target < pass + rise;
@@ -87,7 +94,10 @@ pub fn speed_headroom(
         if v <= pass || v >= top {
             break;
         }
-        match feasible(specimen, robot, &at(v)) {
+        let Some(result) = budget.feasible(specimen, robot, &at(v)) else {
+            break;
+        };
+        match result {
             Ok(m) => {
                 target = predicted_from_margins(v, &m);
                 if rising {
@@ -115,6 +125,7 @@ pub fn speed_headroom(
         speed: pass,
         binding,
         at,
+        budget_ran_out: budget.ran_out(),
     }
 }
 
@@ -163,6 +174,7 @@ fn predicted_from_failure(speed: f64, e: &PlanError) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::feasible;
     use crate::types::Violation;
 
     fn place() -> Location {
