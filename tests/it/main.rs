@@ -16,6 +16,7 @@ mod plan;
 mod plot;
 mod reliability;
 mod robot;
+mod sampling;
 mod searched;
 mod simulate;
 mod simulate_cli;
