@@ -23,10 +23,17 @@ pub struct Budget {
     ran_out: bool,
 }
 
+/// A full budget of [`BUDGET_SAMPLES`].
+impl Default for Budget {
+    fn default() -> Budget {
+        Budget::of(BUDGET_SAMPLES)
+    }
+}
+
 impl Budget {
     /// A full budget of [`BUDGET_SAMPLES`].
     pub fn new() -> Budget {
-        Budget::of(BUDGET_SAMPLES)
+        Budget::default()
     }
 
     /// A budget of `samples`.
@@ -46,8 +53,9 @@ impl Budget {
     /// it has run out, and pays for nothing more.
     pub fn pay(&mut self, specimen: &Specimen, opts: &PlanOptions) -> bool {
         let cost = print_samples(specimen, opts);
-        // Written so that a NaN cost is refused too.
-        if self.ran_out || !(cost <= self.left) {
+        // A NaN cost is refused too.
+        let affordable = cost.partial_cmp(&self.left).is_some_and(|o| o.is_le());
+        if self.ran_out || !affordable {
             self.ran_out = true;
             return false;
         }
