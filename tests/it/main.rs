@@ -17,6 +17,7 @@ mod plan;
 mod plot;
 mod reliability;
 mod robot;
+mod sampling;
 mod searched;
 mod simulate;
 mod simulate_cli;
