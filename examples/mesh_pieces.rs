@@ -1,7 +1,9 @@
 //! Generates the convex pieces of every mesh in a folder (default `robots/meshes`): for each
 //! `NAME.dae`, `NAME.stl` or `NAME.obj` (not `*.pieces.obj`), `NAME.pieces.obj`, the pieces of
-//! `pwm_plan::robot::pieces::decompose` within `pieces::TOLERANCE` of the mesh, with the hash of
-//! the mesh's bytes. Deterministic: the same meshes give byte-identical files.
+//! `pwm_plan::robot::enclose::decompose` (VHACD, enclosed, certified; a piece out of tolerance
+//! redone by axis splits), within `pieces::TOLERANCE` of the mesh where it gets there, else
+//! within the bound it meets, which the file states; with the hash of the mesh's bytes.
+//! Deterministic: the same meshes give byte-identical files.
 //!
 //! `cargo run --release --example mesh_pieces [-- [--force] FOLDER]`: meshes whose pieces file
 //! is already of their bytes are skipped unless `--force`.
@@ -9,7 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use pwm_plan::io::AtomicFile;
-use pwm_plan::robot::{mesh, pieces};
+use pwm_plan::robot::{enclose, mesh, pieces};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -24,10 +26,6 @@ fn main() {
         std::process::exit(1);
     }
 }
-
-/// The tolerances tried, m: the stated one, then coarser ones for a mesh that cannot be split
-/// within it (the pieces file records the one used, and the tests hold each file to it).
-const FALLBACK: [f64; 2] = [pieces::TOLERANCE, 0.003];
 
 fn run(folder: &Path, force: bool) -> Result<(), String> {
     let mut meshes: Vec<PathBuf> = std::fs::read_dir(folder)
@@ -58,16 +56,8 @@ fn run(folder: &Path, force: bool) -> Result<(), String> {
             continue;
         }
         let start = std::time::Instant::now();
-        // The stated tolerance first; a mesh that cannot be split within it gets the next.
-        let mut made = Err(String::new());
-        for tolerance in FALLBACK {
-            made = pieces::decompose(&vertices, &triangles, tolerance).map(|p| (p, tolerance));
-            match &made {
-                Ok(_) => break,
-                Err(e) => println!("{name}: {e}"),
-            }
-        }
-        let (pieces, tolerance) = made.map_err(|e| format!("{shown}: {e}"))?;
+        let (pieces, tolerance) = enclose::decompose(&vertices, &triangles, pieces::TOLERANCE)
+            .map_err(|e| format!("{shown}: {e}"))?;
         let text = mesh::write_pieces(&name, hash, tolerance, &pieces);
         AtomicFile::write_all(&mesh::pieces_path(path), text.as_bytes())
             .map_err(|e| format!("{shown}: {e}"))?;

@@ -15,9 +15,9 @@
   Collision shapes: each link has two. <collision name="mesh"> is the real mesh (meshes/: the
   upstream DENSO COLLADA files and Clearpath's chassis collision STL, unchanged, licences in
   meshes/LICENSE-*), which pwm-plan checks as convex pieces that contain it and stay within
-  2 mm of it (meshes/*.pieces.obj, docs/collision.md). <collision name="box"> is a box that
-  bounds the mesh, used only with `shapes = "boxes"` in the robot file's [collision] table
-  (for speed comparisons). A generic URDF tool sees both, which together still bound the link.
+  the tolerance its pieces file states, 2 mm asked (meshes/*.pieces.obj, docs/collision.md).
+  <collision name="box"> is a box that bounds the mesh, used only with `shapes = "boxes"` in
+  the robot file's [collision] table (for speed comparisons). A generic URDF tool sees both, which together still bound the link.
   Adjacent links (base_link/arm_base_link, Jn/Jn+1, J6/nozzle) touch or overlap by design:
   the collision stage must skip adjacent pairs.
 -->

@@ -11,6 +11,7 @@
 
 mod collision;
 mod config;
+pub mod enclose;
 mod error;
 pub mod mesh;
 pub mod pieces;

@@ -21,7 +21,7 @@ use std::collections::BinaryHeap;
 
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
-use parry3d_f64::query::PointQuery;
+use parry3d_f64::query::{PointQuery, Ray, RayCast};
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh, TriMeshFlags};
 
 use super::mesh::Triangles;
@@ -34,7 +34,7 @@ pub const TOLERANCE: f64 = 0.002;
 /// Deepest split of one mesh.
 const MAX_DEPTH: u32 = 20;
 /// The certified bound of [`deviation`] subdivides down to edges this fraction of the tolerance.
-const FINEST: f64 = 1.0 / 8.0;
+pub(super) const FINEST: f64 = 1.0 / 8.0;
 /// Edge of the coarse sampling that decides the splits, and rejects merges early, m:
 /// certifying every cell would cost far more than certifying the pieces kept.
 const ESTIMATE_EDGE: f64 = 0.004;
@@ -120,7 +120,7 @@ impl Solid {
             }
             let pr = mesh.project_local_point(p, true);
             let d = (pr.point - p).length();
-            if pr.is_inside || (d > WINDING_CHECK && d < best && winding(mesh, p) > 0.5) {
+            if pr.is_inside || (d > WINDING_CHECK && d < best && winding(mesh, p) > 0) {
                 return 0.0;
             }
             best = best.min(d);
@@ -188,24 +188,53 @@ pub fn close(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Triangles,
     Ok((vertices, triangles))
 }
 
-/// The winding number of a closed surface about `p` (the sum of its triangles' signed solid
-/// angles over 4π): about 1 inside, 0 outside. parry's pseudo-normal test answers from the
-/// nearest triangle alone, which a CAD export's self-overlapping parts (J2's) mislead; this is
-/// asked where that test says a point is farther outside than [`WINDING_CHECK`].
-fn winding(mesh: &TriMesh, p: Vector) -> f64 {
+/// The winding number of a closed, outward-oriented surface about `p`: 1 (or more, where
+/// parts overlap) inside, 0 outside. parry's pseudo-normal test answers from the nearest
+/// triangle alone, which a CAD export's self-overlapping parts (J2's) mislead; this is asked
+/// where that test says a point is farther outside than [`WINDING_CHECK`]. Each of three rays
+/// from `p` counts the triangles it leaves through less those it enters (found through the
+/// mesh's BVH), and the median of the three is taken, so a ray grazing an edge does not decide.
+fn winding(mesh: &TriMesh, p: Vector) -> i32 {
+    const DIRS: [[f64; 3]; 3] = [
+        [0.5773, 0.5774, 0.5775],
+        [-0.7071, 0.3162, 0.6325],
+        [0.2673, -0.8018, -0.5345],
+    ];
     let v = mesh.vertices();
-    let total: f64 = mesh
-        .indices()
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| v[i as usize] - p);
-            let (la, lb, lc) = (a.length(), b.length(), c.length());
-            let num = a.dot(b.cross(c));
-            let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-            2.0 * num.atan2(den)
-        })
-        .sum();
-    total / (4.0 * std::f64::consts::PI)
+    let mut counts = DIRS.map(|d| {
+        let dir = Vector::from(d).normalize();
+        let ray = Ray::new(p, dir);
+        let mut count = 0;
+        for leaf in mesh
+            .bvh()
+            .leaves(|node| node.aabb().intersects_local_ray(&ray, f64::MAX))
+        {
+            let [a, b, c] = mesh.indices()[leaf as usize].map(|i| v[i as usize]);
+            if let Some(sign) = crossing(p, dir, a, b, c) {
+                count += sign;
+            }
+        }
+        count
+    });
+    counts.sort_unstable();
+    counts[1]
+}
+
+/// +1 where the ray from `o` along `d` leaves through triangle abc (outward normal along the
+/// ray), −1 where it enters, none where it misses (Möller–Trumbore).
+fn crossing(o: Vector, d: Vector, a: Vector, b: Vector, c: Vector) -> Option<i32> {
+    let (e1, e2) = (b - a, c - a);
+    let h = d.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() < 1e-18 {
+        return None;
+    }
+    let s = o - a;
+    let u = s.dot(h) / det;
+    let q = s.cross(e1);
+    let w = d.dot(q) / det;
+    let t = e2.dot(q) / det;
+    (u >= 0.0 && w >= 0.0 && u + w <= 1.0 && t > 0.0).then_some(if det < 0.0 { 1 } else { -1 })
 }
 
 /// The triangles of each connected component of the surface (triangles sharing a vertex
@@ -264,7 +293,7 @@ pub fn deviation(hull: &ConvexPolyhedron, solid: &Solid, limit: f64, finest: f64
 
 /// [`deviation`], and a corner where the largest distance was found; it stops with an upper
 /// bound of infinity as soon as a distance above `abort` is found.
-fn deviation_at(
+pub(super) fn deviation_at(
     hull: &ConvexPolyhedron,
     solid: &Solid,
     limit: f64,
@@ -364,6 +393,32 @@ pub fn decompose(
     Ok(merge(&solid, out, tolerance))
 }
 
+/// The pieces of the solid's part in `cell`, by the axis splits of [`decompose`]: they contain
+/// every point of the mesh in the cell, each certified within `tolerance`.
+pub(super) fn decompose_cell(
+    solid: &Solid,
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    cell: (Vector, Vector),
+    tolerance: f64,
+) -> Result<Vec<Piece>, String> {
+    let mut polygons: Vec<Vec<Vector>> = triangles
+        .iter()
+        .map(|t| {
+            t.iter()
+                .map(|&i| Vector::from(vertices[i as usize]))
+                .collect()
+        })
+        .collect();
+    for axis in 0..3 {
+        polygons = clip_all(&polygons, axis, cell.0[axis]).1;
+        polygons = clip_all(&polygons, axis, cell.1[axis]).0;
+    }
+    let mut out = Vec::new();
+    split(solid, polygons, cell, tolerance, 0, &mut out)?;
+    Ok(out)
+}
+
 /// A piece while merging: its hull, volume and box.
 struct Draft {
     hull: ConvexPolyhedron,
@@ -391,7 +446,7 @@ impl Draft {
 /// Merges neighbouring pieces, the pair whose hull adds the least volume first, while the hull
 /// of the two is certified within `tolerance` of the solid: the hull contains both, so the
 /// union still contains the solid, with fewer pieces. Deterministic.
-fn merge(solid: &Solid, pieces: Vec<Piece>, tolerance: f64) -> Vec<Piece> {
+pub(super) fn merge(solid: &Solid, pieces: Vec<Piece>, tolerance: f64) -> Vec<Piece> {
     let mut drafts: Vec<Option<Draft>> = pieces
         .into_iter()
         .map(|p| Some(Draft::new(hull_of(&p.points), p.found, p.bound)))
@@ -619,4 +674,60 @@ fn clip(p: &[Vector], axis: usize, at: f64, sign: f64) -> Vec<Vector> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rays' count agrees with the sum of the triangles' solid angles (the definition) on
+    /// a cube's surface, inside, outside and near its faces.
+    #[test]
+    fn winding_by_rays_is_the_solid_angle_sum() {
+        let v: Vec<Vector> = (0..8)
+            .map(|k| Vector::new((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64))
+            .collect();
+        let t = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        let mesh = TriMesh::new(v.clone(), t.clone()).unwrap();
+        let solid_angle = |p: Vector| -> f64 {
+            let total: f64 = t
+                .iter()
+                .map(|tri: &[u32; 3]| {
+                    let [a, b, c] = tri.map(|i| v[i as usize] - p);
+                    let (la, lb, lc) = (a.length(), b.length(), c.length());
+                    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+                    2.0 * a.dot(b.cross(c)).atan2(den)
+                })
+                .sum();
+            total / (4.0 * std::f64::consts::PI)
+        };
+        let mut s = 7u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..500 {
+            let p = Vector::new(next(), next(), next()) * 1.6 - Vector::splat(0.3);
+            let w = winding(&mesh, p);
+            assert_eq!(w, solid_angle(p).round() as i32, "{p:?}");
+            if w == 1 { inside += 1 } else { outside += 1 }
+        }
+        assert!(inside > 100 && outside > 100, "{inside} {outside}");
+    }
 }
