@@ -197,7 +197,7 @@ pub fn close(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Result<Triangles,
 fn winding(mesh: &TriMesh, p: Vector) -> i32 {
     const DIRS: [[f64; 3]; 3] = [
         [0.5773, 0.5774, 0.5775],
-        [-0.7071, 0.3162, 0.6325],
+        [-0.7072, 0.3162, 0.6325],
         [0.2673, -0.8018, -0.5345],
     ];
     let v = mesh.vertices();
@@ -365,14 +365,7 @@ pub fn decompose(
 ) -> Result<Vec<Piece>, String> {
     let (vertices, triangles) = &close(vertices, triangles)?;
     let solid = Solid::new(vertices, triangles)?;
-    let polygons: Vec<Vec<Vector>> = triangles
-        .iter()
-        .map(|t| {
-            t.iter()
-                .map(|&i| Vector::from(vertices[i as usize]))
-                .collect()
-        })
-        .collect();
+    let polygons = polygons_of(vertices, triangles);
     let (lo, hi) = polygons.iter().flatten().fold(
         (
             Vector::splat(f64::INFINITY),
@@ -393,6 +386,18 @@ pub fn decompose(
     Ok(merge(&solid, out, tolerance))
 }
 
+/// The triangles as polygons, for clipping.
+fn polygons_of(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<Vector>> {
+    triangles
+        .iter()
+        .map(|t| {
+            t.iter()
+                .map(|&i| Vector::from(vertices[i as usize]))
+                .collect()
+        })
+        .collect()
+}
+
 /// The pieces of the solid's part in `cell`, by the axis splits of [`decompose`]: they contain
 /// every point of the mesh in the cell, each certified within `tolerance`.
 pub(super) fn decompose_cell(
@@ -402,14 +407,7 @@ pub(super) fn decompose_cell(
     cell: (Vector, Vector),
     tolerance: f64,
 ) -> Result<Vec<Piece>, String> {
-    let mut polygons: Vec<Vec<Vector>> = triangles
-        .iter()
-        .map(|t| {
-            t.iter()
-                .map(|&i| Vector::from(vertices[i as usize]))
-                .collect()
-        })
-        .collect();
+    let mut polygons = polygons_of(vertices, triangles);
     for axis in 0..3 {
         polygons = clip_all(&polygons, axis, cell.0[axis]).1;
         polygons = clip_all(&polygons, axis, cell.1[axis]).0;
