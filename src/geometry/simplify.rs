@@ -148,6 +148,43 @@ fn mark(
             deviation = deviation.max(worst);
         }
     }
+    deviation.max(prune(points, first, last, tolerance, keep))
+}
+
+/// Drops the kept points of `points[first..=last]` (not its ends) whose two chords can be one
+/// within `tolerance` of every input point between their neighbours: Douglas–Peucker splits
+/// a run at its farthest point, and where points tie within rounding (an edge parallel to the
+/// chord, cut into collinear points) that can be a point inside an edge, which would stay as
+/// a vertex of no turn. Returns the largest distance of a dropped point to its new chord.
+fn prune(
+    points: &[Point2<f64>],
+    first: usize,
+    last: usize,
+    tolerance: f64,
+    keep: &mut [bool],
+) -> f64 {
+    let mut deviation = 0.0f64;
+    let mut prev = first;
+    let mut k = first + 1;
+    while k < last {
+        if !keep[k] {
+            k += 1;
+            continue;
+        }
+        let next = (k + 1..=last).find(|&j| keep[j]).unwrap_or(last);
+        let (a, b) = (points[prev], points[next]);
+        let worst = points[prev + 1..next]
+            .iter()
+            .map(|p| segment_distance(p, &a, &b))
+            .fold(0.0, f64::max);
+        if worst <= tolerance {
+            keep[k] = false;
+            deviation = deviation.max(worst);
+        } else {
+            prev = k;
+        }
+        k = next;
+    }
     deviation
 }
 
@@ -261,6 +298,28 @@ mod tests {
         let s = simplify_open(&with_repeats, 1e-9);
         assert_eq!(s.points, vec![p(0.0, 0.0), p(1.0, 0.0)]);
         assert_eq!(s.deviation, 0.0);
+    }
+
+    #[test]
+    fn a_polygon_cut_into_points_rounded_to_a_micrometre_gives_back_its_vertices() {
+        // A 100-gon inscribed in an ellipse, every edge cut in ten, written to 1 µm: points
+        // inside an edge tie with its ends as the farthest from a chord parallel to the edge.
+        let vertex = |k: usize| {
+            let t = std::f64::consts::TAU * k as f64 / 100.0;
+            p(1.1 + t.cos(), 0.6 + 0.5 * t.sin())
+        };
+        let round = |q: Point2<f64>| p((q.x * 1e6).round() / 1e6, (q.y * 1e6).round() / 1e6);
+        let mut cut = Vec::new();
+        for k in 0..100 {
+            let (a, b) = (vertex(k), vertex(k + 1));
+            for j in 0..10 {
+                cut.push(round(a + (b - a) * (j as f64 / 10.0)));
+            }
+        }
+        let s = simplify_closed(&cut, 2e-5);
+        let vertices: Vec<_> = (0..100).map(|k| round(vertex(k))).collect();
+        assert_eq!(s.points, vertices);
+        assert!(s.deviation <= 2e-6, "{}", s.deviation);
     }
 
     #[test]
