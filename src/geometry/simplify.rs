@@ -132,14 +132,7 @@ fn mark(
         if j <= i + 1 {
             continue;
         }
-        let (a, b) = (points[i], points[j]);
-        let (mut worst, mut at) = (-1.0, i + 1);
-        for (k, p) in points.iter().enumerate().take(j).skip(i + 1) {
-            let d = segment_distance(p, &a, &b);
-            if d > worst {
-                (worst, at) = (d, k);
-            }
-        }
+        let (worst, at) = farthest(points, i, j);
         if worst > tolerance {
             keep[at] = true;
             stack.push((at, j));
@@ -149,6 +142,20 @@ fn mark(
         }
     }
     deviation.max(prune(points, first, last, tolerance, keep))
+}
+
+/// The point of `points[i + 1..j]` farthest from the segment `points[i]–points[j]` (the
+/// first of ties), and its distance; `(-1, i + 1)` when there is none.
+fn farthest(points: &[Point2<f64>], i: usize, j: usize) -> (f64, usize) {
+    let (a, b) = (points[i], points[j]);
+    let (mut worst, mut at) = (-1.0, i + 1);
+    for (k, p) in points.iter().enumerate().take(j).skip(i + 1) {
+        let d = segment_distance(p, &a, &b);
+        if d > worst {
+            (worst, at) = (d, k);
+        }
+    }
+    (worst, at)
 }
 
 /// Drops the kept points of `points[first..=last]` (not its ends) whose two chords can be one
@@ -172,11 +179,7 @@ fn prune(
             continue;
         }
         let next = (k + 1..=last).find(|&j| keep[j]).unwrap_or(last);
-        let (a, b) = (points[prev], points[next]);
-        let worst = points[prev + 1..next]
-            .iter()
-            .map(|p| segment_distance(p, &a, &b))
-            .fold(0.0, f64::max);
+        let (worst, _) = farthest(points, prev, next);
         if worst <= tolerance {
             keep[k] = false;
             deviation = deviation.max(worst);

@@ -4,6 +4,7 @@
 //! nozzle goes (an open wall's leads included): footprint and reach.
 
 use super::lattice::{Blocked, Field, Lattice, STATION, triangular};
+use crate::geometry::profile::catmull_rom;
 use crate::kinematics::BasePose;
 use crate::pipeline::nozzle_path::BlendedContour;
 
@@ -164,13 +165,7 @@ impl CorridorPath {
             }
         };
         let (p0, p1, p2, p3) = (at(k - 1), at(k), at(k + 1), at(k + 2));
-        let (f2, f3) = (f * f, f * f * f);
-        let c = |a: f64, b: f64, c: f64, d: f64| {
-            0.5 * (2.0 * b
-                + (c - a) * f
-                + (2.0 * a - 5.0 * b + 4.0 * c - d) * f2
-                + (3.0 * b - a - 3.0 * c + d) * f3)
-        };
+        let c = |a, b, c, d| catmull_rom(a, b, c, d, f);
         BasePose {
             x: c(p0.0, p1.0, p2.0, p3.0),
             y: c(p0.1, p1.1, p2.1, p3.1),

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use nalgebra::{Point2, Vector2};
 
 use super::field::Walls;
-use crate::geometry::profile::quintic;
+use crate::geometry::profile::{catmull_rom, quintic};
 use crate::kinematics::BasePose;
 use crate::pipeline::base_path::BaseTravel;
 
@@ -334,13 +334,7 @@ impl BaseTravel for FloorTravel {
         let t = u - k as f64;
         let at = |i: isize| self.points[i.clamp(0, n - 1) as usize];
         let (p0, p1, p2, p3) = (at(k - 1), at(k), at(k + 1), at(k + 2));
-        let (t2, t3) = (t * t, t * t * t);
-        let c = |a: f64, b: f64, c: f64, d: f64| {
-            0.5 * (2.0 * b
-                + (c - a) * t
-                + (2.0 * a - 5.0 * b + 4.0 * c - d) * t2
-                + (3.0 * b - a - 3.0 * c + d) * t3)
-        };
+        let c = |a, b, c, d| catmull_rom(a, b, c, d, t);
         let (f1, f2) = self.turn_span;
         let g = quintic(((f - f1) / (f2 - f1)).clamp(0.0, 1.0));
         BasePose {

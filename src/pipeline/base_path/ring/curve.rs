@@ -5,6 +5,7 @@ use nalgebra::{Point2, Vector2};
 
 use crate::geometry::angle::wrap_angle;
 use crate::geometry::polyline::{Cursor, cumulative};
+use crate::geometry::profile::catmull_rom;
 
 /// Segment index and fraction of arc length `x` on a cumulative table (ascending).
 #[inline]
@@ -39,13 +40,7 @@ pub(super) fn spline(
     };
     let k = i as isize;
     let (p0, p1, p2, p3) = (at(k - 1), at(k), at(k + 1), at(k + 2));
-    let (f2, f3) = (f * f, f * f * f);
-    let c = |a: f64, b: f64, c: f64, d: f64| {
-        0.5 * (2.0 * b
-            + (c - a) * f
-            + (2.0 * a - 5.0 * b + 4.0 * c - d) * f2
-            + (3.0 * b - a - 3.0 * c + d) * f3)
-    };
+    let c = |a, b, c, d| catmull_rom(a, b, c, d, f);
     Point2::new(c(p0.x, p1.x, p2.x, p3.x), c(p0.y, p1.y, p2.y, p3.y))
 }
 
