@@ -140,6 +140,11 @@ impl Arm {
         })
     }
 
+    /// The smallest of [`Arm::limit_margins`]: how close the nearest joint is to a limit.
+    pub fn least_limit_margin(&self, q: &Joints) -> f64 {
+        self.limit_margins(q).fold(f64::INFINITY, f64::min)
+    }
+
     /// Lower position limits (rad).
     pub fn lower(&self) -> &Joints {
         &self.lower

@@ -64,14 +64,6 @@ impl<W: Rewind> TrajectoryWriter<W> {
         })
     }
 
-    /// Completes the file and returns the inner writer.
-    pub fn finish(self) -> Result<W, OutputError> {
-        match self {
-            TrajectoryWriter::Csv(s) => s.finish(),
-            TrajectoryWriter::Mcap(s) => s.finish(),
-        }
-    }
-
     /// Completes the file and makes it durable ([`Rewind::settle`]).
     pub fn finish_settled(self) -> Result<W, OutputError> {
         match self {

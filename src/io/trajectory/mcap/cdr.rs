@@ -13,8 +13,10 @@ pub const ENCAPSULATION: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 pub struct CdrWriter {
     /// The bytes not yet drained.
     pub buf: Vec<u8>,
-    /// Position in the message (after the encapsulation) of `buf[0]`.
+    /// Position in the message (after the encapsulation) of `buf[header]`.
     start: u64,
+    /// Bytes at the front of `buf` before the payload: the encapsulation of a whole message.
+    header: u64,
 }
 
 impl CdrWriter {
@@ -23,18 +25,34 @@ impl CdrWriter {
         CdrWriter {
             buf: Vec::with_capacity(256),
             start: position,
+            header: 0,
         }
+    }
+
+    /// A writer of a whole message: `buf` starts with the encapsulation.
+    pub fn message() -> CdrWriter {
+        let mut w = CdrWriter::at(0);
+        w.restart_message();
+        w
+    }
+
+    /// Empties a [`CdrWriter::message`] for the next message, keeping its buffer.
+    pub fn restart_message(&mut self) {
+        self.buf.clear();
+        self.buf.extend_from_slice(&ENCAPSULATION);
+        (self.start, self.header) = (0, ENCAPSULATION.len() as u64);
     }
 
     /// Position in the message of the next byte.
     pub fn position(&self) -> u64 {
-        self.start + self.buf.len() as u64
+        self.start + self.buf.len() as u64 - self.header
     }
 
     /// Hands the bytes written so far to `out`, keeping the position.
     pub fn drain(&mut self, out: &mut impl std::io::Write) -> std::io::Result<()> {
         out.write_all(&self.buf)?;
-        self.start += self.buf.len() as u64;
+        self.start = self.position();
+        self.header = 0;
         self.buf.clear();
         Ok(())
     }
@@ -205,9 +223,11 @@ mod tests {
         assert_eq!(&whole.buf[0..8], &[4, 0, 0, 0, b'a', b'b', b'c', 0]);
         assert_eq!(&whole.buf[8..12], &[2, 0, 0, 0]);
         assert_eq!(&whole.buf[16..24], &1.5f64.to_le_bytes());
-        let mut message = ENCAPSULATION.to_vec();
-        message.extend_from_slice(&whole.buf);
-        let mut r = CdrReader::new(&message).unwrap();
+        let mut message = CdrWriter::message();
+        write(&mut message);
+        write(&mut message);
+        assert_eq!(&message.buf[4..], &whole.buf[..]);
+        let mut r = CdrReader::new(&message.buf).unwrap();
         for _ in 0..2 {
             assert_eq!(r.string().unwrap(), "abc");
             assert_eq!(r.f64s().unwrap(), vec![1.5, -2.0]);

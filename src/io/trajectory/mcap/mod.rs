@@ -21,7 +21,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use self::cdr::{CdrWriter, ENCAPSULATION};
+use self::cdr::CdrWriter;
 use self::msgs::{CH_DESCRIPTION, CH_PATH, CH_STATE, CH_TRAJECTORY};
 use self::record::{McapWriter, Part};
 use crate::io::Rewind;
@@ -69,10 +69,9 @@ impl Spool {
     }
 }
 
-/// The fixed opening of a trajectory (with its joint names) or a path: the header and the
-/// point count.
-fn opening(names: Option<&[&str]>, count: u32) -> CdrWriter {
-    let mut w = CdrWriter::at(0);
+/// The fixed opening of a trajectory (with its joint names) or a path, onto `w`: the header
+/// and the point count.
+fn opening(mut w: CdrWriter, names: Option<&[&str]>, count: u32) -> CdrWriter {
     msgs::header(&mut w, 0);
     if let Some(names) = names {
         w.strings(names);
@@ -111,10 +110,10 @@ impl<W: Rewind> McapSink<W> {
         };
         let arm_names = joints[3..].to_vec();
         let arm: Vec<&str> = arm_names.iter().map(String::as_str).collect();
-        let joint_start = opening(Some(&arm), 0).position();
+        let joint_start = opening(CdrWriter::at(0), Some(&arm), 0).position();
         // The base's points follow the arm's; every arm point ends 8-aligned (checked when
         // the message is closed), so the base's opening is encoded as if it started at 0.
-        let base_start = opening(Some(&[msgs::BASE_JOINT]), 0).position();
+        let base_start = opening(CdrWriter::at(0), Some(&[msgs::BASE_JOINT]), 0).position();
         let mut sink = McapSink {
             writer: None,
             path: path.to_path_buf(),
@@ -123,9 +122,9 @@ impl<W: Rewind> McapSink<W> {
             urdf: urdf.to_string(),
             joints: Spool::new(joint_start).map_err(io)?,
             bases: Spool::new(base_start).map_err(io)?,
-            poses: Spool::new(opening(None, 0).position()).map_err(io)?,
+            poses: Spool::new(opening(CdrWriter::at(0), None, 0).position()).map_err(io)?,
             count: 0,
-            state: CdrWriter::at(0),
+            state: CdrWriter::message(),
         };
         sink.start(inner).map_err(io)?;
         Ok(sink)
@@ -147,9 +146,9 @@ impl<W: Rewind> McapSink<W> {
             &msgs::schemas(),
             &msgs::channels(&self.base_names),
         )?;
-        let mut w = CdrWriter::at(0);
+        let mut w = CdrWriter::message();
         w.string(&self.urdf);
-        writer.message(CH_DESCRIPTION, 0, 0, &[&ENCAPSULATION[..], &w.buf].concat())?;
+        writer.message(CH_DESCRIPTION, 0, 0, &w.buf)?;
         self.writer = Some(writer);
         Ok(())
     }
@@ -176,12 +175,8 @@ impl<W: Rewind> McapSink<W> {
         let n = self.count;
         let arm: Vec<&str> = self.arm_names.iter().map(String::as_str).collect();
         let (joints, joints_end) = self.joints.finish()?;
-        let mut head = ENCAPSULATION.to_vec();
-        head.extend(opening(Some(&arm), n).buf);
-        let mut middle = CdrWriter::at(joints_end);
-        msgs::header(&mut middle, 0);
-        middle.strings(&[msgs::BASE_JOINT]);
-        middle.u32(n);
+        let head = opening(CdrWriter::message(), Some(&arm), n).buf;
+        let middle = opening(CdrWriter::at(joints_end), Some(&[msgs::BASE_JOINT]), n);
         if middle.position() % 8 != self.bases.start % 8 {
             return Err(std::io::Error::other(
                 "the base points were encoded at a misaligned position (a bug)",
@@ -199,8 +194,7 @@ impl<W: Rewind> McapSink<W> {
                 Part::File(bases),
             ],
         )?;
-        let mut path_head = ENCAPSULATION.to_vec();
-        path_head.extend(opening(None, n).buf);
+        let path_head = opening(CdrWriter::message(), None, n).buf;
         let (poses, _) = self.poses.finish()?;
         writer.streamed_message(
             CH_PATH,
@@ -219,11 +213,8 @@ impl<W: Rewind> SampleSink for McapSink<W> {
             .push(msgs::joint_point, s)
             .and_then(|()| self.bases.push(msgs::base_point, s))
             .and_then(|()| self.poses.push(msgs::nozzle_pose, s));
-        self.state.buf.clear();
-        self.state.buf.extend_from_slice(&ENCAPSULATION);
-        let mut w = CdrWriter::at(0);
-        msgs::print_state(&mut w, s);
-        self.state.buf.extend_from_slice(&w.buf);
+        self.state.restart_message();
+        msgs::print_state(&mut self.state, s);
         let writer = self
             .writer
             .as_mut()

@@ -305,11 +305,7 @@ pub fn read_trajectory(r: &mut CdrReader) -> Result<(Vec<String>, Vec<Point>), S
         points.push(Point {
             arm,
             arm_vel,
-            base: BasePose {
-                x: 0.0,
-                y: 0.0,
-                theta: 0.0,
-            },
+            base: BasePose::default(),
             base_vel: [0.0; 3],
             nanos,
         });

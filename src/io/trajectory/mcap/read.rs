@@ -8,6 +8,7 @@ use nalgebra::{Point3, Vector3};
 
 use super::cdr::CdrReader;
 use super::msgs::{self, BASE_JOINTS_KEY};
+use crate::geometry::angle::wrap_angle;
 use crate::io::trajectory::Trajectory;
 use crate::kinematics::{BasePose, Joints};
 use crate::types::{MOVING_JOINTS, OutputError, Sample};
@@ -114,10 +115,7 @@ pub(super) fn decode(bytes: &[u8]) -> Result<Trajectory, String> {
             if p.nanos != msgs::nanos(s.t) || *pose_ns != p.nanos {
                 return Err(format!("sample {k}: its times differ between the topics"));
             }
-            let yaw = p.base.theta - s.base_yaw;
-            if (yaw - std::f64::consts::TAU * (yaw / std::f64::consts::TAU).round()).abs()
-                > YAW_AGREEMENT
-            {
+            if wrap_angle(p.base.theta - s.base_yaw).abs() > YAW_AGREEMENT {
                 return Err(format!(
                     "sample {k}: the base heading {} rad is not its transform's",
                     s.base_yaw

@@ -217,15 +217,14 @@ impl<W: Write> McapWriter<W> {
         self.times = Some(span(self.times, time));
     }
 
-    fn message_head(channel: u16, sequence: u32, time: u64, data_len: u64) -> Vec<u8> {
-        let mut r = Vec::with_capacity(31);
+    /// A message record's opcode, length and fields before its data, onto `r`.
+    fn message_head(r: &mut Vec<u8>, channel: u16, sequence: u32, time: u64, data_len: u64) {
         r.push(MESSAGE);
         r.extend_from_slice(&(22 + data_len).to_le_bytes());
         r.extend_from_slice(&channel.to_le_bytes());
         r.extend_from_slice(&sequence.to_le_bytes());
         r.extend_from_slice(&time.to_le_bytes());
         r.extend_from_slice(&time.to_le_bytes());
-        r
     }
 
     /// A small message, into the open chunk (closed once it is full).
@@ -238,12 +237,7 @@ impl<W: Write> McapWriter<W> {
     ) -> std::io::Result<()> {
         let c = &mut self.chunk;
         let offset = c.records.len() as u64;
-        c.records.extend(Self::message_head(
-            channel,
-            sequence,
-            time,
-            data.len() as u64,
-        ));
+        Self::message_head(&mut c.records, channel, sequence, time, data.len() as u64);
         c.records.extend_from_slice(data);
         c.times = Some(span(c.times, time));
         c.index.entry(channel).or_default().push((time, offset));
@@ -267,7 +261,8 @@ impl<W: Write> McapWriter<W> {
         for p in parts.iter_mut() {
             data_len += p.len()?;
         }
-        let head = Self::message_head(channel, sequence, time, data_len);
+        let mut head = Vec::with_capacity(31);
+        Self::message_head(&mut head, channel, sequence, time, data_len);
         let records_len = head.len() as u64 + data_len;
         let mut crc = crc32fast::Hasher::new();
         crc.update(&head);

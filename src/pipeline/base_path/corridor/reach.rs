@@ -32,15 +32,8 @@ impl ReachMap {
     pub(super) fn new(robot: &Robot, z_low: f64, z_high: f64) -> ReachMap {
         let n = (2.0 * HALF / STEP).round() as usize + 1;
         let arm = &robot.arm;
-        let margin = |q: &Joints| -> f64 { arm.limit_margins(q).fold(f64::INFINITY, f64::min) };
-        let base = base_transform(
-            &BasePose {
-                x: 0.0,
-                y: 0.0,
-                theta: 0.0,
-            },
-            robot.base.link_height,
-        );
+        let margin = |q: &Joints| arm.least_limit_margin(q);
+        let base = base_transform(&BasePose::default(), robot.base.link_height);
         let mut score = vec![0.0f32; n * n];
         for iy in 0..n {
             for ix in 0..n {

@@ -68,15 +68,8 @@ fn the_reach_map_never_claims_a_point_the_arm_cannot_reach() {
     let robot = Robot::builtin().unwrap();
     let (z_low, z_high) = (0.01, 0.1);
     let map = ReachMap::new(&robot, z_low, z_high);
-    let base = base_transform(
-        &BasePose {
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-        },
-        robot.base.link_height,
-    );
-    let margin = |q: &Joints| robot.arm.limit_margins(q).fold(f64::INFINITY, f64::min);
+    let base = base_transform(&BasePose::default(), robot.base.link_height);
+    let margin = |q: &Joints| robot.arm.least_limit_margin(q);
     let (mut claimed, mut checked) = (0, 0);
     // Off the grid's nodes (a third of a step in), where the map takes the worst of the four
     // nodes around: wherever it says the arm keeps the lattice's least margin, the arm's own

@@ -300,15 +300,8 @@ pub fn comfortable_offsets(
     let to = from + 0.6;
     let w = robot.planning.sync_window;
     let arm = &robot.arm;
-    let margin = |q: &Joints| -> f64 { arm.limit_margins(q).fold(f64::INFINITY, f64::min) };
-    let base = base_transform(
-        &BasePose {
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-        },
-        robot.base.link_height,
-    );
+    let margin = |q: &Joints| arm.least_limit_margin(q);
+    let base = base_transform(&BasePose::default(), robot.base.link_height);
     let score = |d: f64| -> f64 {
         let mut worst = f64::INFINITY;
         for z in [z_low, z_high] {
