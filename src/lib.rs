@@ -24,6 +24,7 @@ pub mod geometry;
 pub mod input;
 pub mod io;
 pub mod kinematics;
+pub mod memo;
 pub mod pipeline;
 pub mod plan;
 pub mod plot;

@@ -125,9 +125,17 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         r
     });
     let headroom = outputs.speed_search.then(|| {
-        // Faster plans on the same kind of base path: the speed this plan has room for.
+        // Faster plans on the same kind of base path, and on the ring at the same offset:
+        // the speed this plan has room for (and a failing speed fails on one ring, not after
+        // every other offset has been planned up to its violation too).
+        let on_ring = summary.base_path == "ring";
         let pinned = PlanOptions {
             base_path: BasePathChoice::only(summary.base_path),
+            base_offset: if on_ring {
+                Some(summary.base.offset)
+            } else {
+                options.base_offset
+            },
             ..*options
         };
         speed_headroom(specimen, robot, &pinned, &summary.margins)

@@ -133,7 +133,7 @@ pub trait BaseStrategy: Sync {
 pub const STRATEGIES: &[&dyn BaseStrategy] = &[&ring::OffsetRing, &corridor::Corridor];
 
 /// Why no base path could be built.
-#[derive(Debug, Error, PartialEq)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum BasePathError {
     /// The ring around a specimen of several contours does not serve one of them.
     #[error("{name}: {source}")]

@@ -36,6 +36,7 @@ use nalgebra::{Point2, Vector2};
 use super::{BaseMotion, BasePathError, BaseTravel};
 use crate::geometry::polyline::{Cursor, cumulative};
 use crate::kinematics::BasePose;
+use crate::memo::{Memo, point_bits};
 use crate::types::Contour;
 use curve::{headings, resample, smooth, spline};
 use offset::{is_convex, ring_around};
@@ -91,7 +92,25 @@ const TRAVEL_HEADING_WINDOW: f64 = 0.25;
 impl Ring {
     /// The ring at `params.offset` around all of `contours` (see the module doc): one loop
     /// around their union, or an error if the offset splits it.
+    /// Built once per thread for the same walls, offset and fillet (see [`crate::memo`]).
     pub fn around(contours: &[Contour], params: BasePathParams) -> Result<Ring, BasePathError> {
+        thread_local! {
+            /// The rings of one print's walls, up to 250,000 ring points (about 40 MB: some
+            /// 150 rings the paper specimen's size).
+            static RINGS: Memo<Vec<u64>, [u64; 2], Result<Ring, BasePathError>> =
+                const { Memo::new(250_000) };
+        }
+        let mut walls = Vec::new();
+        for c in contours {
+            walls.extend([u64::from(c.closed), c.points.len() as u64]);
+            walls.extend(point_bits(&c.points));
+        }
+        let key = [params.offset.to_bits(), params.fillet.to_bits()];
+        let weight = |r: &Result<Ring, BasePathError>| r.as_ref().map_or(1, |r| r.points.len());
+        RINGS.with(|rings| rings.get_or(walls, key, weight, || Ring::build(contours, params)))
+    }
+
+    fn build(contours: &[Contour], params: BasePathParams) -> Result<Ring, BasePathError> {
         let ring = ring_around(contours, params)?;
         let convex = is_convex(&ring);
         let points = smooth(&resample(&ring, RING_SPACING), SMOOTHING);

@@ -1,0 +1,118 @@
+//! A small per-thread memo for pure, costly functions of their arguments.
+//!
+//! The speed search and the hints re-plan one print many times at other speeds, and each plan
+//! rebuilds what does not depend on the speed (the base ring's polygon takes seconds on an open
+//! S wall). A memo keyed by the exact bits of the arguments gives each rebuild the value first
+//! computed, so outputs stay byte-identical. It is per thread, so parallel batches share
+//! nothing; it holds the values of one group of arguments (one print's walls) and forgets them
+//! when another comes; and it keeps values up to a total weight, then stops admitting (the
+//! searches ask for the same values in the same order on every plan, so keeping the first ones
+//! serves them where evicting the oldest would miss every time).
+
+use std::cell::RefCell;
+
+/// Values of one group, by key, up to a total weight.
+#[derive(Debug)]
+pub struct Memo<G, K, V> {
+    kept: RefCell<Kept<G, K, V>>,
+    capacity: usize,
+}
+
+#[derive(Debug)]
+struct Kept<G, K, V> {
+    group: Option<G>,
+    entries: Vec<(K, V)>,
+    weight: usize,
+}
+
+impl<G: PartialEq, K: PartialEq, V: Clone> Memo<G, K, V> {
+    /// An empty memo of at most `capacity` total weight.
+    pub const fn new(capacity: usize) -> Memo<G, K, V> {
+        Memo {
+            kept: RefCell::new(Kept {
+                group: None,
+                entries: Vec::new(),
+                weight: 0,
+            }),
+            capacity,
+        }
+    }
+
+    /// The value kept for `key` in `group`, or `compute()`'s (kept if its `weight` fits).
+    pub fn get_or(
+        &self,
+        group: G,
+        key: K,
+        weight: impl FnOnce(&V) -> usize,
+        compute: impl FnOnce() -> V,
+    ) -> V {
+        {
+            let mut kept = self.kept.borrow_mut();
+            if kept.group.as_ref() != Some(&group) {
+                *kept = Kept {
+                    group: Some(group),
+                    entries: Vec::new(),
+                    weight: 0,
+                };
+            } else if let Some((_, v)) = kept.entries.iter().find(|(k, _)| *k == key) {
+                return v.clone();
+            }
+        }
+        // Computed with no borrow held: `compute` may use the memo.
+        let v = compute();
+        let w = weight(&v);
+        let mut kept = self.kept.borrow_mut();
+        if kept.weight + w <= self.capacity {
+            kept.weight += w;
+            kept.entries.push((key, v.clone()));
+        }
+        v
+    }
+}
+
+/// The exact bits of points, for a key: equal keys, equal inputs (−0 and 0 differ, which only
+/// costs a recomputation).
+pub fn point_bits<'a>(points: impl IntoIterator<Item = &'a nalgebra::Point2<f64>>) -> Vec<u64> {
+    points
+        .into_iter()
+        .flat_map(|p| [p.x.to_bits(), p.y.to_bits()])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    #[test]
+    fn values_are_kept_by_group_and_key_up_to_the_weight() {
+        let memo: Memo<u8, u32, u32> = Memo::new(2);
+        let calls = Cell::new(0);
+        let get = |g: u8, x: u32| {
+            memo.get_or(
+                g,
+                x,
+                |_| 1,
+                || {
+                    calls.set(calls.get() + 1);
+                    x * x + u32::from(g)
+                },
+            )
+        };
+        assert_eq!(get(0, 3), 9);
+        assert_eq!(get(0, 3), 9);
+        assert_eq!(calls.get(), 1);
+        get(0, 4);
+        // Full: 5 is computed every time, 3 and 4 stay kept.
+        get(0, 5);
+        get(0, 5);
+        assert_eq!(calls.get(), 4);
+        get(0, 4);
+        get(0, 3);
+        assert_eq!(calls.get(), 4);
+        // Another group forgets the first.
+        assert_eq!(get(1, 3), 10);
+        assert_eq!(get(0, 3), 9);
+        assert_eq!(calls.get(), 6);
+    }
+}
