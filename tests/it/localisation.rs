@@ -241,8 +241,11 @@ fn compensation_cuts_the_deposition_error_over_seeds_and_keeps_layers_together()
     assert!(svg.contains("side A") && svg.contains("across (mm)"));
 }
 
-/// Part 1: the error budget's rows, from the CSV: with every source off the bead is where the
-/// plan puts it to a fraction of a millimetre; each source alone moves it.
+/// Part 1: the error budget's rows, from the CSV. Run without `compensate`, the file's
+/// `nozzle_*` columns are the uncompensated bead and `nozzle_alt_*` the compensated one. With
+/// every source off the compensated bead is where the plan puts it to a fraction of a
+/// millimetre, while the uncompensated one keeps the base's own tracking error at the corners;
+/// compensation helps with every source alone; each source alone moves the compensated bead.
 #[test]
 fn the_error_budget_ends_every_source_off_and_each_alone() {
     // The paper-like lap (2.10 × 0.45 m at 10 cm/s): on a faster plan the law's rate limit,
@@ -254,6 +257,7 @@ fn the_error_budget_ends_every_source_off_and_each_alone() {
     .samples();
     let base = SimConfig {
         seed: 3,
+        compensate: false,
         ..SimConfig::default()
     };
     let markers = auto_markers(&plan, &base);
@@ -264,22 +268,27 @@ fn the_error_budget_ends_every_source_off_and_each_alone() {
         let s = Scratch::new();
         std::fs::write(s.path("r.csv"), bytes).unwrap();
         let csv = Csv::read(&s.path("r.csv"));
-        (rms(&errors(&csv, "alt_")), rms(&errors(&csv, "")))
+        (rms(&errors(&csv, "")), rms(&errors(&csv, "alt_")))
     };
     let (none_off, none_on) = from_csv(&all_off(&base));
     eprintln!("no source: {none_off} m -> {none_on} m");
+    assert!(none_on < 0.2e-3, "no source, compensated: {none_on} m");
+    assert!(
+        none_off > 2.0 * none_on,
+        "no source: {none_off} m -> {none_on} m compensated"
+    );
     // Odometry is not fused, and an exact image fused at its capture instant is exact however
-    // late: those two cost nothing alone. Every other source moves the deposited bead.
+    // late: those two cost nothing alone. Every other source moves the compensated bead.
     for (i, src) in SOURCES.iter().enumerate() {
         let (off, on) = from_csv(&only(&base, i));
         eprintln!("{} alone: {off} m -> {on} m", src.name);
+        assert!(on < off, "{} alone: {off} m -> {on} m compensated", src.name);
         if !matches!(src.name, "odometry drift" | "delay") {
             assert!(
-                off > 1.1 * none_off,
-                "{} alone: {off} m, none: {none_off} m",
+                on > 1.1 * none_on,
+                "{} alone: {on} m compensated, none: {none_on} m",
                 src.name
             );
         }
     }
-    assert!(none_off < 0.5e-3, "no source: {none_off} m");
 }
