@@ -124,6 +124,8 @@ pub enum Cause {
     /// The base footprint does not fit beside the wall (clearance, a ring that cannot follow
     /// the contour).
     BaseDoesNotFit,
+    /// The hose would wind around the specimen beyond its limit.
+    HoseWinding,
     /// Something other than feasibility (a bad option, the drawing, an output file).
     Input,
 }
@@ -151,6 +153,7 @@ impl fmt::Display for Cause {
             ),
             Cause::Singularity { kind: None } => f.write_str("singularity"),
             Cause::BaseDoesNotFit => f.write_str("base does not fit"),
+            Cause::HoseWinding => f.write_str("hose winding"),
             Cause::Input => f.write_str("input"),
         }
     }
@@ -238,6 +241,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::Start { at, .. } => (Cause::OutOfReach, Some((**at).clone())),
         PlanError::BasePath(BasePathError::NoReach { .. }) => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
+        PlanError::Hose(_) => (Cause::HoseWinding, None),
         PlanError::InvalidOption(_)
         | PlanError::Empty(_)
         | PlanError::NothingLeft(_)
@@ -527,7 +531,7 @@ pub fn diagnose(
                 ));
             }
         }
-        Cause::Input => {}
+        Cause::HoseWinding | Cause::Input => {}
     }
     if budget.ran_out() {
         hints.push(format!(

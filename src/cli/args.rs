@@ -41,6 +41,16 @@ pub struct ProcessArgs {
     /// columns and an L room, slowly), or the ring where it serves and the search where not.
     #[arg(long, value_enum, default_value_t = BasePathChoice::Ring)]
     pub base_path: BasePathChoice,
+    /// Where the hose's pump stands, world X,Y in m: the hose's winding around the specimen is
+    /// kept within --max-hose-turns, closed loops printed the other way round on alternate
+    /// layers (or runs of layers) where that is needed.
+    #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
+    pub hose_anchor: Option<[f64; 2]>,
+    /// The most turns the hose may wind around the specimen [default: with --hose-anchor the
+    /// robot file's, 1; without it no limit]. Without an anchor the winding counts from where
+    /// the base starts.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub max_hose_turns: Option<f64>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -64,6 +74,10 @@ impl ProcessArgs {
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
             hop: self.hop.unwrap_or(d.hop),
             base_path: self.base_path,
+            hose_anchor: self.hose_anchor,
+            max_hose_turns: self
+                .max_hose_turns
+                .or(self.hose_anchor.map(|_| robot.process.max_hose_turns)),
         }
     }
 
@@ -88,6 +102,7 @@ impl ProcessArgs {
                 "corner radius" => ("process.corner_radius", self.corner_radius.is_some()),
                 "hop" => ("process.lead_lift", self.hop.is_some()),
                 "base offset" => ("planning.base_offset", self.base_offset.is_some()),
+                "max hose turns" => ("process.max_hose_turns", self.max_hose_turns.is_some()),
                 _ => return crate::Error::from(e),
             };
             if given {
@@ -183,6 +198,14 @@ pub fn specimen_options(
         .into());
     }
     Ok(options)
+}
+
+/// A point given as `X,Y` (metres).
+fn parse_point(s: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("expected X,Y in metres (such as 3.5,-1), got {s:?}");
+    let (x, y) = s.split_once(',').ok_or_else(bad)?;
+    let num = |v: &str| v.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    Ok([num(x).ok_or_else(bad)?, num(y).ok_or_else(bad)?])
 }
 
 /// Loads the robot file, or the built-in robot.

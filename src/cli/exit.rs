@@ -24,6 +24,9 @@ pub const VERIFY_FAILED: u8 = 7;
 pub const TRAJECTORY: u8 = 8;
 /// `batch`: at least one specimen failed (each one's own code is in the summary).
 pub const BATCH_FAILED: u8 = 9;
+/// The hose would wind around the specimen beyond `--max-hose-turns`, whichever way the
+/// closed contours are printed.
+pub const HOSE: u8 = 10;
 
 /// The exit code of an error of the pipeline.
 pub fn code_of(e: &crate::Error) -> u8 {
@@ -43,6 +46,8 @@ pub fn plan_code(e: &PlanError) -> u8 {
         PlanError::Output(_) => OUTPUT,
         PlanError::BasePath(crate::pipeline::base_path::BasePathError::Geometry { .. })
         | PlanError::Conditioning { .. } => INTERNAL,
+        PlanError::Hose(crate::pipeline::hose::HoseError::Exceeded { .. }) => INTERNAL,
+        PlanError::Hose(_) => HOSE,
         _ => INFEASIBLE,
     }
 }

@@ -110,6 +110,7 @@ pub fn plan_summary(
         );
     }
     material_line(&mut out, s);
+    hose_line(&mut out, s);
     margins_table(&mut out, &s.margins);
     clearances_table(&mut out, s);
     let _ = writeln!(
@@ -132,6 +133,7 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Ex
     );
     out.push_str(&extent_text(extent));
     material_line(&mut out, s);
+    hose_line(&mut out, s);
     if let Some(c) = s.conditioning.describe() {
         let _ = writeln!(out, "  conditioning: {c}");
     }
@@ -157,6 +159,36 @@ fn material_line(out: &mut String, s: &PlanSummary) {
         m.pump_rate_l_per_min,
         m.flow_time_s,
         m.print_time_s
+    );
+}
+
+/// The hose, when its pump is placed or its winding limited: the winding, the reach and
+/// how many layers were printed the other way round.
+fn hose_line(out: &mut String, s: &PlanSummary) {
+    let h = &s.hose;
+    if h.anchor.is_none() && h.max_turns.is_none() {
+        return;
+    }
+    let cw = h
+        .layer_directions
+        .iter()
+        .filter(|d| **d == crate::pipeline::hose::Direction::Cw)
+        .count();
+    let limit = h
+        .max_turns
+        .map_or(String::new(), |n| format!(" (limit {n})"));
+    let reach = h
+        .max_distance_m
+        .zip(h.length_m)
+        .map_or(String::new(), |(d, l)| {
+            format!(", at most {d:.2} m from the pump, about {l:.1} m of hose")
+        });
+    let _ = writeln!(
+        out,
+        "  hose: winds at most {:.3} turns around the specimen{limit}{reach}; {cw} of {} layers \
+         printed clockwise",
+        h.max_winding_turns,
+        h.layer_directions.len()
     );
 }
 

@@ -33,6 +33,10 @@ pub struct Layer {
     pub z: f64,
     /// The contours, in input order (the nozzle path picks the printing order).
     pub contours: Vec<Placed>,
+    /// Whether its closed contours are printed clockwise: the other way round from how the
+    /// job holds them, the base driving its ring backwards (to unwind the hose, see
+    /// [`crate::pipeline::hose`]).
+    pub reversed: bool,
 }
 
 /// A print in terms of its distinct contours: each oriented for the base, and the layers
@@ -106,9 +110,20 @@ impl Job {
             job.layers.push(Layer {
                 z: layer.z,
                 contours: placed,
+                reversed: false,
             });
         }
         Ok(job)
+    }
+
+    /// The same job with the closed contours of each layer `k` printed clockwise where
+    /// `clockwise(k)`.
+    pub fn with_directions(&self, clockwise: impl Fn(usize) -> bool) -> Job {
+        let mut job = self.clone();
+        for (k, layer) in job.layers.iter_mut().enumerate() {
+            layer.reversed = clockwise(k);
+        }
+        job
     }
 
     /// The same job with open contour `i` drawn the other way.

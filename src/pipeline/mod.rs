@@ -12,6 +12,7 @@
 pub mod base_path;
 pub mod condition;
 pub mod diff_ik;
+pub mod hose;
 pub mod job;
 pub mod joint_move;
 pub mod nozzle_path;

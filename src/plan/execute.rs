@@ -5,7 +5,7 @@
 //! so velocities are central differences. Memory is bounded by the contour, never by the length
 //! of the print.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point2, Point3, Vector3};
 
 use super::{LayerTiming, PlanError};
 use crate::check::collision::CollisionChecker;
@@ -14,6 +14,7 @@ use crate::check::{
 };
 use crate::kinematics::{BasePose, Joints, base_transform};
 use crate::pipeline::diff_ik::{DiffIk, IkParams};
+use crate::pipeline::hose::{Hose, HoseError, Winding};
 use crate::pipeline::joint_move::JointMove;
 use crate::pipeline::timeline::{Setpoint, Timeline, TravelLimits, base_velocity};
 use crate::robot::Robot;
@@ -46,6 +47,8 @@ pub(super) struct Run {
     pub(super) samples: usize,
     pub(super) duration: f64,
     pub(super) clearances: Clearances,
+    /// The hose's winding over every sample.
+    pub(super) winding: Winding,
 }
 
 /// One sample before velocities are known.
@@ -69,7 +72,8 @@ struct Raw {
 /// IK, the move back to park; each sample through the checks and into `sink`.
 ///
 /// A `dry` run only asks whether the plan passes: its collision minima are not kept exact,
-/// which spares most exact queries (the violations found are the same).
+/// which spares most exact queries (the violations found are the same). The base's positions
+/// wind the `hose`; beyond its limit the plan fails.
 ///
 /// Long because it is the per-sample loop: its state (the three samples in flight, the
 /// accelerations, the flow, the layer timing) lives in locals, which a split would pass
@@ -78,6 +82,7 @@ pub(super) fn execute(
     timeline: &Timeline,
     clearance: &Clearance2d,
     layer_height: f64,
+    hose: &Hose,
     robot: &Robot,
     sink: &mut dyn SampleSink,
     dry: bool,
@@ -124,6 +129,7 @@ pub(super) fn execute(
         PlanError::Violation(v)
     };
     let mut flow = Flow::default();
+    let mut winding = hose.winding();
     loop {
         let nxt = next.unwrap_or(cur);
         let sample = assemble(&prev, &cur, &nxt);
@@ -142,6 +148,16 @@ pub(super) fn execute(
             .and_then(|()| collisions.check(&sample, i, cur.along))
             .map_err(located)?;
         flow.add(&sample);
+        let turns = winding.push(Point2::new(sample.base.x, sample.base.y));
+        if winding.over() {
+            return Err(HoseError::Exceeded {
+                turns,
+                limit: hose.limit.unwrap_or(f64::INFINITY),
+                layer: sample.layer,
+                t: sample.t,
+            }
+            .into());
+        }
         let measured = Measured {
             clearances: collisions.sample_clearances(),
         };
@@ -175,6 +191,7 @@ pub(super) fn execute(
         samples: i + 1,
         duration: i as f64 / rate,
         clearances: collisions.into_clearances(),
+        winding,
     })
 }
 

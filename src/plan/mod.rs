@@ -6,6 +6,7 @@
 //! ([`search::Search`]), and the first that passes is the plan.
 
 mod execute;
+mod orient;
 mod search;
 
 use std::sync::Arc;
@@ -17,6 +18,7 @@ use crate::kinematics::IkClass;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
+use crate::pipeline::hose::{Direction, HoseError, HoseSummary};
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
 use crate::pipeline::timeline::{Timeline, TravelSummary};
@@ -61,6 +63,9 @@ pub enum PlanError {
     /// A check failed.
     #[error("{0}")]
     Violation(Box<Violation>),
+    /// The hose winds around the specimen beyond its limit.
+    #[error(transparent)]
+    Hose(#[from] HoseError),
     /// The sink failed.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -198,6 +203,8 @@ pub struct PlanSummary {
     pub layers: Vec<LayerTiming>,
     /// What the print takes: material, pump rate and time.
     pub material: Material,
+    /// The hose: its winding around the specimen, its reach, each layer's direction.
+    pub hose: HoseSummary,
     /// Worst margins.
     pub margins: Margins,
     /// Minimum 3D clearance of each pair class, with where it occurred.
@@ -210,7 +217,7 @@ pub struct PlanSummary {
 /// `base_offset`, `base_offset_source` and `base_path_length`.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 20)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 21)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -229,6 +236,7 @@ impl Serialize for PlanSummary {
         s.serialize_field("start_joints", &self.start_joints)?;
         s.serialize_field("layers", &self.layers)?;
         s.serialize_field("material", &self.material)?;
+        s.serialize_field("hose", &self.hose)?;
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
         s.serialize_field("conditioning", &self.conditioning)?;
@@ -282,11 +290,30 @@ pub fn plan(
             |k| timeline.nozzle_path().layer_height(k),
             (run.print_time, run.flow_time, run.extrusion_off_time),
         ),
+        hose: run.winding.summary(directions(timeline.nozzle_path())),
         layers: run.layers,
         margins: run.margins,
         clearances: run.clearances,
         conditioning,
     })
+}
+
+/// Each layer's direction as printed: its closed contours' way round, or open.
+fn directions(nozzle: &NozzlePath) -> Vec<Direction> {
+    let contours = nozzle.contours();
+    nozzle
+        .layers()
+        .iter()
+        .map(|l| {
+            if !l.contours.iter().any(|p| contours[p.path].is_closed()) {
+                Direction::Open
+            } else if l.reversed {
+                Direction::Cw
+            } else {
+                Direction::Ccw
+            }
+        })
+        .collect()
 }
 
 /// Whether `opts` plans `specimen`: the same base-path candidates as [`plan`] through every

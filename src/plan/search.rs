@@ -7,9 +7,11 @@ use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use super::execute::{Run, execute};
+use super::orient::oriented_timeline;
 use super::{PlanError, timeline};
 use crate::check::Clearance2d;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, Candidate, Setup, Trial};
+use crate::pipeline::hose::Hose;
 use crate::pipeline::job::Job;
 use crate::pipeline::nozzle_path::footprint;
 use crate::pipeline::timeline::Timeline;
@@ -38,6 +40,8 @@ pub(super) struct Search<'a> {
     dry: bool,
     /// The walls the base keeps clear of.
     clearance: Clearance2d,
+    /// What the hose's winding is measured against.
+    hose: Hose,
     /// The timeline of the last candidate that passed the screen, to be planned next.
     screened: Option<(usize, Timeline)>,
     passed: Option<Passed>,
@@ -68,6 +72,7 @@ impl<'a> Search<'a> {
             dry,
             strategy,
             clearance,
+            hose: Hose::new(&job.contours, opts.hose_anchor, opts.max_hose_turns),
             screened: None,
             passed: None,
             fatal: None,
@@ -95,19 +100,28 @@ impl Trial for Search<'_> {
     fn attempt(&mut self, candidate: Candidate) -> ControlFlow<()> {
         let robot = self.setup.robot;
         let timeline = match self.screened.take() {
-            Some((n, t)) if n == candidate.number => t,
-            _ => timeline(
+            Some((n, t)) if n == candidate.number => Ok(t),
+            _ => oriented_timeline(
                 &candidate.job,
-                candidate.motion,
+                &candidate.motion,
                 self.setup,
                 self.setup.options.rate,
+                &self.hose,
             ),
+        };
+        let timeline = match timeline {
+            Ok(t) => t,
+            Err(e) => {
+                self.furthest.keep(-1.0, candidate.number, e.into());
+                return ControlFlow::Continue(());
+            }
         };
         let layer_height = candidate.job.layer_height;
         match execute(
             &timeline,
             &self.clearance,
             layer_height,
+            &self.hose,
             robot,
             self.sink,
             self.dry,
@@ -138,12 +152,16 @@ impl Trial for Search<'_> {
 
     fn screen(&mut self, candidate: &Candidate) -> bool {
         let robot = self.setup.robot;
-        let timeline = timeline(
+        // A candidate whose hose cannot keep within its limit is refused when it is planned.
+        let Ok(timeline) = oriented_timeline(
             &candidate.job,
-            Arc::clone(&candidate.motion),
+            &candidate.motion,
             self.setup,
             self.setup.options.rate,
-        );
+            &self.hose,
+        ) else {
+            return false;
+        };
         // The first layer's poses: every layer goes round the same path.
         let below = self.clearance.first_below(
             timeline.dt(),

@@ -45,6 +45,15 @@ pub struct ProcessDefaults {
     /// Height (m) above the layer from which the nozzle descends during the lead-in and to
     /// which it rises during the lead-out.
     pub lead_lift: f64,
+    /// The most turns the hose may wind around the specimen when the pump is placed
+    /// (`--hose-anchor`), unless `--max-hose-turns` says otherwise.
+    #[serde(default = "default_max_hose_turns")]
+    pub max_hose_turns: f64,
+}
+
+/// One turn, when the robot file gives no hose limit (the reason: the built-in robot file).
+fn default_max_hose_turns() -> f64 {
+    1.0
 }
 
 /// A fresh printable mortar's density, kg/m³, when the robot file gives none.
@@ -268,6 +277,7 @@ impl RawRobot {
             ("process.corner_radius".into(), p.corner_radius, NonNegative),
             ("process.lead_time".into(), p.lead_time, Positive),
             ("process.lead_lift".into(), p.lead_lift, NonNegative),
+            ("process.max_hose_turns".into(), p.max_hose_turns, Positive),
             (
                 "planning.base_clearance".into(),
                 g.base_clearance,

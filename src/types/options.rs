@@ -43,6 +43,14 @@ pub struct PlanOptions {
     /// of the report when `auto`, so reports of the default keep their form.
     #[serde(skip_serializing_if = "BasePathChoice::is_default")]
     pub base_path: BasePathChoice,
+    /// Where the hose's pump stands, world x, y, m (`--hose-anchor`): the winding is measured
+    /// from its direction. Left out of the report when none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hose_anchor: Option<[f64; 2]>,
+    /// The most turns the hose may wind around the specimen (none: not limited, the winding
+    /// only reported). Left out of the report when none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_hose_turns: Option<f64>,
 }
 
 /// Which base-path strategies a plan may use (`--base-path`).
@@ -109,6 +117,8 @@ impl PlanOptions {
             speed_source: SpeedSource::Robot,
             hop: robot.process.lead_lift,
             base_path: BasePathChoice::Auto,
+            hose_anchor: None,
+            max_hose_turns: None,
         }
     }
 
@@ -170,6 +180,19 @@ impl PlanOptions {
             && !(d > 0.0 && d < 5.0)
         {
             return bad("base offset", d, "must be in (0, 5) m");
+        }
+        if let Some(&c) = self
+            .hose_anchor
+            .iter()
+            .flatten()
+            .find(|c| !(c.abs() <= 1000.0))
+        {
+            return bad("hose anchor", c, "must be within 1000 m of the origin");
+        }
+        if let Some(n) = self.max_hose_turns
+            && !(n > 0.0 && n <= 1000.0)
+        {
+            return bad("max hose turns", n, "must be in (0, 1000] turns");
         }
         Ok(())
     }

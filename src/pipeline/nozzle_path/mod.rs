@@ -93,10 +93,18 @@ pub struct Pass {
 /// How one pass runs along its contour.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Kind {
-    /// The only contour, closed, on every layer: all layers in one pass, climbing over `ramp`.
-    Spiral,
-    /// A closed contour on one layer, from its start round to its start.
-    Loop,
+    /// The only contour, closed, on every layer: layers `first..=last`, printed the same way
+    /// round, in one pass, climbing over `ramp`; `lap0` is the base's lap where it starts
+    /// (each run the other way round from the one before, joined to it).
+    Spiral {
+        first: u32,
+        last: u32,
+        reversed: bool,
+        lap0: i64,
+    },
+    /// A closed contour on one layer, from its start round to its start (clockwise when
+    /// `reversed`).
+    Loop { reversed: bool },
     /// An open contour on one layer, forwards or backwards.
     Wall { reversed: bool },
 }
@@ -131,7 +139,9 @@ impl NozzlePath {
     /// passes.
     ///
     /// A lone closed contour on every layer, evenly stacked, is one pass over all layers: the
-    /// flow never stops. Otherwise every contour on every layer is a pass of its own; each
+    /// flow never stops (when the layers' directions alternate, one pass over each run of
+    /// layers printed the same way, each starting where the one before stopped, climbing in
+    /// its lead-in, like an open wall's back and forth). Otherwise every contour on every layer is a pass of its own; each
     /// layer's contours are printed nearest-first from where the nozzle stands (the first
     /// layer starts with the first contour), an open wall from its nearer end. An open wall
     /// printed again right after itself on the next layer comes back from where it stopped,
@@ -173,13 +183,17 @@ impl NozzlePath {
         path
     }
 
-    /// The one pass of a lone closed contour over every layer, each layer after the first
-    /// climbing over its first `ramp` metres of the contour (of length `first_len`).
+    /// The passes of a lone closed contour over every layer: one per run of layers printed
+    /// the same way round, each layer after a run's first climbing over its first `ramp`
+    /// metres of the contour (of length `first_len`).
     fn spiral(&mut self, first_len: f64) {
+        let n = self.layers.len();
+        let run_starts =
+            |k: usize| k == 0 || self.layers[k].reversed != self.layers[k - 1].reversed;
         let mut acc = 0.0;
-        for k in 0..self.layers.len() {
+        for k in 0..n {
             self.layer_start.push(acc);
-            acc += if k == 0 {
+            acc += if run_starts(k) {
                 first_len
             } else {
                 first_len - self.ramp + self.ramp_3d
@@ -187,22 +201,42 @@ impl NozzlePath {
         }
         self.layer_start.push(acc);
         let first = self.layers[0].contours[0];
-        let pass = Pass {
-            index: 0,
-            length: acc,
-            lead: self.plan.lead,
-            path: first.path,
-            label: first.label,
-            line: first.line,
-            layer: 0,
-        };
-        let (z0, z1) = (self.layer_z(0), self.layer_z(self.last_layer()));
-        self.specs.push(Spec {
-            pass,
-            kind: Kind::Spiral,
-            from_z: z0 + self.plan.lift,
-            to_z: z1 + self.plan.lift,
-        });
+        let (mut k0, mut lap0) = (0, 0i64);
+        while k0 < n {
+            let reversed = self.layers[k0].reversed;
+            let k1 = (k0 + 1..n).find(|&k| run_starts(k)).unwrap_or(n) - 1;
+            let pass = Pass {
+                index: self.specs.len(),
+                length: self.layer_start[k1 + 1] - self.layer_start[k0],
+                lead: self.plan.lead,
+                path: first.path,
+                label: first.label,
+                line: first.line,
+                layer: k0 as u32,
+            };
+            let (first, last) = (k0 as u32, k1 as u32);
+            self.specs.push(Spec {
+                pass,
+                kind: Kind::Spiral {
+                    first,
+                    last,
+                    reversed,
+                    lap0,
+                },
+                from_z: match first.checked_sub(1) {
+                    None => self.layer_z(0) + self.plan.lift,
+                    Some(below) => self.layer_z(below),
+                },
+                to_z: if k1 + 1 == n {
+                    self.layer_z(last) + self.plan.lift
+                } else {
+                    self.layer_z(last)
+                },
+            });
+            let m = (k1 - k0 + 1) as i64;
+            lap0 += if reversed { -m } else { m };
+            k0 = k1 + 1;
+        }
     }
 
     /// Every pass in printing order, joined: heights at the ends of each lead.
@@ -232,7 +266,9 @@ impl NozzlePath {
                 let p = left.remove(i);
                 let c = &self.contours[p.path];
                 let kind = if c.is_closed() {
-                    Kind::Loop
+                    Kind::Loop {
+                        reversed: layer.reversed,
+                    }
                 } else {
                     Kind::Wall { reversed }
                 };
@@ -286,8 +322,9 @@ impl NozzlePath {
         self.layers.len() as u32
     }
 
-    fn last_layer(&self) -> u32 {
-        self.layer_count() - 1
+    /// The layers, bottom up.
+    pub fn layers(&self) -> &[Layer] {
+        &self.layers
     }
 
     /// Total extruding length of the print, m (3D).
@@ -335,31 +372,44 @@ impl NozzlePath {
             }
         };
         let (layer, lap, s, z) = match spec.kind {
-            Kind::Spiral => {
-                let last = self.last_layer();
-                if a < 0.0 {
-                    (0, -1, len + a, z_at(self.layer_z(0)))
+            Kind::Spiral {
+                first,
+                last,
+                reversed,
+                lap0,
+            } => {
+                let u0 = self.layer_start[first as usize];
+                // Layer, turns into the run, distance into that layer's turn (negative in the
+                // lead-in, past `len` in the lead-out), height.
+                let (k, turn, along, z) = if a < 0.0 {
+                    (first, 0, a, z_at(self.layer_z(first)))
                 } else if a > pass.length {
-                    let end = self.spiral_state(pass.length);
-                    let s = end.1 + (a - pass.length);
-                    let (lap, s) = if s >= len {
-                        (last as i64 + 1, s - len)
-                    } else {
-                        (last as i64, s)
-                    };
-                    (last, lap, s, z_at(self.layer_z(last)))
+                    let end = self.spiral_state(u0 + pass.length, first, last);
+                    let along = end.1 + (a - pass.length);
+                    (last, (last - first) as i64, along, z_at(self.layer_z(last)))
                 } else {
-                    let (k, s, z) = self.spiral_state(a);
-                    (k, k as i64, s, z)
-                }
+                    let (k, along, z) = self.spiral_state(u0 + a, first, last);
+                    (k, (k - first) as i64, along, z)
+                };
+                let (lap, s) = match (reversed, a < 0.0, a > pass.length) {
+                    (false, true, _) => (lap0 - 1, len + along),
+                    (false, _, true) if along >= len => (lap0 + turn + 1, along - len),
+                    (false, ..) => (lap0 + turn, along),
+                    // The other way round: the same positions, the laps counting down.
+                    (true, true, _) => (lap0, -along),
+                    (true, _, true) if along > len => (lap0 - turn - 2, len - (along - len)),
+                    (true, ..) => (lap0 - turn - 1, len - along),
+                };
+                (k, lap, s, z)
             }
-            Kind::Loop => {
-                let (lap, s) = if a < 0.0 {
-                    (-1, len + a)
-                } else if a > len {
-                    (1, a - len)
-                } else {
-                    (0, a)
+            Kind::Loop { reversed } => {
+                let (lap, s) = match (reversed, a < 0.0, a > len) {
+                    (false, true, _) => (-1, len + a),
+                    (false, _, true) => (1, a - len),
+                    (false, ..) => (0, a),
+                    (true, true, _) => (0, -a),
+                    (true, _, true) => (-2, len - (a - len)),
+                    (true, ..) => (-1, len - a),
                 };
                 (pass.layer, lap, s, z_at(self.layer_z(pass.layer)))
             }
@@ -379,30 +429,42 @@ impl NozzlePath {
         }
     }
 
-    /// Layer, contour arc length and height at distance `u` along a spiral.
-    fn spiral_state(&self, u: f64) -> (u32, f64, f64) {
-        let u = u.clamp(0.0, self.length());
-        let k = (self.layer_start.partition_point(|&c| c <= u).max(1) - 1)
-            .min(self.layers.len() - 1) as u32;
+    /// Layer, distance into its turn and height at distance `u` along a spiral (counted from
+    /// the first layer's start), in the run of layers `first..=last`.
+    fn spiral_state(&self, u: f64, first: u32, last: u32) -> (u32, f64, f64) {
+        let (lo, hi) = (first as usize, last as usize);
+        let u = u.clamp(self.layer_start[lo], self.layer_start[hi + 1]);
+        let k = (self.layer_start.partition_point(|&c| c <= u).max(1) - 1).clamp(lo, hi) as u32;
         let local = u - self.layer_start[k as usize];
-        let (along, z) = if k > 0 && local < self.ramp_3d {
+        let (along, z) = if k > first && local < self.ramp_3d {
             let x = self.ramp_table.along(local);
             let f = smoothstep(x / self.ramp.max(1e-12));
             let (below, here) = (self.layer_z(k - 1), self.layer_z(k));
             (x, below + f * (here - below))
-        } else if k > 0 {
+        } else if k > first {
             (self.ramp + (local - self.ramp_3d), self.layer_z(k))
         } else {
-            (local, self.layer_z(0))
+            (local, self.layer_z(k))
         };
         let len = self.contours[self.specs[0].pass.path].length();
         (k, along.clamp(0.0, len), z)
     }
 }
 
-/// Whether `b` starts where `a` stops: the same open wall, back the other way, one layer up.
+/// Whether `b` starts where `a` stops: the same open wall, or the same lone closed contour's
+/// next run of layers, back the other way, one layer up.
 fn joined(a: &Spec, b: &Spec) -> bool {
     match (a.kind, b.kind) {
+        (
+            Kind::Spiral {
+                last, reversed: ra, ..
+            },
+            Kind::Spiral {
+                first,
+                reversed: rb,
+                ..
+            },
+        ) => first == last + 1 && ra != rb,
         (Kind::Wall { reversed: ra }, Kind::Wall { reversed: rb }) => {
             a.pass.path == b.pass.path && b.pass.layer == a.pass.layer + 1 && ra != rb
         }
@@ -463,6 +525,7 @@ mod tests {
                         line: 0,
                     })
                     .collect(),
+                reversed: false,
             })
             .collect();
         NozzlePath::new(contours.to_vec(), layers, PLAN)
@@ -539,5 +602,53 @@ mod tests {
         let end = |i: usize| path.at(&passes[i], passes[i].length + passes[i].lead).point;
         assert!((end(0).z - 0.03).abs() < 1e-12 && (end(2).z - 0.01).abs() < 1e-12);
         assert!((path.at(&passes[3], -passes[3].lead).point.z - 0.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn alternating_runs_join_where_they_stop_and_run_back() {
+        let b = BlendedContour::new(&square(), 0.0);
+        let mut path = stacked(&[b], 3);
+        let layers: Vec<Layer> = path
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(k, l)| Layer {
+                reversed: k == 1,
+                ..l.clone()
+            })
+            .collect();
+        path = NozzlePath::new(path.contours.clone(), layers, PLAN);
+        let passes = path.passes();
+        assert_eq!(passes.len(), 3);
+        assert!((0..2).all(|i| path.joined_to_next(i)));
+        // Each run is one layer: no ramp, the whole contour.
+        assert!(passes.iter().all(|p| (p.length - 4.0).abs() < 1e-12));
+        for i in 0..2 {
+            let (a, b) = (&passes[i], &passes[i + 1]);
+            let end = path.at(a, a.length + a.lead);
+            let start = path.at(b, -b.lead);
+            assert!(
+                (end.point - start.point).norm() < 1e-12,
+                "{end:?} {start:?}"
+            );
+            assert!(end.lap == start.lap && (end.s - start.s).abs() < 1e-12);
+        }
+        // The reversed layer runs clockwise, continuously, the laps counting down.
+        let p = &passes[1];
+        let n = 4000;
+        let mut last = path.at(p, -p.lead);
+        for j in 1..=n {
+            let a = -p.lead + (p.length + 2.0 * p.lead) * j as f64 / n as f64;
+            let st = path.at(p, a);
+            let step = (st.point - last.point).norm();
+            assert!(step < 2e-3, "{a}: {step} {last:?} {st:?}");
+            last = st;
+        }
+        let mid = path.at(p, 0.5);
+        assert!(
+            (mid.point - Point3::new(0.0, 0.5, 0.02)).norm() < 1e-12,
+            "{mid:?}"
+        );
+        assert_eq!((path.at(p, -0.05).lap, mid.lap, last.lap), (1, 0, -1));
     }
 }
