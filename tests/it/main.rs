@@ -9,6 +9,7 @@ mod batch;
 mod cli;
 mod collision;
 mod gcode;
+mod hose;
 mod kinematics;
 mod localisation;
 mod mcap_export;
