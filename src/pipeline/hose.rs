@@ -31,7 +31,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::geometry::angle::wrap_angle;
-use crate::types::Contour;
+use crate::types::{Contour, bounding_box};
 
 /// The winding limit breaks.
 #[derive(Clone, Debug, PartialEq, Error)]
@@ -177,7 +177,7 @@ impl Winding {
             anchor: self.hose.anchor.map(|a| [a.x, a.y]),
             max_turns: self.hose.limit,
             max_winding_turns: self.peak,
-            min_winding_turns: self.lowest.min(self.highest),
+            min_winding_turns: self.lowest,
             final_winding_turns: self.turns,
             max_distance_m: distance,
             length_m: distance.map(|d| d + self.peak * std::f64::consts::TAU * self.radius),
@@ -261,14 +261,7 @@ pub fn reference_point(contours: &[Contour]) -> Point2<f64> {
             }
         }
         None => {
-            let (lo, hi) = contours.iter().flat_map(|c| &c.points).fold(
-                (
-                    Point2::new(f64::INFINITY, f64::INFINITY),
-                    Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-                ),
-                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-            );
-            nalgebra::center(&lo, &hi)
+            bounding_box(contours).map_or(Point2::origin(), |(lo, hi)| nalgebra::center(&lo, &hi))
         }
     }
 }

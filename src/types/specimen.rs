@@ -52,6 +52,20 @@ impl Contour {
     }
 }
 
+/// The bounding box of `contours`' points: `(min, max)`, or `None` without points.
+pub fn bounding_box<'a>(
+    contours: impl IntoIterator<Item = &'a Contour>,
+) -> Option<(Point2<f64>, Point2<f64>)> {
+    let mut points = contours.into_iter().flat_map(|c| &c.points);
+    let first = *points.next()?;
+    Some(points.fold((first, first), |(lo, hi), p| {
+        (
+            Point2::new(lo.x.min(p.x), lo.y.min(p.y)),
+            Point2::new(hi.x.max(p.x), hi.y.max(p.y)),
+        )
+    }))
+}
+
 /// A whole drawing: its contours in document order (subpaths in path order).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Drawing {
@@ -209,14 +223,7 @@ impl Specimen {
             Specimen::Drawing(d) => Box::new(d.contours.iter()),
             Specimen::Sliced(s) => Box::new(s.layers.iter().flat_map(|l| &l.contours)),
         };
-        let mut points = contours.flat_map(|c| &c.points);
-        let first = *points.next()?;
-        Some(points.fold((first, first), |(lo, hi), p| {
-            (
-                Point2::new(lo.x.min(p.x), lo.y.min(p.y)),
-                Point2::new(hi.x.max(p.x), hi.y.max(p.y)),
-            )
-        }))
+        bounding_box(contours)
     }
 
     /// Every distinct contour, for clearance checks and plots.
