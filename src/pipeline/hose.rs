@@ -336,7 +336,7 @@ mod tests {
             (3.0, 3.0),
             (0.0, 3.0),
         ]);
-        let p = reference_point(&[c.clone()]);
+        let p = reference_point(std::slice::from_ref(&c));
         assert!(!inside(&c.points, centroid(&c)));
         assert!(inside(&c.points, p), "{p}");
     }

@@ -185,7 +185,7 @@ impl PlanOptions {
             .hose_anchor
             .iter()
             .flatten()
-            .find(|c| !(c.abs() <= 1000.0))
+            .find(|c| c.is_nan() || c.abs() > 1000.0)
         {
             return bad("hose anchor", c, "must be within 1000 m of the origin");
         }
