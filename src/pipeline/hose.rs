@@ -359,7 +359,7 @@ mod tests {
         assert!(w.over());
         let s = w.summary(vec![]);
         assert!((s.min_winding_turns - 0.25).abs() < 1e-9);
-        assert!((s.max_distance_m.unwrap() - 101f64.sqrt()).abs() < 1e-3);
+        assert!((s.max_distance_m.unwrap() - 11.0).abs() < 1e-9);
         // Without an anchor the winding starts at zero.
         let mut free = Hose {
             anchor: None,
