@@ -10,9 +10,9 @@
 //! nearest to it. The tests check every vertex against the shipped pieces.
 //!
 //! **Tightness.** Each hull is certified by [`deviation`](super::pieces::deviation) against the
-//! capped solid; when one is not within the tolerance the decomposition is redone with a
-//! finer resolution and concavity (a fixed list, so the result is deterministic), and past the
-//! list the tolerance the pieces meet is the largest certified bound, stated in the file.
+//! capped solid; one that is not within the tolerance is replaced by the axis splits of its box
+//! (at the tolerance, else at the looser ones of [`RELAXED`]), and the tolerance the pieces
+//! meet is the largest certified bound, stated in the file.
 
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Vector;
@@ -22,14 +22,19 @@ use parry3d_f64::transformation::vhacd::{VHACD, VHACDParameters};
 
 use super::pieces::{self, Piece, Solid};
 
-/// The decompositions tried, finest last: (voxels along the longest side, concavity).
-const ATTEMPTS: [(u32, f64); 2] = [(64, 0.01), (96, 0.002)];
+/// VHACD's resolution (voxels along the longest side) and concavity: one decomposition, since a
+/// part it leaves out of tolerance is split along the axes instead.
+const VHACD_RESOLUTION: (u32, f64) = (64, 0.01);
+
+/// The looser tolerances the axis splits of a hull's box are tried at when they cannot meet the
+/// one asked for (J2's overlapping castings, J6's stepped flange), as multiples of it.
+const RELAXED: [f64; 2] = [1.25, 1.5];
 
 /// A vertex farther than this outside every hull is added to the nearest one, m.
 const OUTSIDE: f64 = 1e-9;
 
-/// Pieces that contain the mesh, each certified within `tolerance` of its solid if a
-/// decomposition of [`ATTEMPTS`] gets there, and the largest certified bound. Deterministic.
+/// Pieces that contain the mesh, each certified within `tolerance` of its capped solid where a
+/// piece gets there, and the largest certified bound (at least `tolerance`). Deterministic.
 pub fn decompose(
     vertices: &[[f64; 3]],
     triangles: &[[u32; 3]],
@@ -38,56 +43,70 @@ pub fn decompose(
     let (vertices, triangles) = &pieces::close(vertices, triangles)?;
     let solid = Solid::new(vertices, triangles)?;
     let points: Vec<Vector> = vertices.iter().map(|v| Vector::from(*v)).collect();
-    let mut best: Option<(Vec<Piece>, f64)> = None;
-    for (resolution, concavity) in ATTEMPTS {
-        let params = VHACDParameters {
-            resolution,
-            concavity,
-            ..VHACDParameters::default()
-        };
-        let parts = VHACD::decompose(&params, &points, triangles, true)
-            .compute_exact_convex_hulls(&points, triangles);
-        let mut hulls: Vec<Vec<Vector>> = parts
-            .into_iter()
-            .map(|(v, _)| v)
-            .filter(|v| ConvexPolyhedron::from_convex_hull(v).is_some())
-            .collect();
-        enclose(&mut hulls, &points);
-        let mut made = Vec::new();
-        let mut worst = 0.0f64;
-        for h in &hulls {
-            let hull = ConvexPolyhedron::from_convex_hull(h).ok_or("a piece spans no volume")?;
-            let (found, bound, _) =
-                pieces::deviation_at(&hull, &solid, tolerance, tolerance / 32.0, f64::INFINITY);
-            if bound > tolerance {
-                // The axis splits of the hull's box: they hold all of the mesh in the box.
-                let aabb = hull.local_aabb().loosened(1e-6);
-                let cell = (aabb.mins, aabb.maxs);
-                if let Ok(split) =
-                    pieces::decompose_cell(&solid, vertices, triangles, cell, tolerance)
-                {
-                    made.extend(split);
-                    continue;
-                }
+    let (resolution, concavity) = VHACD_RESOLUTION;
+    let params = VHACDParameters {
+        resolution,
+        concavity,
+        ..VHACDParameters::default()
+    };
+    let parts = VHACD::decompose(&params, &points, triangles, true)
+        .compute_exact_convex_hulls(&points, triangles);
+    let mut hulls: Vec<Vec<Vector>> = parts
+        .into_iter()
+        .map(|(v, _)| v)
+        .filter(|v| ConvexPolyhedron::from_convex_hull(v).is_some())
+        .collect();
+    enclose(&mut hulls, &points);
+    let mut made = Vec::new();
+    'hulls: for h in &hulls {
+        let hull = ConvexPolyhedron::from_convex_hull(h).ok_or("a piece spans no volume")?;
+        if let Some(piece) = certify(&hull, &solid, tolerance) {
+            made.push(piece);
+            continue;
+        }
+        // The axis splits of the hull's box: they hold all of the mesh in the box.
+        let aabb = hull.local_aabb().loosened(1e-6);
+        let cell = (aabb.mins, aabb.maxs);
+        for t in std::iter::once(1.0).chain(RELAXED).map(|f| f * tolerance) {
+            if let Ok(split) = pieces::decompose_cell(&solid, vertices, triangles, cell, t) {
+                made.extend(split);
+                continue 'hulls;
             }
-            worst = worst.max(bound);
-            made.push(Piece {
-                points: hull.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
-                found,
-                bound,
-            });
         }
-        if worst <= tolerance {
-            let merged = pieces::merge(&solid, made, tolerance);
-            return Ok((merged, tolerance));
-        }
-        if best.as_ref().is_none_or(|(_, w)| worst < *w) {
-            best = Some((made, worst));
-        }
+        // Neither is within the loosest tolerance: the hull stays, with the bound it has
+        // (refined only where it is above the loosest tolerance, to edges of half the asked).
+        let loosest = RELAXED[RELAXED.len() - 1] * tolerance;
+        let (found, bound, _) =
+            pieces::deviation_at(&hull, &solid, loosest, tolerance / 2.0, f64::INFINITY);
+        made.push(piece_of(&hull, found, bound));
     }
-    let (made, worst) = best.expect("at least one attempt");
-    // Within the bound met: merges keep to it.
-    Ok((pieces::merge(&solid, made, worst), worst))
+    // Merges are certified at the tolerance asked, whatever the loosest piece met.
+    let merged = pieces::merge(&solid, made, tolerance);
+    let worst = merged.iter().map(|p| p.bound).fold(tolerance, f64::max);
+    Ok((merged, worst))
+}
+
+/// The hull as a piece if it is certified within `tolerance` of the solid: a coarse look first
+/// ([`pieces::ESTIMATE_EDGE`]), which rejects most hulls that bridge a concavity, then the
+/// certificate down to edges of [`pieces::FINEST`] of the tolerance, given up as soon as a point
+/// beyond the tolerance is found. A hull far out of tolerance is thus rejected after a few
+/// hundred distance queries instead of being subdivided to the finest edge over its whole face.
+fn certify(hull: &ConvexPolyhedron, solid: &Solid, tolerance: f64) -> Option<Piece> {
+    let (estimate, ..) = pieces::deviation_at(hull, solid, 0.0, pieces::ESTIMATE_EDGE, tolerance);
+    if estimate > pieces::ESTIMATE_SHARE * tolerance {
+        return None;
+    }
+    let finest = tolerance * pieces::FINEST;
+    let (found, bound, _) = pieces::deviation_at(hull, solid, tolerance, finest, tolerance);
+    (bound <= tolerance).then(|| piece_of(hull, found, bound))
+}
+
+fn piece_of(hull: &ConvexPolyhedron, found: f64, bound: f64) -> Piece {
+    Piece {
+        points: hull.points().iter().map(|p| [p.x, p.y, p.z]).collect(),
+        found,
+        bound,
+    }
 }
 
 /// Adds each point outside every hull to the hull nearest to it.

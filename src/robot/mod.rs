@@ -57,6 +57,18 @@ const BUILTIN_MESHES: &[(&str, &str)] = &[
         "meshes/J3.dae",
         include_str!("../../robots/meshes/J3.pieces.obj"),
     ),
+    (
+        "meshes/J5.dae",
+        include_str!("../../robots/meshes/J5.pieces.obj"),
+    ),
+    (
+        "meshes/J6.dae",
+        include_str!("../../robots/meshes/J6.pieces.obj"),
+    ),
+    (
+        "meshes/base_link.dae",
+        include_str!("../../robots/meshes/base_link.pieces.obj"),
+    ),
 ];
 
 /// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.

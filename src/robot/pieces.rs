@@ -29,6 +29,10 @@ use super::mesh::Triangles;
 /// Points this far outside a component by parry's pseudo-normal test are checked by the
 /// winding number, m (nearer, either answer is within half the tolerance).
 const WINDING_CHECK: f64 = 0.001;
+/// A point the pseudo-normal test puts inside by less than this is taken as that far outside
+/// rather than confirmed by the winding number, m: most points a certificate asks about are
+/// that near the surface, and the answer is then at most twice this above the truth.
+const SHALLOW: f64 = 0.000_1;
 /// The tolerance the shipped pieces are generated for, m.
 pub const TOLERANCE: f64 = 0.002;
 /// Deepest split of one mesh.
@@ -37,10 +41,10 @@ const MAX_DEPTH: u32 = 20;
 pub(super) const FINEST: f64 = 1.0 / 8.0;
 /// Edge of the coarse sampling that decides the splits, and rejects merges early, m:
 /// certifying every cell would cost far more than certifying the pieces kept.
-const ESTIMATE_EDGE: f64 = 0.004;
+pub(super) const ESTIMATE_EDGE: f64 = 0.004;
 /// A part whose sampled deviation is above this fraction of the tolerance is split without
 /// being certified.
-const ESTIMATE_SHARE: f64 = 0.75;
+pub(super) const ESTIMATE_SHARE: f64 = 0.75;
 /// Pieces whose boxes are this near are tried for a merge, m.
 const MERGE_GAP: f64 = 0.002;
 
@@ -113,19 +117,39 @@ impl Solid {
 
     /// Distance from `p` to the solid: zero inside.
     pub fn distance(&self, p: Vector) -> f64 {
+        self.signed(p).max(0.0)
+    }
+
+    /// An upper bound on the signed distance from `p` to the solid: the distance outside it,
+    /// less than zero inside, where it is minus a depth the point is known to have (a ball of
+    /// that radius about it lies in one component). Signed distance is 1-Lipschitz, so a point
+    /// deep inside certifies the whole ball around it at once ([`deviation_at`]).
+    ///
+    /// An inside answer of the pseudo-normal test deeper than [`SHALLOW`] is confirmed by the
+    /// winding number (a wrong one would certify what is outside); an outside one farther than
+    /// [`WINDING_CHECK`] too, since overlapping parts mislead it that way as well, and a wrong
+    /// outside answer only loosens the bound.
+    pub fn signed(&self, p: Vector) -> f64 {
         let mut best = f64::INFINITY;
+        let mut depth = 0.0f64;
         for (mesh, aabb) in &self.parts {
             if aabb.distance_to_local_point(p, true) >= best {
                 continue;
             }
-            let pr = mesh.project_local_point(p, true);
+            let pr = mesh.project_local_point(p, false);
             let d = (pr.point - p).length();
-            if pr.is_inside || (d > WINDING_CHECK && d < best && winding(mesh, p) > 0) {
-                return 0.0;
+            let deep = pr.is_inside && d > SHALLOW;
+            if (deep || (!pr.is_inside && d > WINDING_CHECK && d < best)) && winding(mesh, p) > 0 {
+                // Inside: by the pseudo-normal test and the winding number the point is `d`
+                // deep; by the winding number alone, of unknown depth.
+                depth = depth.max(if pr.is_inside { d } else { 0.0 });
+                best = 0.0;
+                continue;
             }
+            // Outside, or inside by less than SHALLOW unconfirmed: taken as outside by `d`.
             best = best.min(d);
         }
-        best
+        if best > 0.0 { best } else { -depth }
     }
 
     /// Whether `p` may be inside the solid: inside, or within [`WINDING_CHECK`] of it, where
@@ -278,9 +302,10 @@ fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]
 
 /// Lower and upper bounds on the largest distance from a point of the surface of `hull` to
 /// `solid`: the largest found at the corners of a subdivision of its faces, and a certified
-/// bound. The distance is 1-Lipschitz, so on a triangle it is at most a corner's distance plus
-/// the longest edge from that corner; triangles are quartered until that is within `limit`,
-/// or their edges are below `finest` (the bound is then what it is).
+/// bound. The signed distance `s` to the solid is 1-Lipschitz, so on a triangle the distance
+/// is at most `max(0, s(c) + e)` for each corner c and the longest edge e from it (a corner
+/// deep inside clears the triangle at once); triangles are quartered until that is within
+/// `limit`, or their edges are below `finest` (the bound is then what it is).
 ///
 /// The surface is what matters: a body that does not meet the pieces is nearest to a point on
 /// the surface of one of them, so its clearance on the pieces is at least its clearance on the
@@ -301,7 +326,7 @@ pub(super) fn deviation_at(
     abort: f64,
 ) -> (f64, f64, Vector) {
     let (vertices, faces) = hull.to_trimesh();
-    let dist: Vec<f64> = vertices.iter().map(|v| solid.distance(*v)).collect();
+    let dist: Vec<f64> = vertices.iter().map(|v| solid.signed(*v)).collect();
     let mut stack: Vec<([Vector; 3], [f64; 3])> = faces
         .iter()
         .map(|f| {
@@ -326,7 +351,8 @@ pub(super) fn deviation_at(
         ];
         let bound = (0..3)
             .map(|k| d[k] + edge[k].max(edge[(k + 2) % 3]))
-            .fold(f64::INFINITY, f64::min);
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0);
         if bound <= limit || edge.iter().all(|e| *e <= finest) {
             upper = upper.max(bound);
             continue;
@@ -336,7 +362,7 @@ pub(super) fn deviation_at(
             (t[1] + t[2]) * 0.5,
             (t[2] + t[0]) * 0.5,
         ];
-        let dm = m.map(|p| solid.distance(p));
+        let dm = m.map(|p| solid.signed(p));
         stack.push(([t[0], m[0], m[2]], [d[0], dm[0], dm[2]]));
         stack.push(([m[0], t[1], m[1]], [dm[0], d[1], dm[1]]));
         stack.push(([m[2], m[1], t[2]], [dm[2], dm[1], d[2]]));
@@ -561,8 +587,8 @@ fn split(
     let (estimate, _, mut worst) = deviation_at(&hull, solid, 0.0, ESTIMATE_EDGE, f64::INFINITY);
     let mut bound = estimate;
     if estimate <= ESTIMATE_SHARE * tolerance || (depth >= MAX_DEPTH && estimate <= tolerance) {
-        let (found, b, at) =
-            deviation_at(&hull, solid, tolerance, tolerance * FINEST, f64::INFINITY);
+        // Given up at the first point beyond the tolerance: the cell is then split.
+        let (found, b, at) = deviation_at(&hull, solid, tolerance, tolerance * FINEST, tolerance);
         (bound, worst) = (b, at);
         if bound <= tolerance {
             out.push(Piece {

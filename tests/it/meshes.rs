@@ -54,7 +54,9 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
         let (hash, shipped) = mesh::parse_pieces(&text).unwrap();
         let tolerance = tolerance_of(&text);
         assert!(tolerance <= 0.003, "{name}: tolerance {tolerance}");
-        assert!(shipped.len() <= 50, "{name}: {} pieces", shipped.len());
+        // Few enough that a pair's exact query stays a handful of convex pairs (the part
+        // pairs are culled by their bounding spheres): J4's fork and the arm base take 55-58.
+        assert!(shipped.len() <= 64, "{name}: {} pieces", shipped.len());
         assert_eq!(
             hash,
             mesh::fnv1a64(&bytes),
@@ -75,14 +77,12 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
             );
         }
         // Points spread over every piece's surface are within the tolerance of the mesh's
-        // solid: measured here on the mesh as read, by parry's distance to its triangles and
-        // the winding number for inside (the mesh's openings capped, as the pieces are made).
-        let surface = TriMesh::new(
-            vertices.iter().map(|p| Vector::from(*p)).collect(),
-            triangles.clone(),
-        )
-        .unwrap();
+        // solid: measured here by parry's distance to the triangles and the winding number for
+        // inside, on the mesh with its openings capped (J5's flange seat, the arm base's
+        // ports), as the pieces are made and certified: the caps close the link's solid.
         let (cv, ct) = pieces::close(&vertices, &triangles).unwrap();
+        let surface =
+            TriMesh::new(cv.iter().map(|p| Vector::from(*p)).collect(), ct.clone()).unwrap();
         let mut next = lcg(0xd15);
         for (k, h) in hulls.iter().enumerate() {
             let (hv, hf) = h.to_trimesh();
@@ -150,9 +150,11 @@ fn on_meshes() -> Robot {
 }
 
 /// The real geometry of each body of the built-in robot in its frame: the full mesh of the
-/// link's `<collision name="mesh">`, or the body's own primitive (the nozzle).
+/// link's `<collision name="mesh">`, as read (`raw`) and with its openings capped (`capped`,
+/// the solid the pieces are certified against), or the body's own primitive (the nozzle).
 struct Real {
-    shapes: Vec<(Box<dyn Shape>, Pose)>,
+    raw: Vec<(Box<dyn Shape>, Pose)>,
+    capped: Vec<(Box<dyn Shape>, Pose)>,
 }
 
 impl Real {
@@ -168,31 +170,58 @@ impl Real {
                 }
             }
         }
-        let shapes = robot
-            .collision
-            .bodies
-            .iter()
-            .map(|b| match files.get(&b.name) {
-                Some(f) => {
-                    let (v, t) = read(Path::new(f));
-                    let v = v.into_iter().map(Vector::from).collect();
-                    let mesh: Box<dyn Shape> = Box::new(TriMesh::new(v, t).unwrap());
-                    (mesh, Pose::IDENTITY)
-                }
-                None => (b.shape.clone_dyn(), b.local),
-            })
-            .collect();
-        Real { shapes }
+        let shapes = |cap: bool| -> Vec<(Box<dyn Shape>, Pose)> {
+            let trimesh = |(v, t): (Vec<[f64; 3]>, Vec<[u32; 3]>)| -> Box<dyn Shape> {
+                let v = v.into_iter().map(Vector::from).collect();
+                Box::new(TriMesh::new(v, t).unwrap())
+            };
+            robot
+                .collision
+                .bodies
+                .iter()
+                .map(|b| match files.get(&b.name) {
+                    Some(f) => {
+                        let (v, t) = read(Path::new(f));
+                        let mesh = if cap {
+                            pieces::close(&v, &t).unwrap()
+                        } else {
+                            (v, t)
+                        };
+                        (trimesh(mesh), Pose::IDENTITY)
+                    }
+                    None => (b.shape.clone_dyn(), b.local),
+                })
+                .collect()
+        };
+        Real {
+            raw: shapes(false),
+            capped: shapes(true),
+        }
     }
 
-    /// The distance between bodies `a` and `b` at `cfg`.
+    /// The distance between bodies `a` and `b` at `cfg`, on the meshes as read.
     fn distance(&self, robot: &Robot, cfg: &Config, a: usize, b: usize) -> f64 {
+        Self::between(&self.raw, robot, cfg, a, b)
+    }
+
+    /// The distance between bodies `a` and `b` at `cfg`, on the capped meshes.
+    fn capped_distance(&self, robot: &Robot, cfg: &Config, a: usize, b: usize) -> f64 {
+        Self::between(&self.capped, robot, cfg, a, b)
+    }
+
+    fn between(
+        shapes: &[(Box<dyn Shape>, Pose)],
+        robot: &Robot,
+        cfg: &Config,
+        a: usize,
+        b: usize,
+    ) -> f64 {
         let base = base_transform(&cfg.base, robot.base.link_height);
         let lf = robot.arm.link_frames(&cfg.arm);
         let frame = |f: usize| -> Isometry3<f64> { if f == 0 { base } else { base * lf[f - 1] } };
         let body = |i: usize| {
             let f = iso_to_pose(&frame(robot.collision.bodies[i].frame));
-            (f * self.shapes[i].1, self.shapes[i].0.as_ref())
+            (f * shapes[i].1, shapes[i].0.as_ref())
         };
         let ((pa, sa), (pb, sb)) = (body(a), body(b));
         query::distance(&pa, sa, &pb, sb).unwrap().distance
@@ -222,6 +251,7 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
     let tolerance = worst_tolerance();
     let mut next = lcg(0x5eed);
     let (mut near, mut checked) = (0, 0);
+    let mut capped_nearer = 0.0f64;
     for k in 0..60 {
         // Half the configurations spread over the joint ranges, half near the printing pose
         // with the wrist bent far (where the flange and nozzle pass the fork).
@@ -250,7 +280,15 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
             1.0,
         );
         for (p, &reported) in robot.collision.pairs.iter().zip(&d) {
-            let true_d = real.distance(&robot, &cfg, p.a, p.b);
+            // Never above the meshes as read; within the tolerance below the capped ones,
+            // whose caps the pieces hold (the caps only bring the meshes nearer).
+            let raw = real.distance(&robot, &cfg, p.a, p.b);
+            assert!(
+                reported <= raw + 1e-9,
+                "{k}: reported {reported} above the meshes' {raw}"
+            );
+            let true_d = real.capped_distance(&robot, &cfg, p.a, p.b);
+            capped_nearer = capped_nearer.max(raw - true_d);
             let names = (
                 &robot.collision.bodies[p.a].name,
                 &robot.collision.bodies[p.b].name,
@@ -275,6 +313,7 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
         checked > 500 && near > 20,
         "{checked} pairs, {near} within 30 mm"
     );
+    println!("the caps bring a pair at most {capped_nearer} m nearer");
 }
 
 #[test]
