@@ -37,9 +37,9 @@ pub struct ProcessArgs {
     /// robot file's `lead_lift`, 0.02].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub hop: Option<f64>,
-    /// Base path: the offset ring (the default), the searched path (young: it plans separate
-    /// columns and an L room, slowly), or the ring where it serves and the search where not.
-    #[arg(long, value_enum, default_value_t = BasePathChoice::Ring)]
+    /// Base path: the offset ring where it serves and the search where it does not (the
+    /// default), the offset ring only, or the searched path only.
+    #[arg(long, value_enum, default_value_t = BasePathChoice::Auto)]
     pub base_path: BasePathChoice,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]

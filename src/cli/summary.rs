@@ -98,6 +98,7 @@ pub fn plan_summary(
         s.ik_class,
         s.corner_deviation * 1e3
     );
+    base_path_line(&mut out, s);
     if let Some(c) = s.conditioning.describe() {
         let _ = writeln!(out, "  conditioning: {c}");
     }
@@ -121,6 +122,18 @@ pub fn plan_summary(
     out
 }
 
+/// Which strategy found the base path, and why.
+fn base_path_line(out: &mut String, s: &PlanSummary) {
+    let _ = match (s.base_path, &s.base_path_fallback) {
+        ("ring", _) => writeln!(out, "  base path: the offset ring"),
+        (name, Some(why)) => writeln!(
+            out,
+            "  base path: {name}, as the offset ring found no plan: {why}"
+        ),
+        (name, None) => writeln!(out, "  base path: {name} (the only strategy allowed)"),
+    };
+}
+
 /// The human summary of a successful check; `extent` is the specimen's.
 pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Extent) -> String {
     let mut out = String::new();
@@ -131,6 +144,7 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Ex
         s.base.offset
     );
     out.push_str(&extent_text(extent));
+    base_path_line(&mut out, s);
     material_line(&mut out, s);
     if let Some(c) = s.conditioning.describe() {
         let _ = writeln!(out, "  conditioning: {c}");

@@ -22,8 +22,8 @@ use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_
 use crate::pipeline::timeline::{Timeline, TravelSummary};
 use crate::robot::Robot;
 use crate::types::{
-    Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions, SampleSink, Specimen,
-    Violation,
+    BasePathChoice, Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions,
+    SampleSink, Specimen, Violation,
 };
 
 use execute::travel_limits;
@@ -179,6 +179,9 @@ pub struct PlanSummary {
     pub base: BaseSummary,
     /// The strategy that found the base path (`ring` or `search`).
     pub base_path: &'static str,
+    /// Why the search found it when the ring might have (`--base-path auto`): the ring's
+    /// failure. `None` when the ring served, or the strategy was the only one allowed.
+    pub base_path_fallback: Option<String>,
     /// Length of the distinct contours, m (on one layer, for a drawing).
     pub contour_length: f64,
     /// Whether every contour is closed.
@@ -207,10 +210,12 @@ pub struct PlanSummary {
 }
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
-/// `base_offset`, `base_offset_source` and `base_path_length`.
+/// `base_offset`, `base_offset_source` and `base_path_length`; `base_path_fallback` only
+/// when the search took over from the ring, so a report of a plan the ring serves keeps its
+/// form.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 20)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 22)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -223,6 +228,10 @@ impl Serialize for PlanSummary {
         s.serialize_field("contours", &self.contours)?;
         s.serialize_field("base_path_length", &self.base.path_length)?;
         s.serialize_field("base_path", &self.base_path)?;
+        match &self.base_path_fallback {
+            Some(why) => s.serialize_field("base_path_fallback", why)?,
+            None => s.skip_field("base_path_fallback")?,
+        }
         s.serialize_field("travel", &self.travel)?;
         s.serialize_field("extrusion_off_time", &self.extrusion_off_time)?;
         s.serialize_field("ik_class", &self.ik_class)?;
@@ -253,6 +262,7 @@ pub fn plan(
             run,
             base,
             strategy,
+            fallback,
         },
         conditioning,
     ) = first_passing(specimen, robot, opts, sink, false)?;
@@ -268,6 +278,7 @@ pub fn plan(
             .fold(0.0, f64::max),
         base,
         base_path: strategy,
+        base_path_fallback: fallback,
         contour_length: contours.iter().map(BlendedContour::length).sum(),
         contour_closed: contours.iter().all(BlendedContour::is_closed),
         contours: contours.len(),
@@ -350,18 +361,24 @@ fn first_passing(
     // first strategy's failure is the one reported (so a specimen refused today keeps its
     // message), unless it could not even build its base path: then the later strategy's
     // failure says more.
+    //
+    // A given base offset is the ring's own parameter: with one, `auto` is the ring alone.
+    let choice = match (opts.base_path, opts.base_offset) {
+        (BasePathChoice::Auto, Some(_)) => BasePathChoice::Ring,
+        (choice, _) => choice,
+    };
     let mut first_error: Option<PlanError> = None;
-    for strategy in STRATEGIES
-        .iter()
-        .filter(|s| opts.base_path.allows(s.name()))
-    {
+    for strategy in STRATEGIES.iter().filter(|s| choice.allows(s.name())) {
         let mut search = Search::new(&job, &setup, sink, dry, strategy.name());
         let outcome = strategy
             .search(&job, &setup, &mut search)
             .map_err(PlanError::from)
             .and_then(|()| search.finish());
         match outcome {
-            Ok(passed) => return Ok((passed, conditioned.summary)),
+            Ok(mut passed) => {
+                passed.fallback = first_error.map(|e| e.to_string());
+                return Ok((passed, conditioned.summary));
+            }
             Err(e @ PlanError::Output(_)) => return Err(e),
             Err(e) => match &first_error {
                 None => first_error = Some(e),

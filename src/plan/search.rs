@@ -26,6 +26,8 @@ pub(super) struct Passed {
     pub(super) base: BaseSummary,
     /// The strategy whose candidate it is.
     pub(super) strategy: &'static str,
+    /// Why an earlier strategy did not serve: its failure.
+    pub(super) fallback: Option<String>,
 }
 
 /// A search in progress.
@@ -118,6 +120,7 @@ impl Trial for Search<'_> {
                     run,
                     base: candidate.summary,
                     strategy: self.strategy,
+                    fallback: None,
                 });
                 ControlFlow::Break(())
             }

@@ -49,11 +49,10 @@ pub struct PlanOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum BasePathChoice {
-    /// The offset ring where it serves, else the searched path.
-    Auto,
-    /// The offset ring only: the default while the searched path is young (it changes what
-    /// some refusals say, and is slow on long walls).
+    /// The offset ring where it serves, else the searched path: the default.
     #[default]
+    Auto,
+    /// The offset ring only.
     Ring,
     /// The searched path only.
     Search,

@@ -404,23 +404,112 @@ fn polygon_with_a_concave_corner() {
     );
 }
 
+/// `verify --specimen` passes on the scratch's `plan.csv`, from the file alone: every limit,
+/// the IK class, the nozzle columns against forward kinematics, the base clear of the drawing.
+fn verifies_against(s: &Scratch, specimen: &Path) {
+    let out = pwm_plan(s.dir.path())
+        .arg("verify")
+        .arg(s.path("plan.csv"))
+        .arg("--specimen")
+        .arg(specimen)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
-fn a_right_angled_inner_corner_out_of_reach_is_refused_with_its_place() {
-    // An L whose notch is a 90° inner corner: the base must stay 0.69 m from both walls to
-    // turn there, which puts the corner beyond the arm. The plan must fail, saying where.
+fn a_right_angled_inner_corner_the_ring_cannot_turn_in_plans_by_the_search() {
+    // An L whose notch is a 90° inner corner: the ring must stay 0.69 m from both walls to
+    // turn there, which puts the corner beyond the arm, and the ring alone refuses it, saying
+    // where. By default (`auto`) the searched path takes over, and the report says why.
     let s = Scratch::new();
     let svg = s.write(
         "ell.svg",
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="2000mm" viewBox="0 0 3000 2000">
              <polygon points="200,200 2200,200 2200,800 1200,800 1200,1400 200,1400" fill="none" stroke="black"/></svg>"#,
     );
-    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(5);
+    let assert = pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["--base-path", "ring"])
+        .assert()
+        .code(5);
     let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
     assert!(
         err.contains("layer 0") && err.contains("t = ") && err.contains("nozzle at ("),
         "{err}"
     );
     assert!(!s.path("ell.trajectory.csv").exists());
+    let (csv, report) = plan_ok(&s, &svg, &["--rate", "50"]);
+    assert_eq!(report["plan"]["base_path"], "search");
+    let why = report["plan"]["base_path_fallback"].as_str().unwrap();
+    assert!(
+        why.contains("layer 0") && why.contains("nozzle at ("),
+        "{why}"
+    );
+    let poly: Vec<[f64; 2]> = [
+        (200.0, 200.0),
+        (2200.0, 200.0),
+        (2200.0, 800.0),
+        (1200.0, 800.0),
+        (1200.0, 1400.0),
+        (200.0, 1400.0),
+    ]
+    .iter()
+    .map(|&(x, y)| [x / 1000.0, -y / 1000.0])
+    .collect();
+    check_plan(
+        &csv,
+        &Expect {
+            walls: &[(&poly, true)],
+            layers: 1,
+            speed: 0.1,
+        },
+    );
+    verifies_against(&s, &svg);
+}
+
+#[test]
+fn contours_too_far_apart_for_one_base_ring_plan_by_the_search() {
+    let s = Scratch::new();
+    let svg = s.write(
+        "two.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="6000mm" height="1000mm" viewBox="0 0 6000 1000">
+             <rect x="100" y="100" width="800" height="800"/><rect x="5000" y="100" width="800" height="800"/></svg>"#,
+    );
+    // The ring alone: one ring round both squares is two loops.
+    let assert = pwm_plan(s.dir.path())
+        .arg(&svg)
+        .args(["--base-path", "ring"])
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    assert!(err.contains("not one loop (2 pieces)"), "{err}");
+    // By default the search plans each square with its own path, driving between them.
+    let (csv, report) = plan_ok(&s, &svg, &["--rate", "50"]);
+    assert_eq!(report["plan"]["base_path"], "search");
+    let why = report["plan"]["base_path_fallback"].as_str().unwrap();
+    assert!(why.contains("not one loop (2 pieces)"), "{why}");
+    assert_eq!(report["plan"]["travel"]["moves"], 1);
+    let square = |x0: f64| -> Vec<[f64; 2]> {
+        [(0.0, 0.0), (0.8, 0.0), (0.8, 0.8), (0.0, 0.8)]
+            .iter()
+            .map(|&(x, y)| [x0 + x, -0.1 - y])
+            .collect()
+    };
+    let (a, b) = (square(0.1), square(5.0));
+    check_plan(
+        &csv,
+        &Expect {
+            walls: &[(&a, true), (&b, true)],
+            layers: 1,
+            speed: 0.1,
+        },
+    );
+    verifies_against(&s, &svg);
 }
 
 #[test]
@@ -469,19 +558,6 @@ fn a_base_that_runs_over_the_wall_fails_and_writes_nothing() {
     // No temporary file is left behind either.
     let left: Vec<_> = std::fs::read_dir(s.dir.path()).unwrap().collect();
     assert_eq!(left.len(), 1, "{left:?}");
-}
-
-#[test]
-fn contours_too_far_apart_for_one_base_ring_are_refused() {
-    let s = Scratch::new();
-    let svg = s.write(
-        "two.svg",
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="6000mm" height="1000mm" viewBox="0 0 6000 1000">
-             <rect x="100" y="100" width="800" height="800"/><rect x="5000" y="100" width="800" height="800"/></svg>"#,
-    );
-    let assert = pwm_plan(s.dir.path()).arg(&svg).assert().code(5);
-    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
-    assert!(err.contains("not one loop (2 pieces)"), "{err}");
 }
 
 #[test]
