@@ -404,21 +404,14 @@ fn polygon_with_a_concave_corner() {
     );
 }
 
-/// `verify --specimen` passes on the scratch's `plan.csv`, from the file alone: every limit,
-/// the IK class, the nozzle columns against forward kinematics, the base clear of the drawing.
-fn verifies_against(s: &Scratch, specimen: &Path) {
-    let out = pwm_plan(s.dir.path())
-        .arg("verify")
-        .arg(s.path("plan.csv"))
-        .arg("--specimen")
-        .arg(specimen)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+/// The ring alone refuses `svg` (exit 5): its message.
+fn ring_alone_refuses(s: &Scratch, svg: &Path) -> String {
+    let assert = pwm_plan(s.dir.path())
+        .arg(svg)
+        .args(["--base-path", "ring"])
+        .assert()
+        .code(5);
+    String::from_utf8_lossy(&assert.get_output().stderr).into_owned()
 }
 
 #[test]
@@ -432,12 +425,7 @@ fn a_right_angled_inner_corner_the_ring_cannot_turn_in_plans_by_the_search() {
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="3000mm" height="2000mm" viewBox="0 0 3000 2000">
              <polygon points="200,200 2200,200 2200,800 1200,800 1200,1400 200,1400" fill="none" stroke="black"/></svg>"#,
     );
-    let assert = pwm_plan(s.dir.path())
-        .arg(&svg)
-        .args(["--base-path", "ring"])
-        .assert()
-        .code(5);
-    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    let err = ring_alone_refuses(&s, &svg);
     assert!(
         err.contains("layer 0") && err.contains("t = ") && err.contains("nozzle at ("),
         "{err}"
@@ -469,7 +457,7 @@ fn a_right_angled_inner_corner_the_ring_cannot_turn_in_plans_by_the_search() {
             speed: 0.1,
         },
     );
-    verifies_against(&s, &svg);
+    verifies(&s, &svg);
 }
 
 #[test]
@@ -481,12 +469,7 @@ fn contours_too_far_apart_for_one_base_ring_plan_by_the_search() {
              <rect x="100" y="100" width="800" height="800"/><rect x="5000" y="100" width="800" height="800"/></svg>"#,
     );
     // The ring alone: one ring round both squares is two loops.
-    let assert = pwm_plan(s.dir.path())
-        .arg(&svg)
-        .args(["--base-path", "ring"])
-        .assert()
-        .code(5);
-    let err = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+    let err = ring_alone_refuses(&s, &svg);
     assert!(err.contains("not one loop (2 pieces)"), "{err}");
     // By default the search plans each square with its own path, driving between them.
     let (csv, report) = plan_ok(&s, &svg, &["--rate", "50"]);
@@ -509,7 +492,7 @@ fn contours_too_far_apart_for_one_base_ring_plan_by_the_search() {
             speed: 0.1,
         },
     );
-    verifies_against(&s, &svg);
+    verifies(&s, &svg);
 }
 
 #[test]

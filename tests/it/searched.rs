@@ -1,7 +1,7 @@
 //! The searched base path (issue 21): specimens one offset ring cannot serve, planned with
 //! `--base-path search` and checked from the files against the drawing.
 
-use crate::common::{Scratch, plan_ok, pwm_plan, replay_tip};
+use crate::common::{Scratch, plan_ok, pwm_plan, replay_tip, verifies};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query::distance;
 use parry3d_f64::shape::{Cuboid, Segment};
@@ -73,22 +73,6 @@ fn footprint_clearance(csv: &crate::common::Csv, walls: &[Segment]) -> f64 {
     worst
 }
 
-/// `verify --specimen` passes on the scratch's plan, from the file alone.
-fn verifies(s: &Scratch, specimen: &str) {
-    let out = pwm_plan(s.dir.path())
-        .arg("verify")
-        .arg(s.path("plan.csv"))
-        .arg("--specimen")
-        .arg(std::fs::canonicalize(specimen).unwrap())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 #[test]
 fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
     let s = Scratch::new();
@@ -129,7 +113,7 @@ fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
         worst >= FROM_CENTRELINE - 3e-4,
         "base {worst} m from a centreline"
     );
-    verifies(&s, TWO_COLUMNS);
+    verifies(&s, Path::new(TWO_COLUMNS));
 }
 
 #[test]
@@ -188,7 +172,7 @@ fn an_s_wall_plans_with_the_nozzle_on_the_drawing_and_the_base_clear() {
         worst >= FROM_CENTRELINE - 1e-4,
         "base {worst} m from the centreline"
     );
-    verifies(&s, S_WALL);
+    verifies(&s, Path::new(S_WALL));
 }
 
 #[test]

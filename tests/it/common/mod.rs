@@ -145,3 +145,20 @@ pub fn p99(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[((v.len() as f64) * 0.99) as usize]
 }
+
+/// `verify --specimen` passes on the scratch's `plan.csv`, from the file alone: every limit,
+/// the IK class, the nozzle columns against forward kinematics, the base clear of the drawing.
+pub fn verifies(s: &Scratch, specimen: &Path) {
+    let out = pwm_plan(s.dir.path())
+        .arg("verify")
+        .arg(s.path("plan.csv"))
+        .arg("--specimen")
+        .arg(std::fs::canonicalize(specimen).unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
