@@ -282,7 +282,11 @@ fn the_error_budget_ends_every_source_off_and_each_alone() {
     for (i, src) in SOURCES.iter().enumerate() {
         let (off, on) = from_csv(&only(&base, i));
         eprintln!("{} alone: {off} m -> {on} m", src.name);
-        assert!(on < off, "{} alone: {off} m -> {on} m compensated", src.name);
+        assert!(
+            on < off,
+            "{} alone: {off} m -> {on} m compensated",
+            src.name
+        );
         if !matches!(src.name, "odometry drift" | "delay") {
             assert!(
                 on > 1.1 * none_on,
