@@ -70,7 +70,7 @@ fn run(folder: &Path, force: bool) -> Result<(), String> {
             triangles.len(),
             pieces.len(),
             worst * 1e3,
-            tolerance * 1e3,
+            pieces::TOLERANCE * 1e3,
             start.elapsed().as_secs_f64()
         );
         let _ = std::io::stdout().flush();

@@ -7,7 +7,9 @@
 //! parts, and gives each part the hull of the mesh's triangles clipped to its voxels. The
 //! voxels that meet a triangle cover it, so the hulls' union holds the surface up to rounding;
 //! a vertex of the mesh left outside every hull (by more than 1 nm) is added to the hull
-//! nearest to it. The tests check every vertex against the shipped pieces.
+//! nearest to it. The final pieces are then moved out by [`MARGIN`] (the bound grows by what
+//! that moves them), so a vertex on a piece's boundary is inside it by parry's point query too.
+//! The tests check every vertex against the shipped pieces.
 //!
 //! **Tightness.** Each hull is certified by [`deviation`](super::pieces::deviation) against the
 //! capped solid; one that is not within the tolerance is replaced by the axis splits of its box
@@ -32,6 +34,12 @@ const RELAXED: [f64; 2] = [1.25, 1.5];
 
 /// A vertex farther than this outside every hull is added to the nearest one, m.
 const OUTSIDE: f64 = 1e-9;
+
+/// How far each final piece's faces are moved out, m: parry's point query (GJK) on a piece put
+/// a mesh vertex that is one of the piece's own corners (on its hull exactly, by the test of
+/// every face plane) 7.8 to 22 µm outside it (J4), so a vertex on a piece's boundary is not
+/// reliably "in" it; 1 µm inside, it is. The rebuilt hull and the file's digits were exact.
+pub const MARGIN: f64 = 1e-6;
 
 /// Pieces that contain the mesh, each certified within `tolerance` of its capped solid where a
 /// piece gets there, and the largest certified bound (at least `tolerance`). Deterministic.
@@ -82,6 +90,10 @@ pub fn decompose(
     }
     // Merges are certified at the tolerance asked, whatever the loosest piece met.
     let merged = pieces::merge(&solid, made, tolerance);
+    let merged = merged
+        .iter()
+        .map(|p| inflated(p, MARGIN))
+        .collect::<Result<Vec<_>, _>>()?;
     let worst = merged.iter().map(|p| p.bound).fold(tolerance, f64::max);
     Ok((merged, worst))
 }
@@ -107,6 +119,39 @@ fn piece_of(hull: &ConvexPolyhedron, found: f64, bound: f64) -> Piece {
         found,
         bound,
     }
+}
+
+/// The piece scaled about the mean of its vertices so that every face moves out by at least
+/// `margin`: by `1 + margin / h` for `h` the nearest face's distance from that interior point.
+/// A point moves by at most `(k - 1) r` (`r` the farthest vertex's distance), added to the
+/// piece's bound (the found distance stays the one measured before).
+fn inflated(piece: &Piece, margin: f64) -> Result<Piece, String> {
+    let hull = pieces::hull_of(&piece.points);
+    let hv = hull.points();
+    let c = hv.iter().copied().sum::<Vector>() / hv.len() as f64;
+    // Each face's plane distance from `c`, the least over the face's corners (a face parry
+    // merged from nearly coplanar triangles is not exactly flat).
+    let adj = hull.vertices_adj_to_face();
+    let h = hull
+        .faces()
+        .iter()
+        .flat_map(|f| {
+            let first = f.first_vertex_or_edge as usize;
+            let corners = &adj[first..first + f.num_vertices_or_edges as usize];
+            corners.iter().map(|&i| f.normal.dot(hv[i as usize] - c))
+        })
+        .fold(f64::INFINITY, f64::min);
+    if h <= 0.0 {
+        return Err("a piece's centroid is on its boundary (a flat piece)".into());
+    }
+    let r = hv.iter().map(|p| (*p - c).length()).fold(0.0, f64::max);
+    let k = 1.0 + margin / h;
+    let grown = (k - 1.0) * r;
+    Ok(Piece {
+        points: hv.iter().map(|p| (c + (*p - c) * k).into()).collect(),
+        found: piece.found,
+        bound: piece.bound + grown,
+    })
 }
 
 /// Adds each point outside every hull to the hull nearest to it.

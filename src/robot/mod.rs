@@ -58,6 +58,10 @@ const BUILTIN_MESHES: &[(&str, &str)] = &[
         include_str!("../../robots/meshes/J3.pieces.obj"),
     ),
     (
+        "meshes/J4.dae",
+        include_str!("../../robots/meshes/J4.pieces.obj"),
+    ),
+    (
         "meshes/J5.dae",
         include_str!("../../robots/meshes/J5.pieces.obj"),
     ),
