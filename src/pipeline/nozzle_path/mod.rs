@@ -141,13 +141,13 @@ impl NozzlePath {
     /// A lone closed contour on every layer, evenly stacked, is one pass over all layers: the
     /// flow never stops (when the layers' directions alternate, one pass over each run of
     /// layers printed the same way, each starting where the one before stopped, climbing in
-    /// its lead-in, like an open wall's back and forth). Otherwise every contour on every layer is a pass of its own; each
-    /// layer's contours are printed nearest-first from where the nozzle stands (the first
-    /// layer starts with the first contour), an open wall from its nearer end. An open wall
-    /// printed again right after itself on the next layer comes back from where it stopped,
-    /// climbing in the lead-in; any other change of contour is a travel move (see
-    /// [`crate::pipeline::timeline`]), for which the nozzle rises by `lift` at the end of a pass and
-    /// comes down by it at the start of the next.
+    /// its lead-in, like an open wall's back and forth). Otherwise every contour on every
+    /// layer is a pass of its own; each layer's contours are printed nearest-first from where
+    /// the nozzle stands (the first layer starts with the first contour), an open wall from
+    /// its nearer end. An open wall printed again right after itself on the next layer comes
+    /// back from where it stopped, climbing in the lead-in; any other change of contour is a
+    /// travel move (see [`crate::pipeline::timeline`]), for which the nozzle rises by `lift`
+    /// at the end of a pass and comes down by it at the start of the next.
     pub fn new(contours: Vec<BlendedContour>, layers: Vec<Layer>, plan: LayerPlan) -> Self {
         let spiral = spiral_height(&contours, &layers);
         let first_len = layers
