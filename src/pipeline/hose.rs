@@ -109,7 +109,6 @@ impl Hose {
             turns: 0.0,
             peak: 0.0,
             lowest: f64::INFINITY,
-            highest: f64::NEG_INFINITY,
             distance: 0.0,
             radius: 0.0,
         }
@@ -127,7 +126,6 @@ pub struct Winding {
     turns: f64,
     peak: f64,
     lowest: f64,
-    highest: f64,
     distance: f64,
     radius: f64,
 }
@@ -151,7 +149,6 @@ impl Winding {
         self.turns = self.angle / std::f64::consts::TAU;
         self.peak = self.peak.max(self.turns.abs());
         self.lowest = self.lowest.min(self.turns);
-        self.highest = self.highest.max(self.turns);
         self.radius = self.radius.max(d.norm());
         if let Some(a) = self.hose.anchor {
             self.distance = self.distance.max((p - a).norm());
