@@ -19,6 +19,10 @@
 //!   exactly: then `|x − q|` is the distance of `x` to the line, which (its projection lying on
 //!   the segment) is its distance to the segment, at most `ε`.
 //!
+//! A drawing's contour is then settled on its corners ([`simplify_contour`]): each kept point
+//! moves to the input point between its kept neighbours farthest from their chord, where both
+//! new chords stay within `ε`; the argument above holds for each new span.
+//!
 //! The largest distance of a removed point to its chord is therefore the Hausdorff distance
 //! itself (the first part says it is reached at input points), and [`Simplified::deviation`]
 //! reports it. Collinear and repeated points are at distance 0 and always go.
@@ -37,6 +41,18 @@ pub struct Simplified {
     pub deviation: f64,
 }
 
+/// Where the kept points of a corner sampled densely stand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Corners {
+    /// Where splitting and pruning leave them: enough for a polyline whose sampling is ours
+    /// (the base ring's buffer), the same for every input.
+    AsSplit,
+    /// On the corners themselves: for a drawing's or a slicer's contours, so that the
+    /// simplified contour, and the corner blends that follow it, do not move with the
+    /// input's sampling (see `relocate`).
+    Sought,
+}
+
 /// Distance from `p` to the segment `a–b`.
 pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
     let ab = b - a;
@@ -49,8 +65,32 @@ pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f6
     (a + ab * t - p).norm()
 }
 
+/// Simplifies a drawn or sliced contour within `tolerance` as [`simplify_open`] or
+/// [`simplify_closed`] do, then moves each kept point onto the corner it stands for, so that
+/// the result does not depend on how densely the input was sampled.
+pub fn simplify_contour(points: &[Point2<f64>], closed: bool, tolerance: f64) -> Simplified {
+    if closed {
+        closed_run(points, tolerance, Corners::Sought)
+    } else {
+        open_run(points, tolerance, Corners::Sought)
+    }
+}
+
 /// Simplifies the open polyline `points` within `tolerance`, keeping both ends.
 pub fn simplify_open(points: &[Point2<f64>], tolerance: f64) -> Simplified {
+    open_run(points, tolerance, Corners::AsSplit)
+}
+
+/// Simplifies the closed polyline `points` (the closing edge from the last point back to the
+/// first is implied) within `tolerance`. The first point is kept, so is the point farthest
+/// from it: the two halves between them are simplified as open polylines. A loop whose
+/// simplification would have fewer than 3 points (a sliver narrower than twice the
+/// tolerance) is returned unchanged.
+pub fn simplify_closed(points: &[Point2<f64>], tolerance: f64) -> Simplified {
+    closed_run(points, tolerance, Corners::AsSplit)
+}
+
+fn open_run(points: &[Point2<f64>], tolerance: f64, corners: Corners) -> Simplified {
     let n = points.len();
     if n <= 2 {
         return Simplified {
@@ -59,7 +99,7 @@ pub fn simplify_open(points: &[Point2<f64>], tolerance: f64) -> Simplified {
         };
     }
     let mut keep = vec![false; n];
-    let deviation = mark(points, 0, n - 1, tolerance, &mut keep);
+    let deviation = mark(points, 0, n - 1, tolerance, corners, &mut keep);
     Simplified {
         points: points
             .iter()
@@ -71,12 +111,7 @@ pub fn simplify_open(points: &[Point2<f64>], tolerance: f64) -> Simplified {
     }
 }
 
-/// Simplifies the closed polyline `points` (the closing edge from the last point back to the
-/// first is implied) within `tolerance`. The first point is kept, so is the point farthest
-/// from it: the two halves between them are simplified as open polylines. A loop whose
-/// simplification would have fewer than 3 points (a sliver narrower than twice the
-/// tolerance) is returned unchanged.
-pub fn simplify_closed(points: &[Point2<f64>], tolerance: f64) -> Simplified {
+fn closed_run(points: &[Point2<f64>], tolerance: f64, corners: Corners) -> Simplified {
     let n = points.len();
     let unchanged = || Simplified {
         points: points.to_vec(),
@@ -98,8 +133,8 @@ pub fn simplify_closed(points: &[Point2<f64>], tolerance: f64) -> Simplified {
     let mut ring = points.to_vec();
     ring.push(points[0]);
     let mut keep = vec![false; n + 1];
-    let a = mark(&ring, 0, far, tolerance, &mut keep);
-    let b = mark(&ring, far, n, tolerance, &mut keep);
+    let a = mark(&ring, 0, far, tolerance, corners, &mut keep);
+    let b = mark(&ring, far, n, tolerance, corners, &mut keep);
     let kept: Vec<Point2<f64>> = ring[..n]
         .iter()
         .zip(&keep)
@@ -122,11 +157,11 @@ fn mark(
     first: usize,
     last: usize,
     tolerance: f64,
+    corners: Corners,
     keep: &mut [bool],
 ) -> f64 {
     keep[first] = true;
     keep[last] = true;
-    let mut deviation = 0.0f64;
     let mut stack = vec![(first, last)];
     while let Some((i, j)) = stack.pop() {
         if j <= i + 1 {
@@ -137,11 +172,17 @@ fn mark(
             keep[at] = true;
             stack.push((at, j));
             stack.push((i, at));
-        } else {
-            deviation = deviation.max(worst);
         }
     }
-    deviation.max(prune(points, first, last, tolerance, keep))
+    prune(points, first, last, tolerance, keep);
+    if corners == Corners::Sought {
+        relocate(points, first, last, tolerance, keep);
+    }
+    // The bound, span by span, of what was finally kept.
+    let kept: Vec<usize> = (first..=last).filter(|&k| keep[k]).collect();
+    kept.windows(2)
+        .map(|w| farthest(points, w[0], w[1]).0)
+        .fold(0.0, f64::max)
 }
 
 /// The point of `points[i + 1..j]` farthest from the segment `points[i]–points[j]` (the
@@ -162,15 +203,8 @@ fn farthest(points: &[Point2<f64>], i: usize, j: usize) -> (f64, usize) {
 /// within `tolerance` of every input point between their neighbours: Douglas–Peucker splits
 /// a run at its farthest point, and where points tie within rounding (an edge parallel to the
 /// chord, cut into collinear points) that can be a point inside an edge, which would stay as
-/// a vertex of no turn. Returns the largest distance of a dropped point to its new chord.
-fn prune(
-    points: &[Point2<f64>],
-    first: usize,
-    last: usize,
-    tolerance: f64,
-    keep: &mut [bool],
-) -> f64 {
-    let mut deviation = 0.0f64;
+/// a vertex of no turn.
+fn prune(points: &[Point2<f64>], first: usize, last: usize, tolerance: f64, keep: &mut [bool]) {
     let mut prev = first;
     let mut k = first + 1;
     while k < last {
@@ -182,13 +216,46 @@ fn prune(
         let (worst, _) = farthest(points, prev, next);
         if worst <= tolerance {
             keep[k] = false;
-            deviation = deviation.max(worst);
         } else {
             prev = k;
         }
         k = next;
     }
-    deviation
+}
+
+/// Moves each kept point of `points[first..=last]` (not its ends) to the input point between
+/// its kept neighbours farthest from their chord, where both new chords stay within
+/// `tolerance`. Splitting and pruning decide among points whose distances tie within the
+/// input's rounding (a corner of a few degrees cut into points a few tens of micrometres
+/// apart), and can keep a point up to a tolerance's worth of turn beside the corner instead
+/// of it; the corner blend downstream then sees a corner that moves with the sampling. The
+/// farthest point from the neighbours' chord is the corner itself, whatever the sampling.
+fn relocate(points: &[Point2<f64>], first: usize, last: usize, tolerance: f64, keep: &mut [bool]) {
+    // Each pass only moves points towards their corners; two settle every case met, the
+    // cap keeps the cost linear whatever the input.
+    for _ in 0..4 {
+        let kept: Vec<usize> = (first..=last).filter(|&k| keep[k]).collect();
+        let mut moved = false;
+        let mut prev = first;
+        for w in kept.windows(3) {
+            let (k, next) = (w[1], w[2]);
+            let (_, at) = farthest(points, prev, next);
+            if at != k
+                && farthest(points, prev, at).0 <= tolerance
+                && farthest(points, at, next).0 <= tolerance
+            {
+                keep[k] = false;
+                keep[at] = true;
+                moved = true;
+                prev = at;
+            } else {
+                prev = k;
+            }
+        }
+        if !moved {
+            break;
+        }
+    }
 }
 
 /// Whether the polylines `a` and `b` (closed: the closing edge implied) trace the same path
@@ -298,31 +365,35 @@ mod tests {
         let line: Vec<_> = (0..=100).map(|k| p(k as f64 * 0.01, 0.0)).collect();
         let mut with_repeats = line.clone();
         with_repeats.insert(50, line[50]);
-        let s = simplify_open(&with_repeats, 1e-9);
+        let s = simplify_contour(&with_repeats, false, 1e-9);
         assert_eq!(s.points, vec![p(0.0, 0.0), p(1.0, 0.0)]);
         assert_eq!(s.deviation, 0.0);
     }
 
     #[test]
     fn a_polygon_cut_into_points_rounded_to_a_micrometre_gives_back_its_vertices() {
-        // A 100-gon inscribed in an ellipse, every edge cut in ten, written to 1 µm: points
-        // inside an edge tie with its ends as the farthest from a chord parallel to the edge.
+        // A 100-gon inscribed in an ellipse, every edge cut in 10 to 1,000, written to 1 µm:
+        // points inside an edge tie with its ends as the farthest from a chord parallel to
+        // the edge, and at 1,000 a cut (31–63 µm long) turns the 3.6° corners by less than
+        // the tolerance, so a point beside a corner can stand for it.
         let vertex = |k: usize| {
             let t = std::f64::consts::TAU * k as f64 / 100.0;
             p(1.1 + t.cos(), 0.6 + 0.5 * t.sin())
         };
         let round = |q: Point2<f64>| p((q.x * 1e6).round() / 1e6, (q.y * 1e6).round() / 1e6);
-        let mut cut = Vec::new();
-        for k in 0..100 {
-            let (a, b) = (vertex(k), vertex(k + 1));
-            for j in 0..10 {
-                cut.push(round(a + (b - a) * (j as f64 / 10.0)));
-            }
-        }
-        let s = simplify_closed(&cut, 2e-5);
         let vertices: Vec<_> = (0..100).map(|k| round(vertex(k))).collect();
-        assert_eq!(s.points, vertices);
-        assert!(s.deviation <= 2e-6, "{}", s.deviation);
+        for per_edge in [10, 100, 1_000] {
+            let mut cut = Vec::new();
+            for k in 0..100 {
+                let (a, b) = (vertex(k), vertex(k + 1));
+                for j in 0..per_edge {
+                    cut.push(round(a + (b - a) * (j as f64 / per_edge as f64)));
+                }
+            }
+            let s = simplify_contour(&cut, true, 2e-5);
+            assert_eq!(s.points, vertices, "{per_edge} points an edge");
+            assert!(s.deviation <= 2e-6, "{per_edge}: {}", s.deviation);
+        }
     }
 
     #[test]
@@ -335,7 +406,7 @@ mod tests {
             })
             .collect();
         for tol in [1e-6, 2e-5, 5e-5, 1e-3] {
-            let s = simplify_open(&pts, tol);
+            let s = simplify_contour(&pts, false, tol);
             assert!(s.points.len() < pts.len());
             assert_eq!(s.points.first(), pts.first());
             assert_eq!(s.points.last(), pts.last());
@@ -356,7 +427,7 @@ mod tests {
         // Out and back along the same line: distance to the infinite line is 0 everywhere,
         // to the segment it is not, so the far end stays.
         let pts = vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(0.5, 0.0)];
-        let s = simplify_open(&pts, 1e-3);
+        let s = simplify_contour(&pts, false, 1e-3);
         assert_eq!(s.points, vec![p(0.0, 0.0), p(2.0, 0.0), p(0.5, 0.0)]);
     }
 
@@ -370,7 +441,7 @@ mod tests {
             })
             .collect();
         let tol = 2e-5;
-        let s = simplify_closed(&pts, tol);
+        let s = simplify_contour(&pts, true, tol);
         assert_eq!(s.points[0], pts[0]);
         // Chords of sagitta ≤ tol: at least π / sqrt(2·tol/r) = 272 of them; halving the
         // half circles gives chords of π/256, the largest power-of-two part that fits.
@@ -387,7 +458,7 @@ mod tests {
     #[test]
     fn a_sliver_loop_is_left_alone() {
         let pts = vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1e-6), p(0.0, 1e-6)];
-        assert_eq!(simplify_closed(&pts, 1e-3).points, pts);
+        assert_eq!(simplify_contour(&pts, true, 1e-3).points, pts);
     }
 
     #[test]

@@ -52,10 +52,6 @@ fn nozzle_path(s: &Scratch, n: usize) -> Vec<[f64; 2]> {
 }
 
 #[test]
-#[ignore = "fails at 100,000 points: 0.124 mm from the 100-point plan (1,000 and 10,000 \
-            points agree within 0.1 mm). Douglas-Peucker may keep a point up to 0.02 mm beside \
-            a vertex instead of it (18 µm here), and the corner blend, which rounds this \
-            polygon's 3.6° corners by up to 0.49 mm, moves the path by more than that"]
 fn the_same_shape_at_any_sampling_gives_the_same_nozzle_path() {
     let s = Scratch::new();
     let reference = nozzle_path(&s, 100);

@@ -41,7 +41,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::geometry::simplify::{same_within, simplify_closed, simplify_open};
+use crate::geometry::simplify::{same_within, simplify_contour};
 use crate::io::specimen::{SAME_POINT, mm};
 use crate::robot::ConditioningParams;
 use crate::types::{Contour, Drawing, Sliced, SlicedLayer, Specimen};
@@ -447,11 +447,7 @@ fn condition_group(
             kept.push(d.clone());
             continue;
         }
-        let s = if contour.closed {
-            simplify_closed(&contour.points, params.simplify_tolerance)
-        } else {
-            simplify_open(&contour.points, params.simplify_tolerance)
-        };
+        let s = simplify_contour(&contour.points, contour.closed, params.simplify_tolerance);
         let sim = &mut summary.simplified;
         sim.points_in += contour.points.len();
         sim.points_out += s.points.len();
