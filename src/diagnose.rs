@@ -26,9 +26,11 @@ use crate::types::PlanOptions;
 use crate::types::{Breach, InvalidOption, Location};
 use crate::types::{Contour, Specimen};
 
+mod ahead;
 mod budget;
 mod headroom;
 
+pub use ahead::{SearchAhead, pinned};
 pub use budget::{BUDGET_SAMPLES, print_samples};
 pub use headroom::{MAX_SPEED, SpeedHeadroom, speed_headroom};
 

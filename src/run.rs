@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::diagnose::{SpeedHeadroom, check_size, speed_headroom};
+use crate::diagnose::{SearchAhead, SpeedHeadroom, check_size};
 use crate::io::AtomicFile;
 use crate::io::report::Report;
 use crate::io::trajectory::{BackgroundWriter, Format, TrajectoryWriter};
@@ -13,9 +13,7 @@ use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
 use crate::progress::{Counted, Progress};
 use crate::robot::Robot;
-use crate::types::{
-    BasePathChoice, Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen,
-};
+use crate::types::{Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen};
 
 /// What to plan.
 #[derive(Clone, Copy, Debug)]
@@ -102,43 +100,37 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         Some((csv, report)) => (Some(csv), Some(report)),
         None => (None, None),
     };
-    let summary = {
-        let mut sinks = Fanout(Vec::new());
-        if let Some(s) = csv.as_mut() {
-            sinks.0.push(s);
-        }
-        if let Some(r) = recording.as_mut() {
-            sinks.0.push(r);
-        }
-        if let Some(e) = outputs.extra {
-            sinks.0.push(e);
-        }
-        let mut counted = Counted::new(&mut sinks, &progress);
-        plan(specimen, robot, options, &mut counted)?
-    };
-    progress.finish();
-    // The writer finishes the file while the speed search plans.
-    let csv = csv.map(BackgroundWriter::close);
+    // The speed search runs ahead on a thread of its own while the plan is made (see
+    // diagnose::SearchAhead); the scope waits for it, whatever happens to the plan.
+    let (summary, csv, headroom) = std::thread::scope(|scope| {
+        let ahead = outputs
+            .speed_search
+            .then(|| SearchAhead::spawn(scope, specimen, robot, options));
+        let summary = {
+            let mut sinks = Fanout(Vec::new());
+            if let Some(s) = csv.as_mut() {
+                sinks.0.push(s);
+            }
+            if let Some(r) = recording.as_mut() {
+                sinks.0.push(r);
+            }
+            if let Some(e) = outputs.extra {
+                sinks.0.push(e);
+            }
+            let mut counted = Counted::new(&mut sinks, &progress);
+            plan(specimen, robot, options, &mut counted)?
+        };
+        progress.finish();
+        // The writer finishes the file while the speed search plans.
+        let csv = csv.map(BackgroundWriter::close);
+        // Faster plans on the same kind of base path, and on the ring at the same offset.
+        let headroom = ahead.map(|a| a.finish(specimen, robot, options, &summary));
+        Ok::<_, crate::Error>((summary, csv, headroom))
+    })?;
     let recording = recording.and_then(|r| r.finish()).map(|mut r| {
         // The planner's own minima: the recorder took its clearances from the planner.
         r.clearances = Some(summary.clearances.clone());
         r
-    });
-    let headroom = outputs.speed_search.then(|| {
-        // Faster plans on the same kind of base path, and on the ring at the same offset:
-        // the speed this plan has room for (and a failing speed fails on one ring, not after
-        // every other offset has been planned up to its violation too).
-        let on_ring = summary.base_path == "ring";
-        let pinned = PlanOptions {
-            base_path: BasePathChoice::only(summary.base_path),
-            base_offset: if on_ring {
-                Some(summary.base.offset)
-            } else {
-                options.base_offset
-            },
-            ..*options
-        };
-        speed_headroom(specimen, robot, &pinned, &summary.margins)
     });
     if let (Some(csv), Some(mut report_file), Some((csv_path, report_path))) =
         (csv, report_file, &outputs.files)

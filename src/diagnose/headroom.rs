@@ -64,21 +64,51 @@ pub fn speed_headroom(
     opts: &PlanOptions,
     margins: &Margins,
 ) -> SpeedHeadroom {
+    let mut budget = Budget::new();
+    let target = predicted_from_margins(opts.speed, margins);
+    let (pass, fail) = search(opts, target, &mut |o| budget.feasible(specimen, robot, o));
+    headroom(pass, fail, &budget)
+}
+
+/// What the search takes from the margins of the plan at `speed`, when it starts towards
+/// `target`: the first speed it tries and whether that is a rise. Two searches from the same
+/// options with the same opening try the same speeds and find the same answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Opening(f64, bool);
+
+impl Opening {
+    pub(super) fn new(speed: f64, margins: &Margins) -> Opening {
+        let (v, rising) = rise_to(speed, step(speed), predicted_from_margins(speed, margins));
+        Opening(v, rising)
+    }
+}
+
+/// The speed search of [`speed_headroom`] from `opts.speed` (feasible) towards `target`,
+/// planning through `try_plan` (`None`: no more plans, the search stops where it is): the
+/// highest speed that passed and the failure just above it, if any.
+pub(super) fn search(
+    opts: &PlanOptions,
+    target: f64,
+    try_plan: &mut dyn FnMut(&PlanOptions) -> Option<Result<Margins, PlanError>>,
+) -> (f64, Option<(f64, PlanError)>) {
     let at = |speed: f64| PlanOptions { speed, ..*opts };
     let mut pass = opts.speed;
-    let mut target = predicted_from_margins(pass, margins);
+    let mut target = target;
     let mut fail: Option<(f64, PlanError)> = None;
     // The least step up from a pass while nothing above it has failed.
     let mut rise = step(pass);
     // The bracket's width after each plan since a failure bracketed the answer.
     let mut widths: Vec<f64> = Vec::new();
-    let mut budget = Budget::new();
     loop {
         let step = step(pass);
-        let rising = fail.is_none() && target < pass + rise;
+        let mut rising = false;
         let v = match &fail {
             None if pass >= MAX_SPEED => break,
-            None => on_grid(target.max(pass + rise).min(MAX_SPEED)),
+            None => {
+                let (v, r) = rise_to(pass, rise, target);
+                rising = r;
+                v
+            }
             Some((top, _)) if top - pass <= step => break,
             Some((top, _)) => {
                 let stalled = matches!(widths.as_slice(), [.., before, now] if *now > 0.5 * before);
@@ -94,7 +124,7 @@ pub fn speed_headroom(
         if v <= pass || v >= top {
             break;
         }
-        let Some(result) = budget.feasible(specimen, robot, &at(v)) else {
+        let Some(result) = try_plan(&at(v)) else {
             break;
         };
         match result {
@@ -114,6 +144,22 @@ pub fn speed_headroom(
             widths.push(top - pass);
         }
     }
+    (pass, fail)
+}
+
+/// The next speed to try above `pass` with nothing failed yet: towards `target`, at least
+/// `rise` up; and whether it is that least rise.
+fn rise_to(pass: f64, rise: f64, target: f64) -> (f64, bool) {
+    let v = on_grid(target.max(pass + rise).min(MAX_SPEED));
+    (v, target < pass + rise)
+}
+
+/// The report of a search that ended at `pass`, with `fail` above it, within `budget`.
+pub(super) fn headroom(
+    pass: f64,
+    fail: Option<(f64, PlanError)>,
+    budget: &Budget,
+) -> SpeedHeadroom {
     let (binding, at) = match &fail {
         Some((_, e)) => {
             let (cause, place) = cause_of(e);
@@ -138,7 +184,7 @@ fn step(speed: f64) -> f64 {
 /// or acceleration limit if velocities scaled with the speed and accelerations with its
 /// square; [`MAX_SPEED`] if no such margin was measured. (Fitting the growth of each margin
 /// between two plans instead overshoots where the first plan's peak does not scale.)
-fn predicted_from_margins(speed: f64, margins: &Margins) -> f64 {
+pub(super) fn predicted_from_margins(speed: f64, margins: &Margins) -> f64 {
     let scaled = |e: &Option<Extreme>, power: f64| match e {
         Some(e) if e.value > 0.0 => speed / e.value.powf(1.0 / power),
         _ => f64::INFINITY,

@@ -337,7 +337,33 @@ pub fn feasible(
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Result<Margins, PlanError> {
-    first_passing(specimen, robot, opts, &mut (), true).map(|(p, _)| p.run.margins)
+    dry_run(specimen, robot, opts, &mut ()).map(|d| d.margins)
+}
+
+/// What a dry run ([`feasible`]) found.
+#[derive(Clone, Debug)]
+pub struct DryRun {
+    /// The plan's worst margins.
+    pub margins: Margins,
+    /// The strategy of the base path that passed, as [`PlanSummary::base_path`].
+    pub base_path: &'static str,
+    /// That base path's offset, as [`PlanSummary::base`]'s.
+    pub base_offset: f64,
+}
+
+/// [`feasible`], with every sample handed to `sink` (a sink's error stops the run: that is how
+/// a dry run no longer needed is stopped), and the base path that passed.
+pub fn dry_run(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    sink: &mut dyn SampleSink,
+) -> Result<DryRun, PlanError> {
+    first_passing(specimen, robot, opts, sink, true).map(|(p, _)| DryRun {
+        margins: p.run.margins,
+        base_path: p.strategy,
+        base_offset: p.base.offset,
+    })
 }
 
 /// The plan's one clock over `job` and `base`, sampled at `rate`.

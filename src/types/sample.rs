@@ -122,6 +122,10 @@ pub enum OutputError {
         /// The path.
         path: PathBuf,
     },
+    /// A dry run was stopped because its answer was no longer needed (never reported: the
+    /// caller that stopped it drops its result).
+    #[error("the dry run was stopped: its answer was no longer needed")]
+    Stopped,
 }
 
 /// Every sample goes to each of several sinks in turn: a trajectory file, a recording for the

@@ -1,0 +1,227 @@
+//! The speed search started before the plan is done, on a thread of its own.
+//!
+//! The search needs the margins of the plan it searches above, and so waited for the whole
+//! plan, then planned again at least once in full: two full plans one after the other. But
+//! the margins that open the search are mostly those of the first layer (the corners, the
+//! leads, the moves from and to park), so a dry run of the first layer alone guesses them,
+//! and the whole search runs from that guess while the plan is made. When the plan is done,
+//! its own margins decide: if they open the search as the guess did (the same first speed,
+//! the same base path), the search ahead tried exactly the speeds the search would have, and
+//! its answer is the one the search would have given, byte for byte. If not, it is stopped
+//! and the search runs from the plan's margins. Either way the speed reported is one whose
+//! full plan passed at the plan's rate.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::thread::{Scope, ScopedJoinHandle};
+
+use super::Budget;
+use super::headroom::{
+    Opening, SpeedHeadroom, headroom, predicted_from_margins, search, speed_headroom,
+};
+use crate::plan::{PlanError, PlanSummary, dry_run};
+use crate::robot::Robot;
+use crate::types::{BasePathChoice, OutputError, PlanOptions, Sample, SampleSink, Specimen};
+
+/// The options of the speed search above a plan of `options` that passed on `base_path` at
+/// `offset`: the same kind of base path, and on the ring at the same offset, so the speed is
+/// the one this plan has room for (and a failing speed fails on one ring, not after every
+/// other offset has been planned up to its violation too).
+pub fn pinned(options: &PlanOptions, base_path: &'static str, offset: f64) -> PlanOptions {
+    PlanOptions {
+        base_path: BasePathChoice::only(base_path),
+        base_offset: if base_path == "ring" {
+            Some(offset)
+        } else {
+            options.base_offset
+        },
+        ..*options
+    }
+}
+
+/// A speed search running ahead of its plan. Dropped unfinished (the plan failed), it is
+/// stopped; the scope it runs in waits for it.
+pub struct SearchAhead<'scope> {
+    stop: Arc<AtomicBool>,
+    /// Where the search ahead opened, once the first layer planned.
+    opened: Receiver<(PlanOptions, Opening)>,
+    /// Its answer; `None` if stopped, or if the first layer did not plan.
+    thread: Option<ScopedJoinHandle<'scope, Option<SpeedHeadroom>>>,
+}
+
+impl<'scope> SearchAhead<'scope> {
+    /// Starts the speed search above a plan of `specimen` at `options` in `scope`, from the
+    /// margins of its first layer. If no thread can be had, the search waits for the plan.
+    pub fn spawn<'env>(
+        scope: &'scope Scope<'scope, 'env>,
+        specimen: &'env Specimen,
+        robot: &'env Robot,
+        options: &'env PlanOptions,
+    ) -> SearchAhead<'scope> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let (open, opened) = channel();
+        let thread = std::thread::Builder::new()
+            .name("speed search".into())
+            .spawn_scoped(scope, move || ahead(specimen, robot, options, &flag, &open))
+            .ok();
+        SearchAhead {
+            stop,
+            opened,
+            thread,
+        }
+    }
+
+    /// The speed search above the plan `summary` of `specimen` at `options`: the search
+    /// ahead's answer if it opened as this plan's margins open it, else the search from them.
+    pub fn finish(
+        self,
+        specimen: &Specimen,
+        robot: &Robot,
+        options: &PlanOptions,
+        summary: &PlanSummary,
+    ) -> SpeedHeadroom {
+        self.answer(specimen, robot, options, summary).0
+    }
+
+    /// [`SearchAhead::finish`], and whether the answer is the search ahead's.
+    fn answer(
+        mut self,
+        specimen: &Specimen,
+        robot: &Robot,
+        options: &PlanOptions,
+        summary: &PlanSummary,
+    ) -> (SpeedHeadroom, bool) {
+        let pinned = pinned(options, summary.base_path, summary.base.offset);
+        let opening = Opening::new(options.speed, &summary.margins);
+        // Waits for the first layer (short beside the plan), not for a search that opened
+        // elsewhere: that one is stopped.
+        let same = self.opened.recv().ok() == Some((pinned, opening));
+        if !same {
+            self.stop.store(true, Ordering::Relaxed);
+        }
+        let found = self.thread.take().and_then(|t| t.join().ok().flatten());
+        match found {
+            Some(found) if same => (found, true),
+            _ => (
+                speed_headroom(specimen, robot, &pinned, &summary.margins),
+                false,
+            ),
+        }
+    }
+}
+
+impl Drop for SearchAhead<'_> {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The search ahead: the first layer's dry run, then the search from its margins; `None` if
+/// stopped, or if the first layer did not plan.
+fn ahead(
+    specimen: &Specimen,
+    robot: &Robot,
+    options: &PlanOptions,
+    stop: &AtomicBool,
+    open: &Sender<(PlanOptions, Opening)>,
+) -> Option<SpeedHeadroom> {
+    let mut watch = Watch(stop);
+    let first_layer = PlanOptions {
+        layers: 1,
+        ..*options
+    };
+    let guess = dry_run(specimen, robot, &first_layer, &mut watch).ok()?;
+    let pinned = pinned(options, guess.base_path, guess.base_offset);
+    open.send((pinned, Opening::new(options.speed, &guess.margins)))
+        .ok()?;
+    let mut budget = Budget::new();
+    let target = predicted_from_margins(options.speed, &guess.margins);
+    let (pass, fail) = search(&pinned, target, &mut |o| {
+        if !budget.pay(specimen, o) {
+            return None;
+        }
+        match dry_run(specimen, robot, o, &mut watch) {
+            Err(PlanError::Output(OutputError::Stopped)) => None,
+            result => Some(result.map(|d| d.margins)),
+        }
+    });
+    (!stop.load(Ordering::Relaxed)).then(|| headroom(pass, fail, &budget))
+}
+
+/// Discards the samples of a dry run, and stops it once `0` is set.
+struct Watch<'a>(&'a AtomicBool);
+
+impl SampleSink for Watch<'_> {
+    fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
+        self.restart()
+    }
+
+    fn restart(&mut self) -> Result<(), OutputError> {
+        match self.0.load(Ordering::Relaxed) {
+            true => Err(OutputError::Stopped),
+            false => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::plan;
+
+    fn two_wall() -> (Specimen, Robot, PlanOptions) {
+        let robot = Robot::builtin().unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
+        let specimen =
+            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
+        let opts = PlanOptions {
+            rate: 50.0,
+            ..PlanOptions::defaults(&robot, 2)
+        };
+        (specimen, robot, opts)
+    }
+
+    /// Searched ahead or after the plan, the same answer; and when the plan's margins open
+    /// the search elsewhere than the guess did, the answer is the search from the plan's.
+    #[test]
+    fn the_search_ahead_answers_as_the_search_after_the_plan() {
+        let (specimen, robot, opts) = two_wall();
+        let summary = plan(&specimen, &robot, &opts, &mut ()).unwrap();
+        let after = |s: &PlanSummary| {
+            let pinned = pinned(&opts, s.base_path, s.base.offset);
+            speed_headroom(&specimen, &robot, &pinned, &s.margins)
+        };
+        let ahead = |s: &PlanSummary| {
+            std::thread::scope(|scope| {
+                SearchAhead::spawn(scope, &specimen, &robot, &opts)
+                    .answer(&specimen, &robot, &opts, s)
+            })
+        };
+        let (found, guessed) = ahead(&summary);
+        assert!(
+            guessed,
+            "the first layer's margins open the search as the plan's do"
+        );
+        assert!(found.speed > opts.speed, "{found:?}");
+        assert_eq!(found, after(&summary));
+        // Margins that open the search lower than the first layer's: not the guess's answer.
+        let mut lower = summary.clone();
+        let worst = lower.margins.joint_acceleration_fraction.as_mut().unwrap();
+        worst.value = 0.5 * (1.0 + worst.value);
+        let (elsewhere, guessed) = ahead(&lower);
+        assert!(!guessed);
+        assert_eq!(elsewhere, after(&lower));
+    }
+
+    #[test]
+    fn a_stopped_dry_run_stops_at_its_first_sample() {
+        let (specimen, robot, opts) = two_wall();
+        let stop = AtomicBool::new(true);
+        let e = dry_run(&specimen, &robot, &opts, &mut Watch(&stop)).unwrap_err();
+        assert!(matches!(e, PlanError::Output(OutputError::Stopped)), "{e}");
+        stop.store(false, Ordering::Relaxed);
+        assert!(dry_run(&specimen, &robot, &opts, &mut Watch(&stop)).is_ok());
+    }
+}
