@@ -169,25 +169,14 @@ impl SampleSink for Watch<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::diagnose::headroom::tests::two_wall;
     use crate::plan::plan;
-
-    fn two_wall() -> (Specimen, Robot, PlanOptions) {
-        let robot = Robot::builtin().unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
-        let specimen =
-            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
-        let opts = PlanOptions {
-            rate: 50.0,
-            ..PlanOptions::defaults(&robot, 2)
-        };
-        (specimen, robot, opts)
-    }
 
     /// Searched ahead or after the plan, the same answer; and when the plan's margins open
     /// the search elsewhere than the guess did, the answer is the search from the plan's.
     #[test]
     fn the_search_ahead_answers_as_the_search_after_the_plan() {
-        let (specimen, robot, opts) = two_wall();
+        let (specimen, robot, opts) = two_wall(2);
         let summary = plan(&specimen, &robot, &opts, &mut ()).unwrap();
         let after = |s: &PlanSummary| {
             let pinned = pinned(&opts, s.base_path, s.base.offset);
@@ -217,7 +206,7 @@ mod tests {
 
     #[test]
     fn a_stopped_dry_run_stops_at_its_first_sample() {
-        let (specimen, robot, opts) = two_wall();
+        let (specimen, robot, opts) = two_wall(2);
         let stop = AtomicBool::new(true);
         let e = dry_run(&specimen, &robot, &opts, &mut Watch(&stop)).unwrap_err();
         assert!(matches!(e, PlanError::Output(OutputError::Stopped)), "{e}");

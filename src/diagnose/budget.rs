@@ -92,14 +92,8 @@ mod tests {
 
     #[test]
     fn a_run_the_budget_cannot_pay_for_is_not_made() {
-        let robot = Robot::builtin().unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
-        let specimen =
-            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
-        let opts = PlanOptions {
-            rate: 20.0,
-            ..PlanOptions::defaults(&robot, 1)
-        };
+        let (specimen, robot, opts) = crate::diagnose::headroom::tests::two_wall(1);
+        let opts = PlanOptions { rate: 20.0, ..opts };
         let cost = print_samples(&specimen, &opts);
         let mut budget = Budget::of(1.5 * cost);
         assert!(budget.feasible(&specimen, &robot, &opts).is_some());

@@ -218,7 +218,7 @@ fn predicted_from_failure(speed: f64, e: &PlanError) -> Option<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::plan::feasible;
     use crate::types::Violation;
@@ -234,6 +234,19 @@ mod tests {
             joint: None,
             during: None,
         }
+    }
+
+    /// The two-wall example of `layers` on the built-in robot, planned at 50 Hz.
+    pub(in crate::diagnose) fn two_wall(layers: u32) -> (Specimen, Robot, PlanOptions) {
+        let robot = Robot::builtin().unwrap();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
+        let specimen =
+            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
+        let opts = PlanOptions {
+            rate: 50.0,
+            ..PlanOptions::defaults(&robot, layers)
+        };
+        (specimen, robot, opts)
     }
 
     fn extreme(value: f64) -> Option<Extreme> {
@@ -286,14 +299,7 @@ mod tests {
     /// and one a step (the resolution) faster fails on the limit named.
     #[test]
     fn the_speed_found_plans_and_a_step_faster_fails_on_what_binds() {
-        let robot = Robot::builtin().unwrap();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/two-wall.svg");
-        let specimen =
-            Specimen::from(crate::io::specimen::read_svg_file(std::path::Path::new(path)).unwrap());
-        let opts = PlanOptions {
-            rate: 50.0,
-            ..PlanOptions::defaults(&robot, 1)
-        };
+        let (specimen, robot, opts) = two_wall(1);
         let margins = feasible(&specimen, &robot, &opts).unwrap();
         let h = speed_headroom(&specimen, &robot, &opts, &margins);
         assert!(h.speed > opts.speed && h.speed < MAX_SPEED, "{h:?}");
