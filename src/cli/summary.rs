@@ -133,6 +133,14 @@ fn base_path_line(out: &mut String, s: &PlanSummary) {
         ),
         (name, None) => writeln!(out, "  base path: {name} (the only strategy allowed)"),
     };
+    for c in &s.base.cuts {
+        let _ = writeln!(
+            out,
+            "  cut for its sides: {} at {:.3} m along it (nozzle at ({:.3}, {:.3}) m), the \
+             stretches on either side printed from opposite sides of the wall",
+            c.contour, c.s, c.x, c.y
+        );
+    }
 }
 
 /// The human summary of a successful check; `extent` is the specimen's.

@@ -51,6 +51,26 @@ pub struct Job {
     pub layers: Vec<Layer>,
     /// The bead height of the collision model, m.
     pub layer_height: f64,
+    /// For each contour, the stretch of a wall it is when a wall is printed in stretches from
+    /// different sides (none: the contour is printed whole).
+    pub stretches: Vec<Option<Stretch>>,
+}
+
+/// A stretch of an open wall printed on its own, from one side of the wall: the job's contour
+/// is its polyline; the nozzle path takes it from the whole wall, so its leads at a cut follow
+/// the wall and the stretches meet exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stretch {
+    /// The whole wall, as the job held it.
+    pub wall: Contour,
+    /// Where the stretch begins along the wall blended at `corner_radius`, m.
+    pub from: f64,
+    /// Where it ends, m.
+    pub to: f64,
+    /// Whether it is printed against the wall's direction (the base on the wall's left).
+    pub reversed: bool,
+    /// The corner radius the arc lengths are measured with, m.
+    pub corner_radius: f64,
 }
 
 impl Job {
@@ -77,6 +97,7 @@ impl Job {
             names: Vec::new(),
             layers: Vec::new(),
             layer_height: sliced.layer_height(),
+            stretches: Vec::new(),
         };
         for (k, layer) in sliced.layers.iter().enumerate() {
             if layer.contours.is_empty() {
@@ -91,6 +112,7 @@ impl Job {
                     None => {
                         raw.push(c);
                         job.contours.push(oriented(c, drawing));
+                        job.stretches.push(None);
                         job.names.push(match layer.lines.get(i) {
                             Some(&line) if line > 0 => {
                                 format!("contour {i} of layer {k} (line {line})")
@@ -130,6 +152,61 @@ impl Job {
     pub fn reversed(&self, i: usize) -> Job {
         let mut job = self.clone();
         job.contours[i].points.reverse();
+        if let Some(s) = &mut job.stretches[i] {
+            s.reversed = !s.reversed;
+        }
+        job
+    }
+
+    /// The same job with open contour `i` printed in `stretches` of it instead, each with its
+    /// polyline (each placed wherever the wall is, named after it and where it lies along it).
+    pub fn split(&self, i: usize, stretches: Vec<(Contour, Stretch)>) -> Job {
+        let mut job = self.clone();
+        let n = stretches.len();
+        let name = &self.names[i];
+        let pieces: Vec<(Contour, String, Option<Stretch>)> = stretches
+            .into_iter()
+            .enumerate()
+            .map(|(k, (polyline, s))| {
+                let label = format!(
+                    "{name}, stretch {} of {n} ({:.3} to {:.3} m along it)",
+                    k + 1,
+                    s.from,
+                    s.to
+                );
+                (polyline, label, Some(s))
+            })
+            .collect();
+        let (mut contours, mut names, mut kept): (Vec<_>, Vec<_>, Vec<_>) = (
+            job.contours.drain(..i).collect(),
+            job.names.drain(..i).collect(),
+            job.stretches.drain(..i).collect(),
+        );
+        for (c, l, s) in pieces {
+            contours.push(c);
+            names.push(l);
+            kept.push(s);
+        }
+        contours.extend(job.contours.drain(1..));
+        names.extend(job.names.drain(1..));
+        kept.extend(job.stretches.drain(1..));
+        (job.contours, job.names, job.stretches) = (contours, names, kept);
+        for layer in &mut job.layers {
+            let mut placed = Vec::with_capacity(layer.contours.len() + n);
+            for p in &layer.contours {
+                if p.path == i {
+                    placed.extend((0..n).map(|k| Placed { path: i + k, ..*p }));
+                } else if p.path > i {
+                    placed.push(Placed {
+                        path: p.path + n - 1,
+                        ..*p
+                    });
+                } else {
+                    placed.push(*p);
+                }
+            }
+            layer.contours = placed;
+        }
         job
     }
 }

@@ -20,7 +20,7 @@ use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, 
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::hose::{Direction, HoseError, HoseSummary};
 use crate::pipeline::job::{EmptyPrint, Job};
-use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_all};
+use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_job};
 use crate::pipeline::timeline::{Timeline, TravelSummary};
 use crate::robot::Robot;
 use crate::types::{
@@ -218,11 +218,12 @@ pub struct PlanSummary {
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
 /// `base_offset`, `base_offset_source` and `base_path_length`; `base_path_fallback` only
-/// when the search took over from the ring, so a report of a plan the ring serves keeps its
+/// when the search took over from the ring, and `base_path_cuts` only where it cut a wall into
+/// stretches printed from different sides, so a report of a plan the ring serves keeps its
 /// form.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 23)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 24)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -238,6 +239,11 @@ impl Serialize for PlanSummary {
         match &self.base_path_fallback {
             Some(why) => s.serialize_field("base_path_fallback", why)?,
             None => s.skip_field("base_path_fallback")?,
+        }
+        if self.base.cuts.is_empty() {
+            s.skip_field("base_path_cuts")?;
+        } else {
+            s.serialize_field("base_path_cuts", &self.base.cuts)?;
         }
         s.serialize_field("travel", &self.travel)?;
         s.serialize_field("extrusion_off_time", &self.extrusion_off_time)?;
@@ -344,7 +350,7 @@ pub fn feasible(
 fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> Timeline {
     let (robot, opts) = (setup.robot, setup.options);
     let nozzle = NozzlePath::new(
-        blend_all(&job.contours, opts.corner_radius),
+        blend_job(job, opts.corner_radius),
         job.layers.clone(),
         setup.layers,
     );

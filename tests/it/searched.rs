@@ -192,3 +192,90 @@ fn the_ring_alone_still_refuses_two_columns() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+const S_WALL_TIGHT: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/slic3r/s-wall-tight.gcode"
+);
+
+#[test]
+fn a_tight_s_wall_is_cut_at_its_inflection_and_printed_from_both_sides() {
+    let s = Scratch::new();
+    let (csv, report) = plan_ok(
+        &s,
+        Path::new(S_WALL_TIGHT),
+        &["--rate", "20", "--base-path", "search"],
+    );
+    // The design (`models/design.json`, m): a half circle of 0.4 m over the top about
+    // (0.5, 0.5), then one under about (1.3, 0.5); they meet at (0.9, 0.5). Neither side of
+    // the wall has room for the base inside both bends, so it is cut where they meet.
+    let pi = std::f64::consts::PI;
+    let mut walls = chords([0.5, 0.5], 0.4, pi, 0.0, 2000);
+    walls.extend(chords([1.3, 0.5], 0.4, pi, 2.0 * pi, 2000));
+    let cuts = report["plan"]["base_path_cuts"].as_array().unwrap();
+    assert!(!cuts.is_empty());
+    for c in cuts {
+        let (x, y) = (c["x"].as_f64().unwrap(), c["y"].as_f64().unwrap());
+        assert!((x - 0.9).hypot(y - 0.5) < 1e-3, "cut at ({x}, {y})");
+    }
+    // While it extrudes, the nozzle (replayed through the URDF with `k`) is on the design;
+    // every 1.6 cm of the design has a bead within 5 mm on every layer, the cut included
+    // (Slic3r stops the bead centre 15 mm inside the wall's ends: those are not probed), and
+    // on every layer the two stretches' beads come to the cut from either side with no gap
+    // across it wider than one sample (5 mm at 20 Hz).
+    let tips = replay_tip(&csv);
+    let (extruding, layer) = (csv.col("extruding"), csv.col("layer"));
+    let probes: Vec<[f64; 2]> = walls
+        .iter()
+        .step_by(25)
+        .map(|w| [w.a.x, w.a.y])
+        .filter(|p| {
+            (p[0] - 0.1)
+                .hypot(p[1] - 0.5)
+                .min((p[0] - 1.7).hypot(p[1] - 0.5))
+                > 0.016
+        })
+        .collect();
+    let mut nearest = vec![[f64::INFINITY; 10]; probes.len()];
+    let mut at_cut = [[f64::INFINITY; 2]; 10];
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let d = to_walls([tip[0], tip[1]], &walls);
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the design");
+        let l = layer[i] as usize;
+        for (k, p) in probes.iter().enumerate() {
+            nearest[k][l] = nearest[k][l].min((tip[0] - p[0]).hypot(tip[1] - p[1]));
+        }
+        let side = usize::from(tip[0] > 0.9);
+        at_cut[l][side] = at_cut[l][side].min((tip[0] - 0.9).hypot(tip[1] - 0.5));
+    }
+    for (k, n) in nearest.iter().enumerate() {
+        for (l, d) in n.iter().enumerate() {
+            assert!(
+                *d < 5e-3,
+                "layer {l}: no bead within 5 mm of {:?}",
+                probes[k]
+            );
+        }
+    }
+    for (l, d) in at_cut.iter().enumerate() {
+        assert!(
+            d[0] + d[1] < 5.1e-3,
+            "layer {l}: the stretches end {d:?} m from the cut"
+        );
+    }
+    // The base stood on both sides of the wall: above the first bend's top and below the
+    // second's bottom.
+    let by = csv.col("base_y");
+    assert!(by.iter().any(|&y| y > 0.9) && by.iter().any(|&y| y < 0.1));
+    // The base's footprint clears the whole S, by parry (chords of 2.5 mm: 2 µm off).
+    let coarse: Vec<Segment> = walls.iter().step_by(4).cloned().collect();
+    let worst = footprint_clearance(&csv, &coarse);
+    assert!(
+        worst >= FROM_CENTRELINE - 1e-4,
+        "base {worst} m from the centreline"
+    );
+    verifies(&s, Path::new(S_WALL_TIGHT));
+}

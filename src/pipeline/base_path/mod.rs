@@ -52,7 +52,7 @@ pub trait BaseTravel: fmt::Debug + Send + Sync {
 }
 
 /// What a strategy says of the base path it found, for the summary and the report.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BaseSummary {
     /// Lateral distance from the nozzle path to the base centre, m.
     pub offset: f64,
@@ -60,6 +60,23 @@ pub struct BaseSummary {
     pub offset_source: OffsetSource,
     /// Length of the path the base drives (one contour: its part of the path), m.
     pub path_length: f64,
+    /// Where walls were cut into stretches printed from different sides (none: every wall is
+    /// printed whole).
+    pub cuts: Vec<WallCut>,
+}
+
+/// Where a wall served from neither side all along is cut: the stretch before is printed
+/// from one side, the one after from the other.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WallCut {
+    /// The wall, as messages name it.
+    pub contour: String,
+    /// Arc length along the wall (as the job holds it, corners blended), m.
+    pub s: f64,
+    /// The nozzle there, m.
+    pub x: f64,
+    /// The nozzle there, m.
+    pub y: f64,
 }
 
 /// Where the base offset came from.

@@ -4,6 +4,7 @@
 use nalgebra::{Point2, Vector2};
 
 use crate::geometry::polyline::{Cursor, wrap_length};
+use crate::pipeline::job::Job;
 use crate::types::Contour;
 
 /// One piece of a blended contour.
@@ -30,6 +31,18 @@ pub struct BlendedContour {
     cursor: Cursor,
     closed: bool,
     deviation: f64,
+    /// When this is one stretch of an open wall (printed from one side of it): which.
+    view: Option<View>,
+}
+
+/// A stretch `from..to` of an open wall (arc lengths along it), possibly taken the other way
+/// round. Beyond a cut end (inside the wall) the stretch continues along the wall, so the
+/// leads there follow the drawing with the flow off; beyond the wall's own ends, straight on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct View {
+    from: f64,
+    to: f64,
+    reversed: bool,
 }
 
 /// Chord tolerance of [`BlendedContour::flatten`], m.
@@ -159,17 +172,57 @@ impl BlendedContour {
             cursor: Cursor::default(),
             closed,
             deviation,
+            view: None,
         }
+    }
+
+    /// The stretch `from..to` of this open wall (arc lengths, clamped to it), taken the other
+    /// way round when `reversed`: a contour of its own whose leads at a cut follow the wall.
+    pub fn stretch(&self, from: f64, to: f64, reversed: bool) -> BlendedContour {
+        let whole = self.whole_length();
+        let (from, to) = (from.clamp(0.0, whole), to.clamp(0.0, whole));
+        BlendedContour {
+            view: Some(View {
+                from: from.min(to),
+                to: from.max(to),
+                reversed,
+            }),
+            ..self.clone()
+        }
+    }
+
+    /// Whether each end (the start, then the end, in the direction it is printed) is a cut
+    /// inside a wall rather than the wall's own end.
+    pub fn cut_ends(&self) -> (bool, bool) {
+        match self.view {
+            None => (false, false),
+            Some(v) => {
+                let (inner_from, inner_to) = (v.from > 1e-9, v.to < self.whole_length() - 1e-9);
+                if v.reversed {
+                    (inner_to, inner_from)
+                } else {
+                    (inner_from, inner_to)
+                }
+            }
+        }
+    }
+
+    /// Length of the whole contour, stretch or not, m.
+    fn whole_length(&self) -> f64 {
+        *self.cum.last().unwrap()
     }
 
     /// Total length, m.
     pub fn length(&self) -> f64 {
-        *self.cum.last().unwrap()
+        match self.view {
+            Some(v) => v.to - v.from,
+            None => self.whole_length(),
+        }
     }
 
     /// Whether the contour is a loop.
     pub fn is_closed(&self) -> bool {
-        self.closed
+        self.closed && self.view.is_none()
     }
 
     /// Largest distance between the blended path and the drawing's corners, m.
@@ -180,7 +233,21 @@ impl BlendedContour {
     /// Point and unit tangent at arc length `s`. A closed contour wraps; an open one is
     /// continued in a straight line beyond its ends.
     pub fn at(&self, s: f64) -> (Point2<f64>, Vector2<f64>) {
-        let len = self.length();
+        match self.view {
+            Some(View {
+                to, reversed: true, ..
+            }) => {
+                let (p, t) = self.whole_at(to - s);
+                (p, -t)
+            }
+            Some(View { from, .. }) => self.whole_at(from + s),
+            None => self.whole_at(s),
+        }
+    }
+
+    /// [`BlendedContour::at`] on the whole contour.
+    fn whole_at(&self, s: f64) -> (Point2<f64>, Vector2<f64>) {
+        let len = self.whole_length();
         let s = if self.closed { wrap_length(s, len) } else { s };
         let k = self.cursor.upper(&self.cum, s).clamp(1, self.pieces.len()) - 1;
         let local = s - self.cum[k];
@@ -205,27 +272,41 @@ impl BlendedContour {
     /// The contour flattened with chords within 0.01 mm of the arcs, for geometry that
     /// works on polygons (base ring, clearance, plots).
     pub fn flatten(&self) -> Contour {
-        let mut points = Vec::new();
+        let mut points: Vec<(f64, Point2<f64>)> = Vec::new();
         for (k, p) in self.pieces.iter().enumerate() {
             match *p {
-                Piece::Line { a, .. } => points.push(a),
+                Piece::Line { a, .. } => points.push((self.cum[k], a)),
                 Piece::Arc { radius, sweep, .. } => {
                     let step = 2.0 * (1.0 - FLATTEN_TOLERANCE / radius).clamp(-1.0, 1.0).acos();
                     let m = ((sweep.abs() / step.max(1e-6)).ceil() as usize).clamp(1, 10_000);
                     for j in 0..m {
                         let s = self.cum[k] + (self.cum[k + 1] - self.cum[k]) * j as f64 / m as f64;
-                        points.push(self.at(s).0);
+                        points.push((s, self.whole_at(s).0));
                     }
                 }
             }
         }
         if !self.closed {
-            points.push(self.at(self.length()).0);
+            let end = self.whole_length();
+            points.push((end, self.whole_at(end).0));
         }
+        let mut points: Vec<Point2<f64>> = match self.view {
+            None => points.into_iter().map(|(_, p)| p).collect(),
+            Some(v) => {
+                let inside = points.into_iter().filter(|(s, _)| *s > v.from && *s < v.to);
+                let mut out = vec![self.whole_at(v.from).0];
+                out.extend(inside.map(|(_, p)| p));
+                out.push(self.whole_at(v.to).0);
+                if v.reversed {
+                    out.reverse();
+                }
+                out
+            }
+        };
         points.dedup_by(|a, b| (*a - *b).norm() < 1e-9);
         Contour {
             points,
-            closed: self.closed,
+            closed: self.is_closed(),
         }
     }
 }
@@ -247,6 +328,22 @@ pub fn blend_all(contours: &[Contour], radius: f64) -> Vec<BlendedContour> {
     contours
         .iter()
         .map(|c| BlendedContour::new(c, radius))
+        .collect()
+}
+
+/// Contour `i` of `job` blended at `radius` (a stretch of a wall at the wall's own radius,
+/// from the whole wall).
+pub fn blend_one(job: &Job, i: usize, radius: f64) -> BlendedContour {
+    match &job.stretches[i] {
+        Some(s) => BlendedContour::new(&s.wall, s.corner_radius).stretch(s.from, s.to, s.reversed),
+        None => BlendedContour::new(&job.contours[i], radius),
+    }
+}
+
+/// Every contour of `job` blended at `radius` (see [`blend_one`]).
+pub fn blend_job(job: &Job, radius: f64) -> Vec<BlendedContour> {
+    (0..job.contours.len())
+        .map(|i| blend_one(job, i, radius))
         .collect()
 }
 
@@ -290,5 +387,52 @@ mod tests {
             "{p}"
         );
         assert!((t - Vector2::new(1.0, 1.0).normalize()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_stretch_is_its_part_of_the_wall_and_its_leads_at_a_cut_follow_the_wall() {
+        // An L: (0, 0) → (2, 0) → (2, 2), its corner blended at 0.1 m.
+        let wall = Contour {
+            points: vec![
+                Point2::new(0.0, 0.0),
+                Point2::new(2.0, 0.0),
+                Point2::new(2.0, 2.0),
+            ],
+            closed: false,
+        };
+        let b = BlendedContour::new(&wall, 0.1);
+        let len = b.length();
+        let (first, second) = (b.stretch(0.0, 1.5, false), b.stretch(1.5, len, true));
+        assert_eq!((first.length(), second.length()), (1.5, len - 1.5));
+        // The second is printed from the wall's end back to the cut: both end at the cut.
+        assert_eq!(
+            (first.cut_ends(), second.cut_ends()),
+            ((false, true), (false, true))
+        );
+        assert!(!first.is_closed() && !second.is_closed());
+        // Both end at the cut, on the wall, the second heading back along it.
+        let (p1, t1) = first.at(1.5);
+        let (p2, t2) = second.at(second.length());
+        assert!((p1 - Point2::new(1.5, 0.0)).norm() < 1e-12 && (p1 - p2).norm() < 1e-12);
+        assert!((t1 + t2).norm() < 1e-12);
+        assert!((second.at(0.0).0 - Point2::new(2.0, 2.0)).norm() < 1e-12);
+        // Past the cut, the first runs on round the blended corner, as the wall does, and the
+        // second back along the straight; past the wall's own ends, straight on.
+        for s in [1.6, 1.95, 2.2, 2.6] {
+            assert!((first.at(s).0 - b.at(s).0).norm() < 1e-12, "{s}");
+        }
+        assert!(first.at(2.2).0.y > 0.0);
+        let past = second.length() + 0.3;
+        assert!((second.at(past).0 - Point2::new(1.2, 0.0)).norm() < 1e-12);
+        assert!((second.at(-0.3).0 - Point2::new(2.0, 2.3)).norm() < 1e-12);
+        assert!((first.at(-0.2).0 - Point2::new(-0.2, 0.0)).norm() < 1e-12);
+        // Flattened, each is its part of the wall's polyline, in its direction.
+        let (f1, f2) = (first.flatten(), second.flatten());
+        assert!((f1.points[0] - Point2::new(0.0, 0.0)).norm() < 1e-12);
+        assert!((f1.points.last().unwrap() - Point2::new(1.5, 0.0)).norm() < 1e-12);
+        assert!((f2.points[0] - Point2::new(2.0, 2.0)).norm() < 1e-12);
+        assert!((f2.points.last().unwrap() - Point2::new(1.5, 0.0)).norm() < 1e-12);
+        let whole = b.flatten().points.len();
+        assert_eq!(f1.points.len() + f2.points.len(), whole + 2);
     }
 }

@@ -31,7 +31,7 @@
 mod blend;
 mod ramp;
 
-pub use blend::{BlendedContour, blend_all, footprint};
+pub use blend::{BlendedContour, blend_all, blend_job, blend_one, footprint};
 
 use nalgebra::{Point2, Point3};
 

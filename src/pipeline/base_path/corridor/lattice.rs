@@ -45,20 +45,65 @@ const D_COUNT: usize = 25;
 const A_STEP: f64 = STATION;
 const A_COUNT: usize = 11;
 
+/// The shifts for a stretch of a wall cut to be printed from its other side beyond: ±0.45 m,
+/// so the base can stand back beside the bend it serves while the nozzle's lead at the cut
+/// runs on along the next bend, whose inner side has no room for it.
+const A_COUNT_CUT: usize = 19;
+
 /// Headings off the tangent tried, rad: ±67.5° in 7.5° steps.
 const PHI_STEP: f64 = std::f64::consts::PI / 24.0;
 const PHI_COUNT: usize = 19;
 
-/// Lattice states per station.
-const STATES: usize = D_COUNT * A_COUNT * PHI_COUNT;
+/// The headings for a stretch cut from a wall: ±90°, so that at the cut the base can stand
+/// across the wall's tangent, beside the bend it serves, with the arm reaching over the
+/// inflection.
+const PHI_COUNT_CUT: usize = 25;
 
-/// A state's indices: lateral distance, shift along, heading.
-fn split(q: usize) -> (usize, usize, usize) {
-    (
-        q / (A_COUNT * PHI_COUNT),
-        (q / PHI_COUNT) % A_COUNT,
-        q % PHI_COUNT,
-    )
+/// The lattice's states at a station: lateral distances × shifts × headings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Grid {
+    a_count: usize,
+    phi_count: usize,
+}
+
+impl Grid {
+    /// The wider grid of a stretch cut from a wall.
+    pub(super) const WIDE: Grid = Grid {
+        a_count: A_COUNT_CUT,
+        phi_count: PHI_COUNT_CUT,
+    };
+
+    /// The grid of a contour: wider shifts where it has a cut end.
+    fn of(contour: &BlendedContour) -> Grid {
+        let (a, b) = contour.cut_ends();
+        if a || b {
+            Grid::WIDE
+        } else {
+            Grid {
+                a_count: A_COUNT,
+                phi_count: PHI_COUNT,
+            }
+        }
+    }
+
+    /// States per station.
+    pub(super) fn states(self) -> usize {
+        D_COUNT * self.a_count * self.phi_count
+    }
+
+    /// A state's indices: lateral distance, shift along, heading.
+    fn split(self, q: usize) -> (usize, usize, usize) {
+        (
+            q / (self.a_count * self.phi_count),
+            (q / self.phi_count) % self.a_count,
+            q % self.phi_count,
+        )
+    }
+
+    /// The state of indices `(i, b, j)`.
+    fn state(self, i: usize, b: usize, j: usize) -> usize {
+        (i * self.a_count + b) * self.phi_count + j
+    }
 }
 
 /// Least reach margin (normalised joint-limit margin) of an admissible pose.
@@ -93,15 +138,19 @@ pub(super) struct Blocked {
     pub(super) reason: String,
 }
 
-/// The stations of `contour`: arc length, nozzle point, raw tangent angle (unwrapped).
-fn stations(contour: &BlendedContour, extension: f64) -> (f64, f64, Vec<(Point2<f64>, f64)>) {
+/// The stations of `contour`, an open one run `extension` past its start and its end: arc
+/// length, nozzle point, raw tangent angle (unwrapped).
+fn stations(
+    contour: &BlendedContour,
+    extension: (f64, f64),
+) -> (f64, f64, Vec<(Point2<f64>, f64)>) {
     let len = contour.length();
     let (s0, span, n) = if contour.is_closed() {
         let n = (len / STATION).ceil().max(8.0) as usize;
         (0.0, len, n)
     } else {
-        let span = len + 2.0 * extension;
-        (-extension, span, (span / STATION).ceil() as usize + 1)
+        let span = len + extension.0 + extension.1;
+        (-extension.0, span, (span / STATION).ceil() as usize + 1)
     };
     let ds = if contour.is_closed() {
         span / n as f64
@@ -151,11 +200,11 @@ pub(super) fn triangular(v: &[f64], half: usize, closed: bool, turn: f64) -> Vec
 
 impl Lattice<'_> {
     /// The base pose of lattice state `q` at a nozzle point `p` and frame angle `a`.
-    pub(super) fn pose(&self, p: &Point2<f64>, a: f64, q: usize) -> BasePose {
-        let (i, b, j) = split(q);
+    pub(super) fn pose(&self, grid: Grid, p: &Point2<f64>, a: f64, q: usize) -> BasePose {
+        let (i, b, j) = grid.split(q);
         let d = D_FROM + D_STEP * i as f64;
-        let back = (b as f64 - (A_COUNT / 2) as f64) * A_STEP;
-        let phi = (j as f64 - (PHI_COUNT / 2) as f64) * PHI_STEP;
+        let back = (b as f64 - (grid.a_count / 2) as f64) * A_STEP;
+        let phi = (j as f64 - (grid.phi_count / 2) as f64) * PHI_STEP;
         let (sa, ca) = a.sin_cos();
         let shoulder = p + Vector2::new(sa, -ca) * d - Vector2::new(ca, sa) * back;
         let theta = a + phi;
@@ -176,10 +225,20 @@ impl Lattice<'_> {
 
     /// The lattice of `contour`: its stations, and at each the reach and the footprint's
     /// clearance of every state, for every margin up to `max_margin` (the costly part,
-    /// computed once for all the margins and kernels tried).
+    /// computed once for all the margins and kernels tried). An open wall's stations run
+    /// past its leads; at a cut end only to the lead's end, since beyond it the wall runs on
+    /// along a stretch served from its other side.
     pub(super) fn field(&self, contour: &BlendedContour, max_margin: f64) -> Field {
+        self.field_on(contour, max_margin, Grid::of(contour))
+    }
+
+    /// [`Lattice::field`] on `grid`.
+    pub(super) fn field_on(&self, contour: &BlendedContour, max_margin: f64, grid: Grid) -> Field {
         let closed = contour.is_closed();
-        let (s0, ds, st) = stations(contour, self.pass_lead + BEYOND);
+        let states = grid.states();
+        let (cut_start, cut_end) = contour.cut_ends();
+        let past = |cut: bool| self.pass_lead + if cut { STATION } else { BEYOND };
+        let (s0, ds, st) = stations(contour, (past(cut_start), past(cut_end)));
         let n = st.len();
         let raw: Vec<f64> = st.iter().map(|s| s.1).collect();
         let turn = if closed {
@@ -190,21 +249,22 @@ impl Lattice<'_> {
         let frame_half = ((0.5 * FRAME_WINDOW / ds).round() as usize).max(1);
         let frame = triangular(&raw, frame_half, closed, turn);
         let cap = self.need + max_margin + ROOM;
-        let mut reach = vec![0.0f32; n * STATES];
-        let mut clear = vec![0.0f32; n * STATES];
+        let mut reach = vec![0.0f32; n * states];
+        let mut clear = vec![0.0f32; n * states];
         for k in 0..n {
             let (p, a) = (st[k].0, frame[k]);
-            for q in 0..STATES {
-                let pose = self.pose(&p, a, q);
+            for q in 0..states {
+                let pose = self.pose(grid, &p, a, q);
                 let r = self.reach_at(&pose, &p);
                 if r < MIN_REACH {
                     continue;
                 }
-                reach[k * STATES + q] = r as f32;
-                clear[k * STATES + q] = self.walls.footprint_distance(&pose, self.need, cap) as f32;
+                reach[k * states + q] = r as f32;
+                clear[k * states + q] = self.walls.footprint_distance(&pose, self.need, cap) as f32;
             }
         }
         Field {
+            grid,
             closed,
             s0,
             ds,
@@ -219,6 +279,7 @@ impl Lattice<'_> {
 
 /// One contour's lattice (see [`Lattice::field`]).
 pub(super) struct Field {
+    pub(super) grid: Grid,
     pub(super) closed: bool,
     /// Arc length of the first station and the spacing, m.
     pub(super) s0: f64,
@@ -240,18 +301,20 @@ impl Field {
     /// `need + margin` from every wall, or where none does and why.
     pub(super) fn chosen(&self, need: f64, margin: f64) -> Result<Vec<usize>, Blocked> {
         let n = self.st.len();
+        let (grid, states) = (self.grid, self.grid.states());
         let keep = (need + margin) as f32;
-        let mut cost = vec![f32::INFINITY; n * STATES];
-        for (k, row) in cost.chunks_mut(STATES).enumerate() {
+        let mut cost = vec![f32::INFINITY; n * states];
+        for (k, row) in cost.chunks_mut(states).enumerate() {
             for (q, c) in row.iter_mut().enumerate() {
-                let (r, d) = (self.reach[k * STATES + q], self.clear[k * STATES + q]);
+                let (r, d) = (self.reach[k * states + q], self.clear[k * states + q]);
                 if r <= 0.0 || d < keep {
                     continue;
                 }
                 let room = (d - keep).min(ROOM as f32) as f64;
-                let (_, b, j) = split(q);
-                let phi = (j as f64 - (PHI_COUNT / 2) as f64) / (PHI_COUNT / 2) as f64;
-                let back = (b as f64 - (A_COUNT / 2) as f64) / (A_COUNT / 2) as f64;
+                let (_, b, j) = grid.split(q);
+                // Normalised by the ordinary ranges, so a wider grid costs its states alike.
+                let phi = (j as f64 - (grid.phi_count / 2) as f64) / (PHI_COUNT / 2) as f64;
+                let back = (b as f64 - (grid.a_count / 2) as f64) / (A_COUNT / 2) as f64;
                 *c = (2.0 * (1.0 - r as f64)
                     + 0.2 * (phi * phi + back * back)
                     + 0.5 * (ROOM - room) / ROOM) as f32;
@@ -269,8 +332,9 @@ impl Field {
     }
 
     /// Whether station `k` has a state the arm reaches from, and one that also keeps `keep`.
-    fn admits(&self, k: usize, keep: f32) -> (bool, bool) {
-        let row = k * STATES..(k + 1) * STATES;
+    pub(super) fn admits(&self, k: usize, keep: f32) -> (bool, bool) {
+        let states = self.grid.states();
+        let row = k * states..(k + 1) * states;
         let reach = self.reach[row.clone()].iter().any(|&r| r > 0.0);
         let clear = self.reach[row.clone()]
             .iter()
@@ -328,7 +392,7 @@ fn shortest(
     field: &Field,
 ) -> Result<Vec<usize>, Blocked> {
     let (ds, s0, st) = (field.ds, field.s0, &field.st);
-    let states = STATES;
+    let (grid, states) = (field.grid, field.grid.states());
     // A closed contour's path ends on station 0 again, one turn later.
     let steps = if fixed.is_some() { n } else { n - 1 };
     let mut acc: Vec<f32> = match fixed {
@@ -346,12 +410,12 @@ fn shortest(
             if !row[q].is_finite() {
                 continue;
             }
-            let (i, b, j) = split(q);
+            let (i, b, j) = grid.split(q);
             let mut best = (f32::INFINITY, 0usize);
             for pi in i.saturating_sub(1)..=(i + 1).min(D_COUNT - 1) {
-                for pb in b.saturating_sub(1)..=(b + 1).min(A_COUNT - 1) {
-                    for pj in j.saturating_sub(1)..=(j + 1).min(PHI_COUNT - 1) {
-                        let p = (pi * A_COUNT + pb) * PHI_COUNT + pj;
+                for pb in b.saturating_sub(1)..=(b + 1).min(grid.a_count - 1) {
+                    for pj in j.saturating_sub(1)..=(j + 1).min(grid.phi_count - 1) {
+                        let p = grid.state(pi, pb, pj);
                         let change = (pi != i) as u8 + (pb != b) as u8 + (pj != j) as u8;
                         let c = acc[p] + 0.3 * change as f32;
                         if c < best.0 {

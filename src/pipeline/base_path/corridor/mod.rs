@@ -11,6 +11,7 @@
 mod field;
 mod lattice;
 mod reach;
+mod sides;
 mod smooth;
 mod travel;
 
@@ -25,14 +26,15 @@ use nalgebra::Point2;
 
 use super::{
     BaseMotion, BasePathError, BaseStrategy, BaseSummary, BaseTravel, Candidate, OffsetSource,
-    Setup, Trial,
+    Setup, Trial, WallCut,
 };
 use crate::kinematics::BasePose;
-use crate::pipeline::job::Job;
-use crate::pipeline::nozzle_path::{BlendedContour, blend_all, footprint};
+use crate::pipeline::job::{Job, Stretch};
+use crate::pipeline::nozzle_path::{BlendedContour, blend_one, footprint};
 use field::Walls;
 use lattice::{Blocked, Field, Lattice};
 use reach::ReachMap;
+use sides::{Piece, SideMap};
 use travel::Floor;
 
 /// Extra clearances the lattice keeps beyond the footprint's, m, in the order tried: room
@@ -87,7 +89,7 @@ impl BaseStrategy for Corridor {
             for (w, way) in ways.iter().enumerate() {
                 number += 1;
                 match motion(way, w, &mut lattices, m, window, &floor) {
-                    Ok((job, motion)) => {
+                    Ok((job, motion, cuts)) => {
                         let summary = BaseSummary {
                             offset: motion
                                 .paths
@@ -97,6 +99,7 @@ impl BaseStrategy for Corridor {
                                 / motion.paths.len() as f64,
                             offset_source: OffsetSource::Reach,
                             path_length: motion.paths.iter().map(CorridorPath::length).sum(),
+                            cuts,
                         };
                         let candidate = Candidate {
                             number,
@@ -124,12 +127,23 @@ type Chosen = Result<Vec<usize>, Blocked>;
 
 /// The lattices of the contours met so far, and their lattice paths at each margin: the
 /// candidates differ in margin and kernel, so each contour's lattice is built once and each
-/// lattice path found once.
+/// lattice path found once; the same for the side maps of walls cut into stretches, and for
+/// the stretches.
 struct Lattices<'a> {
     lattice: &'a Lattice<'a>,
     corner_radius: f64,
     fields: Vec<(Key, BlendedContour, Field)>,
     chosen: Vec<((Key, usize), Chosen)>,
+    sides: Vec<(Key, BlendedContour, SideMap)>,
+    stretches: Vec<((Key, usize), Result<Vec<Cut>, Blocked>)>,
+}
+
+/// One stretch of a wall cut for its sides: where, its lattice and its lattice path.
+struct Cut {
+    piece: Piece,
+    contour: BlendedContour,
+    field: Field,
+    chosen: Vec<usize>,
 }
 
 impl<'a> Lattices<'a> {
@@ -139,7 +153,73 @@ impl<'a> Lattices<'a> {
             corner_radius,
             fields: Vec::new(),
             chosen: Vec::new(),
+            sides: Vec::new(),
+            stretches: Vec::new(),
         }
+    }
+
+    /// The stretches of open wall `key` (taken from `job`) printed from alternate sides at
+    /// margin `m` (see [`sides`]), and each one's path smoothed by `window`; `Err(None)` where
+    /// one side admits a pose all along (a cut would not help).
+    fn stretches(
+        &mut self,
+        key: Key,
+        job: &Job,
+        m: usize,
+        window: f64,
+    ) -> Result<(Vec<Piece>, Vec<CorridorPath>), Option<Blocked>> {
+        let max_margin = MARGINS.iter().copied().fold(0.0, f64::max);
+        let f = match self.sides.iter().position(|e| e.0 == key) {
+            Some(f) => f,
+            None => {
+                let wall = blend_one(job, key.1, self.corner_radius);
+                let map = SideMap::new(self.lattice, &wall, max_margin);
+                self.sides.push((key, wall, map));
+                self.sides.len() - 1
+            }
+        };
+        let c = match self.stretches.iter().position(|e| e.0 == (key, m)) {
+            Some(c) => c,
+            None => {
+                let (_, wall, map) = &self.sides[f];
+                let keep = self.lattice.need + MARGINS[m];
+                let cuts = map
+                    .pieces(wall.length(), self.lattice.pass_lead, keep)
+                    .and_then(|pieces| {
+                        pieces
+                            .into_iter()
+                            .map(|piece| {
+                                let contour = wall.stretch(piece.0, piece.1, piece.2);
+                                let field = self.lattice.field(&contour, max_margin);
+                                let chosen = field
+                                    .chosen(self.lattice.need, MARGINS[m])
+                                    .map_err(|b| on_wall(b, piece))?;
+                                Ok(Cut {
+                                    piece,
+                                    contour,
+                                    field,
+                                    chosen,
+                                })
+                            })
+                            .collect::<Result<Vec<Cut>, Blocked>>()
+                    });
+                self.stretches.push(((key, m), cuts));
+                self.stretches.len() - 1
+            }
+        };
+        let cuts = self.stretches[c].1.as_ref().map_err(|b| Some(b.clone()))?;
+        if cuts.len() < 2 {
+            return Err(None);
+        }
+        let paths = cuts
+            .iter()
+            .map(|c| {
+                self.lattice
+                    .smooth(&c.contour, &c.field, &c.chosen, window)
+                    .map_err(|b| on_wall(b, c.piece))
+            })
+            .collect::<Result<Vec<_>, Blocked>>()?;
+        Ok((cuts.iter().map(|c| c.piece).collect(), paths))
     }
 
     /// The path of contour `key` (taken from `job`) at margin `m`, smoothed by `window`.
@@ -153,11 +233,7 @@ impl<'a> Lattices<'a> {
         let f = match self.fields.iter().position(|e| e.0 == key) {
             Some(f) => f,
             None => {
-                let contour = blend_all(
-                    std::slice::from_ref(&job.contours[key.1]),
-                    self.corner_radius,
-                )
-                .swap_remove(0);
+                let contour = blend_one(job, key.1, self.corner_radius);
                 let max_margin = MARGINS.iter().copied().fold(0.0, f64::max);
                 let field = self.lattice.field(&contour, max_margin);
                 self.fields.push((key, contour, field));
@@ -180,8 +256,9 @@ impl<'a> Lattices<'a> {
 
 /// Every contour's searched path (way `w` of the job, margin `m`, kernel `window`); with
 /// several contours, an open wall the lattice cannot serve in its drawn direction is tried the
-/// other way round. A contour it serves neither way is an error that names it, where it is
-/// blocked and why.
+/// other way round; on the job's first way, an open wall served from neither side all along is
+/// cut into stretches printed from alternate sides (the cuts are returned). A contour served
+/// in none of these ways is an error that names it, where it is blocked and why.
 fn motion(
     job: &Job,
     w: usize,
@@ -189,25 +266,69 @@ fn motion(
     m: usize,
     window: f64,
     floor: &Arc<Floor>,
-) -> Result<(Job, CorridorMotion), BasePathError> {
+) -> Result<(Job, CorridorMotion, Vec<WallCut>), BasePathError> {
     let mut job = job.clone();
     let mut paths = Vec::with_capacity(job.contours.len());
+    let mut splits: Vec<(usize, Vec<Piece>)> = Vec::new();
     for i in 0..job.contours.len() {
-        let path = match lattices.path((w, i, false), &job, m, window) {
-            Ok(p) => p,
-            Err(first) if !job.contours[i].closed && job.contours.len() > 1 => {
-                let turned = job.reversed(i);
-                match lattices.path((w, i, true), &turned, m, window) {
-                    Ok(p) => {
-                        job = turned;
-                        p
-                    }
-                    Err(_) => return Err(blocked(first, &job, i)),
-                }
+        let first = match lattices.path((w, i, false), &job, m, window) {
+            Ok(p) => {
+                paths.push(p);
+                continue;
             }
-            Err(b) => return Err(blocked(b, &job, i)),
+            Err(first) => first,
         };
-        paths.push(path);
+        if job.contours[i].closed {
+            return Err(blocked(first, &job, i));
+        }
+        if job.contours.len() > 1 {
+            let turned = job.reversed(i);
+            if let Ok(p) = lattices.path((w, i, true), &turned, m, window) {
+                job = turned;
+                paths.push(p);
+                continue;
+            }
+        }
+        if w > 0 {
+            return Err(blocked(first, &job, i));
+        }
+        match lattices.stretches((w, i, false), &job, m, window) {
+            Ok((pieces, stretch_paths)) => {
+                paths.extend(stretch_paths);
+                splits.push((i, pieces));
+            }
+            Err(why) => return Err(blocked(why.unwrap_or(first), &job, i)),
+        }
+    }
+    let mut cuts = Vec::new();
+    for (i, pieces) in splits.iter().rev() {
+        let wall = blend_one(&job, *i, lattices.corner_radius);
+        let name = job.names[*i].clone();
+        let stretches = pieces
+            .iter()
+            .map(|&(from, to, reversed)| {
+                let polyline = wall.stretch(from, to, reversed).flatten();
+                let stretch = Stretch {
+                    wall: job.contours[*i].clone(),
+                    from,
+                    to,
+                    reversed,
+                    corner_radius: lattices.corner_radius,
+                };
+                (polyline, stretch)
+            })
+            .collect();
+        job = job.split(*i, stretches);
+        let here = pieces.iter().skip(1).map(|&(s, ..)| {
+            let p = wall.at(s).0;
+            WallCut {
+                contour: name.clone(),
+                s,
+                x: p.x,
+                y: p.y,
+            }
+        });
+        cuts.splice(0..0, here);
     }
     Ok((
         job,
@@ -215,7 +336,25 @@ fn motion(
             paths,
             floor: Arc::clone(floor),
         },
+        cuts,
     ))
+}
+
+/// Where `b`, blocked on stretch `piece` of a wall, lies along the whole wall, and which
+/// stretch it is.
+fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
+    let along = |s: f64| if left { to - s } else { from + s };
+    let (s, until) = (along(b.s), along(b.until));
+    Blocked {
+        s: s.min(until),
+        until: s.max(until),
+        reason: format!(
+            "on the stretch from {from:.3} to {to:.3} m printed from the wall's {}: {}",
+            if left { "left" } else { "right" },
+            b.reason
+        ),
+        ..b
+    }
 }
 
 /// The error of contour `i` blocked at `b`.

@@ -41,7 +41,7 @@ impl Lattice<'_> {
         );
         let n = st.len();
         let raw_poses: Vec<BasePose> = (0..n)
-            .map(|k| self.pose(&st[k].0, frame[k], chosen[k]))
+            .map(|k| self.pose(field.grid, &st[k].0, frame[k], chosen[k]))
             .collect();
         let half = ((0.5 * window / ds).round() as usize).max(1);
         let xs = triangular(

@@ -155,6 +155,7 @@ impl Directed<'_> {
                         [one] => one.length(),
                         _ => motion.ring().length(),
                     },
+                    cuts: Vec::new(),
                 };
                 let candidate = Candidate {
                     number,
