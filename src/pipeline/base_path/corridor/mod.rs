@@ -135,8 +135,11 @@ struct Lattices<'a> {
     fields: Vec<(Key, BlendedContour, Field)>,
     chosen: Vec<((Key, usize), Chosen)>,
     sides: Vec<(Key, BlendedContour, SideMap)>,
-    stretches: Vec<((Key, usize), Result<Vec<Cut>, Blocked>)>,
+    stretches: Vec<((Key, usize), Stretches)>,
 }
+
+/// A wall's stretches at one margin, or where one is blocked.
+type Stretches = Result<Vec<Cut>, Blocked>;
 
 /// One stretch of a wall cut for its sides: where, its lattice and its lattice path.
 struct Cut {

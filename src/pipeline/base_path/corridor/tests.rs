@@ -7,6 +7,7 @@ use nalgebra::Point2;
 use super::field::Walls;
 use super::lattice::{Lattice, MIN_REACH};
 use super::reach::{ReachMap, STEP};
+use super::sides::SideMap;
 use crate::kinematics::{BasePose, Joints, base_transform, nozzle_down};
 use crate::pipeline::nozzle_path::blend_all;
 use crate::robot::Robot;
@@ -187,4 +188,46 @@ fn a_slot_narrower_than_the_base_blocks_its_stretch_for_the_footprint() {
         blocked.s <= 1.5 + 0.9 && blocked.until >= 2.5 - 0.9,
         "{blocked:?}"
     );
+}
+
+#[test]
+fn a_tight_s_is_cut_at_its_inflection_into_stretches_from_opposite_sides() {
+    let robot = Robot::builtin().unwrap();
+    let reach = ReachMap::new(&robot, 0.01, 0.01);
+    // Two half circles of 0.4 m, over the top about (0.5, 0.5), then under about (1.3, 0.5),
+    // as chords of about 6 mm: too tight for the base inside either bend. Turned half a turn
+    // about (0.9, 0.5), the S is itself taken the other way, so its right side there is its
+    // left side here: both sides serve a stretch symmetric about the inflection, and the cut
+    // is its middle.
+    let pi = std::f64::consts::PI;
+    let arc = |c: f64, a0: f64, a1: f64| {
+        (0..200).map(move |k| {
+            let t = a0 + (a1 - a0) * k as f64 / 200.0;
+            (c + 0.4 * t.cos(), 0.5 + 0.4 * t.sin())
+        })
+    };
+    let mut points: Vec<(f64, f64)> = arc(0.5, pi, 0.0).chain(arc(1.3, pi, 2.0 * pi)).collect();
+    points.push((1.7, 0.5));
+    let s = wall(&points, false);
+    let walls = Walls::new(
+        std::slice::from_ref(&s),
+        robot.base.length,
+        robot.base.width,
+    );
+    let lattice = lattice_for(&robot, &walls, &reach);
+    let contour = blend_all(&[s], 0.002).swap_remove(0);
+    let len = contour.length();
+    // One side alone does not serve it.
+    let field = lattice.field(&contour, 0.0);
+    assert!(field.chosen(lattice.need, 0.0).is_err());
+    let map = SideMap::new(&lattice, &contour, 0.0);
+    let pieces = map.pieces(len, lattice.pass_lead, lattice.need).unwrap();
+    assert_eq!(pieces.len(), 2, "{pieces:?}");
+    let (a, b) = (pieces[0], pieces[1]);
+    assert!(a.0 == 0.0 && a.1 == b.0 && b.1 == len, "{pieces:?}");
+    assert!((a.1 - 0.5 * len).abs() < 0.03, "cut at {} of {len}", a.1);
+    assert!((contour.at(a.1).0 - Point2::new(0.9, 0.5)).norm() < 0.03);
+    // The first bend (clockwise as drawn) from its outside: the wall's left; the second
+    // from its right.
+    assert!(a.2 && !b.2, "{pieces:?}");
 }
