@@ -119,6 +119,7 @@ fn corridor_only(c: &mut Criterion) {
                 lead: 0.5 * opts.speed * robot.process.lead_time,
                 lift: opts.hop,
             },
+            levelling: None,
         };
         g.bench_function(name, |b| {
             b.iter(|| {

@@ -113,7 +113,7 @@ fn main() {
             2 => Robot::from_strs(TOML, &String::from_utf8_lossy(&data), "fuzz").is_ok(),
             _ => match read_trajectory_from(&data[..], Path::new("fuzz.csv")) {
                 Ok(t) => {
-                    let _ = pwm_plan::verify::verify(&t, &robot, None);
+                    let _ = pwm_plan::verify::verify(&t, &robot, None, None);
                     true
                 }
                 Err(_) => false,

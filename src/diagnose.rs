@@ -126,6 +126,8 @@ pub enum Cause {
     BaseDoesNotFit,
     /// The hose would wind around the specimen beyond its limit.
     HoseWinding,
+    /// The floor tilts too much under the base (`--floor`).
+    FloorTilt,
     /// Something other than feasibility (a bad option, the drawing, an output file).
     Input,
 }
@@ -154,6 +156,7 @@ impl fmt::Display for Cause {
             Cause::Singularity { kind: None } => f.write_str("singularity"),
             Cause::BaseDoesNotFit => f.write_str("base does not fit"),
             Cause::HoseWinding => f.write_str("hose winding"),
+            Cause::FloorTilt => f.write_str("floor too steep"),
             Cause::Input => f.write_str("input"),
         }
     }
@@ -242,6 +245,8 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::BasePath(BasePathError::NoReach { .. }) => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
         PlanError::Hose(_) => (Cause::HoseWinding, None),
+        PlanError::Floor(crate::floor::FloorError::TooSteep { .. }) => (Cause::FloorTilt, None),
+        PlanError::Floor(_) => (Cause::Input, None),
         PlanError::InvalidOption(_)
         | PlanError::Empty(_)
         | PlanError::NothingLeft(_)
@@ -276,7 +281,7 @@ pub fn max_feasible_speed(
     let at = |speed: f64, rate: f64| PlanOptions {
         speed,
         rate,
-        ..*opts
+        ..opts.clone()
     };
     let search_rate = opts.rate.min(SEARCH_RATE);
     let lowest = opts.speed / 2f64.powi(SPEED_STEPS as i32);
@@ -340,7 +345,10 @@ fn confirm(
     (top, failed): (f64, bool),
     budget: &mut Budget,
 ) -> (f64, Option<PlanError>) {
-    let at = |speed: f64| PlanOptions { speed, ..*opts };
+    let at = |speed: f64| PlanOptions {
+        speed,
+        ..opts.clone()
+    };
     let (mut pass, mut top) = (pass, on_grid(top));
     let mut failure = None;
     if top > pass && !failed {
@@ -377,7 +385,7 @@ pub fn working_offset(
     opts.base_offset?;
     let auto = PlanOptions {
         base_offset: None,
-        ..*opts
+        ..opts.clone()
     };
     budget.pay(specimen, &auto).then_some(())?;
     plan(specimen, robot, &auto, &mut ())
@@ -531,7 +539,7 @@ pub fn diagnose(
                 ));
             }
         }
-        Cause::HoseWinding | Cause::Input => {}
+        Cause::HoseWinding | Cause::FloorTilt | Cause::Input => {}
     }
     if budget.ran_out() {
         hints.push(format!(

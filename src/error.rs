@@ -18,6 +18,9 @@ pub enum Error {
     /// Planning or checking.
     #[error(transparent)]
     Plan(#[from] crate::plan::PlanError),
+    /// The floor file (`--floor`).
+    #[error(transparent)]
+    Floor(#[from] crate::floor::FloorError),
     /// Writing or reading a trajectory or report file.
     #[error(transparent)]
     Output(#[from] crate::types::OutputError),

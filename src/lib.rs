@@ -20,6 +20,7 @@ pub mod check;
 pub mod cli;
 pub mod diagnose;
 pub mod error;
+pub mod floor;
 pub mod geometry;
 pub mod input;
 pub mod io;

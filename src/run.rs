@@ -79,7 +79,8 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             for p in [csv, report] {
                 refuse_folder(p)?;
             }
-            let sink = TrajectoryWriter::new(outputs.format, AtomicFile::create(csv)?, robot, csv)?;
+            let sink = TrajectoryWriter::new(outputs.format, AtomicFile::create(csv)?, robot, csv)?
+                .on_floor(options.floor.as_ref(), robot)?;
             Some((
                 BackgroundWriter::spawn(sink, csv)?,
                 AtomicFile::create(report)?,
@@ -136,7 +137,7 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             } else {
                 options.base_offset
             },
-            ..*options
+            ..options.clone()
         };
         speed_headroom(specimen, robot, &pinned, &summary.margins)
     });

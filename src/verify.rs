@@ -23,7 +23,11 @@
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
 //! them in turn; collisions are replayed with the planner's own checker.
 
+mod floor;
+mod speed;
+
 use std::fmt;
+use std::sync::Arc;
 
 use nalgebra::{Point2, Vector3};
 use serde::Serialize;
@@ -31,9 +35,10 @@ use thiserror::Error;
 
 use crate::check::Clearance2d;
 use crate::check::collision::CollisionChecker;
+use crate::floor::Floor;
 use crate::geometry::polyline::Polyline;
 use crate::io::trajectory::Trajectory;
-use crate::kinematics::{BasePose, base_transform};
+use crate::kinematics::{BasePose, Stance, base_transform_at};
 use crate::robot::ClearanceClass;
 use crate::robot::Robot;
 use crate::types::Contour;
@@ -47,9 +52,6 @@ const PERIOD_TOLERANCE: f64 = 1e-6;
 /// Relative tolerance on quantities the file must reproduce exactly up to rounding (the
 /// velocity columns, the per-period nozzle travel).
 const EXACT_TOLERANCE: f64 = 1e-6;
-
-/// Largest turn (rad) between consecutive nozzle steps for a stretch to count as straight.
-const STRAIGHT: f64 = 1e-6;
 
 /// Why a trajectory cannot be verified at all (as opposed to failing a check).
 #[derive(Debug, Error)]
@@ -68,6 +70,18 @@ pub enum VerifyError {
     /// A trajectory needs two rows to have a period.
     #[error("the trajectory has {0} row(s); at least 2 are needed to verify it")]
     TooShort(usize),
+    /// The file has the floor's columns and no floor was given, or the other way round.
+    #[error(
+        "{}",
+        if *.0 {
+            "the trajectory was planned on an uneven floor (its base_z, base_roll, base_pitch \
+             columns): verify it with that floor (--floor)"
+        } else {
+            "--floor was given, but the trajectory has no base_z, base_roll, base_pitch columns: \
+             it was planned on a flat floor"
+        }
+    )]
+    Floor(bool),
 }
 
 /// The result of one check.
@@ -172,6 +186,17 @@ pub struct Context<'a> {
     pub along: Vec<f64>,
     /// The specimen's contours, when given.
     pub contours: Option<Vec<Contour>>,
+    /// The base's stance at each row, on an uneven floor.
+    pub stances: Option<&'a [Stance]>,
+    /// The floor, when the file was planned on one.
+    pub floor: Option<&'a Arc<Floor>>,
+}
+
+impl Context<'_> {
+    /// The base's stance at row `i`, on an uneven floor.
+    fn stance(&self, i: usize) -> Option<&Stance> {
+        self.stances.map(|s| &s[i])
+    }
 }
 
 impl Context<'_> {
@@ -251,12 +276,16 @@ impl Tally {
 }
 
 /// Verifies `trajectory` on `robot`; `specimen` (the drawing's contours) enables the base
-/// clearance check.
+/// clearance check. A file planned on an uneven floor is verified on that `floor`.
 pub fn verify(
     trajectory: &Trajectory,
     robot: &Robot,
     specimen: Option<&[Contour]>,
+    floor: Option<&Arc<Floor>>,
 ) -> Result<Verification, VerifyError> {
+    if trajectory.stances.is_some() != floor.is_some() {
+        return Err(VerifyError::Floor(floor.is_none()));
+    }
     if trajectory.joint_names != robot.joint_names {
         return Err(VerifyError::JointNames {
             expected: robot.joint_names.to_vec(),
@@ -290,8 +319,10 @@ pub fn verify(
         dt,
         along,
         contours: specimen.map(<[Contour]>::to_vec),
+        stances: trajectory.stances.as_deref(),
+        floor,
     };
-    let checks = vec![
+    let mut checks = vec![
         check_period(&ctx),
         check_joint_positions(&ctx),
         check_joint_velocities(&ctx),
@@ -299,11 +330,15 @@ pub fn verify(
         check_continuity(&ctx),
         check_velocity_columns(&ctx),
         check_ik_class(&ctx),
-        check_nozzle_speed(&ctx),
+        speed::check_nozzle_speed(&ctx),
         check_tip_position(&ctx),
         check_base_clearance(&ctx),
         check_collisions(&ctx),
     ];
+    if let Some(f) = floor {
+        checks.push(floor::check_stance(&ctx, f));
+        checks.push(floor::check_first_layer(&ctx, f));
+    }
     Ok(Verification {
         samples: samples.len(),
         period: dt,
@@ -594,77 +629,14 @@ fn check_ik_class(ctx: &Context) -> CheckOutcome {
     t.outcome()
 }
 
-fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
-    let s = ctx.samples;
-    let step = |i: usize| s[i + 1].nozzle - s[i].nozzle;
-    let turn = |i: usize| {
-        let (a, b) = (step(i - 1), step(i));
-        a.angle(&b)
-    };
-    // Step i (row i → i+1) is straight when the steps before and after it go the same way.
-    let extruding = |i: usize| s[i].extruding && s[i + 1].extruding;
-    let straight: Vec<usize> = (1..s.len().saturating_sub(2))
-        .filter(|&i| extruding(i) && turn(i) < STRAIGHT && turn(i + 1) < STRAIGHT)
-        .collect();
-    let mut t = Tally::new("nozzle speed", "m/s", true);
-    if straight.is_empty() {
-        return CheckOutcome {
-            check: "nozzle speed",
-            status: Status::NotChecked {
-                reason: "no straight extruding stretch of three periods to measure it on".into(),
-            },
-            worst: None,
-            unit: "m/s",
-        };
-    }
-    let mut speeds: Vec<f64> = straight.iter().map(|&i| step(i).norm() / ctx.dt).collect();
-    speeds.sort_by(f64::total_cmp);
-    let v = speeds[speeds.len() / 2];
-    let tol = EXACT_TOLERANCE * v;
-    let mut on_straight = vec![false; s.len()];
-    for &i in &straight {
-        on_straight[i] = true;
-    }
-    for (i, &straight) in on_straight.iter().enumerate().take(s.len() - 1) {
-        if !extruding(i) {
-            continue;
-        }
-        let speed = step(i).norm() / ctx.dt;
-        // On a turn the chord is shorter than the path: only too fast is wrong there. A
-        // gently curving step (the climb between layers) is short by up to θ²/8 of it.
-        let bend = if i > 0 && i + 2 < s.len() {
-            turn(i).max(turn(i + 1))
-        } else {
-            0.0
-        };
-        let bad = speed > v + tol || (straight && speed < v * (1.0 - bend * bend / 8.0) - tol);
-        if straight || speed > v {
-            t.measure((speed - v).abs(), || ctx.at(i + 1, None));
-        }
-        if bad {
-            t.fail(
-                || {
-                    format!(
-                        "the nozzle moves at {speed:.6} m/s while extruding; the print speed \
-                         is {v:.6} m/s"
-                    )
-                },
-                || ctx.at(i + 1, None),
-            );
-        }
-    }
-    let mut out = t.outcome();
-    out.unit = "m/s off the print speed";
-    out
-}
-
 fn check_tip_position(ctx: &Context) -> CheckOutcome {
     let r = ctx.robot;
     let tol = r.planning.max_tracking_error;
     let tilt_tol = r.planning.max_orientation_error;
     let mut t = Tally::new("tip position (forward kinematics)", "m", true);
     for (i, s) in ctx.samples.iter().enumerate() {
-        let tip = base_transform(&s.base, r.base.link_height) * r.arm.tip_pose(&s.arm);
+        let tip =
+            base_transform_at(&s.base, ctx.stance(i), r.base.link_height) * r.arm.tip_pose(&s.arm);
         let err = (tip.translation.vector - s.nozzle.coords).norm();
         let axis = tip.rotation * Vector3::z();
         let tilt = axis.angle(&-Vector3::z());
@@ -709,7 +681,10 @@ pub fn layer_height_of(samples: &[Sample], fallback: f64) -> f64 {
 /// (layer 0's extruding tip height), since a bead's height is not a column.
 fn check_collisions(ctx: &Context) -> CheckOutcome {
     let r = ctx.robot;
-    let layer_height = layer_height_of(ctx.samples, r.process.layer_height);
+    let layer_height = match ctx.floor {
+        None => layer_height_of(ctx.samples, r.process.layer_height),
+        Some(f) => floor::layer_height_above(ctx.samples, f, r.process.layer_height),
+    };
     let mut checker = CollisionChecker::new(
         &r.collision,
         &r.arm,
@@ -717,6 +692,13 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
         r.process.bead_width,
         layer_height,
     );
+    if let Some(f) = ctx.floor {
+        checker = checker.on_floor(
+            floor::levelling(ctx.samples, f, layer_height, r),
+            r.base.length,
+            r.base.width,
+        );
+    }
     let mut t = Tally::new("collisions", "m of clearance", false);
     let run = ctx
         .samples

@@ -51,6 +51,10 @@ pub struct ProcessArgs {
     /// the base starts.
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     pub max_hose_turns: Option<f64>,
+    /// The floor's height, a regular grid `x,y,z` in world metres (docs/floor.md) [default:
+    /// flat at z = 0]: the first layer follows it, the base stands on it.
+    #[arg(long, value_name = "FLOOR.csv")]
+    pub floor: Option<PathBuf>,
     /// Robot file (TOML) [default: the built-in Ridgeback + VS-087].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
@@ -78,6 +82,7 @@ impl ProcessArgs {
             max_hose_turns: self
                 .max_hose_turns
                 .or(self.hose_anchor.map(|_| robot.process.max_hose_turns)),
+            floor: None,
         }
     }
 
@@ -93,7 +98,7 @@ impl ProcessArgs {
     /// error (exit 2) when it was given there, and the robot file's (exit 4, naming its field)
     /// when it is the file's default.
     pub fn validated(&self, robot: &Robot) -> Result<PlanOptions, crate::Error> {
-        let options = self.options(robot);
+        let mut options = self.options(robot);
         options.validate().map_err(|e| {
             let (field, given) = match e.name {
                 "layer height" => ("process.layer_height", self.layer_height.is_some()),
@@ -116,8 +121,19 @@ impl ProcessArgs {
             }
             .into()
         })?;
+        options.floor = load_floor(self.floor.as_deref())?;
         Ok(options)
     }
+}
+
+/// The floor at `path`, if one is given.
+pub fn load_floor(
+    path: Option<&Path>,
+) -> Result<Option<std::sync::Arc<crate::floor::Floor>>, crate::Error> {
+    Ok(path
+        .map(crate::floor::read_floor)
+        .transpose()?
+        .map(std::sync::Arc::new))
 }
 
 impl ProcessArgs {

@@ -27,6 +27,8 @@ pub const BATCH_FAILED: u8 = 9;
 /// The hose would wind around the specimen beyond `--max-hose-turns`, whichever way the
 /// closed contours are printed.
 pub const HOSE: u8 = 10;
+/// The floor (`--floor`) tilts under the base beyond the robot file's `base.max_floor_tilt`.
+pub const FLOOR_TILT: u8 = 11;
 
 /// The exit code of an error of the pipeline.
 pub fn code_of(e: &crate::Error) -> u8 {
@@ -35,6 +37,16 @@ pub fn code_of(e: &crate::Error) -> u8 {
         crate::Error::Robot(_) => ROBOT,
         crate::Error::Plan(e) => plan_code(e),
         crate::Error::Output(_) => OUTPUT,
+        crate::Error::Floor(e) => floor_code(e),
+    }
+}
+
+/// The exit code of a floor that does not serve: too steep, or (a bad input like the
+/// specimen) unreadable or not covering the print.
+pub fn floor_code(e: &crate::floor::FloorError) -> u8 {
+    match e {
+        crate::floor::FloorError::TooSteep { .. } => FLOOR_TILT,
+        _ => SPECIMEN,
     }
 }
 
@@ -48,6 +60,7 @@ pub fn plan_code(e: &PlanError) -> u8 {
         | PlanError::Conditioning { .. } => INTERNAL,
         PlanError::Hose(crate::pipeline::hose::HoseError::Exceeded { .. }) => INTERNAL,
         PlanError::Hose(_) => HOSE,
+        PlanError::Floor(e) => floor_code(e),
         _ => INFEASIBLE,
     }
 }

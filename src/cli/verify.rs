@@ -23,6 +23,10 @@ pub struct RawArgs {
     /// The specimen (SVG or G-code), to check the base clearance (skipped without it).
     #[arg(long, value_name = "FILE")]
     pub specimen: Option<PathBuf>,
+    /// The floor the trajectory was planned on (`plan --floor`): its base columns and first
+    /// layer are checked against it.
+    #[arg(long, value_name = "FLOOR.csv")]
+    pub floor: Option<PathBuf>,
     /// Also write the verification as JSON to this file.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
@@ -56,6 +60,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             Some(&raw.trajectory),
             raw.robot.as_ref(),
             raw.specimen.as_ref(),
+            raw.floor.as_ref(),
         ]
         .into_iter()
         .flatten()
@@ -77,10 +82,12 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     };
     let trajectory =
         read_trajectory(&raw.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
-    let v = verify(&trajectory, &robot, footprint.as_deref()).map_err(|e| Failure {
-        code: exit::TRAJECTORY,
-        message: format!("{}: {e}", raw.trajectory.display()),
-    })?;
+    let floor = super::args::load_floor(raw.floor.as_deref()).map_err(Failure::from)?;
+    let v =
+        verify(&trajectory, &robot, footprint.as_deref(), floor.as_ref()).map_err(|e| Failure {
+            code: exit::TRAJECTORY,
+            message: format!("{}: {e}", raw.trajectory.display()),
+        })?;
     if let Some(json) = &raw.json {
         let mut text = serde_json::to_string_pretty(&v).map_err(|e| Failure {
             code: exit::INTERNAL,

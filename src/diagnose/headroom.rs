@@ -64,7 +64,10 @@ pub fn speed_headroom(
     opts: &PlanOptions,
     margins: &Margins,
 ) -> SpeedHeadroom {
-    let at = |speed: f64| PlanOptions { speed, ..*opts };
+    let at = |speed: f64| PlanOptions {
+        speed,
+        ..opts.clone()
+    };
     let mut pass = opts.speed;
     let mut target = predicted_from_margins(pass, margins);
     let mut fail: Option<(f64, PlanError)> = None;
@@ -251,7 +254,10 @@ mod tests {
         let margins = feasible(&specimen, &robot, &opts).unwrap();
         let h = speed_headroom(&specimen, &robot, &opts, &margins);
         assert!(h.speed > opts.speed && h.speed < MAX_SPEED, "{h:?}");
-        let at = |speed| PlanOptions { speed, ..opts };
+        let at = |speed| PlanOptions {
+            speed,
+            ..opts.clone()
+        };
         assert!(feasible(&specimen, &robot, &at(h.speed)).is_ok(), "{h:?}");
         let faster = on_grid(h.speed + step(h.speed));
         let e = feasible(&specimen, &robot, &at(faster)).unwrap_err();

@@ -131,6 +131,65 @@ pub fn base_transform(pose: &BasePose, link_height: f64) -> Isometry3<f64> {
     )
 }
 
+/// How the base stands on an uneven floor (`--floor`): the height of the floor plane under
+/// its centre and the plane's tilt as roll and pitch about base x and y. On a flat floor all
+/// are zero and [`base_transform`] is the transform.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stance {
+    /// World z of the floor plane under the base centre, m.
+    pub z: f64,
+    /// Rotation about base x, rad (`Rz(θ)·Ry(pitch)·Rx(roll)`).
+    pub roll: f64,
+    /// Rotation about base y, rad.
+    pub pitch: f64,
+}
+
+impl Stance {
+    /// The stance on a plane through height `z` at the base centre rising `slope_x` along
+    /// base x and `slope_y` along base y: the rotation that turns base z onto the plane's
+    /// normal `(−slope_x, −slope_y, 1)` (in the heading's frame) with no turn about it.
+    pub fn from_slopes(z: f64, slope_x: f64, slope_y: f64) -> Stance {
+        let n = (1.0 + slope_x * slope_x + slope_y * slope_y).sqrt();
+        Stance {
+            z,
+            roll: (slope_y / n).asin(),
+            pitch: -slope_x.atan(),
+        }
+    }
+
+    /// The angle between base z and world Z, rad.
+    pub fn tilt(&self) -> f64 {
+        // cos(tilt) = cos(roll)·cos(pitch), taken through the half-angle for small tilts.
+        let c = self.roll.cos() * self.pitch.cos();
+        2.0 * ((0.5 * (1.0 - c)).max(0.0).sqrt()).asin()
+    }
+}
+
+/// The transform world → `base_link` of a base at `pose` standing as `stance`:
+/// `T(x, y, z)·Rz(θ)·Ry(pitch)·Rx(roll)·T(0, 0, link_height)`, `base_link` `link_height` above
+/// the floor plane along its normal.
+pub fn base_transform_on(pose: &BasePose, stance: &Stance, link_height: f64) -> Isometry3<f64> {
+    let rotation = UnitQuaternion::from_euler_angles(stance.roll, stance.pitch, pose.theta);
+    let up = rotation * Vector3::new(0.0, 0.0, link_height);
+    Isometry3::from_parts(
+        Translation3::new(pose.x + up.x, pose.y + up.y, stance.z + up.z),
+        rotation,
+    )
+}
+
+/// [`base_transform`] on a flat floor (no stance), [`base_transform_on`] on an uneven one.
+#[inline]
+pub fn base_transform_at(
+    pose: &BasePose,
+    stance: Option<&Stance>,
+    link_height: f64,
+) -> Isometry3<f64> {
+    match stance {
+        None => base_transform(pose, link_height),
+        Some(s) => base_transform_on(pose, s, link_height),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -30,7 +30,7 @@ mod opw;
 
 pub use arm::{Arm, ArmSpec, OpwCheck};
 pub use arm_inverse::SingularityMargins;
-pub use base::{BasePose, base_transform};
+pub use base::{BasePose, Stance, base_transform, base_transform_at, base_transform_on};
 pub use ik_class::{Elbow, IkClass, Shoulder, Wrist};
 pub use opw::{Forearm, OpwParams};
 

@@ -77,6 +77,9 @@ pub struct DiffIk<'a> {
     at: Rows,
     mid: Joints,
     inv_half_range_sq: Joints,
+    /// Where the nozzle must point, base frame: straight down, unless the base stands tilted
+    /// on an uneven floor and the nozzle keeps to the world's vertical.
+    down: Vector3<f64>,
 }
 
 impl<'a> DiffIk<'a> {
@@ -87,6 +90,27 @@ impl<'a> DiffIk<'a> {
         target: &Point3<f64>,
         params: IkParams,
     ) -> Result<DiffIk<'a>, IkStartError> {
+        DiffIk::start_along(arm, class, target, &-Vector3::z(), params)
+    }
+
+    /// [`DiffIk::start`] with the nozzle along `down` (a unit vector, base frame).
+    pub fn start_along(
+        arm: &'a Arm,
+        class: IkClass,
+        target: &Point3<f64>,
+        down: &Vector3<f64>,
+        params: IkParams,
+    ) -> Result<DiffIk<'a>, IkStartError> {
+        let turn = (*down != -Vector3::z())
+            .then(|| UnitQuaternion::rotation_between(&-Vector3::z(), down))
+            .flatten();
+        let pose = |psi: f64| {
+            let p = nozzle_down(target, psi);
+            match turn {
+                Some(r) => Isometry3::from_parts(p.translation, r * p.rotation),
+                None => p,
+            }
+        };
         let mid = (arm.lower() + arm.upper()) * 0.5;
         let half = (arm.upper() - arm.lower()) * 0.5;
         // The smallest joint margin (a fraction of the half range), then their sum.
@@ -102,7 +126,7 @@ impl<'a> DiffIk<'a> {
         let mut best: Option<((f64, f64), Joints)> = None;
         for k in 0..72 {
             let psi = -std::f64::consts::PI + k as f64 * std::f64::consts::TAU / 72.0;
-            if let Some(q) = arm.inverse_in(&nozzle_down(target, psi), class) {
+            if let Some(q) = arm.inverse_in(&pose(psi), class) {
                 let (low, sum) = margins(&q);
                 let better = |&((b_low, b_sum), _): &((f64, f64), Joints)| {
                     low > b_low + TIE || (low > b_low - TIE && sum > b_sum + TIE)
@@ -127,7 +151,13 @@ impl<'a> DiffIk<'a> {
             at: Rows::new(arm, &q, params.damping),
             mid,
             inv_half_range_sq: half.map(|h| 1.0 / (h * h)),
+            down: *down,
         })
+    }
+
+    /// Points the nozzle along `down` (a unit vector, base frame) from the next step on.
+    pub fn set_down(&mut self, down: Vector3<f64>) {
+        self.down = down;
     }
 
     /// The current joints.
@@ -142,7 +172,7 @@ impl<'a> DiffIk<'a> {
         IkSample {
             q: self.q,
             position_error: (target - tip).norm(),
-            axis_error: tilt_from_down(&axis),
+            axis_error: tilt_from(&axis, &self.down),
             tip,
             manipulability: self.at.manipulability,
         }
@@ -156,7 +186,7 @@ impl<'a> DiffIk<'a> {
     pub fn step(&mut self, target: &Point3<f64>, effort: f64) -> IkSample {
         let tip = self.at.pose.translation.vector;
         let axis = z_axis(&self.at.pose.rotation);
-        let tilt = axis.cross(&-Vector3::z());
+        let tilt = axis.cross(&self.down);
         let dp = target.coords - tip;
         let e = Vector5::new(dp.x, dp.y, dp.z, tilt.x, tilt.y);
         let jt = &self.at.jt;
@@ -321,12 +351,12 @@ impl Ldl5 {
     }
 }
 
-/// The angle between the unit vector `axis` and straight down, from the chord between them,
-/// `2·asin(|axis + z|/2)`. The arc cosine of `−axis.z` loses half the digits of a small tilt
+/// The angle between the unit vectors `axis` and `down`, from the chord between them,
+/// `2·asin(|axis − down|/2)` (straight down: `|axis + z|`). The arc cosine of `−axis.z` loses half the digits of a small tilt
 /// (`axis.z` is −1 to within the tilt's square), and tilts stay near a micro-radian while the IK
 /// tracks.
-fn tilt_from_down(axis: &Vector3<f64>) -> f64 {
-    let x = 0.5 * (axis + Vector3::z()).norm();
+fn tilt_from(axis: &Vector3<f64>, down: &Vector3<f64>) -> f64 {
+    let x = 0.5 * (axis - down).norm();
     if x < 1e-4 {
         // asin x = x + x³/6 + 3x⁵/40 + …: the third term is below 2⁻⁵⁶·x here.
         2.0 * (x + x * x * x / 6.0)
@@ -451,15 +481,18 @@ mod tests {
             let about = Vector3::new(heading.cos(), heading.sin(), 0.0);
             let turn = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(about), tilt);
             let axis = turn * -Vector3::z();
-            let got = tilt_from_down(&axis);
+            let got = tilt_from(&axis, &-Vector3::z());
             let tolerance = if tilt < 1e-3 { 1e-15 * tilt } else { 1e-14 };
             assert!((got - tilt).abs() <= tolerance, "{tilt:e}: {got:e}");
             if tilt > 0.1 {
                 assert!((got - (-axis.z).acos()).abs() < 1e-14, "{tilt}");
             }
         }
-        assert_eq!(tilt_from_down(&-Vector3::z()), 0.0);
-        assert_eq!(tilt_from_down(&Vector3::z()), std::f64::consts::PI);
+        assert_eq!(tilt_from(&-Vector3::z(), &-Vector3::z()), 0.0);
+        assert_eq!(
+            tilt_from(&Vector3::z(), &-Vector3::z()),
+            std::f64::consts::PI
+        );
     }
 
     #[test]

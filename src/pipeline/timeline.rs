@@ -20,6 +20,7 @@
 use nalgebra::{Point3, Vector2, Vector3};
 use serde::Serialize;
 
+use crate::floor::Levelling;
 use crate::geometry::profile::quintic;
 use crate::kinematics::BasePose;
 use std::sync::Arc;
@@ -106,6 +107,8 @@ pub struct Timeline {
     rate: f64,
     speed: f64,
     lead_time: f64,
+    /// How the layers follow an uneven floor; none: flat.
+    levelling: Option<Levelling>,
 }
 
 /// Steps over which a travel move's peaks are measured.
@@ -124,6 +127,7 @@ impl Timeline {
     /// Puts `nozzle` and `base` on one clock at `rate` Hz, the nozzle at `speed` m/s while
     /// extruding, accelerating over `lead_time` s; travel moves within `limits`. The nozzle
     /// path's lead must be `speed · lead_time / 2`, the distance that acceleration covers.
+    /// On an uneven floor, the nozzle's heights follow `levelling`.
     pub fn new(
         nozzle: NozzlePath,
         base: Arc<dyn BaseMotion>,
@@ -131,6 +135,7 @@ impl Timeline {
         rate: f64,
         lead_time: f64,
         limits: &TravelLimits,
+        levelling: Option<Levelling>,
     ) -> Timeline {
         let passes = nozzle.passes();
         let mut timeline = Timeline {
@@ -144,6 +149,7 @@ impl Timeline {
             rate,
             speed,
             lead_time,
+            levelling,
         };
         let mut t = 0.0;
         for i in 0..timeline.passes.len() {
@@ -278,6 +284,11 @@ impl Timeline {
         &self.nozzle
     }
 
+    /// How the layers follow an uneven floor, if one is given.
+    pub fn levelling(&self) -> Option<&Levelling> {
+        self.levelling.as_ref()
+    }
+
     /// The base's motion.
     pub fn base_motion(&self) -> &Arc<dyn BaseMotion> {
         &self.base
@@ -342,7 +353,11 @@ impl Timeline {
     /// The setpoint at distance `a` along pass `i`.
     fn pass_setpoint(&self, i: usize, a: f64) -> Setpoint {
         let pass = &self.passes[i];
-        let state = self.nozzle.at(pass, a);
+        let mut state = self.nozzle.at(pass, a);
+        if let Some(l) = &self.levelling {
+            let p = &mut state.point;
+            p.z = l.lift(p.x, p.y, p.z);
+        }
         let mut base = self.base.pose(state.path, state.lap, state.s);
         base.theta += self.turns[i] as f64 * std::f64::consts::TAU;
         Setpoint {

@@ -12,7 +12,8 @@ use crate::check::collision::CollisionChecker;
 use crate::check::{
     Checker, Clearance2d, Dynamics, Limits, SampleContext, Thresholds, joint_velocity,
 };
-use crate::kinematics::{BasePose, Joints, base_transform};
+use crate::floor::{Floor, FloorError};
+use crate::kinematics::{BasePose, Joints, Stance, base_transform_at};
 use crate::pipeline::diff_ik::{DiffIk, IkParams};
 use crate::pipeline::hose::{Hose, HoseError, Winding};
 use crate::pipeline::joint_move::JointMove;
@@ -49,6 +50,8 @@ pub(super) struct Run {
     pub(super) clearances: Clearances,
     /// The hose's winding over every sample.
     pub(super) winding: Winding,
+    /// The base's steepest tilt on an uneven floor, rad (0 on a flat one).
+    pub(super) floor_tilt: f64,
 }
 
 /// One sample before velocities are known.
@@ -112,6 +115,9 @@ pub(super) fn execute(
     );
     if dry {
         collisions = collisions.violations_only();
+    }
+    if let Some(l) = timeline.levelling() {
+        collisions = collisions.on_floor(l.clone(), robot.base.length, robot.base.width);
     }
     let mut producer = Producer::new(timeline, robot)?;
     let (dt, rate) = (timeline.dt(), timeline.rate());
@@ -178,6 +184,9 @@ pub(super) fn execute(
         prev = cur;
         cur = nxt;
         next = producer.next(i + 1);
+        if let Some(e) = producer.ground.as_mut().and_then(|g| g.error.take()) {
+            return Err(e.into());
+        }
     }
     collisions.finish().map_err(located)?;
     Ok(Run {
@@ -192,6 +201,7 @@ pub(super) fn execute(
         duration: i as f64 / rate,
         clearances: collisions.into_clearances(),
         winding,
+        floor_tilt: producer.ground.map_or(0.0, |g| g.max_tilt),
     })
 }
 
@@ -286,6 +296,54 @@ struct Producer<'a> {
     /// done, with its number of samples.
     to_park: Option<(JointMove, usize)>,
     last_nozzle: Point3<f64>,
+    /// The uneven floor the base stands on; none: flat.
+    ground: Option<Ground<'a>>,
+    /// How the base stands at the first and last setpoints (the joint moves').
+    ends: (Option<Stance>, Option<Stance>),
+}
+
+/// The floor under the base and the nozzle, sample by sample: the base's stance, the
+/// steepest so far, and the first place the floor does not serve.
+struct Ground<'a> {
+    floor: &'a Floor,
+    robot: &'a Robot,
+    max_tilt: f64,
+    error: Option<FloorError>,
+}
+
+impl Ground<'_> {
+    /// How the base stands at `sp`, `t` seconds into the plan; a flat stance where the floor
+    /// does not serve, the error kept for the loop to return.
+    fn stance(&mut self, sp: &Setpoint, t: f64) -> Stance {
+        let base = &self.robot.base;
+        let when = || format!("at t = {t:.3} s, layer {}", sp.layer);
+        let stance = self
+            .floor
+            .height_for(sp.nozzle.x, sp.nozzle.y, || {
+                format!("the nozzle {}", when())
+            })
+            .and_then(|_| self.floor.stance(&sp.base, base.length, base.width, &when))
+            .and_then(|s| match s.tilt() {
+                tilt if tilt.to_degrees() > base.max_floor_tilt_deg => Err(FloorError::TooSteep {
+                    tilt_deg: tilt.to_degrees(),
+                    limit_deg: base.max_floor_tilt_deg,
+                    x: sp.base.x,
+                    y: sp.base.y,
+                    what: when(),
+                }),
+                _ => Ok(s),
+            });
+        match stance {
+            Ok(s) => {
+                self.max_tilt = self.max_tilt.max(s.tilt());
+                s
+            }
+            Err(e) => {
+                self.error.get_or_insert(e);
+                Stance::default()
+            }
+        }
+    }
 }
 
 impl<'a> Producer<'a> {
@@ -296,9 +354,29 @@ impl<'a> Producer<'a> {
             dt: timeline.dt(),
         };
         let first = timeline.setpoint(0);
-        let target = to_base(robot, &first);
-        let ik = DiffIk::start(&robot.arm, robot.ik_class, &target, params).map_err(|source| {
-            PlanError::Start {
+        let n_print = timeline.len();
+        let last = timeline.setpoint(n_print - 1);
+        let mut ground = timeline.levelling().map(|l| Ground {
+            floor: l.floor(),
+            robot,
+            max_tilt: 0.0,
+            error: None,
+        });
+        let ends = match &mut ground {
+            Some(g) => {
+                let t_end = (n_print - 1) as f64 / timeline.rate();
+                let ends = (Some(g.stance(&first, 0.0)), Some(g.stance(&last, t_end)));
+                if let Some(e) = g.error.take() {
+                    return Err(e.into());
+                }
+                ends
+            }
+            None => (None, None),
+        };
+        let target = to_base(robot, &first, ends.0.as_ref());
+        let down = down_in_base(robot, &first, ends.0.as_ref());
+        let ik = DiffIk::start_along(&robot.arm, robot.ik_class, &target, &down, params).map_err(
+            |source| PlanError::Start {
                 source,
                 at: Box::new(Location {
                     t: 0.0,
@@ -310,11 +388,10 @@ impl<'a> Producer<'a> {
                     joint: None,
                     during: None,
                 }),
-            }
-        })?;
+            },
+        )?;
         let start_joints = *ik.joints();
         let to_start = joint_move(robot, robot.motion.park, start_joints);
-        let n_print = timeline.len();
         Ok(Producer {
             timeline,
             robot,
@@ -324,9 +401,11 @@ impl<'a> Producer<'a> {
             to_start,
             n_print,
             first,
-            last: timeline.setpoint(n_print - 1),
+            last,
             to_park: None,
             last_nozzle: first.nozzle,
+            ground,
+            ends,
         })
     }
 
@@ -336,12 +415,17 @@ impl<'a> Producer<'a> {
         let rate = self.timeline.rate();
         if i < self.n_in {
             let q = self.to_start.at(i as f64 / rate);
-            return Some(self.joint_sample(i, q, &self.first));
+            return Some(self.joint_sample(i, q, &self.first, self.ends.0));
         }
         let j = i - self.n_in;
         if j < self.n_print {
             let sp = self.timeline.setpoint(j);
-            let target = to_base(self.robot, &sp);
+            let stance = self.ground.as_mut().map(|g| g.stance(&sp, i as f64 / rate));
+            let target = to_base(self.robot, &sp, stance.as_ref());
+            if stance.is_some() {
+                self.ik
+                    .set_down(down_in_base(self.robot, &sp, stance.as_ref()));
+            }
             let step = if j == 0 {
                 self.ik.evaluate(&target)
             } else {
@@ -367,12 +451,14 @@ impl<'a> Producer<'a> {
             (back, (back.duration() * rate).ceil() as usize)
         });
         let k = j - self.n_print + 1;
-        (k <= n_out).then(|| self.joint_sample(i, back.at(k as f64 / rate), &self.last))
+        (k <= n_out)
+            .then(|| self.joint_sample(i, back.at(k as f64 / rate), &self.last, self.ends.1))
     }
 
-    /// Sample `i` of a joint move at joints `q`, the base held at `sp`'s pose.
-    fn joint_sample(&self, i: usize, q: Joints, sp: &Setpoint) -> Raw {
-        let tip = base_tf(self.robot, &sp.base) * self.robot.arm.tip_pose(&q);
+    /// Sample `i` of a joint move at joints `q`, the base held at `sp`'s pose, standing as
+    /// `stance` on an uneven floor.
+    fn joint_sample(&self, i: usize, q: Joints, sp: &Setpoint, stance: Option<Stance>) -> Raw {
+        let tip = base_tf(self.robot, &sp.base, stance.as_ref()) * self.robot.arm.tip_pose(&q);
         Raw {
             t: i as f64 / self.timeline.rate(),
             layer: sp.layer,
@@ -387,16 +473,25 @@ impl<'a> Producer<'a> {
     }
 }
 
-/// The base link's pose in the world.
+/// The base link's pose in the world, standing as `stance` on an uneven floor.
 #[inline]
-fn base_tf(robot: &Robot, b: &BasePose) -> nalgebra::Isometry3<f64> {
-    base_transform(b, robot.base.link_height)
+fn base_tf(robot: &Robot, b: &BasePose, stance: Option<&Stance>) -> nalgebra::Isometry3<f64> {
+    base_transform_at(b, stance, robot.base.link_height)
 }
 
 /// A setpoint's nozzle target in the base frame.
 #[inline]
-fn to_base(robot: &Robot, sp: &Setpoint) -> Point3<f64> {
-    base_tf(robot, &sp.base).inverse_transform_point(&sp.nozzle)
+fn to_base(robot: &Robot, sp: &Setpoint, stance: Option<&Stance>) -> Point3<f64> {
+    base_tf(robot, &sp.base, stance).inverse_transform_point(&sp.nozzle)
+}
+
+/// The world's straight down in the base frame: the nozzle stays vertical on a tilted base.
+#[inline]
+fn down_in_base(robot: &Robot, sp: &Setpoint, stance: Option<&Stance>) -> Vector3<f64> {
+    match stance {
+        None => -Vector3::z(),
+        Some(_) => base_tf(robot, &sp.base, stance).inverse_transform_vector(&-Vector3::z()),
+    }
 }
 
 /// The rest-to-rest move between two configurations, within the robot's limits.

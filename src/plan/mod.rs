@@ -66,6 +66,9 @@ pub enum PlanError {
     /// The hose winds around the specimen beyond its limit.
     #[error(transparent)]
     Hose(#[from] HoseError),
+    /// The floor does not cover the print or the base, or tilts too much under the base.
+    #[error(transparent)]
+    Floor(#[from] crate::floor::FloorError),
     /// The sink failed.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -214,6 +217,9 @@ pub struct PlanSummary {
     pub clearances: Clearances,
     /// What conditioning did to the contours before planning.
     pub conditioning: ConditionSummary,
+    /// The uneven floor (`--floor`): how the layers level out, how the base stands. Left out
+    /// of the report without one.
+    pub floor: Option<crate::floor::FloorSummary>,
 }
 
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
@@ -222,7 +228,7 @@ pub struct PlanSummary {
 /// form.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 23)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 24)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -249,6 +255,10 @@ impl Serialize for PlanSummary {
         s.serialize_field("margins", &self.margins)?;
         s.serialize_field("clearances", &self.clearances)?;
         s.serialize_field("conditioning", &self.conditioning)?;
+        match &self.floor {
+            Some(f) => s.serialize_field("floor", f)?,
+            None => s.skip_field("floor")?,
+        }
         s.end()
     }
 }
@@ -306,6 +316,9 @@ pub fn plan(
         margins: run.margins,
         clearances: run.clearances,
         conditioning,
+        floor: timeline
+            .levelling()
+            .map(|l| l.summary(run.floor_tilt, robot.base.max_floor_tilt_deg)),
     })
 }
 
@@ -355,7 +368,46 @@ fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> T
         rate,
         robot.process.lead_time,
         &travel_limits(robot, opts.speed),
+        setup.levelling.clone(),
     )
+}
+
+/// How `job`'s layers level out over the options' floor, if there is one: from the floor
+/// under its first layer's contours (each edge sampled at a quarter of the grid's spacing),
+/// every point of which the floor must cover.
+fn levelling(
+    job: &Job,
+    opts: &PlanOptions,
+    robot: &Robot,
+) -> Result<Option<crate::floor::Levelling>, PlanError> {
+    let Some(floor) = &opts.floor else {
+        return Ok(None);
+    };
+    let (_, spacing) = floor.shape();
+    let step = 0.25 * spacing[0].min(spacing[1]);
+    let first = &job.layers[0];
+    let mut points = Vec::new();
+    for placed in &first.contours {
+        let c = &job.contours[placed.path];
+        let n = c.points.len();
+        let edges = if c.closed { n } else { n - 1 };
+        for e in 0..edges.max(1) {
+            let (a, b) = (c.points[e], c.points[(e + 1) % n]);
+            let parts = ((b - a).norm() / step).ceil().max(1.0) as usize;
+            for k in 0..parts {
+                points.push((a + (b - a) * (k as f64 / parts as f64), placed.path));
+            }
+        }
+        points.push((c.points[n - 1], placed.path));
+    }
+    Ok(Some(crate::floor::Levelling::new(
+        floor.clone(),
+        &points,
+        |path| format!("{} of the first layer", job.names[path]),
+        first.z,
+        job.layer_height,
+        robot.process.floor_bead_growth,
+    )?))
 }
 
 /// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
@@ -383,6 +435,7 @@ fn first_passing(
             lead: 0.5 * opts.speed * robot.process.lead_time,
             lift: opts.hop,
         },
+        levelling: levelling(&job, opts, robot)?,
     };
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its

@@ -19,6 +19,8 @@ pub struct BaseSpec {
     pub max_acceleration: Vector3<f64>,
     /// Height of `base_link` above the floor (m), from the URDF base joints.
     pub link_height: f64,
+    /// Steepest floor the base may stand on (`--floor`), degrees.
+    pub max_floor_tilt_deg: f64,
 }
 
 /// Default process parameters.
@@ -49,6 +51,16 @@ pub struct ProcessDefaults {
     /// (`--hose-anchor`), unless `--max-hose-turns` says otherwise.
     #[serde(default = "default_max_hose_turns")]
     pub max_hose_turns: f64,
+    /// On an uneven floor (`--floor`), how much thicker than a layer height a bead may be
+    /// laid, as a fraction of it, while the layers level out: it sets how fast they do.
+    #[serde(default = "default_floor_bead_growth")]
+    pub floor_bead_growth: f64,
+}
+
+/// A fifth of a layer, when the robot file says nothing: a bead 20 % thicker is still
+/// squeezed by the nozzle riding on it.
+fn default_floor_bead_growth() -> f64 {
+    0.2
 }
 
 /// One turn, when the robot file gives no hose limit (the reason: the built-in robot file).
@@ -102,6 +114,14 @@ pub(super) struct RawBase {
     width: f64,
     max_velocity: [f64; 3],
     max_acceleration: [f64; 3],
+    #[serde(default = "default_max_floor_tilt")]
+    max_floor_tilt: f64,
+}
+
+/// Degrees, when the robot file says nothing: a few degrees is what a wheeled base on a site
+/// slab is expected to meet.
+fn default_max_floor_tilt() -> f64 {
+    3.0
 }
 
 impl RawBase {
@@ -112,6 +132,7 @@ impl RawBase {
             max_velocity: Vector3::from(self.max_velocity),
             max_acceleration: Vector3::from(self.max_acceleration),
             link_height,
+            max_floor_tilt_deg: self.max_floor_tilt,
         }
     }
 }
@@ -268,6 +289,7 @@ impl RawRobot {
         let mut checks: Vec<(String, f64, Range)> = vec![
             ("base.length".into(), b.length, Positive),
             ("base.width".into(), b.width, Positive),
+            ("base.max_floor_tilt".into(), b.max_floor_tilt, Positive),
             ("process.layer_height".into(), p.layer_height, Positive),
             ("process.speed".into(), p.speed, Positive),
             ("process.rate".into(), p.rate, Positive),
@@ -278,6 +300,11 @@ impl RawRobot {
             ("process.lead_time".into(), p.lead_time, Positive),
             ("process.lead_lift".into(), p.lead_lift, NonNegative),
             ("process.max_hose_turns".into(), p.max_hose_turns, Positive),
+            (
+                "process.floor_bead_growth".into(),
+                p.floor_bead_growth,
+                Positive,
+            ),
             (
                 "planning.base_clearance".into(),
                 g.base_clearance,

@@ -19,7 +19,7 @@ pub struct InvalidOption {
 }
 
 /// What to plan. Every field has a default in the robot file's `[process]` table.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PlanOptions {
     /// Number of layers.
     pub layers: u32,
@@ -51,6 +51,10 @@ pub struct PlanOptions {
     /// only reported). Left out of the report when none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_hose_turns: Option<f64>,
+    /// The floor the print and the base stand on (`--floor`); none: flat at z = 0. The
+    /// report says what it did under `plan.floor`.
+    #[serde(skip)]
+    pub floor: Option<std::sync::Arc<crate::floor::Floor>>,
 }
 
 /// Which base-path strategies a plan may use (`--base-path`).
@@ -118,6 +122,7 @@ impl PlanOptions {
             base_path: BasePathChoice::Auto,
             hose_anchor: None,
             max_hose_turns: None,
+            floor: None,
         }
     }
 
@@ -126,7 +131,7 @@ impl PlanOptions {
     /// (`speed_source` is not [`SpeedSource::Robot`]), its extrusion feed rate.
     pub fn for_specimen(&self, specimen: &Specimen) -> PlanOptions {
         let Specimen::Sliced(s) = specimen else {
-            return *self;
+            return self.clone();
         };
         let (speed, speed_source) = match (self.speed_source, s.feed_rate) {
             (SpeedSource::Robot, Some(f)) => (f, SpeedSource::File),
@@ -137,7 +142,7 @@ impl PlanOptions {
             layer_height: s.layer_height(),
             speed,
             speed_source,
-            ..*self
+            ..self.clone()
         }
     }
 

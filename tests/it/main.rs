@@ -8,6 +8,7 @@ mod bad_input;
 mod batch;
 mod cli;
 mod collision;
+mod floor;
 mod gcode;
 mod hose;
 mod kinematics;

@@ -270,7 +270,7 @@ fn base_path_candidates_that_fail_leave_nothing_in_the_sink() {
     // The plan is the one asked for at the offset chosen, sample for sample.
     let given = PlanOptions {
         base_offset: Some(summary.base.offset),
-        ..opts
+        ..opts.clone()
     };
     let mut direct = Attempts::default();
     plan(&drawing, &robot, &given, &mut direct).unwrap();

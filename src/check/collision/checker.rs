@@ -18,8 +18,9 @@ use parry3d_f64::math::{Pose, Vector};
 
 use super::near::Near;
 use super::specimen::{Change, Specimen};
+use crate::floor::Levelling;
 use crate::geometry::convert::iso_to_pose;
-use crate::kinematics::{Arm, base_transform};
+use crate::kinematics::Arm;
 use crate::robot::{ClearanceClass, CollisionModel, FRAMES, Side};
 use crate::types::Sample;
 use crate::types::{Breach, CollisionBreach, Location, Violation};
@@ -53,10 +54,12 @@ mod bounds;
 mod certify;
 mod exact;
 mod motion;
+mod mount;
 
 use bounds::{aabb_gap, obb_gap, world_aabb};
 pub use motion::{Config, motion_bound};
 use motion::{Steps, axis_distances, tight_motion};
+use mount::Mount;
 
 /// What one query measures.
 #[derive(Clone, Copy, Debug)]
@@ -94,6 +97,8 @@ struct Placed {
     centres: Vec<Vector3<f64>>,
     /// World ends of each body's bounding-capsule segment.
     cores: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// The plane the base stands on, `z = p[0] + p[1]·x + p[2]·y` (see `Mount::base`).
+    floor_plane: [f64; 3],
 }
 
 impl Placed {
@@ -104,6 +109,7 @@ impl Placed {
             aabbs: vec![Aabb::new_invalid(); n],
             centres: vec![Vector3::zeros(); n],
             cores: vec![(Vector3::zeros(), Vector3::zeros()); n],
+            floor_plane: [0.0; 3],
         }
     }
 }
@@ -133,7 +139,7 @@ struct Here {
 pub struct CollisionChecker<'a> {
     model: &'a CollisionModel,
     arm: &'a Arm,
-    link_height: f64,
+    mount: Mount,
     specimen: Specimen,
     cur: Placed,
     prev: Placed,
@@ -171,6 +177,8 @@ pub struct CollisionChecker<'a> {
     layer_height: f64,
     /// Exact queries left for the interval being certified.
     budget: u32,
+    /// How the layers follow an uneven floor; none: flat.
+    levelling: Option<Levelling>,
 }
 
 fn spec_class(side: Side) -> ClearanceClass {
@@ -196,7 +204,7 @@ impl<'a> CollisionChecker<'a> {
         CollisionChecker {
             model,
             arm,
-            link_height,
+            mount: Mount::flat(link_height),
             specimen: Specimen::new(bead_width, layer_height, model.params.fresh_bead_length),
             cur: placed.clone(),
             prev: placed.clone(),
@@ -223,6 +231,7 @@ impl<'a> CollisionChecker<'a> {
             layer: 0,
             layer_height,
             budget: CERTIFY_BUDGET,
+            levelling: None,
             exact_minima: true,
         }
     }
@@ -235,6 +244,15 @@ impl<'a> CollisionChecker<'a> {
     /// [`CollisionChecker::clearances`] are then only upper bounds of the true ones.
     pub fn violations_only(mut self) -> Self {
         self.exact_minima = false;
+        self
+    }
+
+    /// The base stands on the floor of `levelling` with a footprint `length` × `width` (m):
+    /// its height and tilt are the floor's under it, the floor's height is what the bodies
+    /// clear, and the layers' heights are the levelling's.
+    pub fn on_floor(mut self, levelling: Levelling, length: f64, width: f64) -> Self {
+        self.mount.floor = Some((levelling.floor().clone(), length, width));
+        self.levelling = Some(levelling);
         self
     }
 
@@ -319,7 +337,13 @@ impl<'a> CollisionChecker<'a> {
         // The layers the nozzle is held above: those under its own, and on the ramp that
         // starts a layer also not the one it climbs out of (the ramp's bead is a wedge laid on
         // it, so the nozzle starts the ramp touching it: that layer is the bead being laid).
-        let on_ramp = s.nozzle.z < (s.layer as f64 + 1.0) * self.layer_height - 1e-7;
+        let layer_z = (s.layer as f64 + 1.0) * self.layer_height;
+        let on_ramp = match &self.levelling {
+            None => s.nozzle.z < layer_z - 1e-7,
+            // Where the levelling puts the layer's height here (it keeps heights in order); a
+            // tenth of a millimetre off it, the nozzle is a layer clear of the one below.
+            Some(l) => s.nozzle.z < l.lift(s.nozzle.x, s.nozzle.y, layer_z) - 1e-4,
+        };
         let below = if on_ramp {
             s.layer.saturating_sub(1)
         } else {
@@ -389,7 +413,7 @@ impl<'a> CollisionChecker<'a> {
         }
         self.layer = below;
         std::mem::swap(&mut self.cur, &mut self.prev);
-        place(self.model, self.arm, self.link_height, &cfg, &mut self.cur);
+        place(self.model, self.arm, &self.mount, &cfg, &mut self.cur);
         let prev_cfg = self.last.map(|k| k.cfg);
         // The path from the last measured sample through the pending ones.
         let mut whole = Steps::default();
@@ -441,7 +465,10 @@ impl<'a> CollisionChecker<'a> {
         }
         for b in 0..self.model.bodies.len() {
             let m = self.motion[b];
-            let z = self.cur.aabbs[b].mins.z;
+            let c = &self.cur;
+            let z = self
+                .mount
+                .floor_gap(&c.aabbs[b], &c.poses[b], self.halves[b], c.floor_plane);
             let d = self.settle(Query::Floor(b), ClearanceClass::Floor, z, m, &here)?;
             self.note(ClearanceClass::Floor, d);
         }
@@ -614,7 +641,7 @@ pub fn pair_distances(
 ) -> Vec<f64> {
     let n = model.bodies.len();
     let mut placed = Placed::new(n);
-    place(model, arm, link_height, cfg, &mut placed);
+    place(model, arm, &Mount::flat(link_height), cfg, &mut placed);
     model
         .pairs
         .iter()
@@ -629,15 +656,18 @@ pub fn pair_distances(
 }
 
 /// Places every body of `model` at `cfg` into `out`.
-fn place(model: &CollisionModel, arm: &Arm, link_height: f64, cfg: &Config, out: &mut Placed) {
-    let base = base_transform(&cfg.base, link_height);
+fn place(model: &CollisionModel, arm: &Arm, mount: &Mount, cfg: &Config, out: &mut Placed) {
+    let (base, plane) = mount.base(&cfg.base);
+    out.floor_plane = plane;
     let lf = arm.link_frames(&cfg.arm);
     let mut frames = [base; FRAMES];
     for f in 1..FRAMES {
         frames[f] = base * lf[f - 1];
     }
-    // Vertical, which `axis_distances` relies on.
-    out.axes[0] = (base.translation.vector, Vector3::z());
+    // Vertical, which `axis_distances` relies on, through the base centre (on a tilted
+    // base, `base_link` stands off it by its height times the tilt's sine).
+    let centre = Vector3::new(cfg.base.x, cfg.base.y, base.translation.vector.z);
+    out.axes[0] = (centre, Vector3::z());
     for j in 0..6 {
         let f = &frames[j + 2];
         out.axes[1 + j] = (f.translation.vector, f.rotation * model.axes[j]);

@@ -17,7 +17,9 @@ pub use read::{Trajectory, read_trajectory_from};
 pub use write::CsvSink;
 
 use std::path::Path;
+use std::sync::Arc;
 
+use crate::floor::Floor;
 use crate::io::Rewind;
 use crate::robot::Robot;
 use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
@@ -64,6 +66,27 @@ impl<W: Rewind> TrajectoryWriter<W> {
         })
     }
 
+    /// On an uneven floor (`floor`), the base's stance as the CSV's last three columns
+    /// ([`CsvSink::on_floor`]); the MCAP export has no place for it yet and refuses one.
+    pub fn on_floor(self, floor: Option<&Arc<Floor>>, robot: &Robot) -> Result<Self, OutputError> {
+        let Some(floor) = floor else {
+            return Ok(self);
+        };
+        match self {
+            TrajectoryWriter::Csv(s) => Ok(TrajectoryWriter::Csv(s.on_floor(
+                floor.clone(),
+                robot.base.length,
+                robot.base.width,
+            )?)),
+            TrajectoryWriter::Mcap(s) => Err(OutputError::Decode {
+                path: s.path().to_path_buf(),
+                message: "an MCAP trajectory cannot carry the base's stance on an uneven floor \
+                          (--floor): write a .csv trajectory"
+                    .into(),
+            }),
+        }
+    }
+
     /// Completes the file and makes it durable ([`Rewind::settle`]).
     pub fn finish_settled(self) -> Result<W, OutputError> {
         match self {
@@ -105,6 +128,11 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
         Format::Mcap => mcap::read_mcap(path),
     }
 }
+
+/// The columns a trajectory planned on an uneven floor (`--floor`) adds after the nozzle's:
+/// the floor plane's height under the base centre (m) and the base's roll and pitch (rad),
+/// `base_link` at `T(x, y, base_z)·Rz(θ)·Ry(pitch)·Rx(roll)·T(0, 0, link height)`.
+pub const FLOOR_COLUMNS: [&str; 3] = ["base_z", "base_roll", "base_pitch"];
 
 /// The CSV header for a robot whose moving joints are `joints` (URDF names, chain order).
 pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {

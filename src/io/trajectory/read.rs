@@ -5,8 +5,8 @@ use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 
-use super::header;
-use crate::kinematics::{BasePose, Joints};
+use super::{FLOOR_COLUMNS, header};
+use crate::kinematics::{BasePose, Joints, Stance};
 use crate::types::{MOVING_JOINTS, OutputError, Sample};
 
 /// Columns before the joints: `t`, `layer`, `extruding`, `contour`.
@@ -27,6 +27,9 @@ pub struct Trajectory {
     pub joint_names: [String; MOVING_JOINTS],
     /// The rows.
     pub samples: Vec<Sample>,
+    /// The base's stance at each row, when the file was planned on an uneven floor (its
+    /// `base_z`, `base_roll`, `base_pitch` columns); none: a flat floor.
+    pub stances: Option<Vec<Stance>>,
 }
 
 /// Reads a trajectory file.
@@ -54,15 +57,24 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
         .iter()
         .map(str::to_string)
         .collect();
-    let width = PREFIX + 2 * MOVING_JOINTS + 3;
-    if head.len() != width {
+    let flat = PREFIX + 2 * MOVING_JOINTS + 3;
+    let on_floor = head.len() == flat + FLOOR_COLUMNS.len();
+    if head.len() != flat && !on_floor {
         return Err(format(
             1,
-            format!("expected {width} columns, found {}", head.len()),
+            format!(
+                "expected {flat} columns (or {} with the floor's), found {}",
+                flat + FLOOR_COLUMNS.len(),
+                head.len()
+            ),
         ));
     }
+    let width = head.len();
     let joint_names: [String; MOVING_JOINTS] = std::array::from_fn(|i| head[PREFIX + i].clone());
-    let expected = header(&joint_names);
+    let mut expected = header(&joint_names);
+    if on_floor {
+        expected.extend(FLOOR_COLUMNS.map(String::from));
+    }
     if let Some((got, want)) = head.iter().zip(&expected).find(|(g, w)| g != w) {
         return Err(format(
             1,
@@ -70,6 +82,7 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
         ));
     }
     let mut samples = Vec::new();
+    let mut stances = on_floor.then(Vec::new);
     for (row, record) in csv.records().enumerate() {
         let line = row as u64 + 2;
         let record = record.map_err(|e| format(line, e.to_string()))?;
@@ -80,6 +93,9 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
             ));
         }
         samples.push(parse_row(&record, &expected).map_err(|m| format(line, m))?);
+        if let Some(st) = &mut stances {
+            st.push(parse_stance(&record, &expected, flat).map_err(|m| format(line, m))?);
+        }
     }
     if samples.is_empty() {
         return Err(format(2, "the trajectory has no samples".into()));
@@ -87,26 +103,44 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
     Ok(Trajectory {
         joint_names,
         samples,
+        stances,
+    })
+}
+
+/// A number of the row, its column named in an error.
+fn number(record: &csv::StringRecord, columns: &[String], i: usize) -> Result<f64, String> {
+    let text = &record[i];
+    let x: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{}` is not a number: `{text}`", columns[i]))?;
+    if !x.is_finite() {
+        return Err(format!("`{}` is not finite: `{text}`", columns[i]));
+    }
+    let limit = if i == 0 { MAX_TIME } else { MAX_VALUE };
+    if x.abs() > limit {
+        return Err(format!("`{}` is beyond ±{limit:e}: `{text}`", columns[i]));
+    }
+    Ok(x)
+}
+
+/// The floor's columns of a row, from column `first` on.
+fn parse_stance(
+    record: &csv::StringRecord,
+    columns: &[String],
+    first: usize,
+) -> Result<Stance, String> {
+    let num = |i: usize| number(record, columns, first + i);
+    Ok(Stance {
+        z: num(0)?,
+        roll: num(1)?,
+        pitch: num(2)?,
     })
 }
 
 /// One row of the file, whose columns are named `columns`; or what is wrong with it.
 fn parse_row(record: &csv::StringRecord, columns: &[String]) -> Result<Sample, String> {
-    let num = |i: usize| -> Result<f64, String> {
-        let text = &record[i];
-        let x: f64 = text
-            .trim()
-            .parse()
-            .map_err(|_| format!("`{}` is not a number: `{text}`", columns[i]))?;
-        if !x.is_finite() {
-            return Err(format!("`{}` is not finite: `{text}`", columns[i]));
-        }
-        let limit = if i == 0 { MAX_TIME } else { MAX_VALUE };
-        if x.abs() > limit {
-            return Err(format!("`{}` is beyond ±{limit:e}: `{text}`", columns[i]));
-        }
-        Ok(x)
-    };
+    let num = |i: usize| number(record, columns, i);
     let whole = |i: usize| {
         record[i]
             .trim()

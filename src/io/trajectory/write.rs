@@ -6,7 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
-use super::header;
+use std::sync::Arc;
+
+use super::{FLOOR_COLUMNS, header};
+use crate::floor::Floor;
 use crate::io::Rewind;
 use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
 
@@ -18,6 +21,9 @@ pub struct CsvSink<W: Rewind> {
     header: Vec<u8>,
     line: Vec<u8>,
     floats: zmij::Buffer,
+    /// On an uneven floor: the floor and the footprint's length and width, for the base's
+    /// `base_z`, `base_roll`, `base_pitch` columns.
+    floor: Option<(Arc<Floor>, f64, f64)>,
 }
 
 impl<W: Rewind> CsvSink<W> {
@@ -41,9 +47,33 @@ impl<W: Rewind> CsvSink<W> {
             })?,
             line: Vec::with_capacity(512),
             floats: zmij::Buffer::new(),
+            floor: None,
         };
         sink.write_header()?;
         Ok(sink)
+    }
+
+    /// Adds the base's stance on `floor` (footprint `length` × `width`, m) as the last three
+    /// columns, `base_z`, `base_roll`, `base_pitch`: the file starts again with their header.
+    pub fn on_floor(
+        mut self,
+        floor: Arc<Floor>,
+        length: f64,
+        width: f64,
+    ) -> Result<Self, OutputError> {
+        // The joint names may be quoted; the new names never need it.
+        let end = self.header.len()
+            - self
+                .header
+                .iter()
+                .rev()
+                .take_while(|b| b"\r\n".contains(b))
+                .count();
+        let columns = format!(",{}", FLOOR_COLUMNS.join(","));
+        self.header.splice(end..end, columns.bytes());
+        self.floor = Some((floor, length, width));
+        self.restart()?;
+        Ok(self)
     }
 
     fn write_header(&mut self) -> Result<(), OutputError> {
@@ -109,6 +139,13 @@ impl<W: Rewind> SampleSink for CsvSink<W> {
         }
         for i in 0..3 {
             self.float(s.nozzle[i]);
+        }
+        if let Some((f, l, w)) = &self.floor {
+            // The plan refused every sample where the floor does not cover the footprint.
+            let st = f.stance_clamped(&s.base, *l, *w);
+            for x in [st.z, st.roll, st.pitch] {
+                self.float(x);
+            }
         }
         self.line.push(b'\n');
         self.inner

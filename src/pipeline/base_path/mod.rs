@@ -87,7 +87,7 @@ pub struct Candidate {
 }
 
 /// What a strategy needs to know of the print besides the job.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Setup<'a> {
     /// The robot.
     pub robot: &'a Robot,
@@ -95,6 +95,8 @@ pub struct Setup<'a> {
     pub options: &'a PlanOptions,
     /// How the layers are printed.
     pub layers: LayerPlan,
+    /// How the layers level out over an uneven floor (`--floor`); none: a flat floor.
+    pub levelling: Option<crate::floor::Levelling>,
 }
 
 /// The driver's side of a search: it plans what a strategy proposes.

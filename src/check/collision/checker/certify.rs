@@ -86,7 +86,7 @@ impl CollisionChecker<'_> {
         place(
             self.model,
             self.arm,
-            self.link_height,
+            &self.mount,
             &knot.cfg,
             &mut self.scratch,
         );
@@ -137,13 +137,7 @@ impl CollisionChecker<'_> {
             return Err(v);
         }
         self.budget -= 1;
-        place(
-            self.model,
-            self.arm,
-            self.link_height,
-            &mid,
-            &mut self.scratch,
-        );
+        place(self.model, self.arm, &self.mount, &mid, &mut self.scratch);
         let dm = match self.exact(q, Which::Scratch, thr + m, thr + m) {
             Ok(h) => {
                 self.record(q, class, &h, tm, here);

@@ -153,7 +153,12 @@ impl CollisionChecker<'_> {
                 let a = &placed.aabbs[b];
                 let c = a.center();
                 Some(Hit {
-                    d: a.mins.z,
+                    d: self.mount.floor_gap(
+                        a,
+                        &placed.poses[b],
+                        self.halves[b],
+                        placed.floor_plane,
+                    ),
                     point: [c.x, c.y, 0.0],
                     layers: None,
                 })

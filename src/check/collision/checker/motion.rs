@@ -194,7 +194,13 @@ mod tests {
         };
         for k in 0..20 {
             let (a, b) = (config(k as f64), config(k as f64 + 0.37));
-            place(model, &robot.arm, robot.base.link_height, &b, &mut placed);
+            place(
+                model,
+                &robot.arm,
+                &super::super::Mount::flat(robot.base.link_height),
+                &b,
+                &mut placed,
+            );
             let mut partial = vec![[0.0; 7]; n];
             let dist: Vec<[f64; 7]> = (0..n)
                 .map(|i| axis_distances(&model.bodies[i], &placed, i))

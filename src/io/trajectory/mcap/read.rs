@@ -140,6 +140,7 @@ pub(super) fn decode(bytes: &[u8]) -> Result<Trajectory, String> {
     Ok(Trajectory {
         joint_names,
         samples,
+        stances: None,
     })
 }
 

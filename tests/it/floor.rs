@@ -1,0 +1,304 @@
+//! An uneven floor (issue 26, part 3), checked from the files: the tip is replayed from the
+//! trajectory's joint columns by the independent `k` kinematics (the arm, the base joints at
+//! zero) and placed by the base's stance columns as `docs/trajectory-format.md` states them;
+//! the floor's height comes from the grid written here, by this file's own bilinear evaluation.
+
+use std::path::{Path, PathBuf};
+
+use crate::common::{Csv, Scratch, URDF, plan_ok, pwm_plan};
+
+/// The grid's extent and spacing, m: wide enough for the circle's base and its footprint.
+const X: (f64, f64) = (-1.5, 2.5);
+const Y: (f64, f64) = (-2.5, 1.5);
+
+/// A floor grid: spacing `d`, heights `f`.
+struct Grid {
+    d: f64,
+    nx: usize,
+    ny: usize,
+    z: Vec<f64>,
+}
+
+impl Grid {
+    fn new(d: f64, f: impl Fn(f64, f64) -> f64) -> Grid {
+        let nx = ((X.1 - X.0) / d).round() as usize + 1;
+        let ny = ((Y.1 - Y.0) / d).round() as usize + 1;
+        let mut z = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                z.push(f(X.0 + i as f64 * d, Y.0 + j as f64 * d));
+            }
+        }
+        Grid { d, nx, ny, z }
+    }
+
+    fn text(&self) -> String {
+        let mut s = String::from("x,y,z\n");
+        for j in 0..self.ny {
+            for i in 0..self.nx {
+                let (x, y) = (X.0 + i as f64 * self.d, Y.0 + j as f64 * self.d);
+                s += &format!("{x},{y},{}\n", self.z[j * self.nx + i]);
+            }
+        }
+        s
+    }
+
+    /// Bilinear height at `(x, y)`, inside the grid.
+    fn at(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = ((x - X.0) / self.d, (y - Y.0) / self.d);
+        assert!(u >= 0.0 && v >= 0.0 && u <= (self.nx - 1) as f64 && v <= (self.ny - 1) as f64);
+        let (i, j) = ((u as usize).min(self.nx - 2), (v as usize).min(self.ny - 2));
+        let (a, b) = (u - i as f64, v - j as f64);
+        let z = |i: usize, j: usize| self.z[j * self.nx + i];
+        (1.0 - b) * ((1.0 - a) * z(i, j) + a * z(i + 1, j))
+            + b * ((1.0 - a) * z(i, j + 1) + a * z(i + 1, j + 1))
+    }
+}
+
+fn circle() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/circle.svg")
+}
+
+type M3 = [[f64; 3]; 3];
+
+fn mul(a: &M3, b: &M3) -> M3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
+/// `Rz(yaw)·Ry(pitch)·Rx(roll)`, written out.
+fn rotation(yaw: f64, pitch: f64, roll: f64) -> M3 {
+    let (sz, cz) = yaw.sin_cos();
+    let (sy, cy) = pitch.sin_cos();
+    let (sx, cx) = roll.sin_cos();
+    let rz = [[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]];
+    let ry = [[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]];
+    let rx = [[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]];
+    mul(&mul(&rz, &ry), &rx)
+}
+
+/// The tip of every row in the world: `k` places it with the base joints at zero (the frame
+/// of a base at the origin on a flat floor), and the stance columns put that frame at
+/// `T(x, y, base_z)·Rz(θ)·Ry(pitch)·Rx(roll)`.
+fn tips(csv: &Csv) -> Vec<[f64; 3]> {
+    let chain = k::Chain::<f64>::from_urdf_file(URDF).unwrap();
+    let names: Vec<String> = chain.iter_joints().map(|j| j.name.clone()).collect();
+    let tip = chain.find_link("nozzle_tip").unwrap();
+    let (bx, by, bt) = (csv.col(&names[0]), csv.col(&names[1]), csv.col(&names[2]));
+    let (bz, roll, pitch) = (
+        csv.col("base_z"),
+        csv.col("base_roll"),
+        csv.col("base_pitch"),
+    );
+    (0..csv.len())
+        .map(|i| {
+            let mut q: Vec<f64> = names.iter().map(|n| csv.col(n)[i]).collect();
+            q[..3].fill(0.0);
+            chain.set_joint_positions_unchecked(&q);
+            chain.update_transforms();
+            let p = tip.world_transform().unwrap().translation.vector;
+            let r = rotation(bt[i], pitch[i], roll[i]);
+            let w: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| r[a][b] * p[b]).sum());
+            [bx[i] + w[0], by[i] + w[1], bz[i] + w[2]]
+        })
+        .collect()
+}
+
+/// The base's z axis in the world from the stance columns of row `i`.
+fn base_up(csv: &Csv, i: usize) -> [f64; 3] {
+    let r = rotation(
+        csv.col("base_theta")[i],
+        csv.col("base_pitch")[i],
+        csv.col("base_roll")[i],
+    );
+    [r[0][2], r[1][2], r[2][2]]
+}
+
+/// The floor's normal under the footprint at row `i`: the least-squares plane through the
+/// floor at the footprint's four corners (0.96 × 0.793 m), fitted here by normal equations.
+fn floor_up(csv: &Csv, i: usize, g: &Grid) -> ([f64; 3], f64) {
+    let (x, y, t) = (
+        csv.col("base_x")[i],
+        csv.col("base_y")[i],
+        csv.col("base_theta")[i],
+    );
+    let (s, c) = t.sin_cos();
+    let corners = [
+        (0.48, 0.3965),
+        (0.48, -0.3965),
+        (-0.48, 0.3965),
+        (-0.48, -0.3965),
+    ];
+    // z = a + b·u + c·v over the corners' world (u, v) = their offsets from the base centre.
+    let mut m = [[0.0; 3]; 3];
+    let mut r = [0.0; 3];
+    for (u, v) in corners {
+        let (wx, wy) = (c * u - s * v, s * u + c * v);
+        let h = g.at(x + wx, y + wy);
+        let row = [1.0, wx, wy];
+        for a in 0..3 {
+            r[a] += row[a] * h;
+            for b in 0..3 {
+                m[a][b] += row[a] * row[b];
+            }
+        }
+    }
+    // Cramer's rule.
+    let det = |m: &M3| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&m);
+    let solve = |k: usize| {
+        let mut mk = m;
+        for a in 0..3 {
+            mk[a][k] = r[a];
+        }
+        det(&mk) / d
+    };
+    let (z0, gx, gy) = (solve(0), solve(1), solve(2));
+    let n = (1.0 + gx * gx + gy * gy).sqrt();
+    ([-gx / n, -gy / n, 1.0 / n], z0)
+}
+
+/// Plans the circle on floor `g`, 3 layers; checks the first layer's height above the floor
+/// at every extruding row, the base's tilt and height against the floor's, and `verify`.
+fn plans_on(g: &Grid, name: &str) -> serde_json::Value {
+    let s = Scratch::new();
+    let floor = s.write(name, &g.text());
+    let (csv, report) = plan_ok(
+        &s,
+        &circle(),
+        &["--layers", "3", "--floor", floor.to_str().unwrap()],
+    );
+    let tips = tips(&csv);
+    let (layer, e) = (csv.col("layer"), csv.col("extruding"));
+    let mut worst: f64 = 0.0;
+    let mut rows = 0;
+    for (i, p) in tips.iter().enumerate() {
+        if layer[i] == 0.0 && e[i] == 1.0 {
+            worst = worst.max((p[2] - g.at(p[0], p[1]) - 0.01).abs());
+            rows += 1;
+        }
+    }
+    assert!(rows > 1000, "{rows} first-layer rows");
+    assert!(
+        worst < 1e-3,
+        "{name}: first layer {worst} m off one layer above the floor"
+    );
+    for i in (0..csv.len()).step_by(97) {
+        let (up, z0) = floor_up(&csv, i, g);
+        let got = base_up(&csv, i);
+        let off = (0..3).map(|a| (got[a] - up[a]).abs()).fold(0.0, f64::max);
+        assert!(
+            off < 1e-9,
+            "{name} row {i}: base z axis {got:?}, floor normal {up:?}"
+        );
+        assert!((csv.col("base_z")[i] - z0).abs() < 1e-9, "{name} row {i}");
+    }
+    let out = pwm_plan(s.dir.path())
+        .args(["verify", "plan.csv", "--floor", name])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("first layer above the floor"), "{text}");
+    // Without the floor the file cannot be verified: its stance needs it.
+    let out = pwm_plan(s.dir.path())
+        .args(["verify", "plan.csv"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(8),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    report
+}
+
+#[test]
+fn the_first_layer_follows_a_tilted_floor_and_the_base_stands_on_it() {
+    // 1.3° of tilt: 2 cm a metre along x, 1 cm along y.
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    let report = plans_on(&g, "tilted.csv");
+    let floor = &report["plan"]["floor"];
+    let tilt = (1.0f64 / (1.0f64 + 0.02 * 0.02 + 0.01 * 0.01).sqrt())
+        .acos()
+        .to_degrees();
+    let max = floor["max_base_tilt_deg"].as_f64().unwrap();
+    assert!((max - tilt).abs() < 1e-9, "{floor}");
+    // The beads may grow by a fifth of the layer while the layers level out.
+    let step = floor["influence_step"].as_f64().unwrap();
+    let relief = floor["relief_m"].as_f64().unwrap();
+    assert!(
+        relief > 0.01 && (step * relief - 0.2 * 0.01).abs() < 1e-12,
+        "{floor}"
+    );
+    assert!(
+        floor["max_bead_height_m"].as_f64().unwrap() <= 0.012 + 1e-12,
+        "{floor}"
+    );
+}
+
+#[test]
+fn the_first_layer_follows_a_bumpy_floor() {
+    // Bumps of ±4 mm, 0.8 m by 0.6 m: the base rocks as it drives over them.
+    let g = Grid::new(0.05, |x, y| {
+        0.004 * (std::f64::consts::TAU * x / 0.8).sin() * (std::f64::consts::TAU * y / 0.6).cos()
+    });
+    plans_on(&g, "bumpy.csv");
+}
+
+#[test]
+fn a_floor_steeper_than_the_robot_allows_is_refused_with_its_place() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, _| 0.07 * x);
+    s.write("steep.csv", &g.text());
+    let out = pwm_plan(s.dir.path())
+        .arg(circle())
+        .args(["--floor", "steep.csv", "-o", "t.csv", "--report", "t.json"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(11), "{err}");
+    assert!(
+        err.contains("the floor tilts 4.00° under the base at (") && err.contains("limit of 3.00°"),
+        "{err}"
+    );
+    assert!(!s.path("t.csv").exists() && !s.path("t.json").exists());
+}
+
+#[test]
+fn a_floor_file_that_is_no_grid_or_too_small_is_refused_with_file_and_line() {
+    let s = Scratch::new();
+    let g = Grid::new(0.5, |_, _| 0.0);
+    let cases = [
+        (
+            "nan.csv",
+            g.text().replacen(",0\n", ",NaN\n", 1),
+            "nan.csv line 2",
+        ),
+        (
+            "small.csv",
+            "x,y,z\n0,0,0\n0.5,0,0\n0,0.5,0\n0.5,0.5,0\n".into(),
+            "does not cover",
+        ),
+    ];
+    for (name, text, want) in cases {
+        s.write(name, &text);
+        let out = pwm_plan(s.dir.path())
+            .arg("check")
+            .arg(circle())
+            .args(["--floor", name])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(3), "{name}: {err}");
+        assert!(err.contains(want), "{name}: {err}");
+    }
+}
