@@ -112,6 +112,7 @@ pub fn plan_summary(
     }
     material_line(&mut out, s);
     hose_line(&mut out, s);
+    floor_line(&mut out, s);
     margins_table(&mut out, &s.margins);
     clearances_table(&mut out, s);
     let _ = writeln!(
@@ -148,6 +149,7 @@ pub fn check_summary(specimen: &Path, robot: &Robot, s: &PlanSummary, extent: Ex
     base_path_line(&mut out, s);
     material_line(&mut out, s);
     hose_line(&mut out, s);
+    floor_line(&mut out, s);
     if let Some(c) = s.conditioning.describe() {
         let _ = writeln!(out, "  conditioning: {c}");
     }
@@ -203,6 +205,23 @@ fn hose_line(out: &mut String, s: &PlanSummary) {
          printed clockwise",
         h.max_winding_turns,
         h.layer_directions.len()
+    );
+}
+
+/// The uneven floor, when one is given: how the layers level out and how the base stands.
+fn floor_line(out: &mut String, s: &PlanSummary) {
+    let Some(f) = &s.floor else { return };
+    let _ = writeln!(
+        out,
+        "  floor: {:.1} mm of relief under the first layer, flat after {} layers (the floor's \
+         influence down {:.3} a layer, beads at most {:.1} mm); the base tilts at most {:.2}° \
+         (limit {}°)",
+        f.relief_m * 1e3,
+        f.layers_to_flat,
+        f.influence_step,
+        f.max_bead_height_m * 1e3,
+        f.max_base_tilt_deg,
+        f.base_tilt_limit_deg
     );
 }
 

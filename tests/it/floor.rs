@@ -243,6 +243,21 @@ fn the_first_layer_follows_a_tilted_floor_and_the_base_stands_on_it() {
         floor["max_bead_height_m"].as_f64().unwrap() <= 0.012 + 1e-12,
         "{floor}"
     );
+    // `check` says the same.
+    let s = Scratch::new();
+    s.write("tilted.csv", &g.text());
+    let out = pwm_plan(s.dir.path())
+        .arg("check")
+        .arg(circle())
+        .args(["--layers", "3", "--floor", "tilted.csv", "--no-hints"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let layers = floor["layers_to_flat"].as_u64().unwrap();
+    assert!(
+        text.contains(&format!("flat after {layers} layers")) && text.contains("limit 3°"),
+        "{text}"
+    );
 }
 
 #[test]
