@@ -77,7 +77,8 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
             for p in [csv, report] {
                 refuse_folder(p)?;
             }
-            let sink = TrajectoryWriter::new(outputs.format, AtomicFile::create(csv)?, robot, csv)?;
+            let sink = TrajectoryWriter::new(outputs.format, AtomicFile::create(csv)?, robot, csv)?
+                .on_floor(options.floor.as_ref(), robot)?;
             Some((
                 BackgroundWriter::spawn(sink, csv)?,
                 AtomicFile::create(report)?,

@@ -36,7 +36,7 @@ pub fn pinned(options: &PlanOptions, base_path: &'static str, offset: f64) -> Pl
         } else {
             options.base_offset
         },
-        ..*options
+        ..options.clone()
     }
 }
 
@@ -97,7 +97,10 @@ impl<'scope> SearchAhead<'scope> {
         let opening = Opening::new(options.speed, &summary.margins);
         // Waits for the first layer (short beside the plan), not for a search that opened
         // elsewhere: that one is stopped.
-        let same = self.opened.recv().ok() == Some((pinned, opening));
+        let same = self
+            .opened
+            .recv()
+            .is_ok_and(|(o, first)| o == pinned && first == opening);
         if !same {
             self.stop.store(true, Ordering::Relaxed);
         }
@@ -130,11 +133,11 @@ fn ahead(
     let mut watch = Watch(stop);
     let first_layer = PlanOptions {
         layers: 1,
-        ..*options
+        ..options.clone()
     };
     let guess = dry_run(specimen, robot, &first_layer, &mut watch).ok()?;
     let pinned = pinned(options, guess.base_path, guess.base_offset);
-    open.send((pinned, Opening::new(options.speed, &guess.margins)))
+    open.send((pinned.clone(), Opening::new(options.speed, &guess.margins)))
         .ok()?;
     let mut budget = Budget::new();
     let target = predicted_from_margins(options.speed, &guess.margins);

@@ -91,7 +91,10 @@ pub(super) fn search(
     target: f64,
     try_plan: &mut dyn FnMut(&PlanOptions) -> Option<Result<Margins, PlanError>>,
 ) -> (f64, Option<(f64, PlanError)>) {
-    let at = |speed: f64| PlanOptions { speed, ..*opts };
+    let at = |speed: f64| PlanOptions {
+        speed,
+        ..opts.clone()
+    };
     let mut pass = opts.speed;
     let mut target = target;
     let mut fail: Option<(f64, PlanError)> = None;
@@ -303,7 +306,10 @@ pub(super) mod tests {
         let margins = feasible(&specimen, &robot, &opts).unwrap();
         let h = speed_headroom(&specimen, &robot, &opts, &margins);
         assert!(h.speed > opts.speed && h.speed < MAX_SPEED, "{h:?}");
-        let at = |speed| PlanOptions { speed, ..opts };
+        let at = |speed| PlanOptions {
+            speed,
+            ..opts.clone()
+        };
         assert!(feasible(&specimen, &robot, &at(h.speed)).is_ok(), "{h:?}");
         let faster = on_grid(h.speed + step(h.speed));
         let e = feasible(&specimen, &robot, &at(faster)).unwrap_err();
