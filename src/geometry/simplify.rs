@@ -176,7 +176,17 @@ fn mark(
     }
     prune(points, first, last, tolerance, keep);
     if corners == Corners::Sought {
-        relocate(points, first, last, tolerance, keep);
+        // A point moved onto its corner can let a neighbour go, and a point dropped changes
+        // its neighbours' chords: both until nothing moves. Settled, every kept point is
+        // the farthest from its neighbours' chord and beyond the tolerance from it, so
+        // simplifying the result again keeps it as it is. Two or three rounds settle the
+        // cases met; the cap keeps the cost linear whatever the input.
+        for _ in 0..8 {
+            if !relocate(points, first, last, tolerance, keep) {
+                break;
+            }
+            prune(points, first, last, tolerance, keep);
+        }
     }
     // The bound, span by span, of what was finally kept.
     let kept: Vec<usize> = (first..=last).filter(|&k| keep[k]).collect();
@@ -225,37 +235,38 @@ fn prune(points: &[Point2<f64>], first: usize, last: usize, tolerance: f64, keep
 
 /// Moves each kept point of `points[first..=last]` (not its ends) to the input point between
 /// its kept neighbours farthest from their chord, where both new chords stay within
-/// `tolerance`. Splitting and pruning decide among points whose distances tie within the
-/// input's rounding (a corner of a few degrees cut into points a few tens of micrometres
-/// apart), and can keep a point up to a tolerance's worth of turn beside the corner instead
-/// of it; the corner blend downstream then sees a corner that moves with the sampling. The
-/// farthest point from the neighbours' chord is the corner itself, whatever the sampling.
-fn relocate(points: &[Point2<f64>], first: usize, last: usize, tolerance: f64, keep: &mut [bool]) {
-    // Each pass only moves points towards their corners; two settle every case met, the
-    // cap keeps the cost linear whatever the input.
-    for _ in 0..4 {
-        let kept: Vec<usize> = (first..=last).filter(|&k| keep[k]).collect();
-        let mut moved = false;
-        let mut prev = first;
-        for w in kept.windows(3) {
-            let (k, next) = (w[1], w[2]);
-            let (_, at) = farthest(points, prev, next);
-            if at != k
-                && farthest(points, prev, at).0 <= tolerance
-                && farthest(points, at, next).0 <= tolerance
-            {
-                keep[k] = false;
-                keep[at] = true;
-                moved = true;
-                prev = at;
-            } else {
-                prev = k;
-            }
-        }
-        if !moved {
-            break;
+/// `tolerance`; whether any moved. Splitting and pruning decide among points whose distances
+/// tie within the input's rounding (a corner of a few degrees cut into points a few tens of
+/// micrometres apart), and can keep a point up to a tolerance's worth of turn beside the
+/// corner instead of it; the corner blend downstream then sees a corner that moves with the
+/// sampling. The farthest point from the neighbours' chord is the corner itself, whatever the
+/// sampling.
+fn relocate(
+    points: &[Point2<f64>],
+    first: usize,
+    last: usize,
+    tolerance: f64,
+    keep: &mut [bool],
+) -> bool {
+    let kept: Vec<usize> = (first..=last).filter(|&k| keep[k]).collect();
+    let mut moved = false;
+    let mut prev = first;
+    for w in kept.windows(3) {
+        let (k, next) = (w[1], w[2]);
+        let (_, at) = farthest(points, prev, next);
+        if at != k
+            && farthest(points, prev, at).0 <= tolerance
+            && farthest(points, at, next).0 <= tolerance
+        {
+            keep[k] = false;
+            keep[at] = true;
+            moved = true;
+            prev = at;
+        } else {
+            prev = k;
         }
     }
+    moved
 }
 
 /// Whether the polylines `a` and `b` (closed: the closing edge implied) trace the same path
