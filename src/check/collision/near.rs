@@ -32,8 +32,8 @@ const MARGIN: f64 = 0.1;
 const HOT_BAND: f64 = 0.02;
 
 /// A listed box: its index and a key, a lower bound on its distance plus the body's `travel`
-/// when it was taken, so that the bound now is `key − travel`. Ordered smallest key first,
-/// then by index.
+/// when it was taken, so that the bound now is `key − travel`, and the box's stamp when it was
+/// listed. Ordered smallest key first, then by index.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Entry {
     /// The key's bits as an integer ordered as `f64::total_cmp` orders the key: the heap's
@@ -41,13 +41,17 @@ struct Entry {
     /// compare and its tie-break.
     rank: i64,
     index: u32,
+    /// How often the box had grown when it was listed: an entry from before its last growth
+    /// is stale, and dropped unmeasured (the newer one stands for the box).
+    stamp: u32,
 }
 
 impl Entry {
-    fn new(key: f64, index: u32) -> Entry {
+    fn new(key: f64, index: u32, stamp: u32) -> Entry {
         Entry {
             rank: flip_negative(key.to_bits() as i64),
             index,
+            stamp,
         }
     }
 
@@ -71,7 +75,7 @@ impl PartialOrd for Entry {
 impl Ord for Entry {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         // Reversed: `BinaryHeap` is a max-heap, and the smallest bound comes first.
-        (other.rank, other.index).cmp(&(self.rank, self.index))
+        (other.rank, other.index, other.stamp).cmp(&(self.rank, self.index, self.stamp))
     }
 }
 
@@ -85,8 +89,12 @@ pub(super) struct Near {
     /// The body's AABB at the build, loosened by the radius.
     region: Option<Aabb>,
     /// The listed boxes, smallest bound first, but for the hot ones. A box that grew is pushed
-    /// again with no bound; its older entry stays, harmless (it only ever gets measured again).
+    /// again with no bound and a new stamp; its older entry stays until it comes up, and is
+    /// then dropped. (Measuring it again was harmless but not free: the boxes of a curved
+    /// wall's stacks grow at every run of every layer, and their stale entries filled the heap.)
     entries: BinaryHeap<Entry>,
+    /// Each box's stamp: how often it grew since the list was built.
+    stamps: Vec<u32>,
     /// The listed boxes whose bound was last within [`HOT_BAND`] of what must be known, in
     /// no order.
     hot: Vec<Entry>,
@@ -115,11 +123,11 @@ impl Near {
             let region = Aabb::new(aabb.mins - e, aabb.maxs + e);
             let mut entries = std::mem::take(&mut self.entries).into_vec();
             entries.clear();
-            entries.extend(
-                specimen.closed_near(&region).map(|index| {
-                    Entry::new(gap(&specimen.closed(index).aabb) + self.travel, index)
-                }),
-            );
+            self.stamps.clear();
+            self.stamps.resize(specimen.box_count(), 0);
+            entries.extend(specimen.closed_near(&region).map(|index| {
+                Entry::new(gap(&specimen.closed(index).aabb) + self.travel, index, 0)
+            }));
             self.entries = BinaryHeap::from(entries);
             self.hot.clear();
             self.built = Some((self.travel, radius));
@@ -131,7 +139,14 @@ impl Near {
         for &index in &specimen.log()[self.log_read..] {
             // Its old bound is for a smaller box (or it is new): to be measured.
             if specimen.closed(index).aabb.intersects(&region) {
-                self.entries.push(Entry::new(f64::NEG_INFINITY, index));
+                let i = index as usize;
+                if i >= self.stamps.len() {
+                    self.stamps.resize(i + 1, 0);
+                }
+                self.stamps[i] += 1;
+                let stamp = self.stamps[i];
+                self.entries
+                    .push(Entry::new(f64::NEG_INFINITY, index, stamp));
             }
         }
         self.log_read = specimen.log().len();
@@ -151,14 +166,17 @@ impl Near {
         while i < self.hot.len() {
             let e = self.hot[i];
             let bound = e.key() - travel;
-            if bound < must {
+            if e.stamp != self.stamps[e.index as usize] {
+                self.hot.swap_remove(i);
+            } else if bound < must {
                 let fresh = measure(e.index, bound);
                 if fresh < must + HOT_BAND {
-                    self.hot[i] = Entry::new(fresh + travel, e.index);
+                    self.hot[i] = Entry::new(fresh + travel, e.index, e.stamp);
                     i += 1;
                 } else {
                     self.hot.swap_remove(i);
-                    self.entries.push(Entry::new(fresh + travel, e.index));
+                    self.entries
+                        .push(Entry::new(fresh + travel, e.index, e.stamp));
                 }
             } else if bound >= must + 2.0 * HOT_BAND {
                 self.hot.swap_remove(i);
@@ -169,6 +187,10 @@ impl Near {
             }
         }
         while let Some(mut top) = self.entries.peek_mut() {
+            if top.stamp != self.stamps[top.index as usize] {
+                PeekMut::pop(top);
+                continue;
+            }
             let bound = top.key() - travel;
             if bound >= must {
                 rest = rest.min(bound);
@@ -177,9 +199,9 @@ impl Near {
             let fresh = measure(top.index, bound);
             if fresh < must + HOT_BAND {
                 let e = PeekMut::pop(top);
-                self.hot.push(Entry::new(fresh + travel, e.index));
+                self.hot.push(Entry::new(fresh + travel, e.index, e.stamp));
             } else {
-                *top = Entry::new(fresh + travel, top.index);
+                *top = Entry::new(fresh + travel, top.index, top.stamp);
             }
         }
         rest
@@ -207,13 +229,16 @@ mod tests {
             f64::NAN,
         ];
         for (i, &a) in keys.iter().enumerate() {
-            let ea = Entry::new(a, i as u32);
+            let ea = Entry::new(a, i as u32, 0);
             assert_eq!(ea.key().to_bits(), a.to_bits());
             for (j, &b) in keys.iter().enumerate() {
                 // Reversed, as the heap wants the smallest first; the index breaks ties.
                 let want = b.total_cmp(&a).then((j as u32).cmp(&(i as u32)));
-                assert_eq!(ea.cmp(&Entry::new(b, j as u32)), want, "{a} against {b}");
-                assert_eq!(Entry::new(a, 7).cmp(&Entry::new(b, 7)), b.total_cmp(&a));
+                assert_eq!(ea.cmp(&Entry::new(b, j as u32, 0)), want, "{a} against {b}");
+                assert_eq!(
+                    Entry::new(a, 7, 0).cmp(&Entry::new(b, 7, 0)),
+                    b.total_cmp(&a)
+                );
             }
         }
     }

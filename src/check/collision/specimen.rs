@@ -20,6 +20,8 @@
 //! Only beads older than the fresh-bead window (nozzle travel behind the tip) are obstacles:
 //! the nozzle touches the bead it is laying by design.
 
+mod stack;
+
 use std::collections::VecDeque;
 
 use nalgebra::Point3;
@@ -37,6 +39,10 @@ pub const BEND_TOLERANCE: f64 = 5e-4;
 pub const MERGE_TOLERANCE: f64 = 2e-3;
 /// Largest sideways offset of a point still on a run's line, m (rounding, not geometry).
 const LINE_TOLERANCE: f64 = 1e-6;
+/// How far a stack may grow sideways, on each side, beyond the box it started from, to take
+/// the beads of later layers laid along it, m: the over-estimate of a curved wall's width
+/// where runs of different layers do not line up (see [`Specimen::stack_tolerantly`]).
+pub const STACK_TOLERANCE: f64 = 5e-4;
 
 /// One obstacle box: a run of bead, or several stacked runs merged.
 #[derive(Clone, Debug)]
@@ -56,6 +62,18 @@ pub struct BeadBox {
     dir: [f64; 2],
     along: (f64, f64),
     z: (f64, f64),
+    /// The stack's frame: the origin of the box it started from, on the same line `dir`.
+    frame: [f64; 2],
+    /// The box in its frame: along `dir` from `extent[0]` to `extent[1]`, across (to the left
+    /// of `dir`) from `extent[2]` to `extent[3]`.
+    extent: [f64; 4],
+    /// How far [`Specimen::stack_tolerantly`] may grow `extent`: the extent of the box the
+    /// stack started from, widened by [`MERGE_TOLERANCE`] at each end and
+    /// [`STACK_TOLERANCE`] at each side.
+    limit: [f64; 4],
+    /// Grown by [`Specimen::stack_tolerantly`]: its box is no longer on one run's line, so
+    /// only that merge grows it further.
+    widened: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -115,6 +133,8 @@ pub struct Specimen {
     last_fed: Option<Deposit>,
     travel: f64,
     run: Option<Run>,
+    /// The tips of the open run, in order (x, y).
+    tips: Vec<[f64; 2]>,
     open: Option<BeadBox>,
     changed: Option<Change>,
     /// The index of every closed box as it is added or grows, in order: a reader that has
@@ -145,6 +165,7 @@ fn box_from(
     let half = Vector::new(0.5 * (hi - lo), half_width, 0.5 * (z.1 - z.0));
     let pose = Pose::from_parts(centre, rot);
     let aabb = slab_aabb(origin, dir, (lo, hi), z, half_width);
+    let extent = [lo, hi, -half_width, half_width];
     BeadBox {
         pose,
         shape: Cuboid::new(half),
@@ -155,7 +176,38 @@ fn box_from(
         dir,
         along,
         z,
+        frame: origin,
+        extent,
+        limit: [
+            lo - MERGE_TOLERANCE,
+            hi + MERGE_TOLERANCE,
+            -half_width - STACK_TOLERANCE,
+            half_width + STACK_TOLERANCE,
+        ],
+        widened: false,
     }
+}
+
+/// The box `extent` (see [`BeadBox::extent`]) of the frame at `frame` along `dir`: its line
+/// runs midway across it, and its half width is also its end caps'.
+fn box_in_frame(
+    frame: [f64; 2],
+    (dir, rot): ([f64; 2], Rotation),
+    extent: [f64; 4],
+    z: (f64, f64),
+    layers: (u32, u32),
+) -> BeadBox {
+    let half_width = 0.5 * (extent[3] - extent[2]);
+    let mid = 0.5 * (extent[2] + extent[3]);
+    let origin = [frame[0] - dir[1] * mid, frame[1] + dir[0] * mid];
+    box_from(
+        origin,
+        (dir, rot),
+        (extent[0] + half_width, extent[1] - half_width),
+        z,
+        half_width,
+        layers,
+    )
 }
 
 /// AABB of the box `along.0 ≤ u ≤ along.1`, `|v| ≤ half_width`, `z.0 ≤ z ≤ z.1` of a run frame.
@@ -215,6 +267,7 @@ impl Specimen {
             last_fed: None,
             travel: 0.0,
             run: None,
+            tips: Vec::new(),
             open: None,
             changed: None,
             log: Vec::new(),
@@ -285,6 +338,8 @@ impl Specimen {
                 top: (prev.p.z, prev.p.z),
                 layers: (prev.layer, prev.layer),
             });
+            self.tips.clear();
+            self.tips.push([prev.p.x, prev.p.y]);
             let fits = self.extend_run(&d);
             debug_assert!(fits, "a fresh run takes its second point");
         }
@@ -355,6 +410,7 @@ impl Specimen {
         };
         self.changed = merge_change(self.changed, grown, run.layers);
         self.open = Some(open);
+        self.tips.push([d.p.x, d.p.y]);
         true
     }
 
@@ -368,7 +424,7 @@ impl Specimen {
             let (u, w) = (old.dir, new.dir);
             let cross = u[0] * w[1] - u[1] * w[0];
             let dot = u[0] * w[0] + u[1] * w[1];
-            if cross.abs() > 1e-9 {
+            if old.widened || cross.abs() > 1e-9 {
                 continue;
             }
             let o = [new.origin[0] - old.origin[0], new.origin[1] - old.origin[1]];
@@ -389,6 +445,9 @@ impl Specimen {
             }
             merged = Some((i as usize, (lo.min(old.along.0), hi.max(old.along.1))));
             break;
+        }
+        if merged.is_none() && self.stack_tolerantly(&new) {
+            return;
         }
         let b = match merged {
             Some((i, along)) => {

@@ -95,7 +95,7 @@ fn ring_unguarded(
         for c in &walls {
             dilation_pieces(c, r, &mut pieces);
         }
-        geo::unary_union(&pieces)
+        union_in_tree(pieces)
     };
     // The closing of a convex set is itself: when the plain offset is convex, no fillet
     // changes it, and the erosion (most of the work) is not needed.
@@ -120,13 +120,38 @@ fn ring_unguarded(
         // the inner side of an edge or in the inner wedge of a concave vertex.
         stroke_pieces(&boundary, params.fillet, Sides::Left, &mut stroke);
         let outer = polygon(&boundary.points);
-        // Non-zero: a point is in the stroke if any of its overlapping pieces holds it.
-        outer.difference_with_fill_rule(&MultiPolygon::new(stroke), FillRule::NonZero)
+        // Non-zero: a point is in the stroke if any of its pieces holds it, so their union
+        // may be taken first, which is quicker than one overlay of every overlapping piece.
+        outer.difference_with_fill_rule(&union_in_tree(stroke), FillRule::NonZero)
     } else {
         dilated
     };
     let shape = one_polygon(shape, params.offset)?;
     Ok(ccw(exterior(&shape)))
+}
+
+/// Pieces united at once at the leaves of [`union_in_tree`].
+const LEAF: usize = 16;
+
+/// The union of `pieces`, taken in a balanced tree of neighbouring pieces (in the order
+/// given, which follows the walls). One overlay of every piece splits each edge at every
+/// crossing: the strokes' rectangles are a metre wide and centimetres long, so along a
+/// curved wall each one's ends cross those of all its neighbours, quadratic in their number
+/// (most of the time of an S wall). A union of neighbours keeps only their outline, so each
+/// level of the tree crosses outlines whose size is that of the walls, not of the pieces.
+/// The set is the same: union is associative and commutative.
+fn union_in_tree(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
+    let mut level: Vec<MultiPolygon<f64>> = pieces.chunks(LEAF).map(geo::unary_union).collect();
+    while level.len() > 1 {
+        level = level
+            .chunks(2)
+            .map(|pair| match pair {
+                [a, b] => a.union(b),
+                _ => pair[0].clone(),
+            })
+            .collect();
+    }
+    level.pop().unwrap_or_else(|| MultiPolygon::new(vec![]))
 }
 
 /// `pts` turned counter-clockwise if they are not.
