@@ -120,9 +120,14 @@ fn ring_unguarded(
         // the inner side of an edge or in the inner wedge of a concave vertex.
         stroke_pieces(&boundary, params.fillet, Sides::Left, &mut stroke);
         let outer = polygon(&boundary.points);
-        // Non-zero: a point is in the stroke if any of its pieces holds it, so their union
-        // may be taken first, which is quicker than one overlay of every overlapping piece.
-        outer.difference_with_fill_rule(&union_in_tree(stroke), FillRule::NonZero)
+        // Non-zero: a point is in the stroke if any of its pieces holds it, so many pieces'
+        // union may be taken first, quicker than one overlay of every overlapping piece.
+        let stroke = if stroke.len() <= ONE_OVERLAY {
+            MultiPolygon::new(stroke)
+        } else {
+            union_in_tree(stroke)
+        };
+        outer.difference_with_fill_rule(&stroke, FillRule::NonZero)
     } else {
         dilated
     };
@@ -133,14 +138,23 @@ fn ring_unguarded(
 /// Pieces united at once at the leaves of [`union_in_tree`].
 const LEAF: usize = 16;
 
-/// The union of `pieces`, taken in a balanced tree of neighbouring pieces (in the order
-/// given, which follows the walls). One overlay of every piece splits each edge at every
+/// Up to this many pieces are united in one overlay, as before the tree: quick enough (the
+/// examples' rings take a few hundred), and their rings stay the same to the bit (the tree's
+/// overlays snap their crossings elsewhere on the integer grid, which moves a ring by
+/// nanometres, and a plan at a limit can tip over).
+const ONE_OVERLAY: usize = 1024;
+
+/// The union of `pieces`, beyond [`ONE_OVERLAY`] of them taken in a balanced tree of
+/// neighbouring pieces (in the order given, which follows the walls). One overlay of every piece splits each edge at every
 /// crossing: the strokes' rectangles are a metre wide and centimetres long, so along a
 /// curved wall each one's ends cross those of all its neighbours, quadratic in their number
 /// (most of the time of an S wall). A union of neighbours keeps only their outline, so each
 /// level of the tree crosses outlines whose size is that of the walls, not of the pieces.
 /// The set is the same: union is associative and commutative.
 fn union_in_tree(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
+    if pieces.len() <= ONE_OVERLAY {
+        return geo::unary_union(&pieces);
+    }
     let mut level: Vec<MultiPolygon<f64>> = pieces.chunks(LEAF).map(geo::unary_union).collect();
     while level.len() > 1 {
         level = level
