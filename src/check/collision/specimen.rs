@@ -700,13 +700,14 @@ mod tests {
 
     #[test]
     fn a_curved_run_is_wider_by_at_most_the_bend_tolerance() {
+        // A box grown by stacking later layers onto it may be wider by the stacking
+        // tolerance at each side, and no more.
         let s = printed(&rounded_rectangle(1e-4, 2));
         for b in s.boxes() {
             let e = b.shape.half_extents;
-            assert!(
-                e.y >= 0.5 * BEAD && e.y <= 0.5 * (BEAD + BEND_TOLERANCE) + 1e-12,
-                "{e:?}"
-            );
+            let most =
+                0.5 * (BEAD + BEND_TOLERANCE) + if b.widened { STACK_TOLERANCE } else { 0.0 };
+            assert!(e.y >= 0.5 * BEAD && e.y <= most + 1e-12, "{e:?}");
             if b.layers.0 == b.layers.1 {
                 assert!(e.z <= 0.5 * (LAYER + RISE_TOLERANCE) + 1e-12, "{e:?}");
             }
