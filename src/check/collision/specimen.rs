@@ -610,8 +610,8 @@ mod tests {
         }
     }
 
-    const BEAD: f64 = 0.03;
-    const LAYER: f64 = 0.01;
+    pub(super) const BEAD: f64 = 0.03;
+    pub(super) const LAYER: f64 = 0.01;
 
     /// Tips along a 0.3 × 0.2 m rectangle with 2 mm corner arcs (a blended contour), `step` m
     /// apart, one flat loop per layer.
@@ -653,7 +653,8 @@ mod tests {
             .collect()
     }
 
-    fn printed(layers: &[Vec<Point3<f64>>]) -> Specimen {
+    /// The specimen of `layers` of tips, each a bead of its own.
+    pub(super) fn printed(layers: &[Vec<Point3<f64>>]) -> Specimen {
         let mut s = Specimen::new(BEAD, LAYER, 0.0);
         for (k, tips) in layers.iter().enumerate() {
             for p in tips {

@@ -157,11 +157,9 @@ impl Specimen {
 mod tests {
     use nalgebra::Point3;
 
+    use super::super::tests::{BEAD, LAYER, printed};
     use super::super::{BEND_TOLERANCE, STACK_TOLERANCE};
     use super::*;
-
-    const BEAD: f64 = 0.03;
-    const LAYER: f64 = 0.01;
 
     /// A round column of radius `r`, one loop a layer, its tips `step` m apart, each layer's
     /// first tip turned by a different angle (the seam and the samples fall elsewhere).
@@ -179,18 +177,6 @@ mod tests {
                     .collect()
             })
             .collect()
-    }
-
-    fn printed(layers: &[Vec<Point3<f64>>]) -> Specimen {
-        let mut s = Specimen::new(BEAD, LAYER, 0.0);
-        for (k, tips) in layers.iter().enumerate() {
-            for p in tips {
-                s.push(p, true, k as u32);
-            }
-            s.push_gap();
-        }
-        s.flush();
-        s
     }
 
     #[test]
