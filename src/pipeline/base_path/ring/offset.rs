@@ -138,10 +138,11 @@ fn ring_unguarded(
 /// Pieces united at once at the leaves of [`union_in_tree`].
 const LEAF: usize = 16;
 
-/// Up to this many pieces are united in one overlay, as before the tree: quick enough (the
-/// examples' rings take a few hundred), and their rings stay the same to the bit (the tree's
-/// overlays snap their crossings elsewhere on the integer grid, which moves a ring by
-/// nanometres, and a plan at a limit can tip over).
+/// Up to this many pieces are united in one overlay, as before the tree, so that the rings of
+/// the examples stay the same to the bit: the tree's overlays snap their crossings elsewhere
+/// on the integer grid, which moves a ring by nanometres, and the paper specimen's plan, at a
+/// self-clearance limit, then tipped over to another base path. (Not tuned: the tight S walls
+/// refused in 8.5 s with the tree for every count, and took over 30 s of CPU with this one.)
 const ONE_OVERLAY: usize = 1024;
 
 /// The union of `pieces`, beyond [`ONE_OVERLAY`] of them taken in a balanced tree of
