@@ -1,9 +1,10 @@
 //! Convex pieces by approximate convex decomposition (parry's VHACD), made to enclose the
 //! mesh and certified within a tolerance of it: for the meshes the axis splits of
 //! [`super::pieces::decompose`] cannot cut within the tolerance (J4's wrist fork) or in
-//! reasonable time (J2's overlapping parts).
+//! reasonable time (large meshes). Each connected component of the surface is decomposed on
+//! its own.
 //!
-//! **Containment.** VHACD voxelises the (capped) mesh, splits the voxels into nearly convex
+//! **Containment.** VHACD voxelises the (capped) component, splits the voxels into nearly convex
 //! parts, and gives each part the hull of the mesh's triangles clipped to its voxels. The
 //! voxels that meet a triangle cover it, so the hulls' union holds the surface up to rounding;
 //! a vertex of the mesh left outside every hull (by more than 1 nm) is added to the hull
@@ -13,7 +14,8 @@
 //!
 //! **Tightness.** Each hull is certified by [`deviation`](super::pieces::deviation) against the
 //! capped solid; one that is not within the tolerance is replaced by the axis splits of its box
-//! (at the tolerance, else at the looser ones of [`RELAXED`]), and the tolerance the pieces
+//! (at the tolerance, else at the looser ones of [`RELAXED`]); where even those fail for a
+//! hull, the whole component is split along the axes instead (J2). The tolerance the pieces
 //! meet is the largest certified bound, stated in the file.
 
 use parry3d_f64::bounding_volume::BoundingVolume;
@@ -42,7 +44,10 @@ const OUTSIDE: f64 = 1e-9;
 pub const MARGIN: f64 = 1e-6;
 
 /// Pieces that contain the mesh, each certified within `tolerance` of its capped solid where a
-/// piece gets there, and the largest certified bound (at least `tolerance`). Deterministic.
+/// piece gets there, and the largest certified bound (at least `tolerance`). Each connected
+/// component of the surface is decomposed on its own (the chassis's top plate sits on its
+/// body: one VHACD hull over both bridged the plate's overhang, 11.8 mm off), and certified
+/// against the whole solid. Deterministic.
 pub fn decompose(
     vertices: &[[f64; 3]],
     triangles: &[[u32; 3]],
@@ -50,43 +55,9 @@ pub fn decompose(
 ) -> Result<(Vec<Piece>, f64), String> {
     let (vertices, triangles) = &pieces::close(vertices, triangles)?;
     let solid = Solid::new(vertices, triangles)?;
-    let points: Vec<Vector> = vertices.iter().map(|v| Vector::from(*v)).collect();
-    let (resolution, concavity) = VHACD_RESOLUTION;
-    let params = VHACDParameters {
-        resolution,
-        concavity,
-        ..VHACDParameters::default()
-    };
-    let parts = VHACD::decompose(&params, &points, triangles, true)
-        .compute_exact_convex_hulls(&points, triangles);
-    let mut hulls: Vec<Vec<Vector>> = parts
-        .into_iter()
-        .map(|(v, _)| v)
-        .filter(|v| ConvexPolyhedron::from_convex_hull(v).is_some())
-        .collect();
-    enclose(&mut hulls, &points);
     let mut made = Vec::new();
-    'hulls: for h in &hulls {
-        let hull = ConvexPolyhedron::from_convex_hull(h).ok_or("a piece spans no volume")?;
-        if let Some(piece) = certify(&hull, &solid, tolerance) {
-            made.push(piece);
-            continue;
-        }
-        // The axis splits of the hull's box: they hold all of the mesh in the box.
-        let aabb = hull.local_aabb().loosened(1e-6);
-        let cell = (aabb.mins, aabb.maxs);
-        for t in std::iter::once(1.0).chain(RELAXED).map(|f| f * tolerance) {
-            if let Ok(split) = pieces::decompose_cell(&solid, vertices, triangles, cell, t) {
-                made.extend(split);
-                continue 'hulls;
-            }
-        }
-        // Neither is within the loosest tolerance: the hull stays, with the bound it has
-        // (refined only where it is above the loosest tolerance, to edges of half the asked).
-        let loosest = RELAXED[RELAXED.len() - 1] * tolerance;
-        let (found, bound, _) =
-            pieces::deviation_at(&hull, &solid, loosest, tolerance / 2.0, f64::INFINITY);
-        made.push(piece_of(&hull, found, bound));
+    for part in pieces::components(vertices, triangles) {
+        made.extend(decompose_part(&solid, vertices, &part, tolerance)?);
     }
     // Merges are certified at the tolerance asked, whatever the loosest piece met.
     let merged = pieces::merge(&solid, made, tolerance);
@@ -96,6 +67,91 @@ pub fn decompose(
         .collect::<Result<Vec<_>, _>>()?;
     let worst = merged.iter().map(|p| p.bound).fold(tolerance, f64::max);
     Ok((merged, worst))
+}
+
+/// The pieces of one component of the surface (`triangles`, over the mesh's `vertices`): its
+/// VHACD hulls, each certified or replaced by the axis splits of its box. Where a hull gets
+/// within none of the tolerances (J2's castings: one hull of 64 at 11.4 mm), the axis splits
+/// of the whole component are taken instead, at the tolerance or the looser ones of
+/// [`RELAXED`]; failing those too, the hulls stay with the bounds they have.
+fn decompose_part(
+    solid: &Solid,
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    tolerance: f64,
+) -> Result<Vec<Piece>, String> {
+    // The component's own vertices, so VHACD's voxels span the component.
+    let mut index = std::collections::BTreeMap::new();
+    let mut points: Vec<Vector> = Vec::new();
+    let local: Vec<[u32; 3]> = triangles
+        .iter()
+        .map(|t| {
+            t.map(|i| {
+                *index.entry(i).or_insert_with(|| {
+                    points.push(Vector::from(vertices[i as usize]));
+                    points.len() as u32 - 1
+                })
+            })
+        })
+        .collect();
+    let (resolution, concavity) = VHACD_RESOLUTION;
+    let params = VHACDParameters {
+        resolution,
+        concavity,
+        ..VHACDParameters::default()
+    };
+    let parts = VHACD::decompose(&params, &points, &local, true)
+        .compute_exact_convex_hulls(&points, &local);
+    let mut hulls: Vec<Vec<Vector>> = parts
+        .into_iter()
+        .map(|(v, _)| v)
+        .filter(|v| ConvexPolyhedron::from_convex_hull(v).is_some())
+        .collect();
+    enclose(&mut hulls, &points);
+    let tolerances = || std::iter::once(1.0).chain(RELAXED).map(|f| f * tolerance);
+    let mut made = Vec::new();
+    let mut stuck = Vec::new();
+    'hulls: for h in &hulls {
+        let hull = ConvexPolyhedron::from_convex_hull(h).ok_or("a piece spans no volume")?;
+        if let Some(piece) = certify(&hull, solid, tolerance) {
+            made.push(piece);
+            continue;
+        }
+        // The axis splits of the hull's box: they hold all of the component in the box.
+        let cell = boxed(hull.local_aabb());
+        for t in tolerances() {
+            if let Ok(split) = pieces::decompose_cell(solid, vertices, triangles, cell, t) {
+                made.extend(split);
+                continue 'hulls;
+            }
+        }
+        stuck.push(hull);
+    }
+    if stuck.is_empty() {
+        return Ok(made);
+    }
+    let whole = ConvexPolyhedron::from_convex_hull(&points).ok_or("a part spans no volume")?;
+    let cell = boxed(whole.local_aabb());
+    for t in tolerances() {
+        if let Ok(split) = pieces::decompose_cell(solid, vertices, triangles, cell, t) {
+            return Ok(split);
+        }
+    }
+    // Neither is within the loosest tolerance: the hulls stay, with the bounds they have
+    // (refined only where above the loosest tolerance, to edges of half the asked).
+    let loosest = RELAXED[RELAXED.len() - 1] * tolerance;
+    for hull in &stuck {
+        let (found, bound, _) =
+            pieces::deviation_at(hull, solid, loosest, tolerance / 2.0, f64::INFINITY);
+        made.push(piece_of(hull, found, bound));
+    }
+    Ok(made)
+}
+
+/// A box as a cell of the axis splits, loosened by 1 µm so that it holds what it bounds.
+fn boxed(aabb: parry3d_f64::bounding_volume::Aabb) -> (Vector, Vector) {
+    let aabb = aabb.loosened(1e-6);
+    (aabb.mins, aabb.maxs)
 }
 
 /// The hull as a piece if it is certified within `tolerance` of the solid: a coarse look first

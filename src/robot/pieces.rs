@@ -21,7 +21,7 @@ use std::collections::BinaryHeap;
 
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::Vector;
-use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use parry3d_f64::query::{PointQuery, PointQueryWithLocation, Ray, RayCast};
 use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh, TriMeshFlags};
 
 use super::mesh::Triangles;
@@ -55,6 +55,13 @@ const MERGE_GAP: f64 = 0.002;
 /// pseudo-normal test is exact for one closed, oriented surface, not for overlapping ones.
 pub struct Solid {
     parts: Vec<(TriMesh, Aabb)>,
+}
+
+/// A triangle of a [`Solid`]'s surface: its component and its index there.
+#[derive(Clone, Copy, Debug)]
+struct Near {
+    part: u32,
+    tri: u32,
 }
 
 impl Solid {
@@ -130,14 +137,25 @@ impl Solid {
     /// [`WINDING_CHECK`] too, since overlapping parts mislead it that way as well, and a wrong
     /// outside answer only loosens the bound.
     pub fn signed(&self, p: Vector) -> f64 {
+        self.signed_near(p).0
+    }
+
+    /// [`Solid::signed`], and the nearest triangle of the surface found on the way (any
+    /// triangle of the surface bounds the distance to the solid from above).
+    fn signed_near(&self, p: Vector) -> (f64, Option<Near>) {
         let mut best = f64::INFINITY;
         let mut depth = 0.0f64;
-        for (mesh, aabb) in &self.parts {
+        let mut near: Option<(f64, Near)> = None;
+        for (part, (mesh, aabb)) in self.parts.iter().enumerate() {
             if aabb.distance_to_local_point(p, true) >= best {
                 continue;
             }
-            let pr = mesh.project_local_point(p, false);
+            let (pr, (tri, _)) = mesh.project_local_point_and_get_location(p, false);
             let d = (pr.point - p).length();
+            if near.is_none_or(|(n, _)| d < n) {
+                let part = part as u32;
+                near = Some((d, Near { part, tri }));
+            }
             let deep = pr.is_inside && d > SHALLOW;
             if (deep || (!pr.is_inside && d > WINDING_CHECK && d < best)) && winding(mesh, p) > 0 {
                 // Inside: by the pseudo-normal test and the winding number the point is `d`
@@ -149,7 +167,26 @@ impl Solid {
             // Outside, or inside by less than SHALLOW unconfirmed: taken as outside by `d`.
             best = best.min(d);
         }
-        if best > 0.0 { best } else { -depth }
+        let signed = if best > 0.0 { best } else { -depth };
+        (signed, near.map(|(_, n)| n))
+    }
+
+    /// The convex bound on the distance from the triangle `t` to the solid: the least, over
+    /// the triangles of the surface in `near`, of the largest distance from a corner of `t`
+    /// to it. The distance to a convex set (a triangle of the surface, which lies in the
+    /// solid) is a convex function, so over `t` it is largest at a corner, and the distance to
+    /// the solid is at most it. A piece's face lying on a flat face of the mesh is certified
+    /// at once, where the Lipschitz bound needs edges within the tolerance.
+    fn convex_bound(&self, t: &[Vector; 3], near: &[Option<Near>; 3]) -> f64 {
+        near.iter()
+            .flatten()
+            .map(|n| {
+                let tri = self.parts[n.part as usize].0.triangle(n.tri);
+                t.iter()
+                    .map(|c| tri.distance_to_local_point(*c, true))
+                    .fold(0.0, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Whether `p` may be inside the solid: inside, or within [`WINDING_CHECK`] of it, where
@@ -263,7 +300,7 @@ fn crossing(o: Vector, d: Vector, a: Vector, b: Vector, c: Vector) -> Option<i32
 
 /// The triangles of each connected component of the surface (triangles sharing a vertex
 /// position), in a deterministic order.
-fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]>> {
+pub(super) fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]>> {
     let mut id = std::collections::HashMap::new();
     let node: Vec<usize> = vertices
         .iter()
@@ -304,8 +341,10 @@ fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]
 /// `solid`: the largest found at the corners of a subdivision of its faces, and a certified
 /// bound. The signed distance `s` to the solid is 1-Lipschitz, so on a triangle the distance
 /// is at most `max(0, s(c) + e)` for each corner c and the longest edge e from it (a corner
-/// deep inside clears the triangle at once); triangles are quartered until that is within
-/// `limit`, or their edges are below `finest` (the bound is then what it is).
+/// deep inside clears the triangle at once), and at most the convex bound of the triangles of
+/// the surface nearest to its corners ([`Solid::convex_bound`]: a triangle lying on a flat face
+/// of the mesh at once); triangles are quartered until the smaller is within `limit`, or their
+/// edges are below `finest` (the bound is then what it is).
 ///
 /// The surface is what matters: a body that does not meet the pieces is nearest to a point on
 /// the surface of one of them, so its clearance on the pieces is at least its clearance on the
@@ -326,16 +365,21 @@ pub(super) fn deviation_at(
     abort: f64,
 ) -> (f64, f64, Vector) {
     let (vertices, faces) = hull.to_trimesh();
-    let dist: Vec<f64> = vertices.iter().map(|v| solid.signed(*v)).collect();
-    let mut stack: Vec<([Vector; 3], [f64; 3])> = faces
+    let dist: Vec<(f64, Option<Near>)> = vertices.iter().map(|v| solid.signed_near(*v)).collect();
+    type Corners = ([Vector; 3], [f64; 3], [Option<Near>; 3]);
+    let mut stack: Vec<Corners> = faces
         .iter()
         .map(|f| {
             let i = f.map(|i| i as usize);
-            (i.map(|i| vertices[i]), i.map(|i| dist[i]))
+            (
+                i.map(|i| vertices[i]),
+                i.map(|i| dist[i].0),
+                i.map(|i| dist[i].1),
+            )
         })
         .collect();
     let (mut lower, mut upper, mut worst) = (0.0f64, 0.0f64, vertices[0]);
-    while let Some((t, d)) = stack.pop() {
+    while let Some((t, d, n)) = stack.pop() {
         for k in 0..3 {
             if d[k] > lower {
                 (lower, worst) = (d[k], t[k]);
@@ -349,10 +393,14 @@ pub(super) fn deviation_at(
             (t[2] - t[1]).length(),
             (t[0] - t[2]).length(),
         ];
-        let bound = (0..3)
+        let lipschitz = (0..3)
             .map(|k| d[k] + edge[k].max(edge[(k + 2) % 3]))
             .fold(f64::INFINITY, f64::min)
             .max(0.0);
+        let mut bound = lipschitz;
+        if bound > limit {
+            bound = bound.min(solid.convex_bound(&t, &n));
+        }
         if bound <= limit || edge.iter().all(|e| *e <= finest) {
             upper = upper.max(bound);
             continue;
@@ -362,11 +410,28 @@ pub(super) fn deviation_at(
             (t[1] + t[2]) * 0.5,
             (t[2] + t[0]) * 0.5,
         ];
-        let dm = m.map(|p| solid.signed(p));
-        stack.push(([t[0], m[0], m[2]], [d[0], dm[0], dm[2]]));
-        stack.push(([m[0], t[1], m[1]], [dm[0], d[1], dm[1]]));
-        stack.push(([m[2], m[1], t[2]], [dm[2], dm[1], d[2]]));
-        stack.push(([m[0], m[1], m[2]], [dm[0], dm[1], dm[2]]));
+        let q = m.map(|p| solid.signed_near(p));
+        let (dm, nm) = (q.map(|x| x.0), q.map(|x| x.1));
+        stack.push((
+            [t[0], m[0], m[2]],
+            [d[0], dm[0], dm[2]],
+            [n[0], nm[0], nm[2]],
+        ));
+        stack.push((
+            [m[0], t[1], m[1]],
+            [dm[0], d[1], dm[1]],
+            [nm[0], n[1], nm[1]],
+        ));
+        stack.push((
+            [m[2], m[1], t[2]],
+            [dm[2], dm[1], d[2]],
+            [nm[2], nm[1], n[2]],
+        ));
+        stack.push((
+            [m[0], m[1], m[2]],
+            [dm[0], dm[1], dm[2]],
+            [nm[0], nm[1], nm[2]],
+        ));
     }
     (lower, upper, worst)
 }
@@ -701,57 +766,4 @@ fn clip(p: &[Vector], axis: usize, at: f64, sign: f64) -> Vec<Vector> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The rays' count agrees with the sum of the triangles' solid angles (the definition) on
-    /// a cube's surface, inside, outside and near its faces.
-    #[test]
-    fn winding_by_rays_is_the_solid_angle_sum() {
-        let v: Vec<Vector> = (0..8)
-            .map(|k| Vector::new((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64))
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        let mesh = TriMesh::new(v.clone(), t.clone()).unwrap();
-        let solid_angle = |p: Vector| -> f64 {
-            let total: f64 = t
-                .iter()
-                .map(|tri: &[u32; 3]| {
-                    let [a, b, c] = tri.map(|i| v[i as usize] - p);
-                    let (la, lb, lc) = (a.length(), b.length(), c.length());
-                    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-                    2.0 * a.dot(b.cross(c)).atan2(den)
-                })
-                .sum();
-            total / (4.0 * std::f64::consts::PI)
-        };
-        let mut s = 7u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let (mut inside, mut outside) = (0, 0);
-        for _ in 0..500 {
-            let p = Vector::new(next(), next(), next()) * 1.6 - Vector::splat(0.3);
-            let w = winding(&mesh, p);
-            assert_eq!(w, solid_angle(p).round() as i32, "{p:?}");
-            if w == 1 { inside += 1 } else { outside += 1 }
-        }
-        assert!(inside > 100 && outside > 100, "{inside} {outside}");
-    }
-}
+mod tests;
