@@ -88,7 +88,7 @@ pub struct CollisionParams {
 impl Default for CollisionParams {
     fn default() -> Self {
         CollisionParams {
-            self_clearance: 0.002,
+            self_clearance: 0.005,
             arm_base_clearance: 0.005,
             arm_specimen_clearance: 0.02,
             base_specimen_clearance: 0.03,
@@ -142,9 +142,9 @@ impl CollisionParams {
 #[serde(rename_all = "snake_case")]
 pub enum Shapes {
     /// The real meshes, as convex pieces within a stated distance of them.
-    Meshes,
-    /// A bounding box per link (the built-in robot's until every mesh has its pieces file).
     #[default]
+    Meshes,
+    /// A bounding box per link: cheaper, looser (kept for speed comparisons).
     Boxes,
 }
 

@@ -45,13 +45,19 @@ const BUILTIN_URDF: &str = include_str!("../../robots/ridgeback_vs087.urdf");
 const BUILTIN_PAIRS: &str = include_str!("../../robots/ridgeback_vs087.collision.toml");
 
 /// The built-in meshes' convex pieces, by the built-in URDF's file names (the meshes themselves
-/// are not needed at run time: `tests/it/meshes.rs` checks the pieces against them). Only the
-/// meshes whose pieces have been generated so far; the built-in robot uses its boxes until
-/// every mesh has them.
+/// are not needed at run time: `tests/it/meshes.rs` checks the pieces against them).
 const BUILTIN_MESHES: &[(&str, &str)] = &[
+    (
+        "meshes/ridgeback_body-collision.stl",
+        include_str!("../../robots/meshes/ridgeback_body-collision.pieces.obj"),
+    ),
     (
         "meshes/J1.dae",
         include_str!("../../robots/meshes/J1.pieces.obj"),
+    ),
+    (
+        "meshes/J2.dae",
+        include_str!("../../robots/meshes/J2.pieces.obj"),
     ),
     (
         "meshes/J3.dae",

@@ -42,15 +42,11 @@ fn read(path: &Path) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 #[test]
 fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tolerance() {
     assert_eq!(meshes().len(), 8);
-    let (mut worst, mut checked) = (0.0f64, 0);
+    let mut worst = 0.0f64;
     for path in meshes() {
         let name = path.display();
         let bytes = std::fs::read(&path).unwrap();
-        // Only the meshes whose pieces have been generated so far (see docs/collision.md).
-        let Ok(text) = std::fs::read_to_string(mesh::pieces_path(&path)) else {
-            continue;
-        };
-        checked += 1;
+        let text = std::fs::read_to_string(mesh::pieces_path(&path)).unwrap();
         let (hash, shipped) = mesh::parse_pieces(&text).unwrap();
         let tolerance = tolerance_of(&text);
         assert!(tolerance <= 0.003, "{name}: tolerance {tolerance}");
@@ -110,7 +106,6 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
             }
         }
     }
-    assert!(checked > 0);
     println!("largest distance of a piece's point outside the meshes: {worst} m");
 }
 
@@ -240,7 +235,6 @@ fn lcg(seed: u64) -> impl FnMut() -> f64 {
 }
 
 #[test]
-#[ignore = "needs every mesh's pieces file (cargo run --release --example mesh_pieces)"]
 fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
     let robot = on_meshes();
     let real = Real::new(&robot);
@@ -317,7 +311,6 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
 }
 
 #[test]
-#[ignore = "needs every mesh's pieces file and the built-in robot on its meshes"]
 fn the_paper_plan_reports_the_meshes_self_and_arm_base_clearances_within_5_mm() {
     let s = common::Scratch::new();
     let specimen = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-specimen.svg");
@@ -383,11 +376,10 @@ fn a_mesh_that_is_not_a_regular_file_is_a_robot_file_error() {
         s.path("ridgeback_vs087.collision.toml"),
     )
     .unwrap();
+    // The robot file as shipped: on its meshes.
     let toml = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.toml")).unwrap();
-    s.write(
-        "ridgeback_vs087.toml",
-        &toml.replacen("\nshapes = \"boxes\"", "\nshapes = \"meshes\"", 1),
-    );
+    assert!(toml.contains("\nshapes = \"meshes\""));
+    s.write("ridgeback_vs087.toml", &toml);
     let urdf = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.urdf")).unwrap();
     let fifo = s.path("fifo.stl");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();

@@ -142,7 +142,7 @@ fn figures_hold_the_expected_series() {
             "base–specimen (exact, or a lower bound)",
             "nozzle–layer (exact, or a lower bound)",
             "floor (exact, or a lower bound)",
-            "self threshold 2.0 mm",
+            "self threshold 5.0 mm",
             "arm–specimen threshold 20.0 mm",
             "floor threshold 5.0 mm",
             "clearance (mm)",
