@@ -81,19 +81,7 @@ fn decompose_part(
     tolerance: f64,
 ) -> Result<Vec<Piece>, String> {
     // The component's own vertices, so VHACD's voxels span the component.
-    let mut index = std::collections::BTreeMap::new();
-    let mut points: Vec<Vector> = Vec::new();
-    let local: Vec<[u32; 3]> = triangles
-        .iter()
-        .map(|t| {
-            t.map(|i| {
-                *index.entry(i).or_insert_with(|| {
-                    points.push(Vector::from(vertices[i as usize]));
-                    points.len() as u32 - 1
-                })
-            })
-        })
-        .collect();
+    let (points, local) = pieces::renumbered(vertices, triangles);
     let (resolution, concavity) = VHACD_RESOLUTION;
     let params = VHACDParameters {
         resolution,

@@ -89,20 +89,7 @@ impl Solid {
             | TriMeshFlags::ORIENTED;
         let mut parts = Vec::new();
         for comp in components(vertices, triangles) {
-            // The component's own vertices, renumbered.
-            let mut index = std::collections::HashMap::new();
-            let mut v: Vec<Vector> = Vec::new();
-            let mut t: Vec<[u32; 3]> = comp
-                .iter()
-                .map(|tri| {
-                    tri.map(|i| {
-                        *index.entry(i).or_insert_with(|| {
-                            v.push(Vector::from(vertices[i as usize]));
-                            v.len() as u32 - 1
-                        })
-                    })
-                })
-                .collect();
+            let (v, mut t) = renumbered(vertices, &comp);
             // Outward: a component wound inward has a negative signed volume.
             let signed: f64 = t
                 .iter()
@@ -298,6 +285,27 @@ fn crossing(o: Vector, d: Vector, a: Vector, b: Vector, c: Vector) -> Option<i32
     (u >= 0.0 && w >= 0.0 && u + w <= 1.0 && t > 0.0).then_some(if det < 0.0 { 1 } else { -1 })
 }
 
+/// The vertices `triangles` use, in the order they are first used, and the triangles over them.
+pub(super) fn renumbered(
+    vertices: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+) -> (Vec<Vector>, Vec<[u32; 3]>) {
+    let mut index = std::collections::HashMap::new();
+    let mut v: Vec<Vector> = Vec::new();
+    let t = triangles
+        .iter()
+        .map(|tri| {
+            tri.map(|i| {
+                *index.entry(i).or_insert_with(|| {
+                    v.push(Vector::from(vertices[i as usize]));
+                    v.len() as u32 - 1
+                })
+            })
+        })
+        .collect();
+    (v, t)
+}
+
 /// The triangles of each connected component of the surface (triangles sharing a vertex
 /// position), in a deterministic order.
 pub(super) fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<Vec<[u32; 3]>> {
@@ -411,27 +419,13 @@ pub(super) fn deviation_at(
             (t[2] + t[0]) * 0.5,
         ];
         let q = m.map(|p| solid.signed_near(p));
-        let (dm, nm) = (q.map(|x| x.0), q.map(|x| x.1));
-        stack.push((
-            [t[0], m[0], m[2]],
-            [d[0], dm[0], dm[2]],
-            [n[0], nm[0], nm[2]],
-        ));
-        stack.push((
-            [m[0], t[1], m[1]],
-            [dm[0], d[1], dm[1]],
-            [nm[0], n[1], nm[1]],
-        ));
-        stack.push((
-            [m[2], m[1], t[2]],
-            [dm[2], dm[1], d[2]],
-            [nm[2], nm[1], n[2]],
-        ));
-        stack.push((
-            [m[0], m[1], m[2]],
-            [dm[0], dm[1], dm[2]],
-            [nm[0], nm[1], nm[2]],
-        ));
+        // The four quarters, by corners of [t0, t1, t2, m01, m12, m20].
+        let p = [t[0], t[1], t[2], m[0], m[1], m[2]];
+        let dp = [d[0], d[1], d[2], q[0].0, q[1].0, q[2].0];
+        let np = [n[0], n[1], n[2], q[0].1, q[1].1, q[2].1];
+        for c in [[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]] {
+            stack.push((c.map(|i| p[i]), c.map(|i| dp[i]), c.map(|i| np[i])));
+        }
     }
     (lower, upper, worst)
 }
