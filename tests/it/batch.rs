@@ -77,8 +77,10 @@ fn a_folder_plans_every_specimen_and_reports_each() {
         "{junit}"
     );
     assert!(junit.contains(r#"name="specimens/c-notch.svg""#), "{junit}");
+    // On the meshes the wrist clears the fork where the J4 box did not (docs/collision.md):
+    // the arm now runs out of J2's range there instead.
     assert!(
-        junit.contains("<failure type=\"collision (self: "),
+        junit.contains("<failure type=\"joint limit (joint_2)"),
         "{junit}"
     );
     assert!(junit.contains("<error type=\"specimen file\""), "{junit}");

@@ -22,6 +22,12 @@ fn robot() -> Robot {
     Robot::builtin().unwrap()
 }
 
+/// The built-in robot on its URDF boxes, for the tests whose figures are worked out by hand
+/// from the boxes' dimensions.
+fn boxes() -> Robot {
+    Robot::builtin_with(pwm_plan::robot::Shapes::Boxes).unwrap()
+}
+
 fn sample(t: f64, base: BasePose, arm: Joints, nozzle: Point3<f64>, layer: u32) -> Sample {
     Sample {
         t,
@@ -94,7 +100,7 @@ fn arm_straight_up_clearances_match_the_urdf_by_hand() {
     // the nozzle starts at the flange, 1.127 + 0.143 + 0.080 = 1.350: self gap 0.028.
     // arm_base_link box top 0.200, J2 box bottom 0.395 - 0.085 = 0.310: arm–base gap 0.110.
     // Chassis box bottom: 0.0259 - 0.0079 = 0.018 above the floor.
-    let r = robot();
+    let r = boxes();
     let s = sample(
         0.0,
         origin(),
@@ -120,7 +126,7 @@ fn arm_straight_up_clearances_match_the_urdf_by_hand() {
 fn folded_wrist_is_caught() {
     // Elbow folded to 149° (q3 = 2.6, limit 2.618): the forearm lies back along the upper
     // arm, and the wrist bent to 115° (q5 = 2.0) points the nozzle back into the shoulder.
-    let r = robot();
+    let r = boxes();
     let q = Joints::new(0.0, 0.0, 2.6, 0.0, 2.0, 0.0);
     // Independent check: some point of the nozzle's axis lies inside J1's box (J1 frame:
     // x ±0.115, y ±0.120, z -0.030..0.280, from the URDF).
@@ -514,19 +520,34 @@ fn motion_bound_holds_along_the_interpolation() {
             tight[k]
         );
         let bound = tight[k];
-        // The corners of the body's shape box, in its frame.
+        // The body's extreme points, in its frame: its pieces' vertices for a mesh (a point's
+        // path length is convex in the point, so largest at a vertex; the corners of the box
+        // around the pieces are not points of the body), else the corners of its shape's box.
         let la = body.shape.compute_local_aabb();
-        let probes: Vec<Vector3<f64>> = (0..8)
-            .map(|k| {
-                let c = parry3d_f64::math::Vector::new(
-                    if k & 1 == 0 { la.mins.x } else { la.maxs.x },
-                    if k & 2 == 0 { la.mins.y } else { la.maxs.y },
-                    if k & 4 == 0 { la.mins.z } else { la.maxs.z },
-                );
+        let vertices: Vec<Vector3<f64>> = body
+            .parts
+            .iter()
+            .filter_map(|p| p.shape.as_convex_polyhedron())
+            .flat_map(|c| c.points().to_vec())
+            .map(|c| {
                 let p = body.local * c;
                 Vector3::new(p.x, p.y, p.z)
             })
             .collect();
+        let corners = (0..8).map(|k| {
+            let c = parry3d_f64::math::Vector::new(
+                if k & 1 == 0 { la.mins.x } else { la.maxs.x },
+                if k & 2 == 0 { la.mins.y } else { la.maxs.y },
+                if k & 4 == 0 { la.mins.z } else { la.maxs.z },
+            );
+            let p = body.local * c;
+            Vector3::new(p.x, p.y, p.z)
+        });
+        let probes: Vec<Vector3<f64>> = if vertices.is_empty() {
+            corners.collect()
+        } else {
+            vertices
+        };
         for p in probes {
             let mut path = 0.0;
             let mut last: Option<Point3<f64>> = None;
@@ -577,9 +598,13 @@ fn paper_specimen_passes_with_its_margins() {
     let bs = get(ClearanceClass::BaseSpecimen);
     assert!(bs.value >= 0.03 && bs.value < 0.0703, "{bs:?}");
     assert_eq!(bs.bodies[0], "base_link");
-    for c in [ClearanceClass::SelfCollision, ClearanceClass::ArmBase] {
+    // On the meshes: self 13.2 mm (J4–J6), arm–base 53.4 mm (chassis–nozzle).
+    for (c, most) in [
+        (ClearanceClass::SelfCollision, 0.02),
+        (ClearanceClass::ArmBase, 0.06),
+    ] {
         let e = get(c);
-        assert!(e.value >= e.threshold && e.value < 0.05, "{c}: {e:?}");
+        assert!(e.value >= e.threshold && e.value < most, "{c}: {e:?}");
     }
 }
 
@@ -627,12 +652,10 @@ fn bad_allowed_pairs_files_name_the_file_and_field() {
         Point3::new(5.0, 5.0, 0.0),
         0,
     );
+    // (On the meshes the first breach is the chassis and the arm base 4.5 mm apart, under
+    // the 5 mm threshold; on the boxes they overlap.)
     let e = run(&r, &r.collision, &[], &[s]).unwrap_err();
-    assert!(
-        e.breach.to_string().contains("overlap"),
-        "{}",
-        e.breach.to_string()
-    );
+    assert_eq!(e.kind(), CheckKind::Collision, "{}", e.breach);
 }
 
 #[test]
@@ -682,7 +705,11 @@ fn a_mesh_collision_element_becomes_its_convex_hull() {
             "urdf = \"ridgeback_vs087.urdf\"",
             "urdf = \"robot.urdf\"",
             1,
-        );
+        )
+        // The links' boxes: the meshes are not copied here (the nozzle's element, unnamed, is
+        // used with both geometries).
+        .replacen("\nshapes = \"meshes\"", "\nshapes = \"boxes\"", 1);
+    assert!(toml.contains("\nshapes = \"boxes\""));
     s.write("robot.toml", &toml);
     let pairs = std::fs::read_to_string(format!("{dir}/ridgeback_vs087.collision.toml")).unwrap();
     s.write("ridgeback_vs087.collision.toml", &pairs);

@@ -223,6 +223,9 @@ impl Real {
     }
 }
 
+/// How far parry's GJK distance may stop above the true one, m.
+const GJK: f64 = 5e-6;
+
 /// A fixed pseudo-random sequence in [0, 1).
 fn lcg(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed;
@@ -276,9 +279,12 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
         for (p, &reported) in robot.collision.pairs.iter().zip(&d) {
             // Never above the meshes as read; within the tolerance below the capped ones,
             // whose caps the pieces hold (the caps only bring the meshes nearer).
+            // Within GJK's error: parry's distance to a cylinder (the nozzle) stops up to a
+            // few µm above it (docs/collision.md); a pair of the nozzle read 1.5 nm above.
             let raw = real.distance(&robot, &cfg, p.a, p.b);
+            // Infinite: farther than the 1 m asked (checked below).
             assert!(
-                reported <= raw + 1e-9,
+                reported.is_infinite() || reported <= raw + GJK,
                 "{k}: reported {reported} above the meshes' {raw}"
             );
             let true_d = real.capped_distance(&robot, &cfg, p.a, p.b);
@@ -289,10 +295,14 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
             );
             checked += 1;
             assert!(
-                reported <= true_d + 1e-9,
+                reported.is_infinite() || reported <= true_d + GJK,
                 "{k} {names:?}: reported {reported} above the meshes' {true_d}"
             );
-            if true_d > 0.0 && reported.is_finite() {
+            // Pieces that meet (reported ≤ 0) are a clearance of zero or less, refused
+            // whatever the mesh says; parry's distance between the triangle meshes is between
+            // their surfaces, so a link inside the other's solid (random poses fold the wrist
+            // into the chassis: J5 120 mm deep, 4.4 mm from its surface) reads as clear there.
+            if true_d > 0.0 && reported > 0.0 && reported.is_finite() {
                 near += usize::from(true_d < 0.03);
                 assert!(
                     reported >= true_d - tolerance - 1e-9,
