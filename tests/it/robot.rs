@@ -83,6 +83,13 @@ fn from_file_resolves_the_urdf_next_to_the_toml() {
         include_str!("../../robots/ridgeback_vs087.collision.toml"),
     )
     .unwrap();
+    // The meshes the URDF names, beside it (the robot checks its meshes).
+    let meshes = dir.path().join("meshes");
+    std::fs::create_dir(&meshes).unwrap();
+    for f in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/meshes")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, meshes.join(f.file_name().unwrap())).unwrap();
+    }
     Robot::from_file(&dir.path().join("r.toml")).expect("copied robot loads");
 }
 

@@ -184,10 +184,11 @@ fn the_ring_alone_still_refuses_two_columns() {
         .args(["--layers", "1", "--base-path", "ring", "--no-hints"])
         .output()
         .unwrap();
-    // One ring around both columns: the arm cannot serve it without a self-collision.
+    // One ring around both columns: the arm cannot serve it. On the boxes it failed on a
+    // self-collision (the J4 box); on the meshes the wrist clears and J2 runs out of range.
     assert_eq!(out.status.code(), Some(5));
     assert!(
-        String::from_utf8_lossy(&out.stderr).contains("collision"),
+        String::from_utf8_lossy(&out.stderr).contains("cause: joint limit (joint_2)"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

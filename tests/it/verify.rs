@@ -245,6 +245,12 @@ fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
     );
     assert_ne!(slow, urdf);
     s.write("slow.urdf", &slow);
+    // The meshes the URDF names, beside it (the robot checks its meshes).
+    std::fs::create_dir(s.path("meshes")).unwrap();
+    for f in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/meshes")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, s.path("meshes").join(f.file_name().unwrap())).unwrap();
+    }
     let toml = std::fs::read_to_string(format!(
         "{}/robots/ridgeback_vs087.toml",
         env!("CARGO_MANIFEST_DIR")
