@@ -42,15 +42,11 @@ fn read(path: &Path) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
 #[test]
 fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tolerance() {
     assert_eq!(meshes().len(), 8);
-    let (mut worst, mut checked) = (0.0f64, 0);
+    let mut worst = 0.0f64;
     for path in meshes() {
         let name = path.display();
         let bytes = std::fs::read(&path).unwrap();
-        // Only the meshes whose pieces have been generated so far (see docs/collision.md).
-        let Ok(text) = std::fs::read_to_string(mesh::pieces_path(&path)) else {
-            continue;
-        };
-        checked += 1;
+        let text = std::fs::read_to_string(mesh::pieces_path(&path)).unwrap();
         let (hash, shipped) = mesh::parse_pieces(&text).unwrap();
         let tolerance = tolerance_of(&text);
         assert!(tolerance <= 0.003, "{name}: tolerance {tolerance}");
@@ -110,7 +106,6 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
             }
         }
     }
-    assert!(checked > 0);
     println!("largest distance of a piece's point outside the meshes: {worst} m");
 }
 
@@ -228,6 +223,9 @@ impl Real {
     }
 }
 
+/// How far parry's GJK distance may stop above the true one, m.
+const GJK: f64 = 5e-6;
+
 /// A fixed pseudo-random sequence in [0, 1).
 fn lcg(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed;
@@ -240,7 +238,6 @@ fn lcg(seed: u64) -> impl FnMut() -> f64 {
 }
 
 #[test]
-#[ignore = "needs every mesh's pieces file (cargo run --release --example mesh_pieces)"]
 fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
     let robot = on_meshes();
     let real = Real::new(&robot);
@@ -282,9 +279,12 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
         for (p, &reported) in robot.collision.pairs.iter().zip(&d) {
             // Never above the meshes as read; within the tolerance below the capped ones,
             // whose caps the pieces hold (the caps only bring the meshes nearer).
+            // Within GJK's error: parry's distance to a cylinder (the nozzle) stops up to a
+            // few µm above it (docs/collision.md); a pair of the nozzle read 1.5 nm above.
             let raw = real.distance(&robot, &cfg, p.a, p.b);
+            // Infinite: farther than the 1 m asked (checked below).
             assert!(
-                reported <= raw + 1e-9,
+                reported.is_infinite() || reported <= raw + GJK,
                 "{k}: reported {reported} above the meshes' {raw}"
             );
             let true_d = real.capped_distance(&robot, &cfg, p.a, p.b);
@@ -295,10 +295,14 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
             );
             checked += 1;
             assert!(
-                reported <= true_d + 1e-9,
+                reported.is_infinite() || reported <= true_d + GJK,
                 "{k} {names:?}: reported {reported} above the meshes' {true_d}"
             );
-            if true_d > 0.0 && reported.is_finite() {
+            // Pieces that meet (reported ≤ 0) are a clearance of zero or less, refused
+            // whatever the mesh says; parry's distance between the triangle meshes is between
+            // their surfaces, so a link inside the other's solid (random poses fold the wrist
+            // into the chassis: J5 120 mm deep, 4.4 mm from its surface) reads as clear there.
+            if true_d > 0.0 && reported > 0.0 && reported.is_finite() {
                 near += usize::from(true_d < 0.03);
                 assert!(
                     reported >= true_d - tolerance - 1e-9,
@@ -317,7 +321,6 @@ fn pair_clearances_are_within_the_tolerance_below_the_real_meshes() {
 }
 
 #[test]
-#[ignore = "needs every mesh's pieces file and the built-in robot on its meshes"]
 fn the_paper_plan_reports_the_meshes_self_and_arm_base_clearances_within_5_mm() {
     let s = common::Scratch::new();
     let specimen = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/paper-specimen.svg");
@@ -383,11 +386,10 @@ fn a_mesh_that_is_not_a_regular_file_is_a_robot_file_error() {
         s.path("ridgeback_vs087.collision.toml"),
     )
     .unwrap();
+    // The robot file as shipped: on its meshes.
     let toml = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.toml")).unwrap();
-    s.write(
-        "ridgeback_vs087.toml",
-        &toml.replacen("\nshapes = \"boxes\"", "\nshapes = \"meshes\"", 1),
-    );
+    assert!(toml.contains("\nshapes = \"meshes\""));
+    s.write("ridgeback_vs087.toml", &toml);
     let urdf = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.urdf")).unwrap();
     let fifo = s.path("fifo.stl");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
