@@ -149,6 +149,26 @@ impl Floor {
         Some(bottom + (top - bottom) * fy)
     }
 
+    /// The floor's steepest slope, a bound on how fast its height changes along any path
+    /// (m per m): within a bilinear cell each partial derivative is linear across the cell,
+    /// so it is largest at an edge of it, and the clamped floor off the grid is flat.
+    pub fn max_slope(&self) -> f64 {
+        let at = |i: usize, j: usize| self.z[j * self.nx + i];
+        let mut steepest = 0.0f64;
+        for j in 0..self.ny - 1 {
+            for i in 0..self.nx - 1 {
+                let gx = ((at(i + 1, j) - at(i, j)).abs())
+                    .max((at(i + 1, j + 1) - at(i, j + 1)).abs())
+                    / self.dx;
+                let gy = ((at(i, j + 1) - at(i, j)).abs())
+                    .max((at(i + 1, j + 1) - at(i + 1, j)).abs())
+                    / self.dy;
+                steepest = steepest.max(gx.hypot(gy));
+            }
+        }
+        steepest
+    }
+
     /// The height at `(x, y)`, or the error naming `what` needs it there.
     pub fn height_for(
         &self,

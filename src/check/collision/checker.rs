@@ -251,7 +251,7 @@ impl<'a> CollisionChecker<'a> {
     /// its height and tilt are the floor's under it, the floor's height is what the bodies
     /// clear, and the layers' heights are the levelling's.
     pub fn on_floor(mut self, levelling: Levelling, length: f64, width: f64) -> Self {
-        self.mount.floor = Some((levelling.floor().clone(), length, width));
+        self.mount.on(levelling.floor().clone(), length, width);
         self.levelling = Some(levelling);
         self
     }
@@ -427,10 +427,11 @@ impl<'a> CollisionChecker<'a> {
         self.whole = whole;
         for (i, b) in self.model.bodies.iter().enumerate() {
             self.axis_dist[i] = axis_distances(b, &self.cur, i);
+            let drift = self.mount.drift(b.reach[0], &whole);
             self.motion[i] = prev_cfg.map_or(0.0, |_| {
                 let partial = Some(&mut self.pair_motion[i]);
-                let yaw = self.model.yaw_j1;
-                tight_motion(b, yaw, &self.axis_dist[i], &whole, &whole, None, partial)
+                let yaw = self.mount.yaw_j1(self.model.yaw_j1);
+                tight_motion(b, yaw, &self.axis_dist[i], &whole, &whole, None, partial) + drift
             });
             self.near[i].travel += self.motion[i];
         }
@@ -464,7 +465,7 @@ impl<'a> CollisionChecker<'a> {
             self.note(p.class, d);
         }
         for b in 0..self.model.bodies.len() {
-            let m = self.motion[b];
+            let m = self.motion[b] * self.mount.floor_factor();
             let c = &self.cur;
             let z = self
                 .mount

@@ -19,23 +19,28 @@ impl CollisionChecker<'_> {
             }
             Query::Floor(b) | Query::Specimen(b) => (b, None),
         };
+        let floor = match q {
+            Query::Floor(_) => self.mount.floor_factor(),
+            _ => 1.0,
+        };
         if (from, to) == (0, self.pending.len()) {
-            return joint.map_or(self.motion[body], |j| self.pair_motion[body][j]);
+            return joint.map_or(self.motion[body] * floor, |j| self.pair_motion[body][j]);
         }
         let mut m = 0.0;
         for k in from..to {
             let step = Steps::between(&self.knot(k).cfg, &self.knot(k + 1).cfg);
             let mut partial = [0.0; 7];
+            let b = &self.model.bodies[body];
             let world = tight_motion(
-                &self.model.bodies[body],
-                self.model.yaw_j1,
+                b,
+                self.mount.yaw_j1(self.model.yaw_j1),
                 &self.axis_dist[body],
                 &self.whole,
                 &step,
                 None,
                 Some(&mut partial),
-            );
-            m += joint.map_or(world, |j| partial[j]);
+            ) + self.mount.drift(b.reach[0], &step);
+            m += joint.map_or(world * floor, |j| partial[j]);
         }
         m
     }

@@ -73,6 +73,13 @@ impl Steps {
         }
     }
 
+    /// How far a point at `radius` from the base centre, fixed to the base, travels in the
+    /// plane along the path (bounds the footprint's corners).
+    #[inline]
+    pub(super) fn planar_path(&self, radius: f64) -> f64 {
+        self.xy + self.yaw * radius
+    }
+
     /// Appends `other` to the path.
     #[inline]
     pub(super) fn add(&mut self, other: &Steps) {

@@ -7,6 +7,7 @@ use nalgebra::{Isometry3, Vector2, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::{Pose, Vector};
 
+use super::motion::Steps;
 use crate::floor::Floor;
 use crate::kinematics::{BasePose, base_transform, base_transform_on};
 
@@ -17,6 +18,8 @@ pub(super) struct Mount {
     pub(super) link_height: f64,
     /// The uneven floor and the footprint's length and width, m; none: flat at z = 0.
     pub(super) floor: Option<(Arc<Floor>, f64, f64)>,
+    /// The floor's steepest slope ([`Floor::max_slope`]); 0 on a flat floor.
+    pub(super) slope: f64,
 }
 
 impl Mount {
@@ -25,7 +28,50 @@ impl Mount {
         Mount {
             link_height,
             floor: None,
+            slope: 0.0,
         }
+    }
+
+    /// A base of footprint `length` × `width` on `floor`.
+    pub(super) fn on(&mut self, floor: Arc<Floor>, length: f64, width: f64) {
+        self.slope = floor.max_slope();
+        self.floor = Some((floor, length, width));
+    }
+
+    /// How far a point of a body can move along `step` beyond what the base's planar motion
+    /// and the joints account for: the base's height and tilt follow the floor under the
+    /// footprint's corners, which changes between samples. Each corner travels at most
+    /// `c = step.planar_path(corner radius)`, so its height changes by at most `slope·c`; the
+    /// stance's height is the corners' mean (at most `slope·c`), its slopes along base x and
+    /// y their differences over `2·length` and `2·width` (at most `2·slope·c/length` and
+    /// `2·slope·c/width`); pitch `−atan(s_x)` changes by at most the change of `s_x`, roll
+    /// `asin(s_y/√(1 + s_x² + s_y²))` by at most that of `s_y` plus half that of `s_x`; and a
+    /// tilt changing by an angle `δ` moves a point `r` from the stance's origin by at most
+    /// `δ·r`, with `r` at most `base_link`'s height plus `reach`, the body's farthest from
+    /// `base_link` (`Body::reach[0]`). Zero on a flat floor.
+    #[inline]
+    pub(super) fn drift(&self, reach: f64, step: &Steps) -> f64 {
+        let Some((_, length, width)) = &self.floor else {
+            return 0.0;
+        };
+        let c = self.slope * step.planar_path(0.5 * length.hypot(*width));
+        let tilt = c * (3.0 / length + 2.0 / width);
+        c + tilt * (self.link_height + reach)
+    }
+
+    /// The offset that lets the base's yaw and J1 be bounded as one rotation, on a flat floor
+    /// only: on a tilted base J1's axis is no longer parallel to the yaw's, and the two
+    /// rotations leave a residue the combined bound does not count.
+    #[inline]
+    pub(super) fn yaw_j1(&self, offset: Option<f64>) -> Option<f64> {
+        offset.filter(|_| self.floor.is_none())
+    }
+
+    /// What the floor query's motion bound is multiplied by: a body that moves `m` can come
+    /// `m` nearer the floor's height under it, and the floor under it can rise by `slope·m`.
+    #[inline]
+    pub(super) fn floor_factor(&self) -> f64 {
+        1.0 + self.slope
     }
 
     /// `base_link` in the world at `pose`, and the plane the base stands on as
@@ -67,5 +113,84 @@ impl Mount {
         }
         let (lo, hi) = (aabb.mins, aabb.maxs);
         low - f.highest_above(Vector2::new(lo.x, lo.y), Vector2::new(hi.x, hi.y), plane)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Config;
+    use super::*;
+    use crate::floor::parse_floor;
+    use crate::kinematics::Joints;
+
+    /// Points fixed to the base, up to `reach` from `base_link`, moved along steps on a bumpy
+    /// floor: they never move farther than the planar part of the bound (translation, and the
+    /// yaw about the vertical through the base centre, which carries them at most
+    /// `base_link`'s height plus `reach` from it) plus [`Mount::drift`]; without the drift,
+    /// the tilt's change alone exceeds it (the test checks that it matters).
+    #[test]
+    fn the_drift_bounds_what_the_floor_adds_between_samples() {
+        let mut text = String::from("x,y,z\n");
+        for j in 0..=20 {
+            for i in 0..=20 {
+                let (x, y) = (-1.0 + 0.1 * i as f64, -1.0 + 0.1 * j as f64);
+                let z = 0.004 * ((7.0 * x).sin() + (5.0 * y).cos()) + 0.01 * x;
+                text += &format!("{x},{y},{z}\n");
+            }
+        }
+        let floor = Arc::new(parse_floor(&text, "bumps.csv").unwrap());
+        let mut mount = Mount::flat(0.2);
+        mount.on(floor, 0.96, 0.79);
+        let reach = 1.2;
+        let local = [
+            Vector3::new(reach, 0.0, 0.0),
+            Vector3::new(0.0, -reach, 0.0),
+            Vector3::new(0.0, 0.0, reach),
+            Vector3::new(-0.6, 0.6, 0.848),
+        ];
+        let (mut worst, mut worst_planar) = (0.0f64, 0.0f64);
+        let cfg = |x: f64, y: f64, theta: f64| Config {
+            base: BasePose { x, y, theta },
+            arm: Joints::zeros(),
+        };
+        for k in 0..200 {
+            let t = k as f64;
+            let a = cfg(
+                0.1 * (0.7 * t).sin(),
+                0.1 * (1.3 * t).cos(),
+                0.5 * (0.3 * t).sin(),
+            );
+            let d = 0.02 * (1.0 + (0.9 * t).sin());
+            // Every other step turns the base as it goes, the others only drive it (where
+            // the tilt's change is not hidden by the yaw's allowance).
+            let turn = if k % 2 == 0 {
+                0.04 * (2.1 * t).cos()
+            } else {
+                0.0
+            };
+            let b = cfg(a.base.x + d, a.base.y - 0.5 * d, a.base.theta + turn);
+            let step = Steps::between(&a, &b);
+            let planar = step.planar_path(mount.link_height + reach);
+            let bound = planar + mount.drift(reach, &step);
+            let (ta, _) = mount.base(&a.base);
+            for f in [0.25, 0.5, 0.75, 1.0] {
+                let (tc, _) = mount.base(&a.lerp(&b, f).base);
+                for p in &local {
+                    let moved =
+                        (tc * nalgebra::Point3::from(*p) - ta * nalgebra::Point3::from(*p)).norm();
+                    assert!(moved <= bound, "step {k}, f {f}: {moved} > {bound}");
+                    worst = worst.max(moved / bound);
+                    worst_planar = worst_planar.max(moved / planar);
+                }
+            }
+        }
+        assert!(
+            worst > 0.5,
+            "the bound is not loose by more than twice: {worst}"
+        );
+        assert!(
+            worst_planar > 1.0,
+            "the tilt's change matters: {worst_planar}"
+        );
     }
 }
