@@ -180,7 +180,8 @@ fn mark(
         // its neighbours' chords: both until nothing moves. Settled, every kept point is
         // the farthest from its neighbours' chord and beyond the tolerance from it, so
         // simplifying the result again keeps it as it is. Two or three rounds settle the
-        // cases met; the cap keeps the cost linear whatever the input.
+        // cases met; the cap keeps the cost linear whatever the input, and a result it cuts
+        // short is still within the tolerance, only perhaps not settled.
         for _ in 0..8 {
             if !relocate(points, first, last, tolerance, keep) {
                 break;
