@@ -1,8 +1,8 @@
 //! The speed search started before the plan is done, on a thread of its own.
 //!
-//! The search needs the margins of the plan it searches above, and so waited for the whole
-//! plan, then planned again at least once in full: two full plans one after the other. But
-//! the margins that open the search are mostly those of the first layer (the corners, the
+//! The search opens from the margins of the plan it searches above, which would make it wait
+//! for the whole plan and then plan again in full, one after the other. But the margins that
+//! open the search are mostly those of the first layer (the corners, the
 //! leads, the moves from and to park), so a dry run of the first layer alone guesses them,
 //! and the whole search runs from that guess while the plan is made. When the plan is done,
 //! its own margins decide: if they open the search as the guess did (the same first speed,

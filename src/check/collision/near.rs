@@ -90,8 +90,8 @@ pub(super) struct Near {
     region: Option<Aabb>,
     /// The listed boxes, smallest bound first, but for the hot ones. A box that grew is pushed
     /// again with no bound and a new stamp; its older entry stays until it comes up, and is
-    /// then dropped. (Measuring it again was harmless but not free: the boxes of a curved
-    /// wall's stacks grow at every run of every layer, and their stale entries filled the heap.)
+    /// then dropped unmeasured: the boxes of a curved wall's stacks grow at every run of
+    /// every layer, so stale entries would otherwise fill the heap.
     entries: BinaryHeap<Entry>,
     /// Each box's stamp: how often it grew since the list was built.
     stamps: Vec<u32>,

@@ -1,8 +1,7 @@
 //! Stacking a run onto the boxes of the layers under it when the runs of the layers do not
 //! line up: on a curved wall each run ends where its bend runs out, which depends on where the
-//! layer's samples fall, so the exact merge (same line, ends within 2 mm) never applies and
-//! every layer added its own boxes (a 91-layer column grew 168 boxes a layer, and each body's
-//! near list held thousands of them).
+//! layer's samples fall, so the exact merge (same line, ends within 2 mm) does not apply, and
+//! without stacking every layer would add its own boxes to every body's near list.
 
 use parry3d_f64::bounding_volume::BoundingVolume;
 
