@@ -11,6 +11,11 @@ use super::motion::Steps;
 use crate::floor::Floor;
 use crate::kinematics::{BasePose, base_transform, base_transform_on};
 
+/// How far beside a body's box the floor is looked at, m, and so the most an uneven floor's
+/// clearance reads: above the floor threshold and the bodies' motion between samples, so that
+/// a clear sample certifies.
+pub(super) const SIDE: f64 = 0.05;
+
 /// The base's mount on the floor.
 #[derive(Clone, Debug)]
 pub(super) struct Mount {
@@ -93,7 +98,9 @@ impl Mount {
 
     /// How far the box `half` (half extents) at `pose`, inside `aabb`, is above the floor, the
     /// base standing on `plane`: on a flat floor the box's bottom; on an uneven one its lowest
-    /// corner above the plane less the most the floor rises above the plane under it.
+    /// corner above the plane less the most the floor rises above the plane under it and up to
+    /// [`SIDE`] beside it, and never more than [`SIDE`]: floor farther beside the box than
+    /// that is farther than that from it, whatever its height.
     #[inline]
     pub(super) fn floor_gap(&self, aabb: &Aabb, pose: &Pose, half: Vector, plane: [f64; 3]) -> f64 {
         let Some((f, ..)) = &self.floor else {
@@ -112,7 +119,9 @@ impl Mount {
             low -= h * g.dot(pose.rotation * e).abs();
         }
         let (lo, hi) = (aabb.mins, aabb.maxs);
-        low - f.highest_above(Vector2::new(lo.x, lo.y), Vector2::new(hi.x, hi.y), plane)
+        let lo = Vector2::new(lo.x - SIDE, lo.y - SIDE);
+        let hi = Vector2::new(hi.x + SIDE, hi.y + SIDE);
+        (low - f.highest_above(lo, hi, plane)).min(SIDE)
     }
 }
 
@@ -122,6 +131,42 @@ mod tests {
     use super::*;
     use crate::floor::parse_floor;
     use crate::kinematics::Joints;
+
+    /// A box 10 mm above a flat floor, a 30 mm spike 20 mm beside it: the clearance is never
+    /// more than the box's distance to a point of the floor's slope up to the spike.
+    #[test]
+    fn floor_beside_a_box_counts() {
+        let mut text = String::from("x,y,z\n");
+        for j in -10..=10 {
+            for i in -10..=10 {
+                let z = if (i, j) == (2, 0) { 0.03 } else { 0.0 };
+                text += &format!("{},{},{z}\n", 0.01 * i as f64, 0.01 * j as f64);
+            }
+        }
+        let mut mount = Mount::flat(0.2);
+        mount.on(
+            Arc::new(parse_floor(&text, "spike.csv").unwrap()),
+            0.96,
+            0.79,
+        );
+        let half = Vector::new(0.01, 0.01, 0.01);
+        let pose = Pose::from_translation(Vector::new(0.0, 0.0, 0.02));
+        let aabb = Aabb::new(
+            (pose.translation - half).into(),
+            (pose.translation + half).into(),
+        );
+        let gap = mount.floor_gap(&aabb, &pose, half, [0.0; 3]);
+        // (0.015, 0, 0.015) is on the floor (halfway up the spike's slope); the box's nearest
+        // point to it is (0.01, 0, 0.015).
+        assert!(gap <= 0.005, "{gap}");
+        // Farther from the spike than `SIDE`, the box's height.
+        let away = Pose::from_translation(Vector::new(-0.08, 0.0, 0.02));
+        let aabb = Aabb::new(
+            (away.translation - half).into(),
+            (away.translation + half).into(),
+        );
+        assert!((mount.floor_gap(&aabb, &away, half, [0.0; 3]) - 0.01).abs() < 1e-12);
+    }
 
     /// Points fixed to the base, up to `reach` from `base_link`, moved along steps on a bumpy
     /// floor: they never move farther than the planar part of the bound (translation, and the
