@@ -151,20 +151,14 @@ mod tests {
         );
         let half = Vector::new(0.01, 0.01, 0.01);
         let pose = Pose::from_translation(Vector::new(0.0, 0.0, 0.02));
-        let aabb = Aabb::new(
-            (pose.translation - half).into(),
-            (pose.translation + half).into(),
-        );
+        let aabb = Aabb::new(pose.translation - half, pose.translation + half);
         let gap = mount.floor_gap(&aabb, &pose, half, [0.0; 3]);
         // (0.015, 0, 0.015) is on the floor (halfway up the spike's slope); the box's nearest
         // point to it is (0.01, 0, 0.015).
         assert!(gap <= 0.005, "{gap}");
         // Farther from the spike than `SIDE`, the box's height.
         let away = Pose::from_translation(Vector::new(-0.08, 0.0, 0.02));
-        let aabb = Aabb::new(
-            (away.translation - half).into(),
-            (away.translation + half).into(),
-        );
+        let aabb = Aabb::new(away.translation - half, away.translation + half);
         assert!((mount.floor_gap(&aabb, &away, half, [0.0; 3]) - 0.01).abs() < 1e-12);
     }
 
