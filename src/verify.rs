@@ -121,6 +121,20 @@ pub struct CheckOutcome {
     pub unit: &'static str,
 }
 
+impl CheckOutcome {
+    /// A check the file (or what came with it) does not allow, and why.
+    pub(crate) fn not_checked(check: &'static str, unit: &'static str, reason: &str) -> Self {
+        CheckOutcome {
+            check,
+            status: Status::NotChecked {
+                reason: reason.into(),
+            },
+            worst: None,
+            unit,
+        }
+    }
+}
+
 /// The verification of one trajectory file.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Verification {
@@ -723,14 +737,11 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
 
 fn check_base_clearance(ctx: &Context) -> CheckOutcome {
     let Some(contours) = &ctx.contours else {
-        return CheckOutcome {
-            check: "base clearance",
-            status: Status::NotChecked {
-                reason: "needs the specimen (--specimen FILE.svg or FILE.gcode)".into(),
-            },
-            worst: None,
-            unit: "m",
-        };
+        return CheckOutcome::not_checked(
+            "base clearance",
+            "m",
+            "needs the specimen (--specimen FILE.svg or FILE.gcode)",
+        );
     };
     let r = ctx.robot;
     let clearance = Clearance2d::new(contours, r.process.bead_width, r.base.length, r.base.width);

@@ -103,10 +103,8 @@ pub(super) fn check_first_layer(ctx: &Context, floor: &Floor) -> CheckOutcome {
 /// The median height above `floor` of layer 0's extruding rows, `fallback` if none extrudes
 /// over the floor.
 pub(super) fn layer_height_above(samples: &[Sample], floor: &Floor, fallback: f64) -> f64 {
-    let mut h: Vec<f64> = samples
-        .iter()
-        .filter(|s| s.extruding && s.layer == 0)
-        .filter_map(|s| floor.height(s.nozzle.x, s.nozzle.y).map(|g| s.nozzle.z - g))
+    let mut h: Vec<f64> = first_layer_over(samples, floor)
+        .map(|(s, g)| s.nozzle.z - g)
         .collect();
     h.sort_by(f64::total_cmp);
     h.get(h.len() / 2).copied().unwrap_or(fallback)
@@ -121,10 +119,17 @@ pub(super) fn levelling(
     h: f64,
     robot: &Robot,
 ) -> Levelling {
-    let first: Vec<f64> = samples
+    let first: Vec<f64> = first_layer_over(samples, floor).map(|(_, g)| g).collect();
+    Levelling::from_heights(floor.clone(), &first, h, h, robot.process.floor_bead_growth)
+}
+
+/// The extruding rows of layer 0 over the grid, each with the floor's height under its nozzle.
+fn first_layer_over<'a>(
+    samples: &'a [Sample],
+    floor: &'a Floor,
+) -> impl Iterator<Item = (&'a Sample, f64)> + 'a {
+    samples
         .iter()
         .filter(|s| s.extruding && s.layer == 0)
-        .filter_map(|s| floor.height(s.nozzle.x, s.nozzle.y))
-        .collect();
-    Levelling::from_heights(floor.clone(), &first, h, h, robot.process.floor_bead_growth)
+        .filter_map(|s| floor.height(s.nozzle.x, s.nozzle.y).map(|g| (s, g)))
 }

@@ -1,23 +1,19 @@
 //! The nozzle speed check: while extruding, the nozzle covers the same 3D distance every
 //! period on straight stretches and never more anywhere (a chord is never longer than its arc).
 
-use super::{CheckOutcome, Context, EXACT_TOLERANCE, Status, Tally};
+use super::{CheckOutcome, Context, EXACT_TOLERANCE, Tally};
 
 /// Largest turn (rad) between consecutive nozzle steps for a stretch to count as straight.
 const STRAIGHT: f64 = 1e-6;
 
 pub(super) fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
     if ctx.floor.is_some() {
-        return CheckOutcome {
-            check: "nozzle speed",
-            status: Status::NotChecked {
-                reason: "on an uneven floor the path is timed as over a flat one, and the \
-                         nozzle's speed varies with the floor's slope under it"
-                    .into(),
-            },
-            worst: None,
-            unit: "m/s",
-        };
+        return CheckOutcome::not_checked(
+            "nozzle speed",
+            "m/s",
+            "on an uneven floor the path is timed as over a flat one, and the nozzle's speed \
+             varies with the floor's slope under it",
+        );
     }
     let s = ctx.samples;
     let step = |i: usize| s[i + 1].nozzle - s[i].nozzle;
@@ -32,14 +28,11 @@ pub(super) fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
         .collect();
     let mut t = Tally::new("nozzle speed", "m/s", true);
     if straight.is_empty() {
-        return CheckOutcome {
-            check: "nozzle speed",
-            status: Status::NotChecked {
-                reason: "no straight extruding stretch of three periods to measure it on".into(),
-            },
-            worst: None,
-            unit: "m/s",
-        };
+        return CheckOutcome::not_checked(
+            "nozzle speed",
+            "m/s",
+            "no straight extruding stretch of three periods to measure it on",
+        );
     }
     let mut speeds: Vec<f64> = straight.iter().map(|&i| step(i).norm() / ctx.dt).collect();
     speeds.sort_by(f64::total_cmp);
