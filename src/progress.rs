@@ -200,6 +200,10 @@ impl SampleSink for Counted<'_> {
         self.progress.rewind();
         self.inner.restart()
     }
+
+    fn proceed(&mut self) -> Result<(), OutputError> {
+        self.inner.proceed()
+    }
 }
 
 impl Drop for Counted<'_> {

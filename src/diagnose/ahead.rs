@@ -158,10 +158,14 @@ struct Watch<'a>(&'a AtomicBool);
 
 impl SampleSink for Watch<'_> {
     fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
-        self.restart()
+        self.proceed()
     }
 
     fn restart(&mut self) -> Result<(), OutputError> {
+        self.proceed()
+    }
+
+    fn proceed(&mut self) -> Result<(), OutputError> {
         match self.0.load(Ordering::Relaxed) {
             true => Err(OutputError::Stopped),
             false => Ok(()),
@@ -205,6 +209,33 @@ mod tests {
         let (elsewhere, guessed) = ahead(&lower);
         assert!(!guessed);
         assert_eq!(elsewhere, after(&lower));
+    }
+
+    /// Stops the planner when asked, and says whether a sample reached it.
+    struct Refusing(bool);
+
+    impl SampleSink for Refusing {
+        fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
+            self.0 = true;
+            Err(OutputError::Stopped)
+        }
+
+        fn restart(&mut self) -> Result<(), OutputError> {
+            Ok(())
+        }
+
+        fn proceed(&mut self) -> Result<(), OutputError> {
+            Err(OutputError::Stopped)
+        }
+    }
+
+    #[test]
+    fn a_stopped_dry_run_stops_before_it_plans_a_candidate() {
+        let (specimen, robot, opts) = two_wall(1);
+        let mut sink = Refusing(false);
+        let e = dry_run(&specimen, &robot, &opts, &mut sink).unwrap_err();
+        assert!(matches!(e, PlanError::Output(OutputError::Stopped)), "{e}");
+        assert!(!sink.0, "a sample was planned after the stop");
     }
 
     #[test]

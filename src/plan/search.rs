@@ -98,8 +98,23 @@ impl<'a> Search<'a> {
     }
 }
 
+impl Search<'_> {
+    /// Whether the sink has stopped the search ([`SampleSink::proceed`]); its error is kept.
+    fn stopped(&mut self) -> bool {
+        if self.fatal.is_none()
+            && let Err(e) = self.sink.proceed()
+        {
+            self.fatal = Some(e.into());
+        }
+        self.fatal.is_some()
+    }
+}
+
 impl Trial for Search<'_> {
     fn attempt(&mut self, candidate: Candidate) -> ControlFlow<()> {
+        if self.stopped() {
+            return ControlFlow::Break(());
+        }
         let robot = self.setup.robot;
         let timeline = match self.screened.take() {
             Some((n, t)) if n == candidate.number => Ok(t),
@@ -154,6 +169,10 @@ impl Trial for Search<'_> {
     }
 
     fn screen(&mut self, candidate: &Candidate) -> bool {
+        // A stopped search lets the candidate through to `attempt`, which ends the search.
+        if self.stopped() {
+            return true;
+        }
         let robot = self.setup.robot;
         // A candidate whose hose cannot keep within its limit is refused when it is planned.
         let Ok(timeline) = oriented_timeline(

@@ -60,6 +60,13 @@ pub trait SampleSink {
     /// next one starts from the first sample again. Required, so that no sink keeps a failed
     /// attempt by default.
     fn restart(&mut self) -> Result<(), OutputError>;
+
+    /// Asked before each base-path candidate is planned: an error stops the planner there
+    /// with it, as a failed `push` would, so a plan no longer wanted stops between candidates
+    /// too (building one takes no samples). Most sinks never stop.
+    fn proceed(&mut self) -> Result<(), OutputError> {
+        Ok(())
+    }
 }
 
 /// Samples are discarded (planning only to check).
@@ -145,5 +152,9 @@ impl SampleSink for Fanout<'_> {
 
     fn restart(&mut self) -> Result<(), OutputError> {
         self.0.iter_mut().try_for_each(|s| s.restart())
+    }
+
+    fn proceed(&mut self) -> Result<(), OutputError> {
+        self.0.iter_mut().try_for_each(|s| s.proceed())
     }
 }
