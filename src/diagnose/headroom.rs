@@ -47,17 +47,22 @@ const GRID: f64 = 1e-4;
 /// `opts.speed`.
 ///
 /// Every speed tried is a full dry run at `opts.rate`, within the searches' [`Budget`]: when
-/// that runs out, the search stops at the highest speed that planned and says so. Each is aimed at the speed predicted
-/// from the last result: from a pass, where its margins would reach a limit (a lower
-/// estimate, since some of what they measure does not speed up); from a failure, where its
+/// that runs out, the search stops at the highest speed that planned and says so. Each is
+/// aimed from the last result: from a pass, at where its margins would reach a limit (a lower
+/// estimate, since some of what they measure does not speed up); from a failure, at where its
 /// violation would just meet the limit (an upper estimate: the first violation need not be
-/// the worst). A prediction within the resolution of a passing speed tries one step above it,
-/// and of a failing speed one step below, so a good prediction costs two plans. Passes without
-/// a failure above them step up at least twice as far each time; once a failure brackets the
-/// answer, a bracket that did not halve over two plans is bisected. The search ends with a
-/// failing speed within the resolution above a passing one: the passing one is reported, with
-/// the failure's cause and place. Where feasibility is not monotone in the speed, this finds a
-/// speed that plans with a failing one just above it, not necessarily the highest that plans.
+/// the worst). A passing plan runs to the end of the print, a failing one only to its
+/// violation, so the search spends failures rather than passes: with nothing failed yet it
+/// tries one step (the resolution) above the predicted limit, or a single step above the pass
+/// when the prediction is within two steps of it; once a failure brackets the answer and its
+/// prediction says the lowest speed within a step below it plans, it tries that speed, whose
+/// pass ends the search. A prediction within a step of the limit thus costs one pass and one
+/// or two failures, whichever side it errs on. Passes without a failure above them step up at
+/// least twice as far each time; a bracket that did not halve over two plans is bisected. The
+/// search ends with a failing speed within the resolution above a passing one: the passing
+/// one is reported, with the failure's cause and place. Where feasibility is not monotone in
+/// the speed, this finds a speed that plans with a failing one just above it, not necessarily
+/// the highest that plans.
 pub fn speed_headroom(
     specimen: &Specimen,
     robot: &Robot,
@@ -115,12 +120,16 @@ pub(super) fn search(
             Some((top, _)) if top - pass <= step => break,
             Some((top, _)) => {
                 let stalled = matches!(widths.as_slice(), [.., before, now] if *now > 0.5 * before);
-                let v = if stalled || top - pass < 2.0 * step {
-                    0.5 * (pass + top)
+                // On the grid already: not rounded again. A target within half a grid step
+                // of it reaches it: the grid is all the search resolves.
+                let last = finishing(*top);
+                if last > pass && target >= last - 0.5 * GRID {
+                    last
+                } else if stalled || top - pass < 2.0 * step {
+                    on_grid(0.5 * (pass + top))
                 } else {
-                    target.clamp(pass + step, top - step)
-                };
-                on_grid(v)
+                    on_grid(target.clamp(pass + step, top - step))
+                }
             }
         };
         let top = fail.as_ref().map_or(f64::INFINITY, |(t, _)| *t);
@@ -150,11 +159,36 @@ pub(super) fn search(
     (pass, fail)
 }
 
-/// The next speed to try above `pass` with nothing failed yet: towards `target`, at least
-/// `rise` up; and whether it is that least rise.
+/// The next speed to try above `pass` with nothing failed yet, towards the limit predicted
+/// at `target`: one step above it (a failure there is cheap, and the pass below it that
+/// follows ends the search), at least `rise` up; a single step up, at least `rise`, when the
+/// prediction is within two steps of `pass` (a failure there ends the search). And whether
+/// that is the least rise, which doubles after a pass.
 fn rise_to(pass: f64, rise: f64, target: f64) -> (f64, bool) {
-    let v = on_grid(target.max(pass + rise).min(MAX_SPEED));
-    (v, target < pass + rise)
+    let aim = target + step(target);
+    let near = aim <= pass + 2.0 * step(pass);
+    let v = if near {
+        pass + step(pass).max(rise)
+    } else {
+        aim.max(pass + rise)
+    };
+    (on_grid(v.min(MAX_SPEED)), near || aim < pass + rise)
+}
+
+/// The lowest speed on the grid whose pass ends a search with a failure at `top`: within a
+/// step of it.
+fn finishing(top: f64) -> f64 {
+    // Counted in grid steps and divided as `on_grid` divides, so that the speed is one of the
+    // grid's, not a rounding off it.
+    let at = |k: f64| k / 1e4;
+    let mut k = (top / (1.0 + RESOLUTION) * 1e4)
+        .ceil()
+        .min((top * 1e4).round() - 1.0);
+    // A gap of one grid step is within a step, whatever the rounding of the difference.
+    while top - at(k) > step(at(k)) * (1.0 + 1e-9) {
+        k += 1.0;
+    }
+    at(k)
 }
 
 /// The report of a search that ended at `pass`, with `fail` above it, within `budget`.
@@ -296,6 +330,82 @@ pub(super) mod tests {
             limit: 0.001,
         });
         assert_eq!(predicted_from_failure(0.2, &reach), None);
+    }
+
+    /// The search against a model of a plan that meets its acceleration limit at `limit`
+    /// m/s, its margins predicting `bias · limit`: the speeds it ends at, and how many passes
+    /// and failures that took.
+    fn modelled(limit: f64, bias: f64) -> ((f64, f64), usize, usize) {
+        let robot = Robot::builtin().unwrap();
+        let opts = PlanOptions::defaults(&robot, 1);
+        let predicted = bias * limit;
+        let margins = |v: f64| Margins {
+            joint_acceleration_fraction: extreme((v / predicted).powi(2)),
+            ..Margins::default()
+        };
+        let (mut passes, mut failures) = (0, 0);
+        let (pass, fail) = search(
+            &opts,
+            predicted_from_margins(opts.speed, &margins(opts.speed)),
+            &mut |o| {
+                Some(if o.speed <= limit {
+                    passes += 1;
+                    Ok(margins(o.speed))
+                } else {
+                    failures += 1;
+                    Err(PlanError::Violation(Box::new(Violation {
+                        breach: Breach::JointAcceleration {
+                            value: 20.0 * (o.speed / limit).powi(2),
+                            limit: 20.0,
+                        },
+                        at: place(),
+                    })))
+                })
+            },
+        );
+        let top = fail.map(|(v, _)| v).unwrap_or(f64::NAN);
+        ((pass, top), passes, failures)
+    }
+
+    /// A passing plan runs the whole print and a failing one stops at its violation: a
+    /// prediction within a step of the limit, on either side, costs one pass; and the answer
+    /// plans, with a failure within a step above it.
+    #[test]
+    fn a_good_prediction_costs_one_pass() {
+        for (limit, bias) in [
+            (0.1215, 1.0),
+            (0.12405, 0.993),
+            (0.12405, 1.004),
+            (0.2, 1.0),
+        ] {
+            let ((pass, top), passes, failures) = modelled(limit, bias);
+            let case = format!("limit {limit}, bias {bias}: {pass} .. {top}, {passes} passes");
+            assert!(
+                pass <= limit && top > limit && top - pass <= step(pass),
+                "{case}"
+            );
+            assert_eq!(passes, 1, "{case}");
+            assert!((1..=2).contains(&failures), "{case}");
+        }
+        // A poor prediction costs more plans, for an answer as good.
+        for bias in [0.8, 1.3] {
+            let ((pass, top), _, _) = modelled(0.1523, bias);
+            assert!(
+                pass <= 0.1523 && top > 0.1523 && top - pass <= step(pass),
+                "{bias}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_finishing_speed_is_the_lowest_on_the_grid_within_a_step() {
+        for top in [0.1224, 0.1246, 0.0051, 1.9999, 0.0129] {
+            let v = finishing(top);
+            assert!(top - v <= step(v) * (1.0 + 1e-9) && v < top, "{top}: {v}");
+            let below = v - GRID;
+            assert!(top - below > step(below), "{top}: {v}");
+            assert_eq!(v, on_grid(v + 0.5 * GRID), "{top}: {v} is on the grid");
+        }
     }
 
     /// The answer is honest: a full plan at the reported speed passes at the requested rate,
