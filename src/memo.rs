@@ -79,6 +79,17 @@ pub fn point_bits<'a>(points: impl IntoIterator<Item = &'a nalgebra::Point2<f64>
         .collect()
 }
 
+/// The exact bits of contours (closed or not, length, points), for a group key: the walls
+/// of one print.
+pub fn contour_bits(contours: &[crate::types::Contour]) -> Vec<u64> {
+    let mut bits = Vec::new();
+    for c in contours {
+        bits.extend([u64::from(c.closed), c.points.len() as u64]);
+        bits.extend(point_bits(&c.points));
+    }
+    bits
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,7 +36,7 @@ use nalgebra::{Point2, Vector2};
 use super::{BaseMotion, BasePathError, BaseTravel};
 use crate::geometry::polyline::{Cursor, cumulative};
 use crate::kinematics::BasePose;
-use crate::memo::{Memo, point_bits};
+use crate::memo::{Memo, contour_bits};
 use crate::types::Contour;
 use curve::{headings, resample, smooth, spline};
 use offset::{is_convex, ring_around};
@@ -100,11 +100,7 @@ impl Ring {
             static RINGS: Memo<Vec<u64>, [u64; 2], Result<Ring, BasePathError>> =
                 const { Memo::new(250_000) };
         }
-        let mut walls = Vec::new();
-        for c in contours {
-            walls.extend([u64::from(c.closed), c.points.len() as u64]);
-            walls.extend(point_bits(&c.points));
-        }
+        let walls = contour_bits(contours);
         let key = [params.offset.to_bits(), params.fillet.to_bits()];
         let weight = |r: &Result<Ring, BasePathError>| r.as_ref().map_or(1, |r| r.points.len());
         RINGS.with(|rings| rings.get_or(walls, key, weight, || Ring::build(contours, params)))

@@ -46,6 +46,7 @@ use nalgebra::{Point2, Vector2};
 use super::BasePathParams;
 use crate::geometry::convert;
 use crate::geometry::simplify::{segment_distance, simplify_closed, simplify_open};
+use crate::memo::{Memo, contour_bits};
 use crate::pipeline::base_path::BasePathError;
 use crate::types::Contour;
 
@@ -97,18 +98,20 @@ fn ring_unguarded(
         }
         union_in_tree(pieces)
     };
-    // The closing of a convex set is itself: when the plain offset is convex, no fillet
-    // changes it, and the erosion (most of the work) is not needed.
-    let plain = (params.fillet > 0.0)
-        .then(|| dilate(params.offset))
-        .and_then(|d| one_polygon(d, params.offset).ok())
-        .map(|p| ccw(exterior(&p)))
-        .filter(|pts| is_convex(pts));
-    if let Some(pts) = plain {
+    // The plain offset (no fillet) is the ring of fillet 0, and every other fillet's first
+    // test: the closing of a convex set is itself, so when it is convex no fillet changes
+    // it, and the erosion (most of the work) is not needed.
+    let plain = plain_offset(contours, params.offset, || {
+        one_polygon(dilate(params.offset), params.offset).map(|p| ccw(exterior(&p)))
+    });
+    if params.fillet == 0.0 {
+        return plain;
+    }
+    if let Some(pts) = plain.ok().filter(|pts| is_convex(pts)) {
         return Ok(pts);
     }
     let dilated = dilate(params.offset + params.fillet);
-    let shape = if params.fillet > 0.0 {
+    let shape = {
         let outer = one_polygon(dilated, params.offset)?;
         // Simplifying the boundary moves the erosion by at most the tolerance.
         let boundary = Contour {
@@ -128,11 +131,27 @@ fn ring_unguarded(
             union_in_tree(stroke)
         };
         outer.difference_with_fill_rule(&stroke, FillRule::NonZero)
-    } else {
-        dilated
     };
     let shape = one_polygon(shape, params.offset)?;
     Ok(ccw(exterior(&shape)))
+}
+
+/// The plain offset of `contours` at `offset` (`compute`'s), kept per thread for the same
+/// walls: every fillet tried at an offset starts from it, and the ring strategy's first test
+/// ([`super::search`]) is it. The same computation each time, so the same bits.
+fn plain_offset(
+    contours: &[Contour],
+    offset: f64,
+    compute: impl FnOnce() -> Result<Vec<Point2<f64>>, BasePathError>,
+) -> Result<Vec<Point2<f64>>, BasePathError> {
+    thread_local! {
+        /// Up to 250,000 points, as the rings' memo.
+        static PLAIN: Memo<Vec<u64>, u64, Result<Vec<Point2<f64>>, BasePathError>> =
+            const { Memo::new(250_000) };
+    }
+    let walls = contour_bits(contours);
+    let weight = |r: &Result<Vec<Point2<f64>>, BasePathError>| r.as_ref().map_or(1, Vec::len);
+    PLAIN.with(|memo| memo.get_or(walls, offset.to_bits(), weight, compute))
 }
 
 /// Pieces united at once at the leaves of [`union_in_tree`].

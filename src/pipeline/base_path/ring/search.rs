@@ -83,8 +83,13 @@ struct Directed<'a> {
 }
 
 impl Directed<'_> {
-    /// Tries every candidate, numbered from `first + 1`, and then those the screen held back.
+    /// Tries every candidate, numbered from `first + 1`, and then those the screen held back;
+    /// none when the ring cannot follow a contour at all ([`Directed::follows_at_all`]).
     fn run(&self, first: usize, trial: &mut dyn Trial) -> ControlFlow<()> {
+        if let Err(e) = self.follows_at_all() {
+            trial.unbuildable(first + 1, e);
+            return ControlFlow::Continue(());
+        }
         let robot = self.setup.robot;
         let mut fillets = vec![robot.planning.corner_fillet];
         fillets.extend(
@@ -97,13 +102,7 @@ impl Directed<'_> {
         for &offset in self.offsets {
             let mut ring_seen: Vec<f64> = Vec::new();
             for &fillet in &fillets {
-                let params = BasePathParams {
-                    offset,
-                    fillet,
-                    window: robot.planning.sync_window,
-                    heading_window: robot.planning.sync_window,
-                    lead: robot.arm.mount().translation.x,
-                };
+                let params = self.params(offset, fillet);
                 number += 1;
                 let Some(candidate) = self.candidate(number, params, trial) else {
                     continue;
@@ -135,6 +134,45 @@ impl Directed<'_> {
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// The ring's parameters at `offset` and `fillet`.
+    fn params(&self, offset: f64, fillet: f64) -> BasePathParams {
+        let robot = self.setup.robot;
+        BasePathParams {
+            offset,
+            fillet,
+            window: robot.planning.sync_window,
+            heading_window: robot.planning.sync_window,
+            lead: robot.arm.mount().translation.x,
+        }
+    }
+
+    /// Whether the plain ring (no fillet) at the smallest offset follows every contour: if it
+    /// does not ([`BasePathError::DoesNotFollow`]), no candidate does, and that is the error.
+    ///
+    /// Every candidate's ring is at least its offset from the walls, and the smallest offset's
+    /// plain ring is the set of points exactly that far. A candidate's ring point `q` at
+    /// distance `e` from the walls, nearest to wall point `p`, has on the segment `p–q` the
+    /// point at the smallest offset from `p`, whose disc of that radius lies in the wall-free
+    /// disc of radius `e` about `q`: a point of the plain ring, on the same side of the wall,
+    /// abeam of the same `p`. So the stretches of a wall that the plain ring at the smallest
+    /// offset is abeam of hold those of every larger offset and every fillet, and where it
+    /// does not follow a wall (an S wall's bend tighter than the base's offset), none will:
+    /// the ring gives up after one plain offset, in a fraction of a second, instead of
+    /// building every offset and fillet (80 s on the tight S walls). (The ring's abeam map
+    /// spreads a concave corner along its normals rather than its nearest points; the
+    /// examples and fixtures plan as before.)
+    fn follows_at_all(&self) -> Result<(), BasePathError> {
+        let Some(smallest) = self.offsets.iter().copied().reduce(f64::min) else {
+            return Ok(());
+        };
+        let params = self.params(smallest, 0.0);
+        let followed = Ring::around(&self.footprint, params).and_then(|r| self.ways(&r, params));
+        match followed {
+            Err(e) if does_not_follow(&e) => Err(e),
+            _ => Ok(()),
+        }
     }
 
     /// Candidate `number` on `params`, with its ring; if it cannot be built, its failure is
@@ -183,38 +221,9 @@ impl Directed<'_> {
         params: BasePathParams,
         trial: &mut dyn Trial,
     ) -> Result<(Job, RingMotion), BasePathError> {
-        let (job, robot, opts) = (self.job, self.setup.robot, self.setup.options);
+        let job = self.job;
         let ring = Ring::around(&self.footprint, params)?;
-        // Each contour's base path, drawn way first, then the other way for an open wall.
-        let mut ways: Vec<Vec<(bool, BasePath)>> = Vec::with_capacity(self.footprint.len());
-        for (i, flat) in self.footprint.iter().enumerate() {
-            let mut found = Vec::new();
-            let mut first_error = None;
-            let both = !flat.closed && self.footprint.len() > 1;
-            for reversed in [false, true].into_iter().take(if both { 2 } else { 1 }) {
-                let (mut flat, mut contour) = (flat.clone(), job.contours[i].clone());
-                if reversed {
-                    flat.points.reverse();
-                    contour.points.reverse();
-                }
-                match ring.follow(&flat, params) {
-                    Ok(p) => {
-                        let length = BlendedContour::new(&contour, opts.corner_radius).length();
-                        let p =
-                            with_limit_windows(p, robot, opts.speed).with_contour_length(length);
-                        found.push((reversed, p));
-                    }
-                    Err(e) => {
-                        first_error.get_or_insert(e);
-                    }
-                }
-            }
-            if found.is_empty() {
-                let e = first_error.expect("a way that failed left its error");
-                return Err(named(e, job, i));
-            }
-            ways.push(found);
-        }
+        let ways = self.ways(&ring, params)?;
         let take = |choice: &[usize]| -> (Job, RingMotion) {
             let mut chosen = job.clone();
             let mut paths = Vec::with_capacity(ways.len());
@@ -251,6 +260,56 @@ impl Directed<'_> {
             }
         }
         Ok(best.expect("at least one combination").1)
+    }
+
+    /// Each contour's base paths on `ring` (the drawn way, then the other way for an open
+    /// wall among several), its kernels widened for the base's limits; a contour the ring
+    /// serves on neither side is an error that names it.
+    fn ways(
+        &self,
+        ring: &Ring,
+        params: BasePathParams,
+    ) -> Result<Vec<Vec<(bool, BasePath)>>, BasePathError> {
+        let (job, robot, opts) = (self.job, self.setup.robot, self.setup.options);
+        let mut ways: Vec<Vec<(bool, BasePath)>> = Vec::with_capacity(self.footprint.len());
+        for (i, flat) in self.footprint.iter().enumerate() {
+            let mut found = Vec::new();
+            let mut first_error = None;
+            let both = !flat.closed && self.footprint.len() > 1;
+            for reversed in [false, true].into_iter().take(if both { 2 } else { 1 }) {
+                let (mut flat, mut contour) = (flat.clone(), job.contours[i].clone());
+                if reversed {
+                    flat.points.reverse();
+                    contour.points.reverse();
+                }
+                match ring.follow(&flat, params) {
+                    Ok(p) => {
+                        let length = BlendedContour::new(&contour, opts.corner_radius).length();
+                        let p =
+                            with_limit_windows(p, robot, opts.speed).with_contour_length(length);
+                        found.push((reversed, p));
+                    }
+                    Err(e) => {
+                        first_error.get_or_insert(e);
+                    }
+                }
+            }
+            if found.is_empty() {
+                let e = first_error.expect("a way that failed left its error");
+                return Err(named(e, job, i));
+            }
+            ways.push(found);
+        }
+        Ok(ways)
+    }
+}
+
+/// Whether `e` says the ring does not follow a contour.
+fn does_not_follow(e: &BasePathError) -> bool {
+    match e {
+        BasePathError::DoesNotFollow { .. } => true,
+        BasePathError::Contour { source, .. } => does_not_follow(source),
+        _ => false,
     }
 }
 
