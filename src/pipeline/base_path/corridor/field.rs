@@ -91,7 +91,18 @@ impl Walls {
     /// crosses it). Once it is known to be under `floor` it may return any value under it:
     /// callers that only ask whether `floor` is kept stop looking there.
     pub(super) fn footprint_distance(&self, pose: &BasePose, floor: f64, cap: f64) -> f64 {
-        let (s, c) = pose.theta.sin_cos();
+        self.footprint_distance_turned(pose, pose.theta.sin_cos(), floor, cap)
+    }
+
+    /// [`Walls::footprint_distance`], given `pose.theta.sin_cos()` (a lattice shares each
+    /// heading among many poses).
+    pub(super) fn footprint_distance_turned(
+        &self,
+        pose: &BasePose,
+        (s, c): (f64, f64),
+        floor: f64,
+        cap: f64,
+    ) -> f64 {
         let centre = Point2::new(pose.x, pose.y);
         let to_local = |p: &Point2<f64>| {
             let d = p - centre;
@@ -101,7 +112,7 @@ impl Walls {
         let h = self.half;
         let (floor, cap) = (floor + self.slack, cap + self.slack);
         let mut best = cap;
-        self.near_until(&centre, radius + cap, |a, b| {
+        self.nearest_first(&centre, radius, &mut best, |a, b, best| {
             let (a, b) = (to_local(a), to_local(b));
             // The gap between the box and the segment's bounding box, along either axis, is
             // a lower bound of their distance: a segment no nearer than the best so far is
@@ -109,48 +120,77 @@ impl Walls {
             let gap = |lo: f64, hi: f64, half: f64| (lo - half).max(-half - hi);
             let bound =
                 gap(a.x.min(b.x), a.x.max(b.x), h.x).max(gap(a.y.min(b.y), a.y.max(b.y), h.y));
-            if bound < best {
-                best = best.min(box_segment(h, a, b));
+            if bound < *best {
+                *best = best.min(box_segment(h, a, b));
             }
-            best >= floor
+            *best >= floor
         });
         best - self.slack
     }
 
     /// Distance from `p` to the nearest wall, capped at `cap`.
     pub(super) fn point_distance(&self, p: &Point2<f64>, cap: f64) -> f64 {
-        let cap = cap + self.slack;
-        let mut best = cap;
-        self.near(p, cap, |a, b| {
-            best = best.min(point_segment(p, a, b));
+        let mut best = cap + self.slack;
+        self.nearest_first(p, 0.0, &mut best, |a, b, best| {
+            *best = best.min(point_segment(p, a, b));
+            true
         });
         best - self.slack
     }
 
-    /// Calls `f` on every segment in the buckets within `r` of `p` (some twice).
-    fn near(&self, p: &Point2<f64>, r: f64, mut f: impl FnMut(&Point2<f64>, &Point2<f64>)) {
-        self.near_until(p, r, |a, b| {
-            f(a, b);
-            true
-        });
-    }
-
-    /// As [`Walls::near`], stopping as soon as `f` answers false.
-    fn near_until(
+    /// Calls `f` on the segments of the buckets that may hold one nearer than `*best` to a
+    /// shape within `pad` of `p` (`f` lowers `*best`), the buckets in square rings of growing
+    /// size around `p`'s, until `f` answers false or every bucket left is too far.
+    ///
+    /// A segment's nearest point to the shape lies in a bucket that lists it, no nearer to
+    /// `p` than that bucket; so passing over a bucket farther than `*best + pad` (and every
+    /// ring beyond) passes over no segment that would lower `*best`, and the least distance
+    /// found is the one a scan of every segment finds. (A margin of 1 nm keeps exact ties.)
+    fn nearest_first(
         &self,
         p: &Point2<f64>,
-        r: f64,
-        mut f: impl FnMut(&Point2<f64>, &Point2<f64>) -> bool,
+        pad: f64,
+        best: &mut f64,
+        mut f: impl FnMut(&Point2<f64>, &Point2<f64>, &mut f64) -> bool,
     ) {
-        let (x0, y0) = cell(self.origin, &(p - Vector2::new(r, r)));
-        let (x1, y1) = cell(self.origin, &(p + Vector2::new(r, r)));
-        for y in y0..=y1.min(self.ny - 1) {
-            for x in x0..=x1.min(self.nx - 1) {
-                for &k in &self.buckets[y * self.nx + x] {
-                    let (a, b) = &self.segments[k as usize];
-                    if !f(a, b) {
+        const TIE: f64 = 1e-9;
+        let (fx, fy) = (
+            (p.x - self.origin.x) / BUCKET,
+            (p.y - self.origin.y) / BUCKET,
+        );
+        let (cx, cy) = (fx.floor() as i64, fy.floor() as i64);
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let last = cx.max(nx - 1 - cx).max(cy).max(ny - 1 - cy);
+        let mut bucket = |x: i64, y: i64, best: &mut f64| -> bool {
+            if x < 0 || y < 0 || x >= nx || y >= ny {
+                return true;
+            }
+            let gap = |f: f64, k: i64| (k as f64 - f).max(f - (k + 1) as f64).max(0.0);
+            let near = BUCKET * gap(fx, x).hypot(gap(fy, y));
+            if near - pad > *best + TIE {
+                return true;
+            }
+            for &k in &self.buckets[(y * nx + x) as usize] {
+                let (a, b) = &self.segments[k as usize];
+                if !f(a, b, best) {
+                    return false;
+                }
+            }
+            true
+        };
+        for ring in 0..=last.max(0) {
+            if (ring - 1) as f64 * BUCKET - pad > *best + TIE {
+                return;
+            }
+            for y in cy - ring..=cy + ring {
+                let edge = y == cy - ring || y == cy + ring;
+                let step = if edge || ring == 0 { 1 } else { 2 * ring };
+                let mut x = cx - ring;
+                while x <= cx + ring {
+                    if !bucket(x, y, best) {
                         return;
                     }
+                    x += step;
                 }
             }
         }

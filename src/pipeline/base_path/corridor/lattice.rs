@@ -91,6 +91,11 @@ impl Grid {
         D_COUNT * self.a_count * self.phi_count
     }
 
+    /// The heading of index `j` off the frame, rad.
+    fn phi(self, j: usize) -> f64 {
+        (j as f64 - (self.phi_count / 2) as f64) * PHI_STEP
+    }
+
     /// A state's indices: lateral distance, shift along, heading.
     fn split(self, q: usize) -> (usize, usize, usize) {
         (
@@ -202,13 +207,23 @@ impl Lattice<'_> {
     /// The base pose of lattice state `q` at a nozzle point `p` and frame angle `a`.
     pub(super) fn pose(&self, grid: Grid, p: &Point2<f64>, a: f64, q: usize) -> BasePose {
         let (i, b, j) = grid.split(q);
+        let theta = a + grid.phi(j);
+        self.pose_turned(grid, p, a.sin_cos(), (i, b), (theta, theta.sin_cos()))
+    }
+
+    /// [`Lattice::pose`] of the state of indices `(i, b)` at heading `theta`, given the sines
+    /// and cosines of the frame angle and of the heading (shared by many states).
+    fn pose_turned(
+        &self,
+        grid: Grid,
+        p: &Point2<f64>,
+        (sa, ca): (f64, f64),
+        (i, b): (usize, usize),
+        (theta, (st, ct)): (f64, (f64, f64)),
+    ) -> BasePose {
         let d = D_FROM + D_STEP * i as f64;
         let back = (b as f64 - (grid.a_count / 2) as f64) * A_STEP;
-        let phi = (j as f64 - (grid.phi_count / 2) as f64) * PHI_STEP;
-        let (sa, ca) = a.sin_cos();
         let shoulder = p + Vector2::new(sa, -ca) * d - Vector2::new(ca, sa) * back;
-        let theta = a + phi;
-        let (st, ct) = theta.sin_cos();
         BasePose {
             x: shoulder.x - self.lead * ct,
             y: shoulder.y - self.lead * st,
@@ -218,7 +233,11 @@ impl Lattice<'_> {
 
     /// The reach margin of the nozzle at `p` from `pose`.
     pub(super) fn reach_at(&self, pose: &BasePose, p: &Point2<f64>) -> f64 {
-        let (s, c) = pose.theta.sin_cos();
+        self.reach_turned(pose, pose.theta.sin_cos(), p)
+    }
+
+    /// [`Lattice::reach_at`], given `pose.theta.sin_cos()`.
+    fn reach_turned(&self, pose: &BasePose, (s, c): (f64, f64), p: &Point2<f64>) -> f64 {
         let d = Vector2::new(p.x - pose.x, p.y - pose.y);
         self.reach.at(c * d.x + s * d.y, -s * d.x + c * d.y)
     }
@@ -253,14 +272,26 @@ impl Lattice<'_> {
         let mut clear = vec![0.0f32; n * states];
         for k in 0..n {
             let (p, a) = (st[k].0, frame[k]);
+            // Each heading's sine and cosine, shared by the states of a station.
+            let turned: Vec<(f64, (f64, f64))> = (0..grid.phi_count)
+                .map(|j| {
+                    let theta = a + grid.phi(j);
+                    (theta, theta.sin_cos())
+                })
+                .collect();
+            let frame_sc = a.sin_cos();
             for q in 0..states {
-                let pose = self.pose(grid, &p, a, q);
-                let r = self.reach_at(&pose, &p);
+                let (i, b, j) = grid.split(q);
+                let pose = self.pose_turned(grid, &p, frame_sc, (i, b), turned[j]);
+                let r = self.reach_turned(&pose, turned[j].1, &p);
                 if r < MIN_REACH {
                     continue;
                 }
                 reach[k * states + q] = r as f32;
-                clear[k * states + q] = self.walls.footprint_distance(&pose, self.need, cap) as f32;
+                clear[k * states + q] =
+                    self.walls
+                        .footprint_distance_turned(&pose, turned[j].1, self.need, cap)
+                        as f32;
             }
         }
         Field {
