@@ -2,8 +2,8 @@
 //! walls' centrelines widened by the bead.
 
 use nalgebra::{Point2, Vector3};
-use rstar::RTree;
 use rstar::primitives::Line;
+use rstar::{PointDistance, RTree};
 
 use crate::kinematics::BasePose;
 use crate::types::Contour;
@@ -96,8 +96,20 @@ impl Clearance2d {
         let pose = &frame.pose;
         let moved = pose.distance_to(&near.centre);
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
-        for line in &near.lines {
-            self.consider(frame, line, &mut best);
+        // The footprint is no nearer to a line than its distance from the list's centre,
+        // less the base's move and the circumradius. A line whose bound exceeds the distance
+        // of the line nearest that centre cannot be the nearest: it is passed over, the
+        // others are taken in the list's order as before, so the nearest found (the first
+        // of the least distance) is the same, at a fraction of the cost.
+        let mut first = (f64::INFINITY, best.1);
+        if let Some(line) = near.lines.get(near.nearest) {
+            self.consider(frame, line, &mut first);
+        }
+        let passed = first.0 + moved + self.circumradius + TIE;
+        for (line, from_centre) in near.lines.iter().zip(&near.from_centre) {
+            if *from_centre <= passed {
+                self.consider(frame, line, &mut best);
+            }
         }
         // A wall not in the list is more than `reach − moved` from the base centre, so more
         // than that less the circumradius from the footprint. (False for a NaN pose.)
@@ -105,13 +117,23 @@ impl Clearance2d {
         if !certain {
             best = self.nearest_wall(frame);
             let reach = best.0 + self.circumradius + 2.0 * NEAR_SLACK;
+            let lines: Vec<Line<[f64; 2]>> = (self.tree)
+                .locate_within_distance([pose.x, pose.y], reach * reach)
+                .copied()
+                .collect();
+            let from_centre: Vec<f64> = lines
+                .iter()
+                .map(|l| l.distance_2(&[pose.x, pose.y]).sqrt())
+                .collect();
+            let nearest = (0..from_centre.len())
+                .min_by(|&a, &b| from_centre[a].total_cmp(&from_centre[b]))
+                .unwrap_or(0);
             *near = NearWalls {
                 centre: *pose,
                 reach,
-                lines: (self.tree)
-                    .locate_within_distance([pose.x, pose.y], reach * reach)
-                    .copied()
-                    .collect(),
+                lines,
+                from_centre,
+                nearest,
             };
         }
         (best.0 - self.bead_half_width, best.1)
@@ -160,7 +182,15 @@ pub struct NearWalls {
     centre: BasePose,
     reach: f64,
     lines: Vec<Line<[f64; 2]>>,
+    /// Each line's distance from `centre`, m.
+    from_centre: Vec<f64>,
+    /// The line nearest `centre`.
+    nearest: usize,
 }
+
+/// Slack of the bound by which [`Clearance2d::clearance_from`] passes over a line, m: far
+/// above the rounding of the distances, so no line of the least distance is passed over.
+const TIE: f64 = 1e-9;
 
 /// A base pose's frame in the plane: world points to the footprint's axes.
 pub(super) struct Footprint {
