@@ -166,7 +166,9 @@ impl Walls {
                 return true;
             }
             let gap = |f: f64, k: i64| (k as f64 - f).max(f - (k + 1) as f64).max(0.0);
-            let near = BUCKET * gap(fx, x).hypot(gap(fy, y));
+            let (gx, gy) = (gap(fx, x), gap(fy, y));
+            // Not `hypot`, a slow library call here; the margin covers the rounding.
+            let near = BUCKET * (gx * gx + gy * gy).sqrt();
             if near - pad > *best + TIE {
                 return true;
             }
