@@ -264,3 +264,67 @@ fn clips(h: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> bool {
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distances found nearest first are those of a scan of every segment, to the bit.
+    #[test]
+    fn the_nearest_first_search_finds_what_a_scan_of_every_segment_finds() {
+        // A dense S of two half circles, a long diagonal (in many buckets) and a short wall.
+        let mut s = Vec::new();
+        for k in 0..=200 {
+            let t = std::f64::consts::PI * k as f64 / 200.0;
+            s.push(Point2::new(0.5 - 0.4 * t.cos(), 0.5 + 0.4 * t.sin()));
+        }
+        for k in 1..=200 {
+            let t = std::f64::consts::PI * k as f64 / 200.0;
+            s.push(Point2::new(1.3 - 0.4 * t.cos(), 0.5 - 0.4 * t.sin()));
+        }
+        let contours = [
+            Contour {
+                points: s,
+                closed: false,
+            },
+            Contour {
+                points: vec![Point2::new(-1.0, -1.5), Point2::new(2.7, 2.1)],
+                closed: false,
+            },
+            Contour {
+                points: vec![Point2::new(2.0, -0.4), Point2::new(2.1, -0.35)],
+                closed: false,
+            },
+        ];
+        let walls = Walls::new(&contours, 0.96, 0.793);
+        let mut u = crate::sweep(11);
+        for _ in 0..3000 {
+            let pose = BasePose {
+                x: -2.0 + 6.0 * u(),
+                y: -2.0 + 5.0 * u(),
+                theta: 7.0 * u(),
+            };
+            let cap = 1.5 * u();
+            let (s, c) = pose.theta.sin_cos();
+            let local = |p: &Point2<f64>| {
+                let d = p - Point2::new(pose.x, pose.y);
+                Vector2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
+            };
+            let scan = walls
+                .segments
+                .iter()
+                .map(|(a, b)| box_segment(walls.half, local(a), local(b)))
+                .fold(cap + walls.slack, f64::min)
+                - walls.slack;
+            assert_eq!(walls.footprint_distance(&pose, 0.0, cap), scan, "{pose:?}");
+            let p = Point2::new(pose.x, pose.y);
+            let scan = walls
+                .segments
+                .iter()
+                .map(|(a, b)| point_segment(&p, a, b))
+                .fold(cap + walls.slack, f64::min)
+                - walls.slack;
+            assert_eq!(walls.point_distance(&p, cap), scan, "{p}");
+        }
+    }
+}

@@ -482,6 +482,53 @@ mod tests {
     }
 
     #[test]
+    fn a_bend_tighter_than_the_offset_is_followed_by_no_larger_offset_or_fillet() {
+        // An open S of two half circles of radius 0.4 m, a chord every 2 cm. The plain ring
+        // at 0.482 m (the smallest offset the robot file allows) is not abeam the inside of
+        // the first bend, and no larger offset or fillet is: what lets the ring strategy give
+        // up after the plain ring at its smallest offset.
+        let mut points = Vec::new();
+        for k in 0..=60 {
+            let t = std::f64::consts::PI * k as f64 / 60.0;
+            points.push(Point2::new(0.5 - 0.4 * t.cos(), 0.5 + 0.4 * t.sin()));
+        }
+        for k in 1..=60 {
+            let t = std::f64::consts::PI * k as f64 / 60.0;
+            points.push(Point2::new(1.3 - 0.4 * t.cos(), 0.5 - 0.4 * t.sin()));
+        }
+        let s = Contour {
+            points,
+            closed: false,
+        };
+        for offset in [0.482, 0.6, 0.8] {
+            for fillet in [0.0, 0.25, 0.5, 1.0] {
+                let params = BasePathParams {
+                    offset,
+                    fillet,
+                    ..PARAMS
+                };
+                let followed = Ring::around(std::slice::from_ref(&s), params)
+                    .and_then(|ring| ring.follow(&s, params));
+                assert!(
+                    matches!(followed, Err(BasePathError::DoesNotFollow { .. })),
+                    "offset {offset}, fillet {fillet}: {followed:?}"
+                );
+            }
+        }
+        // A straight wall of the same length is followed at the smallest offset.
+        let straight = Contour {
+            points: vec![Point2::new(0.0, 0.0), Point2::new(2.5, 0.0)],
+            closed: false,
+        };
+        let params = BasePathParams {
+            offset: 0.482,
+            fillet: 0.0,
+            ..PARAMS
+        };
+        assert!(BasePath::new(&straight, params).is_ok());
+    }
+
+    #[test]
     fn open_wall_keeps_the_base_on_its_right() {
         let wall = Contour {
             points: vec![Point2::new(0.0, 0.0), Point2::new(1.5, 0.0)],
