@@ -1,7 +1,7 @@
 //! `pwm-plan [plan] SPECIMEN`: plan a specimen and write its trajectory and report.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
@@ -11,10 +11,12 @@ use super::summary::{headroom_text, plan_summary};
 use crate::cli::exit;
 use crate::io::same_file;
 use crate::io::trajectory::Format;
-use crate::plot::{PlotContext, worst_points, write_plots};
+use crate::pipeline::condition::condition;
+use crate::plan::corridor_survey;
+use crate::plot::{PlotContext, worst_points, write_corridor_plot, write_plots};
 use crate::robot::Robot;
 use crate::run::{Outcome, Outputs, Request};
-use crate::types::OutputError;
+use crate::types::{OutputError, PlanOptions, Specimen};
 
 /// Raw arguments of the plan command, as clap parses them.
 #[derive(Debug, Args)]
@@ -120,23 +122,49 @@ impl RawArgs {
     }
 }
 
+/// A plan's inputs, read and checked.
+pub struct Loaded {
+    /// The robot.
+    pub robot: Robot,
+    /// The specimen, as read.
+    pub specimen: Specimen,
+    /// The options it is planned with.
+    pub options: PlanOptions,
+}
+
 impl PlanJob {
     /// Plans, writes the trajectory and the report atomically; with `record`, also records
     /// what the plots need. A progress bar is shown on stderr unless `quiet` (or stderr is no
     /// terminal).
     pub fn run(&self, quiet: bool, record: bool) -> Result<(Robot, Outcome), crate::Error> {
+        let loaded = self.load(quiet)?;
+        let outcome = self.plan(&loaded, quiet, record)?;
+        Ok((loaded.robot, outcome))
+    }
+
+    /// Reads the robot and the specimen, and checks the options.
+    pub fn load(&self, quiet: bool) -> Result<Loaded, crate::Error> {
         let robot = load_robot(self.robot.as_deref())?;
         let options = self.overrides.process.validated(&robot)?;
         let (specimen, options) =
             self.overrides
                 .process
                 .load(&self.specimen, &options, &robot, quiet)?;
-        let outcome = crate::run::run(
+        Ok(Loaded {
+            robot,
+            specimen,
+            options,
+        })
+    }
+
+    /// Plans what was loaded (see [`PlanJob::run`]).
+    pub fn plan(&self, loaded: &Loaded, quiet: bool, record: bool) -> Result<Outcome, crate::Error> {
+        crate::run::run(
             &Request {
                 path: &self.specimen,
-                specimen: &specimen,
-                robot: &robot,
-                options: &options,
+                specimen: &loaded.specimen,
+                robot: &loaded.robot,
+                options: &loaded.options,
             },
             Outputs {
                 files: Some((self.output.clone(), self.report.clone())),
@@ -146,8 +174,7 @@ impl PlanJob {
                 progress: !quiet,
                 extra: None,
             },
-        )?;
-        Ok((robot, outcome))
+        )
     }
 }
 
@@ -156,7 +183,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
     let plot_dir = job.overrides.plot.clone();
-    let (robot, planned) = job.run(quiet, plot_dir.is_some()).map_err(|e| {
+    let loaded = job.load(quiet)?;
+    let robot = &loaded.robot;
+    let planned = job.plan(&loaded, quiet, plot_dir.is_some()).map_err(|e| {
         let infeasible = exit::code_of(&e) == exit::INFEASIBLE;
         let mut f = Failure::from(e);
         if infeasible {
@@ -164,12 +193,22 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
                 "\n  hint: `pwm-plan check SPECIMEN` with the same process options names the cause and searches \
                  for a speed or base offset that works",
             );
+            // Where the search may take over, its corridor shows where it breaks.
+            if let Some(dir) = plot_dir.as_ref().filter(|_| searches(&loaded.options)) {
+                f.message.push_str(&match corridor_plot(&job, &loaded, dir, 1) {
+                    Ok(files) => format!(
+                        "\n  plotted the searched base path's corridor into {}",
+                        files[0].display()
+                    ),
+                    Err(e) => format!("\n  the corridor could not be plotted: {}", e.message),
+                });
+            }
         }
         f
     })?;
     let mut text = plan_summary(
         &job.specimen,
-        &robot,
+        robot,
         &planned.summary,
         planned.extent,
         (&job.output, &job.report),
@@ -181,14 +220,17 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         let margins =
             serde_json::to_value(&planned.summary.margins).expect("the margins are plain data");
         let ctx = PlotContext {
-            robot: &robot,
+            robot,
             joint_names: &robot.joint_names,
             specimen: specimen_name(&job.specimen),
             contours: &planned.footprint,
             worst: worst_points(&margins),
             markers: Vec::new(),
         };
-        let files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
+        let mut files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
+        if planned.summary.base_path == "search" {
+            files.extend(corridor_plot(&job, &loaded, dir, planned.summary.base_candidate)?);
+        }
         let _ = writeln!(
             text,
             "  plotted {} figures (SVG and PNG) into {}",
@@ -200,4 +242,31 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         print!("{text}");
     }
     Ok(())
+}
+
+/// Whether the plan's options let the search find the base path.
+fn searches(options: &PlanOptions) -> bool {
+    options
+        .base_path
+        .given_offset(options.base_offset)
+        .allows("search")
+}
+
+/// Draws the searched base path's corridor of `loaded` at candidate `number` into `dir`;
+/// returns the files.
+fn corridor_plot(
+    job: &PlanJob,
+    loaded: &Loaded,
+    dir: &Path,
+    number: usize,
+) -> Result<Vec<PathBuf>, Failure> {
+    let (robot, specimen) = (&loaded.robot, &loaded.specimen);
+    let survey = corridor_survey(specimen, robot, &loaded.options, number)
+        .map_err(|e| Failure::from(crate::Error::from(e)))?;
+    let contours = condition(specimen, &robot.conditioning)
+        .map(|c| c.specimen.footprint())
+        .unwrap_or_default();
+    let name = specimen_name(&job.specimen);
+    write_corridor_plot(&survey, &contours, (&name, robot), dir)
+        .map_err(|e| Failure::new(exit::OUTPUT, &e))
 }

@@ -15,6 +15,7 @@ use serde::ser::{Serialize, SerializeStruct, Serializer};
 use thiserror::Error;
 
 use crate::kinematics::IkClass;
+use crate::pipeline::base_path::corridor::{CorridorSurvey, survey};
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
@@ -24,7 +25,7 @@ use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_
 use crate::pipeline::timeline::{Timeline, TravelSummary};
 use crate::robot::Robot;
 use crate::types::{
-    BasePathChoice, Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions,
+    Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions,
     SampleSink, Specimen, Violation,
 };
 
@@ -187,6 +188,8 @@ pub struct PlanSummary {
     pub base: BaseSummary,
     /// The strategy that found the base path (`ring` or `search`).
     pub base_path: &'static str,
+    /// Which of that strategy's candidates passed (1: its first; not in the report).
+    pub base_candidate: usize,
     /// Why the search found it when the ring might have (`--base-path auto`): the ring's
     /// failure. `None` when the ring served, or the strategy was the only one allowed.
     pub base_path_fallback: Option<String>,
@@ -286,6 +289,7 @@ pub fn plan(
             run,
             base,
             strategy,
+            number,
             fallback,
         },
         conditioning,
@@ -302,6 +306,7 @@ pub fn plan(
             .fold(0.0, f64::max),
         base,
         base_path: strategy,
+        base_candidate: number,
         base_path_fallback: fallback,
         contour_length: contours.iter().map(BlendedContour::length).sum(),
         contour_closed: contours.iter().all(BlendedContour::is_closed),
@@ -442,6 +447,45 @@ fn levelling(
     )?))
 }
 
+/// The job of a conditioned `specimen`.
+fn job_of(specimen: &Specimen, opts: &PlanOptions) -> Result<Job, PlanError> {
+    Ok(Job::new(
+        &specimen.sliced(opts.layers, opts.layer_height),
+        matches!(specimen, Specimen::Drawing(_)),
+    )?)
+}
+
+/// What the base-path strategies need to know of `job` besides it.
+fn setup_of<'a>(job: &Job, robot: &'a Robot, opts: &'a PlanOptions) -> Result<Setup<'a>, PlanError> {
+    Ok(Setup {
+        robot,
+        options: opts,
+        layers: LayerPlan {
+            speed: opts.speed,
+            ramp: robot.process.layer_ramp,
+            lead: 0.5 * opts.speed * robot.process.lead_time,
+            lift: opts.hop,
+        },
+        levelling: levelling(job, opts, robot)?,
+    })
+}
+
+/// The searched base path's corridor for `specimen` (as [`plan`] searches it) at its
+/// candidate `number` (the plan's [`PlanSummary::base_candidate`]; the first, whose failure
+/// is the one reported when the search could build none), for the drawing of the path and
+/// where it breaks.
+pub fn corridor_survey(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    number: usize,
+) -> Result<CorridorSurvey, PlanError> {
+    opts.validate()?;
+    let conditioned = condition(specimen, &robot.conditioning)?;
+    let job = job_of(&conditioned.specimen, opts)?;
+    Ok(survey(&job, &setup_of(&job, robot, opts)?, number))
+}
+
 /// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
 /// into `sink`, see [`execute`]), and what conditioning did.
 fn first_passing(
@@ -453,32 +497,15 @@ fn first_passing(
 ) -> Result<(Passed, ConditionSummary), PlanError> {
     opts.validate()?;
     let conditioned = condition(specimen, &robot.conditioning)?;
-    let specimen = &conditioned.specimen;
-    let job = Job::new(
-        &specimen.sliced(opts.layers, opts.layer_height),
-        matches!(specimen, Specimen::Drawing(_)),
-    )?;
-    let setup = Setup {
-        robot,
-        options: opts,
-        layers: LayerPlan {
-            speed: opts.speed,
-            ramp: robot.process.layer_ramp,
-            lead: 0.5 * opts.speed * robot.process.lead_time,
-            lift: opts.hop,
-        },
-        levelling: levelling(&job, opts, robot)?,
-    };
+    let job = job_of(&conditioned.specimen, opts)?;
+    let setup = setup_of(&job, robot, opts)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its
     // message), unless it could not even build its base path: then the later strategy's
     // failure says more.
     //
     // A given base offset is the ring's own parameter: with one, `auto` is the ring alone.
-    let choice = match (opts.base_path, opts.base_offset) {
-        (BasePathChoice::Auto, Some(_)) => BasePathChoice::Ring,
-        (choice, _) => choice,
-    };
+    let choice = opts.base_path.given_offset(opts.base_offset);
     let mut first_error: Option<PlanError> = None;
     for strategy in STRATEGIES.iter().filter(|s| choice.allows(s.name())) {
         let mut search = Search::new(&job, &setup, sink, dry, strategy.name());

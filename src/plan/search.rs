@@ -28,6 +28,8 @@ pub(super) struct Passed {
     pub(super) base: BaseSummary,
     /// The strategy whose candidate it is.
     pub(super) strategy: &'static str,
+    /// The candidate's number among the strategy's.
+    pub(super) number: usize,
     /// Why an earlier strategy did not serve: its failure.
     pub(super) fallback: Option<String>,
 }
@@ -134,6 +136,7 @@ impl Trial for Search<'_> {
                     run,
                     base: candidate.summary,
                     strategy: self.strategy,
+                    number: candidate.number,
                     fallback: None,
                 });
                 ControlFlow::Break(())

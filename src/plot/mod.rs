@@ -11,17 +11,20 @@
 //! - `record.rs`: the [`Recorder`] sink and its [`Recording`];
 //! - `figure.rs`: rendering to SVG and PNG, the shared time-series panel;
 //! - `top_view.rs`: the top view;
+//! - `corridor.rs`: the searched base path's corridor, and where it breaks;
 //! - `charts.rs`: the charts over time;
 //! - `simulation.rs`: a simulated execution (true against planned paths, deposition error);
 //! - `sim_sides.rs`: the same, each straight side zoomed to millimetres (the paper's Fig. 4).
 
 mod charts;
+mod corridor;
 mod figure;
 mod record;
 mod sim_sides;
 mod simulation;
 mod top_view;
 
+pub use corridor::{BREAK, BREAK_RING};
 pub use record::{BUCKETS, Channel, CollisionNote, PathPoint, Recorder, Recording};
 pub use simulation::{SIM_FIGURES, write_simulation_plots};
 
@@ -32,6 +35,7 @@ use thiserror::Error;
 
 use crate::check::Clearance2d;
 use crate::check::collision::CollisionChecker;
+use crate::pipeline::base_path::corridor::CorridorSurvey;
 use crate::robot::Robot;
 use crate::types::Contour;
 use crate::types::OutputError;
@@ -153,10 +157,7 @@ pub fn write_plots(
     ctx: &PlotContext,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    create_dir(dir)?;
     let mut files = Vec::new();
     files.extend(figure::write_figure(
         dir,
@@ -189,6 +190,35 @@ pub fn write_plots(
         &charts::margins(rec, ctx),
     )?);
     Ok(files)
+}
+
+/// File stem of the corridor figure.
+pub const CORRIDOR_FIGURE: &str = "corridor";
+
+/// Writes the searched base path's corridor of a plan of `specimen` on `robot` into `dir`
+/// (created if missing) as SVG and PNG, over the drawing's `contours`; returns the files.
+pub fn write_corridor_plot(
+    survey: &CorridorSurvey,
+    contours: &[Contour],
+    (specimen, robot): (&str, &Robot),
+    dir: &Path,
+) -> Result<Vec<PathBuf>, PlotError> {
+    create_dir(dir)?;
+    let view = corridor::CorridorView {
+        survey,
+        contours,
+        title: format!("{specimen}, {}: the searched base path's corridor", robot.name),
+    };
+    figure::write_figure(dir, CORRIDOR_FIGURE, &view)
+}
+
+/// Creates `dir` if missing.
+fn create_dir(dir: &Path) -> Result<(), PlotError> {
+    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    Ok(())
 }
 
 /// How a margin of the report is shown: name, display scale and unit.

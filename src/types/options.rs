@@ -85,6 +85,15 @@ impl BasePathChoice {
         }
     }
 
+    /// The choice with a given base offset, the ring's own parameter: with one, `auto` is
+    /// the ring alone.
+    pub fn given_offset(self, base_offset: Option<f64>) -> BasePathChoice {
+        match (self, base_offset) {
+            (BasePathChoice::Auto, Some(_)) => BasePathChoice::Ring,
+            (choice, _) => choice,
+        }
+    }
+
     /// Whether the strategy named `name` may be used.
     pub fn allows(&self, name: &str) -> bool {
         match self {

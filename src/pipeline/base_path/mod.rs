@@ -223,12 +223,17 @@ pub enum BasePathError {
     },
     /// The searched base path finds no way past a point of a contour.
     #[error(
-        "{contour}: no searched base path past {s:.3} m along it{} (nozzle at ({x:.3}, {y:.3}) m): {reason}",
+        "{contour} ({}): no searched base path past {s:.3} m along it{} (nozzle at ({x:.3}, \
+         {y:.3}) m): {reason}",
+        on_layers(*.layers),
         stretch(*.s, *.until)
     )]
     NoCorridor {
         /// Which contour.
         contour: String,
+        /// The first and last layers it is printed on: its corridor keeps every layer's walls
+        /// and reaches from the lowest tip height to the highest, so it binds on all of them.
+        layers: (u32, u32),
         /// Arc length along it where the search is blocked, m.
         s: f64,
         /// Where the stretch without a way past ends, m (`s` where one point binds).
@@ -240,6 +245,15 @@ pub enum BasePathError {
         /// What binds: reach, footprint or a limit.
         reason: String,
     },
+}
+
+/// The layers a contour is printed on, as the error names them.
+fn on_layers((first, last): (u32, u32)) -> String {
+    if first == last {
+        format!("on layer {first}")
+    } else {
+        format!("on layers {first} to {last}")
+    }
 }
 
 /// How far a stretch of a contour without a searched base path runs, when it is longer than

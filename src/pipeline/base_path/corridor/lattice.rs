@@ -331,6 +331,12 @@ impl Field {
         }
     }
 
+    /// Reach margin (0: unreached) and footprint clearance of state `q` at station `k`.
+    pub(super) fn state(&self, k: usize, q: usize) -> (f32, f32) {
+        let i = k * self.grid.states() + q;
+        (self.reach[i], self.clear[i])
+    }
+
     /// Whether station `k` has a state the arm reaches from, and one that also keeps `keep`.
     pub(super) fn admits(&self, k: usize, keep: f32) -> (bool, bool) {
         let states = self.grid.states();

@@ -13,12 +13,14 @@ mod lattice;
 mod reach;
 mod sides;
 mod smooth;
+mod survey;
 mod travel;
 
 #[cfg(test)]
 mod tests;
 
 pub use smooth::CorridorPath;
+pub use survey::{Binding, CorridorSurvey, SurveyBreak, SurveyPiece, SurveyStation, survey};
 
 use std::sync::Arc;
 
@@ -60,35 +62,20 @@ impl BaseStrategy for Corridor {
     }
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
-        let (robot, opts) = (setup.robot, setup.options);
-        let (z_low, z_high) = job.z_range();
-        let reach = ReachMap::new(robot, z_low, z_high);
-        let walls = Arc::new(Walls::new(
-            &footprint(&job.contours, opts.corner_radius),
-            robot.base.length,
-            robot.base.width,
-        ));
-        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
-        let around: Vec<Point2<f64>> = job.contours.iter().flat_map(|c| c.points.clone()).collect();
-        let floor = Arc::new(Floor::new(Arc::clone(&walls), need, &around, FLOOR_SPAN));
+        let robot = setup.robot;
+        let ground = Ground::new(job, setup);
         let mut ways = vec![job.clone()];
         if job.contours.len() == 1 && !job.contours[0].closed {
             ways.push(job.reversed(0));
         }
-        let lattice = Lattice {
-            walls: &walls,
-            reach: &reach,
-            need,
-            lead: robot.arm.mount().translation.x,
-            pass_lead: setup.layers.lead,
-        };
-        let mut lattices = Lattices::new(&lattice, opts.corner_radius);
+        let lattice = ground.lattice(setup);
+        let mut lattices = Lattices::new(&lattice, setup.options.corner_radius);
         let mut number = 0;
         for (m, window) in (0..MARGINS.len()).flat_map(|m| WINDOWS.iter().map(move |&w| (m, w))) {
             let window = window * robot.planning.sync_window;
             for (w, way) in ways.iter().enumerate() {
                 number += 1;
-                match motion(way, w, &mut lattices, m, window, &floor) {
+                match motion(way, w, &mut lattices, m, window, &ground.floor) {
                     Ok((job, motion, cuts)) => {
                         let summary = BaseSummary {
                             offset: motion
@@ -116,6 +103,47 @@ impl BaseStrategy for Corridor {
             }
         }
         Ok(())
+    }
+}
+
+/// What every candidate of a job shares: the arm's reach map, the walls, the footprint
+/// clearance every pose keeps, and the free floor the base travels over.
+struct Ground {
+    reach: ReachMap,
+    walls: Arc<Walls>,
+    need: f64,
+    floor: Arc<Floor>,
+}
+
+impl Ground {
+    fn new(job: &Job, setup: &Setup) -> Ground {
+        let (robot, opts) = (setup.robot, setup.options);
+        let (z_low, z_high) = job.z_range();
+        let reach = ReachMap::new(robot, z_low, z_high);
+        let walls = Arc::new(Walls::new(
+            &footprint(&job.contours, opts.corner_radius),
+            robot.base.length,
+            robot.base.width,
+        ));
+        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
+        let around: Vec<Point2<f64>> = job.contours.iter().flat_map(|c| c.points.clone()).collect();
+        let floor = Arc::new(Floor::new(Arc::clone(&walls), need, &around, FLOOR_SPAN));
+        Ground {
+            reach,
+            walls,
+            need,
+            floor,
+        }
+    }
+
+    fn lattice<'a>(&'a self, setup: &Setup) -> Lattice<'a> {
+        Lattice {
+            walls: &self.walls,
+            reach: &self.reach,
+            need: self.need,
+            lead: setup.robot.arm.mount().translation.x,
+            pass_lead: setup.layers.lead,
+        }
     }
 }
 
@@ -274,33 +302,16 @@ fn motion(
     let mut paths = Vec::with_capacity(job.contours.len());
     let mut splits: Vec<(usize, Vec<Piece>)> = Vec::new();
     for i in 0..job.contours.len() {
-        let first = match lattices.path((w, i, false), &job, m, window) {
-            Ok(p) => {
-                paths.push(p);
-                continue;
-            }
-            Err(first) => first,
-        };
-        if job.contours[i].closed {
-            return Err(blocked(first, &job, i));
-        }
-        if job.contours.len() > 1 {
-            let turned = job.reversed(i);
-            if let Ok(p) = lattices.path((w, i, true), &turned, m, window) {
+        match serve(&job, i, w, lattices, m, window).map_err(|b| blocked(b, &job, i))? {
+            Served::Whole(p) => paths.push(p),
+            Served::Turned(turned, p) => {
                 job = turned;
                 paths.push(p);
-                continue;
             }
-        }
-        if w > 0 {
-            return Err(blocked(first, &job, i));
-        }
-        match lattices.stretches((w, i, false), &job, m, window) {
-            Ok((pieces, stretch_paths)) => {
+            Served::Cut(pieces, stretch_paths) => {
                 paths.extend(stretch_paths);
                 splits.push((i, pieces));
             }
-            Err(why) => return Err(blocked(why.unwrap_or(first), &job, i)),
         }
     }
     let mut cuts = Vec::new();
@@ -343,6 +354,47 @@ fn motion(
     ))
 }
 
+/// How one contour is served.
+enum Served {
+    /// Its own path, the way the job holds it.
+    Whole(CorridorPath),
+    /// Its own path, the contour turned in this job.
+    Turned(Job, CorridorPath),
+    /// Cut into stretches printed from alternate sides, each with its path.
+    Cut(Vec<Piece>, Vec<CorridorPath>),
+}
+
+/// Contour `i` of `job` served (see [`motion`]), or where it is blocked.
+fn serve(
+    job: &Job,
+    i: usize,
+    w: usize,
+    lattices: &mut Lattices,
+    m: usize,
+    window: f64,
+) -> Result<Served, Blocked> {
+    let first = match lattices.path((w, i, false), job, m, window) {
+        Ok(p) => return Ok(Served::Whole(p)),
+        Err(first) => first,
+    };
+    if job.contours[i].closed {
+        return Err(first);
+    }
+    if job.contours.len() > 1 {
+        let turned = job.reversed(i);
+        if let Ok(p) = lattices.path((w, i, true), &turned, m, window) {
+            return Ok(Served::Turned(turned, p));
+        }
+    }
+    if w > 0 {
+        return Err(first);
+    }
+    match lattices.stretches((w, i, false), job, m, window) {
+        Ok((pieces, paths)) => Ok(Served::Cut(pieces, paths)),
+        Err(why) => Err(why.unwrap_or(first)),
+    }
+}
+
 /// Where `b`, blocked on stretch `piece` of a wall, lies along the whole wall, and which
 /// stretch it is.
 fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
@@ -362,8 +414,13 @@ fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
 
 /// The error of contour `i` blocked at `b`.
 fn blocked(b: Blocked, job: &Job, i: usize) -> BasePathError {
+    let on = job.layers.iter().enumerate().filter(|(_, l)| {
+        l.contours.iter().any(|p| p.path == i)
+    });
+    let layers = on.map(|(k, _)| k as u32).fold((u32::MAX, 0), |(a, b), k| (a.min(k), b.max(k)));
     BasePathError::NoCorridor {
         contour: job.names[i].clone(),
+        layers,
         s: b.s,
         until: b.until,
         x: b.at.x,

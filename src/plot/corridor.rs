@@ -1,0 +1,230 @@
+//! The searched base path's corridor, from above: the drawing, the search's stations along
+//! each contour coloured by what binds there, every base position a lattice state puts the
+//! base centre at (cells coloured by the best binding among them), the lattice path and the
+//! smoothed base path where there is one, and where the search breaks (the stretch without a
+//! way past, and a ring at the nozzle where it begins, as the error names it).
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::figure::{
+    Drawn, Figure, Medium, draw_legend, equal_aspect, font, legend_line, polyline, thin, titled,
+    world_mesh, LABEL,
+};
+use super::top_view::{LEGEND_WIDTH, builder};
+use crate::pipeline::base_path::corridor::{Binding, CorridorSurvey};
+use crate::types::Contour;
+
+/// Colour of the break: the stretch without a way past and the ring where it begins.
+pub const BREAK: RGBColor = RGBColor(200, 0, 160);
+
+/// Radius of the ring at the break's start, px.
+pub const BREAK_RING: u32 = 12;
+
+/// Cell and station colours by binding.
+fn colour(b: Binding) -> RGBColor {
+    match b {
+        Binding::Admissible => RGBColor(40, 160, 60),
+        Binding::Footprint => RGBColor(245, 150, 30),
+        Binding::Reach => RGBColor(150, 150, 150),
+    }
+}
+
+/// What each binding means, for the legend.
+fn meaning(b: Binding, keep: f64) -> String {
+    match b {
+        Binding::Admissible => format!("admissible: reached, footprint {keep:.3} m clear"),
+        Binding::Footprint => format!("reached, but the footprint within {keep:.3} m of a wall"),
+        Binding::Reach => "not reached by the arm".into(),
+    }
+}
+
+/// The corridor figure.
+pub(super) struct CorridorView<'a> {
+    /// The corridor.
+    pub survey: &'a CorridorSurvey,
+    /// The drawing.
+    pub contours: &'a [Contour],
+    /// The figure's title.
+    pub title: String,
+}
+
+impl CorridorView<'_> {
+    /// Bounds of everything drawn, m.
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let mut b = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let mut add = |x: f64, y: f64| b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+        let cell = self.survey.cell;
+        for (p, _) in &self.survey.cells {
+            add(p.x, p.y);
+            add(p.x + cell, p.y + cell);
+        }
+        for p in self.contours.iter().flat_map(|c| &c.points) {
+            add(p.x, p.y);
+        }
+        for s in self.survey.pieces.iter().flat_map(|p| &p.stations) {
+            add(s.nozzle.x, s.nozzle.y);
+        }
+        if !b.0.is_finite() {
+            return (-1.0, 1.0, -1.0, 1.0);
+        }
+        b
+    }
+
+    /// The errors of the breaks, each as lines of at most `width` characters.
+    fn notes(&self, width: usize) -> Vec<String> {
+        let mut lines = Vec::new();
+        for b in self.survey.pieces.iter().filter_map(|p| p.broken.as_ref()) {
+            let mut line = String::new();
+            for word in b.error.to_string().split(' ') {
+                if !line.is_empty() && line.len() + word.len() + 1 > width {
+                    lines.push(std::mem::take(&mut line));
+                }
+                if !line.is_empty() {
+                    line.push(' ');
+                }
+                line.push_str(word);
+            }
+            lines.push(line);
+        }
+        lines
+    }
+}
+
+impl Figure for CorridorView<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1800, 1100 + 22 * self.notes(150).len() as u32)
+    }
+
+    // Long: the figure's layers one after the other, in drawing order (cells, specimen,
+    // stations, paths, breaks, notes), each on the chart's long generic type.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        medium: Medium,
+    ) -> Result<(), String> {
+        let body = titled(root, &self.title)?;
+        let notes = self.notes(150);
+        let (_, h) = body.dim_in_pixel();
+        let (body, below) = body.split_vertically(h - 22 * notes.len() as u32);
+        for (k, line) in notes.iter().enumerate() {
+            below
+                .draw_text(line, &font(LABEL).color(&BREAK), (90, 22 * k as i32))
+                .drawn()?;
+        }
+        let (w, h) = builder(&body)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+            .drawn()?
+            .plotting_area()
+            .dim_in_pixel();
+        let (xr, yr, scale) = equal_aspect((w, h), self.bounds(), LEGEND_WIDTH);
+        let mut chart = builder(&body)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+            .drawn()?;
+        world_mesh(&mut chart, xr, yr)?;
+        let (survey, cell) = (self.survey, self.survey.cell);
+        for binding in [Binding::Reach, Binding::Footprint, Binding::Admissible] {
+            let c = colour(binding);
+            let cells: Vec<_> = survey
+                .cells
+                .iter()
+                .filter(|e| e.1 == binding)
+                .map(|(p, _)| {
+                    Rectangle::new([(p.x, p.y), (p.x + cell, p.y + cell)], c.mix(0.3).filled())
+                })
+                .collect();
+            if cells.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(cells)
+                .drawn()?
+                .label(format!(
+                    "base centre cells ({:.0} cm), {}",
+                    cell * 100.0,
+                    meaning(binding, survey.keep)
+                ))
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.4).filled()));
+        }
+        let bead = RGBColor(90, 90, 90);
+        for (i, c) in self.contours.iter().enumerate() {
+            let mut pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.x, p.y)).collect();
+            if c.closed {
+                pts.push(pts[0]);
+            }
+            let series = chart
+                .draw_series(polyline(thin(pts, scale, scale), bead.stroke_width(2), medium))
+                .drawn()?;
+            if i == 0 {
+                series.label("specimen").legend(legend_line(bead, 2));
+            }
+        }
+        for binding in [Binding::Admissible, Binding::Footprint, Binding::Reach] {
+            let c = colour(binding);
+            let dots: Vec<_> = survey
+                .pieces
+                .iter()
+                .flat_map(|p| &p.stations)
+                .filter(|s| s.binding == binding)
+                .map(|s| Circle::new((s.nozzle.x, s.nozzle.y), 3, c.filled()))
+                .collect();
+            if dots.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(dots)
+                .drawn()?
+                .label(format!("station: best pose {}", meaning(binding, survey.keep)))
+                .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
+        }
+        let blue = RGBColor(40, 60, 200);
+        let cyan = RGBColor(0, 170, 200);
+        let (mut lattice_label, mut path_label) = (true, true);
+        for piece in &survey.pieces {
+            let lattice: Vec<(f64, f64)> = piece.lattice_path.iter().map(|p| (p.x, p.y)).collect();
+            if !lattice.is_empty() {
+                let series = chart
+                    .draw_series(polyline(thin(lattice, scale, scale), blue.stroke_width(1), medium))
+                    .drawn()?;
+                if std::mem::take(&mut lattice_label) {
+                    series
+                        .label("lattice path (base centre)")
+                        .legend(legend_line(blue, 1));
+                }
+            }
+            let path: Vec<(f64, f64)> = piece.path.iter().map(|p| (p.x, p.y)).collect();
+            if !path.is_empty() {
+                let series = chart
+                    .draw_series(polyline(thin(path, scale, scale), cyan.stroke_width(3), medium))
+                    .drawn()?;
+                if std::mem::take(&mut path_label) {
+                    series
+                        .label("smoothed base path found")
+                        .legend(legend_line(cyan, 3));
+                }
+            }
+        }
+        for (k, b) in survey.pieces.iter().filter_map(|p| p.broken.as_ref()).enumerate() {
+            let stretch: Vec<(f64, f64)> = b.stretch.iter().map(|p| (p.x, p.y)).collect();
+            let start = stretch[0];
+            chart
+                .draw_series(polyline(stretch, BREAK.mix(0.7).stroke_width(9), medium))
+                .drawn()?;
+            let series = chart
+                .draw_series([Circle::new(start, BREAK_RING, BREAK.stroke_width(3))])
+                .drawn()?;
+            if k == 0 {
+                series
+                    .label("where the search breaks (the error below)")
+                    .legend(|(x, y)| Circle::new((x + 11, y), 7, BREAK.stroke_width(3)));
+            }
+        }
+        draw_legend(&mut chart, true)?;
+        Ok(())
+    }
+}
