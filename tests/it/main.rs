@@ -8,6 +8,7 @@ mod bad_input;
 mod batch;
 mod cli;
 mod collision;
+mod corridor_plot;
 mod floor;
 mod gcode;
 mod hose;
