@@ -9,6 +9,14 @@
 //!   50 m contour (a closed 20 × 5 m rectangle with 1 m corners), against the target of 2 s on
 //!   one core. Measured on a shared 2-core machine: 0.18 s and 1.40 s.
 //!
+//! - `corridor methods`: the two ways of following the lattice path (`--corridor-method
+//!   kernel`, the default, and `relax`) on the slicer fixtures that need the search, the
+//!   strategy alone up to its first candidate (as above); and, printed once per fixture and
+//!   method, the whole plan at 20 Hz (its time, the candidate that passed) and the quality
+//!   of its base path measured on the planned samples: length, the largest yaw rate and
+//!   linear acceleration (central differences of the sampled poses), the least footprint
+//!   clearance and joint-limit margin (the plan's own checks).
+//!
 //! `cargo bench --bench corridor -- --warm-up-time 1 --measurement-time 3`
 
 use std::ops::ControlFlow;
@@ -16,7 +24,7 @@ use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Point2;
-use pwm_plan::io::specimen::read_svg_file;
+use pwm_plan::io::specimen::{read_file, read_svg_file};
 use pwm_plan::pipeline::base_path::corridor::Corridor;
 use pwm_plan::pipeline::base_path::{
     BaseMotion, BasePathError, BaseStrategy, Candidate, Setup, Trial,
@@ -25,7 +33,11 @@ use pwm_plan::pipeline::job::Job;
 use pwm_plan::pipeline::nozzle_path::LayerPlan;
 use pwm_plan::plan::plan;
 use pwm_plan::robot::Robot;
-use pwm_plan::types::{BasePathChoice, Contour, Drawing, PlanOptions, Specimen};
+use pwm_plan::kinematics::BasePose;
+use pwm_plan::types::{
+    BasePathChoice, Contour, CorridorMethod, Drawing, OutputError, PlanOptions, Sample,
+    SampleSink, Specimen,
+};
 
 fn inkscape(name: &str) -> Specimen {
     let path = format!(
@@ -132,5 +144,126 @@ fn corridor_only(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, whole_plan, corridor_only);
+/// The sampled base poses of the plan that passed.
+#[derive(Default)]
+struct Poses(Vec<(f64, BasePose)>);
+
+impl SampleSink for Poses {
+    fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
+        self.0.push((s.t, s.base));
+        Ok(())
+    }
+    fn restart(&mut self) -> Result<(), OutputError> {
+        self.0.clear();
+        Ok(())
+    }
+}
+
+impl Poses {
+    /// The largest |yaw rate| (rad/s) and linear acceleration (m/s²), by central differences.
+    fn peaks(&self) -> (f64, f64) {
+        let p = &self.0;
+        let (mut yaw, mut acc) = (0.0f64, 0.0f64);
+        for w in p.windows(3) {
+            let (a, b, c) = (&w[0], &w[1], &w[2]);
+            let (h0, h1) = (b.0 - a.0, c.0 - b.0);
+            if h0 <= 0.0 || h1 <= 0.0 {
+                continue;
+            }
+            yaw = yaw.max(((c.1.theta - a.1.theta) / (h0 + h1)).abs());
+            let ax = ((c.1.x - b.1.x) / h1 - (b.1.x - a.1.x) / h0) / (0.5 * (h0 + h1));
+            let ay = ((c.1.y - b.1.y) / h1 - (b.1.y - a.1.y) / h0) / (0.5 * (h0 + h1));
+            acc = acc.max(ax.hypot(ay));
+        }
+        (yaw, acc)
+    }
+}
+
+const METHODS: [(&str, CorridorMethod); 2] = [
+    ("kernel", CorridorMethod::Kernel),
+    ("relax", CorridorMethod::Relax),
+];
+
+const FIXTURES: [&str; 3] = ["s-wall-tight", "l-room", "two-columns"];
+
+fn cura(name: &str) -> (Specimen, PlanOptions) {
+    let robot = Robot::builtin().unwrap();
+    let path = format!(
+        "{}/tests/data/slicers/cura/{name}.gcode",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let specimen = read_file(std::path::Path::new(&path)).unwrap();
+    let opts = PlanOptions {
+        rate: 20.0,
+        base_path: BasePathChoice::Search,
+        ..PlanOptions::defaults(&robot, 1)
+    }
+    .for_specimen(&specimen);
+    (specimen, opts)
+}
+
+fn methods(c: &mut Criterion) {
+    let robot = Robot::builtin().unwrap();
+    println!(
+        "{:<14} {:<7} {:>7} {:>4} {:>9} {:>9} {:>10} {:>10} {:>9}",
+        "fixture", "method", "plan s", "cand", "length m", "yaw rad/s", "acc m/s²", "clear mm", "joint rad"
+    );
+    for name in FIXTURES {
+        let (specimen, opts) = cura(name);
+        for (label, method) in METHODS {
+            let opts = PlanOptions {
+                corridor_method: method,
+                ..opts.clone()
+            };
+            let mut poses = Poses::default();
+            let start = std::time::Instant::now();
+            let summary = plan(&specimen, &robot, &opts, &mut poses).unwrap();
+            let time = start.elapsed().as_secs_f64();
+            let (yaw, acc) = poses.peaks();
+            let m = &summary.margins;
+            let value = |e: &Option<pwm_plan::types::Extreme>| e.as_ref().map_or(f64::NAN, |e| e.value);
+            println!(
+                "{name:<14} {label:<7} {time:>7.2} {:>4} {:>9.3} {yaw:>9.3} {acc:>10.3} {:>10.1} {:>9.3}",
+                summary.base_candidate,
+                summary.base.path_length,
+                value(&m.base_clearance) * 1e3,
+                value(&m.joint_position_margin),
+            );
+        }
+    }
+    let mut g = c.benchmark_group("corridor methods");
+    g.sample_size(10);
+    for name in FIXTURES {
+        let (specimen, opts) = cura(name);
+        let sliced = specimen.sliced(opts.layers, opts.layer_height);
+        let job = Job::new(&sliced, false).unwrap();
+        for (label, method) in METHODS {
+            let opts = PlanOptions {
+                corridor_method: method,
+                ..opts.clone()
+            };
+            let setup = Setup {
+                robot: &robot,
+                options: &opts,
+                layers: LayerPlan {
+                    speed: opts.speed,
+                    ramp: robot.process.layer_ramp,
+                    lead: 0.5 * opts.speed * robot.process.lead_time,
+                    lift: opts.hop,
+                },
+                levelling: None,
+            };
+            g.bench_function(format!("{name}, {label}"), |b| {
+                b.iter(|| {
+                    let mut trial = First(0);
+                    Corridor.search(&job, &setup, &mut trial).unwrap();
+                    assert_eq!(trial.0, 1, "the corridor proposes a candidate");
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, whole_plan, corridor_only, methods);
 criterion_main!(benches);

@@ -8,7 +8,9 @@ use super::Failure;
 use crate::pipeline::condition::condition;
 use crate::plan::PlanError;
 use crate::robot::Robot;
-use crate::types::{BasePathChoice, InvalidOption, PlanOptions, Specimen, SpeedSource};
+use crate::types::{
+    BasePathChoice, CorridorMethod, InvalidOption, PlanOptions, Specimen, SpeedSource,
+};
 
 /// The process options and robot, shared by `plan`, `check` and `batch`.
 #[derive(Clone, Debug, Args)]
@@ -41,6 +43,10 @@ pub struct ProcessArgs {
     /// default), the offset ring only, or the searched path only.
     #[arg(long, value_enum, default_value_t = BasePathChoice::Auto)]
     pub base_path: BasePathChoice,
+    /// How the searched base path follows its lattice path: a triangular kernel (the
+    /// default) or a relaxation kept inside the corridor (to compare; see benches/corridor.rs).
+    #[arg(long, value_enum, default_value_t = CorridorMethod::Kernel, hide = true)]
+    pub corridor_method: CorridorMethod,
     /// Where the hose's pump stands, world X,Y in m: the hose's winding around the specimen is
     /// kept within --max-hose-turns, closed loops printed the other way round on alternate
     /// layers (or runs of layers) where that is needed.
@@ -78,6 +84,7 @@ impl ProcessArgs {
             corner_radius: self.corner_radius.unwrap_or(d.corner_radius),
             hop: self.hop.unwrap_or(d.hop),
             base_path: self.base_path,
+            corridor_method: self.corridor_method,
             hose_anchor: self.hose_anchor,
             max_hose_turns: self
                 .max_hose_turns

@@ -43,6 +43,10 @@ pub struct PlanOptions {
     /// of the report when `auto`, so reports of the default keep their form.
     #[serde(skip_serializing_if = "BasePathChoice::is_default")]
     pub base_path: BasePathChoice,
+    /// How the searched base path follows its lattice path (`--corridor-method`, hidden: the
+    /// second method is there to be compared). Left out of the report when the default.
+    #[serde(skip_serializing_if = "CorridorMethod::is_default")]
+    pub corridor_method: CorridorMethod,
     /// Where the hose's pump stands, world x, y, m (`--hose-anchor`): the winding is measured
     /// from its direction. Left out of the report when none.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -104,6 +108,25 @@ impl BasePathChoice {
     }
 }
 
+/// How the searched base path turns its lattice path into the base's path.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum CorridorMethod {
+    /// The lattice's poses averaged by a triangular kernel, then checked: the default.
+    #[default]
+    Kernel,
+    /// The lattice's poses relaxed toward their neighbours' mean, each step kept only where
+    /// the pose stays admissible, then checked.
+    Relax,
+}
+
+impl CorridorMethod {
+    /// Whether it is the default.
+    pub fn is_default(&self) -> bool {
+        *self == CorridorMethod::default()
+    }
+}
+
 /// Where the nozzle speed came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -129,6 +152,7 @@ impl PlanOptions {
             speed_source: SpeedSource::Robot,
             hop: robot.process.lead_lift,
             base_path: BasePathChoice::Auto,
+            corridor_method: CorridorMethod::Kernel,
             hose_anchor: None,
             max_hose_turns: None,
             floor: None,

@@ -11,6 +11,7 @@
 mod field;
 mod lattice;
 mod reach;
+mod relax;
 mod sides;
 mod smooth;
 mod survey;
@@ -33,6 +34,7 @@ use super::{
 use crate::kinematics::BasePose;
 use crate::pipeline::job::{Job, Stretch};
 use crate::pipeline::nozzle_path::{BlendedContour, blend_one, footprint};
+use crate::types::{CorridorMethod, PlanOptions};
 use field::Walls;
 use lattice::{Blocked, Field, Lattice};
 use reach::ReachMap;
@@ -69,7 +71,7 @@ impl BaseStrategy for Corridor {
             ways.push(job.reversed(0));
         }
         let lattice = ground.lattice(setup);
-        let mut lattices = Lattices::new(&lattice, setup.options.corner_radius);
+        let mut lattices = Lattices::new(&lattice, setup.options);
         let mut number = 0;
         for (m, window) in (0..MARGINS.len()).flat_map(|m| WINDOWS.iter().map(move |&w| (m, w))) {
             let window = window * robot.planning.sync_window;
@@ -160,6 +162,7 @@ type Chosen = Result<Vec<usize>, Blocked>;
 struct Lattices<'a> {
     lattice: &'a Lattice<'a>,
     corner_radius: f64,
+    method: CorridorMethod,
     fields: Vec<(Key, BlendedContour, Field)>,
     chosen: Vec<((Key, usize), Chosen)>,
     sides: Vec<(Key, BlendedContour, SideMap)>,
@@ -178,10 +181,11 @@ struct Cut {
 }
 
 impl<'a> Lattices<'a> {
-    fn new(lattice: &'a Lattice<'a>, corner_radius: f64) -> Lattices<'a> {
+    fn new(lattice: &'a Lattice<'a>, opts: &PlanOptions) -> Lattices<'a> {
         Lattices {
             lattice,
-            corner_radius,
+            corner_radius: opts.corner_radius,
+            method: opts.corridor_method,
             fields: Vec::new(),
             chosen: Vec::new(),
             sides: Vec::new(),
@@ -239,6 +243,7 @@ impl<'a> Lattices<'a> {
             }
         };
         let cuts = self.stretches[c].1.as_ref().map_err(|b| Some(b.clone()))?;
+        let keep = self.lattice.need + MARGINS[m];
         if cuts.len() < 2 {
             return Err(None);
         }
@@ -246,7 +251,7 @@ impl<'a> Lattices<'a> {
             .iter()
             .map(|c| {
                 self.lattice
-                    .smooth(&c.contour, &c.field, &c.chosen, window)
+                    .follow(self.method, (&c.contour, &c.field, &c.chosen), window, keep)
                     .map_err(|b| on_wall(b, c.piece))
             })
             .collect::<Result<Vec<_>, Blocked>>()?;
@@ -281,7 +286,9 @@ impl<'a> Lattices<'a> {
             }
         };
         let chosen = self.chosen[c].1.clone()?;
-        self.lattice.smooth(contour, field, &chosen, window)
+        let keep = self.lattice.need + MARGINS[m];
+        self.lattice
+            .follow(self.method, (contour, field, &chosen), window, keep)
     }
 }
 

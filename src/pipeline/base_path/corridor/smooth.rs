@@ -31,14 +31,8 @@ impl Lattice<'_> {
         chosen: &[usize],
         window: f64,
     ) -> Result<CorridorPath, Blocked> {
-        let (closed, s0, ds, st, frame, turn) = (
-            field.closed,
-            field.s0,
-            field.ds,
-            &field.st,
-            &field.frame,
-            field.turn,
-        );
+        let (closed, ds, st, frame, turn) =
+            (field.closed, field.ds, &field.st, &field.frame, field.turn);
         let n = st.len();
         let raw_poses: Vec<BasePose> = (0..n)
             .map(|k| self.pose(field.grid, &st[k].0, frame[k], chosen[k]))
@@ -71,6 +65,18 @@ impl Lattice<'_> {
                 theta: th[k],
             })
             .collect();
+        self.finish(contour, field, poses)
+    }
+
+    /// The base path of `contour` through `poses`, one at each station of `field`, checked.
+    pub(super) fn finish(
+        &self,
+        contour: &BlendedContour,
+        field: &Field,
+        poses: Vec<BasePose>,
+    ) -> Result<CorridorPath, Blocked> {
+        let (closed, s0, ds, st) = (field.closed, field.s0, field.ds, &field.st);
+        let n = st.len();
         let mut length = 0.0;
         let m = if closed { n } else { n - 1 };
         for k in 0..m {

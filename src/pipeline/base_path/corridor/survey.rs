@@ -94,8 +94,7 @@ pub struct CorridorSurvey {
 pub fn survey(job: &Job, setup: &Setup, number: usize) -> CorridorSurvey {
     let ground = Ground::new(job, setup);
     let lattice = ground.lattice(setup);
-    let corner_radius = setup.options.corner_radius;
-    let mut lattices = Lattices::new(&lattice, corner_radius);
+    let mut lattices = Lattices::new(&lattice, setup.options);
     // The candidates go margin by margin, kernel by kernel, way by way (see `Corridor`).
     let ways = if job.contours.len() == 1 && !job.contours[0].closed {
         2
@@ -127,7 +126,9 @@ pub fn survey(job: &Job, setup: &Setup, number: usize) -> CorridorSurvey {
                     let (from, to, left) = c.piece;
                     let side = if left { "left" } else { "right" };
                     let label = format!("{name}, {from:.2} to {to:.2} m from its {side}");
-                    let path = lattice.smooth(&c.contour, &c.field, &c.chosen, window).ok();
+                    let path = lattice
+                        .follow(lattices.method, (&c.contour, &c.field, &c.chosen), window, keep)
+                        .ok();
                     pieces.push(drawn(
                         &lattice,
                         &c.field,
@@ -179,14 +180,17 @@ fn piece(
         .iter()
         .find(|e| e.0 == (key, m))
         .and_then(|e| e.1.as_ref().ok());
+    let keep = lattices.lattice.need + MARGINS[m];
     let path = chosen
-        .and_then(|c| lattices.lattice.smooth(contour, field, c, window).ok())
+        .and_then(|c| {
+            let lattice = lattices.lattice;
+            lattice.follow(lattices.method, (contour, field, c), window, keep).ok()
+        })
         .map(|p| poses(&p, field, contour, lattices.lattice.pass_lead));
     let broken = b.map(|(b, error)| SurveyBreak {
         stretch: stretch(contour, &b),
         error,
     });
-    let keep = lattices.lattice.need + MARGINS[m];
     drawn(lattices.lattice, field, name, keep, chosen, path, broken)
 }
 
