@@ -25,18 +25,19 @@ use std::sync::Arc;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Point2;
 use pwm_plan::io::specimen::{read_file, read_svg_file};
+use pwm_plan::kinematics::BasePose;
 use pwm_plan::pipeline::base_path::corridor::Corridor;
 use pwm_plan::pipeline::base_path::{
     BaseMotion, BasePathError, BaseStrategy, Candidate, Setup, Trial,
 };
+use pwm_plan::pipeline::condition::condition;
 use pwm_plan::pipeline::job::Job;
 use pwm_plan::pipeline::nozzle_path::LayerPlan;
 use pwm_plan::plan::plan;
 use pwm_plan::robot::Robot;
-use pwm_plan::kinematics::BasePose;
 use pwm_plan::types::{
-    BasePathChoice, Contour, CorridorMethod, Drawing, OutputError, PlanOptions, Sample,
-    SampleSink, Specimen,
+    BasePathChoice, Contour, CorridorMethod, Drawing, OutputError, PlanOptions, Sample, SampleSink,
+    Specimen,
 };
 
 fn inkscape(name: &str) -> Specimen {
@@ -184,14 +185,17 @@ const METHODS: [(&str, CorridorMethod); 2] = [
     ("relax", CorridorMethod::Relax),
 ];
 
-const FIXTURES: [&str; 3] = ["s-wall-tight", "l-room", "two-columns"];
+/// The fixtures that need the search, by name and file under `tests/data/slicers/`.
+const FIXTURES: [(&str, &str); 3] = [
+    ("s-wall-tight", "cura/s-wall-tight.gcode"),
+    ("l-room", "inkscape/l-room.plain.svg"),
+    ("two-columns", "inkscape/two-columns.plain.svg"),
+];
 
-fn cura(name: &str) -> (Specimen, PlanOptions) {
+/// A fixture and its options: one layer of a drawing, a G-code's own layers; 20 Hz.
+fn fixture(file: &str) -> (Specimen, PlanOptions) {
     let robot = Robot::builtin().unwrap();
-    let path = format!(
-        "{}/tests/data/slicers/cura/{name}.gcode",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{}/tests/data/slicers/{file}", env!("CARGO_MANIFEST_DIR"));
     let specimen = read_file(std::path::Path::new(&path)).unwrap();
     let opts = PlanOptions {
         rate: 20.0,
@@ -206,10 +210,18 @@ fn methods(c: &mut Criterion) {
     let robot = Robot::builtin().unwrap();
     println!(
         "{:<14} {:<7} {:>7} {:>4} {:>9} {:>9} {:>10} {:>10} {:>9}",
-        "fixture", "method", "plan s", "cand", "length m", "yaw rad/s", "acc m/s²", "clear mm", "joint rad"
+        "fixture",
+        "method",
+        "plan s",
+        "cand",
+        "length m",
+        "yaw rad/s",
+        "acc m/s²",
+        "clear mm",
+        "joint rad"
     );
-    for name in FIXTURES {
-        let (specimen, opts) = cura(name);
+    for (name, file) in FIXTURES {
+        let (specimen, opts) = fixture(file);
         for (label, method) in METHODS {
             let opts = PlanOptions {
                 corridor_method: method,
@@ -217,11 +229,18 @@ fn methods(c: &mut Criterion) {
             };
             let mut poses = Poses::default();
             let start = std::time::Instant::now();
-            let summary = plan(&specimen, &robot, &opts, &mut poses).unwrap();
+            let summary = match plan(&specimen, &robot, &opts, &mut poses) {
+                Ok(s) => s,
+                Err(e) => {
+                    println!("{name:<14} {label:<7} refused: {e}");
+                    continue;
+                }
+            };
             let time = start.elapsed().as_secs_f64();
             let (yaw, acc) = poses.peaks();
             let m = &summary.margins;
-            let value = |e: &Option<pwm_plan::types::Extreme>| e.as_ref().map_or(f64::NAN, |e| e.value);
+            let value =
+                |e: &Option<pwm_plan::types::Extreme>| e.as_ref().map_or(f64::NAN, |e| e.value);
             println!(
                 "{name:<14} {label:<7} {time:>7.2} {:>4} {:>9.3} {yaw:>9.3} {acc:>10.3} {:>10.1} {:>9.3}",
                 summary.base_candidate,
@@ -233,10 +252,12 @@ fn methods(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("corridor methods");
     g.sample_size(10);
-    for name in FIXTURES {
-        let (specimen, opts) = cura(name);
-        let sliced = specimen.sliced(opts.layers, opts.layer_height);
-        let job = Job::new(&sliced, false).unwrap();
+    for (name, file) in FIXTURES {
+        let (specimen, opts) = fixture(file);
+        // The job as the plan makes it: conditioned (a slicer's tiny segments merged).
+        let printed = condition(&specimen, &robot.conditioning).unwrap().specimen;
+        let sliced = printed.sliced(opts.layers, opts.layer_height);
+        let job = Job::new(&sliced, matches!(printed, Specimen::Drawing(_))).unwrap();
         for (label, method) in METHODS {
             let opts = PlanOptions {
                 corridor_method: method,

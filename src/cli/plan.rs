@@ -158,7 +158,12 @@ impl PlanJob {
     }
 
     /// Plans what was loaded (see [`PlanJob::run`]).
-    pub fn plan(&self, loaded: &Loaded, quiet: bool, record: bool) -> Result<Outcome, crate::Error> {
+    pub fn plan(
+        &self,
+        loaded: &Loaded,
+        quiet: bool,
+        record: bool,
+    ) -> Result<Outcome, crate::Error> {
         crate::run::run(
             &Request {
                 path: &self.specimen,
@@ -229,7 +234,12 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         };
         let mut files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
         if planned.summary.base_path == "search" {
-            files.extend(corridor_plot(&job, &loaded, dir, planned.summary.base_candidate)?);
+            files.extend(corridor_plot(
+                &job,
+                &loaded,
+                dir,
+                planned.summary.base_candidate,
+            )?);
         }
         let _ = writeln!(
             text,

@@ -25,8 +25,8 @@ use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_
 use crate::pipeline::timeline::{Timeline, TravelSummary};
 use crate::robot::Robot;
 use crate::types::{
-    Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions,
-    SampleSink, Specimen, Violation,
+    Clearances, InvalidOption, Location, Margins, OutputError, PlanOptions, SampleSink, Specimen,
+    Violation,
 };
 
 use execute::travel_limits;
@@ -456,7 +456,11 @@ fn job_of(specimen: &Specimen, opts: &PlanOptions) -> Result<Job, PlanError> {
 }
 
 /// What the base-path strategies need to know of `job` besides it.
-fn setup_of<'a>(job: &Job, robot: &'a Robot, opts: &'a PlanOptions) -> Result<Setup<'a>, PlanError> {
+fn setup_of<'a>(
+    job: &Job,
+    robot: &'a Robot,
+    opts: &'a PlanOptions,
+) -> Result<Setup<'a>, PlanError> {
     Ok(Setup {
         robot,
         options: opts,

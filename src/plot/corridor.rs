@@ -8,8 +8,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{
-    Drawn, Figure, Medium, draw_legend, equal_aspect, font, legend_line, polyline, thin, titled,
-    world_mesh, LABEL,
+    Drawn, Figure, LABEL, Medium, draw_legend, equal_aspect, font, legend_line, polyline, thin,
+    titled, world_mesh,
 };
 use super::top_view::{LEGEND_WIDTH, builder};
 use crate::pipeline::base_path::corridor::{Binding, CorridorSurvey};
@@ -149,7 +149,9 @@ impl Figure for CorridorView<'_> {
                     cell * 100.0,
                     meaning(binding, survey.keep)
                 ))
-                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.4).filled()));
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.mix(0.4).filled())
+                });
         }
         let bead = RGBColor(90, 90, 90);
         for (i, c) in self.contours.iter().enumerate() {
@@ -158,7 +160,11 @@ impl Figure for CorridorView<'_> {
                 pts.push(pts[0]);
             }
             let series = chart
-                .draw_series(polyline(thin(pts, scale, scale), bead.stroke_width(2), medium))
+                .draw_series(polyline(
+                    thin(pts, scale, scale),
+                    bead.stroke_width(2),
+                    medium,
+                ))
                 .drawn()?;
             if i == 0 {
                 series.label("specimen").legend(legend_line(bead, 2));
@@ -179,7 +185,10 @@ impl Figure for CorridorView<'_> {
             chart
                 .draw_series(dots)
                 .drawn()?
-                .label(format!("station: best pose {}", meaning(binding, survey.keep)))
+                .label(format!(
+                    "station: best pose {}",
+                    meaning(binding, survey.keep)
+                ))
                 .legend(move |(x, y)| Circle::new((x + 11, y), 4, c.filled()));
         }
         let blue = RGBColor(40, 60, 200);
@@ -189,7 +198,11 @@ impl Figure for CorridorView<'_> {
             let lattice: Vec<(f64, f64)> = piece.lattice_path.iter().map(|p| (p.x, p.y)).collect();
             if !lattice.is_empty() {
                 let series = chart
-                    .draw_series(polyline(thin(lattice, scale, scale), blue.stroke_width(1), medium))
+                    .draw_series(polyline(
+                        thin(lattice, scale, scale),
+                        blue.stroke_width(1),
+                        medium,
+                    ))
                     .drawn()?;
                 if std::mem::take(&mut lattice_label) {
                     series
@@ -200,7 +213,11 @@ impl Figure for CorridorView<'_> {
             let path: Vec<(f64, f64)> = piece.path.iter().map(|p| (p.x, p.y)).collect();
             if !path.is_empty() {
                 let series = chart
-                    .draw_series(polyline(thin(path, scale, scale), cyan.stroke_width(3), medium))
+                    .draw_series(polyline(
+                        thin(path, scale, scale),
+                        cyan.stroke_width(3),
+                        medium,
+                    ))
                     .drawn()?;
                 if std::mem::take(&mut path_label) {
                     series
@@ -209,7 +226,12 @@ impl Figure for CorridorView<'_> {
                 }
             }
         }
-        for (k, b) in survey.pieces.iter().filter_map(|p| p.broken.as_ref()).enumerate() {
+        for (k, b) in survey
+            .pieces
+            .iter()
+            .filter_map(|p| p.broken.as_ref())
+            .enumerate()
+        {
             let stretch: Vec<(f64, f64)> = b.stretch.iter().map(|p| (p.x, p.y)).collect();
             let start = stretch[0];
             chart

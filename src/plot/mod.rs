@@ -207,7 +207,10 @@ pub fn write_corridor_plot(
     let view = corridor::CorridorView {
         survey,
         contours,
-        title: format!("{specimen}, {}: the searched base path's corridor", robot.name),
+        title: format!(
+            "{specimen}, {}: the searched base path's corridor",
+            robot.name
+        ),
     };
     figure::write_figure(dir, CORRIDOR_FIGURE, &view)
 }

@@ -35,7 +35,10 @@ fn fit(pairs: &[(f64, f64)]) -> (f64, f64) {
     let b = sxy / sxx;
     // Every label on the line: the ticks are evenly spaced in both units.
     for p in pairs {
-        assert!((my + b * (p.0 - mx) - p.1).abs() < b.abs(), "{p:?} off the axis");
+        assert!(
+            (my + b * (p.0 - mx) - p.1).abs() < b.abs(),
+            "{p:?} off the axis"
+        );
     }
     (my - b * mx, b)
 }
@@ -102,12 +105,20 @@ impl Figure {
 }
 
 fn attr(a: &[(String, String)], name: &str) -> f64 {
-    a.iter().find(|(k, _)| k == name).unwrap().1.parse().unwrap()
+    a.iter()
+        .find(|(k, _)| k == name)
+        .unwrap()
+        .1
+        .parse()
+        .unwrap()
 }
 
 /// The numbers after `key` in `text`: "(x, y)" or "x m".
 fn numbers_after(text: &str, key: &str) -> Vec<f64> {
-    let rest = &text[text.find(key).unwrap_or_else(|| panic!("no {key:?} in {text}")) + key.len()..];
+    let rest = &text[text
+        .find(key)
+        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
+        + key.len()..];
     rest.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
         .filter(|t| !t.is_empty())
         .take(2)
@@ -128,7 +139,10 @@ fn the_notch_refused_draws_its_corridor_broken_where_the_error_says() {
     // The error names the stretch, the layers and what binds.
     assert!(err.contains("contour 0 (on layers 0 to 1)"), "{err}");
     assert!(err.contains("footprint:"), "{err}");
-    assert!(err.contains("plotted the searched base path's corridor"), "{err}");
+    assert!(
+        err.contains("plotted the searched base path's corridor"),
+        "{err}"
+    );
     let nozzle = numbers_after(&err, "nozzle at (");
     let stretch = numbers_after(&err, "(none from ");
     // Nothing but the corridor: the plan failed.
@@ -151,14 +165,21 @@ fn the_notch_refused_draws_its_corridor_broken_where_the_error_says() {
         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
         .sum();
     let named = stretch[1] - stretch[0];
-    assert!((drawn - named).abs() < 0.05, "drawn {drawn} m, named {named} m");
+    assert!(
+        (drawn - named).abs() < 0.05,
+        "drawn {drawn} m, named {named} m"
+    );
     // On the notch's walls: the slot's sides x = 1.05 and 1.55 m and its floor y = -0.5 m.
     for p in &lines[0] {
         let d = [(p[0] - 1.05).abs(), (p[0] - 1.55).abs(), (p[1] + 0.5).abs()];
         assert!(d.iter().any(|&d| d < 0.01), "{p:?} off the slot");
     }
     // The legend names the three bindings' cells.
-    for key in ["not reached by the arm", "reached, but the footprint", "admissible"] {
+    for key in [
+        "not reached by the arm",
+        "reached, but the footprint",
+        "admissible",
+    ] {
         assert!(fig.text.contains(key), "no {key}");
     }
 }
@@ -169,11 +190,23 @@ fn a_searched_plan_draws_its_corridor_and_the_path_the_base_drives() {
     let (csv, report) = plan_ok(
         &s,
         Path::new(TWO_COLUMNS),
-        &["--layers", "1", "--rate", "20", "--base-path", "search", "--plot", "plots"],
+        &[
+            "--layers",
+            "1",
+            "--rate",
+            "20",
+            "--base-path",
+            "search",
+            "--plot",
+            "plots",
+        ],
     );
     assert_eq!(report["plan"]["base_path"], "search");
     let fig = Figure::read(&s.path("plots/corridor.svg"));
-    assert!(fig.elements("circle", "stroke", "#C800A0").is_empty(), "no break");
+    assert!(
+        fig.elements("circle", "stroke", "#C800A0").is_empty(),
+        "no break"
+    );
     // Every point of the smoothed path drawn is where the trajectory's base goes.
     let base: Vec<[f64; 2]> = {
         let (x, y) = (csv.col("base_x"), csv.col("base_y"));

@@ -421,10 +421,14 @@ fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
 
 /// The error of contour `i` blocked at `b`.
 fn blocked(b: Blocked, job: &Job, i: usize) -> BasePathError {
-    let on = job.layers.iter().enumerate().filter(|(_, l)| {
-        l.contours.iter().any(|p| p.path == i)
-    });
-    let layers = on.map(|(k, _)| k as u32).fold((u32::MAX, 0), |(a, b), k| (a.min(k), b.max(k)));
+    let on = job
+        .layers
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.contours.iter().any(|p| p.path == i));
+    let layers = on
+        .map(|(k, _)| k as u32)
+        .fold((u32::MAX, 0), |(a, b), k| (a.min(k), b.max(k)));
     BasePathError::NoCorridor {
         contour: job.names[i].clone(),
         layers,

@@ -118,7 +118,10 @@ pub fn survey(job: &Job, setup: &Setup, number: usize) -> CorridorSurvey {
                 pieces.push(piece(&lattices, (w, i, true), m, name, window, None));
             }
             Ok(Served::Cut(..)) => {
-                let Some((_, Ok(cuts))) = lattices.stretches.iter().find(|e| e.0 == ((w, i, false), m))
+                let Some((_, Ok(cuts))) = lattices
+                    .stretches
+                    .iter()
+                    .find(|e| e.0 == ((w, i, false), m))
                 else {
                     continue;
                 };
@@ -127,7 +130,12 @@ pub fn survey(job: &Job, setup: &Setup, number: usize) -> CorridorSurvey {
                     let side = if left { "left" } else { "right" };
                     let label = format!("{name}, {from:.2} to {to:.2} m from its {side}");
                     let path = lattice
-                        .follow(lattices.method, (&c.contour, &c.field, &c.chosen), window, keep)
+                        .follow(
+                            lattices.method,
+                            (&c.contour, &c.field, &c.chosen),
+                            window,
+                            keep,
+                        )
                         .ok();
                     pieces.push(drawn(
                         &lattice,
@@ -184,7 +192,9 @@ fn piece(
     let path = chosen
         .and_then(|c| {
             let lattice = lattices.lattice;
-            lattice.follow(lattices.method, (contour, field, c), window, keep).ok()
+            lattice
+                .follow(lattices.method, (contour, field, c), window, keep)
+                .ok()
         })
         .map(|p| poses(&p, field, contour, lattices.lattice.pass_lead));
     let broken = b.map(|(b, error)| SurveyBreak {
@@ -252,7 +262,11 @@ fn poses(
 fn stretch(contour: &BlendedContour, b: &Blocked) -> Vec<Point2<f64>> {
     let n = ((b.until - b.s) / 0.01).ceil().max(0.0) as usize;
     let mut out: Vec<Point2<f64>> = (0..=n)
-        .map(|k| contour.at(b.s + (b.until - b.s) * k as f64 / n.max(1) as f64).0)
+        .map(|k| {
+            contour
+                .at(b.s + (b.until - b.s) * k as f64 / n.max(1) as f64)
+                .0
+        })
         .collect();
     out[0] = b.at;
     out
@@ -293,7 +307,10 @@ fn cells(
                 } else {
                     Binding::Admissible
                 };
-                let at = ((pose.x / cell).floor() as i64, (pose.y / cell).floor() as i64);
+                let at = (
+                    (pose.x / cell).floor() as i64,
+                    (pose.y / cell).floor() as i64,
+                );
                 let e = best.entry(at).or_insert(binding);
                 *e = (*e).max(binding);
             }

@@ -12,6 +12,7 @@ use crate::kinematics::{BasePose, Joints, base_transform, nozzle_down};
 use crate::pipeline::nozzle_path::blend_all;
 use crate::robot::Robot;
 use crate::types::Contour;
+use crate::types::CorridorMethod;
 
 fn wall(points: &[(f64, f64)], closed: bool) -> Contour {
     Contour {
@@ -136,25 +137,33 @@ fn a_straight_wall_is_served_from_one_side_at_a_steady_offset() {
     let contour = blend_all(&[straight], 0.002).swap_remove(0);
     let field = lattice.field(&contour, 0.1);
     let chosen = field.chosen(lattice.need, 0.03).unwrap();
-    let path = lattice.smooth(&contour, &field, &chosen, 0.25).unwrap();
-    // Along the middle of the wall (the path's ends settle over the kernels) the base stands
-    // on the right (y < 0), its footprint clear of the wall by the clearance and the margin,
-    // and the nozzle within the arm's reach; the offset is steady and the heading within the
-    // lattice's heading range of the wall's.
-    let mid: Vec<BasePose> = (0..=20)
-        .map(|k| path.pose_at(0, 1.0 + 0.05 * k as f64))
-        .collect();
-    for p in &mid {
-        assert!(p.y < 0.0, "{p:?}");
+    for method in [CorridorMethod::Kernel, CorridorMethod::Relax] {
+        let keep = lattice.need + 0.03;
+        let path = lattice
+            .follow(method, (&contour, &field, &chosen), 0.25, keep)
+            .unwrap();
+        // Along the middle of the wall (the path's ends settle over the kernels) the base
+        // stands on the right (y < 0), its footprint clear of the wall by the clearance and
+        // the margin, and the nozzle within the arm's reach; the offset is steady and the
+        // heading within the lattice's heading range of the wall's.
+        let mid: Vec<BasePose> = (0..=20)
+            .map(|k| path.pose_at(0, 1.0 + 0.05 * k as f64))
+            .collect();
+        for p in &mid {
+            assert!(p.y < 0.0, "{method:?}: {p:?}");
+            assert!(
+                walls.footprint_distance(p, 0.0, 1.0) >= keep - 1e-9,
+                "{method:?}: {p:?}"
+            );
+            assert!(p.theta.abs() <= 67.5f64.to_radians() + 1e-9, "{p:?}");
+        }
+        let spread = mid.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
+            - mid.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
         assert!(
-            walls.footprint_distance(p, 0.0, 1.0) >= lattice.need + 0.03 - 1e-9,
-            "{p:?}"
+            spread < 0.02,
+            "{method:?}: the offset wanders by {spread} m"
         );
-        assert!(p.theta.abs() <= 67.5f64.to_radians() + 1e-9, "{p:?}");
     }
-    let spread = mid.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
-        - mid.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
-    assert!(spread < 0.02, "the offset wanders by {spread} m");
 }
 
 #[test]
