@@ -105,6 +105,21 @@ fn rounded_rectangle(w: f64, h: f64, r: f64) -> Contour {
     }
 }
 
+/// What a strategy needs besides the job, as the plan sets it up on a flat floor.
+fn setup<'a>(robot: &'a Robot, opts: &'a PlanOptions) -> Setup<'a> {
+    Setup {
+        robot,
+        options: opts,
+        layers: LayerPlan {
+            speed: opts.speed,
+            ramp: robot.process.layer_ramp,
+            lead: 0.5 * opts.speed * robot.process.lead_time,
+            lift: opts.hop,
+        },
+        levelling: None,
+    }
+}
+
 fn corridor_only(c: &mut Criterion) {
     let robot = Robot::builtin().unwrap();
     let mut g = c.benchmark_group("corridor and search");
@@ -123,17 +138,7 @@ fn corridor_only(c: &mut Criterion) {
     for (name, specimen) in [("paper specimen", &paper), ("50 m contour", &long)] {
         let opts = PlanOptions::defaults(&robot, 1);
         let job = Job::new(&specimen.sliced(opts.layers, opts.layer_height), true).unwrap();
-        let setup = Setup {
-            robot: &robot,
-            options: &opts,
-            layers: LayerPlan {
-                speed: opts.speed,
-                ramp: robot.process.layer_ramp,
-                lead: 0.5 * opts.speed * robot.process.lead_time,
-                lift: opts.hop,
-            },
-            levelling: None,
-        };
+        let setup = setup(&robot, &opts);
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut trial = First(0);
@@ -263,17 +268,7 @@ fn methods(c: &mut Criterion) {
                 corridor_method: method,
                 ..opts.clone()
             };
-            let setup = Setup {
-                robot: &robot,
-                options: &opts,
-                layers: LayerPlan {
-                    speed: opts.speed,
-                    ramp: robot.process.layer_ramp,
-                    lead: 0.5 * opts.speed * robot.process.lead_time,
-                    lift: opts.hop,
-                },
-                levelling: None,
-            };
+            let setup = setup(&robot, &opts);
             g.bench_function(format!("{name}, {label}"), |b| {
                 b.iter(|| {
                     let mut trial = First(0);
