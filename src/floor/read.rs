@@ -37,59 +37,73 @@ pub fn read_floor(path: &Path) -> Result<Floor, FloorError> {
 
 /// Parses a floor file's text; `file` names it in errors.
 pub fn parse_floor(text: &str, file: &str) -> Result<Floor, FloorError> {
-    let format = |line: usize, message: String| FloorError::Format {
-        file: file.to_owned(),
-        line,
-        message,
-    };
     let mut lines = text
         .lines()
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty());
     let Some((n, head)) = lines.next() else {
-        return Err(format(
+        return Err(format_error(
+            file,
             1,
             "the file is empty: expected the header `x,y,z`".into(),
         ));
     };
     let names: Vec<String> = head.split(',').map(|c| c.trim().to_lowercase()).collect();
     if names != ["x", "y", "z"] {
-        return Err(format(
+        return Err(format_error(
+            file,
             n,
             format!("expected the header `x,y,z`, found `{head}`"),
         ));
     }
     let mut points: Vec<(usize, [f64; 3])> = Vec::new();
     for (n, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != 3 {
-            return Err(format(
+        if points.len() == MAX_POINTS {
+            return Err(format_error(
+                file,
                 n,
-                format!("expected 3 fields x,y,z, found {}", fields.len()),
+                format!("more than {MAX_POINTS} points"),
             ));
         }
-        let mut p = [0.0; 3];
-        for (k, (v, name)) in p.iter_mut().zip(["x", "y", "z"]).enumerate() {
-            let x: f64 = fields[k]
-                .parse()
-                .map_err(|_| format(n, format!("`{name}` is not a number: `{}`", fields[k])))?;
-            if !x.is_finite() || x.abs() > MAX_COORD {
-                return Err(format(
-                    n,
-                    format!(
-                        "`{name}` must be finite and within ±{MAX_COORD} m: `{}`",
-                        fields[k]
-                    ),
-                ));
-            }
-            *v = x;
-        }
-        if points.len() == MAX_POINTS {
-            return Err(format(n, format!("more than {MAX_POINTS} points")));
-        }
-        points.push((n, p));
+        points.push((n, point(line).map_err(|m| format_error(file, n, m))?));
     }
+    grid(&points, file)
+}
+
+fn format_error(file: &str, line: usize, message: String) -> FloorError {
+    FloorError::Format {
+        file: file.to_owned(),
+        line,
+        message,
+    }
+}
+
+/// One line's point, or what is wrong with it.
+fn point(line: &str) -> Result<[f64; 3], String> {
+    let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+    if fields.len() != 3 {
+        return Err(format!("expected 3 fields x,y,z, found {}", fields.len()));
+    }
+    let mut p = [0.0; 3];
+    for (k, (v, name)) in p.iter_mut().zip(["x", "y", "z"]).enumerate() {
+        let x: f64 = fields[k]
+            .parse()
+            .map_err(|_| format!("`{name}` is not a number: `{}`", fields[k]))?;
+        if !x.is_finite() || x.abs() > MAX_COORD {
+            return Err(format!(
+                "`{name}` must be finite and within ±{MAX_COORD} m: `{}`",
+                fields[k]
+            ));
+        }
+        *v = x;
+    }
+    Ok(p)
+}
+
+/// The grid the points (each with its line) make, or why they make none: each on a node of
+/// evenly spaced lines, once, every node covered.
+fn grid(points: &[(usize, [f64; 3])], file: &str) -> Result<Floor, FloorError> {
     let irregular = |message: String| FloorError::Irregular {
         file: file.to_owned(),
         message,
@@ -103,10 +117,9 @@ pub fn parse_floor(text: &str, file: &str) -> Result<Floor, FloorError> {
             ny: ys.count,
         });
     }
-    // Each point on its node, once.
     let mut at: Vec<Option<usize>> = vec![None; xs.count * ys.count];
     let mut z = vec![0.0; at.len()];
-    for &(n, [x, y, h]) in &points {
+    for &(n, [x, y, h]) in points {
         let (i, j) = (xs.index(x), ys.index(y));
         let k = j * xs.count + i;
         if let Some(first) = at[k] {

@@ -116,6 +116,15 @@ pub enum OutputError {
         /// What is wrong, and in which message.
         message: String,
     },
+    /// The output's format has no place for what the plan holds (an MCAP trajectory of a
+    /// plan on an uneven floor: the base's stance).
+    #[error("{path}: {message}")]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What the format cannot hold, and what to write instead.
+        message: String,
+    },
     /// An output would overwrite an input.
     #[error("{path}: the output path is the same file as an input")]
     SameAsInput {

@@ -78,7 +78,7 @@ impl<W: Rewind> TrajectoryWriter<W> {
                 robot.base.length,
                 robot.base.width,
             )?)),
-            TrajectoryWriter::Mcap(s) => Err(OutputError::Decode {
+            TrajectoryWriter::Mcap(s) => Err(OutputError::Unsupported {
                 path: s.path().to_path_buf(),
                 message: "an MCAP trajectory cannot carry the base's stance on an uneven floor \
                           (--floor): write a .csv trajectory"
@@ -146,4 +146,27 @@ pub fn header(joints: &[String; MOVING_JOINTS]) -> Vec<String> {
     h.extend(joints.iter().map(|j| format!("{j}_vel")));
     h.extend(["nozzle_x", "nozzle_y", "nozzle_z"].map(String::from));
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An MCAP trajectory on a floor is refused as a format that cannot hold the stance, not
+    /// as a file that does not decode.
+    #[test]
+    fn mcap_on_a_floor_is_refused_as_unsupported() {
+        let robot = Robot::builtin().unwrap();
+        let floor = crate::floor::parse_floor("x,y,z\n0,0,0\n1,0,0\n0,1,0\n1,1,0\n", "f.csv")
+            .map(Arc::new)
+            .unwrap();
+        let path = Path::new("t.mcap");
+        let w = TrajectoryWriter::new(Format::Mcap, Vec::new(), &robot, path).unwrap();
+        let e = w.on_floor(Some(&floor), &robot).err().unwrap();
+        assert!(
+            matches!(&e, OutputError::Unsupported { path: p, .. } if p == path),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("write a .csv trajectory"), "{e}");
+    }
 }
