@@ -358,6 +358,12 @@ impl Levelling {
         }
     }
 
+    /// The thickest bead it lays, m: one layer height and the influence step's share of the
+    /// relief.
+    pub fn max_bead_height(&self) -> f64 {
+        self.layer_height + self.step * self.relief
+    }
+
     /// The floor.
     pub fn floor(&self) -> &std::sync::Arc<Floor> {
         &self.floor
@@ -382,7 +388,7 @@ impl Levelling {
             top_m: self.top,
             influence_step: self.step,
             layers_to_flat: (1.0 / self.step).ceil() as u32,
-            max_bead_height_m: self.layer_height + self.step * self.relief,
+            max_bead_height_m: self.max_bead_height(),
             max_base_tilt_deg: max_tilt.to_degrees(),
             base_tilt_limit_deg: limit_deg,
         }

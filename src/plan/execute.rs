@@ -153,6 +153,9 @@ pub(super) fn execute(
             .check(&sample, &context)
             .and_then(|()| collisions.check(&sample, i, cur.along))
             .map_err(located)?;
+        if let Some(e) = collisions.take_off_floor() {
+            return Err(e.into());
+        }
         flow.add(&sample);
         let turns = winding.push(Point2::new(sample.base.x, sample.base.y));
         if winding.over() {
@@ -189,6 +192,9 @@ pub(super) fn execute(
         }
     }
     collisions.finish().map_err(located)?;
+    if let Some(e) = collisions.take_off_floor() {
+        return Err(e.into());
+    }
     Ok(Run {
         start_joints: producer.start_joints,
         extrusion_off_time: flow.off_time(dt),

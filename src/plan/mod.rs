@@ -405,38 +405,49 @@ fn timeline(job: &Job, base: Arc<dyn BaseMotion>, setup: &Setup, rate: f64) -> T
 }
 
 /// How `job`'s layers level out over the options' floor, if there is one: from the floor
-/// under its first layer's contours (each edge sampled at a quarter of the grid's spacing),
-/// every point of which the floor must cover.
+/// under everything the nozzle prints, every layer's contours and their leads (each pass of
+/// the nozzle path laid out by `layers`, sampled at a quarter of the grid's spacing), every
+/// point of which the floor must cover. From the first layer alone, a later layer or a lead
+/// over higher floor would come down on it.
 fn levelling(
     job: &Job,
     opts: &PlanOptions,
     robot: &Robot,
+    layers: LayerPlan,
 ) -> Result<Option<crate::floor::Levelling>, PlanError> {
     let Some(floor) = &opts.floor else {
         return Ok(None);
     };
     let (_, spacing) = floor.shape();
     let step = 0.25 * spacing[0].min(spacing[1]);
-    let first = &job.layers[0];
+    let path = NozzlePath::new(
+        blend_job(job, opts.corner_radius),
+        job.layers.clone(),
+        layers,
+    );
+    let passes = path.passes();
     let mut points = Vec::new();
-    for placed in &first.contours {
-        let c = &job.contours[placed.path];
-        let n = c.points.len();
-        let edges = if c.closed { n } else { n - 1 };
-        for e in 0..edges.max(1) {
-            let (a, b) = (c.points[e], c.points[(e + 1) % n]);
-            let parts = ((b - a).norm() / step).ceil().max(1.0) as usize;
-            for k in 0..parts {
-                points.push((a + (b - a) * (k as f64 / parts as f64), placed.path));
-            }
+    for (k, pass) in passes.iter().enumerate() {
+        let span = pass.length + 2.0 * pass.lead;
+        let parts = (span / step).ceil().max(1.0) as usize;
+        for j in 0..=parts {
+            let p = path
+                .at(pass, -pass.lead + span * (j as f64 / parts as f64))
+                .point;
+            points.push((nalgebra::Point2::new(p.x, p.y), k));
         }
-        points.push((c.points[n - 1], placed.path));
     }
     Ok(Some(crate::floor::Levelling::new(
         floor.clone(),
         &points,
-        |path| format!("{} of the first layer", job.names[path]),
-        first.z,
+        |k| {
+            let pass = &passes[k];
+            format!(
+                "{} (layer {}, its leads included)",
+                job.names[pass.path], pass.layer
+            )
+        },
+        job.layers[0].z,
         job.layer_height,
         robot.process.floor_bead_growth,
     )?))
@@ -458,16 +469,17 @@ fn first_passing(
         &specimen.sliced(opts.layers, opts.layer_height),
         matches!(specimen, Specimen::Drawing(_)),
     )?;
+    let layers = LayerPlan {
+        speed: opts.speed,
+        ramp: robot.process.layer_ramp,
+        lead: 0.5 * opts.speed * robot.process.lead_time,
+        lift: opts.hop,
+    };
     let setup = Setup {
         robot,
         options: opts,
-        layers: LayerPlan {
-            speed: opts.speed,
-            ramp: robot.process.layer_ramp,
-            lead: 0.5 * opts.speed * robot.process.lead_time,
-            lift: opts.hop,
-        },
-        levelling: levelling(&job, opts, robot)?,
+        layers,
+        levelling: levelling(&job, opts, robot, layers)?,
     };
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its

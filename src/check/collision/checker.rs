@@ -12,13 +12,15 @@
 //! until it is, or a clearance below the threshold is found.
 //! The argument is written out in `docs/collision.md`.
 
+use std::sync::Arc;
+
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::{Pose, Vector};
 
 use super::near::Near;
 use super::specimen::{Change, Specimen};
-use crate::floor::Levelling;
+use crate::floor::{Floor, FloorError, Levelling};
 use crate::geometry::convert::iso_to_pose;
 use crate::kinematics::Arm;
 use crate::robot::{ClearanceClass, CollisionModel, FRAMES, Side};
@@ -178,7 +180,20 @@ pub struct CollisionChecker<'a> {
     /// Exact queries left for the interval being certified.
     budget: u32,
     /// How the layers follow an uneven floor; none: flat.
-    levelling: Option<Levelling>,
+    levelling: Option<Ramp>,
+    /// The first body found with its box off the floor's grid ([`Mount::off_grid`]): the
+    /// corner off it, and which body when.
+    off_floor: Option<(f64, f64, String)>,
+}
+
+/// On an uneven floor, how the checker tells that the nozzle is on the ramp out of the layer
+/// below (and so does not see it).
+#[derive(Clone, Debug)]
+enum Ramp {
+    /// From the plan's levelling: below the height it gives the layer there.
+    Levelling(Levelling),
+    /// Given, for each sample index (a file replayed, whose levelling is not known).
+    Rows(Vec<bool>),
 }
 
 fn spec_class(side: Side) -> ClearanceClass {
@@ -232,6 +247,7 @@ impl<'a> CollisionChecker<'a> {
             layer_height,
             budget: CERTIFY_BUDGET,
             levelling: None,
+            off_floor: None,
             exact_minima: true,
         }
     }
@@ -249,11 +265,36 @@ impl<'a> CollisionChecker<'a> {
 
     /// The base stands on the floor of `levelling` with a footprint `length` × `width` (m):
     /// its height and tilt are the floor's under it, the floor's height is what the bodies
-    /// clear, and the layers' heights are the levelling's.
+    /// clear, the layers' heights are the levelling's, and the bead boxes are as tall as its
+    /// thickest bead.
     pub fn on_floor(mut self, levelling: Levelling, length: f64, width: f64) -> Self {
         self.mount.on(levelling.floor().clone(), length, width);
-        self.levelling = Some(levelling);
+        self.specimen.set_bead_height(levelling.max_bead_height());
+        self.levelling = Some(Ramp::Levelling(levelling));
         self
+    }
+
+    /// [`CollisionChecker::on_floor`] for rows whose levelling is not known: `on_ramp[i]` says
+    /// whether the nozzle at sample `i` climbs out of the layer below, and beads are up to
+    /// `bead_height` tall.
+    pub fn on_floor_rows(
+        mut self,
+        floor: Arc<Floor>,
+        (length, width): (f64, f64),
+        bead_height: f64,
+        on_ramp: Vec<bool>,
+    ) -> Self {
+        self.mount.on(floor, length, width);
+        self.specimen.set_bead_height(bead_height);
+        self.levelling = Some(Ramp::Rows(on_ramp));
+        self
+    }
+
+    /// The first body whose box was off the floor's grid at a sample checked: the check
+    /// cannot say how far it is from the floor, and the plan must not pass.
+    pub fn take_off_floor(&mut self) -> Option<FloorError> {
+        let (x, y, what) = self.off_floor.take()?;
+        self.mount.outside(x, y, what)
     }
 
     /// Below what a query must be measured so that the minimum of `class` stays exact.
@@ -342,7 +383,8 @@ impl<'a> CollisionChecker<'a> {
             None => s.nozzle.z < layer_z - 1e-7,
             // Where the levelling puts the layer's height here (it keeps heights in order); a
             // tenth of a millimetre off it, the nozzle is a layer clear of the one below.
-            Some(l) => s.nozzle.z < l.lift(s.nozzle.x, s.nozzle.y, layer_z) - 1e-4,
+            Some(Ramp::Levelling(l)) => s.nozzle.z < l.lift(s.nozzle.x, s.nozzle.y, layer_z) - 1e-4,
+            Some(Ramp::Rows(r)) => r.get(index).copied().unwrap_or(false),
         };
         let below = if on_ramp {
             s.layer.saturating_sub(1)
@@ -467,6 +509,15 @@ impl<'a> CollisionChecker<'a> {
         for b in 0..self.model.bodies.len() {
             let m = self.motion[b] * self.mount.floor_factor();
             let c = &self.cur;
+            if self.off_floor.is_none()
+                && let Some((x, y)) = self.mount.off_grid(&c.aabbs[b])
+            {
+                let what = format!(
+                    "the {}'s box at t = {:.3} s, layer {}",
+                    self.model.bodies[b].name, here.t, here.layer
+                );
+                self.off_floor = Some((x, y, what));
+            }
             let z = self
                 .mount
                 .floor_gap(&c.aabbs[b], &c.poses[b], self.halves[b], c.floor_plane);

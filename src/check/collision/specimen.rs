@@ -253,6 +253,12 @@ fn merge_change(a: Option<Change>, aabb: Aabb, layers: (u32, u32)) -> Option<Cha
 }
 
 impl Specimen {
+    /// Beads up to `height` tall from here on (on an uneven floor the levelling lays them
+    /// thicker than a layer): each box reaches that far below its tip height.
+    pub fn set_bead_height(&mut self, height: f64) {
+        self.layer_height = height;
+    }
+
     /// An empty specimen for beads `bead_width` wide and `layer_height` tall, whose last
     /// `fresh_length` metres of nozzle travel are not obstacles yet.
     pub fn new(bead_width: f64, layer_height: f64, fresh_length: f64) -> Specimen {

@@ -8,7 +8,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::{Pose, Vector};
 
 use super::motion::Steps;
-use crate::floor::Floor;
+use crate::floor::{Floor, FloorError};
 use crate::kinematics::{BasePose, base_transform, base_transform_on};
 
 /// How far beside a body's box the floor is looked at, m, and so the most an uneven floor's
@@ -96,10 +96,27 @@ impl Mount {
         }
     }
 
+    /// A corner of the outline of `aabb`, a body's box in the world, off the floor's grid,
+    /// where nothing says how high the floor under the body is; none on a flat floor.
+    pub(super) fn off_grid(&self, aabb: &Aabb) -> Option<(f64, f64)> {
+        let (f, ..) = self.floor.as_ref()?;
+        let (lo, hi) = (aabb.mins, aabb.maxs);
+        [(lo.x, lo.y), (hi.x, lo.y), (lo.x, hi.y), (hi.x, hi.y)]
+            .into_iter()
+            .find(|&(x, y)| f.height(x, y).is_none())
+    }
+
+    /// The error for `what` needing the floor at `(x, y)` off the grid.
+    pub(super) fn outside(&self, x: f64, y: f64, what: String) -> Option<FloorError> {
+        let (f, ..) = self.floor.as_ref()?;
+        f.height_for(x, y, || what).err()
+    }
+
     /// How far the box `half` (half extents) at `pose`, inside `aabb`, is above the floor, the
     /// base standing on `plane`: on a flat floor the box's bottom; on an uneven one its lowest
     /// corner above the plane less the most the floor rises above the plane under it and up to
-    /// [`SIDE`] beside it, and never more than [`SIDE`]: floor farther beside the box than
+    /// [`SIDE`] beside it (where the grid has it: the box itself must be on the grid,
+    /// [`Mount::off_grid`]), and never more than [`SIDE`]: floor farther beside the box than
     /// that is farther than that from it, whatever its height.
     #[inline]
     pub(super) fn floor_gap(&self, aabb: &Aabb, pose: &Pose, half: Vector, plane: [f64; 3]) -> f64 {
