@@ -14,11 +14,14 @@
 //! - **IK class**: [`Arm::class_of`](crate::kinematics::Arm::class_of) at every row is the
 //!   robot's printing class;
 //! - **nozzle speed**: while extruding the nozzle covers the same 3D distance every period on
-//!   straight stretches and never more anywhere (a chord is never longer than its arc);
+//!   straight stretches and never more anywhere (a chord is never longer than its arc); on an
+//!   uneven floor the same in the plane, where the path keeps its timing over a flat floor;
 //! - **tip position**: the nine joint columns replayed through the kinematics put the tip on
 //!   the `nozzle_*` columns within the robot's tracking tolerance, nozzle pointing down;
 //! - **base clearance**: needs the specimen drawing; without one it is reported as not
-//!   checked, never as passed.
+//!   checked, never as passed;
+//! - on an uneven floor, the base's stance, the first layer's height and every later bead's
+//!   ([`floor`]).
 //!
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
 //! them in turn; collisions are replayed with the planner's own checker.
@@ -204,6 +207,18 @@ pub struct Context<'a> {
     pub stances: Option<&'a [Stance]>,
     /// The floor, when the file was planned on one.
     pub floor: Option<&'a Arc<Floor>>,
+    /// On a floor, what the rows say of their layers.
+    floor_rows: Option<floor::Rows>,
+}
+
+/// The floor a file was planned on, and the layer height it is checked against.
+#[derive(Clone, Copy, Debug)]
+pub struct OnFloor<'a> {
+    /// The floor.
+    pub floor: &'a Arc<Floor>,
+    /// The layer height, m: the first layer is this high above the floor, and every later
+    /// bead at least this thick.
+    pub layer_height: f64,
 }
 
 impl Context<'_> {
@@ -290,13 +305,15 @@ impl Tally {
 }
 
 /// Verifies `trajectory` on `robot`; `specimen` (the drawing's contours) enables the base
-/// clearance check. A file planned on an uneven floor is verified on that `floor`.
+/// clearance check. A file planned on an uneven floor is verified on that floor, at the
+/// layer height `on_floor` states.
 pub fn verify(
     trajectory: &Trajectory,
     robot: &Robot,
     specimen: Option<&[Contour]>,
-    floor: Option<&Arc<Floor>>,
+    on_floor: Option<OnFloor>,
 ) -> Result<Verification, VerifyError> {
+    let floor = on_floor.map(|f| f.floor);
     if trajectory.stances.is_some() != floor.is_some() {
         return Err(VerifyError::Floor(floor.is_none()));
     }
@@ -335,6 +352,14 @@ pub fn verify(
         contours: specimen.map(<[Contour]>::to_vec),
         stances: trajectory.stances.as_deref(),
         floor,
+        floor_rows: on_floor.map(|f| {
+            floor::Rows::new(
+                samples,
+                f.layer_height,
+                robot.process.bead_width,
+                robot.process.layer_ramp,
+            )
+        }),
     };
     let mut checks = vec![
         check_period(&ctx),
@@ -349,9 +374,10 @@ pub fn verify(
         check_base_clearance(&ctx),
         check_collisions(&ctx),
     ];
-    if let Some(f) = floor {
+    if let (Some(f), Some(rows)) = (floor, &ctx.floor_rows) {
         checks.push(floor::check_stance(&ctx, f));
-        checks.push(floor::check_first_layer(&ctx, f));
+        checks.push(floor::check_first_layer(&ctx, f, rows));
+        checks.push(floor::check_beads(&ctx, rows));
     }
     Ok(Verification {
         samples: samples.len(),
@@ -692,12 +718,14 @@ pub fn layer_height_of(samples: &[Sample], fallback: f64) -> f64 {
 
 /// The collision checks of planning, replayed on the file's rows: arm, base, floor and the
 /// specimen as the file's own extruding rows lay it. The layer height is read off the file
-/// (layer 0's extruding tip height), since a bead's height is not a column.
+/// (layer 0's extruding tip height), since a bead's height is not a column; on a floor it is
+/// the stated one, the bead boxes as tall as the thickest bead the beads check allows, and
+/// the rows tell where the nozzle climbs out of the layer below.
 fn check_collisions(ctx: &Context) -> CheckOutcome {
     let r = ctx.robot;
-    let layer_height = match ctx.floor {
+    let layer_height = match &ctx.floor_rows {
         None => layer_height_of(ctx.samples, r.process.layer_height),
-        Some(f) => floor::layer_height_above(ctx.samples, f, r.process.layer_height),
+        Some(rows) => rows.layer_height,
     };
     let mut checker = CollisionChecker::new(
         &r.collision,
@@ -706,23 +734,34 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
         r.process.bead_width,
         layer_height,
     );
-    if let Some(f) = ctx.floor {
-        checker = checker.on_floor(
-            floor::levelling(ctx.samples, f, layer_height, r),
-            r.base.length,
-            r.base.width,
+    if let (Some(f), Some(rows)) = (ctx.floor, &ctx.floor_rows) {
+        checker = checker.on_floor_rows(
+            f.clone(),
+            (r.base.length, r.base.width),
+            (1.0 + r.process.floor_bead_growth) * rows.layer_height,
+            rows.on_ramp(ctx.samples),
         );
     }
     let mut t = Tally::new("collisions", "m of clearance", false);
-    let run = ctx
-        .samples
-        .iter()
-        .enumerate()
-        .try_for_each(|(i, s)| checker.check(s, i, ctx.along[i]))
-        .and_then(|()| checker.finish());
-    if let Err(v) = run {
+    let mut run = Ok(());
+    for (i, s) in ctx.samples.iter().enumerate() {
+        run = checker.check(s, i, ctx.along[i]);
+        if let Some(e) = checker.take_off_floor() {
+            // The checker's state is not defined past it: the first is reported.
+            t.fail(|| e.to_string(), || ctx.at(i, None));
+            return t.outcome();
+        }
+        if run.is_err() {
+            break;
+        }
+    }
+    if let Err(v) = run.and_then(|()| checker.finish()) {
         // The checker's state is not defined past a collision: report the first.
         t.fail(|| v.breach.to_string(), || v.at.clone());
+    }
+    if let Some(e) = checker.take_off_floor() {
+        t.fail(|| e.to_string(), || ctx.at(ctx.samples.len() - 1, None));
+        return t.outcome();
     }
     let clearances = checker.clearances();
     for class in ClearanceClass::ALL {

@@ -10,7 +10,7 @@ use super::args::load_robot;
 use crate::cli::exit;
 use crate::io::AtomicFile;
 use crate::io::trajectory::read_trajectory;
-use crate::verify::{Verification, verify};
+use crate::verify::{OnFloor, Verification, verify};
 
 /// Raw arguments of the verify command.
 #[derive(Debug, Args)]
@@ -27,6 +27,11 @@ pub struct RawArgs {
     /// layer are checked against it.
     #[arg(long, value_name = "FLOOR.csv")]
     pub floor: Option<PathBuf>,
+    /// On a floor, the layer height the trajectory was planned at (`plan --layer-height`), m:
+    /// the first layer must be this high above the floor, and every later bead at least this
+    /// thick [default: the robot file's process.layer_height].
+    #[arg(long, value_name = "M", requires = "floor")]
+    pub layer_height: Option<f64>,
     /// Also write the verification as JSON to this file.
     #[arg(long, value_name = "FILE.json")]
     pub json: Option<PathBuf>,
@@ -83,11 +88,23 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let trajectory =
         read_trajectory(&raw.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
     let floor = super::args::load_floor(raw.floor.as_deref()).map_err(Failure::from)?;
-    let v =
-        verify(&trajectory, &robot, footprint.as_deref(), floor.as_ref()).map_err(|e| Failure {
-            code: exit::TRAJECTORY,
-            message: format!("{}: {e}", raw.trajectory.display()),
-        })?;
+    let layer_height = raw.layer_height.unwrap_or(robot.process.layer_height);
+    if !(layer_height.is_finite() && layer_height > 0.0) {
+        return Err(Failure {
+            code: exit::USAGE,
+            message: format!(
+                "--layer-height must be a positive number of metres, not {layer_height}"
+            ),
+        });
+    }
+    let on_floor = floor.as_ref().map(|floor| OnFloor {
+        floor,
+        layer_height,
+    });
+    let v = verify(&trajectory, &robot, footprint.as_deref(), on_floor).map_err(|e| Failure {
+        code: exit::TRAJECTORY,
+        message: format!("{}: {e}", raw.trajectory.display()),
+    })?;
     if let Some(json) = &raw.json {
         let mut text = serde_json::to_string_pretty(&v).map_err(|e| Failure {
             code: exit::INTERNAL,

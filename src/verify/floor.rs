@@ -1,16 +1,202 @@
-//! The checks of a trajectory planned on an uneven floor (`--floor`): the base's stance
-//! columns against the floor under its footprint, and the first layer's height above the
-//! floor under the nozzle. Only a file with the floor's columns has them.
+//! The checks of a trajectory planned on an uneven floor (`--floor`), from the file and the
+//! floor alone (the planner's levelling is not rebuilt: its inputs are not in the file):
+//!
+//! - **base on the floor**: the stance columns are the floor's stance under the footprint at
+//!   the row's base pose, and within the tilt limit;
+//! - **first layer above the floor**: every extruding row of layer 0 is the stated layer
+//!   height above the floor under the nozzle;
+//! - **beads on the layer below**: every extruding row of a later layer is at least one
+//!   layer height and at most `1 + floor_bead_growth` of it above the top of the layer below
+//!   under the nozzle (the previous layer's extruding path within half a bead width, its
+//!   highest point there), except over the first `layer_ramp` metres of each extruding
+//!   stretch, where the nozzle climbs out of the layer below, over that zone of the layer
+//!   below, and where nothing of the layer below is under it.
+//!
+//! The same look-up tells the collision replay where the nozzle is on a ramp (less than a
+//! layer height above the layer below), and the nozzle speed is checked in the plane.
 
-use std::sync::Arc;
+use std::collections::HashMap;
 
 use super::{CheckOutcome, Context, Tally};
-use crate::floor::{Floor, Levelling};
-use crate::robot::Robot;
+use crate::floor::Floor;
 use crate::types::Sample;
 
 /// How far the stance columns may be from the floor's stance: the rounding of the fit.
 const STANCE_TOLERANCE: f64 = 1e-9;
+
+/// How much less than a layer height above the layer below a nozzle is taken as climbing out
+/// of it (the planner's margin for the same decision).
+const RAMP_MARGIN: f64 = 1e-4;
+
+/// What the rows say of their layers over the floor, row by row.
+pub(super) struct Rows {
+    /// The layer height the file is checked against, m.
+    pub(super) layer_height: f64,
+    /// The top of the layer below under the nozzle, where the previous layer's extruding
+    /// path passes within half a bead width (rows of layer 0: none), and whether that point
+    /// of it is in its own ramp zone.
+    below: Vec<Option<(f64, bool)>>,
+    /// Whether the row is within the first `layer_ramp` metres (in the plane) of an
+    /// extruding stretch of a layer above the first, where the nozzle may climb.
+    ramp_zone: Vec<bool>,
+}
+
+impl Rows {
+    /// The rows of `samples`, a layer `layer_height` tall, beads `bead_width` wide, layers
+    /// climbing over `ramp` metres.
+    pub(super) fn new(samples: &[Sample], layer_height: f64, bead_width: f64, ramp: f64) -> Rows {
+        let mut ramp_zone = vec![false; samples.len()];
+        let mut run = f64::INFINITY;
+        for i in 0..samples.len() {
+            let s = &samples[i];
+            let fresh = i == 0 || {
+                let p = &samples[i - 1];
+                !p.extruding || p.layer != s.layer || p.contour != s.contour
+            };
+            run = if fresh {
+                0.0
+            } else {
+                run + (s.nozzle.xy() - samples[i - 1].nozzle.xy()).norm()
+            };
+            ramp_zone[i] = s.extruding && s.layer > 0 && run < ramp;
+        }
+        let paths = Paths::new(samples, bead_width, &ramp_zone);
+        let below = samples
+            .iter()
+            .map(|s| {
+                let k = s.layer.checked_sub(1)?;
+                paths.top(k, s.nozzle.x, s.nozzle.y)
+            })
+            .collect();
+        Rows {
+            layer_height,
+            below,
+            ramp_zone,
+        }
+    }
+
+    /// Per row, whether the nozzle is on a ramp out of the layer below: less than a layer
+    /// height above its top, or in its ramp zone over the layer below's (a climb laid on a
+    /// climb, whose wedge the nozzle's flat end meets uphill).
+    pub(super) fn on_ramp(&self, samples: &[Sample]) -> Vec<bool> {
+        samples
+            .iter()
+            .zip(&self.below)
+            .zip(&self.ramp_zone)
+            .map(|((s, b), &zone)| {
+                b.is_some_and(|(z, climbing)| {
+                    s.nozzle.z - z < self.layer_height - RAMP_MARGIN || (zone && climbing)
+                })
+            })
+            .collect()
+    }
+
+    /// Whether row `i` may climb (the nozzle speed's lower bound does not hold there).
+    pub(super) fn in_ramp_zone(&self, i: usize) -> bool {
+        self.ramp_zone[i]
+    }
+}
+
+/// Each layer's extruding path, segment by segment, in cells of a bead width.
+struct Paths<'a> {
+    samples: &'a [Sample],
+    ramp_zone: &'a [bool],
+    cell: f64,
+    /// (layer, cell x, cell y) → the segments (index of their first row) touching the cell.
+    cells: HashMap<(u32, i64, i64), Vec<usize>>,
+}
+
+impl<'a> Paths<'a> {
+    fn new(samples: &'a [Sample], bead_width: f64, ramp_zone: &'a [bool]) -> Paths<'a> {
+        let cell = bead_width.max(1e-3);
+        let mut cells: HashMap<(u32, i64, i64), Vec<usize>> = HashMap::new();
+        for (i, w) in samples.windows(2).enumerate() {
+            let (a, b) = (&w[0], &w[1]);
+            if !(a.extruding && b.extruding && a.layer == b.layer) {
+                continue;
+            }
+            let lo = a.nozzle.xy().inf(&b.nozzle.xy());
+            let hi = a.nozzle.xy().sup(&b.nozzle.xy());
+            let (x0, y0) = ((lo.x / cell).floor() as i64, (lo.y / cell).floor() as i64);
+            let (x1, y1) = ((hi.x / cell).floor() as i64, (hi.y / cell).floor() as i64);
+            for cx in x0..=x1 {
+                for cy in y0..=y1 {
+                    cells.entry((a.layer, cx, cy)).or_default().push(i);
+                }
+            }
+        }
+        Paths {
+            samples,
+            ramp_zone,
+            cell,
+            cells,
+        }
+    }
+
+    /// The top of layer `k` under `(x, y)`: of each stretch of its extruding path that passes
+    /// within half a bead width in the plane, the height (linear along each segment) at its
+    /// point nearest `(x, y)`, and of those the highest (where a layer's end overlaps its
+    /// start, the end is on top), with whether it is in its stretch's ramp zone.
+    fn top(&self, k: u32, x: f64, y: f64) -> Option<(f64, bool)> {
+        let r = 0.5 * self.cell;
+        let p = nalgebra::Vector2::new(x, y);
+        let span =
+            |v: f64| ((v - r) / self.cell).floor() as i64..=((v + r) / self.cell).floor() as i64;
+        // (segment, distance, height) of every segment within reach.
+        let mut near: Vec<(usize, f64, f64)> = Vec::new();
+        for cx in span(x) {
+            for cy in span(y) {
+                let Some(segments) = self.cells.get(&(k, cx, cy)) else {
+                    continue;
+                };
+                for &i in segments {
+                    let (a, b) = (&self.samples[i].nozzle, &self.samples[i + 1].nozzle);
+                    let d = b.xy() - a.xy();
+                    let len2 = d.norm_squared();
+                    let f = if len2 > 0.0 {
+                        ((p - a.xy().coords).dot(&d) / len2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let gap = (a.xy().coords + d * f - p).norm();
+                    if gap <= r {
+                        near.push((i, gap, a.z + (b.z - a.z) * f));
+                    }
+                }
+            }
+        }
+        near.sort_by(|a, b| a.0.cmp(&b.0));
+        near.dedup_by_key(|n| n.0);
+        // Per stretch (consecutive segments), its nearest point: (last segment, distance,
+        // height, segment of the nearest point).
+        let mut top: Option<(f64, usize)> = None;
+        let mut keep = |r: (usize, f64, f64, usize)| {
+            if top.is_none_or(|t| r.2 > t.0) {
+                top = Some((r.2, r.3));
+            }
+        };
+        let mut run: Option<(usize, f64, f64, usize)> = None;
+        for (i, d, z) in near {
+            run = match run {
+                Some(r) if i == r.0 + 1 => Some(if d < r.1 {
+                    (i, d, z, i)
+                } else {
+                    (i, r.1, r.2, r.3)
+                }),
+                done => {
+                    if let Some(r) = done {
+                        keep(r);
+                    }
+                    Some((i, d, z, i))
+                }
+            };
+        }
+        if let Some(r) = run {
+            keep(r);
+        }
+        top.map(|(z, i)| (z, self.ramp_zone[i] || self.ramp_zone[i + 1]))
+    }
+}
 
 /// The base's `base_z`, `base_roll`, `base_pitch` columns are the floor's stance under the
 /// footprint at the row's base pose, and its tilt is within the robot's limit.
@@ -60,12 +246,11 @@ pub(super) fn check_stance(ctx: &Context, floor: &Floor) -> CheckOutcome {
     t.outcome()
 }
 
-/// Every extruding row of the first layer is one layer height above the floor under the
-/// nozzle, within the robot's tracking tolerance; the layer height is the rows' median height
-/// above the floor (a bead's height is not a column).
-pub(super) fn check_first_layer(ctx: &Context, floor: &Floor) -> CheckOutcome {
+/// Every extruding row of the first layer is the stated layer height above the floor under
+/// the nozzle, within the robot's tracking tolerance.
+pub(super) fn check_first_layer(ctx: &Context, floor: &Floor, rows: &Rows) -> CheckOutcome {
     let tol = ctx.robot.planning.max_tracking_error;
-    let h = layer_height_above(ctx.samples, floor, ctx.robot.process.layer_height);
+    let h = rows.layer_height;
     let mut t = Tally::new(
         "first layer above the floor",
         "m off the layer height",
@@ -88,7 +273,7 @@ pub(super) fn check_first_layer(ctx: &Context, floor: &Floor) -> CheckOutcome {
             t.fail(
                 || {
                     format!(
-                        "the nozzle is {:.3} mm above the floor, not the layer's {:.3} mm",
+                        "the nozzle is {:.3} mm above the floor, not the layer height {:.3} mm",
                         (s.nozzle.z - ground) * 1e3,
                         h * 1e3
                     )
@@ -100,36 +285,39 @@ pub(super) fn check_first_layer(ctx: &Context, floor: &Floor) -> CheckOutcome {
     t.outcome()
 }
 
-/// The median height above `floor` of layer 0's extruding rows, `fallback` if none extrudes
-/// over the floor.
-pub(super) fn layer_height_above(samples: &[Sample], floor: &Floor, fallback: f64) -> f64 {
-    let mut h: Vec<f64> = first_layer_over(samples, floor)
-        .map(|(s, g)| s.nozzle.z - g)
-        .collect();
-    h.sort_by(f64::total_cmp);
-    h.get(h.len() / 2).copied().unwrap_or(fallback)
-}
-
-/// The layers' levelling over `floor` as the file's first layer gives it: from the extruding
-/// rows of layer 0, layer height `h`, at the robot's bead growth (see
-/// [`crate::floor::Levelling`]). Only where the collision replay tells a layer's ramp from it.
-pub(super) fn levelling(
-    samples: &[Sample],
-    floor: &Arc<Floor>,
-    h: f64,
-    robot: &Robot,
-) -> Levelling {
-    let first: Vec<f64> = first_layer_over(samples, floor).map(|(_, g)| g).collect();
-    Levelling::from_heights(floor.clone(), &first, h, h, robot.process.floor_bead_growth)
-}
-
-/// The extruding rows of layer 0 over the grid, each with the floor's height under its nozzle.
-fn first_layer_over<'a>(
-    samples: &'a [Sample],
-    floor: &'a Floor,
-) -> impl Iterator<Item = (&'a Sample, f64)> + 'a {
-    samples
-        .iter()
-        .filter(|s| s.extruding && s.layer == 0)
-        .filter_map(|s| floor.height(s.nozzle.x, s.nozzle.y).map(|g| (s, g)))
+/// Every extruding row above the first layer, past its stretch's ramp and over the layer
+/// below, lays a bead between one layer height and `1 + floor_bead_growth` of it thick (the
+/// nozzle's height above the layer below's top), within the robot's tracking tolerance: the
+/// layers never come down on the one below, and level out no faster than the process allows.
+pub(super) fn check_beads(ctx: &Context, rows: &Rows) -> CheckOutcome {
+    let tol = ctx.robot.planning.max_tracking_error;
+    let h = rows.layer_height;
+    let most = (1.0 + ctx.robot.process.floor_bead_growth) * h;
+    let mut t = Tally::new("beads on the layer below", "m thick", true);
+    for (i, s) in ctx.samples.iter().enumerate() {
+        let Some((top, climbing)) = rows.below[i] else {
+            continue;
+        };
+        if !s.extruding || rows.ramp_zone[i] || climbing {
+            continue;
+        }
+        let bead = s.nozzle.z - top;
+        t.measure(bead, || ctx.at(i, None));
+        if bead < h - tol || bead > most + tol {
+            t.fail(
+                || {
+                    format!(
+                        "the bead is {:.3} mm thick on the layer below, not within {:.3} to \
+                         {:.3} mm (the layer height, and process.floor_bead_growth {} more)",
+                        bead * 1e3,
+                        h * 1e3,
+                        most * 1e3,
+                        ctx.robot.process.floor_bead_growth
+                    )
+                },
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
 }

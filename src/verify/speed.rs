@@ -1,5 +1,11 @@
 //! The nozzle speed check: while extruding, the nozzle covers the same 3D distance every
 //! period on straight stretches and never more anywhere (a chord is never longer than its arc).
+//!
+//! On an uneven floor the path is timed as over a flat floor and the floor only adds height,
+//! so the 3D speed rises with the slope under the nozzle: there the distance is measured in
+//! the plane. Over a flat floor the plane's speed is the print speed wherever the path is
+//! level; on the climb between layers it is less, so the lower bound is not held over the
+//! first `layer_ramp` metres of a stretch ([`super::floor::Rows::in_ramp_zone`]).
 
 use super::{CheckOutcome, Context, EXACT_TOLERANCE, Tally};
 
@@ -7,16 +13,14 @@ use super::{CheckOutcome, Context, EXACT_TOLERANCE, Tally};
 const STRAIGHT: f64 = 1e-6;
 
 pub(super) fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
-    if ctx.floor.is_some() {
-        return CheckOutcome::not_checked(
-            "nozzle speed",
-            "m/s",
-            "on an uneven floor the path is timed as over a flat one, and the nozzle's speed \
-             varies with the floor's slope under it",
-        );
-    }
     let s = ctx.samples;
-    let step = |i: usize| s[i + 1].nozzle - s[i].nozzle;
+    let rows = ctx.floor_rows.as_ref();
+    let planar = rows.is_some();
+    let step = |i: usize| {
+        let d = s[i + 1].nozzle - s[i].nozzle;
+        if planar { d.xy().push(0.0) } else { d }
+    };
+    let climbs = |i: usize| rows.is_some_and(|r| r.in_ramp_zone(i) || r.in_ramp_zone(i + 1));
     let turn = |i: usize| {
         let (a, b) = (step(i - 1), step(i));
         a.angle(&b)
@@ -24,7 +28,7 @@ pub(super) fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
     // Step i (row i → i+1) is straight when the steps before and after it go the same way.
     let extruding = |i: usize| s[i].extruding && s[i + 1].extruding;
     let straight: Vec<usize> = (1..s.len().saturating_sub(2))
-        .filter(|&i| extruding(i) && turn(i) < STRAIGHT && turn(i + 1) < STRAIGHT)
+        .filter(|&i| extruding(i) && !climbs(i) && turn(i) < STRAIGHT && turn(i + 1) < STRAIGHT)
         .collect();
     let mut t = Tally::new("nozzle speed", "m/s", true);
     if straight.is_empty() {
