@@ -5,14 +5,16 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::common::{Csv, Scratch, URDF, plan_ok, pwm_plan};
+use crate::common::{Csv, Scratch, URDF, plan_ok, pwm_plan, robot_variant};
 
 /// The grid's extent and spacing, m: wide enough for the circle's base and its footprint.
 const X: (f64, f64) = (-1.5, 2.5);
 const Y: (f64, f64) = (-2.5, 1.5);
 
-/// A floor grid: spacing `d`, heights `f`.
+/// A floor grid: corner `(x0, y0)`, spacing `d`, heights `f`.
 struct Grid {
+    x0: f64,
+    y0: f64,
     d: f64,
     nx: usize,
     ny: usize,
@@ -20,23 +22,36 @@ struct Grid {
 }
 
 impl Grid {
+    /// Over [`X`] × [`Y`].
     fn new(d: f64, f: impl Fn(f64, f64) -> f64) -> Grid {
-        let nx = ((X.1 - X.0) / d).round() as usize + 1;
-        let ny = ((Y.1 - Y.0) / d).round() as usize + 1;
+        Grid::over(X, Y, d, f)
+    }
+
+    /// Over `x` × `y`, each a whole number of `d`.
+    fn over(x: (f64, f64), y: (f64, f64), d: f64, f: impl Fn(f64, f64) -> f64) -> Grid {
+        let nx = ((x.1 - x.0) / d).round() as usize + 1;
+        let ny = ((y.1 - y.0) / d).round() as usize + 1;
         let mut z = Vec::new();
         for j in 0..ny {
             for i in 0..nx {
-                z.push(f(X.0 + i as f64 * d, Y.0 + j as f64 * d));
+                z.push(f(x.0 + i as f64 * d, y.0 + j as f64 * d));
             }
         }
-        Grid { d, nx, ny, z }
+        Grid {
+            x0: x.0,
+            y0: y.0,
+            d,
+            nx,
+            ny,
+            z,
+        }
     }
 
     fn text(&self) -> String {
         let mut s = String::from("x,y,z\n");
         for j in 0..self.ny {
             for i in 0..self.nx {
-                let (x, y) = (X.0 + i as f64 * self.d, Y.0 + j as f64 * self.d);
+                let (x, y) = (self.x0 + i as f64 * self.d, self.y0 + j as f64 * self.d);
                 s += &format!("{x},{y},{}\n", self.z[j * self.nx + i]);
             }
         }
@@ -45,7 +60,7 @@ impl Grid {
 
     /// Bilinear height at `(x, y)`, inside the grid.
     fn at(&self, x: f64, y: f64) -> f64 {
-        let (u, v) = ((x - X.0) / self.d, (y - Y.0) / self.d);
+        let (u, v) = ((x - self.x0) / self.d, (y - self.y0) / self.d);
         assert!(u >= 0.0 && v >= 0.0 && u <= (self.nx - 1) as f64 && v <= (self.ny - 1) as f64);
         let (i, j) = ((u as usize).min(self.nx - 2), (v as usize).min(self.ny - 2));
         let (a, b) = (u - i as f64, v - j as f64);
@@ -316,4 +331,259 @@ fn a_floor_file_that_is_no_grid_or_too_small_is_refused_with_file_and_line() {
         assert_eq!(out.status.code(), Some(3), "{name}: {err}");
         assert!(err.contains(want), "{name}: {err}");
     }
+}
+
+/// Runs `pwm-plan` in `s` with `args`: the exit code and what it printed.
+fn run_in(s: &Scratch, args: &[&str]) -> (Option<i32>, String) {
+    let out = pwm_plan(s.dir.path()).args(args).output().unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    (out.status.code(), text)
+}
+
+/// Plans one layer of the circle in `s` with `args`, expecting a refusal: the exit code and
+/// what it printed; neither output is written.
+fn refused(s: &Scratch, args: &[&str]) -> (Option<i32>, String) {
+    let circle = circle();
+    let mut all = vec![circle.to_str().unwrap(), "--layers", "1"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["-o", "t.csv", "--report", "t.json"]);
+    let out = run_in(s, &all);
+    assert!(!s.path("t.csv").exists() && !s.path("t.json").exists());
+    out
+}
+
+/// The text of a trajectory CSV with `by` added to `column` in data row `row`.
+fn tampered(text: &str, column: &str, row: usize, by: f64) -> String {
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let k = lines[0].split(',').position(|c| c == column).unwrap();
+    let mut fields: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
+    fields[k] = (fields[k].parse::<f64>().unwrap() + by).to_string();
+    lines[row + 1] = fields.join(",");
+    lines.join("\n") + "\n"
+}
+
+/// A body whose box reaches past the grid is refused, naming the body and when, as a nozzle
+/// or a footprint corner off the grid is: the floor there is not known. A robot file with a
+/// small footprint (0.2 m square) lets the grid end 0.15 m beyond the base's centre, inside
+/// the chassis's box.
+#[test]
+fn a_body_whose_box_is_off_the_grid_is_refused_naming_it() {
+    let s = Scratch::new();
+    let robot = robot_variant(
+        &s,
+        "small.toml",
+        &[
+            ("length = 0.960", "length = 0.2"),
+            ("width = 0.793", "width = 0.2"),
+        ],
+    );
+    let robot = robot.to_str().unwrap();
+    s.write("wide.csv", &Grid::new(0.05, |_, _| 0.0).text());
+    let (csv, _) = plan_ok(
+        &s,
+        &circle(),
+        &["--robot", robot, "--layers", "1", "--floor", "wide.csv"],
+    );
+    let range = |c: &str| {
+        let v = csv.col(c);
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min) - 0.15;
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max) + 0.15;
+        ((lo / 0.05).floor() * 0.05, (hi / 0.05).ceil() * 0.05)
+    };
+    let tight = Grid::over(range("base_x"), range("base_y"), 0.05, |_, _| 0.0);
+    s.write("tight.csv", &tight.text());
+    let (code, err) = refused(&s, &["--robot", robot, "--floor", "tight.csv"]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(
+        err.contains("tight.csv does not cover the ")
+            && err.contains("'s box at t = ")
+            && err.contains(", layer 0"),
+        "{err}"
+    );
+}
+
+/// Spikes of 4 cm on every other grid point wherever the base can stand (beyond 0.5 m of the
+/// circle's centre, not under the print): the chassis, 18 mm above the floor the base
+/// stands on, comes down on them, and the plan is refused by the floor clearance.
+#[test]
+fn a_floor_bump_under_the_base_is_refused_by_the_floor_clearance() {
+    let s = Scratch::new();
+    let g = Grid::new(0.05, |x, y| {
+        let spike = ((x / 0.05).round() as i64 + (y / 0.05).round() as i64) % 2 == 0;
+        if spike && (x - 0.4).hypot(y + 0.4) > 0.5 {
+            0.04
+        } else {
+            0.0
+        }
+    });
+    s.write("spikes.csv", &g.text());
+    let (code, err) = refused(&s, &["--floor", "spikes.csv"]);
+    assert_eq!(code, Some(5), "{err}");
+    assert!(err.contains("and floor"), "{err}");
+}
+
+/// `verify --floor` refuses a file whose stance columns were edited, naming the row's time.
+#[test]
+fn verify_refuses_an_edited_stance_column_naming_the_row() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    let (csv, _) = plan_ok(&s, &circle(), &["--layers", "1", "--floor", "tilted.csv"]);
+    let text = std::fs::read_to_string(s.path("plan.csv")).unwrap();
+    let row = csv.len() / 2;
+    let t = csv.col("t")[row];
+    for (column, by) in [("base_z", 1e-3), ("base_roll", 1e-3)] {
+        s.write("edited.csv", &tampered(&text, column, row, by));
+        let (code, out) = run_in(&s, &["verify", "edited.csv", "--floor", "tilted.csv"]);
+        assert_eq!(code, Some(7), "{column}: {out}");
+        let line = out
+            .lines()
+            .find(|l| l.contains("FAILED  base on the floor"))
+            .unwrap_or_else(|| panic!("{column}: {out}"));
+        assert!(line.contains(&format!("t = {t:.3} s")), "{column}: {line}");
+    }
+}
+
+/// `verify --floor` checks the first layer against the layer height it is told (the robot
+/// file's unless `--layer-height`), not against the file's own: a plan at 12 mm layers fails
+/// at the robot file's 10 mm and passes at 12 mm.
+#[test]
+fn verify_checks_the_first_layer_against_the_stated_layer_height() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    plan_ok(
+        &s,
+        &circle(),
+        &[
+            "--layers",
+            "2",
+            "--layer-height",
+            "0.012",
+            "--floor",
+            "tilted.csv",
+        ],
+    );
+    let (code, out) = run_in(&s, &["verify", "plan.csv", "--floor", "tilted.csv"]);
+    assert_eq!(code, Some(7), "{out}");
+    assert!(
+        out.contains(
+            "FAILED  first layer above the floor: the nozzle is 12.000 mm above the floor"
+        ),
+        "{out}"
+    );
+    let (code, out) = run_in(
+        &s,
+        &[
+            "verify",
+            "plan.csv",
+            "--floor",
+            "tilted.csv",
+            "--layer-height",
+            "0.012",
+        ],
+    );
+    assert_eq!(code, Some(0), "{out}");
+}
+
+/// `verify --floor` checks every later layer's bead against the one below it: a plan whose
+/// beads grew by half a layer (a robot file's `floor_bead_growth = 0.5`) fails with the
+/// built-in robot's 0.2 and passes with its own.
+#[test]
+fn verify_checks_the_later_beads_against_the_stated_growth() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    let robot = robot_variant(
+        &s,
+        "grows.toml",
+        &[("floor_bead_growth = 0.2", "floor_bead_growth = 0.5")],
+    );
+    let robot = robot.to_str().unwrap();
+    let (_, report) = plan_ok(
+        &s,
+        &circle(),
+        &["--robot", robot, "--layers", "3", "--floor", "tilted.csv"],
+    );
+    let bead = report["plan"]["floor"]["max_bead_height_m"]
+        .as_f64()
+        .unwrap();
+    assert!(bead > 0.0149, "{bead}");
+    let (code, out) = run_in(&s, &["verify", "plan.csv", "--floor", "tilted.csv"]);
+    assert_eq!(code, Some(7), "{out}");
+    assert!(out.contains("FAILED  beads on the layer below"), "{out}");
+    let (code, out) = run_in(
+        &s,
+        &[
+            "verify",
+            "plan.csv",
+            "--floor",
+            "tilted.csv",
+            "--robot",
+            robot,
+        ],
+    );
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("ok      beads on the layer below"), "{out}");
+}
+
+/// On a floor `verify` checks the nozzle's speed in the plane, where the path keeps the
+/// print speed (the floor only adds height): the open wall's straight stretches.
+#[test]
+fn verify_checks_the_nozzle_speed_on_a_floor() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    let wall = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/open-wall.svg");
+    plan_ok(&s, &wall, &["--layers", "2", "--floor", "tilted.csv"]);
+    let (code, out) = run_in(&s, &["verify", "plan.csv", "--floor", "tilted.csv"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("ok      nozzle speed (worst"), "{out}");
+}
+
+/// A slicer's file whose second layer runs on past the first, over a floor that rises 24 mm
+/// only there: the levelling takes the floor under everything printed, so that layer's bead
+/// is never thinner than a layer (taken from the first layer alone, the flat top would put
+/// the nozzle under the floor).
+#[test]
+fn the_levelling_counts_the_floor_under_later_layers() {
+    let s = Scratch::new();
+    let mut gcode = String::from("G21\nG90\nM83\n");
+    for (z, x1) in [(10, 500), (20, 1800)] {
+        gcode += &format!(
+            ";LAYER_CHANGE\n;Z:{z}\n;HEIGHT:10\nG1 Z{} F720\nG1 X0 Y0 F12000\nG1 Z{z} F720\n\
+             ;TYPE:External perimeter\n;WIDTH:40\nG1 F6000\nG1 X{x1} Y0 E{}\n",
+            z + 5,
+            x1 / 10
+        );
+    }
+    s.write("wall.gcode", &gcode);
+    let rise = |x: f64| (0.03 * (x - 0.7)).clamp(0.0, 0.024);
+    let g = Grid::over((-1.2, 2.8), (-1.8, 1.8), 0.1, |x, _| rise(x));
+    s.write("rise.csv", &g.text());
+    let (csv, report) = plan_ok(&s, &s.path("wall.gcode"), &["--floor", "rise.csv"]);
+    let floor = &report["plan"]["floor"];
+    assert!(
+        (floor["top_m"].as_f64().unwrap() - 0.024).abs() < 1e-9
+            && (floor["relief_m"].as_f64().unwrap() - 0.024).abs() < 1e-9,
+        "{floor}"
+    );
+    let (x, y, z) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
+    let e = csv.col("extruding");
+    let mut over_rise = 0;
+    for i in 0..csv.len() {
+        if e[i] == 1.0 {
+            let above = z[i] - g.at(x[i], y[i]);
+            assert!(above > 0.01 - 1e-4, "row {i}: {above} m above the floor");
+            over_rise += usize::from(x[i] > 1.5);
+        }
+    }
+    assert!(over_rise > 10, "{over_rise}");
+    let (code, out) = run_in(&s, &["verify", "plan.csv", "--floor", "rise.csv"]);
+    assert_eq!(code, Some(0), "{out}");
 }

@@ -162,3 +162,19 @@ pub fn verifies(s: &Scratch, specimen: &Path) {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// The built-in robot file with `edits` (text replaced once each) written into `s` as
+/// `name`; the URDF and pairs it names are the built-in ones unless an edit says otherwise.
+pub fn robot_variant(s: &Scratch, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let robots = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    let mut text = std::fs::read_to_string(robots.join("ridgeback_vs087.toml")).unwrap();
+    for file in ["ridgeback_vs087.urdf", "ridgeback_vs087.collision.toml"] {
+        let path = robots.join(file).to_string_lossy().replace('\\', "/");
+        text = text.replacen(&format!("\"{file}\""), &format!("\"{path}\""), 1);
+    }
+    for (from, to) in edits {
+        assert!(text.contains(from), "{from} is not in the robot file");
+        text = text.replacen(from, to, 1);
+    }
+    s.write(name, &text)
+}
