@@ -321,6 +321,10 @@ pub const GCODE_SEEDS: &[&[u8]] = &[
     include_bytes!("../tests/data/gcode/pump-m3.gcode"),
 ];
 
+/// A floor file (`--floor`) to mutate: a 4 × 3 grid with one bump.
+pub const FLOOR: &str = "x,y,z\n-1,0,0\n-0.5,0,0\n0,0,0\n0.5,0,0\n-1,0.25,0\n-0.5,0.25,0.012\n\
+                         0,0.25,0\n0.5,0.25,0\n-1,0.5,0\n-0.5,0.5,0\n0,0.5,0\n0.5,0.5,0\n";
+
 /// The built-in robot files.
 pub const TOML: &str = include_str!("../robots/ridgeback_vs087.toml");
 /// The built-in URDF.

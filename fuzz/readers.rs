@@ -9,7 +9,8 @@
 //! seed). Every 100th drawing the specimen reader accepts is also planned (one layer, 10 Hz, no
 //! output), so the geometry stages see the odd shapes too. After the INPUTS, INPUTS / 4 more go
 //! to the G-code reader from their own generator (so the first four readers see the same inputs
-//! as before it was added). Every input runs under `catch_unwind`; the first panic saves the
+//! as before it was added), then INPUTS / 8 to the floor reader (`--floor`) on mutations of a
+//! small grid. Every input runs under `catch_unwind`; the first panic saves the
 //! input to `fuzz/crashes/` and exits 1. The regression corpus (`fuzz/regressions/`) is
 //! replayed first. cargo-fuzz would need a nightly toolchain; this needs none.
 
@@ -20,7 +21,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 use std::time::Instant;
 
-use mutate::{GCODE_SEEDS, GCODE_TOKENS, Rng, SVG_SEEDS, TOML, URDF, input, input_with};
+use mutate::{FLOOR, GCODE_SEEDS, GCODE_TOKENS, Rng, SVG_SEEDS, TOML, URDF, input, input_with};
+use pwm_plan::floor::parse_floor;
 use pwm_plan::io::specimen::{read_gcode, read_svg};
 use pwm_plan::io::trajectory::{CsvSink, read_trajectory_from};
 use pwm_plan::plan::plan;
@@ -40,6 +42,16 @@ fn trajectory_seed(robot: &Robot) -> Vec<u8> {
         pwm_plan::types::SampleSink::push(&mut sink, s).unwrap();
     }
     sink.finish().unwrap()
+}
+
+/// Saves `data`, the input that made a reader panic, as `fuzz/crashes/NAME`, and exits 1.
+fn crashed(name: &str, data: &[u8], what: &str) -> ! {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/crashes");
+    let _ = std::fs::create_dir_all(&dir);
+    let file = dir.join(name);
+    let _ = std::fs::write(&file, data);
+    eprintln!("PANIC on {what}, saved to {}", file.display());
+    std::process::exit(1);
 }
 
 fn main() {
@@ -121,18 +133,11 @@ fn main() {
         }));
         match outcome {
             Ok(ok) => counts[target][usize::from(!ok)] += 1,
-            Err(_) => {
-                let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/crashes");
-                let _ = std::fs::create_dir_all(&dir);
-                let file = dir.join(format!("{}-seed{seed}-input{n}", target));
-                let _ = std::fs::write(&file, &data);
-                eprintln!(
-                    "PANIC on input {n} ({}), saved to {}",
-                    names[target],
-                    file.display()
-                );
-                std::process::exit(1);
-            }
+            Err(_) => crashed(
+                &format!("{target}-seed{seed}-input{n}"),
+                &data,
+                &format!("input {n} ({})", names[target]),
+            ),
         }
         if (n + 1) % 100_000 == 0 {
             eprintln!("{} inputs, {:.0} s", n + 1, start.elapsed().as_secs_f64());
@@ -148,19 +153,34 @@ fn main() {
         }));
         match outcome {
             Ok(ok) => gcode[usize::from(!ok)] += 1,
-            Err(_) => {
-                let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/crashes");
-                let _ = std::fs::create_dir_all(&dir);
-                let file = dir.join(format!("gcode-seed{seed}-input{n}"));
-                let _ = std::fs::write(&file, &data);
-                eprintln!("PANIC on G-code input {n}, saved to {}", file.display());
-                std::process::exit(1);
-            }
+            Err(_) => crashed(
+                &format!("gcode-seed{seed}-input{n}"),
+                &data,
+                &format!("G-code input {n}"),
+            ),
+        }
+    }
+    // The floor reader, from its own generator.
+    let mut rng = Rng::new(seed ^ 0xf100_0000);
+    let floor_seeds: Vec<&[u8]> = vec![FLOOR.as_bytes()];
+    let mut floor = [0u64; 2];
+    for n in 0..total / 8 {
+        let data = input(&mut rng, &floor_seeds);
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            parse_floor(&String::from_utf8_lossy(&data), "fuzz.csv").is_ok()
+        }));
+        match outcome {
+            Ok(ok) => floor[usize::from(!ok)] += 1,
+            Err(_) => crashed(
+                &format!("floor-seed{seed}-input{n}"),
+                &data,
+                &format!("floor input {n}"),
+            ),
         }
     }
     println!(
         "{} inputs (seed {seed}) in {:.1} s, no panic",
-        total + total / 4,
+        total + total / 4 + total / 8,
         start.elapsed().as_secs_f64()
     );
     for (name, [ok, refused]) in names.iter().zip(counts) {
@@ -173,5 +193,9 @@ fn main() {
     println!(
         "  {:<24} {:>9} accepted {:>9} refused",
         "specimen G-code", gcode[0], gcode[1]
+    );
+    println!(
+        "  {:<24} {:>9} accepted {:>9} refused",
+        "floor CSV", floor[0], floor[1]
     );
 }

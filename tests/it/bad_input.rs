@@ -6,7 +6,7 @@ mod mutate;
 
 use std::path::{Path, PathBuf};
 
-use crate::common::{Scratch, pwm_plan};
+use crate::common::{Scratch, pwm_plan, robot_variant};
 use proptest::prelude::*;
 
 const PAPER: &str = include_str!("../../examples/paper-specimen.svg");
@@ -136,22 +136,6 @@ fn bad_options_are_exit_2_and_name_the_option() {
         all.extend_from_slice(args);
         refuses(&s, &all, 2, &[needle], &["paper.svg"]);
     }
-}
-
-/// The built-in robot file with `edits` (text replaced once each) written into `s` as
-/// `name`; the URDF and pairs it names are the built-in ones unless an edit says otherwise.
-fn robot_variant(s: &Scratch, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let robots = Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
-    let mut text = std::fs::read_to_string(robots.join("ridgeback_vs087.toml")).unwrap();
-    for file in ["ridgeback_vs087.urdf", "ridgeback_vs087.collision.toml"] {
-        let path = robots.join(file).to_string_lossy().replace('\\', "/");
-        text = text.replacen(&format!("\"{file}\""), &format!("\"{path}\""), 1);
-    }
-    for (from, to) in edits {
-        assert!(text.contains(from), "{from} is not in the robot file");
-        text = text.replacen(from, to, 1);
-    }
-    s.write(name, &text)
 }
 
 #[test]
@@ -346,6 +330,18 @@ fn the_fuzz_mutator_finds_no_panic_in_a_short_run() {
         accepted > 30,
         "the mutator should keep many inputs readable: {accepted}"
     );
+    // The floor reader, as in the harness: its seed reads, and what it accepts of the
+    // mutations is a grid that answers.
+    assert!(pwm_plan::floor::parse_floor(mutate::FLOOR, "seed.csv").is_ok());
+    let mut rng = mutate::Rng::new(2024 ^ 0xf100_0000);
+    for _ in 0..300 {
+        let f = mutate::input(&mut rng, &[mutate::FLOOR.as_bytes()]);
+        if let Ok(floor) = pwm_plan::floor::parse_floor(&String::from_utf8_lossy(&f), "f.csv") {
+            let ([nx, ny], [dx, dy]) = floor.shape();
+            assert!(nx >= 2 && ny >= 2 && dx > 0.0 && dy > 0.0);
+            assert!(floor.max_slope().is_finite());
+        }
+    }
 }
 
 /// What every accepted G-code file satisfies: layers rise, each has contours and their lines,
