@@ -165,7 +165,7 @@ impl<'a> Paths<'a> {
                 }
             }
         }
-        near.sort_by(|a, b| a.0.cmp(&b.0));
+        near.sort_by_key(|a| a.0);
         near.dedup_by_key(|n| n.0);
         // Per stretch (consecutive segments), its nearest point: (last segment, distance,
         // height, segment of the nearest point).
