@@ -9,6 +9,7 @@ use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Shape, SharedShape};
 use serde::{Deserialize, Serialize};
 
+use super::hull::Hull;
 use super::mesh::MeshFiles;
 use super::{RobotError, TIP_LINK};
 use crate::geometry::convert::{iso_to_pose, vec_to_point};
@@ -165,16 +166,25 @@ pub struct Part {
     pub shape: SharedShape,
     /// Its bounding sphere: centre (in the bounding shape's frame) and radius.
     pub sphere: (Vector, f64),
+    /// A mesh piece's vertices for the exact queries' support function (`None` for a
+    /// primitive): the same support points as `shape`'s, found sooner.
+    pub hull: Option<Hull>,
 }
 
-/// A node of a body's tree of parts: a bounding sphere (centre in the bounding shape's frame,
-/// radius) around one part or around two nodes.
+/// A node of a body's tree of parts: a bounding sphere and a box (both in the bounding shape's
+/// frame) around one part or around two nodes. The exact queries prune a pair of nodes by the
+/// larger of the gaps between their spheres and between their boxes (the pieces of an axis
+/// split are boxes more than balls).
 #[derive(Clone, Copy, Debug)]
 pub struct Node {
     /// Sphere centre.
     pub centre: Vector,
     /// Sphere radius.
     pub radius: f64,
+    /// Box centre.
+    pub middle: Vector,
+    /// Box half extents, along the frame's axes.
+    pub half: Vector,
     /// The two children (indices into the tree), or `None` for a leaf.
     pub children: Option<(u32, u32)>,
     /// The part of a leaf (index into [`Body::parts`]).
@@ -189,9 +199,12 @@ fn part_tree(parts: &[Part]) -> Vec<Node> {
         let sphere = |i: u32| parts[i as usize].sphere;
         if idx.len() == 1 {
             let (centre, radius) = sphere(idx[0]);
+            let aabb = parts[idx[0] as usize].shape.compute_local_aabb();
             out.push(Node {
                 centre,
                 radius,
+                middle: aabb.center(),
+                half: aabb.half_extents(),
                 children: None,
                 part: idx[0],
             });
@@ -219,13 +232,21 @@ fn part_tree(parts: &[Part]) -> Vec<Node> {
         out.push(Node {
             centre,
             radius,
+            middle: Vector::ZERO,
+            half: Vector::ZERO,
             children: None,
             part: 0,
         });
         let right = idx.split_off(idx.len() / 2);
         let l = build(parts, idx, out);
         let r = build(parts, right, out);
-        out[at as usize].children = Some((l, r));
+        let (nl, nr) = (out[l as usize], out[r as usize]);
+        let lo = (nl.middle - nl.half).min(nr.middle - nr.half);
+        let hi = (nl.middle + nl.half).max(nr.middle + nr.half);
+        let node = &mut out[at as usize];
+        node.children = Some((l, r));
+        node.middle = (lo + hi) * 0.5;
+        node.half = (hi - lo) * 0.5;
         at
     }
     let mut out = Vec::with_capacity(2 * parts.len());
@@ -507,6 +528,7 @@ impl CollisionModel {
                     vec![Part {
                         shape: shape.clone(),
                         sphere: (bs.center, bs.radius),
+                        hull: None,
                     }]
                 } else {
                     parts
@@ -720,6 +742,7 @@ fn mesh_geometry(pieces: Vec<Vec<Vector>>) -> Result<Geometry, String> {
                 .ok_or_else(|| format!("piece {k} spans no volume"))?;
             let bs = hull.compute_local_bounding_sphere();
             Ok(Part {
+                hull: Some(Hull::new(hull.points())),
                 shape: SharedShape::new(hull),
                 sphere: (bs.center, bs.radius),
             })

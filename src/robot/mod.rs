@@ -13,6 +13,7 @@ mod collision;
 mod config;
 pub mod enclose;
 mod error;
+pub mod hull;
 pub mod mesh;
 pub mod pieces;
 mod simulation;

@@ -160,6 +160,11 @@ pub struct CollisionChecker<'a> {
     /// Half extents of each body's local box (the shapes are centred on their pose).
     halves: Vec<Vector>,
     pair_lb: Vec<f64>,
+    /// Per pair, the leaves nearest at its last exact query, measured first at the next
+    /// (see `exact::parts_contact`).
+    seeds: Vec<(u32, u32)>,
+    /// The same per body for its specimen queries.
+    spec_seeds: Vec<(u32, u32)>,
     spec_lb: Vec<f64>,
     /// Per body, the closed bead boxes near it (unused for the nozzle, whose view of the
     /// specimen changes with its layer).
@@ -222,6 +227,8 @@ impl<'a> CollisionChecker<'a> {
                 .map(|b| b.shape.compute_local_aabb().half_extents())
                 .collect(),
             pair_lb: vec![f64::NEG_INFINITY; model.pairs.len()],
+            seeds: vec![exact::NO_SEED; model.pairs.len()],
+            spec_seeds: vec![exact::NO_SEED; model.bodies.len()],
             spec_lb: vec![f64::NEG_INFINITY; n],
             near: vec![Near::default(); n],
             mins: [f64::INFINITY; 6],
@@ -650,7 +657,7 @@ pub fn pair_distances(
             let (pa, pb) = (&placed.poses[p.a], &placed.poses[p.b]);
             let (ba, bb) = (&model.bodies[p.a], &model.bodies[p.b]);
             let other = exact::Other::Parts(&bb.parts, &bb.tree);
-            exact::parts_contact(pa, (&ba.parts, &ba.tree), pb, other, cutoff)
+            exact::parts_contact(pa, (&ba.parts, &ba.tree), pb, other, cutoff, None)
                 .map_or(f64::INFINITY, |h| h.d)
         })
         .collect()

@@ -4,11 +4,13 @@
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::Shape;
+use parry3d_f64::query::details::contact_support_map_support_map;
+use parry3d_f64::shape::{HalfSpace, Shape, SupportMap};
 
 use super::bounds::{aabb_gap, obb_gap, upright_box_gap, upright_cylinder_box};
 use super::{CollisionChecker, Hit, Placed, Query, Which};
 use crate::check::collision::specimen::BeadBox;
+use crate::robot::hull::Hull;
 use crate::robot::{Node, Part, Side};
 
 /// parry's contact of two convex shapes, looking up to `cutoff`: `None` when farther.
@@ -34,90 +36,247 @@ fn contact(pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape, cutoff: f64) ->
 }
 
 /// What a body is measured against: another body's parts, or one shape with its bounding
-/// sphere (centre in the shape's frame, radius).
+/// sphere (centre in the shape's frame, radius) and box (centre, half extents).
 #[derive(Clone, Copy)]
 pub(super) enum Other<'a> {
     Parts(&'a [Part], &'a [Node]),
-    One(&'a dyn Shape, (Vector, f64)),
+    One(&'a dyn Shape, (Vector, f64), (Vector, Vector)),
+}
+
+/// A leaf's shape, and a mesh piece's vertices for its support function.
+#[derive(Clone, Copy)]
+struct Leaf<'a> {
+    shape: &'a dyn Shape,
+    hull: Option<&'a Hull>,
+}
+
+/// A node of either side: its bounds (see [`Node`]), children and leaf.
+#[derive(Clone, Copy)]
+struct View<'a> {
+    centre: Vector,
+    radius: f64,
+    middle: Vector,
+    half: Vector,
+    children: Option<(u32, u32)>,
+    leaf: Leaf<'a>,
 }
 
 impl<'a> Other<'a> {
-    /// Node `j`: sphere centre, radius, children, leaf shape.
-    fn node(&self, j: u32) -> (Vector, f64, Option<(u32, u32)>, &'a dyn Shape) {
+    /// Node `j`.
+    #[inline]
+    fn node(&self, j: u32) -> View<'a> {
         match *self {
             Other::Parts(parts, nodes) => {
                 let n = &nodes[j as usize];
-                (
-                    n.centre,
-                    n.radius,
-                    n.children,
-                    parts[n.part as usize].shape.as_ref(),
-                )
+                let part = &parts[n.part as usize];
+                View {
+                    centre: n.centre,
+                    radius: n.radius,
+                    middle: n.middle,
+                    half: n.half,
+                    children: n.children,
+                    leaf: Leaf {
+                        shape: part.shape.as_ref(),
+                        hull: part.hull.as_ref(),
+                    },
+                }
             }
-            Other::One(s, (c, r)) => (c, r, None, s),
+            Other::One(shape, (centre, radius), (middle, half)) => View {
+                centre,
+                radius,
+                middle,
+                half,
+                children: None,
+                leaf: Leaf { shape, hull: None },
+            },
         }
     }
+
+    /// Whether `j` is a node of this side.
+    fn has(&self, j: u32) -> bool {
+        match self {
+            Other::Parts(_, nodes) => (j as usize) < nodes.len(),
+            Other::One(..) => j == 0,
+        }
+    }
+}
+
+/// `b`'s frame seen from `a`'s, for the gaps between nodes: the pose, `b`'s axes, and the
+/// absolute values of their coordinates (`abs[k][m]`: coordinate `k` of axis `m`).
+struct Relative {
+    pos12: Pose,
+    axes: [Vector; 3],
+    abs: [[f64; 3]; 3],
+}
+
+impl Relative {
+    fn new(pa: &Pose, pb: &Pose) -> Relative {
+        // As parry's `contact` takes it, so that the pieces' contacts are parry's to the bit.
+        let pos12 = pa.inv_mul(pb);
+        let axes = [
+            pos12.rotation * Vector::X,
+            pos12.rotation * Vector::Y,
+            pos12.rotation * Vector::Z,
+        ];
+        let abs = std::array::from_fn(|k| std::array::from_fn(|m| axes[m][k].abs()));
+        Relative { pos12, axes, abs }
+    }
+
+    /// A lower bound on the distance between anything in node `x` (of `a`) and anything in
+    /// node `y` (of `b`): the larger of the spheres' gap and the boxes' separation along the
+    /// six face normals (as `bounds::obb_gap`).
+    #[inline]
+    fn gap(&self, x: &View, y: &View) -> f64 {
+        // `pos12 * p` by the rotation's matrix, cheaper than its quaternion (a bound needs no
+        // more than rounding agreement).
+        let to_a = |p: Vector| {
+            self.pos12.translation + self.axes[0] * p.x + self.axes[1] * p.y + self.axes[2] * p.z
+        };
+        let sphere = (x.centre - to_a(y.centre)).length() - x.radius - y.radius;
+        let t = to_a(y.middle) - x.middle;
+        let (ha, hb) = (x.half, y.half);
+        let mut sep = sphere;
+        for k in 0..3 {
+            let r = &self.abs[k];
+            let along_a = t[k].abs() - ha[k] - (r[0] * hb.x + r[1] * hb.y + r[2] * hb.z);
+            let along_b = t.dot(self.axes[k]).abs()
+                - hb[k]
+                - (self.abs[0][k] * ha.x + self.abs[1][k] * ha.y + self.abs[2][k] * ha.z);
+            sep = sep.max(along_a).max(along_b);
+        }
+        sep
+    }
+}
+
+/// A shape parry's dispatcher hands to its support-map contact (neither a ball nor a half
+/// space, which it treats apart).
+fn support_map(s: &dyn Shape) -> Option<&dyn SupportMap> {
+    if s.as_ball().is_some() || s.as_shape::<HalfSpace>().is_some() {
+        None
+    } else {
+        s.as_support_map()
+    }
+}
+
+/// The contact of two leaves, `pos12` being `pa⁻¹·pb` once for the whole query: what
+/// [`contact`] gives, bit for bit, with a mesh piece's support taken on its [`Hull`] and the
+/// common case (two pieces) without dynamic dispatch.
+fn leaf_contact(
+    pos12: &Pose,
+    (pa, a): (&Pose, Leaf),
+    (pb, b): (&Pose, Leaf),
+    cutoff: f64,
+) -> Option<Hit> {
+    let c = match (a.hull, b.hull) {
+        (Some(ha), Some(hb)) => contact_support_map_support_map(pos12, ha, hb, cutoff),
+        (Some(ha), None) => match support_map(b.shape) {
+            Some(sb) => contact_support_map_support_map(pos12, ha, sb, cutoff),
+            None => return contact(pa, a.shape, pb, b.shape, cutoff),
+        },
+        (None, Some(hb)) => match support_map(a.shape) {
+            Some(sa) => contact_support_map_support_map(pos12, sa, hb, cutoff),
+            None => return contact(pa, a.shape, pb, b.shape, cutoff),
+        },
+        (None, None) => return contact(pa, a.shape, pb, b.shape, cutoff),
+    };
+    c.map(|mut c| {
+        c.transform_by_mut(pa, pb);
+        let m = (c.point1 + c.point2) * 0.5;
+        Hit {
+            d: c.dist,
+            point: [m.x, m.y, m.z],
+            layers: None,
+        }
+    })
 }
 
 /// The deepest pending pairs of a query between two trees of parts: each pair popped pushes at
 /// most two, and a tree of a thousand parts is a dozen deep.
 const STACK: usize = 128;
 
+/// No leaf pair remembered (see [`parts_contact`]'s `seed`).
+pub(super) const NO_SEED: (u32, u32) = (u32::MAX, u32::MAX);
+
 /// The nearest contact between a body given by its parts (`a`, `nodes`) and `b`, looking up to
 /// `cutoff`: a walk down both trees of bounding spheres, nearer pairs first, that skips every
 /// pair of nodes whose spheres are farther apart than the nearest distance found so far.
+///
+/// `seed`, when given, is the pair of leaves (tree nodes) nearest at the last query of these
+/// two bodies: measured first, it gives the walk a near distance to prune by from the start
+/// (the bodies move little between queries), and it is set to this query's nearest pair. The
+/// result is the minimum over the same pieces, whichever order they are measured in.
+///
+/// The spheres' gaps are taken in `a`'s frame (one transform each), kept on the stack with
+/// their pair, and the pieces' contacts given the one relative pose.
 pub(super) fn parts_contact(
     pa: &Pose,
     a: (&[Part], &[Node]),
     pb: &Pose,
     b: Other,
     cutoff: f64,
+    seed: Option<&mut (u32, u32)>,
 ) -> Option<Hit> {
     let ta = Other::Parts(a.0, a.1);
-    let gap = |i: u32, j: u32| {
-        let (ci, ri, ..) = ta.node(i);
-        let (cj, rj, ..) = b.node(j);
-        (*pa * ci - *pb * cj).length() - ri - rj
-    };
-    let mut stack = [(0u32, 0u32); STACK];
-    let mut len = 1;
+    let rel = Relative::new(pa, pb);
+    let pos12 = &rel.pos12;
     let mut best: Option<Hit> = None;
+    let mut nearest = NO_SEED;
+    let seeded = seed
+        .as_deref()
+        .copied()
+        .filter(|&(i, j)| ta.has(i) && b.has(j));
+    if let Some((i, j)) = seeded {
+        let (x, y) = (ta.node(i), b.node(j));
+        if x.children.is_none() && y.children.is_none() && rel.gap(&x, &y) <= cutoff {
+            best = leaf_contact(pos12, (pa, x.leaf), (pb, y.leaf), cutoff);
+            nearest = (i, j);
+        }
+    }
+    let mut stack = [(0u32, 0u32, 0.0f64); STACK];
+    stack[0] = (0, 0, rel.gap(&ta.node(0), &b.node(0)));
+    let mut len = 1;
     while len > 0 {
         len -= 1;
-        let (i, j) = stack[len];
+        let (i, j, g) = stack[len];
         let within = best.map_or(cutoff, |h| h.d);
-        if gap(i, j) > within {
+        if g > within {
             continue;
         }
-        let (_, ri, ki, si) = ta.node(i);
-        let (_, rj, kj, sj) = b.node(j);
-        let pairs = match (ki, kj) {
+        let (x, y) = (ta.node(i), b.node(j));
+        let pairs = match (x.children, y.children) {
             (None, None) => {
-                if let Some(h) = contact(pa, si, pb, sj, within)
+                if Some((i, j)) != seeded
+                    && let Some(h) = leaf_contact(pos12, (pa, x.leaf), (pb, y.leaf), within)
                     && best.is_none_or(|x| h.d < x.d)
                 {
                     best = Some(h);
+                    nearest = (i, j);
                 }
                 continue;
             }
             (Some((l, r)), None) => [(l, j), (r, j)],
             (None, Some((l, r))) => [(i, l), (i, r)],
-            (Some((l, r)), Some(_)) if ri >= rj => [(l, j), (r, j)],
+            (Some((l, r)), Some(_)) if x.radius >= y.radius => [(l, j), (r, j)],
             (Some(_), Some((l, r))) => [(i, l), (i, r)],
         };
+        let gap = |(i, j): (u32, u32)| rel.gap(&ta.node(i), &b.node(j));
+        let (g0, g1) = (gap(pairs[0]), gap(pairs[1]));
         // The nearer pair is popped first.
-        let [near, far] = if gap(pairs[0].0, pairs[0].1) <= gap(pairs[1].0, pairs[1].1) {
-            pairs
+        let [near, far] = if g0 <= g1 {
+            [(pairs[0], g0), (pairs[1], g1)]
         } else {
-            [pairs[1], pairs[0]]
+            [(pairs[1], g1), (pairs[0], g0)]
         };
         if len + 2 > STACK {
             // Never for the trees built here; measured whole rather than missed.
-            return contact(pa, ta.node(i).3, pb, sj, cutoff).or(best);
+            return contact(pa, x.leaf.shape, pb, y.leaf.shape, cutoff).or(best);
         }
-        stack[len] = far;
-        stack[len + 1] = near;
+        stack[len] = (far.0.0, far.0.1, far.1);
+        stack[len + 1] = (near.0.0, near.0.1, near.1);
         len += 2;
+    }
+    if let (Some(seed), Some(_)) = (seed, best) {
+        *seed = nearest;
     }
     best
 }
@@ -146,7 +305,8 @@ impl CollisionChecker<'_> {
                 let (pa, pb) = (&placed.poses[p.a], &placed.poses[p.b]);
                 let (ba, bb) = (&bodies[p.a], &bodies[p.b]);
                 let other = Other::Parts(&bb.parts, &bb.tree);
-                parts_contact(pa, (&ba.parts, &ba.tree), pb, other, cutoff).ok_or(cutoff)
+                let seed = Some(&mut self.seeds[k]);
+                parts_contact(pa, (&ba.parts, &ba.tree), pb, other, cutoff, seed).ok_or(cutoff)
             }
             Query::Floor(b) => {
                 self.clearances.exact_queries -= 1; // analytic, not a parry query
@@ -192,6 +352,8 @@ impl CollisionChecker<'_> {
         let mut rest = cutoff;
         let within = |best: &Option<Hit>| best.map_or(cutoff, |x| x.d.min(cutoff));
         let cylinder = bodies[b].cylinder.as_ref();
+        // The body's piece nearest the last box measured, measured first against the next.
+        let seed = std::cell::Cell::new(self.spec_seeds[b]);
         // One box: measured only when it may be nearer than the nearest so far, and
         // nearer than what must be known. Returns a lower bound on its distance.
         let measure = |bead: &BeadBox, best: &mut Option<Hit>, rest: &mut f64| -> f64 {
@@ -228,10 +390,21 @@ impl CollisionChecker<'_> {
                     layers: None,
                 }),
                 None => {
-                    let sphere = (Vector::ZERO, bead.shape.half_extents.length());
-                    let bead_shape = Other::One(&bead.shape, sphere);
+                    let h = bead.shape.half_extents;
+                    let bead_shape =
+                        Other::One(&bead.shape, (Vector::ZERO, h.length()), (Vector::ZERO, h));
                     let body = (&bodies[b].parts[..], &bodies[b].tree[..]);
-                    parts_contact(&placed.poses[b], body, &bead.pose, bead_shape, within)
+                    let mut s = seed.get();
+                    let hit = parts_contact(
+                        &placed.poses[b],
+                        body,
+                        &bead.pose,
+                        bead_shape,
+                        within,
+                        Some(&mut s),
+                    );
+                    seed.set(s);
+                    hit
                 }
             };
             match hit {
@@ -279,6 +452,7 @@ impl CollisionChecker<'_> {
                 measure(open, &mut best, &mut rest);
             }
         }
+        self.spec_seeds[b] = seed.get();
         match best {
             Some(h) if h.d <= rest => Ok(h),
             Some(h) => Err(h.d.min(rest)),
