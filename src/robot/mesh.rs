@@ -271,69 +271,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PiecePoints>), String> {
     if pieces.is_empty() {
         return Err("no pieces".into());
     }
-    for (k, p) in pieces.iter().enumerate() {
-        if !spans_volume(p) {
-            return Err(format!("piece {k} spans no volume"));
-        }
-    }
+    // Each piece's hull is built once, by the collision model, which refuses one that spans no
+    // volume (naming the URDF element).
     Ok((hash, pieces))
-}
-
-/// Whether `points` span a volume: a tetrahedron of them (the first point, the farthest from
-/// it, the farthest from their line, the farthest from their plane) is not flat. Cheaper than
-/// the hull, which the robot builds once from these points anyway (and refuses there too).
-fn spans_volume(points: &[[f64; 3]]) -> bool {
-    let v: Vec<Vector> = points.iter().map(|q| Vector::from(*q)).collect();
-    let Some(&a) = v.first() else {
-        return false;
-    };
-    let farthest = |f: &dyn Fn(Vector) -> f64| {
-        v.iter()
-            .copied()
-            .max_by(|x, y| f(*x).total_cmp(&f(*y)))
-            .unwrap_or(a)
-    };
-    let b = farthest(&|p| (p - a).length());
-    let ab = b - a;
-    let c = farthest(&|p| ab.cross(p - a).length());
-    let n = ab.cross(c - a);
-    let d = farthest(&|p| n.dot(p - a).abs());
-    let scale = ab.length();
-    // Flat to rounding: a volume under 1e-12 of the cube of the span.
-    n.dot(d - a).abs() > 1e-12 * scale * scale * scale
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A flat piece (a square, however many points) is refused as the hull refuses it; a
-    /// tetrahedron, however thin within reason, is not.
-    #[test]
-    fn spans_volume_as_the_hull() {
-        let hull = |p: &[[f64; 3]]| {
-            let v: Vec<Vector> = p.iter().map(|q| Vector::from(*q)).collect();
-            parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&v).is_some()
-        };
-        let square = [
-            [0.0, 0.0, 0.1],
-            [0.1, 0.0, 0.1],
-            [0.1, 0.1, 0.1],
-            [0.0, 0.1, 0.1],
-            [0.05, 0.05, 0.1],
-        ];
-        let line = [[0.0, 0.0, 0.0], [0.1, 0.1, 0.1], [0.2, 0.2, 0.2]];
-        let thin = [
-            [0.0, 0.0, 0.0],
-            [0.1, 0.0, 0.0],
-            [0.0, 0.1, 0.0],
-            [0.0, 0.0, 1e-4],
-        ];
-        for (p, want) in [(&square[..], false), (&line[..], false), (&thin[..], true)] {
-            assert_eq!(spans_volume(p), want, "{p:?}");
-            assert_eq!(hull(p), want, "{p:?}");
-        }
-        assert!(!spans_volume(&[]));
-        assert!(parse_pieces("# fnv1a64 1\no a\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").is_err());
-    }
 }
