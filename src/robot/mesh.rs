@@ -271,11 +271,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PiecePoints>), String> {
     if pieces.is_empty() {
         return Err("no pieces".into());
     }
-    for (k, p) in pieces.iter().enumerate() {
-        let v: Vec<Vector> = p.iter().map(|q| Vector::from(*q)).collect();
-        if parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&v).is_none() {
-            return Err(format!("piece {k} spans no volume"));
-        }
-    }
+    // Each piece's hull is built once, by the collision model, which refuses one that spans no
+    // volume (naming the URDF element).
     Ok((hash, pieces))
 }
