@@ -8,10 +8,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{
-    Drawn, Figure, LABEL, Medium, draw_legend, equal_aspect, font, legend_line, polyline, thin,
-    titled, world_mesh,
+    Drawn, Figure, LABEL, Medium, draw_legend, font, legend_line, polyline, thin, titled,
 };
-use super::top_view::{LEGEND_WIDTH, builder};
+use super::top_view::{extent, world_chart};
 use crate::pipeline::base_path::corridor::{Binding, CorridorSurvey};
 use crate::types::Contour;
 
@@ -52,28 +51,27 @@ pub(super) struct CorridorView<'a> {
 impl CorridorView<'_> {
     /// Bounds of everything drawn, m.
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let mut b = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        let mut add = |x: f64, y: f64| b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
         let cell = self.survey.cell;
-        for (p, _) in &self.survey.cells {
-            add(p.x, p.y);
-            add(p.x + cell, p.y + cell);
-        }
-        for p in self.contours.iter().flat_map(|c| &c.points) {
-            add(p.x, p.y);
-        }
-        for s in self.survey.pieces.iter().flat_map(|p| &p.stations) {
-            add(s.nozzle.x, s.nozzle.y);
-        }
-        if !b.0.is_finite() {
-            return (-1.0, 1.0, -1.0, 1.0);
-        }
-        b
+        let cells = self.survey.cells.iter().map(|(p, _)| p);
+        extent(
+            cells
+                .clone()
+                .map(|p| (p.x, p.y))
+                .chain(cells.map(|p| (p.x + cell, p.y + cell)))
+                .chain(
+                    self.contours
+                        .iter()
+                        .flat_map(|c| &c.points)
+                        .map(|p| (p.x, p.y)),
+                )
+                .chain(
+                    self.survey
+                        .pieces
+                        .iter()
+                        .flat_map(|p| &p.stations)
+                        .map(|s| (s.nozzle.x, s.nozzle.y)),
+                ),
+        )
     }
 
     /// The errors of the breaks, each as lines of at most `width` characters.
@@ -117,16 +115,7 @@ impl Figure for CorridorView<'_> {
                 .draw_text(line, &font(LABEL).color(&BREAK), (90, 22 * k as i32))
                 .drawn()?;
         }
-        let (w, h) = builder(&body)
-            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-            .drawn()?
-            .plotting_area()
-            .dim_in_pixel();
-        let (xr, yr, scale) = equal_aspect((w, h), self.bounds(), LEGEND_WIDTH);
-        let mut chart = builder(&body)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .drawn()?;
-        world_mesh(&mut chart, xr, yr)?;
+        let (mut chart, scale) = world_chart(&body, self.bounds())?;
         let (survey, cell) = (self.survey, self.survey.cell);
         for binding in [Binding::Reach, Binding::Footprint, Binding::Admissible] {
             let c = colour(binding);

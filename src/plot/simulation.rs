@@ -9,10 +9,10 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::figure::{
-    AXIS, CAPTION, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, equal_aspect, font,
-    legend_line, polyline, thin, tick, titled, world_mesh, write_figure,
+    AXIS, CAPTION, Drawn, Figure, LABEL, Medium, PALETTE, draw_legend, font, legend_line, polyline,
+    thin, tick, titled, write_figure,
 };
-use super::top_view::{LEGEND_WIDTH, builder};
+use super::top_view::{extent, world_chart};
 use super::{PlotContext, PlotError};
 use crate::simulate::{Marker, SimOutcome, SimSample};
 
@@ -105,31 +105,15 @@ impl Figure for SimPaths<'_> {
             root,
             &self.ctx.title(&format!("simulated execution, {laps}")),
         )?;
-        let (w, h) = builder(&body)
-            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-            .drawn()?
-            .plotting_area()
-            .dim_in_pixel();
-        let mut b = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
+        let samples = self.outcome.samples.iter();
+        let bounds = extent(
+            samples
+                .clone()
+                .flat_map(|s| [s.truth, s.planned, s.nozzle_deposited])
+                .map(|p| (p[0], p[1]))
+                .chain(self.markers.iter().map(|mk| (mk.x, mk.y))),
         );
-        let mut add = |x: f64, y: f64| b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
-        for s in &self.outcome.samples {
-            add(s.truth[0], s.truth[1]);
-            add(s.planned[0], s.planned[1]);
-            add(s.nozzle_deposited[0], s.nozzle_deposited[1]);
-        }
-        for mk in self.markers {
-            add(mk.x, mk.y);
-        }
-        let (xr, yr, scale) = equal_aspect((w, h), b, LEGEND_WIDTH);
-        let mut chart = builder(&body)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .drawn()?;
-        world_mesh(&mut chart, xr, yr)?;
+        let (mut chart, scale) = world_chart(&body, bounds)?;
         // The plan first, so the true path (millimetres off it) is drawn over it.
         let red = RGBColor(220, 30, 30);
         chart

@@ -3,6 +3,7 @@
 //! each margin is worst, and the fiducial markers. Metric axes with equal aspect.
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::PlotContext;
@@ -22,6 +23,49 @@ pub(super) fn builder<'a, 'b, DB: DrawingBackend>(
         .x_label_area_size(52)
         .y_label_area_size(80);
     b
+}
+
+/// The chart of a plan view over `bounds` (x0, x1, y0, y1, m), equal scale on both axes with
+/// room for the legend, its mesh drawn; also returns the scale, px/m.
+pub(super) fn world_chart<'a, DB: DrawingBackend>(
+    body: &'a DrawingArea<DB, Shift>,
+    bounds: (f64, f64, f64, f64),
+) -> Result<(WorldChart<'a, DB>, f64), String> {
+    // Measure the plotting area first, then widen one axis range to match it.
+    let (w, h) = builder(body)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .drawn()?
+        .plotting_area()
+        .dim_in_pixel();
+    let (xr, yr, scale) = equal_aspect((w, h), bounds, LEGEND_WIDTH);
+    let mut chart = builder(body)
+        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+        .drawn()?;
+    world_mesh(&mut chart, xr, yr)?;
+    Ok((chart, scale))
+}
+
+/// A plan view's chart, world metres on both axes.
+pub(super) type WorldChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The smallest box (x0, x1, y0, y1) holding `points`; a unit box about the origin when there
+/// are none.
+pub(super) fn extent(points: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64, f64, f64) {
+    let b = points.into_iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |b, (x, y)| (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y)),
+    );
+    if b.0.is_finite() {
+        b
+    } else {
+        (-1.0, 1.0, -1.0, 1.0)
+    }
 }
 
 /// The top view figure.
@@ -51,31 +95,21 @@ impl TopView<'_> {
 
     /// Bounds of everything drawn, m.
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let mut b = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        let mut add = |x: f64, y: f64| {
-            b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
-        };
-        for p in &self.rec.path {
-            add(p.nozzle.x, p.nozzle.y);
-            add(p.base.x, p.base.y);
-        }
-        for f in &self.rec.footprints {
-            for (x, y) in self.footprint(f) {
-                add(x, y);
-            }
-        }
-        for p in self.ctx.contours.iter().flat_map(|c| &c.points) {
-            add(p.x, p.y);
-        }
-        for m in &self.ctx.markers {
-            add(m.x, m.y);
-        }
-        b
+        let path = self.rec.path.iter();
+        extent(
+            path.clone()
+                .map(|p| (p.nozzle.x, p.nozzle.y))
+                .chain(path.map(|p| (p.base.x, p.base.y)))
+                .chain(self.rec.footprints.iter().flat_map(|f| self.footprint(f)))
+                .chain(
+                    self.ctx
+                        .contours
+                        .iter()
+                        .flat_map(|c| &c.points)
+                        .map(|p| (p.x, p.y)),
+                )
+                .chain(self.ctx.markers.iter().map(|m| (m.x, m.y))),
+        )
     }
 }
 
@@ -93,17 +127,7 @@ impl Figure for TopView<'_> {
         medium: Medium,
     ) -> Result<(), String> {
         let body = titled(root, &self.ctx.title("top view"))?;
-        // Equal aspect: measure the plotting area, then widen one axis range to match it.
-        let (w, h) = builder(&body)
-            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-            .drawn()?
-            .plotting_area()
-            .dim_in_pixel();
-        let (xr, yr, scale) = equal_aspect((w, h), self.bounds(), LEGEND_WIDTH);
-        let mut chart = builder(&body)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-            .drawn()?;
-        world_mesh(&mut chart, xr, yr)?;
+        let (mut chart, scale) = world_chart(&body, self.bounds())?;
 
         // Footprints first, so the paths are drawn over them.
         let grey = RGBColor(110, 110, 140);
