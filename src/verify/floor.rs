@@ -16,8 +16,10 @@
 //! layer height above the layer below), and the nozzle speed is checked in the plane.
 
 use std::collections::HashMap;
+use std::sync::Arc;
 
 use super::{CheckOutcome, Context, Tally};
+use crate::check::collision::CollisionChecker;
 use crate::floor::Floor;
 use crate::types::Sample;
 
@@ -97,6 +99,36 @@ impl Rows {
     }
 }
 
+/// The floor a file was planned on, and the layer height it is checked against.
+#[derive(Clone, Copy, Debug)]
+pub struct OnFloor<'a> {
+    /// The floor.
+    pub floor: &'a Arc<Floor>,
+    /// The layer height, m: the first layer is this high above the floor, and every later
+    /// bead at least this thick.
+    pub layer_height: f64,
+}
+
+/// `checker` replaying the rows on `floor`: the bead boxes as tall as the thickest bead the
+/// beads check allows, and the rows telling where the nozzle climbs out of the layer below.
+pub(super) fn on_floor<'a>(
+    checker: CollisionChecker<'a>,
+    ctx: &Context,
+    floor: &Arc<Floor>,
+    rows: &Rows,
+) -> CollisionChecker<'a> {
+    let r = ctx.robot;
+    checker.on_floor_rows(
+        floor.clone(),
+        (r.base.length, r.base.width),
+        (1.0 + r.process.floor_bead_growth) * rows.layer_height,
+        rows.on_ramp(ctx.samples),
+    )
+}
+
+/// The most cells of a bead width one extruding segment is indexed over.
+const MAX_PIECES: f64 = 10_000.0;
+
 /// Each layer's extruding path, segment by segment, in cells of a bead width.
 struct Paths<'a> {
     samples: &'a [Sample],
@@ -115,14 +147,32 @@ impl<'a> Paths<'a> {
             if !(a.extruding && b.extruding && a.layer == b.layer) {
                 continue;
             }
-            let lo = a.nozzle.xy().inf(&b.nozzle.xy());
-            let hi = a.nozzle.xy().sup(&b.nozzle.xy());
-            let (x0, y0) = ((lo.x / cell).floor() as i64, (lo.y / cell).floor() as i64);
-            let (x1, y1) = ((hi.x / cell).floor() as i64, (hi.y / cell).floor() as i64);
-            for cx in x0..=x1 {
-                for cy in y0..=y1 {
-                    cells.entry((a.layer, cx, cy)).or_default().push(i);
+            // The cells along the segment, a piece at most a cell long at a time (each piece's
+            // box spans at most 2 × 2 cells), so the work grows with its length, not its box.
+            let (pa, pb) = (a.nozzle.xy(), b.nozzle.xy());
+            let pieces = ((pb - pa).norm() / cell).ceil();
+            if pieces.is_nan() || pieces > MAX_PIECES {
+                // Only a row that jumps thousands of bead widths while extruding (the nozzle
+                // speed check fails it): not a bead any later layer rests on.
+                continue;
+            }
+            let pieces = (pieces as usize).max(1);
+            let at = |j: usize| pa + (pb - pa) * (j as f64 / pieces as f64);
+            let mut touched: Vec<(i64, i64)> = Vec::new();
+            for j in 0..pieces {
+                let (lo, hi) = (at(j).inf(&at(j + 1)), at(j).sup(&at(j + 1)));
+                let (x0, y0) = ((lo.x / cell).floor() as i64, (lo.y / cell).floor() as i64);
+                let (x1, y1) = ((hi.x / cell).floor() as i64, (hi.y / cell).floor() as i64);
+                for cx in x0..=x1 {
+                    for cy in y0..=y1 {
+                        touched.push((cx, cy));
+                    }
                 }
+            }
+            touched.sort_unstable();
+            touched.dedup();
+            for (cx, cy) in touched {
+                cells.entry((a.layer, cx, cy)).or_default().push(i);
             }
         }
         Paths {

@@ -445,6 +445,27 @@ fn verify_refuses_an_edited_stance_column_naming_the_row() {
     }
 }
 
+/// An extruding row of the second layer moved 20 km along x and y: `verify --floor` answers (the
+/// layer below is indexed along each segment, not over its box, which here would be about
+/// 10¹¹ cells) and fails the file.
+#[test]
+fn verify_answers_on_a_row_that_jumps_far_while_extruding() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    let (csv, _) = plan_ok(&s, &circle(), &["--layers", "2", "--floor", "tilted.csv"]);
+    let text = std::fs::read_to_string(s.path("plan.csv")).unwrap();
+    let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
+    let row = (0..csv.len())
+        .rev()
+        .find(|&i| layer[i] == 1.0 && extruding[i] == 1.0 && extruding[i - 1] == 1.0)
+        .unwrap();
+    let jumped = tampered(&tampered(&text, "nozzle_x", row, 2e4), "nozzle_y", row, 2e4);
+    s.write("jump.csv", &jumped);
+    let (code, out) = run_in(&s, &["verify", "jump.csv", "--floor", "tilted.csv"]);
+    assert_eq!(code, Some(7), "{out}");
+}
+
 /// `verify --floor` checks the first layer against the layer height it is told (the robot
 /// file's unless `--layer-height`), not against the file's own: a plan at 12 mm layers fails
 /// at the robot file's 10 mm and passes at 12 mm.
