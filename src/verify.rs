@@ -29,6 +29,8 @@
 mod floor;
 mod speed;
 
+pub use floor::OnFloor;
+
 use std::fmt;
 use std::sync::Arc;
 
@@ -209,16 +211,6 @@ pub struct Context<'a> {
     pub floor: Option<&'a Arc<Floor>>,
     /// On a floor, what the rows say of their layers.
     floor_rows: Option<floor::Rows>,
-}
-
-/// The floor a file was planned on, and the layer height it is checked against.
-#[derive(Clone, Copy, Debug)]
-pub struct OnFloor<'a> {
-    /// The floor.
-    pub floor: &'a Arc<Floor>,
-    /// The layer height, m: the first layer is this high above the floor, and every later
-    /// bead at least this thick.
-    pub layer_height: f64,
 }
 
 impl Context<'_> {
@@ -735,12 +727,7 @@ fn check_collisions(ctx: &Context) -> CheckOutcome {
         layer_height,
     );
     if let (Some(f), Some(rows)) = (ctx.floor, &ctx.floor_rows) {
-        checker = checker.on_floor_rows(
-            f.clone(),
-            (r.base.length, r.base.width),
-            (1.0 + r.process.floor_bead_growth) * rows.layer_height,
-            rows.on_ramp(ctx.samples),
-        );
+        checker = floor::on_floor(checker, ctx, f, rows);
     }
     let mut t = Tally::new("collisions", "m of clearance", false);
     let mut run = Ok(());
