@@ -235,9 +235,17 @@ pub(super) fn parts_contact(
     let mut stack = [(0u32, 0u32, 0.0f64); STACK];
     stack[0] = (0, 0, rel.gap(&ta.node(0), &b.node(0)));
     let mut len = 1;
-    while len > 0 {
-        len -= 1;
-        let (i, j, g) = stack[len];
+    // Pairs past the stack's depth (never for the trees built here), so that none is missed.
+    let mut spill: Vec<(u32, u32, f64)> = Vec::new();
+    loop {
+        let (i, j, g) = if len > 0 {
+            len -= 1;
+            stack[len]
+        } else if let Some(p) = spill.pop() {
+            p
+        } else {
+            break;
+        };
         let within = best.map_or(cutoff, |h| h.d);
         if g > within {
             continue;
@@ -268,8 +276,8 @@ pub(super) fn parts_contact(
             [(pairs[1], g1), (pairs[0], g0)]
         };
         if len + 2 > STACK {
-            // Never for the trees built here; measured whole rather than missed.
-            return contact(pa, x.leaf.shape, pb, y.leaf.shape, cutoff).or(best);
+            spill.extend([(far.0.0, far.0.1, far.1), (near.0.0, near.0.1, near.1)]);
+            continue;
         }
         stack[len] = (far.0.0, far.0.1, far.1);
         stack[len + 1] = (near.0.0, near.0.1, near.1);
