@@ -54,6 +54,33 @@ fn crashed(name: &str, data: &[u8], what: &str) -> ! {
     std::process::exit(1);
 }
 
+/// `count` inputs from `make` (on a generator seeded `seed ^ salt`) read by `read`; a panic is
+/// saved as `{tag}-seed{seed}-input{n}` and ends the run. Returns (accepted, refused).
+fn own_reader(
+    (tag, what, count): (&str, &str, u64),
+    (seed, salt): (u64, u64),
+    mut make: impl FnMut(&mut Rng) -> Vec<u8>,
+    read: impl Fn(&[u8]) -> bool,
+) -> [u64; 2] {
+    let mut rng = Rng::new(seed ^ salt);
+    let mut counts = [0u64; 2];
+    for n in 0..count {
+        let data = make(&mut rng);
+        match catch_unwind(AssertUnwindSafe(|| read(&data))) {
+            Ok(ok) => counts[usize::from(!ok)] += 1,
+            Err(_) => crashed(
+                &format!("{tag}-seed{seed}-input{n}"),
+                &data,
+                &format!("{what} input {n}"),
+            ),
+        }
+    }
+    counts
+}
+
+// Long: the regression corpus, the shared generator's four readers (and a plan of every
+// hundredth drawing) and the summary, in the order they run; apart they would pass the same
+// counters and seeds about.
 fn main() {
     let mut args = std::env::args().skip(1);
     let total: u64 = args.next().map_or(100_000, |a| a.parse().expect("INPUTS"));
@@ -143,41 +170,20 @@ fn main() {
             eprintln!("{} inputs, {:.0} s", n + 1, start.elapsed().as_secs_f64());
         }
     }
-    // The G-code reader, from its own generator.
-    let mut rng = Rng::new(seed ^ 0x6c0d_e000);
-    let mut gcode = [0u64; 2];
-    for n in 0..total / 4 {
-        let data = input_with(&mut rng, GCODE_SEEDS, GCODE_TOKENS);
-        let outcome = catch_unwind(AssertUnwindSafe(|| {
-            read_gcode(&String::from_utf8_lossy(&data), "fuzz.gcode").is_ok()
-        }));
-        match outcome {
-            Ok(ok) => gcode[usize::from(!ok)] += 1,
-            Err(_) => crashed(
-                &format!("gcode-seed{seed}-input{n}"),
-                &data,
-                &format!("G-code input {n}"),
-            ),
-        }
-    }
-    // The floor reader, from its own generator.
-    let mut rng = Rng::new(seed ^ 0xf100_0000);
+    // The G-code and floor readers, each from its own generator.
+    let gcode = own_reader(
+        ("gcode", "G-code", total / 4),
+        (seed, 0x6c0d_e000),
+        |rng| input_with(rng, GCODE_SEEDS, GCODE_TOKENS),
+        |data| read_gcode(&String::from_utf8_lossy(data), "fuzz.gcode").is_ok(),
+    );
     let floor_seeds: Vec<&[u8]> = vec![FLOOR.as_bytes()];
-    let mut floor = [0u64; 2];
-    for n in 0..total / 8 {
-        let data = input(&mut rng, &floor_seeds);
-        let outcome = catch_unwind(AssertUnwindSafe(|| {
-            parse_floor(&String::from_utf8_lossy(&data), "fuzz.csv").is_ok()
-        }));
-        match outcome {
-            Ok(ok) => floor[usize::from(!ok)] += 1,
-            Err(_) => crashed(
-                &format!("floor-seed{seed}-input{n}"),
-                &data,
-                &format!("floor input {n}"),
-            ),
-        }
-    }
+    let floor = own_reader(
+        ("floor", "floor", total / 8),
+        (seed, 0xf100_0000),
+        |rng| input(rng, &floor_seeds),
+        |data| parse_floor(&String::from_utf8_lossy(data), "fuzz.csv").is_ok(),
+    );
     println!(
         "{} inputs (seed {seed}) in {:.1} s, no panic",
         total + total / 4 + total / 8,
