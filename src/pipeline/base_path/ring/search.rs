@@ -160,9 +160,11 @@ impl Directed<'_> {
     /// offset is abeam of hold those of every larger offset and every fillet, and where it
     /// does not follow a wall (an S wall's bend tighter than the base's offset), none will:
     /// the ring gives up after one plain offset, in a fraction of a second, instead of
-    /// building every offset and fillet (80 s on the tight S walls). (The ring's abeam map
-    /// spreads a concave corner along its normals rather than its nearest points; the
-    /// examples and fixtures plan as before.)
+    /// building every offset and fillet (80 s on the tight S walls). The argument is for
+    /// nearest points; the ring's abeam map spreads a concave corner along its normals, where
+    /// a fillet might cover what the plain ring's normals miss, so there it is a heuristic
+    /// (every example and fixture keeps its outcome): a refusal it gives up too early on
+    /// costs completeness, never safety.
     fn follows_at_all(&self) -> Result<(), BasePathError> {
         let Some(smallest) = self.offsets.iter().copied().reduce(f64::min) else {
             return Ok(());
