@@ -369,6 +369,18 @@ impl Levelling {
         &self.floor
     }
 
+    /// The height of the bead a nozzle at `(x, y)` lays where over a flat floor it would be at
+    /// `z`, on a layer `h` tall: from the floor under the `first` layer, from the layer below
+    /// (at `z − h`, lifted the same way) under the others.
+    pub fn bead_height(&self, x: f64, y: f64, z: f64, h: f64, first: bool) -> f64 {
+        let below = if first {
+            self.floor.height_clamped(x, y)
+        } else {
+            self.lift(x, y, z - h)
+        };
+        self.lift(x, y, z) - below
+    }
+
     /// The world height of a nozzle at `(x, y)` that over a flat floor would be at `z`.
     #[inline]
     pub fn lift(&self, x: f64, y: f64, z: f64) -> f64 {

@@ -43,6 +43,9 @@ pub(super) struct Run {
     pub(super) print_time: f64,
     /// Nozzle path extruded in each layer, m (index: layer).
     pub(super) extruded: Vec<f64>,
+    /// On an uneven floor, where a levelling bead is thicker than the layer height, the same
+    /// path's stretches times their beads' heights, m² (index: layer); else empty.
+    pub(super) extruded_section: Vec<f64>,
     pub(super) layers: Vec<LayerTiming>,
     pub(super) margins: Margins,
     pub(super) samples: usize,
@@ -156,7 +159,12 @@ pub(super) fn execute(
         if let Some(e) = collisions.take_off_floor() {
             return Err(e.into());
         }
-        flow.add(&sample);
+        flow.add(&sample, |x, y| {
+            let path = timeline.nozzle_path();
+            let (k, h) = (sample.layer, path.layer_height(sample.layer));
+            let l = timeline.levelling()?;
+            Some(l.bead_height(x, y, path.layer_z(k), h, k == 0))
+        });
         let turns = winding.push(Point2::new(sample.base.x, sample.base.y));
         if winding.over() {
             return Err(HoseError::Exceeded {
@@ -201,6 +209,7 @@ pub(super) fn execute(
         flow_time: flow.flowing as f64 * dt,
         print_time: flow.print_time(dt),
         extruded: flow.extruded,
+        extruded_section: flow.extruded_section,
         layers,
         margins: checker.into_margins(),
         samples: i + 1,
@@ -251,10 +260,13 @@ struct Flow {
     /// The previous sample's nozzle, if it extruded.
     from: Option<Point3<f64>>,
     extruded: Vec<f64>,
+    extruded_section: Vec<f64>,
 }
 
 impl Flow {
-    fn add(&mut self, sample: &Sample) {
+    /// `sample`, whose bead is `height(x, y)` tall at a point of the plane where that is not
+    /// the layer's height (on an uneven floor).
+    fn add(&mut self, sample: &Sample, height: impl Fn(f64, f64) -> Option<f64>) {
         if !sample.extruding {
             self.from = None;
             return;
@@ -267,7 +279,15 @@ impl Flow {
             self.extruded.resize(layer + 1, 0.0);
         }
         if let Some(from) = self.from {
-            self.extruded[layer] += (sample.nozzle - from).norm();
+            let length = (sample.nozzle - from).norm();
+            self.extruded[layer] += length;
+            let mid = nalgebra::center(&from, &sample.nozzle);
+            if let Some(h) = height(mid.x, mid.y) {
+                if self.extruded_section.len() <= layer {
+                    self.extruded_section.resize(layer + 1, 0.0);
+                }
+                self.extruded_section[layer] += length * h;
+            }
         }
         self.from = Some(sample.nozzle);
     }

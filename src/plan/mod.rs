@@ -106,7 +106,8 @@ pub struct Material {
     pub layer_height_m: f64,
     /// Nozzle path extruded, m.
     pub extruded_length_m: f64,
-    /// Bead volume, m³: each layer's extruded length × bead width × that layer's height.
+    /// Bead volume, m³: each layer's extruded length × bead width × that layer's height (on an
+    /// uneven floor, the levelling bead's height where it is laid).
     pub volume_m3: f64,
     /// Density the mass is computed at, kg/m³ (the robot file's `process.density`).
     pub density_kg_m3: f64,
@@ -123,21 +124,26 @@ pub struct Material {
 }
 
 impl Material {
-    /// From the metres extruded in each layer (`extruded[k]`), each layer's height, and the
+    /// From the metres extruded in each layer (`extruded[k]`) and each layer's height, or on
+    /// an uneven floor the same metres times their beads' heights (`section[k]`, m²), and the
     /// flow's times.
     fn new(
         robot: &Robot,
         opts: &PlanOptions,
-        extruded: &[f64],
+        (extruded, section): (&[f64], &[f64]),
         heights: impl Fn(u32) -> f64,
         (print_time, flow_time, off_time): (f64, f64, f64),
     ) -> Material {
         let bead = robot.process.bead_width;
-        let volume: f64 = extruded
-            .iter()
-            .enumerate()
-            .map(|(k, l)| l * bead * heights(k as u32))
-            .sum();
+        let volume: f64 = if section.is_empty() {
+            extruded
+                .iter()
+                .enumerate()
+                .map(|(k, l)| l * bead * heights(k as u32))
+                .sum()
+        } else {
+            section.iter().map(|a| a * bead).sum()
+        };
         let density = robot.process.density;
         Material {
             bead_width_m: bead,
@@ -318,7 +324,7 @@ pub fn plan(
         material: Material::new(
             robot,
             opts,
-            &run.extruded,
+            (&run.extruded, &run.extruded_section),
             |k| timeline.nozzle_path().layer_height(k),
             (run.print_time, run.flow_time, run.extrusion_off_time),
         ),

@@ -445,6 +445,71 @@ fn verify_refuses_an_edited_stance_column_naming_the_row() {
     }
 }
 
+/// On a tilted floor the report's volume counts the levelling beads' real thickness, from
+/// the file: each extruding segment's length times its bead's height, the nozzle's height
+/// above the floor (the test's own bilinear floor) on the first layer and above the nearest
+/// row of the layer below on the others. The planner counts each layer's climb out of the
+/// layer below (its first `layer_ramp`, 5 cm of a 1.9 m circle) at the full height, the file
+/// as the wedge it is: about 0.9 % on three layers, so 1.5 %. The levelling beads here are
+/// about 10 % thicker than a layer on average: the nominal count is 6 % short.
+#[test]
+fn the_volume_counts_the_levelling_beads() {
+    let s = Scratch::new();
+    let g = Grid::new(0.1, |x, y| 0.02 * x + 0.01 * y + 0.05);
+    s.write("tilted.csv", &g.text());
+    let (csv, report) = plan_ok(&s, &circle(), &["--layers", "3", "--floor", "tilted.csv"]);
+    let m = &report["plan"]["material"];
+    let (bead, volume) = (
+        m["bead_width_m"].as_f64().unwrap(),
+        m["volume_m3"].as_f64().unwrap(),
+    );
+    let (x, y, z) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
+    let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
+    let rows = |k: f64| (0..csv.len()).filter(move |&i| layer[i] == k && extruding[i] == 1.0);
+    let mut from_file = 0.0;
+    for k in 0..3 {
+        let below: Vec<usize> = if k == 0 {
+            Vec::new()
+        } else {
+            rows(k as f64 - 1.0).collect()
+        };
+        let top = |px: f64, py: f64| {
+            if k == 0 {
+                return g.at(px, py);
+            }
+            let d = |i: usize| (x[i] - px).powi(2) + (y[i] - py).powi(2);
+            let i = *below
+                .iter()
+                .min_by(|&&a, &&b| d(a).total_cmp(&d(b)))
+                .unwrap();
+            z[i]
+        };
+        let these: Vec<usize> = rows(k as f64).collect();
+        for w in these.windows(2).filter(|w| w[1] == w[0] + 1) {
+            let (a, b) = (w[0], w[1]);
+            let len =
+                ((x[b] - x[a]).powi(2) + (y[b] - y[a]).powi(2) + (z[b] - z[a]).powi(2)).sqrt();
+            let (mx, my, mz) = (
+                0.5 * (x[a] + x[b]),
+                0.5 * (y[a] + y[b]),
+                0.5 * (z[a] + z[b]),
+            );
+            from_file += len * bead * (mz - top(mx, my));
+        }
+    }
+    let nominal =
+        m["extruded_length_m"].as_f64().unwrap() * bead * m["layer_height_m"].as_f64().unwrap();
+    assert!(
+        (volume - from_file).abs() <= 0.015 * from_file,
+        "volume {volume} m³ against {from_file} m³ from the file (nominal {nominal})"
+    );
+    assert!(nominal < 0.96 * from_file, "{nominal} against {from_file}");
+}
+
 /// An extruding row of the second layer moved 20 km along x and y: `verify --floor` answers (the
 /// layer below is indexed along each segment, not over its box, which here would be about
 /// 10¹¹ cells) and fails the file.
