@@ -38,6 +38,18 @@ pub mod verify;
 
 pub use error::Error;
 
+/// An open S wall for unit tests: two half circles of radius 0.4 m about (0.5, 0.5) and
+/// (1.3, 0.5), the first bending left and the second right, `chords` chords each.
+#[cfg(test)]
+pub(crate) fn s_wall(chords: usize) -> Vec<nalgebra::Point2<f64>> {
+    let half = |k: usize| std::f64::consts::PI * k as f64 / chords as f64;
+    let first = (0..=chords)
+        .map(|k| nalgebra::Point2::new(0.5 - 0.4 * half(k).cos(), 0.5 + 0.4 * half(k).sin()));
+    let second = (1..=chords)
+        .map(|k| nalgebra::Point2::new(1.3 - 0.4 * half(k).cos(), 0.5 - 0.4 * half(k).sin()));
+    first.chain(second).collect()
+}
+
 /// A fixed pseudo-random sweep for unit tests (xorshift): uniform in [0, 1), the same on
 /// every run.
 #[cfg(test)]

@@ -182,36 +182,27 @@ impl Figure for CorridorView<'_> {
         }
         let blue = RGBColor(40, 60, 200);
         let cyan = RGBColor(0, 170, 200);
-        let (mut lattice_label, mut path_label) = (true, true);
+        // Each path's label once, on its first piece drawn.
+        let mut labelled = [false; 2];
         for piece in &survey.pieces {
-            let lattice: Vec<(f64, f64)> = piece.lattice_path.iter().map(|p| (p.x, p.y)).collect();
-            if !lattice.is_empty() {
-                let series = chart
-                    .draw_series(polyline(
-                        thin(lattice, scale, scale),
-                        blue.stroke_width(1),
-                        medium,
-                    ))
-                    .drawn()?;
-                if std::mem::take(&mut lattice_label) {
-                    series
-                        .label("lattice path (base centre)")
-                        .legend(legend_line(blue, 1));
+            let paths = [
+                (&piece.lattice_path, blue, 1, "lattice path (base centre)"),
+                (&piece.path, cyan, 3, "smoothed base path found"),
+            ];
+            for (k, (poses, colour, width, label)) in paths.into_iter().enumerate() {
+                if poses.is_empty() {
+                    continue;
                 }
-            }
-            let path: Vec<(f64, f64)> = piece.path.iter().map(|p| (p.x, p.y)).collect();
-            if !path.is_empty() {
+                let points = poses.iter().map(|p| (p.x, p.y));
                 let series = chart
                     .draw_series(polyline(
-                        thin(path, scale, scale),
-                        cyan.stroke_width(3),
+                        thin(points, scale, scale),
+                        colour.stroke_width(width),
                         medium,
                     ))
                     .drawn()?;
-                if std::mem::take(&mut path_label) {
-                    series
-                        .label("smoothed base path found")
-                        .legend(legend_line(cyan, 3));
+                if !std::mem::replace(&mut labelled[k], true) {
+                    series.label(label).legend(legend_line(colour, width));
                 }
             }
         }

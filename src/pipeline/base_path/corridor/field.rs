@@ -273,15 +273,7 @@ mod tests {
     #[test]
     fn the_nearest_first_search_finds_what_a_scan_of_every_segment_finds() {
         // A dense S of two half circles, a long diagonal (in many buckets) and a short wall.
-        let mut s = Vec::new();
-        for k in 0..=200 {
-            let t = std::f64::consts::PI * k as f64 / 200.0;
-            s.push(Point2::new(0.5 - 0.4 * t.cos(), 0.5 + 0.4 * t.sin()));
-        }
-        for k in 1..=200 {
-            let t = std::f64::consts::PI * k as f64 / 200.0;
-            s.push(Point2::new(1.3 - 0.4 * t.cos(), 0.5 - 0.4 * t.sin()));
-        }
+        let s = crate::s_wall(200);
         let contours = [
             Contour {
                 points: s,

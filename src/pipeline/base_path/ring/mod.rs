@@ -487,15 +487,7 @@ mod tests {
         // at 0.482 m (the smallest offset the robot file allows) is not abeam the inside of
         // the first bend, and no larger offset or fillet is: what lets the ring strategy give
         // up after the plain ring at its smallest offset.
-        let mut points = Vec::new();
-        for k in 0..=60 {
-            let t = std::f64::consts::PI * k as f64 / 60.0;
-            points.push(Point2::new(0.5 - 0.4 * t.cos(), 0.5 + 0.4 * t.sin()));
-        }
-        for k in 1..=60 {
-            let t = std::f64::consts::PI * k as f64 / 60.0;
-            points.push(Point2::new(1.3 - 0.4 * t.cos(), 0.5 - 0.4 * t.sin()));
-        }
+        let points = crate::s_wall(60);
         let s = Contour {
             points,
             closed: false,
