@@ -1,8 +1,12 @@
 //! Streaming CSV writer.
 //!
 //! The header goes through the `csv` crate, which quotes any joint name that needs it. Rows hold
-//! only numbers, which never need quoting, so they are formatted straight into a line buffer
-//! (zmij for floats, itoa for integers): formatting is most of the cost of writing a plan.
+//! only numbers, which never need quoting, so they are formatted straight into a block of
+//! rows (zmij for floats, itoa for integers) that goes to the writer whole: formatting is most
+//! of the cost of writing a plan, and copying each number with a call to `memmove` (its length
+//! varies) was a third as much again at 1 kHz (`perf record`), so [`Block::put`] copies it
+//! inline in two fixed-size moves, and a block as large as the file's buffer goes past it
+//! without a second copy.
 
 use std::path::{Path, PathBuf};
 
@@ -13,13 +17,76 @@ use crate::floor::Floor;
 use crate::io::Rewind;
 use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
 
+/// Bytes of rows gathered before they are written: the capacity of [`crate::io::AtomicFile`]'s
+/// buffer, which a write that large bypasses.
+const BLOCK: usize = 1 << 16;
+
+/// The longest row: four integers (ten digits at most) and 25 floats (24 characters at most
+/// each, with the floor's columns), with their commas and the newline, rounded up.
+const ROW_MAX: usize = 1024;
+
+/// Rows being gathered, with room for one more row past [`BLOCK`].
+struct Block {
+    bytes: Box<[u8]>,
+    len: usize,
+}
+
+impl Block {
+    fn new() -> Block {
+        Block {
+            bytes: vec![0; BLOCK + ROW_MAX].into_boxed_slice(),
+            len: 0,
+        }
+    }
+
+    /// Appends `s`, at most 32 bytes (a number): moves of 16, 8 or 4 bytes from each end
+    /// cover it, overlapping in the middle, so no call is made for its varying length.
+    #[inline(always)]
+    fn put(&mut self, s: &[u8]) {
+        let n = s.len();
+        let at = self.len;
+        let dst = &mut self.bytes[at..at + 32];
+        if n >= 16 {
+            dst[..16].copy_from_slice(&s[..16]);
+            dst[n - 16..n].copy_from_slice(&s[n - 16..]);
+        } else if n >= 8 {
+            dst[..8].copy_from_slice(&s[..8]);
+            dst[n - 8..n].copy_from_slice(&s[n - 8..]);
+        } else if n >= 4 {
+            dst[..4].copy_from_slice(&s[..4]);
+            dst[n - 4..n].copy_from_slice(&s[n - 4..]);
+        } else {
+            for (d, b) in dst.iter_mut().zip(s) {
+                *d = *b;
+            }
+        }
+        self.len += n;
+    }
+
+    #[inline(always)]
+    fn byte(&mut self, b: u8) {
+        self.bytes[self.len] = b;
+        self.len += 1;
+    }
+
+    /// Whether a row may not fit any more: the block is to be written.
+    fn full(&self) -> bool {
+        self.len >= BLOCK
+    }
+
+    fn filled(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+}
+
 /// Writes samples as CSV rows to any writer, one row per [`SampleSink::push`].
 pub struct CsvSink<W: Rewind> {
     inner: W,
     path: PathBuf,
     /// The header line, written again on a restart.
     header: Vec<u8>,
-    line: Vec<u8>,
+    /// Rows not yet written to `inner`.
+    rows: Block,
     floats: zmij::Buffer,
     /// On an uneven floor: the floor and the footprint's length and width, for the base's
     /// `base_z`, `base_roll`, `base_pitch` columns.
@@ -45,7 +112,7 @@ impl<W: Rewind> CsvSink<W> {
                 path: path.to_path_buf(),
                 source,
             })?,
-            line: Vec::with_capacity(512),
+            rows: Block::new(),
             floats: zmij::Buffer::new(),
             floor: None,
         };
@@ -89,14 +156,23 @@ impl<W: Rewind> CsvSink<W> {
         }
     }
 
+    /// Writes the rows gathered so far to the inner writer.
+    fn write_rows(&mut self) -> Result<(), OutputError> {
+        let written = self.inner.write_all(self.rows.filled());
+        self.rows.len = 0;
+        written.map_err(|source| self.io(source))
+    }
+
     /// Flushes and returns the inner writer.
     pub fn finish(mut self) -> Result<W, OutputError> {
+        self.write_rows()?;
         self.inner.flush().map_err(|source| self.io(source))?;
         Ok(self.inner)
     }
 
     /// Flushes, settles ([`Rewind::settle`]) and returns the inner writer.
     pub fn finish_settled(mut self) -> Result<W, OutputError> {
+        self.write_rows()?;
         self.inner.settle().map_err(|source| self.io(source))?;
         Ok(self.inner)
     }
@@ -106,25 +182,22 @@ impl<W: Rewind> CsvSink<W> {
         &self.path
     }
 
+    #[inline(always)]
     fn float(&mut self, x: f64) {
-        self.line.push(b',');
-        self.line
-            .extend_from_slice(self.floats.format(x).as_bytes());
+        self.rows.byte(b',');
+        self.rows.put(self.floats.format(x).as_bytes());
     }
 }
 
 impl<W: Rewind> SampleSink for CsvSink<W> {
     fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
-        self.line.clear();
-        self.line
-            .extend_from_slice(self.floats.format(s.t).as_bytes());
-        self.line.push(b',');
-        self.line
-            .extend_from_slice(itoa::Buffer::new().format(s.layer).as_bytes());
-        self.line
-            .extend_from_slice(if s.extruding { b",1," } else { b",0," });
-        self.line
-            .extend_from_slice(itoa::Buffer::new().format(s.contour).as_bytes());
+        self.rows.put(self.floats.format(s.t).as_bytes());
+        self.rows.byte(b',');
+        self.rows
+            .put(itoa::Buffer::new().format(s.layer).as_bytes());
+        self.rows.put(if s.extruding { b",1," } else { b",0," });
+        self.rows
+            .put(itoa::Buffer::new().format(s.contour).as_bytes());
         for x in [s.base.x, s.base.y, s.base.theta] {
             self.float(x);
         }
@@ -147,13 +220,15 @@ impl<W: Rewind> SampleSink for CsvSink<W> {
                 self.float(x);
             }
         }
-        self.line.push(b'\n');
-        self.inner
-            .write_all(&self.line)
-            .map_err(|source| self.io(source))
+        self.rows.byte(b'\n');
+        if self.rows.full() {
+            self.write_rows()?;
+        }
+        Ok(())
     }
 
     fn restart(&mut self) -> Result<(), OutputError> {
+        self.rows.len = 0;
         self.inner.rewind().map_err(|source| self.io(source))?;
         self.write_header()
     }
@@ -188,6 +263,26 @@ mod tests {
             arm_vel: Joints::zeros(),
             nozzle: Point3::origin(),
         }
+    }
+
+    /// Every length a number can have, at every offset modulo 16, after bytes of its own:
+    /// the bytes appended are the number's, and nothing before them changes.
+    #[test]
+    fn a_block_appends_each_length_exactly() {
+        let src: Vec<u8> = (0..32u8).map(|b| b'a' + b % 26).collect();
+        let mut block = Block::new();
+        let mut expected = Vec::new();
+        for offset in 0..16 {
+            for n in 0..=32 {
+                for k in 0..offset {
+                    block.byte(b'0' + k as u8);
+                    expected.push(b'0' + k as u8);
+                }
+                block.put(&src[..n]);
+                expected.extend_from_slice(&src[..n]);
+            }
+        }
+        assert_eq!(block.filled(), expected.as_slice());
     }
 
     #[test]
