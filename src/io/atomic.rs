@@ -99,6 +99,21 @@ pub struct AtomicFile {
     copy: bool,
     /// Its entry among the live temporaries (dropped after `writer`, which deletes the file).
     entry: Registered,
+    /// Bytes written, and how far the file's writeback has been started ([`Writeback`]).
+    writeback: Writeback,
+}
+
+/// Bytes written before their writeback to disk is started: a trajectory of 200 MB would
+/// otherwise stay in the page cache (far below the kernel's own threshold on this machine) and
+/// its sync before the commit wait a third of a second for all of it; started as it is
+/// written, the disk writes while the planner plans and the sync waits for the last stretch.
+const WRITEBACK: u64 = 8 << 20;
+
+/// How far an [`AtomicFile`]'s writeback has come.
+#[derive(Clone, Copy, Debug, Default)]
+struct Writeback {
+    written: u64,
+    started: u64,
 }
 
 impl AtomicFile {
@@ -141,6 +156,7 @@ impl AtomicFile {
             writer: BufWriter::with_capacity(1 << 16, temp),
             copy,
             entry: Registered(id),
+            writeback: Writeback::default(),
         })
     }
 
@@ -181,6 +197,7 @@ impl AtomicFile {
             writer,
             copy,
             entry,
+            ..
         } = self;
         // Unregistered here, under the lock the caller holds (its own drop would lock again).
         registry.paths.remove(&entry.0);
@@ -235,9 +252,43 @@ impl PendingCopy {
     }
 }
 
+impl AtomicFile {
+    /// Starts the writeback of what reached the file since the last start, without waiting
+    /// for it (the sync in [`Rewind::settle`] and the commit still waits, and reports its
+    /// errors). A copy into a device or pipe is never synced, so nothing is started for it.
+    fn start_writeback(&mut self) {
+        // What the buffer holds has not reached the file yet.
+        let end = self.writeback.written - self.writer.buffer().len() as u64;
+        let start = self.writeback.started;
+        if self.copy || end <= start {
+            return;
+        }
+        #[cfg(target_os = "linux")]
+        {
+            use std::os::fd::AsRawFd;
+            let fd = self.writer.get_ref().as_file().as_raw_fd();
+            let (Ok(offset), Ok(len)) = (i64::try_from(start), i64::try_from(end - start)) else {
+                return;
+            };
+            // SAFETY: a plain system call on a file descriptor this value owns, open for its
+            // whole life; it reads no memory of ours. Its result is only a hint: the sync
+            // reports any error.
+            unsafe {
+                libc::sync_file_range(fd, offset, len, libc::SYNC_FILE_RANGE_WRITE);
+            }
+        }
+        self.writeback.started = end;
+    }
+}
+
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.writer.write(buf)
+        let n = self.writer.write(buf)?;
+        self.writeback.written += n as u64;
+        if self.writeback.written - self.writeback.started >= WRITEBACK {
+            self.start_writeback();
+        }
+        Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
         self.writer.flush()
@@ -251,6 +302,7 @@ impl Rewind for AtomicFile {
         let file = self.writer.get_mut().as_file_mut();
         file.set_len(0)?;
         file.seek(SeekFrom::Start(0))?;
+        self.writeback = Writeback::default();
         Ok(())
     }
 
