@@ -7,7 +7,8 @@
 //! side by side on a shared machine, give others in `PWM_PLAN_BINS` (paths separated by `:`):
 //! the runs are interleaved, one of each binary in turn, so that load falls on all alike.
 //! `PWM_BENCH_RUNS` sets the runs per binary and case (default 5); the minimum and the median
-//! are printed.
+//! are printed, of the wall time and of the child's user CPU time (what the others' load
+//! changes least; on 2 cores the wall time is at least half of it).
 //!
 //! Beside the 1 kHz runs, in the same process and interleaved with them, rs-opw-kinematics'
 //! `inverse_continuing` (an independent closed-form OPW solver) solves the flange pose of every
@@ -62,6 +63,7 @@ fn main() {
     for case in &CASES {
         println!("paper specimen, 10 layers, {}:", case.name);
         let mut walls: Vec<Vec<f64>> = vec![Vec::new(); bins.len()];
+        let mut users: Vec<Vec<f64>> = vec![Vec::new(); bins.len()];
         let mut duration = vec![0.0; bins.len()];
         let mut samples = vec![0; bins.len()];
         // The poses of the first binary's plan, and rs-opw's time over all of them, s.
@@ -74,17 +76,19 @@ fn main() {
             for (k, bin) in bins.iter().enumerate() {
                 let (csv, report) = (dir.path().join("t.csv"), dir.path().join("r.json"));
                 let start = Instant::now();
-                let status = Command::new(bin)
+                let child = Command::new(bin)
                     .arg(&specimen)
                     .args(["--layers", "10", "-q", "-o"])
                     .arg(&csv)
                     .arg("--report")
                     .arg(&report)
                     .args(case.args)
-                    .status()
+                    .spawn()
                     .expect("the binary runs");
+                let (ok, user) = wait_with_user_time(child);
                 walls[k].push(start.elapsed().as_secs_f64());
-                assert!(status.success(), "{} failed: {status}", bin.display());
+                users[k].push(user);
+                assert!(ok, "{} failed", bin.display());
                 (duration[k], samples[k]) = print_duration(&report);
                 if case.rs_opw && k == 0 && poses.is_none() {
                     poses = Some(RsOpw::new(&csv));
@@ -98,10 +102,15 @@ fn main() {
             let w = &mut walls[k];
             w.sort_by(f64::total_cmp);
             let (min, median) = (w[0], w[w.len() / 2]);
+            let u = &mut users[k];
+            u.sort_by(f64::total_cmp);
             println!(
-                "  {}: wall min {min:.3} s, median {median:.3} s over {runs} runs; print \
-                 {:.1} s; real-time factor {:.0} (min), {:.0} (median)",
+                "  {}: wall min {min:.3} s, median {median:.3} s, user CPU min {:.3} s, median \
+                 {:.3} s over {runs} runs; print {:.1} s; real-time factor {:.0} (min), {:.0} \
+                 (median)",
                 bin.display(),
+                u[0],
+                u[u.len() / 2],
                 duration[k],
                 duration[k] / min,
                 duration[k] / median
@@ -124,6 +133,24 @@ fn main() {
             }
         }
     }
+}
+
+/// Waits for `child`: whether it succeeded, and its user CPU time, s (from `wait4`, this
+/// child's alone).
+fn wait_with_user_time(child: std::process::Child) -> (bool, f64) {
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: wait4 writes one status word and one plain struct that it is given; the child
+    // is ours and waited for once (its `Child` is dropped unwaited, which does not wait).
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let waited = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(waited, pid, "wait4 on the child");
+    drop(child);
+    let user = usage.ru_utime.tv_sec as f64 + usage.ru_utime.tv_usec as f64 * 1e-6;
+    (
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        user,
+    )
 }
 
 /// rs-opw-kinematics on the flange poses of a plan.

@@ -306,8 +306,9 @@ impl Rewind for AtomicFile {
         Ok(())
     }
 
-    /// Flushes and syncs the temporary's data: the writeback of a long trajectory (a third
-    /// of a second for 200 MB) then happens on the writer's thread, not in the commit.
+    /// Flushes and syncs the temporary's data: what is left of the writeback of a long
+    /// trajectory (started as it was written, [`WRITEBACK`]) is waited for on the writer's
+    /// thread, not in the commit.
     /// A copy into a device or pipe is not synced (nor is it in the commit).
     fn settle(&mut self) -> std::io::Result<()> {
         self.writer.flush()?;
@@ -370,5 +371,30 @@ mod tests {
         assert!(!dest.exists());
         f.commit().unwrap();
         assert_eq!(std::fs::read(&dest).unwrap(), b"kept\n");
+    }
+
+    /// Past several writeback starts, a rewind, and more starts: the file holds exactly what
+    /// was written after the rewind, and the writeback's count starts again with it.
+    #[test]
+    fn a_file_written_back_as_it_goes_holds_its_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("out.csv");
+        let mut f = AtomicFile::create(&dest).unwrap();
+        let chunk: Vec<u8> = (0..100_003u32).map(|i| (i % 251) as u8).collect();
+        let mut expected = Vec::new();
+        for _ in 0..(3 * WRITEBACK as usize / chunk.len()) {
+            f.write_all(&chunk).unwrap();
+        }
+        assert!(f.writeback.started >= 2 * WRITEBACK, "{:?}", f.writeback);
+        f.rewind().unwrap();
+        assert_eq!(f.writeback.written, 0);
+        for _ in 0..(WRITEBACK as usize / chunk.len() + 2) {
+            f.write_all(&chunk).unwrap();
+            expected.extend_from_slice(&chunk);
+        }
+        assert!(f.writeback.started > 0 && f.writeback.started <= f.writeback.written);
+        f.settle().unwrap();
+        f.commit().unwrap();
+        assert!(std::fs::read(&dest).unwrap() == expected);
     }
 }
