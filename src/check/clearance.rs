@@ -103,12 +103,13 @@ impl Clearance2d {
         // of the least distance) is the same, at a fraction of the cost.
         let mut first = (f64::INFINITY, best.1);
         if let Some(line) = near.lines.get(near.nearest) {
-            self.consider(frame, line, &mut first);
+            self.consider(frame, line, &mut first, f64::INFINITY);
         }
         let passed = first.0 + moved + self.circumradius + TIE;
         for (line, from_centre) in near.lines.iter().zip(&near.from_centre) {
             if *from_centre <= passed {
-                self.consider(frame, line, &mut best);
+                let bound = best.0.min(first.0);
+                self.consider(frame, line, &mut best, bound);
             }
         }
         // A wall not in the list is more than `reach − moved` from the base centre, so more
@@ -150,16 +151,31 @@ impl Clearance2d {
             if d2.sqrt() - self.circumradius > best.0 {
                 break;
             }
-            self.consider(frame, line, &mut best);
+            let bound = best.0;
+            self.consider(frame, line, &mut best, bound);
         }
         best
     }
 
-    /// Keeps `line` in `best` if it is nearer the footprint than what `best` holds.
+    /// Keeps `line` in `best` if it is nearer the footprint than what `best` holds. A line
+    /// beyond one side of the footprint by more than `bound` (plus [`TIE`] for rounding) is
+    /// farther than `bound` and passed over without its exact distance: the callers' bound is
+    /// one the nearest line is within, so what `best` ends with is the same.
     #[inline]
-    fn consider(&self, frame: &Footprint, line: &Line<[f64; 2]>, best: &mut (f64, Point2<f64>)) {
+    fn consider(
+        &self,
+        frame: &Footprint,
+        line: &Line<[f64; 2]>,
+        best: &mut (f64, Point2<f64>),
+        bound: f64,
+    ) {
         let (a, b) = (frame.local(&line.from), frame.local(&line.to));
-        let (d, f) = segment_box_distance(a, b, self.half);
+        let h = self.half;
+        let beyond = |k: usize| (a[k].min(b[k]) - h[k]).max(-h[k] - a[k].max(b[k]));
+        if beyond(0).max(beyond(1)) > bound + TIE {
+            return;
+        }
+        let (d, f) = segment_box_distance(a, b, h);
         if d < best.0 {
             let p = Point2::new(
                 line.from[0] + f * (line.to[0] - line.from[0]),

@@ -526,7 +526,8 @@ impl Specimen {
 impl BeadBox {
     /// The part of this box that holds layers below `layer`, as the nozzle printing `layer`
     /// sees it: `None` when all of it is that layer or above, the box clipped to the top of the
-    /// layers below when it was stacked onto them, else the whole box (conservative).
+    /// layers below its split when it was stacked onto them at `layer` or above, else the
+    /// whole box (conservative).
     pub fn below(&self, layer: u32) -> Option<std::borrow::Cow<'_, BeadBox>> {
         use std::borrow::Cow;
         if self.layers.0 >= layer {
@@ -536,7 +537,9 @@ impl BeadBox {
             return Some(Cow::Borrowed(self));
         }
         match self.split {
-            Some((top_first, z_below)) if top_first == layer => {
+            // Every layer under the split lies below it: a nozzle held off fewer layers (on the
+            // ramp out of the layer under the split) sees them there too, not the layers above.
+            Some((top_first, z_below)) if top_first >= layer => {
                 let along = (self.along.0, self.along.1);
                 let z = (self.z.0, z_below);
                 let mut b = box_from(
@@ -547,7 +550,7 @@ impl BeadBox {
                     self.half_width(),
                     self.layers,
                 );
-                b.layers = (self.layers.0, layer - 1);
+                b.layers = (self.layers.0, top_first - 1);
                 Some(Cow::Owned(b))
             }
             _ => Some(Cow::Borrowed(self)),

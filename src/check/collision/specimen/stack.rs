@@ -233,4 +233,54 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn what_the_nozzle_sees_below_a_layer_holds_every_bead_under_it() {
+        // Each view `below(l)` (the nozzle printing layer `l`, or on the ramp out of `l − 1`
+        // into `l + 1`) holds every point of every bead of the layers under `l`; a stacked box
+        // seen from a layer under its split is clipped to the split, not kept whole.
+        let layers = column(0.5, 3e-3, 6);
+        let s = printed(&layers);
+        let mut clipped = 0;
+        for l in 1..=layers.len() as u32 {
+            let views: Vec<BeadBox> = s
+                .boxes()
+                .filter_map(|b| b.below(l))
+                .map(|b| b.into_owned())
+                .collect();
+            for b in s.boxes() {
+                if let (Some((first, _)), Some(v)) = (b.split, b.below(l))
+                    && first > l
+                {
+                    assert!(v.aabb.maxs.z < b.aabb.maxs.z, "{:?} at {l}", b.layers);
+                    clipped += 1;
+                }
+            }
+            for tips in &layers[..l as usize] {
+                for w in tips.windows(2) {
+                    let d = (w[1] - w[0]).xy().normalize();
+                    let n = nalgebra::Vector3::new(-d.y, d.x, 0.0) * (0.5 * BEAD);
+                    for f in 0..=4 {
+                        let c = w[0] + (w[1] - w[0]) * (f as f64 / 4.0);
+                        for across in [-1.0, 1.0] {
+                            for down in [0.0, LAYER] {
+                                let p = c + n * across - nalgebra::Vector3::z() * down;
+                                let l_inside = |b: &BeadBox| {
+                                    let q = b.pose.inverse_transform_point(
+                                        crate::geometry::convert::point_to_vec(&p),
+                                    );
+                                    let e = b.shape.half_extents;
+                                    q.x.abs() <= e.x + 1e-12
+                                        && q.y.abs() <= e.y + 1e-12
+                                        && q.z.abs() <= e.z + 1e-12
+                                };
+                                assert!(views.iter().any(l_inside), "below({l}): {p} unseen");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(clipped > 0, "no stacked box was seen from under its split");
+    }
 }
