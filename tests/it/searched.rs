@@ -280,3 +280,82 @@ fn a_tight_s_wall_is_cut_at_its_inflection_and_printed_from_both_sides() {
     );
     verifies(&s, Path::new(S_WALL_TIGHT));
 }
+
+const CURA_L_ROOM: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/cura/l-room.gcode"
+);
+
+/// The L room's centreline (`models/design.json`, m), corner to corner, closed: the concave
+/// corner at (1.1, 1.1), where CuraEngine puts its seam.
+const L_ROOM: [[f64; 2]; 6] = [
+    [0.1, 0.1],
+    [3.1, 0.1],
+    [3.1, 1.1],
+    [1.1, 1.1],
+    [1.1, 2.1],
+    [0.1, 2.1],
+];
+
+#[test]
+fn cura_s_l_room_seamed_in_its_concave_corner_plans_with_the_base_in_the_corner() {
+    let s = Scratch::new();
+    let (csv, report) = plan_ok(&s, Path::new(CURA_L_ROOM), &["--rate", "20"]);
+    // The ring cannot turn in the concave corner; the search takes over.
+    assert_eq!(report["plan"]["base_path"], "search");
+    let walls: Vec<Segment> = (0..L_ROOM.len())
+        .map(|k| {
+            let (a, b) = (L_ROOM[k], L_ROOM[(k + 1) % L_ROOM.len()]);
+            Segment::new(Vector::new(a[0], a[1], 0.0), Vector::new(b[0], b[1], 0.0))
+        })
+        .collect();
+    // While it extrudes, the nozzle (replayed through the URDF with `k`) is on the design
+    // (the corners blended within 1 mm), and every 5 cm of the design has a bead within
+    // 5 mm on each of the ten layers.
+    let tips = replay_tip(&csv);
+    let (extruding, layer) = (csv.col("extruding"), csv.col("layer"));
+    let probes: Vec<[f64; 2]> = walls
+        .iter()
+        .flat_map(|w| {
+            let n = ((w.b - w.a).length() / 0.05).round() as usize;
+            (0..n).map(move |j| {
+                let p = w.a + (w.b - w.a) * (j as f64 / n as f64);
+                [p.x, p.y]
+            })
+        })
+        .collect();
+    let mut nearest = vec![[f64::INFINITY; 10]; probes.len()];
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let d = to_walls([tip[0], tip[1]], &walls);
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the design");
+        let l = layer[i] as usize;
+        for (k, p) in probes.iter().enumerate() {
+            nearest[k][l] = nearest[k][l].min((tip[0] - p[0]).hypot(tip[1] - p[1]));
+        }
+    }
+    for (k, n) in nearest.iter().enumerate() {
+        for (l, d) in n.iter().enumerate() {
+            assert!(
+                *d < 5e-3,
+                "layer {l}: no bead within 5 mm of {:?}",
+                probes[k]
+            );
+        }
+    }
+    // The base served the corner from the notch outside it (x, y > 1.1 m), and its
+    // footprint clears the whole room, by parry.
+    let (bx, by) = (csv.col("base_x"), csv.col("base_y"));
+    assert!(
+        (0..csv.len()).any(|i| bx[i] > 1.1 + HALF_FOOTPRINT[1] && by[i] > 1.1 + HALF_FOOTPRINT[1])
+    );
+    let worst = footprint_clearance(&csv, &walls);
+    assert!(
+        worst >= FROM_CENTRELINE - 1e-9,
+        "base {worst} m from the centreline"
+    );
+    // Every limit and the one IK class, from the file alone.
+    verifies(&s, Path::new(CURA_L_ROOM));
+}

@@ -50,14 +50,17 @@ const A_COUNT: usize = 11;
 /// runs on along the next bend, whose inner side has no room for it.
 const A_COUNT_CUT: usize = 19;
 
-/// Headings off the tangent tried, rad: ±67.5° in 7.5° steps.
+/// Headings off the tangent tried, rad: ±90° in 7.5° steps. Across the tangent, the base
+/// can face the wall the nozzle runs along: just past a concave corner (seen from the base)
+/// the lattice's frame still turns with the corner behind, and a base standing in the corner
+/// with its sides along both walls heads up to 90° off it; at a wall's cut, the base stands
+/// across the tangent beside the bend it serves, the arm reaching over the inflection.
 const PHI_STEP: f64 = std::f64::consts::PI / 24.0;
-const PHI_COUNT: usize = 19;
+const PHI_COUNT: usize = 25;
 
-/// The headings for a stretch cut from a wall: ±90°, so that at the cut the base can stand
-/// across the wall's tangent, beside the bend it serves, with the arm reaching over the
-/// inflection.
-const PHI_COUNT_CUT: usize = 25;
+/// The heading off the tangent whose cost equals that of a full shift (±67.5°): headings
+/// beyond it are for where nothing nearer the tangent is admissible.
+const PHI_COST: f64 = 9.0;
 
 /// The lattice's states at a station: lateral distances × shifts × headings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,7 +73,7 @@ impl Grid {
     /// The wider grid of a stretch cut from a wall.
     pub(super) const WIDE: Grid = Grid {
         a_count: A_COUNT_CUT,
-        phi_count: PHI_COUNT_CUT,
+        phi_count: PHI_COUNT,
     };
 
     /// The grid of a contour: wider shifts where it has a cut end.
@@ -344,7 +347,7 @@ impl Field {
                 let room = (d - keep).min(ROOM as f32) as f64;
                 let (_, b, j) = grid.split(q);
                 // Normalised by the ordinary ranges, so a wider grid costs its states alike.
-                let phi = (j as f64 - (grid.phi_count / 2) as f64) / (PHI_COUNT / 2) as f64;
+                let phi = (j as f64 - (grid.phi_count / 2) as f64) / PHI_COST;
                 let back = (b as f64 - (grid.a_count / 2) as f64) / (A_COUNT / 2) as f64;
                 *c = (2.0 * (1.0 - r as f64)
                     + 0.2 * (phi * phi + back * back)
