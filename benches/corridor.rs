@@ -191,9 +191,10 @@ const METHODS: [(&str, CorridorMethod); 2] = [
 ];
 
 /// The fixtures that need the search, by name and file under `tests/data/slicers/`.
-const FIXTURES: [(&str, &str); 3] = [
+const FIXTURES: [(&str, &str); 4] = [
     ("s-wall-tight", "cura/s-wall-tight.gcode"),
     ("l-room", "inkscape/l-room.plain.svg"),
+    ("l-room-cura", "cura/l-room.gcode"),
     ("two-columns", "inkscape/two-columns.plain.svg"),
 ];
 

@@ -50,17 +50,18 @@ const A_COUNT: usize = 11;
 /// runs on along the next bend, whose inner side has no room for it.
 const A_COUNT_CUT: usize = 19;
 
-/// Headings off the tangent tried, rad: ±90° in 7.5° steps. Across the tangent, the base
-/// can face the wall the nozzle runs along: just past a concave corner (seen from the base)
-/// the lattice's frame still turns with the corner behind, and a base standing in the corner
-/// with its sides along both walls heads up to 90° off it; at a wall's cut, the base stands
-/// across the tangent beside the bend it serves, the arm reaching over the inflection.
+/// Headings off the tangent tried, rad: ±67.5° in 7.5° steps.
 const PHI_STEP: f64 = std::f64::consts::PI / 24.0;
-const PHI_COUNT: usize = 25;
+const PHI_COUNT: usize = 19;
 
-/// The heading off the tangent whose cost equals that of a full shift (±67.5°): headings
-/// beyond it are for where nothing nearer the tangent is admissible.
-const PHI_COST: f64 = 9.0;
+/// The headings of a contour the ordinary grid leaves a station without an admissible pose
+/// on, and of a stretch cut from a wall: ±90°, the base across the tangent, facing the wall
+/// the nozzle runs along. Just past a concave corner (seen from the base) the lattice's frame
+/// still turns with the corner behind, and a base standing in the corner with its sides along
+/// both walls heads up to 90° off it (CuraEngine's L room, seamed in that corner: 38–47 mm of
+/// footprint clearance on the ordinary grid where 65 are needed, 207–220 on this one); at a
+/// cut, the base stands beside the bend it serves, the arm reaching over the inflection.
+const PHI_COUNT_FREE: usize = 25;
 
 /// The lattice's states at a station: lateral distances × shifts × headings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,23 +71,28 @@ pub(super) struct Grid {
 }
 
 impl Grid {
+    /// The grid of a contour.
+    const ORDINARY: Grid = Grid {
+        a_count: A_COUNT,
+        phi_count: PHI_COUNT,
+    };
+
+    /// The ordinary grid with the headings free up to ±90°.
+    const FREE: Grid = Grid {
+        a_count: A_COUNT,
+        phi_count: PHI_COUNT_FREE,
+    };
+
     /// The wider grid of a stretch cut from a wall.
     pub(super) const WIDE: Grid = Grid {
         a_count: A_COUNT_CUT,
-        phi_count: PHI_COUNT,
+        phi_count: PHI_COUNT_FREE,
     };
 
     /// The grid of a contour: wider shifts where it has a cut end.
     fn of(contour: &BlendedContour) -> Grid {
         let (a, b) = contour.cut_ends();
-        if a || b {
-            Grid::WIDE
-        } else {
-            Grid {
-                a_count: A_COUNT,
-                phi_count: PHI_COUNT,
-            }
-        }
+        if a || b { Grid::WIDE } else { Grid::ORDINARY }
     }
 
     /// States per station.
@@ -249,9 +255,18 @@ impl Lattice<'_> {
     /// clearance of every state, for every margin up to `max_margin` (the costly part,
     /// computed once for all the margins and kernels tried). An open wall's stations run
     /// past its leads; at a cut end only to the lead's end, since beyond it the wall runs on
-    /// along a stretch served from its other side.
+    /// along a stretch served from its other side. Where the ordinary grid leaves a station
+    /// without an admissible pose, the lattice is built again with the headings free
+    /// ([`PHI_COUNT_FREE`]): a third more states, spent only on the contours that need them,
+    /// so a contour the ordinary grid serves keeps its path.
     pub(super) fn field(&self, contour: &BlendedContour, max_margin: f64) -> Field {
-        self.field_on(contour, max_margin, Grid::of(contour))
+        let grid = Grid::of(contour);
+        let field = self.field_on(contour, max_margin, grid);
+        let keep = self.need as f32;
+        if grid == Grid::ORDINARY && (0..field.st.len()).any(|k| !field.admits(k, keep).1) {
+            return self.field_on(contour, max_margin, Grid::FREE);
+        }
+        field
     }
 
     /// [`Lattice::field`] on `grid`.
@@ -347,7 +362,7 @@ impl Field {
                 let room = (d - keep).min(ROOM as f32) as f64;
                 let (_, b, j) = grid.split(q);
                 // Normalised by the ordinary ranges, so a wider grid costs its states alike.
-                let phi = (j as f64 - (grid.phi_count / 2) as f64) / PHI_COST;
+                let phi = (j as f64 - (grid.phi_count / 2) as f64) / (PHI_COUNT / 2) as f64;
                 let back = (b as f64 - (grid.a_count / 2) as f64) / (A_COUNT / 2) as f64;
                 *c = (2.0 * (1.0 - r as f64)
                     + 0.2 * (phi * phi + back * back)

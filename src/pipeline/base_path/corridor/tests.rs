@@ -145,8 +145,7 @@ fn a_straight_wall_is_served_from_one_side_at_a_steady_offset() {
         // Along the middle of the wall (the path's ends settle over the kernels) the base
         // stands on the right (y < 0), its footprint clear of the wall by the clearance and
         // the margin, and the nozzle within the arm's reach; the offset is steady and the
-        // heading within 67.5° of the wall's (the lattice allows 90°; its cost keeps the base
-        // along a wall that leaves it room).
+        // heading within the lattice's heading range of the wall's.
         let mid: Vec<BasePose> = (0..=20)
             .map(|k| path.pose_at(0, 1.0 + 0.05 * k as f64))
             .collect();
