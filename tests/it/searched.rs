@@ -73,6 +73,31 @@ fn footprint_clearance(csv: &crate::common::Csv, walls: &[Segment]) -> f64 {
     worst
 }
 
+/// For each of `probes`, the nearest bead (the nozzle replayed through the URDF while it
+/// extrudes) on each of ten layers, m; asserts the nozzle is within 1 mm of `walls` while it
+/// extrudes.
+fn nearest_beads(
+    csv: &crate::common::Csv,
+    walls: &[Segment],
+    probes: &[[f64; 2]],
+) -> Vec<[f64; 10]> {
+    let tips = replay_tip(csv);
+    let (extruding, layer) = (csv.col("extruding"), csv.col("layer"));
+    let mut nearest = vec![[f64::INFINITY; 10]; probes.len()];
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let d = to_walls([tip[0], tip[1]], walls);
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the design");
+        let l = layer[i] as usize;
+        for (k, p) in probes.iter().enumerate() {
+            nearest[k][l] = nearest[k][l].min((tip[0] - p[0]).hypot(tip[1] - p[1]));
+        }
+    }
+    nearest
+}
+
 #[test]
 fn two_columns_plan_with_the_nozzle_on_the_drawing_and_the_base_clear() {
     let s = Scratch::new();
@@ -237,18 +262,13 @@ fn a_tight_s_wall_is_cut_at_its_inflection_and_printed_from_both_sides() {
                 > 0.016
         })
         .collect();
-    let mut nearest = vec![[f64::INFINITY; 10]; probes.len()];
+    let nearest = nearest_beads(&csv, &walls, &probes);
     let mut at_cut = [[f64::INFINITY; 2]; 10];
     for (i, (tip, _)) in tips.iter().enumerate() {
         if extruding[i] < 0.5 {
             continue;
         }
-        let d = to_walls([tip[0], tip[1]], &walls);
-        assert!(d < 1e-3, "row {i}: nozzle {d} m off the design");
         let l = layer[i] as usize;
-        for (k, p) in probes.iter().enumerate() {
-            nearest[k][l] = nearest[k][l].min((tip[0] - p[0]).hypot(tip[1] - p[1]));
-        }
         let side = usize::from(tip[0] > 0.9);
         at_cut[l][side] = at_cut[l][side].min((tip[0] - 0.9).hypot(tip[1] - 0.5));
     }
@@ -312,8 +332,6 @@ fn cura_s_l_room_seamed_in_its_concave_corner_plans_with_the_base_in_the_corner(
     // While it extrudes, the nozzle (replayed through the URDF with `k`) is on the design
     // (the corners blended within 1 mm), and every 5 cm of the design has a bead within
     // 5 mm on each of the ten layers.
-    let tips = replay_tip(&csv);
-    let (extruding, layer) = (csv.col("extruding"), csv.col("layer"));
     let probes: Vec<[f64; 2]> = walls
         .iter()
         .flat_map(|w| {
@@ -324,18 +342,7 @@ fn cura_s_l_room_seamed_in_its_concave_corner_plans_with_the_base_in_the_corner(
             })
         })
         .collect();
-    let mut nearest = vec![[f64::INFINITY; 10]; probes.len()];
-    for (i, (tip, _)) in tips.iter().enumerate() {
-        if extruding[i] < 0.5 {
-            continue;
-        }
-        let d = to_walls([tip[0], tip[1]], &walls);
-        assert!(d < 1e-3, "row {i}: nozzle {d} m off the design");
-        let l = layer[i] as usize;
-        for (k, p) in probes.iter().enumerate() {
-            nearest[k][l] = nearest[k][l].min((tip[0] - p[0]).hypot(tip[1] - p[1]));
-        }
-    }
+    let nearest = nearest_beads(&csv, &walls, &probes);
     for (k, n) in nearest.iter().enumerate() {
         for (l, d) in n.iter().enumerate() {
             assert!(
