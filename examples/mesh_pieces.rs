@@ -6,7 +6,9 @@
 //! Deterministic: the same meshes give byte-identical files.
 //!
 //! `cargo run --release --example mesh_pieces [-- [--force] FOLDER]`: meshes whose pieces file
-//! is already of their bytes are skipped unless `--force`.
+//! is already of their bytes are not decomposed again unless `--force`; their faces are
+//! regenerated from their vertices (`mesh::refresh_faces`), and the file rewritten if they
+//! differ.
 
 use std::path::{Path, PathBuf};
 
@@ -51,8 +53,17 @@ fn run(folder: &Path, force: bool) -> Result<(), String> {
         let hash = mesh::fnv1a64(&bytes);
         let name = path.file_name().unwrap().to_string_lossy();
         let old = std::fs::read_to_string(mesh::pieces_path(path)).ok();
-        if old.is_some_and(|t| mesh::parse_pieces(&t).is_ok_and(|(h, _)| h == hash)) && !force {
-            println!("{name}: pieces up to date");
+        let current = old.filter(|t| mesh::parse_pieces(t).is_ok_and(|(h, _)| h == hash));
+        if let Some(old) = current.filter(|_| !force) {
+            // The pieces are of these bytes; their faces are regenerated from their vertices.
+            let text = mesh::refresh_faces(&old).map_err(|e| format!("{shown}: {e}"))?;
+            if text == old {
+                println!("{name}: pieces up to date");
+            } else {
+                AtomicFile::write_all(&mesh::pieces_path(path), text.as_bytes())
+                    .map_err(|e| format!("{shown}: {e}"))?;
+                println!("{name}: pieces up to date, faces regenerated");
+            }
             continue;
         }
         let start = std::time::Instant::now();

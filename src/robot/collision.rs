@@ -10,7 +10,7 @@ use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Shap
 use serde::{Deserialize, Serialize};
 
 use super::hull::Hull;
-use super::mesh::MeshFiles;
+use super::mesh::{LoadedPiece, MeshFiles};
 use super::{RobotError, TIP_LINK};
 use crate::geometry::convert::{iso_to_pose, vec_to_point};
 use crate::kinematics::Arm;
@@ -723,9 +723,11 @@ fn shape_of(g: &urdf_rs::Geometry, files: MeshFiles) -> Result<Geometry, String>
 }
 
 /// A mesh's pieces as a body: the box that bounds them, centred on the shape's frame, and the
-/// pieces in that frame.
-fn mesh_geometry(pieces: Vec<Vec<Vector>>) -> Result<Geometry, String> {
-    let (lo, hi) = pieces.iter().flatten().fold(
+/// pieces in that frame. A piece with its faces is built on them (a hull of its vertices
+/// already, as the pieces files give it: `tests/it/meshes.rs` checks that this is the
+/// polyhedron its hull would be, to the bit), else as the hull of its vertices.
+fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
+    let (lo, hi) = pieces.iter().flat_map(|p| &p.0).fold(
         (
             Vector::splat(f64::INFINITY),
             Vector::splat(f64::NEG_INFINITY),
@@ -736,9 +738,9 @@ fn mesh_geometry(pieces: Vec<Vec<Vector>>) -> Result<Geometry, String> {
     let parts = pieces
         .iter()
         .enumerate()
-        .map(|(k, p)| {
-            let moved: Vec<Vector> = p.iter().map(|v| *v - centre).collect();
-            let hull = ConvexPolyhedron::from_convex_hull(&moved)
+        .map(|(k, (points, faces))| {
+            let moved: Vec<Vector> = points.iter().map(|v| *v - centre).collect();
+            let hull = piece_polyhedron(moved, faces)
                 .ok_or_else(|| format!("piece {k} spans no volume"))?;
             let bs = hull.compute_local_bounding_sphere();
             Ok(Part {
@@ -751,4 +753,14 @@ fn mesh_geometry(pieces: Vec<Vec<Vector>>) -> Result<Geometry, String> {
     let half = (hi - lo) * 0.5;
     let fix = Isometry3::translation(centre.x, centre.y, centre.z);
     Ok((SharedShape::new(Cuboid::new(half)), fix, parts))
+}
+
+/// A piece's polyhedron: on its faces when they are given (parry keeps the vertices as they
+/// are), else, or if they do not form a closed surface, the hull of its vertices.
+pub fn piece_polyhedron(points: Vec<Vector>, faces: &[[u32; 3]]) -> Option<ConvexPolyhedron> {
+    if faces.is_empty() {
+        return ConvexPolyhedron::from_convex_hull(&points);
+    }
+    ConvexPolyhedron::from_convex_mesh(points.clone(), faces)
+        .or_else(|| ConvexPolyhedron::from_convex_hull(&points))
 }

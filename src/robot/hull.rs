@@ -2,8 +2,8 @@
 //! query on a mesh's pieces (GJK asks each piece for its support point several times a query).
 //!
 //! parry's `ConvexPolyhedron` scans its vertices one after the other, branching on each new
-//! best; here the largest dot product is found in four lanes without a branch (the compiler
-//! turns it into vector maxima), then the first vertex that reaches it.
+//! best; here the largest dot product and the first vertex reaching it are found in four lanes
+//! without a branch (the compiler turns them into vector selects), in one pass.
 //! The point chosen is the very one parry chooses (the first vertex of largest dot product,
 //! computed in the same order of operations), so a query gives the same distance to the last
 //! bit as one on the `ConvexPolyhedron`, only sooner.
@@ -14,14 +14,21 @@ use parry3d_f64::shape::SupportMap;
 /// Lanes scanned side by side.
 const LANES: usize = 4;
 
-/// The vertices of a convex piece in its body's frame, coordinates apart.
+/// [`LANES`] vertices, coordinates apart: blocks of fixed size, so that the scan needs no
+/// bounds checks and the compiler keeps the lanes in vector registers.
+#[derive(Clone, Copy, Debug)]
+struct Block {
+    x: [f64; LANES],
+    y: [f64; LANES],
+    z: [f64; LANES],
+}
+
+/// The vertices of a convex piece in its body's frame, in blocks of [`LANES`].
 #[derive(Clone, Debug)]
 pub struct Hull {
-    /// x, y, z of each vertex, then copies of vertex 0 up to a multiple of [`LANES`] (they never
-    /// change the largest dot product).
-    x: Box<[f64]>,
-    y: Box<[f64]>,
-    z: Box<[f64]>,
+    /// The vertices in order, then copies of vertex 0 up to a multiple of [`LANES`] (they never
+    /// change the largest dot product, and come after it).
+    blocks: Box<[Block]>,
     /// The vertices, in parry's order.
     points: Box<[Vector]>,
 }
@@ -29,39 +36,52 @@ pub struct Hull {
 impl Hull {
     /// The hull of a `ConvexPolyhedron`'s `points` (at least one), in that order.
     pub fn new(points: &[Vector]) -> Hull {
-        let n = points.len().div_ceil(LANES).max(1) * LANES;
-        let lane = |f: fn(&Vector) -> f64| -> Box<[f64]> {
-            (0..n)
-                .map(|i| f(points.get(i).unwrap_or(&points[0])))
-                .collect()
-        };
+        let n = points.len().div_ceil(LANES).max(1);
+        let at = |i: usize| *points.get(i).unwrap_or(&points[0]);
+        let blocks = (0..n)
+            .map(|k| Block {
+                x: std::array::from_fn(|l| at(k * LANES + l).x),
+                y: std::array::from_fn(|l| at(k * LANES + l).y),
+                z: std::array::from_fn(|l| at(k * LANES + l).z),
+            })
+            .collect();
         Hull {
-            x: lane(|p| p.x),
-            y: lane(|p| p.y),
-            z: lane(|p| p.z),
+            blocks,
             points: points.into(),
         }
     }
 
     /// The index of the first vertex with the largest dot product with `dir` (vertex 0 when
-    /// `dir` is not a number), as parry's point-cloud support: the largest is found first, in
-    /// lanes without a branch, then the first vertex that reaches it.
+    /// `dir` is not a number), as parry's point-cloud support, in one pass: each lane keeps
+    /// its largest and the first index reaching it (without a branch), then the lanes' largest
+    /// wins, the lowest index among equals (a padding copy of vertex 0 comes after it).
     #[inline]
     pub fn support_index(&self, dir: Vector) -> usize {
         let (dx, dy, dz) = (dir.x, dir.y, dir.z);
         // The same sum as glam's `dot`, left to right.
-        let dot = |i: usize| self.x[i] * dx + self.y[i] * dy + self.z[i] * dz;
-        let mut best: [f64; LANES] = std::array::from_fn(dot);
-        for k in (LANES..self.x.len()).step_by(LANES) {
-            for (l, b) in best.iter_mut().enumerate() {
-                let d = dot(k + l);
-                *b = if d > *b { d } else { *b };
+        let dot = |b: &Block, l: usize| b.x[l] * dx + b.y[l] * dy + b.z[l] * dz;
+        let Some((head, rest)) = self.blocks.split_first() else {
+            return 0;
+        };
+        let mut best: [f64; LANES] = std::array::from_fn(|l| dot(head, l));
+        let mut at: [usize; LANES] = std::array::from_fn(|l| l);
+        for (k, b) in rest.iter().enumerate() {
+            let base = (k + 1) * LANES;
+            for l in 0..LANES {
+                let d = dot(b, l);
+                let more = d > best[l];
+                best[l] = if more { d } else { best[l] };
+                at[l] = if more { base + l } else { at[l] };
             }
         }
-        let top = best[1..]
-            .iter()
-            .fold(best[0], |m, &b| if b > m { b } else { m });
-        (0..self.points.len()).find(|&i| dot(i) == top).unwrap_or(0)
+        let (mut top, mut first) = (best[0], at[0]);
+        for l in 1..LANES {
+            if best[l] > top || (best[l] == top && at[l] < first) {
+                (top, first) = (best[l], at[l]);
+            }
+        }
+        // Not a number: no lane ever moved, and lane 0 holds vertex 0.
+        if first < self.points.len() { first } else { 0 }
     }
 }
 

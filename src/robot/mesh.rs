@@ -18,6 +18,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use parry3d_f64::math::Vector;
+use parry3d_f64::transformation::try_convex_hull;
 
 use super::pieces::{self, Piece};
 
@@ -27,8 +28,18 @@ pub const MAX_MESH_BYTES: u64 = 64 << 20;
 
 /// A triangle mesh: vertices and the triangles over them.
 pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
-/// One piece of a pieces file: its hull's vertices.
-pub type PiecePoints = Vec<[f64; 3]>;
+/// One piece of a pieces file: its hull's vertices and the triangles of its faces over them
+/// (0-based; empty when the file gives none).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PieceHull {
+    /// The hull's vertices, in the file's order.
+    pub points: Vec<[f64; 3]>,
+    /// Its faces' triangles, indices into `points`.
+    pub faces: Vec<[u32; 3]>,
+}
+
+/// A mesh's piece at load: its vertices (scaled) and its faces' triangles, if known.
+pub type LoadedPiece = (Vec<Vector>, Vec<[u32; 3]>);
 
 /// Where a URDF's mesh files are found.
 #[derive(Clone, Copy, Debug)]
@@ -39,8 +50,9 @@ pub enum MeshFiles<'a> {
     Embedded(&'a [(&'a str, &'a str)]),
 }
 
-/// The convex pieces of the mesh `filename`, scaled per axis: each piece's hull vertices.
-pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<Vec<Vector>>, String> {
+/// The convex pieces of the mesh `filename`, scaled per axis: each piece's hull vertices and,
+/// from a pieces file, its faces (which spare the loader recomputing the hull).
+pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<LoadedPiece>, String> {
     if scale.iter().any(|s| !s.is_finite() || *s <= 0.0) {
         return Err(format!(
             "mesh `{filename}`: scale {scale:?} must be finite and > 0"
@@ -65,18 +77,20 @@ pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<Vec
         MeshFiles::Folder(base) => from_disk(filename, base)?,
     };
     Ok(pieces
-        .iter()
+        .into_iter()
         .map(|p| {
-            p.iter()
-                .map(|v| Vector::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]))
-                .collect()
+            // A positive scale keeps the hull's faces its faces.
+            let scaled = p.points.iter();
+            let scaled =
+                scaled.map(|v| Vector::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]));
+            (scaled.collect(), p.faces)
         })
         .collect())
 }
 
 /// The pieces of a mesh on disk: its pieces file when there is one (and it is of these bytes),
 /// else decomposed now.
-fn from_disk(filename: &str, base: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> {
+fn from_disk(filename: &str, base: &Path) -> Result<Vec<PieceHull>, String> {
     let path = resolve(filename, base)?;
     let shown = path.display();
     let bytes = read_capped(&path).map_err(|e| format!("mesh `{shown}`: {e}"))?;
@@ -101,11 +115,20 @@ fn from_disk(filename: &str, base: &Path) -> Result<Vec<Vec<[f64; 3]>>, String> 
     if pieces::Solid::new(&vertices, &triangles).is_err() {
         // An open surface has no inside to stay near at load: its one hull contains it (the
         // generator, `mesh_pieces`, caps its openings instead).
-        return Ok(vec![vertices]);
+        return Ok(vec![PieceHull {
+            points: vertices,
+            faces: Vec::new(),
+        }]);
     }
     let pieces = pieces::decompose(&vertices, &triangles, pieces::TOLERANCE)
         .map_err(|e| format!("mesh `{shown}`: {e}"))?;
-    Ok(pieces.into_iter().map(|p| p.points).collect())
+    Ok(pieces
+        .into_iter()
+        .map(|p| PieceHull {
+            points: p.points,
+            faces: Vec::new(),
+        })
+        .collect())
 }
 
 /// The pieces file of a mesh: `J4.dae` → `J4.pieces.obj`.
@@ -203,7 +226,9 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 }
 
 /// A pieces file: the mesh's hash, then one OBJ object per piece (`o`, its hull's `v`ertices
-/// and, for viewers, its `f`aces). Only `# fnv1a64`, `o` and `v` lines are read back.
+/// and `f`aces, triangles). Only `# fnv1a64`, `o`, `v` and `f` lines are read back: the faces
+/// let the loader build each piece's polyhedron without recomputing its hull (the exact
+/// queries use only the vertices).
 pub fn write_pieces(mesh_name: &str, hash: u64, tolerance: f64, pieces: &[Piece]) -> String {
     let mut out = String::new();
     let _ = writeln!(
@@ -224,23 +249,74 @@ pub fn write_pieces(mesh_name: &str, hash: u64, tolerance: f64, pieces: &[Piece]
             p.bound * 1e3,
             p.found * 1e3
         );
-        let hull = pieces::hull_of(&p.points);
-        let (vertices, faces) = hull.to_trimesh();
-        for v in &vertices {
-            let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
-        }
-        for f in &faces {
-            let _ = writeln!(out, "f {} {} {}", f[0] + base, f[1] + base, f[2] + base);
-        }
-        base += vertices.len() as u32;
+        let vertices = pieces::hull_of(&p.points).points().to_vec();
+        let faces = faces_of(&vertices).unwrap_or_default();
+        write_object(&mut out, &vertices, &faces, base);
+        base += vertices.len();
     }
     out
 }
 
-/// The hash and the pieces' vertices of a pieces file.
-pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PiecePoints>), String> {
+/// The triangles parry's quickhull gives the hull of `vertices` (those its `ConvexPolyhedron`
+/// is built on), if it gives back the vertices as they are, in their order: a hull's vertices,
+/// taken again, nearly always come back so; when not, the piece is written without faces and
+/// its hull built at load, as it would be.
+pub fn faces_of(vertices: &[Vector]) -> Option<Vec<[u32; 3]>> {
+    let bits = |p: &[Vector]| -> Vec<[u64; 3]> {
+        p.iter().map(|v| v.to_array().map(f64::to_bits)).collect()
+    };
+    let (again, faces) = try_convex_hull(vertices).ok()?;
+    (bits(&again) == bits(vertices)).then_some(faces)
+}
+
+/// An object's `v` and `f` lines, its first vertex numbered `base` (OBJ counts from 1).
+fn write_object(out: &mut String, vertices: &[Vector], faces: &[[u32; 3]], base: usize) {
+    for v in vertices {
+        let _ = writeln!(out, "v {} {} {}", v.x, v.y, v.z);
+    }
+    let b = base as u32;
+    for f in faces {
+        let _ = writeln!(out, "f {} {} {}", f[0] + b, f[1] + b, f[2] + b);
+    }
+}
+
+/// A pieces file with each object's faces regenerated from its vertices ([`faces_of`]), every
+/// other line as it was: a file the generator wrote comes back byte for byte.
+pub fn refresh_faces(text: &str) -> Result<String, String> {
+    let (_, pieces) = parse_pieces(text)?;
+    let mut out = String::with_capacity(text.len());
+    let (mut k, mut base, mut in_object) = (0usize, 1usize, false);
+    let close = |out: &mut String, k: &mut usize, base: &mut usize| {
+        let points: Vec<Vector> = pieces[*k].points.iter().map(|v| Vector::from(*v)).collect();
+        write_object(out, &points, &faces_of(&points).unwrap_or_default(), *base);
+        *base += points.len();
+        *k += 1;
+    };
+    for line in text.lines() {
+        let tag = line.split_whitespace().next();
+        if matches!(tag, Some("v" | "f")) {
+            in_object = true;
+            continue;
+        }
+        if in_object {
+            close(&mut out, &mut k, &mut base);
+            in_object = false;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    if in_object {
+        close(&mut out, &mut k, &mut base);
+    }
+    Ok(out)
+}
+
+/// The hash and the pieces (vertices and faces) of a pieces file.
+pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
     let mut hash = None;
-    let mut pieces: Vec<Vec<[f64; 3]>> = Vec::new();
+    let mut pieces: Vec<PieceHull> = Vec::new();
+    // OBJ's indices count from 1 over the whole file: the first vertex of the current object.
+    let mut first = 1usize;
     for (i, line) in text.lines().enumerate() {
         let mut w = line.split_whitespace();
         match (w.next(), w.next()) {
@@ -248,7 +324,10 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PiecePoints>), String> {
                 let h = w.next().and_then(|h| u64::from_str_radix(h, 16).ok());
                 hash = Some(h.ok_or_else(|| format!("line {}: bad hash", i + 1))?);
             }
-            (Some("o"), _) => pieces.push(Vec::new()),
+            (Some("o"), _) => {
+                first += pieces.last().map_or(0, |p| p.points.len());
+                pieces.push(PieceHull::default());
+            }
             (Some("v"), Some(x)) => {
                 let mut coords = std::iter::once(x).chain(w).map(str::parse::<f64>);
                 let v = match (coords.next(), coords.next(), coords.next()) {
@@ -262,7 +341,30 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PiecePoints>), String> {
                 pieces
                     .last_mut()
                     .ok_or_else(|| format!("line {}: a vertex before the first object", i + 1))?
+                    .points
                     .push(v);
+            }
+            (Some("f"), Some(a)) => {
+                let piece = pieces
+                    .last_mut()
+                    .ok_or_else(|| format!("line {}: a face before the first object", i + 1))?;
+                let n = piece.points.len();
+                // A vertex of this object: `v` or `v/vt/vn`, from 1 over the file.
+                let index = |w: &str| {
+                    let v = w.split('/').next()?.parse::<usize>().ok()?;
+                    v.checked_sub(first).filter(|&k| k < n).map(|k| k as u32)
+                };
+                let mut ids = std::iter::once(a).chain(w).map(index);
+                let face = match (ids.next(), ids.next(), ids.next(), ids.next()) {
+                    (Some(Some(a)), Some(Some(b)), Some(Some(c)), None) => [a, b, c],
+                    _ => {
+                        return Err(format!(
+                            "line {}: a face must be a triangle of its object's vertices",
+                            i + 1
+                        ));
+                    }
+                };
+                piece.faces.push(face);
             }
             _ => {}
         }

@@ -59,7 +59,7 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
             "{name}: pieces of another mesh"
         );
         let (vertices, triangles) = read(&path);
-        let hulls: Vec<_> = shipped.iter().map(|p| pieces::hull_of(p)).collect();
+        let hulls: Vec<_> = shipped.iter().map(|p| pieces::hull_of(&p.points)).collect();
         // Every vertex of the mesh is in a piece (the pieces contain the surface, hence, by the
         // argument of `robot::pieces`, the solid).
         for v in &vertices {
@@ -107,6 +107,52 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
         }
     }
     println!("largest distance of a piece's point outside the meshes: {worst} m");
+}
+
+/// The shipped faces are the hull of the shipped vertices, regenerated from them here
+/// (`mesh::refresh_faces`, as `cargo run --release --example mesh_pieces` does: the file comes
+/// back byte for byte), a closed surface parry builds its polyhedron on; and the built-in
+/// robot, whose pieces are built on those faces instead of a new hull at every start, has the
+/// very polyhedra a hull of each piece's vertices gives, vertex for vertex to the bit: the
+/// queries, which take their support points from the vertices in order, measure what they
+/// measured on hulls built at load.
+#[test]
+fn shipped_faces_are_the_hulls_and_the_pieces_are_built_on_them_to_the_bit() {
+    use parry3d_f64::shape::ConvexPolyhedron;
+    let bits = |p: &[Vector]| -> Vec<[u64; 3]> {
+        p.iter()
+            .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+            .collect()
+    };
+    let mut count = 0;
+    for path in meshes() {
+        let text = std::fs::read_to_string(mesh::pieces_path(&path)).unwrap();
+        let regenerated = mesh::refresh_faces(&text).unwrap();
+        assert!(
+            regenerated == text,
+            "{}: faces not regenerated",
+            path.display()
+        );
+        let (_, shipped) = mesh::parse_pieces(&text).unwrap();
+        for (k, p) in shipped.iter().enumerate() {
+            let points: Vec<Vector> = p.points.iter().map(|v| Vector::from(*v)).collect();
+            let built = ConvexPolyhedron::from_convex_mesh(points.clone(), &p.faces);
+            assert!(built.is_some(), "{} piece {k}: faces", path.display());
+            count += 1;
+        }
+    }
+    assert!(count > 200, "{count} pieces");
+    let robot = on_meshes();
+    let mut parts = 0;
+    for body in &robot.collision.bodies {
+        for part in body.parts.iter().filter(|p| p.hull.is_some()) {
+            let built = part.shape.as_convex_polyhedron().unwrap().points();
+            let hull = parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(built).unwrap();
+            assert_eq!(bits(hull.points()), bits(built), "{}", body.name);
+            parts += 1;
+        }
+    }
+    assert_eq!(parts, count);
 }
 
 /// The winding number of a closed surface about `p`: about 1 inside, 0 outside.

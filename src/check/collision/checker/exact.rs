@@ -50,6 +50,17 @@ struct Leaf<'a> {
     hull: Option<&'a Hull>,
 }
 
+impl Leaf<'_> {
+    /// The leaf's support point in `dir` (its own frame), its hull's when it has one.
+    #[inline]
+    fn support(&self, dir: Vector) -> Option<Vector> {
+        match self.hull {
+            Some(h) => Some(h.local_support_point(dir)),
+            None => Some(self.shape.as_support_map()?.local_support_point(dir)),
+        }
+    }
+}
+
 /// A node of either side: its bounds (see [`Node`]), children and leaf.
 #[derive(Clone, Copy)]
 struct View<'a> {
@@ -122,16 +133,48 @@ impl Relative {
         Relative { pos12, axes, abs }
     }
 
+    /// `pos12 * p` by the rotation's matrix, cheaper than its quaternion (a bound needs no more
+    /// than rounding agreement).
+    #[inline]
+    fn to_a(&self, p: Vector) -> Vector {
+        self.pos12.translation + self.axes[0] * p.x + self.axes[1] * p.y + self.axes[2] * p.z
+    }
+
+    /// A lower bound on the distance between two leaves, by their support points along the
+    /// line from `x`'s sphere centre to `y`'s box: no point of `y` is nearer to `x` along it than
+    /// `y`'s support point towards `x`, none of `x` farther than `x`'s towards `y`. The gap of
+    /// [`Relative::gap`] bounds the leaves' boxes; this bounds the pieces themselves, for two
+    /// support points, far less than the several GJK asks before it gives up on a pair (which
+    /// it does for nine pairs in ten it is asked about on the paper plan). `None` when a leaf
+    /// has no support map or the centres meet.
+    #[inline]
+    fn support_gap(&self, x: &View, y: &View) -> Option<f64> {
+        // To `b`'s frame: by the transpose of the rotation.
+        let to_b = |v: Vector| {
+            Vector::new(
+                v.dot(self.axes[0]),
+                v.dot(self.axes[1]),
+                v.dot(self.axes[2]),
+            )
+        };
+        // Towards the point of `y`'s box nearest to `x`'s centre (a bead's box is long: its
+        // centre may lie far off the part near `x`), or its centre when `x`'s is inside.
+        let c = to_b(x.centre - self.pos12.translation);
+        let q = c.clamp(y.middle - y.half, y.middle + y.half);
+        let towards = if q == c { y.centre } else { q };
+        let n = (self.to_a(towards) - x.centre).try_normalize()?;
+        let pa = x.leaf.support(n)?;
+        let nb = to_b(-n);
+        let pb = self.to_a(y.leaf.support(nb)?);
+        Some(n.dot(pb) - n.dot(pa))
+    }
+
     /// A lower bound on the distance between anything in node `x` (of `a`) and anything in
     /// node `y` (of `b`): the larger of the spheres' gap and the boxes' separation along the
     /// six face normals (as `bounds::obb_gap`).
     #[inline]
     fn gap(&self, x: &View, y: &View) -> f64 {
-        // `pos12 * p` by the rotation's matrix, cheaper than its quaternion (a bound needs no
-        // more than rounding agreement).
-        let to_a = |p: Vector| {
-            self.pos12.translation + self.axes[0] * p.x + self.axes[1] * p.y + self.axes[2] * p.z
-        };
+        let to_a = |p: Vector| self.to_a(p);
         let sphere = (x.centre - to_a(y.centre)).length() - x.radius - y.radius;
         let t = to_a(y.middle) - x.middle;
         let (ha, hb) = (x.half, y.half);
@@ -194,6 +237,11 @@ fn leaf_contact(
 /// most two, and a tree of a thousand parts is a dozen deep.
 const STACK: usize = 128;
 
+/// How much farther than the nearest so far a leaf pair's [`Relative::support_gap`] must be
+/// for its exact contact to be skipped, m: far above rounding and GJK's own tolerance, so a
+/// pair skipped is one whose contact would not have been kept.
+const LEAF_MARGIN: f64 = 1e-6;
+
 /// No leaf pair remembered (see [`parts_contact`]'s `seed`).
 pub(super) const NO_SEED: (u32, u32) = (u32::MAX, u32::MAX);
 
@@ -254,6 +302,9 @@ pub(super) fn parts_contact(
         let pairs = match (x.children, y.children) {
             (None, None) => {
                 if Some((i, j)) != seeded
+                    && rel
+                        .support_gap(&x, &y)
+                        .is_none_or(|g| g <= within + LEAF_MARGIN)
                     && let Some(h) = leaf_contact(pos12, (pa, x.leaf), (pb, y.leaf), within)
                     && best.is_none_or(|x| h.d < x.d)
                 {
