@@ -23,6 +23,7 @@ use crate::pipeline::base_path::BasePathError;
 use crate::plan::{PlanError, plan};
 use crate::robot::Robot;
 use crate::types::PlanOptions;
+use crate::types::digits::apart;
 use crate::types::{Breach, InvalidOption, Location};
 use crate::types::{Contour, Specimen};
 
@@ -179,13 +180,27 @@ pub struct NarrowGap {
     pub to: [f64; 2],
 }
 
+impl NarrowGap {
+    /// Decimals that show the width and the need apart.
+    fn digits(&self) -> usize {
+        apart(self.width, &[self.needed], 3)
+    }
+}
+
 impl fmt::Display for NarrowGap {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "a gap {:.3} m wide between ({:.3}, {:.3}) and ({:.3}, {:.3}) m, {:.3} m along the \
-             contour, where the base needs {:.3} m",
-            self.width, self.from[0], self.from[1], self.to[0], self.to[1], self.along, self.needed
+            "a gap {:.d$} m wide between ({:.3}, {:.3}) and ({:.3}, {:.3}) m, {:.3} m along the \
+             contour, where the base needs {:.d$} m",
+            self.width,
+            self.from[0],
+            self.from[1],
+            self.to[0],
+            self.to[1],
+            self.along,
+            self.needed,
+            d = self.digits()
         )
     }
 }
@@ -505,11 +520,12 @@ pub fn diagnose(
     };
     if let Some(n) = &narrow {
         hints.push(format!(
-            "widen the gap at ({:.3}, {:.3}) m to at least {:.3} m, or print that part \
+            "widen the gap at ({:.3}, {:.3}) m to at least {:.d$} m, or print that part \
              separately",
             0.5 * (n.from[0] + n.to[0]),
             0.5 * (n.from[1] + n.to[1]),
-            n.needed
+            n.needed,
+            d = n.digits()
         ));
     }
     let mut budget = Budget::new();
@@ -563,6 +579,22 @@ pub fn diagnose(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_gap_just_narrower_than_the_base_prints_apart_from_its_need() {
+        let gap = NarrowGap {
+            width: 1.2496,
+            needed: 1.25,
+            along: 2.0,
+            from: [0.0, 0.0],
+            to: [1.2496, 0.0],
+        };
+        assert_eq!(
+            gap.to_string(),
+            "a gap 1.2496 m wide between (0.000, 0.000) and (1.250, 0.000) m, 2.000 m along \
+             the contour, where the base needs 1.2500 m"
+        );
+    }
 
     fn violation(breach: Breach, joint: Option<&str>) -> PlanError {
         PlanError::Violation(Box::new(crate::types::Violation {

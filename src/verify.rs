@@ -43,11 +43,13 @@ use crate::check::collision::CollisionChecker;
 use crate::floor::Floor;
 use crate::geometry::polyline::Polyline;
 use crate::io::trajectory::Trajectory;
-use crate::kinematics::{BasePose, Stance, base_transform_at};
+use crate::kinematics::{Stance, base_transform_at};
 use crate::robot::ClearanceClass;
 use crate::robot::Robot;
+use crate::types::Breach;
 use crate::types::Contour;
 use crate::types::Sample;
+use crate::types::digits::versus;
 use crate::types::{Extreme, Location};
 
 /// Relative tolerance on the period: the writer puts row `i` at `i / rate` exactly, so only
@@ -449,12 +451,15 @@ fn check_joint_positions(ctx: &Context) -> CheckOutcome {
             let margin = (s.arm[j] - lo[j]).min(hi[j] - s.arm[j]);
             t.measure(margin, || ctx.at(i, Some(j + 3)));
             if margin < 0.0 {
+                let (value, lower, upper) = (s.arm[j], lo[j], hi[j]);
                 t.fail(
                     || {
-                        format!(
-                            "{:.4} rad is outside [{:.4}, {:.4}]",
-                            s.arm[j], lo[j], hi[j]
-                        )
+                        Breach::JointPosition {
+                            value,
+                            lower,
+                            upper,
+                        }
+                        .to_string()
                     },
                     || ctx.at(i, Some(j + 3)),
                 );
@@ -472,14 +477,9 @@ fn check_joint_velocities(ctx: &Context) -> CheckOutcome {
             let frac = s.arm_vel[j].abs() / vmax[j];
             t.measure(frac, || ctx.at(i, Some(j + 3)));
             if frac > 1.0 {
+                let (value, limit) = (s.arm_vel[j].abs(), vmax[j]);
                 t.fail(
-                    || {
-                        format!(
-                            "{:.3} rad/s exceeds {:.3} rad/s",
-                            s.arm_vel[j].abs(),
-                            vmax[j]
-                        )
-                    },
+                    || Breach::JointVelocity { value, limit }.to_string(),
                     || ctx.at(i, Some(j + 3)),
                 );
             }
@@ -494,8 +494,6 @@ fn in_base_frame(v: &Vector3<f64>, theta: f64) -> Vector3<f64> {
     Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
 }
 
-const BASE_UNITS: [&str; 3] = ["m/s along x", "m/s along y", "rad/s"];
-
 fn check_base_velocity(ctx: &Context) -> CheckOutcome {
     let vmax = ctx.robot.base.max_velocity;
     let mut t = Tally::new("base velocity limits", "of the limit", true);
@@ -505,14 +503,15 @@ fn check_base_velocity(ctx: &Context) -> CheckOutcome {
             let frac = local[a].abs() / vmax[a];
             t.measure(frac, || ctx.at(i, Some(a)));
             if frac > 1.0 {
+                let (value, limit) = (local[a].abs(), vmax[a]);
                 t.fail(
                     || {
-                        format!(
-                            "{:.3} exceeds {:.3} ({} in the base frame)",
-                            local[a].abs(),
-                            vmax[a],
-                            BASE_UNITS[a]
-                        )
+                        Breach::BaseVelocity {
+                            axis: a,
+                            value,
+                            limit,
+                        }
+                        .to_string()
                     },
                     || ctx.at(i, Some(a)),
                 );
@@ -542,10 +541,8 @@ fn check_continuity(ctx: &Context) -> CheckOutcome {
             if jump > allowed(arm_max[j]) {
                 t.fail(
                     || {
-                        format!(
-                            "jumps {jump:.4} rad in one period; its velocity limit allows {:.4}",
-                            arm_max[j] * ctx.dt
-                        )
+                        let [jump, most] = versus(jump, arm_max[j] * ctx.dt, 4);
+                        format!("jumps {jump} rad in one period; its velocity limit allows {most}")
                     },
                     || ctx.at(i, Some(j + 3)),
                 );
@@ -563,10 +560,10 @@ fn check_continuity(ctx: &Context) -> CheckOutcome {
             if jump > allowed(base_max[k]) {
                 t.fail(
                     || {
+                        let [jump, most] = versus(jump, base_max[k] * ctx.dt, 4);
+                        let units = ["m along x", "m along y", "rad"][k];
                         format!(
-                            "the base jumps {jump:.4} ({}) in one period; its limit allows {:.4}",
-                            ["m along x", "m along y", "rad"][k],
-                            base_max[k] * ctx.dt
+                            "the base jumps {jump} ({units}) in one period; its limit allows {most}"
                         )
                     },
                     || ctx.at(i, Some(k)),
@@ -676,11 +673,10 @@ fn check_tip_position(ctx: &Context) -> CheckOutcome {
         if err > tol {
             t.fail(
                 || {
+                    let [err, tol] = versus(err * 1e3, tol * 1e3, 3);
                     format!(
-                        "the joints put the tip {:.3} mm from the nozzle columns (tolerance \
-                         {:.3} mm)",
-                        err * 1e3,
-                        tol * 1e3
+                        "the joints put the tip {err} mm from the nozzle columns (tolerance \
+                         {tol} mm)"
                     )
                 },
                 || ctx.at(i, None),
@@ -688,7 +684,10 @@ fn check_tip_position(ctx: &Context) -> CheckOutcome {
         } else if s.extruding && tilt > tilt_tol {
             // Only printing needs the nozzle straight down; the moves to and from park do not.
             t.fail(
-                || format!("the nozzle axis is tilted {tilt:.4} rad from down (limit {tilt_tol:.4} rad)"),
+                || {
+                    let [tilt, most] = versus(tilt, tilt_tol, 4);
+                    format!("the nozzle axis is tilted {tilt} rad from down (limit {most} rad)")
+                },
                 || ctx.at(i, None),
             );
         }
@@ -777,19 +776,17 @@ fn check_base_clearance(ctx: &Context) -> CheckOutcome {
         let (gap, wall) = clearance.clearance(&s.base);
         t.measure(gap, || ctx.at(i, None));
         if gap < min {
-            let base: BasePose = s.base;
+            let (wall, base) = ([wall.x, wall.y], [s.base.x, s.base.y]);
             t.fail(
                 || {
-                    format!(
-                        "the base footprint is {:.1} mm from the bead (minimum {:.1} mm), \
-                         nearest wall point ({:.3}, {:.3}) m, base at ({:.3}, {:.3}) m",
-                        gap * 1e3,
-                        min * 1e3,
-                        wall.x,
-                        wall.y,
-                        base.x,
-                        base.y
-                    )
+                    let minimum = min;
+                    Breach::BaseClearance {
+                        gap,
+                        minimum,
+                        wall,
+                        base,
+                    }
+                    .to_string()
                 },
                 || ctx.at(i, None),
             );

@@ -111,8 +111,9 @@ pub enum FloorError {
     },
     /// The floor under the base tilts beyond the robot file's limit.
     #[error(
-        "the floor tilts {tilt_deg:.2}° under the base at ({x:.3}, {y:.3}) m {what}, beyond the \
-         robot's limit of {limit_deg:.2}° (base.max_floor_tilt)"
+        "the floor tilts {tilt_deg:.d$}° under the base at ({x:.3}, {y:.3}) m {what}, beyond the \
+         robot's limit of {limit_deg:.d$}° (base.max_floor_tilt)",
+        d = crate::types::digits::apart(*tilt_deg, &[*limit_deg], 2)
     )]
     TooSteep {
         /// The tilt of the fitted plane, degrees.
@@ -435,6 +436,22 @@ pub struct FloorSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tilt_just_past_its_limit_prints_apart_from_it() {
+        let e = FloorError::TooSteep {
+            tilt_deg: 3.001,
+            limit_deg: 3.0,
+            x: 1.0,
+            y: 2.0,
+            what: "at t = 1.000 s".into(),
+        };
+        assert!(
+            e.to_string().contains("tilts 3.001° under the base")
+                && e.to_string().contains("limit of 3.000°"),
+            "{e}"
+        );
+    }
 
     fn tilted() -> Floor {
         // z = 0.02·x − 0.01·y + 0.003·x·y on a 1 m grid: bilinear reproduces it exactly.

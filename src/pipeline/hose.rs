@@ -31,6 +31,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::geometry::angle::wrap_angle;
+use crate::types::digits::apart;
 use crate::types::{Contour, bounding_box};
 
 /// The winding limit breaks.
@@ -39,11 +40,12 @@ pub enum HoseError {
     /// No arrangement of the layers' directions keeps the winding within the limit; the one
     /// that came closest breaks it here.
     #[error(
-        "the hose winds up to {turns:.3} turns around the specimen (limit {limit} turns), \
+        "the hose winds up to {turns:.d$} turns around the specimen (limit {limit} turns), \
          beyond the limit first at layer {layer}, t = {t:.3} s of the print (after the move \
          from park), base at ({x:.3}, {y:.3}) m, whichever way the closed contours are \
          printed ({tried}); place the pump (--hose-anchor) elsewhere or allow more turns \
-         (--max-hose-turns)"
+         (--max-hose-turns)",
+        d = apart(*turns, &[*limit], 3)
     )]
     Unwindable {
         /// The largest winding of the arrangement that came closest, turns.
@@ -64,8 +66,9 @@ pub enum HoseError {
     /// The planned samples break the limit (the arrangement chosen from the timeline did not
     /// hold on the samples: a bug).
     #[error(
-        "the hose winds {turns:.3} turns around the specimen (limit {limit} turns) at layer \
-         {layer}, t = {t:.3} s"
+        "the hose winds {turns:.d$} turns around the specimen (limit {limit} turns) at layer \
+         {layer}, t = {t:.3} s",
+        d = apart(*turns, &[*limit], 3)
     )]
     Exceeded {
         /// The winding, turns.
@@ -310,6 +313,21 @@ fn widest_chord_middle(pts: &[Point2<f64>], y: f64) -> Option<Point2<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_winding_just_past_its_limit_prints_apart_from_it() {
+        let e = HoseError::Exceeded {
+            turns: 1.0002,
+            limit: 1.0,
+            layer: 3,
+            t: 12.0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "the hose winds 1.0002 turns around the specimen (limit 1 turns) at layer 3, \
+             t = 12.000 s"
+        );
+    }
 
     fn closed(points: &[(f64, f64)]) -> Contour {
         Contour {

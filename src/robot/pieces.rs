@@ -660,10 +660,11 @@ fn split(
     }
     if depth >= MAX_DEPTH {
         return Err(format!(
-            "no split into convex pieces within {:.1} mm found ({:.1} mm after {MAX_DEPTH} \
+            "no split into convex pieces within {:.d$} mm found ({:.d$} mm after {MAX_DEPTH} \
              splits)",
             tolerance * 1e3,
-            bound * 1e3
+            bound * 1e3,
+            d = crate::types::digits::apart(bound * 1e3, &[tolerance * 1e3], 1)
         ));
     }
     let (lo, hi) = points.iter().fold(

@@ -2,6 +2,7 @@
 //! report. Every stage may use these; none of them knows a stage.
 
 mod clearance;
+pub mod digits;
 mod options;
 mod sample;
 mod specimen;

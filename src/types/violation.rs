@@ -4,6 +4,7 @@ use std::fmt;
 
 use serde::Serialize;
 
+use super::digits::{apart, versus};
 use crate::kinematics::IkClass;
 use crate::robot::ClearanceClass;
 
@@ -229,22 +230,25 @@ const ACCELERATION_UNITS: [&str; 3] = ["m/s² along x", "m/s² along y", "rad/s�
 impl fmt::Display for Breach {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let axis = |f: &mut fmt::Formatter<'_>, value: f64, limit: f64, units: &str| {
-            write!(
-                f,
-                "{value:.3} exceeds {limit:.3} ({units} in the base frame)"
-            )
+            let [value, limit] = versus(value, limit, 3);
+            write!(f, "{value} exceeds {limit} ({units} in the base frame)")
         };
         match self {
             Breach::JointPosition {
                 value,
                 lower,
                 upper,
-            } => write!(f, "{value:.4} rad is outside [{lower:.4}, {upper:.4}]"),
+            } => {
+                let d = apart(*value, &[*lower, *upper], 4);
+                write!(f, "{value:.d$} rad is outside [{lower:.d$}, {upper:.d$}]")
+            }
             Breach::JointVelocity { value, limit } => {
-                write!(f, "{value:.3} rad/s exceeds {limit:.3} rad/s")
+                let [value, limit] = versus(*value, *limit, 3);
+                write!(f, "{value} rad/s exceeds {limit} rad/s")
             }
             Breach::JointAcceleration { value, limit } => {
-                write!(f, "{value:.3} rad/s² exceeds {limit:.3} rad/s²")
+                let [value, limit] = versus(*value, *limit, 3);
+                write!(f, "{value} rad/s² exceeds {limit} rad/s²")
             }
             Breach::BaseVelocity {
                 axis: i,
@@ -257,32 +261,34 @@ impl fmt::Display for Breach {
                 limit,
             } => axis(f, *value, *limit, ACCELERATION_UNITS[*i]),
             Breach::IkClass { from, to } => write!(f, "the arm left class {from} for {to}"),
-            Breach::Tracking { error, limit } => write!(
-                f,
-                "the tip is {:.3} mm from its target (limit {:.3} mm): out of reach",
-                error * 1e3,
-                limit * 1e3
-            ),
-            Breach::Tilt { tilt, limit } => write!(
-                f,
-                "the nozzle axis is tilted {tilt:.4} rad (limit {limit:.4} rad): out of reach"
-            ),
+            Breach::Tracking { error, limit } => {
+                let [error, limit] = versus(error * 1e3, limit * 1e3, 3);
+                write!(
+                    f,
+                    "the tip is {error} mm from its target (limit {limit} mm): out of reach"
+                )
+            }
+            Breach::Tilt { tilt, limit } => {
+                let [tilt, limit] = versus(*tilt, *limit, 4);
+                write!(
+                    f,
+                    "the nozzle axis is tilted {tilt} rad (limit {limit} rad): out of reach"
+                )
+            }
             Breach::BaseClearance {
                 gap,
                 minimum,
                 wall,
                 base,
-            } => write!(
-                f,
-                "the base footprint is {:.1} mm from the bead (minimum {:.1} mm), nearest wall \
-                 point ({:.3}, {:.3}) m, base at ({:.3}, {:.3}) m",
-                gap * 1e3,
-                minimum * 1e3,
-                wall[0],
-                wall[1],
-                base[0],
-                base[1]
-            ),
+            } => {
+                let [gap, minimum] = versus(gap * 1e3, minimum * 1e3, 1);
+                write!(
+                    f,
+                    "the base footprint is {gap} mm from the bead (minimum {minimum} mm), \
+                     nearest wall point ({:.3}, {:.3}) m, base at ({:.3}, {:.3}) m",
+                    wall[0], wall[1], base[0], base[1]
+                )
+            }
             Breach::Collision(c) => c.fmt(f),
         }
     }
@@ -291,32 +297,26 @@ impl fmt::Display for Breach {
 impl fmt::Display for CollisionBreach {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let [a, b] = &self.bodies;
-        let (class, min) = (self.class, self.minimum * 1e3);
+        let (class, min, distance) = (self.class, self.minimum * 1e3, self.distance * 1e3);
         if let (true, Some((from, to))) = (self.uncertified, self.between) {
+            let d = apart(distance, &[min], 1);
             return write!(
                 f,
-                "{class}: {a} and {b} cannot be shown {min:.1} mm apart between samples {from} \
-                 and {to} (lower bound {:.2} mm)",
-                self.distance * 1e3
+                "{class}: {a} and {b} cannot be shown {min:.d$} mm apart between samples {from} \
+                 and {to} (lower bound {distance:.e$} mm)",
+                e = d.max(2)
             );
         }
+        let d = apart(distance, &[min], 1);
         if self.distance < 0.0 {
-            write!(
-                f,
-                "{class}: {a} and {b} overlap by {:.1} mm",
-                -self.distance * 1e3
-            )?;
+            write!(f, "{class}: {a} and {b} overlap by {:.d$} mm", -distance)?;
         } else {
-            write!(
-                f,
-                "{class}: {a} and {b} are {:.1} mm apart",
-                self.distance * 1e3
-            )?;
+            write!(f, "{class}: {a} and {b} are {distance:.d$} mm apart")?;
         }
         let p = &self.point;
         write!(
             f,
-            " (minimum {min:.1} mm) at world ({:.3}, {:.3}, {:.3}) m",
+            " (minimum {min:.d$} mm) at world ({:.3}, {:.3}, {:.3}) m",
             p[0], p[1], p[2]
         )?;
         if let Some((from, to)) = self.between {
@@ -368,4 +368,81 @@ pub struct Margins {
     pub elbow_singularity: Option<Extreme>,
     /// Smallest horizontal distance of the wrist centre from the J1 axis, m.
     pub shoulder_singularity: Option<Extreme>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A breach just past its limit reads as one: the value and the limit print apart (at
+    /// the usual decimals each would print the same), and one well past it reads as before.
+    #[test]
+    fn a_breach_just_past_its_limit_prints_its_value_apart_from_the_limit() {
+        let cases = [
+            (
+                Breach::BaseClearance {
+                    gap: 0.06496,
+                    minimum: 0.065,
+                    wall: [1.0, 2.0],
+                    base: [1.5, 2.5],
+                },
+                "the base footprint is 64.96 mm from the bead (minimum 65.00 mm), nearest wall \
+                 point (1.000, 2.000) m, base at (1.500, 2.500) m",
+            ),
+            (
+                Breach::JointPosition {
+                    value: -1.745_32,
+                    lower: -1.7453,
+                    upper: 2.3562,
+                },
+                "-1.74532 rad is outside [-1.74530, 2.35620]",
+            ),
+            (
+                Breach::JointPosition {
+                    value: -1.7463,
+                    lower: -1.7453,
+                    upper: 2.3562,
+                },
+                "-1.7463 rad is outside [-1.7453, 2.3562]",
+            ),
+            (
+                Breach::JointVelocity {
+                    value: 3.0004,
+                    limit: 3.0,
+                },
+                "3.0004 rad/s exceeds 3.0000 rad/s",
+            ),
+            (
+                Breach::BaseAcceleration {
+                    axis: 2,
+                    value: 1.0001,
+                    limit: 1.0,
+                },
+                "1.0001 exceeds 1.0000 (rad/s² in the base frame)",
+            ),
+            (
+                Breach::Tracking {
+                    error: 0.001_000_4,
+                    limit: 0.001,
+                },
+                "the tip is 1.0004 mm from its target (limit 1.0000 mm): out of reach",
+            ),
+            (
+                Breach::Collision(Box::new(CollisionBreach {
+                    class: ClearanceClass::SelfCollision,
+                    bodies: ["a".into(), "b".into()],
+                    distance: 0.00496,
+                    minimum: 0.005,
+                    point: [0.0; 3],
+                    between: None,
+                    uncertified: false,
+                })),
+                "self: a and b are 4.96 mm apart (minimum 5.00 mm) at world (0.000, 0.000, \
+                 0.000) m",
+            ),
+        ];
+        for (breach, text) in cases {
+            assert_eq!(breach.to_string(), text);
+        }
+    }
 }

@@ -22,6 +22,7 @@ use super::{CheckOutcome, Context, Tally};
 use crate::check::collision::CollisionChecker;
 use crate::floor::Floor;
 use crate::types::Sample;
+use crate::types::digits::{apart, versus};
 
 /// How far the stance columns may be from the floor's stance: the rounding of the fit.
 const STANCE_TOLERANCE: f64 = 1e-9;
@@ -272,9 +273,20 @@ pub(super) fn check_stance(ctx: &Context, floor: &Floor) -> CheckOutcome {
         if off > STANCE_TOLERANCE {
             t.fail(
                 || {
+                    let pairs = [
+                        (got.z, want.z),
+                        (got.roll, want.roll),
+                        (got.pitch, want.pitch),
+                    ];
+                    let d = pairs
+                        .iter()
+                        .map(|&(a, b)| apart(a, &[b], 6))
+                        .max()
+                        .unwrap_or(6);
                     format!(
-                        "the stance columns (z {:.6} m, roll {:.6}, pitch {:.6} rad) are not the \
-                         floor's under the footprint (z {:.6} m, roll {:.6}, pitch {:.6} rad)",
+                        "the stance columns (z {:.d$} m, roll {:.d$}, pitch {:.d$} rad) are not \
+                         the floor's under the footprint (z {:.d$} m, roll {:.d$}, pitch {:.d$} \
+                         rad)",
                         got.z, got.roll, got.pitch, want.z, want.roll, want.pitch
                     )
                 },
@@ -283,11 +295,8 @@ pub(super) fn check_stance(ctx: &Context, floor: &Floor) -> CheckOutcome {
         } else if tilt.to_degrees() > r.base.max_floor_tilt_deg {
             t.fail(
                 || {
-                    format!(
-                        "the base tilts {:.2}° (limit {:.2}°, base.max_floor_tilt)",
-                        tilt.to_degrees(),
-                        r.base.max_floor_tilt_deg
-                    )
+                    let [tilt, most] = versus(tilt.to_degrees(), r.base.max_floor_tilt_deg, 2);
+                    format!("the base tilts {tilt}° (limit {most}°, base.max_floor_tilt)")
                 },
                 || ctx.at(i, None),
             );
@@ -322,11 +331,8 @@ pub(super) fn check_first_layer(ctx: &Context, floor: &Floor, rows: &Rows) -> Ch
         if off > tol {
             t.fail(
                 || {
-                    format!(
-                        "the nozzle is {:.3} mm above the floor, not the layer height {:.3} mm",
-                        (s.nozzle.z - ground) * 1e3,
-                        h * 1e3
-                    )
+                    let [above, h] = versus((s.nozzle.z - ground) * 1e3, h * 1e3, 3);
+                    format!("the nozzle is {above} mm above the floor, not the layer height {h} mm")
                 },
                 || ctx.at(i, None),
             );
@@ -356,12 +362,12 @@ pub(super) fn check_beads(ctx: &Context, rows: &Rows) -> CheckOutcome {
         if bead < h - tol || bead > most + tol {
             t.fail(
                 || {
+                    let (bead, h, most) = (bead * 1e3, h * 1e3, most * 1e3);
+                    let d = apart(bead, &[h, most], 3);
                     format!(
-                        "the bead is {:.3} mm thick on the layer below, not within {:.3} to \
-                         {:.3} mm (the layer height, and process.floor_bead_growth {} more)",
-                        bead * 1e3,
-                        h * 1e3,
-                        most * 1e3,
+                        "the bead is {bead:.d$} mm thick on the layer below, not within {h:.d$} \
+                         to {most:.d$} mm (the layer height, and process.floor_bead_growth {} \
+                         more)",
                         ctx.robot.process.floor_bead_growth
                     )
                 },

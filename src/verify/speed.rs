@@ -8,6 +8,7 @@
 //! first `layer_ramp` metres of a stretch ([`super::floor::Rows::in_ramp_zone`]).
 
 use super::{CheckOutcome, Context, EXACT_TOLERANCE, Tally};
+use crate::types::digits::versus;
 
 /// Largest turn (rad) between consecutive nozzle steps for a stretch to count as straight.
 const STRAIGHT: f64 = 1e-6;
@@ -65,9 +66,10 @@ pub(super) fn check_nozzle_speed(ctx: &Context) -> CheckOutcome {
         if bad {
             t.fail(
                 || {
+                    let [speed, v] = versus(speed, v, 6);
                     format!(
-                        "the nozzle moves at {speed:.6} m/s while extruding; the print speed \
-                         is {v:.6} m/s"
+                        "the nozzle moves at {speed} m/s while extruding; the print speed is \
+                         {v} m/s"
                     )
                 },
                 || ctx.at(i + 1, None),

@@ -68,6 +68,7 @@ pub use gcode::{read_gcode, read_gcode_file};
 pub use svg::{read_svg, read_svg_file};
 
 use crate::types::Specimen;
+use crate::types::digits::apart;
 
 /// Reads a specimen by its extension: `.gcode`, `.gco`, `.g` and `.nc` are G-code, anything
 /// else is an SVG drawing.
@@ -181,35 +182,39 @@ pub fn check_extent(
     };
     let size = [hi.x - lo.x, hi.y - lo.y];
     let longest = size[0].max(size[1]);
-    let refuse = |reason: String| {
+    let refuse = |reason: String, limit: f64| {
         Err(SpecimenError::Extent {
             origin: origin.to_owned(),
             size,
+            limit,
             reason,
         })
     };
     if longest > MAX_EXTENT {
-        return refuse(format!("more than {MAX_EXTENT} m"));
+        return refuse(format!("more than {MAX_EXTENT} m"), MAX_EXTENT);
     }
     if longest < bead_width {
-        return refuse(format!(
-            "less than one bead width ({} mm)",
-            bead_width * 1e3
-        ));
+        return refuse(
+            format!("less than one bead width ({} mm)", bead_width * 1e3),
+            bead_width,
+        );
     }
-    let unusual = if longest > WARN_EXTENT {
-        format!("more than {WARN_EXTENT} m")
+    let (unusual, limit) = if longest > WARN_EXTENT {
+        (format!("more than {WARN_EXTENT} m"), WARN_EXTENT)
     } else if longest < WARN_BEAD_WIDTHS * bead_width {
-        format!(
-            "less than {WARN_BEAD_WIDTHS} bead widths ({} mm)",
-            WARN_BEAD_WIDTHS * bead_width * 1e3
+        let limit = WARN_BEAD_WIDTHS * bead_width;
+        let mm = limit * 1e3;
+        (
+            format!("less than {WARN_BEAD_WIDTHS} bead widths ({mm} mm)"),
+            limit,
         )
     } else {
         return Ok(());
     };
+    let d = apart(longest, &[limit], 3);
     specimen.warn(format!(
-        "the specimen spans {:.3} m × {:.3} m, {unusual}, which is unusual for a print: check \
-         the units",
+        "the specimen spans {:.d$} m × {:.d$} m, {unusual}, which is unusual for a print: \
+         check the units",
         size[0], size[1]
     ));
     Ok(())
@@ -242,15 +247,18 @@ pub enum SpecimenError {
     },
     /// The specimen's extent is implausible for a print: usually a unit error.
     #[error(
-        "{origin}: the specimen spans {:.3} m × {:.3} m, {reason}: check the units",
+        "{origin}: the specimen spans {:.d$} m × {:.d$} m, {reason}: check the units",
         size[0],
-        size[1]
+        size[1],
+        d = apart(size[0].max(size[1]), &[*limit], 3)
     )]
     Extent {
         /// The file name.
         origin: String,
         /// Width and depth of its bounding box, m.
         size: [f64; 2],
+        /// The bound the longer side is beyond, m.
+        limit: f64,
         /// What is implausible.
         reason: String,
     },
@@ -433,4 +441,23 @@ fn read_bounded(path: &Path, limit: u64, why: &'static str) -> Result<Vec<u8>, S
             why,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_extent_just_past_its_bound_prints_apart_from_it() {
+        let e = SpecimenError::Extent {
+            origin: "big.svg".into(),
+            size: [200.0004, 1.0],
+            limit: MAX_EXTENT,
+            reason: format!("more than {MAX_EXTENT} m"),
+        };
+        assert_eq!(
+            e.to_string(),
+            "big.svg: the specimen spans 200.0004 m × 1.0000 m, more than 200 m: check the units"
+        );
+    }
 }

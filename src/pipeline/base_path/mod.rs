@@ -211,7 +211,8 @@ pub enum BasePathError {
     /// base can follow at this offset.
     #[error(
         "the base ring at offset {offset:.3} m does not follow the contour once around \
-         (it covers {covered:.3} m of {length:.3} m); the specimen has features too narrow for the base"
+         (it covers {covered:.d$} m of {length:.d$} m); the specimen has features too narrow for the base",
+        d = crate::types::digits::apart(*covered, &[*length], 3)
     )]
     DoesNotFollow {
         /// The offset tried.

@@ -119,9 +119,10 @@ impl Lattice<'_> {
                     until: s,
                     at: p,
                     reason: format!(
-                        "footprint: the smoothed base path comes {clear:.3} m from a wall \
-                         (needs {:.3} m)",
-                        self.need
+                        "footprint: the smoothed base path comes {clear:.d$} m from a wall \
+                         (needs {:.d$} m)",
+                        self.need,
+                        d = crate::types::digits::apart(clear, &[self.need], 3)
                     ),
                 });
             }
