@@ -25,6 +25,7 @@ mod follow;
 mod offset;
 mod search;
 mod staircase;
+mod union;
 
 pub use follow::BasePath;
 pub use search::{OffsetRing, comfortable_offsets};

@@ -44,6 +44,7 @@ use geo::{Area, BooleanOps, LineString, MultiPolygon, Polygon};
 use nalgebra::{Point2, Vector2};
 
 use super::BasePathParams;
+use super::union::{ONE_OVERLAY, union_in_tree};
 use crate::geometry::convert;
 use crate::geometry::simplify::{segment_distance, simplify_closed, simplify_open};
 use crate::memo::{Memo, contour_bits};
@@ -152,40 +153,6 @@ fn plain_offset(
     let walls = contour_bits(contours);
     let weight = |r: &Result<Vec<Point2<f64>>, BasePathError>| r.as_ref().map_or(1, Vec::len);
     PLAIN.with(|memo| memo.get_or(walls, offset.to_bits(), weight, compute))
-}
-
-/// Pieces united at once at the leaves of [`union_in_tree`].
-const LEAF: usize = 16;
-
-/// Up to this many pieces are united in one overlay, as before the tree, so that the rings of
-/// the examples stay the same to the bit: the tree's overlays snap their crossings elsewhere
-/// on the integer grid, which moves a ring by nanometres, and the paper specimen's plan, at a
-/// self-clearance limit, then tipped over to another base path. (Not tuned: the tight S walls
-/// refused in 8.5 s with the tree for every count, and took over 30 s of CPU with this one.)
-const ONE_OVERLAY: usize = 1024;
-
-/// The union of `pieces`, beyond [`ONE_OVERLAY`] of them taken in a balanced tree of
-/// neighbouring pieces (in the order given, which follows the walls). One overlay of every piece splits each edge at every
-/// crossing: the strokes' rectangles are a metre wide and centimetres long, so along a
-/// curved wall each one's ends cross those of all its neighbours, quadratic in their number
-/// (most of the time of an S wall). A union of neighbours keeps only their outline, so each
-/// level of the tree crosses outlines whose size is that of the walls, not of the pieces.
-/// The set is the same: union is associative and commutative.
-fn union_in_tree(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
-    if pieces.len() <= ONE_OVERLAY {
-        return geo::unary_union(&pieces);
-    }
-    let mut level: Vec<MultiPolygon<f64>> = pieces.chunks(LEAF).map(geo::unary_union).collect();
-    while level.len() > 1 {
-        level = level
-            .chunks(2)
-            .map(|pair| match pair {
-                [a, b] => a.union(b),
-                _ => pair[0].clone(),
-            })
-            .collect();
-    }
-    level.pop().unwrap_or_else(|| MultiPolygon::new(vec![]))
 }
 
 /// `pts` turned counter-clockwise if they are not.
@@ -710,5 +677,48 @@ mod tests {
                 assert!(!inside, "{p} at {d}");
             }
         }
+    }
+
+    /// The tree's union is one overlay's: the same outline within `union::SLIT`, without
+    /// the slits its seams leave (before `union::without_slits`, 1,141 vertices of this one turned by
+    /// more than 0.05 rad, the slits' tips by π), on the dilation of a 300-point ellipse
+    /// (601 pieces, so 38 leaves and 6 levels).
+    #[test]
+    fn the_tree_union_has_no_slits_and_is_one_overlays_outline() {
+        let e = ellipse(300, 1.0, 0.5, 6);
+        let mut pieces = Vec::new();
+        dilation_pieces(&e, 0.482, &mut pieces);
+        let one = one_polygon(geo::unary_union(&pieces), 0.482).unwrap();
+        let tree = one_polygon(super::super::union::tree_union(pieces), 0.482).unwrap();
+        let (one, tree) = (ccw(exterior(&one)), ccw(exterior(&tree)));
+        let n = tree.len();
+        for i in 0..n {
+            let (a, b, c) = (tree[i], tree[(i + 1) % n], tree[(i + 2) % n]);
+            let (u, v) = (b - a, c - b);
+            let turn = u.perp(&v).atan2(u.dot(&v));
+            assert!(
+                (0.0..=1.001 * JOIN_ANGLE).contains(&turn),
+                "{b}: turns {turn}"
+            );
+        }
+        let edges = |pts: &[Point2<f64>]| -> Vec<(Point2<f64>, Point2<f64>)> {
+            (0..pts.len())
+                .map(|i| (pts[i], pts[(i + 1) % pts.len()]))
+                .collect()
+        };
+        let apart = |pts: &[Point2<f64>], outline: &[Point2<f64>]| {
+            let outline = edges(outline);
+            pts.iter()
+                .map(|p| {
+                    outline
+                        .iter()
+                        .map(|(a, b)| segment_distance(p, a, b))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max)
+        };
+        let slit = super::super::union::SLIT;
+        assert!(apart(&tree, &one) < slit, "{}", apart(&tree, &one));
+        assert!(apart(&one, &tree) < slit, "{}", apart(&one, &tree));
     }
 }

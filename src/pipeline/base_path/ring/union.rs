@@ -1,0 +1,128 @@
+//! The union of many convex pieces: one overlay, or past [`ONE_OVERLAY`] of them a balanced
+//! tree of overlays whose seams' slits are taken out.
+
+use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
+use nalgebra::Point2;
+
+use crate::geometry::convert;
+use crate::geometry::simplify::segment_distance;
+
+/// Pieces united at once at the leaves of [`union_in_tree`].
+const LEAF: usize = 16;
+
+/// Up to this many pieces are united in one overlay, as before the tree, so that the rings of
+/// the examples stay the same to the bit. The tree's outline is one overlay's only within
+/// [`SLIT`]: each overlay snaps to a grid of its own, so its seams fall elsewhere by
+/// nanometres. With the tree for every count (and its slits removed) every example still plans
+/// on its ring, but none to the byte: the margins move in their last digits, the concave
+/// example's peak joint acceleration by 0.25 % of its limit. (Not tuned: the tight S walls
+/// refused in 8.5 s with the tree for every count, and took over 30 s of CPU with this one.)
+pub(super) const ONE_OVERLAY: usize = 1024;
+
+/// The union of `pieces`, beyond [`ONE_OVERLAY`] of them taken in a balanced tree of
+/// neighbouring pieces (in the order given, which follows the walls). One overlay of every
+/// piece splits each edge at every crossing: the strokes' rectangles are a metre wide and
+/// centimetres long, so along a curved wall each one's ends cross those of all its
+/// neighbours, quadratic in their number (most of the time of an S wall). A union of
+/// neighbours keeps only their outline, so each level of the tree crosses outlines whose size
+/// is that of the walls, not of the pieces. The set is the same: union is associative and
+/// commutative.
+pub(super) fn union_in_tree(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
+    if pieces.len() <= ONE_OVERLAY {
+        return geo::unary_union(&pieces);
+    }
+    tree_union(pieces)
+}
+
+/// The union of `pieces` in the balanced tree of [`union_in_tree`], whatever their count.
+///
+/// Each overlay snaps to an integer grid scaled to its own input's extent, so where two
+/// neighbouring unions share an edge (a segment's rectangle in one, the wedge at its end in
+/// the other) the two copies no longer coincide at the next level: their union keeps the
+/// nanometre gap between them as a slit, an outline that runs centimetres into the shape
+/// and back (a turn of π; over a thousand of them on a 300-point ellipse's dilation).
+/// [`without_slits`] takes them out after every union.
+pub(super) fn tree_union(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
+    let mut level: Vec<MultiPolygon<f64>> = pieces.chunks(LEAF).map(geo::unary_union).collect();
+    while level.len() > 1 {
+        level = level
+            .chunks(2)
+            .map(|pair| match pair {
+                [a, b] => without_slits(&a.union(b)),
+                _ => pair[0].clone(),
+            })
+            .collect();
+    }
+    level.pop().unwrap_or_else(|| MultiPolygon::new(vec![]))
+}
+
+/// How close an outline's vertex may come to the chord of its neighbours (or to its
+/// neighbour) and still be dropped as a slit's or a grid's artefact, m: 0.1 µm, far below
+/// the ring input's 0.25 mm simplification and its arcs' 12.5 µm sagitta, so no drawn feature is touched.
+pub(super) const SLIT: f64 = 1e-7;
+
+/// `mp` with every ring's zero-width slits and spikes taken out: a vertex within [`SLIT`]
+/// of its predecessor, of the segment between its neighbours, or whose successor comes back
+/// within [`SLIT`] of its predecessor (the tip of a slit), is dropped, until none is left.
+/// The set changes by at most [`SLIT`] in width along the slits, zero in area.
+fn without_slits(mp: &MultiPolygon<f64>) -> MultiPolygon<f64> {
+    let ring = |ls: &LineString<f64>| -> Option<LineString<f64>> {
+        let mut pts: Vec<Point2<f64>> = ls.coords().map(|c| convert::coord_to_point(*c)).collect();
+        if pts.len() > 1 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        let pts = despiked(pts);
+        (pts.len() >= 3).then(|| {
+            let mut coords: Vec<geo::Coord<f64>> =
+                pts.iter().map(convert::point_to_coord).collect();
+            coords.push(coords[0]);
+            LineString::from(coords)
+        })
+    };
+    MultiPolygon::new(
+        mp.0.iter()
+            .filter_map(|p| {
+                let outer = ring(p.exterior())?;
+                Some(Polygon::new(
+                    outer,
+                    p.interiors().iter().filter_map(ring).collect(),
+                ))
+            })
+            .collect(),
+    )
+}
+
+/// The closed list `pts` without the vertices [`without_slits`] drops.
+fn despiked(mut pts: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
+    let dropped = |a: Point2<f64>, b: Point2<f64>, c: Point2<f64>| {
+        (b - a).norm() <= SLIT || (c - a).norm() <= SLIT || segment_distance(&b, &a, &c) <= SLIT
+    };
+    loop {
+        let before = pts.len();
+        let mut out: Vec<Point2<f64>> = Vec::with_capacity(pts.len());
+        for p in pts {
+            out.push(p);
+            while let [.., a, b, c] = out[..] {
+                if !dropped(a, b, c) {
+                    break;
+                }
+                out.remove(out.len() - 2);
+            }
+        }
+        // Across the ring's seam: the last vertex and the first.
+        while out.len() >= 3 {
+            let n = out.len();
+            if dropped(out[n - 2], out[n - 1], out[0]) {
+                out.pop();
+            } else if dropped(out[n - 1], out[0], out[1]) {
+                out.remove(0);
+            } else {
+                break;
+            }
+        }
+        pts = out;
+        if pts.len() == before || pts.len() < 3 {
+            return pts;
+        }
+    }
+}
