@@ -203,3 +203,66 @@ fn a_10000_point_ellipse_plans_on_its_design() {
     let d = design("inkscape/design.json", "drawings", "ellipse-10000");
     plans_on_design("inkscape/src/ellipse-10000.svg", &d, 5e-4, 4e-3);
 }
+
+/// The sane fixtures not checked above, each against its design (README "Which files are
+/// sane"): every slicer's closed specimens that the ring plans, and the open walls whose
+/// ends the slicer keeps. Tolerances from the slicers' own corner rule (measurements.md:
+/// PrusaSlicer 2.4 mm, Slic3r 3.64 mm inside a sharp corner) and the 5 mm between samples at
+/// 20 Hz; round shapes within 0.5 mm of the design.
+#[test]
+fn every_slicers_rectangle_plans_on_its_design() {
+    let d = design("models/design.json", "specimens", "rect-wall");
+    plans_on_design("slic3r/rect-wall.gcode", &d, 4e-3, 7e-3);
+    plans_on_design("cura/rect-wall.gcode", &d, 1e-3, 5e-3);
+    plans_on_design("prusaslicer/rect-wall.classic.gcode", &d, 4e-3, 7e-3);
+}
+
+#[test]
+fn every_slicers_column_plans_on_its_design() {
+    let d = design("models/design.json", "specimens", "column");
+    plans_on_design("prusaslicer/column.gcode", &d, 5e-4, 4e-3);
+    plans_on_design("cura/column.gcode", &d, 5e-4, 4e-3);
+}
+
+#[test]
+fn every_slicers_ellipse_and_rounded_rectangle_plan_on_their_designs() {
+    let e = design("models/design.json", "specimens", "ellipse");
+    plans_on_design("prusaslicer/ellipse.gcode", &e, 5e-4, 4e-3);
+    plans_on_design("slic3r/ellipse.gcode", &e, 5e-4, 4e-3);
+    let r = design("models/design.json", "specimens", "rounded-rect");
+    for file in [
+        "prusaslicer/rounded-rect.gcode",
+        "slic3r/rounded-rect.gcode",
+        "cura/rounded-rect.gcode",
+    ] {
+        plans_on_design(file, &r, 5e-4, 4e-3);
+    }
+}
+
+#[test]
+fn the_straight_walls_and_the_inner_wall_plan_on_their_designs() {
+    let d = design("models/design.json", "specimens", "straight-wall");
+    // Slic3r runs an open wall to the solid's very ends.
+    plans_on_design("slic3r/straight-wall.gcode", &d, 5e-4, 4e-3);
+    // PrusaSlicer stops the bead centre half a bead (15 mm) inside each end; where the bead
+    // stops, the last extruding sample may fall a sample (5 mm at 20 Hz) short of it.
+    let [Primitive::Line(a, b)] = &d[..] else {
+        panic!("the straight wall is one line")
+    };
+    let (ux, uy) = ((b[0] - a[0]) / 2.0, (b[1] - a[1]) / 2.0);
+    let f = 0.015 / ux.hypot(uy);
+    let short = Primitive::Line(
+        [a[0] + f * ux, a[1] + f * uy],
+        [b[0] - f * ux, b[1] - f * uy],
+    );
+    plans_on_design("prusaslicer/straight-wall.gcode", &[short], 5e-4, 5.5e-3);
+    let d = design("models/design.json", "specimens", "rect-inner-wall");
+    plans_on_design("slic3r/rect-inner-wall.gcode", &d, 4e-3, 7e-3);
+}
+
+#[test]
+fn curas_s_wall_plans_on_its_design() {
+    // A ribbon in surface mode, from end to end; its start crumb is dropped.
+    let d = design("models/design.json", "specimens", "s-wall");
+    plans_on_design("cura/s-wall.gcode", &d, 5e-4, 6e-3);
+}
