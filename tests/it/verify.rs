@@ -277,7 +277,12 @@ fn a_robot_with_lower_limits_rejects_the_plan_of_the_built_in_one() {
     let (code, out) = verify(&s, "ok.csv", &csv, &["--robot", "slow.toml"]);
     assert_eq!(code, 7, "{out}");
     assert!(out.contains("FAILED  joint velocity limits"), "{out}");
-    assert!(out.contains("exceeds 0.020 rad/s (joint_1"), "{out}");
+    // 0.0203 against 0.0200: at the usual 3 decimals both read 0.020 (the message once said
+    // "0.020 rad/s exceeds 0.020 rad/s").
+    assert!(
+        out.contains("0.0203 rad/s exceeds 0.0200 rad/s (joint_1"),
+        "{out}"
+    );
     assert!(out.contains("FAILED  continuity"), "{out}");
 }
 
