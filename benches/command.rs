@@ -137,6 +137,7 @@ fn main() {
 
 /// Waits for `child`: whether it succeeded, and its user CPU time, s (from `wait4`, this
 /// child's alone).
+#[cfg(unix)]
 fn wait_with_user_time(child: std::process::Child) -> (bool, f64) {
     let pid = child.id() as libc::pid_t;
     let mut status = 0;
@@ -151,6 +152,13 @@ fn wait_with_user_time(child: std::process::Child) -> (bool, f64) {
         libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
         user,
     )
+}
+
+/// Waits for `child`: whether it succeeded; its CPU time is not measured here (NaN).
+#[cfg(not(unix))]
+fn wait_with_user_time(mut child: std::process::Child) -> (bool, f64) {
+    let ok = child.wait().is_ok_and(|s| s.success());
+    (ok, f64::NAN)
 }
 
 /// rs-opw-kinematics on the flange poses of a plan.

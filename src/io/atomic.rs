@@ -103,11 +103,14 @@ pub struct AtomicFile {
     writeback: Writeback,
 }
 
-/// Bytes written before their writeback to disk is started: a trajectory of 200 MB would
-/// otherwise stay in the page cache (far below the kernel's own threshold on this machine) and
-/// its sync before the commit wait a third of a second for all of it; started as it is
-/// written, the disk writes while the planner plans and the sync waits for the last stretch.
+/// Bytes written before their writeback to disk is started: a long trajectory may otherwise
+/// stay in the page cache (below the kernel's own threshold) and its sync before the commit
+/// wait for all of it; started as it is written, the disk writes while the planner plans and
+/// the sync waits for the last stretch.
 const WRITEBACK: u64 = 8 << 20;
+
+/// The capacity of an [`AtomicFile`]'s buffer: a write at least as large goes past it.
+pub const BUFFER: usize = 1 << 16;
 
 /// How far an [`AtomicFile`]'s writeback has come.
 #[derive(Clone, Copy, Debug, Default)]
@@ -153,7 +156,7 @@ impl AtomicFile {
         registry.paths.insert(id, temp.path().to_path_buf());
         Ok(AtomicFile {
             dest: dest.to_path_buf(),
-            writer: BufWriter::with_capacity(1 << 16, temp),
+            writer: BufWriter::with_capacity(BUFFER, temp),
             copy,
             entry: Registered(id),
             writeback: Writeback::default(),
@@ -285,7 +288,7 @@ impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         let n = self.writer.write(buf)?;
         self.writeback.written += n as u64;
-        if self.writeback.written - self.writeback.started >= WRITEBACK {
+        if !self.copy && self.writeback.written - self.writeback.started >= WRITEBACK {
             self.start_writeback();
         }
         Ok(n)

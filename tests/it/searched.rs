@@ -352,12 +352,27 @@ fn cura_s_l_room_seamed_in_its_concave_corner_plans_with_the_base_in_the_corner(
             );
         }
     }
-    // The base served the corner from the notch outside it (x, y > 1.1 m), and its
-    // footprint clears the whole room, by parry.
+    // While the nozzle printed the concave corner, the base stood in the notch outside it
+    // (x, y > 1.1 m), and its footprint clears the whole room, by parry.
     let (bx, by) = (csv.col("base_x"), csv.col("base_y"));
-    assert!(
-        (0..csv.len()).any(|i| bx[i] > 1.1 + HALF_FOOTPRINT[1] && by[i] > 1.1 + HALF_FOOTPRINT[1])
+    let (nx, ny, on) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("extruding"),
     );
+    let at_corner: Vec<usize> = (0..csv.len())
+        .filter(|&i| on[i] == 1.0 && (nx[i] - 1.1).hypot(ny[i] - 1.1) < 0.05)
+        .collect();
+    assert!(!at_corner.is_empty(), "no bead at the concave corner");
+    for &i in &at_corner {
+        let beside = 1.1 + HALF_FOOTPRINT[1];
+        assert!(
+            bx[i] > beside && by[i] > beside,
+            "at t-row {i} the nozzle prints the corner from a base at ({}, {})",
+            bx[i],
+            by[i]
+        );
+    }
     let worst = footprint_clearance(&csv, &walls);
     assert!(
         worst >= FROM_CENTRELINE - 1e-9,

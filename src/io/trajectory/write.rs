@@ -2,11 +2,10 @@
 //!
 //! The header goes through the `csv` crate, which quotes any joint name that needs it. Rows hold
 //! only numbers, which never need quoting, so they are formatted straight into a block of
-//! rows (zmij for floats, itoa for integers) that goes to the writer whole: formatting is most
-//! of the cost of writing a plan, and copying each number with a call to `memmove` (its length
-//! varies) was a third as much again at 1 kHz (`perf record`), so [`Block::put`] copies it
-//! inline in two fixed-size moves, and a block as large as the file's buffer goes past it
-//! without a second copy.
+//! rows (zmij for floats, itoa for integers) that goes to the writer whole. Formatting is most
+//! of the cost of writing a plan, so nothing is copied twice: [`Block::put`] copies a number
+//! in fixed-size moves (no call for its varying length), and a block as large as the file's
+//! buffer goes past it.
 
 use std::path::{Path, PathBuf};
 
@@ -19,11 +18,16 @@ use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
 
 /// Bytes of rows gathered before they are written: the capacity of [`crate::io::AtomicFile`]'s
 /// buffer, which a write that large bypasses.
-const BLOCK: usize = 1 << 16;
+const BLOCK: usize = crate::io::BUFFER;
 
-/// The longest row: four integers (ten digits at most) and 25 floats (24 characters at most
-/// each, with the floor's columns), with their commas and the newline, rounded up.
+/// The longest row: 25 floats (24 characters at most each, with the floor's columns) with
+/// their commas, two integers (twenty digits at most), the extruding flag's `,1,` and the
+/// newline.
+const ROW_LONGEST: usize = 25 * (24 + 1) + 2 * 20 + 3 + 1;
+
+/// Room kept past [`BLOCK`] for one row and the 32 bytes [`Block::put`] may touch past its end.
 const ROW_MAX: usize = 1024;
+const _: () = assert!(ROW_LONGEST + 32 <= ROW_MAX);
 
 /// Rows being gathered, with room for one more row past [`BLOCK`].
 struct Block {

@@ -144,9 +144,9 @@ impl Relative {
     /// line from `x`'s sphere centre to `y`'s box: no point of `y` is nearer to `x` along it than
     /// `y`'s support point towards `x`, none of `x` farther than `x`'s towards `y`. The gap of
     /// [`Relative::gap`] bounds the leaves' boxes; this bounds the pieces themselves, for two
-    /// support points, far less than the several GJK asks before it gives up on a pair (which
-    /// it does for nine pairs in ten it is asked about on the paper plan). `None` when a leaf
-    /// has no support map or the centres meet.
+    /// support points, far less than the several GJK asks before it gives up on a pair (as it
+    /// does on most pairs it is asked about). `None` when a leaf has no support map or the
+    /// centres meet.
     #[inline]
     fn support_gap(&self, x: &View, y: &View) -> Option<f64> {
         // To `b`'s frame: by the transpose of the rotation.

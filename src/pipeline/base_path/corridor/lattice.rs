@@ -58,9 +58,9 @@ const PHI_COUNT: usize = 19;
 /// on, and of a stretch cut from a wall: ±90°, the base across the tangent, facing the wall
 /// the nozzle runs along. Just past a concave corner (seen from the base) the lattice's frame
 /// still turns with the corner behind, and a base standing in the corner with its sides along
-/// both walls heads up to 90° off it (CuraEngine's L room, seamed in that corner: 38–47 mm of
-/// footprint clearance on the ordinary grid where 65 are needed, 207–220 on this one); at a
-/// cut, the base stands beside the bend it serves, the arm reaching over the inflection.
+/// both walls heads up to 90° off it (a corner the ordinary grid leaves tens of millimetres
+/// short of the footprint's clearance, docs/architecture.md); at a cut, the base stands
+/// beside the bend it serves, the arm reaching over the inflection.
 const PHI_COUNT_FREE: usize = 25;
 
 /// The lattice's states at a station: lateral distances × shifts × headings.

@@ -10,13 +10,11 @@ use crate::geometry::simplify::segment_distance;
 /// Pieces united at once at the leaves of [`union_in_tree`].
 const LEAF: usize = 16;
 
-/// Up to this many pieces are united in one overlay, as before the tree, so that the rings of
-/// the examples stay the same to the bit. The tree's outline is one overlay's only within
+/// Up to this many pieces are united in one overlay, as before the tree, so that the rings
+/// planned so far stay the same to the bit. The tree's outline is one overlay's only within
 /// [`SLIT`]: each overlay snaps to a grid of its own, so its seams fall elsewhere by
-/// nanometres. With the tree for every count (and its slits removed) every example still plans
-/// on its ring, but none to the byte: the margins move in their last digits, the concave
-/// example's peak joint acceleration by 0.25 % of its limit. (Not tuned: the tight S walls
-/// refused in 8.5 s with the tree for every count, and took over 30 s of CPU with this one.)
+/// nanometres, and a plan's margins move in their last digits (docs/architecture.md). Past
+/// this count one overlay's cost grows with the square of the crossings.
 pub(super) const ONE_OVERLAY: usize = 1024;
 
 /// The union of `pieces`, beyond [`ONE_OVERLAY`] of them taken in a balanced tree of
@@ -64,7 +62,9 @@ pub(super) const SLIT: f64 = 1e-7;
 /// `mp` with every ring's zero-width slits and spikes taken out: a vertex within [`SLIT`]
 /// of its predecessor, of the segment between its neighbours, or whose successor comes back
 /// within [`SLIT`] of its predecessor (the tip of a slit), is dropped, until none is left.
-/// The set changes by at most [`SLIT`] in width along the slits, zero in area.
+/// Each drop moves the outline by at most [`SLIT`] from the outline before it; drops may
+/// follow one another along a slit, so a slit's width is what the set loses, never a drawn
+/// feature's (every one is far wider).
 fn without_slits(mp: &MultiPolygon<f64>) -> MultiPolygon<f64> {
     let ring = |ls: &LineString<f64>| -> Option<LineString<f64>> {
         let mut pts: Vec<Point2<f64>> = ls.coords().map(|c| convert::coord_to_point(*c)).collect();
