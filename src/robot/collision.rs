@@ -755,48 +755,12 @@ fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
     Ok((SharedShape::new(Cuboid::new(half)), fix, parts))
 }
 
-/// A piece's polyhedron: on its faces when they bound it as a convex closed surface (parry
-/// keeps the vertices as they are), else the hull of its vertices. The faces are checked
-/// first because parry asserts, rather than reports, on a surface it cannot walk, and a
-/// pieces file from a user's folder is not covered by the mesh's hash.
+/// A piece's polyhedron: on its faces when they are given (parry keeps the vertices as they
+/// are), else, or if they do not form a closed surface, the hull of its vertices.
 fn piece_polyhedron(points: Vec<Vector>, faces: &[[u32; 3]]) -> Option<ConvexPolyhedron> {
-    if !bounds_convexly(&points, faces) {
+    if faces.is_empty() {
         return ConvexPolyhedron::from_convex_hull(&points);
     }
     ConvexPolyhedron::from_convex_mesh(points.clone(), faces)
         .or_else(|| ConvexPolyhedron::from_convex_hull(&points))
 }
-
-/// Whether `faces` close a surface, each edge once in each direction, with every vertex on or
-/// behind every face's plane (outward by the winding).
-fn bounds_convexly(points: &[Vector], faces: &[[u32; 3]]) -> bool {
-    if faces.len() < 4 {
-        return false;
-    }
-    let mut edges: Vec<(u32, u32)> = faces
-        .iter()
-        .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
-        .collect();
-    edges.sort_unstable();
-    let once = edges.windows(2).all(|w| w[0] != w[1]);
-    if !once
-        || edges
-            .iter()
-            .any(|&(a, b)| edges.binary_search(&(b, a)).is_err())
-    {
-        return false;
-    }
-    let scale = points
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-    faces.iter().all(|f| {
-        let [a, b, c] = f.map(|i| points[i as usize]);
-        let n = (b - a).cross(c - a);
-        let tolerance = 1e-9 * n.length() * scale.max(1.0);
-        n.length() > 0.0 && points.iter().all(|&p| n.dot(p - a) <= tolerance)
-    })
-}
-
-#[cfg(test)]
-#[path = "collision_tests.rs"]
-mod tests;

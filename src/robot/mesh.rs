@@ -74,7 +74,15 @@ pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<Loa
                 .map_err(|e| format!("pieces of mesh `{filename}`: {e}"))?
                 .1
         }
-        MeshFiles::Folder(base) => from_disk(filename, base)?,
+        MeshFiles::Folder(base) => {
+            let mut pieces = from_disk(filename, base)?;
+            for p in &mut pieces {
+                if !bounds_convexly(&p.points, &p.faces) {
+                    p.faces.clear();
+                }
+            }
+            pieces
+        }
     };
     Ok(pieces
         .into_iter()
@@ -86,6 +94,40 @@ pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<Loa
             (scaled.collect(), p.faces)
         })
         .collect())
+}
+
+/// Whether `faces` close a surface, each edge once in each direction, with every vertex on or
+/// behind every face's plane (outward by the winding). Faces from a user's folder are
+/// checked so, since no hash covers them and parry asserts, rather than reports, on some
+/// surfaces it cannot walk; the embedded ones are tested to be their vertices' hulls.
+fn bounds_convexly(points: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
+    if faces.len() < 4 {
+        return false;
+    }
+    let mut edges: Vec<(u32, u32)> = faces
+        .iter()
+        .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+        .collect();
+    edges.sort_unstable();
+    let once = edges.windows(2).all(|w| w[0] != w[1]);
+    if !once
+        || edges
+            .iter()
+            .any(|&(a, b)| edges.binary_search(&(b, a)).is_err())
+    {
+        return false;
+    }
+    let v: Vec<Vector> = points
+        .iter()
+        .map(|p| Vector::new(p[0], p[1], p[2]))
+        .collect();
+    let scale = v.iter().fold(1.0f64, |m, p| m.max(p.abs().max_element()));
+    faces.iter().all(|f| {
+        let [a, b, c] = f.map(|i| v[i as usize]);
+        let n = (b - a).cross(c - a);
+        let tolerance = 1e-9 * n.length() * scale;
+        tolerance > 0.0 && v.iter().all(|&p| n.dot(p - a) <= tolerance)
+    })
 }
 
 /// The pieces of a mesh on disk: its pieces file when there is one (and it is of these bytes),
@@ -377,3 +419,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
     // volume (naming the URDF element).
     Ok((hash, pieces))
 }
+
+#[cfg(test)]
+#[path = "mesh_tests.rs"]
+mod tests;

@@ -1,13 +1,13 @@
 use super::*;
 
 /// A triangular bipyramid: apexes above and below a triangle, faces wound outward.
-fn bipyramid(bottom_z: f64) -> (Vec<Vector>, Vec<[u32; 3]>) {
+fn bipyramid(bottom_z: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     let points = vec![
-        Vector::new(1.0, 0.0, 0.0),
-        Vector::new(-0.5, 0.8, 0.0),
-        Vector::new(-0.5, -0.8, 0.0),
-        Vector::new(0.0, 0.0, 1.0),
-        Vector::new(0.0, 0.0, bottom_z),
+        [1.0, 0.0, 0.0],
+        [-0.5, 0.8, 0.0],
+        [-0.5, -0.8, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, bottom_z],
     ];
     let faces = vec![
         [0, 1, 3],
@@ -33,14 +33,4 @@ fn faces_that_bound_a_convex_solid_are_taken_and_others_are_not() {
     // The lower apex pushed up inside: closed and wound outward, but not convex.
     let (dented, faces) = bipyramid(0.5);
     assert!(!bounds_convexly(&dented, &faces));
-}
-
-#[test]
-fn a_folded_surface_gives_the_hull_of_its_vertices() {
-    let (points, mut faces) = bipyramid(-1.0);
-    // Two faces over one edge wound the same way.
-    faces[3] = [0, 1, 4];
-    let hull = piece_polyhedron(points.clone(), &faces).expect("the vertices span a volume");
-    let reference = ConvexPolyhedron::from_convex_hull(&points).unwrap();
-    assert_eq!(hull.points().len(), reference.points().len());
 }
