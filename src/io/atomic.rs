@@ -258,12 +258,13 @@ impl PendingCopy {
 impl AtomicFile {
     /// Starts the writeback of what reached the file since the last start, without waiting
     /// for it (the sync in [`Rewind::settle`] and the commit still waits, and reports its
-    /// errors). A copy into a device or pipe is never synced, so nothing is started for it.
+    /// errors). Never for a copy into a device or pipe, which is never synced ([`Write::write`]
+    /// does not call it there).
     fn start_writeback(&mut self) {
         // What the buffer holds has not reached the file yet.
         let end = self.writeback.written - self.writer.buffer().len() as u64;
         let start = self.writeback.started;
-        if self.copy || end <= start {
+        if end <= start {
             return;
         }
         #[cfg(target_os = "linux")]

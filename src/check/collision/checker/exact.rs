@@ -140,6 +140,16 @@ impl Relative {
         self.pos12.translation + self.axes[0] * p.x + self.axes[1] * p.y + self.axes[2] * p.z
     }
 
+    /// `v`, a direction in `a`'s frame, in `b`'s: by the transpose of the rotation.
+    #[inline]
+    fn to_b(&self, v: Vector) -> Vector {
+        Vector::new(
+            v.dot(self.axes[0]),
+            v.dot(self.axes[1]),
+            v.dot(self.axes[2]),
+        )
+    }
+
     /// A lower bound on the distance between two leaves, by their support points along the
     /// line from `x`'s sphere centre to `y`'s box: no point of `y` is nearer to `x` along it than
     /// `y`'s support point towards `x`, none of `x` farther than `x`'s towards `y`. The gap of
@@ -149,23 +159,14 @@ impl Relative {
     /// centres meet.
     #[inline]
     fn support_gap(&self, x: &View, y: &View) -> Option<f64> {
-        // To `b`'s frame: by the transpose of the rotation.
-        let to_b = |v: Vector| {
-            Vector::new(
-                v.dot(self.axes[0]),
-                v.dot(self.axes[1]),
-                v.dot(self.axes[2]),
-            )
-        };
         // Towards the point of `y`'s box nearest to `x`'s centre (a bead's box is long: its
         // centre may lie far off the part near `x`), or its centre when `x`'s is inside.
-        let c = to_b(x.centre - self.pos12.translation);
+        let c = self.to_b(x.centre - self.pos12.translation);
         let q = c.clamp(y.middle - y.half, y.middle + y.half);
         let towards = if q == c { y.centre } else { q };
         let n = (self.to_a(towards) - x.centre).try_normalize()?;
         let pa = x.leaf.support(n)?;
-        let nb = to_b(-n);
-        let pb = self.to_a(y.leaf.support(nb)?);
+        let pb = self.to_a(y.leaf.support(self.to_b(-n))?);
         Some(n.dot(pb) - n.dot(pa))
     }
 
@@ -174,9 +175,8 @@ impl Relative {
     /// six face normals (as `bounds::obb_gap`).
     #[inline]
     fn gap(&self, x: &View, y: &View) -> f64 {
-        let to_a = |p: Vector| self.to_a(p);
-        let sphere = (x.centre - to_a(y.centre)).length() - x.radius - y.radius;
-        let t = to_a(y.middle) - x.middle;
+        let sphere = (x.centre - self.to_a(y.centre)).length() - x.radius - y.radius;
+        let t = self.to_a(y.middle) - x.middle;
         let (ha, hb) = (x.half, y.half);
         let mut sep = sphere;
         for k in 0..3 {
