@@ -15,9 +15,9 @@ pub enum Error {
     /// The robot description.
     #[error(transparent)]
     Robot(#[from] crate::robot::RobotError),
-    /// Planning or checking.
+    /// Planning or checking: the error, and the searched candidate that got furthest.
     #[error(transparent)]
-    Plan(#[from] crate::plan::PlanError),
+    Plan(#[from] crate::plan::Refusal),
     /// The floor file (`--floor`).
     #[error(transparent)]
     Floor(#[from] crate::floor::FloorError),
@@ -26,10 +26,17 @@ pub enum Error {
     Output(#[from] crate::types::OutputError),
 }
 
+/// A plan's error, with no searched candidate behind it.
+impl From<crate::plan::PlanError> for Error {
+    fn from(e: crate::plan::PlanError) -> Error {
+        Error::Plan(e.into())
+    }
+}
+
 /// An option out of range is the plan's usage error.
 impl From<crate::types::InvalidOption> for Error {
     fn from(e: crate::types::InvalidOption) -> Error {
-        Error::Plan(e.into())
+        Error::Plan(crate::plan::PlanError::from(e).into())
     }
 }
 

@@ -71,7 +71,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         },
     )
     .map_err(|e| match e {
-        crate::Error::Plan(e) => explain(&raw.specimen, &e, &specimen, &robot, &options, hints),
+        crate::Error::Plan(e) => {
+            explain(&raw.specimen, &e.error, &specimen, &robot, &options, hints)
+        }
         e => Failure::from(e),
     })?;
     if let (Some(markers), Some(path)) = (&markers, &raw.markers) {

@@ -35,7 +35,7 @@ pub fn code_of(e: &crate::Error) -> u8 {
     match e {
         crate::Error::Specimen(_) => SPECIMEN,
         crate::Error::Robot(_) => ROBOT,
-        crate::Error::Plan(e) => plan_code(e),
+        crate::Error::Plan(e) => plan_code(&e.error),
         crate::Error::Output(_) => OUTPUT,
         crate::Error::Floor(e) => floor_code(e),
     }

@@ -12,7 +12,7 @@ use crate::cli::exit;
 use crate::io::same_file;
 use crate::io::trajectory::Format;
 use crate::pipeline::condition::condition;
-use crate::plan::corridor_survey;
+use crate::plan::{SearchFailure, corridor_survey};
 use crate::plot::{PlotContext, worst_points, write_corridor_plot, write_plots};
 use crate::robot::Robot;
 use crate::run::{Outcome, Outputs, Request};
@@ -192,17 +192,24 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let robot = &loaded.robot;
     let planned = job.plan(&loaded, quiet, plot_dir.is_some()).map_err(|e| {
         let infeasible = exit::code_of(&e) == exit::INFEASIBLE;
+        let searched = match &e {
+            crate::Error::Plan(r) => r.search.as_deref().cloned(),
+            _ => None,
+        };
         let mut f = Failure::from(e);
         if infeasible {
             f.message.push_str(
                 "\n  hint: `pwm-plan check SPECIMEN` with the same process options names the cause and searches \
                  for a speed or base offset that works",
             );
-            // Where the search may take over, its corridor shows where it breaks.
+            // Where the search may take over, the corridor of its candidate that got furthest
+            // shows where it breaks (the first, when it tried none).
             if let Some(dir) = plot_dir.as_ref().filter(|_| searches(&loaded.options)) {
-                f.message.push_str(&match corridor_plot(&job, &loaded, dir, 1) {
+                let number = searched.as_ref().map_or(1, |s| s.candidate);
+                let plotted = corridor_plot(&job, &loaded, dir, (number, searched.as_ref()));
+                f.message.push_str(&match plotted {
                     Ok(files) => format!(
-                        "\n  plotted the searched base path's corridor into {}",
+                        "\n  plotted the searched base path's corridor (candidate {number}) into {}",
                         files[0].display()
                     ),
                     Err(e) => format!("\n  the corridor could not be plotted: {}", e.message),
@@ -238,7 +245,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
                 &job,
                 &loaded,
                 dir,
-                planned.summary.base_candidate,
+                (planned.summary.base_candidate, None),
             )?);
         }
         let _ = writeln!(
@@ -262,13 +269,13 @@ fn searches(options: &PlanOptions) -> bool {
         .allows("search")
 }
 
-/// Draws the searched base path's corridor of `loaded` at candidate `number` into `dir`;
-/// returns the files.
+/// Draws the searched base path's corridor of `loaded` at candidate `number` into `dir`,
+/// with that candidate's `failure` on a refused plan; returns the files.
 fn corridor_plot(
     job: &PlanJob,
     loaded: &Loaded,
     dir: &Path,
-    number: usize,
+    (number, failure): (usize, Option<&SearchFailure>),
 ) -> Result<Vec<PathBuf>, Failure> {
     let (robot, specimen) = (&loaded.robot, &loaded.specimen);
     let survey = corridor_survey(specimen, robot, &loaded.options, number)
@@ -277,6 +284,6 @@ fn corridor_plot(
         .map(|c| c.specimen.footprint())
         .unwrap_or_default();
     let name = specimen_name(&job.specimen);
-    write_corridor_plot(&survey, &contours, (&name, robot), dir)
+    write_corridor_plot(&survey, &contours, (&name, robot), (number, failure), dir)
         .map_err(|e| Failure::new(exit::OUTPUT, &e))
 }

@@ -86,6 +86,55 @@ impl From<ConditionError> for PlanError {
     }
 }
 
+/// A refused plan: the error reported and, when the searched base path was tried, the
+/// failure of its candidate that got furthest, which the corridor's drawing takes apart
+/// (that candidate's corridor, not the search's first).
+#[derive(Debug)]
+pub struct Refusal {
+    /// What the plan reports.
+    pub error: PlanError,
+    /// The search's furthest failure: the one reported, or under `auto` the search's beside
+    /// the ring's.
+    pub search: Option<Box<SearchFailure>>,
+}
+
+/// The searched base path's candidate failure that got furthest (see [`Refusal`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchFailure {
+    /// Its candidate's number (1: the search's first), as [`corridor_survey`] takes it.
+    pub candidate: usize,
+    /// Its error, as the plan would report it.
+    pub message: String,
+    /// Where on the print it failed, when a sample failed a check or the start could not be
+    /// reached: a failure the corridor itself does not show.
+    pub at: Option<Location>,
+    /// Whether it is the error the plan reports (under `auto` the ring's failure is, unless
+    /// the ring could not be built).
+    pub reported: bool,
+}
+
+impl From<PlanError> for Refusal {
+    fn from(error: PlanError) -> Refusal {
+        Refusal {
+            error,
+            search: None,
+        }
+    }
+}
+
+/// The refusal reads as its error: the search's failure is for the drawing.
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for Refusal {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.error.source()
+    }
+}
+
 /// A base-path failure as the plan reports it: reach speaks for itself, the rest is the base
 /// path's.
 fn prefixed(e: &BasePathError) -> String {
@@ -282,13 +331,14 @@ impl Serialize for PlanSummary {
 ///
 /// Base-path candidates are planned in turn into `sink`, which is restarted after each one
 /// that fails. Nothing is reported as a success unless every sample passed every check; on
-/// error the sink holds a failed attempt and must be discarded.
+/// error the sink holds a failed attempt and must be discarded, and the refusal names the
+/// searched candidate that got furthest, for the drawing.
 pub fn plan(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
-) -> Result<PlanSummary, PlanError> {
+) -> Result<PlanSummary, Refusal> {
     let (
         Passed {
             timeline,
@@ -389,11 +439,13 @@ pub fn dry_run(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<DryRun, PlanError> {
-    first_passing(specimen, robot, opts, sink, true).map(|(p, _)| DryRun {
-        margins: p.run.margins,
-        base_path: p.strategy,
-        base_offset: p.base.offset,
-    })
+    first_passing(specimen, robot, opts, sink, true)
+        .map(|(p, _)| DryRun {
+            margins: p.run.margins,
+            base_path: p.strategy,
+            base_offset: p.base.offset,
+        })
+        .map_err(|r| r.error)
 }
 
 /// The plan's one clock over `job` and `base`, sampled at `rate`.
@@ -493,9 +545,8 @@ fn setup_of<'a>(
 }
 
 /// The searched base path's corridor for `specimen` (as [`plan`] searches it) at its
-/// candidate `number` (the plan's [`PlanSummary::base_candidate`]; the first, whose failure
-/// is the one reported when the search could build none), for the drawing of the path and
-/// where it breaks.
+/// candidate `number` (the plan's [`PlanSummary::base_candidate`], or a refusal's
+/// [`SearchFailure::candidate`]), for the drawing of the path and where it breaks.
 pub fn corridor_survey(
     specimen: &Specimen,
     robot: &Robot,
@@ -516,9 +567,9 @@ fn first_passing(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     dry: bool,
-) -> Result<(Passed, ConditionSummary), PlanError> {
-    opts.validate()?;
-    let conditioned = condition(specimen, &robot.conditioning)?;
+) -> Result<(Passed, ConditionSummary), Refusal> {
+    opts.validate().map_err(PlanError::from)?;
+    let conditioned = condition(specimen, &robot.conditioning).map_err(PlanError::from)?;
     let job = job_of(&conditioned.specimen, opts)?;
     let setup = setup_of(&job, robot, opts)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
@@ -528,27 +579,64 @@ fn first_passing(
     //
     // A given base offset is the ring's own parameter: with one, `auto` is the ring alone.
     let choice = opts.base_path.given_offset(opts.base_offset);
-    let mut first_error: Option<PlanError> = None;
+    //
+    // The searched base path's failure is kept for the drawing of its corridor, reported or
+    // not.
+    let mut first_error: Option<(PlanError, &'static str)> = None;
+    let mut searched: Option<SearchFailure> = None;
     for strategy in STRATEGIES.iter().filter(|s| choice.allows(s.name())) {
         let mut search = Search::new(&job, &setup, sink, dry, strategy.name());
-        let outcome = strategy
-            .search(&job, &setup, &mut search)
-            .map_err(PlanError::from)
-            .and_then(|()| search.finish());
+        let outcome = match strategy.search(&job, &setup, &mut search) {
+            Ok(()) => search.finish(),
+            Err(e) => Err((PlanError::from(e), None)),
+        };
         match outcome {
             Ok(mut passed) => {
-                passed.fallback = first_error.map(|e| e.to_string());
+                passed.fallback = first_error.map(|(e, _)| e.to_string());
                 return Ok((passed, conditioned.summary));
             }
-            Err(e @ PlanError::Output(_)) => return Err(e),
-            Err(e) => match &first_error {
-                None => first_error = Some(e),
-                Some(PlanError::BasePath(b)) if !matches!(b, BasePathError::NoReach { .. }) => {
-                    first_error = Some(e)
+            Err((e @ PlanError::Output(_), _)) => return Err(e.into()),
+            Err((e, number)) => {
+                if let (SEARCH, Some(candidate)) = (strategy.name(), number) {
+                    searched = Some(SearchFailure {
+                        candidate,
+                        message: e.to_string(),
+                        at: location(&e).cloned(),
+                        reported: false,
+                    });
                 }
-                Some(_) => {}
-            },
+                match &first_error {
+                    None => first_error = Some((e, strategy.name())),
+                    Some((PlanError::BasePath(b), _))
+                        if !matches!(b, BasePathError::NoReach { .. }) =>
+                    {
+                        first_error = Some((e, strategy.name()))
+                    }
+                    Some(_) => {}
+                }
+            }
         }
     }
-    Err(first_error.expect("every --base-path choice allows a strategy"))
+    let (error, by) = first_error.expect("every --base-path choice allows a strategy");
+    Err(Refusal {
+        error,
+        search: searched.map(|s| {
+            Box::new(SearchFailure {
+                reported: by == SEARCH,
+                ..s
+            })
+        }),
+    })
+}
+
+/// The searched base path's strategy name, as [`PlanSummary::base_path`] gives it.
+const SEARCH: &str = "search";
+
+/// Where on the print `e` happened, when a sample failed.
+fn location(e: &PlanError) -> Option<&Location> {
+    match e {
+        PlanError::Violation(v) => Some(&v.at),
+        PlanError::Start { at, .. } => Some(at),
+        _ => None,
+    }
 }

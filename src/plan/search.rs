@@ -84,18 +84,19 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// The plan, or why there is none: an output's failure, else the furthest failure.
-    pub(super) fn finish(self) -> Result<Passed, PlanError> {
+    /// The plan, or why there is none: an output's failure, else the furthest failure and
+    /// its candidate's number.
+    pub(super) fn finish(self) -> Result<Passed, (PlanError, Option<usize>)> {
         let strategy = self.strategy;
         if let Some(e) = self.fatal {
-            return Err(e);
+            return Err((e, None));
         }
         if let Some(p) = self.passed {
             return Ok(p);
         }
         Err(self.furthest.0.map_or_else(
-            || BasePathError::NoCandidate { strategy }.into(),
-            |(_, _, e)| e,
+            || (BasePathError::NoCandidate { strategy }.into(), None),
+            |(_, n, e)| (e, Some(n)),
         ))
     }
 }

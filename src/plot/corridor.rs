@@ -2,7 +2,9 @@
 //! each contour coloured by what binds there, every base position a lattice state puts the
 //! base centre at (cells coloured by the best binding among them), the lattice path and the
 //! smoothed base path where there is one, and where the search breaks (the stretch without a
-//! way past, and a ring at the nozzle where it begins, as the error names it).
+//! way past, and a ring at the nozzle where it begins, as the error names it). It is the
+//! candidate that passed, or the one whose failure got furthest: where that failure is a
+//! sample's (a check, the start), a cross at the nozzle the error names.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -12,6 +14,7 @@ use super::figure::{
 };
 use super::top_view::{extent, world_chart};
 use crate::pipeline::base_path::corridor::{Binding, CorridorSurvey};
+use crate::plan::SearchFailure;
 use crate::types::Contour;
 
 /// Colour of the break: the stretch without a way past and the ring where it begins.
@@ -19,6 +22,9 @@ pub const BREAK: RGBColor = RGBColor(200, 0, 160);
 
 /// Radius of the ring at the break's start, px.
 pub const BREAK_RING: u32 = 12;
+
+/// Half the size of the cross where a sample of the candidate failed, px.
+pub const FAILURE_CROSS: i32 = 14;
 
 /// Cell and station colours by binding.
 fn colour(b: Binding) -> RGBColor {
@@ -46,6 +52,8 @@ pub(super) struct CorridorView<'a> {
     pub contours: &'a [Contour],
     /// The figure's title.
     pub title: String,
+    /// The surveyed candidate's failure, on a refused plan.
+    pub failure: Option<&'a SearchFailure>,
 }
 
 impl CorridorView<'_> {
@@ -74,24 +82,47 @@ impl CorridorView<'_> {
         )
     }
 
-    /// The errors of the breaks, each as lines of at most `width` characters.
+    /// The errors of the breaks, and of a failed sample, each as lines of at most `width`
+    /// characters.
     fn notes(&self, width: usize) -> Vec<String> {
         let mut lines = Vec::new();
         for b in self.survey.pieces.iter().filter_map(|p| p.broken.as_ref()) {
-            let mut line = String::new();
-            for word in b.error.to_string().split(' ') {
-                if !line.is_empty() && line.len() + word.len() + 1 > width {
-                    lines.push(std::mem::take(&mut line));
-                }
-                if !line.is_empty() {
-                    line.push(' ');
-                }
-                line.push_str(word);
+            wrap(&b.error.to_string(), width, &mut lines);
+        }
+        if let Some(f) = self.failure.filter(|f| f.at.is_some()) {
+            let mut note = format!("candidate {} fails: {}", f.candidate, f.message);
+            if !f.reported {
+                note.push_str(" (the search's furthest failure; the ring's is the one reported)");
             }
-            lines.push(line);
+            wrap(&note, width, &mut lines);
         }
         lines
     }
+}
+
+/// A cross of half size `d` px about its anchor, in the break's colour.
+fn cross(d: i32) -> [PathElement<(i32, i32)>; 2] {
+    let pen = BREAK.stroke_width(4);
+    [
+        PathElement::new(vec![(-d, -d), (d, d)], pen),
+        PathElement::new(vec![(-d, d), (d, -d)], pen),
+    ]
+}
+
+/// `text` as lines of at most `width` characters (a longer word on a line of its own),
+/// pushed onto `lines`.
+fn wrap(text: &str, width: usize, lines: &mut Vec<String>) {
+    let mut line = String::new();
+    for word in text.split(' ') {
+        if !line.is_empty() && line.len() + word.len() + 1 > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    lines.push(line);
 }
 
 impl Figure for CorridorView<'_> {
@@ -225,6 +256,20 @@ impl Figure for CorridorView<'_> {
                     .label("where the search breaks (the error below)")
                     .legend(|(x, y)| Circle::new((x + 11, y), 7, BREAK.stroke_width(3)));
             }
+        }
+        if let Some((f, at)) = self.failure.and_then(|f| Some((f, f.at.as_ref()?))) {
+            let [a, b] = cross(FAILURE_CROSS);
+            chart
+                .draw_series([EmptyElement::at((at.x, at.y)) + a + b])
+                .drawn()?
+                .label(format!(
+                    "where candidate {} fails (the error below)",
+                    f.candidate
+                ))
+                .legend(|(x, y)| {
+                    let [a, b] = cross(7);
+                    EmptyElement::at((x + 11, y)) + a + b
+                });
         }
         draw_legend(&mut chart, true)?;
         Ok(())

@@ -24,7 +24,7 @@ mod sim_sides;
 mod simulation;
 mod top_view;
 
-pub use corridor::{BREAK, BREAK_RING};
+pub use corridor::{BREAK, BREAK_RING, FAILURE_CROSS};
 pub use record::{BUCKETS, Channel, CollisionNote, PathPoint, Recorder, Recording};
 pub use simulation::{SIM_FIGURES, write_simulation_plots};
 
@@ -36,6 +36,7 @@ use thiserror::Error;
 use crate::check::Clearance2d;
 use crate::check::collision::CollisionChecker;
 use crate::pipeline::base_path::corridor::CorridorSurvey;
+use crate::plan::SearchFailure;
 use crate::robot::Robot;
 use crate::types::Contour;
 use crate::types::OutputError;
@@ -197,10 +198,13 @@ pub const CORRIDOR_FIGURE: &str = "corridor";
 
 /// Writes the searched base path's corridor of a plan of `specimen` on `robot` into `dir`
 /// (created if missing) as SVG and PNG, over the drawing's `contours`; returns the files.
+/// `survey` is the search's candidate `number`: the one that passed, or on a refused plan
+/// the one whose `failure` got furthest.
 pub fn write_corridor_plot(
     survey: &CorridorSurvey,
     contours: &[Contour],
     (specimen, robot): (&str, &Robot),
+    (number, failure): (usize, Option<&SearchFailure>),
     dir: &Path,
 ) -> Result<Vec<PathBuf>, PlotError> {
     create_dir(dir)?;
@@ -208,9 +212,10 @@ pub fn write_corridor_plot(
         survey,
         contours,
         title: format!(
-            "{specimen}, {}: the searched base path's corridor",
+            "{specimen}, {}: the searched base path's corridor, candidate {number}",
             robot.name
         ),
+        failure,
     };
     figure::write_figure(dir, CORRIDOR_FIGURE, &view)
 }

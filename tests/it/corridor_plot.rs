@@ -115,13 +115,18 @@ fn attr(a: &[(String, String)], name: &str) -> f64 {
 
 /// The numbers after `key` in `text`: "(x, y)" or "x m".
 fn numbers_after(text: &str, key: &str) -> Vec<f64> {
+    numbers(text, key, 2)
+}
+
+/// The `n` numbers after `key` in `text`.
+fn numbers(text: &str, key: &str, n: usize) -> Vec<f64> {
     let rest = &text[text
         .find(key)
         .unwrap_or_else(|| panic!("no {key:?} in {text}"))
         + key.len()..];
     rest.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
         .filter(|t| !t.is_empty())
-        .take(2)
+        .take(n)
         .map(|t| t.parse().unwrap())
         .collect()
 }
@@ -182,6 +187,91 @@ fn the_notch_refused_draws_its_corridor_broken_where_the_error_says() {
     ] {
         assert!(fig.text.contains(key), "no {key}");
     }
+}
+
+/// The texts of the figure, each trimmed.
+fn texts(fig: &Figure) -> Vec<String> {
+    let doc = roxmltree::Document::parse(&fig.text).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect()
+}
+
+#[test]
+fn a_refused_search_draws_the_candidate_whose_failure_is_reported() {
+    // Too fast for the base's turning limit: every candidate of the search builds its path
+    // and fails a check, the widest margin's latest; the search's first is not the one.
+    let s = Scratch::new();
+    let out = pwm_plan(s.dir.path())
+        .arg(TWO_COLUMNS)
+        .args(["--layers", "1", "--rate", "20", "--base-path", "search"])
+        .args([
+            "--speed",
+            "0.45",
+            "--no-speed-search",
+            "-q",
+            "--plot",
+            "plots",
+        ])
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("base acceleration limit"), "{err}");
+    let nozzle = numbers_after(&err, "nozzle at (");
+    let t = numbers(&err, "t = ", 1)[0];
+    let number = numbers(&err, "corridor (candidate ", 1)[0];
+    assert!(number > 1.0, "the search's first failed furthest: {err}");
+    let fig = Figure::read(&s.path("plots/corridor.svg"));
+    let written = texts(&fig);
+    assert!(
+        written[0].ends_with(&format!("corridor, candidate {number}")),
+        "title {:?}",
+        written[0]
+    );
+    // A failed check, not a break: no ring, a cross at the nozzle the error names.
+    assert!(fig.elements("circle", "stroke", "#C800A0").is_empty());
+    let lines = fig.polylines("#C800A0");
+    let arms: Vec<_> = lines
+        .iter()
+        .filter(|l| l.len() == 2)
+        .map(|l| ([0.5 * (l[0][0] + l[1][0]), 0.5 * (l[0][1] + l[1][1])], l))
+        .collect();
+    // The legend's cross is half the chart's: the chart's arms are the longer two.
+    let longest = arms
+        .iter()
+        .map(|(_, l)| (l[1][0] - l[0][0]).hypot(l[1][1] - l[0][1]))
+        .fold(0.0, f64::max);
+    let chart: Vec<_> = arms
+        .iter()
+        .filter(|(_, l)| (l[1][0] - l[0][0]).hypot(l[1][1] - l[0][1]) > 0.75 * longest)
+        .collect();
+    assert_eq!(chart.len(), 2, "a cross of two arms: {lines:?}");
+    for (at, _) in &chart {
+        let off = (at[0] - nozzle[0]).hypot(at[1] - nozzle[1]);
+        assert!(off < 0.015, "cross at {at:?}, the error says {nozzle:?}");
+    }
+    // The error below the chart, with the time it names.
+    let notes = written.join(" ");
+    assert!(
+        notes.contains(&format!("candidate {number} fails:")),
+        "{notes}"
+    );
+    assert!(notes.contains(&format!("t = {t:.3} s")), "{notes}");
+    // Under `auto` the ring's failure is the one reported; the figure says whose it shows.
+    let out = pwm_plan(s.dir.path())
+        .arg(TWO_COLUMNS)
+        .args(["--layers", "1", "--rate", "20", "--speed", "0.45"])
+        .args(["--no-speed-search", "-q", "--plot", "auto"])
+        .assert()
+        .code(5);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("start of the print"), "{err}");
+    assert!(err.contains(&format!("(candidate {number})")), "{err}");
+    let fig = Figure::read(&s.path("auto/corridor.svg"));
+    let notes = texts(&fig).join(" ");
+    assert!(notes.contains(&format!("t = {t:.3} s")), "{notes}");
+    assert!(notes.contains("the ring's is the one reported"), "{notes}");
 }
 
 #[test]

@@ -381,3 +381,60 @@ fn cura_s_l_room_seamed_in_its_concave_corner_plans_with_the_base_in_the_corner(
     // Every limit and the one IK class, from the file alone.
     verifies(&s, Path::new(CURA_L_ROOM));
 }
+
+#[test]
+fn a_refusal_names_the_searched_candidate_that_failed_furthest() {
+    use pwm_plan::io::specimen::read_file;
+    use pwm_plan::plan::{PlanError, SearchFailure, corridor_survey, feasible, plan};
+    use pwm_plan::robot::Robot;
+    use pwm_plan::types::{BasePathChoice, PlanOptions};
+    let robot = Robot::builtin().unwrap();
+    let drawing = read_file(Path::new(TWO_COLUMNS)).unwrap();
+    // Too fast for the base's turning limit: each candidate builds its path and fails a check.
+    let opts = PlanOptions {
+        speed: 0.45,
+        rate: 20.0,
+        base_path: BasePathChoice::Search,
+        ..PlanOptions::defaults(&robot, 1)
+    };
+    let refusal = plan(&drawing, &robot, &opts, &mut ()).unwrap_err();
+    let PlanError::Violation(v) = &refusal.error else {
+        panic!("not a failed check: {}", refusal.error);
+    };
+    let failed = *refusal.search.clone().expect("the search was tried");
+    assert!(failed.reported);
+    assert!(failed.candidate > 1, "the first failed furthest");
+    assert_eq!(failed.at.as_ref(), Some(&v.at));
+    assert_eq!(failed.message, refusal.error.to_string());
+    // The dry run the diagnosis asks fails the same way.
+    let dry = feasible(&drawing, &robot, &opts).unwrap_err();
+    assert_eq!(dry.to_string(), failed.message);
+    // That candidate's corridor has its path all along (a check failed on it, not the
+    // corridor), and it is not the first candidate's.
+    let drawn = corridor_survey(&drawing, &robot, &opts, failed.candidate).unwrap();
+    assert!(
+        drawn
+            .pieces
+            .iter()
+            .all(|p| p.broken.is_none() && !p.path.is_empty())
+    );
+    let first = corridor_survey(&drawing, &robot, &opts, 1).unwrap();
+    assert_ne!(first.pieces[0].path, drawn.pieces[0].path);
+    // Under `auto` the ring's failure (its start out of reach) is the one reported, and the
+    // search's is kept beside it, for the drawing.
+    let auto = PlanOptions {
+        base_path: BasePathChoice::Auto,
+        ..opts
+    };
+    let refusal = plan(&drawing, &robot, &auto, &mut ()).unwrap_err();
+    assert!(
+        matches!(refusal.error, PlanError::Start { .. }),
+        "{}",
+        refusal.error
+    );
+    let beside = SearchFailure {
+        reported: false,
+        ..failed
+    };
+    assert_eq!(refusal.search, Some(Box::new(beside)));
+}

@@ -462,7 +462,8 @@ fn plan_inner(
             at: None,
             message: None,
         },
-        Err(crate::Error::Plan(e)) => {
+        Err(crate::Error::Plan(refused)) => {
+            let e = refused.error;
             let (cause, at) = cause_of(&e);
             let cause = match (&e, cause) {
                 (PlanError::Output(_), _) => "output file".to_string(),
