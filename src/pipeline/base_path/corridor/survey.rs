@@ -2,10 +2,10 @@
 //! stations and whether a base pose is admissible at each, the base positions of every
 //! lattice state coloured by what binds there, the path found and where the search breaks.
 //!
-//! It is one of the search's candidates taken apart: the one that passed, or the first (first
-//! margin, widest kernel, the job as it comes), whose error is the one the plan reports when
-//! the search could build no candidate, so the break drawn is the break named. Every contour
-//! is surveyed, past a blocked one too.
+//! It is one of the search's candidates taken apart: the one that passed, or on a refused plan
+//! the one whose failure got furthest (`plan::Refusal`; the first, first margin, widest
+//! kernel, the job as it comes, when the search could build none), so the break drawn is the
+//! break named. Every contour is surveyed, past a blocked one too.
 
 use std::collections::BTreeMap;
 
