@@ -131,16 +131,23 @@ fn numbers(text: &str, key: &str, n: usize) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn the_notch_refused_draws_its_corridor_broken_where_the_error_says() {
-    let s = Scratch::new();
+/// The message of `pwm-plan SPECIMEN ARGS` run in `s`, refused as infeasible, its corridor
+/// plotted into `plots`.
+fn refused(s: &Scratch, specimen: &str, args: &[&str]) -> String {
     let out = pwm_plan(s.dir.path())
-        .arg(NOTCH)
-        .args(["--layers", "2", "--rate", "20", "--base-path", "search"])
+        .arg(specimen)
+        .args(args)
         .args(["--no-speed-search", "-q", "--plot", "plots"])
         .assert()
         .code(5);
-    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    String::from_utf8_lossy(&out.get_output().stderr).to_string()
+}
+
+#[test]
+fn the_notch_refused_draws_its_corridor_broken_where_the_error_says() {
+    let s = Scratch::new();
+    let args = ["--layers", "2", "--rate", "20", "--base-path", "search"];
+    let err = refused(&s, NOTCH, &args);
     // The error names the stretch, the layers and what binds.
     assert!(err.contains("contour 0 (on layers 0 to 1)"), "{err}");
     assert!(err.contains("footprint:"), "{err}");
@@ -203,20 +210,12 @@ fn a_refused_search_draws_the_candidate_whose_failure_is_reported() {
     // Too fast for the base's turning limit: every candidate of the search builds its path
     // and fails a check, the widest margin's latest; the search's first is not the one.
     let s = Scratch::new();
-    let out = pwm_plan(s.dir.path())
-        .arg(TWO_COLUMNS)
-        .args(["--layers", "1", "--rate", "20", "--base-path", "search"])
-        .args([
-            "--speed",
-            "0.45",
-            "--no-speed-search",
-            "-q",
-            "--plot",
-            "plots",
-        ])
-        .assert()
-        .code(5);
-    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    let args = ["--layers", "1", "--rate", "20", "--speed", "0.45"];
+    let err = refused(
+        &s,
+        TWO_COLUMNS,
+        &[&args[..], &["--base-path", "search"]].concat(),
+    );
     assert!(err.contains("base acceleration limit"), "{err}");
     let nozzle = numbers_after(&err, "nozzle at (");
     let t = numbers(&err, "t = ", 1)[0];
@@ -259,16 +258,10 @@ fn a_refused_search_draws_the_candidate_whose_failure_is_reported() {
     );
     assert!(notes.contains(&format!("t = {t:.3} s")), "{notes}");
     // Under `auto` the ring's failure is the one reported; the figure says whose it shows.
-    let out = pwm_plan(s.dir.path())
-        .arg(TWO_COLUMNS)
-        .args(["--layers", "1", "--rate", "20", "--speed", "0.45"])
-        .args(["--no-speed-search", "-q", "--plot", "auto"])
-        .assert()
-        .code(5);
-    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    let err = refused(&s, TWO_COLUMNS, &args);
     assert!(err.contains("start of the print"), "{err}");
     assert!(err.contains(&format!("(candidate {number})")), "{err}");
-    let fig = Figure::read(&s.path("auto/corridor.svg"));
+    let fig = Figure::read(&s.path("plots/corridor.svg"));
     let notes = texts(&fig).join(" ");
     assert!(notes.contains(&format!("t = {t:.3} s")), "{notes}");
     assert!(notes.contains("the ring's is the one reported"), "{notes}");
