@@ -219,15 +219,7 @@ fn a_refused_search_draws_the_candidate_whose_failure_is_reported() {
     assert!(err.contains("base acceleration limit"), "{err}");
     let nozzle = numbers_after(&err, "nozzle at (");
     let t = numbers(&err, "t = ", 1)[0];
-    let number = numbers(&err, "corridor (candidate ", 1)[0];
-    assert!(number > 1.0, "the search's first failed furthest: {err}");
     let fig = Figure::read(&s.path("plots/corridor.svg"));
-    let written = texts(&fig);
-    assert!(
-        written[0].ends_with(&format!("corridor, candidate {number}")),
-        "title {:?}",
-        written[0]
-    );
     // A failed check, not a break: no ring, a cross at the nozzle the error names.
     assert!(fig.elements("circle", "stroke", "#C800A0").is_empty());
     let lines = fig.polylines("#C800A0");
@@ -250,6 +242,15 @@ fn a_refused_search_draws_the_candidate_whose_failure_is_reported() {
         let off = (at[0] - nozzle[0]).hypot(at[1] - nozzle[1]);
         assert!(off < 0.015, "cross at {at:?}, the error says {nozzle:?}");
     }
+    // The candidate the message names, in the title: not the search's first.
+    let number = numbers(&err, "corridor (candidate ", 1)[0];
+    assert!(number > 1.0, "the search's first failed furthest: {err}");
+    let written = texts(&fig);
+    assert!(
+        written[0].ends_with(&format!("corridor, candidate {number}")),
+        "title {:?}",
+        written[0]
+    );
     // The error below the chart, with the time it names.
     let notes = written.join(" ");
     assert!(
