@@ -89,13 +89,24 @@ impl CorridorView<'_> {
         for b in self.survey.pieces.iter().filter_map(|p| p.broken.as_ref()) {
             wrap(&b.error.to_string(), width, &mut lines);
         }
-        if let Some(f) = self.failure.filter(|f| f.at.is_some()) {
-            let mut note = format!("candidate {} fails: {}", f.candidate, f.message);
-            if !f.reported {
-                note.push_str(" (the search's furthest failure; the ring's is the one reported)");
-            }
-            wrap(&note, width, &mut lines);
-        }
+        let Some(f) = self.failure else {
+            return lines;
+        };
+        let ring = "the ring's is the one reported";
+        let note = match (&f.at, f.reported) {
+            (Some(_), true) => format!("candidate {} fails: {}", f.candidate, f.message),
+            (Some(_), false) => format!(
+                "candidate {} fails: {} (the search's furthest failure; {ring})",
+                f.candidate, f.message
+            ),
+            // The break above is the failure.
+            (None, true) => return lines,
+            (None, false) => format!(
+                "the search's furthest failure, candidate {}; {ring}",
+                f.candidate
+            ),
+        };
+        wrap(&note, width, &mut lines);
         lines
     }
 }
@@ -273,5 +284,82 @@ impl Figure for CorridorView<'_> {
         }
         draw_legend(&mut chart, true)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::base_path::BasePathError;
+    use crate::pipeline::base_path::corridor::{SurveyBreak, SurveyPiece};
+    use crate::types::Location;
+    use nalgebra::Point2;
+
+    /// A corridor of one piece, broken or not.
+    fn survey(broken: bool) -> CorridorSurvey {
+        let error = BasePathError::NoCandidate { strategy: "search" };
+        CorridorSurvey {
+            pieces: vec![SurveyPiece {
+                name: "contour 0".into(),
+                stations: Vec::new(),
+                lattice_path: Vec::new(),
+                path: Vec::new(),
+                broken: broken.then(|| SurveyBreak {
+                    error,
+                    stretch: vec![Point2::new(0.0, 0.0)],
+                }),
+            }],
+            cell: 0.05,
+            cells: Vec::new(),
+            keep: 0.1,
+        }
+    }
+
+    fn notes(survey: &CorridorSurvey, failure: Option<&SearchFailure>) -> String {
+        let view = CorridorView {
+            survey,
+            contours: &[],
+            title: String::new(),
+            failure,
+        };
+        view.notes(60).join("\n")
+    }
+
+    #[test]
+    fn the_notes_say_whose_failure_is_drawn() {
+        let at = Location {
+            t: 1.5,
+            sample: 30,
+            layer: 0,
+            along: 0.2,
+            x: 1.0,
+            y: 2.0,
+            joint: None,
+            during: None,
+        };
+        let failed = |at: Option<Location>, reported| SearchFailure {
+            candidate: 7,
+            message: "a check failed".into(),
+            at,
+            reported,
+        };
+        let (broken, whole) = (survey(true), survey(false));
+        let proposed = "the search strategy proposed no base path";
+        // A break is its own note; the failure it is adds nothing.
+        assert_eq!(notes(&broken, None), proposed);
+        assert_eq!(notes(&broken, Some(&failed(None, true))), proposed);
+        let beside = notes(&broken, Some(&failed(None, false)));
+        assert!(beside.starts_with(proposed), "{beside}");
+        assert!(beside.contains("candidate 7; the ring's"), "{beside}");
+        // A failed sample: its error, and whose it is, wrapped within the width.
+        let sample = notes(&whole, Some(&failed(Some(at.clone()), true)));
+        assert_eq!(sample, "candidate 7 fails: a check failed");
+        let sample = notes(&whole, Some(&failed(Some(at), false)));
+        assert!(sample.lines().all(|l| l.len() <= 60), "{sample}");
+        assert!(
+            sample
+                .replace('\n', " ")
+                .ends_with("the ring's is the one reported)")
+        );
     }
 }
