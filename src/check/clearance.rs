@@ -50,6 +50,15 @@ impl Clearance2d {
         (d - self.bead_half_width, wall)
     }
 
+    /// Distance in the plane from `p` to the bead's edge (negative: over the bead), for a
+    /// body held above the print: infinite without walls.
+    pub fn point_gap(&self, p: [f64; 2]) -> f64 {
+        self.tree
+            .nearest_neighbor(&p)
+            .map_or(f64::INFINITY, |l| l.distance_2(&p).sqrt())
+            - self.bead_half_width
+    }
+
     /// [`Clearance2d::clearance`] from the walls near the base's last search, while they
     /// certainly hold the nearest; else it searches again and keeps the walls near the base.
     /// The same gap, without a tree search at nearly every sample of a long straight run.
@@ -330,6 +339,26 @@ mod tests {
             theta: 0.0,
         });
         assert!((gap - (1.0 - 0.3965 - 0.01)).abs() < 1e-12, "{gap}");
+    }
+
+    #[test]
+    fn a_points_gap_is_its_distance_to_the_nearest_wall_less_half_the_bead() {
+        let wall = Contour {
+            points: vec![
+                Point2::new(-5.0, 1.0),
+                Point2::new(5.0, 1.0),
+                Point2::new(5.0, 3.0),
+            ],
+            closed: false,
+        };
+        let c = Clearance2d::new(&[wall], 0.02, 0.96, 0.793);
+        assert!((c.point_gap([0.0, 0.0]) - 0.99).abs() < 1e-12);
+        assert!((c.point_gap([6.0, 2.5]) - 0.99).abs() < 1e-12);
+        assert!((c.point_gap([8.0, 7.0]) - (5.0f64 - 0.01)).abs() < 1e-12);
+        assert_eq!(
+            Clearance2d::new(&[], 0.02, 0.96, 0.793).point_gap([0.0, 0.0]),
+            f64::INFINITY
+        );
     }
 
     /// A wavy closed wall of many segments, the Ridgeback's footprint beside it.

@@ -124,7 +124,7 @@ pub fn plan_summary(
     out
 }
 
-/// Which strategy found the base path, and why.
+/// Which strategy found the base path, and why; the cuts and the back-off before parking.
 fn base_path_line(out: &mut String, s: &PlanSummary) {
     let _ = match (s.base_path, &s.base_path_fallback) {
         ("ring", _) => writeln!(out, "  base path: the offset ring"),
@@ -140,6 +140,14 @@ fn base_path_line(out: &mut String, s: &PlanSummary) {
             "  cut for its sides: {} at {:.3} m along it (nozzle at ({:.3}, {:.3}) m), the \
              stretches on either side printed from opposite sides of the wall",
             c.contour, c.s, c.x, c.y
+        );
+    }
+    if s.park_back_off > 0.0 {
+        let _ = writeln!(
+            out,
+            "  before the move to park, which would come down on the print, the base backs \
+             {:.3} m straight off it",
+            s.park_back_off
         );
     }
 }

@@ -7,6 +7,7 @@
 
 use nalgebra::{Point2, Point3, Vector3};
 
+use super::park::{BackOff, back_off};
 use super::{LayerTiming, PlanError};
 use crate::check::collision::CollisionChecker;
 use crate::check::{
@@ -55,6 +56,8 @@ pub(super) struct Run {
     pub(super) winding: Winding,
     /// The base's steepest tilt on an uneven floor, rad (0 on a flat one).
     pub(super) floor_tilt: f64,
+    /// How far the base backed away from the print before the move to park, m.
+    pub(super) park_back_off: f64,
 }
 
 /// One sample before velocities are known.
@@ -122,7 +125,7 @@ pub(super) fn execute(
     if let Some(l) = timeline.levelling() {
         collisions = collisions.on_floor(l.clone(), robot.base.length, robot.base.width);
     }
-    let mut producer = Producer::new(timeline, robot)?;
+    let mut producer = Producer::new(timeline, robot, clearance)?;
     let (dt, rate) = (timeline.dt(), timeline.rate());
     let mut layers: Vec<LayerTiming> = Vec::new();
     let mut prev = producer.next(0).expect("a plan has a first sample");
@@ -130,11 +133,10 @@ pub(super) fn execute(
     let mut next = producer.next(1);
     let mut prev_acc = Joints::zeros();
     let mut i = 0usize;
-    let t_in = producer.n_in as f64 / rate;
     // A violation says what the plan was doing then (the collision checker may report one a
     // few samples back).
-    let located = |mut v: Box<Violation>| {
-        v.at.during = timeline.describe(v.at.t - t_in);
+    let located = |mut v: Box<Violation>, producer: &Producer| {
+        v.at.during = producer.describe(v.at.t);
         PlanError::Violation(v)
     };
     let mut flow = Flow::default();
@@ -155,7 +157,7 @@ pub(super) fn execute(
         checker
             .check(&sample, &context)
             .and_then(|()| collisions.check(&sample, i, cur.along))
-            .map_err(located)?;
+            .map_err(|v| located(v, &producer))?;
         if let Some(e) = collisions.take_off_floor() {
             return Err(e.into());
         }
@@ -199,7 +201,7 @@ pub(super) fn execute(
             return Err(e.into());
         }
     }
-    collisions.finish().map_err(located)?;
+    collisions.finish().map_err(|v| located(v, &producer))?;
     if let Some(e) = collisions.take_off_floor() {
         return Err(e.into());
     }
@@ -216,6 +218,10 @@ pub(super) fn execute(
         duration: i as f64 / rate,
         clearances: collisions.into_clearances(),
         winding,
+        park_back_off: producer
+            .exit
+            .and_then(|e| e.back)
+            .map_or(0.0, |b| b.distance()),
         floor_tilt: producer.ground.map_or(0.0, |g| g.max_tilt),
     })
 }
@@ -318,14 +324,27 @@ struct Producer<'a> {
     n_print: usize,
     first: Setpoint,
     last: Setpoint,
-    /// The move back to park starts from wherever IK ends: it is built when the print is
-    /// done, with its number of samples.
-    to_park: Option<(JointMove, usize)>,
+    /// The footprint the way back to park keeps clear of.
+    clearance: &'a Clearance2d,
+    /// The way back to park starts from wherever IK ends: it is built when the print is done.
+    exit: Option<Exit>,
     last_nozzle: Point3<f64>,
     /// The uneven floor the base stands on; none: flat.
     ground: Option<Ground<'a>>,
     /// How the base stands at the first and last setpoints (the joint moves').
     ends: (Option<Stance>, Option<Stance>),
+}
+
+/// The way back to park: the base backing off the print (if it must), then the joint move,
+/// with their numbers of samples and the setpoint the move holds the base at.
+#[derive(Clone, Copy, Debug)]
+struct Exit {
+    back: Option<BackOff>,
+    n_back: usize,
+    to_park: JointMove,
+    n_park: usize,
+    park_at: Setpoint,
+    stance: Option<Stance>,
 }
 
 /// The floor under the base and the nozzle, sample by sample: the base's stance, the
@@ -373,7 +392,11 @@ impl Ground<'_> {
 }
 
 impl<'a> Producer<'a> {
-    fn new(timeline: &'a Timeline, robot: &'a Robot) -> Result<Producer<'a>, PlanError> {
+    fn new(
+        timeline: &'a Timeline,
+        robot: &'a Robot,
+        clearance: &'a Clearance2d,
+    ) -> Result<Producer<'a>, PlanError> {
         let params = IkParams {
             damping: robot.planning.ik_damping,
             centring_rate: robot.planning.ik_centring_rate,
@@ -428,7 +451,8 @@ impl<'a> Producer<'a> {
             n_print,
             first,
             last,
-            to_park: None,
+            clearance,
+            exit: None,
             last_nozzle: first.nozzle,
             ground,
             ends,
@@ -472,13 +496,83 @@ impl<'a> Producer<'a> {
                 ik: (step.position_error, step.axis_error, step.manipulability),
             });
         }
-        let (back, n_out) = *self.to_park.get_or_insert_with(|| {
-            let back = joint_move(self.robot, *self.ik.joints(), self.robot.motion.park);
-            (back, (back.duration() * rate).ceil() as usize)
-        });
+        let exit = match self.exit {
+            Some(e) => e,
+            None => {
+                let e = self.exit(i);
+                *self.exit.insert(e)
+            }
+        };
+        let q = *self.ik.joints();
         let k = j - self.n_print + 1;
-        (k <= n_out)
-            .then(|| self.joint_sample(i, back.at(k as f64 / rate), &self.last, self.ends.1))
+        if let Some(back) = exit.back.filter(|_| k <= exit.n_back) {
+            let sp = Setpoint {
+                base: back.at(k as f64 / rate),
+                ..self.last
+            };
+            let stance = self.ground.as_mut().map(|g| g.stance(&sp, i as f64 / rate));
+            return Some(self.joint_sample(i, q, &sp, stance));
+        }
+        let k = k - exit.n_back;
+        (k <= exit.n_park).then(|| {
+            let q = exit.to_park.at(k as f64 / rate);
+            self.joint_sample(i, q, &exit.park_at, exit.stance)
+        })
+    }
+
+    /// The way back to park from the joints IK ends at; its first sample is `i`.
+    fn exit(&mut self, i: usize) -> Exit {
+        let (robot, rate) = (self.robot, self.timeline.rate());
+        let q = *self.ik.joints();
+        let path = self.timeline.nozzle_path();
+        let (last, nozzle) = (self.last.layer, self.last.nozzle);
+        let top = path.layer_z(last);
+        let top = (self.timeline.levelling()).map_or(top, |l| l.lift(nozzle.x, nozzle.y, top));
+        let back = back_off(robot, self.clearance, &self.last.base, &q, top, rate);
+        let n_back = back.map_or(0, |b| (b.duration() * rate).round() as usize);
+        let (park_at, stance) = match back {
+            None => (self.last, self.ends.1),
+            Some(b) => {
+                let sp = Setpoint {
+                    base: b.at(b.duration()),
+                    ..self.last
+                };
+                let t = (i + n_back) as f64 / rate;
+                (sp, self.ground.as_mut().map(|g| g.stance(&sp, t)))
+            }
+        };
+        let to_park = joint_move(robot, q, robot.motion.park);
+        Exit {
+            back,
+            n_back,
+            to_park,
+            n_park: (to_park.duration() * rate).ceil() as usize,
+            park_at,
+            stance,
+        }
+    }
+
+    /// What the plan is doing at time `t` (s since its first sample), for a violation's
+    /// location: the moves to and from park by name, else as the timeline describes it.
+    fn describe(&self, t: f64) -> Option<String> {
+        let rate = self.timeline.rate();
+        let t_in = self.n_in as f64 / rate;
+        let t_out = (self.n_in + self.n_print - 1) as f64 / rate;
+        if t < t_in {
+            return Some("the move from park".to_owned());
+        }
+        if t > t_out {
+            let e = self.exit.as_ref();
+            return Some(match e.and_then(|e| e.back.map(|b| (b, e.n_back))) {
+                Some((b, n)) if t <= t_out + n as f64 / rate => format!(
+                    "the base backing {:.3} m off the print before the move back to park",
+                    b.distance()
+                ),
+                Some(_) => "the move back to park (after backing off the print)".to_owned(),
+                None => "the move back to park".to_owned(),
+            });
+        }
+        self.timeline.describe(t - t_in)
     }
 
     /// Sample `i` of a joint move at joints `q`, the base held at `sp`'s pose, standing as
@@ -521,7 +615,7 @@ fn down_in_base(robot: &Robot, sp: &Setpoint, stance: Option<&Stance>) -> Vector
 }
 
 /// The rest-to-rest move between two configurations, within the robot's limits.
-fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
+pub(super) fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
     let motion = &robot.motion;
     JointMove::new(
         from,

@@ -7,6 +7,7 @@
 
 mod execute;
 mod orient;
+mod park;
 mod search;
 
 use std::sync::Arc;
@@ -210,6 +211,9 @@ pub struct PlanSummary {
     /// Time with the flow off between the first and the last extruding sample, s: the leads
     /// and travel moves between contours (and between the passes of an open wall).
     pub extrusion_off_time: f64,
+    /// How far the base backs straight off the print before the move to park, m: 0 unless
+    /// that move would come down on the print from where the base stands (see `plan::park`).
+    pub park_back_off: f64,
     /// The IK class printed in.
     pub ik_class: IkClass,
     /// Arm joints at the first sample, rad.
@@ -234,11 +238,11 @@ pub struct PlanSummary {
 /// The report's `plan` object (report version 1): the base fields sit among the others, as
 /// `base_offset`, `base_offset_source` and `base_path_length`; `base_path_fallback` only
 /// when the search took over from the ring, and `base_path_cuts` only where it cut a wall into
-/// stretches printed from different sides, so a report of a plan the ring serves keeps its
-/// form.
+/// stretches printed from different sides, and `park_back_off` only where the base backs off
+/// the print before parking, so a report of a plan the ring serves keeps its form.
 impl Serialize for PlanSummary {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut s = serializer.serialize_struct("PlanSummary", 24)?;
+        let mut s = serializer.serialize_struct("PlanSummary", 25)?;
         s.serialize_field("duration", &self.duration)?;
         s.serialize_field("samples", &self.samples)?;
         s.serialize_field("rate", &self.rate)?;
@@ -262,6 +266,11 @@ impl Serialize for PlanSummary {
         }
         s.serialize_field("travel", &self.travel)?;
         s.serialize_field("extrusion_off_time", &self.extrusion_off_time)?;
+        if self.park_back_off > 0.0 {
+            s.serialize_field("park_back_off", &self.park_back_off)?;
+        } else {
+            s.skip_field("park_back_off")?;
+        }
         s.serialize_field("ik_class", &self.ik_class)?;
         s.serialize_field("start_joints", &self.start_joints)?;
         s.serialize_field("layers", &self.layers)?;
@@ -319,6 +328,7 @@ pub fn plan(
         contours: contours.len(),
         travel: timeline.travel_summary(),
         extrusion_off_time: run.extrusion_off_time,
+        park_back_off: run.park_back_off,
         ik_class: robot.ik_class,
         start_joints: run.start_joints.into(),
         material: Material::new(

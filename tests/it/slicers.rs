@@ -266,3 +266,74 @@ fn curas_s_wall_plans_on_its_design() {
     let d = design("models/design.json", "specimens", "s-wall");
     plans_on_design("cura/s-wall.gcode", &d, 5e-4, 6e-3);
 }
+
+/// A 91-layer column (285 m of bead, 0.91 m tall) plans whole. Taller than the parked
+/// nozzle, it stood in the way of the move to park from every base offset the arm reaches
+/// the top from: the base now backs off before that move. Checked from the file: every bead
+/// on the design, every layer at its height, the nozzle (through the URDF, by `k`) held off
+/// the column's faces by its radius and the layer threshold on the way to park wherever it is
+/// below the top, and the base backing straight away from the column before it parks.
+#[test]
+fn a_91_layer_column_plans_with_the_base_backing_off_it_before_parking() {
+    let file = "slic3r/column-91.gcode";
+    let prims = design("models/design.json", "specimens", "column-91");
+    let s = Scratch::new();
+    let (csv, report) = plan_ok(&s, &fixture(file), &["--rate", "10"]);
+    let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
+    let (nx, ny, nz) = (
+        csv.col("nozzle_x"),
+        csv.col("nozzle_y"),
+        csv.col("nozzle_z"),
+    );
+    let near = |p: [f64; 2]| {
+        prims
+            .iter()
+            .map(|q| q.distance(p))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let printed: Vec<usize> = (0..csv.len()).filter(|&i| extruding[i] == 1.0).collect();
+    for &i in &printed {
+        let off = near([nx[i], ny[i]]);
+        assert!(off < 5e-4, "{file}: a bead is {off} m off the design");
+        let l = layer[i];
+        assert!(
+            nz[i] > 0.01 * l - 1e-6 && nz[i] < 0.01 * (l + 1.0) + 1e-6,
+            "layer {l} at {}",
+            nz[i]
+        );
+    }
+    assert_eq!(layer[*printed.last().unwrap()], 90.0);
+    let last = *printed.last().unwrap();
+    let tips = replay_tip(&csv);
+    let top = 0.91;
+    // The URDF's nozzle cylinder is 20 mm in radius; the bead 30 mm wide.
+    let needs = 0.015 + 0.020 + 0.003;
+    // The lead-out runs on along the wall, rising to its lift: the way to park starts there.
+    let lifted = (last..csv.len())
+        .max_by(|&a, &b| nz[a].total_cmp(&nz[b]))
+        .unwrap();
+    assert!(nz[lifted] > top + 0.015, "the nozzle rises off the top");
+    for (i, (tip, _)) in tips.iter().enumerate().skip(lifted) {
+        if tip[2] < top + 0.003 {
+            let off = near([tip[0], tip[1]]);
+            assert!(
+                off >= needs,
+                "t = {} s: the nozzle {off} m from the wall's centre",
+                csv.col("t")[i]
+            );
+        }
+    }
+    let centre = [0.6, 0.6];
+    let from_centre =
+        |i: usize| (csv.col("base_x")[i] - centre[0]).hypot(csv.col("base_y")[i] - centre[1]);
+    let back_off = report["plan"]["park_back_off"]
+        .as_f64()
+        .expect("the base backs off");
+    let n = csv.len() - 1;
+    assert!(back_off > 0.02, "{back_off}");
+    assert!(
+        (from_centre(n) - from_centre(last) - back_off).abs() < 0.01,
+        "the base backed {} m away from the column, the report says {back_off}",
+        from_centre(n) - from_centre(last)
+    );
+}

@@ -1,0 +1,233 @@
+//! The way back to park after the print: where the joint move into the park configuration
+//! would come down on the finished print, the base first backs straight away from it.
+//!
+//! The park configuration tucks the nozzle low in front of the base (the built-in robot's:
+//! 0.28 m up, 0.52 m ahead of the base centre). Beside a print taller than that, served from
+//! closer than that, the move sweeps the nozzle down through the wall. Once the print's last
+//! joints are known the move is fixed relative to the base, so it is probed before it is
+//! made: every arm body's bounding capsule, at [`PROBES`] configurations along it, is held
+//! against the walls in the plane, and the base backs away from the nozzle by as much as the
+//! closest comes short. This only chooses the distance: every sample of the back-off and of
+//! the move is checked like any other, so a probe that misses something is caught there.
+
+use nalgebra::{Isometry3, Point3, Vector2};
+
+use crate::check::Clearance2d;
+use crate::geometry::convert::iso_to_pose;
+use crate::geometry::profile::quintic;
+use crate::kinematics::{BasePose, Joints, base_transform_at};
+use crate::robot::{Robot, Side};
+
+/// Configurations of the move to park held against the walls, both ends included.
+const PROBES: usize = 64;
+
+/// Added to each step of the back-off, m, so that it settles in one or two.
+const SLACK: f64 = 0.005;
+
+/// Steps of the back-off before it is taken as it stands (the checks then say what is near).
+const STEPS: usize = 8;
+
+/// The farthest the base backs off, m.
+const MAX_BACK_OFF: f64 = 1.0;
+
+/// The base's straight move away from the print, with the arm held, before the move to park.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct BackOff {
+    from: BasePose,
+    by: Vector2<f64>,
+    duration: f64,
+}
+
+impl BackOff {
+    /// How far the base backs off, m.
+    pub(super) fn distance(&self) -> f64 {
+        self.by.norm()
+    }
+
+    /// Duration, s: whole samples at the plan's rate.
+    pub(super) fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The base `t` s into the move (clamped to it): a quintic, from rest to rest.
+    pub(super) fn at(&self, t: f64) -> BasePose {
+        let f = quintic(t / self.duration);
+        BasePose {
+            x: self.from.x + f * self.by.x,
+            y: self.from.y + f * self.by.y,
+            theta: self.from.theta,
+        }
+    }
+}
+
+/// The back-off that keeps the move from `q` to park clear of the walls of `clearance` (the
+/// print's footprint, whose top is `top` m high), from the base's last pose `base`; none when
+/// the move is clear from where the base stands. The base moves within half its limits, as
+/// the timeline's travel moves do, on whole samples of `rate`.
+pub(super) fn back_off(
+    robot: &Robot,
+    clearance: &Clearance2d,
+    base: &BasePose,
+    q: &Joints,
+    top: f64,
+    rate: f64,
+) -> Option<BackOff> {
+    let move_to_park = super::execute::joint_move(robot, *q, robot.motion.park);
+    let probes: Vec<[Isometry3<f64>; 8]> = (0..PROBES)
+        .map(|k| {
+            let t = move_to_park.duration() * k as f64 / (PROBES - 1) as f64;
+            robot.arm.link_frames(&move_to_park.at(t))
+        })
+        .collect();
+    let away = away_from_nozzle(robot, base, q);
+    let mut distance = 0.0;
+    for _ in 0..STEPS {
+        let at = BasePose {
+            x: base.x + distance * away.x,
+            y: base.y + distance * away.y,
+            theta: base.theta,
+        };
+        let short = shortfall(robot, clearance, &probes, &at, top);
+        // Not short, or NaN: nothing to back off from.
+        if !(short > 0.0) {
+            break;
+        }
+        distance = (distance + short + SLACK).min(MAX_BACK_OFF);
+        if distance == MAX_BACK_OFF {
+            break;
+        }
+    }
+    (distance > 0.0).then(|| {
+        let v = &robot.base.max_velocity;
+        let a = &robot.base.max_acceleration;
+        // A quintic's peak speed is 1.875·D/T and its peak acceleration 5.77·D/T².
+        let duration =
+            (3.75 * distance / v.x.min(v.y)).max((11.547 * distance / a.x.min(a.y)).sqrt());
+        BackOff {
+            from: *base,
+            by: away * distance,
+            duration: (duration * rate).ceil() / rate,
+        }
+    })
+}
+
+/// The unit vector in the plane from the nozzle at `q` towards the base centre: backing that
+/// way takes the arm straight off the wall it printed. The base's own rearward axis for a
+/// nozzle over the base centre.
+fn away_from_nozzle(robot: &Robot, base: &BasePose, q: &Joints) -> Vector2<f64> {
+    let tip = robot.arm.tip_pose(q).translation.vector;
+    let (s, c) = base.theta.sin_cos();
+    let ahead = Vector2::new(c * tip.x - s * tip.y, s * tip.x + c * tip.y);
+    match ahead.try_normalize(1e-6) {
+        Some(u) => -u,
+        None => Vector2::new(-c, -s),
+    }
+}
+
+/// By how much the arm, at the `probes`' link frames with the base at `base`, comes short of
+/// its clearance from the walls in the plane (negative: clear): each arm body whose box
+/// reaches below `top` plus its threshold, by its bounding capsule, against the bead's edge.
+fn shortfall(
+    robot: &Robot,
+    clearance: &Clearance2d,
+    probes: &[[Isometry3<f64>; 8]],
+    base: &BasePose,
+    top: f64,
+) -> f64 {
+    let to_world = base_transform_at(base, None, robot.base.link_height);
+    let params = &robot.collision.params;
+    let mut worst = f64::NEG_INFINITY;
+    for frames in probes {
+        for body in &robot.collision.bodies {
+            let threshold = match body.side {
+                Side::Base => continue,
+                Side::Arm => params.arm_specimen_clearance,
+                Side::Nozzle => params.nozzle_layer_clearance,
+            };
+            // Frame 0 is the base link; `link_frames` starts at frame 1.
+            let frame = to_world * frames[body.frame - 1];
+            let lowest = body
+                .shape
+                .compute_aabb(&(iso_to_pose(&frame) * body.local))
+                .mins
+                .z;
+            if lowest > top + threshold {
+                continue;
+            }
+            let (a, b, radius) = body.core;
+            let (a, b) = (frame * Point3::from(a), frame * Point3::from(b));
+            // Every point of the segment is within a quarter of its length (in the plane) of
+            // its ends or its middle.
+            let span = Vector2::new(b.x - a.x, b.y - a.y).norm();
+            let needs = radius + 0.25 * span + threshold;
+            let mid = nalgebra::center(&a, &b);
+            for p in [a, mid, b] {
+                worst = worst.max(needs - clearance.point_gap([p.x, p.y]));
+            }
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::Contour;
+    use nalgebra::Point2;
+
+    /// A straight wall through `at` across the direction `u`, as the clearance sees it (the
+    /// built-in bead and footprint).
+    fn wall_through(robot: &Robot, at: Vector2<f64>, u: Vector2<f64>) -> Clearance2d {
+        let along = Vector2::new(-u.y, u.x) * 3.0;
+        let wall = Contour {
+            points: vec![Point2::from(at - along), Point2::from(at + along)],
+            closed: false,
+        };
+        let b = &robot.base;
+        Clearance2d::new(&[wall], robot.process.bead_width, b.length, b.width)
+    }
+
+    /// The nozzle tip in the plane at `q` with the base at `base`.
+    fn tip(robot: &Robot, base: &BasePose, q: &Joints) -> Vector2<f64> {
+        let tf = base_transform_at(base, None, robot.base.link_height);
+        (tf * robot.arm.tip_pose(q)).translation.vector.xy()
+    }
+
+    #[test]
+    fn the_base_backs_straight_off_a_tall_wall_in_the_way_of_park_and_only_then() {
+        let robot = Robot::builtin().unwrap();
+        let park = robot.motion.park;
+        let base = BasePose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.3,
+        };
+        let parked = tip(&robot, &base, &park);
+        let u = parked.normalize();
+        assert!(parked.norm() > 0.4, "park is ahead: {parked}");
+        // A wall through the parked nozzle, taller than the arm: the base must back off.
+        let wall = wall_through(&robot, parked, u);
+        let b = back_off(&robot, &wall, &base, &park, 1.0, 100.0).expect("backs off");
+        assert_eq!(b.at(0.0), base);
+        let end = b.at(b.duration());
+        let moved = Vector2::new(end.x - base.x, end.y - base.y);
+        assert_eq!(end.theta, base.theta);
+        assert!(
+            (moved + u * b.distance()).norm() < 1e-12,
+            "straight back: {moved}"
+        );
+        // Clear of the bead's face by the nozzle's radius (the URDF's 20 mm cylinder) and the
+        // layer threshold.
+        let off = -(tip(&robot, &end, &park) - parked).dot(&u) - 0.5 * robot.process.bead_width;
+        let needs = 0.020 + robot.collision.params.nozzle_layer_clearance;
+        assert!(off >= needs, "{off} m off the face");
+        // Within the base's half limits, on whole samples.
+        let v = 1.875 * b.distance() / b.duration();
+        assert!(v <= 0.5 * robot.base.max_velocity.x.min(robot.base.max_velocity.y));
+        assert!((b.duration() * 100.0 - (b.duration() * 100.0).round()).abs() < 1e-9);
+        // The same wall lower than the parked arm, or the wall farther off: no back-off.
+        assert_eq!(back_off(&robot, &wall, &base, &park, 0.1, 100.0), None);
+        let far = wall_through(&robot, parked + u * 0.5, u);
+        assert_eq!(back_off(&robot, &far, &base, &park, 1.0, 100.0), None);
+    }
+}
