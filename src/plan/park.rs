@@ -89,7 +89,7 @@ pub(super) fn back_off(
         };
         let short = shortfall(robot, clearance, &probes, &at, top);
         // Not short, or NaN: nothing to back off from.
-        if !(short > 0.0) {
+        if short.is_nan() || short <= 0.0 {
             break;
         }
         distance = (distance + short + SLACK).min(MAX_BACK_OFF);
