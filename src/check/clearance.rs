@@ -103,26 +103,34 @@ impl Clearance2d {
         near: &mut NearWalls,
     ) -> (f64, Point2<f64>) {
         let pose = &frame.pose;
-        let moved = pose.distance_to(&near.centre);
+        near.travelled +=
+            pose.distance_to(&near.last) + (pose.theta - near.last.theta).abs() * self.circumradius;
+        near.last = *pose;
         let mut best = (f64::INFINITY, Point2::new(pose.x, pose.y));
-        // The footprint is no nearer to a line than its distance from the list's centre,
-        // less the base's move and the circumradius. A line whose bound exceeds the distance
-        // of the line nearest that centre cannot be the nearest: it is passed over, the
-        // others are taken in the list's order as before, so the nearest found (the first
-        // of the least distance) is the same, at a fraction of the cost.
+        // The nearest line is no farther than the one nearest at the last call. A line whose
+        // bound (see `NearWalls::bounds`) exceeds that distance cannot be the nearest: it is
+        // passed over, the others are taken in the list's order, so the nearest found (the
+        // first of the least distance) is the one a look at every line would find.
         let mut first = (f64::INFINITY, best.1);
         if let Some(line) = near.lines.get(near.nearest) {
             self.consider(frame, line, &mut first, f64::INFINITY);
         }
-        let passed = first.0 + moved + self.circumradius + TIE;
-        for (line, from_centre) in near.lines.iter().zip(&near.from_centre) {
-            if *from_centre <= passed {
-                let bound = best.0.min(first.0);
-                self.consider(frame, line, &mut best, bound);
+        let passed = first.0 + TIE + near.travelled;
+        let mut nearest = near.nearest;
+        for (i, (line, key)) in near.lines.iter().zip(&mut near.bounds).enumerate() {
+            if *key <= passed {
+                let before = best.0;
+                let lower = self.consider(frame, line, &mut best, before.min(first.0));
+                *key = key.max(lower + near.travelled);
+                if best.0 < before {
+                    nearest = i;
+                }
             }
         }
+        near.nearest = nearest;
         // A wall not in the list is more than `reach − moved` from the base centre, so more
         // than that less the circumradius from the footprint. (False for a NaN pose.)
+        let moved = pose.distance_to(&near.centre);
         let certain = near.reach - moved - self.circumradius > best.0;
         if !certain {
             best = self.nearest_wall(frame);
@@ -138,11 +146,16 @@ impl Clearance2d {
             let nearest = (0..from_centre.len())
                 .min_by(|&a, &b| from_centre[a].total_cmp(&from_centre[b]))
                 .unwrap_or(0);
+            // The footprint is no nearer to a line than its distance from the base centre
+            // less the circumradius.
+            let bounds = from_centre.iter().map(|d| d - self.circumradius).collect();
             *near = NearWalls {
                 centre: *pose,
                 reach,
                 lines,
-                from_centre,
+                bounds,
+                travelled: 0.0,
+                last: *pose,
                 nearest,
             };
         }
@@ -166,7 +179,8 @@ impl Clearance2d {
         best
     }
 
-    /// Keeps `line` in `best` if it is nearer the footprint than what `best` holds. A line
+    /// Keeps `line` in `best` if it is nearer the footprint than what `best` holds, and
+    /// returns a lower bound on its distance (the distance itself, when measured). A line
     /// beyond one side of the footprint by more than `bound` (plus [`TIE`] for rounding) is
     /// farther than `bound` and passed over without its exact distance: the callers' bound is
     /// one the nearest line is within, so what `best` ends with is the same.
@@ -177,12 +191,13 @@ impl Clearance2d {
         line: &Line<[f64; 2]>,
         best: &mut (f64, Point2<f64>),
         bound: f64,
-    ) {
+    ) -> f64 {
         let (a, b) = (frame.local(&line.from), frame.local(&line.to));
         let h = self.half;
         let beyond = |k: usize| (a[k].min(b[k]) - h[k]).max(-h[k] - a[k].max(b[k]));
-        if beyond(0).max(beyond(1)) > bound + TIE {
-            return;
+        let outside = beyond(0).max(beyond(1));
+        if outside > bound + TIE {
+            return outside;
         }
         let (d, f) = segment_box_distance(a, b, h);
         if d < best.0 {
@@ -192,6 +207,7 @@ impl Clearance2d {
             );
             *best = (d, p);
         }
+        d
     }
 }
 
@@ -207,9 +223,17 @@ pub struct NearWalls {
     centre: BasePose,
     reach: f64,
     lines: Vec<Line<[f64; 2]>>,
-    /// Each line's distance from `centre`, m.
-    from_centre: Vec<f64>,
-    /// The line nearest `centre`.
+    /// Per line, a lower bound on its distance from the footprint plus the `travelled` of
+    /// when it was taken: less the `travelled` of now, still a lower bound, since no point of
+    /// the footprint has moved farther since. One subtraction tells a line that cannot be the
+    /// nearest, and it is raised whenever the line is looked at.
+    bounds: Vec<f64>,
+    /// How far a footprint point may have moved since the list was made, m: the base
+    /// centre's steps plus its heading's times the circumradius.
+    travelled: f64,
+    /// The pose of the last call.
+    last: BasePose,
+    /// The line nearest at the last call.
     nearest: usize,
 }
 

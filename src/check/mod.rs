@@ -67,6 +67,8 @@ pub struct Checker<'a> {
     gap_bound: f64,
     last_pose: Option<BasePose>,
     near_walls: NearWalls,
+    /// Whether the smallest base clearance is kept exact (else only violations are sought).
+    exact_minimum: bool,
 }
 
 /// Rate limits beyond the URDF's positions and velocities.
@@ -151,7 +153,18 @@ impl<'a> Checker<'a> {
             gap_bound: f64::NEG_INFINITY,
             last_pose: None,
             near_walls: NearWalls::default(),
+            exact_minimum: true,
         }
+    }
+
+    /// Makes the checker look for violations only, for a dry run that just asks whether a plan
+    /// passes: the base clearance is then measured only where it may be below its threshold,
+    /// not also wherever it may be below the smallest so far. The violations found are the
+    /// same; the margins' `base_clearance` is then only an upper bound of the true minimum
+    /// (the speed searches read none of it).
+    pub fn violations_only(mut self) -> Self {
+        self.exact_minimum = false;
+        self
     }
 
     /// The worst margins so far.
@@ -398,11 +411,12 @@ impl<'a> Checker<'a> {
         });
         self.last_pose = Some(s.base);
         self.gap_bound -= moved;
-        let smallest = self
-            .margins
-            .base_clearance
-            .as_ref()
-            .map_or(f64::INFINITY, |e| e.value);
+        // Looking for violations only, no gap needs measuring for the smallest.
+        let smallest = match &self.margins.base_clearance {
+            _ if !self.exact_minimum => f64::NEG_INFINITY,
+            Some(e) => e.value,
+            None => f64::INFINITY,
+        };
         let minimum = self.thresholds.min_base_clearance;
         if self.gap_bound > smallest && self.gap_bound > minimum {
             return Ok(());

@@ -120,6 +120,7 @@ pub(super) fn execute(
         layer_height,
     );
     if dry {
+        checker = checker.violations_only();
         collisions = collisions.violations_only();
     }
     if let Some(l) = timeline.levelling() {
