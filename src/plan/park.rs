@@ -30,6 +30,9 @@ const STEPS: usize = 8;
 /// The farthest the base backs off, m.
 const MAX_BACK_OFF: f64 = 1.0;
 
+/// Steps at which the back-off's path is held against the walls behind the base, m.
+const PATH_STEP: f64 = 0.005;
+
 /// The base's straight move away from the print, with the arm held, before the move to park.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct BackOff {
@@ -61,9 +64,10 @@ impl BackOff {
 }
 
 /// The back-off that keeps the move from `q` to park clear of the walls of `clearance` (the
-/// print's footprint, whose top is `top` m high), from the base's last pose `base`; none when
-/// the move is clear from where the base stands. The base moves within half its limits, as
-/// the timeline's travel moves do, on whole samples of `rate`.
+/// print's footprint, whose top is `top` m high), from the base's last pose `base`, as far as
+/// the footprint keeps its own clearance; none when the move is clear from where the base
+/// stands (or the base cannot back off at all). The base moves within half its limits, as the
+/// timeline's travel moves do, on whole samples of `rate`.
 pub(super) fn back_off(
     robot: &Robot,
     clearance: &Clearance2d,
@@ -80,14 +84,14 @@ pub(super) fn back_off(
         })
         .collect();
     let away = away_from_nozzle(robot, base, q);
+    let at = |distance: f64| BasePose {
+        x: base.x + distance * away.x,
+        y: base.y + distance * away.y,
+        theta: base.theta,
+    };
     let mut distance = 0.0;
     for _ in 0..STEPS {
-        let at = BasePose {
-            x: base.x + distance * away.x,
-            y: base.y + distance * away.y,
-            theta: base.theta,
-        };
-        let short = shortfall(robot, clearance, &probes, &at, top);
+        let short = shortfall(robot, clearance, &probes, &at(distance), top);
         // Not short, or NaN: nothing to back off from.
         if short.is_nan() || short <= 0.0 {
             break;
@@ -97,6 +101,17 @@ pub(super) fn back_off(
             break;
         }
     }
+    // No farther than the footprint keeps its clearance from a wall behind it: where it
+    // cannot back off all the way, part of the way may still do.
+    let mut clear = 0.0;
+    while clear < distance {
+        let next = (clear + PATH_STEP).min(distance);
+        if clearance.clearance(&at(next)).0 < robot.planning.base_clearance {
+            break;
+        }
+        clear = next;
+    }
+    let distance = clear;
     (distance > 0.0).then(|| {
         let v = &robot.base.max_velocity;
         let a = &robot.base.max_acceleration;
@@ -175,16 +190,21 @@ mod tests {
     use crate::types::Contour;
     use nalgebra::Point2;
 
-    /// A straight wall through `at` across the direction `u`, as the clearance sees it (the
-    /// built-in bead and footprint).
-    fn wall_through(robot: &Robot, at: Vector2<f64>, u: Vector2<f64>) -> Clearance2d {
-        let along = Vector2::new(-u.y, u.x) * 3.0;
-        let wall = Contour {
-            points: vec![Point2::from(at - along), Point2::from(at + along)],
-            closed: false,
-        };
+    /// Straight walls, each through a point along a direction, as the clearance sees them
+    /// (the built-in bead and footprint).
+    fn walls(robot: &Robot, walls: &[(Vector2<f64>, Vector2<f64>)]) -> Clearance2d {
+        let walls: Vec<Contour> = walls
+            .iter()
+            .map(|&(at, along)| Contour {
+                points: vec![
+                    Point2::from(at - along * 3.0),
+                    Point2::from(at + along * 3.0),
+                ],
+                closed: false,
+            })
+            .collect();
         let b = &robot.base;
-        Clearance2d::new(&[wall], robot.process.bead_width, b.length, b.width)
+        Clearance2d::new(&walls, robot.process.bead_width, b.length, b.width)
     }
 
     /// The nozzle tip in the plane at `q` with the base at `base`.
@@ -196,38 +216,60 @@ mod tests {
     #[test]
     fn the_base_backs_straight_off_a_tall_wall_in_the_way_of_park_and_only_then() {
         let robot = Robot::builtin().unwrap();
-        let park = robot.motion.park;
+        let (park, bead) = (robot.motion.park, robot.process.bead_width);
         let base = BasePose {
             x: 0.0,
             y: 0.0,
             theta: 0.3,
         };
+        let (s, c) = base.theta.sin_cos();
+        let (ahead, left) = (Vector2::new(c, s), Vector2::new(-s, c));
+        // The built-in robot parks the nozzle just past the base's left side.
         let parked = tip(&robot, &base, &park);
-        let u = parked.normalize();
-        assert!(parked.norm() > 0.4, "park is ahead: {parked}");
-        // A wall through the parked nozzle, taller than the arm: the base must back off.
-        let wall = wall_through(&robot, parked, u);
-        let b = back_off(&robot, &wall, &base, &park, 1.0, 100.0).expect("backs off");
+        let side = 0.5 * robot.base.width;
+        assert!(parked.dot(&left) > side, "parked at {parked}");
+        // A wall along the left side, as near as the footprint may come (2 mm to spare), and
+        // taller than the arm: the parked nozzle would be in it.
+        let wall_at = side + 0.5 * bead + robot.planning.base_clearance + 0.002;
+        let wall = (left * wall_at, ahead);
+        let one = walls(&robot, &[wall]);
+        let b = back_off(&robot, &one, &base, &park, 1.0, 100.0).expect("backs off");
         assert_eq!(b.at(0.0), base);
         let end = b.at(b.duration());
         let moved = Vector2::new(end.x - base.x, end.y - base.y);
         assert_eq!(end.theta, base.theta);
+        let u = parked.normalize();
         assert!(
             (moved + u * b.distance()).norm() < 1e-12,
             "straight back: {moved}"
         );
         // Clear of the bead's face by the nozzle's radius (the URDF's 20 mm cylinder) and the
         // layer threshold.
-        let off = -(tip(&robot, &end, &park) - parked).dot(&u) - 0.5 * robot.process.bead_width;
+        let face = wall_at - 0.5 * bead;
+        let off = face - tip(&robot, &end, &park).dot(&left);
         let needs = 0.020 + robot.collision.params.nozzle_layer_clearance;
         assert!(off >= needs, "{off} m off the face");
         // Within the base's half limits, on whole samples.
         let v = 1.875 * b.distance() / b.duration();
         assert!(v <= 0.5 * robot.base.max_velocity.x.min(robot.base.max_velocity.y));
         assert!((b.duration() * 100.0 - (b.duration() * 100.0).round()).abs() < 1e-9);
-        // The same wall lower than the parked arm, or the wall farther off: no back-off.
-        assert_eq!(back_off(&robot, &wall, &base, &park, 0.1, 100.0), None);
-        let far = wall_through(&robot, parked + u * 0.5, u);
+        // The same wall lower than the parked arm, or farther off: no back-off.
+        assert_eq!(back_off(&robot, &one, &base, &park, 0.1, 100.0), None);
+        let far = walls(&robot, &[(left * (wall_at + 0.5), ahead)]);
         assert_eq!(back_off(&robot, &far, &base, &park, 1.0, 100.0), None);
+        // A wall along the right side 10 mm farther than the footprint may come: backing off
+        // nears it at u's share, so the base backs off no farther than that leaves it; at its
+        // clearance, not at all.
+        let rate = u.dot(&left);
+        assert!(rate > 0.5, "backing off nears the right side: {rate}");
+        for (room, most) in [(0.01, 0.01 / rate), (0.0, 0.0)] {
+            let right = (-left * (wall_at - 0.002 + room), ahead);
+            let two = walls(&robot, &[wall, right]);
+            let d = back_off(&robot, &two, &base, &park, 1.0, 100.0).map_or(0.0, |b| b.distance());
+            assert!(
+                d <= most + 1e-9 && d > most - PATH_STEP,
+                "{d} m with {room} m to spare"
+            );
+        }
     }
 }
