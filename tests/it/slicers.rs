@@ -267,16 +267,21 @@ fn curas_s_wall_plans_on_its_design() {
     plans_on_design("cura/s-wall.gcode", &d, 5e-4, 6e-3);
 }
 
-/// A 91-layer column (285 m of bead, 0.91 m tall) plans whole. Taller than the parked
+/// Each slicer's 91-layer column (285 m of bead, 0.91 m tall) plans whole. Taller than the parked
 /// nozzle, it stood in the way of the move to park from every base offset the arm reaches
 /// the top from: the base now backs off before that move. Checked from the file: every bead
 /// on the design, every layer at its height, the nozzle (through the URDF, by `k`) held off
 /// the column's faces by its radius and the layer threshold on the way to park wherever it is
 /// below the top, and the base backing straight away from the column before it parks.
 #[test]
-fn a_91_layer_column_plans_with_the_base_backing_off_it_before_parking() {
-    let file = "slic3r/column-91.gcode";
+fn every_slicers_91_layer_column_plans_with_the_base_backing_off_it_before_parking() {
     let prims = design("models/design.json", "specimens", "column-91");
+    for slicer in ["prusaslicer", "slic3r", "cura"] {
+        plans_tall_column(&format!("{slicer}/column-91.gcode"), &prims);
+    }
+}
+
+fn plans_tall_column(file: &str, prims: &[Primitive]) {
     let s = Scratch::new();
     let (csv, report) = plan_ok(&s, &fixture(file), &["--rate", "10"]);
     let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
