@@ -24,9 +24,11 @@
 //!   ([`floor`]).
 //!
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
-//! them in turn; collisions are replayed with the planner's own checker.
+//! them in turn; collisions are replayed with the planner's own checker, the base clearance and
+//! each row's place along its contour measured by verify's own geometry ([`plane`]).
 
 mod floor;
+mod plane;
 mod speed;
 
 pub use floor::OnFloor;
@@ -38,7 +40,6 @@ use nalgebra::{Point2, Vector3};
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::check::Clearance2d;
 use crate::check::collision::CollisionChecker;
 use crate::floor::Floor;
 use crate::geometry::polyline::Polyline;
@@ -386,15 +387,7 @@ fn along_contour(samples: &[Sample], contours: Option<&[Polyline]>) -> Vec<f64> 
     let planar = |s: &Sample| Point2::new(s.nozzle.x, s.nozzle.y);
     match contours {
         // On the nearest contour.
-        Some(cs) => samples
-            .iter()
-            .map(|s| {
-                cs.iter()
-                    .map(|c| c.project(&planar(s)))
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map_or(0.0, |(along, _)| along)
-            })
-            .collect(),
+        Some(cs) => plane::along_nearest(samples, cs),
         None => {
             let mut out = Vec::with_capacity(samples.len());
             let mut acc = 0.0;
@@ -769,11 +762,11 @@ fn check_base_clearance(ctx: &Context) -> CheckOutcome {
         );
     };
     let r = ctx.robot;
-    let clearance = Clearance2d::new(contours, r.process.bead_width, r.base.length, r.base.width);
+    let mut walls = plane::Walls::new(contours, r.process.bead_width, r.base.length, r.base.width);
     let min = r.planning.base_clearance;
     let mut t = Tally::new("base clearance", "m", false);
     for (i, s) in ctx.samples.iter().enumerate() {
-        let (gap, wall) = clearance.clearance(&s.base);
+        let (gap, wall) = walls.clearance(&s.base);
         t.measure(gap, || ctx.at(i, None));
         if gap < min {
             let (wall, base) = ([wall.x, wall.y], [s.base.x, s.base.y]);

@@ -81,21 +81,27 @@ impl Polyline {
     /// The closest point of the polyline to `p`: its arc length and distance.
     pub fn project(&self, p: &Point2<f64>) -> (f64, f64) {
         let mut best = (0.0, f64::INFINITY);
-        for (i, w) in self.points.windows(2).enumerate() {
-            let (a, b) = (w[0], w[1]);
-            let ab = b - a;
-            let len2 = ab.norm_squared();
-            let f = if len2 > 0.0 {
-                ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = (a + ab * f - p).norm();
+        for i in 0..self.points.len().saturating_sub(1) {
+            let (along, d) = self.project_on(i, p);
             if d < best.1 {
-                best = (self.cum[i] + f * len2.sqrt(), d);
+                best = (along, d);
             }
         }
         best
+    }
+
+    /// [`Polyline::project`] on segment `i` alone (from `points[i]` to `points[i + 1]`).
+    #[inline]
+    pub fn project_on(&self, i: usize, p: &Point2<f64>) -> (f64, f64) {
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        let f = if len2 > 0.0 {
+            ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (self.cum[i] + f * len2.sqrt(), (a + ab * f - p).norm())
     }
 }
 
