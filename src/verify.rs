@@ -387,7 +387,7 @@ fn along_contour(samples: &[Sample], contours: Option<&[Polyline]>) -> Vec<f64> 
     let planar = |s: &Sample| Point2::new(s.nozzle.x, s.nozzle.y);
     match contours {
         // On the nearest contour.
-        Some(cs) => plane::along_nearest(samples, cs),
+        Some(cs) => plane::along_nearest(samples.iter().map(|s| s.nozzle.xy()), cs),
         None => {
             let mut out = Vec::with_capacity(samples.len());
             let mut acc = 0.0;

@@ -18,7 +18,7 @@ use rstar::{AABB, RTree, RTreeObject, SelectionFunction};
 use crate::geometry::polyline::Polyline;
 use crate::geometry::trig::sin_cos;
 use crate::kinematics::BasePose;
-use crate::types::{Contour, Sample};
+use crate::types::Contour;
 
 /// Relative slack of the bound within which segments are measured: far above the rounding of
 /// a distance between points of the query's magnitude, so no segment as near as the bound is
@@ -107,10 +107,13 @@ impl Segments {
     }
 }
 
-/// Each row's distance along its nearest contour: of the least distance the first contour,
+/// Each point's distance along its nearest contour: of the least distance the first contour,
 /// and on it the first segment, as [`Polyline::project`] over every contour in turn finds (0
 /// where no contour has a segment).
-pub(super) fn along_nearest(samples: &[Sample], polylines: &[Polyline]) -> Vec<f64> {
+pub(super) fn along_nearest(
+    points: impl ExactSizeIterator<Item = Point2<f64>>,
+    polylines: &[Polyline],
+) -> Vec<f64> {
     let mut ends = Vec::new();
     let mut owner = Vec::new();
     for (c, poly) in polylines.iter().enumerate() {
@@ -120,15 +123,13 @@ pub(super) fn along_nearest(samples: &[Sample], polylines: &[Polyline]) -> Vec<f
         }
     }
     if ends.is_empty() {
-        return vec![0.0; samples.len()];
+        return vec![0.0; points.len()];
     }
     let segments = Segments::new(ends);
     let mut near = Vec::new();
     let mut last = 0;
-    samples
-        .iter()
-        .map(|s| {
-            let p = s.nozzle.xy();
+    points
+        .map(|p| {
             let project = |k: usize| {
                 let (c, i) = owner[k];
                 polylines[c].project_on(i, &p)
@@ -185,8 +186,9 @@ impl Walls {
     }
 
     /// The gap between the footprint at `pose` and the bead's edge (negative: overlap), and the
-    /// nearest wall point: of walls equally near, the one nearest the base centre (infinite,
-    /// at the base centre, without walls).
+    /// nearest wall point (where the wall enters the footprint, if it does): of walls equally
+    /// near, the one nearest the base centre, and of those the point nearest it (infinite, at
+    /// the base centre, without walls).
     pub(super) fn clearance(&mut self, pose: &BasePose) -> (f64, Point2<f64>) {
         let ends = &self.segments.ends;
         if ends.is_empty() {
@@ -196,6 +198,10 @@ impl Walls {
         let measure = |k: usize| {
             let (d2, f) = frame.distance2(&ends[k]);
             (d2, f, k)
+        };
+        let from_centre = |m: (f64, f64, usize)| {
+            let p = point_of(&ends[m.2], m.1);
+            (p.x - pose.x).powi(2) + (p.y - pose.y).powi(2)
         };
         // The last pose's nearest, measured again, bounds the distance. (The base orbiting a
         // column moves too far in a period for a list of walls kept from row to row to pay.)
@@ -211,16 +217,19 @@ impl Walls {
                 continue;
             }
             let centre = frame.centre_distance2(&ends[k]);
-            let tied = m.0 == best.0.0 && (centre < best.1 || (centre == best.1 && k < best.0.2));
+            let tied = m.0 == best.0.0
+                && (centre < best.1
+                    || (centre == best.1 && {
+                        let (this, that) = (from_centre(m), from_centre(best.0));
+                        this < that || (this == that && k < best.0.2)
+                    }));
             if m.0 < best.0.0 || tied {
                 best = (m, centre);
             }
         }
         let (d2, f, k) = best.0;
         self.last = k;
-        let [a, b] = ends[k];
-        let wall = Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y));
-        (d2.sqrt() - self.half_bead, wall)
+        (d2.sqrt() - self.half_bead, point_of(&ends[k], f))
     }
 }
 
@@ -319,6 +328,11 @@ impl Frame {
     }
 }
 
+/// The point at parameter `f` of segment `ends`.
+fn point_of([a, b]: &[Point2<f64>; 2], f: f64) -> Point2<f64> {
+    Point2::new(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))
+}
+
 /// The squared distance from `p` to segment `a–b` and the parameter of its nearest point;
 /// `None` for a segment of no length.
 #[inline]
@@ -351,4 +365,157 @@ fn entry(a: [f64; 2], b: [f64; 2], h: [f64; 2]) -> Option<f64> {
         leave = leave.min(near.max(far));
     }
     (enter <= leave).then_some(enter)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A sliced column's walls: `layers` loops of a 64-gon, each point moved by up to 50 µm (as
+    /// the layers of a slicer's column differ), every other one drawn clockwise, the first
+    /// repeated exactly, and an open wall beside them.
+    fn stacked(layers: usize, rng: &mut ChaCha8Rng) -> Vec<Contour> {
+        let mut out: Vec<Contour> = (0..layers)
+            .map(|k| {
+                let mut points: Vec<Point2<f64>> = (0..64)
+                    .map(|i| {
+                        let a = i as f64 * std::f64::consts::TAU / 64.0;
+                        let r = 0.08 + rng.random_range(-5e-5..5e-5);
+                        Point2::new(1.0 + r * a.cos(), 0.5 + r * a.sin())
+                    })
+                    .collect();
+                if k % 2 == 1 {
+                    points.reverse();
+                }
+                Contour {
+                    points,
+                    closed: true,
+                }
+            })
+            .collect();
+        out.push(out[0].clone());
+        out.push(Contour {
+            points: vec![
+                Point2::new(1.5, 0.0),
+                Point2::new(1.5, 0.3),
+                Point2::new(1.6, 0.6),
+            ],
+            closed: false,
+        });
+        out
+    }
+
+    /// Points near the walls: a walk round the column (near points in turn, as rows come),
+    /// jumps anywhere, and the walls' own vertices (where two segments tie).
+    fn queries(contours: &[Contour], rng: &mut ChaCha8Rng) -> Vec<Point2<f64>> {
+        let mut out: Vec<Point2<f64>> = (0..400)
+            .map(|i| {
+                let a = i as f64 * 0.02;
+                let r = 0.08 + 0.01 * (i as f64 * 0.3).sin();
+                Point2::new(1.0 + r * a.cos(), 0.5 + r * a.sin())
+            })
+            .collect();
+        out.extend(
+            (0..200).map(|_| Point2::new(rng.random_range(0.0..2.0), rng.random_range(-0.5..1.5))),
+        );
+        out.extend(
+            contours
+                .iter()
+                .flat_map(|c| c.points.iter().step_by(7).copied()),
+        );
+        out
+    }
+
+    #[test]
+    fn the_nearest_contour_point_is_the_one_every_contour_in_turn_finds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        let contours = stacked(12, &mut rng);
+        let polylines: Vec<Polyline> = contours.iter().map(Polyline::new).collect();
+        let points = queries(&contours, &mut rng);
+        let fast = along_nearest(points.iter().copied(), &polylines);
+        for (p, along) in points.iter().zip(fast) {
+            let every = polylines
+                .iter()
+                .map(|c| c.project(p))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(along, _)| along);
+            assert_eq!(Some(along), every, "at {p}");
+        }
+        assert_eq!(
+            along_nearest(points.iter().copied(), &[]),
+            vec![0.0; points.len()]
+        );
+    }
+
+    /// The least distance over every segment, of equal ones the nearest the base centre, then
+    /// the one whose point is nearest it, then the first: what [`Walls::clearance`] must find
+    /// without measuring them all.
+    fn every_wall(walls: &Walls, pose: &BasePose) -> (f64, Point2<f64>) {
+        let frame = Frame::at(pose, walls.half);
+        let ends = &walls.segments.ends;
+        let key = |k: usize| {
+            let (d2, f) = frame.distance2(&ends[k]);
+            let p = point_of(&ends[k], f);
+            let from = (p.x - pose.x).powi(2) + (p.y - pose.y).powi(2);
+            (d2, frame.centre_distance2(&ends[k]), from, f)
+        };
+        let k = (0..ends.len())
+            .min_by(|&i, &j| {
+                let (a, b) = (key(i), key(j));
+                (a.0.total_cmp(&b.0))
+                    .then(a.1.total_cmp(&b.1))
+                    .then(a.2.total_cmp(&b.2))
+            })
+            .unwrap();
+        let (d2, _, _, f) = key(k);
+        (d2.sqrt() - walls.half_bead, point_of(&ends[k], f))
+    }
+
+    #[test]
+    fn the_base_clearance_is_that_of_every_wall_and_the_planners() {
+        let mut rng = ChaCha8Rng::seed_from_u64(23);
+        let contours = stacked(12, &mut rng);
+        let mut walls = Walls::new(&contours, 0.03, 0.96, 0.793);
+        let planner = crate::check::Clearance2d::new(&contours, 0.03, 0.96, 0.793);
+        // An orbit round the column with the base's side to it, then poses anywhere near,
+        // some standing on the walls.
+        let mut poses: Vec<BasePose> = (0..600)
+            .map(|i| {
+                let a = i as f64 * 0.011;
+                let r = 0.08 + 0.015 + 0.07 + 0.3965 + 0.02 * (i as f64 * 0.05).sin();
+                BasePose {
+                    x: 1.0 + r * a.cos(),
+                    y: 0.5 + r * a.sin(),
+                    theta: a + std::f64::consts::FRAC_PI_2,
+                }
+            })
+            .collect();
+        poses.extend((0..300).map(|_| BasePose {
+            x: rng.random_range(-0.5..2.5),
+            y: rng.random_range(-1.0..2.0),
+            theta: rng.random_range(-7.0..7.0),
+        }));
+        let mut overlaps = 0;
+        for pose in &poses {
+            let (gap, wall) = walls.clearance(pose);
+            assert_eq!((gap, wall), every_wall(&walls, pose), "at {pose:?}");
+            // The planner's own measure, written apart, agrees to rounding.
+            let (theirs, their_wall) = planner.clearance(pose);
+            assert!(
+                (gap - theirs).abs() < 1e-12,
+                "{gap} against {theirs} at {pose:?}"
+            );
+            // Where the footprint stands on two walls that meet nearest its centre, the wall
+            // point it names is either wall's entry: the planner's R-tree takes one of them.
+            let standing = gap < -0.015 + 1e-12;
+            assert!(
+                standing || (wall - their_wall).norm() < 1e-9,
+                "{wall} against {their_wall}"
+            );
+            overlaps += usize::from(standing);
+        }
+        assert!(overlaps > 10, "some poses stand on the walls: {overlaps}");
+    }
 }

@@ -325,3 +325,72 @@ fn a_base_moved_onto_the_wall_is_a_collision() {
     assert!(out.contains("FAILED  collisions"), "{out}");
     assert!(out.contains("base_link"), "{out}");
 }
+
+#[test]
+fn a_base_clearance_breach_deep_in_a_tall_column_is_found_at_its_row() {
+    // A sliced column of ten layers: its walls stack in the plane, so every row's base has
+    // ten near-equal copies of the nearest wall to measure.
+    let s = Scratch::new();
+    let gcode = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/slicers/slic3r/column.gcode"
+    );
+    pwm_plan(s.dir.path())
+        .arg(gcode)
+        .args(["--no-speed-search", "-q", "-o", "col.csv"])
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(s.path("col.csv")).unwrap();
+    let (code, out) = verify(&s, "col.csv", &csv, &["--specimen", gcode]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("ok      base clearance"), "{out}");
+    // The column's centre: the mean of the extruding nozzle positions.
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|f| f.parse().unwrap_or(0.0)).collect())
+        .collect();
+    let (ie, nx, ny) = (
+        column(&csv, "extruding"),
+        column(&csv, "nozzle_x"),
+        column(&csv, "nozzle_y"),
+    );
+    let printing: Vec<&Vec<f64>> = rows.iter().filter(|r| r[ie] == 1.0).collect();
+    let n = printing.len() as f64;
+    let centre = [
+        printing.iter().map(|r| r[nx]).sum::<f64>() / n,
+        printing.iter().map(|r| r[ny]).sum::<f64>() / n,
+    ];
+    // One row nine tenths in, on the top layer, its base moved toward the column.
+    let row = rows.len() * 9 / 10;
+    let (ix, iy) = (column(&csv, "base_x"), column(&csv, "base_y"));
+    let toward = |by: f64| {
+        let (x, y) = (rows[row][ix], rows[row][iy]);
+        let (dx, dy) = (centre[0] - x, centre[1] - y);
+        let d = dx.hypot(dy);
+        let moved = edit(&csv, row, ix, |v| v + by * dx / d);
+        edit(&moved, row, iy, |v| v + by * dy / d)
+    };
+    let at = format!("t = {:.3} s", rows[row][column(&csv, "t")]);
+    let failed = |out: &str, check: &str| {
+        out.lines()
+            .find(|l| l.contains(&format!("FAILED  {check}")))
+            .unwrap_or_else(|| panic!("{check} did not fail: {out}"))
+            .to_string()
+    };
+    // 40 mm: inside the base clearance's 50 mm, outside the collision pairs' clearances.
+    let (code, out) = verify(&s, "near.csv", &toward(0.04), &["--specimen", gcode]);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "base clearance");
+    assert!(
+        line.contains(&at) && line.ends_with("; 1 row(s) fail"),
+        "{line}"
+    );
+    assert!(out.contains("ok      collisions"), "{out}");
+    // 120 mm: the chassis stands on every layer's bead.
+    let (code, out) = verify(&s, "on.csv", &toward(0.12), &["--specimen", gcode]);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "collisions");
+    assert!(line.contains("base_link") && line.contains(&at), "{line}");
+    assert!(failed(&out, "base clearance").contains(&at), "{out}");
+}
