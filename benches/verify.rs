@@ -1,0 +1,54 @@
+//! `pwm-plan verify` on a tall print: a Slic3r column of ten layers (19,447 rows at 100 Hz),
+//! planned once by the binary, then its file verified by the library with the specimen (every
+//! check, the base clearance and each row's place along its contour included) and without
+//! it. The column's walls stack in the plane, so each row's base and nozzle have ten
+//! near-equal copies of their nearest wall to measure: the case that made verify quadratic in
+//! the layers (5.9 CPU s for this column with the specimen before, 0.3 s without).
+//!
+//! `cargo bench --bench verify -- --warm-up-time 1 --measurement-time 3`
+
+use std::path::Path;
+use std::process::Command;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pwm_plan::io::specimen::read_file;
+use pwm_plan::io::trajectory::read_trajectory;
+use pwm_plan::robot::Robot;
+use pwm_plan::verify::verify;
+
+fn bench(c: &mut Criterion) {
+    let gcode = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/slicers/slic3r/column.gcode"
+    ));
+    let dir = std::env::temp_dir().join(format!("pwm-verify-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("column.csv");
+    let planned = Command::new(env!("CARGO_BIN_EXE_pwm-plan"))
+        .arg(gcode)
+        .args(["--no-speed-search", "-q", "-o"])
+        .arg(&csv)
+        .current_dir(&dir)
+        .status()
+        .unwrap();
+    assert!(planned.success(), "the column plans");
+    let trajectory = read_trajectory(&csv).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let footprint = read_file(gcode).unwrap().footprint();
+    let robot = Robot::builtin().unwrap();
+    let mut g = c.benchmark_group("verify, 10-layer sliced column");
+    g.sample_size(10);
+    g.bench_function("with the specimen", |b| {
+        b.iter(|| {
+            let v = verify(&trajectory, &robot, Some(&footprint), None).unwrap();
+            assert!(v.passed());
+        })
+    });
+    g.bench_function("without it", |b| {
+        b.iter(|| verify(&trajectory, &robot, None, None).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
