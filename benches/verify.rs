@@ -3,7 +3,9 @@
 //! check, the base clearance and each row's place along its contour included) and without
 //! it. The column's walls stack in the plane, so each row's base and nozzle have ten
 //! near-equal copies of their nearest wall to measure: the case that made verify quadratic in
-//! the layers (5.9 CPU s for this column with the specimen before, 0.3 s without).
+//! the layers. The whole command on this file took 3.3 CPU s with the specimen at ecbac8f
+//! (0.18 s without); measured on a shared 2-core machine, this bench gives 0.27 s with it and
+//! 0.16 s without.
 //!
 //! `cargo bench --bench verify -- --warm-up-time 1 --measurement-time 3`
 
