@@ -272,7 +272,8 @@ fn curas_s_wall_plans_on_its_design() {
 /// the top from: the base now backs off before that move. Checked from the file: every bead
 /// on the design, every layer at its height, the nozzle (through the URDF, by `k`) held off
 /// the column's faces by its radius and the layer threshold on the way to park wherever it is
-/// below the top, and the base backing straight away from the column before it parks.
+/// below the top, the base backing straight away from the column before it parks, and
+/// `verify` passing on each file.
 #[test]
 fn every_slicers_91_layer_column_plans_with_the_base_backing_off_it_before_parking() {
     let prims = design("models/design.json", "specimens", "column-91");
@@ -284,6 +285,7 @@ fn every_slicers_91_layer_column_plans_with_the_base_backing_off_it_before_parki
 fn plans_tall_column(file: &str, prims: &[Primitive]) {
     let s = Scratch::new();
     let (csv, report) = plan_ok(&s, &fixture(file), &["--rate", "10"]);
+    verifies(&s, &fixture(file));
     let (layer, extruding) = (csv.col("layer"), csv.col("extruding"));
     let (nx, ny, nz) = (
         csv.col("nozzle_x"),
