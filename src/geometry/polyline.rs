@@ -93,16 +93,24 @@ impl Polyline {
     /// [`Polyline::project`] on segment `i` alone (from `points[i]` to `points[i + 1]`).
     #[inline]
     pub fn project_on(&self, i: usize, p: &Point2<f64>) -> (f64, f64) {
-        let (a, b) = (self.points[i], self.points[i + 1]);
-        let ab = b - a;
-        let len2 = ab.norm_squared();
-        let f = if len2 > 0.0 {
-            ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        (self.cum[i] + f * len2.sqrt(), (a + ab * f - p).norm())
+        let (a, b) = (&self.points[i], &self.points[i + 1]);
+        let (f, d) = segment_projection(p, a, b);
+        (self.cum[i] + f * (b - a).norm(), d)
     }
+}
+
+/// The nearest point to `p` on segment `a–b`, as the fraction of the way from `a`, and its
+/// distance (a zero-length segment: `a`).
+#[inline]
+pub fn segment_projection(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> (f64, f64) {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let f = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (f, (a + ab * f - p).norm())
 }
 
 /// `x.rem_euclid(len)`, `len > 0`, without the library's `fmod` (a loop in software) where

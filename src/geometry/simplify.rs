@@ -55,14 +55,7 @@ enum Corners {
 
 /// Distance from `p` to the segment `a–b`.
 pub fn segment_distance(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).norm()
+    super::polyline::segment_projection(p, a, b).1
 }
 
 /// Simplifies a drawn or sliced contour within `tolerance` as [`simplify_open`] or

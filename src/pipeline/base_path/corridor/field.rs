@@ -2,7 +2,7 @@
 
 use nalgebra::{Point2, Vector2};
 
-use crate::geometry::simplify::{simplify_closed, simplify_open};
+use crate::geometry::simplify::{segment_distance, simplify_closed, simplify_open};
 use crate::kinematics::BasePose;
 use crate::types::Contour;
 
@@ -132,7 +132,7 @@ impl Walls {
     pub(super) fn point_distance(&self, p: &Point2<f64>, cap: f64) -> f64 {
         let mut best = cap + self.slack;
         self.nearest_first(p, 0.0, &mut best, |a, b, best| {
-            *best = best.min(point_segment(p, a, b));
+            *best = best.min(segment_distance(p, a, b));
             true
         });
         best - self.slack
@@ -206,17 +206,6 @@ fn cell(origin: Point2<f64>, p: &Point2<f64>) -> (usize, usize) {
     (x, y)
 }
 
-fn point_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let f = if len2 > 0.0 {
-        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * f - p).norm()
-}
-
 /// Distance from the box `[-h.x, h.x] × [-h.y, h.y]` to segment `ab`: 0 if they meet, else
 /// the least of the ends' distances to the box and the corners' to the segment (two convex
 /// sets apart are nearest at a vertex of one of them).
@@ -232,7 +221,7 @@ fn box_segment(h: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> f64 {
     let corners = [(h.x, h.y), (-h.x, h.y), (-h.x, -h.y), (h.x, -h.y)];
     corners
         .iter()
-        .map(|&(x, y)| point_segment(&Point2::new(x, y), &pa, &pb))
+        .map(|&(x, y)| segment_distance(&Point2::new(x, y), &pa, &pb))
         .fold(to_box(a).min(to_box(b)), f64::min)
 }
 
@@ -313,7 +302,7 @@ mod tests {
             let scan = walls
                 .segments
                 .iter()
-                .map(|(a, b)| point_segment(&p, a, b))
+                .map(|(a, b)| segment_distance(&p, a, b))
                 .fold(cap + walls.slack, f64::min)
                 - walls.slack;
             assert_eq!(walls.point_distance(&p, cap), scan, "{p}");
