@@ -267,6 +267,20 @@ fn curas_s_wall_plans_on_its_design() {
     plans_on_design("cura/s-wall.gcode", &d, 5e-4, 6e-3);
 }
 
+/// Two columns 3 m apart, each slicer's sane file (Slic3r's from two objects: its one-object
+/// file loses geometry, see the README): the base drives from one to the other.
+#[test]
+fn every_slicers_two_columns_plan_on_their_design() {
+    let d = design("models/design.json", "specimens", "two-columns");
+    for file in [
+        "prusaslicer/two-columns.gcode",
+        "slic3r/two-columns.two-objects.gcode",
+        "cura/two-columns.gcode",
+    ] {
+        plans_on_design(file, &d, 5e-4, 4e-3);
+    }
+}
+
 /// Each slicer's 91-layer column (285 m of bead, 0.91 m tall) plans whole. Taller than the parked
 /// nozzle, it stood in the way of the move to park from every base offset the arm reaches
 /// the top from: the base now backs off before that move. Checked from the file: every bead
