@@ -24,8 +24,9 @@
 //!   ([`floor`]).
 //!
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
-//! them in turn; collisions are replayed with the planner's own checker, the base clearance and
-//! each row's place along its contour measured by verify's own geometry ([`plane`]).
+//! them in turn; collisions are replayed with the planner's own checker, the base clearance
+//! measured by verify's own geometry ([`plane`]), each row's place along its contour found
+//! there with the shared polyline projection (`geometry::polyline`).
 
 mod floor;
 mod plane;

@@ -80,8 +80,9 @@ struct Raw {
 /// Runs the whole plan: the move from park to the start, every sample of `timeline` through
 /// IK, the move back to park; each sample through the checks and into `sink`.
 ///
-/// A `dry` run only asks whether the plan passes: its collision minima are not kept exact,
-/// which spares most exact queries (the violations found are the same). The base's positions
+/// A `dry` run only asks whether the plan passes: its collision minima and its smallest base
+/// clearance are not kept exact, which spares most exact queries (the violations found are
+/// the same). The base's positions
 /// wind the `hose`; beyond its limit the plan fails.
 ///
 /// Long because it is the per-sample loop: its state (the three samples in flight, the
@@ -137,7 +138,7 @@ pub(super) fn execute(
     // A violation says what the plan was doing then (the collision checker may report one a
     // few samples back).
     let located = |mut v: Box<Violation>, producer: &Producer| {
-        v.at.during = producer.describe(v.at.t);
+        v.at.during = producer.describe(v.at.sample, v.at.t);
         PlanError::Violation(v)
     };
     let mut flow = Flow::default();
@@ -527,9 +528,11 @@ impl<'a> Producer<'a> {
         let q = *self.ik.joints();
         let path = self.timeline.nozzle_path();
         let (last, nozzle) = (self.last.layer, self.last.nozzle);
-        let top = path.layer_z(last);
-        let top = (self.timeline.levelling()).map_or(top, |l| l.lift(nozzle.x, nozzle.y, top));
-        let back = back_off(robot, self.clearance, &self.last.base, &q, top, rate);
+        // The print's top, and the layers' below the last (the floor under a first layer).
+        let top = |z: f64| (self.timeline.levelling()).map_or(z, |l| l.lift(nozzle.x, nozzle.y, z));
+        let below = last.checked_sub(1).map_or(0.0, |k| top(path.layer_z(k)));
+        let tops = (top(path.layer_z(last)), below);
+        let back = back_off(robot, self.clearance, &self.last.base, &q, tops, rate);
         let n_back = back.map_or(0, |b| (b.duration() * rate).round() as usize);
         let (park_at, stance) = match back {
             None => (self.last, self.ends.1),
@@ -553,19 +556,17 @@ impl<'a> Producer<'a> {
         }
     }
 
-    /// What the plan is doing at time `t` (s since its first sample), for a violation's
+    /// What the plan is doing at sample `i` (`t` s from the first), for a violation's
     /// location: the moves to and from park by name, else as the timeline describes it.
-    fn describe(&self, t: f64) -> Option<String> {
-        let rate = self.timeline.rate();
-        let t_in = self.n_in as f64 / rate;
-        let t_out = (self.n_in + self.n_print - 1) as f64 / rate;
-        if t < t_in {
+    fn describe(&self, i: usize, t: f64) -> Option<String> {
+        let last = self.n_in + self.n_print - 1;
+        if i < self.n_in {
             return Some("the move from park".to_owned());
         }
-        if t > t_out {
+        if i > last {
             let e = self.exit.as_ref();
             return Some(match e.and_then(|e| e.back.map(|b| (b, e.n_back))) {
-                Some((b, n)) if t <= t_out + n as f64 / rate => format!(
+                Some((b, n)) if i <= last + n => format!(
                     "the base backing {:.3} m off the print before the move back to park",
                     b.distance()
                 ),
@@ -573,7 +574,8 @@ impl<'a> Producer<'a> {
                 None => "the move back to park".to_owned(),
             });
         }
-        self.timeline.describe(t - t_in)
+        self.timeline
+            .describe(t - self.n_in as f64 / self.timeline.rate())
     }
 
     /// Sample `i` of a joint move at joints `q`, the base held at `sp`'s pose, standing as

@@ -420,8 +420,9 @@ fn directions(nozzle: &NozzlePath) -> Vec<Direction> {
 /// Whether `opts` plans `specimen`: the same base-path candidates as [`plan`] through every
 /// check at `opts.rate`, so the answer is the plan's, with nothing written and collisions
 /// looked at for violations only (the minima are not kept). The searches of `diagnose` ask
-/// only this, and the speed search the worst margins of a plan that passes (the same as the
-/// plan's: the collision minima are not among them).
+/// only this, and the speed search the worst margins of a plan that passes (the plan's, but
+/// for `base_clearance`, which a dry run keeps only as an upper bound of its minimum; the
+/// collision minima are not among them).
 pub fn feasible(
     specimen: &Specimen,
     robot: &Robot,
@@ -433,7 +434,7 @@ pub fn feasible(
 /// What a dry run ([`feasible`]) found.
 #[derive(Clone, Debug)]
 pub struct DryRun {
-    /// The plan's worst margins.
+    /// The plan's worst margins (`base_clearance` only an upper bound of its minimum).
     pub margins: Margins,
     /// The strategy of the base path that passed, as [`PlanSummary::base_path`].
     pub base_path: &'static str,

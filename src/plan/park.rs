@@ -1,14 +1,16 @@
 //! The way back to park after the print: where the joint move into the park configuration
 //! would come down on the finished print, the base first backs straight away from it.
 //!
-//! The park configuration tucks the nozzle low in front of the base (the built-in robot's:
-//! 0.28 m up, 0.52 m ahead of the base centre). Beside a print taller than that, served from
-//! closer than that, the move sweeps the nozzle down through the wall. Once the print's last
-//! joints are known the move is fixed relative to the base, so it is probed before it is
-//! made: every arm body's bounding capsule, at [`PROBES`] configurations along it, is held
-//! against the walls in the plane, and the base backs away from the nozzle by as much as the
-//! closest comes short. This only chooses the distance: every sample of the back-off and of
-//! the move is checked like any other, so a probe that misses something is caught there.
+//! The park configuration tucks the nozzle low beside the base (the built-in robot's: 0.28 m
+//! up, just past the base's left side, 0.52 m from its centre). Beside a print taller than
+//! that, served from closer than that, the move sweeps the nozzle down through the wall. Once
+//! the print's last joints are known the move is fixed relative to the base, so it is probed
+//! before it is made: every arm body's bounding capsule, at [`PROBES`] configurations along
+//! it, is held against the walls in the plane where it reaches down to the print as the checks
+//! see it (the nozzle, the layers below the last; the other bodies, every layer), and the base
+//! backs away from the nozzle by as much as the closest comes short. This only chooses the
+//! distance: every sample of the back-off and of the move is checked like any other, so a
+//! probe that misses something is caught there.
 
 use nalgebra::{Isometry3, Point3, Vector2};
 
@@ -19,7 +21,7 @@ use crate::kinematics::{BasePose, Joints, base_transform_at};
 use crate::robot::{Robot, Side};
 
 /// Configurations of the move to park held against the walls, both ends included.
-const PROBES: usize = 64;
+const PROBES: usize = 128;
 
 /// Added to each step of the back-off, m, so that it settles in one or two.
 const SLACK: f64 = 0.005;
@@ -64,7 +66,8 @@ impl BackOff {
 }
 
 /// The back-off that keeps the move from `q` to park clear of the walls of `clearance` (the
-/// print's footprint, whose top is `top` m high), from the base's last pose `base`, as far as
+/// print's footprint, whose top is `tops.0` m high, the layers below the last `tops.1`), from
+/// the base's last pose `base`, as far as
 /// the footprint keeps its own clearance; none when the move is clear from where the base
 /// stands (or the base cannot back off at all). The base moves within half its limits, as the
 /// timeline's travel moves do, on whole samples of `rate`.
@@ -73,7 +76,7 @@ pub(super) fn back_off(
     clearance: &Clearance2d,
     base: &BasePose,
     q: &Joints,
-    top: f64,
+    tops: (f64, f64),
     rate: f64,
 ) -> Option<BackOff> {
     let move_to_park = super::execute::joint_move(robot, *q, robot.motion.park);
@@ -91,7 +94,7 @@ pub(super) fn back_off(
     };
     let mut distance = 0.0;
     for _ in 0..STEPS {
-        let short = shortfall(robot, clearance, &probes, &at(distance), top);
+        let short = shortfall(robot, clearance, &probes, &at(distance), tops);
         // Not short, or NaN: nothing to back off from.
         if short.is_nan() || short <= 0.0 {
             break;
@@ -141,26 +144,36 @@ fn away_from_nozzle(robot: &Robot, base: &BasePose, q: &Joints) -> Vector2<f64> 
 
 /// By how much the arm, at the `probes`' link frames with the base at `base`, comes short of
 /// its clearance from the walls in the plane (negative: clear): each arm body whose box
-/// reaches below `top` plus its threshold, by its bounding capsule, against the bead's edge.
+/// reaches below the top it is held to (`tops`, see [`back_off`]) plus its threshold, by its
+/// bounding capsule, against the bead's edge. As the checker does, the nozzle is held to the
+/// layers below the last only: a nozzle that leaves the last bead without a hop is not short.
 fn shortfall(
     robot: &Robot,
     clearance: &Clearance2d,
     probes: &[[Isometry3<f64>; 8]],
     base: &BasePose,
-    top: f64,
+    tops: (f64, f64),
 ) -> f64 {
     let to_world = base_transform_at(base, None, robot.base.link_height);
     let params = &robot.collision.params;
     let mut worst = f64::NEG_INFINITY;
-    for frames in probes {
-        for body in &robot.collision.bodies {
-            let threshold = match body.side {
-                Side::Base => continue,
-                Side::Arm => params.arm_specimen_clearance,
-                Side::Nozzle => params.nozzle_layer_clearance,
-            };
+    for body in &robot.collision.bodies {
+        let (threshold, top) = match body.side {
+            Side::Base => continue,
+            Side::Arm => (params.arm_specimen_clearance, tops.0),
+            Side::Nozzle => (params.nozzle_layer_clearance, tops.1),
+        };
+        let mut before: Option<(Point3<f64>, Point3<f64>)> = None;
+        for frames in probes {
             // Frame 0 is the base link; `link_frames` starts at frame 1.
             let frame = to_world * frames[body.frame - 1];
+            let (a, b, radius) = body.core;
+            let (a, b) = (frame * Point3::from(a), frame * Point3::from(b));
+            // Between two probes the capsule comes no nearer than about half the way its ends
+            // moved from the one before.
+            let flat = |v: nalgebra::Vector3<f64>| v.xy().norm();
+            let between = before.map_or(0.0, |(pa, pb)| 0.5 * flat(a - pa).max(flat(b - pb)));
+            before = Some((a, b));
             let lowest = body
                 .shape
                 .compute_aabb(&(iso_to_pose(&frame) * body.local))
@@ -169,12 +182,10 @@ fn shortfall(
             if lowest > top + threshold {
                 continue;
             }
-            let (a, b, radius) = body.core;
-            let (a, b) = (frame * Point3::from(a), frame * Point3::from(b));
             // Every point of the segment is within a quarter of its length (in the plane) of
             // its ends or its middle.
             let span = Vector2::new(b.x - a.x, b.y - a.y).norm();
-            let needs = radius + 0.25 * span + threshold;
+            let needs = radius + 0.25 * span + threshold + between;
             let mid = nalgebra::center(&a, &b);
             for p in [a, mid, b] {
                 worst = worst.max(needs - clearance.point_gap([p.x, p.y]));
@@ -233,7 +244,7 @@ mod tests {
         let wall_at = side + 0.5 * bead + robot.planning.base_clearance + 0.002;
         let wall = (left * wall_at, ahead);
         let one = walls(&robot, &[wall]);
-        let b = back_off(&robot, &one, &base, &park, 1.0, 100.0).expect("backs off");
+        let b = back_off(&robot, &one, &base, &park, (1.0, 1.0), 100.0).expect("backs off");
         assert_eq!(b.at(0.0), base);
         let end = b.at(b.duration());
         let moved = Vector2::new(end.x - base.x, end.y - base.y);
@@ -254,9 +265,15 @@ mod tests {
         assert!(v <= 0.5 * robot.base.max_velocity.x.min(robot.base.max_velocity.y));
         assert!((b.duration() * 100.0 - (b.duration() * 100.0).round()).abs() < 1e-9);
         // The same wall lower than the parked arm, or farther off: no back-off.
-        assert_eq!(back_off(&robot, &one, &base, &park, 0.1, 100.0), None);
+        assert_eq!(
+            back_off(&robot, &one, &base, &park, (0.1, 0.1), 100.0),
+            None
+        );
         let far = walls(&robot, &[(left * (wall_at + 0.5), ahead)]);
-        assert_eq!(back_off(&robot, &far, &base, &park, 1.0, 100.0), None);
+        assert_eq!(
+            back_off(&robot, &far, &base, &park, (1.0, 1.0), 100.0),
+            None
+        );
         // A wall along the right side 10 mm farther than the footprint may come: backing off
         // nears it at u's share, so the base backs off no farther than that leaves it; at its
         // clearance, not at all.
@@ -265,7 +282,8 @@ mod tests {
         for (room, most) in [(0.01, 0.01 / rate), (0.0, 0.0)] {
             let right = (-left * (wall_at - 0.002 + room), ahead);
             let two = walls(&robot, &[wall, right]);
-            let d = back_off(&robot, &two, &base, &park, 1.0, 100.0).map_or(0.0, |b| b.distance());
+            let d = back_off(&robot, &two, &base, &park, (1.0, 1.0), 100.0)
+                .map_or(0.0, |b| b.distance());
             assert!(
                 d <= most + 1e-9 && d > most - PATH_STEP,
                 "{d} m with {room} m to spare"

@@ -855,3 +855,33 @@ fn material_and_time_match_the_trajectory_and_the_drawing() {
         f("extruded_length_m")
     );
 }
+
+/// A low print left without a hop (`--hop 0`): the nozzle leaves the last bead at its height,
+/// as the checks allow, and the base does not back off before the move to park (it did when
+/// the probe held the nozzle to the last layer, which it stands on). From the file: the base
+/// is where the print left it from the last bead to the end.
+#[test]
+fn a_low_print_left_without_a_hop_parks_without_backing_off() {
+    let s = Scratch::new();
+    let svg = s.write("paper.svg", PAPER);
+    let (csv, report) = plan_ok(&s, &svg, &["--layers", "3", "--hop", "0", "--rate", "20"]);
+    assert!(
+        report["plan"].get("park_back_off").is_none(),
+        "{}",
+        report["plan"]
+    );
+    let extruding = csv.col("extruding");
+    let last = (0..csv.len()).rev().find(|&i| extruding[i] == 1.0).unwrap();
+    let (bx, by) = (csv.col("base_x"), csv.col("base_y"));
+    let n = csv.len() - 1;
+    // The lead-out brings the base to rest; then it stays.
+    let rest = (last..n)
+        .find(|&i| bx[i] == bx[n] && by[i] == by[n])
+        .unwrap();
+    assert!((rest..=n).all(|i| bx[i] == bx[n] && by[i] == by[n]));
+    let q1 = csv.col("joint_1");
+    assert!(
+        (rest..n).any(|i| q1[i] != q1[n]),
+        "the arm parks with the base at rest ({rest} of {n})"
+    );
+}
