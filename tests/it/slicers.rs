@@ -140,13 +140,18 @@ fn plans_on_design(file: &str, prims: &[Primitive], deviation: f64, cover: f64) 
             .map(|q| q.distance(p))
             .fold(f64::INFINITY, f64::min)
     };
-    let mut worst = 0.0f64;
+    let (mut worst, mut at) = (0.0f64, 0);
     for i in (0..csv.len()).filter(|&i| extruding[i] == 1.0) {
-        worst = worst.max(near([nx[i], ny[i]]));
+        let d = near([nx[i], ny[i]]);
+        if d > worst {
+            (worst, at) = (d, i);
+        }
     }
     assert!(
         worst < deviation,
-        "{file}: a bead is {worst} m off the design"
+        "{file}: a bead is {worst} m off the design at ({}, {})",
+        nx[at],
+        ny[at]
     );
     let probes: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.samples(0.02)).collect();
     for l in 0..10 {
@@ -279,6 +284,57 @@ fn every_slicers_two_columns_plan_on_their_design() {
     ] {
         plans_on_design(file, &d, 5e-4, 4e-3);
     }
+}
+
+/// `prims`, an open wall's primitives in order, with `start` metres cut off its first end and
+/// `end` off its last: where a slicer stops the bead short of the solid's ends.
+fn shortened(prims: &[Primitive], start: f64, end: f64) -> Vec<Primitive> {
+    let n = prims.len();
+    let cut = |i: usize, p: &Primitive| -> Primitive {
+        let (s0, s1) = (
+            if i == 0 { start } else { 0.0 },
+            if i + 1 == n { end } else { 0.0 },
+        );
+        match *p {
+            Primitive::Arc(c, r, from, sweep) => {
+                let sign = sweep.signum();
+                let (a0, a1) = (s0 / r, s1 / r);
+                Primitive::Arc(c, r, from + sign * a0, sweep - sign * (a0 + a1))
+            }
+            Primitive::Line(a, b) => {
+                let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+                let (ux, uy) = ((b[0] - a[0]) / len, (b[1] - a[1]) / len);
+                Primitive::Line(
+                    [a[0] + s0 * ux, a[1] + s0 * uy],
+                    [b[0] - s1 * ux, b[1] - s1 * uy],
+                )
+            }
+            Primitive::Ellipse(..) => panic!("an open wall has no ellipse"),
+        }
+    };
+    prims.iter().enumerate().map(|(i, p)| cut(i, p)).collect()
+}
+
+/// The S walls PrusaSlicer and CuraEngine make (Cura's 1 m S wall is tested above, Slic3r's
+/// is refused, its tight one in `searched.rs`), against their designs cut where the slicer
+/// stops the bead short (the fixtures' README): PrusaSlicer 15 mm inside each end (its 1 m S
+/// wall's end crumb at (100, 1100), 4.5 mm from the main piece, is joined to it: the bead
+/// starts 15–19 mm inside); CuraEngine's ribbon to the very ends (its start crumb, up to
+/// 4.7 mm, is joined to it). The last extruding sample may fall a sample (5 mm at 20 Hz) short
+/// of where the bead stops.
+#[test]
+fn the_s_walls_of_prusaslicer_and_the_tight_one_of_curaengine_plan_on_their_designs() {
+    let d = design("models/design.json", "specimens", "s-wall");
+    plans_on_design(
+        "prusaslicer/s-wall.gcode",
+        &shortened(&d, 0.015, 0.015),
+        5e-4,
+        5.5e-3,
+    );
+    let d = design("models/design.json", "specimens", "s-wall-tight");
+    let prusa = shortened(&d, 0.015, 0.015);
+    plans_on_design("prusaslicer/s-wall-tight.gcode", &prusa, 5e-4, 5.5e-3);
+    plans_on_design("cura/s-wall-tight.gcode", &d, 5e-4, 6e-3);
 }
 
 /// Each slicer's 91-layer column (285 m of bead, 0.91 m tall) plans whole. Taller than the parked
