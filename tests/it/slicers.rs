@@ -263,6 +263,11 @@ fn the_straight_walls_and_the_inner_wall_plan_on_their_designs() {
     plans_on_design("prusaslicer/straight-wall.gcode", &[short], 5e-4, 5.5e-3);
     let d = design("models/design.json", "specimens", "rect-inner-wall");
     plans_on_design("slic3r/rect-inner-wall.gcode", &d, 4e-3, 7e-3);
+    // PrusaSlicer stops the inner wall, an open one, 15 mm inside its ends.
+    let mut d = d;
+    let inner = d.pop().expect("the inner wall, last");
+    d.extend(shortened(&[inner], 0.015, 0.015));
+    plans_on_design("prusaslicer/rect-inner-wall.gcode", &d, 4e-3, 7e-3);
 }
 
 #[test]
