@@ -234,13 +234,22 @@ fn every_slicers_ellipse_and_rounded_rectangle_plan_on_their_designs() {
     let e = design("models/design.json", "specimens", "ellipse");
     plans_on_design("prusaslicer/ellipse.gcode", &e, 5e-4, 4e-3);
     plans_on_design("slic3r/ellipse.gcode", &e, 5e-4, 4e-3);
-    let r = design("models/design.json", "specimens", "rounded-rect");
-    for file in [
-        "prusaslicer/rounded-rect.gcode",
-        "slic3r/rounded-rect.gcode",
-        "cura/rounded-rect.gcode",
-    ] {
-        plans_on_design(file, &r, 5e-4, 4e-3);
+    each_on_design(
+        "rounded-rect",
+        &[
+            "prusaslicer/rounded-rect.gcode",
+            "slic3r/rounded-rect.gcode",
+            "cura/rounded-rect.gcode",
+        ],
+    );
+}
+
+/// [`plans_on_design`] for each of `files`, slicings of the specimen `name`: within 0.5 mm of
+/// its design, every 2 cm of it covered within 4 mm.
+fn each_on_design(name: &str, files: &[&str]) {
+    let d = design("models/design.json", "specimens", name);
+    for file in files {
+        plans_on_design(file, &d, 5e-4, 4e-3);
     }
 }
 
@@ -281,14 +290,14 @@ fn curas_s_wall_plans_on_its_design() {
 /// file loses geometry, see the README): the base drives from one to the other.
 #[test]
 fn every_slicers_two_columns_plan_on_their_design() {
-    let d = design("models/design.json", "specimens", "two-columns");
-    for file in [
-        "prusaslicer/two-columns.gcode",
-        "slic3r/two-columns.two-objects.gcode",
-        "cura/two-columns.gcode",
-    ] {
-        plans_on_design(file, &d, 5e-4, 4e-3);
-    }
+    each_on_design(
+        "two-columns",
+        &[
+            "prusaslicer/two-columns.gcode",
+            "slic3r/two-columns.two-objects.gcode",
+            "cura/two-columns.gcode",
+        ],
+    );
 }
 
 /// `prims`, an open wall's primitives in order, with `start` metres cut off its first end and
