@@ -17,8 +17,14 @@ pub fn smoothstep(x: f64) -> f64 {
     x * x * (3.0 - 2.0 * x)
 }
 
+/// Peak of the [`quintic`]'s slope, at `x = 1/2`.
+pub const QUINTIC_PEAK_SLOPE: f64 = 1.875;
+
+/// Peak of the [`quintic`]'s curvature: 10/√3.
+pub const QUINTIC_PEAK_CURVATURE: f64 = 5.773_502_691_896_258;
+
 /// `10x³ − 15x⁴ + 6x⁵`: a step with zero slope and zero curvature at both ends (peak slope
-/// 1.875, peak curvature 5.77).
+/// [`QUINTIC_PEAK_SLOPE`], peak curvature [`QUINTIC_PEAK_CURVATURE`]).
 pub fn quintic(x: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     x * x * x * (10.0 + x * (-15.0 + 6.0 * x))

@@ -7,13 +7,13 @@
 //! within its limits is the largest of the three bounds over the joints; all joints then arrive
 //! together, on a straight line in joint space.
 
-use crate::geometry::profile::quintic;
+use crate::geometry::profile::{QUINTIC_PEAK_CURVATURE, QUINTIC_PEAK_SLOPE, quintic};
 use crate::kinematics::Joints;
 
 /// Peak of |s'| for the quintic.
-const PEAK_VELOCITY: f64 = 1.875;
-/// Peak of |s''|: 10/√3.
-const PEAK_ACCELERATION: f64 = 5.773_502_691_896_258;
+const PEAK_VELOCITY: f64 = QUINTIC_PEAK_SLOPE;
+/// Peak of |s''|.
+const PEAK_ACCELERATION: f64 = QUINTIC_PEAK_CURVATURE;
 /// Peak of |s'''|.
 const PEAK_JERK: f64 = 60.0;
 

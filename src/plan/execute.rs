@@ -532,7 +532,15 @@ impl<'a> Producer<'a> {
         let top = |z: f64| (self.timeline.levelling()).map_or(z, |l| l.lift(nozzle.x, nozzle.y, z));
         let below = last.checked_sub(1).map_or(0.0, |k| top(path.layer_z(k)));
         let tops = (top(path.layer_z(last)), below);
-        let back = back_off(robot, self.clearance, &self.last.base, &q, tops, rate);
+        let to_park = joint_move(robot, q, robot.motion.park);
+        let back = back_off(
+            robot,
+            self.clearance,
+            &self.last.base,
+            (&q, &to_park),
+            tops,
+            rate,
+        );
         let n_back = back.map_or(0, |b| (b.duration() * rate).round() as usize);
         let (park_at, stance) = match back {
             None => (self.last, self.ends.1),
@@ -545,7 +553,6 @@ impl<'a> Producer<'a> {
                 (sp, self.ground.as_mut().map(|g| g.stance(&sp, t)))
             }
         };
-        let to_park = joint_move(robot, q, robot.motion.park);
         Exit {
             back,
             n_back,
@@ -618,7 +625,7 @@ fn down_in_base(robot: &Robot, sp: &Setpoint, stance: Option<&Stance>) -> Vector
 }
 
 /// The rest-to-rest move between two configurations, within the robot's limits.
-pub(super) fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
+fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
     let motion = &robot.motion;
     JointMove::new(
         from,

@@ -16,8 +16,9 @@ use nalgebra::{Isometry3, Point3, Vector2};
 
 use crate::check::Clearance2d;
 use crate::geometry::convert::iso_to_pose;
-use crate::geometry::profile::quintic;
+use crate::geometry::profile::{QUINTIC_PEAK_CURVATURE, QUINTIC_PEAK_SLOPE, quintic};
 use crate::kinematics::{BasePose, Joints, base_transform_at};
+use crate::pipeline::joint_move::JointMove;
 use crate::robot::{Robot, Side};
 
 /// Configurations of the move to park held against the walls, both ends included.
@@ -65,21 +66,20 @@ impl BackOff {
     }
 }
 
-/// The back-off that keeps the move from `q` to park clear of the walls of `clearance` (the
-/// print's footprint, whose top is `tops.0` m high, the layers below the last `tops.1`), from
-/// the base's last pose `base`, as far as
-/// the footprint keeps its own clearance; none when the move is clear from where the base
-/// stands (or the base cannot back off at all). The base moves within half its limits, as the
-/// timeline's travel moves do, on whole samples of `rate`.
+/// The back-off that keeps `move_to_park`, from the print's last joints `q`, clear of the walls
+/// of `clearance` (the print's footprint, whose top is `tops.0` m high, the layers below the
+/// last `tops.1`), from the base's last pose `base`, as far as the footprint keeps its own
+/// clearance; none when the move is clear from where the base stands (or the base cannot back
+/// off at all). The base moves within half its limits, as the timeline's travel moves do, on
+/// whole samples of `rate`.
 pub(super) fn back_off(
     robot: &Robot,
     clearance: &Clearance2d,
     base: &BasePose,
-    q: &Joints,
+    (q, move_to_park): (&Joints, &JointMove),
     tops: (f64, f64),
     rate: f64,
 ) -> Option<BackOff> {
-    let move_to_park = super::execute::joint_move(robot, *q, robot.motion.park);
     let probes: Vec<[Isometry3<f64>; 8]> = (0..PROBES)
         .map(|k| {
             let t = move_to_park.duration() * k as f64 / (PROBES - 1) as f64;
@@ -118,9 +118,9 @@ pub(super) fn back_off(
     (distance > 0.0).then(|| {
         let v = &robot.base.max_velocity;
         let a = &robot.base.max_acceleration;
-        // A quintic's peak speed is 1.875·D/T and its peak acceleration 5.77·D/T².
+        let (v, a) = (0.5 * v.x.min(v.y), 0.5 * a.x.min(a.y));
         let duration =
-            (3.75 * distance / v.x.min(v.y)).max((11.547 * distance / a.x.min(a.y)).sqrt());
+            (QUINTIC_PEAK_SLOPE * distance / v).max((QUINTIC_PEAK_CURVATURE * distance / a).sqrt());
         BackOff {
             from: *base,
             by: away * distance,
@@ -228,6 +228,15 @@ mod tests {
     fn the_base_backs_straight_off_a_tall_wall_in_the_way_of_park_and_only_then() {
         let robot = Robot::builtin().unwrap();
         let (park, bead) = (robot.motion.park, robot.process.bead_width);
+        // Parked already: the move to park stands still there.
+        let m = &robot.motion;
+        let still = JointMove::new(
+            park,
+            park,
+            robot.arm.max_velocity(),
+            &m.max_acceleration,
+            &m.max_jerk,
+        );
         let base = BasePose {
             x: 0.0,
             y: 0.0,
@@ -244,7 +253,8 @@ mod tests {
         let wall_at = side + 0.5 * bead + robot.planning.base_clearance + 0.002;
         let wall = (left * wall_at, ahead);
         let one = walls(&robot, &[wall]);
-        let b = back_off(&robot, &one, &base, &park, (1.0, 1.0), 100.0).expect("backs off");
+        let b =
+            back_off(&robot, &one, &base, (&park, &still), (1.0, 1.0), 100.0).expect("backs off");
         assert_eq!(b.at(0.0), base);
         let end = b.at(b.duration());
         let moved = Vector2::new(end.x - base.x, end.y - base.y);
@@ -266,12 +276,12 @@ mod tests {
         assert!((b.duration() * 100.0 - (b.duration() * 100.0).round()).abs() < 1e-9);
         // The same wall lower than the parked arm, or farther off: no back-off.
         assert_eq!(
-            back_off(&robot, &one, &base, &park, (0.1, 0.1), 100.0),
+            back_off(&robot, &one, &base, (&park, &still), (0.1, 0.1), 100.0),
             None
         );
         let far = walls(&robot, &[(left * (wall_at + 0.5), ahead)]);
         assert_eq!(
-            back_off(&robot, &far, &base, &park, (1.0, 1.0), 100.0),
+            back_off(&robot, &far, &base, (&park, &still), (1.0, 1.0), 100.0),
             None
         );
         // A wall along the right side 10 mm farther than the footprint may come: backing off
@@ -282,7 +292,7 @@ mod tests {
         for (room, most) in [(0.01, 0.01 / rate), (0.0, 0.0)] {
             let right = (-left * (wall_at - 0.002 + room), ahead);
             let two = walls(&robot, &[wall, right]);
-            let d = back_off(&robot, &two, &base, &park, (1.0, 1.0), 100.0)
+            let d = back_off(&robot, &two, &base, (&park, &still), (1.0, 1.0), 100.0)
                 .map_or(0.0, |b| b.distance());
             assert!(
                 d <= most + 1e-9 && d > most - PATH_STEP,
