@@ -117,6 +117,7 @@ fn setup<'a>(robot: &'a Robot, opts: &'a PlanOptions) -> Setup<'a> {
             lift: opts.hop,
         },
         levelling: None,
+        memo: None,
     }
 }
 

@@ -7,7 +7,8 @@
 //! run that the budget cannot pay for is not made. The budget is counted in samples, not in
 //! seconds, so the same inputs give the same hints on any machine.
 
-use crate::plan::{PlanError, feasible};
+use crate::pipeline::base_path::BaseMemo;
+use crate::plan::{PlanError, feasible_in};
 use crate::robot::Robot;
 use crate::types::{Contour, Margins, PlanOptions, Specimen};
 
@@ -63,15 +64,16 @@ impl Budget {
         true
     }
 
-    /// [`feasible`], if the budget pays for it; `None` (and the budget has run out) if not.
+    /// [`feasible_in`] with `memo`, if the budget pays for it; `None` (and the budget has run out) if not.
     pub fn feasible(
         &mut self,
         specimen: &Specimen,
         robot: &Robot,
         opts: &PlanOptions,
+        memo: &BaseMemo,
     ) -> Option<Result<Margins, PlanError>> {
         self.pay(specimen, opts)
-            .then(|| feasible(specimen, robot, opts))
+            .then(|| feasible_in(specimen, robot, opts, memo))
     }
 }
 
@@ -96,9 +98,17 @@ mod tests {
         let opts = PlanOptions { rate: 20.0, ..opts };
         let cost = print_samples(&specimen, &opts);
         let mut budget = Budget::of(1.5 * cost);
-        assert!(budget.feasible(&specimen, &robot, &opts).is_some());
+        assert!(
+            budget
+                .feasible(&specimen, &robot, &opts, &BaseMemo::default())
+                .is_some()
+        );
         assert!(!budget.ran_out());
-        assert!(budget.feasible(&specimen, &robot, &opts).is_none());
+        assert!(
+            budget
+                .feasible(&specimen, &robot, &opts, &BaseMemo::default())
+                .is_none()
+        );
         assert!(budget.ran_out());
     }
 }

@@ -12,6 +12,7 @@
 use serde::Serialize;
 
 use super::{Budget, cause_of, on_grid};
+use crate::pipeline::base_path::BaseMemo;
 use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::types::{Breach, Extreme, Location, Margins, PlanOptions, Specimen};
@@ -70,8 +71,11 @@ pub fn speed_headroom(
     margins: &Margins,
 ) -> SpeedHeadroom {
     let mut budget = Budget::new();
+    let memo = BaseMemo::default();
     let target = predicted_from_margins(opts.speed, margins);
-    let (pass, fail) = search(opts, target, &mut |o| budget.feasible(specimen, robot, o));
+    let (pass, fail) = search(opts, target, &mut |o| {
+        budget.feasible(specimen, robot, o, &memo)
+    });
     headroom(pass, fail, &budget)
 }
 
@@ -424,5 +428,44 @@ pub(super) mod tests {
         let faster = on_grid(h.speed + step(h.speed));
         let e = feasible(&specimen, &robot, &at(faster)).unwrap_err();
         assert_eq!(Some(cause_of(&e).0.to_string()), h.binding, "{e}");
+    }
+
+    /// The memo of the dry runs changes their cost, not their answers: over a searched base
+    /// path (an S wall too tight for the ring) the search tries the same speeds and finds the
+    /// same as with every dry run planned afresh.
+    #[test]
+    fn the_speed_search_finds_the_same_with_the_memo_as_without() {
+        let robot = Robot::builtin().unwrap();
+        let drawing = crate::types::Drawing {
+            contours: vec![crate::types::Contour {
+                points: crate::s_wall(100),
+                closed: false,
+            }],
+            warnings: Vec::new(),
+        };
+        let specimen = Specimen::from(drawing);
+        let opts = PlanOptions {
+            rate: 20.0,
+            base_path: crate::types::BasePathChoice::Search,
+            ..PlanOptions::defaults(&robot, 1)
+        };
+        let margins = feasible(&specimen, &robot, &opts).unwrap();
+        let target = predicted_from_margins(opts.speed, &margins);
+        let mut tried = (Vec::new(), Vec::new());
+        let fresh = search(&opts, target, &mut |o| {
+            tried.0.push(o.speed);
+            Some(feasible(&specimen, &robot, o))
+        });
+        let memo = BaseMemo::default();
+        let kept = search(&opts, target, &mut |o| {
+            tried.1.push(o.speed);
+            Some(crate::plan::feasible_in(&specimen, &robot, o, &memo))
+        });
+        assert_eq!(tried.0, tried.1);
+        assert!(tried.0.len() >= 2, "{tried:?}");
+        assert_eq!(fresh.0, kept.0);
+        let failure = |f: &Option<(f64, PlanError)>| f.as_ref().map(|(v, e)| (*v, e.to_string()));
+        assert_eq!(failure(&fresh.1), failure(&kept.1));
+        assert!(format!("{memo:?}").contains("kept: true"));
     }
 }

@@ -17,7 +17,9 @@ use thiserror::Error;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::corridor::{CorridorSurvey, survey};
-use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup};
+use crate::pipeline::base_path::{
+    BaseMemo, BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup,
+};
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
 use crate::pipeline::hose::{Direction, HoseError, HoseSummary};
@@ -358,7 +360,7 @@ pub fn plan(
             fallback,
         },
         conditioning,
-    ) = first_passing(specimen, robot, opts, sink, false)?;
+    ) = first_passing(specimen, robot, opts, sink, false, None)?;
     let contours = timeline.nozzle_path().contours();
     Ok(PlanSummary {
         duration: run.duration,
@@ -442,6 +444,18 @@ pub struct DryRun {
     pub base_offset: f64,
 }
 
+/// [`feasible`], keeping in `memo` what does not depend on the nozzle speed, for dry runs
+/// of the same specimen by the same robot at other speeds (the searches' dry runs): the
+/// answer is the one without it.
+pub fn feasible_in(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    memo: &BaseMemo,
+) -> Result<Margins, PlanError> {
+    dry_run_in(specimen, robot, opts, &mut (), Some(memo)).map(|d| d.margins)
+}
+
 /// [`feasible`], with every sample handed to `sink` (a sink's error stops the run: that is how
 /// a dry run no longer needed is stopped), and the base path that passed.
 pub fn dry_run(
@@ -450,7 +464,18 @@ pub fn dry_run(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
 ) -> Result<DryRun, PlanError> {
-    first_passing(specimen, robot, opts, sink, true)
+    dry_run_in(specimen, robot, opts, sink, None)
+}
+
+/// [`dry_run`], keeping in `memo` what does not depend on the speed (see [`feasible_in`]).
+pub fn dry_run_in(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    sink: &mut dyn SampleSink,
+    memo: Option<&BaseMemo>,
+) -> Result<DryRun, PlanError> {
+    first_passing(specimen, robot, opts, sink, true, memo)
         .map(|(p, _)| DryRun {
             margins: p.run.margins,
             base_path: p.strategy,
@@ -540,6 +565,7 @@ fn setup_of<'a>(
     job: &Job,
     robot: &'a Robot,
     opts: &'a PlanOptions,
+    memo: Option<&'a BaseMemo>,
 ) -> Result<Setup<'a>, PlanError> {
     let layers = LayerPlan {
         speed: opts.speed,
@@ -552,6 +578,7 @@ fn setup_of<'a>(
         options: opts,
         layers,
         levelling: levelling(job, opts, robot, layers)?,
+        memo,
     })
 }
 
@@ -567,7 +594,7 @@ pub fn corridor_survey(
     opts.validate()?;
     let conditioned = condition(specimen, &robot.conditioning)?;
     let job = job_of(&conditioned.specimen, opts)?;
-    Ok(survey(&job, &setup_of(&job, robot, opts)?, number))
+    Ok(survey(&job, &setup_of(&job, robot, opts, None)?, number))
 }
 
 /// The plan of `specimen`, once conditioned, on the first base path that passes (a `dry` run
@@ -578,11 +605,12 @@ fn first_passing(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     dry: bool,
+    memo: Option<&BaseMemo>,
 ) -> Result<(Passed, ConditionSummary), Refusal> {
     opts.validate().map_err(PlanError::from)?;
     let conditioned = condition(specimen, &robot.conditioning).map_err(PlanError::from)?;
     let job = job_of(&conditioned.specimen, opts)?;
-    let setup = setup_of(&job, robot, opts)?;
+    let setup = setup_of(&job, robot, opts, memo)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its
     // message), unless it could not even build its base path: then the later strategy's

@@ -114,7 +114,14 @@ pub struct Setup<'a> {
     pub layers: LayerPlan,
     /// How the layers level out over an uneven floor (`--floor`); none: a flat floor.
     pub levelling: Option<crate::floor::Levelling>,
+    /// Where the strategies keep what does not depend on the nozzle speed, across plans of
+    /// the same job at other speeds; none: nothing is kept.
+    pub memo: Option<&'a BaseMemo>,
 }
+
+/// What the base-path strategies keep across plans of one job at other speeds: the
+/// searched path's ground and lattices ([`corridor::Memo`]).
+pub type BaseMemo = corridor::Memo;
 
 /// The driver's side of a search: it plans what a strategy proposes.
 pub trait Trial {

@@ -18,6 +18,8 @@
 //! solution's and its end to the same state a turn later, so the path closes.
 
 use nalgebra::{Point2, Vector2};
+use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
 
 use super::field::Walls;
 use super::reach::ReachMap;
@@ -137,6 +139,8 @@ pub(super) struct Lattice<'a> {
     /// How far the nozzle runs past an open wall's ends (its leads), m: the base poses used
     /// end there.
     pub(super) pass_lead: f64,
+    /// Where the stations' states computed for the job's plans at other speeds are kept.
+    pub(super) memo: Option<&'a RowMemo>,
 }
 
 /// Why a contour has no searched base path: where, and what binds.
@@ -152,39 +156,77 @@ pub(super) struct Blocked {
     pub(super) reason: String,
 }
 
-/// The stations of `contour`, an open one run `extension` past its start and its end: arc
-/// length, nozzle point, raw tangent angle (unwrapped).
-fn stations(
-    contour: &BlendedContour,
-    extension: (f64, f64),
-) -> (f64, f64, Vec<(Point2<f64>, f64)>) {
+/// A contour's stations: the first one's index, the spacing, and for each the nozzle point,
+/// its raw tangent angle (unwrapped) and the averaged angle that orients its states.
+struct Stations {
+    first: isize,
+    ds: f64,
+    st: Vec<(Point2<f64>, f64)>,
+    frame: Vec<f64>,
+    /// The tangent's turn over a closed contour, rad (0 when open).
+    turn: f64,
+}
+
+/// The stations of `contour`, an open one run at least `extension` past its start and its
+/// end. An open wall's stations are those of a grid anchored at its start whose spacing
+/// divides its length, and each one's angles are computed from its own neighbours, however
+/// far the stations run (its angle unwrapped outward from the start, its frame averaged over
+/// stations evaluated beyond the run where needed): so a station's states are a function of
+/// its index alone, the same for every extension (a faster speed's longer leads), and a
+/// lattice over other leads reuses them ([`Rows`]).
+fn stations(contour: &BlendedContour, extension: (f64, f64)) -> Stations {
     let len = contour.length();
-    let (s0, span, n) = if contour.is_closed() {
+    let closed = contour.is_closed();
+    let (first, n, ds) = if closed {
         let n = (len / STATION).ceil().max(8.0) as usize;
-        (0.0, len, n)
+        (0, n, len / n as f64)
     } else {
-        let span = len + extension.0 + extension.1;
-        (-extension.0, span, (span / STATION).ceil() as usize + 1)
+        let m = (len / STATION).ceil().max(1.0);
+        let ds = if len > 0.0 { len / m } else { STATION };
+        let past = |e: f64| (e / ds - 1e-9).ceil().max(0.0) as isize;
+        let first = -past(extension.0);
+        let last = m as isize + past(extension.1);
+        (first, (last - first + 1) as usize, ds)
     };
-    let ds = if contour.is_closed() {
-        span / n as f64
-    } else {
-        span / (n - 1) as f64
+    let half = ((0.5 * FRAME_WINDOW / ds).round() as usize).max(1);
+    // An open wall's frame averages over 2·half stations either side, evaluated past the run.
+    let pad = if closed { 0 } else { 2 * half as isize };
+    let raw_at = |k: isize| {
+        let (p, t) = contour.at(k as f64 * ds);
+        (p, t.y.atan2(t.x))
     };
-    let mut out = Vec::with_capacity(n);
-    let mut last = f64::NAN;
-    for k in 0..n {
-        let (p, t) = contour.at(s0 + k as f64 * ds);
-        let raw = t.y.atan2(t.x);
-        let a = if last.is_nan() {
-            raw
-        } else {
-            last + crate::geometry::angle::wrap_angle(raw - last)
-        };
-        out.push((p, a));
-        last = a;
+    // Stations `first - pad` to `first + n + pad` (station 0, the start, among them), their
+    // angles unwrapped outward from station 0, so that each angle is its own.
+    let (lo, hi) = (first - pad, first + n as isize + pad);
+    let unwrap = |last: f64, raw: f64| last + crate::geometry::angle::wrap_angle(raw - last);
+    let mut ahead: Vec<(Point2<f64>, f64)> = Vec::with_capacity(hi as usize);
+    for k in 0..hi {
+        let (p, raw) = raw_at(k);
+        let a = ahead.last().map_or(raw, |l| unwrap(l.1, raw));
+        ahead.push((p, a));
     }
-    (s0, ds, out)
+    let mut behind: Vec<(Point2<f64>, f64)> = Vec::with_capacity(-lo as usize);
+    for k in (lo..0).rev() {
+        let (p, raw) = raw_at(k);
+        let a = unwrap(behind.last().unwrap_or(&ahead[0]).1, raw);
+        behind.push((p, a));
+    }
+    let padded: Vec<(Point2<f64>, f64)> = behind.into_iter().rev().chain(ahead).collect();
+    let raw: Vec<f64> = padded.iter().map(|s| s.1).collect();
+    let turn = if closed {
+        raw[n - 1] - raw[0] + crate::geometry::angle::wrap_angle(raw[0] - raw[n - 1])
+    } else {
+        0.0
+    };
+    let frame = triangular(&raw, half, closed, turn);
+    let run = pad as usize..pad as usize + n;
+    Stations {
+        first,
+        ds,
+        st: padded[run.clone()].to_vec(),
+        frame: frame[run].to_vec(),
+        turn,
+    }
 }
 
 /// Triangular average (a box of half-width `half` twice) of `v` over its index: closed
@@ -259,36 +301,39 @@ impl Lattice<'_> {
     /// without an admissible pose, the lattice is built again with the headings free
     /// ([`PHI_COUNT_FREE`]): a third more states, spent only on the contours that need them,
     /// so a contour the ordinary grid serves keeps its path.
-    pub(super) fn field(&self, contour: &BlendedContour, max_margin: f64) -> Field {
+    pub(super) fn field(&self, contour: &BlendedContour, max_margin: f64, id: &RowId) -> Field {
         let grid = Grid::of(contour);
-        let field = self.field_on(contour, max_margin, grid);
+        let field = self.field_on(contour, max_margin, grid, id);
         let keep = self.need as f32;
         if grid == Grid::ORDINARY && (0..field.st.len()).any(|k| !field.admits(k, keep).1) {
-            return self.field_on(contour, max_margin, Grid::FREE);
+            return self.field_on(contour, max_margin, Grid::FREE, id);
         }
         field
     }
 
-    /// [`Lattice::field`] on `grid`.
-    pub(super) fn field_on(&self, contour: &BlendedContour, max_margin: f64, grid: Grid) -> Field {
+    /// [`Lattice::field`] on `grid`; `id` names the contour in the lattice's memo, whose
+    /// stations' states are reused (and those computed here kept).
+    pub(super) fn field_on(
+        &self,
+        contour: &BlendedContour,
+        max_margin: f64,
+        grid: Grid,
+        id: &RowId,
+    ) -> Field {
         let closed = contour.is_closed();
         let states = grid.states();
         let (cut_start, cut_end) = contour.cut_ends();
         let past = |cut: bool| self.pass_lead + if cut { STATION } else { BEYOND };
-        let (s0, ds, st) = stations(contour, (past(cut_start), past(cut_end)));
+        let Stations {
+            first,
+            ds,
+            st,
+            frame,
+            turn,
+        } = stations(contour, (past(cut_start), past(cut_end)));
         let n = st.len();
-        let raw: Vec<f64> = st.iter().map(|s| s.1).collect();
-        let turn = if closed {
-            raw[n - 1] - raw[0] + crate::geometry::angle::wrap_angle(raw[0] - raw[n - 1])
-        } else {
-            0.0
-        };
-        let frame_half = ((0.5 * FRAME_WINDOW / ds).round() as usize).max(1);
-        let frame = triangular(&raw, frame_half, closed, turn);
         let cap = self.need + max_margin + ROOM;
-        let mut reach = vec![0.0f32; n * states];
-        let mut clear = vec![0.0f32; n * states];
-        for k in 0..n {
+        let row = |k: usize, reach: &mut [f32], clear: &mut [f32]| {
             let (p, a) = (st[k].0, frame[k]);
             // Each heading's sine and cosine, shared by the states of a station.
             let turned: Vec<(f64, (f64, f64))> = (0..grid.phi_count)
@@ -305,24 +350,145 @@ impl Lattice<'_> {
                 if r < MIN_REACH {
                     continue;
                 }
-                reach[k * states + q] = r as f32;
-                clear[k * states + q] =
-                    self.walls
-                        .footprint_distance_turned(&pose, turned[j].1, self.need, cap)
-                        as f32;
+                reach[q] = r as f32;
+                clear[q] = self
+                    .walls
+                    .footprint_distance_turned(&pose, turned[j].1, self.need, cap)
+                    as f32;
             }
-        }
+        };
+        let key = (id.clone(), grid, cap.to_bits());
+        let (rows, off) = match self.memo {
+            Some(memo) => memo.rows(key, first, n, states, &row),
+            None => (Arc::new(Rows::new(first, n, states, None, &row)), 0),
+        };
         Field {
             grid,
             closed,
-            s0,
+            s0: first as f64 * ds,
             ds,
             st,
             frame,
             turn,
+            rows,
+            off,
+        }
+    }
+}
+
+/// Which contour of a job a lattice is of, for the memo: a whole contour (by [`super::Key`]),
+/// one side of an open wall (the left: taken the other way), or a stretch of one (from, to,
+/// printed from its left), its ends as bits.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum RowId {
+    Contour(super::Key),
+    Side(super::Key, bool),
+    Stretch(super::Key, u64, u64, bool),
+    /// Not kept.
+    None,
+}
+
+/// The reach margins and footprint clearances of a contour's stations on one grid, from
+/// station `lo` on (an open wall's stations by their index on its anchored grid, see
+/// [`stations`]); 0 reach below [`MIN_REACH`].
+pub(super) struct Rows {
+    lo: isize,
+    n: usize,
+    reach: Vec<f32>,
+    clear: Vec<f32>,
+}
+
+/// Fills the rows (reach, clearance) of the `k`-th station requested.
+type RowFn<'r> = dyn Fn(usize, &mut [f32], &mut [f32]) + Sync + 'r;
+
+impl Rows {
+    /// The rows of the `n` stations from `first`, copied from `old` where it has them and
+    /// computed by `row` (given the station's place among the `n`) where not. Stations are
+    /// independent: they are filled in parallel, each by the same arithmetic as alone, so the
+    /// rows are the same whatever the number of threads.
+    fn new(first: isize, n: usize, states: usize, old: Option<&Rows>, row: &RowFn) -> Rows {
+        let mut reach = vec![0.0f32; n * states];
+        let mut clear = vec![0.0f32; n * states];
+        reach
+            .par_chunks_mut(states)
+            .zip(clear.par_chunks_mut(states))
+            .enumerate()
+            .for_each(|(k, (reach, clear))| {
+                let at = first + k as isize;
+                match old.filter(|o| (o.lo..o.lo + o.n as isize).contains(&at)) {
+                    Some(o) => {
+                        let i = (at - o.lo) as usize * states;
+                        reach.copy_from_slice(&o.reach[i..i + states]);
+                        clear.copy_from_slice(&o.clear[i..i + states]);
+                    }
+                    None => row(k, reach, clear),
+                }
+            });
+        Rows {
+            lo: first,
+            n,
             reach,
             clear,
         }
+    }
+}
+
+/// The lattices' rows computed for one job, kept across its plans at other speeds (the speed
+/// search's dry runs): a station's rows do not depend on the speed, only the stations used
+/// do (the leads), so a plan reuses the rows of the stations it shares with one before.
+#[derive(Default)]
+pub(super) struct RowMemo {
+    rows: Mutex<Vec<(RowKey, Arc<Rows>)>>,
+}
+
+/// A lattice's rows in the memo: its contour, its grid and its clearance cap (bits).
+type RowKey = (RowId, Grid, u64);
+
+impl RowMemo {
+    /// The rows of the `n` stations from `first` of the lattice `key` (of `states` states a
+    /// station), and the offset of `first` in them: those kept, or computed by `row` (given
+    /// a station's place among the `n`) where missing and then kept. A request that overlaps
+    /// those kept extends them.
+    fn rows(
+        &self,
+        key: RowKey,
+        first: isize,
+        n: usize,
+        states: usize,
+        row: &RowFn,
+    ) -> (Arc<Rows>, usize) {
+        if key.0 == RowId::None {
+            return (Arc::new(Rows::new(first, n, states, None, row)), 0);
+        }
+        let mut kept = self.rows.lock().unwrap_or_else(|e| e.into_inner());
+        let last = first + n as isize;
+        let at = kept.iter().position(|(k, _)| *k == key);
+        if let Some(i) = at {
+            let old = &kept[i].1;
+            if old.lo <= first && last <= old.lo + old.n as isize {
+                return (Arc::clone(old), (first - old.lo) as usize);
+            }
+        }
+        let overlap = at
+            .map(|i| &kept[i].1)
+            .filter(|o| o.lo <= last && first <= o.lo + o.n as isize);
+        let rows = Arc::new(match overlap {
+            Some(o) => {
+                let (lo, hi) = (o.lo.min(first), (o.lo + o.n as isize).max(last));
+                // Every station of the union is kept or requested.
+                let shifted = |k: usize, reach: &mut [f32], clear: &mut [f32]| {
+                    row((lo + k as isize - first) as usize, reach, clear)
+                };
+                Rows::new(lo, (hi - lo) as usize, states, Some(o), &shifted)
+            }
+            None => Rows::new(first, n, states, None, row),
+        });
+        let off = (first - rows.lo) as usize;
+        match at {
+            Some(i) => kept[i].1 = Arc::clone(&rows),
+            None => kept.push((key, Arc::clone(&rows))),
+        }
+        (rows, off)
     }
 }
 
@@ -339,13 +505,23 @@ pub(super) struct Field {
     pub(super) frame: Vec<f64>,
     /// The tangent's turn over a closed contour, rad.
     pub(super) turn: f64,
-    /// Reach margin of each station's states; 0 below [`MIN_REACH`].
-    reach: Vec<f32>,
-    /// Footprint clearance of the reachable states, m (capped).
-    clear: Vec<f32>,
+    /// Reach margin of each station's states (0 below [`MIN_REACH`]) and the footprint
+    /// clearance of the reachable ones, m (capped): from station `off` of `rows` on.
+    rows: Arc<Rows>,
+    off: usize,
 }
 
 impl Field {
+    /// Reach margins and clearances of the states of station `k`.
+    fn row(&self, k: usize) -> (&[f32], &[f32]) {
+        let states = self.grid.states();
+        let i = (k + self.off) * states;
+        (
+            &self.rows.reach[i..i + states],
+            &self.rows.clear[i..i + states],
+        )
+    }
+
     /// The state at each station of the least-cost lattice path that keeps the footprint
     /// `need + margin` from every wall, or where none does and why.
     pub(super) fn chosen(&self, need: f64, margin: f64) -> Result<Vec<usize>, Blocked> {
@@ -354,8 +530,9 @@ impl Field {
         let keep = (need + margin) as f32;
         let mut cost = vec![f32::INFINITY; n * states];
         for (k, row) in cost.chunks_mut(states).enumerate() {
+            let (reach, clear) = self.row(k);
             for (q, c) in row.iter_mut().enumerate() {
-                let (r, d) = (self.reach[k * states + q], self.clear[k * states + q]);
+                let (r, d) = (reach[q], clear[q]);
                 if r <= 0.0 || d < keep {
                     continue;
                 }
@@ -382,20 +559,16 @@ impl Field {
 
     /// Reach margin (0: unreached) and footprint clearance of state `q` at station `k`.
     pub(super) fn state(&self, k: usize, q: usize) -> (f32, f32) {
-        let i = k * self.grid.states() + q;
-        (self.reach[i], self.clear[i])
+        let (reach, clear) = self.row(k);
+        (reach[q], clear[q])
     }
 
     /// Whether station `k` has a state the arm reaches from, and one that also keeps `keep`.
     pub(super) fn admits(&self, k: usize, keep: f32) -> (bool, bool) {
-        let states = self.grid.states();
-        let row = k * states..(k + 1) * states;
-        let reach = self.reach[row.clone()].iter().any(|&r| r > 0.0);
-        let clear = self.reach[row.clone()]
-            .iter()
-            .zip(&self.clear[row])
-            .any(|(&r, &d)| r > 0.0 && d >= keep);
-        (reach, clear)
+        let (reach, clear) = self.row(k);
+        let reached = reach.iter().any(|&r| r > 0.0);
+        let kept = reach.iter().zip(clear).any(|(&r, &d)| r > 0.0 && d >= keep);
+        (reached, kept)
     }
 
     /// Why the corridor is empty at station `k`: the stretch of stations around it where no

@@ -23,7 +23,7 @@ mod tests;
 pub use smooth::CorridorPath;
 pub use survey::{Binding, CorridorSurvey, SurveyBreak, SurveyPiece, SurveyStation, survey};
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use nalgebra::Point2;
 
@@ -34,9 +34,9 @@ use super::{
 use crate::kinematics::BasePose;
 use crate::pipeline::job::{Job, Stretch};
 use crate::pipeline::nozzle_path::{BlendedContour, blend_one, footprint};
-use crate::types::{CorridorMethod, PlanOptions};
+use crate::types::{Contour, CorridorMethod, PlanOptions};
 use field::Walls;
-use lattice::{Blocked, Field, Lattice};
+use lattice::{Blocked, Field, Lattice, RowId, RowMemo};
 use reach::ReachMap;
 use sides::{Piece, SideMap};
 use travel::Floor;
@@ -65,7 +65,7 @@ impl BaseStrategy for Corridor {
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
         let robot = setup.robot;
-        let ground = Ground::new(job, setup);
+        let ground = Ground::shared(job, setup);
         let mut ways = vec![job.clone()];
         if job.contours.len() == 1 && !job.contours[0].closed {
             ways.push(job.reversed(0));
@@ -109,15 +109,61 @@ impl BaseStrategy for Corridor {
 }
 
 /// What every candidate of a job shares: the arm's reach map, the walls, the footprint
-/// clearance every pose keeps, and the free floor the base travels over.
+/// clearance every pose keeps, the free floor the base travels over, and the lattices' rows.
+/// None of it depends on the nozzle speed.
 struct Ground {
     reach: ReachMap,
     walls: Arc<Walls>,
     need: f64,
     floor: Arc<Floor>,
+    rows: RowMemo,
 }
 
+/// What the searched base path keeps across plans of one job at other speeds (the speed
+/// search's dry runs, [`Setup::memo`]): its [`Ground`], with every lattice row computed so
+/// far. It is kept for one job and one robot, and built again for another.
+#[derive(Default)]
+pub struct Memo {
+    kept: Mutex<Option<(Fingerprint, Arc<Ground>)>>,
+}
+
+impl std::fmt::Debug for Memo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kept = self.kept.lock().is_ok_and(|k| k.is_some());
+        f.debug_struct("Memo").field("kept", &kept).finish()
+    }
+}
+
+/// What a [`Ground`] is built from: the robot (by address: one memo serves one robot), the
+/// job's contours, its height range and the corner radius.
+#[derive(PartialEq)]
+struct Fingerprint(usize, Vec<Contour>, (u64, u64), u64);
+
 impl Ground {
+    /// The ground of `job`: the one kept in `setup`'s memo if it is of this job, else a new
+    /// one (then kept there).
+    fn shared(job: &Job, setup: &Setup) -> Arc<Ground> {
+        let Some(memo) = setup.memo else {
+            return Arc::new(Ground::new(job, setup));
+        };
+        let (z_low, z_high) = job.z_range();
+        let print = Fingerprint(
+            std::ptr::from_ref(setup.robot) as usize,
+            job.contours.clone(),
+            (z_low.to_bits(), z_high.to_bits()),
+            setup.options.corner_radius.to_bits(),
+        );
+        let mut kept = memo.kept.lock().unwrap_or_else(|e| e.into_inner());
+        match &*kept {
+            Some((p, ground)) if *p == print => Arc::clone(ground),
+            _ => {
+                let ground = Arc::new(Ground::new(job, setup));
+                *kept = Some((print, Arc::clone(&ground)));
+                ground
+            }
+        }
+    }
+
     fn new(job: &Job, setup: &Setup) -> Ground {
         let (robot, opts) = (setup.robot, setup.options);
         let (z_low, z_high) = job.z_range();
@@ -135,6 +181,7 @@ impl Ground {
             walls,
             need,
             floor,
+            rows: RowMemo::default(),
         }
     }
 
@@ -145,6 +192,7 @@ impl Ground {
             need: self.need,
             lead: setup.robot.arm.mount().translation.x,
             pass_lead: setup.layers.lead,
+            memo: Some(&self.rows),
         }
     }
 }
@@ -208,7 +256,7 @@ impl<'a> Lattices<'a> {
             Some(f) => f,
             None => {
                 let wall = blend_one(job, key.1, self.corner_radius);
-                let map = SideMap::new(self.lattice, &wall, max_margin);
+                let map = SideMap::new(self.lattice, &wall, max_margin, key);
                 self.sides.push((key, wall, map));
                 self.sides.len() - 1
             }
@@ -225,7 +273,13 @@ impl<'a> Lattices<'a> {
                             .into_iter()
                             .map(|piece| {
                                 let contour = wall.stretch(piece.0, piece.1, piece.2);
-                                let field = self.lattice.field(&contour, max_margin);
+                                let id = RowId::Stretch(
+                                    key,
+                                    piece.0.to_bits(),
+                                    piece.1.to_bits(),
+                                    piece.2,
+                                );
+                                let field = self.lattice.field(&contour, max_margin, &id);
                                 let chosen = field
                                     .chosen(self.lattice.need, MARGINS[m])
                                     .map_err(|b| on_wall(b, piece))?;
@@ -271,7 +325,9 @@ impl<'a> Lattices<'a> {
             None => {
                 let contour = blend_one(job, key.1, self.corner_radius);
                 let max_margin = MARGINS.iter().copied().fold(0.0, f64::max);
-                let field = self.lattice.field(&contour, max_margin);
+                let field = self
+                    .lattice
+                    .field(&contour, max_margin, &RowId::Contour(key));
                 self.fields.push((key, contour, field));
                 self.fields.len() - 1
             }

@@ -12,7 +12,7 @@
 //! beyond). Each stretch then gets its own lattice path; a cut the map allows but a stretch's
 //! path cannot pass is refused there, with its reason.
 
-use super::lattice::{Blocked, Field, Grid, Lattice, STATION};
+use super::lattice::{Blocked, Field, Grid, Lattice, RowId, STATION};
 use crate::pipeline::nozzle_path::BlendedContour;
 
 /// An open wall's lattices on both of its sides, with the wider shifts.
@@ -26,11 +26,18 @@ pub(super) struct SideMap {
 pub(super) type Piece = (f64, f64, bool);
 
 impl SideMap {
-    pub(super) fn new(lattice: &Lattice, wall: &BlendedContour, max_margin: f64) -> SideMap {
+    pub(super) fn new(
+        lattice: &Lattice,
+        wall: &BlendedContour,
+        max_margin: f64,
+        key: super::Key,
+    ) -> SideMap {
         let len = wall.length();
+        let side = |left| RowId::Side(key, left);
+        let left = wall.stretch(0.0, len, true);
         SideMap {
-            right: lattice.field_on(wall, max_margin, Grid::WIDE),
-            left: lattice.field_on(&wall.stretch(0.0, len, true), max_margin, Grid::WIDE),
+            right: lattice.field_on(wall, max_margin, Grid::WIDE, &side(false)),
+            left: lattice.field_on(&left, max_margin, Grid::WIDE, &side(true)),
         }
     }
 

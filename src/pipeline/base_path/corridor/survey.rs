@@ -92,7 +92,7 @@ pub struct CorridorSurvey {
 /// The corridor of `job` at the search's candidate `number` (1: its first; see the module
 /// doc).
 pub fn survey(job: &Job, setup: &Setup, number: usize) -> CorridorSurvey {
-    let ground = Ground::new(job, setup);
+    let ground = Ground::shared(job, setup);
     let lattice = ground.lattice(setup);
     let mut lattices = Lattices::new(&lattice, setup.options);
     // The candidates go margin by margin, kernel by kernel, way by way (see `Corridor`).

@@ -5,7 +5,7 @@
 use nalgebra::Point2;
 
 use super::field::Walls;
-use super::lattice::{Lattice, MIN_REACH};
+use super::lattice::{Lattice, MIN_REACH, RowId, RowMemo};
 use super::reach::{ReachMap, STEP};
 use super::sides::SideMap;
 use crate::kinematics::{BasePose, Joints, base_transform, nozzle_down};
@@ -120,6 +120,7 @@ fn lattice_for<'a>(robot: &Robot, walls: &'a Walls, reach: &'a ReachMap) -> Latt
         need: 0.5 * robot.process.bead_width + robot.planning.base_clearance,
         lead: robot.arm.mount().translation.x,
         pass_lead: 0.1,
+        memo: None,
     }
 }
 
@@ -135,7 +136,7 @@ fn a_straight_wall_is_served_from_one_side_at_a_steady_offset() {
     );
     let lattice = lattice_for(&robot, &walls, &reach);
     let contour = blend_all(&[straight], 0.002).swap_remove(0);
-    let field = lattice.field(&contour, 0.1);
+    let field = lattice.field(&contour, 0.1, &RowId::None);
     let chosen = field.chosen(lattice.need, 0.03).unwrap();
     for method in [CorridorMethod::Kernel, CorridorMethod::Relax] {
         let keep = lattice.need + 0.03;
@@ -182,7 +183,7 @@ fn a_slot_narrower_than_the_base_blocks_its_stretch_for_the_footprint() {
     );
     let lattice = lattice_for(&robot, &walls, &reach);
     let contour = blend_all(&[printed], 0.002).swap_remove(0);
-    let field = lattice.field(&contour, 0.1);
+    let field = lattice.field(&contour, 0.1, &RowId::None);
     let blocked = field.chosen(lattice.need, 0.0).unwrap_err();
     assert!(
         blocked.reason.starts_with("footprint"),
@@ -227,9 +228,9 @@ fn a_tight_s_is_cut_at_its_inflection_into_stretches_from_opposite_sides() {
     let contour = blend_all(&[s], 0.002).swap_remove(0);
     let len = contour.length();
     // One side alone does not serve it.
-    let field = lattice.field(&contour, 0.0);
+    let field = lattice.field(&contour, 0.0, &RowId::None);
     assert!(field.chosen(lattice.need, 0.0).is_err());
-    let map = SideMap::new(&lattice, &contour, 0.0);
+    let map = SideMap::new(&lattice, &contour, 0.0, (0, 0, false));
     let pieces = map.pieces(len, lattice.pass_lead, lattice.need).unwrap();
     assert_eq!(pieces.len(), 2, "{pieces:?}");
     let (a, b) = (pieces[0], pieces[1]);
@@ -239,4 +240,59 @@ fn a_tight_s_is_cut_at_its_inflection_into_stretches_from_opposite_sides() {
     // The first bend (clockwise as drawn) from its outside: the wall's left; the second
     // from its right.
     assert!(a.2 && !b.2, "{pieces:?}");
+}
+
+/// A station's states are a function of its index alone: a lattice over longer or shorter
+/// leads, built from the rows another lead left in the memo, is the one built afresh, to the
+/// bit, on a whole wall and on a stretch of it cut at its inflection (whose stations past
+/// the cut run on along the wall).
+#[test]
+fn a_lattice_over_other_leads_from_the_memo_is_the_one_built_afresh() {
+    let robot = Robot::builtin().unwrap();
+    let reach = ReachMap::new(&robot, 0.01, 0.01);
+    let s = wall(
+        &crate::s_wall(120)
+            .iter()
+            .map(|p| (p.x, p.y))
+            .collect::<Vec<_>>(),
+        false,
+    );
+    let walls = Walls::new(
+        std::slice::from_ref(&s),
+        robot.base.length,
+        robot.base.width,
+    );
+    let memo = RowMemo::default();
+    let at = |pass_lead: f64, kept: bool| Lattice {
+        pass_lead,
+        memo: kept.then_some(&memo),
+        ..lattice_for(&robot, &walls, &reach)
+    };
+    let whole = blend_all(&[s], 0.002).swap_remove(0);
+    let half = whole.stretch(0.0, 0.5 * whole.length(), false);
+    assert_eq!(half.cut_ends(), (false, true));
+    let ids = [
+        RowId::Contour((0, 0, false)),
+        RowId::Side((0, 0, false), false),
+    ];
+    for (contour, id) in [&whole, &half].into_iter().zip(&ids) {
+        let grid = super::lattice::Grid::WIDE;
+        // Filled at one lead, then asked for a longer one, a shorter one, and one between.
+        at(0.1, true).field_on(contour, 0.1, grid, id);
+        for pass_lead in [0.35, 0.02, 0.2] {
+            let kept = at(pass_lead, true).field_on(contour, 0.1, grid, id);
+            let fresh = at(pass_lead, false).field_on(contour, 0.1, grid, &RowId::None);
+            assert_eq!(kept.st, fresh.st);
+            assert_eq!(kept.frame, fresh.frame);
+            assert_eq!((kept.s0, kept.ds), (fresh.s0, fresh.ds));
+            for k in 0..fresh.st.len() {
+                for q in 0..grid.states() {
+                    let (a, b) = (kept.state(k, q), fresh.state(k, q));
+                    assert!(a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
+                }
+            }
+            // Longer leads add stations only at the ends: the wall's own are the same.
+            assert!(fresh.st.len() > (contour.length() / super::lattice::STATION) as usize);
+        }
+    }
 }
