@@ -428,3 +428,96 @@ fn plans_tall_column(file: &str, prims: &[Primitive]) {
         from_centre(n) - from_centre(last)
     );
 }
+
+/// The rectangle whose partition is joined to both long walls is refused, drawn and by
+/// PrusaSlicer's and Slic3r's files, on the footprint, the drawing and Slic3r's file at the
+/// partition: a refusal of the robot, not a gap of the planner. Checked here from the design
+/// and the robot file: the base, with its clearance from each bead's edge all round, fits in
+/// neither room at any heading (a rectangle fits in another at heading θ if and only if its
+/// bounding box does). From beyond the long walls, J1 stands at least 0.23 m (the footprint's
+/// front edge is 0.23 m ahead of it) plus the clearance and half the bead from the wall's
+/// centreline, so the partition's middle, 0.5 m inside, is at least 0.795 m from J1: beyond
+/// the robot file's printing class (the fixtures' README gives the figures).
+#[test]
+fn the_rectangle_with_a_partition_joined_to_both_walls_is_refused_at_the_partition() {
+    let robot: toml::Value = toml::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/ridgeback_vs087.toml"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let f = |table: &str, key: &str| robot[table][key].as_float().unwrap();
+    let (bead, clearance) = (f("process", "bead_width"), f("planning", "base_clearance"));
+    let (a, b) = (
+        f("base", "length") + 2.0 * clearance,
+        f("base", "width") + 2.0 * clearance,
+    );
+    let text = std::fs::read_to_string(fixture("models/design.json")).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let spec = &json["specimens"]["rect-partition"]["contours"];
+    let corners = spec[0]["corners"].as_array().unwrap();
+    let x = |i: usize| corners[i][0].as_f64().unwrap() * 1e-3;
+    let y = |i: usize| corners[i][1].as_f64().unwrap() * 1e-3;
+    let partition = spec[1]["primitives"][0]["from"][0].as_f64().unwrap() * 1e-3;
+    for width in [partition - x(0), x(1) - partition] {
+        let (w, h) = (width - bead, y(2) - y(0) - bead);
+        let fits = (0..=9000).any(|k| {
+            let t = (k as f64 * 0.01).to_radians();
+            a * t.cos() + b * t.sin() <= w && a * t.sin() + b * t.cos() <= h
+        });
+        assert!(!fits, "a {a} × {b} m base fits in a {w} × {h} m room");
+    }
+    // The design itself, drawn (10 layers): the rectangle and the partition as an open wall.
+    let s = Scratch::new();
+    let svg = s.path("rect-partition.svg");
+    let mm = |v: f64| v * 1e3;
+    std::fs::write(
+        &svg,
+        format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"3000mm\" height=\"2000mm\" \
+             viewBox=\"0 0 3000 2000\"><g transform=\"matrix(1 0 0 -1 0 0)\">\
+             <rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/>\
+             <path d=\"M {p} {} L {p} {}\" fill=\"none\" stroke=\"black\"/></g></svg>",
+            mm(x(0)),
+            mm(y(0)),
+            mm(x(1) - x(0)),
+            mm(y(2) - y(0)),
+            mm(y(0)),
+            mm(y(2)),
+            p = mm(partition),
+        ),
+    )
+    .unwrap();
+    let refusal = |specimen: &Path, args: &[&str]| -> (String, [f64; 2]) {
+        let out = pwm_plan(s.dir.path())
+            .arg(specimen)
+            .args(args)
+            .args(["--rate", "20", "--no-speed-search", "-o"])
+            .arg(s.path("t.csv"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(5), "{err}");
+        assert!(err.contains("footprint"), "{err}");
+        assert!(!s.path("t.csv").exists(), "no output on a refusal");
+        let at: Vec<f64> = err
+            .split("nozzle at (")
+            .nth(1)
+            .and_then(|t| t.split(')').next())
+            .unwrap()
+            .split(", ")
+            .map(|v| v.parse().unwrap())
+            .collect();
+        (err, [at[0], at[1]])
+    };
+    let on_partition =
+        |at: [f64; 2]| (at[0] - partition).abs() < 0.02 && at[1] > y(0) && at[1] < y(2);
+    let (err, at) = refusal(&svg, &["--layers", "10"]);
+    assert!(on_partition(at), "{err}");
+    // Slic3r prints it as one piece, the partition last: refused there. PrusaSlicer's first
+    // piece, the U round the left room, already fails where its lead runs into that room.
+    let (err, at) = refusal(&fixture("slic3r/rect-partition.gcode"), &[]);
+    assert!(on_partition(at), "{err}");
+    refusal(&fixture("prusaslicer/rect-partition.gcode"), &[]);
+}

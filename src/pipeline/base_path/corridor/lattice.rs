@@ -154,6 +154,9 @@ pub(super) struct Blocked {
     pub(super) at: Point2<f64>,
     /// What binds.
     pub(super) reason: String,
+    /// The corridor is empty there: no base pose at all keeps the clearance (not only no
+    /// path through the poses there are, or no smoothing of it).
+    pub(super) empty: bool,
 }
 
 /// A contour's stations: the first one's index, the spacing, and for each the nozzle point,
@@ -607,6 +610,7 @@ impl Field {
             until: self.s0 + b as f64 * self.ds,
             at: self.st[a].0,
             reason,
+            empty: true,
         }
     }
 }
@@ -665,6 +669,7 @@ fn shortest(
                 reason: "limit: the admissible base poses here are not reachable from \
                          those just before without a jump the base cannot make"
                     .into(),
+                empty: false,
             });
         }
     }
@@ -676,6 +681,7 @@ fn shortest(
                 until: s0 + (n - 1) as f64 * ds,
                 at: st[0].0,
                 reason: "limit: no base path round the contour closes on itself".into(),
+                empty: false,
             });
         }
         None => (0..states)

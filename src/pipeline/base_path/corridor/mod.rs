@@ -364,8 +364,25 @@ fn motion(
     let mut job = job.clone();
     let mut paths = Vec::with_capacity(job.contours.len());
     let mut splits: Vec<(usize, Vec<Piece>)> = Vec::new();
+    // A contour that fails is reported, but one whose corridor is empty somewhere, a later
+    // one's included, before one whose poses only did not join up or smooth: that one fails
+    // at every margin and kernel, and names what the print cannot have.
+    let mut failed: Option<(usize, Blocked)> = None;
     for i in 0..job.contours.len() {
-        match serve(&job, i, w, lattices, m, window).map_err(|b| blocked(b, &job, i))? {
+        let served = match serve(&job, i, w, lattices, m, window) {
+            Ok(served) => served,
+            Err(b) => {
+                let empty = b.empty;
+                if failed.as_ref().is_none_or(|(_, f)| empty && !f.empty) {
+                    failed = Some((i, b));
+                }
+                if empty {
+                    break;
+                }
+                continue;
+            }
+        };
+        match served {
             Served::Whole(p) => paths.push(p),
             Served::Turned(turned, p) => {
                 job = turned;
@@ -376,6 +393,9 @@ fn motion(
                 splits.push((i, pieces));
             }
         }
+    }
+    if let Some((i, b)) = failed {
+        return Err(blocked(b, &job, i));
     }
     let mut cuts = Vec::new();
     for (i, pieces) in splits.iter().rev() {

@@ -82,6 +82,7 @@ impl SideMap {
                                 name(cur),
                                 name(here)
                             ),
+                            empty: false,
                         });
                     };
                     let cut = (0.5 * (s_of(a) + s_of(k - 1))).clamp(0.0, len);
@@ -127,6 +128,7 @@ impl SideMap {
                 "reach: the arm reaches the nozzle from no base pose on either side of the wall"
                     .into()
             },
+            empty: true,
         }
     }
 }

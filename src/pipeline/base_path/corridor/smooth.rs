@@ -124,6 +124,7 @@ impl Lattice<'_> {
                         self.need,
                         d = crate::types::digits::apart(clear, &[self.need], 3)
                     ),
+                    empty: false,
                 });
             }
             if self.reach_at(&pose, &p) <= 0.0 {
@@ -132,6 +133,7 @@ impl Lattice<'_> {
                     until: s,
                     at: p,
                     reason: "reach: the smoothed base path leaves the arm's reach".into(),
+                    empty: false,
                 });
             }
         }
