@@ -1,11 +1,26 @@
 //! Polylines measured by arc length, and the cursor that makes their lookups cheap when
 //! queries come in order.
 
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Point2, Vector2};
+use rstar::RTree;
+use rstar::primitives::{GeomWithData, Rectangle};
 
 use crate::types::Contour;
+
+/// Segments past which a polyline's nearest-segment queries go through an R-tree of the
+/// segments' boxes (built at the first query) instead of a scan of every segment: a ring
+/// projected onto a contour asks once per ring vertex, which a scan makes quadratic.
+const INDEXED: usize = 64;
+
+/// How much farther than the nearest so far a segment's lower bound may be and the segment
+/// still be measured, m: ties of distances computed two ways are kept.
+const TIE: f64 = 1e-9;
+
+/// A segment's bounding box, with its index.
+type SegmentBox = GeomWithData<Rectangle<[f64; 2]>, usize>;
 
 /// A contour as a polyline with cumulative arc length, for O(log n) lookup by distance.
 #[derive(Clone, Debug)]
@@ -14,6 +29,8 @@ pub struct Polyline {
     /// `cum[i]` is the arc length from the first point to `points[i]`.
     cum: Vec<f64>,
     closed: bool,
+    /// The segments' boxes, past [`INDEXED`] segments.
+    index: OnceLock<RTree<SegmentBox>>,
 }
 
 impl Polyline {
@@ -28,7 +45,24 @@ impl Polyline {
             points,
             cum,
             closed: contour.closed,
+            index: OnceLock::new(),
         }
+    }
+
+    /// The R-tree of the segments' boxes.
+    fn index(&self) -> &RTree<SegmentBox> {
+        self.index.get_or_init(|| {
+            let boxes = self
+                .points
+                .windows(2)
+                .enumerate()
+                .map(|(i, w)| {
+                    let (lo, hi) = (w[0].inf(&w[1]), w[0].sup(&w[1]));
+                    GeomWithData::new(Rectangle::from_corners([lo.x, lo.y], [hi.x, hi.y]), i)
+                })
+                .collect();
+            RTree::bulk_load(boxes)
+        })
     }
 
     /// Total length, closing segment included.
@@ -78,15 +112,50 @@ impl Polyline {
         (self.points[i + 1] - self.points[i]).normalize()
     }
 
-    /// The closest point of the polyline to `p`: its arc length and distance.
-    pub fn project(&self, p: &Point2<f64>) -> (f64, f64) {
-        let mut best = (0.0, f64::INFINITY);
-        for i in 0..self.points.len().saturating_sub(1) {
-            let (along, d) = self.project_on(i, p);
-            if d < best.1 {
-                best = (along, d);
+    /// Calls `visit` on the segments, each with a lower bound of its distance from `p`, in
+    /// order of those bounds, until it answers false: past [`INDEXED`] segments from the
+    /// R-tree of their boxes (each box's distance), else every segment in order (bound 0).
+    fn nearest_first(&self, p: &Point2<f64>, mut visit: impl FnMut(usize, f64) -> bool) {
+        let n = self.points.len().saturating_sub(1);
+        if n <= INDEXED {
+            for i in 0..n {
+                if !visit(i, 0.0) {
+                    return;
+                }
+            }
+            return;
+        }
+        for (b, d2) in self
+            .index()
+            .nearest_neighbor_iter_with_distance_2(&[p.x, p.y])
+        {
+            if !visit(b.data, d2.sqrt()) {
+                return;
             }
         }
+    }
+
+    /// The closest point of the polyline to `p`: its arc length and distance (of the first
+    /// segment at the least distance).
+    ///
+    /// The segments come nearest first ([`Polyline::nearest_first`]): every segment at the
+    /// least distance comes before the first bound farther than it (a nanometre spares the
+    /// roundings), and the least (distance, index) among those seen is a scan's first
+    /// minimum, to the bit.
+    pub fn project(&self, p: &Point2<f64>) -> (f64, f64) {
+        let mut best = (0.0, f64::INFINITY);
+        let mut first = usize::MAX;
+        self.nearest_first(p, |i, bound| {
+            if bound > best.1 + TIE {
+                return false;
+            }
+            let (along, d) = self.project_on(i, p);
+            if d < best.1 || (d == best.1 && i < first) {
+                best = (along, d);
+                first = i;
+            }
+            true
+        });
         best
     }
 
@@ -191,6 +260,52 @@ mod tests {
         for x in edges.into_iter().chain(random) {
             let (ours, theirs) = (wrap_length(x, len), x.rem_euclid(len));
             assert_eq!(ours.to_bits(), theirs.to_bits(), "{x}");
+        }
+    }
+
+    /// Past the indexed size the R-tree's answer is a scan's, to the bit: the first segment
+    /// at the least distance, ties included (a square drawn twice over, whose copies tie
+    /// exactly, and query points on its axes, where neighbouring sides tie).
+    #[test]
+    fn the_indexed_projection_is_the_scan_of_every_segment() {
+        let mut points = Vec::new();
+        for _ in 0..2 {
+            for k in 0..100 {
+                let t = k as f64 / 25.0;
+                let (x, y) = match k / 25 {
+                    0 => (t, 0.0),
+                    1 => (1.0, t - 1.0),
+                    2 => (3.0 - t, 1.0),
+                    _ => (0.0, 4.0 - t),
+                };
+                points.push(Point2::new(x, y));
+            }
+        }
+        let poly = Polyline::new(&Contour {
+            points,
+            closed: true,
+        });
+        assert!(poly.points().len() - 1 > INDEXED);
+        let scan = |p: &Point2<f64>| {
+            let mut best = (0.0, f64::INFINITY);
+            for i in 0..poly.points().len() - 1 {
+                let (along, d) = poly.project_on(i, p);
+                if d < best.1 {
+                    best = (along, d);
+                }
+            }
+            best
+        };
+        let mut u = crate::sweep(5);
+        let axes = (0..=40).map(|k| Point2::new(0.5, -1.0 + 0.075 * k as f64));
+        let random = (0..3000).map(|_| Point2::new(-1.0 + 3.0 * u(), -1.0 + 3.0 * u()));
+        for p in axes.chain(random) {
+            let (a, b) = (poly.project(&p), scan(&p));
+            assert_eq!(
+                (a.0.to_bits(), a.1.to_bits()),
+                (b.0.to_bits(), b.1.to_bits()),
+                "{p}"
+            );
         }
     }
 
