@@ -64,7 +64,8 @@ impl Budget {
         true
     }
 
-    /// [`feasible_in`] with `memo`, if the budget pays for it; `None` (and the budget has run out) if not.
+    /// [`feasible_in`] with `memo`, if the budget pays for it; `None` (and the budget has run
+    /// out) if not.
     pub fn feasible(
         &mut self,
         specimen: &Specimen,

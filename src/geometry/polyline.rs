@@ -30,7 +30,18 @@ pub struct Polyline {
     cum: Vec<f64>,
     closed: bool,
     /// The segments' boxes, past [`INDEXED`] segments.
-    index: OnceLock<RTree<SegmentBox>>,
+    index: SegmentIndex,
+}
+
+/// The R-tree of a polyline's segments' boxes, built at the first query that needs it; none
+/// where a vertex is not finite (the tree orders by comparisons a NaN would break).
+#[derive(Clone, Default)]
+struct SegmentIndex(OnceLock<Option<RTree<SegmentBox>>>);
+
+impl std::fmt::Debug for SegmentIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SegmentIndex")
+    }
 }
 
 impl Polyline {
@@ -45,13 +56,20 @@ impl Polyline {
             points,
             cum,
             closed: contour.closed,
-            index: OnceLock::new(),
+            index: SegmentIndex::default(),
         }
     }
 
-    /// The R-tree of the segments' boxes.
-    fn index(&self) -> &RTree<SegmentBox> {
-        self.index.get_or_init(|| {
+    /// The R-tree of the segments' boxes (none if a vertex is not finite).
+    fn index(&self) -> Option<&RTree<SegmentBox>> {
+        let tree = self.index.0.get_or_init(|| {
+            if !self
+                .points
+                .iter()
+                .all(|p| p.x.is_finite() && p.y.is_finite())
+            {
+                return None;
+            }
             let boxes = self
                 .points
                 .windows(2)
@@ -61,8 +79,9 @@ impl Polyline {
                     GeomWithData::new(Rectangle::from_corners([lo.x, lo.y], [hi.x, hi.y]), i)
                 })
                 .collect();
-            RTree::bulk_load(boxes)
-        })
+            Some(RTree::bulk_load(boxes))
+        });
+        tree.as_ref()
     }
 
     /// Total length, closing segment included.
@@ -114,21 +133,20 @@ impl Polyline {
 
     /// Calls `visit` on the segments, each with a lower bound of its distance from `p`, in
     /// order of those bounds, until it answers false: past [`INDEXED`] segments from the
-    /// R-tree of their boxes (each box's distance), else every segment in order (bound 0).
+    /// R-tree of their boxes (each box's distance), else (or where `p` or a vertex is not
+    /// finite) every segment in order, bound 0.
     fn nearest_first(&self, p: &Point2<f64>, mut visit: impl FnMut(usize, f64) -> bool) {
         let n = self.points.len().saturating_sub(1);
-        if n <= INDEXED {
+        let finite = p.x.is_finite() && p.y.is_finite();
+        let Some(tree) = (n > INDEXED && finite).then(|| self.index()).flatten() else {
             for i in 0..n {
                 if !visit(i, 0.0) {
                     return;
                 }
             }
             return;
-        }
-        for (b, d2) in self
-            .index()
-            .nearest_neighbor_iter_with_distance_2(&[p.x, p.y])
-        {
+        };
+        for (b, d2) in tree.nearest_neighbor_iter_with_distance_2(&[p.x, p.y]) {
             if !visit(b.data, d2.sqrt()) {
                 return;
             }
@@ -307,6 +325,24 @@ mod tests {
                 "{p}"
             );
         }
+        // A point that is not one, and a polyline with one such vertex: the scan's answers.
+        let nan = Point2::new(f64::NAN, 0.5);
+        assert_eq!(poly.project(&nan), (0.0, f64::INFINITY));
+        let mut points = poly.points().to_vec();
+        points[7].y = f64::NAN;
+        let broken = Polyline::new(&Contour {
+            points,
+            closed: false,
+        });
+        let p = Point2::new(0.5, -0.2);
+        let mut best = (0.0, f64::INFINITY);
+        for i in 0..broken.points().len() - 1 {
+            let (along, d) = broken.project_on(i, &p);
+            if d < best.1 {
+                best = (along, d);
+            }
+        }
+        assert_eq!(broken.project(&p).0.to_bits(), best.0.to_bits());
     }
 
     #[test]

@@ -446,7 +446,8 @@ pub struct DryRun {
 
 /// [`feasible`], keeping in `memo` what does not depend on the nozzle speed, for dry runs
 /// of the same specimen by the same robot at other speeds (the searches' dry runs): the
-/// answer is the one without it.
+/// answer is the one without it. A memo serves one robot, unchanged, for its whole life
+/// ([`BaseMemo`]).
 pub fn feasible_in(
     specimen: &Specimen,
     robot: &Robot,

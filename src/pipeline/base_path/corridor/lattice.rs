@@ -154,8 +154,9 @@ pub(super) struct Blocked {
     pub(super) at: Point2<f64>,
     /// What binds.
     pub(super) reason: String,
-    /// The corridor is empty there: no base pose at all keeps the clearance (not only no
-    /// path through the poses there are, or no smoothing of it).
+    /// The corridor is empty there: no base pose at all keeps the footprint's clearance,
+    /// whatever the candidate's margin (not only no path through the poses there are, or no
+    /// smoothing of it, or none at this margin).
     pub(super) empty: bool,
 }
 
@@ -185,7 +186,13 @@ fn stations(contour: &BlendedContour, extension: (f64, f64)) -> Stations {
         (0, n, len / n as f64)
     } else {
         let m = (len / STATION).ceil().max(1.0);
-        let ds = if len > 0.0 { len / m } else { STATION };
+        // A wall (or stretch) under half a station long keeps the full spacing, its end off
+        // the grid: a spacing of its own length would put millions of stations on a sliver.
+        let ds = if len >= 0.5 * STATION {
+            len / m
+        } else {
+            STATION
+        };
         let past = |e: f64| (e / ds - 1e-9).ceil().max(0.0) as isize;
         let first = -past(extension.0);
         let last = m as isize + past(extension.1);
@@ -463,18 +470,21 @@ impl RowMemo {
         if key.0 == RowId::None {
             return (Arc::new(Rows::new(first, n, states, None, row)), 0);
         }
-        let mut kept = self.rows.lock().unwrap_or_else(|e| e.into_inner());
         let last = first + n as isize;
-        let at = kept.iter().position(|(k, _)| *k == key);
-        if let Some(i) = at {
-            let old = &kept[i].1;
-            if old.lo <= first && last <= old.lo + old.n as isize {
-                return (Arc::clone(old), (first - old.lo) as usize);
-            }
+        let old = {
+            let kept = self.rows.lock().unwrap_or_else(|e| e.into_inner());
+            kept.iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, r)| Arc::clone(r))
+        };
+        if let Some(o) = &old
+            && o.lo <= first
+            && last <= o.lo + o.n as isize
+        {
+            return (Arc::clone(o), (first - o.lo) as usize);
         }
-        let overlap = at
-            .map(|i| &kept[i].1)
-            .filter(|o| o.lo <= last && first <= o.lo + o.n as isize);
+        // Computed without the lock held (the rows are filled in parallel).
+        let overlap = old.filter(|o| o.lo <= last && first <= o.lo + o.n as isize);
         let rows = Arc::new(match overlap {
             Some(o) => {
                 let (lo, hi) = (o.lo.min(first), (o.lo + o.n as isize).max(last));
@@ -482,15 +492,17 @@ impl RowMemo {
                 let shifted = |k: usize, reach: &mut [f32], clear: &mut [f32]| {
                     row((lo + k as isize - first) as usize, reach, clear)
                 };
-                Rows::new(lo, (hi - lo) as usize, states, Some(o), &shifted)
+                Rows::new(lo, (hi - lo) as usize, states, Some(&o), &shifted)
             }
             None => Rows::new(first, n, states, None, row),
         });
         let off = (first - rows.lo) as usize;
-        match at {
+        let mut kept = self.rows.lock().unwrap_or_else(|e| e.into_inner());
+        match kept.iter().position(|(k, _)| *k == key) {
             Some(i) => kept[i].1 = Arc::clone(&rows),
             None => kept.push((key, Arc::clone(&rows))),
         }
+        drop(kept);
         (rows, off)
     }
 }
@@ -515,6 +527,12 @@ pub(super) struct Field {
 }
 
 impl Field {
+    /// Whether `other`'s states are this one's, kept once for both.
+    #[cfg(test)]
+    pub(super) fn shares_rows(&self, other: &Field) -> bool {
+        Arc::ptr_eq(&self.rows, &other.rows)
+    }
+
     /// Reach margins and clearances of the states of station `k`.
     fn row(&self, k: usize) -> (&[f32], &[f32]) {
         let states = self.grid.states();
@@ -549,7 +567,7 @@ impl Field {
                     + 0.5 * (ROOM - room) / ROOM) as f32;
             }
             if row.iter().all(|c| !c.is_finite()) {
-                return Err(self.empty(k, keep));
+                return Err(self.empty(k, keep, need as f32));
             }
         }
         if self.closed {
@@ -577,7 +595,9 @@ impl Field {
     /// Why the corridor is empty at station `k`: the stretch of stations around it where no
     /// state is admissible, and what binds there (reach where the arm reaches from no state,
     /// else the footprint).
-    fn empty(&self, k: usize, keep: f32) -> Blocked {
+    /// `empty` where some station of that stretch admits no pose even at `need`, the
+    /// clearance without the candidate's margin.
+    fn empty(&self, k: usize, keep: f32, need: f32) -> Blocked {
         let n = self.st.len();
         let blocked = |i: usize| !self.admits(i, keep).1;
         let (mut a, mut b) = (k, k);
@@ -610,7 +630,7 @@ impl Field {
             until: self.s0 + b as f64 * self.ds,
             at: self.st[a].0,
             reason,
-            empty: true,
+            empty: (a..=b).any(|i| !self.admits(i, need).1),
         }
     }
 }

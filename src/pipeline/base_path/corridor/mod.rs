@@ -121,7 +121,10 @@ struct Ground {
 
 /// What the searched base path keeps across plans of one job at other speeds (the speed
 /// search's dry runs, [`Setup::memo`]): its [`Ground`], with every lattice row computed so
-/// far. It is kept for one job and one robot, and built again for another.
+/// far. It is kept for one job and one robot, and built again for another job or robot
+/// (told apart by address and by the numbers the ground takes from it): a memo is meant to
+/// serve one robot, unchanged, for its whole life. Even a stale one could only change which
+/// base path the search proposes: every sample is checked against the robot given.
 #[derive(Default)]
 pub struct Memo {
     kept: Mutex<Option<(Fingerprint, Arc<Ground>)>>,
@@ -134,10 +137,11 @@ impl std::fmt::Debug for Memo {
     }
 }
 
-/// What a [`Ground`] is built from: the robot (by address: one memo serves one robot), the
-/// job's contours, its height range and the corner radius.
+/// What a [`Ground`] is built from: the robot (by address, and the numbers the ground takes
+/// from it: footprint, clearance, J1's lead), the job's contours, its height range and the
+/// corner radius.
 #[derive(PartialEq)]
-struct Fingerprint(usize, Vec<Contour>, (u64, u64), u64);
+struct Fingerprint(usize, [u64; 4], Vec<Contour>, (u64, u64), u64);
 
 impl Ground {
     /// The ground of `job`: the one kept in `setup`'s memo if it is of this job, else a new
@@ -147,21 +151,26 @@ impl Ground {
             return Arc::new(Ground::new(job, setup));
         };
         let (z_low, z_high) = job.z_range();
+        let robot = setup.robot;
+        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
+        let lead = robot.arm.mount().translation.x;
         let print = Fingerprint(
-            std::ptr::from_ref(setup.robot) as usize,
+            std::ptr::from_ref(robot) as usize,
+            [need, robot.base.length, robot.base.width, lead].map(f64::to_bits),
             job.contours.clone(),
             (z_low.to_bits(), z_high.to_bits()),
             setup.options.corner_radius.to_bits(),
         );
-        let mut kept = memo.kept.lock().unwrap_or_else(|e| e.into_inner());
-        match &*kept {
-            Some((p, ground)) if *p == print => Arc::clone(ground),
-            _ => {
-                let ground = Arc::new(Ground::new(job, setup));
-                *kept = Some((print, Arc::clone(&ground)));
-                ground
-            }
+        let lock = || memo.kept.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((p, ground)) = &*lock()
+            && *p == print
+        {
+            return Arc::clone(ground);
         }
+        // Built without the lock held (the rows are filled in parallel).
+        let ground = Arc::new(Ground::new(job, setup));
+        *lock() = Some((print, Arc::clone(&ground)));
+        ground
     }
 
     fn new(job: &Job, setup: &Setup) -> Ground {
@@ -267,7 +276,11 @@ impl<'a> Lattices<'a> {
                 let (_, wall, map) = &self.sides[f];
                 let keep = self.lattice.need + MARGINS[m];
                 let cuts = map
-                    .pieces(wall.length(), self.lattice.pass_lead, keep)
+                    .pieces(
+                        wall.length(),
+                        self.lattice.pass_lead,
+                        (self.lattice.need, keep),
+                    )
                     .and_then(|pieces| {
                         pieces
                             .into_iter()
@@ -479,7 +492,8 @@ fn serve(
 }
 
 /// Where `b`, blocked on stretch `piece` of a wall, lies along the whole wall, and which
-/// stretch it is.
+/// stretch it is. Never `empty`: the side map found a side for every station, so a
+/// stretch's failure is one of where the cut fell.
 fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
     let along = |s: f64| if left { to - s } else { from + s };
     let (s, until) = (along(b.s), along(b.until));
@@ -491,6 +505,7 @@ fn on_wall(b: Blocked, (from, to, left): Piece) -> Blocked {
             if left { "left" } else { "right" },
             b.reason
         ),
+        empty: false,
         ..b
     }
 }

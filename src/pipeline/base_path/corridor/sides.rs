@@ -42,13 +42,13 @@ impl SideMap {
     }
 
     /// The stretches of `wall` (of length `len`), each printed from one side, that keep the
-    /// footprint `keep` from every wall, with `pass_lead` of lead at each end; `Ok` with one
-    /// stretch only if one side admits a pose all along.
+    /// footprint `keep` (`need` and the candidate's margin) from every wall, with `pass_lead`
+    /// of lead at each end; `Ok` with one stretch only if one side admits a pose all along.
     pub(super) fn pieces(
         &self,
         len: f64,
         pass_lead: f64,
-        keep: f64,
+        (need, keep): (f64, f64),
     ) -> Result<Vec<Piece>, Blocked> {
         let (f, n) = (&self.right, self.right.st.len());
         let keep = keep as f32;
@@ -61,7 +61,7 @@ impl SideMap {
         let mut cuts: Vec<(f64, bool)> = Vec::new();
         for k in (0..n).filter(|&k| used.contains(&s_of(k))) {
             let here = match admits(k) {
-                (false, false) => return Err(self.neither(k, keep)),
+                (false, false) => return Err(self.neither(k, keep, need as f32)),
                 (true, true) => {
                     both_from.get_or_insert(k);
                     continue;
@@ -103,10 +103,13 @@ impl SideMap {
         Ok(pieces)
     }
 
-    /// Why no side serves station `k`: the run of stations around it where neither does.
-    fn neither(&self, k: usize, keep: f32) -> Blocked {
+    /// Why no side serves station `k`: the run of stations around it where neither does
+    /// (`empty` where at one of them neither does even at `need`).
+    fn neither(&self, k: usize, keep: f32, need: f32) -> Blocked {
         let (f, n) = (&self.right, self.right.st.len());
-        let none = |i: usize| !f.admits(i, keep).1 && !self.left.admits(n - 1 - i, keep).1;
+        let none_at =
+            |i: usize, keep: f32| !f.admits(i, keep).1 && !self.left.admits(n - 1 - i, keep).1;
+        let none = |i: usize| none_at(i, keep);
         let (mut a, mut b) = (k, k);
         while a > 0 && none(a - 1) {
             a -= 1;
@@ -128,7 +131,7 @@ impl SideMap {
                 "reach: the arm reaches the nozzle from no base pose on either side of the wall"
                     .into()
             },
-            empty: true,
+            empty: (a..=b).any(|i| none_at(i, need)),
         }
     }
 }

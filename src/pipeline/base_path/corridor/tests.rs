@@ -231,7 +231,9 @@ fn a_tight_s_is_cut_at_its_inflection_into_stretches_from_opposite_sides() {
     let field = lattice.field(&contour, 0.0, &RowId::None);
     assert!(field.chosen(lattice.need, 0.0).is_err());
     let map = SideMap::new(&lattice, &contour, 0.0, (0, 0, false));
-    let pieces = map.pieces(len, lattice.pass_lead, lattice.need).unwrap();
+    let pieces = map
+        .pieces(len, lattice.pass_lead, (lattice.need, lattice.need))
+        .unwrap();
     assert_eq!(pieces.len(), 2, "{pieces:?}");
     let (a, b) = (pieces[0], pieces[1]);
     assert!(a.0 == 0.0 && a.1 == b.0 && b.1 == len, "{pieces:?}");
@@ -273,26 +275,31 @@ fn a_lattice_over_other_leads_from_the_memo_is_the_one_built_afresh() {
     assert_eq!(half.cut_ends(), (false, true));
     let ids = [
         RowId::Contour((0, 0, false)),
-        RowId::Side((0, 0, false), false),
+        RowId::Stretch((0, 0, false), 0, half.length().to_bits(), false),
     ];
     for (contour, id) in [&whole, &half].into_iter().zip(&ids) {
         let grid = super::lattice::Grid::WIDE;
-        // Filled at one lead, then asked for a longer one, a shorter one, and one between.
+        // Filled at one lead, then asked for a longer one (kept rows extended), a shorter
+        // one and one between (both within those kept, so no row is computed again).
         at(0.1, true).field_on(contour, 0.1, grid, id);
+        let mut longest = None;
         for pass_lead in [0.35, 0.02, 0.2] {
             let kept = at(pass_lead, true).field_on(contour, 0.1, grid, id);
             let fresh = at(pass_lead, false).field_on(contour, 0.1, grid, &RowId::None);
-            assert_eq!(kept.st, fresh.st);
-            assert_eq!(kept.frame, fresh.frame);
-            assert_eq!((kept.s0, kept.ds), (fresh.s0, fresh.ds));
+            assert_eq!(
+                (kept.s0, kept.ds, kept.st.len()),
+                (fresh.s0, fresh.ds, fresh.st.len())
+            );
             for k in 0..fresh.st.len() {
                 for q in 0..grid.states() {
                     let (a, b) = (kept.state(k, q), fresh.state(k, q));
                     assert!(a.0.to_bits() == b.0.to_bits() && a.1.to_bits() == b.1.to_bits());
                 }
             }
-            // Longer leads add stations only at the ends: the wall's own are the same.
-            assert!(fresh.st.len() > (contour.length() / super::lattice::STATION) as usize);
+            match &longest {
+                None => longest = Some(kept),
+                Some(l) => assert!(kept.shares_rows(l), "rows computed again"),
+            }
         }
     }
 }
