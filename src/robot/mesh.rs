@@ -360,7 +360,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
     // OBJ's indices count from 1 over the whole file: the first vertex of the current object.
     let mut first = 1usize;
     for (i, line) in text.lines().enumerate() {
-        let mut w = line.split_whitespace();
+        let mut w = line.split_ascii_whitespace();
         match (w.next(), w.next()) {
             (Some("#"), Some("fnv1a64")) => {
                 let h = w.next().and_then(|h| u64::from_str_radix(h, 16).ok());
