@@ -5,7 +5,9 @@
 //! S wall). A memo keyed by the exact bits of the arguments gives each rebuild the value first
 //! computed, so outputs stay byte-identical. It is per thread, so parallel batches share
 //! nothing; it holds the values of one group of arguments (one print's walls) and forgets them
-//! when another comes; and it keeps values up to a total weight, then stops admitting (the
+//! when another comes (a value computed while another group came and went, as when a rayon
+//! worker waiting inside one plan runs another's, is not kept); and it keeps values up to a
+//! total weight, then stops admitting (the
 //! searches ask for the same values in the same order on every plan, so keeping the first ones
 //! serves them where evicting the oldest would miss every time).
 
@@ -23,6 +25,10 @@ struct Kept<G, K, V> {
     group: Option<G>,
     entries: Vec<(K, V)>,
     weight: usize,
+    /// Counts the groups taken in turn: a value computed while another group came and went
+    /// (a `compute` that used the memo for another print, or a task a waiting rayon worker
+    /// ran meanwhile) is not kept under the group now there.
+    turn: u64,
 }
 
 impl<G: PartialEq, K: PartialEq, V: Clone> Memo<G, K, V> {
@@ -33,6 +39,7 @@ impl<G: PartialEq, K: PartialEq, V: Clone> Memo<G, K, V> {
                 group: None,
                 entries: Vec::new(),
                 weight: 0,
+                turn: 0,
             }),
             capacity,
         }
@@ -46,23 +53,25 @@ impl<G: PartialEq, K: PartialEq, V: Clone> Memo<G, K, V> {
         weight: impl FnOnce(&V) -> usize,
         compute: impl FnOnce() -> V,
     ) -> V {
-        {
+        let turn = {
             let mut kept = self.kept.borrow_mut();
             if kept.group.as_ref() != Some(&group) {
                 *kept = Kept {
                     group: Some(group),
                     entries: Vec::new(),
                     weight: 0,
+                    turn: kept.turn + 1,
                 };
             } else if let Some((_, v)) = kept.entries.iter().find(|(k, _)| *k == key) {
                 return v.clone();
             }
-        }
+            kept.turn
+        };
         // Computed with no borrow held: `compute` may use the memo.
         let v = compute();
         let w = weight(&v);
         let mut kept = self.kept.borrow_mut();
-        if kept.weight + w <= self.capacity {
+        if kept.turn == turn && kept.weight + w <= self.capacity {
             kept.weight += w;
             kept.entries.push((key, v.clone()));
         }
@@ -125,5 +134,17 @@ mod tests {
         assert_eq!(get(1, 3), 10);
         assert_eq!(get(0, 3), 9);
         assert_eq!(calls.get(), 6);
+    }
+
+    /// A value computed while the memo served another group is not kept under that group.
+    #[test]
+    fn a_value_computed_across_another_group_is_not_kept_under_it() {
+        let memo: Memo<u8, u32, u32> = Memo::new(10);
+        // Group 0's key 7 is computed while group 1's key 1 is asked for (and kept).
+        let outer = memo.get_or(0, 7, |_| 1, || memo.get_or(1, 1, |_| 1, || 11) + 70);
+        assert_eq!(outer, 81);
+        // Group 1 asked for key 7 computes its own value, not group 0's.
+        assert_eq!(memo.get_or(1, 7, |_| 1, || 17), 17);
+        assert_eq!(memo.get_or(1, 1, |_| 1, || 0), 11);
     }
 }
