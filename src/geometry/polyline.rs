@@ -131,49 +131,39 @@ impl Polyline {
         (self.points[i + 1] - self.points[i]).normalize()
     }
 
-    /// Calls `visit` on the segments, each with a lower bound of its distance from `p`, in
-    /// order of those bounds, until it answers false: past [`INDEXED`] segments from the
-    /// R-tree of their boxes (each box's distance), else (or where `p` or a vertex is not
-    /// finite) every segment in order, bound 0.
-    fn nearest_first(&self, p: &Point2<f64>, mut visit: impl FnMut(usize, f64) -> bool) {
-        let n = self.points.len().saturating_sub(1);
-        let finite = p.x.is_finite() && p.y.is_finite();
-        let Some(tree) = (n > INDEXED && finite).then(|| self.index()).flatten() else {
-            for i in 0..n {
-                if !visit(i, 0.0) {
-                    return;
-                }
-            }
-            return;
-        };
-        for (b, d2) in tree.nearest_neighbor_iter_with_distance_2(&[p.x, p.y]) {
-            if !visit(b.data, d2.sqrt()) {
-                return;
-            }
-        }
-    }
-
     /// The closest point of the polyline to `p`: its arc length and distance (of the first
     /// segment at the least distance).
     ///
-    /// The segments come nearest first ([`Polyline::nearest_first`]): every segment at the
-    /// least distance comes before the first bound farther than it (a nanometre spares the
-    /// roundings), and the least (distance, index) among those seen is a scan's first
-    /// minimum, to the bit.
+    /// Past [`INDEXED`] segments (and where `p` and every vertex are finite) the R-tree yields
+    /// the segments in order of their boxes' distances, each no more than the segment's own:
+    /// every segment at the least distance comes before the first box farther than it (a
+    /// nanometre spares the roundings), and the least (distance, index) among those seen is
+    /// the scan's first minimum, to the bit.
     pub fn project(&self, p: &Point2<f64>) -> (f64, f64) {
+        let n = self.points.len().saturating_sub(1);
         let mut best = (0.0, f64::INFINITY);
-        let mut first = usize::MAX;
-        self.nearest_first(p, |i, bound| {
-            if bound > best.1 + TIE {
-                return false;
+        let finite = p.x.is_finite() && p.y.is_finite();
+        let Some(tree) = (n > INDEXED && finite).then(|| self.index()).flatten() else {
+            for i in 0..n {
+                let (along, d) = self.project_on(i, p);
+                if d < best.1 {
+                    best = (along, d);
+                }
             }
+            return best;
+        };
+        let mut first = usize::MAX;
+        for (b, d2) in tree.nearest_neighbor_iter_with_distance_2(&[p.x, p.y]) {
+            if d2.sqrt() > best.1 + TIE {
+                break;
+            }
+            let i = b.data;
             let (along, d) = self.project_on(i, p);
             if d < best.1 || (d == best.1 && i < first) {
                 best = (along, d);
                 first = i;
             }
-            true
-        });
+        }
         best
     }
 

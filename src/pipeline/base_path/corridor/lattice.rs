@@ -394,8 +394,6 @@ pub(super) enum RowId {
     Contour(super::Key),
     Side(super::Key, bool),
     Stretch(super::Key, u64, u64, bool),
-    /// Not kept.
-    None,
 }
 
 /// The reach margins and footprint clearances of a contour's stations on one grid, from
@@ -467,9 +465,6 @@ impl RowMemo {
         states: usize,
         row: &RowFn,
     ) -> (Arc<Rows>, usize) {
-        if key.0 == RowId::None {
-            return (Arc::new(Rows::new(first, n, states, None, row)), 0);
-        }
         let last = first + n as isize;
         let old = {
             let kept = self.rows.lock().unwrap_or_else(|e| e.into_inner());

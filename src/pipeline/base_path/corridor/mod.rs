@@ -34,6 +34,7 @@ use super::{
 use crate::kinematics::BasePose;
 use crate::pipeline::job::{Job, Stretch};
 use crate::pipeline::nozzle_path::{BlendedContour, blend_one, footprint};
+use crate::robot::Robot;
 use crate::types::{Contour, CorridorMethod, PlanOptions};
 use field::Walls;
 use lattice::{Blocked, Field, Lattice, RowId, RowMemo};
@@ -152,11 +153,15 @@ impl Ground {
         };
         let (z_low, z_high) = job.z_range();
         let robot = setup.robot;
-        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
-        let lead = robot.arm.mount().translation.x;
         let print = Fingerprint(
             std::ptr::from_ref(robot) as usize,
-            [need, robot.base.length, robot.base.width, lead].map(f64::to_bits),
+            [
+                need(robot),
+                robot.base.length,
+                robot.base.width,
+                lead(robot),
+            ]
+            .map(f64::to_bits),
             job.contours.clone(),
             (z_low.to_bits(), z_high.to_bits()),
             setup.options.corner_radius.to_bits(),
@@ -182,7 +187,7 @@ impl Ground {
             robot.base.length,
             robot.base.width,
         ));
-        let need = 0.5 * robot.process.bead_width + robot.planning.base_clearance;
+        let need = need(robot);
         let around: Vec<Point2<f64>> = job.contours.iter().flat_map(|c| c.points.clone()).collect();
         let floor = Arc::new(Floor::new(Arc::clone(&walls), need, &around, FLOOR_SPAN));
         Ground {
@@ -199,11 +204,22 @@ impl Ground {
             walls: &self.walls,
             reach: &self.reach,
             need: self.need,
-            lead: setup.robot.arm.mount().translation.x,
+            lead: lead(setup.robot),
             pass_lead: setup.layers.lead,
             memo: Some(&self.rows),
         }
     }
+}
+
+/// The footprint clearance every base pose keeps from a wall's centreline, m: half the bead
+/// and the robot file's `planning.base_clearance` from its edge.
+fn need(robot: &Robot) -> f64 {
+    0.5 * robot.process.bead_width + robot.planning.base_clearance
+}
+
+/// How far J1 is ahead of the base centre, m.
+fn lead(robot: &Robot) -> f64 {
+    robot.arm.mount().translation.x
 }
 
 /// Which contour's lattice: the way the job is taken, the contour, whether it is turned.

@@ -117,8 +117,8 @@ fn lattice_for<'a>(robot: &Robot, walls: &'a Walls, reach: &'a ReachMap) -> Latt
     Lattice {
         walls,
         reach,
-        need: 0.5 * robot.process.bead_width + robot.planning.base_clearance,
-        lead: robot.arm.mount().translation.x,
+        need: super::need(robot),
+        lead: super::lead(robot),
         pass_lead: 0.1,
         memo: None,
     }
@@ -136,7 +136,7 @@ fn a_straight_wall_is_served_from_one_side_at_a_steady_offset() {
     );
     let lattice = lattice_for(&robot, &walls, &reach);
     let contour = blend_all(&[straight], 0.002).swap_remove(0);
-    let field = lattice.field(&contour, 0.1, &RowId::None);
+    let field = lattice.field(&contour, 0.1, &RowId::Contour((0, 0, false)));
     let chosen = field.chosen(lattice.need, 0.03).unwrap();
     for method in [CorridorMethod::Kernel, CorridorMethod::Relax] {
         let keep = lattice.need + 0.03;
@@ -183,7 +183,7 @@ fn a_slot_narrower_than_the_base_blocks_its_stretch_for_the_footprint() {
     );
     let lattice = lattice_for(&robot, &walls, &reach);
     let contour = blend_all(&[printed], 0.002).swap_remove(0);
-    let field = lattice.field(&contour, 0.1, &RowId::None);
+    let field = lattice.field(&contour, 0.1, &RowId::Contour((0, 0, false)));
     let blocked = field.chosen(lattice.need, 0.0).unwrap_err();
     assert!(
         blocked.reason.starts_with("footprint"),
@@ -228,7 +228,7 @@ fn a_tight_s_is_cut_at_its_inflection_into_stretches_from_opposite_sides() {
     let contour = blend_all(&[s], 0.002).swap_remove(0);
     let len = contour.length();
     // One side alone does not serve it.
-    let field = lattice.field(&contour, 0.0, &RowId::None);
+    let field = lattice.field(&contour, 0.0, &RowId::Contour((0, 0, false)));
     assert!(field.chosen(lattice.need, 0.0).is_err());
     let map = SideMap::new(&lattice, &contour, 0.0, (0, 0, false));
     let pieces = map
@@ -285,7 +285,8 @@ fn a_lattice_over_other_leads_from_the_memo_is_the_one_built_afresh() {
         let mut longest = None;
         for pass_lead in [0.35, 0.02, 0.2] {
             let kept = at(pass_lead, true).field_on(contour, 0.1, grid, id);
-            let fresh = at(pass_lead, false).field_on(contour, 0.1, grid, &RowId::None);
+            let fresh =
+                at(pass_lead, false).field_on(contour, 0.1, grid, &RowId::Contour((0, 0, false)));
             assert_eq!(
                 (kept.s0, kept.ds, kept.st.len()),
                 (fresh.s0, fresh.ds, fresh.st.len())
