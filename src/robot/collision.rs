@@ -5,8 +5,9 @@ use std::collections::HashMap;
 use std::fmt;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, Shape, SharedShape};
+use parry3d_f64::shape::{Ball, Capsule, ConvexPolyhedron, Cuboid, Cylinder, SharedShape};
 use serde::{Deserialize, Serialize};
 
 use super::hull::Hull;
@@ -163,12 +164,29 @@ impl Shapes {
 #[derive(Clone, Debug)]
 pub struct Part {
     /// The part.
-    pub shape: SharedShape,
+    pub shape: PartShape,
     /// Its bounding sphere: centre (in the bounding shape's frame) and radius.
     pub sphere: (Vector, f64),
-    /// A mesh piece's vertices for the exact queries' support function (`None` for a
-    /// primitive): the same support points as `shape`'s, found sooner.
-    pub hull: Option<Hull>,
+}
+
+/// What a part is: a primitive, or a mesh piece's vertices, which the exact queries need
+/// alone (their support function), so no polyhedron is built for a piece at load.
+#[derive(Clone, Debug)]
+pub enum PartShape {
+    /// A box, cylinder, sphere or capsule.
+    Primitive(SharedShape),
+    /// A mesh piece: its hull's vertices.
+    Piece(Hull),
+}
+
+impl Part {
+    /// The part's box, in the bounding shape's frame.
+    pub fn local_aabb(&self) -> Aabb {
+        match &self.shape {
+            PartShape::Primitive(s) => s.compute_local_aabb(),
+            PartShape::Piece(h) => h.local_aabb(),
+        }
+    }
 }
 
 /// A node of a body's tree of parts: a bounding sphere and a box (both in the bounding shape's
@@ -199,7 +217,7 @@ fn part_tree(parts: &[Part]) -> Vec<Node> {
         let sphere = |i: u32| parts[i as usize].sphere;
         if idx.len() == 1 {
             let (centre, radius) = sphere(idx[0]);
-            let aabb = parts[idx[0] as usize].shape.compute_local_aabb();
+            let aabb = parts[idx[0] as usize].local_aabb();
             out.push(Node {
                 centre,
                 radius,
@@ -526,9 +544,8 @@ impl CollisionModel {
                 let parts = if parts.is_empty() {
                     let bs = shape.compute_local_bounding_sphere();
                     vec![Part {
-                        shape: shape.clone(),
+                        shape: PartShape::Primitive(shape.clone()),
                         sphere: (bs.center, bs.radius),
-                        hull: None,
                     }]
                 } else {
                     parts
@@ -723,9 +740,9 @@ fn shape_of(g: &urdf_rs::Geometry, files: MeshFiles) -> Result<Geometry, String>
 }
 
 /// A mesh's pieces as a body: the box that bounds them, centred on the shape's frame, and the
-/// pieces in that frame. A piece with its faces is built on them (a hull of its vertices
-/// already, as the pieces files give it: `tests/it/meshes.rs` checks that this is the
-/// polyhedron its hull would be, to the bit), else as the hull of its vertices.
+/// pieces in that frame, each its hull's vertices: as loaded where they are known to be
+/// (`tests/it/meshes.rs` checks the built-in robot's against a hull of them, to the bit), else
+/// the hull of the vertices loaded.
 fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
     let (lo, hi) = pieces.iter().flat_map(|p| &p.0).fold(
         (
@@ -738,14 +755,18 @@ fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
     let parts = pieces
         .iter()
         .enumerate()
-        .map(|(k, (points, faces))| {
+        .map(|(k, (points, hulled))| {
             let moved: Vec<Vector> = points.iter().map(|v| *v - centre).collect();
-            let hull = piece_polyhedron(moved, faces)
-                .ok_or_else(|| format!("piece {k} spans no volume"))?;
-            let bs = hull.compute_local_bounding_sphere();
+            let hull = if *hulled {
+                Hull::new(&moved)
+            } else {
+                let hull = ConvexPolyhedron::from_convex_hull(&moved)
+                    .ok_or_else(|| format!("piece {k} spans no volume"))?;
+                Hull::new(hull.points())
+            };
+            let bs = hull.local_bounding_sphere();
             Ok(Part {
-                hull: Some(Hull::new(hull.points())),
-                shape: SharedShape::new(hull),
+                shape: PartShape::Piece(hull),
                 sphere: (bs.center, bs.radius),
             })
         })
@@ -753,14 +774,4 @@ fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
     let half = (hi - lo) * 0.5;
     let fix = Isometry3::translation(centre.x, centre.y, centre.z);
     Ok((SharedShape::new(Cuboid::new(half)), fix, parts))
-}
-
-/// A piece's polyhedron: on its faces when they are given (parry keeps the vertices as they
-/// are), else, or if they do not form a closed surface, the hull of its vertices.
-fn piece_polyhedron(points: Vec<Vector>, faces: &[[u32; 3]]) -> Option<ConvexPolyhedron> {
-    if faces.is_empty() {
-        return ConvexPolyhedron::from_convex_hull(&points);
-    }
-    ConvexPolyhedron::from_convex_mesh(points.clone(), faces)
-        .or_else(|| ConvexPolyhedron::from_convex_hull(&points))
 }

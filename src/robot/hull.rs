@@ -8,8 +8,14 @@
 //! computed in the same order of operations), so a query gives the same distance to the last
 //! bit as one on the `ConvexPolyhedron`, only sooner.
 
+use std::sync::OnceLock;
+
+use parry3d_f64::bounding_volume::details::{
+    local_point_cloud_aabb_ref, point_cloud_bounding_sphere,
+};
+use parry3d_f64::bounding_volume::{Aabb, BoundingSphere};
 use parry3d_f64::math::Vector;
-use parry3d_f64::shape::SupportMap;
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, SharedShape, SupportMap};
 
 /// Lanes scanned side by side.
 const LANES: usize = 4;
@@ -31,6 +37,9 @@ pub struct Hull {
     blocks: Box<[Block]>,
     /// The vertices, in parry's order.
     points: Box<[Vector]>,
+    /// parry's polyhedron on the vertices, for the few pairs only parry's dispatcher measures
+    /// (a piece and a ball): built when first asked for, so a start builds none.
+    polyhedron: OnceLock<Option<SharedShape>>,
 }
 
 impl Hull {
@@ -48,40 +57,67 @@ impl Hull {
         Hull {
             blocks,
             points: points.into(),
+            polyhedron: OnceLock::new(),
         }
     }
 
-    /// The index of the first vertex with the largest dot product with `dir` (vertex 0 when
-    /// `dir` is not a number), as parry's point-cloud support, in one pass: each lane keeps
-    /// its largest and the first index reaching it (without a branch), then the lanes' largest
-    /// wins, the lowest index among equals (a padding copy of vertex 0 comes after it).
+    /// The vertices, in order.
+    pub fn points(&self) -> &[Vector] {
+        &self.points
+    }
+
+    /// The box around the vertices, as parry's polyhedron on them computes it.
+    pub fn local_aabb(&self) -> Aabb {
+        local_point_cloud_aabb_ref(self.points.iter())
+    }
+
+    /// The sphere around the vertices, as parry's polyhedron on them computes it.
+    pub fn local_bounding_sphere(&self) -> BoundingSphere {
+        point_cloud_bounding_sphere(&self.points)
+    }
+
+    /// parry's polyhedron on the vertices (the hull of a hull's vertices is itself), `None`
+    /// if they span no volume.
+    pub fn polyhedron(&self) -> Option<&dyn Shape> {
+        let built = self.polyhedron.get_or_init(|| {
+            ConvexPolyhedron::from_convex_hull(&self.points).map(SharedShape::new)
+        });
+        built.as_deref()
+    }
+
+    /// The index of the first vertex with the largest dot product with `dir`, as parry's
+    /// point-cloud support (vertex 0 when its product is not a number): the largest found lane
+    /// by lane without a branch, then the first vertex reaching it, the same products computed
+    /// again in the same order (a padding copy of vertex 0 comes after it).
     #[inline]
     pub fn support_index(&self, dir: Vector) -> usize {
         let (dx, dy, dz) = (dir.x, dir.y, dir.z);
         // The same sum as glam's `dot`, left to right.
         let dot = |b: &Block, l: usize| b.x[l] * dx + b.y[l] * dy + b.z[l] * dz;
-        let Some((head, rest)) = self.blocks.split_first() else {
+        let Some(head) = self.blocks.first() else {
             return 0;
         };
-        let mut best: [f64; LANES] = std::array::from_fn(|l| dot(head, l));
-        let mut at: [usize; LANES] = std::array::from_fn(|l| l);
-        for (k, b) in rest.iter().enumerate() {
-            let base = (k + 1) * LANES;
-            for l in 0..LANES {
+        if dot(head, 0).is_nan() {
+            return 0;
+        }
+        let mut best = [f64::NEG_INFINITY; LANES];
+        for b in &self.blocks {
+            for (l, best) in best.iter_mut().enumerate() {
                 let d = dot(b, l);
-                let more = d > best[l];
-                best[l] = if more { d } else { best[l] };
-                at[l] = if more { base + l } else { at[l] };
+                *best = if d > *best { d } else { *best };
             }
         }
-        let (mut top, mut first) = (best[0], at[0]);
-        for l in 1..LANES {
-            if best[l] > top || (best[l] == top && at[l] < first) {
-                (top, first) = (best[l], at[l]);
+        let top = best
+            .into_iter()
+            .fold(f64::NEG_INFINITY, |m, d| if d > m { d } else { m });
+        for (k, b) in self.blocks.iter().enumerate() {
+            for l in 0..LANES {
+                if dot(b, l) == top {
+                    return k * LANES + l;
+                }
             }
         }
-        // Not a number: no lane ever moved, and lane 0 holds vertex 0.
-        if first < self.points.len() { first } else { 0 }
+        0
     }
 }
 

@@ -21,6 +21,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::transformation::try_convex_hull;
 
 use super::pieces::{self, Piece};
+pub use super::pieces_file::{PieceHull, parse_pieces};
 
 /// The largest mesh or pieces file read, bytes: far above a robot link's mesh (the VS-087's
 /// are 26–162 kB), far below what would exhaust memory.
@@ -28,78 +29,64 @@ pub const MAX_MESH_BYTES: u64 = 64 << 20;
 
 /// A triangle mesh: vertices and the triangles over them.
 pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
-/// One piece of a pieces file: its hull's vertices and the triangles of its faces over them
-/// (0-based; empty when the file gives none).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PieceHull {
-    /// The hull's vertices, in the file's order.
-    pub points: Vec<[f64; 3]>,
-    /// Its faces' triangles, indices into `points`.
-    pub faces: Vec<[u32; 3]>,
-}
+/// A mesh's piece at load: its vertices (scaled), and whether they are known to be their
+/// hull's, in its order (a pieces file's piece with faces that close a convex surface
+/// around them), else the loader takes their hull.
+pub type LoadedPiece = (Vec<Vector>, bool);
 
-/// A mesh's piece at load: its vertices (scaled) and its faces' triangles, if known.
-pub type LoadedPiece = (Vec<Vector>, Vec<[u32; 3]>);
+/// Pieces embedded in the binary, by the URDF's mesh file name: each piece's vertices, and
+/// whether they are their hull's, in its order.
+pub type Embedded = &'static [(&'static str, &'static [(bool, &'static [[f64; 3]])])];
 
 /// Where a URDF's mesh files are found.
 #[derive(Clone, Copy, Debug)]
 pub enum MeshFiles<'a> {
     /// On disk, relative to this folder (the URDF's).
     Folder(&'a Path),
-    /// Embedded pieces files, by the URDF's mesh file name (the built-in robot).
-    Embedded(&'a [(&'a str, &'a str)]),
+    /// Embedded pieces, by the URDF's mesh file name (the built-in robot).
+    Embedded(Embedded),
 }
 
-/// The convex pieces of the mesh `filename`, scaled per axis: each piece's hull vertices and,
-/// from a pieces file, its faces (which spare the loader recomputing the hull).
+/// The convex pieces of the mesh `filename`, scaled per axis: each piece's vertices, and
+/// whether they are their hull's already (which spares the loader recomputing it).
 pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<LoadedPiece>, String> {
     if scale.iter().any(|s| !s.is_finite() || *s <= 0.0) {
         return Err(format!(
             "mesh `{filename}`: scale {scale:?} must be finite and > 0"
         ));
     }
-    let pieces = match files {
-        MeshFiles::Embedded(table) => {
-            let text = table
-                .iter()
-                .find(|(name, _)| *name == filename)
-                .map(|(_, text)| *text)
-                .ok_or_else(|| {
-                    format!(
-                        "the built-in robot has no pieces embedded for mesh `{filename}`; load \
-                         the robot from its files (--robot) to read meshes"
-                    )
-                })?;
-            parse_pieces(text)
-                .map_err(|e| format!("pieces of mesh `{filename}`: {e}"))?
-                .1
-        }
-        MeshFiles::Folder(base) => {
-            let mut pieces = from_disk(filename, base)?;
-            for p in &mut pieces {
-                if !bounds_convexly(&p.points, &p.faces) {
-                    p.faces.clear();
-                }
-            }
-            pieces
-        }
+    let scaled = |p: &[[f64; 3]]| -> Vec<Vector> {
+        p.iter()
+            .map(|v| Vector::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]))
+            .collect()
     };
-    Ok(pieces
-        .into_iter()
-        .map(|p| {
-            // A positive scale keeps the hull's faces its faces.
-            let scaled = p.points.iter();
-            let scaled =
-                scaled.map(|v| Vector::new(v[0] * scale[0], v[1] * scale[1], v[2] * scale[2]));
-            (scaled.collect(), p.faces)
-        })
-        .collect())
+    // A positive scale keeps a hull's vertices its vertices, in their order.
+    Ok(match files {
+        MeshFiles::Embedded(table) => table
+            .iter()
+            .find(|(name, _)| *name == filename)
+            .ok_or_else(|| {
+                format!(
+                    "the built-in robot has no pieces embedded for mesh `{filename}`; load the \
+                     robot from its files (--robot) to read meshes"
+                )
+            })?
+            .1
+            .iter()
+            .map(|(hulled, points)| (scaled(points), *hulled))
+            .collect(),
+        // A user's faces are checked: no hash covers them.
+        MeshFiles::Folder(base) => from_disk(filename, base)?
+            .into_iter()
+            .map(|p| (scaled(&p.points), bounds_convexly(&p.points, &p.faces)))
+            .collect(),
+    })
 }
 
-/// Whether `faces` close a surface, each edge once in each direction, with every vertex on or
-/// behind every face's plane (outward by the winding). Faces from a user's folder are
-/// checked so, since no hash covers them and parry asserts, rather than reports, on some
-/// surfaces it cannot walk; the embedded ones are tested to be their vertices' hulls.
+/// Whether `faces` close a surface around some volume, each edge once in each direction, with
+/// every vertex on or behind every face's plane (outward by the winding): then the vertices
+/// are taken as their hull's. Faces from a user's folder are checked so, since no hash covers
+/// them; the embedded ones are tested to be their vertices' hulls.
 fn bounds_convexly(points: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
     if faces.len() < 4 {
         return false;
@@ -127,7 +114,18 @@ fn bounds_convexly(points: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
         let n = (b - a).cross(c - a);
         let tolerance = 1e-9 * n.length() * scale;
         tolerance > 0.0 && v.iter().all(|&p| n.dot(p - a) <= tolerance)
-    })
+    }) && volume(&v, faces) > 0.0
+}
+
+/// Six times the volume a closed surface encloses (positive when its faces wind outward).
+fn volume(v: &[Vector], faces: &[[u32; 3]]) -> f64 {
+    faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| v[i as usize]);
+            a.dot(b.cross(c))
+        })
+        .sum()
 }
 
 /// The pieces of a mesh on disk: its pieces file when there is one (and it is of these bytes),
@@ -269,7 +267,7 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 
 /// A pieces file: the mesh's hash, then one OBJ object per piece (`o`, its hull's `v`ertices
 /// and `f`aces, triangles). Only `# fnv1a64`, `o`, `v` and `f` lines are read back: the faces
-/// let the loader build each piece's polyhedron without recomputing its hull (the exact
+/// show that the vertices are their hull's, so the loader need not recompute it (the exact
 /// queries use only the vertices).
 pub fn write_pieces(mesh_name: &str, hash: u64, tolerance: f64, pieces: &[Piece]) -> String {
     let mut out = String::new();
@@ -351,73 +349,6 @@ pub fn refresh_faces(text: &str) -> Result<String, String> {
         close(&mut out, &mut k, &mut base);
     }
     Ok(out)
-}
-
-/// The hash and the pieces (vertices and faces) of a pieces file.
-pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
-    let mut hash = None;
-    let mut pieces: Vec<PieceHull> = Vec::new();
-    // OBJ's indices count from 1 over the whole file: the first vertex of the current object.
-    let mut first = 1usize;
-    for (i, line) in text.lines().enumerate() {
-        let mut w = line.split_ascii_whitespace();
-        match (w.next(), w.next()) {
-            (Some("#"), Some("fnv1a64")) => {
-                let h = w.next().and_then(|h| u64::from_str_radix(h, 16).ok());
-                hash = Some(h.ok_or_else(|| format!("line {}: bad hash", i + 1))?);
-            }
-            (Some("o"), _) => {
-                first += pieces.last().map_or(0, |p| p.points.len());
-                pieces.push(PieceHull::default());
-            }
-            (Some("v"), Some(x)) => {
-                let mut coords = std::iter::once(x).chain(w).map(str::parse::<f64>);
-                let v = match (coords.next(), coords.next(), coords.next()) {
-                    (Some(Ok(x)), Some(Ok(y)), Some(Ok(z)))
-                        if [x, y, z].iter().all(|c| c.is_finite()) =>
-                    {
-                        [x, y, z]
-                    }
-                    _ => return Err(format!("line {}: bad vertex", i + 1)),
-                };
-                pieces
-                    .last_mut()
-                    .ok_or_else(|| format!("line {}: a vertex before the first object", i + 1))?
-                    .points
-                    .push(v);
-            }
-            (Some("f"), Some(a)) => {
-                let piece = pieces
-                    .last_mut()
-                    .ok_or_else(|| format!("line {}: a face before the first object", i + 1))?;
-                let n = piece.points.len();
-                // A vertex of this object: `v` or `v/vt/vn`, from 1 over the file.
-                let index = |w: &str| {
-                    let v = w.split('/').next()?.parse::<usize>().ok()?;
-                    v.checked_sub(first).filter(|&k| k < n).map(|k| k as u32)
-                };
-                let mut ids = std::iter::once(a).chain(w).map(index);
-                let face = match (ids.next(), ids.next(), ids.next(), ids.next()) {
-                    (Some(Some(a)), Some(Some(b)), Some(Some(c)), None) => [a, b, c],
-                    _ => {
-                        return Err(format!(
-                            "line {}: a face must be a triangle of its object's vertices",
-                            i + 1
-                        ));
-                    }
-                };
-                piece.faces.push(face);
-            }
-            _ => {}
-        }
-    }
-    let hash = hash.ok_or("no `# fnv1a64` line: not a pieces file")?;
-    if pieces.is_empty() {
-        return Err("no pieces".into());
-    }
-    // Each piece's hull is built once, by the collision model, which refuses one that spans no
-    // volume (naming the URDF element).
-    Ok((hash, pieces))
 }
 
 #[cfg(test)]

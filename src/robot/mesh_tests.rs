@@ -34,3 +34,17 @@ fn faces_that_bound_a_convex_solid_are_taken_and_others_are_not() {
     let (dented, faces) = bipyramid(0.5);
     assert!(!bounds_convexly(&dented, &faces));
 }
+
+/// A flat square, both sides: closed, each edge once each way, every vertex on every face's
+/// plane, and no volume: refused, so it is hulled (and refused as spanning none) at load.
+#[test]
+fn faces_around_no_volume_are_not_taken() {
+    let points = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let faces = vec![[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]];
+    assert!(!bounds_convexly(&points, &faces));
+}

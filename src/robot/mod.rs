@@ -16,13 +16,14 @@ mod error;
 pub mod hull;
 pub mod mesh;
 pub mod pieces;
+mod pieces_file;
 mod simulation;
 mod urdf_chain;
 mod urdf_xml;
 
 pub use collision::{
     AllowedPair, Body, ClearanceClass, CollisionModel, CollisionParams, FRAMES, FrameIndex, Node,
-    Pair, Part, Shapes, Side, parse_allowed_pairs,
+    Pair, Part, PartShape, Shapes, Side, parse_allowed_pairs,
 };
 pub use config::{
     ArmMotion, BaseSpec, ConditioningParams, MAX_SIMPLIFY_TOLERANCE, PlanningParams,
@@ -45,42 +46,11 @@ const BUILTIN_URDF: &str = include_str!("../../robots/ridgeback_vs087.urdf");
 /// The built-in allowed-pairs file (the URDF link pairs the collision check skips).
 const BUILTIN_PAIRS: &str = include_str!("../../robots/ridgeback_vs087.collision.toml");
 
-/// The built-in meshes' convex pieces, by the built-in URDF's file names (the meshes themselves
-/// are not needed at run time: `tests/it/meshes.rs` checks the pieces against them).
-const BUILTIN_MESHES: &[(&str, &str)] = &[
-    (
-        "meshes/ridgeback_body-collision.stl",
-        include_str!("../../robots/meshes/ridgeback_body-collision.pieces.obj"),
-    ),
-    (
-        "meshes/J1.dae",
-        include_str!("../../robots/meshes/J1.pieces.obj"),
-    ),
-    (
-        "meshes/J2.dae",
-        include_str!("../../robots/meshes/J2.pieces.obj"),
-    ),
-    (
-        "meshes/J3.dae",
-        include_str!("../../robots/meshes/J3.pieces.obj"),
-    ),
-    (
-        "meshes/J4.dae",
-        include_str!("../../robots/meshes/J4.pieces.obj"),
-    ),
-    (
-        "meshes/J5.dae",
-        include_str!("../../robots/meshes/J5.pieces.obj"),
-    ),
-    (
-        "meshes/J6.dae",
-        include_str!("../../robots/meshes/J6.pieces.obj"),
-    ),
-    (
-        "meshes/base_link.dae",
-        include_str!("../../robots/meshes/base_link.pieces.obj"),
-    ),
-];
+/// The built-in meshes' convex pieces, by the built-in URDF's file names: each piece's
+/// vertices, and whether they are their hull's in its order. `build.rs` reads them from the
+/// pieces files under `robots/meshes` (the meshes themselves are not needed at run time:
+/// `tests/it/meshes.rs` checks the pieces against them).
+const BUILTIN_MESHES: mesh::Embedded = include!(concat!(env!("OUT_DIR"), "/builtin_pieces.rs"));
 
 /// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.
 const OPW_TOLERANCE: f64 = 1e-9;

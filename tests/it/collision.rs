@@ -10,7 +10,7 @@ use pwm_plan::kinematics::nozzle_down;
 use pwm_plan::kinematics::{BasePose, Joints, base_transform};
 use pwm_plan::plan::plan;
 use pwm_plan::robot::{ClearanceClass, CollisionModel, parse_allowed_pairs};
-use pwm_plan::robot::{Robot, RobotError};
+use pwm_plan::robot::{PartShape, Robot, RobotError};
 use pwm_plan::types::CheckKind;
 use pwm_plan::types::PlanOptions;
 use pwm_plan::types::Sample;
@@ -527,8 +527,11 @@ fn motion_bound_holds_along_the_interpolation() {
         let vertices: Vec<Vector3<f64>> = body
             .parts
             .iter()
-            .filter_map(|p| p.shape.as_convex_polyhedron())
-            .flat_map(|c| c.points().to_vec())
+            .filter_map(|p| match &p.shape {
+                PartShape::Piece(h) => Some(h.points().to_vec()),
+                PartShape::Primitive(_) => None,
+            })
+            .flatten()
             .map(|c| {
                 let p = body.local * c;
                 Vector3::new(p.x, p.y, p.z)

@@ -12,11 +12,11 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::query::{self, PointQuery};
-use parry3d_f64::shape::{Shape, TriMesh};
+use parry3d_f64::shape::{ConvexPolyhedron, Shape, TriMesh};
 use pwm_plan::check::collision::{Config, pair_distances};
 use pwm_plan::geometry::convert::iso_to_pose;
 use pwm_plan::kinematics::{BasePose, Joints, base_transform};
-use pwm_plan::robot::{ClearanceClass, Robot, Shapes, mesh, pieces};
+use pwm_plan::robot::{ClearanceClass, PartShape, Robot, Shapes, mesh, pieces};
 
 const ROBOTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots");
 
@@ -112,13 +112,12 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
 /// The shipped faces are the hull of the shipped vertices, regenerated from them here
 /// (`mesh::refresh_faces`, as `cargo run --release --example mesh_pieces` does: the file comes
 /// back byte for byte), a closed surface parry builds its polyhedron on; and the built-in
-/// robot, whose pieces are built on those faces instead of a new hull at every start, has the
-/// very polyhedra a hull of each piece's vertices gives, vertex for vertex to the bit: the
+/// robot, which takes each piece's vertices as embedded (`build.rs`) instead of a new hull at
+/// every start, has the very vertices a hull of each piece's gives, in order, to the bit: the
 /// queries, which take their support points from the vertices in order, measure what they
 /// measured on hulls built at load.
 #[test]
 fn shipped_faces_are_the_hulls_and_the_pieces_are_built_on_them_to_the_bit() {
-    use parry3d_f64::shape::ConvexPolyhedron;
     let bits = |p: &[Vector]| -> Vec<[u64; 3]> {
         p.iter()
             .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
@@ -145,9 +144,12 @@ fn shipped_faces_are_the_hulls_and_the_pieces_are_built_on_them_to_the_bit() {
     let robot = on_meshes();
     let mut parts = 0;
     for body in &robot.collision.bodies {
-        for part in body.parts.iter().filter(|p| p.hull.is_some()) {
-            let built = part.shape.as_convex_polyhedron().unwrap().points();
-            let hull = parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(built).unwrap();
+        for part in &body.parts {
+            let PartShape::Piece(piece) = &part.shape else {
+                continue;
+            };
+            let built = piece.points();
+            let hull = ConvexPolyhedron::from_convex_hull(built).unwrap();
             assert_eq!(bits(hull.points()), bits(built), "{}", body.name);
             parts += 1;
         }

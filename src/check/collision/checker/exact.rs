@@ -11,7 +11,7 @@ use super::bounds::{aabb_gap, obb_gap, upright_box_gap, upright_cylinder_box};
 use super::{CollisionChecker, Hit, Placed, Query, Which};
 use crate::check::collision::specimen::BeadBox;
 use crate::robot::hull::Hull;
-use crate::robot::{Node, Part, Side};
+use crate::robot::{Node, Part, PartShape, Side};
 
 /// parry's contact of two convex shapes, looking up to `cutoff`: `None` when farther.
 fn contact(pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape, cutoff: f64) -> Option<Hit> {
@@ -27,11 +27,17 @@ fn contact(pa: &Pose, sa: &dyn Shape, pb: &Pose, sb: &dyn Shape, cutoff: f64) ->
         Ok(None) => None,
         // Every shape built is convex and supported; never let an unsupported pair pass
         // silently.
-        Err(_) => Some(Hit {
-            d: f64::NEG_INFINITY,
-            point: [pa.translation.x, pa.translation.y, pa.translation.z],
-            layers: None,
-        }),
+        Err(_) => Some(unmeasured(pa)),
+    }
+}
+
+/// What a pair that cannot be measured reports: a collision at `a`'s origin, so it never
+/// passes silently.
+fn unmeasured(pa: &Pose) -> Hit {
+    Hit {
+        d: f64::NEG_INFINITY,
+        point: [pa.translation.x, pa.translation.y, pa.translation.z],
+        layers: None,
     }
 }
 
@@ -43,20 +49,28 @@ pub(super) enum Other<'a> {
     One(&'a dyn Shape, (Vector, f64), (Vector, Vector)),
 }
 
-/// A leaf's shape, and a mesh piece's vertices for its support function.
+/// A leaf: a shape, or a mesh piece's vertices for its support function.
 #[derive(Clone, Copy)]
-struct Leaf<'a> {
-    shape: &'a dyn Shape,
-    hull: Option<&'a Hull>,
+enum Leaf<'a> {
+    Shape(&'a dyn Shape),
+    Hull(&'a Hull),
 }
 
-impl Leaf<'_> {
-    /// The leaf's support point in `dir` (its own frame), its hull's when it has one.
+impl<'a> Leaf<'a> {
+    /// The leaf's support point in `dir` (its own frame).
     #[inline]
     fn support(&self, dir: Vector) -> Option<Vector> {
-        match self.hull {
-            Some(h) => Some(h.local_support_point(dir)),
-            None => Some(self.shape.as_support_map()?.local_support_point(dir)),
+        match self {
+            Leaf::Hull(h) => Some(h.local_support_point(dir)),
+            Leaf::Shape(s) => Some(s.as_support_map()?.local_support_point(dir)),
+        }
+    }
+
+    /// The leaf as a parry shape, for the pairs only parry's dispatcher measures.
+    fn shape(&self) -> Option<&'a dyn Shape> {
+        match *self {
+            Leaf::Hull(h) => h.polyhedron(),
+            Leaf::Shape(s) => Some(s),
         }
     }
 }
@@ -86,9 +100,9 @@ impl<'a> Other<'a> {
                     middle: n.middle,
                     half: n.half,
                     children: n.children,
-                    leaf: Leaf {
-                        shape: part.shape.as_ref(),
-                        hull: part.hull.as_ref(),
+                    leaf: match &part.shape {
+                        PartShape::Primitive(s) => Leaf::Shape(s.as_ref()),
+                        PartShape::Piece(h) => Leaf::Hull(h),
                     },
                 }
             }
@@ -98,7 +112,7 @@ impl<'a> Other<'a> {
                 middle,
                 half,
                 children: None,
-                leaf: Leaf { shape, hull: None },
+                leaf: Leaf::Shape(shape),
             },
         }
     }
@@ -210,17 +224,21 @@ fn leaf_contact(
     (pb, b): (&Pose, Leaf),
     cutoff: f64,
 ) -> Option<Hit> {
-    let c = match (a.hull, b.hull) {
-        (Some(ha), Some(hb)) => contact_support_map_support_map(pos12, ha, hb, cutoff),
-        (Some(ha), None) => match support_map(b.shape) {
+    let by_parry = || match (a.shape(), b.shape()) {
+        (Some(sa), Some(sb)) => contact(pa, sa, pb, sb, cutoff),
+        _ => Some(unmeasured(pa)),
+    };
+    let c = match (a, b) {
+        (Leaf::Hull(ha), Leaf::Hull(hb)) => contact_support_map_support_map(pos12, ha, hb, cutoff),
+        (Leaf::Hull(ha), Leaf::Shape(sb)) => match support_map(sb) {
             Some(sb) => contact_support_map_support_map(pos12, ha, sb, cutoff),
-            None => return contact(pa, a.shape, pb, b.shape, cutoff),
+            None => return by_parry(),
         },
-        (None, Some(hb)) => match support_map(a.shape) {
+        (Leaf::Shape(sa), Leaf::Hull(hb)) => match support_map(sa) {
             Some(sa) => contact_support_map_support_map(pos12, sa, hb, cutoff),
-            None => return contact(pa, a.shape, pb, b.shape, cutoff),
+            None => return by_parry(),
         },
-        (None, None) => return contact(pa, a.shape, pb, b.shape, cutoff),
+        (Leaf::Shape(sa), Leaf::Shape(sb)) => return contact(pa, sa, pb, sb, cutoff),
     };
     c.map(|mut c| {
         c.transform_by_mut(pa, pb);
@@ -516,6 +534,47 @@ impl CollisionChecker<'_> {
             Some(h) if h.d <= rest => Ok(h),
             Some(h) => Err(h.d.min(rest)),
             None => Err(rest),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::shape::{Ball, ConvexPolyhedron};
+
+    /// A mesh piece against a ball, which only parry's dispatcher measures: the piece's
+    /// polyhedron, built when first asked for, gives parry's contact of the polyhedron of the
+    /// same vertices, bit for bit, near, touching and overlapping.
+    #[test]
+    fn a_piece_and_a_ball_are_measured_as_parry_measures_the_polyhedron() {
+        let corners: Vec<Vector> = (0..8)
+            .map(|k| {
+                Vector::new(
+                    if k & 1 == 0 { -0.1 } else { 0.1 },
+                    if k & 2 == 0 { -0.05 } else { 0.05 },
+                    if k & 4 == 0 { -0.02 } else { 0.03 },
+                )
+            })
+            .chain([Vector::new(0.0, 0.0, 0.06)])
+            .collect();
+        let poly = ConvexPolyhedron::from_convex_hull(&corners).unwrap();
+        let hull = Hull::new(poly.points());
+        let ball = Ball::new(0.02);
+        let pa = Pose::from_parts(Vector::new(0.3, -0.2, 0.1), Default::default());
+        for x in [0.2, 0.13, 0.12, 0.05] {
+            let pb = Pose::translation(0.3 + x, -0.2, 0.12);
+            let rel = Relative::new(&pa, &pb);
+            let got = leaf_contact(
+                &rel.pos12,
+                (&pa, Leaf::Hull(&hull)),
+                (&pb, Leaf::Shape(&ball)),
+                1.0,
+            )
+            .unwrap();
+            let want = contact(&pa, &poly, &pb, &ball, 1.0).unwrap();
+            assert_eq!(got.d.to_bits(), want.d.to_bits(), "x = {x}");
+            assert_eq!(got.point.map(f64::to_bits), want.point.map(f64::to_bits));
         }
     }
 }
