@@ -6,38 +6,31 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 #[path = "src/robot/pieces_file.rs"]
-#[allow(dead_code)]
 mod pieces_file;
 
-/// The mesh formats a pieces file may stand beside, as the URDF names the mesh.
-const MESH_EXTENSIONS: [&str; 3] = ["dae", "stl", "obj"];
+/// The built-in URDF, whose `<mesh filename="…">` entries name the meshes embedded.
+const URDF: &str = "robots/ridgeback_vs087.urdf";
 
 fn main() {
-    let folder = Path::new("robots/meshes");
-    println!("cargo::rerun-if-changed={}", folder.display());
-    let mut names: Vec<String> = std::fs::read_dir(folder)
-        .expect("robots/meshes is readable")
-        .map(|e| {
-            e.expect("a folder entry")
-                .file_name()
-                .to_string_lossy()
-                .into_owned()
-        })
-        .filter(|n| n.ends_with(".pieces.obj"))
+    println!("cargo::rerun-if-changed={URDF}");
+    println!("cargo::rerun-if-changed=robots/meshes");
+    let urdf = std::fs::read_to_string(URDF).expect("the built-in URDF is readable");
+    let mut meshes: Vec<&str> = urdf
+        .split("filename=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next())
         .collect();
-    names.sort();
+    meshes.sort_unstable();
+    meshes.dedup();
     let mut out = String::from("&[\n");
-    for name in names {
-        let stem = name.trim_end_matches(".pieces.obj");
-        let mesh = MESH_EXTENSIONS
-            .iter()
-            .map(|e| format!("{stem}.{e}"))
-            .find(|m| folder.join(m).is_file())
-            .unwrap_or_else(|| panic!("robots/meshes/{name}: no mesh beside it"));
-        let text = std::fs::read_to_string(folder.join(&name)).expect("a pieces file is UTF-8");
+    for mesh in meshes {
+        // As `mesh::pieces_path` names them: `J4.dae` → `J4.pieces.obj`.
+        let pieces = Path::new("robots").join(mesh).with_extension("pieces.obj");
+        let text = std::fs::read_to_string(&pieces)
+            .unwrap_or_else(|e| panic!("{}: {e}", pieces.display()));
         let (_, pieces) = pieces_file::parse_pieces(&text)
-            .unwrap_or_else(|e| panic!("robots/meshes/{name}: {e}"));
-        let _ = writeln!(out, "    (\"meshes/{mesh}\", &[");
+            .unwrap_or_else(|e| panic!("{}: {e}", pieces.display()));
+        let _ = writeln!(out, "    ({mesh:?}, &[");
         for p in pieces {
             // Faces a pieces file gives are its vertices' hull (tests/it/meshes.rs).
             let _ = write!(out, "        ({}, &[", !p.faces.is_empty());

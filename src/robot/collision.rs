@@ -170,7 +170,8 @@ pub struct Part {
 }
 
 /// What a part is: a primitive, or a mesh piece's vertices, which the exact queries need
-/// alone (their support function), so no polyhedron is built for a piece at load.
+/// alone (their support function): a piece's parry polyhedron is built only if a query asks
+/// for it.
 #[derive(Clone, Debug)]
 pub enum PartShape {
     /// A box, cylinder, sphere or capsule.
@@ -740,7 +741,7 @@ fn shape_of(g: &urdf_rs::Geometry, files: MeshFiles) -> Result<Geometry, String>
 }
 
 /// A mesh's pieces as a body: the box that bounds them, centred on the shape's frame, and the
-/// pieces in that frame, each its hull's vertices: as loaded where they are known to be
+/// pieces in that frame: the vertices as loaded where they are taken as they are
 /// (`tests/it/meshes.rs` checks the built-in robot's against a hull of them, to the bit), else
 /// the hull of the vertices loaded.
 fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
@@ -755,14 +756,15 @@ fn mesh_geometry(pieces: Vec<LoadedPiece>) -> Result<Geometry, String> {
     let parts = pieces
         .iter()
         .enumerate()
-        .map(|(k, (points, hulled))| {
+        .map(|(k, (points, as_is))| {
             let moved: Vec<Vector> = points.iter().map(|v| *v - centre).collect();
-            let hull = if *hulled {
-                Hull::new(&moved)
-            } else {
-                let hull = ConvexPolyhedron::from_convex_hull(&moved)
-                    .ok_or_else(|| format!("piece {k} spans no volume"))?;
-                Hull::new(hull.points())
+            let hull = match as_is {
+                Some(faces) => Hull::new(&moved).with_faces(faces),
+                None => {
+                    let hull = ConvexPolyhedron::from_convex_hull(&moved)
+                        .ok_or_else(|| format!("piece {k} spans no volume"))?;
+                    Hull::new(hull.points())
+                }
             };
             let bs = hull.local_bounding_sphere();
             Ok(Part {

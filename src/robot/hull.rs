@@ -2,11 +2,11 @@
 //! query on a mesh's pieces (GJK asks each piece for its support point several times a query).
 //!
 //! parry's `ConvexPolyhedron` scans its vertices one after the other, branching on each new
-//! best; here the largest dot product and the first vertex reaching it are found in four lanes
-//! without a branch (the compiler turns them into vector selects), in one pass.
-//! The point chosen is the very one parry chooses (the first vertex of largest dot product,
-//! computed in the same order of operations), so a query gives the same distance to the last
-//! bit as one on the `ConvexPolyhedron`, only sooner.
+//! best; here the largest dot product is found in four lanes without a branch (the compiler
+//! turns them into vector selects), then the first vertex reaching it. The point chosen is
+//! the very one parry chooses (the first vertex of largest dot product, computed in the same
+//! order of operations), so a query gives the same distance to the last bit as one on the
+//! `ConvexPolyhedron`, only sooner.
 
 use std::sync::OnceLock;
 
@@ -35,15 +35,17 @@ pub struct Hull {
     /// The vertices in order, then copies of vertex 0 up to a multiple of [`LANES`] (they never
     /// change the largest dot product, and come after it).
     blocks: Box<[Block]>,
-    /// The vertices, in parry's order.
+    /// The vertices, in order.
     points: Box<[Vector]>,
+    /// The faces over them, when a pieces file gave them (and they close a convex surface).
+    faces: Option<Box<[[u32; 3]]>>,
     /// parry's polyhedron on the vertices, for the few pairs only parry's dispatcher measures
-    /// (a piece and a ball): built when first asked for, so a start builds none.
+    /// (a piece and a ball): built when first asked for.
     polyhedron: OnceLock<Option<SharedShape>>,
 }
 
 impl Hull {
-    /// The hull of a `ConvexPolyhedron`'s `points` (at least one), in that order.
+    /// The hull of `points` (at least one, a convex piece's vertices), in that order.
     pub fn new(points: &[Vector]) -> Hull {
         let n = points.len().div_ceil(LANES).max(1);
         let at = |i: usize| *points.get(i).unwrap_or(&points[0]);
@@ -57,8 +59,16 @@ impl Hull {
         Hull {
             blocks,
             points: points.into(),
+            faces: None,
             polyhedron: OnceLock::new(),
         }
+    }
+
+    /// The hull, with the faces over its vertices (none: unknown) that its polyhedron is then
+    /// built on, as they are.
+    pub fn with_faces(mut self, faces: &[[u32; 3]]) -> Hull {
+        self.faces = (!faces.is_empty()).then(|| faces.into());
+        self
     }
 
     /// The vertices, in order.
@@ -76,11 +86,16 @@ impl Hull {
         point_cloud_bounding_sphere(&self.points)
     }
 
-    /// parry's polyhedron on the vertices (the hull of a hull's vertices is itself), `None`
-    /// if they span no volume.
+    /// parry's polyhedron on the vertices: on the faces when known, else their hull (the
+    /// built-in pieces' vertices are their hull's, `tests/it/meshes.rs`); `None` if they span
+    /// no volume.
     pub fn polyhedron(&self) -> Option<&dyn Shape> {
         let built = self.polyhedron.get_or_init(|| {
-            ConvexPolyhedron::from_convex_hull(&self.points).map(SharedShape::new)
+            match &self.faces {
+                Some(f) => ConvexPolyhedron::from_convex_mesh(self.points.to_vec(), f),
+                None => ConvexPolyhedron::from_convex_hull(&self.points),
+            }
+            .map(SharedShape::new)
         });
         built.as_deref()
     }
@@ -168,6 +183,17 @@ mod tests {
                 }
             }
             dirs.push(Vector::new(f64::NAN, 0.0, 0.0));
+            // Infinite and overflowing products (some of them not a number), and signed zeros.
+            let inf = f64::INFINITY;
+            for d in [
+                [inf, 0.0, 0.0],
+                [-inf, 1.0, 0.0],
+                [inf, -inf, 0.0],
+                [f64::MAX, f64::MAX, 0.0],
+                [-0.0, 0.0, -0.0],
+            ] {
+                dirs.push(Vector::from(d));
+            }
             for d in dirs {
                 let want = poly.local_support_point(d);
                 let got = hull.local_support_point(d);

@@ -29,13 +29,14 @@ pub const MAX_MESH_BYTES: u64 = 64 << 20;
 
 /// A triangle mesh: vertices and the triangles over them.
 pub type Triangles = (Vec<[f64; 3]>, Vec<[u32; 3]>);
-/// A mesh's piece at load: its vertices (scaled), and whether they are known to be their
-/// hull's, in its order (a pieces file's piece with faces that close a convex surface
-/// around them), else the loader takes their hull.
-pub type LoadedPiece = (Vec<Vector>, bool);
+/// A mesh's piece at load: its vertices (scaled), and whether they are taken as they are
+/// (a pieces file's piece whose faces close a convex surface around them), with those faces
+/// if known; else the loader takes their hull.
+pub type LoadedPiece = (Vec<Vector>, Option<Vec<[u32; 3]>>);
 
 /// Pieces embedded in the binary, by the URDF's mesh file name: each piece's vertices, and
-/// whether they are their hull's, in its order.
+/// whether they are taken as they are (they are their hull's, in its order:
+/// `tests/it/meshes.rs`).
 pub type Embedded = &'static [(&'static str, &'static [(bool, &'static [[f64; 3]])])];
 
 /// Where a URDF's mesh files are found.
@@ -47,8 +48,8 @@ pub enum MeshFiles<'a> {
     Embedded(Embedded),
 }
 
-/// The convex pieces of the mesh `filename`, scaled per axis: each piece's vertices, and
-/// whether they are their hull's already (which spares the loader recomputing it).
+/// The convex pieces of the mesh `filename`, scaled per axis (see [`LoadedPiece`]): taking
+/// the vertices as they are spares the loader recomputing their hull.
 pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<LoadedPiece>, String> {
     if scale.iter().any(|s| !s.is_finite() || *s <= 0.0) {
         return Err(format!(
@@ -73,12 +74,15 @@ pub fn load(filename: &str, scale: [f64; 3], files: MeshFiles) -> Result<Vec<Loa
             })?
             .1
             .iter()
-            .map(|(hulled, points)| (scaled(points), *hulled))
+            .map(|(as_is, points)| (scaled(points), as_is.then(Vec::new)))
             .collect(),
         // A user's faces are checked: no hash covers them.
         MeshFiles::Folder(base) => from_disk(filename, base)?
             .into_iter()
-            .map(|p| (scaled(&p.points), bounds_convexly(&p.points, &p.faces)))
+            .map(|p| {
+                let as_is = bounds_convexly(&p.points, &p.faces);
+                (scaled(&p.points), as_is.then_some(p.faces))
+            })
             .collect(),
     })
 }
@@ -109,20 +113,25 @@ fn bounds_convexly(points: &[[f64; 3]], faces: &[[u32; 3]]) -> bool {
         .map(|p| Vector::new(p[0], p[1], p[2]))
         .collect();
     let scale = v.iter().fold(1.0f64, |m, p| m.max(p.abs().max_element()));
+    let (lo, hi) = v
+        .iter()
+        .fold((v[0], v[0]), |(l, h), p| (l.min(*p), h.max(*p)));
+    let span = (hi - lo).max_element();
     faces.iter().all(|f| {
         let [a, b, c] = f.map(|i| v[i as usize]);
         let n = (b - a).cross(c - a);
         let tolerance = 1e-9 * n.length() * scale;
         tolerance > 0.0 && v.iter().all(|&p| n.dot(p - a) <= tolerance)
-    }) && volume(&v, faces) > 0.0
+    }) && volume(&v, faces) > 1e-9 * span * span * span
 }
 
-/// Six times the volume a closed surface encloses (positive when its faces wind outward).
+/// Six times the volume a closed surface encloses (positive when its faces wind outward),
+/// taken about its first vertex, so that a piece far from the origin keeps its digits.
 fn volume(v: &[Vector], faces: &[[u32; 3]]) -> f64 {
     faces
         .iter()
         .map(|f| {
-            let [a, b, c] = f.map(|i| v[i as usize]);
+            let [a, b, c] = f.map(|i| v[i as usize] - v[0]);
             a.dot(b.cross(c))
         })
         .sum()

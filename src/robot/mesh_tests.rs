@@ -35,16 +35,20 @@ fn faces_that_bound_a_convex_solid_are_taken_and_others_are_not() {
     assert!(!bounds_convexly(&dented, &faces));
 }
 
-/// A flat square, both sides: closed, each edge once each way, every vertex on every face's
-/// plane, and no volume: refused, so it is hulled (and refused as spanning none) at load.
+/// The bipyramid flattened onto its triangle's plane: closed, each edge once each way, every
+/// vertex on every face's plane, and no volume: refused, so it is hulled (and refused as
+/// spanning none) at load.
 #[test]
 fn faces_around_no_volume_are_not_taken() {
-    let points = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-    ];
-    let faces = vec![[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]];
-    assert!(!bounds_convexly(&points, &faces));
+    let (mut flat, faces) = bipyramid(0.0);
+    flat[3] = [0.1, 0.0, 0.0];
+    assert!(flat.iter().all(|p| p[2] == 0.0));
+    assert!(!bounds_convexly(&flat, &faces));
+    // Its apexes a millimetre off the plane: a volume, far from the origin too.
+    let (mut thin, faces) = bipyramid(-1e-3);
+    thin[3] = [0.1, 0.0, 1e-3];
+    for p in &mut thin {
+        p[0] += 1e3;
+    }
+    assert!(bounds_convexly(&thin, &faces));
 }

@@ -50,7 +50,7 @@ const BUILTIN_PAIRS: &str = include_str!("../../robots/ridgeback_vs087.collision
 /// vertices, and whether they are their hull's in its order. `build.rs` reads them from the
 /// pieces files under `robots/meshes` (the meshes themselves are not needed at run time:
 /// `tests/it/meshes.rs` checks the pieces against them).
-const BUILTIN_MESHES: mesh::Embedded = include!(concat!(env!("OUT_DIR"), "/builtin_pieces.rs"));
+static BUILTIN_MESHES: mesh::Embedded = include!(concat!(env!("OUT_DIR"), "/builtin_pieces.rs"));
 
 /// Largest disagreement (m, rad) accepted between the OPW model and the URDF chain.
 const OPW_TOLERANCE: f64 = 1e-9;

@@ -21,7 +21,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
     // OBJ's indices count from 1 over the whole file: the first vertex of the current object.
     let mut first = 1usize;
     for (i, line) in text.lines().enumerate() {
-        let mut w = Words(line);
+        let mut w = line.split_ascii_whitespace();
         match (w.next(), w.next()) {
             (Some("#"), Some("fnv1a64")) => {
                 let h = w.next().and_then(|h| u64::from_str_radix(h, 16).ok());
@@ -74,28 +74,7 @@ pub fn parse_pieces(text: &str) -> Result<(u64, Vec<PieceHull>), String> {
     if pieces.is_empty() {
         return Err("no pieces".into());
     }
-    // Each piece's hull is built once, by the collision model, which refuses one that spans no
-    // volume (naming the URDF element).
+    // The collision model takes each piece's vertices as they are, or hulls them and refuses
+    // one that spans no volume (naming the URDF element).
     Ok((hash, pieces))
-}
-
-/// The words of a line, split on ASCII whitespace (OBJ is ASCII), a byte at a time: a start
-/// reads a megabyte of the built-in robot's pieces, and the general splitter took most of it.
-struct Words<'a>(&'a str);
-
-impl<'a> Iterator for Words<'a> {
-    type Item = &'a str;
-
-    fn next(&mut self) -> Option<&'a str> {
-        let b = self.0.as_bytes();
-        let start = b.iter().position(|c| !c.is_ascii_whitespace())?;
-        let end = b[start..]
-            .iter()
-            .position(u8::is_ascii_whitespace)
-            .map_or(b.len(), |k| start + k);
-        // ASCII whitespace bytes are char boundaries.
-        let (word, rest) = (&self.0[start..end], &self.0[end..]);
-        self.0 = rest;
-        Some(word)
-    }
 }

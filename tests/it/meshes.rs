@@ -117,7 +117,7 @@ fn shipped_pieces_are_of_the_shipped_meshes_contain_them_and_stay_within_the_tol
 /// queries, which take their support points from the vertices in order, measure what they
 /// measured on hulls built at load.
 #[test]
-fn shipped_faces_are_the_hulls_and_the_pieces_are_built_on_them_to_the_bit() {
+fn shipped_faces_are_the_hulls_and_the_built_in_pieces_are_their_vertices_to_the_bit() {
     let bits = |p: &[Vector]| -> Vec<[u64; 3]> {
         p.iter()
             .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
@@ -155,6 +155,34 @@ fn shipped_faces_are_the_hulls_and_the_pieces_are_built_on_them_to_the_bit() {
         }
     }
     assert_eq!(parts, count);
+}
+
+/// The built-in robot's pieces, embedded by `build.rs`, are those its files give when loaded
+/// from `robots/`: each body's parts, vertex for vertex to the bit, with the same bounds.
+#[test]
+fn the_embedded_pieces_are_the_files_loaded_from_the_folder() {
+    let embedded = on_meshes();
+    let loaded = Robot::from_file(Path::new(&format!("{ROBOTS}/ridgeback_vs087.toml"))).unwrap();
+    let bits = |v: &Vector| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+    let (a, b) = (&embedded.collision.bodies, &loaded.collision.bodies);
+    assert_eq!(a.len(), b.len());
+    let mut pieces = 0;
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x.name, y.name);
+        assert_eq!(x.parts.len(), y.parts.len(), "{}", x.name);
+        for (p, q) in x.parts.iter().zip(&y.parts) {
+            assert_eq!(bits(&p.sphere.0), bits(&q.sphere.0), "{}", x.name);
+            assert_eq!(p.sphere.1.to_bits(), q.sphere.1.to_bits(), "{}", x.name);
+            if let (PartShape::Piece(h), PartShape::Piece(k)) = (&p.shape, &q.shape) {
+                let points = |h: &pwm_plan::robot::hull::Hull| -> Vec<[u64; 3]> {
+                    h.points().iter().map(bits).collect()
+                };
+                assert_eq!(points(h), points(k), "{}", x.name);
+                pieces += 1;
+            }
+        }
+    }
+    assert!(pieces > 200, "{pieces} pieces");
 }
 
 /// The winding number of a closed surface about `p`: about 1 inside, 0 outside.
