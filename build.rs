@@ -24,8 +24,7 @@ fn main() {
     meshes.dedup();
     let mut out = String::from("&[\n");
     for mesh in meshes {
-        // As `mesh::pieces_path` names them: `J4.dae` → `J4.pieces.obj`.
-        let pieces = Path::new("robots").join(mesh).with_extension("pieces.obj");
+        let pieces = pieces_file::pieces_path(&Path::new("robots").join(mesh));
         let text = std::fs::read_to_string(&pieces)
             .unwrap_or_else(|e| panic!("{}: {e}", pieces.display()));
         let (_, pieces) = pieces_file::parse_pieces(&text)

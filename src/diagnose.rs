@@ -19,7 +19,7 @@ use nalgebra::{Point2, Vector2};
 use serde::Serialize;
 
 use crate::kinematics::IkClass;
-use crate::pipeline::base_path::{BaseMemo, BasePathError};
+use crate::pipeline::base_path::BasePathError;
 use crate::plan::{PlanError, plan};
 use crate::robot::Robot;
 use crate::types::PlanOptions;
@@ -300,14 +300,13 @@ pub fn max_feasible_speed(
         rate,
         ..opts.clone()
     };
-    let memo = BaseMemo::default();
     let search_rate = opts.rate.min(SEARCH_RATE);
     let lowest = opts.speed / 2f64.powi(SPEED_STEPS as i32);
     let (mut lo, mut hi) = (lowest, opts.speed);
     for _ in 0..SPEED_STEPS {
         let mid = 0.5 * (lo + hi);
         if budget
-            .feasible(specimen, robot, &at(mid, search_rate), &memo)?
+            .feasible(specimen, robot, &at(mid, search_rate))?
             .is_ok()
         {
             lo = mid;
@@ -319,7 +318,7 @@ pub fn max_feasible_speed(
     // nothing above it planned.
     if lo == lowest
         && budget
-            .feasible(specimen, robot, &at(lo, search_rate), &memo)?
+            .feasible(specimen, robot, &at(lo, search_rate))?
             .is_err()
     {
         return None;
@@ -333,23 +332,13 @@ pub fn max_feasible_speed(
         if v <= 0.0 {
             break 0.0;
         }
-        if budget
-            .feasible(specimen, robot, &at(v, opts.rate), &memo)?
-            .is_ok()
-        {
+        if budget.feasible(specimen, robot, &at(v, opts.rate))?.is_ok() {
             break v;
         }
         top = v;
         down *= 2.0;
     };
-    let (speed, _) = confirm(
-        specimen,
-        robot,
-        opts,
-        pass,
-        (top, top < lo),
-        (budget, &memo),
-    );
+    let (speed, _) = confirm(specimen, robot, opts, pass, (top, top < lo), budget);
     (speed > 0.0).then_some(speed)
 }
 
@@ -371,7 +360,7 @@ fn confirm(
     opts: &PlanOptions,
     pass: f64,
     (top, failed): (f64, bool),
-    (budget, memo): (&mut Budget, &BaseMemo),
+    budget: &mut Budget,
 ) -> (f64, Option<PlanError>) {
     let at = |speed: f64| PlanOptions {
         speed,
@@ -380,7 +369,7 @@ fn confirm(
     let (mut pass, mut top) = (pass, on_grid(top));
     let mut failure = None;
     if top > pass && !failed {
-        match budget.feasible(specimen, robot, &at(top), memo) {
+        match budget.feasible(specimen, robot, &at(top)) {
             Some(Ok(_)) => return (top, None),
             Some(Err(e)) => failure = Some(e),
             None => return (pass, failure),
@@ -391,7 +380,7 @@ fn confirm(
         if mid <= pass || mid >= top {
             return (pass, failure);
         }
-        match budget.feasible(specimen, robot, &at(mid), memo) {
+        match budget.feasible(specimen, robot, &at(mid)) {
             Some(Ok(_)) => pass = mid,
             Some(Err(e)) => {
                 top = mid;

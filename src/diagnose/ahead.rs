@@ -20,7 +20,6 @@ use super::Budget;
 use super::headroom::{
     Opening, SpeedHeadroom, headroom, predicted_from_margins, search, speed_headroom,
 };
-use crate::pipeline::base_path::BaseMemo;
 use crate::plan::{PlanError, PlanSummary, dry_run, dry_run_in};
 use crate::robot::Robot;
 use crate::types::{BasePathChoice, OutputError, PlanOptions, Sample, SampleSink, Specimen};
@@ -141,13 +140,12 @@ fn ahead(
     open.send((pinned.clone(), Opening::new(options.speed, &guess.margins)))
         .ok()?;
     let mut budget = Budget::new();
-    let memo = BaseMemo::default();
     let target = predicted_from_margins(options.speed, &guess.margins);
     let (pass, fail) = search(&pinned, target, &mut |o| {
         if !budget.pay(specimen, o) {
             return None;
         }
-        match dry_run_in(specimen, robot, o, &mut watch, Some(&memo)) {
+        match dry_run_in(specimen, robot, o, &mut watch, Some(budget.memo())) {
             Err(PlanError::Output(OutputError::Stopped)) => None,
             result => Some(result.map(|d| d.margins)),
         }

@@ -17,11 +17,12 @@ use crate::types::{Contour, Margins, PlanOptions, Specimen};
 /// pipeline benchmark). The paper specimen's 10 layers are 51,000 samples at 100 Hz.
 pub const BUDGET_SAMPLES: f64 = 3e6;
 
-/// What a search may still spend.
-#[derive(Clone, Debug)]
+/// What a search may still spend, and what its dry runs keep of each other's base paths.
+#[derive(Debug)]
 pub struct Budget {
     left: f64,
     ran_out: bool,
+    memo: BaseMemo,
 }
 
 /// A full budget of [`BUDGET_SAMPLES`].
@@ -42,6 +43,7 @@ impl Budget {
         Budget {
             left: samples,
             ran_out: false,
+            memo: BaseMemo::default(),
         }
     }
 
@@ -64,17 +66,21 @@ impl Budget {
         true
     }
 
-    /// [`feasible_in`] with `memo`, if the budget pays for it; `None` (and the budget has run
-    /// out) if not.
+    /// The base paths the dry runs of this search keep for each other.
+    pub fn memo(&self) -> &BaseMemo {
+        &self.memo
+    }
+
+    /// [`feasible_in`] with the search's memo, if the budget pays for it; `None` (and the
+    /// budget has run out) if not.
     pub fn feasible(
         &mut self,
         specimen: &Specimen,
         robot: &Robot,
         opts: &PlanOptions,
-        memo: &BaseMemo,
     ) -> Option<Result<Margins, PlanError>> {
         self.pay(specimen, opts)
-            .then(|| feasible_in(specimen, robot, opts, memo))
+            .then(|| feasible_in(specimen, robot, opts, &self.memo))
     }
 }
 
@@ -99,17 +105,9 @@ mod tests {
         let opts = PlanOptions { rate: 20.0, ..opts };
         let cost = print_samples(&specimen, &opts);
         let mut budget = Budget::of(1.5 * cost);
-        assert!(
-            budget
-                .feasible(&specimen, &robot, &opts, &BaseMemo::default())
-                .is_some()
-        );
+        assert!(budget.feasible(&specimen, &robot, &opts).is_some());
         assert!(!budget.ran_out());
-        assert!(
-            budget
-                .feasible(&specimen, &robot, &opts, &BaseMemo::default())
-                .is_none()
-        );
+        assert!(budget.feasible(&specimen, &robot, &opts).is_none());
         assert!(budget.ran_out());
     }
 }

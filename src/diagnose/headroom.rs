@@ -12,7 +12,6 @@
 use serde::Serialize;
 
 use super::{Budget, cause_of, on_grid};
-use crate::pipeline::base_path::BaseMemo;
 use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::types::{Breach, Extreme, Location, Margins, PlanOptions, Specimen};
@@ -71,11 +70,8 @@ pub fn speed_headroom(
     margins: &Margins,
 ) -> SpeedHeadroom {
     let mut budget = Budget::new();
-    let memo = BaseMemo::default();
     let target = predicted_from_margins(opts.speed, margins);
-    let (pass, fail) = search(opts, target, &mut |o| {
-        budget.feasible(specimen, robot, o, &memo)
-    });
+    let (pass, fail) = search(opts, target, &mut |o| budget.feasible(specimen, robot, o));
     headroom(pass, fail, &budget)
 }
 
@@ -456,7 +452,7 @@ pub(super) mod tests {
             tried.0.push(o.speed);
             Some(feasible(&specimen, &robot, o))
         });
-        let memo = BaseMemo::default();
+        let memo = crate::pipeline::base_path::BaseMemo::default();
         let kept = search(&opts, target, &mut |o| {
             tried.1.push(o.speed);
             Some(crate::plan::feasible_in(&specimen, &robot, o, &memo))

@@ -144,13 +144,7 @@ impl Polyline {
         let mut best = (0.0, f64::INFINITY);
         let finite = p.x.is_finite() && p.y.is_finite();
         let Some(tree) = (n > INDEXED && finite).then(|| self.index()).flatten() else {
-            for i in 0..n {
-                let (along, d) = self.project_on(i, p);
-                if d < best.1 {
-                    best = (along, d);
-                }
-            }
-            return best;
+            return self.scan(p);
         };
         let mut first = usize::MAX;
         for (b, d2) in tree.nearest_neighbor_iter_with_distance_2(&[p.x, p.y]) {
@@ -162,6 +156,18 @@ impl Polyline {
             if d < best.1 || (d == best.1 && i < first) {
                 best = (along, d);
                 first = i;
+            }
+        }
+        best
+    }
+
+    /// [`Polyline::project`] by a scan of every segment, in order.
+    fn scan(&self, p: &Point2<f64>) -> (f64, f64) {
+        let mut best = (0.0, f64::INFINITY);
+        for i in 0..self.points.len().saturating_sub(1) {
+            let (along, d) = self.project_on(i, p);
+            if d < best.1 {
+                best = (along, d);
             }
         }
         best
@@ -294,21 +300,11 @@ mod tests {
             closed: true,
         });
         assert!(poly.points().len() - 1 > INDEXED);
-        let scan = |p: &Point2<f64>| {
-            let mut best = (0.0, f64::INFINITY);
-            for i in 0..poly.points().len() - 1 {
-                let (along, d) = poly.project_on(i, p);
-                if d < best.1 {
-                    best = (along, d);
-                }
-            }
-            best
-        };
         let mut u = crate::sweep(5);
         let axes = (0..=40).map(|k| Point2::new(0.5, -1.0 + 0.075 * k as f64));
         let random = (0..3000).map(|_| Point2::new(-1.0 + 3.0 * u(), -1.0 + 3.0 * u()));
         for p in axes.chain(random) {
-            let (a, b) = (poly.project(&p), scan(&p));
+            let (a, b) = (poly.project(&p), poly.scan(&p));
             assert_eq!(
                 (a.0.to_bits(), a.1.to_bits()),
                 (b.0.to_bits(), b.1.to_bits()),
@@ -325,14 +321,7 @@ mod tests {
             closed: false,
         });
         let p = Point2::new(0.5, -0.2);
-        let mut best = (0.0, f64::INFINITY);
-        for i in 0..broken.points().len() - 1 {
-            let (along, d) = broken.project_on(i, &p);
-            if d < best.1 {
-                best = (along, d);
-            }
-        }
-        assert_eq!(broken.project(&p).0.to_bits(), best.0.to_bits());
+        assert_eq!(broken.project(&p).0.to_bits(), broken.scan(&p).0.to_bits());
     }
 
     #[test]

@@ -21,7 +21,7 @@ use nalgebra::{Point3, Vector2, Vector3};
 use serde::Serialize;
 
 use crate::floor::Levelling;
-use crate::geometry::profile::quintic;
+use crate::geometry::profile::{QUINTIC_PEAK_SLOPE, quintic};
 use crate::kinematics::BasePose;
 use std::sync::Arc;
 
@@ -204,7 +204,7 @@ impl Timeline {
         // speed is 1.875·D/T and its peak acceleration 5.77·D/T².
         let arm = (rel.1 - rel.0).norm().hypot(z.1 - z.0);
         let duration = [
-            1.875 * arm / limits.speed,
+            QUINTIC_PEAK_SLOPE * arm / limits.speed,
             (5.774 * arm / (limits.speed / self.lead_time)).sqrt(),
             peaks.base_velocity / (0.5 * v),
             peaks.yaw_rate / (0.5 * w),

@@ -625,7 +625,7 @@ fn down_in_base(robot: &Robot, sp: &Setpoint, stance: Option<&Stance>) -> Vector
 }
 
 /// The rest-to-rest move between two configurations, within the robot's limits.
-fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
+pub(super) fn joint_move(robot: &Robot, from: Joints, to: Joints) -> JointMove {
     let motion = &robot.motion;
     JointMove::new(
         from,

@@ -229,14 +229,7 @@ mod tests {
         let robot = Robot::builtin().unwrap();
         let (park, bead) = (robot.motion.park, robot.process.bead_width);
         // Parked already: the move to park stands still there.
-        let m = &robot.motion;
-        let still = JointMove::new(
-            park,
-            park,
-            robot.arm.max_velocity(),
-            &m.max_acceleration,
-            &m.max_jerk,
-        );
+        let still = super::super::execute::joint_move(&robot, park, park);
         let base = BasePose {
             x: 0.0,
             y: 0.0,
@@ -271,7 +264,7 @@ mod tests {
         let needs = 0.020 + robot.collision.params.nozzle_layer_clearance;
         assert!(off >= needs, "{off} m off the face");
         // Within the base's half limits, on whole samples.
-        let v = 1.875 * b.distance() / b.duration();
+        let v = QUINTIC_PEAK_SLOPE * b.distance() / b.duration();
         assert!(v <= 0.5 * robot.base.max_velocity.x.min(robot.base.max_velocity.y));
         assert!((b.duration() * 100.0 - (b.duration() * 100.0).round()).abs() < 1e-9);
         // The same wall lower than the parked arm, or farther off: no back-off.

@@ -21,7 +21,7 @@ use parry3d_f64::math::Vector;
 use parry3d_f64::transformation::try_convex_hull;
 
 use super::pieces::{self, Piece};
-pub use super::pieces_file::{PieceHull, parse_pieces};
+pub use super::pieces_file::{PieceHull, parse_pieces, pieces_path};
 
 /// The largest mesh or pieces file read, bytes: far above a robot link's mesh (the VS-087's
 /// are 26–162 kB), far below what would exhaust memory.
@@ -178,11 +178,6 @@ fn from_disk(filename: &str, base: &Path) -> Result<Vec<PieceHull>, String> {
             faces: Vec::new(),
         })
         .collect())
-}
-
-/// The pieces file of a mesh: `J4.dae` → `J4.pieces.obj`.
-pub fn pieces_path(mesh: &Path) -> PathBuf {
-    mesh.with_extension("pieces.obj")
 }
 
 /// The bytes of `path`, if it is a regular file of at most [`MAX_MESH_BYTES`].

@@ -4,6 +4,8 @@
 //! This module uses `std` alone: the build script reads the built-in robot's pieces with it
 //! too (`build.rs`), so the binary carries them as data, and both read them the same way.
 
+use std::path::{Path, PathBuf};
+
 /// One piece of a pieces file: its hull's vertices and the triangles of its faces over them
 /// (0-based; empty when the file gives none).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -12,6 +14,11 @@ pub struct PieceHull {
     pub points: Vec<[f64; 3]>,
     /// Its faces' triangles, indices into `points`.
     pub faces: Vec<[u32; 3]>,
+}
+
+/// The pieces file of a mesh: `J4.dae` → `J4.pieces.obj`.
+pub fn pieces_path(mesh: &Path) -> PathBuf {
+    mesh.with_extension("pieces.obj")
 }
 
 /// The hash and the pieces (vertices and faces) of a pieces file.

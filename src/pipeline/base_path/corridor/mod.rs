@@ -400,14 +400,12 @@ fn motion(
     for i in 0..job.contours.len() {
         let served = match serve(&job, i, w, lattices, m, window) {
             Ok(served) => served,
+            Err(b) if b.empty => {
+                failed = Some((i, b));
+                break;
+            }
             Err(b) => {
-                let empty = b.empty;
-                if failed.as_ref().is_none_or(|(_, f)| empty && !f.empty) {
-                    failed = Some((i, b));
-                }
-                if empty {
-                    break;
-                }
+                failed.get_or_insert((i, b));
                 continue;
             }
         };
