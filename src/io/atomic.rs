@@ -3,7 +3,9 @@
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{SyncSender, TrySendError, sync_channel};
 use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::thread::JoinHandle;
 
 use tempfile::NamedTempFile;
 
@@ -101,6 +103,53 @@ pub struct AtomicFile {
     entry: Registered,
     /// Bytes written, and how far the file's writeback has been started ([`Writeback`]).
     writeback: Writeback,
+    /// Syncs what has been written back, once the file has grown past [`WRITEBACK`].
+    syncer: Option<Syncer>,
+}
+
+/// Syncs a file's data on a thread of its own while it is being written. A sync waits for
+/// the disk to hold everything written since the last one, and on a virtual disk that
+/// includes emptying the host's cache: one sync at the end of a 200 MB trajectory waited
+/// about a fifth of a second, most of it for data written long before. Synced as it goes,
+/// the last sync waits for the last stretch.
+struct Syncer {
+    /// A request to sync; one waiting is enough, as a sync covers everything before it.
+    ask: SyncSender<()>,
+    /// The first error of a sync, if any.
+    thread: JoinHandle<std::io::Result<()>>,
+}
+
+impl Syncer {
+    /// A thread syncing `file` (a handle on the temporary's open file) when asked; `None` if
+    /// no thread can be had (then the last sync does it all).
+    fn spawn(file: std::fs::File) -> Option<Syncer> {
+        let (ask, asked) = sync_channel(1);
+        let thread = std::thread::Builder::new()
+            .name("file sync".into())
+            .spawn(move || {
+                for () in asked {
+                    file.sync_data()?;
+                }
+                Ok(())
+            })
+            .ok()?;
+        Some(Syncer { ask, thread })
+    }
+
+    /// Asks for a sync, unless one is already waiting.
+    fn request(&self) {
+        // Full: a sync is asked for already. Disconnected: a sync failed, and its error
+        // waits for `finish`.
+        let _: Result<(), TrySendError<()>> = self.ask.try_send(());
+    }
+
+    /// Waits for the sync in progress; the first error of any.
+    fn finish(self) -> std::io::Result<()> {
+        drop(self.ask);
+        self.thread
+            .join()
+            .unwrap_or_else(|_| Err(std::io::Error::other("the file's sync thread panicked")))
+    }
 }
 
 /// Bytes written before their writeback to disk is started: a long trajectory may otherwise
@@ -160,6 +209,7 @@ impl AtomicFile {
             copy,
             entry: Registered(id),
             writeback: Writeback::default(),
+            syncer: None,
         })
     }
 
@@ -200,6 +250,7 @@ impl AtomicFile {
             writer,
             copy,
             entry,
+            syncer,
             ..
         } = self;
         // Unregistered here, under the lock the caller holds (its own drop would lock again).
@@ -210,6 +261,7 @@ impl AtomicFile {
             source,
         };
         let temp = writer.into_inner().map_err(|e| io(e.into_error()))?;
+        syncer.map_or(Ok(()), Syncer::finish).map_err(io)?;
         if copy {
             // The temporary's name goes now; the open file stays readable.
             return Ok(Some(PendingCopy {
@@ -257,8 +309,8 @@ impl PendingCopy {
 
 impl AtomicFile {
     /// Starts the writeback of what reached the file since the last start, without waiting
-    /// for it (the sync in [`Rewind::settle`] and the commit still waits, and reports its
-    /// errors). Never for a copy into a device or pipe, which is never synced ([`Write::write`]
+    /// for it, and asks the [`Syncer`] to sync it (the sync in [`Rewind::settle`] and the
+    /// commit still waits, and reports its errors). Never for a copy into a device or pipe, which is never synced ([`Write::write`]
     /// does not call it there).
     fn start_writeback(&mut self) {
         // What the buffer holds has not reached the file yet.
@@ -282,6 +334,12 @@ impl AtomicFile {
             }
         }
         self.writeback.started = end;
+        if self.syncer.is_none() {
+            self.syncer = (self.writer.get_ref().as_file().try_clone().ok()).and_then(Syncer::spawn);
+        }
+        if let Some(s) = &self.syncer {
+            s.request();
+        }
     }
 }
 
@@ -318,6 +376,9 @@ impl Rewind for AtomicFile {
         self.writer.flush()?;
         if self.copy {
             return Ok(());
+        }
+        if let Some(s) = self.syncer.take() {
+            s.finish()?;
         }
         self.writer.get_ref().as_file().sync_data()
     }
@@ -378,7 +439,8 @@ mod tests {
     }
 
     /// Past several writeback starts, a rewind, and more starts: the file holds exactly what
-    /// was written after the rewind, and the writeback's count starts again with it.
+    /// was written after the rewind, and the writeback's count starts again with it; the
+    /// syncs asked for on the way are over once the file is settled.
     #[test]
     fn a_file_written_back_as_it_goes_holds_its_bytes() {
         let dir = tempfile::tempdir().unwrap();
@@ -397,7 +459,9 @@ mod tests {
             expected.extend_from_slice(&chunk);
         }
         assert!(f.writeback.started > 0 && f.writeback.started <= f.writeback.written);
+        assert!(f.syncer.is_some(), "the file is synced as it grows");
         f.settle().unwrap();
+        assert!(f.syncer.is_none(), "the settled file's syncs are over");
         f.commit().unwrap();
         assert!(std::fs::read(&dest).unwrap() == expected);
     }
