@@ -335,7 +335,8 @@ impl AtomicFile {
         }
         self.writeback.started = end;
         if self.syncer.is_none() {
-            self.syncer = (self.writer.get_ref().as_file().try_clone().ok()).and_then(Syncer::spawn);
+            self.syncer =
+                (self.writer.get_ref().as_file().try_clone().ok()).and_then(Syncer::spawn);
         }
         if let Some(s) = &self.syncer {
             s.request();
