@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::types::{Measured, OutputError, Sample, SampleSink};
+use crate::types::{FirstLayer, Measured, OutputError, Sample, SampleSink};
 
 /// A progress bar that may be hidden. It is `Sync`: worker threads may tick it.
 pub struct Progress {
@@ -203,6 +203,10 @@ impl SampleSink for Counted<'_> {
 
     fn proceed(&mut self) -> Result<(), OutputError> {
         self.inner.proceed()
+    }
+
+    fn first_layer(&mut self, first: &FirstLayer) {
+        self.inner.first_layer(first);
     }
 }
 

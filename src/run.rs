@@ -101,14 +101,18 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         Some((csv, report)) => (Some(csv), Some(report)),
         None => (None, None),
     };
-    // The speed search runs ahead on a thread of its own while the plan is made (see
-    // diagnose::SearchAhead); the scope waits for it, whatever happens to the plan.
+    // The speed search runs ahead on a thread of its own while the plan is made, from the
+    // plan's first layer (see diagnose::SearchAhead); the scope waits for it, whatever
+    // happens to the plan.
     let (summary, csv, headroom) = std::thread::scope(|scope| {
-        let ahead = outputs
+        let mut ahead = outputs
             .speed_search
             .then(|| SearchAhead::spawn(scope, specimen, robot, options));
         let summary = {
             let mut sinks = Fanout(Vec::new());
+            if let Some(a) = ahead.as_mut() {
+                sinks.0.push(a);
+            }
             if let Some(s) = csv.as_mut() {
                 sinks.0.push(s);
             }

@@ -2,14 +2,14 @@
 //!
 //! The search opens from the margins of the plan it searches above, which would make it wait
 //! for the whole plan and then plan again in full, one after the other. But the margins that
-//! open the search are mostly those of the first layer (the corners, the
-//! leads, the moves from and to park), so a dry run of the first layer alone guesses them,
-//! and the whole search runs from that guess while the plan is made. When the plan is done,
-//! its own margins decide: if they open the search as the guess did (the same first speed,
-//! the same base path), the search ahead tried exactly the speeds the search would have, and
-//! its answer is the one the search would have given, byte for byte. If not, it is stopped
-//! and the search runs from the plan's margins. Either way the speed reported is one whose
-//! full plan passed at the plan's rate.
+//! open the search are mostly those of the first layer (the corners, the leads, the move from
+//! park), so the plan's own margins when its first layer is done guess them (the plan tells
+//! its sinks, [`SampleSink::first_layer`]), and the whole search runs from that guess while
+//! the rest of the plan is made. When the plan is done, its own margins decide: if they open
+//! the search as the guess did (the same first speed, the same base path), the search ahead
+//! tried exactly the speeds the search would have, and its answer is the one the search would
+//! have given, byte for byte. If not, it is stopped and the search runs from the plan's
+//! margins. Either way the speed reported is one whose full plan passed at the plan's rate.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -20,9 +20,11 @@ use super::Budget;
 use super::headroom::{
     Opening, SpeedHeadroom, headroom, predicted_from_margins, search, speed_headroom,
 };
-use crate::plan::{PlanError, PlanSummary, dry_run, dry_run_in};
+use crate::plan::{PlanError, PlanSummary, dry_run_in};
 use crate::robot::Robot;
-use crate::types::{BasePathChoice, OutputError, PlanOptions, Sample, SampleSink, Specimen};
+use crate::types::{
+    BasePathChoice, FirstLayer, OutputError, PlanOptions, Sample, SampleSink, Specimen,
+};
 
 /// The options of the speed search above a plan of `options` that passed on `base_path` at
 /// `offset`: the same kind of base path, and on the ring at the same offset, so the speed is
@@ -40,19 +42,24 @@ pub fn pinned(options: &PlanOptions, base_path: &'static str, offset: f64) -> Pl
     }
 }
 
-/// A speed search running ahead of its plan. Dropped unfinished (the plan failed), it is
-/// stopped; the scope it runs in waits for it.
+/// A speed search running ahead of its plan: a sink of the plan, which opens the search when
+/// it is told the plan's first layer ([`SampleSink::first_layer`]; the samples it ignores).
+/// Dropped unfinished (the plan failed), it is stopped; the scope it runs in waits for it.
 pub struct SearchAhead<'scope> {
     stop: Arc<AtomicBool>,
-    /// Where the search ahead opened, once the first layer planned.
+    /// The first layer of the plan's first candidate to get past it, for the search; `None`
+    /// once told.
+    first: Option<Sender<FirstLayer>>,
+    /// Where the search ahead opened.
     opened: Receiver<(PlanOptions, Opening)>,
     /// Its answer; `None` if stopped, or if the first layer did not plan.
     thread: Option<ScopedJoinHandle<'scope, Option<SpeedHeadroom>>>,
 }
 
 impl<'scope> SearchAhead<'scope> {
-    /// Starts the speed search above a plan of `specimen` at `options` in `scope`, from the
-    /// margins of its first layer. If no thread can be had, the search waits for the plan.
+    /// Starts the speed search above a plan of `specimen` at `options` in `scope`, to open
+    /// from the margins of its first layer, once the plan (into this sink) tells them. If no
+    /// thread can be had, the search waits for the plan.
     pub fn spawn<'env>(
         scope: &'scope Scope<'scope, 'env>,
         specimen: &'env Specimen,
@@ -61,13 +68,18 @@ impl<'scope> SearchAhead<'scope> {
     ) -> SearchAhead<'scope> {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
+        let (first, told) = channel();
         let (open, opened) = channel();
         let thread = std::thread::Builder::new()
             .name("speed search".into())
-            .spawn_scoped(scope, move || ahead(specimen, robot, options, &flag, &open))
+            .spawn_scoped(scope, move || {
+                let first = told.recv().ok()?;
+                ahead(specimen, robot, options, &first, &flag, &open)
+            })
             .ok();
         SearchAhead {
             stop,
+            first: Some(first),
             opened,
             thread,
         }
@@ -93,10 +105,12 @@ impl<'scope> SearchAhead<'scope> {
         options: &PlanOptions,
         summary: &PlanSummary,
     ) -> (SpeedHeadroom, bool) {
+        // A plan that never told its first layer (a single layer) never opened the search.
+        self.first = None;
         let pinned = pinned(options, summary.base_path, summary.base.offset);
         let opening = Opening::new(options.speed, &summary.margins);
-        // Waits for the first layer (short beside the plan), not for a search that opened
-        // elsewhere: that one is stopped.
+        // Waits for the search to open (at once: the plan told it long ago), not for a
+        // search that opened elsewhere: that one is stopped.
         let same = self
             .opened
             .recv()
@@ -115,32 +129,46 @@ impl<'scope> SearchAhead<'scope> {
     }
 }
 
+impl SampleSink for SearchAhead<'_> {
+    fn push(&mut self, _: &Sample) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    /// The next candidate tells its own first layer, but the search ahead opened on the one
+    /// told first: if the plan passes on another, the search runs again after it.
+    fn restart(&mut self) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    fn first_layer(&mut self, first: &FirstLayer) {
+        if let Some(send) = self.first.take() {
+            // A search that could not start waits for the plan instead.
+            let _ = send.send(first.clone());
+        }
+    }
+}
+
 impl Drop for SearchAhead<'_> {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
     }
 }
 
-/// The search ahead: the first layer's dry run, then the search from its margins; `None` if
-/// stopped, or if the first layer did not plan.
+/// The search ahead, from the margins of the plan's `first` layer; `None` if stopped.
 fn ahead(
     specimen: &Specimen,
     robot: &Robot,
     options: &PlanOptions,
+    first: &FirstLayer,
     stop: &AtomicBool,
     open: &Sender<(PlanOptions, Opening)>,
 ) -> Option<SpeedHeadroom> {
     let mut watch = Watch(stop);
-    let first_layer = PlanOptions {
-        layers: 1,
-        ..options.clone()
-    };
-    let guess = dry_run(specimen, robot, &first_layer, &mut watch).ok()?;
-    let pinned = pinned(options, guess.base_path, guess.base_offset);
-    open.send((pinned.clone(), Opening::new(options.speed, &guess.margins)))
+    let pinned = pinned(options, first.base_path, first.base_offset);
+    open.send((pinned.clone(), Opening::new(options.speed, &first.margins)))
         .ok()?;
     let mut budget = Budget::new();
-    let target = predicted_from_margins(options.speed, &guess.margins);
+    let target = predicted_from_margins(options.speed, &first.margins);
     let (pass, fail) = search(&pinned, target, &mut |o| {
         if !budget.pay(specimen, o) {
             return None;
@@ -177,38 +205,92 @@ impl SampleSink for Watch<'_> {
 mod tests {
     use super::*;
     use crate::diagnose::headroom::tests::two_wall;
-    use crate::plan::plan;
+    use crate::plan::{dry_run, plan};
+
+    /// The search ahead of a plan of `layers` of the two-wall example, planned into it, and
+    /// the search after it: their answers above `summary` (the plan's, or another), and
+    /// whether the one ahead was the search's own.
+    fn ahead_and_after(
+        layers: u32,
+        summary: impl Fn(&PlanSummary) -> PlanSummary,
+    ) -> ((SpeedHeadroom, bool), SpeedHeadroom) {
+        let (specimen, robot, opts) = two_wall(layers);
+        std::thread::scope(|scope| {
+            let mut ahead = SearchAhead::spawn(scope, &specimen, &robot, &opts);
+            let planned = plan(&specimen, &robot, &opts, &mut ahead).unwrap();
+            let s = summary(&planned);
+            let pinned = pinned(&opts, s.base_path, s.base.offset);
+            let after = speed_headroom(&specimen, &robot, &pinned, &s.margins);
+            (ahead.answer(&specimen, &robot, &opts, &s), after)
+        })
+    }
 
     /// Searched ahead or after the plan, the same answer; and when the plan's margins open
-    /// the search elsewhere than the guess did, the answer is the search from the plan's.
+    /// the search elsewhere than its first layer's did, the answer is the search from the
+    /// plan's.
     #[test]
     fn the_search_ahead_answers_as_the_search_after_the_plan() {
-        let (specimen, robot, opts) = two_wall(2);
-        let summary = plan(&specimen, &robot, &opts, &mut ()).unwrap();
-        let after = |s: &PlanSummary| {
-            let pinned = pinned(&opts, s.base_path, s.base.offset);
-            speed_headroom(&specimen, &robot, &pinned, &s.margins)
-        };
-        let ahead = |s: &PlanSummary| {
-            std::thread::scope(|scope| {
-                SearchAhead::spawn(scope, &specimen, &robot, &opts)
-                    .answer(&specimen, &robot, &opts, s)
-            })
-        };
-        let (found, guessed) = ahead(&summary);
+        let ((found, guessed), after) = ahead_and_after(2, PlanSummary::clone);
         assert!(
             guessed,
             "the first layer's margins open the search as the plan's do"
         );
-        assert!(found.speed > opts.speed, "{found:?}");
-        assert_eq!(found, after(&summary));
+        assert!(found.speed > two_wall(2).2.speed, "{found:?}");
+        assert_eq!(found, after);
         // Margins that open the search lower than the first layer's: not the guess's answer.
-        let mut lower = summary.clone();
-        let worst = lower.margins.joint_acceleration_fraction.as_mut().unwrap();
-        worst.value = 0.5 * (1.0 + worst.value);
-        let (elsewhere, guessed) = ahead(&lower);
+        let lower = |s: &PlanSummary| {
+            let mut lower = s.clone();
+            let worst = lower.margins.joint_acceleration_fraction.as_mut().unwrap();
+            worst.value = 0.5 * (1.0 + worst.value);
+            lower
+        };
+        let ((elsewhere, guessed), after) = ahead_and_after(2, lower);
         assert!(!guessed);
-        assert_eq!(elsewhere, after(&lower));
+        assert_eq!(elsewhere, after);
+    }
+
+    /// A plan of one layer never tells a first layer done: the search runs after it, with
+    /// the same answer.
+    #[test]
+    fn a_single_layer_is_searched_after_its_plan() {
+        let ((found, guessed), after) = ahead_and_after(1, PlanSummary::clone);
+        assert!(!guessed);
+        assert!(found.speed > two_wall(1).2.speed, "{found:?}");
+        assert_eq!(found, after);
+    }
+
+    /// What a plan tells of its first layer: once, for the candidate that passed (the
+    /// example's first), with margins no worse than the whole plan's and taken before the
+    /// first sample of the next layer.
+    #[test]
+    fn a_plan_tells_its_first_layer_once() {
+        struct Told(Vec<FirstLayer>, Vec<u32>);
+        impl SampleSink for Told {
+            fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
+                self.1.push(s.layer);
+                Ok(())
+            }
+            fn restart(&mut self) -> Result<(), OutputError> {
+                self.1.clear();
+                Ok(())
+            }
+            fn first_layer(&mut self, first: &FirstLayer) {
+                assert!(self.1.iter().all(|&l| l == 0), "told after the first layer");
+                self.0.push(first.clone());
+            }
+        }
+        let (specimen, robot, opts) = two_wall(2);
+        let mut told = Told(Vec::new(), Vec::new());
+        let summary = plan(&specimen, &robot, &opts, &mut told).unwrap();
+        let [first] = told.0.as_slice() else {
+            panic!("told {} times", told.0.len());
+        };
+        assert_eq!(first.base_path, summary.base_path);
+        assert_eq!(first.base_offset, summary.base.offset);
+        let worst =
+            |m: &crate::types::Margins| m.joint_acceleration_fraction.as_ref().unwrap().value;
+        assert!(worst(&first.margins) <= worst(&summary.margins));
+        assert!(told.1.contains(&1));
     }
 
     /// Stops the planner when asked, and says whether a sample reached it.

@@ -20,7 +20,9 @@ use crate::pipeline::hose::{Hose, HoseError, Winding};
 use crate::pipeline::joint_move::JointMove;
 use crate::pipeline::timeline::{Setpoint, Timeline, TravelLimits, base_velocity};
 use crate::robot::Robot;
-use crate::types::{Clearances, Location, Margins, Measured, Sample, SampleSink, Violation};
+use crate::types::{
+    Clearances, FirstLayer, Location, Margins, Measured, Sample, SampleSink, Violation,
+};
 
 /// What travel moves keep within: the nozzle at the print speed, the base within half of its
 /// limits (as the joint moves to and from park).
@@ -77,8 +79,19 @@ struct Raw {
     ik: (f64, f64, f64),
 }
 
+/// Which candidate a run plans, and how.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Attempt {
+    /// Only whether the plan passes is asked (see [`execute`]).
+    pub(super) dry: bool,
+    /// The candidate's strategy and base-path offset, for [`SampleSink::first_layer`].
+    pub(super) base_path: &'static str,
+    pub(super) base_offset: f64,
+}
+
 /// Runs the whole plan: the move from park to the start, every sample of `timeline` through
-/// IK, the move back to park; each sample through the checks and into `sink`.
+/// IK, the move back to park; each sample through the checks and into `sink`, which is told
+/// the margins of the first layer when it is done ([`SampleSink::first_layer`]).
 ///
 /// A `dry` run only asks whether the plan passes: its collision minima and its smallest base
 /// clearance are not kept exact, which spares most exact queries (the violations found are
@@ -95,7 +108,7 @@ pub(super) fn execute(
     hose: &Hose,
     robot: &Robot,
     sink: &mut dyn SampleSink,
-    dry: bool,
+    attempt: Attempt,
 ) -> Result<Run, PlanError> {
     let mut checker = Checker::new(
         &robot.arm,
@@ -120,7 +133,7 @@ pub(super) fn execute(
         robot.process.bead_width,
         layer_height,
     );
-    if dry {
+    if attempt.dry {
         checker = checker.violations_only();
         collisions = collisions.violations_only();
     }
@@ -143,9 +156,18 @@ pub(super) fn execute(
     };
     let mut flow = Flow::default();
     let mut winding = hose.winding();
+    let mut first_layer_told = false;
     loop {
         let nxt = next.unwrap_or(cur);
         let sample = assemble(&prev, &cur, &nxt);
+        if sample.layer > 0 && !first_layer_told {
+            first_layer_told = true;
+            sink.first_layer(&FirstLayer {
+                base_path: attempt.base_path,
+                base_offset: attempt.base_offset,
+                margins: checker.margins().clone(),
+            });
+        }
         let dynamics = dynamics(&prev, &cur, &nxt, &mut prev_acc, i == 0, dt);
         let (position_error, axis_error, manipulability) = cur.ik;
         let context = SampleContext {

@@ -6,7 +6,7 @@
 use std::ops::ControlFlow;
 use std::sync::Arc;
 
-use super::execute::{Run, execute};
+use super::execute::{Attempt, Run, execute};
 use super::orient::oriented_timeline;
 use super::{PlanError, timeline};
 use crate::check::Clearance2d;
@@ -144,7 +144,11 @@ impl Trial for Search<'_> {
             &self.hose,
             robot,
             self.sink,
-            self.dry,
+            Attempt {
+                dry: self.dry,
+                base_path: self.strategy,
+                base_offset: candidate.summary.offset,
+            },
         ) {
             Ok(run) => {
                 self.passed = Some(Passed {

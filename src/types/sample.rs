@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use nalgebra::{Point3, Vector3};
 use thiserror::Error;
 
+use super::Margins;
 use crate::kinematics::{BasePose, Joints};
 
 /// Number of moving joints in a trajectory row: three planar base joints and six arm joints.
@@ -44,6 +45,18 @@ pub struct Measured {
     pub clearances: [f64; 6],
 }
 
+/// A base-path candidate's plan past its first layer: what the speed search ahead of the plan
+/// opens from (`diagnose::SearchAhead`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FirstLayer {
+    /// The candidate's strategy, as [`crate::plan::PlanSummary::base_path`] names it.
+    pub base_path: &'static str,
+    /// Its base path's offset, as [`crate::plan::PlanSummary::base`]'s.
+    pub base_offset: f64,
+    /// The worst margins of the move from park and the first layer.
+    pub margins: Margins,
+}
+
 /// Where samples go: a file while planning, nowhere for `check`, memory in tests.
 pub trait SampleSink {
     /// Takes the next sample, in time order.
@@ -66,6 +79,12 @@ pub trait SampleSink {
     /// too (building one takes no samples). Most sinks never stop.
     fn proceed(&mut self) -> Result<(), OutputError> {
         Ok(())
+    }
+
+    /// Told once per candidate, when its first sample past the first layer comes (before it
+    /// is checked). Most sinks do not need it.
+    fn first_layer(&mut self, first: &FirstLayer) {
+        let _ = first;
     }
 }
 
@@ -165,5 +184,11 @@ impl SampleSink for Fanout<'_> {
 
     fn proceed(&mut self) -> Result<(), OutputError> {
         self.0.iter_mut().try_for_each(|s| s.proceed())
+    }
+
+    fn first_layer(&mut self, first: &FirstLayer) {
+        for s in &mut self.0 {
+            s.first_layer(first);
+        }
     }
 }
