@@ -52,7 +52,7 @@ pub struct SearchAhead<'scope> {
     first: Option<Sender<FirstLayer>>,
     /// Where the search ahead opened.
     opened: Receiver<(PlanOptions, Opening)>,
-    /// Its answer; `None` if stopped, or if the first layer did not plan.
+    /// Its answer; `None` if stopped, or if the plan never told its first layer.
     thread: Option<ScopedJoinHandle<'scope, Option<SpeedHeadroom>>>,
 }
 
@@ -105,7 +105,8 @@ impl<'scope> SearchAhead<'scope> {
         options: &PlanOptions,
         summary: &PlanSummary,
     ) -> (SpeedHeadroom, bool) {
-        // A plan that never told its first layer (a single layer) never opened the search.
+        // A plan that never told its first layer (a single layer) never opened the search:
+        // its thread, waiting to be told, ends here (else the wait below never would).
         self.first = None;
         let pinned = pinned(options, summary.base_path, summary.base.offset);
         let opening = Opening::new(options.speed, &summary.margins);
@@ -135,7 +136,8 @@ impl SampleSink for SearchAhead<'_> {
     }
 
     /// The next candidate tells its own first layer, but the search ahead opened on the one
-    /// told first: if the plan passes on another, the search runs again after it.
+    /// told first: if the plan passes on another base path or ring offset, the search runs
+    /// again after it.
     fn restart(&mut self) -> Result<(), OutputError> {
         Ok(())
     }
@@ -175,7 +177,7 @@ fn ahead(
         }
         match dry_run_in(specimen, robot, o, &mut watch, Some(budget.memo())) {
             Err(PlanError::Output(OutputError::Stopped)) => None,
-            result => Some(result.map(|d| d.margins)),
+            result => Some(result),
         }
     });
     (!stop.load(Ordering::Relaxed)).then(|| headroom(pass, fail, &budget))
@@ -264,7 +266,7 @@ mod tests {
     /// first sample of the next layer.
     #[test]
     fn a_plan_tells_its_first_layer_once() {
-        struct Told(Vec<FirstLayer>, Vec<u32>);
+        struct Told(Vec<(usize, FirstLayer)>, Vec<u32>);
         impl SampleSink for Told {
             fn push(&mut self, s: &Sample) -> Result<(), OutputError> {
                 self.1.push(s.layer);
@@ -275,22 +277,23 @@ mod tests {
                 Ok(())
             }
             fn first_layer(&mut self, first: &FirstLayer) {
-                assert!(self.1.iter().all(|&l| l == 0), "told after the first layer");
-                self.0.push(first.clone());
+                self.0.push((self.1.len(), first.clone()));
             }
         }
         let (specimen, robot, opts) = two_wall(2);
         let mut told = Told(Vec::new(), Vec::new());
         let summary = plan(&specimen, &robot, &opts, &mut told).unwrap();
-        let [first] = told.0.as_slice() else {
+        let [(at, first)] = told.0.as_slice() else {
             panic!("told {} times", told.0.len());
         };
+        // Between the first layer's last sample and the next layer's first.
+        assert!(told.1[..*at].iter().all(|&l| l == 0), "told after layer 0");
+        assert_eq!(told.1[*at], 1, "told before the end of layer 0");
         assert_eq!(first.base_path, summary.base_path);
         assert_eq!(first.base_offset, summary.base.offset);
         let worst =
             |m: &crate::types::Margins| m.joint_acceleration_fraction.as_ref().unwrap().value;
         assert!(worst(&first.margins) <= worst(&summary.margins));
-        assert!(told.1.contains(&1));
     }
 
     /// Stops the planner when asked, and says whether a sample reached it.

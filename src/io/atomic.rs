@@ -120,15 +120,15 @@ struct Syncer {
 }
 
 impl Syncer {
-    /// A thread syncing `file` (a handle on the temporary's open file) when asked; `None` if
-    /// no thread can be had (then the last sync does it all).
-    fn spawn(file: std::fs::File) -> Option<Syncer> {
+    /// A thread calling `sync` (of a handle on the temporary's open file) when asked, until
+    /// it fails; `None` if no thread can be had (then the last sync does it all).
+    fn spawn(mut sync: impl FnMut() -> std::io::Result<()> + Send + 'static) -> Option<Syncer> {
         let (ask, asked) = sync_channel(1);
         let thread = std::thread::Builder::new()
             .name("file sync".into())
             .spawn(move || {
                 for () in asked {
-                    file.sync_data()?;
+                    sync()?;
                 }
                 Ok(())
             })
@@ -309,9 +309,9 @@ impl PendingCopy {
 
 impl AtomicFile {
     /// Starts the writeback of what reached the file since the last start, without waiting
-    /// for it, and asks the [`Syncer`] to sync it (the sync in [`Rewind::settle`] and the
-    /// commit still waits, and reports its errors). Never for a copy into a device or pipe, which is never synced ([`Write::write`]
-    /// does not call it there).
+    /// for it, and asks the [`Syncer`] to sync it; [`Rewind::settle`] and the commit wait for
+    /// both and report the first error of either. Never for a copy into a device or pipe,
+    /// which is never synced ([`Write::write`] does not call it there).
     fn start_writeback(&mut self) {
         // What the buffer holds has not reached the file yet.
         let end = self.writeback.written - self.writer.buffer().len() as u64;
@@ -335,8 +335,8 @@ impl AtomicFile {
         }
         self.writeback.started = end;
         if self.syncer.is_none() {
-            self.syncer =
-                (self.writer.get_ref().as_file().try_clone().ok()).and_then(Syncer::spawn);
+            let file = self.writer.get_ref().as_file().try_clone().ok();
+            self.syncer = file.and_then(|f| Syncer::spawn(move || f.sync_data()));
         }
         if let Some(s) = &self.syncer {
             s.request();
@@ -440,8 +440,8 @@ mod tests {
     }
 
     /// Past several writeback starts, a rewind, and more starts: the file holds exactly what
-    /// was written after the rewind, and the writeback's count starts again with it; the
-    /// syncs asked for on the way are over once the file is settled.
+    /// was written after the rewind, and the writeback's count starts again with it; a
+    /// syncer was asked to sync it on the way.
     #[test]
     fn a_file_written_back_as_it_goes_holds_its_bytes() {
         let dir = tempfile::tempdir().unwrap();
@@ -462,8 +462,32 @@ mod tests {
         assert!(f.writeback.started > 0 && f.writeback.started <= f.writeback.written);
         assert!(f.syncer.is_some(), "the file is synced as it grows");
         f.settle().unwrap();
-        assert!(f.syncer.is_none(), "the settled file's syncs are over");
         f.commit().unwrap();
         assert!(std::fs::read(&dest).unwrap() == expected);
+    }
+
+    /// A sync that fails ends the syncer; its error, not a later success, is what `finish`
+    /// returns, and asking again after it neither blocks nor panics.
+    #[test]
+    fn a_failed_background_sync_is_reported() {
+        use std::sync::Arc;
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let calls = Arc::new(AtomicUsize::new(0));
+        let counted = Arc::clone(&calls);
+        let syncer = Syncer::spawn(move || match counted.fetch_add(1, Ordering::SeqCst) {
+            0 => Ok(()),
+            _ => Err(std::io::Error::other("disk gone")),
+        })
+        .unwrap();
+        while calls.load(Ordering::SeqCst) < 2 {
+            syncer.request();
+            std::thread::yield_now();
+        }
+        for _ in 0..3 {
+            syncer.request();
+        }
+        let e = syncer.finish().unwrap_err();
+        assert_eq!(e.to_string(), "disk gone");
+        assert_eq!(calls.load(Ordering::SeqCst), 2, "no sync after the failure");
     }
 }

@@ -430,18 +430,7 @@ pub fn feasible(
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Result<Margins, PlanError> {
-    dry_run(specimen, robot, opts, &mut ()).map(|d| d.margins)
-}
-
-/// What a dry run ([`feasible`]) found.
-#[derive(Clone, Debug)]
-pub struct DryRun {
-    /// The plan's worst margins (`base_clearance` only an upper bound of its minimum).
-    pub margins: Margins,
-    /// The strategy of the base path that passed, as [`PlanSummary::base_path`].
-    pub base_path: &'static str,
-    /// That base path's offset, as [`PlanSummary::base`]'s.
-    pub base_offset: f64,
+    dry_run(specimen, robot, opts, &mut ())
 }
 
 /// [`feasible`], keeping in `memo` what does not depend on the nozzle speed, for dry runs
@@ -454,17 +443,17 @@ pub fn feasible_in(
     opts: &PlanOptions,
     memo: &BaseMemo,
 ) -> Result<Margins, PlanError> {
-    dry_run_in(specimen, robot, opts, &mut (), Some(memo)).map(|d| d.margins)
+    dry_run_in(specimen, robot, opts, &mut (), Some(memo))
 }
 
 /// [`feasible`], with every sample handed to `sink` (a sink's error stops the run: that is how
-/// a dry run no longer needed is stopped), and the base path that passed.
+/// a dry run no longer needed is stopped).
 pub fn dry_run(
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
-) -> Result<DryRun, PlanError> {
+) -> Result<Margins, PlanError> {
     dry_run_in(specimen, robot, opts, sink, None)
 }
 
@@ -475,13 +464,9 @@ pub fn dry_run_in(
     opts: &PlanOptions,
     sink: &mut dyn SampleSink,
     memo: Option<&BaseMemo>,
-) -> Result<DryRun, PlanError> {
+) -> Result<Margins, PlanError> {
     first_passing(specimen, robot, opts, sink, true, memo)
-        .map(|(p, _)| DryRun {
-            margins: p.run.margins,
-            base_path: p.strategy,
-            base_offset: p.base.offset,
-        })
+        .map(|(p, _)| p.run.margins)
         .map_err(|r| r.error)
 }
 

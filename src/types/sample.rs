@@ -82,7 +82,7 @@ pub trait SampleSink {
     }
 
     /// Told once per candidate, when its first sample past the first layer comes (before it
-    /// is checked). Most sinks do not need it.
+    /// is checked); a plan of one layer never tells. Most sinks do not need it.
     fn first_layer(&mut self, first: &FirstLayer) {
         let _ = first;
     }
