@@ -1,15 +1,19 @@
 //! The speed search started before the plan is done, on a thread of its own.
 //!
-//! The search opens from the margins of the plan it searches above, which would make it wait
-//! for the whole plan and then plan again in full, one after the other. But the margins that
-//! open the search are mostly those of the first layer (the corners, the leads, the move from
-//! park), so the plan's own margins when its first layer is done guess them (the plan tells
-//! its sinks, [`SampleSink::first_layer`]), and the whole search runs from that guess while
-//! the rest of the plan is made. When the plan is done, its own margins decide: if they open
-//! the search as the guess did (the same first speed, the same base path), the search ahead
-//! tried exactly the speeds the search would have, and its answer is the one the search would
-//! have given, byte for byte. If not, it is stopped and the search runs from the plan's
-//! margins. Either way the speed reported is one whose full plan passed at the plan's rate.
+//! The search opens from margins of the plan it searches above: those of its first layer
+//! (the corners, the leads, the move from park), which the plan tells its sinks when that
+//! layer is done ([`SampleSink::first_layer`]). So the whole search runs while the rest of
+//! the plan is made. The first layer's margins also predict better than the whole plan's:
+//! the moves back to park at the end (a back-off, the joint move) are timed by their own
+//! limits and do not speed up with the nozzle, yet on a tall column they held the worst base
+//! acceleration, and opened the search far below its answer.
+//!
+//! When the plan is done, the search ahead's answer stands if it searched the base path the
+//! plan passed on, from that candidate's first layer: it is then the answer of the search
+//! run after the plan, byte for byte. If not (another candidate passed), it is stopped and
+//! the search runs after the plan, from the passing candidate's first layer (a plan of one
+//! layer, which tells none, from its own margins). Either way the speed reported is one whose
+//! full plan passed at the plan's rate.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -50,6 +54,8 @@ pub struct SearchAhead<'scope> {
     /// The first layer of the plan's first candidate to get past it, for the search; `None`
     /// once told.
     first: Option<Sender<FirstLayer>>,
+    /// The first layer of the candidate being planned, once told.
+    told: Option<FirstLayer>,
     /// Where the search ahead opened.
     opened: Receiver<(PlanOptions, Opening)>,
     /// Its answer; `None` if stopped, or if the plan never told its first layer.
@@ -80,13 +86,14 @@ impl<'scope> SearchAhead<'scope> {
         SearchAhead {
             stop,
             first: Some(first),
+            told: None,
             opened,
             thread,
         }
     }
 
     /// The speed search above the plan `summary` of `specimen` at `options`: the search
-    /// ahead's answer if it opened as this plan's margins open it, else the search from them.
+    /// ahead's answer if it searched as the search after the plan would, else that search.
     pub fn finish(
         self,
         specimen: &Specimen,
@@ -109,7 +116,11 @@ impl<'scope> SearchAhead<'scope> {
         // its thread, waiting to be told, ends here (else the wait below never would).
         self.first = None;
         let pinned = pinned(options, summary.base_path, summary.base.offset);
-        let opening = Opening::new(options.speed, &summary.margins);
+        let margins = match self.told.take() {
+            Some(f) => f.margins,
+            None => summary.margins.clone(),
+        };
+        let opening = Opening::new(options.speed, &margins);
         // Waits for the search to open (at once: the plan told it long ago), not for a
         // search that opened elsewhere: that one is stopped.
         let same = self
@@ -122,10 +133,7 @@ impl<'scope> SearchAhead<'scope> {
         let found = self.thread.take().and_then(|t| t.join().ok().flatten());
         match found {
             Some(found) if same => (found, true),
-            _ => (
-                speed_headroom(specimen, robot, &pinned, &summary.margins),
-                false,
-            ),
+            _ => (speed_headroom(specimen, robot, &pinned, &margins), false),
         }
     }
 }
@@ -136,13 +144,14 @@ impl SampleSink for SearchAhead<'_> {
     }
 
     /// The next candidate tells its own first layer, but the search ahead opened on the one
-    /// told first: if the plan passes on another base path or ring offset, the search runs
-    /// again after it.
+    /// told first: if the plan passes on another, the search runs again after it.
     fn restart(&mut self) -> Result<(), OutputError> {
+        self.told = None;
         Ok(())
     }
 
     fn first_layer(&mut self, first: &FirstLayer) {
+        self.told = Some(first.clone());
         if let Some(send) = self.first.take() {
             // A search that could not start waits for the plan instead.
             let _ = send.send(first.clone());
@@ -208,56 +217,72 @@ mod tests {
     use super::*;
     use crate::diagnose::headroom::tests::two_wall;
     use crate::plan::{dry_run, plan};
+    use crate::types::Margins;
 
-    /// The search ahead of a plan of `layers` of the two-wall example, planned into it, and
-    /// the search after it: their answers above `summary` (the plan's, or another), and
-    /// whether the one ahead was the search's own.
+    /// The search ahead of a plan of `layers` of the two-wall example, planned into it, above
+    /// `summary` (the plan's, or another): its answer and whether it was the search ahead's;
+    /// the search after the plan above `summary` from `margins` (given the plan's, and the
+    /// first layer's as told, if told); and the plan's speed.
     fn ahead_and_after(
         layers: u32,
         summary: impl Fn(&PlanSummary) -> PlanSummary,
-    ) -> ((SpeedHeadroom, bool), SpeedHeadroom) {
+        margins: impl Fn(&PlanSummary, Option<&FirstLayer>) -> Margins,
+    ) -> ((SpeedHeadroom, bool), SpeedHeadroom, f64) {
         let (specimen, robot, opts) = two_wall(layers);
         std::thread::scope(|scope| {
             let mut ahead = SearchAhead::spawn(scope, &specimen, &robot, &opts);
             let planned = plan(&specimen, &robot, &opts, &mut ahead).unwrap();
             let s = summary(&planned);
             let pinned = pinned(&opts, s.base_path, s.base.offset);
-            let after = speed_headroom(&specimen, &robot, &pinned, &s.margins);
-            (ahead.answer(&specimen, &robot, &opts, &s), after)
+            let m = margins(&planned, ahead.told.as_ref());
+            let after = speed_headroom(&specimen, &robot, &pinned, &m);
+            (
+                ahead.answer(&specimen, &robot, &opts, &s),
+                after,
+                opts.speed,
+            )
         })
     }
 
-    /// Searched ahead or after the plan, the same answer; and when the plan's margins open
-    /// the search elsewhere than its first layer's did, the answer is the search from the
-    /// plan's.
-    #[test]
-    fn the_search_ahead_answers_as_the_search_after_the_plan() {
-        let ((found, guessed), after) = ahead_and_after(2, PlanSummary::clone);
-        assert!(
-            guessed,
-            "the first layer's margins open the search as the plan's do"
-        );
-        assert!(found.speed > two_wall(2).2.speed, "{found:?}");
-        assert_eq!(found, after);
-        // Margins that open the search lower than the first layer's: not the guess's answer.
-        let lower = |s: &PlanSummary| {
-            let mut lower = s.clone();
-            let worst = lower.margins.joint_acceleration_fraction.as_mut().unwrap();
-            worst.value = 0.5 * (1.0 + worst.value);
-            lower
-        };
-        let ((elsewhere, guessed), after) = ahead_and_after(2, lower);
-        assert!(!guessed);
-        assert_eq!(elsewhere, after);
+    fn first_layers(_: &PlanSummary, first: Option<&FirstLayer>) -> Margins {
+        first.expect("a first layer told").margins.clone()
     }
 
-    /// A plan of one layer never tells a first layer done: the search runs after it, with
-    /// the same answer.
+    /// Searched ahead or after the plan, the same answer: the search from the first layer's
+    /// margins.
+    #[test]
+    fn the_search_ahead_answers_as_the_search_after_the_plan() {
+        let ((found, guessed), after, speed) = ahead_and_after(2, PlanSummary::clone, first_layers);
+        assert!(guessed, "the search ahead searched the plan's base path");
+        assert!(found.speed > speed, "{found:?}");
+        assert_eq!(found, after);
+    }
+
+    /// A plan that passed on another base path than the one searched ahead (here, told
+    /// another offset) is searched again after it, on its own base path.
+    #[test]
+    fn a_plan_on_another_base_path_is_searched_after_it() {
+        let elsewhere = |s: &PlanSummary| {
+            let mut other = s.clone();
+            other.base.offset += 0.01;
+            other
+        };
+        let ((found, guessed), after, _) = ahead_and_after(2, elsewhere, first_layers);
+        assert!(!guessed);
+        assert_eq!(found, after);
+    }
+
+    /// A plan of one layer never tells a first layer done: the search runs after it, from the
+    /// plan's own margins.
     #[test]
     fn a_single_layer_is_searched_after_its_plan() {
-        let ((found, guessed), after) = ahead_and_after(1, PlanSummary::clone);
+        let own = |s: &PlanSummary, first: Option<&FirstLayer>| {
+            assert!(first.is_none(), "one layer told a first layer");
+            s.margins.clone()
+        };
+        let ((found, guessed), after, speed) = ahead_and_after(1, PlanSummary::clone, own);
         assert!(!guessed);
-        assert!(found.speed > two_wall(1).2.speed, "{found:?}");
+        assert!(found.speed > speed, "{found:?}");
         assert_eq!(found, after);
     }
 
@@ -291,8 +316,7 @@ mod tests {
         assert_eq!(told.1[*at], 1, "told before the end of layer 0");
         assert_eq!(first.base_path, summary.base_path);
         assert_eq!(first.base_offset, summary.base.offset);
-        let worst =
-            |m: &crate::types::Margins| m.joint_acceleration_fraction.as_ref().unwrap().value;
+        let worst = |m: &Margins| m.joint_acceleration_fraction.as_ref().unwrap().value;
         assert!(worst(&first.margins) <= worst(&summary.margins));
     }
 
