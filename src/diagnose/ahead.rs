@@ -143,8 +143,9 @@ impl SampleSink for SearchAhead<'_> {
         Ok(())
     }
 
-    /// The next candidate tells its own first layer, but the search ahead opened on the one
-    /// told first: if the plan passes on another, the search runs again after it.
+    /// Forgets the failed candidate's first layer. The search ahead opened on the first
+    /// candidate told: unless the one that passes pins the same options and its first layer
+    /// opens the search the same way, the search runs again after the plan.
     fn restart(&mut self) -> Result<(), OutputError> {
         self.told = None;
         Ok(())
@@ -249,17 +250,49 @@ mod tests {
     }
 
     /// Searched ahead or after the plan, the same answer: the search from the first layer's
-    /// margins.
+    /// margins, even where the whole plan's (here, a worse acceleration later on) would open
+    /// it elsewhere.
     #[test]
     fn the_search_ahead_answers_as_the_search_after_the_plan() {
         let ((found, guessed), after, speed) = ahead_and_after(2, PlanSummary::clone, first_layers);
         assert!(guessed, "the search ahead searched the plan's base path");
         assert!(found.speed > speed, "{found:?}");
         assert_eq!(found, after);
+        let worse = |s: &PlanSummary| {
+            let mut worse = s.clone();
+            let worst = worse.margins.joint_acceleration_fraction.as_mut().unwrap();
+            worst.value = 0.5 * (1.0 + worst.value);
+            worse
+        };
+        let ((kept, guessed), after, _) = ahead_and_after(2, worse, first_layers);
+        assert!(guessed, "the whole plan's margins decide nothing");
+        assert_eq!(kept, after);
+        assert_eq!(kept, found);
+    }
+
+    /// The first layer kept is the candidate's being planned: a restart forgets it.
+    #[test]
+    fn a_restart_forgets_the_first_layer_told() {
+        let (specimen, robot, opts) = two_wall(2);
+        let told = |offset| FirstLayer {
+            base_path: "ring",
+            base_offset: offset,
+            margins: Margins::default(),
+        };
+        std::thread::scope(|scope| {
+            let mut ahead = SearchAhead::spawn(scope, &specimen, &robot, &opts);
+            ahead.first_layer(&told(0.5));
+            ahead.restart().unwrap();
+            assert_eq!(ahead.told, None);
+            ahead.first_layer(&told(0.6));
+            assert_eq!(ahead.told, Some(told(0.6)));
+            // Dropped here, the search ahead (opened on the first told) is stopped.
+        });
     }
 
     /// A plan that passed on another base path than the one searched ahead (here, told
-    /// another offset) is searched again after it, on its own base path.
+    /// another ring offset: the two-wall example plans on the ring) is searched again after
+    /// it, on its own base path.
     #[test]
     fn a_plan_on_another_base_path_is_searched_after_it() {
         let elsewhere = |s: &PlanSummary| {

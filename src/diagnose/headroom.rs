@@ -44,7 +44,7 @@ const GRID: f64 = 1e-4;
 
 /// The highest nozzle speed above the feasible `opts.speed` at which the plan still meets
 /// every limit, and which limit binds above it; `margins` are those of a plan at
-/// `opts.speed` (the speed search ahead of a plan gives its first layer's).
+/// `opts.speed` (`SearchAhead` gives its first layer's).
 ///
 /// Every speed tried is a full dry run at `opts.rate`, within the searches' [`Budget`]: when
 /// that runs out, the search stops at the highest speed that planned and says so. Each is
