@@ -24,7 +24,7 @@ use super::Budget;
 use super::headroom::{
     Opening, SpeedHeadroom, headroom, predicted_from_margins, search, speed_headroom,
 };
-use crate::plan::{PlanError, PlanSummary, dry_run_in};
+use crate::plan::{PlanError, PlanSummary};
 use crate::robot::Robot;
 use crate::types::{
     BasePathChoice, FirstLayer, OutputError, PlanOptions, Sample, SampleSink, Specimen,
@@ -181,14 +181,11 @@ fn ahead(
         .ok()?;
     let mut budget = Budget::new();
     let target = predicted_from_margins(options.speed, &first.margins);
-    let (pass, fail) = search(&pinned, target, &mut |o| {
-        if !budget.pay(specimen, o) {
-            return None;
-        }
-        match dry_run_in(specimen, robot, o, &mut watch, Some(budget.memo())) {
-            Err(PlanError::Output(OutputError::Stopped)) => None,
-            result => Some(result),
-        }
+    let (pass, fail) = search(&pinned, target, &mut |o| match budget
+        .dry_run(specimen, robot, o, &mut watch)?
+    {
+        Err(PlanError::Output(OutputError::Stopped)) => None,
+        result => Some(result),
     });
     (!stop.load(Ordering::Relaxed)).then(|| headroom(pass, fail, &budget))
 }

@@ -8,9 +8,9 @@
 //! seconds, so the same inputs give the same hints on any machine.
 
 use crate::pipeline::base_path::BaseMemo;
-use crate::plan::{PlanError, feasible_in};
+use crate::plan::{PlanError, dry_run_in};
 use crate::robot::Robot;
-use crate::types::{Contour, Margins, PlanOptions, Specimen};
+use crate::types::{Contour, Margins, PlanOptions, SampleSink, Specimen};
 
 /// Samples of dry runs the hints of one failure, or one speed search, may plan: 3·10⁶, a
 /// few seconds on this project's 2-core machine at about a microsecond a sample (the
@@ -66,21 +66,27 @@ impl Budget {
         true
     }
 
-    /// The base paths the dry runs of this search keep for each other.
-    pub fn memo(&self) -> &BaseMemo {
-        &self.memo
+    /// A dry run at `opts`, its samples handed to `sink` (see [`dry_run_in`]), with the
+    /// search's memo, if the budget pays for it; `None` (and the budget has run out) if not.
+    pub fn dry_run(
+        &mut self,
+        specimen: &Specimen,
+        robot: &Robot,
+        opts: &PlanOptions,
+        sink: &mut dyn SampleSink,
+    ) -> Option<Result<Margins, PlanError>> {
+        self.pay(specimen, opts)
+            .then(|| dry_run_in(specimen, robot, opts, sink, Some(&self.memo)))
     }
 
-    /// [`feasible_in`] with the search's memo, if the budget pays for it; `None` (and the
-    /// budget has run out) if not.
+    /// [`Budget::dry_run`] whose samples go nowhere.
     pub fn feasible(
         &mut self,
         specimen: &Specimen,
         robot: &Robot,
         opts: &PlanOptions,
     ) -> Option<Result<Margins, PlanError>> {
-        self.pay(specimen, opts)
-            .then(|| feasible_in(specimen, robot, opts, &self.memo))
+        self.dry_run(specimen, robot, opts, &mut ())
     }
 }
 
