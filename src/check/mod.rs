@@ -244,19 +244,13 @@ impl<'a> Checker<'a> {
     #[inline]
     fn base_velocity(&mut self, here: &Here, heading: (f64, f64)) -> Result<(), Box<Violation>> {
         let local = to_base_frame(&here.s.base_vel, heading);
-        let limit = &self.limits.base_velocity;
-        let (bv, frac) = worst_axis(&local, limit);
-        let at = || here.at(Some(bv));
-        keep(&mut self.margins.base_velocity_fraction, frac, at, false);
-        if frac > 1.0 {
-            let breach = Breach::BaseVelocity {
-                axis: bv,
-                value: local[bv].abs(),
-                limit: limit[bv],
-            };
-            return here.fail(breach, Some(bv));
-        }
-        Ok(())
+        within_axes(
+            here,
+            &local,
+            &self.limits.base_velocity,
+            &mut self.margins.base_velocity_fraction,
+            |axis, value, limit| Breach::BaseVelocity { axis, value, limit },
+        )
     }
 
     /// The joints' accelerations, and the jerk that is only reported.
@@ -307,23 +301,13 @@ impl<'a> Checker<'a> {
             || here.at(None),
             false,
         );
-        let limit = &self.limits.base_acceleration;
-        let (ba, frac) = worst_axis(&local, limit);
-        keep(
+        within_axes(
+            here,
+            &local,
+            &self.limits.base_acceleration,
             &mut m.base_acceleration_fraction,
-            frac,
-            || here.at(Some(ba)),
-            false,
-        );
-        if frac > 1.0 {
-            let breach = Breach::BaseAcceleration {
-                axis: ba,
-                value: local[ba].abs(),
-                limit: limit[ba],
-            };
-            return here.fail(breach, Some(ba));
-        }
-        Ok(())
+            |axis, value, limit| Breach::BaseAcceleration { axis, value, limit },
+        )
     }
 
     /// The IK class, and the distance to each singularity.
@@ -450,11 +434,24 @@ fn to_base_frame(v: &Vector3<f64>, (sn, cs): (f64, f64)) -> Vector3<f64> {
     Vector3::new(cs * v.x + sn * v.y, -sn * v.x + cs * v.y, v.z)
 }
 
-/// The base axis using most of its limit, and that fraction.
-fn worst_axis(local: &Vector3<f64>, limit: &Vector3<f64>) -> (usize, f64) {
+/// The base axis of `local` (base frame) using most of its `limit`: that fraction kept in
+/// `margin`, and a violation made by `breach(axis, value, limit)` past it.
+#[inline]
+fn within_axes(
+    here: &Here,
+    local: &Vector3<f64>,
+    limit: &Vector3<f64>,
+    margin: &mut Option<Extreme>,
+    breach: impl FnOnce(usize, f64, f64) -> Breach,
+) -> Result<(), Box<Violation>> {
     let fracs = local.abs().component_div(limit);
-    let i = fracs.imax();
-    (i, fracs[i])
+    let axis = fracs.imax();
+    let frac = fracs[axis];
+    keep(margin, frac, || here.at(Some(axis)), false);
+    if frac > 1.0 {
+        return here.fail(breach(axis, local[axis].abs(), limit[axis]), Some(axis));
+    }
+    Ok(())
 }
 
 /// Index and value of the smallest `f(i)` over the six arm joints.
@@ -467,4 +464,81 @@ fn argmin(f: impl Fn(usize) -> f64) -> (usize, f64) {
 /// Central-difference joint velocity at the middle of three samples.
 pub fn joint_velocity(prev: &Joints, next: &Joints, span: f64) -> Joints {
     (next - prev) / span
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{BasePose, Joints};
+    use nalgebra::Point3;
+
+    /// The worst axis is taken in the base's frame, kept with its joint's name, and past its
+    /// limit it is the breach its check makes.
+    #[test]
+    fn the_base_axis_nearest_its_limit_is_kept_and_fails_past_it() {
+        let names: [String; 9] = std::array::from_fn(|i| format!("axis {i}"));
+        let s = Sample {
+            t: 1.5,
+            layer: 2,
+            extruding: true,
+            contour: 0,
+            base: BasePose {
+                x: 0.0,
+                y: 0.0,
+                theta: std::f64::consts::FRAC_PI_2,
+            },
+            arm: Joints::zeros(),
+            base_vel: Vector3::zeros(),
+            arm_vel: Joints::zeros(),
+            nozzle: Point3::new(0.3, 0.4, 0.0),
+        };
+        let ctx = SampleContext {
+            index: 7,
+            along: 0.25,
+            position_error: 0.0,
+            axis_error: 0.0,
+            manipulability: 1.0,
+            dynamics: Dynamics {
+                arm_acceleration: Joints::zeros(),
+                arm_jerk: Joints::zeros(),
+                base_acceleration: Vector3::zeros(),
+            },
+        };
+        let here = Here {
+            s: &s,
+            ctx: &ctx,
+            names: &names,
+        };
+        // Heading +90°: world +x is the base's −y.
+        let heading = crate::geometry::trig::sin_cos(s.base.theta);
+        let limit = Vector3::new(1.0, 0.4, 1.0);
+        let mut margin = None;
+        let local = to_base_frame(&Vector3::new(0.2, 0.1, 0.3), heading);
+        let ok = within_axes(&here, &local, &limit, &mut margin, |axis, value, limit| {
+            Breach::BaseVelocity { axis, value, limit }
+        });
+        assert!(ok.is_ok());
+        let kept = margin.clone().expect("a margin kept");
+        assert!((kept.value - 0.5).abs() < 1e-12, "{kept:?}");
+        assert_eq!(kept.at.joint.as_deref(), Some("axis 1"));
+        assert_eq!((kept.at.sample, kept.at.layer), (7, 2));
+
+        let local = to_base_frame(&Vector3::new(0.5, 0.1, 0.3), heading);
+        let e = within_axes(&here, &local, &limit, &mut margin, |axis, value, limit| {
+            Breach::BaseAcceleration { axis, value, limit }
+        })
+        .unwrap_err();
+        match e.breach {
+            Breach::BaseAcceleration { axis, value, limit } => {
+                assert_eq!(axis, 1);
+                assert!(
+                    (value - 0.5).abs() < 1e-12 && limit == 0.4,
+                    "{value} {limit}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(e.at.joint.as_deref(), Some("axis 1"));
+        assert!((margin.unwrap().value - 1.25).abs() < 1e-12);
+    }
 }
