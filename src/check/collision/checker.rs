@@ -19,7 +19,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::math::{Pose, Vector};
 
 use super::near::Near;
-use super::specimen::{Change, Specimen};
+use super::specimen::Specimen;
 use crate::floor::{Floor, FloorError, Levelling};
 use crate::geometry::convert::iso_to_pose;
 use crate::kinematics::Arm;
@@ -150,8 +150,6 @@ pub struct CollisionChecker<'a> {
     last: Option<Knot>,
     /// The samples taken since, oldest first; the last is the next to be measured.
     pending: Vec<Knot>,
-    /// What the specimen gained over the pending samples.
-    changed: Option<Change>,
     /// The path of the interval being measured, from the last measured sample through the
     /// pending ones.
     whole: Steps,
@@ -231,7 +229,6 @@ impl<'a> CollisionChecker<'a> {
             scratch: placed,
             last: None,
             pending: Vec::new(),
-            changed: None,
             whole: Steps::default(),
             motion: vec![0.0; n],
             pair_motion: vec![[0.0; 7]; n],
@@ -322,6 +319,8 @@ impl<'a> CollisionChecker<'a> {
         }
         self.specimen.push_gap();
         self.specimen.flush();
+        // Seen at once: every lower bound is dropped instead.
+        self.specimen.take_changed();
         self.spec_lb.iter_mut().for_each(|l| *l = f64::NEG_INFINITY);
     }
 
@@ -403,11 +402,7 @@ impl<'a> CollisionChecker<'a> {
         if self.pending.last().is_some_and(|k| k.below != below) {
             self.measure()?;
         }
-        let changed = self.specimen.push(&s.nozzle, s.extruding, s.layer);
-        self.changed = match (self.changed, changed) {
-            (Some(a), Some(b)) => Some(a.merge(&b)),
-            (a, b) => a.or(b),
-        };
+        self.specimen.push(&s.nozzle, s.extruding, s.layer);
         let cfg = Config {
             base: s.base,
             arm: s.arm,
@@ -445,13 +440,12 @@ impl<'a> CollisionChecker<'a> {
         // The next interval starts here, whether or not this sample passed.
         self.last = Some(end);
         self.pending.clear();
-        self.changed = None;
         result
     }
 
     fn measure_inner(&mut self, end: &Knot) -> Result<(), Box<Violation>> {
         let (cfg, here, below) = (end.cfg, end.here, end.below);
-        let changed = self.changed;
+        let changed = self.specimen.take_changed();
         if below != self.layer {
             // The set of beads the nozzle sees changed: its lower bound is stale.
             for (b, body) in self.model.bodies.iter().enumerate() {

@@ -99,7 +99,16 @@ struct Run {
     layers: (u32, u32),
 }
 
-/// What became an obstacle at one push: the AABB of every box that was added or grew, and
+/// Where the box of a run lies: its own line runs midway between the tips' extremes across
+/// the run's, from `origin` along `line`; its heights; its half width.
+struct Frame {
+    origin: [f64; 2],
+    line: ([f64; 2], Rotation),
+    z: (f64, f64),
+    half_width: f64,
+}
+
+/// What became an obstacle over some pushes: the AABB of every box that was added or grew, and
 /// the lowest layer any of them holds (the nozzle only sees layers below its own, so a change
 /// confined to its layer and above does not concern it).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -136,6 +145,11 @@ pub struct Specimen {
     /// The tips of the open run, in order (x, y).
     tips: Vec<[f64; 2]>,
     open: Option<BeadBox>,
+    /// The open run has grown since `open` was made with this end (and, if `true`, its heights
+    /// or width changed too): made again, and its growth counted, only when asked for (above
+    /// 100 Hz most samples are not measured).
+    stale: Option<(f64, bool)>,
+    /// What became an obstacle since it was last taken.
     changed: Option<Change>,
     /// The index of every closed box as it is added or grows, in order: a reader that has
     /// seen the first `n` entries learns from the rest which boxes changed since.
@@ -275,15 +289,16 @@ impl Specimen {
             run: None,
             tips: Vec::new(),
             open: None,
+            stale: None,
             changed: None,
             log: Vec::new(),
         }
     }
 
     /// Takes the nozzle at the next sample. `extruding` says whether the segment from the
-    /// previous sample carries bead. Returns what became an obstacle, or `None` if the
-    /// obstacle set did not change.
-    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) -> Option<Change> {
+    /// previous sample carries bead. What became an obstacle is kept for
+    /// [`Specimen::take_changed`].
+    pub fn push(&mut self, nozzle: &Point3<f64>, extruding: bool, layer: u32) {
         if let Some(l) = &self.last {
             self.travel += (nozzle - l.p).norm();
         }
@@ -296,7 +311,6 @@ impl Specimen {
         };
         self.last = Some(d);
         self.pending.push_back(d);
-        self.changed = None;
         while let Some(front) = self.pending.front() {
             if front.travel > self.travel - self.fresh {
                 break;
@@ -305,7 +319,14 @@ impl Specimen {
             self.pending.pop_front();
             self.feed(f);
         }
-        self.changed
+    }
+
+    /// What became an obstacle since the last take (`None` if nothing did): the AABB of every
+    /// box added or grown, and the lowest layer they hold. Brings the open run's box up to
+    /// date, as every query needs it.
+    pub fn take_changed(&mut self) -> Option<Change> {
+        self.settle();
+        self.changed.take()
     }
 
     /// Breaks the bead: the next point starts a new one (no bead is laid up to it).
@@ -318,13 +339,12 @@ impl Specimen {
         }
     }
 
-    /// Makes every pending bead an obstacle (the end of the print); returns what changed.
-    pub fn flush(&mut self) -> Option<Change> {
-        self.changed = None;
+    /// Makes every pending bead an obstacle (the end of the print).
+    pub fn flush(&mut self) {
         while let Some(f) = self.pending.pop_front() {
             self.feed(f);
         }
-        self.changed
+        self.settle();
     }
 
     fn feed(&mut self, d: Deposit) {
@@ -353,7 +373,7 @@ impl Specimen {
 
     /// Adds `d` to the open run if it lies ahead of it, within the bend and rise tolerances.
     fn extend_run(&mut self, d: &Deposit) -> bool {
-        let Some(run) = self.run.as_mut() else {
+        let Some(run) = self.run else {
             return false;
         };
         let v = [d.p.x - run.origin[0], d.p.y - run.origin[1]];
@@ -363,65 +383,105 @@ impl Specimen {
         if top.1 - top.0 > RISE_TOLERANCE && run.dir.is_some() {
             return false;
         }
-        let old_side = run.side;
-        let (dir, rot) = match run.dir {
-            Some((u, rot)) => {
+        let mut next = run;
+        match run.dir {
+            Some((u, _)) => {
                 let along = v[0] * u[0] + v[1] * u[1];
                 let left = v[1] * u[0] - v[0] * u[1];
                 let side = (run.side.0.min(left), run.side.1.max(left));
                 if side.1 - side.0 > BEND_TOLERANCE || along < run.hi - LINE_TOLERANCE {
                     return false;
                 }
-                run.hi = run.hi.max(along);
-                run.side = side;
-                (u, rot)
+                next.hi = run.hi.max(along);
+                next.side = side;
             }
-            None => match v[0].hypot(v[1]) {
-                len if len > LINE_TOLERANCE => {
+            None => {
+                let len = v[0].hypot(v[1]);
+                if len > LINE_TOLERANCE {
                     let u = [v[0] / len, v[1] / len];
-                    let line = (u, yaw_rotation(u));
-                    run.dir = Some(line);
-                    run.hi = len;
-                    line
+                    next.dir = Some((u, yaw_rotation(u)));
+                    next.hi = len;
                 }
-                _ => ([1.0, 0.0], Rotation::IDENTITY),
-            },
-        };
-        let old_z = run.top;
-        run.top = top;
-        run.layers = (run.layers.0.min(d.layer), run.layers.1.max(d.layer));
-        let zr = (run.top.0 - self.layer_height, run.top.1);
-        // The box's own line runs midway between the tips' extremes across the run's.
-        let mid = 0.5 * (run.side.0 + run.side.1);
-        let origin = [run.origin[0] - dir[1] * mid, run.origin[1] + dir[0] * mid];
-        let half_width = self.half_width + 0.5 * (run.side.1 - run.side.0);
-        let open = box_from(
-            origin,
-            (dir, rot),
-            (0.0, run.hi),
-            zr,
-            half_width,
-            run.layers,
-        );
-        let grown = match (&self.open, old_z == top && old_side == run.side) {
+            }
+        }
+        next.top = top;
+        next.layers = (run.layers.0.min(d.layer), run.layers.1.max(d.layer));
+        self.tips.push([d.p.x, d.p.y]);
+        let same_box = top == run.top && next.side == run.side;
+        if let Some(o) = &self.open
+            && next.dir.is_some() == run.dir.is_some()
+        {
+            // Counted in `settle`. The run's box only grows (its line's extent, the tips'
+            // spread across it, its heights), so the last box holds every box made on the way;
+            // and where only its end moved, the one slab from the first end is exactly the
+            // slabs of each step together (their ends only move forwards).
+            let stale = self.stale.get_or_insert((o.along.1, false));
+            stale.1 |= !same_box;
+            self.run = Some(next);
+            return true;
+        }
+        self.settle();
+        self.run = Some(next);
+        let open = self.open_box(&next);
+        let grown = match (&self.open, same_box) {
             // Same heights and width: only the slab ahead of the old end is new.
-            (Some(o), true) => slab_aabb(
-                origin,
-                dir,
-                (o.along.1 + half_width, run.hi + half_width),
-                zr,
-                half_width,
-            ),
+            (Some(o), true) => self.open_slab(&next, o.along.1),
             _ => open.aabb,
+        };
+        self.changed = merge_change(self.changed, grown, next.layers);
+        self.open = Some(open);
+        true
+    }
+
+    /// The open run's box made again at its end, and its growth since `stale` counted.
+    fn settle(&mut self) {
+        let (Some((from, reshaped)), Some(run)) = (self.stale.take(), self.run) else {
+            return;
+        };
+        let open = self.open_box(&run);
+        let grown = if reshaped {
+            open.aabb
+        } else {
+            self.open_slab(&run, from)
         };
         self.changed = merge_change(self.changed, grown, run.layers);
         self.open = Some(open);
-        self.tips.push([d.p.x, d.p.y]);
-        true
+    }
+
+    /// The box of `run`.
+    fn open_box(&self, run: &Run) -> BeadBox {
+        let f = self.frame(run);
+        box_from(
+            f.origin,
+            f.line,
+            (0.0, run.hi),
+            f.z,
+            f.half_width,
+            run.layers,
+        )
+    }
+
+    /// The AABB of the box of `run` ahead of where its line ended at `from`.
+    fn open_slab(&self, run: &Run, from: f64) -> Aabb {
+        let f = self.frame(run);
+        let along = (from + f.half_width, run.hi + f.half_width);
+        slab_aabb(f.origin, f.line.0, along, f.z, f.half_width)
+    }
+
+    fn frame(&self, run: &Run) -> Frame {
+        let line = run.dir.unwrap_or(([1.0, 0.0], Rotation::IDENTITY));
+        let (dir, mid) = (line.0, 0.5 * (run.side.0 + run.side.1));
+        Frame {
+            origin: [run.origin[0] - dir[1] * mid, run.origin[1] + dir[0] * mid],
+            line,
+            z: (run.top.0 - self.layer_height, run.top.1),
+            half_width: self.half_width + 0.5 * (run.side.1 - run.side.0),
+        }
     }
 
     /// Turns the open run into a box of the BVH, merged into a stacked box where one fits.
     fn close_run(&mut self) {
+        self.settle();
         self.run = None;
         let Some(new) = self.open.take() else { return };
         let mut merged = None;
@@ -506,6 +566,7 @@ impl Specimen {
 
     /// The box of the run being laid, if any: it grows at every sample, outside the BVH.
     pub fn open(&self) -> Option<&BeadBox> {
+        debug_assert!(self.stale.is_none(), "the open box was not settled");
         self.open.as_ref()
     }
 
@@ -516,6 +577,7 @@ impl Specimen {
 
     /// Every obstacle box whose AABB meets `aabb`: the BVH's and the open run's.
     pub fn near<'a>(&'a self, aabb: &'a Aabb) -> impl Iterator<Item = &'a BeadBox> + 'a {
+        debug_assert!(self.stale.is_none(), "the open box was not settled");
         self.bvh
             .intersect_aabb(aabb)
             .map(|i| &self.boxes[i as usize])
@@ -570,6 +632,7 @@ impl Specimen {
 
     /// Every obstacle box, closed and open.
     pub fn boxes(&self) -> impl Iterator<Item = &BeadBox> {
+        debug_assert!(self.stale.is_none(), "the open box was not settled");
         self.boxes.iter().chain(self.open.iter())
     }
 }
@@ -660,6 +723,58 @@ mod tests {
                     .collect()
             })
             .collect()
+    }
+
+    /// The open run's box is made again only when asked (`take_changed`): what became an
+    /// obstacle over many pushes, taken at the end, is what each push made, taken one by one
+    /// (to rounding where a box widened on the way; bit for bit along a straight run), and
+    /// the boxes are the same.
+    #[test]
+    fn a_change_taken_late_is_every_push_s_change_together() {
+        let layers = rounded_rectangle(1e-4, 3);
+        let mut each = Specimen::new(BEAD, LAYER, 0.02);
+        let mut late = each.clone();
+        let mut merged: Option<Change> = None;
+        let (mut compared, mut exact) = (0, 0);
+        for (k, tips) in layers.iter().enumerate() {
+            for (i, p) in tips.iter().enumerate() {
+                each.push(p, true, k as u32);
+                late.push(p, true, k as u32);
+                if let Some(c) = each.take_changed() {
+                    merged = Some(merged.map_or(c, |m| m.merge(&c)));
+                }
+                if i % 10 != 9 {
+                    continue;
+                }
+                let taken = late.take_changed();
+                assert_eq!(taken.is_some(), merged.is_some(), "layer {k}, tip {i}");
+                if let (Some(a), Some(b)) = (taken, merged.take()) {
+                    assert_eq!(a.lowest_layer, b.lowest_layer);
+                    let gap = (a.aabb.mins - b.aabb.mins)
+                        .abs()
+                        .max_element()
+                        .max((a.aabb.maxs - b.aabb.maxs).abs().max_element());
+                    assert!(gap < 1e-12, "layer {k}, tip {i}: {a:?} against {b:?}");
+                    compared += 1;
+                    exact += usize::from(a == b);
+                }
+                let open = |s: &Specimen| s.open().map(|o| (o.pose, o.aabb, o.layers));
+                assert_eq!(open(&late), open(&each), "layer {k}, tip {i}");
+            }
+            each.push_gap();
+            late.push_gap();
+        }
+        each.flush();
+        late.flush();
+        assert_eq!(late.log(), each.log());
+        for (a, b) in late.boxes().zip(each.boxes()) {
+            assert_eq!(
+                (a.pose, a.aabb, a.layers, a.split),
+                (b.pose, b.aabb, b.layers, b.split)
+            );
+        }
+        // Most comparisons fall on the straight sides.
+        assert!(exact * 10 > compared * 9, "{exact} of {compared} exact");
     }
 
     /// The specimen of `layers` of tips, each a bead of its own.

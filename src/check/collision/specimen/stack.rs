@@ -93,13 +93,16 @@ impl Specimen {
         for w in self.tips.windows(2) {
             let (mut p, q) = (w[0], w[1]);
             for _ in 0..under.len() {
-                // The box that takes most of the rest of the segment; on a tie, the one it is on.
-                let mut best: Option<(usize, f64)> = None;
-                for k in std::iter::once(current).chain(0..under.len()) {
-                    if let Some(t) = reach(&self.boxes[under[k]], p, q, h)
-                        && best.is_none_or(|(_, b)| t > b)
-                    {
-                        best = Some((k, t));
+                // The box that takes most of the rest of the segment; on a tie, the one it is on
+                // (so where that one takes all of it, no other is asked).
+                let mut best = reach(&self.boxes[under[current]], p, q, h).map(|t| (current, t));
+                if best.is_none_or(|(_, t)| t < 1.0) {
+                    for (k, &i) in under.iter().enumerate() {
+                        if let Some(t) = reach(&self.boxes[i], p, q, h)
+                            && best.is_none_or(|(_, b)| t > b)
+                        {
+                            best = Some((k, t));
+                        }
                     }
                 }
                 let Some((k, t)) = best else { return false };
