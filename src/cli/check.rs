@@ -80,13 +80,11 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         check_markers(&raw.specimen, &samples, markers, path, &robot)?;
     }
     if !raw.quiet {
-        print!(
-            "{}",
-            check_summary(&raw.specimen, &robot, &outcome.summary, outcome.extent)
-        );
+        let mut text = check_summary(&raw.specimen, &robot, &outcome.summary, outcome.extent);
         if let Some(h) = &outcome.headroom {
-            print!("{}", headroom_text(h));
+            text.push_str(&headroom_text(h));
         }
+        super::emit(&text)?;
     }
     Ok(())
 }

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::Failure;
 use super::args::{load_robot, specimen_name, trajectory_stem};
+use super::{Failure, say};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::io::{AtomicFile, same_file};
@@ -16,7 +16,7 @@ use crate::simulate::{self, LayoutSpec, PlannedSample};
 /// Raw arguments of `markers`.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// The planned trajectory (a `pwm-plan` CSV).
+    /// The planned trajectory (a `pwm-plan` CSV or MCAP).
     pub trajectory: PathBuf,
     /// Markers that must lie wholly in the camera's view at every instant.
     #[arg(long, value_name = "N", default_value_t = 2)]
@@ -89,7 +89,9 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::new(exit::INTERNAL, &e))?;
     AtomicFile::write_all(&output, &bytes).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
     if !args.quiet {
-        println!(
+        let mut text = String::new();
+        say!(
+            text,
             "planned {} markers for {name}: at least {} in view at every instant (mean {:.2}), \
              {:.3} m from the print, {:.3} m from the base footprint",
             layout.markers.len(),
@@ -99,19 +101,22 @@ pub fn run(args: RawArgs) -> Result<(), Failure> {
             layout.base_clearance
         );
         if let Some(lb) = layout.lower_bound {
-            println!(
+            say!(
+                text,
                 "  no layout of the {} candidate spots needs fewer than {} (linear relaxation {lb:.1})",
                 layout.candidates,
                 (lb - 1e-6).ceil()
             );
         }
-        println!(
+        say!(
+            text,
             "  the default placement (simulate without --markers) uses {} markers, at least {} in \
              view, and ignores the print and the base's path",
             default.len(),
             default_fewest
         );
-        println!("  wrote {}", output.display());
+        say!(text, "  wrote {}", output.display());
+        super::emit(&text)?;
     }
     Ok(())
 }

@@ -27,7 +27,8 @@ use clap::{Parser, Subcommand};
                   Exit codes: 0 success, 1 internal error, 2 usage, 3 specimen file, 4 robot file, \
                   5 infeasible plan, 6 output file, 7 trajectory fails verification, \
                   8 trajectory file unreadable, 9 batch with a failed specimen, \
-                  130/143 interrupted by Ctrl-C/SIGTERM (temporary files removed).",
+                  10 hose winds beyond --max-hose-turns, 11 floor tilts beyond the base's limit, \
+                  130/143/129 interrupted by Ctrl-C/SIGTERM/SIGHUP (temporary files removed).",
     args_conflicts_with_subcommands = true,
     subcommand_negates_reqs = true
 )]
@@ -88,6 +89,31 @@ impl Failure {
 impl From<crate::Error> for Failure {
     fn from(e: crate::Error) -> Failure {
         Failure::new(exit::code_of(&e), &e)
+    }
+}
+
+/// Appends a line to a summary being made for [`emit`].
+macro_rules! say {
+    ($text:expr, $($arg:tt)*) => {{
+        use std::fmt::Write as _;
+        // Into a `String`: cannot fail.
+        let _ = writeln!($text, $($arg)*);
+    }};
+}
+pub(crate) use say;
+
+/// Prints `text` on stdout. A reader that went away (`pwm-plan … | head -1`) ends nothing: the
+/// outputs are written by then, and the text was only for it; any other failure (a full
+/// disk) is an output error, not a panic.
+pub(crate) fn emit(text: &str) -> Result<(), Failure> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure {
+            code: exit::OUTPUT,
+            message: format!("standard output: {e}"),
+        }),
+        _ => Ok(()),
     }
 }
 

@@ -256,7 +256,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         );
     }
     if !quiet {
-        print!("{text}");
+        super::emit(&text)?;
     }
     Ok(())
 }

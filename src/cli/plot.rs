@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use super::Failure;
 use super::args::{load_robot, specimen_name};
+use super::{Failure, say};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::plot::{PlotContext, PlotError, read_report_worst, recorder, write_plots};
@@ -17,7 +17,7 @@ use crate::verify::layer_height_of;
 /// Raw arguments of the plot command.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// The trajectory CSV written by `pwm-plan plan`.
+    /// The trajectory written by `pwm-plan plan` (CSV or MCAP).
     pub trajectory: PathBuf,
     /// Robot file (TOML) the trajectory was planned with [default: the built-in one].
     #[arg(long, value_name = "FILE.toml")]
@@ -123,7 +123,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| default_dir(&raw.trajectory));
     let files = write_plots(&recording, &ctx, &dir).map_err(|e| output_failure(&e))?;
     if !raw.quiet {
-        println!(
+        let mut text = String::new();
+        say!(
+            text,
             "plotted {} ({} samples, {:.1} s) into {}:",
             raw.trajectory.display(),
             recording.samples,
@@ -131,8 +133,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             dir.display()
         );
         for f in &files {
-            println!("  {}", f.display());
+            say!(text, "  {}", f.display());
         }
+        super::emit(&text)?;
     }
     Ok(())
 }

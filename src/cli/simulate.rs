@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::Failure;
 use super::args::{load_robot, specimen_name, trajectory_stem};
+use super::{Failure, say};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
 use crate::io::{AtomicFile, same_file};
@@ -17,7 +17,7 @@ use crate::simulate::{self, PlannedSample};
 /// Raw arguments of `simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// The trajectory to execute (a `pwm-plan` CSV).
+    /// The trajectory to execute (a `pwm-plan` CSV or MCAP).
     pub trajectory: PathBuf,
     /// Robot file (TOML) whose `[simulation]` table sets the camera, noise and controller
     /// [default: the built-in robot].
@@ -163,8 +163,10 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::new(exit::OUTPUT, &e))?;
     }
     if !args.quiet {
+        let mut text = String::new();
         let m = &outcome.metrics;
-        println!(
+        say!(
+            text,
             "simulated {} ({} markers, {} lap(s), seed {}, compensation {}):",
             args.trajectory.display(),
             markers.len(),
@@ -172,13 +174,15 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             outcome.metrics.seed,
             if cfg.compensate { "on" } else { "off" }
         );
-        println!(
+        say!(
+            text,
             "  precision: e_max {:.1} mm, RMS {:.1} mm (paper: 9.9, 2.2); accuracy {:.1} mm (paper: 9.8)",
             m.precision.e_max * 1e3,
             m.precision.e_rms * 1e3,
             m.precision.accuracy * 1e3
         );
-        println!(
+        say!(
+            text,
             "  nozzle deposition error: max {:.1} mm, RMS {:.1} mm; largest layer offset {:.1} mm \
              (collapse threshold {:.0} mm)",
             m.nozzle.error.max * 1e3,
@@ -187,7 +191,8 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             m.collapse_threshold * 1e3
         );
         let c = &m.compensation;
-        println!(
+        say!(
+            text,
             "  estimator error: RMS {:.2} mm, max {:.1} mm; compensation: deposition RMS {:.2} -> {:.2} mm \
              (x{:.2}), largest layer offset {:.2} -> {:.2} mm (x{:.2})",
             m.estimator.position.rms * 1e3,
@@ -200,20 +205,22 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             c.layer_offset_ratio
         );
         if let Some(s) = &m.seeds {
-            print!("{}", seeds_text(s));
+            text.push_str(&seeds_text(s));
         }
         if outcome.blind_stretches.is_empty() {
-            println!("  a marker was in view at every instant");
+            say!(text, "  a marker was in view at every instant");
         } else {
             for (a, b) in &outcome.blind_stretches {
-                println!("  no marker in view from t = {a:.2} s to {b:.2} s");
+                say!(text, "  no marker in view from t = {a:.2} s to {b:.2} s");
             }
         }
-        println!(
+        say!(
+            text,
             "  wrote {} and {}",
             output.display(),
             metrics_path.display()
         );
+        super::emit(&text)?;
     }
     Ok(())
 }

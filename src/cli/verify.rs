@@ -15,7 +15,7 @@ use crate::verify::{OnFloor, Verification, verify};
 /// Raw arguments of the verify command.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// The trajectory CSV to check.
+    /// The trajectory to check (a `pwm-plan` CSV or MCAP).
     pub trajectory: PathBuf,
     /// Robot file (TOML) the trajectory was planned for [default: the built-in robot].
     #[arg(long, value_name = "FILE.toml")]
@@ -116,7 +116,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let text = summary_text(&raw.trajectory, &v);
     if v.passed() {
         if !raw.quiet {
-            print!("{text}");
+            super::emit(&text)?;
         }
         Ok(())
     } else {

@@ -119,3 +119,42 @@ fn check_uses_the_same_exit_codes_as_plan() {
     );
     assert_eq!(run(&s, &["check"]).0, 2);
 }
+
+/// A summary that cannot be printed is an output error, not a panic; a reader that went away
+/// is nothing (the files are written by then).
+#[test]
+fn a_stdout_that_cannot_be_written_is_exit_6_and_a_closed_pipe_is_not_an_error() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let bin = || {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_pwm-plan"));
+        c.current_dir(s.dir.path());
+        c
+    };
+    let out = bin()
+        .args(["check", "paper.svg"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(6), "{err}");
+    assert!(err.contains("standard output: No space left"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+
+    // The reading end closed before the summary is printed.
+    let mut child = bin()
+        .args(["paper.svg", "--no-speed-search", "-o", "p.csv"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(s.path("p.csv").exists());
+}

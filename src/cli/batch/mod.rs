@@ -17,7 +17,8 @@ pub use run::*;
 /// Raw arguments of the batch command.
 #[derive(Debug, Args)]
 pub struct RawArgs {
-    /// Specimen files, folders (every .svg/.svgz inside, recursively) or globs (`*`, `?`, `**`).
+    /// Specimen files, folders (every drawing and G-code file inside, recursively: `.svg`,
+    /// `.svgz`, `.gcode`, `.gco`, `.g`, `.nc`) or globs (`*`, `?`, `**`).
     #[arg(required = true, value_name = "PATH")]
     pub paths: Vec<String>,
     /// Process options and robot, the same for every specimen.
@@ -36,7 +37,7 @@ pub struct RawArgs {
     /// JUnit XML to write.
     #[arg(long, value_name = "FILE", default_value = "pwm-plan-batch.junit.xml")]
     pub junit: PathBuf,
-    /// Also write each specimen's trajectory and report into this folder.
+    /// Also write each specimen's trajectory and report into this folder (an existing one).
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
     /// Search for hints on each infeasible specimen (re-plans several times each).
@@ -78,7 +79,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         .collect();
     // The table first: the results are not lost if a summary file cannot be written.
     if !raw.quiet || !failed.is_empty() {
-        print!("{}", crate::cli::batch::table(&results));
+        crate::cli::emit(&crate::cli::batch::table(&results))?;
     }
     write_summaries(&raw, &results, shard_of)?;
     if failed.is_empty() {
