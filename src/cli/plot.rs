@@ -68,7 +68,8 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     };
     let (worst, report) = match &raw.report {
         Some(p) => {
-            let (w, r) = read_report_worst(p).map_err(|e| output_failure(&e))?;
+            // An input beside the trajectory: unreadable, it is the trajectory's error (exit 8).
+            let (w, r) = read_report_worst(p).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
             (w, Some(r))
         }
         None => (Vec::new(), None),

@@ -34,8 +34,8 @@ pub struct SimulateArgs {
     /// whose deposition RMS is the median.
     #[arg(long, value_name = "A..B", value_parser = parse_seeds)]
     pub seeds: Option<Seeds>,
-    /// Repeat the first layer this many times, like the paper's 15-lap air print.
-    #[arg(long, value_name = "N")]
+    /// Repeat the first layer this many times, like the paper's 15-lap air print (1 to 1000).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub laps: Option<u32>,
     /// Let the arm correct the nozzle for the estimated base error (the paper's future work).
     #[arg(long)]
@@ -70,6 +70,15 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         .metrics
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.sim.json")));
+    if output == metrics_path || same_file(&output, &metrics_path) {
+        return Err(Failure {
+            code: exit::USAGE,
+            message: format!(
+                "the simulated poses and the metrics would both be written to {}",
+                output.display()
+            ),
+        });
+    }
     for out in [&output, &metrics_path] {
         if same_file(out, &args.trajectory) {
             return Err(Failure {

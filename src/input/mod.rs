@@ -1,11 +1,33 @@
 //! Reading input files within bounds, before any parser sees them: a size cap on every file
 //! (a device such as `/dev/zero`, or a runaway file, must not fill memory) and a depth check
 //! on XML ([`xml`]), whose parsers recurse. Used by the specimen readers and the robot loader.
+//!
+//! Every file read as an input is noted ([`note_read`]), so that no output of the process
+//! replaces one ([`crate::io::AtomicFile`] refuses to), whichever option named it: a floor,
+//! a URDF or a mesh's pieces beside the robot file, a marker layout.
 
 pub mod xml;
 
+use std::collections::BTreeSet;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The files read as inputs, by their canonical paths.
+static READ: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// Notes that the file at `path` was read as an input.
+pub fn note_read(path: &Path) {
+    if let Ok(p) = path.canonicalize() {
+        READ.lock().unwrap_or_else(|e| e.into_inner()).insert(p);
+    }
+}
+
+/// Whether the file at `path`, if there is one, was read as an input.
+pub fn was_read(path: &Path) -> bool {
+    path.canonicalize()
+        .is_ok_and(|p| READ.lock().unwrap_or_else(|e| e.into_inner()).contains(&p))
+}
 
 /// Why a file could not be read within its cap.
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +47,7 @@ pub enum ReadError {
 /// [`ReadError::TooLarge`] after reading `limit + 1` bytes, never more.
 pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let file = std::fs::File::open(path)?;
+    note_read(path);
     let hint = file.metadata().map_or(0, |m| m.len()).min(limit);
     let mut data = Vec::with_capacity(hint as usize);
     file.take(limit + 1).read_to_end(&mut data)?;

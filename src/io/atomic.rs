@@ -220,6 +220,7 @@ impl AtomicFile {
 
     /// Flushes, syncs and renames the file into place (or copies it into a device or pipe).
     pub fn commit(self) -> Result<(), OutputError> {
+        self.not_an_input()?;
         let copy = self.commit_in(&mut live())?;
         copy.map_or(Ok(()), PendingCopy::run)
     }
@@ -228,6 +229,8 @@ impl AtomicFile {
     /// that arrives meanwhile waits for both renames, so neither file appears without the
     /// other (a trajectory and its report).
     pub fn commit_both(first: AtomicFile, second: AtomicFile) -> Result<(), OutputError> {
+        first.not_an_input()?;
+        second.not_an_input()?;
         let mut registry = live();
         let dest = first.dest.clone();
         let a = first.commit_in(&mut registry)?;
@@ -272,6 +275,17 @@ impl AtomicFile {
         temp.as_file().sync_all().map_err(io)?;
         temp.persist(&dest).map_err(|e| io(e.error))?;
         Ok(None)
+    }
+
+    /// Refuses a destination that the process read as an input ([`crate::input::was_read`]):
+    /// the options that name files are many, and no output may replace any of them.
+    fn not_an_input(&self) -> Result<(), OutputError> {
+        if crate::input::was_read(&self.dest) {
+            return Err(OutputError::SameAsInput {
+                path: self.dest.clone(),
+            });
+        }
+        Ok(())
     }
 
     /// Writes a whole small file atomically.

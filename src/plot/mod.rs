@@ -294,6 +294,7 @@ pub fn read_report_worst(path: &Path) -> Result<(Vec<WorstPoint>, Value), PlotEr
         path: path.to_path_buf(),
         message,
     };
+    crate::input::note_read(path);
     let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
     let report: Value = serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
     let margins = report

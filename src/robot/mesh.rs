@@ -196,6 +196,7 @@ pub fn read_capped(path: &Path) -> Result<Vec<u8>, String> {
         return Err(too_big());
     }
     let mut bytes = Vec::with_capacity(meta.len() as usize);
+    crate::input::note_read(path);
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_MESH_BYTES + 1).read_to_end(&mut bytes))
         .map_err(|e| e.to_string())?;

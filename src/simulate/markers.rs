@@ -92,6 +92,7 @@ pub fn auto_markers(plan: &[PlannedSample], cfg: &SimConfig) -> Vec<Marker> {
 /// Reads a marker file: CSV with the header `id,x,y,theta` (metres, radians, world frame),
 /// one marker a line; blank lines and lines starting with `#` are ignored.
 pub fn read_markers(path: &Path) -> Result<Vec<Marker>, SimError> {
+    crate::input::note_read(path);
     let text = std::fs::read_to_string(path).map_err(|source| SimError::MarkerIo {
         path: path.to_owned(),
         source,

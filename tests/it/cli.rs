@@ -158,3 +158,82 @@ fn a_stdout_that_cannot_be_written_is_exit_6_and_a_closed_pipe_is_not_an_error()
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(s.path("p.csv").exists());
 }
+
+/// No output replaces a file the run read, whichever option named it (the robot's URDF and
+/// pieces beside its TOML, a floor, a marker layout); two outputs of one path are refused.
+#[test]
+fn no_output_replaces_any_input_file() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    let robots = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    let rob = s.path("rob");
+    std::fs::create_dir_all(rob.join("meshes")).unwrap();
+    for entry in [
+        "ridgeback_vs087.toml",
+        "ridgeback_vs087.urdf",
+        "ridgeback_vs087.collision.toml",
+    ] {
+        std::fs::copy(robots.join(entry), rob.join(entry)).unwrap();
+    }
+    for e in std::fs::read_dir(robots.join("meshes")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), rob.join("meshes").join(e.file_name())).unwrap();
+    }
+    s.write("flat.csv", "x,y,z\n-5,-5,0\n5,-5,0\n-5,5,0\n5,5,0\n");
+    let toml = "rob/ridgeback_vs087.toml";
+    let cases: [&[&str]; 4] = [
+        &[
+            "paper.svg",
+            "--robot",
+            toml,
+            "--report",
+            "rob/ridgeback_vs087.urdf",
+        ],
+        &[
+            "paper.svg",
+            "--robot",
+            toml,
+            "-o",
+            "rob/meshes/J2.pieces.obj",
+        ],
+        &["paper.svg", "--floor", "flat.csv", "-o", "flat.csv"],
+        &["paper.svg", "--floor", "flat.csv", "--report", "flat.csv"],
+    ];
+    for args in cases {
+        let target = args.last().unwrap();
+        let before = std::fs::read(s.path(target)).unwrap();
+        let (code, _, err) = run(&s, &[args, &["--no-speed-search", "-q"]].concat());
+        assert_eq!(code, 6, "{args:?}: {err}");
+        assert!(err.contains("the same file as an input"), "{err}");
+        assert_eq!(std::fs::read(s.path(target)).unwrap(), before, "{args:?}");
+    }
+
+    let (code, _, err) = run(&s, &["paper.svg", "--no-speed-search", "-q", "-o", "t.csv"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = run(&s, &["markers", "t.csv", "-q", "-o", "m.csv"]);
+    assert_eq!(code, 0, "{err}");
+    let before = std::fs::read(s.path("m.csv")).unwrap();
+    let (code, _, err) = run(
+        &s,
+        &[
+            "simulate",
+            "t.csv",
+            "--markers",
+            "m.csv",
+            "--metrics",
+            "m.csv",
+            "-q",
+        ],
+    );
+    assert_eq!(code, 6, "{err}");
+    assert_eq!(std::fs::read(s.path("m.csv")).unwrap(), before);
+    let (code, _, err) = run(
+        &s,
+        &["simulate", "t.csv", "-o", "x", "--metrics", "x", "-q"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("would both be written to x"), "{err}");
+    assert!(!s.path("x").exists());
+    let (code, _, err) = run(&s, &["simulate", "t.csv", "--laps", "1001", "-q"]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -38,6 +38,7 @@ pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
         path: path.to_path_buf(),
         source,
     })?;
+    crate::input::note_read(path);
     read_trajectory_from(std::io::BufReader::new(file), path)
 }
 

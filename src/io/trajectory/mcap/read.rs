@@ -19,6 +19,7 @@ const YAW_AGREEMENT: f64 = 1e-9;
 
 /// Reads an MCAP file written by [`super::McapSink`].
 pub fn read_mcap(path: &Path) -> Result<Trajectory, OutputError> {
+    crate::input::note_read(path);
     let bytes = std::fs::read(path).map_err(|source| OutputError::Io {
         path: path.to_path_buf(),
         source,
