@@ -62,6 +62,15 @@ const PERIOD_TOLERANCE: f64 = 1e-6;
 /// velocity columns, the per-period nozzle travel).
 const EXACT_TOLERANCE: f64 = 1e-6;
 
+/// How far from its park configuration a plan's arm may start or end, rad: the planner's
+/// moves to and from park end on it exactly.
+const PARK_TOLERANCE: f64 = 1e-6;
+
+/// The largest joint or base velocity of a row at rest, rad/s or m/s: the central
+/// differences at the ends of a plan are a few thousandths where the move out of park starts
+/// (at 100 Hz), a row cut from a print moves at a tenth.
+const AT_REST: f64 = 0.02;
+
 /// Why a trajectory cannot be verified at all (as opposed to failing a check).
 #[derive(Debug, Error)]
 pub enum VerifyError {
@@ -359,6 +368,7 @@ pub fn verify(
     };
     let mut checks = vec![
         check_period(&ctx),
+        check_ends(&ctx),
         check_joint_positions(&ctx),
         check_joint_velocities(&ctx),
         check_base_velocity(&ctx),
@@ -410,6 +420,17 @@ fn along_contour(samples: &[Sample], contours: Option<&[Polyline]>) -> Vec<f64> 
 fn check_period(ctx: &Context) -> CheckOutcome {
     let mut t = Tally::new("period", "s", true);
     let s = ctx.samples;
+    if ctx.dt <= 0.0 {
+        t.fail(
+            || {
+                format!(
+                    "the rows' median period is {} s: time does not advance",
+                    ctx.dt
+                )
+            },
+            || ctx.at(1, None),
+        );
+    }
     if s[0].t != 0.0 {
         t.fail(
             || format!("the first row is at t = {} s, not 0", s[0].t),
@@ -430,6 +451,46 @@ fn check_period(ctx: &Context) -> CheckOutcome {
                     )
                 },
                 || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}
+
+/// A plan starts and ends at rest, the arm in its park configuration and no material
+/// flowing: a file cut short (a copy that stopped, a plan truncated by hand) must not pass,
+/// as the robot would stop dead wherever it ends. The worst value is the largest velocity
+/// of the two rows (the planner's are central differences: a thousandth of a radian per
+/// second where the move out of park starts).
+fn check_ends(ctx: &Context) -> CheckOutcome {
+    let mut t = Tally::new("starts and ends at rest in park", "rad/s, m/s", true);
+    let park = &ctx.robot.motion.park;
+    let last = ctx.samples.len() - 1;
+    for (i, end) in [(0, "first"), (last, "last")] {
+        let s = &ctx.samples[i];
+        let (j, off) = (0..6)
+            .map(|j| (j, (s.arm[j] - park[j]).abs()))
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        let speed = s.arm_vel.amax().max(s.base_vel.amax());
+        t.measure(speed, || ctx.at(i, None));
+        let why = if s.extruding {
+            Some((format!("material flows at the {end} row"), None))
+        } else if speed > AT_REST {
+            Some((
+                format!("the {end} row moves at {speed:.4} (rad/s or m/s)"),
+                None,
+            ))
+        } else if off > PARK_TOLERANCE {
+            let what =
+                format!("the {end} row has the arm {off:.6} rad from its park configuration");
+            Some((what, Some(j + 3)))
+        } else {
+            None
+        };
+        if let Some((what, joint)) = why {
+            t.fail(
+                || format!("{what} (a file cut short?)"),
+                || ctx.at(i, joint),
             );
         }
     }

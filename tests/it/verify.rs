@@ -119,6 +119,41 @@ fn one_row_dropped_is_rejected_at_the_gap() {
     assert!(out.contains("row missing"), "{out}");
 }
 
+/// A file cut short passes every check row by row: its ends say it. Cut mid-print it ends
+/// with material flowing; cut in the move back to park, moving.
+#[test]
+fn a_file_cut_short_is_rejected_at_its_last_row() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let lines: Vec<&str> = csv.lines().collect();
+    for (keep, says) in [
+        (3000, "material flows at the last row (a file cut short?)"),
+        (lines.len() - 6, "the last row moves at"),
+    ] {
+        let cut = lines[..=keep].join("\n") + "\n";
+        let (code, out) = verify(&s, "cut.csv", &cut, &[]);
+        assert_eq!(code, 7, "{out}");
+        assert!(
+            out.contains("FAILED  starts and ends at rest in park"),
+            "{out}"
+        );
+        assert!(out.contains(says), "{keep}: {out}");
+    }
+    // Time that does not advance is no period.
+    let t = column(&csv, "t");
+    let mut frozen: Vec<String> = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let mut fields: Vec<&str> = line.split(',').collect();
+        if i > 0 {
+            fields[t] = "0";
+        }
+        frozen.push(fields.join(","));
+    }
+    let (code, out) = verify(&s, "frozen.csv", &(frozen.join("\n") + "\n"), &[]);
+    assert_eq!(code, 7, "{out}");
+    assert!(out.contains("time does not advance"), "{out}");
+}
+
 #[test]
 fn a_changed_velocity_or_nozzle_column_is_rejected() {
     let s = Scratch::new();
