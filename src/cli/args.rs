@@ -239,6 +239,34 @@ pub fn load_robot(path: Option<&Path>) -> Result<Robot, crate::Error> {
     })
 }
 
+/// Refuses, before anything is made, a folder for figures that cannot be one: a path that is
+/// a file, or under one, or one of the run's own `outputs` (exit 6). The figures come last,
+/// so this is what keeps a bad `--plot` from failing the run after its files are written.
+pub fn usable_dir(dir: &Path, outputs: &[&Path]) -> Result<(), Failure> {
+    let refuse = |why: &str| {
+        Err(Failure {
+            code: super::exit::OUTPUT,
+            message: format!("{}: {why}", dir.display()),
+        })
+    };
+    if outputs
+        .iter()
+        .any(|o| *o == dir || crate::io::same_file(o, dir))
+    {
+        return refuse("the folder for the figures is another output of the run");
+    }
+    // The nearest part of the path that exists must be a folder (the rest is made).
+    let existing = dir
+        .ancestors()
+        .find(|a| a.as_os_str().is_empty() || a.exists());
+    match existing {
+        Some(a) if a.as_os_str().is_empty() || a.is_dir() => Ok(()),
+        Some(a) if a == dir => refuse("not a folder"),
+        Some(a) => refuse(&format!("{} is not a folder", a.display())),
+        None => Ok(()),
+    }
+}
+
 /// What files derived from the trajectory at `path` are named after: its stem without
 /// `.trajectory` (`wall.trajectory.csv` → `wall`).
 pub fn trajectory_stem(path: &Path) -> String {

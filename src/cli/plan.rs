@@ -188,6 +188,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let quiet = raw.quiet;
     let job = raw.into_job()?;
     let plot_dir = job.overrides.plot.clone();
+    if let Some(dir) = &plot_dir {
+        super::args::usable_dir(dir, &[&job.output, &job.report])?;
+    }
     let loaded = job.load(quiet)?;
     let robot = &loaded.robot;
     let planned = job.plan(&loaded, quiet, plot_dir.is_some()).map_err(|e| {

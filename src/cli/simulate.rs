@@ -70,6 +70,9 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         .metrics
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.sim.json")));
+    if let Some(dir) = &args.plot {
+        super::args::usable_dir(dir, &[&output, &metrics_path])?;
+    }
     if output == metrics_path || same_file(&output, &metrics_path) {
         return Err(Failure {
             code: exit::USAGE,

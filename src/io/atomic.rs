@@ -227,21 +227,34 @@ impl AtomicFile {
 
     /// Commits `first`, then `second`; if `second` fails, `first` is taken back. A signal
     /// that arrives meanwhile waits for both renames, so neither file appears without the
-    /// other (a trajectory and its report).
+    /// other (a trajectory and its report). A copy into a device or pipe cannot be taken
+    /// back, so it goes first: if it fails, neither file is renamed into place.
     pub fn commit_both(first: AtomicFile, second: AtomicFile) -> Result<(), OutputError> {
         first.not_an_input()?;
         second.not_an_input()?;
-        let mut registry = live();
-        let dest = first.dest.clone();
-        let a = first.commit_in(&mut registry)?;
-        let b = second.commit_in(&mut registry).inspect_err(|_| {
-            if a.is_none() {
-                let _ = std::fs::remove_file(&dest);
+        let first = first.copied_first()?;
+        match (first, second.copied_first()?) {
+            (Some(first), Some(second)) => {
+                let mut registry = live();
+                let dest = first.dest.clone();
+                first.commit_in(&mut registry)?;
+                second.commit_in(&mut registry).inspect_err(|_| {
+                    let _ = std::fs::remove_file(&dest);
+                })?;
+                Ok(())
             }
-        })?;
-        drop(registry);
-        a.map_or(Ok(()), PendingCopy::run)?;
-        b.map_or(Ok(()), PendingCopy::run)
+            (Some(only), None) | (None, Some(only)) => only.commit(),
+            (None, None) => Ok(()),
+        }
+    }
+
+    /// Commits now a file that is copied into a device or pipe; `Some` of one to rename.
+    fn copied_first(self) -> Result<Option<AtomicFile>, OutputError> {
+        if self.copy {
+            self.commit().map(|()| None)
+        } else {
+            Ok(Some(self))
+        }
     }
 
     /// Renames the file into place with the registry of live temporaries locked; a copy into

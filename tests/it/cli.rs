@@ -237,3 +237,38 @@ fn no_output_replaces_any_input_file() {
     let (code, _, err) = run(&s, &["simulate", "t.csv", "--laps", "1001", "-q"]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// A run that fails on one of its outputs writes none: a folder for the figures that cannot
+/// be one is refused before planning, and a report that cannot be copied into its device
+/// leaves the trajectory's old file as it was.
+#[test]
+fn a_run_failing_on_one_output_writes_none() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    s.write("old.csv", "old\n");
+    let base = ["paper.svg", "--no-speed-search", "-q", "--layers", "1"];
+    for plot in ["/dev/null/plots", "old.csv", "t.csv"] {
+        let args = [
+            &base[..],
+            &["-o", "t.csv", "--report", "t.json", "--plot", plot],
+        ]
+        .concat();
+        let (code, _, err) = run(&s, &args);
+        assert_eq!(code, 6, "{plot}: {err}");
+        assert!(
+            !s.path("t.csv").exists() && !s.path("t.json").exists(),
+            "{plot}"
+        );
+    }
+    let (code, _, err) = run(
+        &s,
+        &[&base[..], &["-o", "old.csv", "--report", "/dev/full"]].concat(),
+    );
+    assert_eq!(code, 6, "{err}");
+    assert_eq!(std::fs::read_to_string(s.path("old.csv")).unwrap(), "old\n");
+    assert!(
+        left(&s, &["paper.svg", "old.csv"]).is_empty(),
+        "{:?}",
+        left(&s, &[])
+    );
+}
