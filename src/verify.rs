@@ -66,11 +66,6 @@ const EXACT_TOLERANCE: f64 = 1e-6;
 /// moves to and from park end on it exactly.
 const PARK_TOLERANCE: f64 = 1e-6;
 
-/// The largest joint or base velocity of a row at rest, rad/s or m/s: the central
-/// differences at the ends of a plan are a few thousandths where the move out of park starts
-/// (at 100 Hz), a row cut from a print moves at a tenth.
-const AT_REST: f64 = 0.02;
-
 /// Why a trajectory cannot be verified at all (as opposed to failing a check).
 #[derive(Debug, Error)]
 pub enum VerifyError {
@@ -457,13 +452,17 @@ fn check_period(ctx: &Context) -> CheckOutcome {
     t.outcome()
 }
 
-/// A plan starts and ends at rest, the arm in its park configuration and no material
-/// flowing: a file cut short (a copy that stopped, a plan truncated by hand) must not pass,
-/// as the robot would stop dead wherever it ends. The worst value is the largest velocity
-/// of the two rows (the planner's are central differences: a thousandth of a radian per
-/// second where the move out of park starts).
+/// A plan starts and ends in the arm's park configuration with no material flowing: a file
+/// cut short (a copy that stopped, a plan truncated by hand) must not pass, as the robot would
+/// stop dead wherever it ends. (The velocity columns of the ends do not say it: they are
+/// differences to the next row, and a move out of park at 20 Hz gives a tenth of a radian per
+/// second.) The worst value is the arm's distance from park at either end.
 fn check_ends(ctx: &Context) -> CheckOutcome {
-    let mut t = Tally::new("starts and ends at rest in park", "rad/s, m/s", true);
+    let mut t = Tally::new(
+        "starts and ends in park, not printing",
+        "rad from park",
+        true,
+    );
     let park = &ctx.robot.motion.park;
     let last = ctx.samples.len() - 1;
     for (i, end) in [(0, "first"), (last, "last")] {
@@ -471,15 +470,9 @@ fn check_ends(ctx: &Context) -> CheckOutcome {
         let (j, off) = (0..6)
             .map(|j| (j, (s.arm[j] - park[j]).abs()))
             .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-        let speed = s.arm_vel.amax().max(s.base_vel.amax());
-        t.measure(speed, || ctx.at(i, None));
+        t.measure(off, || ctx.at(i, Some(j + 3)));
         let why = if s.extruding {
             Some((format!("material flows at the {end} row"), None))
-        } else if speed > AT_REST {
-            Some((
-                format!("the {end} row moves at {speed:.4} (rad/s or m/s)"),
-                None,
-            ))
         } else if off > PARK_TOLERANCE {
             let what =
                 format!("the {end} row has the arm {off:.6} rad from its park configuration");

@@ -120,7 +120,7 @@ fn one_row_dropped_is_rejected_at_the_gap() {
 }
 
 /// A file cut short passes every check row by row: its ends say it. Cut mid-print it ends
-/// with material flowing; cut in the move back to park, moving.
+/// with material flowing; cut in the move back to park, away from park.
 #[test]
 fn a_file_cut_short_is_rejected_at_its_last_row() {
     let s = Scratch::new();
@@ -128,13 +128,16 @@ fn a_file_cut_short_is_rejected_at_its_last_row() {
     let lines: Vec<&str> = csv.lines().collect();
     for (keep, says) in [
         (3000, "material flows at the last row (a file cut short?)"),
-        (lines.len() - 6, "the last row moves at"),
+        (
+            lines.len() - 6,
+            "from its park configuration (a file cut short?)",
+        ),
     ] {
         let cut = lines[..=keep].join("\n") + "\n";
         let (code, out) = verify(&s, "cut.csv", &cut, &[]);
         assert_eq!(code, 7, "{out}");
         assert!(
-            out.contains("FAILED  starts and ends at rest in park"),
+            out.contains("FAILED  starts and ends in park, not printing"),
             "{out}"
         );
         assert!(out.contains(says), "{keep}: {out}");
