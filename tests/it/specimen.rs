@@ -284,6 +284,31 @@ fn open_closed_and_subpaths() {
     }
 }
 
+/// A viewBox the renderer cannot hold (it keeps it in single precision) would be dropped,
+/// and the drawing read at another scale: it is refused, named.
+#[test]
+fn a_view_box_beyond_single_precision_is_refused() {
+    for view_box in [
+        "0 0 1e300 1e300",
+        "0 0 1e39 1e39",
+        "0 0 1e-46 1e-46",
+        "1e39 0 1200 600",
+    ] {
+        let svg = format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="1200mm" height="600mm" viewBox="{view_box}">
+            <rect x="100" y="100" width="1000" height="400" stroke="black"/></svg>"#
+        );
+        let e = read_svg(svg.as_bytes(), "vb.svg").unwrap_err().to_string();
+        assert!(
+            e.contains("viewBox") && e.contains("single precision"),
+            "{view_box}: {e}"
+        );
+    }
+    let svg = br#"<svg xmlns="http://www.w3.org/2000/svg" width="1200mm" height="600mm" viewBox="0 0 1200 600">
+        <rect x="100" y="100" width="1000" height="400" stroke="black"/></svg>"#;
+    assert!(read_svg(svg, "vb.svg").is_ok());
+}
+
 #[test]
 fn y_flip_reverses_the_turning_sense() {
     // A triangle counter-clockwise on screen (y down) is clockwise seen from above (y up).

@@ -117,7 +117,18 @@ fn check_transform(value: &str) -> Result<(), String> {
 
 fn check_view_box(value: &str) -> Result<(), String> {
     let v = svgtypes::ViewBox::from_str(value).map_err(|e| e.to_string())?;
-    finite(&[v.x, v.y, v.w, v.h])
+    finite(&[v.x, v.y, v.w, v.h])?;
+    // The renderer holds the box in single precision and drops one it cannot hold: the
+    // drawing would then be read at another scale, without a word.
+    let single = [v.x, v.y, v.w, v.h].map(|x| x as f32);
+    if single.iter().any(|x| !x.is_finite()) || single[2..].iter().any(|&x| x < f32::MIN_POSITIVE) {
+        return Err(
+            "beyond single precision (numbers within ±3.4e38, a width and height above \
+             1.2e-38), which the renderer needs"
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 fn check_length(value: &str) -> Result<(), String> {
