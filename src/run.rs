@@ -7,13 +7,14 @@ use std::path::{Path, PathBuf};
 use crate::diagnose::{SearchAhead, SpeedHeadroom, check_size};
 use crate::io::AtomicFile;
 use crate::io::report::Report;
+use crate::io::specimen::SpecimenError;
 use crate::io::trajectory::{BackgroundWriter, Format, TrajectoryWriter};
 use crate::pipeline::condition::condition;
 use crate::plan::{PlanError, PlanSummary, plan};
 use crate::plot::{Recording, recorder};
 use crate::progress::{Counted, Progress};
 use crate::robot::Robot;
-use crate::types::{Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen};
+use crate::types::{Contour, Fanout, OutputError, PlanOptions, SampleSink, Specimen, SpeedSource};
 
 /// What to plan.
 #[derive(Clone, Copy, Debug)]
@@ -69,7 +70,19 @@ pub fn run(request: &Request, outputs: Outputs) -> Result<Outcome, crate::Error>
         robot,
         options,
     } = *request;
-    check_size(specimen, options)?;
+    check_size(specimen, options).map_err(|e| match options.speed_source {
+        // The speed came from the file's feed rate: the file is what to fix (exit 3).
+        SpeedSource::File => crate::Error::from(SpecimenError::Limit {
+            origin: path.display().to_string(),
+            place: None,
+            what: format!(
+                "its extrusion feed rate, {:.3e} m/s, makes more than 10^9 samples of this print",
+                options.speed
+            ),
+            why: "a print is not months long: check the file's F words, or give --speed",
+        }),
+        _ => e.into(),
+    })?;
     // Both temporary files exist before planning starts, so an unwritable report cannot
     // leave a trajectory without its report.
     let files = match &outputs.files {

@@ -82,6 +82,16 @@ fn unreadable_specimens_are_exit_3_with_the_reason() {
             "unknown-units.svg",
             &["<svg>", "width=\"10furlong\"", "invalid"],
         ),
+        // The speed is the file's: its feed rate is what to fix, not an option.
+        (
+            "feed-rate-crawl.gcode",
+            &[
+                "feed-rate-crawl.gcode",
+                "feed rate",
+                "10^9 samples",
+                "F words",
+            ],
+        ),
     ];
     let s = Scratch::new();
     for (file, needles) in cases {
