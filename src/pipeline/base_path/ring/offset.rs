@@ -44,7 +44,7 @@ use geo::{Area, BooleanOps, LineString, MultiPolygon, Polygon};
 use nalgebra::{Point2, Vector2};
 
 use super::BasePathParams;
-use super::union::{ONE_OVERLAY, union_in_tree};
+use super::union::{ONE_OVERLAY, tree_union, union_in_tree};
 use crate::geometry::convert;
 use crate::geometry::simplify::{segment_distance, simplify_closed, simplify_open};
 use crate::memo::{Memo, contour_bits};
@@ -59,6 +59,14 @@ const JOIN_ANGLE: f64 = 0.01;
 /// every 5 mm and smoothed over ±2 cm, which moves it by up to 0.1 mm, so detail below this
 /// cannot show in it; the base's clearance is checked against the walls themselves.
 const INPUT_TOLERANCE: f64 = 2.5e-4;
+
+/// From this many distinct walls on, each wall's dilation is united on its own before the
+/// walls' outlines are: separate columns a few centimetres apart, dilated by the base's
+/// offset, overlap one another everywhere, and one overlay of all their pieces crosses every
+/// piece's arcs with every other's (20 squares of 5 cm: 37 s to refusal, against 6.5 s so).
+/// Below it the rings stay one overlay's, to the bit (the slicers' fixtures have at most 8
+/// walls).
+const MANY_WALLS: usize = 12;
 
 /// How far a one-sided stroke reaches across its polyline, m: 1 µm, so that it overlaps the
 /// interior it is united with (or the polygon it is taken from) instead of meeting it along a
@@ -93,6 +101,15 @@ fn ring_unguarded(
 ) -> Result<Vec<Point2<f64>>, BasePathError> {
     let walls = distinct_walls(contours);
     let dilate = |r: f64| {
+        if walls.len() >= MANY_WALLS {
+            // Each wall's dilation first, then their outlines (see `MANY_WALLS`).
+            let outlines = walls.iter().flat_map(|c| {
+                let mut pieces = Vec::new();
+                dilation_pieces(c, r, &mut pieces);
+                union_in_tree(pieces).0
+            });
+            return tree_union(outlines.collect());
+        }
         let mut pieces = Vec::new();
         for c in &walls {
             dilation_pieces(c, r, &mut pieces);
@@ -476,6 +493,42 @@ mod tests {
             window: 0.25,
             heading_window: 0.25,
             lead: 0.0,
+        }
+    }
+
+    /// Many walls are each dilated alone, then united: the same ring as one overlay of every
+    /// piece, to the seams' snapping.
+    #[test]
+    fn many_walls_give_the_ring_of_one_overlay() {
+        let square = |x: f64, y: f64| Contour {
+            points: [(0.0, 0.0), (0.05, 0.0), (0.05, 0.05), (0.0, 0.05)]
+                .map(|(dx, dy)| Point2::new(x + dx, y + dy))
+                .to_vec(),
+            closed: true,
+        };
+        let walls: Vec<Contour> = (0..MANY_WALLS)
+            .map(|k| square(0.15 * (k % 4) as f64, 0.15 * (k / 4) as f64))
+            .collect();
+        let ring = ring_unguarded(&walls, params(0.6, 0.0)).unwrap();
+        let mut pieces = Vec::new();
+        for c in &distinct_walls(&walls) {
+            dilation_pieces(c, 0.6, &mut pieces);
+        }
+        let one = one_polygon(geo::unary_union(&pieces), 0.6).unwrap();
+        let one = ccw(exterior(&one));
+        let area = |pts: &[Point2<f64>]| {
+            let line = LineString::from(pts.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>());
+            Polygon::new(line, vec![]).unsigned_area()
+        };
+        let (a, b) = (area(&ring), area(&one));
+        assert!((a - b).abs() < 1e-9 * b, "{a} against {b}");
+        for p in &ring {
+            let d = one
+                .iter()
+                .zip(one.iter().cycle().skip(1))
+                .map(|(u, v)| segment_distance(p, u, v))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-6, "{p} is {d} m off the one overlay's ring");
         }
     }
 
