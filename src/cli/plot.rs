@@ -57,6 +57,11 @@ fn output_failure(e: &PlotError) -> Failure {
 
 /// Runs the plot command.
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
+    let dir = raw
+        .output
+        .clone()
+        .unwrap_or_else(|| default_dir(&raw.trajectory));
+    super::args::usable_dir(&dir, &[])?;
     let robot = load_robot(raw.robot.as_deref())?;
     let footprint = match &raw.specimen {
         Some(p) => Some(
@@ -118,10 +123,6 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         worst,
         markers,
     };
-    let dir = raw
-        .output
-        .clone()
-        .unwrap_or_else(|| default_dir(&raw.trajectory));
     let files = write_plots(&recording, &ctx, &dir).map_err(|e| output_failure(&e))?;
     if !raw.quiet {
         let mut text = String::new();

@@ -67,7 +67,12 @@ impl Arm {
 
     /// True if every joint is within its position limits.
     pub fn within_limits(&self, q: &Joints) -> bool {
-        (0..6).all(|i| q[i] >= self.lower[i] && q[i] <= self.upper[i])
+        self.outside_limits(q).is_none()
+    }
+
+    /// The first joint of `q` outside its position limits, if any.
+    pub fn outside_limits(&self, q: &Joints) -> Option<usize> {
+        (0..6).find(|&i| !(q[i] >= self.lower[i] && q[i] <= self.upper[i]))
     }
 
     /// The IK class of a joint vector, consistent with [`Arm::inverse`]:

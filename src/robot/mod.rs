@@ -254,11 +254,11 @@ impl Robot {
                 file: source.clone(),
                 message: e.to_string(),
             })?;
-        if !arm.within_limits(&motion.park) {
+        if let Some(i) = arm.outside_limits(&motion.park) {
             return Err(RobotError::InvalidValue {
                 file: source,
-                field: "arm.park".into(),
-                value: f64::NAN,
+                field: format!("arm.park[{i}]"),
+                value: motion.park[i],
                 reason: "the park configuration is outside the joint limits",
             });
         }

@@ -271,4 +271,12 @@ fn a_run_failing_on_one_output_writes_none() {
         "{:?}",
         left(&s, &[])
     );
+
+    // The same for plot's folder, before the trajectory is read; batch's must exist.
+    let (code, _, err) = run(&s, &["plot", "old.csv", "-q", "-o", "old.csv"]);
+    assert_eq!(code, 6, "{err}");
+    assert!(err.contains("old.csv: not a folder"), "{err}");
+    let (code, _, err) = run(&s, &["batch", "paper.svg", "-q", "--out-dir", "missing"]);
+    assert_eq!(code, 6, "{err}");
+    assert!(err.contains("--out-dir does not exist"), "{err}");
 }

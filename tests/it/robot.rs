@@ -186,6 +186,22 @@ fn out_of_range_value_names_the_field() {
     );
 }
 
+/// A park configuration outside the limits names the joint and its value.
+#[test]
+fn a_park_outside_the_limits_names_its_joint() {
+    let toml = replace_once(
+        TOML,
+        "park = [-1.5708, -0.8, -1.9,",
+        "park = [-1.5708, -3.0, -1.9,",
+    );
+    match load(&toml, URDF).unwrap_err() {
+        RobotError::InvalidValue { field, value, .. } => {
+            assert_eq!((field.as_str(), value), ("arm.park[1]", -3.0));
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 #[test]
 fn opw_mismatch_is_detected() {
     let toml = replace_once(TOML, "c2 = 0.445", "c2 = 0.450");

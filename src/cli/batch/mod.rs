@@ -133,9 +133,14 @@ fn checked_paths(raw: &RawArgs) -> Result<(Vec<PathBuf>, Option<Shard>), Failure
     }
     if let Some(dir) = &raw.out_dir {
         if !dir.is_dir() {
+            let why = if dir.exists() {
+                "is not a folder"
+            } else {
+                "does not exist (make it first)"
+            };
             return Err(Failure {
                 code: exit::OUTPUT,
-                message: format!("{}: --out-dir is not a folder", dir.display()),
+                message: format!("{}: --out-dir {why}", dir.display()),
             });
         }
         check_outputs(&paths, dir).map_err(|e| usage(e.to_string()))?;
