@@ -199,7 +199,16 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             crate::Error::Plan(r) => r.search.as_deref().cloned(),
             _ => None,
         };
+        // A refusal of the plan names the specimen, as `check` does (a batch's log holds
+        // many); the readers' errors name their files themselves.
+        let of_the_plan = matches!(
+            &e,
+            crate::Error::Plan(_) | crate::Error::Floor(crate::floor::FloorError::TooSteep { .. })
+        );
         let mut f = Failure::from(e);
+        if of_the_plan {
+            f.message = format!("{}: {}", job.specimen.display(), f.message);
+        }
         if infeasible {
             f.message.push_str(
                 "\n  hint: `pwm-plan check SPECIMEN` with the same process options names the cause and searches \

@@ -263,7 +263,7 @@ fn infeasible_plans_are_exit_5_with_cause_place_and_a_pointer_to_check() {
         &["paper.svg", "--speed", "1.5"],
         5,
         &[
-            "base acceleration limit",
+            "error: paper.svg: base acceleration limit",
             "layer 0, t = ",
             "nozzle at (",
             "pwm-plan check",
