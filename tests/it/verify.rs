@@ -224,6 +224,13 @@ fn unreadable_or_foreign_files_are_trajectory_errors() {
     let (code, out) = verify(&s, "renamed.csv", &renamed, &[]);
     assert_eq!(code, 8, "{out}");
     assert!(out.contains("--robot"), "{out}");
+    // A joint column renamed alone shows at its velocity column, which is named after it.
+    let (code, out) = verify(&s, "one.csv", &csv.replacen("joint_1,", "joint1,", 1), &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(
+        out.contains("column 17 is `joint_1_vel` where `joint1_vel` was expected (named after column 8, `joint1`)"),
+        "{out}"
+    );
     let text = edit(&csv, 10, 0, |_| f64::NAN);
     let (code, out) = verify(&s, "nan.csv", &text, &[]);
     assert_eq!(code, 8, "{out}");

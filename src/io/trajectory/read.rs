@@ -76,10 +76,26 @@ pub fn read_trajectory_from(reader: impl Read, path: &Path) -> Result<Trajectory
     if on_floor {
         expected.extend(FLOOR_COLUMNS.map(String::from));
     }
-    if let Some((got, want)) = head.iter().zip(&expected).find(|(g, w)| g != w) {
+    if let Some((i, (got, want))) = head
+        .iter()
+        .zip(&expected)
+        .enumerate()
+        .find(|(_, (g, w))| g != w)
+    {
+        // The joint columns name the joints; the velocity columns are named after them, so a
+        // renamed joint column shows first as a velocity column that does not match it.
+        let after = if (PREFIX + MOVING_JOINTS..PREFIX + 2 * MOVING_JOINTS).contains(&i) {
+            let j = i - MOVING_JOINTS;
+            format!(" (named after column {}, `{}`)", j + 1, head[j])
+        } else {
+            String::new()
+        };
         return Err(format(
             1,
-            format!("column `{got}` where `{want}` was expected"),
+            format!(
+                "column {} is `{got}` where `{want}` was expected{after}",
+                i + 1
+            ),
         ));
     }
     let mut samples = Vec::new();
