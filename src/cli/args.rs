@@ -255,14 +255,16 @@ pub fn usable_dir(dir: &Path, outputs: &[&Path]) -> Result<(), Failure> {
     {
         return refuse("the folder for the figures is another output of the run");
     }
-    // The nearest part of the path that exists must be a folder (the rest is made).
-    let existing = dir
+    // The nearest part of the path that exists must be a folder (the rest is made); the
+    // empty path that ends a relative one is the working folder.
+    match dir
         .ancestors()
-        .find(|a| a.as_os_str().is_empty() || a.exists());
-    match existing {
+        .find(|a| a.as_os_str().is_empty() || a.exists())
+    {
         Some(a) if a.as_os_str().is_empty() || a.is_dir() => Ok(()),
         Some(a) if a == dir => refuse("not a folder"),
         Some(a) => refuse(&format!("{} is not a folder", a.display())),
+        // Every path's ancestors end at a root or the empty path, found above.
         None => Ok(()),
     }
 }

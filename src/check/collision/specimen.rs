@@ -108,6 +108,26 @@ struct Frame {
     half_width: f64,
 }
 
+impl Frame {
+    /// The box of `run`, whose frame this is.
+    fn open_box(&self, run: &Run) -> BeadBox {
+        box_from(
+            self.origin,
+            self.line,
+            (0.0, run.hi),
+            self.z,
+            self.half_width,
+            run.layers,
+        )
+    }
+
+    /// The AABB of the box of `run` ahead of where its line ended at `from`.
+    fn slab(&self, run: &Run, from: f64) -> Aabb {
+        let along = (from + self.half_width, run.hi + self.half_width);
+        slab_aabb(self.origin, self.line.0, along, self.z, self.half_width)
+    }
+}
+
 /// What became an obstacle over some pushes: the AABB of every box that was added or grew, and
 /// the lowest layer any of them holds (the nozzle only sees layers below its own, so a change
 /// confined to its layer and above does not concern it).
@@ -422,10 +442,11 @@ impl Specimen {
         }
         self.settle();
         self.run = Some(next);
-        let open = self.open_box(&next);
+        let f = self.frame(&next);
+        let open = f.open_box(&next);
         let grown = match (&self.open, same_box) {
             // Same heights and width: only the slab ahead of the old end is new.
-            (Some(o), true) => self.open_slab(&next, o.along.1),
+            (Some(o), true) => f.slab(&next, o.along.1),
             _ => open.aabb,
         };
         self.changed = merge_change(self.changed, grown, next.layers);
@@ -438,34 +459,15 @@ impl Specimen {
         let (Some((from, reshaped)), Some(run)) = (self.stale.take(), self.run) else {
             return;
         };
-        let open = self.open_box(&run);
+        let f = self.frame(&run);
+        let open = f.open_box(&run);
         let grown = if reshaped {
             open.aabb
         } else {
-            self.open_slab(&run, from)
+            f.slab(&run, from)
         };
         self.changed = merge_change(self.changed, grown, run.layers);
         self.open = Some(open);
-    }
-
-    /// The box of `run`.
-    fn open_box(&self, run: &Run) -> BeadBox {
-        let f = self.frame(run);
-        box_from(
-            f.origin,
-            f.line,
-            (0.0, run.hi),
-            f.z,
-            f.half_width,
-            run.layers,
-        )
-    }
-
-    /// The AABB of the box of `run` ahead of where its line ended at `from`.
-    fn open_slab(&self, run: &Run, from: f64) -> Aabb {
-        let f = self.frame(run);
-        let along = (from + f.half_width, run.hi + f.half_width);
-        slab_aabb(f.origin, f.line.0, along, f.z, f.half_width)
     }
 
     fn frame(&self, run: &Run) -> Frame {
