@@ -117,6 +117,24 @@ pub(crate) fn emit(text: &str) -> Result<(), Failure> {
     }
 }
 
+/// The library's warnings on stderr, as the specimen's are; the dependencies' are not shown
+/// (usvg's are about drawings it reads, which the specimen reader reports itself).
+struct Warnings;
+
+impl log::Log for Warnings {
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        metadata.level() <= log::Level::Warn && metadata.target().starts_with("pwm_plan")
+    }
+
+    fn log(&self, record: &log::Record) {
+        if self.enabled(record.metadata()) {
+            eprintln!("warning: {}", record.args());
+        }
+    }
+
+    fn flush(&self) {}
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> u8 {
     // Without the handlers a Ctrl-C still ends the process, only with its temporaries left.
@@ -132,6 +150,19 @@ pub fn main() -> u8 {
             };
         }
     };
+    let quiet = match &cli.command {
+        None => cli.plan.quiet,
+        Some(Command::Plan(a)) => a.quiet,
+        Some(Command::Plot(a)) => a.quiet,
+        Some(Command::Simulate(a)) => a.quiet,
+        Some(Command::Markers(a)) => a.quiet,
+        Some(Command::Check(a)) => a.quiet,
+        Some(Command::Verify(a)) => a.quiet,
+        Some(Command::Batch(a)) => a.quiet,
+    };
+    if !quiet && log::set_logger(&Warnings).is_ok() {
+        log::set_max_level(log::LevelFilter::Warn);
+    }
     let result = match cli.command {
         None => plan::run(cli.plan),
         Some(Command::Plan(args)) => plan::run(args),

@@ -169,6 +169,12 @@ fn from_disk(filename: &str, base: &Path) -> Result<Vec<PieceHull>, String> {
             faces: Vec::new(),
         }]);
     }
+    log::warn!(
+        "mesh `{shown}` has no pieces file (`{}`): decomposing it into convex pieces now, which \
+         can take minutes at every run; `cargo run --release --example mesh_pieces -- FOLDER` \
+         writes them once",
+        pieces_path.display()
+    );
     let pieces = pieces::decompose(&vertices, &triangles, pieces::TOLERANCE)
         .map_err(|e| format!("mesh `{shown}`: {e}"))?;
     Ok(pieces

@@ -449,9 +449,8 @@ fn the_paper_plan_reports_the_meshes_self_and_arm_base_clearances_within_5_mm() 
     }
 }
 
-#[test]
-fn a_mesh_that_is_not_a_regular_file_is_a_robot_file_error() {
-    let s = common::Scratch::new();
+/// A copy of the shipped robot folder in a scratch folder, but its URDF (returned).
+fn robot_copy(s: &common::Scratch) -> String {
     std::fs::create_dir(s.path("meshes")).unwrap();
     for f in std::fs::read_dir(format!("{ROBOTS}/meshes")).unwrap() {
         let f = f.unwrap().path();
@@ -466,7 +465,76 @@ fn a_mesh_that_is_not_a_regular_file_is_a_robot_file_error() {
     let toml = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.toml")).unwrap();
     assert!(toml.contains("\nshapes = \"meshes\""));
     s.write("ridgeback_vs087.toml", &toml);
-    let urdf = std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.urdf")).unwrap();
+    std::fs::read_to_string(format!("{ROBOTS}/ridgeback_vs087.urdf")).unwrap()
+}
+
+/// A mesh without its pieces file is decomposed at load, which can take minutes: the user is
+/// told before, unless `--quiet`.
+#[test]
+fn a_mesh_without_its_pieces_file_is_decomposed_with_a_warning() {
+    let s = common::Scratch::new();
+    let urdf = robot_copy(&s);
+    // The arm's base as a closed cube of its size, which has no pieces file and decomposes
+    // at once (the shipped meshes take seconds to minutes).
+    let corner = |k: usize| [0, 1, 2].map(|a| if k >> a & 1 == 1 { 0.08 } else { -0.08 });
+    let mut stl = String::from("solid cube\n");
+    for (a, b, c) in [
+        (0, 2, 3),
+        (0, 3, 1),
+        (4, 5, 7),
+        (4, 7, 6),
+        (0, 1, 5),
+        (0, 5, 4),
+        (2, 6, 7),
+        (2, 7, 3),
+        (0, 4, 6),
+        (0, 6, 2),
+        (1, 3, 7),
+        (1, 7, 5),
+    ] {
+        stl.push_str("facet normal 0 0 0\nouter loop\n");
+        for k in [a, b, c] {
+            let [x, y, z] = corner(k);
+            stl.push_str(&format!("vertex {x} {y} {z}\n"));
+        }
+        stl.push_str("endloop\nendfacet\n");
+    }
+    s.write("meshes/cube.stl", &(stl + "endsolid cube\n"));
+    let cubed = urdf.replacen("meshes/base_link.dae", "meshes/cube.stl", 1);
+    assert_ne!(cubed, urdf);
+    s.write("ridgeback_vs087.urdf", &cubed);
+    let specimen = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/circle.svg");
+    let check = |quiet: bool| {
+        let mut cmd = common::pwm_plan(s.dir.path());
+        cmd.arg("check").arg(&specimen).args([
+            "--layers",
+            "1",
+            "--no-hints",
+            "--robot",
+            "ridgeback_vs087.toml",
+        ]);
+        if quiet {
+            cmd.arg("-q");
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{out:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let err = check(false);
+    assert!(
+        err.starts_with("warning: mesh `")
+            && err.contains("cube.stl` has no pieces file")
+            && err.contains("cube.pieces.obj")
+            && err.lines().count() == 1,
+        "{err}"
+    );
+    assert_eq!(check(true), "");
+}
+
+#[test]
+fn a_mesh_that_is_not_a_regular_file_is_a_robot_file_error() {
+    let s = common::Scratch::new();
+    let urdf = robot_copy(&s);
     let fifo = s.path("fifo.stl");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
     let mut cases = vec![("/dev/zero".to_string(), "not a regular file")];
