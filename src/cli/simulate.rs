@@ -41,7 +41,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub compensate: bool,
     /// Image-processing delay, s [default: the robot file's, 0.05].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub delay: Option<f64>,
     /// Simulated poses CSV [default: TRAJECTORY-STEM.sim.csv].
     #[arg(short, long, value_name = "FILE")]

@@ -30,7 +30,12 @@ pub struct RawArgs {
     /// On a floor, the layer height the trajectory was planned at (`plan --layer-height`), m:
     /// the first layer must be this high above the floor, and every later bead at least this
     /// thick [default: the robot file's process.layer_height].
-    #[arg(long, value_name = "M", requires = "floor")]
+    #[arg(
+        long,
+        value_name = "M",
+        requires = "floor",
+        allow_negative_numbers = true
+    )]
     pub layer_height: Option<f64>,
     /// Also write the verification as JSON to this file.
     #[arg(long, value_name = "FILE.json")]

@@ -400,6 +400,14 @@ impl RawRobot {
                 });
             }
         }
+        if b.max_floor_tilt >= 90.0 {
+            return Err(RobotError::InvalidValue {
+                file: file.to_owned(),
+                field: "base.max_floor_tilt".into(),
+                value: b.max_floor_tilt,
+                reason: "must be below 90 (degrees): at 90° the base would stand on its side",
+            });
+        }
         if c.simplify_tolerance > MAX_SIMPLIFY_TOLERANCE {
             return Err(RobotError::InvalidValue {
                 file: file.to_owned(),

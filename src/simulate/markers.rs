@@ -167,6 +167,13 @@ pub fn parse_markers(text: &str) -> Result<Vec<Marker>, (usize, String)> {
             "empty marker file: expected the header `id,x,y,theta`".into(),
         ));
     }
+    if markers.is_empty() {
+        // Nothing to localise by: every camera frame would be blind.
+        return Err((
+            text.lines().count(),
+            "no markers: the file has its header and no marker rows".into(),
+        ));
+    }
     Ok(markers)
 }
 

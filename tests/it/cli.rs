@@ -236,6 +236,13 @@ fn no_output_replaces_any_input_file() {
     assert!(!s.path("x").exists());
     let (code, _, err) = run(&s, &["simulate", "t.csv", "--laps", "1001", "-q"]);
     assert_eq!(code, 2, "{err}");
+    // A negative delay is read as a number, and refused as one.
+    let (code, _, err) = run(&s, &["simulate", "t.csv", "--delay", "-1", "-q"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("delay") && !err.contains("unexpected argument"),
+        "{err}"
+    );
 }
 
 /// A run that fails on one of its outputs writes none: a folder for the figures that cannot

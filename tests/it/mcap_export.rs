@@ -318,6 +318,10 @@ fn verify_accepts_the_export_and_refuses_it_changed_by_one_joint_value() {
     };
     let (code, text) = verify("plan.mcap");
     assert_eq!(code, 0, "{text}");
+    // Under a CSV's name it is still read as MCAP, by its magic bytes.
+    std::fs::write(s.path("named.csv"), &bytes).unwrap();
+    let (code, text) = verify("named.csv");
+    assert_eq!(code, 0, "{text}");
     // `plot` reads it as it reads the CSV.
     pwm_plan(s.dir.path())
         .args(["plot", "plan.mcap", "-o", "figures"])

@@ -202,6 +202,25 @@ fn a_park_outside_the_limits_names_its_joint() {
     }
 }
 
+/// A floor tilt limit of a right angle or more is not a slope the base can stand on.
+#[test]
+fn a_floor_tilt_limit_of_90_degrees_is_refused() {
+    for (limit, refused) in [("89.0", false), ("90.0", true), ("120.0", true)] {
+        let toml = replace_once(
+            TOML,
+            "max_floor_tilt = 3.0",
+            &format!("max_floor_tilt = {limit}"),
+        );
+        match load(&toml, URDF) {
+            Err(RobotError::InvalidValue { field, .. }) if refused => {
+                assert_eq!(field, "base.max_floor_tilt")
+            }
+            Ok(_) if !refused => {}
+            other => panic!("{limit}: {:?}", other.map(|_| ())),
+        }
+    }
+}
+
 #[test]
 fn opw_mismatch_is_detected() {
     let toml = replace_once(TOML, "c2 = 0.445", "c2 = 0.450");

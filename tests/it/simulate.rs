@@ -486,6 +486,9 @@ fn marker_files_parse_or_say_which_line_is_wrong() {
         ("id,x,y,theta\n-1,1,2,0\n", 2),
         ("id,x,y,theta\n0,1,2,0\n0,3,4,0\n", 3),
         ("id,x,y,theta\n0,1,abc,0\n", 2),
+        // A header and no marker: nothing to localise by.
+        ("id,x,y,theta\n", 1),
+        ("# none yet\nid,x,y,theta\n\n", 3),
     ] {
         let err = parse_markers(text).unwrap_err();
         assert_eq!(err.0, line, "{text:?}: {err:?}");

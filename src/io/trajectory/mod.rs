@@ -121,11 +121,13 @@ impl<W: Rewind> SampleSink for TrajectoryWriter<W> {
     }
 }
 
-/// Reads a trajectory file in the format its extension names.
+/// Reads a trajectory file in the format its extension names, or MCAP under any name when a
+/// regular file starts with MCAP's magic bytes (`plan --format mcap -o x.csv` writes one).
 pub fn read_trajectory(path: &Path) -> Result<Trajectory, OutputError> {
-    match Format::of(path) {
-        Format::Csv => read::read_trajectory(path),
-        Format::Mcap => mcap::read_mcap(path),
+    if Format::of(path) == Format::Mcap || mcap::starts_as_mcap(path) {
+        mcap::read_mcap(path)
+    } else {
+        read::read_trajectory(path)
     }
 }
 
