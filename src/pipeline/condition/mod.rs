@@ -15,8 +15,11 @@
 //!    its earliest piece in the file, and a loop starts where that piece starts (a slicer's
 //!    seam).
 //! 2. **Drop.** Pieces shorter than `min_length` once joined (gap fill, wipes, primes) are
-//!    dropped; a warning gives their count, total length and where the first are. A layer
-//!    left empty is removed; a print left empty is an error.
+//!    dropped; a warning gives their count, total length and where the first are. So is a
+//!    piece that traces a kept one of its own layer (or drawing), in either direction,
+//!    within twice `simplify_tolerance`: a path duplicated by mistake, whose bead would be
+//!    laid twice ([`Duplicates`]). A layer left empty is removed; a print left empty is an
+//!    error.
 //! 3. **Simplify.** Every contour is simplified within `simplify_tolerance` by Douglas–Peucker
 //!    ([`crate::geometry::simplify`]: the Hausdorff distance to the input is at most the
 //!    tolerance). Duplicate and collinear points go, and a curve keeps only the points its
@@ -164,6 +167,26 @@ pub struct ConditionSummary {
     /// Contours of a sliced path that repeat one of an earlier layer within the tolerance
     /// (another seam, the slicer's rounding) and are printed as that one.
     pub repeated: usize,
+    /// Pieces that trace another of their own layer (or drawing): dropped.
+    #[serde(skip_serializing_if = "Duplicates::is_empty")]
+    pub duplicates: Duplicates,
+}
+
+/// Pieces that trace the same path as a kept piece of the same layer, in either direction,
+/// within twice `simplify_tolerance`: a drawing's path duplicated by mistake. Printed, its
+/// bead would be laid a second time on the first, by a nozzle that rides on its own layer.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Duplicates {
+    /// How many were dropped.
+    pub count: usize,
+    /// The first few: where each was, and the piece it repeats.
+    pub first: Vec<(Place, Place)>,
+}
+
+impl Duplicates {
+    fn is_empty(&self) -> bool {
+        self.count == 0
+    }
 }
 
 impl ConditionSummary {
@@ -175,6 +198,7 @@ impl ConditionSummary {
             dropped: Dropped::default(),
             simplified: Simplification::default(),
             repeated: 0,
+            duplicates: Duplicates::default(),
         }
     }
 
@@ -191,6 +215,26 @@ impl ConditionSummary {
                 mm(self.tolerances.min_length),
                 mm(d.total_length),
                 mm(d.longest),
+                places.join(", ")
+            ));
+        }
+        let dup = &self.duplicates;
+        if dup.count > 0 {
+            let places: Vec<String> = dup
+                .first
+                .iter()
+                .map(|(at, of)| format!("{at} (as {of})"))
+                .collect();
+            let more = if dup.count > dup.first.len() {
+                ", …"
+            } else {
+                ""
+            };
+            out.push(format!(
+                "{} piece(s) tracing another of their layer within {} mm dropped, so that no \
+                 bead is laid twice: {}{more}",
+                dup.count,
+                mm(2.0 * self.tolerances.simplify_tolerance),
                 places.join(", ")
             ));
         }
@@ -235,6 +279,12 @@ impl ConditionSummary {
                 s.points_in,
                 s.points_out,
                 mm(s.largest_deviation)
+            ));
+        }
+        if self.duplicates.count > 0 {
+            parts.push(format!(
+                "{} duplicate piece(s) dropped",
+                self.duplicates.count
             ));
         }
         if self.repeated > 0 {
@@ -352,6 +402,25 @@ fn repeat_of<'a>(
     })
 }
 
+/// Whether `a` and `b` trace the same path, in either direction, within twice
+/// `simplify_tolerance` (see [`Duplicates`]); their bounding boxes are compared first.
+fn duplicate(a: &Contour, b: &Contour, params: &ConditioningParams) -> bool {
+    let tol = 2.0 * params.simplify_tolerance;
+    let bounds = |c: &Contour| {
+        c.points.iter().fold(
+            (
+                Point2::new(f64::INFINITY, f64::INFINITY),
+                Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        )
+    };
+    let ((a_lo, a_hi), (b_lo, b_hi)) = (bounds(a), bounds(b));
+    (a_lo - b_lo).amax() <= tol
+        && (a_hi - b_hi).amax() <= tol
+        && same_within(&a.points, a.closed, &b.points, b.closed, tol)
+}
+
 /// Every piece read, for the error when none is kept.
 #[derive(Default)]
 struct Tally {
@@ -420,6 +489,8 @@ fn condition_group(
     pieces.sort_by_key(|p| p.at.contour);
     let mut kept = Vec::with_capacity(pieces.len());
     let mut kept_lines = Vec::with_capacity(pieces.len());
+    // This group's kept pieces as they came, to tell a duplicate by.
+    let mut group: Vec<(Contour, Place)> = Vec::new();
     for p in pieces {
         let contour = Contour {
             points: p.points,
@@ -436,6 +507,15 @@ fn condition_group(
             }
             continue;
         }
+        if let Some((_, of)) = group.iter().find(|(g, _)| duplicate(g, &contour, params)) {
+            let d = &mut summary.duplicates;
+            d.count += 1;
+            if d.first.len() < LISTED {
+                d.first.push((p.at, *of));
+            }
+            continue;
+        }
+        group.push((contour.clone(), p.at));
         kept_lines.push(p.at.line.unwrap_or(0));
         if let Some(d) = distinct
             .as_deref()

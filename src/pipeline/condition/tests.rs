@@ -240,3 +240,62 @@ fn a_contour_without_points_is_no_panic_even_with_no_minimum_length() {
     let e = condition(&drawing(vec![empty(false)]), &params).unwrap_err();
     assert!(matches!(e, ConditionError::NothingLeft(_)), "{e}");
 }
+
+#[test]
+fn a_path_duplicated_in_its_layer_is_dropped_in_either_direction() {
+    let square = |scale: f64| {
+        let mut c = open(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]);
+        c.points.iter_mut().for_each(|q| *q *= scale);
+        c.closed = true;
+        c
+    };
+    let mut reversed = square(1.0);
+    reversed.points.reverse();
+    // Moved by a hundredth of a millimetre: the same path to the tolerance.
+    let mut nudged = square(1.0);
+    nudged.points.iter_mut().for_each(|q| q.x += 1e-5);
+    // A centimetre larger: another wall, kept.
+    let others = [square(1.0), reversed, nudged, square(1.01)];
+    let c = condition(&drawing(others.to_vec()), &PARAMS).unwrap();
+    assert_eq!(contours(&c).len(), 2);
+    let d = &c.summary.duplicates;
+    assert_eq!(d.count, 2);
+    let at = |contour| Place {
+        layer: None,
+        contour,
+        line: None,
+    };
+    assert_eq!(d.first, [(at(1), at(0)), (at(2), at(0))]);
+    let warnings = c.summary.warnings();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("contour 1 (as contour 0)")),
+        "{warnings:?}"
+    );
+    // On a sliced path the duplicate of a layer goes; the next layer's repeat is a repeat.
+    let layer = |contours: Vec<Contour>, z: f64| SlicedLayer {
+        z,
+        lines: (1..=contours.len()).map(|k| 10 * k).collect(),
+        contours,
+    };
+    let sliced = Specimen::Sliced(Sliced {
+        layers: vec![
+            layer(vec![square(1.0), square(1.0)], 0.01),
+            layer(vec![square(1.0)], 0.02),
+        ],
+        feed_rate: None,
+        warnings: Vec::new(),
+    });
+    let c = condition(&sliced, &PARAMS).unwrap();
+    let Specimen::Sliced(s) = &c.specimen else {
+        panic!("a sliced path stays sliced")
+    };
+    assert_eq!(s.layers[0].contours.len(), 1);
+    assert_eq!(s.layers[1].contours.len(), 1);
+    assert_eq!(c.summary.duplicates.count, 1);
+    assert_eq!(
+        c.summary.duplicates.first[0].0.to_string(),
+        "layer 0 line 20"
+    );
+}
