@@ -508,6 +508,27 @@ fn flat_polygon_is_degenerate() {
 }
 
 #[test]
+fn a_figure_eight_is_refused_where_it_crosses_itself() {
+    // Loops of equal area turning opposite ways, crossing at (5, 5) mm of the drawing: the
+    // reader's y runs up, so that is (0.005, -0.005) m.
+    let svg =
+        br#"<svg xmlns="http://www.w3.org/2000/svg" width="10mm" height="10mm" viewBox="0 0 10 10">
+        <path id="eight" d="M 1 1 L 9 9 L 9 1 L 1 9 Z" stroke="black"/></svg>"#;
+    let e = read_svg(svg, "eight.svg").unwrap_err();
+    assert!(
+        matches!(&e, SpecimenError::Degenerate { index: 0, id: Some(id), .. } if id == "eight"),
+        "{e:?}"
+    );
+    assert!(
+        message(&e).contains("crosses itself at (0.005, -0.005) m"),
+        "{e}"
+    );
+    // A thin sliver does not cross itself: its message is the area's alone.
+    let e = read_err("flat-polygon.svg");
+    assert!(!message(&e).contains("crosses"), "{e}");
+}
+
+#[test]
 fn closed_with_two_points_is_degenerate() {
     let svg =
         br#"<svg xmlns="http://www.w3.org/2000/svg" width="10mm" height="10mm" viewBox="0 0 10 10">

@@ -306,13 +306,51 @@ fn degeneracy(c: &Contour) -> Option<String> {
         // Area / half-perimeter is about the mean width of a thin shape: below the chord
         // tolerance the "loop" is a line traced there and back.
         if area <= 0.5 * CHORD_TOLERANCE * length {
-            return Some(format!(
-                "closed, but its area ({area:.3e} m²) is about zero for its perimeter ({length:.3} m)"
-            ));
+            return Some(match first_crossing(c) {
+                Some(x) => format!(
+                    "closed, but it crosses itself at ({:.3}, {:.3}) m and its loops' areas \
+                     cancel (area {area:.3e} m² for a perimeter of {length:.3} m)",
+                    x.x, x.y
+                ),
+                None => format!(
+                    "closed, but its area ({area:.3e} m²) is about zero for its perimeter \
+                     ({length:.3} m)"
+                ),
+            });
         }
     }
     None
 }
+
+/// Where two edges of `c` that are not neighbours first meet, if they do. For messages only:
+/// it compares every pair of edges, so a contour of more than [`CROSSING_EDGES`] is not
+/// searched.
+fn first_crossing(c: &Contour) -> Option<Point2<f64>> {
+    use geo::line_intersection::{LineIntersection, line_intersection};
+    let (p, n) = (&c.points, c.points.len());
+    let edges = if c.closed { n } else { n - 1 };
+    if edges > CROSSING_EDGES {
+        return None;
+    }
+    let edge = |i: usize| {
+        let (a, b) = (p[i], p[(i + 1) % n]);
+        geo::Line::new(
+            geo::coord! { x: a.x, y: a.y },
+            geo::coord! { x: b.x, y: b.y },
+        )
+    };
+    (0..edges)
+        .flat_map(|i| (i + 2..edges).map(move |j| (i, j)))
+        .filter(|&(i, j)| !(c.closed && i == 0 && j == edges - 1))
+        .find_map(|(i, j)| match line_intersection(edge(i), edge(j))? {
+            LineIntersection::SinglePoint { intersection, .. } => Some(intersection),
+            LineIntersection::Collinear { intersection } => Some(intersection.start),
+        })
+        .map(|x| Point2::new(x.x, x.y))
+}
+
+/// The most edges [`first_crossing`] searches.
+const CROSSING_EDGES: usize = 4000;
 
 /// The document as text, decompressed if it is gzip (at most [`MAX_SVG_BYTES`] of it).
 fn document_text<'d>(data: &'d [u8], origin: &str) -> Result<Cow<'d, str>, SpecimenError> {
