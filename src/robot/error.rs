@@ -37,6 +37,20 @@ pub enum RobotError {
         /// What it should be.
         reason: &'static str,
     },
+    /// The park configuration is in another IK class than the print's: the moves from and to
+    /// park would have to change class, which the plan never does.
+    #[error(
+        "robot file `{file}`: arm.park is in IK class {park}, not the printing class \
+         {printing} (arm.ik_class): the moves from and to park would change class"
+    )]
+    ParkClass {
+        /// The TOML file.
+        file: String,
+        /// The park configuration's class.
+        park: crate::kinematics::IkClass,
+        /// The printing class.
+        printing: crate::kinematics::IkClass,
+    },
     /// The `[simulation]` table is inconsistent.
     #[error("robot file `{file}`: [simulation]: {message}")]
     Simulation {

@@ -262,12 +262,12 @@ impl Robot {
                 reason: "the park configuration is outside the joint limits",
             });
         }
-        if arm.class_of(&motion.park) != raw.arm.ik_class {
-            return Err(RobotError::InvalidValue {
+        let park = arm.class_of(&motion.park);
+        if park != raw.arm.ik_class {
+            return Err(RobotError::ParkClass {
                 file: source,
-                field: "arm.park".into(),
-                value: f64::NAN,
-                reason: "the park configuration is not in the printing IK class",
+                park,
+                printing: raw.arm.ik_class,
             });
         }
         let check = arm.check_opw();

@@ -202,6 +202,24 @@ fn a_park_outside_the_limits_names_its_joint() {
     }
 }
 
+/// A park configuration in another IK class names both classes.
+#[test]
+fn a_park_in_another_ik_class_names_both_classes() {
+    let toml = replace_once(TOML, "0.0, -0.44, 1.5708]", "0.0, 0.44, 1.5708]");
+    let e = load(&toml, URDF).unwrap_err();
+    match &e {
+        RobotError::ParkClass { park, printing, .. } => assert_ne!(park, printing),
+        other => panic!("{other:?}"),
+    }
+    let m = e.to_string();
+    assert!(
+        m.contains("arm.park is in IK class shoulder back, elbow up, wrist no-flip")
+            && m.contains("not the printing class shoulder back, elbow up, wrist flip")
+            && !m.contains("NaN"),
+        "{m}"
+    );
+}
+
 /// A floor tilt limit of a right angle or more is not a slope the base can stand on.
 #[test]
 fn a_floor_tilt_limit_of_90_degrees_is_refused() {
