@@ -1,5 +1,5 @@
-//! The union of many convex pieces: one overlay, or past [`ONE_OVERLAY`] of them a balanced
-//! tree of overlays whose seams' slits are taken out.
+//! The union of many convex pieces: one overlay, or past [`ONE_OVERLAY`] of them (or of
+//! [`ONE_OVERLAY_WORK`]) a balanced tree of overlays whose seams' slits are taken out.
 
 use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
 use nalgebra::Point2;
@@ -26,10 +26,42 @@ pub(super) const ONE_OVERLAY: usize = 1024;
 /// is that of the walls, not of the pieces. The set is the same: union is associative and
 /// commutative.
 pub(super) fn union_in_tree(pieces: Vec<Polygon<f64>>) -> MultiPolygon<f64> {
-    if pieces.len() <= ONE_OVERLAY {
+    if pieces.len() <= ONE_OVERLAY && crossings_within(&pieces, ONE_OVERLAY_WORK) {
         return geo::unary_union(&pieces);
     }
     tree_union(pieces)
+}
+
+/// The most work, as [`crossings_within`] counts it, given to one overlay. The slicers'
+/// fixtures and the examples take at most 1.3·10⁷ (Cura's thin walls); a 10 cm zigzag of 200
+/// teeth 2 mm high, all of whose pieces overlap, 4.1·10⁸: more than a minute in one overlay,
+/// 5 s in the tree.
+const ONE_OVERLAY_WORK: usize = 50_000_000;
+
+/// Whether the pairs of `pieces` whose bounding boxes meet, each counted as the product of
+/// their edge counts (the crossings an overlay may have to split), come to at most `limit`.
+fn crossings_within(pieces: &[Polygon<f64>], limit: usize) -> bool {
+    use geo::BoundingRect;
+    let mut boxes: Vec<(geo::Rect<f64>, usize)> = pieces
+        .iter()
+        .filter_map(|p| Some((p.bounding_rect()?, p.exterior().0.len())))
+        .collect();
+    boxes.sort_by(|a, b| a.0.min().x.total_cmp(&b.0.min().x));
+    let mut work = 0;
+    for (i, (a, m)) in boxes.iter().enumerate() {
+        for (b, n) in boxes[i + 1..]
+            .iter()
+            .take_while(|(b, _)| b.min().x <= a.max().x)
+        {
+            if b.min().y <= a.max().y && a.min().y <= b.max().y {
+                work += m * n;
+                if work > limit {
+                    return false;
+                }
+            }
+        }
+    }
+    true
 }
 
 /// The union of `pieces` in the balanced tree of [`union_in_tree`], whatever their count.
@@ -123,6 +155,53 @@ fn despiked(mut pts: Vec<Point2<f64>>) -> Vec<Point2<f64>> {
         pts = out;
         if pts.len() == before || pts.len() < 3 {
             return pts;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_swept_crossing_work_is_every_meeting_pair_s() {
+        // Against every pair compared: regular polygons of 3 to 40 edges, some far apart,
+        // some touching exactly at their bounding boxes' edges.
+        let mut uniform = crate::sweep(0x6a09_e667_f3bc_c908);
+        for _ in 0..20 {
+            let pieces: Vec<Polygon<f64>> = (0..60)
+                .map(|k| {
+                    let (cx, cy) = (4.0 * uniform(), 4.0 * uniform());
+                    let r = if k % 7 == 0 { 0.5 } else { 0.5 * uniform() };
+                    let n = 3 + (37.0 * uniform()) as usize;
+                    let ring: Vec<(f64, f64)> = (0..n)
+                        .map(|i| {
+                            let a = std::f64::consts::TAU * i as f64 / n as f64;
+                            (cx + r * a.cos(), cy + r * a.sin())
+                        })
+                        .collect();
+                    Polygon::new(LineString::from(ring), vec![])
+                })
+                .collect();
+            let meet = |a: &Polygon<f64>, b: &Polygon<f64>| {
+                use geo::BoundingRect;
+                let (a, b) = (a.bounding_rect().unwrap(), b.bounding_rect().unwrap());
+                a.min().x <= b.max().x
+                    && b.min().x <= a.max().x
+                    && a.min().y <= b.max().y
+                    && b.min().y <= a.max().y
+            };
+            let mut work = 0;
+            for (i, a) in pieces.iter().enumerate() {
+                for b in &pieces[i + 1..] {
+                    if meet(a, b) {
+                        work += a.exterior().0.len() * b.exterior().0.len();
+                    }
+                }
+            }
+            assert!(work > 0);
+            assert!(crossings_within(&pieces, work));
+            assert!(!crossings_within(&pieces, work - 1));
         }
     }
 }
