@@ -444,6 +444,21 @@ fn truncated_xml_is_a_parse_error() {
     let e = read_err("truncated.svg");
     assert!(matches!(e, SpecimenError::Parse { .. }), "{e:?}");
     assert!(message(&e).contains("truncated.svg"), "{e}");
+    // Cut inside its root element: where the file ends.
+    let text = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"10mm\" height=\"10mm\">\n\
+                <circle cx=\"5\" cy=\"5\" r=\"3\"/>\n";
+    let e = read_svg(text.as_bytes(), "cut.svg").unwrap_err();
+    assert!(message(&e).ends_with("(the file ends at line 2)"), "{e}");
+}
+
+#[test]
+fn a_byte_that_is_not_utf8_is_named_by_line_and_column() {
+    let mut bytes = b"<svg xmlns=\"http://www.w3.org/2000/svg\">\n<title>ab".to_vec();
+    bytes.extend([0xff, 0xfe]);
+    bytes.extend(b"</title></svg>");
+    let e = read_svg(&bytes, "latin.svg").unwrap_err();
+    assert!(matches!(e, SpecimenError::Parse { .. }), "{e:?}");
+    assert!(message(&e).ends_with("(byte 50, line 2, column 10)"), "{e}");
 }
 
 #[test]

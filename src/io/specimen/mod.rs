@@ -276,12 +276,15 @@ pub enum SpecimenError {
         reason: &'static str,
     },
     /// The bytes are not a valid SVG document (not UTF-8, not XML, truncated, invalid size).
-    #[error("{origin}: not a readable SVG drawing: {reason}")]
+    #[error("{origin}: not a readable SVG drawing: {reason}{}", at.as_ref().map_or(String::new(), |a| format!(" ({a})")))]
     Parse {
         /// The file name.
         origin: String,
         /// usvg's reason.
         reason: usvg::Error,
+        /// Where, when the reason does not say: the first byte that is not UTF-8, the end
+        /// of a document cut short.
+        at: Option<String>,
     },
     /// A geometry attribute (path data, points, length, transform, viewBox) does not parse or
     /// holds a non-finite number. usvg would drop or zero it and draw a different wall.

@@ -47,6 +47,7 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
     let parse = |reason| SpecimenError::Parse {
         origin: origin.to_owned(),
         reason,
+        at: None,
     };
     let text = document_text(data, origin)?;
     crate::input::xml::check_depth(&text, MAX_SVG_DEPTH).map_err(|e| SpecimenError::Limit {
@@ -60,8 +61,16 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
         allow_dtd: true,
         ..Default::default()
     };
-    let doc = usvg::roxmltree::Document::parse_with_options(&text, xml)
-        .map_err(|e| parse(usvg::Error::ParsingFailed(e)))?;
+    let doc = usvg::roxmltree::Document::parse_with_options(&text, xml).map_err(|e| {
+        use usvg::roxmltree::Error::{UnclosedRootNode, UnexpectedEndOfStream};
+        // These two say no place: the document stops before its end.
+        let cut = matches!(e, UnclosedRootNode | UnexpectedEndOfStream);
+        SpecimenError::Parse {
+            origin: origin.to_owned(),
+            reason: usvg::Error::ParsingFailed(e),
+            at: cut.then(|| format!("the file ends at line {}", text.lines().count().max(1))),
+        }
+    })?;
     check_path_data(&doc, origin)?;
     let tree = usvg::Tree::from_xmltree(&doc, &usvg::Options::default()).map_err(|e| match e {
         usvg::Error::ParsingFailed(usvg::roxmltree::Error::NodesLimitReached) => {
@@ -357,6 +366,13 @@ fn document_text<'d>(data: &'d [u8], origin: &str) -> Result<Cow<'d, str>, Speci
     let parse = |reason| SpecimenError::Parse {
         origin: origin.to_owned(),
         reason,
+        at: None,
+    };
+    // Where the first byte that is not UTF-8 is, of `bytes` (named `what`).
+    let not_utf8 = |bytes: &[u8], valid: usize, what: &str| SpecimenError::Parse {
+        origin: origin.to_owned(),
+        reason: usvg::Error::NotAnUtf8Str,
+        at: Some(format!("{what}byte {valid}, {}", line_column(bytes, valid))),
     };
     let too_large = || SpecimenError::Limit {
         origin: origin.to_owned(),
@@ -380,14 +396,23 @@ fn document_text<'d>(data: &'d [u8], origin: &str) -> Result<Cow<'d, str>, Speci
         if bytes.len() as u64 > MAX_SVG_BYTES {
             return Err(too_large());
         }
-        String::from_utf8(bytes)
-            .map(Cow::Owned)
-            .map_err(|_| parse(usvg::Error::NotAnUtf8Str))
+        String::from_utf8(bytes).map(Cow::Owned).map_err(|e| {
+            let valid = e.utf8_error().valid_up_to();
+            not_utf8(e.as_bytes(), valid, "decompressed, ")
+        })
     } else {
         std::str::from_utf8(data)
             .map(Cow::Borrowed)
-            .map_err(|_| parse(usvg::Error::NotAnUtf8Str))
+            .map_err(|e| not_utf8(data, e.valid_up_to(), ""))
     }
+}
+
+/// `line L, column C` of byte `at` of `bytes`, both from 1, the column in bytes.
+fn line_column(bytes: &[u8], at: usize) -> String {
+    let before = &bytes[..at];
+    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+    let column = 1 + before.iter().rev().take_while(|&&b| b != b'\n').count();
+    format!("line {line}, column {column}")
 }
 
 /// Refuses path data longer than [`MAX_PATH_DATA`], before usvg parses it.
