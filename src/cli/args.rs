@@ -9,7 +9,7 @@ use crate::pipeline::condition::condition;
 use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::types::{
-    BasePathChoice, CorridorMethod, InvalidOption, PlanOptions, Specimen, SpeedSource,
+    BasePathChoice, CorridorMethod, InvalidOption, MAX_LAYERS, PlanOptions, Specimen, SpeedSource,
 };
 
 /// The process options and robot, shared by `plan`, `check` and `batch`.
@@ -207,14 +207,23 @@ pub fn specimen_options(
         if !from_file {
             return Err(e.into());
         }
-        let field = match e.name {
-            "layers" => "layer count",
-            "layer height" => "tallest layer (the largest rise of Z from one layer to the next), m",
-            _ => "extrusion feed rate (F), m/s",
+        let sliced = match &*specimen {
+            Specimen::Sliced(s) => Some(s),
+            Specimen::Drawing(_) => None,
+        };
+        // Where in the file: the first layer past the count, the tallest layer.
+        let (field, layer) = match e.name {
+            "layers" => ("layer count", Some(MAX_LAYERS as usize)),
+            "layer height" => (
+                "tallest layer (the largest rise of Z from one layer to the next), m",
+                sliced.and_then(|s| s.tallest_layer()).map(|(k, _)| k),
+            ),
+            _ => ("extrusion feed rate (F), m/s", None),
         };
         return Err(crate::io::specimen::SpecimenError::Value {
             origin,
             field: field.to_owned(),
+            at: layer.zip(sliced).map(|(k, s)| s.layer_place(k)),
             value: e.value,
             reason: e.reason,
         }

@@ -9,7 +9,9 @@ mod specimen;
 mod violation;
 
 pub use clearance::{ClearanceExtreme, Clearances};
-pub use options::{BasePathChoice, CorridorMethod, InvalidOption, PlanOptions, SpeedSource};
+pub use options::{
+    BasePathChoice, CorridorMethod, InvalidOption, MAX_LAYERS, PlanOptions, SpeedSource,
+};
 pub use sample::{Fanout, FirstLayer, MOVING_JOINTS, Measured, OutputError, Sample, SampleSink};
 pub use specimen::{Contour, Drawing, Sliced, SlicedLayer, Specimen, bounding_box};
 pub use violation::{Breach, CheckKind, CollisionBreach, Extreme, Location, Margins, Violation};

@@ -139,6 +139,9 @@ pub enum SpeedSource {
     File,
 }
 
+/// The most layers a print may have.
+pub const MAX_LAYERS: u32 = 100_000;
+
 impl PlanOptions {
     /// The robot's process defaults, for `layers` layers.
     pub fn defaults(robot: &Robot, layers: u32) -> PlanOptions {
@@ -191,7 +194,7 @@ impl PlanOptions {
         if self.layers == 0 {
             return bad("layers", 0.0, "at least one layer is needed");
         }
-        if self.layers > 100_000 {
+        if self.layers > MAX_LAYERS {
             return bad(
                 "layers",
                 self.layers as f64,

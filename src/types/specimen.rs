@@ -114,13 +114,30 @@ impl Sliced {
     /// layer rises from the floor). The bead model takes this height for every bead, which
     /// errs on the side of a larger obstacle.
     pub fn layer_height(&self) -> f64 {
+        self.tallest_layer().map_or(0.0, |(_, rise)| rise)
+    }
+
+    /// The layer of [`Sliced::layer_height`], the first of those that rise as much, and its
+    /// rise; `None` if no layer rises.
+    pub fn tallest_layer(&self) -> Option<(usize, f64)> {
         let mut below = 0.0;
-        let mut tallest = 0.0f64;
-        for l in &self.layers {
-            tallest = tallest.max(l.z - below);
+        let mut tallest = None;
+        for (k, l) in self.layers.iter().enumerate() {
+            let rise = l.z - below;
+            if rise > tallest.map_or(0.0, |(_, r)| r) {
+                tallest = Some((k, rise));
+            }
             below = l.z;
         }
         tallest
+    }
+
+    /// `layer K (line L)`: layer `k` and the line of its first extrusion, for messages.
+    pub fn layer_place(&self, k: usize) -> String {
+        match self.layers.get(k).and_then(|l| l.lines.first()) {
+            Some(&line) if line > 0 => format!("layer {k} (line {line})"),
+            _ => format!("layer {k}"),
+        }
     }
 
     /// Every distinct contour of the print, in order of first appearance: what the base must

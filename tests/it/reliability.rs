@@ -241,7 +241,7 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
     let needles = [
         "tall.gcode",
         "tallest layer",
-        "0.3 from the file",
+        "0.3 from the file, at layer 0 (line 5)",
         "(0, 0.2] m",
     ];
     refuses(
@@ -260,7 +260,7 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
     s.write("many.gcode", &many);
     let needles = [
         "many.gcode",
-        "layer count 100001 from the file",
+        "layer count 100001 from the file, at layer 100000 (line 200006)",
         "more than 100000 layers",
     ];
     let keep = ["fast.gcode", "tall.gcode", "many.gcode"];

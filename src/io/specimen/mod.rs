@@ -264,7 +264,7 @@ pub enum SpecimenError {
     },
     /// A value the file itself brings (a G-code file's layer count, layer height or feed rate)
     /// is outside what the planner accepts.
-    #[error("{origin}: {field} {value} from the file: {reason}")]
+    #[error("{origin}: {field} {value} from the file{}: {reason}", at.as_ref().map_or(String::new(), |a| format!(", at {a}")))]
     Value {
         /// The file name.
         origin: String,
@@ -272,6 +272,9 @@ pub enum SpecimenError {
         field: String,
         /// The value.
         value: f64,
+        /// Where in the file, when one place holds it: the tallest layer, the first layer
+        /// past the count.
+        at: Option<String>,
         /// The accepted range.
         reason: &'static str,
     },
