@@ -108,8 +108,8 @@ fn grid(points: &[(usize, [f64; 3])], file: &str) -> Result<Floor, FloorError> {
         file: file.to_owned(),
         message,
     };
-    let xs = axis(points.iter().map(|(_, p)| p[0]), "x").map_err(&irregular)?;
-    let ys = axis(points.iter().map(|(_, p)| p[1]), "y").map_err(&irregular)?;
+    let xs = axis(points.iter().map(|&(n, p)| (p[0], n)), "x").map_err(&irregular)?;
+    let ys = axis(points.iter().map(|&(n, p)| (p[1], n)), "y").map_err(&irregular)?;
     if xs.count < 2 || ys.count < 2 {
         return Err(FloorError::TooSmall {
             file: file.to_owned(),
@@ -169,12 +169,12 @@ impl Axis {
     }
 }
 
-/// The grid lines of coordinate `name` from every point's value, or why they are not evenly
-/// spaced.
-fn axis(values: impl Iterator<Item = f64>, name: &str) -> Result<Axis, String> {
-    let mut v: Vec<f64> = values.collect();
-    v.sort_by(f64::total_cmp);
-    let (Some(&lo), Some(&hi)) = (v.first(), v.last()) else {
+/// The grid lines of coordinate `name` from every point's value and line, or why they are
+/// not evenly spaced (naming the first line with the value out of place).
+fn axis(values: impl Iterator<Item = (f64, usize)>, name: &str) -> Result<Axis, String> {
+    let mut v: Vec<(f64, usize)> = values.collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let (Some(&(lo, _)), Some(&(hi, _))) = (v.first(), v.last()) else {
         return Ok(Axis {
             start: 0.0,
             step: 1.0,
@@ -182,7 +182,7 @@ fn axis(values: impl Iterator<Item = f64>, name: &str) -> Result<Axis, String> {
         });
     };
     // Distinct values, those within a micrometre of the last kept taken as equal.
-    v.dedup_by(|b, a| *b - *a <= 1e-6);
+    v.dedup_by(|b, a| b.0 - a.0 <= 1e-6);
     if v.len() < 2 {
         return Ok(Axis {
             start: lo,
@@ -191,12 +191,12 @@ fn axis(values: impl Iterator<Item = f64>, name: &str) -> Result<Axis, String> {
         });
     }
     let step = (hi - lo) / (v.len() - 1) as f64;
-    for (i, &x) in v.iter().enumerate() {
+    for (i, &(x, n)) in v.iter().enumerate() {
         let want = lo + i as f64 * step;
         if (x - want).abs() > SNAP * step.max(1e-3) {
             return Err(format!(
-                "the {name} values are not evenly spaced: {x} where {want} was expected \
-                 (spacing {step})"
+                "the {name} values are not evenly spaced: {x} (line {n}) where {want} was \
+                 expected (spacing {step})"
             ));
         }
     }
@@ -252,7 +252,10 @@ mod tests {
                     .join("\n"),
                 "no point at x = 0, y = 0.5",
             ),
-            (good.replace("0.75,", "0.8,"), "not evenly spaced"),
+            (
+                good.replace("0.75,", "0.8,"),
+                "not evenly spaced: 0.25 (line 5) where",
+            ),
             ("x,y,z\n0,0,0\n1,0,0\n".into(), "at least 2 × 2"),
         ];
         for (text, want) in cases {
