@@ -63,6 +63,21 @@ pub enum HoseError {
         /// What was tried, in words.
         tried: String,
     },
+    /// The pump stands inside a closed wall: the hose would have to cross the wall, which
+    /// rises around it layer by layer.
+    #[error(
+        "the pump (--hose-anchor {x},{y}) stands inside the closed wall {contour} of the \
+         specimen: the hose would lie across the wall as it is printed; place the pump \
+         outside the specimen"
+    )]
+    AnchorInside {
+        /// The anchor, world m.
+        x: f64,
+        /// The anchor, world m.
+        y: f64,
+        /// The wall: its index among the specimen's distinct contours.
+        contour: usize,
+    },
     /// The planned samples break the limit (the arrangement chosen from the timeline did not
     /// hold on the samples: a bug).
     #[error(
@@ -100,6 +115,24 @@ impl Hose {
             centre: reference_point(contours),
             anchor: anchor.map(|[x, y]| Point2::new(x, y)),
             limit,
+        }
+    }
+
+    /// Refuses an anchor inside one of the closed `contours` (see [`HoseError::AnchorInside`]).
+    pub fn outside(&self, contours: &[Contour]) -> Result<(), HoseError> {
+        let Some(a) = self.anchor else {
+            return Ok(());
+        };
+        match contours
+            .iter()
+            .position(|c| c.closed && c.points.len() >= 3 && inside(&c.points, a))
+        {
+            Some(contour) => Err(HoseError::AnchorInside {
+                x: a.x,
+                y: a.y,
+                contour,
+            }),
+            None => Ok(()),
         }
     }
 

@@ -22,7 +22,7 @@ use crate::pipeline::base_path::{
 };
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
-use crate::pipeline::hose::{Direction, HoseError, HoseSummary};
+use crate::pipeline::hose::{Direction, Hose, HoseError, HoseSummary};
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_job};
 use crate::pipeline::timeline::{Timeline, TravelSummary};
@@ -596,6 +596,9 @@ fn first_passing(
     opts.validate().map_err(PlanError::from)?;
     let conditioned = condition(specimen, &robot.conditioning).map_err(PlanError::from)?;
     let job = job_of(&conditioned.specimen, opts)?;
+    Hose::new(&job.contours, opts.hose_anchor, None)
+        .outside(&job.contours)
+        .map_err(PlanError::from)?;
     let setup = setup_of(&job, robot, opts, memo)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its

@@ -200,6 +200,25 @@ fn a_limit_no_direction_keeps_is_refused_with_its_place() {
     }
     assert!(!s.path("paper-specimen.trajectory.csv").exists());
     assert!(!s.path("paper-specimen.report.json").exists());
+    // A pump inside the wall: refused before planning, naming the wall.
+    let out = pwm_plan(s.dir.path())
+        .args(["check", "--no-hints"])
+        .arg(example("circle.svg"))
+        .args(["--hose-anchor", "0.4,-0.4"])
+        .assert()
+        .code(10);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.contains("the pump (--hose-anchor 0.4,-0.4) stands inside the closed wall 0"),
+        "{err}"
+    );
+    // Outside it, the same print plans.
+    pwm_plan(s.dir.path())
+        .args(["check", "--no-hints", "-q"])
+        .arg(example("circle.svg"))
+        .args(["--hose-anchor", "1.5,-0.4"])
+        .assert()
+        .success();
     // Bad values are the command line's.
     for args in [
         ["--hose-anchor", "3"],
