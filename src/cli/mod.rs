@@ -117,6 +117,22 @@ pub(crate) fn emit(text: &str) -> Result<(), Failure> {
     }
 }
 
+impl Cli {
+    /// Whether the command is to print nothing on success (`-q`).
+    fn quiet(&self) -> bool {
+        match &self.command {
+            None => self.plan.quiet,
+            Some(Command::Plan(a)) => a.quiet,
+            Some(Command::Plot(a)) => a.quiet,
+            Some(Command::Simulate(a)) => a.quiet,
+            Some(Command::Markers(a)) => a.quiet,
+            Some(Command::Check(a)) => a.quiet,
+            Some(Command::Verify(a)) => a.quiet,
+            Some(Command::Batch(a)) => a.quiet,
+        }
+    }
+}
+
 /// The library's warnings on stderr, as the specimen's are; the dependencies' are not shown
 /// (usvg's are about drawings it reads, which the specimen reader reports itself).
 struct Warnings;
@@ -150,17 +166,7 @@ pub fn main() -> u8 {
             };
         }
     };
-    let quiet = match &cli.command {
-        None => cli.plan.quiet,
-        Some(Command::Plan(a)) => a.quiet,
-        Some(Command::Plot(a)) => a.quiet,
-        Some(Command::Simulate(a)) => a.quiet,
-        Some(Command::Markers(a)) => a.quiet,
-        Some(Command::Check(a)) => a.quiet,
-        Some(Command::Verify(a)) => a.quiet,
-        Some(Command::Batch(a)) => a.quiet,
-    };
-    if !quiet && log::set_logger(&Warnings).is_ok() {
+    if !cli.quiet() && log::set_logger(&Warnings).is_ok() {
         log::set_max_level(log::LevelFilter::Warn);
     }
     let result = match cli.command {

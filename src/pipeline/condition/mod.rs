@@ -47,7 +47,7 @@ use thiserror::Error;
 use crate::geometry::simplify::{same_within, simplify_contour};
 use crate::io::specimen::{SAME_POINT, mm};
 use crate::robot::ConditioningParams;
-use crate::types::{Contour, Drawing, Sliced, SlicedLayer, Specimen};
+use crate::types::{Contour, Drawing, Sliced, SlicedLayer, Specimen, bounding_box};
 
 /// How many places a warning or a summary lists.
 const LISTED: usize = 5;
@@ -402,23 +402,23 @@ fn repeat_of<'a>(
     })
 }
 
-/// Whether `a` and `b` trace the same path, in either direction, within twice
-/// `simplify_tolerance` (see [`Duplicates`]); their bounding boxes are compared first.
-fn duplicate(a: &Contour, b: &Contour, params: &ConditioningParams) -> bool {
+/// A kept piece, as it came, with where it was and its bounding box.
+type Kept = (Contour, Place, Option<(Point2<f64>, Point2<f64>)>);
+
+/// The kept piece of `group` that `c` (of bounding box `bounds`) traces, in either direction,
+/// within twice `simplify_tolerance` (see [`Duplicates`]); bounding boxes are compared first.
+fn duplicate_of<'g>(
+    group: &'g [Kept],
+    c: &Contour,
+    bounds: Option<(Point2<f64>, Point2<f64>)>,
+    params: &ConditioningParams,
+) -> Option<&'g Kept> {
     let tol = 2.0 * params.simplify_tolerance;
-    let bounds = |c: &Contour| {
-        c.points.iter().fold(
-            (
-                Point2::new(f64::INFINITY, f64::INFINITY),
-                Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-            ),
-            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-        )
-    };
-    let ((a_lo, a_hi), (b_lo, b_hi)) = (bounds(a), bounds(b));
-    (a_lo - b_lo).amax() <= tol
-        && (a_hi - b_hi).amax() <= tol
-        && same_within(&a.points, a.closed, &b.points, b.closed, tol)
+    let (lo, hi) = bounds?;
+    group.iter().find(|(g, _, b)| {
+        b.is_some_and(|(g_lo, g_hi)| (g_lo - lo).amax() <= tol && (g_hi - hi).amax() <= tol)
+            && same_within(&g.points, g.closed, &c.points, c.closed, tol)
+    })
 }
 
 /// Every piece read, for the error when none is kept.
@@ -490,7 +490,7 @@ fn condition_group(
     let mut kept = Vec::with_capacity(pieces.len());
     let mut kept_lines = Vec::with_capacity(pieces.len());
     // This group's kept pieces as they came, to tell a duplicate by.
-    let mut group: Vec<(Contour, Place)> = Vec::new();
+    let mut group: Vec<Kept> = Vec::new();
     for p in pieces {
         let contour = Contour {
             points: p.points,
@@ -507,7 +507,8 @@ fn condition_group(
             }
             continue;
         }
-        if let Some((_, of)) = group.iter().find(|(g, _)| duplicate(g, &contour, params)) {
+        let bounds = bounding_box([&contour]);
+        if let Some((_, of, _)) = duplicate_of(&group, &contour, bounds, params) {
             let d = &mut summary.duplicates;
             d.count += 1;
             if d.first.len() < LISTED {
@@ -515,7 +516,7 @@ fn condition_group(
             }
             continue;
         }
-        group.push((contour.clone(), p.at));
+        group.push((contour.clone(), p.at, bounds));
         kept_lines.push(p.at.line.unwrap_or(0));
         if let Some(d) = distinct
             .as_deref()

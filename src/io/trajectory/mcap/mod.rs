@@ -17,16 +17,6 @@ mod record;
 
 pub use read::read_mcap;
 
-/// Whether `path` is a regular file that starts with MCAP's magic bytes (a pipe or device is
-/// not read ahead: its first bytes would be gone for the reader).
-pub fn starts_as_mcap(path: &Path) -> bool {
-    use std::io::Read;
-    let mut head = [0; record::MAGIC.len()];
-    std::fs::metadata(path).is_ok_and(|m| m.is_file())
-        && File::open(path).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
-        && head == *record::MAGIC
-}
-
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -36,6 +26,16 @@ use self::msgs::{CH_DESCRIPTION, CH_PATH, CH_STATE, CH_TRAJECTORY};
 use self::record::{McapWriter, Part};
 use crate::io::Rewind;
 use crate::types::{MOVING_JOINTS, OutputError, Sample, SampleSink};
+
+/// Whether `path` is a regular file that starts with MCAP's magic bytes (a pipe or device is
+/// not read ahead: its first bytes would be gone for the reader).
+pub fn starts_as_mcap(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0; record::MAGIC.len()];
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
+        && File::open(path).is_ok_and(|mut f| f.read_exact(&mut head).is_ok())
+        && head == *record::MAGIC
+}
 
 /// A message's points, encoded at their positions in it, on their way to a spool file.
 struct Spool {
