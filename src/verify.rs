@@ -21,11 +21,11 @@
 //! - **base clearance**: needs the specimen drawing; without one it is reported as not
 //!   checked, never as passed;
 //! - on an uneven floor, the base's stance, the first layer's height and every later bead's
-//!   ([`floor`]).
+//!   (`floor`).
 //!
 //! Each check is one function from a [`Context`] to a [`CheckOutcome`], and [`verify`] calls
 //! them in turn; collisions are replayed with the planner's own checker, the base clearance
-//! measured by verify's own geometry ([`plane`]), each row's place along its contour found
+//! measured by verify's own geometry (`plane`), each row's place along its contour found
 //! there with the shared polyline projection (`geometry::polyline`).
 
 mod floor;

@@ -134,7 +134,7 @@ impl Polyline {
     /// The closest point of the polyline to `p`: its arc length and distance (of the first
     /// segment at the least distance).
     ///
-    /// Past [`INDEXED`] segments (and where `p` and every vertex are finite) the R-tree yields
+    /// Past `INDEXED` segments (and where `p` and every vertex are finite) the R-tree yields
     /// the segments in order of their boxes' distances, each no more than the segment's own:
     /// every segment at the least distance comes before the first box farther than it (a
     /// nanometre spares the roundings), and the least (distance, index) among those seen is

@@ -65,7 +65,7 @@ pub fn remove_temporaries_on_signals() -> std::io::Result<()> {
 }
 
 /// A writer that can drop everything written to it and start again, for
-/// [`SampleSink::restart`].
+/// [`SampleSink::restart`](crate::types::SampleSink::restart).
 pub trait Rewind: Write {
     /// Empties the output; the next write goes at its start.
     fn rewind(&mut self) -> std::io::Result<()>;
@@ -397,7 +397,7 @@ impl Rewind for AtomicFile {
     }
 
     /// Flushes and syncs the temporary's data: what is left of the writeback of a long
-    /// trajectory (started as it was written, [`WRITEBACK`]) is waited for on the writer's
+    /// trajectory (started as it was written, `WRITEBACK`) is waited for on the writer's
     /// thread, not in the commit.
     /// A copy into a device or pipe is not synced (nor is it in the commit).
     fn settle(&mut self) -> std::io::Result<()> {

@@ -2,8 +2,8 @@
 //! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
-//! [`BaseStrategy`]; each candidate it proposes is planned through every check
-//! ([`search::Search`]), and the first that passes is the plan.
+//! [`BaseStrategy`](crate::pipeline::base_path::BaseStrategy); each candidate it proposes is planned through every check
+//! (`search::Search`), and the first that passes is the plan.
 
 mod execute;
 mod orient;

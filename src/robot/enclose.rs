@@ -14,7 +14,7 @@
 //!
 //! **Tightness.** Each hull is certified by [`deviation`](super::pieces::deviation) against the
 //! capped solid; one that is not within the tolerance is replaced by the axis splits of its box
-//! (at the tolerance, else at the looser ones of [`RELAXED`]); where even those fail for a
+//! (at the tolerance, else at the looser ones of `RELAXED`); where even those fail for a
 //! hull, the whole component is split along the axes instead (J2). The tolerance the pieces
 //! meet is the largest certified bound, stated in the file.
 

@@ -29,7 +29,7 @@ struct Block {
     z: [f64; LANES],
 }
 
-/// The vertices of a convex piece in its body's frame, in blocks of [`LANES`].
+/// The vertices of a convex piece in its body's frame, in blocks of `LANES`.
 #[derive(Clone, Debug)]
 pub struct Hull {
     /// The vertices in order, then copies of vertex 0 up to a multiple of [`LANES`] (they never

@@ -117,11 +117,11 @@ impl Solid {
     /// An upper bound on the signed distance from `p` to the solid: the distance outside it,
     /// less than zero inside, where it is minus a depth the point is known to have (a ball of
     /// that radius about it lies in one component). Signed distance is 1-Lipschitz, so a point
-    /// deep inside certifies the whole ball around it at once ([`deviation_at`]).
+    /// deep inside certifies the whole ball around it at once (`deviation_at`).
     ///
-    /// An inside answer of the pseudo-normal test deeper than [`SHALLOW`] is confirmed by the
+    /// An inside answer of the pseudo-normal test deeper than `SHALLOW` is confirmed by the
     /// winding number (a wrong one would certify what is outside); an outside one farther than
-    /// [`WINDING_CHECK`] too, since overlapping parts mislead it that way as well, and a wrong
+    /// `WINDING_CHECK` too, since overlapping parts mislead it that way as well, and a wrong
     /// outside answer only loosens the bound.
     pub fn signed(&self, p: Vector) -> f64 {
         self.signed_near(p).0
@@ -176,7 +176,7 @@ impl Solid {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Whether `p` may be inside the solid: inside, or within [`WINDING_CHECK`] of it, where
+    /// Whether `p` may be inside the solid: inside, or within `WINDING_CHECK` of it, where
     /// the inside test is not confirmed. A cell corner taken in by mistake only widens its
     /// piece, which is then certified; one left out could leave the solid uncovered.
     pub fn contains(&self, p: Vector) -> bool {
@@ -350,7 +350,7 @@ pub(super) fn components(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<V
 /// bound. The signed distance `s` to the solid is 1-Lipschitz, so on a triangle the distance
 /// is at most `max(0, s(c) + e)` for each corner c and the longest edge e from it (a corner
 /// deep inside clears the triangle at once), and at most the convex bound of the triangles of
-/// the surface nearest to its corners ([`Solid::convex_bound`]: a triangle lying on a flat face
+/// the surface nearest to its corners (`Solid::convex_bound`: a triangle lying on a flat face
 /// of the mesh at once); triangles are quartered until the smaller is within `limit`, or their
 /// edges are below `finest` (the bound is then what it is).
 ///

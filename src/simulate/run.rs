@@ -53,7 +53,7 @@ pub(super) struct Run<'a> {
     base: Base,
     filter: Filter,
     pending: VecDeque<Pending>,
-    /// sum_u[k] = Δ Σ_{j<k} u_j (world frame), for the paper's propagation.
+    /// `sum_u[k] = Δ Σ_{j<k} u_j` (world frame), for the paper's propagation.
     sum_u: Vec<Vector3<f64>>,
     cam_shake: Shake,
     noz_shake: Shake,

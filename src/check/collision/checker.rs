@@ -376,7 +376,7 @@ impl<'a> CollisionChecker<'a> {
     }
 
     /// Takes sample `s` (index `index`, `along` metres along the contour). Clearances are
-    /// measured at samples at least [`CHECK_PERIOD`] apart, and at the first; the motion from
+    /// measured at samples at least `CHECK_PERIOD` apart, and at the first; the motion from
     /// the last measured sample is certified along the path through the samples in between.
     /// [`CollisionChecker::finish`] measures the last sample if it is still pending.
     pub fn check(&mut self, s: &Sample, index: usize, along: f64) -> Result<(), Box<Violation>> {

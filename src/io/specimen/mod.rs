@@ -2,11 +2,11 @@
 //!
 //! The specimen is a 2-D drawing of the wall's **centreline** (not its outline): every subpath of
 //! every drawable SVG shape (`path`, `rect`, `circle`, `ellipse`, `line`, `polyline`,
-//! `polygon`, also through `use`) becomes one [`Contour`], in document order. Only their
+//! `polygon`, also through `use`) becomes one [`Contour`](crate::types::Contour), in document order. Only their
 //! geometry is the wall, so fill-only and stroke-only shapes both count; but what is printed is
 //! what the drawing shows: a shape that is not drawn at all (`display="none"`,
 //! `visibility="hidden"`, or neither fill nor stroke) is skipped, and all such shapes are named
-//! in one warning ([`Drawing::warnings`]). Skipping them alike, rather than printing them, is
+//! in one warning ([`Drawing::warnings`](crate::types::Drawing::warnings)). Skipping them alike, rather than printing them, is
 //! what a user of a drawing program expects of a hidden layer or a guide
 //! line, and an invisible extra wall is the worse surprise. Text is not read (convert it to
 //! paths first); the contents of `defs`, `clipPath` and `mask` are not drawn. Markers, which
@@ -36,7 +36,7 @@
 //! (`min-x`, `min-y`), as drawing programs show coordinates; with the usual
 //! `viewBox="0 0 w h"` it is the user-space origin. A contour that looks clockwise on screen
 //! looks clockwise from above too; its signed area is positive in SVG coordinates (y down) and
-//! negative in the world, where [`Contour::is_ccw`] measures it.
+//! negative in the world, where [`Contour::is_ccw`](crate::types::Contour::is_ccw) measures it.
 //!
 //! # Tolerance
 //!
@@ -52,8 +52,8 @@
 //!
 //! Files: `mod.rs` holds the types, the limits and the error, [`flatten`] the curve
 //! flattening, `svg.rs` the usvg reader, `validate.rs` the strict attribute checks, [`gcode`]
-//! the G-code reader (already-sliced nozzle paths, read into [`Sliced`] layers rather than a
-//! [`Drawing`]).
+//! the G-code reader (already-sliced nozzle paths, read into [`Sliced`](crate::types::Sliced) layers rather than a
+//! [`Drawing`](crate::types::Drawing)).
 
 pub mod flatten;
 pub mod gcode;

@@ -25,7 +25,7 @@
 //! what they are, not numbers, rather than read as the words `N`, `A`, `N`.
 //!
 //! A file is refused past [`MAX_GCODE_BYTES`], [`MAX_GCODE_LINES`] lines, a line longer than
-//! [`MAX_GCODE_LINE`], [`MAX_POINTS`] extruded points in a layer or [`MAX_GCODE_POINTS`] in
+//! [`MAX_GCODE_LINE`], [`MAX_POINTS`](super::MAX_POINTS) extruded points in a layer or [`MAX_GCODE_POINTS`](super::MAX_GCODE_POINTS) in
 //! all, each with the line where it went past (each constant says why that is far beyond a
 //! print). The words are read in two passes rather than kept, so the memory is the text's.
 //!
@@ -43,7 +43,7 @@
 //!   from the start, or absolute after `G90.1`; `G91.1` restores offsets) or by `R` (positive:
 //!   the short arc, negative: the long one). An `I`/`J` arc that ends where it starts is a full
 //!   circle. An arc is flattened into chords whose sagitta, r·(1 − cos(θ/2)) for a chord of
-//!   angle θ, is at most [`CHORD_TOLERANCE`]; every vertex lies on the arc, so that bound is
+//!   angle θ, is at most [`CHORD_TOLERANCE`](super::CHORD_TOLERANCE); every vertex lies on the arc, so that bound is
 //!   exact. If the end is off the circle by rounding (at most [`ARC_RADIUS_TOLERANCE`]) the
 //!   radius is blended from start to end. A helical arc (Z changes), an `R` arc that ends at
 //!   its start, a `K` word or `P` turns other than 1 are errors.
@@ -67,16 +67,16 @@
 //!
 //! Consecutive extruding moves form one polyline; any other move that changes a coordinate (a
 //! travel, a Z change, a retraction) or a pump stop ends it, while a move that only sets `F`
-//! does not. Points closer than [`SAME_POINT`] in a row are merged. Every polyline is an open
-//! [`Contour`], as the file draws it: G-code has no notion of a closed path, so a loop ends
+//! does not. Points closer than [`SAME_POINT`](super::SAME_POINT) in a row are merged. Every polyline is an open
+//! [`Contour`](crate::types::Contour), as the file draws it: G-code has no notion of a closed path, so a loop ends
 //! at (or near) its start. Closing loops, joining pieces and dropping crumbs are not the
 //! reader's business but the planner's, with tolerances from the robot file
 //! ([`crate::pipeline::condition`]). Only a polyline without extent (every point within
-//! [`SAME_POINT`] of the first) is left out, with a warning.
+//! [`SAME_POINT`](super::SAME_POINT) of the first) is left out, with a warning.
 //!
 //! # Layers
 //!
-//! A layer is the set of polylines extruded at one Z (within [`SAME_POINT`]), so Z-hops during
+//! A layer is the set of polylines extruded at one Z (within [`SAME_POINT`](super::SAME_POINT)), so Z-hops during
 //! travel make no layer. Extrusion at a Z below the previous extrusion is an error, as is Z
 //! changing during an extruding move (spiral "vase" mode) and extrusion at Z ≤ 0 (below the
 //! floor). World X, Y, Z are the file's, converted to metres: G-code is already Y-up.

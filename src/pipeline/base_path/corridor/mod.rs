@@ -1,9 +1,9 @@
 //! The searched base path: where one offset ring does not serve (an S wall whose bends are
 //! tighter than the ring's offset, a concave corner the base cannot turn in, separate
 //! columns), each contour gets a base path of its own, found by dynamic programming over a
-//! lattice of base poses beside the nozzle ([`lattice`]), inside the arm's inverse
-//! reachability map ([`reach`]) and clear of the whole print's walls ([`field`]); the base
-//! drives between contours over the free floor with the flow off ([`travel`]).
+//! lattice of base poses beside the nozzle (`lattice`), inside the arm's inverse
+//! reachability map (`reach`) and clear of the whole print's walls (`field`); the base
+//! drives between contours over the free floor with the flow off (`travel`).
 //!
 //! It is the second strategy: the driver turns to it only when the ring found no plan, so
 //! every specimen the ring plans keeps its plan.
@@ -121,7 +121,7 @@ struct Ground {
 }
 
 /// What the searched base path keeps across plans of one job at other speeds (the speed
-/// search's dry runs, [`Setup::memo`]): its [`Ground`], with every lattice row computed so
+/// search's dry runs, [`Setup::memo`]): its `Ground`, with every lattice row computed so
 /// far. It is kept for one job and one robot, and built again for another job or robot
 /// (told apart by address and by the numbers the ground takes from it): a memo is meant to
 /// serve one robot, unchanged, for its whole life. Even a stale one could only change which
