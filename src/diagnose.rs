@@ -267,6 +267,7 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::InvalidOption(_)
         | PlanError::Empty(_)
         | PlanError::NothingLeft(_)
+        | PlanError::ThinLayer { .. }
         | PlanError::Conditioning { .. }
         | PlanError::Output(_) => (Cause::Input, None),
     }

@@ -106,31 +106,52 @@ impl ProcessArgs {
     /// when it is the file's default.
     pub fn validated(&self, robot: &Robot) -> Result<PlanOptions, crate::Error> {
         let mut options = self.options(robot);
-        options.validate().map_err(|e| {
-            let (field, given) = match e.name {
-                "layer height" => ("process.layer_height", self.layer_height.is_some()),
-                "speed" => ("process.speed", self.speed.is_some()),
-                "rate" => ("process.rate", self.rate.is_some()),
-                "corner radius" => ("process.corner_radius", self.corner_radius.is_some()),
-                "hop" => ("process.lead_lift", self.hop.is_some()),
-                "base offset" => ("planning.base_offset", self.base_offset.is_some()),
-                "max hose turns" => ("process.max_hose_turns", self.max_hose_turns.is_some()),
-                _ => return crate::Error::from(e),
-            };
-            if given {
-                return crate::Error::from(e);
-            }
-            crate::robot::RobotError::InvalidValue {
-                file: robot.source.clone(),
-                field: field.to_owned(),
-                value: e.value,
-                reason: e.reason,
-            }
-            .into()
-        })?;
+        options
+            .validate()
+            .and_then(|()| thick_enough(&options, robot))
+            .map_err(|e| {
+                let (field, given) = match e.name {
+                    "layer height" => ("process.layer_height", self.layer_height.is_some()),
+                    "speed" => ("process.speed", self.speed.is_some()),
+                    "rate" => ("process.rate", self.rate.is_some()),
+                    "corner radius" => ("process.corner_radius", self.corner_radius.is_some()),
+                    "hop" => ("process.lead_lift", self.hop.is_some()),
+                    "base offset" => ("planning.base_offset", self.base_offset.is_some()),
+                    "max hose turns" => ("process.max_hose_turns", self.max_hose_turns.is_some()),
+                    _ => return crate::Error::from(e),
+                };
+                if given {
+                    return crate::Error::from(e);
+                }
+                crate::robot::RobotError::InvalidValue {
+                    file: robot.source.clone(),
+                    field: field.to_owned(),
+                    value: e.value,
+                    reason: e.reason,
+                }
+                .into()
+            })?;
         options.floor = load_floor(self.floor.as_deref())?;
         Ok(options)
     }
+}
+
+/// Why the nozzle rides on its own layer a rise above the one under it: it must keep the
+/// nozzle–layer clearance from that one.
+const THIN_LAYER: &str = "must be at least the robot's collision.nozzle_layer_clearance: the \
+                          nozzle rides on its own layer, one rise above the layer under it";
+
+/// Refuses a layer height under the nozzle–layer clearance when layers stack.
+fn thick_enough(options: &PlanOptions, robot: &Robot) -> Result<(), InvalidOption> {
+    let minimum = robot.collision.params.nozzle_layer_clearance;
+    if options.layers >= 2 && options.layer_height < minimum - 1e-9 {
+        return Err(InvalidOption {
+            name: "layer height",
+            value: options.layer_height,
+            reason: THIN_LAYER,
+        });
+    }
+    Ok(())
 }
 
 /// The floor at `path`, if one is given.
@@ -226,6 +247,22 @@ pub fn specimen_options(
             at: layer.zip(sliced).map(|(k, s)| s.layer_place(k)),
             value: e.value,
             reason: e.reason,
+        }
+        .into());
+    }
+    if let Specimen::Sliced(s) = &*specimen
+        && let Some((k, rise)) = crate::plan::thin_layer(
+            s.layers.iter().map(|l| l.z),
+            robot.collision.params.nozzle_layer_clearance,
+        )
+    {
+        return Err(crate::io::specimen::SpecimenError::Value {
+            origin,
+            field: "layer's rise of Z above the layer under it, m".to_owned(),
+            // To the nanometre: a difference of two heights read to the micrometre.
+            value: (rise * 1e9).round() / 1e9,
+            at: Some(s.layer_place(k)),
+            reason: THIN_LAYER,
         }
         .into());
     }

@@ -54,7 +54,7 @@ pub fn floor_code(e: &crate::floor::FloorError) -> u8 {
 pub fn plan_code(e: &PlanError) -> u8 {
     match e {
         PlanError::InvalidOption(_) => USAGE,
-        PlanError::Empty(_) | PlanError::NothingLeft(_) => SPECIMEN,
+        PlanError::Empty(_) | PlanError::NothingLeft(_) | PlanError::ThinLayer { .. } => SPECIMEN,
         PlanError::Output(_) => OUTPUT,
         PlanError::BasePath(crate::pipeline::base_path::BasePathError::Geometry { .. })
         | PlanError::Conditioning { .. } => INTERNAL,

@@ -15,6 +15,7 @@ use std::sync::Arc;
 use serde::ser::{Serialize, SerializeStruct, Serializer};
 use thiserror::Error;
 
+use crate::io::specimen::mm;
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::corridor::{CorridorSurvey, survey};
 use crate::pipeline::base_path::{
@@ -47,6 +48,22 @@ pub enum PlanError {
     /// Conditioning left nothing to print.
     #[error(transparent)]
     NothingLeft(#[from] NothingLeft),
+    /// A layer rises less above the one under it than the nozzle must keep clear of the
+    /// layers under its own: the nozzle rides on its own layer, one rise above that one.
+    #[error(
+        "layer {layer} rises {} mm above the one under it, less than the {} mm the nozzle \
+         keeps clear of the layers under its own (collision.nozzle_layer_clearance)",
+        mm(*rise),
+        mm(*minimum)
+    )]
+    ThinLayer {
+        /// The layer, as planned.
+        layer: usize,
+        /// Its rise above the layer under it, m.
+        rise: f64,
+        /// The nozzle–layer clearance, m.
+        minimum: f64,
+    },
     /// Conditioning failed inside (a bug), with the cause.
     #[error("{cause}")]
     Conditioning {
@@ -596,6 +613,15 @@ fn first_passing(
     opts.validate().map_err(PlanError::from)?;
     let conditioned = condition(specimen, &robot.conditioning).map_err(PlanError::from)?;
     let job = job_of(&conditioned.specimen, opts)?;
+    let minimum = robot.collision.params.nozzle_layer_clearance;
+    if let Some((layer, rise)) = thin_layer(job.layers.iter().map(|l| l.z), minimum) {
+        return Err(PlanError::ThinLayer {
+            layer,
+            rise,
+            minimum,
+        }
+        .into());
+    }
     Hose::new(&job.contours, opts.hose_anchor, None)
         .outside(&job.contours)
         .map_err(PlanError::from)?;
@@ -655,6 +681,17 @@ fn first_passing(
             })
         }),
     })
+}
+
+/// The first layer that rises less than `minimum` above the one under it, by more than a
+/// nanometre (heights are read to the micrometre, and a difference of two of them is not exact
+/// in binary), and its rise.
+pub fn thin_layer(z: impl IntoIterator<Item = f64>, minimum: f64) -> Option<(usize, f64)> {
+    let z: Vec<f64> = z.into_iter().collect();
+    z.windows(2)
+        .enumerate()
+        .map(|(k, w)| (k + 1, w[1] - w[0]))
+        .find(|&(_, rise)| rise < minimum - 1e-9)
 }
 
 /// The searched base path's strategy name, as [`PlanSummary::base_path`] gives it.

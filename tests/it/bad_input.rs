@@ -129,6 +129,12 @@ fn bad_options_are_exit_2_and_name_the_option() {
         (&["--layer-height", "0"], "invalid layer height 0"),
         (&["--layer-height", "-0.01"], "invalid layer height"),
         (&["--layer-height", "5"], "invalid layer height 5"),
+        // Under the nozzle–layer clearance (3 mm), once layers stack.
+        (
+            &["--layer-height", "0.002", "--layers", "2"],
+            "invalid layer height 0.002: must be at least the robot's \
+             collision.nozzle_layer_clearance",
+        ),
         (&["--rate", "0"], "invalid rate 0"),
         (&["--base-offset", "-1"], "invalid base offset"),
         (&["--frobnicate"], "--frobnicate"),

@@ -885,3 +885,39 @@ fn a_low_print_left_without_a_hop_parks_without_backing_off() {
         "the arm parks with the base at rest ({rest} of {n})"
     );
 }
+
+/// A layer rising less than the nozzle–layer clearance above the one under it is refused by
+/// the library itself, not only by the command line: the checker would hold the nozzle that
+/// close to the layer under its own only where that layer is a box of its own.
+#[test]
+fn a_layer_thinner_than_the_nozzle_clearance_is_refused_before_planning() {
+    let layer = |z: f64| {
+        format!("G1 Z{z} F720\nG0 X100 Y100\nG1 X1100 Y100 E10 F6000\nG1 X1100 Y500 E10\n")
+    };
+    let robot = pwm_plan::robot::Robot::builtin().unwrap();
+    let minimum = robot.collision.params.nozzle_layer_clearance;
+    for (second, thin) in [(12.0, true), (10.0 + 1e3 * minimum, false)] {
+        let text = format!("G21\nG90\nM83\n{}{}", layer(10.0), layer(second));
+        let sliced = pwm_plan::io::specimen::read_gcode(&text, "thin.gcode").unwrap();
+        let specimen = pwm_plan::types::Specimen::from(sliced);
+        let opts = pwm_plan::types::PlanOptions::defaults(&robot, 1).for_specimen(&specimen);
+        let mut samples: Vec<pwm_plan::types::Sample> = Vec::new();
+        let got = pwm_plan::plan::plan(&specimen, &robot, &opts, &mut samples);
+        match got {
+            Err(r) if thin => match r.error {
+                pwm_plan::plan::PlanError::ThinLayer { layer, rise, .. } => {
+                    assert_eq!(layer, 1);
+                    assert!((rise - 0.002).abs() < 1e-9, "{rise}");
+                }
+                other => panic!("{other}"),
+            },
+            Err(r) => assert!(
+                !matches!(r.error, pwm_plan::plan::PlanError::ThinLayer { .. }),
+                "{}",
+                r.error
+            ),
+            Ok(_) if thin => panic!("a 2 mm layer planned"),
+            Ok(_) => {}
+        }
+    }
+}

@@ -251,6 +251,25 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
         &needles,
         &["fast.gcode", "tall.gcode"],
     );
+    // A 10 mm layer, then one 2 mm above it: under the nozzle–layer clearance.
+    s.write(
+        "thin.gcode",
+        "G21\nG90\nM83\nG1 Z10 F720\nG1 X0 Y0\nG1 X1000 Y0 E10\nG1 X1000 Y400 E10\n\
+         G1 Z12\nG1 X0 Y0\nG1 X1000 Y0 E10\nG1 X1000 Y400 E10\n",
+    );
+    let needles = [
+        "thin.gcode",
+        "layer's rise of Z above the layer under it",
+        "0.002 from the file, at layer 1 (line 10)",
+        "collision.nozzle_layer_clearance",
+    ];
+    refuses(
+        &s,
+        &["check", "thin.gcode"],
+        3,
+        &needles,
+        &["fast.gcode", "tall.gcode", "thin.gcode"],
+    );
     // More than 100,000 layers.
     let mut many = String::from("G21\nG90\nM83\nG1 X0 Y0 F6000\n");
     for k in 1..=100_001 {
@@ -263,7 +282,7 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
         "layer count 100001 from the file, at layer 100000 (line 200006)",
         "more than 100000 layers",
     ];
-    let keep = ["fast.gcode", "tall.gcode", "many.gcode"];
+    let keep = ["fast.gcode", "tall.gcode", "thin.gcode", "many.gcode"];
     refuses(&s, &["check", "many.gcode"], 3, &needles, &keep);
     // --layers given with G-code is still the command line's error.
     let (code, err) = run(&s, &["check", "tall.gcode", "--layers", "3"]);
