@@ -111,7 +111,33 @@ pub(super) fn tokenize(line: &str) -> Result<Vec<Token>, String> {
                     }
                     format!("{}{t}", letter as char)
                 };
+                // `5e2` right after a number, with no space: G-code has no exponents, so it
+                // reads as `X5 E2`, but the program that wrote it (printf's `%g`, Python's
+                // `str`) meant 500. Only a lower-case `e` with a whole exponent is taken so:
+                // compact G-code (`Y5E4`) writes its words in capitals.
+                let tail = b.get(i + 1..).map_or(0, |rest| {
+                    let sign = usize::from(matches!(rest.first(), Some(b'+' | b'-')));
+                    let digits = rest[sign..]
+                        .iter()
+                        .take_while(|c| c.is_ascii_digit())
+                        .count();
+                    if digits > 0 { 1 + sign + digits } else { 0 }
+                });
+                let exponent = tail > 0
+                    && b[i] == b'e'
+                    && number.ends_with(|c: char| c.is_ascii_digit() || c == '.');
                 let (value, bad) = match number.parse::<f64>() {
+                    _ if exponent => (
+                        None,
+                        Some(format!(
+                            "{}{}: a number in exponent notation, which G-code does not have: \
+                             it would read as {} then an E word; write the number out, or put \
+                             a space before the E word",
+                            shown(),
+                            &line[i..i + tail],
+                            shown()
+                        )),
+                    ),
                     _ if number.is_empty() => (None, None),
                     Ok(v) if v.is_finite() => (Some(v), None),
                     Ok(_) => (

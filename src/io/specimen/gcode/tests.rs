@@ -24,6 +24,27 @@ fn bad(line: &str) -> String {
 }
 
 #[test]
+fn a_number_in_exponent_notation_is_refused_not_split() {
+    for (line, written) in [
+        ("G1 X5e2 Y100", "X5e2"),
+        ("G1 Z1e-05", "Z1e-05"),
+        ("G1 X.100e0", "X.100e0"),
+        ("G1 X1 E2.5e+1", "E2.5e+1"),
+    ] {
+        let why = bad(line);
+        assert!(
+            why.starts_with(&format!("{written}: a number in exponent notation")),
+            "{line}: {why}"
+        );
+    }
+    // Capitals, a space or no digits after the `e`: G-code's own words.
+    for line in ["G1X10Y5E4", "G1 X5 e2", "G1 X5e", "G1 X5 E.4"] {
+        assert_eq!(bad(line), "", "{line}");
+    }
+    assert_eq!(words("G1X10Y5E4"), words("G1 X10 Y5 E4"));
+}
+
+#[test]
 fn words_comments_checksums_and_case() {
     assert_eq!(
         words("N12 g1 x-1.5 Y.25 e+2 (a comment) *71 ; rest"),
