@@ -33,6 +33,12 @@ pub enum BatchError {
     /// A glob matched no file.
     #[error("`{0}` matches no file")]
     NoMatch(String),
+    /// A folder holds no specimen (a wrong or empty folder would pass as zero specimens).
+    #[error(
+        "{}: the folder holds no specimen (no .svg, .svgz, .gcode, .gco, .g or .nc file)",
+        .0.display()
+    )]
+    EmptyFolder(PathBuf),
     /// A folder cannot be listed.
     #[error("{}: cannot list the folder: {source}", path.display())]
     Folder {
@@ -91,8 +97,8 @@ impl std::str::FromStr for Shard {
 
 /// Files, folders (every specimen inside, recursively) and globs (`*`, `?`, `**`, `[..]`,
 /// `{a,b}`) to a sorted list without duplicates. A plain path that does not exist is kept, so
-/// it fails as that specimen's row; a glob that matches nothing is an error (most likely a
-/// typo).
+/// it fails as that specimen's row; a glob that matches nothing, or a folder that holds no
+/// specimen, is an error (most likely a typo).
 pub fn expand(inputs: &[String]) -> Result<Vec<PathBuf>, BatchError> {
     let mut out = Vec::new();
     for input in inputs {
@@ -104,7 +110,11 @@ pub fn expand(inputs: &[String]) -> Result<Vec<PathBuf>, BatchError> {
             }
             out.extend(found);
         } else if p.is_dir() {
+            let before = out.len();
             out.extend(files_under(&p)?.into_iter().filter(|f| is_specimen(f)));
+            if out.len() == before {
+                return Err(BatchError::EmptyFolder(p));
+            }
         } else {
             out.push(p);
         }
@@ -703,6 +713,7 @@ mod tests {
             "a.svg",
             "b.gcode",
             "notes.txt",
+            "text/readme.txt",
             "sub/c.svg",
             "sub/deep/d.SVG",
             "sub/deep/e.svg",
@@ -738,6 +749,11 @@ mod tests {
             at(&["a.svg", "sub/c.svg"])
         );
         assert!(matches!(expand_one("*.stl"), Err(BatchError::NoMatch(_))));
+        // A folder of no specimen is an error, not zero specimens.
+        assert!(matches!(
+            expand_one("text"),
+            Err(BatchError::EmptyFolder(_))
+        ));
         assert!(matches!(
             expand_one("[.svg"),
             Err(BatchError::Pattern { .. })
