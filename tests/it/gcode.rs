@@ -528,6 +528,26 @@ fn ignored_commands_are_named_once_with_their_lines() {
     assert!(s.warnings[4].starts_with("START_PRINT (line 5): ignored"));
 }
 
+/// A G0 that raises E is travel, as the reader documents, but Marlin prints it: a warning
+/// names it, so a wall the file meant is not lost unnoticed.
+#[test]
+fn a_g0_that_extrudes_is_travel_with_a_warning() {
+    let s = ok("G0 X0 Y0 Z10\nG1 X100 E1\nG0 X100 Y100 E2\nG1 X0 E3\nG0 X0 Y0 E4\n");
+    assert_eq!(s.layers[0].contours.len(), 2);
+    assert_eq!(s.warnings.len(), 1, "{:#?}", s.warnings);
+    assert!(
+        s.warnings[0].starts_with("G0 with E rising (line 3, and 1 more): ignored: G0 is travel"),
+        "{}",
+        s.warnings[0]
+    );
+    // A travel without E says nothing.
+    assert!(
+        ok("G0 X0 Y0 Z10\nG1 X100 E1\nG0 X100 Y100\n")
+            .warnings
+            .is_empty()
+    );
+}
+
 #[test]
 fn syntax_errors_name_the_line() {
     let cases: &[(&str, &[&str])] = &[

@@ -484,6 +484,14 @@ impl<'a> Reader<'a> {
             } else {
                 self.pump
             };
+        if kind == 0 && moves && self.uses_e && new_e > self.e {
+            // Marlin runs G0 as G1: a file written for it would lose this wall unnoticed.
+            self.ignore(
+                "G0 with E rising".to_owned(),
+                "G0 is travel here, never extrusion (Marlin would print it as G1)",
+                line,
+            );
+        }
         if !extruding {
             if moves || z_changes || new_e != self.e {
                 self.end_polyline();
