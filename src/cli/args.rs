@@ -136,8 +136,7 @@ impl ProcessArgs {
     }
 }
 
-/// Why the nozzle rides on its own layer a rise above the one under it: it must keep the
-/// nozzle–layer clearance from that one.
+/// Why a layer must rise at least the nozzle–layer clearance above the one under it.
 const THIN_LAYER: &str = "must be at least the robot's collision.nozzle_layer_clearance: the \
                           nozzle rides on its own layer, one rise above the layer under it";
 
