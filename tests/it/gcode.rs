@@ -548,6 +548,19 @@ fn a_g0_that_extrudes_is_travel_with_a_warning() {
     );
 }
 
+/// A drawing under a G-code name says what it looks like.
+#[test]
+fn an_svg_named_as_gcode_says_it_looks_like_xml() {
+    let svg = "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"/>\n";
+    let e = pwm_plan::io::specimen::read_gcode(svg, "drawing.gcode").unwrap_err();
+    assert!(
+        e.to_string().contains(
+            "line 1: cannot read the G-code: unexpected character '<': the file looks like XML"
+        ),
+        "{e}"
+    );
+}
+
 #[test]
 fn syntax_errors_name_the_line() {
     let cases: &[(&str, &[&str])] = &[

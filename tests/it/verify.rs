@@ -244,6 +244,14 @@ fn unreadable_or_foreign_files_are_trajectory_errors() {
         out.contains("line 22") && out.contains("`nozzle_z` is beyond"),
         "{out}"
     );
+    // A negative contour is whole, but not a contour's number.
+    let text = edit(&csv, 30, column(&csv, "contour"), |_| -1.0);
+    let (code, out) = verify(&s, "negative.csv", &text, &[]);
+    assert_eq!(code, 8, "{out}");
+    assert!(
+        out.contains("`contour` is not a whole number from 0: `-1`"),
+        "{out}"
+    );
     let (code, _) = verify(&s, "x.csv", &csv, &["--json", "x.csv"]);
     assert_eq!(code, 6);
 }

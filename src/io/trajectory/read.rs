@@ -159,10 +159,12 @@ fn parse_stance(
 fn parse_row(record: &csv::StringRecord, columns: &[String]) -> Result<Sample, String> {
     let num = |i: usize| number(record, columns, i);
     let whole = |i: usize| {
-        record[i]
-            .trim()
-            .parse::<u32>()
-            .map_err(|_| format!("`{}` is not a whole number: `{}`", columns[i], &record[i]))
+        record[i].trim().parse::<u32>().map_err(|_| {
+            format!(
+                "`{}` is not a whole number from 0: `{}`",
+                columns[i], &record[i]
+            )
+        })
     };
     let layer = whole(1)?;
     let extruding = match record[2].trim() {

@@ -146,11 +146,17 @@ pub fn read_gcode(text: &str, origin: &str) -> Result<Sliced, SpecimenError> {
     // Some editors on Windows start a UTF-8 file with a byte-order mark.
     let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
     let lines = || text.split('\n').enumerate().map(|(i, raw)| (i + 1, raw));
+    // A drawing given a G-code name fails on its first `<`: say what it looks like.
+    let markup = text.trim_start().starts_with('<');
     let words = |line: usize, raw: &str| {
         tokenize(raw).map_err(|reason| SpecimenError::GcodeSyntax {
             origin: origin.to_owned(),
             line,
-            reason,
+            reason: if markup {
+                format!("{reason}: the file looks like XML (an SVG drawing?), not G-code")
+            } else {
+                reason
+            },
         })
     };
     // First pass: the limits, the syntax, and whether E words ride on motion commands
