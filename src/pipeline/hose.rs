@@ -97,6 +97,22 @@ pub enum HoseError {
     },
 }
 
+/// Refuses a pump `anchor` (world m) inside one of the closed `contours` (see
+/// [`HoseError::AnchorInside`]).
+pub fn anchor_outside(anchor: Option<[f64; 2]>, contours: &[Contour]) -> Result<(), HoseError> {
+    let Some([x, y]) = anchor else {
+        return Ok(());
+    };
+    let a = Point2::new(x, y);
+    match contours
+        .iter()
+        .position(|c| c.closed && c.points.len() >= 3 && inside(&c.points, a))
+    {
+        Some(contour) => Err(HoseError::AnchorInside { x, y, contour }),
+        None => Ok(()),
+    }
+}
+
 /// What the hose is measured against.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hose {
@@ -115,24 +131,6 @@ impl Hose {
             centre: reference_point(contours),
             anchor: anchor.map(|[x, y]| Point2::new(x, y)),
             limit,
-        }
-    }
-
-    /// Refuses an anchor inside one of the closed `contours` (see [`HoseError::AnchorInside`]).
-    pub fn outside(&self, contours: &[Contour]) -> Result<(), HoseError> {
-        let Some(a) = self.anchor else {
-            return Ok(());
-        };
-        match contours
-            .iter()
-            .position(|c| c.closed && c.points.len() >= 3 && inside(&c.points, a))
-        {
-            Some(contour) => Err(HoseError::AnchorInside {
-                x: a.x,
-                y: a.y,
-                contour,
-            }),
-            None => Ok(()),
         }
     }
 

@@ -23,7 +23,7 @@ use crate::pipeline::base_path::{
 };
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
-use crate::pipeline::hose::{Direction, Hose, HoseError, HoseSummary};
+use crate::pipeline::hose::{Direction, HoseError, HoseSummary, anchor_outside};
 use crate::pipeline::job::{EmptyPrint, Job};
 use crate::pipeline::nozzle_path::{BlendedContour, LayerPlan, NozzlePath, blend_job};
 use crate::pipeline::timeline::{Timeline, TravelSummary};
@@ -622,9 +622,7 @@ fn first_passing(
         }
         .into());
     }
-    Hose::new(&job.contours, opts.hose_anchor, None)
-        .outside(&job.contours)
-        .map_err(PlanError::from)?;
+    anchor_outside(opts.hose_anchor, &job.contours).map_err(PlanError::from)?;
     let setup = setup_of(&job, robot, opts, memo)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its
