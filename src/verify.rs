@@ -20,6 +20,9 @@
 //!   the `nozzle_*` columns within the robot's tracking tolerance, nozzle pointing down;
 //! - **base clearance**: needs the specimen drawing; without one it is reported as not
 //!   checked, never as passed;
+//! - **walls printed** and **bead on walls**, with the specimen too: every wall of every layer
+//!   lies under the bead of an extruding row of that layer, and every extruding row is on a
+//!   wall of its layer (`coverage`);
 //! - on an uneven floor, the base's stance, the first layer's height and every later bead's
 //!   (`floor`).
 //!
@@ -28,6 +31,7 @@
 //! measured by verify's own geometry (`plane`), each row's place along its contour found
 //! there with the shared polyline projection (`geometry::polyline`).
 
+mod coverage;
 mod floor;
 mod plane;
 mod speed;
@@ -46,12 +50,13 @@ use crate::floor::Floor;
 use crate::geometry::polyline::Polyline;
 use crate::io::trajectory::Trajectory;
 use crate::kinematics::{Stance, base_transform_at};
+use crate::pipeline::condition::{ConditionError, condition};
 use crate::robot::ClearanceClass;
 use crate::robot::Robot;
 use crate::types::Breach;
-use crate::types::Contour;
 use crate::types::Sample;
 use crate::types::digits::versus;
+use crate::types::{Contour, Specimen};
 use crate::types::{Extreme, Location};
 
 /// Relative tolerance on the period: the writer puts row `i` at `i / rate` exactly, so only
@@ -213,6 +218,8 @@ pub struct Context<'a> {
     pub along: Vec<f64>,
     /// The specimen's contours, when given.
     pub contours: Option<Vec<Contour>>,
+    /// The walls the planner prints, layer by layer, when the specimen is given.
+    printed: Option<coverage::Printed>,
     /// The base's stance at each row, on an uneven floor.
     pub stances: Option<&'a [Stance]>,
     /// The floor, when the file was planned on one.
@@ -304,13 +311,33 @@ impl Tally {
     }
 }
 
-/// Verifies `trajectory` on `robot`; `specimen` (the drawing's contours) enables the base
-/// clearance check. A file planned on an uneven floor is verified on that floor, at the
-/// layer height `on_floor` states.
+/// The specimen a trajectory is verified against: as its file draws it (the walls the base
+/// keeps clear of) and as the planner prints it (the walls each layer must lay).
+#[derive(Clone, Debug)]
+pub struct Against {
+    /// Every distinct contour as drawn.
+    pub footprint: Vec<Contour>,
+    /// The specimen conditioned by the robot file's rules, as `plan` conditions it.
+    pub printed: Specimen,
+}
+
+impl Against {
+    /// `specimen` as drawn, and as `robot`'s conditioning rules make it for the planner.
+    pub fn new(specimen: &Specimen, robot: &Robot) -> Result<Against, ConditionError> {
+        Ok(Against {
+            footprint: specimen.footprint(),
+            printed: condition(specimen, &robot.conditioning)?.specimen,
+        })
+    }
+}
+
+/// Verifies `trajectory` on `robot`; `specimen` enables the base clearance check and the
+/// checks that the walls are printed. A file planned on an uneven floor is verified on that
+/// floor, at the layer height `on_floor` states.
 pub fn verify(
     trajectory: &Trajectory,
     robot: &Robot,
-    specimen: Option<&[Contour]>,
+    specimen: Option<&Against>,
     on_floor: Option<OnFloor>,
 ) -> Result<Verification, VerifyError> {
     let floor = on_floor.map(|f| f.floor);
@@ -331,8 +358,9 @@ pub fn verify(
     steps.sort_by(f64::total_cmp);
     let dt = steps[steps.len() / 2];
     // The planner measures distance along a closed contour run counter-clockwise.
-    let polylines = specimen.map(|cs| {
-        cs.iter()
+    let polylines = specimen.map(|a| {
+        a.footprint
+            .iter()
             .map(|c| {
                 let mut c = c.clone();
                 if c.closed && !c.is_ccw() {
@@ -349,7 +377,8 @@ pub fn verify(
         robot,
         dt,
         along,
-        contours: specimen.map(<[Contour]>::to_vec),
+        contours: specimen.map(|a| a.footprint.clone()),
+        printed: specimen.map(|a| coverage::Printed::new(&a.printed)),
         stances: trajectory.stances.as_deref(),
         floor,
         floor_rows: on_floor.map(|f| {
@@ -373,6 +402,8 @@ pub fn verify(
         speed::check_nozzle_speed(&ctx),
         check_tip_position(&ctx),
         check_base_clearance(&ctx),
+        coverage::check_walls_printed(&ctx),
+        coverage::check_bead_on_walls(&ctx),
         check_collisions(&ctx),
     ];
     if let (Some(f), Some(rows)) = (floor, &ctx.floor_rows) {

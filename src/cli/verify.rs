@@ -10,7 +10,7 @@ use super::args::load_robot;
 use crate::cli::exit;
 use crate::io::AtomicFile;
 use crate::io::trajectory::read_trajectory;
-use crate::verify::{OnFloor, Verification, verify};
+use crate::verify::{Against, OnFloor, Verification, verify};
 
 /// Raw arguments of the verify command.
 #[derive(Debug, Args)]
@@ -20,7 +20,8 @@ pub struct RawArgs {
     /// Robot file (TOML) the trajectory was planned for [default: the built-in robot].
     #[arg(long, value_name = "FILE.toml")]
     pub robot: Option<PathBuf>,
-    /// The specimen (SVG or G-code), to check the base clearance (skipped without it).
+    /// The specimen (SVG or G-code), to check the base clearance and that every wall is
+    /// printed (skipped without it).
     #[arg(long, value_name = "FILE")]
     pub specimen: Option<PathBuf>,
     /// The floor the trajectory was planned on (`plan --floor`): its base columns and first
@@ -82,13 +83,19 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         });
     }
     let robot = load_robot(raw.robot.as_deref()).map_err(Failure::from)?;
-    let footprint = match &raw.specimen {
+    let against = match &raw.specimen {
         None => None,
-        Some(p) => Some(
-            crate::io::specimen::read_file(p)
-                .map_err(|e| Failure::from(crate::Error::from(e)))?
-                .footprint(),
-        ),
+        Some(p) => {
+            let specimen = crate::io::specimen::read_file(p)
+                .map_err(|e| Failure::from(crate::Error::from(e)))?;
+            Some(Against::new(&specimen, &robot).map_err(|e| {
+                let e = crate::Error::from(crate::plan::PlanError::from(e));
+                Failure {
+                    code: exit::code_of(&e),
+                    message: format!("{}: {e}", p.display()),
+                }
+            })?)
+        }
     };
     let trajectory =
         read_trajectory(&raw.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
@@ -106,7 +113,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         floor,
         layer_height,
     });
-    let v = verify(&trajectory, &robot, footprint.as_deref(), on_floor).map_err(|e| Failure {
+    let v = verify(&trajectory, &robot, against.as_ref(), on_floor).map_err(|e| Failure {
         code: exit::TRAJECTORY,
         message: format!("{}: {e}", raw.trajectory.display()),
     })?;

@@ -209,6 +209,95 @@ fn base_clearance_is_checked_against_the_given_specimen() {
     assert!(out.contains("ok      tip position"), "{out}");
 }
 
+/// `csv` with the extruding flag of data rows `rows` set to `on`.
+fn extruding(csv: &str, rows: std::ops::Range<usize>, on: bool) -> String {
+    let col = column(csv, "extruding");
+    let mut out = csv.to_owned();
+    for row in rows {
+        out = edit(&out, row, col, |_| f64::from(u8::from(on)));
+    }
+    out
+}
+
+/// The FAILED line of `check` in `out`.
+fn failed<'a>(out: &'a str, check: &str) -> &'a str {
+    out.lines()
+        .find(|l| l.contains(&format!("FAILED  {check}")))
+        .unwrap_or_else(|| panic!("{check} did not fail: {out}"))
+}
+
+#[test]
+fn a_file_that_leaves_a_wall_bare_is_rejected_where_the_wall_is_bare() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    let spec = ["--specimen", "paper.svg"];
+    let (code, out) = verify(&s, "ok.csv", &csv, &spec);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("ok      walls printed") && out.contains("ok      bead on walls"));
+    // Without the specimen, neither is claimed.
+    let (_, out) = verify(&s, "ok.csv", &csv, &[]);
+    assert!(out.contains("skipped walls printed") && out.contains("skipped bead on walls"));
+    // No material at all: every other check still passes, and the wall is bare.
+    let rows = csv.lines().count() - 1;
+    let dry = extruding(&csv, 0..rows, false);
+    let (code, out) = verify(&s, "dry.csv", &dry, &spec);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "walls printed");
+    assert!(
+        line.contains("layer 0") && line.contains("has no extruding row within 0.015 m"),
+        "{line}"
+    );
+    assert_eq!(out.matches("FAILED").count(), 1, "{out}");
+    // Two seconds of flow off mid-wall at 0.1 m/s: a 0.2 m gap, found where it starts.
+    let (t0, t1) = (3000, 3200);
+    let t = column(&csv, "t");
+    let cut = extruding(&csv, t0..t1, false);
+    let (code, out) = verify(&s, "gap.csv", &cut, &spec);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "walls printed");
+    let start: f64 = csv
+        .lines()
+        .nth(t0)
+        .unwrap()
+        .split(',')
+        .nth(t)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        line.contains("a 0.20") && line.contains(&format!("t = {start:.3} s")),
+        "{line}"
+    );
+    assert!(line.ends_with("; 1 row(s) fail"), "{line}");
+    // Half a bead is not a gap: the beads either side spread over it (0.1 m/s at 100 Hz: a
+    // millimetre a row).
+    let short = extruding(&csv, t0..t0 + 12, false);
+    let (code, out) = verify(&s, "short.csv", &short, &spec);
+    assert_eq!(code, 0, "{out}");
+}
+
+#[test]
+fn a_bead_off_the_walls_or_another_specimen_is_rejected() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // The park move at the start, flowing: the nozzle is far from the wall there.
+    let wet = extruding(&csv, 0..5, true);
+    let (code, out) = verify(&s, "wet.csv", &wet, &["--specimen", "paper.svg"]);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "bead on walls");
+    assert!(
+        line.contains("t = 0.000 s") && line.contains("from the nearest wall of its layer"),
+        "{line}"
+    );
+    // The plan of one drawing is not the print of another.
+    let circle = include_str!("../../examples/circle.svg");
+    s.write("circle.svg", circle);
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--specimen", "circle.svg"]);
+    assert_eq!(code, 7, "{out}");
+    failed(&out, "walls printed");
+    failed(&out, "bead on walls");
+}
+
 #[test]
 fn unreadable_or_foreign_files_are_trajectory_errors() {
     let s = Scratch::new();
@@ -377,6 +466,49 @@ fn a_base_moved_onto_the_wall_is_a_collision() {
     assert_eq!(code, 7, "{out}");
     assert!(out.contains("FAILED  collisions"), "{out}");
     assert!(out.contains("base_link"), "{out}");
+}
+
+#[test]
+fn a_sliced_file_s_layers_are_checked_against_the_specimen_s() {
+    let s = Scratch::new();
+    let gcode = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/slicers/slic3r/column.gcode"
+    );
+    pwm_plan(s.dir.path())
+        .arg(gcode)
+        .args(["--no-speed-search", "-q", "-o", "col.csv"])
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(s.path("col.csv")).unwrap();
+    // The column's G-code cut before its sixth layer (Z = 60 mm): the plan's last five layers
+    // are beads the specimen does not have.
+    let text = std::fs::read_to_string(gcode).unwrap();
+    let cut = &text[..text.find("G1 Z60.000").unwrap()];
+    s.write("five.gcode", cut);
+    let (code, out) = verify(&s, "col.csv", &csv, &["--specimen", "five.gcode"]);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "bead on walls");
+    assert!(
+        line.contains("extrudes on layer 5, and the specimen has 5 layer(s)")
+            && line.contains("(layer 5, t = "),
+        "{line}"
+    );
+    assert!(out.contains("ok      walls printed"), "{out}");
+    // The other way round, the plan of five layers leaves the column's last five bare.
+    pwm_plan(s.dir.path())
+        .arg("five.gcode")
+        .args(["--no-speed-search", "-q", "-o", "five.csv"])
+        .assert()
+        .success();
+    let five = std::fs::read_to_string(s.path("five.csv")).unwrap();
+    let (code, out) = verify(&s, "five.csv", &five, &["--specimen", gcode]);
+    assert_eq!(code, 7, "{out}");
+    assert!(
+        failed(&out, "walls printed").contains("wall of layer 5,"),
+        "{out}"
+    );
+    assert!(out.contains("ok      bead on walls"), "{out}");
 }
 
 #[test]
