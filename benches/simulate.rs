@@ -50,9 +50,10 @@ fn summary(m: &Metrics) -> String {
         "precision e_max {:5.2} mm, e_rms {:4.2} mm, accuracy {:5.2} mm | deposition rms {:4.2} -> {:4.2} mm \
          compensated (ratio {:.2}), layer offset {:4.2} -> {:4.2} mm | estimator rms {:4.2} mm | \
          tracking rms {:4.2} mm | markers in view >= {} (mean {:.2})",
-        mm(m.precision.e_max),
-        mm(m.precision.e_rms),
-        mm(m.precision.accuracy),
+        // The paper specimen's walls are straight: its precision is measured.
+        mm(m.precision.e_max.expect("straight stretches")),
+        mm(m.precision.e_rms.expect("straight stretches")),
+        mm(m.precision.accuracy.expect("straight stretches")),
         mm(c.uncompensated.rms),
         mm(c.compensated.rms),
         c.rms_ratio,

@@ -331,19 +331,14 @@ impl Against {
     }
 }
 
-/// Verifies `trajectory` on `robot`; `specimen` enables the base clearance check and the
-/// checks that the walls are printed. A file planned on an uneven floor is verified on that
-/// floor, at the layer height `on_floor` states.
-pub fn verify(
-    trajectory: &Trajectory,
-    robot: &Robot,
+/// What every check reads, of `trajectory` on `robot`, with the specimen and floor given.
+fn context<'a>(
+    trajectory: &'a Trajectory,
+    robot: &'a Robot,
     specimen: Option<&Against>,
-    on_floor: Option<OnFloor>,
-) -> Result<Verification, VerifyError> {
+    on_floor: Option<OnFloor<'a>>,
+) -> Result<Context<'a>, VerifyError> {
     let floor = on_floor.map(|f| f.floor);
-    if trajectory.stances.is_some() != floor.is_some() {
-        return Err(VerifyError::Floor(floor.is_none()));
-    }
     if trajectory.joint_names != robot.joint_names {
         return Err(VerifyError::JointNames {
             expected: robot.joint_names.to_vec(),
@@ -371,7 +366,7 @@ pub fn verify(
             .collect::<Vec<_>>()
     });
     let along = along_contour(samples, polylines.as_deref());
-    let ctx = Context {
+    Ok(Context {
         samples,
         names: &trajectory.joint_names,
         robot,
@@ -389,7 +384,35 @@ pub fn verify(
                 robot.process.layer_ramp,
             )
         }),
-    };
+    })
+}
+
+/// The limit checks of [`verify`] alone (joint positions, joint velocities, base velocity), for
+/// a command that runs a trajectory and should say when it breaks one.
+pub fn limits(trajectory: &Trajectory, robot: &Robot) -> Result<Vec<CheckOutcome>, VerifyError> {
+    let ctx = context(trajectory, robot, None, None)?;
+    Ok(vec![
+        check_joint_positions(&ctx),
+        check_joint_velocities(&ctx),
+        check_base_velocity(&ctx),
+    ])
+}
+
+/// Verifies `trajectory` on `robot`; `specimen` enables the base clearance check and the
+/// checks that the walls are printed. A file planned on an uneven floor is verified on that
+/// floor, at the layer height `on_floor` states.
+pub fn verify(
+    trajectory: &Trajectory,
+    robot: &Robot,
+    specimen: Option<&Against>,
+    on_floor: Option<OnFloor>,
+) -> Result<Verification, VerifyError> {
+    let floor = on_floor.map(|f| f.floor);
+    if trajectory.stances.is_some() != floor.is_some() {
+        return Err(VerifyError::Floor(floor.is_none()));
+    }
+    let ctx = context(trajectory, robot, specimen, on_floor)?;
+    let samples = ctx.samples;
     let mut checks = vec![
         check_period(&ctx),
         check_ends(&ctx),
@@ -413,7 +436,7 @@ pub fn verify(
     }
     Ok(Verification {
         samples: samples.len(),
-        period: dt,
+        period: ctx.dt,
         duration: samples[samples.len() - 1].t - samples[0].t,
         checks,
     })

@@ -8,10 +8,11 @@ use clap::Args;
 use super::args::{load_robot, specimen_name, trajectory_stem};
 use super::{Failure, say};
 use crate::cli::exit;
-use crate::io::trajectory::read_trajectory;
+use crate::io::trajectory::{Trajectory, read_trajectory};
 use crate::io::{AtomicFile, same_file};
 use crate::plot::{PlotContext, write_simulation_plots};
 use crate::progress::Progress;
+use crate::robot::Robot;
 use crate::simulate::{self, PlannedSample};
 
 /// Raw arguments of `simulate`.
@@ -61,6 +62,7 @@ pub struct SimulateArgs {
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     let robot = load_robot(args.robot.as_deref())?;
     let traj = read_trajectory(&args.trajectory).map_err(|e| Failure::new(exit::TRAJECTORY, &e))?;
+    warn_of_limits(&args.trajectory, &traj, &robot);
     let stem = trajectory_stem(&args.trajectory);
     let output = args
         .output
@@ -186,35 +188,57 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             outcome.metrics.seed,
             if cfg.compensate { "on" } else { "off" }
         );
-        say!(
-            text,
-            "  precision: e_max {:.1} mm, RMS {:.1} mm (paper: 9.9, 2.2); accuracy {:.1} mm (paper: 9.8)",
-            m.precision.e_max * 1e3,
-            m.precision.e_rms * 1e3,
-            m.precision.accuracy * 1e3
-        );
-        say!(
-            text,
-            "  nozzle deposition error: max {:.1} mm, RMS {:.1} mm; largest layer offset {:.1} mm \
-             (collapse threshold {:.0} mm)",
-            m.nozzle.error.max * 1e3,
-            m.nozzle.error.rms * 1e3,
-            m.nozzle.layer_offset_max * 1e3,
-            m.collapse_threshold * 1e3
-        );
+        match (m.precision.e_max, m.precision.e_rms, m.precision.accuracy) {
+            (Some(e_max), Some(e_rms), Some(accuracy)) => say!(
+                text,
+                "  precision: e_max {:.1} mm, RMS {:.1} mm (paper: 9.9, 2.2); accuracy {:.1} mm (paper: 9.8)",
+                e_max * 1e3,
+                e_rms * 1e3,
+                accuracy * 1e3
+            ),
+            _ => say!(
+                text,
+                "  precision, accuracy: not measured (the base path has no straight stretch of \
+                 {:.2} m or more to fit a line to)",
+                cfg.min_segment_length
+            ),
+        }
+        if m.nozzle.error.samples == 0 {
+            say!(
+                text,
+                "  nozzle deposition error: not measured (no row of the file extrudes)"
+            );
+        } else {
+            say!(
+                text,
+                "  nozzle deposition error: max {:.1} mm, RMS {:.1} mm; largest layer offset {:.1} mm \
+                 (collapse threshold {:.0} mm)",
+                m.nozzle.error.max * 1e3,
+                m.nozzle.error.rms * 1e3,
+                m.nozzle.layer_offset_max * 1e3,
+                m.collapse_threshold * 1e3
+            );
+        }
         let c = &m.compensation;
+        let compensation = if c.uncompensated.samples == 0 {
+            "not measured (no row of the file extrudes)".to_owned()
+        } else {
+            format!(
+                "deposition RMS {:.2} -> {:.2} mm (x{:.2}), largest layer offset {:.2} -> {:.2} mm \
+                 (x{:.2})",
+                c.uncompensated.rms * 1e3,
+                c.compensated.rms * 1e3,
+                c.rms_ratio,
+                c.uncompensated_layer_offset * 1e3,
+                c.compensated_layer_offset * 1e3,
+                c.layer_offset_ratio
+            )
+        };
         say!(
             text,
-            "  estimator error: RMS {:.2} mm, max {:.1} mm; compensation: deposition RMS {:.2} -> {:.2} mm \
-             (x{:.2}), largest layer offset {:.2} -> {:.2} mm (x{:.2})",
+            "  estimator error: RMS {:.2} mm, max {:.1} mm; compensation: {compensation}",
             m.estimator.position.rms * 1e3,
             m.estimator.position.max * 1e3,
-            c.uncompensated.rms * 1e3,
-            c.compensated.rms * 1e3,
-            c.rms_ratio,
-            c.uncompensated_layer_offset * 1e3,
-            c.compensated_layer_offset * 1e3,
-            c.layer_offset_ratio
         );
         if let Some(s) = &m.seeds {
             text.push_str(&seeds_text(s));
@@ -235,6 +259,22 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         super::emit(&text)?;
     }
     Ok(())
+}
+
+/// Warns of each limit the trajectory breaks: it is simulated as written, where a robot
+/// would stop. (A file that is not the robot's, or too short to have a period, is refused by
+/// the simulation itself.)
+fn warn_of_limits(path: &std::path::Path, traj: &Trajectory, robot: &Robot) {
+    for check in crate::verify::limits(traj, robot).unwrap_or_default() {
+        if let crate::verify::Status::Failed { rows, detail, at } = &check.status {
+            log::warn!(
+                "{}: {} broken, simulated as written (a robot would stop there; `pwm-plan \
+                 verify` checks the whole file): {detail} ({at}); {rows} row(s)",
+                path.display(),
+                check.check
+            );
+        }
+    }
 }
 
 /// One seed, with a bar over simulated time.

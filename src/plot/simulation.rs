@@ -130,10 +130,13 @@ impl Figure for SimPaths<'_> {
                 medium,
             ))
             .drawn()?
-            .label(format!(
-                "base, planned path: {:.1} mm from the fits (accuracy)",
-                m.precision.accuracy * 1e3
-            ))
+            .label(match m.precision.accuracy {
+                Some(a) => format!(
+                    "base, planned path: {:.1} mm from the fits (accuracy)",
+                    a * 1e3
+                ),
+                None => "base, planned path (no straight stretch: accuracy not measured)".into(),
+            })
             .legend(legend_line(red, 3));
         let passes = passes(self.outcome);
         // One element list per pass: plotters fills each bitmap line on its own.
@@ -182,14 +185,17 @@ impl Figure for SimPaths<'_> {
                 DashedPathElement::new([at(u0), at(u1)], 9, 5, green.stroke_width(2))
             })
             .collect();
-        if !fits.is_empty() {
+        // Fits exist exactly where the precision was measured.
+        if let (false, Some(e_max), Some(e_rms)) =
+            (fits.is_empty(), m.precision.e_max, m.precision.e_rms)
+        {
             chart
                 .draw_series(fits)
                 .drawn()?
                 .label(format!(
                     "lines fitted to the true base: {:.1} mm max, {:.1} mm rms",
-                    m.precision.e_max * 1e3,
-                    m.precision.e_rms * 1e3
+                    e_max * 1e3,
+                    e_rms * 1e3
                 ))
                 .legend(|(x, y)| {
                     DashedPathElement::new(

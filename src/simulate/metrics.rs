@@ -94,17 +94,18 @@ pub struct SegmentMetrics {
     pub accuracy: f64,
 }
 
-/// Precision and accuracy over all straight stretches.
+/// Precision and accuracy over all straight stretches; the figures are `None` (null in the
+/// JSON) where the base path has no straight stretch to measure them on, not a zero error.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Precision {
     /// Per stretch, in order of first appearance.
     pub segments: Vec<SegmentMetrics>,
     /// Largest e_max over the stretches (m). Paper: 9.9 mm.
-    pub e_max: f64,
+    pub e_max: Option<f64>,
     /// RMS residual pooled over every point of every stretch (m). Paper: 2.2 mm.
-    pub e_rms: f64,
+    pub e_rms: Option<f64>,
     /// Largest accuracy over the stretches (m). Paper: 9.8 mm.
-    pub accuracy: f64,
+    pub accuracy: Option<f64>,
 }
 
 /// Direction tolerance of a straight run (rad) and line tolerance for merging runs (m).
@@ -209,14 +210,11 @@ pub fn precision(planned: &[[f64; 2]], actual: &[[f64; 2]], min_len: f64) -> Pre
             accuracy,
         });
     }
+    let measured = |x: f64| (n_all > 0).then_some(x);
     Precision {
-        e_max: segments.iter().map(|s| s.fit.e_max).fold(0.0, f64::max),
-        e_rms: if n_all > 0 {
-            (ss / n_all as f64).sqrt()
-        } else {
-            0.0
-        },
-        accuracy: segments.iter().map(|s| s.accuracy).fold(0.0, f64::max),
+        e_max: measured(segments.iter().map(|s| s.fit.e_max).fold(0.0, f64::max)),
+        e_rms: measured((ss / n_all as f64).sqrt()),
+        accuracy: measured(segments.iter().map(|s| s.accuracy).fold(0.0, f64::max)),
         segments,
     }
 }
@@ -228,6 +226,8 @@ pub struct ErrorStats {
     pub max: f64,
     /// Root mean square error.
     pub rms: f64,
+    /// How many errors were measured: with none, the zeros above measure nothing.
+    pub samples: usize,
 }
 
 impl ErrorStats {
@@ -242,6 +242,7 @@ impl ErrorStats {
         Self {
             max,
             rms: if n > 0 { (ss / n as f64).sqrt() } else { 0.0 },
+            samples: n,
         }
     }
 }

@@ -60,12 +60,12 @@ pub struct SeedRow {
     pub estimator_rms: f64,
     /// Tracking position RMS, true base against the plan (m).
     pub tracking_rms: f64,
-    /// The paper's precision, largest e_max (m).
-    pub precision_e_max: f64,
-    /// The paper's precision, pooled RMS (m).
-    pub precision_e_rms: f64,
-    /// The paper's accuracy (m).
-    pub accuracy: f64,
+    /// The paper's precision, largest e_max (m); `None` without a straight stretch.
+    pub precision_e_max: Option<f64>,
+    /// The paper's precision, pooled RMS (m); `None` without a straight stretch.
+    pub precision_e_rms: Option<f64>,
+    /// The paper's accuracy (m); `None` without a straight stretch.
+    pub accuracy: Option<f64>,
     /// Fewest markers in view.
     pub min_visible: u32,
 }
@@ -122,12 +122,13 @@ pub struct SeedSummary {
     pub estimator_rms: SeedStats,
     /// Tracking position RMS (m).
     pub tracking_rms: SeedStats,
-    /// The paper's precision e_max (m).
-    pub precision_e_max: SeedStats,
-    /// The paper's precision RMS (m).
-    pub precision_e_rms: SeedStats,
-    /// The paper's accuracy (m).
-    pub accuracy: SeedStats,
+    /// The paper's precision e_max (m); `None` without a straight stretch (the plan's base
+    /// path is the same for every seed).
+    pub precision_e_max: Option<SeedStats>,
+    /// The paper's precision RMS (m); `None` alike.
+    pub precision_e_rms: Option<SeedStats>,
+    /// The paper's accuracy (m); `None` alike.
+    pub accuracy: Option<SeedStats>,
 }
 
 /// a / b, 1 when b is zero (nothing to compare).
@@ -138,6 +139,10 @@ fn ratio(a: f64, b: f64) -> f64 {
 impl SeedSummary {
     fn of(runs: Vec<SeedRow>, representative_seed: u64) -> Self {
         let st = |f: &dyn Fn(&SeedRow) -> f64| SeedStats::of(runs.iter().map(f));
+        let measured = |f: &dyn Fn(&SeedRow) -> Option<f64>| {
+            let values: Option<Vec<f64>> = runs.iter().map(f).collect();
+            values.map(SeedStats::of)
+        };
         let unc = st(&|r| r.uncompensated_rms);
         let comp = st(&|r| r.compensated_rms);
         let unc_off = st(&|r| r.uncompensated_layer_offset);
@@ -157,9 +162,9 @@ impl SeedSummary {
                 .count(),
             estimator_rms: st(&|r| r.estimator_rms),
             tracking_rms: st(&|r| r.tracking_rms),
-            precision_e_max: st(&|r| r.precision_e_max),
-            precision_e_rms: st(&|r| r.precision_e_rms),
-            accuracy: st(&|r| r.accuracy),
+            precision_e_max: measured(&|r| r.precision_e_max),
+            precision_e_rms: measured(&|r| r.precision_e_rms),
+            accuracy: measured(&|r| r.accuracy),
             uncompensated_rms: unc,
             compensated_rms: comp,
             uncompensated_layer_offset: unc_off,

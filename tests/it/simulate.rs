@@ -116,9 +116,18 @@ fn precision_pools_laps_and_swaps_axes_for_y_segments() {
     assert!(p.segments.iter().all(|s| s.passes == 2));
     assert!(!p.segments[0].fit.swapped && p.segments[1].fit.swapped);
     // The shared corner point tilts the fits by ~1e-7; otherwise exact.
-    assert!((p.e_max - 0.002).abs() < 1e-6, "e_max {}", p.e_max);
-    assert!((p.e_rms - 0.002).abs() < 1e-6, "e_rms {}", p.e_rms);
-    assert!(p.accuracy < 1e-6, "accuracy {}", p.accuracy);
+    let (e_max, e_rms, accuracy) = (p.e_max.unwrap(), p.e_rms.unwrap(), p.accuracy.unwrap());
+    assert!((e_max - 0.002).abs() < 1e-6, "e_max {e_max}");
+    assert!((e_rms - 0.002).abs() < 1e-6, "e_rms {e_rms}");
+    assert!(accuracy < 1e-6, "accuracy {accuracy}");
+    // Only the curve between: nothing to fit, nothing measured (not a zero error).
+    let arc: Vec<[f64; 2]> = (0..400)
+        .map(|i| f64::from(i) * 0.01)
+        .map(|a: f64| [a.cos(), a.sin()])
+        .collect();
+    let p = precision(&arc, &arc, 0.2);
+    assert!(p.segments.is_empty());
+    assert_eq!((p.e_max, p.e_rms, p.accuracy), (None, None, None));
 }
 
 #[test]

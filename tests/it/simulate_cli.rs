@@ -47,6 +47,124 @@ fn simulation_is_deterministic_under_its_seed() {
     assert!(m["nozzle"]["layer_offset_max"].as_f64().unwrap() < 0.01);
 }
 
+/// `csv` with `f(column name, old value)` applied to every field of data rows `rows`.
+fn edited(csv: &str, rows: std::ops::Range<usize>, f: impl Fn(&str, &str) -> String) -> String {
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let mut out = String::new();
+    for (i, line) in csv.lines().enumerate() {
+        if i > 0 && rows.contains(&(i - 1)) {
+            let fields: Vec<String> = line
+                .split(',')
+                .zip(&header)
+                .map(|(v, name)| f(name, v))
+                .collect();
+            out += &fields.join(",");
+        } else {
+            out += line;
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn what_the_file_does_not_let_the_simulation_measure_is_not_measured() {
+    let s = Scratch::new();
+    let traj = planned(&s);
+    let csv = std::fs::read_to_string(&traj).unwrap();
+    let rows = csv.lines().count() - 1;
+    let dry = s.write(
+        "dry.csv",
+        &edited(&csv, 0..rows, |name, v| match name {
+            "extruding" => "0".into(),
+            _ => v.into(),
+        }),
+    );
+    let out = pwm_plan(s.dir.path())
+        .args(["simulate", "--metrics", "dry.json", "-o", "dry.sim.csv"])
+        .arg(&dry)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(
+        text.contains("nozzle deposition error: not measured (no row of the file extrudes)")
+            && text.contains("compensation: not measured"),
+        "{text}"
+    );
+    assert!(!text.contains("max 0.0 mm"), "{text}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("dry.json")).unwrap()).unwrap();
+    assert_eq!(m["nozzle"]["error"]["samples"], 0, "{m}");
+    // A circle has no straight stretch: its precision is null, not a zero error.
+    let circle = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/circle.svg");
+    pwm_plan(s.dir.path())
+        .arg(circle)
+        .args(["-q", "--no-speed-search", "-o", "circle.csv"])
+        .assert()
+        .success();
+    let out = pwm_plan(s.dir.path())
+        .args([
+            "simulate",
+            "--metrics",
+            "circle.json",
+            "-o",
+            "circle.sim.csv",
+            "circle.csv",
+        ])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(text.contains("precision, accuracy: not measured"), "{text}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("circle.json")).unwrap()).unwrap();
+    for key in ["e_max", "e_rms", "accuracy"] {
+        assert!(m["precision"][key].is_null(), "{key}: {m}");
+    }
+    assert!(
+        m["nozzle"]["error"]["samples"].as_u64().unwrap() > 1000,
+        "{m}"
+    );
+}
+
+#[test]
+fn a_trajectory_over_a_limit_is_simulated_with_a_warning() {
+    let s = Scratch::new();
+    let traj = planned(&s);
+    let csv = std::fs::read_to_string(&traj).unwrap();
+    let over = s.write(
+        "over.csv",
+        &edited(&csv, 1000..1010, |name, v| match name {
+            "joint_2" => "-3.5".into(),
+            _ => v.into(),
+        }),
+    );
+    let run = |quiet: bool| {
+        let mut cmd = pwm_plan(s.dir.path());
+        cmd.args(["simulate", "-o", "over.sim.csv"]).arg(&over);
+        if quiet {
+            cmd.arg("-q");
+        }
+        let out = cmd.assert().success();
+        String::from_utf8_lossy(&out.get_output().stderr).into_owned()
+    };
+    let err = run(false);
+    assert!(
+        err.contains("over.csv: joint position limits broken, simulated as written")
+            && err.contains("-3.5000 rad is outside")
+            && err.contains("joint_2, layer 0, t = 10.000 s")
+            && err.contains("10 row(s)"),
+        "{err}"
+    );
+    assert!(run(true).is_empty());
+    // The plan itself breaks nothing.
+    let out = pwm_plan(s.dir.path())
+        .args(["simulate", "-o", "ok.sim.csv"])
+        .arg(&traj)
+        .assert()
+        .success();
+    assert!(out.get_output().stderr.is_empty());
+}
+
 #[test]
 fn a_broken_trajectory_is_refused() {
     let s = Scratch::new();
