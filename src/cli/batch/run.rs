@@ -96,7 +96,8 @@ impl std::str::FromStr for Shard {
 }
 
 /// Files, folders (every specimen inside, recursively) and globs (`*`, `?`, `**`, `[..]`,
-/// `{a,b}`) to a sorted list without duplicates. A plain path that does not exist is kept, so
+/// `{a,b}`) to a sorted list without duplicates, a file named twice (by two spellings or a
+/// link) kept once. A plain path that does not exist is kept, so
 /// it fails as that specimen's row; a glob that matches nothing, or a folder that holds no
 /// specimen, is an error (most likely a typo).
 pub fn expand(inputs: &[String]) -> Result<Vec<PathBuf>, BatchError> {
@@ -121,6 +122,10 @@ pub fn expand(inputs: &[String]) -> Result<Vec<PathBuf>, BatchError> {
     }
     out.sort();
     out.dedup();
+    // Two spellings of one file (`c.svg`, `./c.svg`, a link) are one specimen: the first in
+    // order is kept.
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|p| std::fs::canonicalize(p).map_or(true, |c| seen.insert(c)));
     Ok(out)
 }
 
@@ -758,6 +763,21 @@ mod tests {
             expand_one("[.svg"),
             Err(BatchError::Pattern { .. })
         ));
+        // One file by two spellings, and by a folder and a glob, is one specimen; a missing
+        // file is kept to fail as its row.
+        let a = root.join("a.svg").to_string_lossy().into_owned();
+        let dotted = root.join("sub/../a.svg").to_string_lossy().into_owned();
+        let missing = root.join("none.svg").to_string_lossy().into_owned();
+        assert_eq!(
+            expand(&[dotted.clone(), a.clone(), missing.clone()]).unwrap(),
+            [root.join("a.svg"), root.join("none.svg")]
+        );
+        let sub = root.join("sub").to_string_lossy().into_owned();
+        let glob = root.join("sub/**/*.svg").to_string_lossy().into_owned();
+        assert_eq!(
+            expand(&[sub, glob]).unwrap(),
+            at(&["sub/c.svg", "sub/deep/d.SVG", "sub/deep/e.svg"])
+        );
     }
 
     #[test]
