@@ -281,11 +281,16 @@ fn dynamics(
 }
 
 /// When and where material flows: the first and last extruding samples, how many extrude,
-/// and the nozzle path between consecutive extruding samples, per layer.
+/// and the nozzle path between consecutive extruding samples, per layer. The times are
+/// counted in samples, so that the time with the flow on is never more than the time from the
+/// first bead to the last, even by a rounding.
 #[derive(Default)]
 struct Flow {
-    first: Option<f64>,
-    last: f64,
+    /// Samples added so far.
+    seen: usize,
+    /// The first and last extruding samples, by their number among those added.
+    first: Option<usize>,
+    last: usize,
     flowing: usize,
     /// The previous sample's nozzle, if it extruded.
     from: Option<Point3<f64>>,
@@ -297,12 +302,14 @@ impl Flow {
     /// `sample`, whose bead is `height(x, y)` tall at a point of the plane where that is not
     /// the layer's height (on an uneven floor).
     fn add(&mut self, sample: &Sample, height: impl Fn(f64, f64) -> Option<f64>) {
+        let at = self.seen;
+        self.seen += 1;
         if !sample.extruding {
             self.from = None;
             return;
         }
-        self.first.get_or_insert(sample.t);
-        self.last = sample.t;
+        self.first.get_or_insert(at);
+        self.last = at;
         self.flowing += 1;
         let layer = sample.layer as usize;
         if self.extruded.len() <= layer {
@@ -322,14 +329,20 @@ impl Flow {
         self.from = Some(sample.nozzle);
     }
 
-    /// From the first extruding sample to the last, s (one sample period counts as flowing).
+    /// Sample periods from the first extruding sample to the last (each extruding sample counts
+    /// one period of flow).
+    fn print_periods(&self) -> usize {
+        self.first.map_or(0, |first| self.last - first + 1)
+    }
+
+    /// From the first extruding sample to the last, s.
     fn print_time(&self, dt: f64) -> f64 {
-        self.first.map_or(0.0, |first| self.last - first + dt)
+        self.print_periods() as f64 * dt
     }
 
     /// Time with the flow off between the first and the last extruding sample, s.
     fn off_time(&self, dt: f64) -> f64 {
-        (self.print_time(dt) - self.flowing as f64 * dt).max(0.0)
+        (self.print_periods() - self.flowing) as f64 * dt
     }
 }
 
@@ -679,5 +692,38 @@ fn assemble(prev: &Raw, cur: &Raw, next: &Raw) -> Sample {
         base_vel,
         arm_vel,
         nozzle: cur.nozzle,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 5,595 samples flowing at 100 Hz: the time from the first bead to the last is the same
+    /// 5,595 periods, not the times' difference, which rounds to 55.949… s against the flow's
+    /// 55.95 s (the summary read "flow on 56.0 s of the 55.9 s").
+    #[test]
+    fn the_flow_is_never_on_longer_than_the_print() {
+        let dt = 0.01;
+        let mut flow = Flow::default();
+        for i in 0..6000 {
+            let sample = Sample {
+                t: f64::from(i) / 100.0,
+                layer: 0,
+                extruding: (200..5795).contains(&i),
+                contour: 0,
+                base: crate::kinematics::BasePose::default(),
+                arm: Joints::zeros(),
+                base_vel: Vector3::zeros(),
+                arm_vel: Joints::zeros(),
+                nozzle: Point3::new(f64::from(i) * 1e-3, 0.0, 0.0),
+            };
+            flow.add(&sample, |_, _| None);
+        }
+        assert_eq!(flow.flowing, 5595);
+        let (on, print) = (flow.flowing as f64 * dt, flow.print_time(dt));
+        assert_eq!(on, print);
+        assert_eq!(format!("{on:.1} {print:.1}"), "56.0 56.0");
+        assert_eq!(flow.off_time(dt), 0.0);
     }
 }
