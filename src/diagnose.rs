@@ -10,6 +10,8 @@
 //!   dry runs ([`max_feasible_speed`]);
 //! - a base that hits the wall or cannot reach, with a given base offset → the offset the
 //!   planner would choose itself, if that one plans ([`working_offset`]);
+//! - a tracking error at a rate so low that the nozzle moves millimetres between samples →
+//!   the rate, doubled until it plans ([`working_rate`]);
 //! - a base that cannot follow the contour → the narrowest gap the base would have to drive
 //!   through, with its place ([`narrowest_gap`]): a notch narrower than the base.
 
@@ -411,6 +413,42 @@ pub fn working_offset(
         .map(|s| s.base.offset)
 }
 
+/// Nozzle travel between samples below which a tracking error is not the rate's, m: the IK
+/// takes one step a sample, so its error grows with that step, and at the robot file's rate
+/// (100 Hz at 0.1 m/s: 1 mm) it tracks to a fraction of the tolerance.
+const TRACKING_STEP: f64 = 2e-3;
+
+/// Most doublings of the rate [`working_rate`] tries.
+const RATE_DOUBLINGS: usize = 5;
+
+/// A sample rate that plans, when the plan failed to track its nozzle path at a rate so low
+/// that the nozzle moves more than [`TRACKING_STEP`] between samples: the first of the rate
+/// doubled, and doubled again (at most [`RATE_DOUBLINGS`] times, and no further than that
+/// step), that plans. `None` otherwise.
+pub fn working_rate(
+    specimen: &Specimen,
+    robot: &Robot,
+    opts: &PlanOptions,
+    budget: &mut Budget,
+) -> Option<f64> {
+    let mut rate = opts.rate;
+    for _ in 0..RATE_DOUBLINGS {
+        if opts.speed / rate <= TRACKING_STEP {
+            return None;
+        }
+        rate *= 2.0;
+        let faster = PlanOptions {
+            rate,
+            ..opts.clone()
+        };
+        budget.pay(specimen, &faster).then_some(())?;
+        if plan(specimen, robot, &faster, &mut ()).is_ok() {
+            return Some(rate);
+        }
+    }
+    None
+}
+
 /// The narrowest gap, on the side the base drives, between two parts of `contour`, when it is
 /// narrower than the base needs (footprint width + bead width + twice the clearance).
 ///
@@ -551,6 +589,16 @@ pub fn diagnose(
         | Cause::OutOfReach
         | Cause::JointLimit { .. }
         | Cause::Singularity { .. } => {
+            let tracking = matches!(error, PlanError::Violation(v)
+                if matches!(v.breach, Breach::Tracking { .. } | Breach::Tilt { .. }));
+            if tracking && let Some(r) = working_rate(specimen, robot, opts, &mut budget) {
+                hints.push(format!(
+                    "at --rate {r} it plans: the IK takes one step a sample, and at {} Hz the \
+                     nozzle moves {:.1} mm a step, too far to track within the tolerance",
+                    opts.rate,
+                    opts.speed / opts.rate * 1e3
+                ));
+            }
             if let Some(d) = working_offset(specimen, robot, opts, &mut budget) {
                 hints.push(format!(
                     "base offset {d:.3} m plans (--base-offset {d:.3}, or leave it out to let \

@@ -108,6 +108,41 @@ fn a_given_base_offset_that_hits_the_wall_gets_one_that_works() {
 }
 
 #[test]
+fn a_rate_too_low_to_track_gets_a_rate_that_plans() {
+    let s = Scratch::new();
+    s.write("paper.svg", PAPER);
+    // At 5 Hz the nozzle moves 20 mm a sample: one IK step a sample falls behind by more
+    // than the 0.1 mm tolerance.
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--rate", "5"]);
+    assert_eq!(code, 5, "{err}");
+    assert!(err.contains("IK tracking error"), "{err}");
+    let hint = err
+        .lines()
+        .find(|l| l.contains("hint: at --rate "))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(
+        hint.contains("at 5 Hz the nozzle moves 20.0 mm a step"),
+        "{hint}"
+    );
+    let r = hint
+        .split("--rate ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap();
+    assert_eq!(r, "10", "{hint}");
+    // The hint is true: that rate plans.
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--rate", r]);
+    assert_eq!(code, 0, "{err}");
+    // Where the nozzle moves little between samples, the rate is not what fails: a base
+    // offset beyond the reach gets no rate hint.
+    let (code, _, err) = run(&s, &["check", "paper.svg", "--base-offset", "0.9"]);
+    assert_eq!(code, 5, "{err}");
+    assert!(!err.contains("hint: at --rate"), "{err}");
+}
+
+#[test]
 fn check_uses_the_same_exit_codes_as_plan() {
     let s = Scratch::new();
     s.write("paper.svg", PAPER);
