@@ -231,9 +231,10 @@ pub enum BasePathError {
     },
     /// The searched base path finds no way past a point of a contour.
     #[error(
-        "{contour} ({}): no searched base path past {s:.3} m along it{} (nozzle at ({x:.3}, \
-         {y:.3}) m): {reason}",
+        "{contour} ({}): no searched base path past {}{} (nozzle at ({x:.3}, {y:.3}) m): \
+         {reason}",
         on_layers(*.layers),
+        along(*.s, *.length),
         stretch(*.s, *.until)
     )]
     NoCorridor {
@@ -242,8 +243,11 @@ pub enum BasePathError {
         /// The first and last layers it is printed on: its corridor keeps every layer's walls
         /// and reaches from the lowest tip height to the highest, so it binds on all of them.
         layers: (u32, u32),
-        /// Arc length along it where the search is blocked, m.
+        /// Arc length along it where the search is blocked, m: below 0 on an open wall's
+        /// lead-in, past `length` on its lead-out.
         s: f64,
+        /// The contour's length, m.
+        length: f64,
         /// Where the stretch without a way past ends, m (`s` where one point binds).
         until: f64,
         /// The nozzle there, world m.
@@ -264,6 +268,21 @@ fn on_layers((first, last): (u32, u32)) -> String {
     }
 }
 
+/// Where arc length `s` is on a contour `length` long: along it, or on the lead-in before its
+/// start or the lead-out past its end.
+fn along(s: f64, length: f64) -> String {
+    if s < 0.0 {
+        format!("a point {:.3} m before its start (on the lead-in)", -s)
+    } else if s > length {
+        format!(
+            "a point {:.3} m beyond its end (on the lead-out)",
+            s - length
+        )
+    } else {
+        format!("{s:.3} m along it")
+    }
+}
+
 /// How far a stretch of a contour without a searched base path runs, when it is longer than
 /// a point.
 fn stretch(s: f64, until: f64) -> String {
@@ -271,5 +290,37 @@ fn stretch(s: f64, until: f64) -> String {
         format!(" (none from {s:.3} to {until:.3} m)")
     } else {
         String::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wall blocked on its lead-in is named before its start, not at a negative distance
+    /// along it.
+    #[test]
+    fn a_blocked_lead_is_named_off_the_wall_s_ends() {
+        let blocked = |s: f64| {
+            BasePathError::NoCorridor {
+                contour: "contour 0".into(),
+                layers: (0, 0),
+                s,
+                length: 2.0,
+                until: s,
+                x: 0.0,
+                y: 0.0,
+                reason: "out of reach".into(),
+            }
+            .to_string()
+        };
+        assert!(
+            blocked(-0.144)
+                .contains("past a point 0.144 m before its start (on the lead-in) (nozzle"),
+            "{}",
+            blocked(-0.144)
+        );
+        assert!(blocked(2.25).contains("past a point 0.250 m beyond its end (on the lead-out)"));
+        assert!(blocked(1.5).contains("past 1.500 m along it (nozzle"));
     }
 }

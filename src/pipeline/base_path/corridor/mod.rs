@@ -538,6 +538,7 @@ fn blocked(b: Blocked, job: &Job, i: usize) -> BasePathError {
         contour: job.names[i].clone(),
         layers,
         s: b.s,
+        length: job.contours[i].length(),
         until: b.until,
         x: b.at.x,
         y: b.at.y,
