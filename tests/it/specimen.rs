@@ -678,6 +678,38 @@ fn gzip_compressed_svg_reads() {
 }
 
 #[test]
+fn transparent_shapes_and_dangling_uses_are_named_not_printed() {
+    let svg = r##"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"
+        width="1000mm" height="1000mm" viewBox="0 0 1000 1000">
+      <path id="kept" d="M 100 100 L 200 100" stroke="black" fill="none"/>
+      <g opacity="0"><path id="ghost" d="M 100 300 L 200 300" stroke="black"/></g>
+      <path id="clear" d="M 100 500 L 200 500" stroke="black" stroke-opacity="0" fill="none"/>
+      <path id="faint" d="M 100 700 L 200 700" stroke="black" stroke-opacity="0.2" fill="none"/>
+      <use xlink:href="#kept" y="50"/>
+      <use xlink:href="#nothing" x="10"/>
+      <use href="#neither"/>
+    </svg>"##;
+    let d = read_svg(svg.as_bytes(), "t.svg").unwrap();
+    // Printed: the visible path, the faint one (drawn, if faintly) and the use of the first.
+    let ys: Vec<f64> = d.contours.iter().map(|c| c.points[0].y).collect();
+    assert_eq!(ys.len(), 3, "{ys:?}");
+    for (y, want) in ys.iter().zip([0.1, 0.7, 0.15]) {
+        assert!((y + want).abs() < 1e-6, "{ys:?}");
+    }
+    assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+    for name in ["id \"ghost\" (opacity 0)", "id \"clear\" (opacity 0)"] {
+        assert!(d.warnings[0].contains(name), "{name}: {}", d.warnings[0]);
+    }
+    assert!(
+        d.warnings[1].contains("2 <use> element(s) refer to no element")
+            && d.warnings[1].contains("the <use> at line 8 (#nothing)")
+            && d.warnings[1].contains("the <use> at line 9 (#neither)"),
+        "{}",
+        d.warnings[1]
+    );
+}
+
+#[test]
 fn use_defs_visibility_and_display() {
     // defs and clipPath contents are not drawn; each use instantiates; visibility="hidden"
     // and display="none" are both skipped, each named in the warning.

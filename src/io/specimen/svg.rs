@@ -92,9 +92,10 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
         points: 0,
         invisible: Vec::new(),
     };
-    reader.group(tree.root(), usvg::Transform::identity())?;
+    reader.group(tree.root(), usvg::Transform::identity(), false)?;
     let mut skipped = reader.invisible;
     skipped.extend(not_displayed(&doc));
+    let dangling = dangling_uses(&doc);
     if reader.contours.is_empty() {
         let detail = if skipped.is_empty() {
             explain_no_contours(&doc)
@@ -109,16 +110,22 @@ pub fn read_svg(data: &[u8], origin: &str) -> Result<Drawing, SpecimenError> {
             detail,
         });
     }
-    let warnings = if skipped.is_empty() {
-        Vec::new()
-    } else {
-        vec![format!(
+    let mut warnings = Vec::new();
+    if !skipped.is_empty() {
+        warnings.push(format!(
             "{} invisible shape(s) not printed: {}; make a shape visible (stroke or fill it, \
-             no visibility=\"hidden\" or display=\"none\") to print it",
+             no visibility=\"hidden\", display=\"none\" or opacity 0) to print it",
             skipped.len(),
             skipped.join(", ")
-        )]
-    };
+        ));
+    }
+    if !dangling.is_empty() {
+        warnings.push(format!(
+            "{} <use> element(s) refer to no element of the drawing, so draw nothing: {}",
+            dangling.len(),
+            dangling.join(", ")
+        ));
+    }
     Ok(Drawing {
         contours: reader.contours,
         warnings,
@@ -152,7 +159,8 @@ impl ToWorld {
 }
 
 impl Reader<'_> {
-    /// Reads `group`, whose parent's absolute transform is `parent`.
+    /// Reads `group`, whose parent's absolute transform is `parent`, inside a group of opacity
+    /// 0 if `transparent`.
     ///
     /// The absolute transform is composed here from each group's own transform rather than
     /// taken from usvg's `abs_transform()`: in usvg 0.45.1 the latter counts the `transform`
@@ -160,13 +168,19 @@ impl Reader<'_> {
     /// test `use_defs_visibility_and_display` catches it). The group chain is what resvg
     /// renders, so it also carries resvg's own quirks (a `transform` on a nested `<svg>` is
     /// applied twice, linebender/resvg#1066).
-    fn group(&mut self, group: &usvg::Group, parent: usvg::Transform) -> Result<(), SpecimenError> {
+    fn group(
+        &mut self,
+        group: &usvg::Group,
+        parent: usvg::Transform,
+        transparent: bool,
+    ) -> Result<(), SpecimenError> {
         let transform = parent.pre_concat(group.transform());
+        let transparent = transparent || group.opacity().get() == 0.0;
         for node in group.children() {
             match node {
-                usvg::Node::Group(g) => self.group(g, transform)?,
+                usvg::Node::Group(g) => self.group(g, transform, transparent)?,
                 // A path has no transform of its own: its group's is its absolute transform.
-                usvg::Node::Path(p) => self.path(p, transform)?,
+                usvg::Node::Path(p) => self.path(p, transform, transparent)?,
                 // Images and (without usvg's text feature) text carry no centreline.
                 usvg::Node::Image(_) | usvg::Node::Text(_) => {}
             }
@@ -174,14 +188,27 @@ impl Reader<'_> {
         Ok(())
     }
 
-    fn path(&mut self, path: &usvg::Path, transform: usvg::Transform) -> Result<(), SpecimenError> {
+    fn path(
+        &mut self,
+        path: &usvg::Path,
+        transform: usvg::Transform,
+        transparent: bool,
+    ) -> Result<(), SpecimenError> {
         let id = (!path.id().is_empty()).then(|| path.id().to_owned());
-        if !path.is_visible() {
+        // Every paint it has is fully transparent (a fill or stroke of opacity 0).
+        let clear = [
+            path.fill().map(|f| f.opacity().get()),
+            path.stroke().map(|s| s.opacity().get()),
+        ];
+        let clear = clear.iter().all(|o| o.is_none_or(|o| o == 0.0));
+        if !path.is_visible() || transparent || clear {
             // usvg marks a shape with neither fill nor stroke invisible too.
             let why = if path.fill().is_none() && path.stroke().is_none() {
                 "neither fill nor stroke"
-            } else {
+            } else if !path.is_visible() {
                 "visibility hidden"
+            } else {
+                "opacity 0"
             };
             let name = match &id {
                 Some(id) => format!("id \"{id}\""),
@@ -482,6 +509,22 @@ fn not_displayed(doc: &Document) -> Vec<String> {
         }
     }
     out
+}
+
+/// The `<use>` elements whose `href` names no element of the document (by `#id`), by line:
+/// usvg draws nothing for them without a word.
+fn dangling_uses(doc: &Document) -> Vec<String> {
+    const XLINK: &str = "http://www.w3.org/1999/xlink";
+    doc.descendants()
+        .filter(|n| n.is_element() && n.tag_name().name() == "use")
+        .filter_map(|n| {
+            let href = n.attribute((XLINK, "href")).or(n.attribute("href"))?;
+            let id = href.trim().strip_prefix('#')?;
+            let found = doc.descendants().any(|m| m.attribute("id") == Some(id));
+            let line = doc.text_pos_at(n.range().start).row;
+            (!found).then(|| format!("the <use> at line {line} (#{id})"))
+        })
+        .collect()
 }
 
 /// Says why a document that usvg accepted gave no path, by looking at its XML elements.
