@@ -603,10 +603,13 @@ fn invalid_geometry_is_not_silently_dropped() {
             SpecimenError::Attribute(bad) => {
                 assert_eq!(bad.id.as_deref(), Some(want_id), "{body}: {e}");
                 assert_eq!(bad.attribute, want_attribute, "{body}: {e}");
+                // The bad element is on the drawing's second line.
+                assert_eq!(bad.line, 2, "{body}: {e}");
             }
             _ => panic!("{body}: {e:?}"),
         }
         assert!(message(&e).starts_with("bad.svg: "), "{e}");
+        assert!(message(&e).ends_with(" (the element at line 2)"), "{e}");
     }
     // Foreign attributes and elements are not checked, and a missing xmlns is accepted.
     let foreign =

@@ -291,7 +291,7 @@ pub enum SpecimenError {
     },
     /// A geometry attribute (path data, points, length, transform, viewBox) does not parse or
     /// holds a non-finite number. usvg would drop or zero it and draw a different wall.
-    #[error("{}: {} attribute {}=\"{}\" is invalid: {}", .0.origin, fmt_tag(&.0.element, &.0.id), .0.attribute, .0.value, .0.reason)]
+    #[error("{}: {} attribute {}=\"{}\" is invalid: {} (the element at line {})", .0.origin, fmt_tag(&.0.element, &.0.id), .0.attribute, .0.value, .0.reason, .0.line)]
     Attribute(Box<InvalidAttribute>),
     /// The document holds no drawable path.
     #[error("{origin}: no drawable path in the drawing: {detail}")]
@@ -386,6 +386,8 @@ pub struct InvalidAttribute {
     pub element: String,
     /// The element's `id`, when it has one.
     pub id: Option<String>,
+    /// The line the element starts on, from 1.
+    pub line: u32,
     /// The attribute's name.
     pub attribute: String,
     /// The attribute's value (shortened to 40 characters).

@@ -48,6 +48,7 @@ pub(super) fn check(
                     origin: origin.to_owned(),
                     element: tag.to_owned(),
                     id: node.attribute("id").map(str::to_owned),
+                    line: doc.text_pos_at(node.range().start).row,
                     attribute: name.to_owned(),
                     value: shorten(value),
                     reason,
