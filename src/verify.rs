@@ -398,6 +398,21 @@ pub fn limits(trajectory: &Trajectory, robot: &Robot) -> Result<Vec<CheckOutcome
     ])
 }
 
+/// The checks of [`verify`] that the file prints `specimen` (walls printed, bead on walls)
+/// alone, for a command that draws a trajectory with a specimen and should say when the two
+/// do not belong together.
+pub fn prints(
+    trajectory: &Trajectory,
+    robot: &Robot,
+    specimen: &Against,
+) -> Result<Vec<CheckOutcome>, VerifyError> {
+    let ctx = context(trajectory, robot, Some(specimen), None)?;
+    Ok(vec![
+        coverage::check_walls_printed(&ctx),
+        coverage::check_bead_on_walls(&ctx),
+    ])
+}
+
 /// Verifies `trajectory` on `robot`; `specimen` enables the base clearance check and the
 /// checks that the walls are printed. A file planned on an uneven floor is verified on that
 /// floor, at the layer height `on_floor` states.

@@ -55,6 +55,29 @@ fn output_failure(e: &PlotError) -> Failure {
     Failure::new(exit::OUTPUT, e)
 }
 
+/// Warns when `trajectory` does not print `specimen` (another drawing, or a file cut or
+/// edited): the plots still draw the two together, as asked.
+fn warn_unless_printed(
+    path: &Path,
+    specimen: &crate::types::Specimen,
+    trajectory: &crate::io::trajectory::Trajectory,
+    robot: &crate::robot::Robot,
+) {
+    let Ok(against) = crate::verify::Against::new(specimen, robot) else {
+        return;
+    };
+    for check in crate::verify::prints(trajectory, robot, &against).unwrap_or_default() {
+        if let crate::verify::Status::Failed { rows, detail, at } = &check.status {
+            log::warn!(
+                "{}: the trajectory does not print this specimen, and is plotted with it as \
+                 given ({}: {detail} ({at}); {rows} in all)",
+                path.display(),
+                check.check
+            );
+        }
+    }
+}
+
 /// Runs the plot command.
 pub fn run(raw: RawArgs) -> Result<(), Failure> {
     let dir = raw
@@ -63,14 +86,11 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| default_dir(&raw.trajectory));
     super::args::usable_dir(&dir, &[])?;
     let robot = load_robot(raw.robot.as_deref())?;
-    let footprint = match &raw.specimen {
-        Some(p) => Some(
-            crate::io::specimen::read_file(p)
-                .map_err(crate::Error::from)?
-                .footprint(),
-        ),
+    let specimen_read = match &raw.specimen {
+        Some(p) => Some((p, crate::io::specimen::read_file(p).map_err(crate::Error::from)?)),
         None => None,
     };
+    let footprint = specimen_read.as_ref().map(|(_, s)| s.footprint());
     let (worst, report) = match &raw.report {
         Some(p) => {
             // An input beside the trajectory: unreadable, it is the trajectory's error (exit 8).
@@ -91,6 +111,9 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             found: trajectory.joint_names.join(", "),
             expected: robot.joint_names.join(", "),
         }));
+    }
+    if let Some((path, read)) = &specimen_read {
+        warn_unless_printed(path, read, &trajectory, &robot);
     }
     let specimen = match (&raw.specimen, &report) {
         (Some(p), _) => specimen_name(p),

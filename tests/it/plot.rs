@@ -306,6 +306,24 @@ fn plot_command_draws_a_trajectory_file() {
         top.iter().any(|t| t.contains("fiducial markers")),
         "{top:?}"
     );
+    // Another specimen is plotted as given, with a warning that the file does not print it.
+    let paper = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/paper-specimen.svg");
+    let out = bin()
+        .arg("plot")
+        .arg(s.path("c.csv"))
+        .arg("--specimen")
+        .arg(paper)
+        .arg("-o")
+        .arg(s.path("other"))
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.contains("paper-specimen.svg: the trajectory does not print this specimen")
+            && err.contains("(walls printed: ")
+            && err.contains("(bead on walls: "),
+        "{err}"
+    );
     // Without a specimen, no clearance series; without a report, no worst places.
     let bare = s.path("bare");
     bin()
