@@ -422,8 +422,8 @@ const TRACKING_STEP: f64 = 2e-3;
 const RATE_DOUBLINGS: usize = 5;
 
 /// A sample rate that plans, when the plan failed to track its nozzle path at a rate so low
-/// that the nozzle moves more than [`TRACKING_STEP`] between samples: the first of the rate
-/// doubled, and doubled again (at most [`RATE_DOUBLINGS`] times, and no further than that
+/// that the nozzle moves more than `TRACKING_STEP` (2 mm) between samples: the first of the rate
+/// doubled, and doubled again (at most `RATE_DOUBLINGS` (5) times, and no further than that
 /// step), that plans. `None` otherwise.
 pub fn working_rate(
     specimen: &Specimen,

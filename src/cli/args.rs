@@ -231,19 +231,26 @@ pub fn specimen_options(
             Specimen::Sliced(s) => Some(s),
             Specimen::Drawing(_) => None,
         };
-        // Where in the file: the first layer past the count, the tallest layer.
-        let (field, layer) = match e.name {
-            "layers" => ("layer count", Some(MAX_LAYERS as usize)),
+        // Where in the file: the first layer past the count, the tallest layer, the first
+        // extrusion at the feed rate.
+        let layer = |k: Option<usize>| k.zip(sliced).map(|(k, s)| s.layer_place(k));
+        let (field, at) = match e.name {
+            "layers" => ("layer count", layer(Some(MAX_LAYERS as usize))),
             "layer height" => (
                 "tallest layer (the largest rise of Z from one layer to the next), m",
-                sliced.and_then(|s| s.tallest_layer()).map(|(k, _)| k),
+                layer(sliced.and_then(|s| s.tallest_layer()).map(|(k, _)| k)),
             ),
-            _ => ("extrusion feed rate (F), m/s", None),
+            _ => (
+                "extrusion feed rate (F), m/s",
+                sliced
+                    .and_then(|s| s.feed_rate_line)
+                    .map(|l| format!("its first extrusion at line {l}")),
+            ),
         };
         return Err(crate::io::specimen::SpecimenError::Value {
             origin,
             field: field.to_owned(),
-            at: layer.zip(sliced).map(|(k, s)| s.layer_place(k)),
+            at,
             value: e.value,
             reason: e.reason,
         }

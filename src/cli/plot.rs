@@ -87,7 +87,10 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
     super::args::usable_dir(&dir, &[])?;
     let robot = load_robot(raw.robot.as_deref())?;
     let specimen_read = match &raw.specimen {
-        Some(p) => Some((p, crate::io::specimen::read_file(p).map_err(crate::Error::from)?)),
+        Some(p) => Some((
+            p,
+            crate::io::specimen::read_file(p).map_err(crate::Error::from)?,
+        )),
         None => None,
     };
     let footprint = specimen_read.as_ref().map(|(_, s)| s.footprint());

@@ -84,6 +84,8 @@ pub struct Sliced {
     /// The extrusion feed rate the file asks for, m/s, if it gives one: the one covering the
     /// most extruded length.
     pub feed_rate: Option<f64>,
+    /// The line of the first extrusion at that feed rate (for messages).
+    pub feed_rate_line: Option<usize>,
     /// What the reader passed over: commands ignored because they do not change the path (one
     /// message per command word, with its lines), dropped crumbs, mixed feed rates.
     pub warnings: Vec<String>,
@@ -175,6 +177,7 @@ impl Drawing {
                 })
                 .collect(),
             feed_rate: None,
+            feed_rate_line: None,
             warnings: Vec::new(),
         }
     }

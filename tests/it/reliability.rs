@@ -214,6 +214,8 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
     let needles = [
         "fast.gcode",
         "extrusion feed rate (F)",
+        // The F word is on line 4; the first move that extrudes at it on line 5.
+        "its first extrusion at line 5",
         "3 from the file",
         "(0, 2] m/s",
     ];

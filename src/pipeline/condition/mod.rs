@@ -373,6 +373,7 @@ fn condition_unguarded(
             Specimen::Sliced(Sliced {
                 layers,
                 feed_rate: s.feed_rate,
+                feed_rate_line: s.feed_rate_line,
                 warnings: s.warnings.clone(),
             })
         }

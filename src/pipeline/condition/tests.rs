@@ -136,6 +136,7 @@ fn nothing_but_crumbs_is_an_error_and_an_empty_layer_is_removed() {
             },
         ],
         feed_rate: None,
+        feed_rate_line: None,
         warnings: Vec::new(),
     });
     let c = condition(&sliced, &PARAMS).unwrap();
@@ -206,6 +207,7 @@ fn a_loop_repeated_with_another_seam_is_printed_as_the_first_layer_s() {
     let sliced = Specimen::Sliced(Sliced {
         layers,
         feed_rate: None,
+        feed_rate_line: None,
         warnings: Vec::new(),
     });
     let c = condition(&sliced, &PARAMS).unwrap();
@@ -285,6 +287,7 @@ fn a_path_duplicated_in_its_layer_is_dropped_in_either_direction() {
             layer(vec![square(1.0)], 0.02),
         ],
         feed_rate: None,
+        feed_rate_line: None,
         warnings: Vec::new(),
     });
     let c = condition(&sliced, &PARAMS).unwrap();

@@ -38,8 +38,8 @@ pub(super) struct Reader<'a> {
     /// Z of the latest extrusion, to check that layers rise.
     last_z: Option<(f64, usize)>,
     layers: Vec<SlicedLayer>,
-    /// Extruded length (m) per feed rate (m/s).
-    feeds: Vec<(f64, f64)>,
+    /// Extruded length (m) per feed rate (m/s), and the line of the first extrusion at it.
+    feeds: Vec<(f64, f64, usize)>,
     /// Extruded length in all (m), for the feed rates' shares.
     extruded: f64,
     /// Ignored commands: name, why, lines.
@@ -578,9 +578,9 @@ impl<'a> Reader<'a> {
         self.check_points(line)?;
         self.extruded += length;
         if let Some(feed) = self.feed {
-            match self.feeds.iter_mut().find(|(f, _)| *f == feed) {
-                Some((_, l)) => *l += length,
-                None => self.feeds.push((feed, length)),
+            match self.feeds.iter_mut().find(|(f, ..)| *f == feed) {
+                Some((_, l, _)) => *l += length,
+                None => self.feeds.push((feed, length, line)),
             }
         }
         self.pos = target;
@@ -712,10 +712,11 @@ impl<'a> Reader<'a> {
         self.feeds
             .sort_by(|a, b| b.1.partial_cmp(&a.1).unwrap_or(std::cmp::Ordering::Equal));
         let feed_rate = self.feeds.first().map(|f| f.0);
+        let feed_rate_line = self.feeds.first().map(|f| f.2);
         if self.feeds.len() > 1 {
             let lo = self.feeds.iter().map(|f| f.0).fold(f64::INFINITY, f64::min);
             let hi = self.feeds.iter().map(|f| f.0).fold(0.0, f64::max);
-            let (f, l) = self.feeds[0];
+            let (f, l, _) = self.feeds[0];
             warnings.push(format!(
                 "{} extrusion feed rates from {lo:.4} to {hi:.4} m/s; taking {f:.4} m/s, which \
                  covers {:.0}% of the extruded length",
@@ -726,6 +727,7 @@ impl<'a> Reader<'a> {
         Ok(Sliced {
             layers: self.layers,
             feed_rate,
+            feed_rate_line,
             warnings,
         })
     }
