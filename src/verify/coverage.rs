@@ -12,6 +12,8 @@
 //! A drawing's walls are those of every layer the file has; a sliced specimen's layer `k` is
 //! the file's layer `k`, and a layer the specimen does not have is a bead off the walls.
 
+use std::collections::BTreeMap;
+
 use nalgebra::Point2;
 
 use super::{CheckOutcome, Context, Tally};
@@ -80,11 +82,11 @@ impl Printed {
         }
     }
 
-    /// The layers that must be printed, of a file whose rows reach layer `top`.
-    fn count(&self, top: u32) -> u32 {
+    /// How many layers a sliced specimen has.
+    fn count(&self) -> Option<usize> {
         match &self.0 {
-            Layers::Every(_) => top + 1,
-            Layers::Each(l) => u32::try_from(l.len()).unwrap_or(u32::MAX),
+            Layers::Every(_) => None,
+            Layers::Each(l) => Some(l.len()),
         }
     }
 }
@@ -98,28 +100,35 @@ pub(super) fn check_walls_printed(ctx: &Context) -> CheckOutcome {
     };
     let tol = half_bead(ctx);
     let s = ctx.samples;
-    let top = s.iter().map(|r| r.layer).max().unwrap_or(0);
-    let layers = printed.count(top);
-    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); layers as usize];
+    // Each layer's first row and extruding rows: of every layer the file has, and every
+    // layer a sliced specimen has (a drawing's layers are the file's, however numbered).
+    let mut layers: BTreeMap<u32, (Option<usize>, Vec<usize>)> = match &printed.0 {
+        Layers::Every(_) => BTreeMap::new(),
+        Layers::Each(l) => (0..u32::try_from(l.len()).unwrap_or(u32::MAX))
+            .map(|k| (k, (None, Vec::new())))
+            .collect(),
+    };
     for (i, r) in s.iter().enumerate() {
-        if r.extruding
-            && let Some(l) = rows.get_mut(r.layer as usize)
-        {
-            l.push(i);
+        let entry = match &printed.0 {
+            Layers::Every(_) => Some(layers.entry(r.layer).or_default()),
+            Layers::Each(_) => layers.get_mut(&r.layer),
+        };
+        if let Some((first, extruding)) = entry {
+            first.get_or_insert(i);
+            if r.extruding {
+                extruding.push(i);
+            }
         }
     }
     let mut t = Tally::new(NAME, "m", true);
-    for (k, rows) in (0..layers).zip(&rows) {
+    for (&k, (first, rows)) in &layers {
         for wall in printed.layer(k).unwrap_or_default() {
             let covered = covered(ctx, wall, rows, tol);
             for gap in gaps(&covered, wall.line.length(), wall.line.is_closed()) {
                 // Where to point: the flow's last row before the gap (of the two rows that
                 // bound it, the earlier); with nothing printed, the layer's first row, or the
                 // file's last if the layer is missing.
-                let row = gap
-                    .row
-                    .or(rows.first().copied())
-                    .unwrap_or_else(|| s.iter().position(|r| r.layer == k).unwrap_or(s.len() - 1));
+                let row = gap.row.or(*first).unwrap_or(s.len() - 1);
                 let at = || ctx.at(row, None);
                 t.measure(gap.length, at);
                 if gap.length > tol {
@@ -162,10 +171,10 @@ pub(super) fn check_bead_on_walls(ctx: &Context) -> CheckOutcome {
         let Some(walls) = printed.layer(r.layer) else {
             t.fail(
                 || {
-                    let n = printed.count(0);
                     format!(
-                        "the nozzle extrudes on layer {}, and the specimen has {n} layer(s)",
-                        r.layer
+                        "the nozzle extrudes on layer {}, and the specimen has {} layer(s)",
+                        r.layer,
+                        printed.count().unwrap_or_default()
                     )
                 },
                 || ctx.at(i, None),

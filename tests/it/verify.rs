@@ -269,6 +269,14 @@ fn a_file_that_leaves_a_wall_bare_is_rejected_where_the_wall_is_bare() {
         "{line}"
     );
     assert!(line.ends_with("; 1 row(s) fail"), "{line}");
+    // A layer number edited beyond any print fails where it is, in memory a file's size.
+    let far = edit(&csv, 500, column(&csv, "layer"), |_| 4e9);
+    let (code, out) = verify(&s, "far.csv", &far, &spec);
+    assert_eq!(code, 7, "{out}");
+    assert!(
+        failed(&out, "walls printed").contains("wall of layer 4000000000,"),
+        "{out}"
+    );
     // Half a bead is not a gap: the beads either side spread over it (0.1 m/s at 100 Hz: a
     // millimetre a row).
     let short = extruding(&csv, t0..t0 + 12, false);
@@ -468,19 +476,26 @@ fn a_base_moved_onto_the_wall_is_a_collision() {
     assert!(out.contains("base_link"), "{out}");
 }
 
-#[test]
-fn a_sliced_file_s_layers_are_checked_against_the_specimen_s() {
-    let s = Scratch::new();
-    let gcode = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/slicers/slic3r/column.gcode"
-    );
+/// Slic3r's column of ten 10 mm layers.
+const COLUMN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/slic3r/column.gcode"
+);
+
+/// Plans [`COLUMN`] into `col.csv`; returns its text.
+fn planned_column(s: &Scratch) -> String {
     pwm_plan(s.dir.path())
-        .arg(gcode)
+        .arg(COLUMN)
         .args(["--no-speed-search", "-q", "-o", "col.csv"])
         .assert()
         .success();
-    let csv = std::fs::read_to_string(s.path("col.csv")).unwrap();
+    std::fs::read_to_string(s.path("col.csv")).unwrap()
+}
+
+#[test]
+fn a_sliced_file_s_layers_are_checked_against_the_specimen_s() {
+    let s = Scratch::new();
+    let (gcode, csv) = (COLUMN, planned_column(&s));
     // The column's G-code cut before its sixth layer (Z = 60 mm): the plan's last five layers
     // are beads the specimen does not have.
     let text = std::fs::read_to_string(gcode).unwrap();
@@ -516,16 +531,7 @@ fn a_base_clearance_breach_deep_in_a_tall_column_is_found_at_its_row() {
     // A sliced column of ten layers: its walls stack in the plane, so every row's base has
     // ten near-equal copies of the nearest wall to measure.
     let s = Scratch::new();
-    let gcode = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/slicers/slic3r/column.gcode"
-    );
-    pwm_plan(s.dir.path())
-        .arg(gcode)
-        .args(["--no-speed-search", "-q", "-o", "col.csv"])
-        .assert()
-        .success();
-    let csv = std::fs::read_to_string(s.path("col.csv")).unwrap();
+    let (gcode, csv) = (COLUMN, planned_column(&s));
     let (code, out) = verify(&s, "col.csv", &csv, &["--specimen", gcode]);
     assert_eq!(code, 0, "{out}");
     assert!(out.contains("ok      base clearance"), "{out}");
@@ -557,12 +563,6 @@ fn a_base_clearance_breach_deep_in_a_tall_column_is_found_at_its_row() {
         edit(&moved, row, iy, |v| v + by * dy / d)
     };
     let at = format!("t = {:.3} s", rows[row][column(&csv, "t")]);
-    let failed = |out: &str, check: &str| {
-        out.lines()
-            .find(|l| l.contains(&format!("FAILED  {check}")))
-            .unwrap_or_else(|| panic!("{check} did not fail: {out}"))
-            .to_string()
-    };
     // 40 mm: inside the base clearance's 50 mm, outside the collision pairs' clearances.
     let (code, out) = verify(&s, "near.csv", &toward(0.04), &["--specimen", gcode]);
     assert_eq!(code, 7, "{out}");
