@@ -20,9 +20,9 @@
 //!   the `nozzle_*` columns within the robot's tracking tolerance, nozzle pointing down;
 //! - **base clearance**: needs the specimen drawing; without one it is reported as not
 //!   checked, never as passed;
-//! - **walls printed** and **bead on walls**, with the specimen too: every wall of every layer
-//!   lies under the bead of an extruding row of that layer, and every extruding row is on a
-//!   wall of its layer (`coverage`);
+//! - **walls printed**, **bead on walls** and **layer heights**, with the specimen too: every
+//!   wall of every layer lies under the bead of an extruding row of that layer, and every
+//!   extruding row is on a wall of its layer, at its layer's height (`coverage`);
 //! - on an uneven floor, the base's stance, the first layer's height and every later bead's
 //!   (`floor`).
 //!
@@ -442,6 +442,7 @@ pub fn verify(
         check_base_clearance(&ctx),
         coverage::check_walls_printed(&ctx),
         coverage::check_bead_on_walls(&ctx),
+        coverage::check_layer_heights(&ctx),
         check_collisions(&ctx),
     ];
     if let (Some(f), Some(rows)) = (floor, &ctx.floor_rows) {

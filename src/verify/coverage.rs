@@ -52,8 +52,8 @@ impl Wall {
     }
 }
 
-/// The walls the planner prints, by layer.
-pub(super) struct Printed(Layers);
+/// The walls the planner prints, by layer, and a sliced specimen's layer heights.
+pub(super) struct Printed(Layers, Vec<f64>);
 
 enum Layers {
     /// A drawing: the same walls on every layer.
@@ -66,12 +66,13 @@ impl Printed {
     /// The walls of `specimen`, conditioned as the planner prints it.
     pub(super) fn new(specimen: &Specimen) -> Printed {
         let walls = |cs: &[Contour]| cs.iter().map(Wall::new).collect();
-        Printed(match specimen {
-            Specimen::Drawing(d) => Layers::Every(walls(&d.contours)),
-            Specimen::Sliced(s) => {
-                Layers::Each(s.layers.iter().map(|l| walls(&l.contours)).collect())
-            }
-        })
+        match specimen {
+            Specimen::Drawing(d) => Printed(Layers::Every(walls(&d.contours)), Vec::new()),
+            Specimen::Sliced(s) => Printed(
+                Layers::Each(s.layers.iter().map(|l| walls(&l.contours)).collect()),
+                s.layers.iter().map(|l| l.z).collect(),
+            ),
+        }
     }
 
     /// The walls of layer `k`; `None` past a sliced specimen's last layer.
@@ -208,6 +209,78 @@ pub(super) fn check_bead_on_walls(ctx: &Context) -> CheckOutcome {
         }
     }
     t.outcome()
+}
+
+/// Every extruding row is at its layer's height: a sliced specimen's Z, or a drawing's
+/// `(k + 1)·h`, `h` the height of the file's first layer (a drawing brings none), or on the
+/// climb from the layer below to it (a lone closed contour's ramp). A row above its layer
+/// lays no bead on it; one below the layer under it digs into that. Within the robot's
+/// tracking tolerance. On an uneven floor the floor's own checks measure the heights.
+pub(super) fn check_layer_heights(ctx: &Context) -> CheckOutcome {
+    const NAME: &str = "layer heights";
+    let Some(printed) = &ctx.printed else {
+        return not_checked(NAME);
+    };
+    if ctx.floor.is_some() {
+        return CheckOutcome::not_checked(
+            NAME,
+            "m",
+            "on an uneven floor the layers level out: the first layer and beads checks measure them",
+        );
+    }
+    let height = match &printed.0 {
+        Layers::Every(_) => {
+            let h = super::layer_height_of(ctx.samples, f64::NAN);
+            Heights::Every(h)
+        }
+        Layers::Each(_) => Heights::Each(&printed.1),
+    };
+    let tol = ctx.robot.planning.max_tracking_error;
+    let mut t = Tally::new(NAME, "m", true);
+    for (i, r) in ctx.samples.iter().enumerate().filter(|(_, r)| r.extruding) {
+        // A layer the specimen lacks is the bead check's failure.
+        let (Some(top), Some(below)) = (height.of(r.layer), height.of(r.layer.saturating_sub(1)))
+        else {
+            continue;
+        };
+        let z = r.nozzle.z;
+        let off = (z - top).max(below - z).max(0.0);
+        t.measure(off, || ctx.at(i, None));
+        if off > tol {
+            t.fail(
+                || {
+                    let range = if below < top {
+                        format!("from {below:.4} m (the layer below) to {top:.4} m")
+                    } else {
+                        format!("{top:.4} m")
+                    };
+                    format!(
+                        "the nozzle extrudes at z = {z:.4} m, where its layer is at {range} \
+                         (tolerance {tol:.4} m)"
+                    )
+                },
+                || ctx.at(i, None),
+            );
+        }
+    }
+    t.outcome()
+}
+
+/// Where each layer's nozzle rides.
+enum Heights<'a> {
+    /// A drawing's: `(k + 1)·h`.
+    Every(f64),
+    /// A sliced specimen's, by layer.
+    Each(&'a [f64]),
+}
+
+impl Heights<'_> {
+    fn of(&self, k: u32) -> Option<f64> {
+        match self {
+            Heights::Every(h) => Some((f64::from(k) + 1.0) * h).filter(|z| z.is_finite()),
+            Heights::Each(z) => z.get(k as usize).copied(),
+        }
+    }
 }
 
 fn not_checked(check: &'static str) -> CheckOutcome {

@@ -510,6 +510,20 @@ fn a_sliced_file_s_layers_are_checked_against_the_specimen_s() {
         "{line}"
     );
     assert!(out.contains("ok      walls printed"), "{out}");
+    // The same walls with the first layer 5 mm higher: printed in the plane, not at its height.
+    s.write(
+        "higher.gcode",
+        &text.replacen("G1 Z10.000 F12000.000", "G1 Z15.000 F12000.000", 1),
+    );
+    let (code, out) = verify(&s, "col.csv", &csv, &["--specimen", "higher.gcode"]);
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "layer heights");
+    assert!(
+        line.contains("extrudes at z = 0.0100 m, where its layer is at 0.0150 m")
+            && line.contains("(layer 0, t = "),
+        "{line}"
+    );
+    assert_eq!(out.matches("FAILED").count(), 1, "{out}");
     // The other way round, the plan of five layers leaves the column's last five bare.
     pwm_plan(s.dir.path())
         .arg("five.gcode")
