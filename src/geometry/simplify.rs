@@ -276,7 +276,8 @@ pub fn same_within(
     b_closed: bool,
     tolerance: f64,
 ) -> bool {
-    covers(a, a_closed, b, b_closed, tolerance) && covers(b, b_closed, a, a_closed, tolerance)
+    lies_along(a, a_closed, b, b_closed, tolerance)
+        && lies_along(b, b_closed, a, a_closed, tolerance)
 }
 
 /// The edges of a polyline, the closing one included when `closed`.
@@ -292,7 +293,7 @@ fn edge_list(p: &[Point2<f64>], closed: bool) -> Vec<(Point2<f64>, Point2<f64>)>
 }
 
 /// Whether every vertex and edge midpoint of `from` is within `tolerance` of `to`.
-fn covers(
+pub fn lies_along(
     from: &[Point2<f64>],
     from_closed: bool,
     to: &[Point2<f64>],

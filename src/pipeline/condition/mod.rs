@@ -16,9 +16,10 @@
 //!    seam).
 //! 2. **Drop.** Pieces shorter than `min_length` once joined (gap fill, wipes, primes) are
 //!    dropped; a warning gives their count, total length and where the first are. So is a
-//!    piece that traces a kept one of its own layer (or drawing), in either direction,
-//!    within twice `simplify_tolerance`: a path duplicated by mistake, whose bead would be
-//!    laid twice ([`Duplicates`]). A layer left empty is removed; a print left empty is an
+//!    piece that lies along another of its own layer (or drawing) within twice
+//!    `simplify_tolerance`: a kept piece's copy, in either direction (a path duplicated by
+//!    mistake), or a part of a longer piece before or after it (a stretch drawn over a wall),
+//!    whose bead would be laid twice ([`Duplicates`]). A layer left empty is removed; a print left empty is an
 //!    error.
 //! 3. **Simplify.** Every contour is simplified within `simplify_tolerance` by Douglas–Peucker
 //!    ([`crate::geometry::simplify`]: the Hausdorff distance to the input is at most the
@@ -44,7 +45,7 @@ use nalgebra::Point2;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::geometry::simplify::{same_within, simplify_contour};
+use crate::geometry::simplify::{lies_along, same_within, simplify_contour};
 use crate::io::specimen::{SAME_POINT, mm};
 use crate::robot::ConditioningParams;
 use crate::types::{Contour, Drawing, Sliced, SlicedLayer, Specimen, bounding_box};
@@ -172,9 +173,10 @@ pub struct ConditionSummary {
     pub duplicates: Duplicates,
 }
 
-/// Pieces that trace the same path as a kept piece of the same layer, in either direction,
-/// within twice `simplify_tolerance`: a drawing's path duplicated by mistake. Printed, its
-/// bead would be laid a second time on the first, by a nozzle that rides on its own layer.
+/// Pieces that lie along another piece of the same layer within twice `simplify_tolerance`:
+/// a copy of it (in either direction: of two copies the first is kept), or a part of a
+/// longer one (an open stretch drawn over a wall). Printed, its bead would be laid a second
+/// time on the other's, by a nozzle that rides on its own layer.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Duplicates {
     /// How many were dropped.
@@ -223,7 +225,7 @@ impl ConditionSummary {
             let places: Vec<String> = dup
                 .first
                 .iter()
-                .map(|(at, of)| format!("{at} (as {of})"))
+                .map(|(at, of)| format!("{at} (along {of})"))
                 .collect();
             let more = if dup.count > dup.first.len() {
                 ", …"
@@ -231,8 +233,8 @@ impl ConditionSummary {
                 ""
             };
             out.push(format!(
-                "{} piece(s) tracing another of their layer within {} mm dropped, so that no \
-                 bead is laid twice: {}{more}",
+                "{} piece(s) lying along another of their layer within {} mm (a copy, or a part \
+                 of it) dropped, so that no bead is laid twice: {}{more}",
                 dup.count,
                 mm(2.0 * self.tolerances.simplify_tolerance),
                 places.join(", ")
@@ -422,6 +424,26 @@ fn duplicate_of<'g>(
     })
 }
 
+/// The piece of `pieces` (other than `c` itself, at `at`) that `c` (of bounding box
+/// `bounds`) lies along within twice `simplify_tolerance` without being a copy of it: `c` is
+/// a part of a longer path (see [`Duplicates`]). Bounding boxes are compared first.
+fn part_of<'g>(
+    pieces: &'g [Kept],
+    c: &Contour,
+    at: Place,
+    bounds: Option<(Point2<f64>, Point2<f64>)>,
+    params: &ConditioningParams,
+) -> Option<&'g Kept> {
+    let tol = 2.0 * params.simplify_tolerance;
+    let (lo, hi) = bounds?;
+    pieces.iter().find(|(g, g_at, b)| {
+        *g_at != at
+            && b.is_some_and(|(g_lo, g_hi)| (g_lo - lo).max() <= tol && (hi - g_hi).max() <= tol)
+            && lies_along(&c.points, c.closed, &g.points, g.closed, tol)
+            && !lies_along(&g.points, g.closed, &c.points, c.closed, tol)
+    })
+}
+
 /// Every piece read, for the error when none is kept.
 #[derive(Default)]
 struct Tally {
@@ -490,8 +512,22 @@ fn condition_group(
     pieces.sort_by_key(|p| p.at.contour);
     let mut kept = Vec::with_capacity(pieces.len());
     let mut kept_lines = Vec::with_capacity(pieces.len());
-    // This group's kept pieces as they came, to tell a duplicate by.
+    // This group's kept pieces as they came, to tell a copy by.
     let mut group: Vec<Kept> = Vec::new();
+    // Every piece long enough to print, to tell a part of a longer one by.
+    let printable: Vec<Kept> = pieces
+        .iter()
+        .map(|p| Contour {
+            points: p.points.clone(),
+            closed: p.closed,
+        })
+        .filter(|c| c.length() >= params.min_length)
+        .zip(pieces.iter().map(|p| p.at))
+        .map(|(c, at)| {
+            let b = bounding_box([&c]);
+            (c, at, b)
+        })
+        .collect();
     for p in pieces {
         let contour = Contour {
             points: p.points,
@@ -509,7 +545,9 @@ fn condition_group(
             continue;
         }
         let bounds = bounding_box([&contour]);
-        if let Some((_, of, _)) = duplicate_of(&group, &contour, bounds, params) {
+        if let Some((_, of, _)) = duplicate_of(&group, &contour, bounds, params)
+            .or_else(|| part_of(&printable, &contour, p.at, bounds, params))
+        {
             let d = &mut summary.duplicates;
             d.count += 1;
             if d.first.len() < LISTED {

@@ -272,7 +272,7 @@ fn a_path_duplicated_in_its_layer_is_dropped_in_either_direction() {
     assert!(
         warnings
             .iter()
-            .any(|w| w.contains("contour 1 (as contour 0)")),
+            .any(|w| w.contains("contour 1 (along contour 0)")),
         "{warnings:?}"
     );
     // On a sliced path the duplicate of a layer goes; the next layer's repeat is a repeat.
@@ -301,4 +301,36 @@ fn a_path_duplicated_in_its_layer_is_dropped_in_either_direction() {
         c.summary.duplicates.first[0].0.to_string(),
         "layer 0 line 20"
     );
+}
+
+#[test]
+fn a_part_of_a_wall_drawn_over_it_is_dropped_before_or_after_it() {
+    let mut wall = open(&[(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]);
+    wall.closed = true;
+    // Along the bottom side, from 0.2 to 0.7 m, a hundredth of a millimetre off it.
+    let part = open(&[(0.2, 1e-5), (0.7, 1e-5)]);
+    // Along the side and a centimetre beyond the corner: not a part of the wall.
+    let beyond = open(&[(0.5, 0.0), (1.01, 0.0)]);
+    let at = |contour| Place {
+        layer: None,
+        contour,
+        line: None,
+    };
+    for (pieces, dropped) in [
+        (vec![wall.clone(), part.clone()], (at(1), at(0))),
+        (vec![part.clone(), wall.clone()], (at(0), at(1))),
+    ] {
+        let c = condition(&drawing(pieces), &PARAMS).unwrap();
+        assert_eq!(contours(&c).len(), 1);
+        assert!(contours(&c)[0].closed, "the wall is kept");
+        assert_eq!(c.summary.duplicates.first, [dropped]);
+        let warnings = c.summary.warnings();
+        assert!(
+            warnings.iter().any(|w| w.contains("lying along another")),
+            "{warnings:?}"
+        );
+    }
+    let c = condition(&drawing(vec![wall, beyond]), &PARAMS).unwrap();
+    assert_eq!(contours(&c).len(), 2);
+    assert_eq!(c.summary.duplicates.count, 0);
 }
