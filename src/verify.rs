@@ -319,6 +319,9 @@ pub struct Against {
     pub footprint: Vec<Contour>,
     /// The specimen conditioned by the robot file's rules, as `plan` conditions it.
     pub printed: Specimen,
+    /// A drawing's layer height, m, when stated (`plan --layer-height`): its layer `k` is
+    /// checked at `(k + 1)` times it. Without it, the file's first layer's is taken.
+    pub layer_height: Option<f64>,
 }
 
 impl Against {
@@ -327,6 +330,7 @@ impl Against {
         Ok(Against {
             footprint: specimen.footprint(),
             printed: condition(specimen, &robot.conditioning)?.specimen,
+            layer_height: None,
         })
     }
 }
@@ -373,7 +377,7 @@ fn context<'a>(
         dt,
         along,
         contours: specimen.map(|a| a.footprint.clone()),
-        printed: specimen.map(|a| coverage::Printed::new(&a.printed)),
+        printed: specimen.map(|a| coverage::Printed::new(&a.printed, a.layer_height)),
         stances: trajectory.stances.as_deref(),
         floor,
         floor_rows: on_floor.map(|f| {

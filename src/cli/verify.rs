@@ -10,6 +10,7 @@ use super::args::load_robot;
 use crate::cli::exit;
 use crate::io::AtomicFile;
 use crate::io::trajectory::read_trajectory;
+use crate::types::Specimen;
 use crate::verify::{Against, OnFloor, Verification, verify};
 
 /// Raw arguments of the verify command.
@@ -28,15 +29,11 @@ pub struct RawArgs {
     /// layer are checked against it.
     #[arg(long, value_name = "FLOOR.csv")]
     pub floor: Option<PathBuf>,
-    /// On a floor, the layer height the trajectory was planned at (`plan --layer-height`), m:
-    /// the first layer must be this high above the floor, and every later bead at least this
-    /// thick [default: the robot file's process.layer_height].
-    #[arg(
-        long,
-        value_name = "M",
-        requires = "floor",
-        allow_negative_numbers = true
-    )]
+    /// The layer height the trajectory was planned at (`plan --layer-height`), m. On a floor
+    /// the first layer must be this high above it, and every later bead at least this thick
+    /// [default: the robot file's process.layer_height]; with a drawing as the specimen,
+    /// layer k is checked at (k + 1) times it [default: the file's first layer's height].
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub layer_height: Option<f64>,
     /// Also write the verification as JSON to this file.
     #[arg(long, value_name = "FILE.json")]
@@ -83,7 +80,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         });
     }
     let robot = load_robot(raw.robot.as_deref()).map_err(Failure::from)?;
-    let against = match &raw.specimen {
+    let mut against = match &raw.specimen {
         None => None,
         Some(p) => {
             let specimen = crate::io::specimen::read_file(p)
@@ -108,6 +105,18 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
                 "--layer-height must be a positive number of metres, not {layer_height}"
             ),
         });
+    }
+    let drawing = matches!(&against, Some(a) if matches!(a.printed, Specimen::Drawing(_)));
+    if raw.layer_height.is_some() && floor.is_none() && !drawing {
+        return Err(Failure {
+            code: exit::USAGE,
+            message: "--layer-height is checked on a floor (--floor) or against a drawing \
+                      (--specimen FILE.svg); a G-code file brings its own layers' heights"
+                .to_owned(),
+        });
+    }
+    if let Some(a) = against.as_mut().filter(|_| floor.is_none()) {
+        a.layer_height = raw.layer_height;
     }
     let on_floor = floor.as_ref().map(|floor| OnFloor {
         floor,

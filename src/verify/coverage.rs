@@ -52,8 +52,9 @@ impl Wall {
     }
 }
 
-/// The walls the planner prints, by layer, and a sliced specimen's layer heights.
-pub(super) struct Printed(Layers, Vec<f64>);
+/// The walls the planner prints, by layer; a sliced specimen's layer heights, or a drawing's
+/// layer height if stated.
+pub(super) struct Printed(Layers, Vec<f64>, Option<f64>);
 
 enum Layers {
     /// A drawing: the same walls on every layer.
@@ -63,14 +64,18 @@ enum Layers {
 }
 
 impl Printed {
-    /// The walls of `specimen`, conditioned as the planner prints it.
-    pub(super) fn new(specimen: &Specimen) -> Printed {
+    /// The walls of `specimen`, conditioned as the planner prints it; `layer_height`, a
+    /// drawing's, if stated.
+    pub(super) fn new(specimen: &Specimen, layer_height: Option<f64>) -> Printed {
         let walls = |cs: &[Contour]| cs.iter().map(Wall::new).collect();
         match specimen {
-            Specimen::Drawing(d) => Printed(Layers::Every(walls(&d.contours)), Vec::new()),
+            Specimen::Drawing(d) => {
+                Printed(Layers::Every(walls(&d.contours)), Vec::new(), layer_height)
+            }
             Specimen::Sliced(s) => Printed(
                 Layers::Each(s.layers.iter().map(|l| walls(&l.contours)).collect()),
                 s.layers.iter().map(|l| l.z).collect(),
+                None,
             ),
         }
     }
@@ -212,7 +217,8 @@ pub(super) fn check_bead_on_walls(ctx: &Context) -> CheckOutcome {
 }
 
 /// Every extruding row is at its layer's height: a sliced specimen's Z, or a drawing's
-/// `(k + 1)·h`, `h` the height of the file's first layer (a drawing brings none), or on the
+/// `(k + 1)·h`, `h` the stated layer height or else the file's first layer's (a drawing
+/// brings none), or on the
 /// climb from the layer below to it (a lone closed contour's ramp). A row above its layer
 /// lays no bead on it; one below the layer under it digs into that. Within the robot's
 /// tracking tolerance. On an uneven floor the floor's own checks measure the heights.
@@ -229,10 +235,11 @@ pub(super) fn check_layer_heights(ctx: &Context) -> CheckOutcome {
         );
     }
     let height = match &printed.0 {
-        Layers::Every(_) => {
-            let h = super::layer_height_of(ctx.samples, f64::NAN);
-            Heights::Every(h)
-        }
+        Layers::Every(_) => Heights::Every(
+            printed
+                .2
+                .unwrap_or_else(|| super::layer_height_of(ctx.samples, f64::NAN)),
+        ),
         Layers::Each(_) => Heights::Each(&printed.1),
     };
     let tol = ctx.robot.planning.max_tracking_error;

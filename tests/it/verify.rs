@@ -285,6 +285,30 @@ fn a_file_that_leaves_a_wall_bare_is_rejected_where_the_wall_is_bare() {
 }
 
 #[test]
+fn a_drawing_s_layers_are_checked_at_the_stated_layer_height() {
+    let s = Scratch::new();
+    let csv = planned(&s);
+    // Planned at the robot file's 10 mm: at 10 mm it passes, at 12 mm its one layer is low.
+    let spec = |h: &'static str| ["--specimen", "paper.svg", "--layer-height", h];
+    let (code, out) = verify(&s, "ok.csv", &csv, &spec("0.01"));
+    assert_eq!(code, 0, "{out}");
+    let (code, out) = verify(&s, "ok.csv", &csv, &spec("0.012"));
+    assert_eq!(code, 7, "{out}");
+    let line = failed(&out, "layer heights");
+    assert!(
+        line.contains("extrudes at z = 0.0100 m, where its layer is at 0.0120 m"),
+        "{line}"
+    );
+    // Without a floor or a drawing, nothing would use it.
+    let (code, out) = verify(&s, "ok.csv", &csv, &["--layer-height", "0.01"]);
+    assert_eq!(code, 2, "{out}");
+    assert!(
+        out.contains("--layer-height is checked on a floor"),
+        "{out}"
+    );
+}
+
+#[test]
 fn a_bead_off_the_walls_or_another_specimen_is_rejected() {
     let s = Scratch::new();
     let csv = planned(&s);
