@@ -1,7 +1,8 @@
 //! Whether the file prints its specimen: every wall of every layer under a bead
-//! (`walls printed`), and no bead off the walls (`bead on walls`).
+//! (`walls printed`), no bead off the walls (`bead on walls`), and every bead at its layer's
+//! height (`layer heights`).
 //!
-//! Both are measured in the plane, layer by layer, against the specimen as the planner prints
+//! The first two are measured in the plane, layer by layer, against the specimen as the planner prints
 //! it: conditioned by the robot file's own rules (crumbs and duplicates dropped, pieces joined
 //! and closed), so that what conditioning drops on purpose is not asked for. A row's bead
 //! covers the wall within half the bead width of the nozzle, so that is the tolerance of both:
