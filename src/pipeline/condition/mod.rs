@@ -428,7 +428,7 @@ fn duplicate_of<'g>(
 /// `bounds`) lies along within twice `simplify_tolerance` without being a copy of it: `c` is
 /// a part of a longer path (see [`Duplicates`]). Bounding boxes are compared first.
 fn part_of<'g>(
-    pieces: &'g [Kept],
+    pieces: &[&'g Kept],
     c: &Contour,
     at: Place,
     bounds: Option<(Point2<f64>, Point2<f64>)>,
@@ -436,7 +436,7 @@ fn part_of<'g>(
 ) -> Option<&'g Kept> {
     let tol = 2.0 * params.simplify_tolerance;
     let (lo, hi) = bounds?;
-    pieces.iter().find(|(g, g_at, b)| {
+    pieces.iter().copied().find(|(g, g_at, b)| {
         *g_at != at
             && b.is_some_and(|(g_lo, g_hi)| (g_lo - lo).max() <= tol && (hi - g_hi).max() <= tol)
             && lies_along(&c.points, c.closed, &g.points, g.closed, tol)
@@ -514,54 +514,53 @@ fn condition_group(
     let mut kept_lines = Vec::with_capacity(pieces.len());
     // This group's kept pieces as they came, to tell a copy by.
     let mut group: Vec<Kept> = Vec::new();
-    // Every piece long enough to print, to tell a part of a longer one by.
-    let printable: Vec<Kept> = pieces
-        .iter()
-        .map(|p| Contour {
-            points: p.points.clone(),
-            closed: p.closed,
-        })
-        .filter(|c| c.length() >= params.min_length)
-        .zip(pieces.iter().map(|p| p.at))
-        .map(|(c, at)| {
-            let b = bounding_box([&c]);
-            (c, at, b)
+    // Every piece as a contour with its place, box and length, once.
+    let pieces: Vec<(Kept, f64)> = pieces
+        .into_iter()
+        .map(|p| {
+            let c = Contour {
+                points: p.points,
+                closed: p.closed,
+            };
+            let (b, length) = (bounding_box([&c]), c.length());
+            ((c, p.at, b), length)
         })
         .collect();
-    for p in pieces {
-        let contour = Contour {
-            points: p.points,
-            closed: p.closed,
-        };
-        let length = contour.length();
+    // Those long enough to print, to tell a part of a longer one by.
+    let printable: Vec<&Kept> = pieces
+        .iter()
+        .filter(|(_, length)| *length >= params.min_length)
+        .map(|(k, _)| k)
+        .collect();
+    for ((contour, at, bounds), length) in &pieces {
+        let (at, bounds, length) = (*at, *bounds, *length);
         if length < params.min_length {
             let d = &mut summary.dropped;
             d.count += 1;
             d.total_length += length;
             d.longest = d.longest.max(length);
             if d.first.len() < LISTED {
-                d.first.push(p.at);
+                d.first.push(at);
             }
             continue;
         }
-        let bounds = bounding_box([&contour]);
-        if let Some((_, of, _)) = duplicate_of(&group, &contour, bounds, params)
-            .or_else(|| part_of(&printable, &contour, p.at, bounds, params))
+        if let Some((_, of, _)) = duplicate_of(&group, contour, bounds, params)
+            .or_else(|| part_of(&printable, contour, at, bounds, params))
         {
             let d = &mut summary.duplicates;
             d.count += 1;
             if d.first.len() < LISTED {
-                d.first.push((p.at, *of));
+                d.first.push((at, *of));
             }
             continue;
         }
-        group.push((contour.clone(), p.at, bounds));
-        kept_lines.push(p.at.line.unwrap_or(0));
+        group.push((contour.clone(), at, bounds));
+        kept_lines.push(at.line.unwrap_or(0));
         if let Some(d) = distinct
             .as_deref()
-            .and_then(|d| repeat_of(&contour, d, params))
+            .and_then(|d| repeat_of(contour, d, params))
         {
-            if *d != contour {
+            if d != contour {
                 summary.repeated += 1;
             }
             kept.push(d.clone());

@@ -330,6 +330,10 @@ fn a_part_of_a_wall_drawn_over_it_is_dropped_before_or_after_it() {
             "{warnings:?}"
         );
     }
+    // A crumb before them shifts nothing: the part is named along the wall, not the crumb.
+    let crumb = open(&[(3.0, 3.0), (3.01, 3.0)]);
+    let c = condition(&drawing(vec![crumb, wall.clone(), part]), &PARAMS).unwrap();
+    assert_eq!(c.summary.duplicates.first, [(at(2), at(1))]);
     let c = condition(&drawing(vec![wall, beyond]), &PARAMS).unwrap();
     assert_eq!(contours(&c).len(), 2);
     assert_eq!(c.summary.duplicates.count, 0);
