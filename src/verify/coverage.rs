@@ -19,10 +19,10 @@ use nalgebra::Point2;
 
 use super::{CheckOutcome, Context, Tally};
 use crate::geometry::polyline::Polyline;
-use crate::types::{Contour, Specimen};
+use crate::types::{Contour, Specimen, bounding_box};
 
 /// One wall, with its bounding box, so that rows far from it cost a comparison.
-struct Wall {
+pub(super) struct Wall {
     line: Polyline,
     lo: Point2<f64>,
     hi: Point2<f64>,
@@ -30,10 +30,13 @@ struct Wall {
 
 impl Wall {
     fn new(contour: &Contour) -> Wall {
-        let line = Polyline::new(contour);
-        let lo = line.points().iter().fold(line.points()[0], |m, p| m.inf(p));
-        let hi = line.points().iter().fold(line.points()[0], |m, p| m.sup(p));
-        Wall { line, lo, hi }
+        // Conditioning keeps no contour without points.
+        let (lo, hi) = bounding_box([contour]).unwrap_or_default();
+        Wall {
+            line: Polyline::new(contour),
+            lo,
+            hi,
+        }
     }
 
     /// A lower bound on the distance from `p` to the wall: the distance to its box.
@@ -53,15 +56,21 @@ impl Wall {
     }
 }
 
-/// The walls the planner prints, by layer; a sliced specimen's layer heights, or a drawing's
-/// layer height if stated.
-pub(super) struct Printed(Layers, Vec<f64>, Option<f64>);
+/// The walls the planner prints, by layer.
+pub(super) enum Printed {
+    /// A drawing: the same walls on every layer, and its layer height if stated.
+    Every {
+        walls: Vec<Wall>,
+        layer_height: Option<f64>,
+    },
+    /// A sliced specimen: each layer's own, at its height.
+    Each(Vec<Layer>),
+}
 
-enum Layers {
-    /// A drawing: the same walls on every layer.
-    Every(Vec<Wall>),
-    /// A sliced specimen: each layer's own.
-    Each(Vec<Vec<Wall>>),
+/// A sliced specimen's layer.
+pub(super) struct Layer {
+    z: f64,
+    walls: Vec<Wall>,
 }
 
 impl Printed {
@@ -70,30 +79,35 @@ impl Printed {
     pub(super) fn new(specimen: &Specimen, layer_height: Option<f64>) -> Printed {
         let walls = |cs: &[Contour]| cs.iter().map(Wall::new).collect();
         match specimen {
-            Specimen::Drawing(d) => {
-                Printed(Layers::Every(walls(&d.contours)), Vec::new(), layer_height)
-            }
-            Specimen::Sliced(s) => Printed(
-                Layers::Each(s.layers.iter().map(|l| walls(&l.contours)).collect()),
-                s.layers.iter().map(|l| l.z).collect(),
-                None,
+            Specimen::Drawing(d) => Printed::Every {
+                walls: walls(&d.contours),
+                layer_height,
+            },
+            Specimen::Sliced(s) => Printed::Each(
+                s.layers
+                    .iter()
+                    .map(|l| Layer {
+                        z: l.z,
+                        walls: walls(&l.contours),
+                    })
+                    .collect(),
             ),
         }
     }
 
     /// The walls of layer `k`; `None` past a sliced specimen's last layer.
     fn layer(&self, k: u32) -> Option<&[Wall]> {
-        match &self.0 {
-            Layers::Every(w) => Some(w),
-            Layers::Each(l) => l.get(k as usize).map(Vec::as_slice),
+        match self {
+            Printed::Every { walls, .. } => Some(walls),
+            Printed::Each(l) => l.get(k as usize).map(|l| l.walls.as_slice()),
         }
     }
 
     /// How many layers a sliced specimen has.
     fn count(&self) -> Option<usize> {
-        match &self.0 {
-            Layers::Every(_) => None,
-            Layers::Each(l) => Some(l.len()),
+        match self {
+            Printed::Every { .. } => None,
+            Printed::Each(l) => Some(l.len()),
         }
     }
 }
@@ -109,16 +123,16 @@ pub(super) fn check_walls_printed(ctx: &Context) -> CheckOutcome {
     let s = ctx.samples;
     // Each layer's first row and extruding rows: of every layer the file has, and every
     // layer a sliced specimen has (a drawing's layers are the file's, however numbered).
-    let mut layers: BTreeMap<u32, (Option<usize>, Vec<usize>)> = match &printed.0 {
-        Layers::Every(_) => BTreeMap::new(),
-        Layers::Each(l) => (0..u32::try_from(l.len()).unwrap_or(u32::MAX))
+    let mut layers: BTreeMap<u32, (Option<usize>, Vec<usize>)> = match printed {
+        Printed::Every { .. } => BTreeMap::new(),
+        Printed::Each(l) => (0..u32::try_from(l.len()).unwrap_or(u32::MAX))
             .map(|k| (k, (None, Vec::new())))
             .collect(),
     };
     for (i, r) in s.iter().enumerate() {
-        let entry = match &printed.0 {
-            Layers::Every(_) => Some(layers.entry(r.layer).or_default()),
-            Layers::Each(_) => layers.get_mut(&r.layer),
+        let entry = match printed {
+            Printed::Every { .. } => Some(layers.entry(r.layer).or_default()),
+            Printed::Each(_) => layers.get_mut(&r.layer),
         };
         if let Some((first, extruding)) = entry {
             first.get_or_insert(i);
@@ -235,20 +249,22 @@ pub(super) fn check_layer_heights(ctx: &Context) -> CheckOutcome {
             "on an uneven floor the layers level out: the first layer and beads checks measure them",
         );
     }
-    let height = match &printed.0 {
-        Layers::Every(_) => Heights::Every(
-            printed
-                .2
-                .unwrap_or_else(|| super::layer_height_of(ctx.samples, f64::NAN)),
-        ),
-        Layers::Each(_) => Heights::Each(&printed.1),
+    let h = match printed {
+        Printed::Every { layer_height, .. } => {
+            layer_height.unwrap_or_else(|| super::layer_height_of(ctx.samples, f64::NAN))
+        }
+        Printed::Each(_) => f64::NAN,
+    };
+    // Where layer `k`'s nozzle rides.
+    let height = |k: u32| match printed {
+        Printed::Every { .. } => Some((f64::from(k) + 1.0) * h).filter(|z| z.is_finite()),
+        Printed::Each(l) => l.get(k as usize).map(|l| l.z),
     };
     let tol = ctx.robot.planning.max_tracking_error;
     let mut t = Tally::new(NAME, "m", true);
     for (i, r) in ctx.samples.iter().enumerate().filter(|(_, r)| r.extruding) {
         // A layer the specimen lacks is the bead check's failure.
-        let (Some(top), Some(below)) = (height.of(r.layer), height.of(r.layer.saturating_sub(1)))
-        else {
+        let (Some(top), Some(below)) = (height(r.layer), height(r.layer.saturating_sub(1))) else {
             continue;
         };
         let z = r.nozzle.z;
@@ -272,23 +288,6 @@ pub(super) fn check_layer_heights(ctx: &Context) -> CheckOutcome {
         }
     }
     t.outcome()
-}
-
-/// Where each layer's nozzle rides.
-enum Heights<'a> {
-    /// A drawing's: `(k + 1)·h`.
-    Every(f64),
-    /// A sliced specimen's, by layer.
-    Each(&'a [f64]),
-}
-
-impl Heights<'_> {
-    fn of(&self, k: u32) -> Option<f64> {
-        match self {
-            Heights::Every(h) => Some((f64::from(k) + 1.0) * h).filter(|z| z.is_finite()),
-            Heights::Each(z) => z.get(k as usize).copied(),
-        }
-    }
 }
 
 fn not_checked(check: &'static str) -> CheckOutcome {
