@@ -515,14 +515,28 @@ fn not_displayed(doc: &Document) -> Vec<String> {
 /// usvg draws nothing for them without a word.
 fn dangling_uses(doc: &Document) -> Vec<String> {
     const XLINK: &str = "http://www.w3.org/1999/xlink";
+    let ids: std::collections::HashSet<&str> = doc
+        .descendants()
+        .filter_map(|m| m.attribute("id"))
+        .collect();
+    // Lines are counted on from the last one named (the nodes come in document order), so
+    // that many of them cost one pass over the text.
+    let text = doc.input_text();
+    let (mut at, mut line) = (0, 1);
     doc.descendants()
         .filter(|n| n.is_element() && n.tag_name().name() == "use")
         .filter_map(|n| {
             let href = n.attribute((XLINK, "href")).or(n.attribute("href"))?;
             let id = href.trim().strip_prefix('#')?;
-            let found = doc.descendants().any(|m| m.attribute("id") == Some(id));
-            let line = doc.text_pos_at(n.range().start).row;
-            (!found).then(|| format!("the <use> at line {line} (#{id})"))
+            (!ids.contains(id)).then(|| {
+                let start = n.range().start;
+                line += text.as_bytes()[at..start]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count();
+                at = start;
+                format!("the <use> at line {line} (#{id})")
+            })
         })
         .collect()
 }
