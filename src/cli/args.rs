@@ -39,8 +39,9 @@ pub struct ProcessArgs {
     /// robot file's `lead_lift`, 0.02].
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub hop: Option<f64>,
-    /// Base path: the offset ring where it serves and the search where it does not (the
-    /// default), the offset ring only, or the searched path only.
+    /// Base path: the offset ring where it serves, the search where it does not, and the base
+    /// standing still where neither does (the default); the offset ring only, the searched
+    /// path only, or the base standing still only.
     #[arg(long, value_enum, default_value_t = BasePathChoice::Auto)]
     pub base_path: BasePathChoice,
     /// How the searched base path follows its lattice path: a triangular kernel (the

@@ -128,6 +128,11 @@ pub fn plan_summary(
 fn base_path_line(out: &mut String, s: &PlanSummary) {
     let _ = match (s.base_path, &s.base_path_fallback) {
         ("ring", _) => writeln!(out, "  base path: the offset ring"),
+        ("stand", Some(why)) => writeln!(
+            out,
+            "  base path: the base standing still, as neither the offset ring nor the searched \
+             path found a plan (the ring: {why})"
+        ),
         (name, Some(why)) => writeln!(
             out,
             "  base path: {name}, as the offset ring found no plan: {why}"

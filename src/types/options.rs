@@ -65,13 +65,16 @@ pub struct PlanOptions {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum BasePathChoice {
-    /// The offset ring where it serves, else the searched path: the default.
+    /// The offset ring where it serves, else the searched path, else the base standing
+    /// still: the default.
     #[default]
     Auto,
     /// The offset ring only.
     Ring,
     /// The searched path only.
     Search,
+    /// The base standing still beside the specimen, the arm alone printing it, only.
+    Stand,
 }
 
 impl BasePathChoice {
@@ -85,6 +88,7 @@ impl BasePathChoice {
         match name {
             "ring" => BasePathChoice::Ring,
             "search" => BasePathChoice::Search,
+            "stand" => BasePathChoice::Stand,
             _ => BasePathChoice::Auto,
         }
     }
@@ -104,6 +108,7 @@ impl BasePathChoice {
             BasePathChoice::Auto => true,
             BasePathChoice::Ring => name == "ring",
             BasePathChoice::Search => name == "search",
+            BasePathChoice::Stand => name == "stand",
         }
     }
 }

@@ -1,5 +1,6 @@
-//! The searched base path (issue 21): specimens one offset ring cannot serve, planned with
-//! `--base-path search` and checked from the files against the drawing.
+//! Specimens one offset ring cannot serve: the searched base path (issue 21), planned with
+//! `--base-path search`, and a column too small to drive around, printed with the base
+//! standing still; checked from the files against the drawing.
 
 use crate::common::{Scratch, plan_ok, pwm_plan, replay_tip, verifies};
 use parry3d_f64::math::{Pose, Rotation, Vector};
@@ -19,6 +20,12 @@ const RADIUS: f64 = 0.3;
 const S_WALL: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tests/data/slicers/inkscape/s-wall.plain.svg"
+);
+
+/// PrusaSlicer's G-code of a column of 120 mm centreline diameter about (0.3, 0.3) m.
+const SMALL_COLUMN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/prusaslicer/column-small.gcode"
 );
 
 /// The footprint's half extents (0.96 × 0.793 m) and the clearance it keeps from a
@@ -437,4 +444,135 @@ fn a_refusal_names_the_searched_candidate_that_failed_furthest() {
         ..failed
     };
     assert_eq!(refusal.search, Some(Box::new(beside)));
+}
+
+#[test]
+fn a_column_too_small_to_drive_around_is_printed_with_the_base_standing_still() {
+    let s = Scratch::new();
+    // Circling a 12 cm column, the ring turns the base a whole turn a lap: its yaw passes
+    // its acceleration limit, and the ring alone refuses the print (exit 5).
+    pwm_plan(s.dir.path())
+        .arg(SMALL_COLUMN)
+        .args(["--base-path", "ring", "--rate", "50", "-q"])
+        .assert()
+        .code(5);
+    let (csv, report) = plan_ok(&s, Path::new(SMALL_COLUMN), &["--rate", "50"]);
+    assert_eq!(report["plan"]["base_path"], "stand");
+    // Every row's base pose the first's, and at rest.
+    for (column, rest) in [
+        ("base_x", None),
+        ("base_y", None),
+        ("base_theta", None),
+        ("base_x_vel", Some(0.0)),
+        ("base_y_vel", Some(0.0)),
+        ("base_theta_vel", Some(0.0)),
+    ] {
+        let v = csv.col(column);
+        let at = rest.unwrap_or(v[0]);
+        assert!(v.iter().all(|&x| x == at), "{column} moves");
+    }
+    // The nozzle, replayed through the URDF with `k`, on the column's circle while it
+    // extrudes (Prusa's polygon is within 0.1 mm of it), and on every layer.
+    let tips = replay_tip(&csv);
+    let (extruding, layer) = (csv.col("extruding"), csv.col("layer"));
+    let mut layers = std::collections::BTreeSet::new();
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let d = ((tip[0] - 0.3).hypot(tip[1] - 0.3) - 0.06).abs();
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the column");
+        layers.insert(layer[i] as u32);
+    }
+    assert_eq!(layers.len(), 10, "{layers:?}");
+    // The footprint clear of the circle, drawn as 360 chords (chord error 0.02 mm), by parry.
+    let walls = chords([0.3, 0.3], 0.06, 0.0, std::f64::consts::TAU, 360);
+    let worst = footprint_clearance(&csv, &walls);
+    assert!(
+        worst >= FROM_CENTRELINE - 1e-4,
+        "base {worst} m from the centreline"
+    );
+    verifies(&s, Path::new(SMALL_COLUMN));
+}
+
+#[test]
+fn the_standing_base_s_failure_is_reported_only_when_it_was_asked_for_alone() {
+    // Slic3r's S wall: the ring does not follow its bends, the search finds no way past its
+    // lead-in, and the arm cannot reach it from one place either. The search's failure is
+    // the one that says what to fix.
+    let wall = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/slicers/slic3r/s-wall.gcode"
+    );
+    let s = Scratch::new();
+    let refusal = |extra: &[&str]| {
+        let out = pwm_plan(s.dir.path())
+            .args(["check", wall, "--no-hints", "--rate", "20"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(5));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let auto = refusal(&[]);
+    assert!(auto.contains("no searched base path past"), "{auto}");
+    assert!(!auto.contains("standing still"), "{auto}");
+    let stand = refusal(&["--base-path", "stand"]);
+    assert!(
+        stand.contains("the base cannot print it standing still: no place beside it"),
+        "{stand}"
+    );
+}
+
+#[test]
+fn small_columns_apart_are_each_printed_from_a_stance_of_their_own() {
+    let columns = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/svg/two-small-columns.svg"
+    );
+    // Centres, world m (SVG mm / 1000, y flipped): 1.5 m apart, beyond one stance's reach.
+    let centres = [[0.3, -0.3], [1.8, -0.3]];
+    let s = Scratch::new();
+    let (csv, report) = plan_ok(&s, Path::new(columns), &["--layers", "2", "--rate", "50"]);
+    assert_eq!(report["plan"]["base_path"], "stand");
+    // While the flow is on the base stands still, at one pose per column: each row's pose
+    // is its column's first.
+    let tips = replay_tip(&csv);
+    let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
+    let extruding = csv.col("extruding");
+    let mut stance: [Option<[f64; 3]>; 2] = [None; 2];
+    for (i, (tip, _)) in tips.iter().enumerate() {
+        if extruding[i] < 0.5 {
+            continue;
+        }
+        let (k, d) = centres
+            .iter()
+            .map(|c| ((tip[0] - c[0]).hypot(tip[1] - c[1]) - 0.06).abs())
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        assert!(d < 1e-3, "row {i}: nozzle {d} m off the columns");
+        let pose = [bx[i], by[i], bt[i]];
+        assert_eq!(
+            *stance[k].get_or_insert(pose),
+            pose,
+            "row {i}: the base moves"
+        );
+    }
+    let [Some(a), Some(b)] = stance else {
+        panic!("a column not printed: {stance:?}")
+    };
+    assert!((a[0] - b[0]).hypot(a[1] - b[1]) > 1.0, "{a:?} {b:?}");
+    // The footprint clear of both circles at every other row, travel moves included.
+    let tau = std::f64::consts::TAU;
+    let walls: Vec<Segment> = centres
+        .iter()
+        .flat_map(|&c| chords(c, 0.06, 0.0, tau, 360))
+        .collect();
+    let worst = footprint_clearance(&csv, &walls);
+    assert!(
+        worst >= FROM_CENTRELINE - 1e-4,
+        "base {worst} m from a centreline"
+    );
+    verifies(&s, Path::new(columns));
 }

@@ -10,11 +10,13 @@
 //!   ([`Trial`]). The strategy decides what to try and in which order; the driver decides
 //!   whether it passed.
 //!
-//! The offset ring of the paper ([`ring`]) is the first strategy. A new one is a folder
-//! beside it that implements [`BaseStrategy`], and a line in [`STRATEGIES`].
+//! The offset ring of the paper ([`ring`]) is the first strategy, the searched path
+//! ([`corridor`]) the second, the base standing still ([`stand`]) the last. A new one is a
+//! module beside them that implements [`BaseStrategy`], and a line in [`STRATEGIES`].
 
 pub mod corridor;
 pub mod ring;
+pub mod stand;
 
 use std::fmt;
 use std::ops::ControlFlow;
@@ -155,8 +157,10 @@ pub trait BaseStrategy: Sync {
 /// The strategies, by name.
 ///
 /// The ring comes first: the driver turns to the next only when no candidate of the one
-/// before passed, so every specimen the ring plans keeps that plan.
-pub const STRATEGIES: &[&dyn BaseStrategy] = &[&ring::OffsetRing, &corridor::Corridor];
+/// before passed, so every specimen the ring plans keeps that plan; the base standing still
+/// comes last, for what only it plans.
+pub const STRATEGIES: &[&dyn BaseStrategy] =
+    &[&ring::OffsetRing, &corridor::Corridor, &stand::Stand];
 
 /// Why no base path could be built.
 #[derive(Clone, Debug, Error, PartialEq)]
@@ -207,6 +211,12 @@ pub enum BasePathError {
         z_low: f64,
         /// Highest tip height.
         z_high: f64,
+    },
+    /// No place for the base to stand still at serves the whole print.
+    #[error("the base cannot print it standing still: {why}")]
+    NoStance {
+        /// Why not.
+        why: &'static str,
     },
     /// The strategy proposed nothing to plan.
     #[error("the {strategy} strategy proposed no base path")]

@@ -30,6 +30,8 @@ for n in $THIN; do
     [ "$n" = l-room ] && continue
     prusa "models/$n.stl" "prusaslicer/$n.gcode"
 done
+# a column the base cannot drive around: it stands still (PrusaSlicer alone)
+prusa models/column-small.stl prusaslicer/column-small.gcode
 # the classic perimeter generator (PrusaSlicer <= 2.4, and 2.5's other choice)
 for n in rect-wall l-room; do
     prusa "models/$n.stl" "prusaslicer/$n.classic.gcode" --perimeter-generator classic

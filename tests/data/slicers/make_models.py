@@ -385,6 +385,14 @@ def _column():
     return mesh, [c], err
 
 
+@specimen("column-small", "small round column, centreline diameter 120 mm, centre (300, 300): too small for the "
+          "base to drive around")
+def _column_small():
+    mesh = Mesh()
+    c, err = circle_contour(mesh, (300, 300), 60)
+    return mesh, [c], err
+
+
 @specimen("two-columns", "two round columns, centreline diameter 600 mm, centres (500, 500) and (3500, 500): 3 m apart")
 def _two_columns():
     mesh = Mesh()

@@ -17,7 +17,7 @@ const SIMPLIFY: f64 = 0.001;
 
 /// Every wall segment (the blended contours' polylines), in buckets of a grid.
 #[derive(Clone, Debug)]
-pub(super) struct Walls {
+pub(in crate::pipeline::base_path) struct Walls {
     segments: Vec<(Point2<f64>, Point2<f64>)>,
     origin: Point2<f64>,
     nx: usize,
@@ -31,7 +31,11 @@ pub(super) struct Walls {
 
 impl Walls {
     /// The walls of `contours`, for a footprint of `length` × `width`.
-    pub(super) fn new(contours: &[Contour], length: f64, width: f64) -> Walls {
+    pub(in crate::pipeline::base_path) fn new(
+        contours: &[Contour],
+        length: f64,
+        width: f64,
+    ) -> Walls {
         let mut segments = Vec::new();
         let mut slack = 0.0f64;
         for c in contours {
@@ -90,7 +94,12 @@ impl Walls {
     /// Distance from the footprint at `pose` to the nearest wall, capped at `cap` (0 if one
     /// crosses it). Once it is known to be under `floor` it may return any value under it:
     /// callers that only ask whether `floor` is kept stop looking there.
-    pub(super) fn footprint_distance(&self, pose: &BasePose, floor: f64, cap: f64) -> f64 {
+    pub(in crate::pipeline::base_path) fn footprint_distance(
+        &self,
+        pose: &BasePose,
+        floor: f64,
+        cap: f64,
+    ) -> f64 {
         self.footprint_distance_turned(pose, pose.theta.sin_cos(), floor, cap)
     }
 

@@ -36,11 +36,11 @@ use crate::pipeline::job::{Job, Stretch};
 use crate::pipeline::nozzle_path::{BlendedContour, blend_one, footprint};
 use crate::robot::Robot;
 use crate::types::{Contour, CorridorMethod, PlanOptions};
-use field::Walls;
+pub(super) use field::Walls;
 use lattice::{Blocked, Field, Lattice, RowId, RowMemo};
-use reach::ReachMap;
+pub(super) use reach::{LazyReach, ReachMap};
 use sides::{Piece, SideMap};
-use travel::Floor;
+pub(super) use travel::Floor;
 
 /// Extra clearances the lattice keeps beyond the footprint's, m, in the order tried: room
 /// for the smoothing to cut corners without reaching a wall.
@@ -53,7 +53,7 @@ const MARGINS: [f64; 4] = [0.03, 0.06, 0.0, 0.10];
 const WINDOWS: [f64; 3] = [1.0, 0.6, 0.4];
 
 /// How far beyond the walls the travel search may drive, m.
-const FLOOR_SPAN: f64 = 3.0;
+pub(super) const FLOOR_SPAN: f64 = 3.0;
 
 /// The searched base path (see the module doc).
 #[derive(Clone, Copy, Debug)]
@@ -213,7 +213,7 @@ impl Ground {
 
 /// The footprint clearance every base pose keeps from a wall's centreline, m: half the bead
 /// and the robot file's `planning.base_clearance` from its edge.
-fn need(robot: &Robot) -> f64 {
+pub(super) fn need(robot: &Robot) -> f64 {
     0.5 * robot.process.bead_width + robot.planning.base_clearance
 }
 

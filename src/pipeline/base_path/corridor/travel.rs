@@ -36,7 +36,7 @@ const MAX_RETREAT: f64 = 2.5;
 
 /// The free floor: which grid cells a disc of `radius` leaves clear of every wall.
 #[derive(Clone, Debug)]
-pub(super) struct Floor {
+pub(in crate::pipeline::base_path) struct Floor {
     walls: Arc<Walls>,
     radius: f64,
     /// Footprint clearance the backing out keeps, m.
@@ -49,7 +49,12 @@ pub(super) struct Floor {
 
 impl Floor {
     /// The free floor around `walls`, reaching `span` beyond the points `around`.
-    pub(super) fn new(walls: Arc<Walls>, need: f64, around: &[Point2<f64>], span: f64) -> Floor {
+    pub(in crate::pipeline::base_path) fn new(
+        walls: Arc<Walls>,
+        need: f64,
+        around: &[Point2<f64>],
+        span: f64,
+    ) -> Floor {
         let radius = walls.half_diagonal() + need + SLACK;
         let (mut lo, mut hi) = (around[0], around[0]);
         for p in around {
@@ -221,7 +226,7 @@ impl Floor {
     }
 
     /// The travel move from `a` to `b`.
-    pub(super) fn travel(&self, a: &BasePose, b: &BasePose) -> FloorTravel {
+    pub(in crate::pipeline::base_path) fn travel(&self, a: &BasePose, b: &BasePose) -> FloorTravel {
         let out = self.back_out(a);
         let mut back = self.back_out(b);
         back.reverse();
@@ -317,7 +322,7 @@ fn average(pts: &[Point2<f64>], k: usize) -> Vec<Point2<f64>> {
 
 /// A travel move over the free floor (see the module doc).
 #[derive(Clone, Debug)]
-pub(super) struct FloorTravel {
+pub(in crate::pipeline::base_path) struct FloorTravel {
     points: Vec<Point2<f64>>,
     /// Heading at both ends (the end's with the turns added).
     theta: (f64, f64),
