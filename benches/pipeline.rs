@@ -1,13 +1,14 @@
 //! The whole pipeline on the paper specimen (10 layers of the 2.10 × 0.45 m wall) at 1 kHz:
 //! about 510,000 samples. Target: under 0.5 s on one core, about 1 µs per sample.
 //!
-//! `cargo bench --bench pipeline` — one group plans into no sink (planning and checks only),
-//! the other also formats every row as CSV into memory.
+//! `cargo bench --bench pipeline` — one plans into no sink (planning and checks only), one
+//! is the speed search's dry run (the same plan, its collisions looked at for violations
+//! only), the last also formats every row as CSV into memory.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pwm_plan::io::specimen::read_svg_file;
 use pwm_plan::io::trajectory::CsvSink;
-use pwm_plan::plan::plan;
+use pwm_plan::plan::{feasible, plan};
 use pwm_plan::robot::Robot;
 use pwm_plan::types::PlanOptions;
 use pwm_plan::types::Specimen;
@@ -29,6 +30,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("plan and check", |b| {
         b.iter(|| plan(&drawing, &robot, &opts, &mut ()).unwrap())
+    });
+    g.bench_function("dry run (a speed search's)", |b| {
+        b.iter(|| feasible(&drawing, &robot, &opts).unwrap())
     });
     g.bench_function("plan, check and write CSV", |b| {
         b.iter(|| {
