@@ -25,10 +25,9 @@ use std::sync::Arc;
 use nalgebra::{Point2, Vector2};
 
 use super::corridor::{FLOOR_SPAN, Floor, LazyReach, ReachMap, Walls, need};
-use super::ring::comfortable_offsets;
+use super::ring::offsets;
 use super::{
-    BaseMotion, BasePathError, BaseStrategy, BaseSummary, BaseTravel, Candidate, OffsetSource,
-    Setup, Trial,
+    BaseMotion, BasePathError, BaseStrategy, BaseSummary, BaseTravel, Candidate, Setup, Trial,
 };
 use crate::kinematics::BasePose;
 use crate::pipeline::job::Job;
@@ -66,13 +65,7 @@ impl BaseStrategy for Stand {
         let (robot, opts) = (setup.robot, setup.options);
         let walls = footprint(&job.contours, opts.corner_radius);
         let (z_low, z_high) = job.z_range();
-        let (offsets, source) = match opts.base_offset {
-            Some(d) => (vec![d], OffsetSource::Given),
-            None => (
-                comfortable_offsets(robot, z_low, z_high)?,
-                OffsetSource::Reach,
-            ),
-        };
+        let (offsets, source) = offsets(job, setup)?;
         let clear = Arc::new(Walls::new(&walls, robot.base.length, robot.base.width));
         let place = Place {
             reach: LazyReach::new(robot, z_low, z_high),

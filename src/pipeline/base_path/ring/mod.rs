@@ -28,7 +28,7 @@ mod staircase;
 mod union;
 
 pub use follow::BasePath;
-pub use search::{OffsetRing, comfortable_offsets};
+pub use search::{OffsetRing, comfortable_offsets, offsets};
 
 use std::sync::Arc;
 

@@ -43,15 +43,8 @@ impl BaseStrategy for OffsetRing {
     }
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
-        let (robot, opts) = (setup.robot, setup.options);
-        let (z_low, z_high) = job.z_range();
-        let (offsets, source) = match opts.base_offset {
-            Some(d) => (vec![d], OffsetSource::Given),
-            None => (
-                comfortable_offsets(robot, z_low, z_high)?,
-                OffsetSource::Reach,
-            ),
-        };
+        let opts = setup.options;
+        let (offsets, source) = offsets(job, setup)?;
         let mut ways = vec![(0, job.clone())];
         if job.contours.len() == 1 && !job.contours[0].closed {
             ways.push((REVERSED, job.reversed(0)));
@@ -70,6 +63,19 @@ impl BaseStrategy for OffsetRing {
         }
         Ok(())
     }
+}
+
+/// The lateral offsets the ring tries for `job`, in order, and where they come from: the
+/// given one, or [`comfortable_offsets`] over its heights.
+pub fn offsets(job: &Job, setup: &Setup) -> Result<(Vec<f64>, OffsetSource), BasePathError> {
+    let (z_low, z_high) = job.z_range();
+    Ok(match setup.options.base_offset {
+        Some(d) => (vec![d], OffsetSource::Given),
+        None => (
+            comfortable_offsets(setup.robot, z_low, z_high)?,
+            OffsetSource::Reach,
+        ),
+    })
 }
 
 /// The search over offsets and fillets for one direction of the job.
