@@ -126,7 +126,8 @@ struct Peaks {
 impl Timeline {
     /// Puts `nozzle` and `base` on one clock at `rate` Hz, the nozzle at `speed` m/s while
     /// extruding, accelerating over `lead_time` s; travel moves within `limits`. The nozzle
-    /// path's lead must be `speed · lead_time / 2`, the distance that acceleration covers.
+    /// path's lead must be `speed · lead_time / 2`, the distance that acceleration covers, or
+    /// shorter: a shorter lead is crossed in proportionally less time.
     /// On an uneven floor, the nozzle's heights follow `levelling`.
     pub fn new(
         nozzle: NozzlePath,
@@ -166,7 +167,7 @@ impl Timeline {
             }
             timeline.pieces.push(Piece::Pass(i));
             timeline.starts.push(t);
-            t += 2.0 * lead_time + timeline.passes[i].length / speed;
+            t += 2.0 * timeline.lead_time_of(i) + timeline.passes[i].length / speed;
         }
         timeline.starts.push(t);
         timeline
@@ -341,13 +342,26 @@ impl Timeline {
         let tau = t - self.starts[k];
         let mut sp = match self.pieces[k] {
             Piece::Pass(i) => {
-                let a = progress(tau, &self.passes[i], self.speed, self.lead_time);
+                let a = progress(tau, &self.passes[i], self.speed, self.lead_time_of(i));
                 self.pass_setpoint(i, a)
             }
             Piece::Travel(j) => self.travel_setpoint(&self.travels[j], tau),
         };
         sp.t = t;
         sp
+    }
+
+    /// How long pass `i`'s leads take, s: `lead_time`, or, where the nozzle path shortened
+    /// the lead (to half its shortest contour, so a closed contour's lead-in stays within one
+    /// lap), the time its acceleration covers that lead in: with `lead_time` the speed would
+    /// reach the print speed past the end of the lead, and the nozzle jump back to it.
+    fn lead_time_of(&self, i: usize) -> f64 {
+        let lead = self.passes[i].lead;
+        if lead < 0.5 * self.speed * self.lead_time {
+            2.0 * lead / self.speed
+        } else {
+            self.lead_time
+        }
     }
 
     /// The setpoint at distance `a` along pass `i`.

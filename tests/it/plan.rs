@@ -340,6 +340,43 @@ fn open_wall_prints_back_and_forth() {
 }
 
 #[test]
+fn a_wall_shorter_than_its_two_leads_is_printed_without_a_jump() {
+    // A 10 cm wall: its leads (half its length each, not the 0.1 m the nozzle needs to reach
+    // its speed in 2 s) are crossed in less time. Over 2 s the speed would have reached
+    // 0.1 m/s 5 cm into the wall and jumped back to its start: refused on the base's
+    // velocity, 2.5 m/s.
+    let s = Scratch::new();
+    let svg = s.write(
+        "short.svg",
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="500mm" height="500mm" viewBox="0 0 500 500">
+             <polyline points="200,250 300,250" fill="none" stroke="black"/></svg>"#,
+    );
+    let (csv, _) = plan_ok(&s, &svg, &["--layers", "3", "--rate", "100"]);
+    let poly = [[0.2, -0.25], [0.3, -0.25]];
+    check_plan(
+        &csv,
+        &Expect {
+            walls: &[(&poly, false)],
+            layers: 3,
+            speed: 0.1,
+        },
+    );
+    // The nozzle, replayed through the URDF, never faster than the print speed while it
+    // prints or runs its leads (2 % for the IK's tracking).
+    let tips = replay_tip(&csv);
+    let (t, layer) = (csv.col("t"), csv.col("layer"));
+    let extruding = csv.col("extruding");
+    let first = extruding.iter().position(|&e| e == 1.0).unwrap();
+    let last = extruding.iter().rposition(|&e| e == 1.0).unwrap();
+    for i in first..=last {
+        let (p, q) = (tips[i - 1].0, tips[i].0);
+        let v = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2)).sqrt()
+            / (t[i] - t[i - 1]);
+        assert!(v < 0.102, "row {i} (layer {}): nozzle at {v} m/s", layer[i]);
+    }
+}
+
+#[test]
 fn rotated_and_translated_drawing_in_mm() {
     let s = Scratch::new();
     let svg = s.write(
