@@ -212,7 +212,7 @@ pub enum BasePathError {
         /// Highest tip height.
         z_high: f64,
     },
-    /// No place for the base to stand still at serves the whole print.
+    /// No place for the base to stand still at serves the print, nor one for each contour.
     #[error("the base cannot print it standing still: {why}")]
     NoStance {
         /// Why not.

@@ -68,9 +68,9 @@ impl<'a> Nodes<'a> {
     }
 }
 
-/// The worst of the scores of the four nodes around `(u, v)`; 0 off the map.
-fn worst_around(u: f64, v: f64, score: impl Fn(usize, usize) -> f32) -> f64 {
-    let n = nodes();
+/// The worst of the scores of the four nodes around `(u, v)` on a map of `n` × `n` nodes; 0
+/// off the map.
+fn worst_around(n: usize, u: f64, v: f64, score: impl Fn(usize, usize) -> f32) -> f64 {
     let (fx, fy) = ((u + HALF) / STEP, (v + HALF) / STEP);
     if fx < 0.0 || fy < 0.0 {
         return 0.0;
@@ -106,7 +106,7 @@ impl ReachMap {
     /// The margin at `(u, v)` in the base frame (x forward, y left), m: the worst of the grid
     /// nodes around it; 0 where the arm does not reach.
     pub(in crate::pipeline::base_path) fn at(&self, u: f64, v: f64) -> f64 {
-        worst_around(u, v, |x, y| self.score[y * self.n + x])
+        worst_around(self.n, u, v, |x, y| self.score[y * self.n + x])
     }
 }
 
@@ -114,6 +114,7 @@ impl ReachMap {
 /// specimen's stances), which touch a few of its 5,000 nodes.
 pub(in crate::pipeline::base_path) struct LazyReach<'a> {
     nodes: Nodes<'a>,
+    n: usize,
     /// Each node's score, NaN until solved.
     score: std::cell::RefCell<Vec<f32>>,
 }
@@ -128,14 +129,15 @@ impl<'a> LazyReach<'a> {
         let n = nodes();
         LazyReach {
             nodes: Nodes::new(robot, z_low, z_high),
+            n,
             score: std::cell::RefCell::new(vec![f32::NAN; n * n]),
         }
     }
 
     /// [`ReachMap::at`].
     pub(in crate::pipeline::base_path) fn at(&self, u: f64, v: f64) -> f64 {
-        let n = nodes();
-        worst_around(u, v, |x, y| {
+        let n = self.n;
+        worst_around(n, u, v, |x, y| {
             let known = self.score.borrow()[y * n + x];
             if !known.is_nan() {
                 return known;
