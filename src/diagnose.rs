@@ -608,6 +608,20 @@ pub fn diagnose(
         }
         Cause::HoseWinding | Cause::FloorTilt | Cause::Input => {}
     }
+    // A given base offset is the ring's: with one, `auto` tries the ring alone.
+    if !matches!(cause, Cause::Input) && opts.base_offset.is_some() && opts.base_path.is_default() {
+        let free = PlanOptions {
+            base_offset: None,
+            ..opts.clone()
+        };
+        if let Some(Ok(_)) = budget.feasible(specimen, robot, &free) {
+            hints.push(
+                "without --base-offset it plans: a given offset is the ring's, and the searched \
+                 path and the base standing still are tried only without one"
+                    .to_string(),
+            );
+        }
+    }
     if budget.ran_out() {
         hints.push(format!(
             "the hint search ran out of its budget ({:.0e} samples of dry runs, each charged \
