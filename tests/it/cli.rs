@@ -1,7 +1,7 @@
 //! `pwm-plan check`: plans and checks, writes nothing, and on failure names the cause, the
 //! place and a hint.
 
-use crate::common::{Scratch, pwm_plan};
+use crate::common::{SMALL_COLUMN, Scratch, pwm_plan};
 
 const PAPER: &str = include_str!("../../examples/paper-specimen.svg");
 const NOTCH: &str = include_str!("../../examples/notch.svg");
@@ -111,15 +111,15 @@ fn a_given_base_offset_that_hits_the_wall_gets_one_that_works() {
 fn a_given_base_offset_that_only_the_ring_refuses_gets_a_hint_to_leave_it_out() {
     // A 12 cm column: with an offset `auto` is the ring alone, and circling the column the
     // base passes its acceleration limit; without one the base stands still beside it.
-    let column = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/slicers/prusaslicer/column-small.gcode"
-    );
+    let column = SMALL_COLUMN;
     let s = Scratch::new();
     let given = ["check", column, "--rate", "20", "--base-offset", "0.55"];
     let (code, _, err) = run(&s, &given);
     assert_eq!(code, 5, "{err}");
-    assert!(err.contains("hint: without --base-offset it plans"), "{err}");
+    assert!(
+        err.contains("hint: without --base-offset it plans"),
+        "{err}"
+    );
     // The hint is true; and where the offset is not what fails, it is not given.
     let (code, _, err) = run(&s, &given[..4]);
     assert_eq!(code, 0, "{err}");

@@ -312,16 +312,21 @@ fn circle_in_centimetres() {
     );
 }
 
-#[test]
-fn open_wall_prints_back_and_forth() {
-    let s = Scratch::new();
+/// An open wall from (`x0`, 250) to (`x1`, 250) mm, drawn `width` mm wide, planned over 3
+/// layers and checked against the drawing.
+fn planned_wall(s: &Scratch, (x0, x1): (u32, u32), width: u32) -> Csv {
     let svg = s.write(
         "wall.svg",
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="2000mm" height="500mm" viewBox="0 0 2000 500">
-             <polyline points="200,250 1700,250" fill="none" stroke="black"/></svg>"#,
+        &format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}mm" height="500mm" viewBox="0 0 {width} 500">
+             <polyline points="{x0},250 {x1},250" fill="none" stroke="black"/></svg>"#
+        ),
     );
-    let (csv, _) = plan_ok(&s, &svg, &["--layers", "3"]);
-    let poly = [[0.2, -0.25], [1.7, -0.25]];
+    let (csv, _) = plan_ok(s, &svg, &["--layers", "3"]);
+    let poly = [
+        [f64::from(x0) / 1000.0, -0.25],
+        [f64::from(x1) / 1000.0, -0.25],
+    ];
     check_plan(
         &csv,
         &Expect {
@@ -330,6 +335,13 @@ fn open_wall_prints_back_and_forth() {
             speed: 0.1,
         },
     );
+    csv
+}
+
+#[test]
+fn open_wall_prints_back_and_forth() {
+    let s = Scratch::new();
+    let csv = planned_wall(&s, (200, 1700), 2000);
     // Layer 1 runs from the end back to the start.
     let (x, layer) = (csv.col("nozzle_x"), csv.col("layer"));
     let l1: Vec<f64> = (0..csv.len())
@@ -346,21 +358,7 @@ fn a_wall_shorter_than_its_two_leads_is_printed_without_a_jump() {
     // 0.1 m/s 5 cm into the wall and jumped back to its start: refused on the base's
     // velocity, 2.5 m/s.
     let s = Scratch::new();
-    let svg = s.write(
-        "short.svg",
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="500mm" height="500mm" viewBox="0 0 500 500">
-             <polyline points="200,250 300,250" fill="none" stroke="black"/></svg>"#,
-    );
-    let (csv, _) = plan_ok(&s, &svg, &["--layers", "3", "--rate", "100"]);
-    let poly = [[0.2, -0.25], [0.3, -0.25]];
-    check_plan(
-        &csv,
-        &Expect {
-            walls: &[(&poly, false)],
-            layers: 3,
-            speed: 0.1,
-        },
-    );
+    let csv = planned_wall(&s, (200, 300), 500);
     // The nozzle, replayed through the URDF, never faster than the print speed while it
     // prints or runs its leads (2 % for the IK's tracking).
     let tips = replay_tip(&csv);

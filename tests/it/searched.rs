@@ -2,7 +2,7 @@
 //! `--base-path search`, and a column too small to drive around, printed with the base
 //! standing still; checked from the files against the drawing.
 
-use crate::common::{Scratch, plan_ok, pwm_plan, replay_tip, verifies};
+use crate::common::{SMALL_COLUMN, Scratch, plan_ok, pwm_plan, replay_tip, verifies};
 use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query::distance;
 use parry3d_f64::shape::{Cuboid, Segment};
@@ -20,12 +20,6 @@ const RADIUS: f64 = 0.3;
 const S_WALL: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tests/data/slicers/inkscape/s-wall.plain.svg"
-);
-
-/// PrusaSlicer's G-code of a column of 120 mm centreline diameter about (0.3, 0.3) m.
-const SMALL_COLUMN: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/tests/data/slicers/prusaslicer/column-small.gcode"
 );
 
 /// The footprint's half extents (0.96 × 0.793 m) and the clearance it keeps from a

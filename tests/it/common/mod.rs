@@ -10,6 +10,13 @@ use assert_cmd::Command;
 /// The built-in robot's URDF, replayed by the `k` crate (its own URDF parser and nalgebra).
 pub const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/ridgeback_vs087.urdf");
 
+/// PrusaSlicer's G-code of a column of 120 mm centreline diameter about (0.3, 0.3) m: too
+/// small for the base to drive around.
+pub const SMALL_COLUMN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/data/slicers/prusaslicer/column-small.gcode"
+);
+
 /// A trajectory CSV, column by column.
 pub struct Csv {
     pub columns: BTreeMap<String, Vec<f64>>,
