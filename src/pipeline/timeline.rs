@@ -352,8 +352,8 @@ impl Timeline {
     }
 
     /// How long pass `i`'s leads take, s: `lead_time`, or, where the nozzle path shortened
-    /// the lead (to half its shortest contour, so a closed contour's lead-in stays within one
-    /// lap), the time its acceleration covers that lead in: with `lead_time` the speed would
+    /// the lead (to half its contour, so a closed contour's lead-in stays within one lap),
+    /// the time its acceleration covers that lead in: with `lead_time` the speed would
     /// reach the print speed past the end of the lead, and the nozzle jump back to it.
     fn lead_time_of(&self, i: usize) -> f64 {
         let lead = self.passes[i].lead;

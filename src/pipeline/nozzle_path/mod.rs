@@ -154,12 +154,8 @@ impl NozzlePath {
             .first()
             .and_then(|l| l.contours.first())
             .map_or(0.0, |p| contours[p.path].length());
-        let lead_cap = contours
-            .iter()
-            .map(BlendedContour::length)
-            .fold(f64::INFINITY, f64::min);
         let plan = LayerPlan {
-            lead: plan.lead.clamp(0.0, 0.5 * lead_cap),
+            lead: plan.lead.max(0.0),
             ..plan
         };
         let ramp = plan.ramp.clamp(0.0, 0.5 * first_len);
@@ -208,7 +204,7 @@ impl NozzlePath {
             let pass = Pass {
                 index: self.specs.len(),
                 length: self.layer_start[k1 + 1] - self.layer_start[k0],
-                lead: self.plan.lead,
+                lead: self.lead_of(first.path),
                 path: first.path,
                 label: first.label,
                 line: first.line,
@@ -281,7 +277,7 @@ impl NozzlePath {
                     pass: Pass {
                         index: specs.len(),
                         length: c.length(),
-                        lead: self.plan.lead,
+                        lead: self.lead_of(p.path),
                         path: p.path,
                         label: p.label,
                         line: p.line,
@@ -354,11 +350,17 @@ impl NozzlePath {
         i + 1 < self.specs.len() && joined(&self.specs[i], &self.specs[i + 1])
     }
 
+    /// The lead of a pass over contour `path`, m: the plan's, at most half the contour, so
+    /// that a closed contour's lead-in stays within one lap behind its start.
+    fn lead_of(&self, path: usize) -> f64 {
+        self.plan.lead.min(0.5 * self.contours[path].length())
+    }
+
     /// The nozzle state at distance `a` along pass `pass`: `a < 0` and `a > pass.length` are
     /// the leads, where no material flows.
     pub fn at(&self, pass: &Pass, a: f64) -> NozzleState {
         let spec = &self.specs[pass.index];
-        let lead = self.plan.lead.max(1e-9);
+        let lead = pass.lead.max(1e-9);
         let c = &self.contours[pass.path];
         let len = c.length();
         let extruding = (0.0..=pass.length).contains(&a);
@@ -552,6 +554,30 @@ mod tests {
         let before = path.at(&pass, -0.1);
         assert!(!before.extruding && (before.point.z - 0.03).abs() < 1e-12);
         assert_eq!(before.lap, -1);
+    }
+
+    #[test]
+    fn a_short_contour_shortens_its_own_leads_only() {
+        let wall = |x: f64| {
+            BlendedContour::new(
+                &Contour {
+                    points: vec![Point2::new(0.0, 0.0), Point2::new(x, 0.0)],
+                    closed: false,
+                },
+                0.0,
+            )
+        };
+        // A 10 cm wall beside a 1 m one: its leads are half its length; the long wall's are
+        // the plan's.
+        let path = stacked(&[wall(1.0), wall(0.1)], 1);
+        let leads: Vec<(usize, f64)> = path.passes().iter().map(|p| (p.path, p.lead)).collect();
+        assert_eq!(leads, [(0, 0.1), (1, 0.05)]);
+        // The short wall's lead-in climbs from the hop above it to its layer over its own
+        // lead.
+        let short = path.passes()[1];
+        let before = path.at(&short, -short.lead);
+        assert!((before.point.z - 0.03).abs() < 1e-12, "{:?}", before.point);
+        assert!((path.at(&short, 0.0).point.z - 0.01).abs() < 1e-12);
     }
 
     #[test]
