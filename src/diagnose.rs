@@ -609,7 +609,8 @@ pub fn diagnose(
         Cause::HoseWinding | Cause::FloorTilt | Cause::Input => {}
     }
     // A given base offset is the ring's: with one, `auto` tries the ring alone.
-    if !matches!(cause, Cause::Input) && opts.base_offset.is_some() && opts.base_path.is_default() {
+    let narrowed = opts.base_path.given_offset(opts.base_offset) != opts.base_path;
+    if narrowed && !matches!(cause, Cause::Input) {
         let free = PlanOptions {
             base_offset: None,
             ..opts.clone()

@@ -659,9 +659,7 @@ fn first_passing(
                 }
                 match &first_error {
                     None => first_error = Some((e, strategy.name())),
-                    // The base standing still is the last resort: where the others were
-                    // tried, what they found is what to fix.
-                    Some(_) if strategy.name() == STAND => {}
+                    Some(_) if strategy.last_resort() => {}
                     Some((PlanError::BasePath(b), _))
                         if !matches!(b, BasePathError::NoReach { .. }) =>
                     {
@@ -697,9 +695,6 @@ pub fn thin_layer(z: impl IntoIterator<Item = f64>, minimum: f64) -> Option<(usi
 
 /// The searched base path's strategy name, as [`PlanSummary::base_path`] gives it.
 const SEARCH: &str = "search";
-
-/// The standing base's strategy name.
-const STAND: &str = "stand";
 
 /// Where on the print `e` happened, when a sample failed.
 fn location(e: &PlanError) -> Option<&Location> {

@@ -13,5 +13,5 @@ pub use options::{
     BasePathChoice, CorridorMethod, InvalidOption, MAX_LAYERS, PlanOptions, SpeedSource,
 };
 pub use sample::{Fanout, FirstLayer, MOVING_JOINTS, Measured, OutputError, Sample, SampleSink};
-pub use specimen::{Contour, Drawing, Sliced, SlicedLayer, Specimen, bounding_box};
+pub use specimen::{Contour, Drawing, Sliced, SlicedLayer, Specimen, bounding_box, points_box};
 pub use violation::{Breach, CheckKind, CollisionBreach, Extreme, Location, Margins, Violation};

@@ -56,7 +56,14 @@ impl Contour {
 pub fn bounding_box<'a>(
     contours: impl IntoIterator<Item = &'a Contour>,
 ) -> Option<(Point2<f64>, Point2<f64>)> {
-    let mut points = contours.into_iter().flat_map(|c| &c.points);
+    points_box(contours.into_iter().flat_map(|c| &c.points))
+}
+
+/// The bounding box of `points` (`min`, `max`); none without a point.
+pub fn points_box<'a>(
+    points: impl IntoIterator<Item = &'a Point2<f64>>,
+) -> Option<(Point2<f64>, Point2<f64>)> {
+    let mut points = points.into_iter();
     let first = *points.next()?;
     Some(points.fold((first, first), |(lo, hi), p| {
         (

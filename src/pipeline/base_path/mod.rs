@@ -152,6 +152,12 @@ pub trait BaseStrategy: Sync {
     /// Proposes candidates for `job` to `trial`, most promising first, until one passes (the
     /// trial says `Break`) or none is left. An error when not even one candidate can be made.
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError>;
+
+    /// Whether it is a last resort, whose failure is never reported when another strategy
+    /// was tried: what the others found is what to fix.
+    fn last_resort(&self) -> bool {
+        false
+    }
 }
 
 /// The strategies, by name.

@@ -32,7 +32,7 @@ use super::{
 use crate::kinematics::BasePose;
 use crate::pipeline::job::Job;
 use crate::pipeline::nozzle_path::footprint;
-use crate::types::Contour;
+use crate::types::{Contour, points_box};
 
 /// The headings tried are a whole turn over this apart.
 const HEADINGS: usize = 16;
@@ -59,6 +59,10 @@ pub struct Stand;
 impl BaseStrategy for Stand {
     fn name(&self) -> &'static str {
         "stand"
+    }
+
+    fn last_resort(&self) -> bool {
+        true
     }
 
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError> {
@@ -176,13 +180,7 @@ fn nozzle_points(walls: &[Contour], lead: f64) -> Vec<Point2<f64>> {
 /// The centre of the points' bounding box, if the box is no wider nor longer than `side`
 /// (the reach map's).
 fn centre_within(points: &[Point2<f64>], side: f64) -> Option<Point2<f64>> {
-    let (lo, hi) = points.iter().fold(
-        (
-            Point2::new(f64::INFINITY, f64::INFINITY),
-            Point2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    );
+    let (lo, hi) = points_box(points)?;
     let size = hi - lo;
     (size.x <= side && size.y <= side).then(|| nalgebra::center(&lo, &hi))
 }
@@ -252,12 +250,11 @@ impl Place<'_> {
         };
         // The farthest point first: out of reach, it is the one that says so, at the cost of
         // the few nodes around it.
-        let farthest = points.iter().max_by(|p, q| {
-            (local(p) - b)
-                .norm_squared()
-                .total_cmp(&(local(q) - b).norm_squared())
-        });
-        let reached = farthest.is_none_or(reaches) && points.iter().all(reaches);
+        let farthest = points
+            .iter()
+            .map(|p| (p, (local(p) - b).norm_squared()))
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        let reached = farthest.is_none_or(|(p, _)| reaches(p)) && points.iter().all(reaches);
         let pose = BasePose {
             x: c * b.x - s * b.y,
             y: s * b.x + c * b.y,
