@@ -1,7 +1,8 @@
-//! How long a refusal takes (issue 19, part 3): every example and every fixture of
-//! `tests/data/slicers` is run as `pwm-plan check FILE` (`--layers 10` for a drawing), the
-//! command that names the cause and searches for hints, and each refusal's wall and CPU time
-//! is printed with its first line. Acceptance: every refusal within 5 s.
+//! How long a refusal takes (issue 19, part 3): every example, every fixture of
+//! `tests/data/slicers` and every drawing of `tests/data/svg` is run as `pwm-plan check FILE`
+//! (`--layers 10` for a drawing), the command that names the cause and searches for hints,
+//! and each refusal's wall and CPU time is printed with its first line. Acceptance: every
+//! refusal within 5 s.
 //!
 //! `cargo bench --bench refusals` runs them all, one at a time (planned files are listed too,
 //! as not refusals); arguments that do not start with `-` keep only the files whose path
@@ -82,6 +83,7 @@ fn specimens(root: &Path) -> Vec<PathBuf> {
     }
     files.extend(listed("tests/data/slicers/inkscape", &["svg"]));
     files.extend(listed("tests/data/slicers/inkscape/src", &["svg"]));
+    files.extend(listed("tests/data/svg", &["svg"]));
     files
 }
 

@@ -60,14 +60,6 @@ const JOIN_ANGLE: f64 = 0.01;
 /// cannot show in it; the base's clearance is checked against the walls themselves.
 const INPUT_TOLERANCE: f64 = 2.5e-4;
 
-/// From this many distinct walls on, each wall's dilation is united on its own before the
-/// walls' outlines are: separate columns a few centimetres apart, dilated by the base's
-/// offset, overlap one another everywhere, and one overlay of all their pieces crosses every
-/// piece's arcs with every other's (20 squares of 5 cm: 37 s to refusal, against 6.5 s so).
-/// Below it the rings stay one overlay's, to the bit (the slicers' fixtures have at most 8
-/// walls).
-const MANY_WALLS: usize = 12;
-
 /// How far a one-sided stroke reaches across its polyline, m: 1 µm, so that it overlaps the
 /// interior it is united with (or the polygon it is taken from) instead of meeting it along a
 /// shared edge.
@@ -101,8 +93,11 @@ fn ring_unguarded(
 ) -> Result<Vec<Point2<f64>>, BasePathError> {
     let walls = distinct_walls(contours);
     let dilate = |r: f64| {
-        if walls.len() >= MANY_WALLS {
-            // Each wall's dilation first, then their outlines (see `MANY_WALLS`).
+        if walls.len() > 1 {
+            // Each wall's dilation first, then their outlines: walls a metre or less apart,
+            // dilated by the base's offset, overlap everywhere, and one overlay of all their
+            // pieces crosses every wall's arcs with every other's (nine 5 cm squares 10 cm
+            // apart: 0.1-0.7 s a ring, against 5-10 ms so).
             let outlines = walls.iter().flat_map(|c| {
                 let mut pieces = Vec::new();
                 dilation_pieces(c, r, &mut pieces);
@@ -496,22 +491,28 @@ mod tests {
         }
     }
 
-    /// Many walls are each dilated alone, then united: the same ring as one overlay of every
-    /// piece, to the seams' snapping.
+    /// Several walls are each dilated alone, then united: the same ring as one overlay of
+    /// every piece, to the seams' snapping.
     #[test]
-    fn many_walls_give_the_ring_of_one_overlay() {
+    fn several_walls_give_the_ring_of_one_overlay() {
         let square = |x: f64, y: f64| Contour {
             points: [(0.0, 0.0), (0.05, 0.0), (0.05, 0.05), (0.0, 0.05)]
                 .map(|(dx, dy)| Point2::new(x + dx, y + dy))
                 .to_vec(),
             closed: true,
         };
-        let walls: Vec<Contour> = (0..MANY_WALLS)
-            .map(|k| square(0.15 * (k % 4) as f64, 0.15 * (k / 4) as f64))
-            .collect();
-        let ring = ring_unguarded(&walls, params(0.6, 0.0)).unwrap();
+        for count in [2, 9, 12] {
+            let walls: Vec<Contour> = (0..count)
+                .map(|k| square(0.15 * (k % 4) as f64, 0.15 * (k / 4) as f64))
+                .collect();
+            same_ring_as_one_overlay(&walls);
+        }
+    }
+
+    fn same_ring_as_one_overlay(walls: &[Contour]) {
+        let ring = ring_unguarded(walls, params(0.6, 0.0)).unwrap();
         let mut pieces = Vec::new();
-        for c in &distinct_walls(&walls) {
+        for c in &distinct_walls(walls) {
             dilation_pieces(c, 0.6, &mut pieces);
         }
         let one = one_polygon(geo::unary_union(&pieces), 0.6).unwrap();
