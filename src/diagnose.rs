@@ -22,10 +22,10 @@ use serde::Serialize;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::BasePathError;
-use crate::plan::{PlanError, plan};
+use crate::plan::{PlanError, Refusal, plan};
 use crate::robot::Robot;
-use crate::types::PlanOptions;
 use crate::types::digits::apart;
+use crate::types::{BasePathChoice, PlanOptions};
 use crate::types::{Breach, InvalidOption, Location};
 use crate::types::{Contour, Specimen};
 
@@ -530,17 +530,27 @@ fn ray_segment(
     (s > 1e-9 && (0.0..=1.0).contains(&u)).then_some(s)
 }
 
-/// Explains `error`, the failure of planning `specimen` with `opts`, and searches for hints.
+/// Explains `refusal`, the failure of planning `specimen` with `opts`, and searches for hints.
 ///
 /// The searches re-plan (dry runs only), so this costs several plans: call it once per
-/// failure, not in a loop.
+/// failure, not in a loop. Where a last resort's failure is reported, the speed and rate
+/// searches re-plan on it alone: the strategies before it did not get into the print, and
+/// a plan it passes passes with them tried first.
 pub fn diagnose(
-    error: &PlanError,
+    refusal: &Refusal,
     specimen: &Specimen,
     robot: &Robot,
     opts: &PlanOptions,
 ) -> Diagnosis {
+    let error = &refusal.error;
     let (cause, at) = cause_of(error);
+    let replan = match refusal.last_resort() {
+        Some(name) => PlanOptions {
+            base_path: BasePathChoice::only(name),
+            ..opts.clone()
+        },
+        None => opts.clone(),
+    };
     let mut hints = Vec::new();
     let footprint = specimen.footprint();
     let contour = match footprint.as_slice() {
@@ -573,7 +583,7 @@ pub fn diagnose(
         | Cause::BaseSpeedLimit { .. }
         | Cause::JointAccelerationLimit { .. }
         | Cause::BaseAccelerationLimit { .. } => {
-            match max_feasible_speed(specimen, robot, opts, &mut budget) {
+            match max_feasible_speed(specimen, robot, &replan, &mut budget) {
                 Some(v) => hints.push(format!(
                     "the highest nozzle speed that plans is about {v:.4} m/s (--speed {v:.4})"
                 )),
@@ -591,7 +601,7 @@ pub fn diagnose(
         | Cause::Singularity { .. } => {
             let tracking = matches!(error, PlanError::Violation(v)
                 if matches!(v.breach, Breach::Tracking { .. } | Breach::Tilt { .. }));
-            if tracking && let Some(r) = working_rate(specimen, robot, opts, &mut budget) {
+            if tracking && let Some(r) = working_rate(specimen, robot, &replan, &mut budget) {
                 hints.push(format!(
                     "at --rate {r} it plans: the IK takes one step a sample, and at {} Hz the \
                      nozzle moves {:.1} mm a step, too far to track within the tolerance",

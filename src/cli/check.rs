@@ -11,7 +11,7 @@ use super::args::ProcessArgs;
 use super::summary::{check_summary, headroom_text};
 use crate::cli::exit;
 use crate::diagnose::diagnose;
-use crate::plan::PlanError;
+use crate::plan::Refusal;
 use crate::robot::Robot;
 use crate::run::{Outputs, Request};
 use crate::simulate::{Marker, PlannedSample, nominal_blind_stretches, read_markers};
@@ -71,9 +71,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         },
     )
     .map_err(|e| match e {
-        crate::Error::Plan(e) => {
-            explain(&raw.specimen, &e.error, &specimen, &robot, &options, hints)
-        }
+        crate::Error::Plan(e) => explain(&raw.specimen, &e, &specimen, &robot, &options, hints),
         e => Failure::from(e),
     })?;
     if let (Some(markers), Some(path)) = (&markers, &raw.markers) {
@@ -93,17 +91,18 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
 /// `hints` what would work.
 fn explain(
     path: &Path,
-    e: &PlanError,
+    refusal: &Refusal,
     specimen: &Specimen,
     robot: &Robot,
     options: &PlanOptions,
     hints: bool,
 ) -> Failure {
+    let e = &refusal.error;
     let code = exit::plan_code(e);
     let message = if code != exit::INFEASIBLE {
         e.to_string()
     } else if hints {
-        diagnose(e, specimen, robot, options).to_string()
+        diagnose(refusal, specimen, robot, options).to_string()
     } else {
         let (cause, _) = crate::diagnose::cause_of(e);
         format!("{e}\n  cause: {cause}")

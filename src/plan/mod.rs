@@ -2,7 +2,7 @@
 //! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
-//! [`BaseStrategy`](crate::pipeline::base_path::BaseStrategy); each candidate it proposes is planned through every check
+//! [`BaseStrategy`]; each candidate it proposes is planned through every check
 //! (`search::Search`), and the first that passes is the plan.
 
 mod execute;
@@ -19,7 +19,7 @@ use crate::io::specimen::mm;
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::corridor::{CorridorSurvey, survey};
 use crate::pipeline::base_path::{
-    BaseMemo, BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup,
+    BaseMemo, BaseMotion, BasePathError, BaseStrategy, BaseSummary, STRATEGIES, Setup,
 };
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
@@ -116,6 +116,18 @@ pub struct Refusal {
     /// The search's furthest failure: the one reported, or under `auto` the search's beside
     /// the ring's.
     pub search: Option<Box<SearchFailure>>,
+    /// The last resort whose failure is the one reported, as its place in [`STRATEGIES`]
+    /// (kept small: every result of the pipeline carries a `Refusal`'s room).
+    last_resort: Option<u8>,
+}
+
+impl Refusal {
+    /// The last resort whose failure is the one reported (see
+    /// [`BaseStrategy::last_resort`]), if it is: the others did not get into the print, so
+    /// the hints re-plan on it alone.
+    pub fn last_resort(&self) -> Option<&'static str> {
+        self.last_resort.map(|i| STRATEGIES[usize::from(i)].name())
+    }
 }
 
 /// The searched base path's candidate failure that got furthest (see [`Refusal`]).
@@ -138,6 +150,7 @@ impl From<PlanError> for Refusal {
         Refusal {
             error,
             search: None,
+            last_resort: None,
         }
     }
 }
@@ -627,14 +640,16 @@ fn first_passing(
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its
     // message), unless it could not even build its base path: then the later strategy's
-    // failure says more.
+    // failure says more. A last resort's failure is reported only where it got into the
+    // print and the one kept did not start it: a limit met on the fifth column says what to
+    // change, the ring's start out of reach does not.
     //
     // A given base offset is the ring's own parameter: with one, `auto` is the ring alone.
     let choice = opts.base_path.given_offset(opts.base_offset);
     //
     // The searched base path's failure is kept for the drawing of its corridor, reported or
     // not.
-    let mut first_error: Option<(PlanError, &'static str)> = None;
+    let mut first_error: Option<(PlanError, &'static dyn BaseStrategy)> = None;
     let mut searched: Option<SearchFailure> = None;
     for strategy in STRATEGIES.iter().filter(|s| choice.allows(s.name())) {
         let mut search = Search::new(&job, &setup, sink, dry, strategy.name());
@@ -658,12 +673,16 @@ fn first_passing(
                     });
                 }
                 match &first_error {
-                    None => first_error = Some((e, strategy.name())),
-                    Some(_) if strategy.last_resort() => {}
+                    None => first_error = Some((e, *strategy)),
+                    Some((kept, _)) if strategy.last_resort() => {
+                        if search::reached(&e) > 0.0 && search::reached(kept) <= 0.0 {
+                            first_error = Some((e, *strategy))
+                        }
+                    }
                     Some((PlanError::BasePath(b), _))
                         if !matches!(b, BasePathError::NoReach { .. }) =>
                     {
-                        first_error = Some((e, strategy.name()))
+                        first_error = Some((e, *strategy))
                     }
                     Some(_) => {}
                 }
@@ -675,10 +694,15 @@ fn first_passing(
         error,
         search: searched.map(|s| {
             Box::new(SearchFailure {
-                reported: by == SEARCH,
+                reported: by.name() == SEARCH,
                 ..s
             })
         }),
+        last_resort: STRATEGIES
+            .iter()
+            .position(|s| s.name() == by.name())
+            .filter(|_| by.last_resort())
+            .and_then(|i| u8::try_from(i).ok()),
     })
 }
 

@@ -233,7 +233,7 @@ impl Furthest {
 
 /// How far into the plan a failure came: the time of a violation, −1 for anything that
 /// failed before the first sample. The furthest failure is the most telling one to report.
-fn reached(e: &PlanError) -> f64 {
+pub(super) fn reached(e: &PlanError) -> f64 {
     match e {
         PlanError::Violation(v) => v.at.t,
         PlanError::Start { .. } => 0.0,

@@ -519,6 +519,43 @@ fn the_standing_base_s_failure_is_reported_only_when_it_was_asked_for_alone() {
 }
 
 #[test]
+fn a_cluster_too_tight_for_the_ring_reports_the_standing_base_s_limit_and_its_speed() {
+    // Nine 5 cm squares 10 cm apart: the ring around the cluster starts out of reach; the
+    // base standing beside it prints several squares before a corner meets joint_3's
+    // acceleration limit. That limit is the one reported, with the speed at which the
+    // standing base plans, and that speed plans.
+    let squares = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/svg/nine-small-squares.svg"
+    );
+    let s = Scratch::new();
+    let refusal = |extra: &[&str]| {
+        let out = pwm_plan(s.dir.path())
+            .args(["check", squares])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(5));
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let ring = refusal(&["--base-path", "ring", "--no-hints"]);
+    assert!(ring.contains("has no IK solution"), "{ring}");
+    let auto = refusal(&[]);
+    assert!(auto.contains("joint acceleration limit"), "{auto}");
+    assert!(!auto.contains("has no IK solution"), "{auto}");
+    let speed = auto
+        .split("(--speed ")
+        .nth(1)
+        .and_then(|t| t.split(')').next())
+        .unwrap_or_else(|| panic!("no speed hint: {auto}"));
+    let v: f64 = speed.parse().unwrap();
+    assert!(v < 0.1, "{auto}");
+    let (_, report) = plan_ok(&s, Path::new(squares), &["--speed", speed]);
+    assert_eq!(report["plan"]["base_path"], "stand");
+    verifies(&s, Path::new(squares));
+}
+
+#[test]
 fn small_columns_apart_are_each_printed_from_a_stance_of_their_own() {
     let columns = concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -478,17 +478,17 @@ fn plan_inner(
             message: None,
         },
         Err(crate::Error::Plan(refused)) => {
-            let e = refused.error;
-            let (cause, at) = cause_of(&e);
+            let e = &refused.error;
+            let (cause, at) = cause_of(e);
             let cause = match (&e, cause) {
                 (PlanError::Output(_), _) => "output file".to_string(),
                 (PlanError::InvalidOption(_), _) => "option".to_string(),
                 (PlanError::Empty(_) | PlanError::NothingLeft(_), _) => "specimen file".to_string(),
                 (_, c) => c.to_string(),
             };
-            let code = exit::plan_code(&e);
+            let code = exit::plan_code(e);
             let message = if opts.hints && code == exit::INFEASIBLE {
-                diagnose(&e, &drawing, robot, options).to_string()
+                diagnose(&refused, &drawing, robot, options).to_string()
             } else {
                 e.to_string()
             };

@@ -153,8 +153,9 @@ pub trait BaseStrategy: Sync {
     /// trial says `Break`) or none is left. An error when not even one candidate can be made.
     fn search(&self, job: &Job, setup: &Setup, trial: &mut dyn Trial) -> Result<(), BasePathError>;
 
-    /// Whether it is a last resort, whose failure is never reported when another strategy
-    /// was tried: what the others found is what to fix.
+    /// Whether it is a last resort, whose failure is reported after another strategy's only
+    /// where it got into the print and the other's did not: else what the others found is
+    /// what to fix.
     fn last_resort(&self) -> bool {
         false
     }

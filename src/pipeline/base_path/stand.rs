@@ -6,8 +6,9 @@
 //! It is the last strategy: the driver turns to it only when neither the ring nor the searched
 //! path planned. That is a column too small to drive around: the ring turns the base a whole
 //! turn a lap, and around a 12 cm column the base's yaw acceleration passes its limit at
-//! 0.1 m/s. Its failures are never the ones reported when another strategy was tried (see
-//! [`crate::plan`]), so a specimen refused before keeps its message.
+//! 0.1 m/s. Its failure replaces another strategy's only where it got into the print and
+//! the other's did not start it (see [`crate::plan`]): a cluster of small columns the ring
+//! cannot start is refused on the limit the standing base met, and its hints re-plan on it.
 //!
 //! The stances tried stand as the ring would at the print's first point: the nozzle path on
 //! the base's left, its nearest point at one of the ring's comfortable offsets, centred
