@@ -256,3 +256,36 @@ fn a_folder_of_drawings_and_gcode_plans_each_with_its_own_layers() {
     assert_eq!(layers("a-circle.report.json"), 2);
     assert_eq!(layers("b-small.report.json"), 3);
 }
+
+/// A file name that is not UTF-8 is summarised with its bad bytes replaced, not a panic; a
+/// G-code file refused for its feed rate is a specimen file's error, not an output file's.
+#[cfg(unix)]
+#[test]
+fn odd_names_and_input_refusals_are_summarised_with_their_cause() {
+    use std::os::unix::ffi::OsStrExt;
+    let s = Scratch::new();
+    std::fs::create_dir(s.path("specimens")).unwrap();
+    let odd = std::ffi::OsStr::from_bytes(b"specimens/bad\xff.svg");
+    std::fs::write(s.dir.path().join(odd), CIRCLE).unwrap();
+    let crawl = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/bad/feed-rate-crawl.gcode"
+    );
+    std::fs::copy(crawl, s.path("specimens/crawl.gcode")).unwrap();
+    let (code, out, err) = run(&s, &["batch", "specimens"]);
+    assert_eq!(code, 9, "{out}{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("pwm-plan-batch.json")).unwrap())
+            .unwrap();
+    let results = json["results"].as_array().unwrap();
+    let by_name = |name: &str| {
+        results
+            .iter()
+            .find(|r| r["specimen"].as_str().unwrap().ends_with(name))
+            .unwrap_or_else(|| panic!("no {name} in {json}"))
+    };
+    assert_eq!(by_name("bad\u{FFFD}.svg")["outcome"], "passed");
+    let crawl = by_name("crawl.gcode");
+    assert_eq!(crawl["exit_code"], 3);
+    assert_eq!(crawl["cause"], "specimen file");
+}

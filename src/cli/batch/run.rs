@@ -327,7 +327,9 @@ pub enum Outcome {
 /// One specimen's row.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SpecimenResult {
-    /// The specimen file.
+    /// The specimen file (in the summary as text, a name that is not UTF-8 with its bad
+    /// bytes replaced).
+    #[serde(serialize_with = "lossy_path")]
     pub specimen: PathBuf,
     /// Passed or not.
     pub outcome: Outcome,
@@ -343,6 +345,11 @@ pub struct SpecimenResult {
     pub at: Option<Location>,
     /// For a failure: the whole message (with hints).
     pub message: Option<String>,
+}
+
+/// A path as text, whatever its bytes: serde refuses a path that is not UTF-8.
+fn lossy_path<S: serde::Serializer>(path: &Path, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&path.to_string_lossy())
 }
 
 /// The outputs one specimen would write in `out_dir`.
@@ -440,19 +447,7 @@ fn plan_inner(
         .and_then(|mut d| specimen_options(specimen, &mut d, options, robot).map(|o| (d, o)));
     let (drawing, options) = match read {
         Ok(d) => d,
-        Err(e) => {
-            let cause = match e {
-                crate::Error::Plan(_) => "option",
-                _ => "specimen file",
-            };
-            return failed(
-                specimen,
-                exit::code_of(&e),
-                cause.into(),
-                None,
-                e.to_string(),
-            );
-        }
+        Err(e) => return input_failure(specimen, &e),
     };
     let options = &options;
     let request = Request {
@@ -494,14 +489,27 @@ fn plan_inner(
             };
             failed(specimen, code, cause, at, message)
         }
-        Err(e) => failed(
-            specimen,
-            exit::code_of(&e),
-            "output file".into(),
-            None,
-            e.to_string(),
-        ),
+        Err(e) => input_failure(specimen, &e),
     }
+}
+
+/// A failure that is not the plan's own: the file or option it names is the cause.
+fn input_failure(specimen: &Path, e: &crate::Error) -> SpecimenResult {
+    let cause = match e {
+        crate::Error::Specimen(_) => "specimen file",
+        crate::Error::Robot(_) => "robot file",
+        crate::Error::Output(_) => "output file",
+        crate::Error::Floor(crate::floor::FloorError::TooSteep { .. }) => "floor tilt",
+        crate::Error::Floor(_) => "floor file",
+        crate::Error::Plan(_) => "option",
+    };
+    failed(
+        specimen,
+        exit::code_of(e),
+        cause.into(),
+        None,
+        e.to_string(),
+    )
 }
 
 /// Plans every specimen in parallel on `opts.jobs` threads; results in the order given.
