@@ -226,6 +226,17 @@ impl PlanOptions {
         {
             return bad("base offset", d, "must be in (0, 5) m");
         }
+        if let Some(d) = self.base_offset
+            && self.base_path == BasePathChoice::Search
+        {
+            return bad(
+                "base offset",
+                d,
+                "the searched base path chooses its own distances to the walls: a given \
+                 offset is the ring's (and the standing base's); leave it out, or give \
+                 --base-path ring",
+            );
+        }
         if let Some(&c) = self
             .hose_anchor
             .iter()

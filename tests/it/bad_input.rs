@@ -137,6 +137,11 @@ fn bad_options_are_exit_2_and_name_the_option() {
         ),
         (&["--rate", "0"], "invalid rate 0"),
         (&["--base-offset", "-1"], "invalid base offset"),
+        // The searched path has no offset to take: not planned without it, silently.
+        (
+            &["--base-path", "search", "--base-offset", "0.6"],
+            "invalid base offset 0.6: the searched base path chooses its own",
+        ),
         (&["--frobnicate"], "--frobnicate"),
         // Each value in range, together 5·10¹⁰ samples: refused before planning.
         (
