@@ -548,6 +548,33 @@ fn a_g0_that_extrudes_is_travel_with_a_warning() {
     );
 }
 
+/// `M2` and `M30` end the program: a machine prints nothing after them, so nothing after
+/// them is read, and a warning says how much was left; at the end of a file, as slicers put
+/// them, they say only that they are ignored.
+#[test]
+fn a_program_end_stops_the_reading() {
+    let layers = "G0 X0 Y0 Z10\nG1 X100 E1\nG1 Y100 E2\nG0 Z20\nG1 X0 E3\nG1 Y0 E4\n";
+    for end in ["M2", "M30"] {
+        let s = ok(&format!(
+            "{layers}{end}\nG0 Z30\nG1 X100 E5\n; comment\n\nG1 Y100 E6\n"
+        ));
+        assert_eq!(s.layers.len(), 2, "{end}");
+        assert!((s.layers[1].z - 0.02).abs() < 1e-12);
+        assert!(
+            s.warnings.iter().any(|w| w
+                == &format!(
+                    "{end} (line 7) ends the program: the 3 command line(s) after it are not read"
+                )),
+            "{:#?}",
+            s.warnings
+        );
+        let at_end = ok(&format!("{layers}{end}\n"));
+        assert_eq!(at_end.layers.len(), 2);
+        assert_eq!(at_end.warnings.len(), 1, "{:#?}", at_end.warnings);
+        assert!(at_end.warnings[0].contains("ignored: program end"));
+    }
+}
+
 /// A drawing under a G-code name says what it looks like.
 #[test]
 fn an_svg_named_as_gcode_says_it_looks_like_xml() {

@@ -186,8 +186,10 @@ pub fn read_gcode(text: &str, origin: &str) -> Result<Sliced, SpecimenError> {
     let mut reader = Reader::new(origin, uses_e);
     for (line, raw) in lines() {
         let tokens = words(line, raw)?;
-        if !tokens.is_empty() {
-            reader.block(line, &tokens)?;
+        match &mut reader.ended {
+            Some((_, _, unread)) => *unread += usize::from(!tokens.is_empty()),
+            None if !tokens.is_empty() => reader.block(line, &tokens)?,
+            None => {}
         }
     }
     reader.end_polyline();

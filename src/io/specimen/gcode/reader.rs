@@ -38,6 +38,9 @@ pub(super) struct Reader<'a> {
     /// Z of the latest extrusion, to check that layers rise.
     last_z: Option<(f64, usize)>,
     layers: Vec<SlicedLayer>,
+    /// The program end (`M2`, `M30`) that stopped the reading: its name and line, and how
+    /// many command lines after it were not read.
+    pub(super) ended: Option<(String, usize, usize)>,
     /// Extruded length (m) per feed rate (m/s), and the line of the first extrusion at it.
     feeds: Vec<(f64, f64, usize)>,
     /// Extruded length in all (m), for the feed rates' shares.
@@ -77,6 +80,7 @@ impl<'a> Reader<'a> {
             current: None,
             last_z: None,
             layers: Vec::new(),
+            ended: None,
             feeds: Vec::new(),
             extruded: 0.0,
             ignored: Vec::new(),
@@ -272,6 +276,12 @@ impl<'a> Reader<'a> {
                 }
                 self.end_polyline();
                 self.ignore(name, "firmware retraction", line);
+            }
+            // The machine stops here: nothing after it is printed, so nothing is read.
+            (b'M', 20 | 300) => {
+                self.end_polyline();
+                self.ended.get_or_insert((name.clone(), line, 0));
+                self.ignore(name, known_m(n).unwrap_or_default(), line);
             }
             (b'M', 820 | 830) => match self.uses_e {
                 true => self.abs_e = n == 820,
@@ -699,6 +709,14 @@ impl<'a> Reader<'a> {
                 format!("{name} (line {}{more}): ignored: {why}", lines[0])
             })
             .collect();
+        if let Some((name, line, unread)) = &self.ended
+            && *unread > 0
+        {
+            warnings.push(format!(
+                "{name} (line {line}) ends the program: the {unread} command line(s) after it \
+                 are not read"
+            ));
+        }
         if !self.crumbs.is_empty() {
             let lines: Vec<String> = self.crumbs.iter().take(5).map(usize::to_string).collect();
             let more = if self.crumbs.len() > 5 { ", …" } else { "" };
