@@ -14,9 +14,10 @@ const MAX_POINTS: usize = 1_000_000;
 /// Largest magnitude of a coordinate, m: a site, not a planet.
 const MAX_COORD: f64 = 1e4;
 
-/// How far a coordinate may stray from its grid line, as a fraction of the spacing: the
-/// rounding of a decimal file, not a different grid.
-const SNAP: f64 = 1e-6;
+/// How far a coordinate may stray from its grid line, m: the rounding of a file written to
+/// the micrometre (each value, and the ends the spacing is taken from, half a micrometre off),
+/// not a different grid.
+const SNAP: f64 = 2e-6;
 
 /// Reads the floor at `path`.
 pub fn read_floor(path: &Path) -> Result<Floor, FloorError> {
@@ -37,6 +38,8 @@ pub fn read_floor(path: &Path) -> Result<Floor, FloorError> {
 
 /// Parses a floor file's text; `file` names it in errors.
 pub fn parse_floor(text: &str, file: &str) -> Result<Floor, FloorError> {
+    // Spreadsheets start a UTF-8 CSV with a byte-order mark.
+    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -193,7 +196,7 @@ fn axis(values: impl Iterator<Item = (f64, usize)>, name: &str) -> Result<Axis, 
     let step = (hi - lo) / (v.len() - 1) as f64;
     for (i, &(x, n)) in v.iter().enumerate() {
         let want = lo + i as f64 * step;
-        if (x - want).abs() > SNAP * step.max(1e-3) {
+        if (x - want).abs() > SNAP {
             return Err(format!(
                 "the {name} values are not evenly spaced: {x} (line {n}) where {want} was \
                  expected (spacing {step})"
@@ -230,6 +233,28 @@ mod tests {
         let f = parse_floor(&lines.join("\n"), "f.csv").unwrap();
         assert_eq!((f.nx, f.ny), (3, 4));
         assert!((f.height(-0.3, 0.6).unwrap() - (-0.03 - 0.12)).abs() < 1e-12);
+    }
+
+    /// A spreadsheet's file: a byte-order mark, and a spacing of 1/120 m written to the
+    /// micrometre (the rounding puts points up to 0.5 µm off their lines); 5 µm off is a
+    /// different grid.
+    #[test]
+    fn a_spreadsheet_s_rounded_grid_reads() {
+        let mut text = String::from("\u{FEFF}x,y,z\n");
+        for i in 0..5 {
+            for j in 0..3 {
+                text += &format!(
+                    "{:.6},{:.6},0\n",
+                    f64::from(i) / 120.0,
+                    f64::from(j) / 120.0
+                );
+            }
+        }
+        let f = parse_floor(&text, "f.csv").unwrap();
+        assert_eq!((f.nx, f.ny), (5, 3));
+        let off = text.replacen("0.016667,0.000000", "0.016672,0.000000", 1);
+        let e = parse_floor(&off, "f.csv").unwrap_err().to_string();
+        assert!(e.contains("the x values are not evenly spaced"), "{e}");
     }
 
     #[test]

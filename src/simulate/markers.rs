@@ -106,6 +106,8 @@ pub fn read_markers(path: &Path) -> Result<Vec<Marker>, SimError> {
 
 /// Parses the marker CSV text; errors carry the 1-based line number.
 pub fn parse_markers(text: &str) -> Result<Vec<Marker>, (usize, String)> {
+    // Spreadsheets start a UTF-8 CSV with a byte-order mark.
+    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
     let mut markers = Vec::new();
     let mut ids = BTreeSet::new();
     let mut header_seen = false;

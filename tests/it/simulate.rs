@@ -478,6 +478,9 @@ fn marker_files_parse_or_say_which_line_is_wrong() {
     let ok = "# surveyed 2026-12-01\nid,x,y,theta\n0, 1.0, -0.5, 0.0\n\n7,2.5,0.25,1.25\n";
     let m = parse_markers(ok).unwrap();
     assert_eq!(m.len(), 2);
+    // A spreadsheet's byte-order mark before the header is skipped.
+    let bom = "\u{FEFF}id,x,y,theta\n0,1.0,-0.5,0.0\n";
+    assert_eq!(parse_markers(bom).unwrap().len(), 1);
     assert_eq!(
         m[1],
         Marker {
