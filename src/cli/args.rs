@@ -252,7 +252,7 @@ pub fn specimen_options(
             origin,
             field: field.to_owned(),
             at,
-            value: e.value,
+            value: crate::types::digits::significant(e.value),
             reason: e.reason,
         }
         .into());

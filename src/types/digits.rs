@@ -26,9 +26,27 @@ pub fn versus(value: f64, limit: f64, least: usize) -> [String; 2] {
     [format!("{value:.d$}"), format!("{limit:.d$}")]
 }
 
+/// `value` to nine significant digits: a value a file's numbers make (a difference of two
+/// heights, a feed rate per minute over 60,000) prints as the file wrote it, not with the
+/// float noise of that arithmetic (`0.27999999999999997`).
+pub fn significant(value: f64) -> f64 {
+    format!("{value:.8e}").parse().unwrap_or(value)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_value_from_a_file_prints_without_float_noise() {
+        assert_eq!(format!("{}", significant(20.28 - 20.0)), "0.28");
+        assert_eq!(
+            format!("{}", significant(1000.0 / 60_000.0)),
+            "0.0166666667"
+        );
+        assert_eq!(format!("{}", significant(1e-12)), "0.000000000001");
+        assert!(significant(f64::NAN).is_nan());
+    }
 
     #[test]
     fn values_that_print_alike_get_the_decimals_that_tell_them_apart() {

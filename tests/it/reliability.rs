@@ -253,6 +253,19 @@ fn values_a_gcode_file_brings_are_exit_3_with_the_file() {
         &needles,
         &["fast.gcode", "tall.gcode"],
     );
+    // A rise of 0.3 − 0.02 m prints as the file's numbers make it, not 0.27999999999999997.
+    s.write(
+        "taller.gcode",
+        "G21\nG90\nM82\nG1 X0 Y0 Z20 F6000\nG1 X1000 Y0 E10\nG1 Z300\nG1 X0 Y0 E20\n",
+    );
+    refuses(
+        &s,
+        &["check", "taller.gcode"],
+        3,
+        &["tallest layer", "m 0.28 from the file"],
+        &["fast.gcode", "tall.gcode", "taller.gcode"],
+    );
+    std::fs::remove_file(s.path("taller.gcode")).unwrap();
     // A 10 mm layer, then one 2 mm above it: under the nozzle–layer clearance.
     s.write(
         "thin.gcode",
