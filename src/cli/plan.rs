@@ -13,7 +13,7 @@ use crate::io::same_file;
 use crate::io::trajectory::Format;
 use crate::pipeline::condition::condition;
 use crate::plan::{SearchFailure, corridor_survey};
-use crate::plot::{PlotContext, worst_points, write_corridor_plot, write_plots};
+use crate::plot::{PlotContext, PlotError, Staged, worst_points, write_corridor_plot, write_plots};
 use crate::robot::Robot;
 use crate::run::{Outcome, Outputs, Request};
 use crate::types::{OutputError, PlanOptions, Specimen};
@@ -251,15 +251,27 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             worst: worst_points(&margins),
             markers: Vec::new(),
         };
-        let mut files = write_plots(rec, &ctx, dir).map_err(|e| Failure::new(exit::OUTPUT, &e))?;
-        if planned.summary.base_path == "search" {
-            files.extend(corridor_plot(
-                &job,
-                &loaded,
-                dir,
-                (planned.summary.base_candidate, None),
-            )?);
-        }
+        // The trajectory and report are in place: a figure that cannot be written takes
+        // them back, so a failed run leaves nothing.
+        let drawn = (|| {
+            let output = |e: PlotError| Failure::new(exit::OUTPUT, &e);
+            let staged = Staged::new(dir).map_err(output)?;
+            let mut files = write_plots(rec, &ctx, staged.path()).map_err(output)?;
+            if planned.summary.base_path == "search" {
+                files.extend(corridor_plot(
+                    &job,
+                    &loaded,
+                    staged.path(),
+                    (planned.summary.base_candidate, None),
+                )?);
+            }
+            staged.commit(&files).map_err(output)
+        })();
+        let files = drawn.inspect_err(|_| {
+            for f in [&job.output, &job.report] {
+                let _ = std::fs::remove_file(f);
+            }
+        })?;
         let _ = writeln!(
             text,
             "  plotted {} figures (SVG and PNG) into {}",

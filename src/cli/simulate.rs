@@ -10,7 +10,7 @@ use super::{Failure, say};
 use crate::cli::exit;
 use crate::io::trajectory::{Trajectory, read_trajectory};
 use crate::io::{AtomicFile, same_file};
-use crate::plot::{PlotContext, write_simulation_plots};
+use crate::plot::{PlotContext, PlotError, Staged, write_simulation_plots};
 use crate::progress::Progress;
 use crate::robot::Robot;
 use crate::simulate::{self, PlannedSample};
@@ -162,19 +162,36 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     simulate::write_csv(&outcome, &mut csv).map_err(sim_error)?;
     let mut json = Vec::new();
     simulate::write_metrics_json(&outcome.metrics, &mut json).map_err(sim_error)?;
+    // The figures are drawn first, beside their folder, and moved in last: a run that
+    // fails on any output leaves none of them.
+    let plot_error = |e: PlotError| Failure::new(exit::OUTPUT, &e);
+    let figures = match &args.plot {
+        Some(dir) => {
+            let ctx = PlotContext {
+                robot: &robot,
+                joint_names: &traj.joint_names,
+                specimen: specimen_name(&args.trajectory),
+                contours: &[],
+                worst: Vec::new(),
+                markers: Vec::new(),
+            };
+            let staged = Staged::new(dir).map_err(plot_error)?;
+            let files = write_simulation_plots(&outcome, &markers, &ctx, staged.path())
+                .map_err(plot_error)?;
+            Some((staged, files))
+        }
+        None => None,
+    };
     write(&output, csv)?;
-    write(&metrics_path, json)?;
-    if let Some(dir) = &args.plot {
-        let ctx = PlotContext {
-            robot: &robot,
-            joint_names: &traj.joint_names,
-            specimen: specimen_name(&args.trajectory),
-            contours: &[],
-            worst: Vec::new(),
-            markers: Vec::new(),
-        };
-        write_simulation_plots(&outcome, &markers, &ctx, dir)
-            .map_err(|e| Failure::new(exit::OUTPUT, &e))?;
+    write(&metrics_path, json).inspect_err(|_| {
+        let _ = std::fs::remove_file(&output);
+    })?;
+    if let Some((staged, files)) = figures {
+        staged.commit(&files).map_err(plot_error).inspect_err(|_| {
+            for f in [&output, &metrics_path] {
+                let _ = std::fs::remove_file(f);
+            }
+        })?;
     }
     if !args.quiet {
         let mut text = String::new();

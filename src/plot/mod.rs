@@ -142,6 +142,61 @@ pub fn recorder<'a>(
     }
 }
 
+/// A folder of figures being drawn beside their folder, moved into it only when every one
+/// is written: a run that fails while drawing (a full disk) leaves no figure behind, and no
+/// half-written one. Dropped uncommitted, it is removed with what it holds.
+#[derive(Debug)]
+pub struct Staged {
+    staging: PathBuf,
+    dir: PathBuf,
+}
+
+impl Staged {
+    /// A new, empty folder beside `dir` to draw the figures into ([`Staged::path`]).
+    pub fn new(dir: &Path) -> Result<Staged, PlotError> {
+        let name = dir
+            .file_name()
+            .map_or_else(|| "plots".into(), |n| n.to_string_lossy().into_owned());
+        let staging = dir.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        // Left by a run of the same process number that was killed: stale.
+        let _ = std::fs::remove_dir_all(&staging);
+        create_dir(&staging)?;
+        Ok(Staged {
+            staging,
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// Where to draw.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves `files` (drawn into [`Staged::path`]) into the folder, made if missing, and
+    /// returns their paths there. A move that fails takes back the ones made before it.
+    pub fn commit(self, files: &[PathBuf]) -> Result<Vec<PathBuf>, PlotError> {
+        create_dir(&self.dir)?;
+        let mut moved = Vec::with_capacity(files.len());
+        for f in files {
+            let to = self.dir.join(f.file_name().unwrap_or_default());
+            if let Err(source) = std::fs::rename(f, &to) {
+                for m in &moved {
+                    let _ = std::fs::remove_file(m);
+                }
+                return Err(OutputError::Io { path: to, source }.into());
+            }
+            moved.push(to);
+        }
+        Ok(moved)
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.staging);
+    }
+}
+
 /// File stems of the figures, in the order they are written.
 pub const FIGURES: [&str; 6] = [
     "top-view",

@@ -80,6 +80,38 @@ fn plan_plot_writes_every_figure_as_valid_svg_and_png() {
     }
 }
 
+/// A figure that cannot be put in place fails the run with nothing written: not the
+/// trajectory and report already in place, nor the other figures, nor the folder they were
+/// drawn in. (A folder where a figure goes stands in for a full disk.)
+#[test]
+fn a_figure_that_cannot_be_written_takes_back_every_output() {
+    let s = Scratch::new();
+    std::fs::create_dir_all(s.path("plots/margins.png")).unwrap();
+    let out = bin()
+        .arg(CIRCLE)
+        .arg("-o")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(s.path("c.json"))
+        .arg("--plot")
+        .arg(s.path("plots"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(6), "{err}");
+    assert!(err.contains("margins.png"), "{err}");
+    let names = |dir: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(s.dir.path()), ["plots"]);
+    assert_eq!(names(&s.path("plots")), ["margins.png"]);
+}
+
 #[test]
 fn figures_hold_the_expected_series() {
     let s = Scratch::new();

@@ -47,6 +47,43 @@ fn simulation_is_deterministic_under_its_seed() {
     assert!(m["nozzle"]["layer_offset_max"].as_f64().unwrap() < 0.01);
 }
 
+/// A figure that cannot be put in place fails the simulation with nothing written: not its
+/// CSV and metrics, nor the other figures, nor the folder they were drawn in.
+#[test]
+fn a_simulation_figure_that_cannot_be_written_leaves_nothing() {
+    let s = Scratch::new();
+    let traj = planned(&s);
+    std::fs::create_dir_all(s.path("sim/sim-deposition.png")).unwrap();
+    let out = pwm_plan(s.dir.path())
+        .args([
+            "simulate",
+            "-q",
+            "--plot",
+            "sim",
+            "-o",
+            "run.csv",
+            "--metrics",
+            "run.json",
+        ])
+        .arg(&traj)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(6), "{err}");
+    let names = |dir: &std::path::Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    // The plan's own outputs, and the folder that was there.
+    let planned = ["box.report.json", "box.svg", "box.trajectory.csv", "sim"];
+    assert_eq!(names(s.dir.path()), planned);
+    assert_eq!(names(&s.path("sim")), ["sim-deposition.png"]);
+}
+
 /// `csv` with `f(column name, old value)` applied to every field of data rows `rows`.
 fn edited(csv: &str, rows: std::ops::Range<usize>, f: impl Fn(&str, &str) -> String) -> String {
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
