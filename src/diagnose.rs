@@ -22,6 +22,7 @@ use serde::Serialize;
 
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::BasePathError;
+use crate::pipeline::hose::HoseError;
 use crate::plan::{PlanError, Refusal, plan};
 use crate::robot::Robot;
 use crate::types::digits::apart;
@@ -131,6 +132,8 @@ pub enum Cause {
     BaseDoesNotFit,
     /// The hose would wind around the specimen beyond its limit.
     HoseWinding,
+    /// The pump (`--hose-anchor`) stands inside or on a wall, or where the base drives.
+    PumpPlacement,
     /// The floor tilts too much under the base (`--floor`).
     FloorTilt,
     /// Something other than feasibility (a bad option, the drawing, an output file).
@@ -161,6 +164,7 @@ impl fmt::Display for Cause {
             Cause::Singularity { kind: None } => f.write_str("singularity"),
             Cause::BaseDoesNotFit => f.write_str("base does not fit"),
             Cause::HoseWinding => f.write_str("hose winding"),
+            Cause::PumpPlacement => f.write_str("pump placement (--hose-anchor)"),
             Cause::FloorTilt => f.write_str("floor too steep"),
             Cause::Input => f.write_str("input"),
         }
@@ -263,6 +267,11 @@ pub fn cause_of(e: &PlanError) -> (Cause, Option<Location>) {
         PlanError::Start { at, .. } => (Cause::OutOfReach, Some((**at).clone())),
         PlanError::BasePath(BasePathError::NoReach { .. }) => (Cause::OutOfReach, None),
         PlanError::BasePath(_) => (Cause::BaseDoesNotFit, None),
+        PlanError::Hose(
+            HoseError::AnchorInside { .. }
+            | HoseError::AnchorOnWall { .. }
+            | HoseError::BaseOverAnchor { .. },
+        ) => (Cause::PumpPlacement, None),
         PlanError::Hose(_) => (Cause::HoseWinding, None),
         PlanError::Floor(crate::floor::FloorError::TooSteep { .. }) => (Cause::FloorTilt, None),
         PlanError::Floor(_) => (Cause::Input, None),
@@ -616,7 +625,7 @@ pub fn diagnose(
                 ));
             }
         }
-        Cause::HoseWinding | Cause::FloorTilt | Cause::Input => {}
+        Cause::HoseWinding | Cause::PumpPlacement | Cause::FloorTilt | Cause::Input => {}
     }
     // A given base offset is the ring's: with one, `auto` tries the ring alone.
     let narrowed = opts.base_path.given_offset(opts.base_offset) != opts.base_path;

@@ -50,7 +50,8 @@ pub struct ProcessArgs {
     pub corridor_method: CorridorMethod,
     /// Where the hose's pump stands, world X,Y in m: the hose's winding around the specimen is
     /// kept within --max-hose-turns, closed loops printed the other way round on alternate
-    /// layers (or runs of layers) where that is needed.
+    /// layers (or runs of layers) where that is needed; the pump must stand clear of every
+    /// wall and of the base's footprint.
     #[arg(long, value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
     pub hose_anchor: Option<[f64; 2]>,
     /// The most turns the hose may wind around the specimen [default: with --hose-anchor the

@@ -25,7 +25,8 @@ pub const TRAJECTORY: u8 = 8;
 /// `batch`: at least one specimen failed (each one's own code is in the summary).
 pub const BATCH_FAILED: u8 = 9;
 /// The hose would wind around the specimen beyond `--max-hose-turns`, whichever way the
-/// closed contours are printed.
+/// closed contours are printed; or the pump (`--hose-anchor`) stands inside or on a wall, or
+/// where the base drives.
 pub const HOSE: u8 = 10;
 /// The floor (`--floor`) tilts under the base beyond the robot file's `base.max_floor_tilt`.
 pub const FLOOR_TILT: u8 = 11;

@@ -31,6 +31,8 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::geometry::angle::wrap_angle;
+use crate::geometry::polyline::Polyline;
+use crate::kinematics::BasePose;
 use crate::types::digits::apart;
 use crate::types::{Contour, bounding_box};
 
@@ -78,6 +80,54 @@ pub enum HoseError {
         /// The wall: its index among the specimen's distinct contours.
         contour: usize,
     },
+    /// The pump stands on a wall: the bead would be laid over it.
+    #[error(
+        "the pump (--hose-anchor {x},{y}) stands {distance:.3} m from the centreline of wall \
+         {contour}, under its bead (half the bead width is {half_bead:.3} m): place it clear of \
+         every wall"
+    )]
+    AnchorOnWall {
+        /// The anchor, world m.
+        x: f64,
+        /// The anchor, world m.
+        y: f64,
+        /// The wall: its index among the specimen's distinct contours.
+        contour: usize,
+        /// From the anchor to the wall's centreline, m.
+        distance: f64,
+        /// Half the bead width, m.
+        half_bead: f64,
+    },
+    /// The base's footprint comes over the pump, or nearer to it than the base keeps from a
+    /// wall.
+    #[error(
+        "the base's footprint comes {} the pump (--hose-anchor {x},{y}) at layer {layer}, \
+         t = {t:.3} s, the base at ({base_x:.3}, {base_y:.3}) m (it keeps {clearance:.3} m \
+         from the pump as from a wall): place the pump further from the print",
+        if *distance < 0.0 {
+            format!("{:.3} m over", -distance)
+        } else {
+            format!("within {distance:.3} m of")
+        }
+    )]
+    BaseOverAnchor {
+        /// The anchor, world m.
+        x: f64,
+        /// The anchor, world m.
+        y: f64,
+        /// From the footprint's edge to the anchor, m (negative: the anchor under it).
+        distance: f64,
+        /// The clearance kept, m.
+        clearance: f64,
+        /// The layer.
+        layer: u32,
+        /// Time of the sample, s.
+        t: f64,
+        /// The base centre, world m.
+        base_x: f64,
+        /// The base centre, world m.
+        base_y: f64,
+    },
     /// The planned samples break the limit (the arrangement chosen from the timeline did not
     /// hold on the samples: a bug).
     #[error(
@@ -98,18 +148,50 @@ pub enum HoseError {
 }
 
 /// Refuses a pump `anchor` (world m) inside one of the closed `contours` (see
-/// [`HoseError::AnchorInside`]).
-pub fn anchor_outside(anchor: Option<[f64; 2]>, contours: &[Contour]) -> Result<(), HoseError> {
+/// [`HoseError::AnchorInside`]) or under the bead of any of them, `bead_width` wide (see
+/// [`HoseError::AnchorOnWall`]).
+pub fn anchor_outside(
+    anchor: Option<[f64; 2]>,
+    contours: &[Contour],
+    bead_width: f64,
+) -> Result<(), HoseError> {
     let Some([x, y]) = anchor else {
         return Ok(());
     };
     let a = Point2::new(x, y);
-    match contours
+    if let Some(contour) = contours
         .iter()
         .position(|c| c.closed && c.points.len() >= 3 && inside(&c.points, a))
     {
-        Some(contour) => Err(HoseError::AnchorInside { x, y, contour }),
-        None => Ok(()),
+        return Err(HoseError::AnchorInside { x, y, contour });
+    }
+    let half_bead = 0.5 * bead_width;
+    for (contour, c) in contours.iter().enumerate() {
+        let distance = Polyline::new(c).project(&a).1;
+        if distance <= half_bead {
+            return Err(HoseError::AnchorOnWall {
+                x,
+                y,
+                contour,
+                distance,
+                half_bead,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Signed distance from the edge of a `length × width` footprint centred on `base` to
+/// `point`, m: negative inside it.
+pub fn footprint_distance(base: &BasePose, length: f64, width: f64, point: Point2<f64>) -> f64 {
+    let (sin, cos) = base.theta.sin_cos();
+    let d = point - Point2::new(base.x, base.y);
+    let (u, v) = (cos * d.x + sin * d.y, cos * d.y - sin * d.x);
+    let (ex, ey) = (u.abs() - 0.5 * length, v.abs() - 0.5 * width);
+    if ex > 0.0 || ey > 0.0 {
+        ex.max(0.0).hypot(ey.max(0.0))
+    } else {
+        ex.max(ey)
     }
 }
 

@@ -16,7 +16,7 @@ use crate::check::{
 use crate::floor::{Floor, FloorError};
 use crate::kinematics::{BasePose, Joints, Stance, base_transform_at};
 use crate::pipeline::diff_ik::{DiffIk, IkParams};
-use crate::pipeline::hose::{Hose, HoseError, Winding};
+use crate::pipeline::hose::{Hose, HoseError, Winding, footprint_distance};
 use crate::pipeline::joint_move::JointMove;
 use crate::pipeline::timeline::{Setpoint, Timeline, TravelLimits, base_velocity};
 use crate::robot::Robot;
@@ -200,6 +200,23 @@ pub(super) fn execute(
                 t: sample.t,
             }
             .into());
+        }
+        if let Some(a) = hose.anchor {
+            let (base, clearance) = (&robot.base, robot.planning.base_clearance);
+            let distance = footprint_distance(&sample.base, base.length, base.width, a);
+            if distance < clearance {
+                return Err(HoseError::BaseOverAnchor {
+                    x: a.x,
+                    y: a.y,
+                    distance,
+                    clearance,
+                    layer: sample.layer,
+                    t: sample.t,
+                    base_x: sample.base.x,
+                    base_y: sample.base.y,
+                }
+                .into());
+            }
         }
         let measured = Measured {
             clearances: collisions.sample_clearances(),

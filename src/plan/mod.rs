@@ -635,7 +635,8 @@ fn first_passing(
         }
         .into());
     }
-    anchor_outside(opts.hose_anchor, &job.contours).map_err(PlanError::from)?;
+    anchor_outside(opts.hose_anchor, &job.contours, robot.process.bead_width)
+        .map_err(PlanError::from)?;
     let setup = setup_of(&job, robot, opts, memo)?;
     // The strategies in turn (the ring first), until one finds a plan. When none does, the
     // first strategy's failure is the one reported (so a specimen refused today keeps its

@@ -11,7 +11,7 @@ use super::orient::oriented_timeline;
 use super::{PlanError, timeline};
 use crate::check::Clearance2d;
 use crate::pipeline::base_path::{BaseMotion, BasePathError, BaseSummary, Candidate, Setup, Trial};
-use crate::pipeline::hose::Hose;
+use crate::pipeline::hose::{Hose, HoseError};
 use crate::pipeline::job::Job;
 use crate::pipeline::nozzle_path::footprint;
 use crate::pipeline::timeline::Timeline;
@@ -236,6 +236,7 @@ impl Furthest {
 pub(super) fn reached(e: &PlanError) -> f64 {
     match e {
         PlanError::Violation(v) => v.at.t,
+        PlanError::Hose(HoseError::BaseOverAnchor { t, .. }) => *t,
         PlanError::Start { .. } => 0.0,
         _ => -1.0,
     }

@@ -6,6 +6,9 @@ use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
 
 use crate::common::{Csv, Scratch, dist_to_polyline, plan_ok, pwm_plan};
+use parry3d_f64::math::{Pose, Rotation, Vector};
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::Cuboid;
 
 fn example(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -88,7 +91,7 @@ fn swept_area(csv: &Csv, layer: f64) -> f64 {
 #[test]
 fn paper_specimen_with_an_anchor_stays_within_one_turn() {
     let s = Scratch::new();
-    let anchor = [3.0, 0.0];
+    let anchor = [3.5, 0.0];
     let (csv, report) = plan_ok(
         &s,
         &example("paper-specimen.svg"),
@@ -96,7 +99,7 @@ fn paper_specimen_with_an_anchor_stays_within_one_turn() {
             "--layers",
             "10",
             "--hose-anchor",
-            "3,0",
+            "3.5,0",
             "--max-hose-turns",
             "1",
         ],
@@ -212,11 +215,11 @@ fn a_limit_no_direction_keeps_is_refused_with_its_place() {
         err.contains("the pump (--hose-anchor 0.4,-0.4) stands inside the closed wall 0"),
         "{err}"
     );
-    // Outside it, the same print plans.
+    // Outside it, clear of the base, the same print plans.
     pwm_plan(s.dir.path())
         .args(["check", "--no-hints", "-q"])
         .arg(example("circle.svg"))
-        .args(["--hose-anchor", "1.5,-0.4"])
+        .args(["--hose-anchor", "2,-0.4"])
         .assert()
         .success();
     // Bad values are the command line's.
@@ -232,4 +235,51 @@ fn a_limit_no_direction_keeps_is_refused_with_its_place() {
             .assert()
             .code(2);
     }
+}
+
+/// The pump stands clear of the print and of the base: on a wall's bead it is refused before
+/// planning; where the base's footprint would come within its clearance (5 cm) of it, the
+/// plan is refused with the time and place (the paper specimen with the pump at (3, 0): the
+/// start binary's plan drove the footprint 0.21 m over it). Where it stands clear, every row
+/// of the plan keeps the footprint 5 cm from it, measured by parry.
+#[test]
+fn a_pump_on_a_wall_or_where_the_base_drives_is_refused() {
+    let s = Scratch::new();
+    let refused = |specimen: &str, anchor: &str| {
+        let out = pwm_plan(s.dir.path())
+            .args(["check", "--no-hints", "--layers", "2"])
+            .arg(example(specimen))
+            .args(["--hose-anchor", anchor])
+            .assert()
+            .code(10);
+        String::from_utf8_lossy(&out.get_output().stderr).into_owned()
+    };
+    let on_wall = refused("circle.svg", "0.4,-0.1");
+    assert!(
+        on_wall.contains("stands 0.000 m from the centreline of wall 0, under its bead"),
+        "{on_wall}"
+    );
+    let under = refused("paper-specimen.svg", "3,0");
+    assert!(
+        under.contains("the base's footprint comes within"),
+        "{under}"
+    );
+    assert!(
+        under.contains("of the pump (--hose-anchor 3,0) at layer 0, t = "),
+        "{under}"
+    );
+    let anchor = [2.0, -0.4];
+    let (csv, _) = plan_ok(&s, &example("circle.svg"), &["--hose-anchor", "2,-0.4"]);
+    let footprint = Cuboid::new(Vector::new(0.48, 0.3965, 0.1));
+    let (bx, by, bt) = (csv.col("base_x"), csv.col("base_y"), csv.col("base_theta"));
+    let nearest = (0..csv.len())
+        .map(|i| {
+            let pose = Pose::from_parts(
+                Vector::new(bx[i], by[i], 0.0),
+                Rotation::from_rotation_z(bt[i]),
+            );
+            footprint.distance_to_point(&pose, Vector::new(anchor[0], anchor[1], 0.0), true)
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!((0.05..0.5).contains(&nearest), "{nearest}");
 }
