@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::common::Scratch;
+use crate::common::{Scratch, file_names};
 use assert_cmd::Command;
 use nalgebra::{Point3, Vector3};
 use pwm_plan::kinematics::{BasePose, Joints};
@@ -46,16 +46,22 @@ fn png_info(path: &Path) -> (u32, u32, bool) {
     (info.width, info.height, drawn)
 }
 
-/// Plans the circle with `--plot`; returns the scratch dir.
-fn plan_circle(s: &Scratch) {
-    bin()
-        .arg(CIRCLE)
+/// The plan of the circle into `s` with `--plot`.
+fn circle_with_plots(s: &Scratch) -> Command {
+    let mut c = bin();
+    c.arg(CIRCLE)
         .arg("-o")
         .arg(s.path("c.csv"))
         .arg("--report")
         .arg(s.path("c.json"))
         .arg("--plot")
-        .arg(s.path("plots"))
+        .arg(s.path("plots"));
+    c
+}
+
+/// Plans the circle with `--plot`.
+fn plan_circle(s: &Scratch) {
+    circle_with_plots(s)
         .assert()
         .success()
         // stderr is not a terminal here: no progress bar.
@@ -87,29 +93,12 @@ fn plan_plot_writes_every_figure_as_valid_svg_and_png() {
 fn a_figure_that_cannot_be_written_takes_back_every_output() {
     let s = Scratch::new();
     std::fs::create_dir_all(s.path("plots/margins.png")).unwrap();
-    let out = bin()
-        .arg(CIRCLE)
-        .arg("-o")
-        .arg(s.path("c.csv"))
-        .arg("--report")
-        .arg(s.path("c.json"))
-        .arg("--plot")
-        .arg(s.path("plots"))
-        .output()
-        .unwrap();
+    let out = circle_with_plots(&s).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(6), "{err}");
     assert!(err.contains("margins.png"), "{err}");
-    let names = |dir: &Path| -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    };
-    assert_eq!(names(s.dir.path()), ["plots"]);
-    assert_eq!(names(&s.path("plots")), ["margins.png"]);
+    assert_eq!(file_names(s.dir.path()), ["plots"]);
+    assert_eq!(file_names(&s.path("plots")), ["margins.png"]);
 }
 
 #[test]

@@ -70,18 +70,10 @@ fn a_simulation_figure_that_cannot_be_written_leaves_nothing() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(6), "{err}");
-    let names = |dir: &std::path::Path| -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    };
     // The plan's own outputs, and the folder that was there.
     let planned = ["box.report.json", "box.svg", "box.trajectory.csv", "sim"];
-    assert_eq!(names(s.dir.path()), planned);
-    assert_eq!(names(&s.path("sim")), ["sim-deposition.png"]);
+    assert_eq!(file_names(s.dir.path()), planned);
+    assert_eq!(file_names(&s.path("sim")), ["sim-deposition.png"]);
 }
 
 /// `csv` with `f(column name, old value)` applied to every field of data rows `rows`.

@@ -66,6 +66,16 @@ impl Scratch {
     }
 }
 
+/// The names in the folder `dir`, sorted.
+pub fn file_names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
 /// `pwm-plan` with its working directory in `dir`.
 pub fn pwm_plan(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("pwm-plan").unwrap();
