@@ -8,7 +8,7 @@ use super::args::{load_robot, specimen_name};
 use super::{Failure, say};
 use crate::cli::exit;
 use crate::io::trajectory::read_trajectory;
-use crate::plot::{PlotContext, PlotError, read_report_worst, recorder, write_plots};
+use crate::plot::{PlotContext, PlotError, Staged, read_report_worst, recorder, write_plots};
 use crate::progress::{Counted, Progress};
 use crate::simulate::read_markers;
 use crate::types::SampleSink;
@@ -115,6 +115,23 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             expected: robot.joint_names.join(", "),
         }));
     }
+    // The margins a report marks are another plan's if its samples are not the file's.
+    if let (Some(path), Some(r)) = (&raw.report, &report)
+        && let Some(n) = r
+            .pointer("/plan/samples")
+            .and_then(serde_json::Value::as_u64)
+        && n != trajectory.samples.len() as u64
+    {
+        let e = PlotError::Report {
+            path: path.clone(),
+            message: format!(
+                "the report of another plan: it has {n} samples, {} has {}",
+                raw.trajectory.display(),
+                trajectory.samples.len()
+            ),
+        };
+        return Err(Failure::new(exit::TRAJECTORY, &e));
+    }
     if let Some((path, read)) = &specimen_read {
         warn_unless_printed(path, read, &trajectory, &robot);
     }
@@ -149,7 +166,10 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
         worst,
         markers,
     };
-    let files = write_plots(&recording, &ctx, &dir).map_err(|e| output_failure(&e))?;
+    // Drawn beside the folder and moved in whole: a failure leaves no figure behind.
+    let staged = Staged::new(&dir).map_err(|e| output_failure(&e))?;
+    let drawn = write_plots(&recording, &ctx, staged.path()).map_err(|e| output_failure(&e))?;
+    let files = staged.commit(&drawn).map_err(|e| output_failure(&e))?;
     if !raw.quiet {
         let mut text = String::new();
         say!(

@@ -366,6 +366,27 @@ fn plot_command_draws_a_trajectory_file() {
             .iter()
             .any(|t| t.contains("base–specimen clearance: smallest"))
     );
+    // Another plan's report would mark its worst places on this file's figures: refused.
+    let mut other: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(s.path("c.json")).unwrap()).unwrap();
+    let n = other["plan"]["samples"].as_u64().unwrap();
+    other["plan"]["samples"] = (n + 1).into();
+    let other_path = s.write("other.json", &other.to_string());
+    let out = bin()
+        .arg("plot")
+        .arg(s.path("c.csv"))
+        .arg("--report")
+        .arg(&other_path)
+        .arg("-o")
+        .arg(s.path("never"))
+        .assert()
+        .code(8);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.contains("other.json: the report of another plan"),
+        "{err}"
+    );
+    assert!(!s.path("never").exists());
 }
 
 #[test]
