@@ -82,6 +82,14 @@ fn unreadable_specimens_are_exit_3_with_the_reason() {
             "unknown-units.svg",
             &["<svg>", "width=\"10furlong\"", "invalid"],
         ),
+        // G-code under a name that is neither SVG's nor G-code's: it says how it was read.
+        (
+            "gcode-named.txt",
+            &[
+                "not a readable SVG drawing",
+                "read as SVG, the name's extension",
+            ],
+        ),
         // The speed is the file's: its feed rate is what to fix, not an option.
         (
             "feed-rate-crawl.gcode",

@@ -74,9 +74,24 @@ use crate::types::digits::apart;
 /// else is an SVG drawing.
 pub fn read_file(path: &Path) -> Result<Specimen, SpecimenError> {
     if is_gcode(path) {
-        read_gcode_file(path).map(Specimen::Sliced)
-    } else {
-        read_svg_file(path).map(Specimen::Drawing)
+        return read_gcode_file(path).map(Specimen::Sliced);
+    }
+    let svg = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["svg", "svgz"].contains(&e.to_ascii_lowercase().as_str()));
+    match read_svg_file(path) {
+        // A name that is neither: say how it was read (a G-code file named `.txt`).
+        Err(SpecimenError::Parse { origin, reason, at }) if !svg => {
+            let how = "read as SVG, the name's extension being neither .svg, .svgz nor one of \
+                       G-code's (.gcode, .gco, .g, .nc)";
+            Err(SpecimenError::Parse {
+                origin,
+                reason,
+                at: Some(at.map_or_else(|| how.to_owned(), |a| format!("{a}; {how}"))),
+            })
+        }
+        read => read.map(Specimen::Drawing),
     }
 }
 
