@@ -280,8 +280,19 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
 
 /// Warns of each limit the trajectory breaks: it is simulated as written, where a robot
 /// would stop. (A file that is not the robot's, or too short to have a period, is refused by
-/// the simulation itself.)
+/// the simulation itself.) And of a file that ends with the flow on: every plan ends at rest
+/// with the flow off, so it was cut short.
 fn warn_of_limits(path: &std::path::Path, traj: &Trajectory, robot: &Robot) {
+    if let Some(last) = traj.samples.last().filter(|s| s.extruding) {
+        log::warn!(
+            "{}: the file ends with the flow on (layer {}, t = {:.3} s): a plan ends at rest \
+             with the flow off, so it looks cut short; simulated as written (`pwm-plan verify` \
+             checks the whole file)",
+            path.display(),
+            last.layer,
+            last.t
+        );
+    }
     for check in crate::verify::limits(traj, robot).unwrap_or_default() {
         if let crate::verify::Status::Failed { rows, detail, at } = &check.status {
             log::warn!(

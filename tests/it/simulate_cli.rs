@@ -192,6 +192,25 @@ fn a_trajectory_over_a_limit_is_simulated_with_a_warning() {
         .assert()
         .success();
     assert!(out.get_output().stderr.is_empty());
+    // Cut short while the flow is on: simulated, with a warning that says so.
+    let rows: Vec<&str> = csv.lines().collect();
+    // The last extruding row (the header is row 0), and the file up to it.
+    let last = 1 + rows[1..]
+        .iter()
+        .rposition(|r| r.split(',').nth(2) == Some("1"))
+        .unwrap();
+    let cut = s.write("cut.csv", &(rows[..=last].join("\n") + "\n"));
+    let out = pwm_plan(s.dir.path())
+        .args(["simulate", "-o", "cut.sim.csv"])
+        .arg(&cut)
+        .assert()
+        .success();
+    let err = String::from_utf8_lossy(&out.get_output().stderr);
+    assert!(
+        err.contains("cut.csv: the file ends with the flow on (layer 0, t = ")
+            && err.contains("it looks cut short"),
+        "{err}"
+    );
 }
 
 #[test]
