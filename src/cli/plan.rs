@@ -267,11 +267,7 @@ pub fn run(raw: RawArgs) -> Result<(), Failure> {
             }
             staged.commit(&files).map_err(output)
         })();
-        let files = drawn.inspect_err(|_| {
-            for f in [&job.output, &job.report] {
-                let _ = std::fs::remove_file(f);
-            }
-        })?;
+        let files = drawn.inspect_err(|_| crate::io::take_back(&[&job.output, &job.report]))?;
         let _ = writeln!(
             text,
             "  plotted {} figures (SVG and PNG) into {}",

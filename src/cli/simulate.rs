@@ -183,15 +183,12 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         None => None,
     };
     write(&output, csv)?;
-    write(&metrics_path, json).inspect_err(|_| {
-        let _ = std::fs::remove_file(&output);
-    })?;
+    write(&metrics_path, json).inspect_err(|_| crate::io::take_back(&[&output]))?;
     if let Some((staged, files)) = figures {
-        staged.commit(&files).map_err(plot_error).inspect_err(|_| {
-            for f in [&output, &metrics_path] {
-                let _ = std::fs::remove_file(f);
-            }
-        })?;
+        staged
+            .commit(&files)
+            .map_err(plot_error)
+            .inspect_err(|_| crate::io::take_back(&[&output, &metrics_path]))?;
     }
     if !args.quiet {
         let mut text = String::new();

@@ -420,9 +420,31 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Takes back the files a run already put in place when a later output of the run fails:
+/// the regular files among `paths` are removed. A device or a pipe the run copied into (`-o
+/// /dev/null`, a FIFO) cannot be taken back, and is left as it was.
+pub fn take_back(paths: &[&Path]) {
+    for p in paths {
+        if std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()) {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn taking_back_removes_regular_files_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let (file, folder) = (dir.path().join("plan.csv"), dir.path().join("sub"));
+        std::fs::write(&file, "t\n").unwrap();
+        std::fs::create_dir(&folder).unwrap();
+        take_back(&[&file, &folder, &dir.path().join("missing.csv")]);
+        assert!(!file.exists());
+        assert!(folder.is_dir());
+    }
 
     #[test]
     #[cfg(target_os = "linux")]

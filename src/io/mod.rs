@@ -6,4 +6,4 @@ pub mod report;
 pub mod specimen;
 pub mod trajectory;
 
-pub use atomic::{AtomicFile, BUFFER, Rewind, remove_temporaries_on_signals, same_file};
+pub use atomic::{AtomicFile, BUFFER, Rewind, remove_temporaries_on_signals, same_file, take_back};

@@ -2,8 +2,8 @@
 //! checks → sink.
 //!
 //! It is the only module that knows the order of the stages. The base path is searched by a
-//! [`BaseStrategy`]; each candidate it proposes is planned through every check
-//! (`search::Search`), and the first that passes is the plan.
+//! [`BaseStrategy`](crate::pipeline::base_path::BaseStrategy); each candidate it proposes is
+//! planned through every check (`search::Search`), and the first that passes is the plan.
 
 mod execute;
 mod orient;
@@ -19,7 +19,7 @@ use crate::io::specimen::mm;
 use crate::kinematics::IkClass;
 use crate::pipeline::base_path::corridor::{CorridorSurvey, survey};
 use crate::pipeline::base_path::{
-    BaseMemo, BaseMotion, BasePathError, BaseStrategy, BaseSummary, STRATEGIES, Setup,
+    BaseMemo, BaseMotion, BasePathError, BaseSummary, STRATEGIES, Setup,
 };
 use crate::pipeline::condition::{ConditionError, ConditionSummary, NothingLeft, condition};
 use crate::pipeline::diff_ik::IkStartError;
@@ -123,8 +123,8 @@ pub struct Refusal {
 
 impl Refusal {
     /// The last resort whose failure is the one reported (see
-    /// [`BaseStrategy::last_resort`]), if it is: the others did not get into the print, so
-    /// the hints re-plan on it alone.
+    /// [`BaseStrategy::last_resort`](crate::pipeline::base_path::BaseStrategy::last_resort)),
+    /// if it is: the others did not get into the print, so the hints re-plan on it alone.
     pub fn last_resort(&self) -> Option<&'static str> {
         self.last_resort.map(|i| STRATEGIES[usize::from(i)].name())
     }
@@ -650,9 +650,14 @@ fn first_passing(
     //
     // The searched base path's failure is kept for the drawing of its corridor, reported or
     // not.
-    let mut first_error: Option<(PlanError, &'static dyn BaseStrategy)> = None;
+    // The failure kept, and its strategy's place in `STRATEGIES`.
+    let mut first_error: Option<(PlanError, usize)> = None;
     let mut searched: Option<SearchFailure> = None;
-    for strategy in STRATEGIES.iter().filter(|s| choice.allows(s.name())) {
+    for (at, strategy) in STRATEGIES
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| choice.allows(s.name()))
+    {
         let mut search = Search::new(&job, &setup, sink, dry, strategy.name());
         let outcome = match strategy.search(&job, &setup, &mut search) {
             Ok(()) => search.finish(),
@@ -674,23 +679,24 @@ fn first_passing(
                     });
                 }
                 match &first_error {
-                    None => first_error = Some((e, *strategy)),
+                    None => first_error = Some((e, at)),
                     Some((kept, _)) if strategy.last_resort() => {
                         if search::reached(&e) > 0.0 && search::reached(kept) <= 0.0 {
-                            first_error = Some((e, *strategy))
+                            first_error = Some((e, at))
                         }
                     }
                     Some((PlanError::BasePath(b), _))
                         if !matches!(b, BasePathError::NoReach { .. }) =>
                     {
-                        first_error = Some((e, *strategy))
+                        first_error = Some((e, at))
                     }
                     Some(_) => {}
                 }
             }
         }
     }
-    let (error, by) = first_error.expect("every --base-path choice allows a strategy");
+    let (error, at) = first_error.expect("every --base-path choice allows a strategy");
+    let by = STRATEGIES[at];
     Err(Refusal {
         error,
         search: searched.map(|s| {
@@ -699,11 +705,7 @@ fn first_passing(
                 ..s
             })
         }),
-        last_resort: STRATEGIES
-            .iter()
-            .position(|s| s.name() == by.name())
-            .filter(|_| by.last_resort())
-            .and_then(|i| u8::try_from(i).ok()),
+        last_resort: u8::try_from(at).ok().filter(|_| by.last_resort()),
     })
 }
 
